@@ -1,0 +1,99 @@
+"""The interface every controller shares.
+
+A controller maps a measured state and a reference sample to a joint torque [N m]. Computing the
+torque and adapting the weights are separate steps: :meth:`Controller.torque` never changes the
+controller, and :meth:`Controller.update` performs one adaptation step (a no-op for fixed-gain
+controllers). The simulator calls, at every sample ``k``::
+
+    tau_k = controller.torque(t_k, q_k, v_k, ref_k)
+    controller.update(t_k, q_k, v_k, ref_k, tau_k)   # skipped when the weights are frozen
+
+so it can log :meth:`Controller.adapted_gains` at each step and tests can freeze the adaptation.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.trajectory import ReferenceSample
+
+
+class Controller(ABC):
+    """Base class of the joint-space tracking controllers.
+
+    Attributes:
+        robot: The controller's *nominal* (estimated) model, eq. (2). It knows neither the payload
+            nor the friction of the true plant.
+        dt: Control period [s].
+    """
+
+    name: ClassVar[str]
+    """Short name used on the command line and in file names: ``pd``, ``pdg``, ``smc``, ``nnsmc``."""
+
+    def __init__(self, robot: RobotModel, dt: float):
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise ConfigurationError(f"Control period dt must be a positive number [s], got {dt!r}.")
+        self.robot = robot
+        self.dt = float(dt)
+
+    def reset(self) -> None:
+        """Return the controller to its initial state (initial gains, empty memory)."""
+
+    @abstractmethod
+    def torque(
+        self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: ReferenceSample
+    ) -> NDArray[np.float64]:
+        """Joint torque [N m] for measured state ``(q, v)`` at time ``t`` [s]. Shape (nv,)."""
+
+    def update(
+        self,
+        t: float,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        ref: ReferenceSample,
+        tau: NDArray[np.float64],
+    ) -> None:
+        """One adaptation step, given the torque ``tau`` [N m] applied from ``t`` on."""
+
+    def adapted_gains(self) -> dict[str, NDArray[np.float64]]:
+        """Current online-adapted weights, by name, each of shape (nv,); empty if none."""
+        return {}
+
+
+def gain_vector(value: ArrayLike, name: str, n: int, allow_zero: bool = False) -> NDArray[np.float64]:
+    """Validate a diagonal gain: a number or one entry per joint, finite and positive.
+
+    Args:
+        value: The gain; a scalar is used for every joint.
+        name: Gain name for the error message, e.g. ``"kp"``.
+        n: Number of joints.
+        allow_zero: Whether zero entries are allowed.
+
+    Returns:
+        The gain as a float array. Shape (n,).
+
+    Raises:
+        ConfigurationError: Wrong length, non-finite, negative, or zero when not allowed.
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+        array = np.broadcast_to(array, (n,)).copy() if array.ndim == 0 else array
+    except (TypeError, ValueError) as e:
+        raise ConfigurationError(f"Gain {name} must be numeric, got {value!r}.") from e
+    if array.shape != (n,):
+        raise ConfigurationError(
+            f"Gain {name} must be a number or a list of {n} numbers (one per joint), got shape "
+            f"{array.shape}: {array}."
+        )
+    if not np.all(np.isfinite(array)):
+        raise ConfigurationError(f"Gain {name} must be finite, got {array}.")
+    if np.any(array < 0.0) or (not allow_zero and np.any(array == 0.0)):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ConfigurationError(f"Gain {name} must be {bound} for every joint, got {array}.")
+    return array

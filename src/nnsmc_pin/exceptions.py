@@ -1,0 +1,40 @@
+"""Exceptions raised by nnsmc-pin.
+
+Every error the library raises on bad input derives from :class:`NnsmcError`. Each one also subclasses
+the built-in exception a caller would expect (``ValueError``, ``FileNotFoundError``, ...), so that an
+existing ``except ValueError`` keeps working. Messages name the offending value and say how to fix it.
+"""
+
+from __future__ import annotations
+
+
+class NnsmcError(Exception):
+    """Base class of every exception raised by nnsmc-pin."""
+
+
+class ModelLoadError(NnsmcError, ValueError):
+    """A robot description could not be loaded (malformed URDF, unknown robot name)."""
+
+
+class UrdfNotFoundError(ModelLoadError, FileNotFoundError):
+    """The URDF file given to :func:`nnsmc_pin.load_robot` does not exist."""
+
+
+class ModelStructureError(NnsmcError, ValueError):
+    """The model does not have the structure a function needs (for example, not 3 joints)."""
+
+
+class StateError(NnsmcError, ValueError):
+    """A joint configuration, velocity or torque has the wrong shape or is not finite."""
+
+
+class ActuatorRangeError(NnsmcError, ValueError):
+    """A joint angle or cylinder position lies outside the hydraulic cylinder's stroke."""
+
+
+class ConfigurationError(NnsmcError, ValueError):
+    """A parameter (gain, time step, mass, scale factor, scenario entry) is invalid."""
+
+
+class SimulationDivergedError(NnsmcError, RuntimeError):
+    """A closed-loop simulation produced a non-finite or exploding state or torque."""

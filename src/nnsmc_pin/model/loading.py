@@ -1,0 +1,113 @@
+"""Build Pinocchio models from URDF files, with errors in the library's own words."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator
+from pathlib import Path
+
+import pinocchio as pin
+
+from nnsmc_pin.exceptions import ModelLoadError, ModelStructureError, UrdfNotFoundError
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Capture what C++ code (urdfdom) writes to file descriptor 2 while the block runs."""
+    captured: list[str] = []
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        saved = os.dup(2)
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            captured.append(sink.read().decode(errors="replace").strip())
+
+
+def _check_xml(text: str, origin: str) -> None:
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as e:
+        raise ModelLoadError(
+            f"{origin} is not well-formed XML ({e}). Fix the XML syntax at that position."
+        ) from e
+    if root.tag != "robot":
+        raise ModelLoadError(
+            f"{origin} has root element <{root.tag}>, not <robot>: it is not a URDF document."
+        )
+    if root.find("link") is None:
+        raise ModelLoadError(f"{origin} has no <link> element. A URDF needs at least one link.")
+
+
+def build_model_from_urdf(path: str | os.PathLike[str]) -> pin.Model:
+    """Load a fixed-base URDF file into a Pinocchio model.
+
+    Args:
+        path: URDF file.
+
+    Raises:
+        UrdfNotFoundError: The file does not exist.
+        ModelLoadError: The file is not a valid URDF.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise UrdfNotFoundError(
+            f"No URDF file at {str(path)!r}. Pass an existing .urdf path, or call load_robot() "
+            "without arguments for the bundled 3-DOF manipulator."
+        )
+    text = path.read_text(encoding="utf-8", errors="replace")
+    _check_xml(text, f"URDF file {str(path)!r}")
+    return _build(lambda: pin.buildModelFromUrdf(str(path)), f"URDF file {str(path)!r}")
+
+
+def build_model_from_xml(text: str) -> pin.Model:
+    """Load a fixed-base URDF document given as a string into a Pinocchio model."""
+    _check_xml(text, "The URDF text")
+    return _build(lambda: pin.buildModelFromXML(text), "The URDF text")
+
+
+def _build(build, origin: str) -> pin.Model:  # type: ignore[no-untyped-def]
+    with _captured_stderr() as messages:
+        try:
+            model = build()
+        except (ValueError, RuntimeError) as e:
+            failure: Exception | None = e
+        else:
+            failure = None
+    if failure is not None:
+        detail = messages[0].replace("\n", " ") if messages and messages[0] else str(failure)
+        raise ModelLoadError(
+            f"{origin} is not a valid URDF model: {detail}. Check it with `check_urdf` or "
+            "yourdfpy's URDF.load(...).validate()."
+        ) from failure
+    check_fully_actuated(model, origin)
+    return model
+
+
+def check_fully_actuated(model: pin.Model, origin: str = "The model") -> None:
+    """Check that a model is fixed-base with one actuated degree of freedom per joint.
+
+    Raises:
+        ModelStructureError: The model has no joints, or a joint with ``nq != nv`` (a free-flyer,
+            spherical or continuous joint).
+    """
+    if model.nv == 0:
+        raise ModelStructureError(
+            f"{origin} has no movable joint (nv=0). The controllers need at least one revolute "
+            "or prismatic joint."
+        )
+    for joint_id in range(1, model.njoints):
+        joint = model.joints[joint_id]
+        if joint.nq != 1 or joint.nv != 1:
+            raise ModelStructureError(
+                f"{origin}: joint {model.names[joint_id]!r} is of type {joint.shortname()} with "
+                f"nq={joint.nq}, nv={joint.nv}. nnsmc-pin supports fixed-base arms with 1-DoF "
+                "revolute or prismatic joints; replace continuous joints by revolute ones with "
+                "limits, and load floating robots without their free-flyer."
+            )

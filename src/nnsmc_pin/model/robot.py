@@ -1,0 +1,276 @@
+"""A fixed-base robot and the dynamics terms of eq. (1): M(q), C(q, v), G(q).
+
+:class:`RobotModel` wraps a Pinocchio model. It serves both as the controller's *estimated* model
+(the hatted terms of eq. 2) and as the starting point of the simulated plant; :meth:`with_payload` and
+:meth:`perturbed` return new models and never modify the one they are called on.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, ModelStructureError
+from nnsmc_pin.model.loading import build_model_from_urdf, build_model_from_xml, check_fully_actuated
+from nnsmc_pin.model.params import ManipulatorParams
+from nnsmc_pin.model.urdf import manipulator_urdf
+from nnsmc_pin.resources import bundled_urdf
+from nnsmc_pin.validation import finite_array
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+PAPER_ROBOT = "manipulator_3dof"
+"""Name of the bundled model of the paper's manipulator."""
+
+
+class RobotModel:
+    """A fixed-base, fully actuated robot: Pinocchio model plus end-effector frame.
+
+    All methods take and return SI units: [rad] or [m] for ``q``, [rad/s] or [m/s] for ``v``,
+    [N m] or [N] for torques. Every array is checked for shape and finiteness.
+
+    Attributes:
+        model: The Pinocchio model. Treat it as read-only.
+        name: Robot name.
+        ee_frame: Name of the end-effector frame.
+    """
+
+    def __init__(self, model: pin.Model, ee_frame: str | None = None, name: str | None = None):
+        check_fully_actuated(model, f"Model {model.name!r}")
+        self.model = model
+        self.data = model.createData()
+        self.name = name or model.name
+        self.ee_frame = ee_frame or _last_body_frame(model)
+        if not model.existFrame(self.ee_frame):
+            frames = [frame.name for frame in model.frames]
+            raise ModelStructureError(
+                f"End-effector frame {self.ee_frame!r} is not in model {self.name!r}. "
+                f"Choose one of {frames}."
+            )
+        self._ee_id = model.getFrameId(self.ee_frame)
+
+    def __repr__(self) -> str:
+        return f"RobotModel(name={self.name!r}, nv={self.nv}, ee_frame={self.ee_frame!r})"
+
+    @property
+    def nq(self) -> int:
+        """Number of configuration variables."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Number of joints (degrees of freedom)."""
+        return int(self.model.nv)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the actuated joints, in order."""
+        return list(self.model.names)[1:]
+
+    @property
+    def total_mass(self) -> float:
+        """Sum of the bodies' masses [kg]."""
+        return float(sum(inertia.mass for inertia in self.model.inertias))
+
+    def check_configuration(self, q: ArrayLike, name: str = "q") -> Vector:
+        """Return ``q`` as an array after checking shape (nq,) and finiteness."""
+        return finite_array(q, name, (self.nq,))
+
+    def check_velocity(self, v: ArrayLike, name: str = "v") -> Vector:
+        """Return ``v`` as an array after checking shape (nv,) and finiteness."""
+        return finite_array(v, name, (self.nv,))
+
+    def mass_matrix(self, q: ArrayLike) -> Matrix:
+        """Joint-space inertia M(q) [kg m^2], full and symmetric (CRBA). Shape (nv, nv)."""
+        return np.array(pin.crba(self.model, self.data, self.check_configuration(q)))
+
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> Matrix:
+        """Coriolis matrix C(q, v) in Christoffel form, so that Mdot - 2C is skew. Shape (nv, nv)."""
+        q, v = self.check_configuration(q), self.check_velocity(v)
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v))
+
+    def gravity(self, q: ArrayLike) -> Vector:
+        """Generalized gravity G(q) [N m]. Shape (nv,)."""
+        return np.array(
+            pin.computeGeneralizedGravity(self.model, self.data, self.check_configuration(q))
+        )
+
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> Vector:
+        """C(q, v) v + G(q) [N m]. Shape (nv,)."""
+        q, v = self.check_configuration(q), self.check_velocity(v)
+        return np.array(pin.nonLinearEffects(self.model, self.data, q, v))
+
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> Vector:
+        """M(q) a + C(q, v) v + G(q) [N m] (RNEA). Shape (nv,)."""
+        q, v = self.check_configuration(q), self.check_velocity(v)
+        a = finite_array(a, "a", (self.nv,))
+        return np.array(pin.rnea(self.model, self.data, q, v, a))
+
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Vector:
+        """Joint acceleration [rad/s^2] for torque ``tau`` (ABA, no friction). Shape (nv,)."""
+        q, v = self.check_configuration(q), self.check_velocity(v)
+        tau = finite_array(tau, "tau", (self.nv,))
+        return np.array(pin.aba(self.model, self.data, q, v, tau))
+
+    def frame_placements(self, q: ArrayLike) -> dict[str, Matrix]:
+        """World placement of every frame, as 4x4 homogeneous matrices, keyed by frame name."""
+        pin.framesForwardKinematics(self.model, self.data, self.check_configuration(q))
+        return {
+            frame.name: self.data.oMf[i].homogeneous.copy()
+            for i, frame in enumerate(self.model.frames)
+        }
+
+    def ee_placement(self, q: ArrayLike) -> Matrix:
+        """World placement of the end-effector frame, 4x4 homogeneous matrix."""
+        q = self.check_configuration(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self._ee_id).homogeneous.copy()
+
+    def ee_position(self, q: ArrayLike) -> Vector:
+        """World position of the end effector [m]. Shape (3,)."""
+        return self.ee_placement(q)[:3, 3]
+
+    def ee_jacobian(self, q: ArrayLike) -> Matrix:
+        """End-effector Jacobian in the world-aligned frame at the end effector. Shape (6, nv).
+
+        Rows are linear velocity [m/s] then angular velocity [rad/s].
+        """
+        q = self.check_configuration(q)
+        return np.array(
+            pin.computeFrameJacobian(
+                self.model, self.data, q, self._ee_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+        )
+
+    def with_payload(
+        self, mass: float, offset: ArrayLike = (0.0, 0.0, 0.0), frame: str | None = None
+    ) -> RobotModel:
+        """Return a new model with a point mass rigidly attached to a frame.
+
+        Args:
+            mass: Payload mass [kg], >= 0.
+            offset: Payload position in the frame [m]. Shape (3,).
+            frame: Frame the payload is attached to; the end effector by default.
+
+        Returns:
+            A new :class:`RobotModel`. This model is left unchanged.
+        """
+        if not np.isfinite(mass) or mass < 0.0:
+            raise ConfigurationError(f"Payload mass must be finite and >= 0 [kg], got {mass!r}.")
+        frame = frame or self.ee_frame
+        if not self.model.existFrame(frame):
+            raise ModelStructureError(f"Frame {frame!r} is not in model {self.name!r}.")
+        offset = finite_array(offset, "offset", (3,))
+        model = self.model.copy()
+        attach = model.frames[model.getFrameId(frame)]
+        payload = pin.Inertia(float(mass), offset, np.zeros((3, 3)))
+        joint = attach.parentJoint
+        model.inertias[joint] = model.inertias[joint] + attach.placement.act(payload)
+        return RobotModel(model, self.ee_frame, self.name)
+
+    def perturbed(
+        self,
+        mass_scale: float | Sequence[float] = 1.0,
+        length_scale: float | Sequence[float] = 1.0,
+    ) -> RobotModel:
+        """Return a new model with scaled masses and link lengths, for robustness studies.
+
+        Args:
+            mass_scale: Factor on each body's mass and rotational inertia; one number, or one per
+                joint (body ``i`` is the body moved by joint ``i``). Shape () or (nv,).
+            length_scale: Factor on each joint's placement offset from its parent and on the center
+                of mass of the body it moves, with rotational inertia scaled by its square. Shape ()
+                or (nv,).
+
+        Returns:
+            A new :class:`RobotModel`; frames (the end effector included) move with their joints'
+            length scale. This model is left unchanged.
+        """
+        masses = self._per_joint(mass_scale, "mass_scale")
+        lengths = self._per_joint(length_scale, "length_scale")
+        model = self.model.copy()
+        for joint in range(1, model.njoints):
+            inertia = model.inertias[joint]
+            mass_k, length_k = masses[joint - 1], lengths[joint - 1]
+            model.inertias[joint] = pin.Inertia(
+                inertia.mass * mass_k,
+                inertia.lever * length_k,
+                inertia.inertia * mass_k * length_k**2,
+            )
+            placement = model.jointPlacements[joint]
+            model.jointPlacements[joint] = pin.SE3(
+                placement.rotation, placement.translation * length_k
+            )
+        for frame in model.frames:
+            if frame.parentJoint > 0:
+                frame.placement = pin.SE3(
+                    frame.placement.rotation,
+                    frame.placement.translation * lengths[frame.parentJoint - 1],
+                )
+        return RobotModel(model, self.ee_frame, self.name)
+
+    def _per_joint(self, scale: float | Sequence[float], name: str) -> Vector:
+        values = np.broadcast_to(finite_array(scale, name), (self.nv,)).astype(float)
+        if np.any(values <= 0.0):
+            raise ConfigurationError(
+                f"{name} must be positive (a factor, 1 = nominal), got {values}."
+            )
+        return values
+
+
+def _last_body_frame(model: pin.Model) -> str:
+    bodies = [frame.name for frame in model.frames if frame.type == pin.FrameType.BODY]
+    return bodies[-1]
+
+
+def manipulator(params: ManipulatorParams | None = None) -> RobotModel:
+    """The paper's 3-DOF manipulator built from parameters (Table 1 by default)."""
+    model = build_model_from_xml(manipulator_urdf(params))
+    return RobotModel(model, ee_frame="tool", name=PAPER_ROBOT)
+
+
+def load_robot(source: str | os.PathLike[str] | None = None, ee_frame: str | None = None) -> RobotModel:
+    """Load a robot.
+
+    Args:
+        source: None for the bundled 3-DOF manipulator of the paper, or the path of a fixed-base
+            URDF file.
+        ee_frame: End-effector frame; by default ``"tool"`` for the bundled robot, and the last
+            body frame of the kinematic tree otherwise.
+
+    Returns:
+        The robot model.
+
+    Raises:
+        UrdfNotFoundError: ``source`` names no existing file.
+        ModelLoadError: The URDF is malformed.
+        ModelStructureError: The robot is not fixed-base and fully actuated.
+    """
+    if source is None or source == PAPER_ROBOT:
+        return RobotModel(build_model_from_urdf(bundled_urdf()), ee_frame or "tool", PAPER_ROBOT)
+    path = Path(source)
+    if path.suffix.lower() != ".urdf" and not path.exists():
+        raise ModelLoadError(
+            f"Unknown robot {str(source)!r}: not a URDF path. Pass the path of a .urdf file, or "
+            f"None (or {PAPER_ROBOT!r}) for the paper's manipulator."
+        )
+    return RobotModel(build_model_from_urdf(path), ee_frame, path.stem)
+
+
+def require_paper_structure(robot: RobotModel) -> None:
+    """Check that a model has the 3 joints that the paper-specific helpers assume.
+
+    Raises:
+        ModelStructureError: The model does not have exactly 3 joints.
+    """
+    if robot.nv != 3:
+        raise ModelStructureError(
+            f"Model {robot.name!r} has {robot.nv} joints {robot.joint_names}; this helper is "
+            "for the paper's 3-DOF manipulator. Use load_robot() for that model."
+        )

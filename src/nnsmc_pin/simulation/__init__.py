@@ -1,0 +1,1 @@
+"""Closed-loop simulation: scenarios, the true plant, integrators and results."""

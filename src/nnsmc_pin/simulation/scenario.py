@@ -1,0 +1,188 @@
+"""Scenarios as data: TOML files that describe a robot, a reference, a payload and friction.
+
+The bundled scenarios live in ``nnsmc_pin/scenarios``; :func:`load_scenario` takes their name or the
+path of a file of your own. Angles are in degrees in the files (keys ending in ``_deg``) and in radians
+everywhere after loading.
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
+from nnsmc_pin.resources import scenario_dir
+from nnsmc_pin.trajectory import SinusoidalReference
+
+
+@dataclass(frozen=True)
+class PayloadSchedule:
+    """Piecewise-constant payload mass at the end effector.
+
+    Attributes:
+        times: Switching times [s], increasing, the first one 0. Shape (k,).
+        masses: Mass from each switching time on [kg], >= 0. Shape (k,).
+    """
+
+    times: NDArray[np.float64]
+    masses: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        times = np.asarray(self.times, dtype=float)
+        masses = np.asarray(self.masses, dtype=float)
+        if times.ndim != 1 or times.shape != masses.shape or times.size == 0:
+            raise ConfigurationError(
+                f"payload.times and payload.masses must be lists of equal length >= 1, got "
+                f"{times.tolist()} and {masses.tolist()}."
+            )
+        if times[0] != 0.0 or np.any(np.diff(times) <= 0.0) or not np.all(np.isfinite(times)):
+            raise ConfigurationError(
+                f"payload.times must start at 0 and increase strictly [s], got {times.tolist()}."
+            )
+        if np.any(masses < 0.0) or not np.all(np.isfinite(masses)):
+            raise ConfigurationError(f"payload.masses must be >= 0 [kg], got {masses.tolist()}.")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "masses", masses)
+
+    def mass_at(self, t: float) -> float:
+        """Payload mass at time ``t`` [kg]."""
+        return float(self.masses[np.searchsorted(self.times, t, side="right") - 1])
+
+    @property
+    def step_time(self) -> float | None:
+        """Time of the first mass change [s], or None for a constant payload."""
+        return float(self.times[1]) if self.times.size > 1 else None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop experiment.
+
+    Attributes:
+        name: Scenario name.
+        description: One line of text.
+        robot: Robot name or URDF path, as :func:`nnsmc_pin.load_robot` takes it.
+        duration: Simulated time [s].
+        dt: Controller sampling period [s].
+        reference: Joint reference.
+        payload: End-effector payload over time.
+        viscous_friction: f1 [N m s/rad]. Shape (n,).
+        coulomb_friction: f2 [N m]. Shape (n,).
+        controllers: Per-controller gain overrides, raw from the file (``[controllers.NAME]``).
+        source: File the scenario was read from.
+    """
+
+    name: str
+    description: str
+    robot: str
+    duration: float
+    dt: float
+    reference: SinusoidalReference
+    payload: PayloadSchedule
+    viscous_friction: NDArray[np.float64]
+    coulomb_friction: NDArray[np.float64]
+    controllers: dict[str, dict[str, Any]]
+    source: Path
+
+
+def bundled_scenarios() -> list[str]:
+    """Names of the scenarios that ship with the package."""
+    return sorted(path.stem for path in scenario_dir().glob("*.toml"))
+
+
+def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
+    """Load a bundled scenario by name (e.g. ``"paper-sim"``) or a scenario TOML file.
+
+    Raises:
+        ConfigurationError: Unknown name, unreadable file, or an invalid or missing entry.
+    """
+    path = Path(name_or_path)
+    if not path.is_file():
+        path = scenario_dir() / f"{name_or_path}.toml"
+    if not path.is_file():
+        raise ConfigurationError(
+            f"No scenario {str(name_or_path)!r}: not a file, and not one of the bundled scenarios "
+            f"{bundled_scenarios()}."
+        )
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ConfigurationError(f"Scenario file {str(path)!r} is not valid TOML: {e}.") from e
+    try:
+        return _parse(data, path)
+    except NnsmcError as e:
+        raise ConfigurationError(f"Scenario file {str(path)!r}: {e}") from e
+
+
+def _require(table: dict[str, Any], key: str, where: str) -> Any:
+    if key not in table:
+        raise ConfigurationError(f"missing key {key!r} in [{where}].")
+    return table[key]
+
+
+def _vector(table: dict[str, Any], key: str, where: str, n: int) -> NDArray[np.float64]:
+    value = _require(table, key, where)
+    try:
+        array = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    except (TypeError, ValueError) as e:
+        raise ConfigurationError(
+            f"[{where}].{key} must be a number or a list of {n} numbers, got {value!r}."
+        ) from e
+    if not np.all(np.isfinite(array)):
+        raise ConfigurationError(f"[{where}].{key} must be finite, got {value!r}.")
+    return array
+
+
+def _positive(table: dict[str, Any], key: str) -> float:
+    value = _require(table, key, "top level")
+    if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0.0:
+        raise ConfigurationError(f"{key} must be a positive number, got {value!r}.")
+    return float(value)
+
+
+def _parse(data: dict[str, Any], path: Path) -> Scenario:
+    ref = _require(data, "reference", "top level")
+    n = len(_require(ref, "offset_deg", "reference"))
+    reference = SinusoidalReference.from_degrees(
+        _vector(ref, "offset_deg", "reference", n),
+        _vector(ref, "amplitude_deg", "reference", n),
+        _vector(ref, "period", "reference", n),
+        _vector(ref, "phase_deg", "reference", n),
+    )
+    payload_table = data.get("payload", {"times": [0.0], "masses": [0.0]})
+    payload = PayloadSchedule(
+        np.asarray(_require(payload_table, "times", "payload"), dtype=float),
+        np.asarray(_require(payload_table, "masses", "payload"), dtype=float),
+    )
+    friction = data.get("friction", {"viscous": 0.0, "coulomb": 0.0})
+    viscous = _vector(friction, "viscous", "friction", n)
+    coulomb = _vector(friction, "coulomb", "friction", n)
+    if np.any(viscous < 0.0) or np.any(coulomb < 0.0):
+        raise ConfigurationError(
+            f"friction coefficients must be >= 0, got viscous={viscous}, coulomb={coulomb}."
+        )
+    duration, dt = _positive(data, "duration"), _positive(data, "dt")
+    if dt > duration:
+        raise ConfigurationError(f"dt={dt} s is longer than duration={duration} s.")
+    controllers = data.get("controllers", {})
+    if not isinstance(controllers, dict):
+        raise ConfigurationError(f"[controllers] must be a table, got {controllers!r}.")
+    return Scenario(
+        name=str(data.get("name", path.stem)),
+        description=str(data.get("description", "")),
+        robot=str(data.get("robot", "manipulator_3dof")),
+        duration=duration,
+        dt=dt,
+        reference=reference,
+        payload=payload,
+        viscous_friction=viscous,
+        coulomb_friction=coulomb,
+        controllers=controllers,
+        source=path,
+    )

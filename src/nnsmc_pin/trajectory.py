@@ -1,0 +1,82 @@
+"""Joint-space reference trajectories q_d(t), with their first two derivatives."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.validation import finite_array
+
+
+class ReferenceSample(NamedTuple):
+    """Desired position [rad], velocity [rad/s] and acceleration [rad/s^2]. Each shape (n,)."""
+
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SinusoidalReference:
+    """``q_d(t) = offset + amplitude sin(2 pi t / period + phase)`` per joint, eq. (44)-(45).
+
+    Attributes:
+        offset: [rad]. Shape (n,).
+        amplitude: [rad]. Shape (n,).
+        period: [s], positive. Shape (n,).
+        phase: [rad]. Shape (n,).
+    """
+
+    offset: NDArray[np.float64]
+    amplitude: NDArray[np.float64]
+    period: NDArray[np.float64]
+    phase: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        offset = finite_array(self.offset, "offset")
+        n = offset.shape
+        if offset.ndim != 1:
+            raise ConfigurationError(f"Reference offset must be a vector, got shape {n}.")
+        for name in ("offset", "amplitude", "period", "phase"):
+            value = np.broadcast_to(finite_array(getattr(self, name), name), n).astype(float)
+            object.__setattr__(self, name, value)
+        if np.any(self.period <= 0.0):
+            raise ConfigurationError(f"Reference periods must be positive [s], got {self.period}.")
+
+    @classmethod
+    def from_degrees(
+        cls, offset: ArrayLike, amplitude: ArrayLike, period: ArrayLike, phase: ArrayLike
+    ) -> SinusoidalReference:
+        """Build from offsets, amplitudes and phases in [deg], as the paper prints them."""
+        return cls(
+            np.deg2rad(finite_array(offset, "offset")),
+            np.deg2rad(finite_array(amplitude, "amplitude")),
+            finite_array(period, "period"),
+            np.deg2rad(finite_array(phase, "phase")),
+        )
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return int(self.offset.shape[0])
+
+    def __call__(self, t: float) -> ReferenceSample:
+        """Sample the reference at time ``t`` [s]."""
+        omega = 2.0 * np.pi / self.period
+        angle = omega * t + self.phase
+        sin, cos = np.sin(angle), np.cos(angle)
+        return ReferenceSample(
+            self.offset + self.amplitude * sin,
+            self.amplitude * omega * cos,
+            -self.amplitude * omega**2 * sin,
+        )
+
+    def positions(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Desired positions at many times [rad]. Shape (len(t), n)."""
+        t = np.asarray(t, dtype=float)[:, None]
+        return self.offset + self.amplitude * np.sin(2.0 * np.pi * t / self.period + self.phase)
+
