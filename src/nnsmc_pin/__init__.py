@@ -25,7 +25,6 @@ from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
 __version__ = "0.1.0"
 
 __all__ = [
-    "PAPER_ROBOT",
     "ActuatorRangeError",
     "ConfigurationError",
     "HydraulicCylinder",
@@ -33,6 +32,7 @@ __all__ = [
     "ModelLoadError",
     "ModelStructureError",
     "NnsmcError",
+    "PAPER_ROBOT",
     "PayloadSchedule",
     "ReferenceSample",
     "RobotModel",

@@ -30,8 +30,10 @@ def _check_model(args: argparse.Namespace) -> int:
     checks = model_checks(robot, ManipulatorParams(), args.states, args.seed)
     for check in checks:
         status = "ok  " if check.passed else "FAIL"
-        print(f"  {status} {check.name}: {check.value:.3e} "
-              f"({'>' if check.at_least else '<='} {check.tolerance:.0e})")
+        print(
+            f"  {status} {check.name}: {check.value:.3e} "
+            f"({'>' if check.at_least else '<='} {check.tolerance:.0e})"
+        )
     scenario = load_scenario("paper-sim")
     times = np.arange(0.0, scenario.duration, 0.01)
     cond = condition_numbers(robot, scenario.reference, times)

@@ -79,4 +79,3 @@ class SinusoidalReference:
         """Desired positions at many times [rad]. Shape (len(t), n)."""
         t = np.asarray(t, dtype=float)[:, None]
         return self.offset + self.amplitude * np.sin(2.0 * np.pi * t / self.period + self.phase)
-

@@ -6,9 +6,9 @@ from nnsmc_pin.model.robot import PAPER_ROBOT, RobotModel, load_robot, manipulat
 from nnsmc_pin.model.urdf import manipulator_urdf
 
 __all__ = [
-    "PAPER_ROBOT",
     "HydraulicCylinder",
     "ManipulatorParams",
+    "PAPER_ROBOT",
     "RobotModel",
     "load_robot",
     "manipulator",

@@ -31,7 +31,12 @@ from nnsmc_pin.validation import finite_array
 
 EntryFn = Callable[[ManipulatorParams, NDArray[np.float64], NDArray[np.float64]], float]
 ErratumKind = Literal[
-    "wrong expression", "undefined symbol", "omitted entry", "non-Christoffel entry", "sign", "label"
+    "wrong expression",
+    "undefined symbol",
+    "omitted entry",
+    "non-Christoffel entry",
+    "sign",
+    "label",
 ]
 
 
@@ -50,8 +55,12 @@ class Terms:
     def at(cls, q: NDArray[np.float64]) -> Terms:
         """Evaluate the shorthands at configuration ``q`` [rad]."""
         return cls(
-            np.sin(q[1]), np.cos(q[1]), np.sin(q[2]), np.cos(q[2]),
-            np.sin(q[1] + q[2]), np.cos(q[1] + q[2]),
+            np.sin(q[1]),
+            np.cos(q[1]),
+            np.sin(q[2]),
+            np.cos(q[2]),
+            np.sin(q[1] + q[2]),
+            np.cos(q[1] + q[2]),
         )
 
 
@@ -108,16 +117,22 @@ def _c12(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -
 
 def _c13(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
     t = Terms.at(q)
-    return p.m3 * p.l3 * v[0] * (
-        2 * p.l3 * t.s23 * t.c23 - p.l2 * t.s3 + p.l2 * t.s23 * t.c2 + p.l2 * t.s2 * t.c23
-    ) / 2
+    return (
+        p.m3
+        * p.l3
+        * v[0]
+        * (2 * p.l3 * t.s23 * t.c23 - p.l2 * t.s3 + p.l2 * t.s23 * t.c2 + p.l2 * t.s2 * t.c23)
+        / 2
+    )
 
 
 def _c21(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
     a, b, c = _coefficients(p)
     t = Terms.at(q)
     return (
-        -a * t.s23 * t.c23 * v[0] - b * t.s2 * t.c23 * v[0] - c * t.s2 * t.c2 * v[0]
+        -a * t.s23 * t.c23 * v[0]
+        - b * t.s2 * t.c23 * v[0]
+        - c * t.s2 * t.c2 * v[0]
         - b * t.c2 * t.s23 * v[0]
     )
 
@@ -151,9 +166,7 @@ def _printed_m22(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.flo
     return c + 2 * b * np.sin(q[1] + q[2]) + a
 
 
-def _printed_g3_first(
-    p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]
-) -> float:
+def _printed_g3_first(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
     return _g2(p, q, v)
 
 
@@ -176,9 +189,13 @@ def _printed_c12(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.flo
 
 def _printed_c13(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
     t = Terms.at(q)
-    return p.m3 * p.l3 * v[0] * (
-        2 * p.l3 * t.s23 * t.c23 - p.l2 * t.s3 + p.l2 * t.s23 * t.c2 + p.l2 * t.s2 * t.c2
-    ) / 2
+    return (
+        p.m3
+        * p.l3
+        * v[0]
+        * (2 * p.l3 * t.s23 * t.c23 - p.l2 * t.s3 + p.l2 * t.s23 * t.c2 + p.l2 * t.s2 * t.c2)
+        / 2
+    )
 
 
 def _printed_c23(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
@@ -189,9 +206,13 @@ def _printed_c23(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.flo
 def _printed_c31(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
     t = Terms.at(q)
     s22 = np.sin(2 * q[1])
-    return -p.m3 * p.l3 * v[0] * (
-        2 * p.l3 * t.s23 * t.c23 - p.l2 * t.s3 + p.l2 * t.s23 * t.c2 + p.l2 * s22 * t.c2
-    ) / 2
+    return (
+        -p.m3
+        * p.l3
+        * v[0]
+        * (2 * p.l3 * t.s23 * t.c23 - p.l2 * t.s3 + p.l2 * t.s23 * t.c2 + p.l2 * s22 * t.c2)
+        / 2
+    )
 
 
 def _printed_c32(p: ManipulatorParams, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
@@ -229,8 +250,7 @@ def _same(name: str, text: str, fn: EntryFn) -> AppendixEntry:
 
 _C13_TEXT = "m3 l3 qdot1 (2 l3 s23 c23 - l2 s3 + l2 s23 c2 + l2 s2 c23)/2"
 _C21_TEXT = (
-    "-m3 l3^2 s23 c23 qdot1 - m3 l2 l3 s2 c23 qdot1 - (m2+m3) l2^2 s2 c2 qdot1 "
-    "- m3 l2 l3 c2 s23 qdot1"
+    "-m3 l3^2 s23 c23 qdot1 - m3 l2 l3 s2 c23 qdot1 - (m2+m3) l2^2 s2 c2 qdot1 - m3 l2 l3 c2 s23 qdot1"
 )
 
 ENTRIES: tuple[AppendixEntry, ...] = (
@@ -290,9 +310,7 @@ ENTRIES: tuple[AppendixEntry, ...] = (
     ),
     _same("C21", _C21_TEXT, _c21),
     AppendixEntry("C22", "(not printed)", "-m3 l2 l3 s3 qdot3", _c22, None),
-    AppendixEntry(
-        "C23", "-m3 l2 l3 s3 qdot3", "-m3 l2 l3 s3 (qdot2 + qdot3)", _c23, _printed_c23
-    ),
+    AppendixEntry("C23", "-m3 l2 l3 s3 qdot3", "-m3 l2 l3 s3 (qdot2 + qdot3)", _c23, _printed_c23),
     AppendixEntry(
         "C31",
         "-m3 l3 qdot1 (2 l3 s23 c23 - l2 s3 + l2 s23 c2 + l2 s22 c2)/2",
@@ -421,8 +439,12 @@ def entry(name: str) -> AppendixEntry:
 
 
 def _assemble(
-    names: tuple[str, ...], shape: tuple[int, ...], p: ManipulatorParams, q: ArrayLike,
-    v: ArrayLike, printed: bool,
+    names: tuple[str, ...],
+    shape: tuple[int, ...],
+    p: ManipulatorParams,
+    q: ArrayLike,
+    v: ArrayLike,
+    printed: bool,
 ) -> NDArray[np.float64]:
     q = finite_array(q, "q", (3,))
     v = finite_array(v, "v", (3,))

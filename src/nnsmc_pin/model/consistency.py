@@ -47,9 +47,7 @@ class Check:
         return self.value > self.tolerance if self.at_least else self.value <= self.tolerance
 
 
-def random_states(
-    count: int, seed: int = 0
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def random_states(count: int, seed: int = 0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Seeded random states: q uniform in [-pi, pi), v normal with 2 rad/s deviation.
 
     Returns:
@@ -119,8 +117,7 @@ def model_checks(
 ) -> list[Check]:
     """All checks of ``nnsmc-pin check-model``, each with its measured figure and tolerance."""
     checks = [
-        Check(f"max |{key}_pinocchio - {key}_appendix| over {count} states", value,
-              APPENDIX_TOLERANCE)
+        Check(f"max |{key}_pinocchio - {key}_appendix| over {count} states", value, APPENDIX_TOLERANCE)
         for key, value in appendix_deviations(robot, params, count, seed).items()
     ]
     q_all, v_all = random_states(count, seed + 1)
@@ -132,6 +129,13 @@ def model_checks(
         min_eig = min(min_eig, float(np.linalg.eigvalsh(m).min()))
         skew = max(skew, skew_defect(robot, q, v))
     checks.append(Check("max |M - M^T|", symmetry, 1e-14))
-    checks.append(Check("min eigenvalue of M [kg m^2] (random states miss the singular set)", min_eig, 0.0, at_least=True))
+    checks.append(
+        Check(
+            "min eigenvalue of M [kg m^2] (random states miss the singular set)",
+            min_eig,
+            0.0,
+            at_least=True,
+        )
+    )
     checks.append(Check("max |sym(Mdot - 2C)|, Mdot by central differences", skew, SKEW_TOLERANCE))
     return checks

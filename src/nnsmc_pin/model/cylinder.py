@@ -16,7 +16,7 @@ positive (extending) force.
 
 Stroke. ``d3 >= 0`` (``d0`` is the fully retracted length) and the longest the cylinder can be is
 ``d1 + d2`` at ``q3 = 0``. Hence ``q3`` lies in ``[0, q3_max]`` with ``cos(pi - q3_max) = (d1^2 + d2^2 -
-d0^2) / (2 d1 d2)``; for Table 1 ``q3_max = 97.06 deg`` and the stroke is ``[0, 37.8 mm]``. The map is
+d0^2) / (2 d1 d2)``; for Table 1 ``q3_max = 97.05 deg`` and the stroke is ``[0, 37.8 mm]``. The map is
 one-to-one there and not beyond (``q3 < 0`` folds back onto ``q3 > 0``), so angles outside it raise.
 """
 
@@ -117,4 +117,3 @@ class HydraulicCylinder:
                 "degrees with numpy.deg2rad."
             )
         return q3
-

@@ -16,7 +16,11 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, ModelStructureError
-from nnsmc_pin.model.loading import build_model_from_urdf, build_model_from_xml, check_fully_actuated
+from nnsmc_pin.model.loading import (
+    build_model_from_urdf,
+    build_model_from_xml,
+    check_fully_actuated,
+)
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.urdf import manipulator_urdf
 from nnsmc_pin.resources import bundled_urdf
@@ -122,8 +126,7 @@ class RobotModel:
         """World placement of every frame, as 4x4 homogeneous matrices, keyed by frame name."""
         pin.framesForwardKinematics(self.model, self.data, self.check_configuration(q))
         return {
-            frame.name: self.data.oMf[i].homogeneous.copy()
-            for i, frame in enumerate(self.model.frames)
+            frame.name: self.data.oMf[i].homogeneous.copy() for i, frame in enumerate(self.model.frames)
         }
 
     def ee_placement(self, q: ArrayLike) -> Matrix:
@@ -204,9 +207,7 @@ class RobotModel:
                 inertia.inertia * mass_k * length_k**2,
             )
             placement = model.jointPlacements[joint]
-            model.jointPlacements[joint] = pin.SE3(
-                placement.rotation, placement.translation * length_k
-            )
+            model.jointPlacements[joint] = pin.SE3(placement.rotation, placement.translation * length_k)
         for frame in model.frames:
             if frame.parentJoint > 0:
                 frame.placement = pin.SE3(
@@ -218,9 +219,7 @@ class RobotModel:
     def _per_joint(self, scale: float | Sequence[float], name: str) -> Vector:
         values = np.broadcast_to(finite_array(scale, name), (self.nv,)).astype(float)
         if np.any(values <= 0.0):
-            raise ConfigurationError(
-                f"{name} must be positive (a factor, 1 = nominal), got {values}."
-            )
+            raise ConfigurationError(f"{name} must be positive (a factor, 1 = nominal), got {values}.")
         return values
 
 

@@ -1,0 +1,140 @@
+"""Bad input gets the library's own exception, with the offending value and a hint."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nnsmc_pin import (
+    ConfigurationError,
+    ManipulatorParams,
+    ModelLoadError,
+    ModelStructureError,
+    NnsmcError,
+    StateError,
+    UrdfNotFoundError,
+    load_robot,
+    load_scenario,
+)
+from nnsmc_pin.model.consistency import appendix_deviations
+
+
+def test_missing_urdf(tmp_path):
+    missing = tmp_path / "nope.urdf"
+    with pytest.raises(UrdfNotFoundError, match="nope.urdf") as info:
+        load_robot(missing)
+    assert isinstance(info.value, FileNotFoundError)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("<robot name='x'><link name='a'", "not well-formed XML"),
+        ("<model/>", "not <robot>"),
+        ("<robot name='x'/>", "no <link>"),
+        (
+            "<robot name='x'><link name='a'/><link name='b'/><joint name='j' type='revolute'>"
+            "<parent link='a'/><child link='b'/></joint></robot>",
+            "not a valid URDF model",
+        ),
+    ],
+)
+def test_malformed_urdf(tmp_path, text, message, capfd):
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    with pytest.raises(ModelLoadError, match=message):
+        load_robot(path)
+    assert "urdfdom" not in capfd.readouterr().err, "the C++ parser's noise must not leak"
+
+
+def test_unknown_robot_name():
+    with pytest.raises(ModelLoadError, match="Unknown robot 'no_such_robot'"):
+        load_robot("no_such_robot")
+
+
+def test_continuous_joint_is_rejected(tmp_path):
+    path = tmp_path / "continuous.urdf"
+    path.write_text(
+        "<robot name='c'><link name='a'/><link name='b'><inertial><mass value='1'/>"
+        "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link>"
+        "<joint name='j' type='continuous'><parent link='a'/><child link='b'/>"
+        "<axis xyz='0 0 1'/></joint></robot>"
+    )
+    with pytest.raises(ModelStructureError, match="'j'"):
+        load_robot(path)
+
+
+def test_wrong_joint_count_for_3dof_helpers(tmp_path, params):
+    path = tmp_path / "one.urdf"
+    path.write_text(
+        "<robot name='one'><link name='a'/><link name='b'><inertial><mass value='1'/>"
+        "<inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/></inertial></link>"
+        "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+        "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>"
+    )
+    one = load_robot(path)
+    assert one.nv == 1
+    with pytest.raises(ModelStructureError, match="1 joints"):
+        appendix_deviations(one, params, count=1)
+
+
+@pytest.mark.parametrize(
+    ("q", "message"),
+    [
+        ([0.0, 0.0], r"shape \(3,\)"),
+        ([0.0, np.nan, 0.0], "finite"),
+        ([0, np.inf, 0], "finite"),
+        ("abc", "numbers"),
+    ],
+)
+def test_bad_configuration(robot, q, message):
+    with pytest.raises(StateError, match=message):
+        robot.mass_matrix(q)
+
+
+def test_bad_velocity(robot):
+    with pytest.raises(StateError, match="v must have shape"):
+        robot.coriolis_matrix(np.zeros(3), np.zeros(4))
+    with pytest.raises(StateError, match="finite"):
+        robot.nonlinear_effects(np.zeros(3), [0, np.nan, 0])
+
+
+def test_bad_payload_and_perturbation(robot):
+    with pytest.raises(ConfigurationError, match="-1"):
+        robot.with_payload(-1.0)
+    with pytest.raises(ModelStructureError, match="nowhere"):
+        robot.with_payload(1.0, frame="nowhere")
+    with pytest.raises(ConfigurationError, match="mass_scale"):
+        robot.perturbed(mass_scale=0.0)
+    with pytest.raises(StateError, match="length_scale"):
+        robot.perturbed(length_scale=[1.0, np.nan, 1.0])
+
+
+def test_bad_end_effector_frame():
+    with pytest.raises(ModelStructureError, match="Choose one of"):
+        load_robot(ee_frame="hand")
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("m2", -5.0), ("l2", 0.0), ("d0", float("nan")), ("d1", 0.6)]
+)
+def test_bad_parameters(field, value):
+    with pytest.raises(ConfigurationError, match=field):
+        ManipulatorParams(**{field: value})
+
+
+def test_unknown_scenario():
+    with pytest.raises(ConfigurationError, match="paper-sim"):
+        load_scenario("no-such-scenario")
+
+
+def test_every_error_is_an_nnsmc_error():
+    for cls in (
+        UrdfNotFoundError,
+        ModelLoadError,
+        ModelStructureError,
+        StateError,
+        ConfigurationError,
+    ):
+        assert issubclass(cls, NnsmcError)
+        assert issubclass(cls, ValueError)
