@@ -6,7 +6,7 @@ import contextlib
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import pinocchio as pin
@@ -111,3 +111,53 @@ def check_fully_actuated(model: pin.Model, origin: str = "The model") -> None:
                 "revolute or prismatic joints; replace continuous joints by revolute ones with "
                 "limits, and load floating robots without their free-flyer."
             )
+
+
+def build_visual_model(
+    model: pin.Model, path: str | os.PathLike[str], package_dirs: Sequence[str] = ()
+) -> pin.GeometryModel:
+    """Build the visual geometry of a URDF file, checking that every mesh exists.
+
+    Args:
+        model: The model built from the same file.
+        path: URDF file.
+        package_dirs: Folders that ``package://`` paths resolve against; by default the folders
+            above the file.
+
+    Raises:
+        ModelLoadError: A mesh file is missing or cannot be resolved.
+    """
+    path = Path(path)
+    dirs = list(package_dirs) or [str(parent) for parent in path.parents][:4]
+    with _captured_stderr() as messages:
+        try:
+            visual = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs)
+        except (ValueError, RuntimeError) as e:
+            failure: Exception | None = e
+        else:
+            failure = None
+    if failure is not None:
+        detail = messages[0].replace("\n", " ") if messages and messages[0] else str(failure)
+        raise ModelLoadError(
+            f"The visual geometry of {str(path)!r} could not be loaded: {detail}. A package:// mesh "
+            f"path must resolve against package_dirs (tried {dirs}); pass the folder that holds "
+            "the package."
+        ) from failure
+    check_meshes(visual, str(path))
+    return visual
+
+
+def check_meshes(visual: pin.GeometryModel, origin: str) -> None:
+    """Raise :class:`ModelLoadError` if a mesh file of the visual geometry is missing."""
+    missing = [
+        f"{geometry.name}: {geometry.meshPath}"
+        for geometry in visual.geometryObjects
+        if geometry.meshPath
+        and not Path(geometry.meshPath).is_file()
+        and geometry.meshPath not in ("BOX", "SPHERE", "CYLINDER", "CAPSULE")
+    ]
+    if missing:
+        raise ModelLoadError(
+            f"{origin}: {len(missing)} visual mesh file(s) are missing: {missing}. Install the "
+            "robot's description package or fix the mesh paths; nnsmc-pin never shows a blank robot."
+        )

@@ -15,10 +15,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, ModelStructureError
+from nnsmc_pin.exceptions import ConfigurationError, ModelStructureError
 from nnsmc_pin.model.loading import (
     build_model_from_urdf,
     build_model_from_xml,
+    build_visual_model,
     check_fully_actuated,
 )
 from nnsmc_pin.model.params import ManipulatorParams
@@ -43,11 +44,22 @@ class RobotModel:
         model: The Pinocchio model. Treat it as read-only.
         name: Robot name.
         ee_frame: Name of the end-effector frame.
+        visual_model: Visual geometry for display, or None.
+        home: A reference configuration (the SRDF's for example-robot-data robots). Shape (nq,).
     """
 
-    def __init__(self, model: pin.Model, ee_frame: str | None = None, name: str | None = None):
+    def __init__(
+        self,
+        model: pin.Model,
+        ee_frame: str | None = None,
+        name: str | None = None,
+        visual_model: pin.GeometryModel | None = None,
+        home: ArrayLike | None = None,
+    ):
         check_fully_actuated(model, f"Model {model.name!r}")
         self.model = model
+        self.visual_model = visual_model
+        self.home = pin.neutral(model) if home is None else finite_array(home, "home", (model.nq,))
         self.data = model.createData()
         self.name = name or model.name
         self.ee_frame = ee_frame or _last_body_frame(model)
@@ -175,7 +187,7 @@ class RobotModel:
         payload = pin.Inertia(float(mass), offset, np.zeros((3, 3)))
         joint = attach.parentJoint
         model.inertias[joint] = model.inertias[joint] + attach.placement.act(payload)
-        return RobotModel(model, self.ee_frame, self.name)
+        return self._derived(model)
 
     def perturbed(
         self,
@@ -214,7 +226,10 @@ class RobotModel:
                     frame.placement.rotation,
                     frame.placement.translation * lengths[frame.parentJoint - 1],
                 )
-        return RobotModel(model, self.ee_frame, self.name)
+        return self._derived(model)
+
+    def _derived(self, model: pin.Model) -> RobotModel:
+        return RobotModel(model, self.ee_frame, self.name, self.visual_model, self.home)
 
     def _per_joint(self, scale: float | Sequence[float], name: str) -> Vector:
         values = np.broadcast_to(finite_array(scale, name), (self.nv,)).astype(float)
@@ -230,36 +245,48 @@ def _last_body_frame(model: pin.Model) -> str:
 
 def manipulator(params: ManipulatorParams | None = None) -> RobotModel:
     """The paper's 3-DOF manipulator built from parameters (Table 1 by default)."""
-    model = build_model_from_xml(manipulator_urdf(params))
-    return RobotModel(model, ee_frame="tool", name=PAPER_ROBOT)
+    text = manipulator_urdf(params)
+    model = build_model_from_xml(text)
+    visual = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
+    return RobotModel(model, "tool", PAPER_ROBOT, visual)
 
 
-def load_robot(source: str | os.PathLike[str] | None = None, ee_frame: str | None = None) -> RobotModel:
+def load_robot(
+    source: str | os.PathLike[str] | None = None,
+    ee_frame: str | None = None,
+    package_dirs: Sequence[str] = (),
+) -> RobotModel:
     """Load a robot.
 
     Args:
-        source: None for the bundled 3-DOF manipulator of the paper, or the path of a fixed-base
-            URDF file.
-        ee_frame: End-effector frame; by default ``"tool"`` for the bundled robot, and the last
-            body frame of the kinematic tree otherwise.
+        source: None (or ``"manipulator_3dof"``) for the bundled 3-DOF manipulator of the paper;
+            the path of a fixed-base URDF file; or the name of an example-robot-data robot such as
+            ``"ur5"`` or ``"panda"`` (needs the ``robots`` extra). The Panda's two finger joints are
+            locked, leaving its 7-DOF arm.
+        ee_frame: End-effector frame. By default ``"tool"`` for the bundled robot, ``"tool0"`` for
+            UR robots, ``"panda_hand_tcp"`` for the Panda, and the last body frame otherwise.
+        package_dirs: Folders that ``package://`` mesh paths of a URDF file resolve against.
 
     Returns:
-        The robot model.
+        The robot model, with its visual geometry.
 
     Raises:
         UrdfNotFoundError: ``source`` names no existing file.
-        ModelLoadError: The URDF is malformed.
+        ModelLoadError: The URDF is malformed, a mesh is missing, or the name is unknown.
         ModelStructureError: The robot is not fixed-base and fully actuated.
     """
     if source is None or source == PAPER_ROBOT:
-        return RobotModel(build_model_from_urdf(bundled_urdf()), ee_frame or "tool", PAPER_ROBOT)
+        source = bundled_urdf()
+        ee_frame = ee_frame or "tool"
     path = Path(source)
-    if path.suffix.lower() != ".urdf" and not path.exists():
-        raise ModelLoadError(
-            f"Unknown robot {str(source)!r}: not a URDF path. Pass the path of a .urdf file, or "
-            f"None (or {PAPER_ROBOT!r}) for the paper's manipulator."
-        )
-    return RobotModel(build_model_from_urdf(path), ee_frame, path.stem)
+    if path.suffix.lower() == ".urdf" or path.exists():
+        model = build_model_from_urdf(path)
+        visual = build_visual_model(model, path, package_dirs)
+        name = PAPER_ROBOT if path == bundled_urdf() else path.stem
+        return RobotModel(model, ee_frame, name, visual)
+    from nnsmc_pin.model.example_robots import load_example_robot  # imports RobotModel
+
+    return load_example_robot(str(source), ee_frame)
 
 
 def require_paper_structure(robot: RobotModel) -> None:

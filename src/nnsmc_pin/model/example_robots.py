@@ -1,0 +1,57 @@
+"""Robots from example-robot-data (the ``robots`` extra), as fixed-base, fully actuated models."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from nnsmc_pin.exceptions import ModelLoadError
+from nnsmc_pin.model.loading import check_fully_actuated, check_meshes
+from nnsmc_pin.model.robot import RobotModel
+
+DEFAULT_EE_FRAMES = {"panda": "panda_hand_tcp"}
+"""End-effector frames where the last body frame is not the tool; UR robots use ``tool0``."""
+
+
+def _locked_joints(model: pin.Model) -> list[int]:
+    """Joints to lock: grippers' finger joints, which the arm controllers do not drive."""
+    return [i for i, name in enumerate(model.names) if i > 0 and "finger" in name]
+
+
+def load_example_robot(name: str, ee_frame: str | None = None) -> RobotModel:
+    """Load an example-robot-data robot by name, e.g. ``"ur5"`` or ``"panda"``.
+
+    Finger joints are locked at the SRDF's reference posture, which also becomes
+    :attr:`RobotModel.home`.
+
+    Raises:
+        ModelLoadError: example-robot-data is not installed, or the name is unknown.
+        ModelStructureError: The robot is floating-base (a free-flyer root) or has a joint with
+            ``nq != nv``.
+    """
+    try:
+        import example_robot_data
+    except ImportError as e:
+        raise ModelLoadError(
+            f"Robot {name!r} needs example-robot-data: install it with "
+            "`pip install 'nnsmc-pin[robots]'`, or pass the path of a URDF file."
+        ) from e
+    known = sorted(example_robot_data.robots_loader.ROBOTS)
+    if name not in known:
+        raise ModelLoadError(
+            f"Unknown robot {name!r}: not a URDF path and not an example-robot-data robot. "
+            f"Known robots: {known}."
+        )
+    with_geometry = example_robot_data.load(name)
+    model, visual = with_geometry.model, with_geometry.visual_model
+    home = np.array(getattr(with_geometry, "q0", pin.neutral(model)))
+    check_meshes(visual, f"Robot {name!r}")
+    locked = _locked_joints(model)
+    if locked:
+        model, (visual,) = pin.buildReducedModel(model, [visual], locked, home)
+        keep = [i for i in range(len(home)) if i not in {j - 1 for j in locked}]
+        home = home[keep]
+    check_fully_actuated(model, f"Robot {name!r}")
+    if ee_frame is None:
+        ee_frame = DEFAULT_EE_FRAMES.get(name, "tool0" if model.existFrame("tool0") else None)
+    return RobotModel(model, ee_frame, name, visual, home)
