@@ -10,11 +10,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from pathlib import Path
+
+from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
+from nnsmc_pin.metrics import MetricsRow, metrics_rows, write_metrics_csv
 from nnsmc_pin.model import ManipulatorParams, load_robot
 from nnsmc_pin.model.appendix_a import ERRATA
 from nnsmc_pin.model.consistency import condition_numbers, model_checks
-from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.progress import ProgressBar
+from nnsmc_pin.simulation.experiment import PAPER_COMPARISON, run_controller
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import Scenario, load_scenario
 
 
 def _check_model(args: argparse.Namespace) -> int:
@@ -54,6 +61,57 @@ def _check_model(args: argparse.Namespace) -> int:
     return 0
 
 
+def format_metrics(rows: Sequence[MetricsRow]) -> str:
+    """The metrics as a text table; errors in [deg] for reading, the CSV keeps SI units."""
+    header = (
+        f"{'controller':<10s} {'joint':>5s} {'window':<7s} {'rmse[deg]':>10s} {'max|e|[deg]':>11s} "
+        f"{'itae[rad s^2]':>13s} {'effort[N2m2s]':>13s} {'tv[N m]':>10s} {'chatter[N m]':>12s}"
+    )
+    lines = [header, "-" * len(header)]
+    for row in rows:
+        lines.append(
+            f"{row.controller:<10s} {row.joint:>5d} {row.window:<7s} {math.degrees(row.rmse):>10.4f} "
+            f"{math.degrees(row.max_abs):>11.4f} {row.itae:>13.4g} {row.effort:>13.4g} "
+            f"{row.tv:>10.4g} {row.chattering:>12.4g}"
+        )
+    return "\n".join(lines)
+
+
+def _run_and_save(
+    scenario: Scenario, names: Sequence[str], out: Path, duration: float | None
+) -> dict[str, SimulationResult]:
+    out.mkdir(parents=True, exist_ok=True)
+    bar = ProgressBar(len(names))
+    results = {}
+    for name in names:
+        results[name] = run_controller(scenario, name, progress=bar.update, duration=duration)
+        results[name].save_npz(out / f"{name}.npz")
+        bar.task_done(name)
+    rows = metrics_rows(results.values())
+    write_metrics_csv(rows, out / "metrics.csv")
+    print(f"Scenario {scenario.name}: {scenario.description}")
+    print(format_metrics(rows))
+    print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
+    return results
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    _run_and_save(scenario, [args.controller], Path(args.out), args.duration)
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario or (f"{args.robot}-sim" if args.robot else "paper-sim"))
+    names = args.controllers or list(PAPER_COMPARISON)
+    results = _run_and_save(scenario, names, Path(args.out), args.duration)
+    from nnsmc_pin.plotting import save_paper_figures
+
+    figures = save_paper_figures(results, args.out)
+    print(f"Wrote figures {', '.join(path.name for path in figures)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``nnsmc-pin``."""
     parser = argparse.ArgumentParser(
@@ -66,6 +124,28 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--states", type=int, default=500, help="random states to compare")
     check.add_argument("--seed", type=int, default=0, help="seed of the random states")
     check.set_defaults(run=_check_model)
+
+    simulate = commands.add_parser("simulate", help="run one controller on a scenario")
+    compare = commands.add_parser(
+        "compare", help="run the PD / PDG / SMC / NNSMC comparison and write figures"
+    )
+    for sub in (simulate, compare):
+        sub.add_argument("--out", default="results", help="output folder (default: results)")
+        sub.add_argument(
+            "--duration", type=float, default=None, help="simulated time [s] (default: scenario)"
+        )
+    simulate.add_argument("--scenario", default="paper-sim", help="bundled name or TOML path")
+    simulate.add_argument("--controller", required=True, choices=list(CONTROLLERS))
+    simulate.set_defaults(run=_simulate)
+    compare.add_argument(
+        "--scenario", default=None, help="bundled name or TOML path (default: paper-sim)"
+    )
+    compare.add_argument("--robot", default=None, help="use the bundled scenario ROBOT-sim")
+    compare.add_argument(
+        "--controllers", nargs="+", choices=list(CONTROLLERS), default=None,
+        help="controllers to compare (default: all)",
+    )
+    compare.set_defaults(run=_compare)
     return parser
 
 

@@ -37,4 +37,20 @@ class ConfigurationError(NnsmcError, ValueError):
 
 
 class SimulationDivergedError(NnsmcError, RuntimeError):
-    """A closed-loop simulation produced a non-finite or exploding state or torque."""
+    """A closed-loop simulation produced a non-finite or exploding state or torque.
+
+    Attributes:
+        time: Simulated time of the first bad sample [s], when known.
+        joint: Index of the first offending joint (0-based), when known.
+        signal: Which signal left its bound (``"q"``, ``"qdot"``, ``"tau"``), when known.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        time: float | None = None,
+        joint: int | None = None,
+        signal: str | None = None,
+    ):
+        super().__init__(message)
+        self.time, self.joint, self.signal = time, joint, signal

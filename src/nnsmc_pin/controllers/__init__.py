@@ -1,0 +1,51 @@
+"""Controllers: PD, PD with gravity compensation, SMC and NNSMC, with one small interface.
+
+Every controller has ``torque(t, q, v, ref)`` (pure), ``update(...)`` (one adaptation step),
+``reset()`` and ``adapted_gains()``; see :mod:`nnsmc_pin.controllers.base`. Use
+:func:`make_controller` to build one from its command-line name.
+"""
+
+from nnsmc_pin.controllers.adaptation import (
+    GradientAdaptation,
+    NNSMCWeights,
+    WeightBox,
+    default_learning_rates,
+)
+from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.computed_torque import ComputedTorque
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
+from nnsmc_pin.controllers.pd import PDController, PDGravityController
+from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
+from nnsmc_pin.controllers.sensitivity import (
+    FiniteDifferenceSensitivity,
+    ModelSensitivity,
+    PlantSensitivity,
+    SensitivityComparison,
+    SensitivityScore,
+    compare_sensitivities,
+)
+from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.controllers.smc import SlidingModeController
+
+__all__ = [
+    "CONTROLLERS",
+    "ComputedTorque",
+    "Controller",
+    "FiniteDifferenceSensitivity",
+    "GradientAdaptation",
+    "ModelSensitivity",
+    "NNSMCWeights",
+    "NeuralSlidingModeController",
+    "PDController",
+    "PDGravityController",
+    "PlantSensitivity",
+    "SensitivityComparison",
+    "SensitivityScore",
+    "SlidingModeController",
+    "SlidingSurface",
+    "WeightBox",
+    "compare_sensitivities",
+    "default_learning_rates",
+    "gain_vector",
+    "make_controller",
+]

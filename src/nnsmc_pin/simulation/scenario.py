@@ -20,6 +20,9 @@ from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.trajectory import SinusoidalReference
 
+SIMULATION_MODES = ("sampled", "continuous")
+"""How the controller meets the integrator, see :func:`nnsmc_pin.simulation.simulator.simulate`."""
+
 
 @dataclass(frozen=True)
 class PayloadSchedule:
@@ -69,13 +72,21 @@ class Scenario:
         description: One line of text.
         robot: Robot name or URDF path, as :func:`nnsmc_pin.load_robot` takes it.
         duration: Simulated time [s].
-        dt: Controller sampling period [s].
+        dt: Control period (sampled mode) or integration step (continuous mode) [s].
         reference: Joint reference.
         payload: End-effector payload over time.
         viscous_friction: f1 [N m s/rad]. Shape (n,).
         coulomb_friction: f2 [N m]. Shape (n,).
         controllers: Per-controller gain overrides, raw from the file (``[controllers.NAME]``).
         source: File the scenario was read from.
+        mode: ``"sampled"`` (controller at ``dt``, zero-order hold) or ``"continuous"`` (controller
+            evaluated at every stage of the integrator, whose step is ``dt``). Key ``mode``.
+        substeps: RK4 steps per control period in sampled mode, >= 1. Key ``substeps``.
+        log_period: Spacing of the recorded samples [s], a multiple of ``dt``; ``dt`` when None.
+            Key ``log_period``.
+        measurement: Encoder model options, raw from the optional ``[measurement]`` table (keys of
+            :class:`nnsmc_pin.simulation.measurement.MeasurementModel`); None when absent, which
+            means the controller reads the true state.
     """
 
     name: str
@@ -89,6 +100,10 @@ class Scenario:
     coulomb_friction: NDArray[np.float64]
     controllers: dict[str, dict[str, Any]]
     source: Path
+    mode: str = "sampled"
+    substeps: int = 1
+    log_period: float | None = None
+    measurement: dict[str, Any] | None = None
 
 
 def bundled_scenarios() -> list[str]:
@@ -173,6 +188,16 @@ def _parse(data: dict[str, Any], path: Path) -> Scenario:
     controllers = data.get("controllers", {})
     if not isinstance(controllers, dict):
         raise ConfigurationError(f"[controllers] must be a table, got {controllers!r}.")
+    mode = data.get("mode", "sampled")
+    if mode not in SIMULATION_MODES:
+        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
+    substeps = data.get("substeps", 1)
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    log_period = _positive(data, "log_period") if "log_period" in data else None
+    measurement = data.get("measurement")
+    if measurement is not None and not isinstance(measurement, dict):
+        raise ConfigurationError(f"[measurement] must be a table, got {measurement!r}.")
     return Scenario(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
@@ -185,4 +210,8 @@ def _parse(data: dict[str, Any], path: Path) -> Scenario:
         coulomb_friction=coulomb,
         controllers=controllers,
         source=path,
+        mode=mode,
+        substeps=substeps,
+        log_period=log_period,
+        measurement=measurement,
     )

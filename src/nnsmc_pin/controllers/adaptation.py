@@ -1,0 +1,339 @@
+"""The NNSMC's weights, their admissible box, and the gradient adaptation law, eq. (24)-(39).
+
+Notation per joint ``i`` (index dropped): ``e = q - q_d`` (eq. 7), ``s = lambda1 e + lambda2 e'``
+(eq. 19), network output ``u = -k1 s - k2 tanh(s) - k3 K_o`` (eq. 22) and cost
+``E = 1/2 (q_d - q)^2 = 1/2 e^2`` (eq. 24). With the plant sensitivity ``S = dq/dtau`` and
+``dtau/du = 1`` (eq. 23), the true gradients are::
+
+    dE/dk1 = e S (-s)               dE/dlambda1 = e S (du/ds) e
+    dE/dk2 = e S (-tanh s)          dE/dlambda2 = e S (du/ds) e'
+    dE/dk3 = e S (-K_o)             du/ds = -(k1 + k2 (1 - tanh^2 s))
+
+and gradient *descent* ``w <- w - eta dE/dw`` gives exactly the final laws (35)-(39), except that
+(37) drops ``K_o``; we keep it (it is 1 by default, so the two agree). The intermediate eq. (25)-(34)
+print ``+ eta dE/dw`` and ``dE/dq = -e``: two sign slips that cancel. We use ``1 - tanh^2 s`` where
+eq. (33)-(34) print ``4 e^(-2s) / (1 + e^(-2s))^2``, which overflows for ``s << 0``.
+
+All five gradients are taken at the same (current) weights, a simultaneous step. The gradient runs
+through the network output ``u`` only, as in the paper's network (Figure 4): the model-based part of
+the torque is a feed-forward that is not differentiated, although it uses the current equivalent
+slope.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.exceptions import ConfigurationError
+
+Vector = NDArray[np.float64]
+Block = NDArray[np.float64]
+
+WEIGHT_NAMES = ("lambda1", "lambda2", "k1", "k2", "k3")
+"""Row order of every (5, nv) weight block: slopes first, then output gains."""
+
+ENCODER_COUNT = 2.0 * np.pi / 5000.0
+"""One count of the paper's 5000-pulse encoders, Section 5 [rad]."""
+
+GAIN_DEAD_ZONE = 0.5 * ENCODER_COUNT**2
+"""Default epsilon_s [rad^2]: the gains adapt only while |e| exceeds one encoder count (our choice)."""
+SLOPE_DEAD_ZONE = 0.5 * (2.0 * ENCODER_COUNT) ** 2
+"""Default epsilon_e [rad^2]: the slopes adapt only while |e| exceeds two counts (our choice)."""
+
+# Our choice of adaptation rates rho = eta * dt, one per row of WEIGHT_NAMES. Derivation: with the
+# model sensitivity S = dt^2 / (2 M_ii) the per-step law eta e S phi (phi = -dtau/dw) is, per second,
+# dw/dt = rho / (2 M_ii) e phi. We ask that at a reference state each weight, adapting alone, change
+# the torque by tau_ref = K s_ref per T: rho = 2 M_ref tau_ref / (T e_ref phi_ref^2), with
+# M_ref = 1 kg m^2, e_ref = 0.01 rad, lambda_ref = 10 1/s, s_ref = 0.1 rad/s, K = 12.5 N m s/rad
+# (tau_ref = 1.25 N m), T = 1 s for the gains and 10 s for the slopes (the surface should move more
+# slowly than the gains that drive the state onto it), phi_ref = (K e_ref, K s_ref, s_ref,
+# tanh s_ref ~ s_ref, K_o = 1).
+ADAPTATION_RATES = (1600.0, 16.0, 25000.0, 25000.0, 250.0)
+"""Default ``rho = eta * dt`` for (lambda1, lambda2, k1, k2, k3); see :func:`default_learning_rates`."""
+
+
+def default_learning_rates(dt: float, n: int) -> Block:
+    """Our default per-step learning rates ``eta = rho / dt``. Shape (5, n).
+
+    Scaling by ``1 / dt`` makes the adaptation rate per second independent of the control period
+    when the sensitivity is the model's one-step ``dt^2 / 2 M^-1`` (which scales as ``dt^2``), so
+    halving ``dt`` does not change the closed loop. The paper gives no values (its Remark 2).
+
+    Args:
+        dt: Control period [s].
+        n: Number of joints.
+    """
+    return np.repeat(np.asarray(ADAPTATION_RATES)[:, None], n, axis=1) / dt
+
+
+@dataclass
+class NNSMCWeights:
+    """The NNSMC's online-adapted weights: explicit controller state.
+
+    Attributes:
+        values: Rows ``lambda1`` [1/s], ``lambda2`` [-], ``k1`` [N m s/rad], ``k2`` [N m],
+            ``k3`` [N m per unit of K_o], in the order of :data:`WEIGHT_NAMES`. Shape (5, nv).
+    """
+
+    values: Block
+
+    @classmethod
+    def from_gains(
+        cls, lambda1: Vector, lambda2: Vector, k1: Vector, k2: Vector, k3: Vector
+    ) -> NNSMCWeights:
+        """Stack five per-joint weights, each of shape (nv,)."""
+        return cls(np.array([lambda1, lambda2, k1, k2, k3], dtype=float))
+
+    @property
+    def lambda1(self) -> Vector:
+        """Surface weight of the error [1/s]. Shape (nv,)."""
+        return self.values[0]
+
+    @property
+    def lambda2(self) -> Vector:
+        """Surface weight of the error rate [-]. Shape (nv,)."""
+        return self.values[1]
+
+    @property
+    def k1(self) -> Vector:
+        """Linear reaching gain, the adapted K [N m s/rad]. Shape (nv,)."""
+        return self.values[2]
+
+    @property
+    def k2(self) -> Vector:
+        """Gain of tanh(s), the adapted alpha [N m]. Shape (nv,)."""
+        return self.values[3]
+
+    @property
+    def k3(self) -> Vector:
+        """Offset gain on the bias input K_o [N m]. Shape (nv,)."""
+        return self.values[4]
+
+    @property
+    def lambda_eqv(self) -> Vector:
+        """Equivalent slope ``lambda1 / lambda2`` [1/s], eq. (41). Shape (nv,)."""
+        return self.values[0] / self.values[1]
+
+    def copy(self) -> NNSMCWeights:
+        """An independent copy."""
+        return NNSMCWeights(self.values.copy())
+
+    def as_dict(self) -> dict[str, Vector]:
+        """Copies of the five weights and ``lambda_eqv``, by name, each of shape (nv,)."""
+        block = self.values.copy()  # one copy; the rows are views of it
+        gains = {name: block[row] for row, name in enumerate(WEIGHT_NAMES)}
+        gains["lambda_eqv"] = block[0] / block[1]
+        return gains
+
+
+@dataclass(frozen=True)
+class WeightBox:
+    """Admissible box ``lower <= w <= upper`` of the weights, Section 3.3.
+
+    ``lower`` of ``lambda2`` must be positive: then ``lambda_eqv = lambda1 / lambda2`` stays in
+    ``[lambda1_min / lambda2_max, lambda1_max / lambda2_min]``, positive and bounded, as Section 3.3
+    requires. The gains ``k`` are kept ``>= 0`` ("k_ij is positive", eq. 22).
+
+    Attributes:
+        lower: Lower bounds, rows as in :data:`WEIGHT_NAMES`. Shape (5, nv).
+        upper: Upper bounds. Shape (5, nv).
+    """
+
+    lower: Block
+    upper: Block
+
+    def __post_init__(self) -> None:
+        lower = np.array(self.lower, dtype=float)
+        upper = np.array(self.upper, dtype=float)
+        if lower.ndim != 2 or lower.shape[0] != 5 or upper.shape != lower.shape:
+            raise ConfigurationError(
+                f"Weight bounds must both have shape (5, nv) (rows {WEIGHT_NAMES}), got "
+                f"{lower.shape} and {upper.shape}."
+            )
+        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+            raise ConfigurationError(f"Weight bounds must be finite, got {lower} and {upper}.")
+        if np.any(lower > upper):
+            raise ConfigurationError(f"Weight bounds need lower <= upper, got {lower} and {upper}.")
+        if np.any(lower[0:2] <= 0.0):
+            raise ConfigurationError(
+                "Lower bounds of lambda1 and lambda2 must be > 0, so that lambda_eqv = "
+                f"lambda1/lambda2 stays positive and bounded (Section 3.3); got {lower[0:2]}."
+            )
+        if np.any(lower[2:] < 0.0):
+            raise ConfigurationError(f"Lower bounds of k1, k2, k3 must be >= 0, got {lower[2:]}.")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+
+    @classmethod
+    def around(cls, weights: NNSMCWeights) -> WeightBox:
+        """Our default box around design weights ``w0``.
+
+        ``lambda1`` in ``[w0/2, 5 w0]``, ``lambda2`` in ``[w0/2, 2 w0]`` (so ``lambda_eqv`` stays
+        within a factor 10 of its design value), ``k1`` in ``[0, 5 w0]``, and ``k2``, ``k3`` in
+        ``[0, k1_0 * 1 rad/s]``: the tanh and offset terms may supply at most the torque the design
+        linear term gives at ``|s| = 1 rad/s``. The factors are our choice; the paper gives none.
+        """
+        w0 = weights.values
+        lower = np.zeros_like(w0)
+        upper = np.empty_like(w0)
+        lower[0:2] = 0.5 * w0[0:2]
+        upper[0] = 5.0 * w0[0]
+        upper[1] = 2.0 * w0[1]
+        upper[2] = 5.0 * w0[2]
+        upper[3] = np.maximum(w0[2], w0[3])
+        upper[4] = np.maximum(w0[2], w0[4])
+        return cls(lower, upper)
+
+    def contains(self, weights: NNSMCWeights) -> bool:
+        """Whether every weight lies in the box."""
+        w = weights.values
+        return bool(np.all(w >= self.lower) and np.all(w <= self.upper))
+
+    def project(self, values: Block) -> Block:
+        """Clip a (5, nv) block into the box, in place, and return it."""
+        return np.clip(values, self.lower, self.upper, out=values)
+
+
+class GradientAdaptation:
+    """One step of gradient descent on ``E_i = 1/2 e_i^2``, eq. (35)-(39), with dead zones and box.
+
+    Gains ``k`` adapt only on joints where ``E_i > epsilon_s``, slopes ``lambda`` only where
+    ``E_i > epsilon_e`` (the dead zones of Section 3.2). After the step the weights are projected
+    into the box.
+
+    Args:
+        learning_rates: Per-step ``eta`` for rows (lambda1, lambda2, k1, k2, k3), >= 0. Shape (5,)
+            or (5, nv).
+        gain_dead_zone: epsilon_s [rad^2], >= 0.
+        slope_dead_zone: epsilon_e [rad^2], >= 0.
+        box: Admissible weights.
+        offset_input: The bias input K_o of eq. (21) [-].
+    """
+
+    def __init__(
+        self,
+        learning_rates: ArrayLike,
+        gain_dead_zone: float,
+        slope_dead_zone: float,
+        box: WeightBox,
+        offset_input: float = 1.0,
+    ):
+        n = box.lower.shape[1]
+        rates = np.asarray(learning_rates, dtype=float)
+        if rates.shape == (5,):
+            rates = np.repeat(rates[:, None], n, axis=1)
+        if rates.shape != (5, n):
+            raise ConfigurationError(
+                f"learning_rates must have shape (5,) or (5, {n}) (rows {WEIGHT_NAMES}), got "
+                f"shape {rates.shape}."
+            )
+        if not np.all(np.isfinite(rates)) or np.any(rates < 0.0):
+            raise ConfigurationError(f"learning_rates must be finite and >= 0, got {rates}.")
+        for name, value in (("gain_dead_zone", gain_dead_zone), ("slope_dead_zone", slope_dead_zone)):
+            if not np.isfinite(value) or value < 0.0:
+                raise ConfigurationError(
+                    f"{name} is a threshold on E = e^2/2 [rad^2] and must be >= 0, got {value!r}."
+                )
+        if not np.isfinite(offset_input):
+            raise ConfigurationError(f"offset_input K_o must be finite, got {offset_input!r}.")
+        self.learning_rates = rates
+        self.gain_dead_zone = float(gain_dead_zone)
+        self.slope_dead_zone = float(slope_dead_zone)
+        self.box = box
+        self.offset_input = float(offset_input)
+        self._gain_threshold = 2.0 * self.gain_dead_zone
+        self._slope_threshold = 2.0 * self.slope_dead_zone
+        self._lowest_threshold = min(self._gain_threshold, self._slope_threshold)
+        self._highest_threshold = max(self._gain_threshold, self._slope_threshold)
+        self._step = np.empty((5, n))
+
+    def __repr__(self) -> str:
+        return (
+            f"GradientAdaptation(learning_rates={self.learning_rates.tolist()}, "
+            f"gain_dead_zone={self.gain_dead_zone:.3g}, slope_dead_zone={self.slope_dead_zone:.3g})"
+        )
+
+    def gradient(self, weights: NNSMCWeights, e: Vector, edot: Vector, sensitivity: Vector) -> Block:
+        """``dE_i/dw_i`` for every weight, through ``u`` and the sensitivity. Shape (5, nv).
+
+        Args:
+            weights: Current weights.
+            e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
+            edot: Its rate [rad/s]. Shape (nv,).
+            sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
+        """
+        w = weights.values
+        s = SlidingSurface.value(w[0], w[1], e, edot)  # Eq. (19)
+        tanh_s = np.tanh(s)
+        du_ds = -(w[2] + w[3] * (1.0 - tanh_s * tanh_s))  # Eq. (33)-(34), overflow-free
+        grad = np.empty_like(w)
+        ds_dlambda1, ds_dlambda2 = SlidingSurface.gradient(e, edot)
+        grad[0] = du_ds * ds_dlambda1  # Eq. (33)
+        grad[1] = du_ds * ds_dlambda2  # Eq. (34)
+        grad[2] = -s  # Eq. (30)
+        grad[3] = -tanh_s  # Eq. (31)
+        grad[4] = -self.offset_input  # Eq. (32), with the K_o the paper drops
+        grad *= e * sensitivity  # dE/dq * dq/dtau, with dE/dq = +e for E = e^2/2
+        return grad
+
+    def active(self, e: Vector) -> NDArray[np.bool_]:
+        """Which weights may adapt, outside the dead zones. Shape (5, nv), boolean."""
+        cost = 0.5 * e * e  # Eq. (24)
+        gate = np.empty((5, e.shape[0]), dtype=bool)
+        gate[0:2] = cost > self.slope_dead_zone
+        gate[2:] = cost > self.gain_dead_zone
+        return gate
+
+    def step(self, weights: NNSMCWeights, e: Vector, edot: Vector, sensitivity: Vector) -> NNSMCWeights:
+        """The weights after one step, eq. (35)-(39), projected into the box; inputs unchanged.
+
+        Equal to ``project(w - learning_rates * active(e) * gradient(w, e, edot, sensitivity))``.
+        """
+        values = weights.values.copy()
+        self.step_in_place(values, e, edot, sensitivity)
+        return NNSMCWeights(values)
+
+    def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
+        """:meth:`step` on a (5, nv) weight block, in place: the controllers' hot path.
+
+        Returns:
+            False if every joint was inside both dead zones (nothing changed), True otherwise.
+
+        Written for few NumPy calls on small vectors (each costs about 0.3 us, more than the
+        arithmetic): the dead-zone gates multiply the two per-joint factors instead of the block,
+        and there is no broadcasting over the block.
+        """
+        e_squared = e * e  # Eq. (24): E > eps  <=>  e^2 > 2 eps
+        # Reductions on NumPy arrays are slow (~1.5 us); a 3-element list is not.
+        squares = e_squared.tolist()
+        if max(squares) <= self._lowest_threshold:
+            return False  # every joint inside both dead zones: nothing adapts
+        gated = min(squares) <= self._highest_threshold
+        s = values[0] * e
+        s += values[1] * edot  # Eq. (19)
+        tanh_s = np.tanh(s)
+        # -dE/dk = g (s, tanh s, K_o) and -dE/dlambda = g c (e, e'), with g = e S and
+        # c = -du/ds = k1 + k2 (1 - tanh^2 s) > 0. Eq. (35)-(39).
+        g = e * sensitivity
+        c = 1.0 - tanh_s * tanh_s
+        c *= values[3]
+        c += values[2]
+        h = c * g
+        if gated:  # some joint inside a dead zone
+            h *= e_squared > self._slope_threshold
+            g *= e_squared > self._gain_threshold
+        step = self._step
+        np.multiply(h, e, out=step[0])
+        np.multiply(h, edot, out=step[1])
+        np.multiply(g, s, out=step[2])
+        np.multiply(g, tanh_s, out=step[3])
+        np.multiply(g, self.offset_input, out=step[4])
+        step *= self.learning_rates
+        values += step
+        np.maximum(values, self.box.lower, out=values)
+        np.minimum(values, self.box.upper, out=values)
+        return True

@@ -1,0 +1,196 @@
+"""Neural-network sliding mode control, Sections 3.2-3.3: SMC whose slopes and gains adapt online.
+
+Per joint ``i`` the network (Figure 4) has inputs ``(e_i, e_i')`` (eq. 18), first-layer weights
+``lambda_i1, lambda_i2`` giving ``s_i`` (eq. 19-20), a hidden layer ``(s_i, tanh s_i, K_o)``
+(eq. 21) and output weights ``k_i1, k_i2, k_i3`` giving ``u_i`` (eq. 22-23). The applied torque is
+
+    tau = C^(q, q') q_s' + G^(q) + M^(q) q_s'' + u,
+    q_s' = q_d' - lambda_eqv e,  q_s'' = q_d'' - lambda_eqv e',  lambda_eqv = lambda1 / lambda2,
+
+i.e. eq. (14) with the current equivalent slope (eq. 41) and the network output in place of the
+robust term. The controller is a composition: a :class:`SlidingSurface`, a
+:class:`GradientAdaptation` law, a :class:`PlantSensitivity`, and the weights as explicit state
+(:class:`NNSMCWeights`).
+
+Our reading of Table 2's "Ko = diag(0.001, ...)": ``K_o`` is a unit bias input (``K_o = 1``) and 0.001
+is the initial offset gain ``k_i3`` (Figure 9c plots "offset gains"). Both are parameters.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.adaptation import (
+    GAIN_DEAD_ZONE,
+    SLOPE_DEAD_ZONE,
+    GradientAdaptation,
+    NNSMCWeights,
+    WeightBox,
+    default_learning_rates,
+)
+from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
+from nnsmc_pin.controllers.pd import table2_gain
+from nnsmc_pin.controllers.sensitivity import ModelSensitivity, PlantSensitivity
+from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, TABLE2_SWITCHING_GAIN
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.trajectory import ReferenceSample
+
+Vector = NDArray[np.float64]
+
+TABLE2_LAMBDA2 = (1.0, 1.0, 1.0)
+"""Initial weight of the error rate, Table 2 [-]."""
+TABLE2_OFFSET_GAIN = (0.001, 0.001, 0.001)
+"""Initial offset gain k_i3, Table 2's "Ko" in our reading [N m]."""
+
+
+class NeuralSlidingModeController(Controller):
+    """NNSMC: sliding mode control with online gradient adaptation of slopes and gains.
+
+    :meth:`torque` reads the weights; :meth:`update` performs one step of eq. (35)-(39). Defaults
+    are Table 2's initial values; the learning rates, dead zones and box are our choice (see
+    :mod:`nnsmc_pin.controllers.adaptation`).
+
+    Args:
+        robot: Nominal model, eq. (2).
+        dt: Control period [s].
+        lambda1: Initial surface weight of ``e`` [1/s], > 0. Shape () or (nv,). Table 2.
+        lambda2: Initial surface weight of ``e'`` [-], > 0. Shape () or (nv,). Table 2.
+        k1: Initial linear gain (SMC's K) [N m s/rad], >= 0. Table 2.
+        k2: Initial tanh gain (SMC's alpha) [N m], >= 0. Table 2.
+        k3: Initial offset gain [N m], >= 0. Table 2 "Ko" (our reading).
+        offset_input: The bias input K_o of eq. (21) [-]. Default 1.
+        learning_rates: Per-step eta for (lambda1, lambda2, k1, k2, k3), >= 0. Shape (5,) or
+            (5, nv). Default :func:`default_learning_rates` (our choice, scaled by 1/dt).
+        gain_dead_zone: epsilon_s [rad^2]: gains adapt only where ``e_i^2/2 > epsilon_s``. Default
+            one encoder count of error.
+        slope_dead_zone: epsilon_e [rad^2]: slopes adapt only where ``e_i^2/2 > epsilon_e``.
+            Default two encoder counts of error.
+        box: Admissible weights. Default :meth:`WeightBox.around` the initial weights.
+        sensitivity: Estimator of ``dq_i/dtau_i``. Default :class:`ModelSensitivity`. The default
+            learning rates assume its scale, ``dt^2 / (2 M_ii)``; the finite-difference ratio is
+            orders of magnitude larger, so scale the rates down if you use it.
+    """
+
+    name: ClassVar[str] = "nnsmc"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        lambda1: ArrayLike | None = None,
+        lambda2: ArrayLike | None = None,
+        k1: ArrayLike | None = None,
+        k2: ArrayLike | None = None,
+        k3: ArrayLike | None = None,
+        offset_input: float = 1.0,
+        learning_rates: ArrayLike | None = None,
+        gain_dead_zone: float = GAIN_DEAD_ZONE,
+        slope_dead_zone: float = SLOPE_DEAD_ZONE,
+        box: WeightBox | None = None,
+        sensitivity: PlantSensitivity | None = None,
+    ):
+        super().__init__(robot, dt)
+        require_vector_space(robot)
+        n = robot.nv
+        initial = NNSMCWeights.from_gains(
+            gain_vector(table2_gain(lambda1, TABLE2_SLOPE, "lambda1", n), "lambda1", n),
+            gain_vector(table2_gain(lambda2, TABLE2_LAMBDA2, "lambda2", n), "lambda2", n),
+            gain_vector(table2_gain(k1, TABLE2_ROBUST_GAIN, "k1", n), "k1", n, allow_zero=True),
+            gain_vector(table2_gain(k2, TABLE2_SWITCHING_GAIN, "k2", n), "k2", n, allow_zero=True),
+            gain_vector(table2_gain(k3, TABLE2_OFFSET_GAIN, "k3", n), "k3", n, allow_zero=True),
+        )
+        box = box or WeightBox.around(initial)
+        if box.lower.shape != (5, n):
+            raise ConfigurationError(f"box must have shape (5, {n}), got {box.lower.shape}.")
+        if not box.contains(initial):
+            raise ConfigurationError(
+                f"Initial weights {initial.values.tolist()} lie outside the box [{box.lower.tolist()}, "
+                f"{box.upper.tolist()}]. Widen the box or change the initial weights."
+            )
+        self.surface = SlidingSurface()
+        self.adaptation = GradientAdaptation(
+            default_learning_rates(self.dt, n) if learning_rates is None else learning_rates,
+            gain_dead_zone,
+            slope_dead_zone,
+            box,
+            offset_input,
+        )
+        self.sensitivity = sensitivity or ModelSensitivity(robot, self.dt)
+        self.initial_weights = initial
+        self._dynamics = ComputedTorque(robot)
+        self.weights = initial.copy()
+
+    @property
+    def weights(self) -> NNSMCWeights:
+        """The current weights: the controller's state. Assign a new object to change them."""
+        return self._weights
+
+    @weights.setter
+    def weights(self, weights: NNSMCWeights) -> None:
+        self._weights = weights
+        self._refresh()
+
+    def _refresh(self) -> None:
+        # Derived from the weights, recomputed only when they change, to keep torque() lean.
+        self._lambda_eqv = self._weights.lambda_eqv
+        self._offset_torque = self._weights.k3 * self.adaptation.offset_input
+
+    def __repr__(self) -> str:
+        w = self.weights
+        return (
+            f"{type(self).__name__}(lambda1={w.lambda1.tolist()}, lambda2={w.lambda2.tolist()}, "
+            f"k1={w.k1.tolist()}, k2={w.k2.tolist()}, k3={w.k3.tolist()}, "
+            f"offset_input={self.adaptation.offset_input}, dt={self.dt}, "
+            f"sensitivity={self.sensitivity!r})"
+        )
+
+    def reset(self) -> None:
+        """Restore the initial weights and clear the sensitivity estimator."""
+        self.weights = self.initial_weights.copy()
+        self.sensitivity.reset()
+
+    def network_output(self, weights: NNSMCWeights, e: Vector, edot: Vector) -> Vector:
+        """``u = -k1 s - k2 tanh(s) - k3 K_o`` [N m], eq. (19)-(23), for given weights. Shape (nv,)."""
+        s = self.surface.value(weights.lambda1, weights.lambda2, e, edot)
+        u = weights.k1 * s
+        u += weights.k2 * np.tanh(s)
+        u += weights.k3 * self.adaptation.offset_input
+        return -u
+
+    def model_torque(self, q: Vector, v: Vector, ref: ReferenceSample, lambda_eqv: Vector) -> Vector:
+        """``C^ q_s' + G^ + M^ q_s''`` [N m] with slope ``lambda_eqv`` [1/s]. Shape (nv,)."""
+        e, edot = q - ref.q, v - ref.v
+        return self._dynamics.with_difference(q, v, edot + lambda_eqv * e, ref.a - lambda_eqv * edot)
+
+    def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """NNSMC torque [N m] with the current weights. Shape (nv,)."""
+        w = self._weights.values
+        lambda_eqv = self._lambda_eqv
+        e = q - ref.q
+        edot = v - ref.v
+        # v - q_s' = e' + lambda_eqv e, and s = lambda2 (e' + lambda_eqv e), eq. (19), (41).
+        difference = lambda_eqv * e
+        difference += edot
+        s = w[1] * difference
+        tau = self._dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
+        tau -= w[2] * s  # Eq. (22)-(23)
+        tau -= w[3] * np.tanh(s)
+        tau -= self._offset_torque
+        return tau
+
+    def update(self, t: float, q: Vector, v: Vector, ref: ReferenceSample, tau: Vector) -> None:
+        """One adaptation step, eq. (35)-(39); then the sensitivity estimator sees the sample."""
+        sensitivity = self.sensitivity.sensitivity(q)
+        if self.adaptation.step_in_place(self._weights.values, q - ref.q, v - ref.v, sensitivity):
+            self._refresh()
+        self.sensitivity.observe(q, tau)
+
+    def adapted_gains(self) -> dict[str, Vector]:
+        """``lambda1``, ``lambda2``, ``k1``, ``k2``, ``k3`` and ``lambda_eqv``, each shape (nv,)."""
+        return self.weights.as_dict()

@@ -1,0 +1,104 @@
+"""Joint-space PD control, eq. (7), with and without gravity compensation (Table 2 gains)."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.trajectory import ReferenceSample
+
+Vector = NDArray[np.float64]
+
+TABLE2_KP = (100.0, 50.0, 50.0)
+"""Proportional gain of Table 2 [N m/rad], one per joint of the paper's robot."""
+TABLE2_KD = (10.0, 10.0, 10.0)
+"""Derivative gain of Table 2 [N m s/rad]."""
+
+
+def table2_gain(value: ArrayLike | None, table: tuple[float, ...], name: str, n: int) -> ArrayLike:
+    """Return ``value``, or its Table 2 default when it is None.
+
+    A default that is the same for every joint (e.g. Kd = diag(10, 10, 10)) applies to any number
+    of joints; one that differs per joint only to the paper's 3-joint robot.
+
+    Raises:
+        ConfigurationError: ``value`` is None and the per-joint default does not fit ``n`` joints.
+    """
+    if value is not None:
+        return value
+    if len(set(table)) == 1:
+        return table[0]
+    if n != len(table):
+        raise ConfigurationError(
+            f"The Table 2 default of gain {name} is for the paper's {len(table)}-joint robot; this "
+            f"robot has {n} joints. Pass {name} explicitly (a number or {n} numbers)."
+        )
+    return table
+
+
+class PDController(Controller):
+    """Plain PD: ``tau = -Kp e - Kd e'`` with ``e = q - q_d``, eq. (7).
+
+    No model at all, so gravity is fought by the proportional term alone and leaves a steady-state
+    error. This is the "PD" of the paper's comparison (the paper gives no gravity term for it).
+
+    Args:
+        robot: Nominal model (only its size is used).
+        dt: Control period [s].
+        kp: Proportional gain [N m/rad], > 0. Shape () or (nv,). Default Table 2.
+        kd: Derivative gain [N m s/rad], >= 0. Shape () or (nv,). Default Table 2.
+    """
+
+    name: ClassVar[str] = "pd"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        kp: ArrayLike | None = None,
+        kd: ArrayLike | None = None,
+    ):
+        super().__init__(robot, dt)
+        require_vector_space(robot)
+        n = robot.nv
+        self.kp = gain_vector(table2_gain(kp, TABLE2_KP, "kp", n), "kp", n)
+        self.kd = gain_vector(table2_gain(kd, TABLE2_KD, "kd", n), "kd", n, allow_zero=True)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(kp={self.kp.tolist()}, kd={self.kd.tolist()}, dt={self.dt})"
+
+    def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """PD torque [N m], eq. (7). Shape (nv,)."""
+        return self.kp * (ref.q - q) + self.kd * (ref.v - v)
+
+
+class PDGravityController(PDController):
+    """PD plus gravity compensation from the nominal model: ``tau = G^(q) - Kp e - Kd e'``.
+
+    Same arguments as :class:`PDController`. Reported as ``pdg`` next to the plain ``pd``.
+    """
+
+    name: ClassVar[str] = "pdg"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        kp: ArrayLike | None = None,
+        kd: ArrayLike | None = None,
+    ):
+        super().__init__(robot, dt, kp, kd)
+        self._dynamics = ComputedTorque(robot)
+
+    def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """PD torque plus ``G^(q)`` [N m]. Shape (nv,)."""
+        tau = self._dynamics.gravity(q)
+        tau += self.kp * (ref.q - q)
+        tau += self.kd * (ref.v - v)
+        return tau

@@ -1,0 +1,85 @@
+"""Conventional sliding mode control on the nominal model, eq. (8)-(14), Table 2 gains."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
+from nnsmc_pin.controllers.pd import table2_gain
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.trajectory import ReferenceSample
+
+Vector = NDArray[np.float64]
+
+TABLE2_SLOPE = (10.0, 10.0, 20.0)
+"""Slope lambda of the sliding surface, Table 2 [1/s]."""
+TABLE2_ROBUST_GAIN = (12.5, 15.0, 12.5)
+"""Linear reaching gain K, Table 2 [N m s/rad]."""
+TABLE2_SWITCHING_GAIN = (0.005, 0.005, 0.005)
+"""Gain alpha of the smoothed switching term alpha tanh(s), Table 2 [N m]."""
+
+
+class SlidingModeController(Controller):
+    """SMC, eq. (14): ``tau = C^ q_s' + G^ + M^ q_s'' - alpha tanh(s) - K s``.
+
+    With ``e = q - q_d`` (eq. 7), the sliding surface ``s = e' + lambda e`` (eq. 8, n = 2) and the
+    reference state ``q_s' = q_d' - lambda e``, ``q_s'' = q_d'' - lambda e'`` (eq. 13). The hatted
+    terms come from the nominal model, which knows neither payload nor friction.
+
+    Args:
+        robot: Nominal model, eq. (2).
+        dt: Control period [s] (the law is static; dt is only validated and kept).
+        slope: lambda [1/s], > 0. Shape () or (nv,). Default Table 2.
+        robust_gain: K [N m s/rad], > 0. Shape () or (nv,). Default Table 2.
+        switching_gain: alpha [N m], >= 0. Shape () or (nv,). Default Table 2.
+    """
+
+    name: ClassVar[str] = "smc"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        slope: ArrayLike | None = None,
+        robust_gain: ArrayLike | None = None,
+        switching_gain: ArrayLike | None = None,
+    ):
+        super().__init__(robot, dt)
+        require_vector_space(robot)
+        n = robot.nv
+        self.slope = gain_vector(table2_gain(slope, TABLE2_SLOPE, "slope", n), "slope", n)
+        self.robust_gain = gain_vector(
+            table2_gain(robust_gain, TABLE2_ROBUST_GAIN, "robust_gain", n), "robust_gain", n
+        )
+        self.switching_gain = gain_vector(
+            table2_gain(switching_gain, TABLE2_SWITCHING_GAIN, "switching_gain", n),
+            "switching_gain",
+            n,
+            allow_zero=True,
+        )
+        self._dynamics = ComputedTorque(robot)
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(slope={self.slope.tolist()}, "
+            f"robust_gain={self.robust_gain.tolist()}, "
+            f"switching_gain={self.switching_gain.tolist()}, dt={self.dt})"
+        )
+
+    def sliding_surface(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """``s = e' + lambda e`` [rad/s], eq. (8). Shape (nv,)."""
+        return (v - ref.v) + self.slope * (q - ref.q)
+
+    def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """SMC torque [N m], eq. (14). Shape (nv,)."""
+        edot = v - ref.v
+        s = edot + self.slope * (q - ref.q)
+        # v - q_s' = s, so the model term needs only s and q_s''.
+        tau = self._dynamics.with_difference(q, v, s, ref.a - self.slope * edot)
+        tau -= self.switching_gain * np.tanh(s)
+        tau -= self.robust_gain * s
+        return tau

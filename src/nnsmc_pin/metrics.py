@@ -1,0 +1,227 @@
+"""Tracking and control-effort metrics: pure functions of logged signals, per joint.
+
+Signals are sampled at times ``t_k`` (a :class:`SimulationResult` row). Each sample stands for the
+interval until the next one, ``dt_k = t_(k+1) - t_k`` (the last sample reuses the previous
+spacing), so integrals are sums ``sum_k f_k dt_k``. That rule is exact for a torque held between
+control samples (zero-order hold), and first order in the spacing for the tracking error.
+
+Every metric is computed per joint, over a window ``[start, stop)`` of the run: the whole run, and
+before and after the payload change (:func:`metric_windows`). TV and chattering depend on the
+sampling of the log: they are measured on the logged torque.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.simulation.result import SimulationResult
+
+Array = NDArray[np.float64]
+
+CHATTERING_WINDOW = 0.02
+"""Span of the moving average that separates chattering from the torque's trend [s]."""
+
+
+def _columns(values: ArrayLike) -> Array:
+    array = np.asarray(values, dtype=float)
+    return array[:, None] if array.ndim == 1 else array
+
+
+def sample_intervals(t: ArrayLike) -> Array:
+    """``dt_k = t_(k+1) - t_k`` [s], the last one repeating the one before. Shape (T,)."""
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return np.zeros(t.size)
+    dt = np.diff(t)
+    return np.append(dt, dt[-1])
+
+
+def rmse(error: ArrayLike) -> Array:
+    """Root mean square ``sqrt(mean_k e_k^2)`` of a sampled error [rad]. Shape (n,).
+
+    Args:
+        error: Tracking error. Shape (T, n) or (T,).
+    """
+    e = _columns(error)
+    return np.sqrt(np.mean(e**2, axis=0))
+
+
+def max_abs_error(error: ArrayLike) -> Array:
+    """Largest ``|e_k|`` [rad]. Shape (n,)."""
+    return np.max(np.abs(_columns(error)), axis=0)
+
+
+def itae(t: ArrayLike, error: ArrayLike, start: float | None = None) -> Array:
+    """Integral of time-weighted absolute error, ``sum_k (t_k - start) |e_k| dt_k`` [rad s^2].
+
+    Time is counted from the window's start (``t[0]`` by default), so the "after the payload"
+    value measures how fast the error dies out after the change. Shape (n,).
+
+    Args:
+        t: Sample times [s]. Shape (T,).
+        error: Tracking error [rad]. Shape (T, n) or (T,).
+        start: Time origin of the weight [s]; ``t[0]`` when None.
+    """
+    t = np.asarray(t, dtype=float)
+    origin = t[0] if start is None else start
+    weight = (t - origin) * sample_intervals(t)
+    return weight @ np.abs(_columns(error))
+
+
+def effort(t: ArrayLike, tau: ArrayLike) -> Array:
+    """Control effort ``sum_k tau_k^2 dt_k`` [N^2 m^2 s], exact for a zero-order hold. Shape (n,)."""
+    return sample_intervals(t) @ (_columns(tau) ** 2)
+
+
+def total_variation(tau: ArrayLike) -> Array:
+    """Total variation ``sum_k |tau_(k+1) - tau_k|`` of the sampled torque [N m]. Shape (n,)."""
+    return np.sum(np.abs(np.diff(_columns(tau), axis=0)), axis=0)
+
+
+def chattering_index(t: ArrayLike, tau: ArrayLike, window: float = CHATTERING_WINDOW) -> Array:
+    """RMS of the high-pass part of the torque [N m]: the size of its chattering component.
+
+    ``chattering = sqrt(mean_k (tau_k - tau_avg,k)^2)``, where ``tau_avg`` is the centered moving
+    average over ``w = 2 m + 1`` samples, ``m = round(window / (2 dt))``. Only samples whose whole
+    averaging span lies inside the signal count, so a window never mixes in torque from outside
+    it. A torque that varies slowly compared with ``window`` scores about ``|tau''| window^2 / 24``;
+    a square wave of amplitude ``A`` much faster than ``window`` scores about ``A``. NaN when the
+    signal is shorter than one span. Shape (n,).
+
+    Args:
+        t: Sample times [s], uniformly spaced. Shape (T,).
+        tau: Torque [N m]. Shape (T, n) or (T,).
+        window: Span of the moving average [s].
+    """
+    tau = _columns(tau)
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return np.full(tau.shape[1], np.nan)
+    half = max(1, int(round(window / (2.0 * (t[1] - t[0])))))
+    span = 2 * half + 1
+    if tau.shape[0] < span:
+        return np.full(tau.shape[1], np.nan)
+    cumulative = np.vstack([np.zeros((1, tau.shape[1])), np.cumsum(tau, axis=0)])
+    average = (cumulative[span:] - cumulative[:-span]) / span
+    high_pass = tau[half : tau.shape[0] - half] - average
+    return np.sqrt(np.mean(high_pass**2, axis=0))
+
+
+class JointMetrics(NamedTuple):
+    """Metrics of one window, each per joint. Shape (n,) each; units in the functions above."""
+
+    rmse: Array
+    max_abs: Array
+    itae: Array
+    effort: Array
+    tv: Array
+    chattering: Array
+
+
+def tracking_metrics(
+    result: SimulationResult,
+    start: float = 0.0,
+    stop: float = np.inf,
+    chattering_window: float = CHATTERING_WINDOW,
+) -> JointMetrics:
+    """All metrics of ``result`` over the samples with ``start <= t < stop`` [s].
+
+    Raises:
+        ConfigurationError: The window holds no sample.
+    """
+    mask = (result.t >= start) & (result.t < stop)
+    if not mask.any():
+        raise ConfigurationError(
+            f"Metric window [{start}, {stop}) s holds no sample; the run covers "
+            f"[{result.t[0]}, {result.t[-1]}] s."
+        )
+    t, e, tau = result.t[mask], result.error[mask], result.tau[mask]
+    return JointMetrics(
+        rmse=rmse(e),
+        max_abs=max_abs_error(e),
+        itae=itae(t, e, start if np.isfinite(start) else None),
+        effort=effort(t, tau),
+        tv=total_variation(tau),
+        chattering=chattering_index(t, tau, chattering_window),
+    )
+
+
+def metric_windows(
+    result: SimulationResult, step_time: float | None = None
+) -> dict[str, tuple[float, float]]:
+    """The windows ``{"whole", "before", "after"}`` as ``(start, stop)`` times [s].
+
+    ``before`` is ``[0, step_time)`` and ``after`` is ``[step_time, end]``, where ``step_time`` is
+    the first payload change of the run (from its logged payload mass) unless given. Without a
+    change only ``whole`` is returned.
+    """
+    step = result.payload_step_time if step_time is None else step_time
+    windows = {"whole": (0.0, np.inf)}
+    if step is not None and result.t[0] < step <= result.t[-1]:
+        windows["before"] = (0.0, float(step))
+        windows["after"] = (float(step), np.inf)
+    return windows
+
+
+class MetricsRow(NamedTuple):
+    """One line of ``metrics.csv``: one controller, one joint (1-based), one window."""
+
+    controller: str
+    joint: int
+    window: str
+    rmse: float
+    max_abs: float
+    itae: float
+    effort: float
+    tv: float
+    chattering: float
+
+
+METRICS_COLUMNS: tuple[str, ...] = MetricsRow._fields
+"""Columns of ``metrics.csv``, in order."""
+
+
+def metrics_rows(
+    results: Iterable[SimulationResult], step_time: float | None = None
+) -> list[MetricsRow]:
+    """Tidy metric rows for several runs: by controller, then window, then joint.
+
+    Args:
+        results: The runs; each one's ``controller`` names its rows.
+        step_time: Payload change time [s] splitting the windows; each run's own by default.
+    """
+    rows: list[MetricsRow] = []
+    for result in results:
+        for window, (start, stop) in metric_windows(result, step_time).items():
+            values = tracking_metrics(result, start, stop)
+            for joint in range(result.nv):
+                rows.append(
+                    MetricsRow(
+                        result.controller,
+                        joint + 1,
+                        window,
+                        *(float(column[joint]) for column in values),
+                    )
+                )
+    return rows
+
+
+def write_metrics_csv(rows: Sequence[MetricsRow], path: str | os.PathLike[str]) -> Path:
+    """Write ``rows`` to ``path`` with the header :data:`METRICS_COLUMNS`. Returns the path."""
+    path = Path(path)
+    with path.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(METRICS_COLUMNS)
+        for row in rows:
+            writer.writerow(
+                [value if isinstance(value, (str, int)) else repr(float(value)) for value in row]
+            )
+    return path

@@ -1,0 +1,139 @@
+"""The paper's Figures 5-10 from simulation results.
+
+Each function takes results by controller name and returns a ``matplotlib.figure.Figure``; angles are
+converted to degrees here, at the edge, for the axis labels.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from nnsmc_pin.simulation.result import SimulationResult  # noqa: E402
+
+LINE_STYLES = {"pd": "-.", "pdg": ":", "smc": "-", "nnsmc": "--"}
+COLORS = {"pd": "tab:green", "pdg": "tab:purple", "smc": "tab:orange", "nnsmc": "tab:red"}
+
+
+def _style(name: str) -> dict[str, object]:
+    return {"linestyle": LINE_STYLES.get(name, "-"), "color": COLORS.get(name), "label": name.upper()}
+
+
+def _any(results: Mapping[str, SimulationResult]) -> SimulationResult:
+    return next(iter(results.values()))
+
+
+def payload_figure(results: Mapping[str, SimulationResult]) -> Figure:
+    """Figure 5: the external payload mass over time."""
+    result = _any(results)
+    fig, ax = plt.subplots(figsize=(6, 2.5), layout="constrained")
+    ax.step(result.t, result.payload_mass, where="post", color="k")
+    ax.set(xlabel="time [s]", ylabel="payload [kg]", title="External payload (Figure 5)")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def tracking_figure(results: Mapping[str, SimulationResult]) -> Figure:
+    """Figures 6a-8a: reference and actual position of each joint."""
+    result = _any(results)
+    fig, axes = plt.subplots(result.nv, 1, figsize=(7, 2.2 * result.nv), sharex=True,
+                             layout="constrained", squeeze=False)
+    for joint, ax in enumerate(axes[:, 0]):
+        ax.plot(result.t, np.rad2deg(result.q_ref[:, joint]), "k:", label="reference")
+        for name, run in results.items():
+            ax.plot(run.t, np.rad2deg(run.q[:, joint]), **_style(name))
+        ax.set_ylabel(f"q{joint + 1} [deg]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="upper right", ncol=len(results) + 1, fontsize="small")
+    axes[0, 0].set_title("Tracking (Figures 6-8 a)")
+    axes[-1, 0].set_xlabel("time [s]")
+    return fig
+
+
+def tracking_error_figure(results: Mapping[str, SimulationResult]) -> Figure:
+    """Figures 6b-8b: tracking error e = q - q_d of each joint."""
+    result = _any(results)
+    fig, axes = plt.subplots(result.nv, 1, figsize=(7, 2.2 * result.nv), sharex=True,
+                             layout="constrained", squeeze=False)
+    for joint, ax in enumerate(axes[:, 0]):
+        for name, run in results.items():
+            ax.plot(run.t, np.rad2deg(run.error[:, joint]), **_style(name))
+        step = result.payload_step_time
+        if step is not None:
+            ax.axvline(step, color="grey", linewidth=0.8)
+        ax.set_ylabel(f"e{joint + 1} [deg]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="upper right", ncol=len(results), fontsize="small")
+    axes[0, 0].set_title("Tracking error (Figures 6-8 b)")
+    axes[-1, 0].set_xlabel("time [s]")
+    return fig
+
+
+def _gain_grid(result: SimulationResult, names: list[tuple[str, str]], title: str) -> Figure:
+    fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.2 * len(names)), sharex=True,
+                             layout="constrained", squeeze=False)
+    for (key, label), ax in zip(names, axes[:, 0], strict=True):
+        values = result.gains[key]
+        for joint in range(values.shape[1]):
+            ax.plot(result.t, values[:, joint], label=f"joint {joint + 1}")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize="small")
+    axes[0, 0].set_title(title)
+    axes[-1, 0].set_xlabel("time [s]")
+    return fig
+
+
+def gains_figure(result: SimulationResult) -> Figure:
+    """Figure 9: the adapted robust gains k1 (K), k2 (alpha) and k3 (offset) of each joint."""
+    return _gain_grid(
+        result,
+        [("k1", "K = k1 [N m]"), ("k2", "alpha = k2 [N m]"), ("k3", "offset k3 [N m]")],
+        "Adaptive gains (Figure 9)",
+    )
+
+
+def slopes_figure(result: SimulationResult) -> Figure:
+    """Figure 10: the sliding-surface weights lambda1 (on e), lambda2 (on edot) and their ratio."""
+    gains = dict(result.gains)
+    gains["lambda_eqv"] = gains["lambda1"] / gains["lambda2"]
+    with_ratio = dataclasses.replace(result, gains=gains)
+    return _gain_grid(
+        with_ratio,
+        [("lambda1", "lambda1 (on e)"), ("lambda2", "lambda2 (on edot)"),
+         ("lambda_eqv", "lambda1 / lambda2 [1/s]")],
+        "Sliding-surface slopes (Figure 10)",
+    )
+
+
+def save_paper_figures(
+    results: Mapping[str, SimulationResult], out: str | os.PathLike[str], adaptive: str = "nnsmc"
+) -> list[Path]:
+    """Write Figures 5-10 as PNG files into ``out``; returns the paths written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = {
+        "fig05_payload": payload_figure(results),
+        "fig06-08_tracking": tracking_figure(results),
+        "fig06-08_errors": tracking_error_figure(results),
+    }
+    if adaptive in results and results[adaptive].gains:
+        figures["fig09_gains"] = gains_figure(results[adaptive])
+        figures["fig10_slopes"] = slopes_figure(results[adaptive])
+    paths = []
+    for name, fig in figures.items():
+        path = out / f"{name}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

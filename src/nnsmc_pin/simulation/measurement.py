@@ -1,0 +1,141 @@
+"""What the controller sees: encoder quantization, finite-difference velocity and noise.
+
+Off by default (``measurement=None``: the controller reads the true state). The paper's test bench
+uses E40H6-5000 incremental encoders, 5000 pulses per revolution; read in x4 quadrature that is
+20000 counts per revolution, a resolution of ``2 pi / 20000 = 3.14e-4 rad`` (0.018 deg).
+
+At each control sample ``k`` (period ``Ts``):
+
+1. ``q_m,k = delta round(q_k / delta) + n_k``, with ``delta = 2 pi / counts_per_rev`` [rad] and
+   ``n_k ~ N(0, position_noise^2)`` [rad];
+2. ``w_k = (q_m,k - q_m,k-1) / Ts`` (backward difference; ``w_0 = 0``, the first sample has no
+   predecessor);
+3. optionally a first-order low-pass ``v_m,k = v_m,k-1 + beta (w_k - v_m,k-1)`` with
+   ``beta = 1 - exp(-2 pi f_c Ts)`` for a cut-off ``f_c`` [Hz]; otherwise ``v_m,k = w_k``;
+4. plus ``N(0, velocity_noise^2)`` [rad/s].
+
+Note the velocity resolution this implies without filtering: ``delta / Ts = 0.31 rad/s`` at 1 kHz,
+the size of joint 1's whole reference velocity on trajectory (44).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError
+
+Vector = NDArray[np.float64]
+
+PAPER_ENCODER_COUNTS = 4 * 5000
+"""Counts per revolution of the paper's 5000-pulse encoders read in x4 quadrature."""
+
+
+@dataclass(frozen=True)
+class MeasurementModel:
+    """Sensor model of the joint encoders. Every joint is assumed revolute.
+
+    Attributes:
+        counts_per_rev: Encoder counts per revolution; None for no quantization.
+        position_noise: Standard deviation of additive position noise [rad], >= 0.
+        velocity_noise: Standard deviation of additive velocity noise [rad/s], >= 0.
+        velocity_cutoff: Cut-off of the first-order velocity filter [Hz]; None for none.
+        seed: Seed of the noise generator; runs with the same seed are identical.
+    """
+
+    counts_per_rev: float | None = PAPER_ENCODER_COUNTS
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+    velocity_cutoff: float | None = None
+    seed: int | None = 0
+
+    def __post_init__(self) -> None:
+        if self.counts_per_rev is not None and not (
+            math.isfinite(self.counts_per_rev) and self.counts_per_rev > 0
+        ):
+            raise ConfigurationError(
+                f"counts_per_rev must be a positive number or None, got {self.counts_per_rev!r}."
+            )
+        for name in ("position_noise", "velocity_noise"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigurationError(f"{name} must be >= 0, got {value!r}.")
+        if self.velocity_cutoff is not None and not (
+            math.isfinite(self.velocity_cutoff) and self.velocity_cutoff > 0.0
+        ):
+            raise ConfigurationError(
+                f"velocity_cutoff must be a positive frequency [Hz] or None, got "
+                f"{self.velocity_cutoff!r}."
+            )
+
+    @property
+    def resolution(self) -> float:
+        """Quantization step [rad]; 0 without quantization."""
+        return 0.0 if self.counts_per_rev is None else 2.0 * math.pi / self.counts_per_rev
+
+    def quantize(self, q: Vector) -> Vector:
+        """Encoder reading of positions ``q`` [rad], rounded to the nearest count. Same shape."""
+        step = self.resolution
+        q = np.asarray(q, dtype=float)
+        return q.copy() if step == 0.0 else step * np.round(q / step)
+
+    def sensor(self, dt: float, nv: int) -> Sensor:
+        """A fresh stateful sensor sampled every ``dt`` [s] for ``nv`` joints."""
+        return Sensor(self, dt, nv)
+
+
+class Sensor:
+    """The running state of a :class:`MeasurementModel`: last reading, filter, noise generator."""
+
+    def __init__(self, model: MeasurementModel, dt: float, nv: int):
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ConfigurationError(f"Sensor period dt must be > 0 [s], got {dt!r}.")
+        self.model = model
+        self.dt = float(dt)
+        self.nv = nv
+        self._beta = (
+            1.0
+            if model.velocity_cutoff is None
+            else 1.0 - math.exp(-2.0 * math.pi * model.velocity_cutoff * dt)
+        )
+        self._rng = np.random.default_rng(model.seed)
+        self._q_prev: Vector | None = None
+        self._v_filtered = np.zeros(nv)
+
+    def measure(self, q: Vector) -> tuple[Vector, Vector]:
+        """Measured position [rad] and velocity [rad/s] for the true position ``q``. Shape (nv,)."""
+        model = self.model
+        q_meas = model.quantize(q)
+        if model.position_noise > 0.0:
+            q_meas += self._rng.normal(0.0, model.position_noise, self.nv)
+        if self._q_prev is None:
+            difference = np.zeros(self.nv)
+        else:
+            difference = (q_meas - self._q_prev) / self.dt
+        self._q_prev = q_meas
+        self._v_filtered = self._v_filtered + self._beta * (difference - self._v_filtered)
+        v_meas = self._v_filtered.copy()
+        if model.velocity_noise > 0.0:
+            v_meas += self._rng.normal(0.0, model.velocity_noise, self.nv)
+        return q_meas, v_meas
+
+
+def measurement_from_table(table: dict[str, object]) -> MeasurementModel:
+    """Build a :class:`MeasurementModel` from a scenario's ``[measurement]`` table.
+
+    Raises:
+        ConfigurationError: Unknown key or invalid value.
+    """
+    known = set(MeasurementModel.__dataclass_fields__)
+    unknown = set(table) - known
+    if unknown:
+        raise ConfigurationError(
+            f"Unknown key(s) {sorted(unknown)} in [measurement]; the known keys are {sorted(known)}."
+        )
+    try:
+        return MeasurementModel(**table)  # type: ignore[arg-type]
+    except TypeError as e:
+        raise ConfigurationError(f"Invalid [measurement] table {table!r}: {e}.") from e

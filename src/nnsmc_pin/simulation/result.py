@@ -1,0 +1,141 @@
+"""The record of one closed-loop run, like python-control's ``TimeResponseData``."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError
+
+Array = NDArray[np.float64]
+
+_SIGNALS = ("t", "q", "v", "q_ref", "v_ref", "tau", "payload_mass")
+_META = ("controller", "scenario", "dt", "mode", "log_period")
+
+
+@dataclass
+class SimulationResult:
+    """Time histories of one simulation, one row per logged sample.
+
+    Samples are taken at the control instants (sampled mode) or integration steps (continuous
+    mode), every ``log_period``. The torque at row ``k`` is the one applied from ``t[k]`` on.
+
+    Attributes:
+        t: Time [s]. Shape (T,).
+        q: True joint positions [rad]. Shape (T, n).
+        v: True joint velocities [rad/s]. Shape (T, n).
+        q_ref: Desired positions [rad]. Shape (T, n).
+        v_ref: Desired velocities [rad/s]. Shape (T, n).
+        tau: Commanded joint torques [N m]. Shape (T, n).
+        payload_mass: Payload mass of the plant [kg]. Shape (T,).
+        gains: Adapted weights by name (e.g. ``lambda1``, ``k1``), empty for fixed-gain
+            controllers. Each shape (T, n).
+        controller: Controller name (``pd``, ``pdg``, ``smc``, ``nnsmc``, ...).
+        scenario: Scenario name.
+        dt: Control period (sampled mode) or integration step (continuous mode) [s].
+        mode: ``"sampled"`` or ``"continuous"``.
+        log_period: Spacing of the logged samples [s].
+        q_measured: Positions the controller read [rad], when a measurement model was used.
+            Shape (T, n).
+        v_measured: Velocities the controller read [rad/s], likewise. Shape (T, n).
+    """
+
+    t: Array
+    q: Array
+    v: Array
+    q_ref: Array
+    v_ref: Array
+    tau: Array
+    payload_mass: Array
+    gains: dict[str, Array] = field(default_factory=dict)
+    controller: str = ""
+    scenario: str = ""
+    dt: float = 0.0
+    mode: str = "sampled"
+    log_period: float = 0.0
+    q_measured: Array | None = None
+    v_measured: Array | None = None
+
+    @property
+    def error(self) -> Array:
+        """Tracking error ``e = q - q_d`` [rad], eq. (7). Shape (T, n)."""
+        return self.q - self.q_ref
+
+    @property
+    def nv(self) -> int:
+        """Number of joints."""
+        return int(self.q.shape[1])
+
+    @property
+    def payload_step_time(self) -> float | None:
+        """First time the logged payload mass changes [s], or None if it never does."""
+        changes = np.flatnonzero(np.diff(self.payload_mass) != 0.0)
+        return float(self.t[changes[0] + 1]) if changes.size else None
+
+    def save_npz(self, path: str | os.PathLike[str]) -> Path:
+        """Write the result to a compressed ``.npz`` file.
+
+        Keys: ``t, q, v, q_ref, v_ref, tau, payload_mass``, one key per adapted gain (for NNSMC
+        ``lambda1, lambda2, k1, k2, k3``), ``q_measured``/``v_measured`` when present, and the
+        metadata ``controller, scenario, dt, mode, log_period`` as 0-d arrays.
+
+        Returns:
+            The path written.
+        """
+        path = Path(path)
+        clash = set(self.gains) & set(_SIGNALS + _META + ("q_measured", "v_measured", "gain_names"))
+        if clash:
+            raise ConfigurationError(f"Adapted gain names {sorted(clash)} clash with result keys.")
+        arrays: dict[str, Any] = {name: getattr(self, name) for name in _SIGNALS}
+        arrays.update(self.gains)
+        for name in ("q_measured", "v_measured"):
+            if getattr(self, name) is not None:
+                arrays[name] = getattr(self, name)
+        arrays.update({name: np.asarray(getattr(self, name)) for name in _META})
+        arrays["gain_names"] = np.asarray(list(self.gains), dtype=str)
+        np.savez_compressed(path, **arrays)
+        return path
+
+    @classmethod
+    def load_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:
+        """Read a result written by :meth:`save_npz`."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            gain_names = [str(name) for name in data["gain_names"]]
+            return cls(
+                **{name: np.array(data[name]) for name in _SIGNALS},
+                gains={name: np.array(data[name]) for name in gain_names},
+                controller=str(data["controller"]),
+                scenario=str(data["scenario"]),
+                dt=float(data["dt"]),
+                mode=str(data["mode"]),
+                log_period=float(data["log_period"]),
+                q_measured=np.array(data["q_measured"]) if "q_measured" in data else None,
+                v_measured=np.array(data["v_measured"]) if "v_measured" in data else None,
+            )
+
+    def to_pandas(self) -> Any:
+        """A ``pandas.DataFrame`` indexed by time, one column per signal and joint (``q1, q2, ...``).
+
+        Raises:
+            ImportError: pandas is not installed (``pip install pandas``).
+        """
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError(
+                "SimulationResult.to_pandas needs pandas; install it with `pip install pandas`."
+            ) from e
+        columns: dict[str, Array] = {"payload_mass": self.payload_mass}
+        signals = {"q": self.q, "v": self.v, "q_ref": self.q_ref, "v_ref": self.v_ref}
+        signals.update({"tau": self.tau, **self.gains})
+        for name, values in signals.items():
+            for joint in range(values.shape[1]):
+                columns[f"{name}{joint + 1}" if name[-1].isalpha() else f"{name}_{joint + 1}"] = (
+                    values[:, joint]
+                )
+        return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))

@@ -1,0 +1,376 @@
+"""Closed-loop simulation of a controller on the true plant.
+
+Two ways to connect the controller to the fixed-step RK4 integrator (:mod:`.integrators`):
+
+* ``"sampled"``: a digital controller with period ``dt``. At each sample ``k`` the simulator
+  reads the state (through the measurement model, if any), computes ``tau_k = torque(...)``, runs
+  one adaptation step ``update(...)`` (unless frozen), and holds ``tau_k`` (zero-order hold) while
+  ``substeps`` RK4 steps of ``dt / substeps`` advance the plant.
+* ``"continuous"``: the controller is part of the ODE, as in the paper's Simulink model. It is
+  evaluated at each of the four RK4 stages of every step of size ``dt``, with the weights held
+  during the step; the adaptation step runs once per integration step, with the state and torque
+  of the step's first stage. The measurement model is not available in this mode.
+
+The near-singular inertia. With the point-mass model, ``M_11 = m2 (l2 s2)^2 + m3 (l2 s2 + l3
+s23)^2`` falls to 5.5e-4 kg m^2 when the arm is vertical, at t = 0, 10, 20 and 30 s on trajectory
+(44). The ``-K s`` term of eq. (14) then puts a pole at ``-K_1 / M_11 = -2.3e4 1/s`` on joint 1. A
+loop sampled at ``Ts`` multiplies ``s_1`` by about ``1 - K_1 Ts / M_11`` per sample, which is
+unstable once ``M_11 < K_1 Ts / 2`` (6.3e-3 kg m^2 at 1 kHz). Measured on paper-sim with eq. (14)
+and Table 2 gains at 1 kHz: ``s_1`` grows by a factor -21 to -22 per sample from a 4e-6 seed
+(Coulomb friction), and ``|qdot_1|`` passes 100 rad/s at t = 8 ms; 0.5, 0.2 and 0.1 ms diverge
+too, 50 us is stable. This is a real property of a digital controller at that rate on this model,
+not an integration artefact; the paper's Simulink simulation is continuous. The bundled
+``paper-sim`` scenario therefore runs in continuous mode with a 50 us step, a factor 2 inside
+RK4's stability limit ``dt K / M_11 < 2.785`` (1.2e-4 s for K = 12.5). A step of 1e-4 s is stable
+for SMC but not for PD with gravity compensation, whose larger error takes the arm closer to
+vertical (M_11 = 2.6e-4 kg m^2 near t = 9.7 s).
+
+Divergence. After every block of logged samples the simulator checks that positions, velocities
+and torques are finite and within :class:`DivergenceLimits`; the first logged sample outside them
+raises :class:`SimulationDivergedError` with its time, joint and values.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.simulation.integrators import rk4_step
+from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
+from nnsmc_pin.simulation.plant import Plant, build_plant
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
+from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
+from nnsmc_pin.validation import finite_array
+
+Vector = NDArray[np.float64]
+
+_CHECK_BLOCK = 64
+"""Logged samples between two divergence checks."""
+
+
+@dataclass(frozen=True)
+class DivergenceLimits:
+    """Bounds beyond which a run counts as diverged. Non-finite values always do.
+
+    The defaults are far beyond any motion of the tracking tasks (reference speeds below 1 rad/s,
+    torques below 100 N m for the paper's arm) yet tight enough to catch a transient numerical
+    blow-up that recovers by itself: PD with gravity compensation in continuous mode at
+    dt = 1e-4 s spins joint 1 up to 665 rad/s and 6.6e3 N m near t = 9.7 s, then settles.
+
+    Attributes:
+        position: Largest admissible ``|q_i|`` [rad] (about 16 turns).
+        velocity: Largest admissible ``|qdot_i|`` [rad/s] (about 950 rpm).
+        torque: Largest admissible ``|tau_i|`` [N m].
+    """
+
+    position: float = 100.0
+    velocity: float = 100.0
+    torque: float = 1.0e4
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "torque"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0.0):
+                raise ConfigurationError(f"DivergenceLimits.{name} must be > 0, got {value!r}.")
+
+
+def simulate(
+    scenario: Scenario,
+    controller: Controller,
+    *,
+    plant: Plant | None = None,
+    mode: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    substeps: int | None = None,
+    log_period: float | None = None,
+    measurement: MeasurementModel | bool | None = None,
+    freeze_adaptation: bool = False,
+    reset: bool = True,
+    q0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
+    limits: DivergenceLimits | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SimulationResult:
+    """Run ``controller`` on the true plant of ``scenario``.
+
+    Arguments left at None take the scenario's value.
+
+    Args:
+        scenario: Reference, payload, friction, duration and the default mode and step.
+        controller: The controller, built with ``dt`` equal to the run's ``dt``. Its nominal
+            model is its own business; the plant does not use it.
+        plant: The true plant; by default :func:`build_plant` of the scenario's robot.
+        mode: ``"sampled"`` or ``"continuous"``, see the module docstring.
+        dt: Control period (sampled) or integration step (continuous) [s].
+        duration: Simulated time [s].
+        substeps: RK4 steps per control period in sampled mode, >= 1.
+        log_period: Spacing of the recorded samples [s], an integer multiple of ``dt``.
+        measurement: Encoder model; None uses the scenario's ``[measurement]`` table if it has
+            one, False forces the true state.
+        freeze_adaptation: Skip ``controller.update``, so adapted weights keep their values.
+        reset: Call ``controller.reset()`` before the run.
+        q0: Initial joint positions [rad]; ``q_d(0)`` by default. Shape (nv,).
+        v0: Initial joint velocities [rad/s]; ``qdot_d(0)`` by default. Shape (nv,).
+        limits: Divergence bounds; :class:`DivergenceLimits` defaults when None.
+        progress: Called with the completed fraction in [0, 1] about every 1 % of the run.
+
+    Returns:
+        The logged run.
+
+    Raises:
+        ConfigurationError: Bad mode, step, duration, or a controller built for another ``dt``.
+        SimulationDivergedError: A state or torque became non-finite or left ``limits``.
+    """
+    mode = scenario.mode if mode is None else mode
+    if mode not in SIMULATION_MODES:
+        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
+    dt = _positive(scenario.dt if dt is None else dt, "dt")
+    duration = _positive(scenario.duration if duration is None else duration, "duration")
+    steps = _whole_multiple(duration, dt, "duration", "dt")
+    if log_period is None:
+        log_period = dt if scenario.log_period is None else scenario.log_period
+    period = _positive(log_period, "log_period")
+    every = _whole_multiple(period, dt, "log_period", "dt")
+    substeps = scenario.substeps if substeps is None else substeps
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    if not math.isclose(controller.dt, dt, rel_tol=1e-9):
+        raise ConfigurationError(
+            f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
+            f"simulation runs at dt={dt} s (mode {mode!r}); build it with dt={dt}."
+        )
+    model = _measurement(scenario, measurement)
+    if model is not None and mode == "continuous":
+        raise ConfigurationError(
+            "The measurement model samples the encoders at the control period; use "
+            "mode='sampled', or measurement=False for a continuous run."
+        )
+    plant = plant if plant is not None else build_plant(scenario, load_robot(scenario.robot))
+    nv = plant.nv
+    if scenario.reference.dof != nv:
+        raise ConfigurationError(
+            f"Scenario {scenario.name!r} has a {scenario.reference.dof}-joint reference but the "
+            f"plant has {nv} joints."
+        )
+    limits = limits or DivergenceLimits()
+    if reset:
+        controller.reset()
+
+    # The reference at every instant the controller needs it: control samples (sampled) or
+    # half steps (continuous, for the RK4 stages).
+    grid = np.arange(2 * steps + 1) * (0.5 * dt) if mode == "continuous" else np.arange(steps) * dt
+    q_table, v_table, a_table = _reference_table(scenario.reference, grid)
+    ref0 = ReferenceSample(q_table[0], v_table[0], a_table[0])
+    q = ref0.q.copy() if q0 is None else finite_array(q0, "q0", (nv,)).copy()
+    v = ref0.v.copy() if v0 is None else finite_array(v0, "v0", (nv,)).copy()
+
+    rows = (steps + every - 1) // every
+    log = _Log(rows, nv, model is not None)
+    # A payload switch takes effect at the first step at or after its time.
+    switch_steps = [math.ceil(t / dt - 1e-9) for t in plant.payload.times] + [steps + 1]
+    level_of_row = np.searchsorted(switch_steps, np.arange(rows) * every, side="right") - 1
+    adapt = not freeze_adaptation
+    torque, update = controller.torque, controller.update
+    accel_plant = plant.accel
+    report = max(1, steps // 100)
+
+    if mode == "sampled":
+        h = dt / substeps
+        sensor = model.sensor(dt, nv) if model is not None else None
+        level, tau = 0, np.zeros(nv)
+
+        def accel(t: float, q: Vector, v: Vector) -> Vector:
+            return accel_plant(level, q, v, tau)
+
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(steps):
+                t = k * dt
+                ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
+                if sensor is None:
+                    q_read, v_read = q, v
+                else:
+                    q_read, v_read = sensor.measure(q)
+                tau = torque(t, q_read, v_read, ref)
+                if adapt:
+                    update(t, q_read, v_read, ref, tau)
+                if k % every == 0:
+                    row = k // every
+                    log.record(row, q, v, tau, controller.adapted_gains(), q_read, v_read)
+                    if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
+                        log.check(row, limits, plant, every * dt)
+                while k >= switch_steps[level + 1]:
+                    level += 1
+                for i in range(substeps):
+                    q, v = rk4_step(accel, t + i * h, q, v, h)
+                if progress is not None and k % report == 0:
+                    progress(k / steps)
+    else:
+        half = 0.5 * dt
+        level, k = 0, 0
+
+        def accel(t: float, q: Vector, v: Vector) -> Vector:
+            j = 2 * k + round((t - k * dt) / half)
+            ref = ReferenceSample(q_table[j], v_table[j], a_table[j])
+            return accel_plant(level, q, v, torque(t, q, v, ref))
+
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(steps):
+                t = k * dt
+                ref = ReferenceSample(q_table[2 * k], v_table[2 * k], a_table[2 * k])
+                while k >= switch_steps[level + 1]:
+                    level += 1
+                tau = torque(t, q, v, ref)
+                if k % every == 0:
+                    row = k // every
+                    log.record(row, q, v, tau, controller.adapted_gains(), q, v)
+                    if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
+                        log.check(row, limits, plant, every * dt)
+                q_next, v_next = rk4_step(accel, t, q, v, dt, a1=accel_plant(level, q, v, tau))
+                if adapt:
+                    update(t, q, v, ref, tau)
+                q, v = q_next, v_next
+                if progress is not None and k % report == 0:
+                    progress(k / steps)
+    log.check(rows - 1, limits, plant, every * dt)
+    if progress is not None:
+        progress(1.0)
+    t_log = np.arange(rows) * (every * dt)
+    ref_rows = np.arange(rows) * every * (2 if mode == "continuous" else 1)
+    return SimulationResult(
+        t=t_log,
+        q=log.q,
+        v=log.v,
+        q_ref=q_table[ref_rows],
+        v_ref=v_table[ref_rows],
+        tau=log.tau,
+        payload_mass=plant.payload.masses[level_of_row],
+        gains=log.gains,
+        controller=getattr(controller, "name", type(controller).__name__),
+        scenario=scenario.name,
+        dt=dt,
+        mode=mode,
+        log_period=every * dt,
+        q_measured=log.q_read,
+        v_measured=log.v_read,
+    )
+
+
+class _Log:
+    """Preallocated histories, filled row by row."""
+
+    def __init__(self, rows: int, nv: int, measured: bool):
+        self.q = np.empty((rows, nv))
+        self.v = np.empty((rows, nv))
+        self.tau = np.empty((rows, nv))
+        self.q_read = np.empty((rows, nv)) if measured else None
+        self.v_read = np.empty((rows, nv)) if measured else None
+        self.gains: dict[str, Vector] = {}
+        self.checked = 0
+
+    def record(
+        self,
+        row: int,
+        q: Vector,
+        v: Vector,
+        tau: Vector,
+        gains: dict[str, Vector],
+        q_read: Vector,
+        v_read: Vector,
+    ) -> None:
+        self.q[row] = q
+        self.v[row] = v
+        self.tau[row] = tau
+        if self.q_read is not None and self.v_read is not None:
+            self.q_read[row] = q_read
+            self.v_read[row] = v_read
+        for name, value in gains.items():
+            history = self.gains.get(name)
+            if history is None:
+                history = self.gains[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
+            history[row] = value
+
+    def check(self, row: int, limits: DivergenceLimits, plant: Plant, period: float) -> None:
+        """Raise if a sample in rows ``checked .. row`` is non-finite or out of bounds."""
+        lo, hi = self.checked, row + 1
+        self.checked = hi
+        blocks = (("q", self.q, limits.position, "rad"), ("qdot", self.v, limits.velocity, "rad/s"),
+                  ("tau", self.tau, limits.torque, "N m"))
+        bad = np.zeros(hi - lo, dtype=bool)
+        for _, values, bound, _ in blocks:
+            bad |= ~np.all(np.abs(values[lo:hi]) <= bound, axis=1)  # NaN fails the comparison
+        if not bad.any():
+            return
+        first = lo + int(np.argmax(bad))
+        for label, values, bound, unit in blocks:
+            joints = np.flatnonzero(~(np.abs(values[first]) <= bound))
+            if joints.size:
+                joint = int(joints[0])
+                name = plant.robot.joint_names[joint]
+                t = first * period
+                error = SimulationDivergedError(
+                    f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
+                    f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
+                    f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
+                    f"qdot = {self.v[first]}, tau = {self.tau[first]}. A sampled loop with a "
+                    "large gain on a small inertia is unstable when gain * dt / M_ii > 2: reduce "
+                    "dt, use mode='continuous' with a small step, or lower the gains."
+                )
+                error.time, error.joint, error.signal = t, joint, label  # type: ignore[attr-defined]
+                raise error
+
+
+def _positive(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+        math.isfinite(value) and value > 0.0
+    ):
+        raise ConfigurationError(f"{name} must be a positive number [s], got {value!r}.")
+    return float(value)
+
+
+def _whole_multiple(value: float, step: float, name: str, step_name: str) -> int:
+    count = round(value / step)
+    if count < 1 or not math.isclose(count * step, value, rel_tol=1e-9):
+        raise ConfigurationError(
+            f"{name}={value} s must be a whole multiple of {step_name}={step} s; got "
+            f"{value / step:.6g} steps."
+        )
+    return int(count)
+
+
+def _measurement(scenario: Scenario, measurement: MeasurementModel | bool | None) -> (
+    MeasurementModel | None
+):
+    if measurement is None:
+        table = scenario.measurement
+        return None if table is None else measurement_from_table(table)
+    if measurement is False:
+        return None
+    if isinstance(measurement, MeasurementModel):
+        return measurement
+    raise ConfigurationError(
+        f"measurement must be a MeasurementModel, False or None, got {measurement!r}."
+    )
+
+
+def _reference_table(reference: object, times: Vector) -> tuple[Vector, Vector, Vector]:
+    """Desired positions, velocities and accelerations at ``times``. Each shape (len(times), n)."""
+    if isinstance(reference, SinusoidalReference):
+        omega = 2.0 * np.pi / reference.period
+        angle = times[:, None] * omega + reference.phase
+        sin, cos = np.sin(angle), np.cos(angle)
+        return (
+            reference.offset + reference.amplitude * sin,
+            reference.amplitude * omega * cos,
+            -reference.amplitude * omega**2 * sin,
+        )
+    samples = [reference(float(t)) for t in times]  # type: ignore[operator]
+    return tuple(np.array([sample[i] for sample in samples]) for i in range(3))  # type: ignore[return-value]

@@ -1,0 +1,1 @@
+"""Visualization layer: meshcat scenes and self-contained HTML animations (the ``viz`` extra)."""

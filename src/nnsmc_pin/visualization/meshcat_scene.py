@@ -1,0 +1,247 @@
+"""A thin layer over ``pinocchio.visualize.MeshcatVisualizer``.
+
+:class:`MeshcatScene` shows one or several copies of a robot in one meshcat viewer: a configuration,
+a simulated run, or several runs side by side (one colored arm per controller, with a translucent
+ghost on the reference), with end-effector paths and the payload. :func:`animation_html` packs such
+an animation into a self-contained HTML file that plays offline in any browser.
+
+The meshcat server binds to 127.0.0.1 only (meshcat's default, which this module never changes).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError
+from nnsmc_pin.model.robot import RobotModel
+
+Color = tuple[float, float, float, float]
+
+CONTROLLER_COLORS: dict[str, Color] = {
+    "pd": (0.17, 0.63, 0.17, 1.0),
+    "pdg": (0.58, 0.40, 0.74, 1.0),
+    "smc": (1.0, 0.5, 0.05, 1.0),
+    "nnsmc": (0.84, 0.15, 0.16, 1.0),
+}
+"""Arm color of each controller in side-by-side animations (RGBA in [0, 1])."""
+
+REFERENCE_COLOR: Color = (0.6, 0.6, 0.6, 0.35)
+PAYLOAD_COLOR: Color = (0.95, 0.75, 0.1, 1.0)
+
+
+def _import_meshcat():  # type: ignore[no-untyped-def]
+    try:
+        import meshcat
+        import meshcat.animation
+        import meshcat.geometry
+        from pinocchio.visualize import MeshcatVisualizer
+    except ImportError as e:
+        raise ModelLoadError(
+            "Visualization needs meshcat: install it with `pip install 'nnsmc-pin[viz]'`."
+        ) from e
+    return meshcat, MeshcatVisualizer
+
+
+@dataclass(frozen=True)
+class ArmTrack:
+    """One arm's motion to show.
+
+    Attributes:
+        name: Name of the arm in the scene, e.g. the controller name.
+        t: Sample times [s]. Shape (T,).
+        q: Joint configurations [rad]. Shape (T, nq).
+        color: RGBA color of the whole arm, or None for the URDF's own colors.
+        payload_mass: Payload mass [kg] at each sample, or None for no payload. Shape (T,).
+    """
+
+    name: str
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    color: Color | None = None
+    payload_mass: NDArray[np.float64] | None = None
+
+    def sampled(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Configurations linearly interpolated at ``times`` [s]. Shape (len(times), nq)."""
+        return np.column_stack([np.interp(times, self.t, joint) for joint in self.q.T])
+
+    def payload_at(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Payload mass at ``times`` (zero-order hold) [kg]. Shape (len(times),)."""
+        if self.payload_mass is None:
+            return np.zeros(len(times))
+        index = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, len(self.t) - 1)
+        return self.payload_mass[index]
+
+
+class MeshcatScene:
+    """Copies of one robot in a meshcat viewer.
+
+    Args:
+        robot: The robot; its visual geometry is shown.
+        viewer: A ``meshcat.Visualizer``; by default a new one, whose server listens on 127.0.0.1.
+    """
+
+    def __init__(self, robot: RobotModel, viewer=None):  # type: ignore[no-untyped-def]
+        meshcat, visualizer_cls = _import_meshcat()
+        if robot.visual_model is None:
+            raise ModelLoadError(
+                f"Robot {robot.name!r} has no visual geometry. Load it with load_robot(), which "
+                "builds it from the URDF."
+            )
+        self._meshcat = meshcat
+        self._visualizer_cls = visualizer_cls
+        self.robot = robot
+        if viewer is None:
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
+                viewer = meshcat.Visualizer()
+        self.viewer = viewer
+        self._arms: dict[str, object] = {}
+        self.viewer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
+        self.viewer["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
+        self.set_camera(target=robot.ee_position(robot.home) * 0.5, distance=1.2)
+
+    def set_camera(self, target: ArrayLike, distance: float, azimuth: float = -1.9) -> None:
+        """Aim the camera at a world point [m] from ``distance`` [m], 25 deg above the horizon."""
+        target = np.asarray(target, dtype=float)
+        elevation = np.deg2rad(25.0)
+        offset = distance * np.array(
+            [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
+        )
+        camera = np.eye(4)
+        camera[:3, 3] = target
+        self.viewer["/Cameras/default"].set_transform(camera)
+        # meshcat's camera is y-up inside the z-up world: its local position is (x, z, -y).
+        self.viewer["/Cameras/default/rotated/<object>"].set_property(
+            "position", [offset[0], offset[2], -offset[1]]
+        )
+
+    def url(self) -> str:
+        """URL of the viewer, for a browser on this machine."""
+        return str(self.viewer.url())
+
+    def add_arm(self, name: str, color: Color | None = None) -> None:
+        """Add a copy of the robot under ``name``, in one color or the URDF's own colors."""
+        if name in self._arms:
+            raise ConfigurationError(f"The scene already has an arm named {name!r}.")
+        arm = self._visualizer_cls(
+            self.robot.model, self.robot.visual_model, self.robot.visual_model
+        )
+        arm.initViewer(viewer=self.viewer)
+        arm.loadViewerModel(
+            rootNodeName=name, visual_color=None if color is None else list(color)
+        )
+        self._arms[name] = arm
+
+    def show(self, q: ArrayLike, name: str | None = None) -> None:
+        """Place an arm (the first one by default; added if the scene is empty) at ``q`` [rad]."""
+        if not self._arms:
+            self.add_arm(name or self.robot.name)
+        arm = self._arms[name or next(iter(self._arms))]
+        arm.display(self.robot.check_configuration(q))  # type: ignore[attr-defined]
+
+    def draw_path(self, name: str, points: ArrayLike, color: Color) -> None:
+        """Draw a polyline through world points [m]. Shape (N, 3)."""
+        geometry = self._meshcat.geometry
+        points = np.asarray(points, dtype=np.float32)
+        line = geometry.Line(
+            geometry.PointsGeometry(points.T), geometry.LineBasicMaterial(color=_hex(color))
+        )
+        self.viewer["paths"][name].set_object(line)
+
+    def animate(
+        self, tracks: Sequence[ArmTrack], fps: float = 20.0, draw_paths: bool = True
+    ) -> int:
+        """Set an animation of several arms on a common clock.
+
+        Args:
+            tracks: Arms to animate; each is added to the scene if it is not there yet.
+            fps: Frames per second of the animation [1/s].
+            draw_paths: Whether to draw each arm's end-effector path.
+
+        Returns:
+            The number of animation frames.
+        """
+        if fps <= 0 or not np.isfinite(fps):
+            raise ConfigurationError(f"fps must be positive, got {fps!r}.")
+        if not tracks:
+            raise ConfigurationError("animate needs at least one ArmTrack.")
+        end = min(track.t[-1] for track in tracks)
+        times = np.arange(0.0, end + 0.5 / fps, 1.0 / fps)
+        geometry = self._meshcat.geometry
+        samples = {}
+        for track in tracks:
+            if track.name not in self._arms:
+                self.add_arm(track.name, track.color)
+            samples[track.name] = track.sampled(times)
+            if draw_paths:
+                color = track.color or CONTROLLER_COLORS["smc"]
+                path = np.array([self.robot.ee_position(q) for q in samples[track.name]])
+                self.draw_path(track.name, path, color)
+            if track.payload_mass is not None and np.any(track.payload_mass > 0):
+                self.viewer["payload"][track.name].set_object(
+                    geometry.Sphere(0.05), geometry.MeshLambertMaterial(color=_hex(PAYLOAD_COLOR))
+                )
+        animation = self._meshcat.animation.Animation(default_framerate=fps)
+        for frame_index, time in enumerate(times):
+            with animation.at_frame(self.viewer, frame_index) as frame:
+                for track in tracks:
+                    q = samples[track.name][frame_index]
+                    arm = self._arms[track.name]
+                    live_viewer = arm.viewer  # type: ignore[attr-defined]
+                    arm.viewer = frame  # type: ignore[attr-defined]
+                    try:
+                        arm.display(q)  # type: ignore[attr-defined]
+                    finally:
+                        arm.viewer = live_viewer  # type: ignore[attr-defined]
+                    if track.payload_mass is not None and np.any(track.payload_mass > 0):
+                        payload = frame["payload"][track.name]
+                        payload.set_transform(self.robot.ee_placement(q))
+                        # Animation tracks carry no scale in the transform: a scale track hides
+                        # the payload until it is attached.
+                        attached = track.payload_at(np.array([time]))[0] > 0.0
+                        payload.set_property("scale", "vector3", [1.0 if attached else 1e-3] * 3)
+        self.viewer.set_animation(animation, play=True, repetitions=1)
+        return len(times)
+
+    def static_html(self) -> str:
+        """The scene, animation included, as one self-contained HTML document."""
+        return str(self.viewer.static_html())
+
+    def close(self) -> None:
+        """Stop the meshcat server this scene started."""
+        process = getattr(self.viewer.window, "server_proc", None)
+        if process is not None:
+            process.kill()
+            process.wait()
+
+
+def _hex(color: Color) -> int:
+    r, g, b = (int(round(255 * c)) for c in color[:3])
+    return (r << 16) + (g << 8) + b
+
+
+def animation_html(
+    robot: RobotModel, tracks: Sequence[ArmTrack], fps: float = 20.0, draw_paths: bool = True
+) -> str:
+    """Render tracks into a self-contained HTML animation (meshcat's static HTML).
+
+    Args:
+        robot: The robot shown.
+        tracks: Arms to animate, on a common clock.
+        fps: Frames per second [1/s]; the file grows linearly with it.
+        draw_paths: Whether to draw the end-effector paths.
+
+    Returns:
+        The HTML document. It needs no server and no network.
+    """
+    scene = MeshcatScene(robot)
+    try:
+        scene.animate(tracks, fps, draw_paths)
+        return scene.static_html()
+    finally:
+        scene.close()

@@ -1,0 +1,366 @@
+"""NNSMC: update laws against finite-difference gradients, dead zones, the box, state handling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nnsmc_pin import ConfigurationError, ReferenceSample
+from nnsmc_pin.controllers import (
+    FiniteDifferenceSensitivity,
+    GradientAdaptation,
+    ModelSensitivity,
+    NeuralSlidingModeController,
+    NNSMCWeights,
+    PlantSensitivity,
+    SlidingModeController,
+    WeightBox,
+    default_learning_rates,
+)
+from nnsmc_pin.controllers.adaptation import (
+    ADAPTATION_RATES,
+    ENCODER_COUNT,
+    GAIN_DEAD_ZONE,
+    SLOPE_DEAD_ZONE,
+    WEIGHT_NAMES,
+)
+
+DT = 1e-3
+
+
+def wide_box(n: int) -> WeightBox:
+    """A box no test step reaches, so projection does not interfere with gradient checks."""
+    lower = np.full((5, n), 1e-6)
+    lower[2:] = 0.0
+    return WeightBox(lower, np.full((5, n), 1e6))
+
+
+def random_weights(rng, n):
+    return NNSMCWeights(
+        np.array(
+            [
+                rng.uniform(5.0, 20.0, n),
+                rng.uniform(0.5, 2.0, n),
+                rng.uniform(5.0, 20.0, n),
+                rng.uniform(0.1, 2.0, n),
+                rng.uniform(0.1, 2.0, n),
+            ]
+        )
+    )
+
+
+def adaptive(robot, rates=None, **kwargs) -> NeuralSlidingModeController:
+    kwargs.setdefault("gain_dead_zone", 0.0)
+    kwargs.setdefault("slope_dead_zone", 0.0)
+    kwargs.setdefault("box", wide_box(robot.nv))
+    return NeuralSlidingModeController(
+        robot, DT, learning_rates=np.ones(5) if rates is None else rates, **kwargs
+    )
+
+
+class ConstantSensitivity(PlantSensitivity):
+    name = "constant"
+
+    def __init__(self, value):
+        self.value = np.asarray(value, dtype=float)
+
+    def sensitivity(self, q):
+        return self.value.copy()
+
+
+def state(rng, n, error_scale=0.05):
+    q = rng.uniform(-1.0, 1.0, n)
+    v = rng.normal(size=n)
+    ref = ReferenceSample(
+        q - error_scale * rng.normal(size=n), v - rng.normal(size=n), rng.normal(size=n)
+    )
+    return q, v, ref
+
+
+def test_torque_is_model_part_plus_network_output(robot, rng):
+    """The decomposition the gradient test relies on: tau = model(lambda_eqv) + u(w), eq. (14), (22)."""
+    controller = NeuralSlidingModeController(robot, DT)
+    for _ in range(20):
+        controller.weights = random_weights(rng, 3)
+        q, v, ref = state(rng, 3)
+        w = controller.weights
+        e, edot = q - ref.q, v - ref.v
+        lam = w.lambda1 / w.lambda2
+        expected = (
+            robot.coriolis_matrix(q, v) @ (ref.v - lam * e)
+            + robot.gravity(q)
+            + robot.mass_matrix(q) @ (ref.a - lam * edot)
+        )
+        s = w.lambda1 * e + w.lambda2 * edot
+        expected += -w.k1 * s - w.k2 * np.tanh(s) - w.k3 * 1.0
+        np.testing.assert_allclose(controller.torque(0.0, q, v, ref), expected, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(
+            controller.model_torque(q, v, ref, lam) + controller.network_output(w, e, edot),
+            expected,
+            rtol=1e-10,
+            atol=1e-10,
+        )
+
+
+def test_nnsmc_with_table2_initial_weights_equals_smc_plus_offset(robot, rng):
+    """Remark 3: initialized like SMC (lambda1 = lambda, lambda2 = 1, k1 = K, k2 = alpha)."""
+    nnsmc, smc = NeuralSlidingModeController(robot, DT), SlidingModeController(robot, DT)
+    q, v, ref = state(rng, 3)
+    np.testing.assert_allclose(
+        nnsmc.torque(0.0, q, v, ref), smc.torque(0.0, q, v, ref) - 0.001, rtol=1e-12, atol=1e-12
+    )
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("kind", ["model", "constant"])
+def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind):
+    """Each of the five laws (35)-(39) equals eta * (-dE_i/dw_i) by central differences.
+
+    One-step plant: q+(w) = q + dt v + S tau(w), with S the sensitivity the controller uses (the
+    default model one, or an O(1) constant that makes the check well conditioned) and
+    tau(w) = model part (held at the current lambda_eqv: the paper backpropagates through the
+    network output only) + u(w). The target is chosen so that at the current weights the predicted
+    error equals the measured e, i.e. E_i = 1/2 (q+_i(w) - q+_i(w0) + e_i)^2, the cost the paper
+    attributes to the current torque.
+
+    Tolerance: truncation of the central difference is ~(h/w)^2 = 1e-10 relative; rounding is
+    about eps E / h, which is the absolute tolerance (it dominates with the model's S ~ 1e-7).
+    rtol = 1e-6 still catches any wrong factor (K_o = 1.7 here, a sign, the tanh derivative).
+    """
+    rng = np.random.default_rng(seed)
+    n = robot.nv
+    sensitivity_object = ConstantSensitivity(rng.uniform(0.2, 2.0, n)) if kind == "constant" else None
+    controller = adaptive(
+        robot, rates=rng.uniform(0.5, 2.0, (5, n)), sensitivity=sensitivity_object, offset_input=1.7
+    )
+    controller.weights = random_weights(rng, n)
+    q, v, ref = state(rng, n)
+    w0 = controller.weights.copy()
+    e, edot = q - ref.q, v - ref.v
+    sensitivity = controller.sensitivity.sensitivity(q)
+    held = controller.model_torque(q, v, ref, w0.lambda_eqv)
+    u0 = controller.network_output(w0, e, edot)
+
+    def cost(values):
+        # q+(w) - target = (q+(w) - q+(w0)) + e, with q+(w) - q+(w0) = S (tau(w) - tau(w0)) written
+        # out, because S tau ~ 1e-7 rad vanishes in rounding next to q ~ 1 rad.
+        predicted_error = e + sensitivity * (
+            held + controller.network_output(NNSMCWeights(values), e, edot) - (held + u0)
+        )
+        return 0.5 * predicted_error**2
+
+    numeric = np.empty((5, n))
+    rounding = np.empty(5)
+    for row in range(5):
+        step = 1e-5 * np.abs(w0.values[row]).max()
+        plus, minus = w0.values.copy(), w0.values.copy()
+        plus[row] += step
+        minus[row] -= step
+        numeric[row] = (cost(plus) - cost(minus)) / (2.0 * step)  # joint i's cost, joint i's weight
+        rounding[row] = 10.0 * np.finfo(float).eps * cost(w0.values).max() / step
+
+    tau = controller.torque(0.0, q, v, ref)
+    controller.update(0.0, q, v, ref, tau)
+    direction = (controller.weights.values - w0.values) / controller.adaptation.learning_rates
+    for row, name in enumerate(WEIGHT_NAMES):
+        np.testing.assert_allclose(
+            direction[row],
+            -numeric[row],
+            rtol=1e-6,
+            atol=rounding[row],
+            err_msg=f"update of {name} is not -eta dE/d{name} ({kind} sensitivity)",
+        )
+        np.testing.assert_allclose(
+            controller.adaptation.gradient(w0, e, edot, sensitivity)[row],
+            numeric[row],
+            rtol=1e-6,
+            atol=rounding[row],
+            err_msg=f"GradientAdaptation.gradient, {name}",
+        )
+    assert np.all(np.abs(direction) > 10 * rounding[:, None]), "gradients too small to test anything"
+
+
+def test_update_signs_follow_the_paper(robot):
+    """Eq. (35)-(38) with S > 0: e > 0 and s > 0 raise k1, k2, k3 and lambda1."""
+    controller = adaptive(robot)
+    q = np.array([0.3, 0.5, 0.8])
+    ref = ReferenceSample(q - 0.01, np.zeros(3), np.zeros(3))
+    v = np.full(3, 0.05)  # e' > 0 as well, so s > 0
+    before = controller.weights.copy()
+    controller.update(0.0, q, v, ref, controller.torque(0.0, q, v, ref))
+    change = controller.weights.values - before.values
+    assert np.all(change[[0, 2, 3, 4]] > 0), change
+    assert np.all(change[1] > 0), "e e' > 0 raises lambda2 (eq. 39)"
+
+
+def test_gradient_has_no_overflow_for_large_s(robot):
+    """The printed 4 e^-2s / (1 + e^-2s)^2 overflows for s << 0; 1 - tanh^2 does not."""
+    law = adaptive(robot).adaptation
+    w = NNSMCWeights.from_gains(np.full(3, 10.0), np.ones(3), np.full(3, 12.5), np.ones(3), np.ones(3))
+    e = np.array([-500.0, 500.0, -1e-3])
+    edot = np.array([-1e3, 1e3, 0.0])
+    with np.errstate(all="raise"):
+        grad = law.gradient(w, e, edot, np.full(3, 1e-6))
+    assert np.all(np.isfinite(grad))
+    # Saturated tanh: du/ds = -k1 exactly.
+    np.testing.assert_allclose(grad[0, :2], e[:2] * 1e-6 * (-12.5) * e[:2], rtol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_weights_stay_in_box_under_adversarial_inputs(robot, seed):
+    rng = np.random.default_rng(seed)
+    controller = NeuralSlidingModeController(
+        robot,
+        DT,
+        sensitivity=ConstantSensitivity(rng.uniform(0, 1e3, 3)),
+        learning_rates=np.full(5, 1e6),
+    )
+    box = controller.adaptation.box
+    for k in range(500):
+        scale = 10.0 ** rng.uniform(-6, 4)
+        q = rng.uniform(-np.pi, np.pi, 3)
+        v = scale * rng.normal(size=3)
+        ref = ReferenceSample(q - scale * rng.normal(size=3), scale * rng.normal(size=3), np.zeros(3))
+        controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
+        w = controller.weights
+        assert box.contains(w), f"step {k}: {w.values} outside [{box.lower}, {box.upper}]"
+        assert np.all(np.isfinite(controller.torque(k * DT, q, v, ref)))
+        lam = w.lambda_eqv
+        assert np.all(lam >= box.lower[0] / box.upper[1]) and np.all(lam <= box.upper[0] / box.lower[1])
+    # Adversarial inputs must actually have pushed weights onto the bounds, or the test is vacuous.
+    w = controller.weights.values
+    assert np.any(w == box.upper) or np.any(w == box.lower)
+
+
+def test_default_box_around_table2(robot):
+    box = NeuralSlidingModeController(robot, DT).adaptation.box
+    np.testing.assert_allclose(box.lower[0], [5.0, 5.0, 10.0])
+    np.testing.assert_allclose(box.upper[0], [50.0, 50.0, 100.0])
+    np.testing.assert_allclose(box.lower[1], 0.5)
+    np.testing.assert_allclose(box.upper[1], 2.0)
+    np.testing.assert_allclose(box.lower[2:], 0.0)
+    np.testing.assert_allclose(box.upper[2], [62.5, 75.0, 62.5])
+    np.testing.assert_allclose(box.upper[3:], [[12.5, 15.0, 12.5]] * 2)
+
+
+def test_dead_zones(robot):
+    """Per joint: |e| below one count adapts nothing; between one and two counts only the gains."""
+    controller = adaptive(robot, gain_dead_zone=GAIN_DEAD_ZONE, slope_dead_zone=SLOPE_DEAD_ZONE)
+    q = np.array([0.3, 0.5, 0.8])
+    e = np.array([0.9, 1.5, 3.0]) * ENCODER_COUNT  # inside both, between, outside both
+    ref = ReferenceSample(q - e, np.zeros(3), np.zeros(3))
+    v = np.full(3, 0.1)
+    before = controller.weights.copy()
+    controller.update(0.0, q, v, ref, controller.torque(0.0, q, v, ref))
+    change = controller.weights.values - before.values
+    np.testing.assert_array_equal(change[:, 0], 0.0, err_msg="joint 1 is inside both dead zones")
+    np.testing.assert_array_equal(change[0:2, 1], 0.0, err_msg="joint 2: slopes must not adapt")
+    assert np.all(change[2:, 1] != 0.0), "joint 2: gains must adapt"
+    assert np.all(change[:, 2] != 0.0), "joint 3 adapts everything"
+
+
+def test_inside_dead_zone_nothing_changes_over_many_steps(robot, rng):
+    controller = NeuralSlidingModeController(robot, DT)
+    initial = controller.weights.copy()
+    for k in range(200):
+        q = rng.uniform(-1, 1, 3)
+        ref = ReferenceSample(
+            q - 0.99 * ENCODER_COUNT * rng.uniform(-1, 1, 3), rng.normal(size=3), np.zeros(3)
+        )
+        v = rng.normal(size=3)
+        controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
+    np.testing.assert_array_equal(controller.weights.values, initial.values)
+
+
+def test_reset_restores_initial_weights_and_adapted_gains_are_copies(robot, rng):
+    controller = NeuralSlidingModeController(
+        robot, DT, sensitivity=FiniteDifferenceSensitivity(3, initial=1e-4)
+    )
+    initial = controller.adapted_gains()
+    assert list(initial) == [*WEIGHT_NAMES, "lambda_eqv"]
+    for key, value in initial.items():
+        assert value.shape == (3,), key
+    np.testing.assert_allclose(initial["lambda1"], [10, 10, 20])
+    np.testing.assert_allclose(initial["k3"], 0.001)
+    for k in range(50):
+        q, v, ref = state(rng, 3, error_scale=0.2)
+        controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
+    moved = controller.adapted_gains()
+    assert any(not np.array_equal(moved[key], initial[key]) for key in WEIGHT_NAMES)
+    moved["k1"][:] = -1.0
+    assert np.all(controller.weights.k1 >= 0.0), "adapted_gains() must return copies"
+    controller.reset()
+    for key, value in controller.adapted_gains().items():
+        np.testing.assert_array_equal(value, initial[key], err_msg=key)
+    np.testing.assert_array_equal(controller.sensitivity.sensitivity(np.zeros(3)), 1e-4)
+
+
+def test_default_learning_rates_scale_with_dt():
+    np.testing.assert_allclose(
+        default_learning_rates(1e-3, 2), np.repeat(np.array(ADAPTATION_RATES)[:, None], 2, 1) * 1e3
+    )
+    np.testing.assert_allclose(default_learning_rates(5e-4, 3), 2.0 * default_learning_rates(1e-3, 3))
+
+
+def test_adaptation_speed_per_second_independent_of_dt(robot):
+    """With the model sensitivity (~dt^2) and eta ~ 1/dt, one second of updates moves k1 the same."""
+    q = np.array([0.3, 0.5, 0.8])
+    ref = ReferenceSample(q - 0.01, np.zeros(3), np.zeros(3))
+    v = np.zeros(3)
+    moved = []
+    for dt in (1e-3, 5e-4):
+        controller = NeuralSlidingModeController(robot, dt)
+        for _ in range(int(round(0.01 / dt))):
+            controller.update(0.0, q, v, ref, np.zeros(3))
+        moved.append(controller.weights.k1 - controller.initial_weights.k1)
+    np.testing.assert_allclose(moved[0], moved[1], rtol=1e-2, err_msg="k1 change over 10 ms")
+    assert np.all(moved[0] > 0)
+
+
+def test_default_sensitivity_is_the_model(robot):
+    controller = NeuralSlidingModeController(robot, DT)
+    assert isinstance(controller.sensitivity, ModelSensitivity)
+    assert "ModelSensitivity" in repr(controller)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"learning_rates": -np.ones(5)}, "learning_rates"),
+        ({"learning_rates": np.ones(4)}, "learning_rates"),
+        ({"learning_rates": [1, 1, 1, 1, float("nan")]}, "learning_rates"),
+        ({"gain_dead_zone": -1.0}, "gain_dead_zone"),
+        ({"slope_dead_zone": float("nan")}, "slope_dead_zone"),
+        ({"offset_input": float("inf")}, "offset_input"),
+        ({"k1": 1000.0, "box": WeightBox.around(NNSMCWeights(np.ones((5, 3))))}, "outside the box"),
+    ],
+)
+def test_bad_adaptation_parameters(robot, kwargs, match):
+    with pytest.raises(ConfigurationError, match=match):
+        NeuralSlidingModeController(robot, DT, **kwargs)
+
+
+def test_bad_boxes():
+    ok = np.ones((5, 3))
+    with pytest.raises(ConfigurationError, match="Section 3.3"):
+        WeightBox(np.zeros((5, 3)), ok)
+    with pytest.raises(ConfigurationError, match="lower <= upper"):
+        WeightBox(2.0 * ok, ok)
+    with pytest.raises(ConfigurationError, match="shape"):
+        WeightBox(np.ones((4, 3)), np.ones((4, 3)))
+    lower = ok.copy()
+    lower[3] = -1.0
+    with pytest.raises(ConfigurationError, match=">= 0"):
+        WeightBox(lower, ok)
+
+
+def test_step_is_pure_and_equals_in_place(robot, rng):
+    law = adaptive(robot).adaptation
+    assert isinstance(law, GradientAdaptation)
+    w = random_weights(rng, 3)
+    copy = w.copy()
+    e, edot, s = rng.normal(size=(3, 3)) * 0.1
+    new = law.step(w, e, edot, np.abs(s))
+    np.testing.assert_array_equal(w.values, copy.values)
+    law.step_in_place(copy.values, e, edot, np.abs(s))
+    np.testing.assert_array_equal(new.values, copy.values)
