@@ -112,6 +112,26 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _animate(args: argparse.Namespace) -> int:
+    from nnsmc_pin.visualization.meshcat_scene import ArmTrack, animation_html
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out)
+    names = args.controllers or ["pd", "smc", "nnsmc"]
+    bar = ProgressBar(len(names))
+    results = []
+    for name in names:
+        results.append(run_controller(scenario, name, progress=bar.update, duration=args.duration))
+        bar.task_done(name)
+    tracks = [ArmTrack.from_result(result) for result in results]
+    reference = ArmTrack.reference_of(results[0])
+    html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(html, encoding="utf-8")
+    print(f"Wrote {out} ({len(html.encode()) / 1e6:.2f} MB): {', '.join(names)} and the reference")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``nnsmc-pin``."""
     parser = argparse.ArgumentParser(
@@ -142,10 +162,32 @@ def build_parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("--robot", default=None, help="use the bundled scenario ROBOT-sim")
     compare.add_argument(
-        "--controllers", nargs="+", choices=list(CONTROLLERS), default=None,
+        "--controllers",
+        nargs="+",
+        choices=list(CONTROLLERS),
+        default=None,
         help="controllers to compare (default: all)",
     )
     compare.set_defaults(run=_compare)
+
+    animate = commands.add_parser(
+        "animate", help="write a self-contained HTML animation of several controllers' runs"
+    )
+    animate.add_argument("--scenario", default="paper-sim", help="bundled name or TOML path")
+    animate.add_argument("--out", default="animation.html", help="HTML file to write")
+    animate.add_argument(
+        "--controllers",
+        nargs="+",
+        choices=list(CONTROLLERS),
+        default=None,
+        help="controllers shown side by side (default: pd smc nnsmc)",
+    )
+    animate.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    animate.add_argument("--duration", type=float, default=None, help="simulated time [s]")
+    animate.add_argument(
+        "--ghosts", action="store_true", help="also draw the reference as translucent arms"
+    )
+    animate.set_defaults(run=_animate)
     return parser
 
 

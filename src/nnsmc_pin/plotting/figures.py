@@ -46,8 +46,9 @@ def payload_figure(results: Mapping[str, SimulationResult]) -> Figure:
 def tracking_figure(results: Mapping[str, SimulationResult]) -> Figure:
     """Figures 6a-8a: reference and actual position of each joint."""
     result = _any(results)
-    fig, axes = plt.subplots(result.nv, 1, figsize=(7, 2.2 * result.nv), sharex=True,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        result.nv, 1, figsize=(7, 2.2 * result.nv), sharex=True, layout="constrained", squeeze=False
+    )
     for joint, ax in enumerate(axes[:, 0]):
         ax.plot(result.t, np.rad2deg(result.q_ref[:, joint]), "k:", label="reference")
         for name, run in results.items():
@@ -63,8 +64,9 @@ def tracking_figure(results: Mapping[str, SimulationResult]) -> Figure:
 def tracking_error_figure(results: Mapping[str, SimulationResult]) -> Figure:
     """Figures 6b-8b: tracking error e = q - q_d of each joint."""
     result = _any(results)
-    fig, axes = plt.subplots(result.nv, 1, figsize=(7, 2.2 * result.nv), sharex=True,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        result.nv, 1, figsize=(7, 2.2 * result.nv), sharex=True, layout="constrained", squeeze=False
+    )
     for joint, ax in enumerate(axes[:, 0]):
         for name, run in results.items():
             ax.plot(run.t, np.rad2deg(run.error[:, joint]), **_style(name))
@@ -80,8 +82,9 @@ def tracking_error_figure(results: Mapping[str, SimulationResult]) -> Figure:
 
 
 def _gain_grid(result: SimulationResult, names: list[tuple[str, str]], title: str) -> Figure:
-    fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.2 * len(names)), sharex=True,
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(
+        len(names), 1, figsize=(7, 2.2 * len(names)), sharex=True, layout="constrained", squeeze=False
+    )
     for (key, label), ax in zip(names, axes[:, 0], strict=True):
         values = result.gains[key]
         for joint in range(values.shape[1]):
@@ -110,8 +113,11 @@ def slopes_figure(result: SimulationResult) -> Figure:
     with_ratio = dataclasses.replace(result, gains=gains)
     return _gain_grid(
         with_ratio,
-        [("lambda1", "lambda1 (on e)"), ("lambda2", "lambda2 (on edot)"),
-         ("lambda_eqv", "lambda1 / lambda2 [1/s]")],
+        [
+            ("lambda1", "lambda1 (on e)"),
+            ("lambda2", "lambda2 (on edot)"),
+            ("lambda_eqv", "lambda1 / lambda2 [1/s]"),
+        ],
         "Sliding-surface slopes (Figure 10)",
     )
 

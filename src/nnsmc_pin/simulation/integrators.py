@@ -1,20 +1,35 @@
-"""Fixed-step integration of the second-order joint dynamics ``qddot = a(t, q, qdot)``.
+"""Integration of the second-order joint dynamics ``qddot = a(t, q, qdot)``.
 
-The scheme is the classical fourth-order Runge-Kutta method (RK4) on the state ``(q, qdot)``. It
-is written for fixed-base robots with 1-DoF joints (``nq == nv``, which :class:`RobotModel`
-enforces), so ``q`` integrates as a plain vector.
+Two one-step schemes on the state ``(q, qdot)``, written for fixed-base robots with 1-DoF joints
+(``nq == nv``, which :class:`RobotModel` enforces), so ``q`` integrates as a plain vector:
 
-RK4's global error is O(h^4) for smooth right-hand sides. Its linear stability limit on the real
-axis is ``h |lambda| < 2.785``: a closed loop evaluated inside the integrator (continuous mode)
-with a damping pole ``lambda = -K / M_ii`` needs ``h < 2.785 M_ii / K``.
+* the classical fourth-order Runge-Kutta method (:func:`rk4_step`, :class:`FixedStepRK4`);
+* the Dormand-Prince 5(4) pair with first-same-as-last and step-size control
+  (:func:`dp45_step`, :class:`DormandPrince45`), the method of MATLAB's ``ode45`` and Simulink's
+  default variable-step solver.
+
+The simulator advances the plant one control period at a time with :meth:`advance`, so an
+integrator never steps across a control instant, where the adapted weights and the payload may
+change.
+
+Linear stability on the real axis: RK4 needs ``h |lambda| < 2.785``, DP5 ``h |lambda| < 3.307``.
+A closed loop evaluated inside the integrator with a damping pole ``lambda = -K / M_ii`` is
+stiff where ``M_ii`` is small; the step-size control of :class:`DormandPrince45` then settles
+near that limit by itself (rejecting the steps that would go unstable), and takes steps as long
+as the control period elsewhere.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 
 Vector = NDArray[np.float64]
 
@@ -23,6 +38,24 @@ Acceleration = Callable[[float, Vector, Vector], Vector]
 
 RK4_STABILITY_LIMIT = 2.785293563405282
 """Largest ``h |lambda|`` for which RK4 is stable on a real negative eigenvalue ``lambda``."""
+
+DP5_STABILITY_LIMIT = 3.3066
+"""Largest ``h |lambda|`` for which the fifth-order Dormand-Prince solution is stable (real axis)."""
+
+# Dormand & Prince (1980) coefficients, as in Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2.
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = (
+    np.array([1 / 5]),
+    np.array([3 / 40, 9 / 40]),
+    np.array([44 / 45, -56 / 15, 32 / 9]),
+    np.array([19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729]),
+    np.array([9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656]),
+    np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]),
+)
+_B = _A[5]
+"""Fifth-order weights; stage 7 is evaluated at the new state (FSAL), so ``_A[5]`` is ``_B``."""
+_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+"""Fifth- minus fourth-order weights over the seven stages: the local error estimate."""
 
 
 def rk4_step(
@@ -69,3 +102,362 @@ def integrate(
     for k in range(steps):
         q, v = rk4_step(accel, t0 + k * h, q, v, h)
     return q, v
+
+
+def dp45_step(
+    accel: Acceleration, t: float, q: Vector, v: Vector, h: float, a1: Vector | None = None
+) -> tuple[Vector, Vector, Vector, Vector]:
+    """One Dormand-Prince step without step-size control.
+
+    Args:
+        accel: Joint acceleration function, called six times (seven without ``a1``).
+        t: Time at the start of the step [s].
+        q: Joint positions at ``t`` [rad]. Shape (nv,).
+        v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
+        h: Step [s].
+        a1: ``accel(t, q, v)`` if the caller has it (FSAL: the previous step's ``a_next``).
+
+    Returns:
+        ``(q_next, v_next, a_next, error)``: the fifth-order solution at ``t + h``, the
+        acceleration there, and the embedded estimate of the local error of the fourth-order
+        solution, stacked as ``(q, v)``. Shapes (nv,), (nv,), (nv,), (2 nv,).
+    """
+    n = q.shape[0]
+    y = np.concatenate((q, v))
+    stages = np.empty((7, 2 * n))
+    stages[0, :n] = v
+    stages[0, n:] = accel(t, q, v) if a1 is None else a1
+    for i, row in enumerate(_A, start=1):
+        y_i = y + h * (row @ stages[:i])
+        stages[i, :n] = y_i[n:]
+        stages[i, n:] = accel(t + _C[i] * h, y_i[:n], y_i[n:])
+    return y_i[:n], y_i[n:], stages[6, n:], h * (_E @ stages)
+
+
+@dataclass
+class IntegrationStats:
+    """Work done by an integrator since its last :meth:`reset`.
+
+    Attributes:
+        accepted: Accepted steps.
+        rejected: Steps rejected by the error control.
+        evaluations: Calls of the acceleration function.
+        smallest_step: Shortest accepted step [s] (``inf`` before the first step).
+        largest_step: Longest accepted step [s].
+    """
+
+    accepted: int = 0
+    rejected: int = 0
+    evaluations: int = 0
+    smallest_step: float = math.inf
+    largest_step: float = 0.0
+
+
+class Integrator(Protocol):
+    """What the simulator needs from a continuous-mode integrator."""
+
+    name: str
+    stats: IntegrationStats
+
+    def check_period(self, dt: float) -> None:
+        """Raise :class:`ConfigurationError` if the integrator cannot advance by ``dt`` [s]."""
+
+    def reset(self) -> None:
+        """Forget the carried step size and zero :attr:`stats`."""
+
+    def advance(
+        self, accel: Acceleration, t: float, t_end: float, q: Vector, v: Vector, a: Vector
+    ) -> tuple[Vector, Vector]:
+        """Integrate from ``t`` to ``t_end`` [s], given ``a = accel(t, q, v)``; return ``(q, v)``."""
+
+
+class FixedStepRK4:
+    """RK4 with a fixed step that divides the control period.
+
+    Args:
+        step: Integration step [s], > 0.
+    """
+
+    name = "rk4"
+
+    def __init__(self, step: float):
+        if isinstance(step, bool) or not isinstance(step, (int, float)) or not (
+            math.isfinite(step) and step > 0.0
+        ):
+            raise ConfigurationError(f"RK4 step must be a positive number [s], got {step!r}.")
+        self.step = float(step)
+        self.stats = IntegrationStats()
+
+    def __repr__(self) -> str:
+        return f"FixedStepRK4(step={self.step})"
+
+    def check_period(self, dt: float) -> None:
+        """Raise unless ``dt`` [s] is a whole multiple of :attr:`step`."""
+        count = round(dt / self.step)
+        if count < 1 or not math.isclose(count * self.step, dt, rel_tol=1e-9):
+            raise ConfigurationError(
+                f"The control period dt={dt} s must be a whole multiple of the RK4 step "
+                f"{self.step} s (got {dt / self.step:.6g} steps); choose step = dt / N."
+            )
+
+    def reset(self) -> None:
+        """Zero :attr:`stats`."""
+        self.stats = IntegrationStats()
+
+    def advance(
+        self, accel: Acceleration, t: float, t_end: float, q: Vector, v: Vector, a: Vector
+    ) -> tuple[Vector, Vector]:
+        """Integrate from ``t`` to ``t_end`` [s] in equal steps of about :attr:`step`."""
+        count = max(1, round((t_end - t) / self.step))
+        h = (t_end - t) / count
+        for i in range(count):
+            q, v = rk4_step(accel, t + i * h, q, v, h, a if i == 0 else None)
+        stats = self.stats
+        stats.accepted += count
+        stats.evaluations += 4 * count - 1
+        stats.smallest_step = min(stats.smallest_step, h)
+        stats.largest_step = max(stats.largest_step, h)
+        return q, v
+
+
+class DormandPrince45:
+    """Dormand-Prince 5(4) with FSAL and error-per-step control (local extrapolation).
+
+    A step of size ``h`` is accepted when the RMS over the ``2 nv`` components of ``(q, qdot)`` of
+    ``error_i / (atol + rtol max(|y_i|, |y_new_i|))`` is at most 1, Hairer-Norsett-Wanner II.4.
+    The next step is ``h min(max_factor, max(min_factor, safety norm^(-1/5)))``, and at most
+    ``h`` right after a rejection. The step size carries over from one :meth:`advance` to the
+    next; a step is shortened to end exactly at ``t_end``, and split into two equal halves when it
+    would otherwise leave a sliver shorter than itself.
+
+    The defaults come from a convergence study on paper-sim (see ``tests/test_integrators.py``
+    and ``tests/test_simulation.py``): at ``rtol = 1e-7, atol = 1e-9`` the tracking RMSE of every
+    joint differs from a tenfold tighter run by well under 1 %, at about the cost of one step per
+    1 ms control period away from the vertical pose.
+
+    Args:
+        rtol: Relative tolerance, > 0.
+        atol: Absolute tolerance, > 0: one number for positions [rad] and velocities [rad/s], or
+            the pair ``(positions, velocities)``.
+        first_step: First step [s]; the first interval's length when None.
+        min_step: Smallest admissible step [s]; needing a shorter one raises
+            :class:`SimulationDivergedError`.
+        max_step: Largest step [s].
+        safety: Safety factor of the step-size update, in (0, 1).
+        min_factor: Smallest step-size ratio between two steps, in (0, 1).
+        max_factor: Largest step-size ratio between two steps, > 1.
+        max_rejections: Consecutive rejections tolerated before giving up, >= 1.
+    """
+
+    name = "dp45"
+
+    def __init__(
+        self,
+        rtol: float = 1e-7,
+        atol: float | tuple[float, float] = (1e-9, 1e-6),
+        *,
+        first_step: float | None = None,
+        min_step: float = 1e-9,
+        max_step: float = math.inf,
+        safety: float = 0.9,
+        min_factor: float = 0.2,
+        max_factor: float = 10.0,
+        max_rejections: int = 50,
+    ):
+        atol_pair = (
+            (atol, atol) if not isinstance(atol, (tuple, list)) or len(atol) != 2 else tuple(atol)
+        )
+        checks = {
+            "rtol": (rtol, 0.0, math.inf),
+            "atol (positions)": (atol_pair[0], 0.0, math.inf),
+            "atol (velocities)": (atol_pair[1], 0.0, math.inf),
+            "min_step": (min_step, 0.0, math.inf),
+            "max_step": (max_step, 0.0, math.inf),
+            "safety": (safety, 0.0, 1.0),
+            "min_factor": (min_factor, 0.0, 1.0),
+            "max_factor": (max_factor, 1.0, math.inf),
+        }
+        if first_step is not None:
+            checks["first_step"] = (first_step, 0.0, math.inf)
+        for name, (value, low, high) in checks.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                low < value <= high and not math.isnan(value)
+            ):
+                raise ConfigurationError(
+                    f"DormandPrince45 {name} must be a number in ({low}, {high}], got {value!r}."
+                )
+        if not min_step < max_step:
+            raise ConfigurationError(
+                f"DormandPrince45 needs min_step < max_step, got {min_step} and {max_step} s."
+            )
+        if isinstance(max_rejections, bool) or not isinstance(max_rejections, int) or (
+            max_rejections < 1
+        ):
+            raise ConfigurationError(
+                f"DormandPrince45 max_rejections must be an integer >= 1, got {max_rejections!r}."
+            )
+        self.rtol = float(rtol)
+        self.atol = (float(atol_pair[0]), float(atol_pair[1]))
+        self.first_step = None if first_step is None else float(first_step)
+        self.min_step, self.max_step = float(min_step), float(max_step)
+        self.safety, self.min_factor, self.max_factor = float(safety), float(min_factor), float(
+            max_factor
+        )
+        self.max_rejections = max_rejections
+        self.reset()
+
+    def __repr__(self) -> str:
+        return (
+            f"DormandPrince45(rtol={self.rtol}, atol={self.atol}, min_step={self.min_step}, "
+            f"max_step={self.max_step})"
+        )
+
+    def check_period(self, dt: float) -> None:
+        """Any control period [s] will do."""
+
+    def reset(self) -> None:
+        """Forget the carried step size and zero :attr:`stats`."""
+        self.stats = IntegrationStats()
+        self._h = self.first_step
+        self._stages: Vector | None = None
+
+    def advance(
+        self, accel: Acceleration, t: float, t_end: float, q: Vector, v: Vector, a: Vector
+    ) -> tuple[Vector, Vector]:
+        """Integrate from ``t`` to ``t_end`` [s] with as many accepted steps as the tolerance needs.
+
+        Args:
+            accel: Joint acceleration, continuous in ``(t, q, v)`` on ``[t, t_end]``.
+            t: Start time [s].
+            t_end: End time [s], > ``t``.
+            q: Joint positions at ``t`` [rad]. Shape (nv,).
+            v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
+            a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
+
+        Returns:
+            New arrays ``(q, v)`` at ``t_end``.
+
+        Raises:
+            SimulationDivergedError: The step fell below ``min_step`` or was rejected
+                ``max_rejections`` times in a row.
+        """
+        n = q.shape[0]
+        stages = self._stages
+        if stages is None or stages.shape[1] != 2 * n:
+            stages = self._stages = np.empty((7, 2 * n))
+        y = np.concatenate((q, v))
+        stages[0, :n] = v
+        stages[0, n:] = a
+        rtol, stats = self.rtol, self.stats
+        atol = np.repeat(self.atol, n)
+        h = min(self._h or (t_end - t), self.max_step)
+        rejections = 0
+        while True:
+            remaining = t_end - t
+            wanted = h
+            if h >= remaining * (1.0 - 1e-12):
+                h, last = remaining, True
+            else:
+                if h > 0.5 * remaining:
+                    h = 0.5 * remaining
+                last = False
+            for i, row in enumerate(_A, start=1):
+                y_i = y + h * (row @ stages[:i])
+                stages[i, :n] = y_i[n:]
+                stages[i, n:] = accel(t + _C[i] * h, y_i[:n], y_i[n:])
+            stats.evaluations += 6
+            scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_i))
+            ratio = (h * (_E @ stages)) / scale
+            norm = math.sqrt(float(ratio @ ratio) / (2 * n))
+            if norm <= 1.0:  # NaN is rejected
+                factor = (
+                    self.max_factor
+                    if norm == 0.0
+                    else min(self.max_factor, max(self.min_factor, self.safety * norm**-0.2))
+                )
+                if rejections:
+                    factor = min(factor, 1.0)
+                stats.accepted += 1
+                stats.smallest_step = min(stats.smallest_step, h)
+                stats.largest_step = max(stats.largest_step, h)
+                t = t_end if last else t + h
+                y = y_i
+                stages[0] = stages[6]
+                # A step shortened to reach t_end says little about the step the dynamics allow.
+                h_next = h * factor
+                if h < wanted and factor >= 1.0:
+                    h_next = max(h_next, wanted)
+                h = min(h_next, self.max_step)
+                rejections = 0
+                if last:
+                    self._h = h
+                    return y[:n].copy(), y[n:].copy()
+                continue
+            stats.rejected += 1
+            rejections += 1
+            h *= (
+                self.min_factor
+                if not math.isfinite(norm)
+                else max(self.min_factor, self.safety * norm**-0.2)
+            )
+            if h < self.min_step or rejections >= self.max_rejections:
+                self._fail(t, h, norm, rejections, y, ratio)
+
+    def _fail(
+        self, t: float, h: float, norm: float, rejections: int, y: Vector, ratio: Vector
+    ) -> None:
+        n = y.shape[0] // 2
+        worst = int(np.argmax(np.where(np.isfinite(ratio), np.abs(ratio), np.inf)))
+        joint, signal = worst % n, ("q" if worst < n else "qdot")
+        why = (
+            f"the step fell to {h:.3g} s, below min_step={self.min_step:g} s"
+            if h < self.min_step
+            else f"{rejections} steps in a row were rejected (max_rejections={self.max_rejections})"
+        )
+        raise SimulationDivergedError(
+            f"Simulation diverged at t = {t:.6g} s in joint {joint + 1}: the Dormand-Prince error "
+            f"control failed ({why}; scaled error {norm:.3g}, largest on {signal} of joint "
+            f"{joint + 1}). State: q = {y[:n]}, qdot = {y[n:]}. The closed loop is blowing up or "
+            "is discontinuous in the state: check for non-finite torques, lower the gains, or "
+            "loosen rtol/atol.",
+            time=t,
+            joint=joint,
+            signal=signal,
+        )
+
+
+INTEGRATORS = ("dp45", "rk4")
+"""Names accepted by :func:`integrator_from_table`."""
+
+
+def integrator_from_table(table: dict[str, object]) -> Integrator:
+    """Build an integrator from a scenario's ``[integrator]`` table.
+
+    ``method = "dp45"`` (the default) takes the keyword arguments of :class:`DormandPrince45`;
+    ``method = "rk4"`` needs ``step`` [s].
+
+    Raises:
+        ConfigurationError: Unknown method or key, or an invalid value.
+    """
+    options = dict(table)
+    method = options.pop("method", "dp45")
+    if method == "rk4":
+        if set(options) != {"step"}:
+            raise ConfigurationError(
+                f"[integrator] method = 'rk4' takes exactly the key 'step' [s], got "
+                f"{sorted(options)}."
+            )
+        return FixedStepRK4(options["step"])  # type: ignore[arg-type]
+    if method != "dp45":
+        raise ConfigurationError(f"[integrator] method must be one of {INTEGRATORS}, got {method!r}.")
+    known = {
+        "rtol", "atol", "first_step", "min_step", "max_step", "safety", "min_factor",
+        "max_factor", "max_rejections",
+    }
+    unknown = set(options) - known
+    if unknown:
+        raise ConfigurationError(
+            f"Unknown key(s) {sorted(unknown)} in [integrator] for method 'dp45'; the known keys "
+            f"are {sorted(known)}."
+        )
+    return DormandPrince45(**options)  # type: ignore[arg-type]

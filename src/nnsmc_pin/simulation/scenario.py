@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.resources import scenario_dir
+from nnsmc_pin.simulation.integrators import integrator_from_table
 from nnsmc_pin.trajectory import SinusoidalReference
 
 SIMULATION_MODES = ("sampled", "continuous")
@@ -72,16 +73,21 @@ class Scenario:
         description: One line of text.
         robot: Robot name or URDF path, as :func:`nnsmc_pin.load_robot` takes it.
         duration: Simulated time [s].
-        dt: Control period (sampled mode) or integration step (continuous mode) [s].
+        dt: Control period [s]: the controller's sampling and adaptation period in both modes.
         reference: Joint reference.
         payload: End-effector payload over time.
         viscous_friction: f1 [N m s/rad]. Shape (n,).
         coulomb_friction: f2 [N m]. Shape (n,).
         controllers: Per-controller gain overrides, raw from the file (``[controllers.NAME]``).
         source: File the scenario was read from.
-        mode: ``"sampled"`` (controller at ``dt``, zero-order hold) or ``"continuous"`` (controller
-            evaluated at every stage of the integrator, whose step is ``dt``). Key ``mode``.
+        mode: ``"sampled"`` (control law at ``dt``, zero-order hold) or ``"continuous"`` (control
+            law evaluated at every stage of the integrator, adaptation once per ``dt``). Key
+            ``mode``.
         substeps: RK4 steps per control period in sampled mode, >= 1. Key ``substeps``.
+        integrator: Continuous-mode integrator options, raw from the optional ``[integrator]``
+            table (``method = "dp45"`` with ``rtol``, ``atol``, ... or ``method = "rk4"`` with
+            ``step``, see :func:`nnsmc_pin.simulation.integrators.integrator_from_table`); None
+            means Dormand-Prince 5(4) with its default tolerances.
         log_period: Spacing of the recorded samples [s], a multiple of ``dt``; ``dt`` when None.
             Key ``log_period``.
         measurement: Encoder model options, raw from the optional ``[measurement]`` table (keys of
@@ -104,6 +110,7 @@ class Scenario:
     substeps: int = 1
     log_period: float | None = None
     measurement: dict[str, Any] | None = None
+    integrator: dict[str, Any] | None = None
 
 
 def bundled_scenarios() -> list[str]:
@@ -198,6 +205,11 @@ def _parse(data: dict[str, Any], path: Path) -> Scenario:
     measurement = data.get("measurement")
     if measurement is not None and not isinstance(measurement, dict):
         raise ConfigurationError(f"[measurement] must be a table, got {measurement!r}.")
+    integrator = data.get("integrator")
+    if integrator is not None:
+        if not isinstance(integrator, dict):
+            raise ConfigurationError(f"[integrator] must be a table, got {integrator!r}.")
+        integrator_from_table(integrator).check_period(dt)
     return Scenario(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
@@ -214,4 +226,5 @@ def _parse(data: dict[str, Any], path: Path) -> Scenario:
         substeps=substeps,
         log_period=log_period,
         measurement=measurement,
+        integrator=integrator,
     )

@@ -1,15 +1,21 @@
 """Closed-loop simulation of a controller on the true plant.
 
-Two ways to connect the controller to the fixed-step RK4 integrator (:mod:`.integrators`):
+``dt`` is the control period in both modes: the period at which the controller samples, adapts
+its weights (:meth:`Controller.update`, whose learning rates are per sample) and is logged. The
+two modes differ in how the control law meets the plant:
 
-* ``"sampled"``: a digital controller with period ``dt``. At each sample ``k`` the simulator
-  reads the state (through the measurement model, if any), computes ``tau_k = torque(...)``, runs
-  one adaptation step ``update(...)`` (unless frozen), and holds ``tau_k`` (zero-order hold) while
-  ``substeps`` RK4 steps of ``dt / substeps`` advance the plant.
-* ``"continuous"``: the controller is part of the ODE, as in the paper's Simulink model. It is
-  evaluated at each of the four RK4 stages of every step of size ``dt``, with the weights held
-  during the step; the adaptation step runs once per integration step, with the state and torque
-  of the step's first stage. The measurement model is not available in this mode.
+* ``"sampled"``: a digital controller. At each sample ``k`` the simulator reads the state
+  (through the measurement model, if any), computes ``tau_k = torque(...)``, runs one adaptation
+  step ``update(...)`` (unless frozen), and holds ``tau_k`` (zero-order hold) while ``substeps``
+  RK4 steps of ``dt / substeps`` advance the plant.
+* ``"continuous"``: a hybrid system, like a Simulink model with a continuous plant and control
+  law and a discrete adaptation block. The control law ``torque(t, q, v, q_d(t))`` is part of
+  the ODE and is evaluated at every stage of the integrator (:mod:`.integrators`: adaptive
+  Dormand-Prince 5(4) by default, or fixed-step RK4), with the weights held over each control
+  interval ``[t_k, t_k + dt]``. At each control instant ``t_k`` the simulator logs the state
+  and ``tau_k = torque(t_k, ...)``, integrates the interval, then runs one ``update(t_k, ...)``
+  with the state and torque at ``t_k``; the new weights act from ``t_{k+1}`` on, as in sampled
+  mode. The measurement model is not available in this mode.
 
 The near-singular inertia. With the point-mass model, ``M_11 = m2 (l2 s2)^2 + m3 (l2 s2 + l3
 s23)^2`` falls to 5.5e-4 kg m^2 when the arm is vertical, at t = 0, 10, 20 and 30 s on trajectory
@@ -20,14 +26,17 @@ and Table 2 gains at 1 kHz: ``s_1`` grows by a factor -21 to -22 per sample from
 (Coulomb friction), and ``|qdot_1|`` passes 100 rad/s at t = 8 ms; 0.5, 0.2 and 0.1 ms diverge
 too, 50 us is stable. This is a real property of a digital controller at that rate on this model,
 not an integration artefact; the paper's Simulink simulation is continuous. The bundled
-``paper-sim`` scenario therefore runs in continuous mode with a 50 us step, a factor 2 inside
-RK4's stability limit ``dt K / M_11 < 2.785`` (1.2e-4 s for K = 12.5). A step of 1e-4 s is stable
-for SMC but not for PD with gravity compensation, whose larger error takes the arm closer to
-vertical (M_11 = 2.6e-4 kg m^2 near t = 9.7 s).
+``paper-sim`` scenario therefore runs in continuous mode. There the stiff pole only limits the
+integration step: Dormand-Prince's error control shortens its steps to about
+``3.3 M_11 / K_1`` (1.4e-4 s) near the vertical pose by itself, and takes about one step per
+control period elsewhere. Fixed-step RK4 needs ``step K / M_11 < 2.785`` everywhere (1.2e-4 s
+for K = 12.5; PD with gravity compensation takes the arm closer to vertical, M_11 = 2.6e-4 kg
+m^2 near t = 9.7 s, and needs 50 us).
 
 Divergence. After every block of logged samples the simulator checks that positions, velocities
 and torques are finite and within :class:`DivergenceLimits`; the first logged sample outside them
-raises :class:`SimulationDivergedError` with its time, joint and values.
+raises :class:`SimulationDivergedError` with its time, joint and values. In continuous mode the
+adaptive integrator also raises it when its step would fall below ``min_step``.
 """
 
 from __future__ import annotations
@@ -42,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import load_robot
-from nnsmc_pin.simulation.integrators import rk4_step
+from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table, rk4_step
 from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.simulation.plant import Plant, build_plant
 from nnsmc_pin.simulation.result import SimulationResult
@@ -62,8 +71,8 @@ class DivergenceLimits:
 
     The defaults are far beyond any motion of the tracking tasks (reference speeds below 1 rad/s,
     torques below 100 N m for the paper's arm) yet tight enough to catch a transient numerical
-    blow-up that recovers by itself: PD with gravity compensation in continuous mode at
-    dt = 1e-4 s spins joint 1 up to 665 rad/s and 6.6e3 N m near t = 9.7 s, then settles.
+    blow-up that recovers by itself: PD with gravity compensation in continuous mode with a
+    fixed RK4 step of 1e-4 s spins joint 1 up to 665 rad/s and 6.6e3 N m near t = 9.7 s, then settles.
 
     Attributes:
         position: Largest admissible ``|q_i|`` [rad] (about 16 turns).
@@ -91,6 +100,7 @@ def simulate(
     dt: float | None = None,
     duration: float | None = None,
     substeps: int | None = None,
+    integrator: Integrator | None = None,
     log_period: float | None = None,
     measurement: MeasurementModel | bool | None = None,
     freeze_adaptation: bool = False,
@@ -105,14 +115,18 @@ def simulate(
     Arguments left at None take the scenario's value.
 
     Args:
-        scenario: Reference, payload, friction, duration and the default mode and step.
-        controller: The controller, built with ``dt`` equal to the run's ``dt``. Its nominal
-            model is its own business; the plant does not use it.
+        scenario: Reference, payload, friction, duration and the default mode, control period
+            and integrator.
+        controller: The controller, built with ``dt`` equal to the run's control period. Its
+            nominal model is its own business; the plant does not use it.
         plant: The true plant; by default :func:`build_plant` of the scenario's robot.
         mode: ``"sampled"`` or ``"continuous"``, see the module docstring.
-        dt: Control period (sampled) or integration step (continuous) [s].
-        duration: Simulated time [s].
+        dt: Control period [s]: sampling, adaptation and (by default) logging period.
+        duration: Simulated time [s], a whole multiple of ``dt``.
         substeps: RK4 steps per control period in sampled mode, >= 1.
+        integrator: Continuous-mode integrator, e.g. ``DormandPrince45(rtol=1e-8)`` or
+            ``FixedStepRK4(5e-5)``; by default built from the scenario's ``[integrator]`` table.
+            It is reset before the run, and its ``stats`` count the steps taken afterwards.
         log_period: Spacing of the recorded samples [s], an integer multiple of ``dt``.
         measurement: Encoder model; None uses the scenario's ``[measurement]`` table if it has
             one, False forces the true state.
@@ -124,11 +138,13 @@ def simulate(
         progress: Called with the completed fraction in [0, 1] about every 1 % of the run.
 
     Returns:
-        The logged run.
+        The logged run, one row per ``log_period`` at the control instants.
 
     Raises:
-        ConfigurationError: Bad mode, step, duration, or a controller built for another ``dt``.
-        SimulationDivergedError: A state or torque became non-finite or left ``limits``.
+        ConfigurationError: Bad mode, period, duration, integrator, or a controller built for
+            another ``dt``.
+        SimulationDivergedError: A state or torque became non-finite or left ``limits``, or the
+            adaptive integrator could not meet its tolerance above its minimum step.
     """
     mode = scenario.mode if mode is None else mode
     if mode not in SIMULATION_MODES:
@@ -146,7 +162,7 @@ def simulate(
     if not math.isclose(controller.dt, dt, rel_tol=1e-9):
         raise ConfigurationError(
             f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
-            f"simulation runs at dt={dt} s (mode {mode!r}); build it with dt={dt}."
+            f"simulation's control period is dt={dt} s (mode {mode!r}); build it with dt={dt}."
         )
     model = _measurement(scenario, measurement)
     if model is not None and mode == "continuous":
@@ -154,6 +170,11 @@ def simulate(
             "The measurement model samples the encoders at the control period; use "
             "mode='sampled', or measurement=False for a continuous run."
         )
+    if mode == "continuous":
+        if integrator is None:
+            integrator = integrator_from_table(scenario.integrator or {})
+        integrator.check_period(dt)
+        integrator.reset()
     plant = plant if plant is not None else build_plant(scenario, load_robot(scenario.robot))
     nv = plant.nv
     if scenario.reference.dof != nv:
@@ -165,33 +186,32 @@ def simulate(
     if reset:
         controller.reset()
 
-    # The reference at every instant the controller needs it: control samples (sampled) or
-    # half steps (continuous, for the RK4 stages).
-    grid = np.arange(2 * steps + 1) * (0.5 * dt) if mode == "continuous" else np.arange(steps) * dt
-    q_table, v_table, a_table = _reference_table(scenario.reference, grid)
+    # The reference at the control instants; continuous mode samples it between them as well.
+    q_table, v_table, a_table = _reference_table(scenario.reference, np.arange(steps) * dt)
     ref0 = ReferenceSample(q_table[0], v_table[0], a_table[0])
     q = ref0.q.copy() if q0 is None else finite_array(q0, "q0", (nv,)).copy()
     v = ref0.v.copy() if v0 is None else finite_array(v0, "v0", (nv,)).copy()
 
     rows = (steps + every - 1) // every
     log = _Log(rows, nv, model is not None)
-    # A payload switch takes effect at the first step at or after its time.
+    # A payload switch takes effect at the first control instant at or after its time.
     switch_steps = [math.ceil(t / dt - 1e-9) for t in plant.payload.times] + [steps + 1]
     level_of_row = np.searchsorted(switch_steps, np.arange(rows) * every, side="right") - 1
     adapt = not freeze_adaptation
     torque, update = controller.torque, controller.update
     accel_plant = plant.accel
     report = max(1, steps // 100)
+    level = 0
 
-    if mode == "sampled":
-        h = dt / substeps
-        sensor = model.sensor(dt, nv) if model is not None else None
-        level, tau = 0, np.zeros(nv)
+    with np.errstate(over="ignore", invalid="ignore"):
+        if mode == "sampled":
+            h = dt / substeps
+            sensor = model.sensor(dt, nv) if model is not None else None
+            tau = np.zeros(nv)
 
-        def accel(t: float, q: Vector, v: Vector) -> Vector:
-            return accel_plant(level, q, v, tau)
+            def held(t: float, q: Vector, v: Vector) -> Vector:
+                return accel_plant(level, q, v, tau)
 
-        with np.errstate(over="ignore", invalid="ignore"):
             for k in range(steps):
                 t = k * dt
                 ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
@@ -210,22 +230,20 @@ def simulate(
                 while k >= switch_steps[level + 1]:
                     level += 1
                 for i in range(substeps):
-                    q, v = rk4_step(accel, t + i * h, q, v, h)
+                    q, v = rk4_step(held, t + i * h, q, v, h)
                 if progress is not None and k % report == 0:
                     progress(k / steps)
-    else:
-        half = 0.5 * dt
-        level, k = 0, 0
+        else:
+            assert integrator is not None
+            reference = _reference_function(scenario.reference)
+            advance = integrator.advance
 
-        def accel(t: float, q: Vector, v: Vector) -> Vector:
-            j = 2 * k + round((t - k * dt) / half)
-            ref = ReferenceSample(q_table[j], v_table[j], a_table[j])
-            return accel_plant(level, q, v, torque(t, q, v, ref))
+            def closed_loop(t: float, q: Vector, v: Vector) -> Vector:
+                return accel_plant(level, q, v, torque(t, q, v, reference(t)))
 
-        with np.errstate(over="ignore", invalid="ignore"):
             for k in range(steps):
                 t = k * dt
-                ref = ReferenceSample(q_table[2 * k], v_table[2 * k], a_table[2 * k])
+                ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
                 while k >= switch_steps[level + 1]:
                     level += 1
                 tau = torque(t, q, v, ref)
@@ -234,7 +252,15 @@ def simulate(
                     log.record(row, q, v, tau, controller.adapted_gains(), q, v)
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
                         log.check(row, limits, plant, every * dt)
-                q_next, v_next = rk4_step(accel, t, q, v, dt, a1=accel_plant(level, q, v, tau))
+                try:
+                    q_next, v_next = advance(
+                        closed_loop, t, (k + 1) * dt, q, v, accel_plant(level, q, v, tau)
+                    )
+                except SimulationDivergedError:
+                    # A non-finite or out-of-bounds logged sample is the clearer report.
+                    if k % every == 0:
+                        log.check(k // every, limits, plant, every * dt)
+                    raise
                 if adapt:
                     update(t, q, v, ref, tau)
                 q, v = q_next, v_next
@@ -243,10 +269,9 @@ def simulate(
     log.check(rows - 1, limits, plant, every * dt)
     if progress is not None:
         progress(1.0)
-    t_log = np.arange(rows) * (every * dt)
-    ref_rows = np.arange(rows) * every * (2 if mode == "continuous" else 1)
+    ref_rows = np.arange(rows) * every
     return SimulationResult(
-        t=t_log,
+        t=ref_rows * dt,
         q=log.q,
         v=log.v,
         q_ref=q_table[ref_rows],
@@ -359,6 +384,22 @@ def _measurement(scenario: Scenario, measurement: MeasurementModel | bool | None
     raise ConfigurationError(
         f"measurement must be a MeasurementModel, False or None, got {measurement!r}."
     )
+
+
+def _reference_function(reference: object) -> Callable[[float], ReferenceSample]:
+    """``t -> ReferenceSample`` for the integrator stages, with the sinusoid's constants hoisted."""
+    if isinstance(reference, SinusoidalReference):
+        omega = 2.0 * np.pi / reference.period
+        offset, phase, amplitude = reference.offset, reference.phase, reference.amplitude
+        speed, curvature = amplitude * omega, -amplitude * omega**2
+
+        def sinusoid(t: float) -> ReferenceSample:
+            angle = omega * t + phase
+            sin = np.sin(angle)
+            return ReferenceSample(offset + amplitude * sin, speed * np.cos(angle), curvature * sin)
+
+        return sinusoid
+    return reference  # type: ignore[return-value]
 
 
 def _reference_table(reference: object, times: Vector) -> tuple[Vector, Vector, Vector]:

@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError
 from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.simulation.result import SimulationResult
 
 Color = tuple[float, float, float, float]
 
@@ -65,6 +66,17 @@ class ArmTrack:
     q: NDArray[np.float64]
     color: Color | None = None
     payload_mass: NDArray[np.float64] | None = None
+
+    @classmethod
+    def from_result(cls, result: SimulationResult, color: Color | None = None) -> ArmTrack:
+        """The actual motion of a run, in the controller's color by default."""
+        color = color or CONTROLLER_COLORS.get(result.controller)
+        return cls(result.controller, result.t, result.q, color, result.payload_mass)
+
+    @classmethod
+    def reference_of(cls, result: SimulationResult) -> ArmTrack:
+        """The reference motion of a run, as a translucent ghost."""
+        return cls("reference", result.t, result.q_ref, REFERENCE_COLOR)
 
     def sampled(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
         """Configurations linearly interpolated at ``times`` [s]. Shape (len(times), nq)."""
@@ -124,17 +136,22 @@ class MeshcatScene:
         """URL of the viewer, for a browser on this machine."""
         return str(self.viewer.url())
 
-    def add_arm(self, name: str, color: Color | None = None) -> None:
-        """Add a copy of the robot under ``name``, in one color or the URDF's own colors."""
+    def add_arm(self, name: str, color: Color | None = None, base: ArrayLike = (0.0, 0.0, 0.0)) -> None:
+        """Add a copy of the robot under ``name``, its base at world point ``base`` [m].
+
+        Args:
+            name: Node name of the arm.
+            color: RGBA color of the whole arm, or None for the URDF's own colors.
+            base: Where the arm's base stands [m]; side-by-side arms stand apart. Shape (3,).
+        """
         if name in self._arms:
             raise ConfigurationError(f"The scene already has an arm named {name!r}.")
-        arm = self._visualizer_cls(
-            self.robot.model, self.robot.visual_model, self.robot.visual_model
-        )
+        arm = self._visualizer_cls(self.robot.model, self.robot.visual_model, self.robot.visual_model)
         arm.initViewer(viewer=self.viewer)
-        arm.loadViewerModel(
-            rootNodeName=name, visual_color=None if color is None else list(color)
-        )
+        arm.loadViewerModel(rootNodeName=name, visual_color=None if color is None else list(color))
+        placement = np.eye(4)
+        placement[:3, 3] = np.asarray(base, dtype=float)
+        self.viewer[name].set_transform(placement)  # the arm's geometry nodes are relative to it
         self._arms[name] = arm
 
     def show(self, q: ArrayLike, name: str | None = None) -> None:
@@ -144,24 +161,33 @@ class MeshcatScene:
         arm = self._arms[name or next(iter(self._arms))]
         arm.display(self.robot.check_configuration(q))  # type: ignore[attr-defined]
 
-    def draw_path(self, name: str, points: ArrayLike, color: Color) -> None:
-        """Draw a polyline through world points [m]. Shape (N, 3)."""
+    def draw_path(self, name: str, points: ArrayLike, color: Color, arm: str | None = None) -> None:
+        """Draw a polyline through points [m], in the frame of ``arm``'s base. Shape (N, 3)."""
         geometry = self._meshcat.geometry
         points = np.asarray(points, dtype=np.float32)
         line = geometry.Line(
             geometry.PointsGeometry(points.T), geometry.LineBasicMaterial(color=_hex(color))
         )
-        self.viewer["paths"][name].set_object(line)
+        node = self.viewer[arm] if arm is not None else self.viewer
+        node["paths"][name].set_object(line)
 
     def animate(
-        self, tracks: Sequence[ArmTrack], fps: float = 20.0, draw_paths: bool = True
+        self,
+        tracks: Sequence[ArmTrack],
+        fps: float = 10.0,
+        reference: ArmTrack | None = None,
+        spacing: float = 0.8,
+        ghosts: bool = False,
     ) -> int:
-        """Set an animation of several arms on a common clock.
+        """Animate several arms side by side on a common clock.
 
         Args:
-            tracks: Arms to animate; each is added to the scene if it is not there yet.
+            tracks: Arms to animate, one per controller; each stands ``spacing`` apart along y.
             fps: Frames per second of the animation [1/s].
-            draw_paths: Whether to draw each arm's end-effector path.
+            reference: The reference motion. Its end-effector path is drawn beside each arm's own
+                path, and with ``ghosts`` a translucent arm follows it at each arm's base.
+            spacing: Distance between the arms' bases [m].
+            ghosts: Whether to draw the reference as ghost arms (grows the file).
 
         Returns:
             The number of animation frames.
@@ -173,34 +199,42 @@ class MeshcatScene:
         end = min(track.t[-1] for track in tracks)
         times = np.arange(0.0, end + 0.5 / fps, 1.0 / fps)
         geometry = self._meshcat.geometry
-        samples = {}
-        for track in tracks:
-            if track.name not in self._arms:
-                self.add_arm(track.name, track.color)
-            samples[track.name] = track.sampled(times)
-            if draw_paths:
-                color = track.color or CONTROLLER_COLORS["smc"]
-                path = np.array([self.robot.ee_position(q) for q in samples[track.name]])
-                self.draw_path(track.name, path, color)
+        animated: list[tuple[str, ArmTrack, NDArray[np.float64]]] = []
+        ref_q = None if reference is None else reference.sampled(times)
+        for slot, track in enumerate(tracks):
+            base = (0.0, (slot - (len(tracks) - 1) / 2) * spacing, 0.0)
+            self.add_arm(track.name, track.color, base)
+            q = track.sampled(times)
+            animated.append((track.name, track, q))
+            color = track.color or CONTROLLER_COLORS["smc"]
+            self.draw_path("actual", [self.robot.ee_position(x) for x in q], color, track.name)
+            if ref_q is not None:
+                ref_path = [self.robot.ee_position(x) for x in ref_q]
+                self.draw_path("reference", ref_path, (0.3, 0.3, 0.3, 1.0), track.name)
+                if ghosts:
+                    ghost = f"{track.name}_reference"
+                    self.add_arm(ghost, REFERENCE_COLOR, base)
+                    animated.append((ghost, ArmTrack(ghost, reference.t, reference.q), ref_q))
             if track.payload_mass is not None and np.any(track.payload_mass > 0):
-                self.viewer["payload"][track.name].set_object(
+                self.viewer[track.name]["payload"].set_object(
                     geometry.Sphere(0.05), geometry.MeshLambertMaterial(color=_hex(PAYLOAD_COLOR))
                 )
+        width = spacing * (len(tracks) - 1)
+        self.set_camera(target=(0.25, 0.0, 0.3), distance=1.0 + 0.8 * width)
         animation = self._meshcat.animation.Animation(default_framerate=fps)
-        for frame_index, time in enumerate(times):
-            with animation.at_frame(self.viewer, frame_index) as frame:
-                for track in tracks:
-                    q = samples[track.name][frame_index]
-                    arm = self._arms[track.name]
+        for index, time in enumerate(times):
+            with animation.at_frame(self.viewer, index) as frame:
+                for name, track, q in animated:
+                    arm = self._arms[name]
                     live_viewer = arm.viewer  # type: ignore[attr-defined]
                     arm.viewer = frame  # type: ignore[attr-defined]
                     try:
-                        arm.display(q)  # type: ignore[attr-defined]
+                        arm.display(q[index])  # type: ignore[attr-defined]
                     finally:
                         arm.viewer = live_viewer  # type: ignore[attr-defined]
                     if track.payload_mass is not None and np.any(track.payload_mass > 0):
-                        payload = frame["payload"][track.name]
-                        payload.set_transform(self.robot.ee_placement(q))
+                        payload = frame[name]["payload"]
+                        payload.set_transform(self.robot.ee_placement(q[index]))
                         # Animation tracks carry no scale in the transform: a scale track hides
                         # the payload until it is attached.
                         attached = track.payload_at(np.array([time]))[0] > 0.0
@@ -226,22 +260,27 @@ def _hex(color: Color) -> int:
 
 
 def animation_html(
-    robot: RobotModel, tracks: Sequence[ArmTrack], fps: float = 20.0, draw_paths: bool = True
+    robot: RobotModel,
+    tracks: Sequence[ArmTrack],
+    fps: float = 10.0,
+    reference: ArmTrack | None = None,
+    ghosts: bool = False,
 ) -> str:
-    """Render tracks into a self-contained HTML animation (meshcat's static HTML).
+    """Render arms side by side into a self-contained HTML animation (meshcat's static HTML).
 
     Args:
         robot: The robot shown.
         tracks: Arms to animate, on a common clock.
         fps: Frames per second [1/s]; the file grows linearly with it.
-        draw_paths: Whether to draw the end-effector paths.
+        reference: The reference motion, drawn as paths (and ghosts).
+        ghosts: Whether to draw the reference as translucent ghost arms.
 
     Returns:
         The HTML document. It needs no server and no network.
     """
     scene = MeshcatScene(robot)
     try:
-        scene.animate(tracks, fps, draw_paths)
+        scene.animate(tracks, fps, reference=reference, ghosts=ghosts)
         return scene.static_html()
     finally:
         scene.close()

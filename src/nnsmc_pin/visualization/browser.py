@@ -1,0 +1,103 @@
+"""Render an HTML page in headless Chromium and inspect the picture (for tests and the README)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--use-gl=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--hide-scrollbars",
+)
+"""Flags with which headless Chromium renders WebGL through SwiftShader on a machine with no GPU."""
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium executable, or None."""
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(
+    html: str | os.PathLike[str],
+    png: str | os.PathLike[str],
+    virtual_time_ms: int = 2000,
+    size: tuple[int, int] = (800, 600),
+    timeout: float = 120.0,
+) -> Path:
+    """Take a screenshot of a local HTML file after ``virtual_time_ms`` of page time.
+
+    Raises:
+        FileNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
+        RuntimeError: Chromium failed or wrote no picture.
+    """
+    chromium = find_chromium()
+    if chromium is None:
+        raise FileNotFoundError("No Chromium found: install it, e.g. `apt-get install chromium`.")
+    png = Path(png).resolve()
+    with tempfile.TemporaryDirectory() as profile:
+        command = [
+            chromium,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            f"--window-size={size[0]},{size[1]}",
+            f"--virtual-time-budget={virtual_time_ms}",
+            f"--screenshot={png}",
+            Path(html).resolve().as_uri(),
+        ]
+        completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    if completed.returncode != 0 or not png.is_file():
+        raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
+    return png
+
+
+def read_png(path: str | os.PathLike[str]) -> NDArray[np.uint8]:
+    """An RGB image as an array. Shape (height, width, 3)."""
+    from PIL import Image
+
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGB"))
+
+
+def color_fraction(
+    image: NDArray[np.uint8],
+    rgb: tuple[float, float, float],
+    hue_tol: float = 0.04,
+    min_saturation: float = 0.35,
+) -> float:
+    """Fraction of pixels whose hue is within ``hue_tol`` of ``rgb``'s and that are saturated.
+
+    Shading changes a surface's brightness but hardly its hue, so this finds a colored object
+    under any lighting, and never the white-grey background or the grid.
+    """
+    import colorsys
+
+    target_hue = colorsys.rgb_to_hsv(*rgb)[0]
+    pixels = image.reshape(-1, 3).astype(float) / 255.0
+    high, low = pixels.max(axis=1), pixels.min(axis=1)
+    saturation = np.where(high > 0, (high - low) / np.maximum(high, 1e-12), 0.0)
+    r, g, b = pixels.T
+    span = np.maximum(high - low, 1e-12)
+    hue = (
+        np.select([high == r, high == g], [((g - b) / span) % 6, (b - r) / span + 2], (r - g) / span + 4)
+        / 6.0
+    )
+    distance = np.abs((hue - target_hue + 0.5) % 1.0 - 0.5)
+    return float(np.mean((distance < hue_tol) & (saturation > min_saturation) & (high > 0.15)))
