@@ -14,6 +14,7 @@ from nnsmc_pin import (
     load_scenario,
 )
 from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import PAPER_ENCODER_COUNTS, MeasurementModel
 from nnsmc_pin.simulation.plant import Plant, build_plant
 from nnsmc_pin.simulation.result import SimulationResult
@@ -57,21 +58,24 @@ class CountingController(Controller):
 
     def __init__(self, robot, dt):
         super().__init__(robot, dt)
-        self.torque_calls = 0
-        self.updates = 0
         self._data = robot.model.createData()
+        self.reset()
 
     def reset(self):
         self.torque_calls = 0
         self.updates = 0
+        self.seen = []  # (t, updates so far) at every torque call
+        self.update_times = []
 
     def torque(self, t, q, v, ref):
         self.torque_calls += 1
+        self.seen.append((t, self.updates))
         return pin.computeGeneralizedGravity(self.robot.model, self._data, q) - 50.0 * (
             q - ref.q) - 5.0 * (v - ref.v)
 
     def update(self, t, q, v, ref, tau):
         self.updates += 1
+        self.update_times.append(t)
 
     def adapted_gains(self):
         return {"k1": np.full(self.robot.nv, float(self.updates))}
@@ -131,24 +135,67 @@ def test_sampled_loop_is_stable_below_the_sampling_limit(robot, paper_sim):
     assert np.abs(result.error).max() < 1e-3
 
 
-def test_default_paper_sim_is_converged_in_dt(robot, paper_sim):
-    """The bundled default (continuous, 50 us) against half its step, first 12 s of paper-sim.
+def test_paper_sim_scenario_keys(paper_sim):
+    assert paper_sim.mode == "continuous" and paper_sim.dt == 1e-3, "dt is the control period"
+    assert paper_sim.log_period is None, "logged at the control period"
+    assert paper_sim.integrator == {"method": "dp45", "rtol": 1e-7, "atol": [1e-9, 1e-6]}
 
-    The window holds the vertical passes at t = 0 and t = 10 s. With the controller inside RK4
-    the run converges to the continuous closed loop at fourth order, so halving dt must change
-    each joint's RMSE by much less than the 5 % required (about 1e-5 measured).
+
+def test_default_paper_sim_is_converged_in_tolerance(robot, paper_sim):
+    """The bundled default (DP45, rtol 1e-7) against half its tolerances, first 12 s of paper-sim.
+
+    The window holds the vertical passes at t = 0 and t = 10 s, where the step is limited by the
+    -K s pole. The position error the tolerance admits is about rtol |q| = 1e-7 rad per unit
+    time, against a joint-1 RMSE of 1.8e-5 rad, so halving the tolerances can move an RMSE by
+    at most about 1e-7 / 1.8e-5 = 0.5 %; measured 1e-6 (relative) on every joint, far inside the
+    5 % required.
     """
-    assert paper_sim.mode == "continuous"
-    dt = paper_sim.dt
     rmse = []
-    for step in (dt, dt / 2):
-        result = simulate(paper_sim, SlidingComputedTorque(robot, step), dt=step, duration=12.0)
+    for scale in (1.0, 0.5):
+        integrator = DormandPrince45(rtol=1e-7 * scale, atol=(1e-9 * scale, 1e-6 * scale))
+        result = simulate(paper_sim, SlidingComputedTorque(robot, paper_sim.dt), duration=12.0,
+                          integrator=integrator)
         assert result.mode == "continuous" and result.log_period == pytest.approx(1e-3)
         rmse.append(_rmse(result))
     np.testing.assert_allclose(rmse[1], rmse[0], rtol=0.05,
-                               err_msg="RMSE per joint changes by more than 5 % when dt halves")
-    np.testing.assert_allclose(rmse[1], rmse[0], rtol=1e-3,
-                               err_msg="RK4 convergence should be far tighter than 5 %")
+                               err_msg="RMSE per joint changes by more than 5 % when tol halves")
+    np.testing.assert_allclose(rmse[1], rmse[0], rtol=5e-3,
+                               err_msg="change beyond the tolerance-based bound of 0.5 %")
+
+
+def test_dp45_agrees_with_fixed_step_rk4(robot, paper_sim):
+    """Both integrators converge to the same continuous closed loop.
+
+    Over the first 0.5 s (the vertical pass at t = 0, with joint 1 sticking in Coulomb friction
+    for 0.85 ms) RK4 at 50 us and DP45 at its defaults are both accurate to about 1e-7 rad
+    (measured difference 2e-8 rad), against tracking errors of 1e-5 rad. DP45 needs a fraction
+    of RK4's 20 steps per control period away from the vertical pose.
+    """
+    runs = {}
+    for integrator in (DormandPrince45(), FixedStepRK4(5e-5)):
+        runs[integrator.name] = simulate(paper_sim, SlidingComputedTorque(robot, paper_sim.dt),
+                                         duration=0.5, integrator=integrator), integrator.stats
+    (dp45, dp45_stats), (rk4, rk4_stats) = runs["dp45"], runs["rk4"]
+    np.testing.assert_allclose(dp45.q, rk4.q, rtol=0, atol=1e-6, err_msg="DP45 vs RK4 50 us")
+    assert rk4_stats.accepted == 20 * 500
+    assert dp45_stats.accepted < rk4_stats.accepted / 4, dp45_stats
+
+
+def test_halving_the_control_period_with_frozen_adaptation(robot, paper_sim):
+    """With the weights frozen the continuous loop does not depend on dt at all: dt only sets
+    where the integrator restarts and the adaptation would run. Both runs log at 1 ms, so the
+    RMSE may differ only by the integration tolerance (measured 1e-6 relative)."""
+    nnsmc = pytest.importorskip("nnsmc_pin.controllers.nnsmc")
+    rmse = []
+    for dt in (1e-3, 5e-4):
+        controller = nnsmc.NeuralSlidingModeController(robot, dt)
+        result = simulate(paper_sim, controller, dt=dt, duration=2.0, log_period=1e-3,
+                          freeze_adaptation=True)
+        k1 = result.gains["k1"]
+        np.testing.assert_allclose(k1, np.broadcast_to(k1[0], k1.shape), rtol=0,
+                                   err_msg="frozen weights")
+        rmse.append(_rmse(result))
+    np.testing.assert_allclose(rmse[1], rmse[0], rtol=1e-3, err_msg="RMSE vs control period")
 
 
 def test_paper_exp_default_is_converged_in_dt(robot, paper_exp):
@@ -174,14 +221,41 @@ def test_nan_torque_raises_with_time_and_joint(robot, paper_exp):
     assert "nan" in str(info.value)
 
 
-def test_continuous_mode_calls_the_controller_at_every_stage(robot, paper_exp):
+def test_continuous_mode_adapts_once_per_control_period(robot, paper_exp):
+    """The control law runs at every integrator stage; update() once per dt, at t_k."""
     controller = CountingController(robot, 1e-3)
-    result = simulate(paper_exp, controller, mode="continuous", duration=0.1)
-    # Stage 1 is evaluated once and reused by RK4: 1 + 3 evaluations per step.
-    assert controller.torque_calls == 4 * 100
+    integrator = DormandPrince45()
+    result = simulate(paper_exp, controller, mode="continuous", duration=0.1,
+                      integrator=integrator)
     assert controller.updates == 100
+    np.testing.assert_allclose(controller.update_times, np.arange(100) * 1e-3, rtol=0,
+                               atol=1e-15, err_msg="one update at each control instant")
+    # One call per control instant (logged, reused as the first stage) plus the stages.
+    assert controller.torque_calls == 100 + integrator.stats.evaluations
+    assert integrator.stats.accepted >= 100
+    # Weights are held over [t_k, t_k+1]: a stage at time t has seen k = t / dt updates.
+    t, seen = np.array(controller.seen).T
+    assert np.all((seen <= t / 1e-3 + 1e-9) & (seen >= t / 1e-3 - 1.0 - 1e-9)), "held weights"
     np.testing.assert_allclose(result.gains["k1"][:, 0], np.arange(100),
-                               err_msg="gains are logged before the step's update")
+                               err_msg="gains are logged before the period's update")
+    np.testing.assert_allclose(result.t, np.arange(100) * 1e-3, err_msg="logged at t_k")
+
+
+def test_continuous_rk4_calls_per_stage(robot, paper_exp):
+    controller = CountingController(robot, 1e-3)
+    simulate(paper_exp, controller, mode="continuous", duration=0.1,
+             integrator=FixedStepRK4(2.5e-4))
+    # 4 RK4 steps per period, 4 stages each, the first reused from the control instant.
+    assert controller.torque_calls == 100 * (1 + 4 * 4 - 1)
+    assert controller.updates == 100
+
+
+def test_continuous_nan_torque_raises_with_time_and_joint(robot, paper_sim):
+    with pytest.raises(SimulationDivergedError, match=r"t = 0\.05 s in joint 1") as info:
+        simulate(paper_sim, FailingController(robot, 1e-3), duration=1.0)
+    # The integrator creeps up to t = 0.05 s, where the final stage of every step meets the NaN.
+    np.testing.assert_allclose(info.value.time, 0.05, atol=1e-6, err_msg="time of the NaN")
+    assert "not finite at t = 0.05 s" in str(info.value), str(info.value)
 
 
 def test_sampled_mode_calls_once_per_sample_and_freezes(robot, paper_exp):
@@ -205,6 +279,7 @@ def test_controller_built_for_another_dt_is_rejected(robot, paper_exp):
     ({"mode": "hybrid"}, "mode must be one of"),
     ({"duration": 0.0105}, "whole multiple"),
     ({"substeps": 0}, "substeps"),
+    ({"mode": "continuous", "integrator": FixedStepRK4(3e-4)}, "whole multiple of the RK4 step"),
 ])
 def test_bad_arguments(robot, paper_exp, kwargs, message):
     with pytest.raises(ConfigurationError, match=message):

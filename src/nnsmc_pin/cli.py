@@ -7,10 +7,9 @@ import math
 import sys
 import textwrap
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
-
-from pathlib import Path
 
 from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError

@@ -1,4 +1,4 @@
-"""Controllers: PD, PD with gravity compensation, SMC and NNSMC, with one small interface.
+"""Controllers: PD, PD with gravity compensation, SMC, NNSMC and baselines, one small interface.
 
 Every controller has ``torque(t, q, v, ref)`` (pure), ``update(...)`` (one adaptation step),
 ``reset()`` and ``adapted_gains()``; see :mod:`nnsmc_pin.controllers.base`. Use
@@ -11,11 +11,18 @@ from nnsmc_pin.controllers.adaptation import (
     WeightBox,
     default_learning_rates,
 )
+from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque
-from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
+from nnsmc_pin.controllers.learning_rate import AutoLearningRateNNSMC, NormalizedGradientAdaptation
+from nnsmc_pin.controllers.nnsmc import FiniteDifferenceNNSMC, NeuralSlidingModeController
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
-from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
+from nnsmc_pin.controllers.registry import (
+    BASELINES,
+    CONTROLLERS,
+    PAPER_CONTROLLERS,
+    make_controller,
+)
 from nnsmc_pin.controllers.sensitivity import (
     FiniteDifferenceSensitivity,
     ModelSensitivity,
@@ -25,17 +32,24 @@ from nnsmc_pin.controllers.sensitivity import (
     compare_sensitivities,
 )
 from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
 
 __all__ = [
+    "AdaptiveSlidingModeController",
+    "AutoLearningRateNNSMC",
+    "BASELINES",
     "CONTROLLERS",
     "ComputedTorque",
     "Controller",
+    "FiniteDifferenceNNSMC",
     "FiniteDifferenceSensitivity",
     "GradientAdaptation",
     "ModelSensitivity",
     "NNSMCWeights",
     "NeuralSlidingModeController",
+    "NormalizedGradientAdaptation",
+    "PAPER_CONTROLLERS",
     "PDController",
     "PDGravityController",
     "PlantSensitivity",
@@ -43,6 +57,7 @@ __all__ = [
     "SensitivityScore",
     "SlidingModeController",
     "SlidingSurface",
+    "SlotineLiController",
     "WeightBox",
     "compare_sensitivities",
     "default_learning_rates",

@@ -34,7 +34,11 @@ from nnsmc_pin.controllers.adaptation import (
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.pd import table2_gain
-from nnsmc_pin.controllers.sensitivity import ModelSensitivity, PlantSensitivity
+from nnsmc_pin.controllers.sensitivity import (
+    FiniteDifferenceSensitivity,
+    ModelSensitivity,
+    PlantSensitivity,
+)
 from nnsmc_pin.controllers.sliding_surface import SlidingSurface
 from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, TABLE2_SWITCHING_GAIN
 from nnsmc_pin.exceptions import ConfigurationError
@@ -194,3 +198,80 @@ class NeuralSlidingModeController(Controller):
     def adapted_gains(self) -> dict[str, Vector]:
         """``lambda1``, ``lambda2``, ``k1``, ``k2``, ``k3`` and ``lambda_eqv``, each shape (nv,)."""
         return self.weights.as_dict()
+
+
+FINITE_DIFFERENCE_REFERENCE_INERTIA = 1.0
+"""M_ref [kg m^2] of :func:`finite_difference_learning_rates`."""
+
+
+def finite_difference_learning_rates(dt: float, n: int, bound: float) -> NDArray[np.float64]:
+    """Default learning rates for the finite-difference sensitivity. Shape (5, n).
+
+    :func:`default_learning_rates` assume the model's ``S = dt^2 / (2 M_ii)``. The ratio
+    ``Delta q / Delta tau`` does not scale with ``dt^2`` and is clipped to ``[0, bound]``, so we
+    rescale by ``dt^2 / (2 M_ref bound)``: at its largest, ``S = bound``, the finite-difference law
+    then adapts as the model-based one does on a joint of inertia ``M_ref = 1 kg m^2``, and its rate
+    per second does not depend on ``dt``. On ``paper-exp`` its median estimate is about 460 times
+    the model's on joint 1, 1/60 on joint 2 and 2 times on joint 3, so no single factor matches the
+    model-based law on every joint.
+
+    Args:
+        dt: Control period [s].
+        n: Number of joints.
+        bound: Upper clip of the finite-difference estimate [rad/(N m)].
+    """
+    scale = 0.5 * dt**2 / (FINITE_DIFFERENCE_REFERENCE_INERTIA * bound)
+    return default_learning_rates(dt, n) * scale
+
+
+class FiniteDifferenceNNSMC(NeuralSlidingModeController):
+    """NNSMC with the paper's finite-difference sensitivity ``Delta q_i / Delta tau_i``.
+
+    :class:`NeuralSlidingModeController` with ``sensitivity`` defaulting to
+    :class:`~nnsmc_pin.controllers.sensitivity.FiniteDifferenceSensitivity` and the learning rates
+    to :func:`finite_difference_learning_rates`. Registered as ``nnsmc_fd`` to show next to the
+    model-based ``nnsmc``. Same arguments as :class:`NeuralSlidingModeController`.
+    """
+
+    name: ClassVar[str] = "nnsmc_fd"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        lambda1: ArrayLike | None = None,
+        lambda2: ArrayLike | None = None,
+        k1: ArrayLike | None = None,
+        k2: ArrayLike | None = None,
+        k3: ArrayLike | None = None,
+        offset_input: float = 1.0,
+        learning_rates: ArrayLike | None = None,
+        gain_dead_zone: float = GAIN_DEAD_ZONE,
+        slope_dead_zone: float = SLOPE_DEAD_ZONE,
+        box: WeightBox | None = None,
+        sensitivity: PlantSensitivity | None = None,
+    ):
+        sensitivity = sensitivity or FiniteDifferenceSensitivity(robot.nv)
+        if learning_rates is None:
+            bound = getattr(sensitivity, "bound", None)
+            if bound is None:
+                raise ConfigurationError(
+                    f"Pass learning_rates for sensitivity {sensitivity!r}: the default rates of "
+                    "nnsmc_fd are scaled by the bound of a FiniteDifferenceSensitivity."
+                )
+            learning_rates = finite_difference_learning_rates(dt, robot.nv, bound)
+        super().__init__(
+            robot,
+            dt,
+            lambda1,
+            lambda2,
+            k1,
+            k2,
+            k3,
+            offset_input,
+            learning_rates,
+            gain_dead_zone,
+            slope_dead_zone,
+            box,
+            sensitivity,
+        )

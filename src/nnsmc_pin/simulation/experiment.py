@@ -3,18 +3,42 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
-from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
+import numpy as np
+
+from nnsmc_pin.controllers.adaptation import WeightBox
+
+from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import build_plant, simulate
 
-PAPER_COMPARISON: tuple[str, ...] = tuple(CONTROLLERS)
+PAPER_COMPARISON: tuple[str, ...] = PAPER_CONTROLLERS
 """The controllers of the paper's comparison, plus PD with gravity compensation."""
 
 Progress = Callable[[str, float], None]
 """Called with ``(controller name, fraction of its run done)``."""
+
+
+def controller_options(scenario: Scenario, name: str) -> dict[str, Any]:
+    """Constructor keywords of controller ``name`` from the scenario's ``[controllers.NAME]``.
+
+    A ``box`` sub-table (``lower``, ``upper``: 5 rows of per-joint bounds, in the order lambda1,
+    lambda2, k1, k2, k3) becomes the NNSMC's :class:`WeightBox`.
+    """
+    options = dict(scenario.controllers.get(name, {}))
+    if isinstance(options.get("box"), dict):
+        box = options["box"]
+        try:
+            options["box"] = WeightBox(np.asarray(box["lower"]), np.asarray(box["upper"]))
+        except KeyError as e:
+            raise ConfigurationError(
+                f"[controllers.{name}.box] needs both 'lower' and 'upper', missing {e}."
+            ) from e
+    return options
 
 
 def run_controller(
@@ -37,7 +61,7 @@ def run_controller(
         duration: Simulated time [s]; the scenario's by default.
     """
     robot = robot or load_robot(scenario.robot)
-    controller = make_controller(name, robot, scenario.dt, **scenario.controllers.get(name, {}))
+    controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
     plant = build_plant(scenario, robot)
     report = None if progress is None else (lambda fraction: progress(name, fraction))
     return simulate(scenario, controller, plant=plant, progress=report, duration=duration)

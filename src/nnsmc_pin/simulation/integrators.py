@@ -395,16 +395,25 @@ class DormandPrince45:
                 continue
             stats.rejected += 1
             rejections += 1
+            tried = h
             h *= (
                 self.min_factor
                 if not math.isfinite(norm)
                 else max(self.min_factor, self.safety * norm**-0.2)
             )
             if h < self.min_step or rejections >= self.max_rejections:
-                self._fail(t, h, norm, rejections, y, ratio)
+                self._fail(t, tried, h, norm, rejections, y, ratio, stages)
 
     def _fail(
-        self, t: float, h: float, norm: float, rejections: int, y: Vector, ratio: Vector
+        self,
+        t: float,
+        tried: float,
+        h: float,
+        norm: float,
+        rejections: int,
+        y: Vector,
+        ratio: Vector,
+        stages: Vector,
     ) -> None:
         n = y.shape[0] // 2
         worst = int(np.argmax(np.where(np.isfinite(ratio), np.abs(ratio), np.inf)))
@@ -414,12 +423,24 @@ class DormandPrince45:
             if h < self.min_step
             else f"{rejections} steps in a row were rejected (max_rejections={self.max_rejections})"
         )
+        bad = ~np.all(np.isfinite(stages[1:, n:]), axis=1)
+        if bad.any():
+            stage = 1 + int(np.argmax(bad))
+            joint = int(np.argmax(~np.isfinite(stages[stage, n:])))
+            signal = "qddot"
+            hint = (
+                f"The acceleration of joint {joint + 1} is not finite at t = "
+                f"{t + _C[stage] * tried:.9g} s: check the torque for NaN or inf there."
+            )
+        else:
+            hint = (
+                "The closed loop is blowing up or is discontinuous in the state: lower the gains, "
+                "or loosen rtol/atol."
+            )
         raise SimulationDivergedError(
             f"Simulation diverged at t = {t:.6g} s in joint {joint + 1}: the Dormand-Prince error "
-            f"control failed ({why}; scaled error {norm:.3g}, largest on {signal} of joint "
-            f"{joint + 1}). State: q = {y[:n]}, qdot = {y[n:]}. The closed loop is blowing up or "
-            "is discontinuous in the state: check for non-finite torques, lower the gains, or "
-            "loosen rtol/atol.",
+            f"control failed ({why}; scaled error {norm:.3g}). State: q = {y[:n]}, "
+            f"qdot = {y[n:]}. {hint}",
             time=t,
             joint=joint,
             signal=signal,

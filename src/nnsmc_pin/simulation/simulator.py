@@ -72,7 +72,8 @@ class DivergenceLimits:
     The defaults are far beyond any motion of the tracking tasks (reference speeds below 1 rad/s,
     torques below 100 N m for the paper's arm) yet tight enough to catch a transient numerical
     blow-up that recovers by itself: PD with gravity compensation in continuous mode with a
-    fixed RK4 step of 1e-4 s spins joint 1 up to 665 rad/s and 6.6e3 N m near t = 9.7 s, then settles.
+    fixed RK4 step of 1e-4 s spins joint 1 up to 665 rad/s and 6.6e3 N m near t = 9.7 s, then
+    settles.
 
     Attributes:
         position: Largest admissible ``|q_i|`` [rad] (about 16 turns).
@@ -347,7 +348,8 @@ class _Log:
                     f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
                     f"qdot = {self.v[first]}, tau = {self.tau[first]}. A sampled loop with a "
                     "large gain on a small inertia is unstable when gain * dt / M_ii > 2: reduce "
-                    "dt, use mode='continuous' with a small step, or lower the gains."
+                    "dt, use mode='continuous' (the control law inside the integrator), or lower "
+                    "the gains."
                 )
                 error.time, error.joint, error.signal = t, joint, label  # type: ignore[attr-defined]
                 raise error

@@ -1,0 +1,89 @@
+"""Cost of one closed-loop step, as a ratio to the bare Pinocchio calls a step needs.
+
+Run: python benchmarks/bench_step.py [--full]
+
+The baseline ("floor") is measured in the same process: one crba + computeCoriolisMatrix +
+computeGeneralizedGravity + aba on the 3-DOF model. Every figure is printed in microseconds and as a
+multiple of that floor, so the ratios can be compared across machines. ``--full`` also times the
+simulation part of ``nnsmc-pin compare`` on paper-sim (all four controllers, 40 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+import timeit
+
+import numpy as np
+import pinocchio as pin
+
+from nnsmc_pin import load_robot, load_scenario
+from nnsmc_pin.controllers.registry import make_controller
+from nnsmc_pin.simulation.experiment import PAPER_COMPARISON, run_comparison
+from nnsmc_pin.simulation.simulator import build_plant, simulate
+
+REPEAT = 20000
+
+
+def per_call_us(fn, number: int = REPEAT) -> float:
+    best = min(timeit.repeat(fn, number=number, repeat=5))
+    return 1e6 * best / number
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", action="store_true", help="also time the 40 s paper comparison")
+    args = parser.parse_args()
+
+    robot = load_robot()
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(0)
+    q, v, tau = rng.uniform(0.3, 1.2, 3), rng.normal(size=3), rng.normal(size=3)
+    bare = {
+        "crba": per_call_us(lambda: pin.crba(model, data, q)),
+        "coriolis": per_call_us(lambda: pin.computeCoriolisMatrix(model, data, q, v)),
+        "gravity": per_call_us(lambda: pin.computeGeneralizedGravity(model, data, q)),
+        "aba": per_call_us(lambda: pin.aba(model, data, q, v, tau)),
+    }
+    floor = sum(bare.values())
+    print("Bare Pinocchio calls [us]: " + ", ".join(f"{k} {x:.2f}" for k, x in bare.items()))
+    print(f"Floor (their sum): {floor:.2f} us = 1.0x\n")
+
+    scenario = load_scenario("paper-exp")  # sampled at 1 kHz: one controller call per step
+    short = dataclasses.replace(scenario, duration=4.0)
+    plant = build_plant(short, robot)
+    ref = short.reference(0.5)
+    print(f"{'controller':<10s} {'torque':>12s} {'update':>12s} {'closed-loop step':>20s}")
+    for name in PAPER_COMPARISON:
+        controller = make_controller(name, robot, short.dt)
+        torque = per_call_us(lambda c=controller: c.torque(0.5, q, v, ref), 5000)
+        t_tau = controller.torque(0.5, q, v, ref)
+        update = per_call_us(lambda c=controller: c.update(0.5, q, v, ref, t_tau), 5000)
+        controller.reset()
+        steps = round(short.duration / short.dt)
+        start = time.perf_counter()
+        simulate(short, controller, plant=plant)
+        step = 1e6 * (time.perf_counter() - start) / steps
+        print(
+            f"{name:<10s} {torque:7.2f} us {torque / floor:3.1f}x {update:7.2f} us "
+            f"{update / floor:3.1f}x {step:9.2f} us {step / floor:5.1f}x"
+        )
+    print("\nTarget: a full NNSMC closed-loop step <= 3x the floor.")
+
+    if args.full:
+        paper = load_scenario("paper-sim")
+        start = time.perf_counter()
+        results = run_comparison(paper)
+        wall = time.perf_counter() - start
+        steps = sum(len(r.t) for r in results.values())
+        print(
+            f"\nSimulation part of `compare` on paper-sim ({', '.join(results)}, "
+            f"{paper.duration:g} s each, {steps} logged samples): {wall:.1f} s "
+            f"= {wall / 2.0:.1f}x the 2 s target, {1e6 * wall / steps / floor:.0f}x the floor per "
+            "logged 1 ms sample"
+        )
+
+
+if __name__ == "__main__":
+    main()

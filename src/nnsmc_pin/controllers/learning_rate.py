@@ -1,0 +1,209 @@
+"""Automatic learning rates for the NNSMC: normalized gradient steps, the paper's future work.
+
+The paper sets its learning rates by trial and error (Remarks 2 and 4) and names automatic ones as
+future work. The plain law (:class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`) steps
+``w <- w - eta dE/dw``; the right ``eta`` depends on the scale of the gradient, which is the product
+of the error, the plant sensitivity (``dt^2 / 2 M_ii`` or the finite-difference ratio, orders of
+magnitude apart) and the network's features. :class:`NormalizedGradientAdaptation` removes that
+scale with a per-weight RMS normalization (RMSprop; Tieleman and Hinton 2012, lecture 6.5 of
+"Neural networks for machine learning"), and bounds the step as a trust region::
+
+    g_k     = -dE/dw gated by the dead zones                       (eq. 35-39 without eta)
+    r_k     = beta r_{k-1} + (1 - beta) g_k^2        (only where the weight is active)
+    eta_k   = max_step / (sqrt(r_k) + epsilon)                      (the automatic learning rate)
+    w_{k+1} = P(w_k + clip(eta_k g_k, -max_step, max_step))         (P: the weight box)
+
+``max_step = fraction (upper - lower) dt``: a weight crosses at most ``fraction`` of its box per
+second, whatever the gradient. The step direction is still the descent direction of eq. (35)-(39),
+and it is proportional to the gradient relative to its recent RMS, so it shrinks as the error does.
+Properties that hold by construction and are tested in ``tests/test_auto_learning_rate.py``:
+``|w_{k+1} - w_k| <= max_step`` at every step, the weights stay in the box, nothing moves inside
+the dead zones, and the step is invariant to any positive scaling of the sensitivity, so one set of
+defaults serves the model-based and the finite-difference estimator alike.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.adaptation import (
+    GAIN_DEAD_ZONE,
+    SLOPE_DEAD_ZONE,
+    WEIGHT_NAMES,
+    GradientAdaptation,
+    NNSMCWeights,
+    WeightBox,
+)
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
+from nnsmc_pin.controllers.sensitivity import PlantSensitivity
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.robot import RobotModel
+
+Vector = NDArray[np.float64]
+Block = NDArray[np.float64]
+
+STEP_FRACTIONS = (0.05, 0.05, 0.5, 0.5, 0.5)
+"""Default largest fraction of the box each weight may cross per second [1/s], rows as in
+:data:`WEIGHT_NAMES`. The slopes move ten times more slowly than the gains, as in the plain law's
+defaults (the surface should move more slowly than the gains that drive the state onto it). On
+``paper-exp`` these give about the post-payload RMSE of the hand-set ``nnsmc`` rates; five times
+smaller is three times worse, twice larger somewhat better (our measurement, not a tuning)."""
+MEMORY = 1.0
+"""Default time constant of the RMS average [s]."""
+
+
+class NormalizedGradientAdaptation(GradientAdaptation):
+    """RMS-normalized, trust-region gradient steps on the NNSMC weights; see the module docstring.
+
+    Args:
+        box: Admissible weights.
+        dt: Control period [s], > 0.
+        step_fractions: Largest fraction of the box width crossed per second [1/s], >= 0.
+            Shape (5,) or (5, nv). Default :data:`STEP_FRACTIONS`.
+        memory: Time constant of the RMS average [s], > 0; ``beta = exp(-dt / memory)``.
+        gain_dead_zone: epsilon_s [rad^2], >= 0.
+        slope_dead_zone: epsilon_e [rad^2], >= 0.
+        offset_input: The bias input K_o of eq. (21) [-].
+        epsilon: Added to the RMS to avoid 0/0 [unit of the gradient], > 0.
+    """
+
+    def __init__(
+        self,
+        box: WeightBox,
+        dt: float,
+        step_fractions: ArrayLike = STEP_FRACTIONS,
+        memory: float = MEMORY,
+        gain_dead_zone: float = GAIN_DEAD_ZONE,
+        slope_dead_zone: float = SLOPE_DEAD_ZONE,
+        offset_input: float = 1.0,
+        epsilon: float = 1e-30,
+    ):
+        n = box.lower.shape[1]
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise ConfigurationError(f"Control period dt must be a positive number [s], got {dt!r}.")
+        if not np.isfinite(memory) or memory <= 0.0:
+            raise ConfigurationError(f"memory is a time constant [s] and must be > 0, got {memory!r}.")
+        if not np.isfinite(epsilon) or epsilon <= 0.0:
+            raise ConfigurationError(f"epsilon must be > 0, got {epsilon!r}.")
+        fractions = np.asarray(step_fractions, dtype=float)
+        if fractions.shape == (5,):
+            fractions = np.repeat(fractions[:, None], n, axis=1)
+        if fractions.shape != (5, n) or not np.all(np.isfinite(fractions)) or np.any(fractions < 0):
+            raise ConfigurationError(
+                f"step_fractions must be finite, >= 0, of shape (5,) or (5, {n}) (rows "
+                f"{WEIGHT_NAMES}), got {step_fractions!r}."
+            )
+        self.max_step = fractions * (box.upper - box.lower) * dt
+        # The parent's learning_rates are unused by this law; keep the bound there for repr.
+        super().__init__(self.max_step, gain_dead_zone, slope_dead_zone, box, offset_input)
+        self.step_fractions = fractions
+        self.memory = float(memory)
+        self.dt = float(dt)
+        self.epsilon = float(epsilon)
+        self._beta = float(np.exp(-dt / memory))
+        self.reset()
+
+    def __repr__(self) -> str:
+        return (
+            f"NormalizedGradientAdaptation(step_fractions={self.step_fractions[:, 0].tolist()}, "
+            f"memory={self.memory}, gain_dead_zone={self.gain_dead_zone:.3g}, "
+            f"slope_dead_zone={self.slope_dead_zone:.3g})"
+        )
+
+    def reset(self) -> None:
+        """Forget the gradient history."""
+        self.mean_square = np.zeros_like(self.max_step)
+
+    def effective_learning_rates(self) -> Block:
+        """The current automatic ``eta = max_step / (sqrt(r) + epsilon)``. Shape (5, nv)."""
+        return self.max_step / (np.sqrt(self.mean_square) + self.epsilon)
+
+    def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
+        """One normalized step on a (5, nv) weight block, in place.
+
+        Returns:
+            False if every weight was inside its dead zone (nothing changed), True otherwise.
+        """
+        active = self.active(e)
+        if not active.any():
+            return False
+        direction = -self.gradient(NNSMCWeights(values), e, edot, sensitivity)
+        direction *= active
+        np.copyto(
+            self.mean_square,
+            self._beta * self.mean_square + (1.0 - self._beta) * direction * direction,
+            where=active,
+        )
+        ratio = np.clip(direction / (np.sqrt(self.mean_square) + self.epsilon), -1.0, 1.0)
+        values += self.max_step * ratio
+        self.box.project(values)
+        return True
+
+
+class AutoLearningRateNNSMC(NeuralSlidingModeController):
+    """NNSMC whose learning rates adapt online: :class:`NormalizedGradientAdaptation`.
+
+    The same control law, weights, dead zones, box and sensitivity as
+    :class:`~nnsmc_pin.controllers.nnsmc.NeuralSlidingModeController`; only the adaptation step
+    differs. Instead of learning rates it takes how fast each weight may move.
+
+    Args:
+        robot: Nominal model, eq. (2).
+        dt: Control period [s].
+        lambda1, lambda2, k1, k2, k3, offset_input, gain_dead_zone, slope_dead_zone, box,
+            sensitivity: As for :class:`NeuralSlidingModeController` (Table 2 defaults).
+        step_fractions: Largest fraction of the box crossed per second [1/s]. Shape (5,) or
+            (5, nv). Default :data:`STEP_FRACTIONS`.
+        memory: Time constant of the RMS normalization [s]. Default 1 s.
+    """
+
+    name: ClassVar[str] = "nnsmc_auto"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        lambda1: ArrayLike | None = None,
+        lambda2: ArrayLike | None = None,
+        k1: ArrayLike | None = None,
+        k2: ArrayLike | None = None,
+        k3: ArrayLike | None = None,
+        offset_input: float = 1.0,
+        step_fractions: ArrayLike = STEP_FRACTIONS,
+        memory: float = MEMORY,
+        gain_dead_zone: float = GAIN_DEAD_ZONE,
+        slope_dead_zone: float = SLOPE_DEAD_ZONE,
+        box: WeightBox | None = None,
+        sensitivity: PlantSensitivity | None = None,
+    ):
+        super().__init__(
+            robot,
+            dt,
+            lambda1,
+            lambda2,
+            k1,
+            k2,
+            k3,
+            offset_input=offset_input,
+            gain_dead_zone=gain_dead_zone,
+            slope_dead_zone=slope_dead_zone,
+            box=box,
+            sensitivity=sensitivity,
+        )
+        self.adaptation = NormalizedGradientAdaptation(
+            self.adaptation.box,
+            self.dt,
+            step_fractions,
+            memory,
+            gain_dead_zone,
+            slope_dead_zone,
+            offset_input,
+        )
+
+    def reset(self) -> None:
+        """Restore the initial weights and forget the sensitivity and gradient histories."""
+        super().reset()
+        self.adaptation.reset()

@@ -1,0 +1,278 @@
+"""Slotine-Li adaptive computed torque with physically consistent parameter estimates.
+
+Slotine, J.-J. E. and Li, W. (1987), "On the adaptive control of robot manipulators", The
+International Journal of Robotics Research 6(3), 49-59. With ``e = q - q_d`` (eq. 7 of our paper),
+``s = e' + Lambda e``, the reference velocity ``v_r = q_d' - Lambda e`` and acceleration
+``a_r = q_d'' - Lambda e'``::
+
+    tau = Y(q, v, v_r, a_r) theta^ - K_D s,        theta^' = -Gamma Y^T s,
+
+where ``Y(q, v, v_r, a_r) theta = M(q) a_r + C(q, v) v_r + G(q)`` is linear in the dynamic
+parameters ``theta`` (10 per body), ``C`` is the Christoffel-form Coriolis matrix (``M' - 2C`` skew,
+which the Lyapunov proof needs) and ``Gamma`` the adaptation gain (Slotine and Li write it
+``Gamma^-1``, the inverse of the weight of the parameter error in the Lyapunov function).
+
+The regressor. Pinocchio's ``computeJointTorqueRegressor(q, x, a)`` gives ``Y_rnea`` with
+``Y_rnea theta = rnea(q, x, a) = M a + C(q, x) x + G``: the velocity enters the Coriolis term twice.
+``C(q, x) y`` is symmetric and bilinear in ``(x, y)``, so polarization gives
+``C(q, v) v_r = 1/4 [C(q, v + v_r)(v + v_r) - C(q, v - v_r)(v - v_r)]`` and::
+
+    Y(q, v, v_r, a_r) = Y_rnea(q, (v + v_r) / 2, a_r) - Y_rnea,0(q, (v - v_r) / 2, 0)
+
+with ``Y_rnea,0`` the regressor of the model without gravity (the same identity as
+:class:`~nnsmc_pin.controllers.computed_torque.ComputedTorque`). Since ``v - v_r = s`` this is
+``Y_rnea(q, v - s/2, a_r) - Y_rnea,0(q, s/2, 0)``. Exact; ``tests/test_baselines.py`` checks it
+against ``M a_r + C(q, v) v_r + G`` from the explicit matrices.
+
+Parameters and projection. ``theta`` stacks, body by body, Pinocchio's
+``Inertia.toDynamicParameters()``: ``(m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)``
+with the rotational inertia about the joint frame's origin. It starts from the nominal model, which
+knows no payload. After every step each body's estimate is projected onto the physically consistent
+set of Wensing, Kim and Slotine (2017), "Linear matrix inequalities for physically consistent
+inertial parameter identification: a statistical perspective on the mass distribution", IEEE
+Robotics and Automation Letters 3(1), 60-67: the pseudo-inertia matrix
+
+    J = [[Sigma, h], [h^T, m]],   Sigma = 1/2 tr(I) 1 - I,   h = m c,
+
+must be positive semi-definite. ``J >= 0`` is equivalent to a non-negative mass density: mass
+``m >= 0``, the inertia about the COM positive semi-definite *and* the triangle inequalities on its
+principal moments. The projection clips the eigenvalues of ``J`` at ``min_eigenvalue`` (the
+Frobenius-nearest such matrix) and then raises ``m`` to ``min_mass`` by adding to ``J_44``, which
+keeps ``J`` positive semi-definite. It is applied only when a body violates the constraints, so a
+consistent estimate is never altered.
+
+Discretization: one explicit Euler step per control period, ``theta_{k+1} = P(theta_k - dt Gamma
+Y_k^T s_k)``, with ``Y_k`` and ``s_k`` the regressor and surface at sample ``k``.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.computed_torque import require_vector_space
+from nnsmc_pin.controllers.pd import table2_gain
+from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.trajectory import ReferenceSample
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+PARAMETERS_PER_BODY = 10
+"""Dynamic parameters of one rigid body: mass, first moment (3), rotational inertia (6)."""
+
+DEFAULT_MASS_RATE = 2.0
+"""Default Gamma of the masses [kg^2 / (N m s)]: ``m' = -Gamma_m Y_m^T s``, so a surface error of
+1 rad/s against a regressor column of 1 N m/kg moves a mass by 2 kg/s. Our choice, from
+``paper-exp``: 0.1, 0.5, 2, 5 and 20 all adapt stably there; 2 is where the post-payload RMSE of
+joint 2 is about 10 times below SMC's without a stiff adaptation loop."""
+DEFAULT_LENGTH_SCALE = 0.5
+"""Default length L [m] that scales Gamma: ``Gamma_h = Gamma_m L^2``, ``Gamma_I = Gamma_m L^4``."""
+DEFAULT_MIN_MASS = 1e-3
+"""Default lower bound of every body's estimated mass [kg]."""
+
+
+def pseudo_inertia(parameters: ArrayLike) -> Matrix:
+    """Pseudo-inertia matrices ``J`` of bodies from their dynamic parameters.
+
+    Args:
+        parameters: Pinocchio's dynamic parameters, body by body. Shape (10 nb,) or (nb, 10).
+
+    Returns:
+        ``[[1/2 tr(I) 1 - I, h], [h^T, m]]`` per body [kg m^2, kg m, kg]. Shape (nb, 4, 4).
+    """
+    p = np.asarray(parameters, dtype=float).reshape(-1, PARAMETERS_PER_BODY)
+    inertia = np.empty((p.shape[0], 3, 3))
+    inertia[:, 0, 0], inertia[:, 1, 1], inertia[:, 2, 2] = p[:, 4], p[:, 6], p[:, 9]
+    inertia[:, 0, 1] = inertia[:, 1, 0] = p[:, 5]
+    inertia[:, 0, 2] = inertia[:, 2, 0] = p[:, 7]
+    inertia[:, 1, 2] = inertia[:, 2, 1] = p[:, 8]
+    trace = np.trace(inertia, axis1=1, axis2=2)
+    J = np.zeros((p.shape[0], 4, 4))
+    J[:, :3, :3] = 0.5 * trace[:, None, None] * np.eye(3) - inertia
+    J[:, :3, 3] = J[:, 3, :3] = p[:, 1:4]
+    J[:, 3, 3] = p[:, 0]
+    return J
+
+
+def parameters_from_pseudo_inertia(J: ArrayLike) -> Vector:
+    """Inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``. Shape (10 nb,)."""
+    J = np.asarray(J, dtype=float)
+    sigma = 0.5 * (J[:, :3, :3] + np.swapaxes(J[:, :3, :3], 1, 2))
+    inertia = np.trace(sigma, axis1=1, axis2=2)[:, None, None] * np.eye(3) - sigma
+    h = 0.5 * (J[:, :3, 3] + J[:, 3, :3])
+    p = np.empty((J.shape[0], PARAMETERS_PER_BODY))
+    p[:, 0] = J[:, 3, 3]
+    p[:, 1:4] = h
+    p[:, 4], p[:, 5], p[:, 6] = inertia[:, 0, 0], inertia[:, 0, 1], inertia[:, 1, 1]
+    p[:, 7], p[:, 8], p[:, 9] = inertia[:, 0, 2], inertia[:, 1, 2], inertia[:, 2, 2]
+    return p.reshape(-1)
+
+
+def project_consistent(
+    parameters: Vector, min_mass: float = DEFAULT_MIN_MASS, min_eigenvalue: float = 0.0
+) -> Vector:
+    """Project dynamic parameters onto ``J >= min_eigenvalue`` and ``m >= min_mass``, in place.
+
+    Bodies that already satisfy both are left bit-for-bit unchanged.
+
+    Args:
+        parameters: Dynamic parameters, body by body; modified in place. Shape (10 nb,).
+        min_mass: Smallest admissible mass [kg], >= 0.
+        min_eigenvalue: Smallest admissible eigenvalue of each pseudo-inertia matrix, >= 0.
+
+    Returns:
+        ``parameters``.
+    """
+    p = parameters.reshape(-1, PARAMETERS_PER_BODY)
+    J = pseudo_inertia(p)
+    eigenvalues, eigenvectors = np.linalg.eigh(J)
+    bad = (eigenvalues[:, 0] < min_eigenvalue) | (p[:, 0] < min_mass)
+    if not bad.any():
+        return parameters
+    clipped = np.maximum(eigenvalues[bad], min_eigenvalue)
+    vectors = eigenvectors[bad]
+    J_bad = np.einsum("bij,bj,bkj->bik", vectors, clipped, vectors)
+    # Adding (min_mass - m) e4 e4^T >= 0 keeps J positive semi-definite.
+    J_bad[:, 3, 3] = np.maximum(J_bad[:, 3, 3], min_mass)
+    p[bad] = parameters_from_pseudo_inertia(J_bad).reshape(-1, PARAMETERS_PER_BODY)
+    return parameters
+
+
+def is_consistent(parameters: ArrayLike, tolerance: float = 1e-9) -> bool:
+    """Whether every body's pseudo-inertia matrix is positive semi-definite, up to ``tolerance``."""
+    return bool(np.all(np.linalg.eigvalsh(pseudo_inertia(parameters))[:, 0] >= -tolerance))
+
+
+class SlotineLiController(Controller):
+    """Slotine-Li adaptive computed torque, ``tau = Y theta^ - K_D s``, see the module docstring.
+
+    Defaults make it comparable with our SMC: ``Lambda`` is SMC's slope and ``K_D`` its robust gain
+    (Table 2), so with the adaptation frozen at the nominal parameters it equals eq. (14) without
+    the switching term.
+
+    Args:
+        robot: Nominal model, eq. (2); the initial estimate ``theta^_0``.
+        dt: Control period [s], the adaptation step.
+        slope: Lambda [1/s], > 0. Shape () or (nv,). Default Table 2's SMC slope.
+        damping: K_D [N m s/rad], > 0. Shape () or (nv,). Default Table 2's SMC robust gain.
+        adaptation_gain: Gamma, the diagonal of the adaptation gain, >= 0. Shape () (the mass
+            gain Gamma_m, scaled per parameter as below), (10,) (the same for every body) or
+            (10 nb,). Default ``Gamma_m = 2`` with ``Gamma_h = Gamma_m L^2`` for the first
+            moments and ``Gamma_m L^4`` for the rotational inertias, so that the Lyapunov weight
+            of the parameter error is dimensionally consistent.
+        length_scale: L [m], > 0, used to scale a scalar ``adaptation_gain``. Default 0.5 m,
+            about the paper's link lengths.
+        min_mass: Lower bound of each estimated body mass [kg], >= 0. Default 1 g.
+        min_eigenvalue: Lower bound of the pseudo-inertia eigenvalues, >= 0. Default 0 (the
+            point-mass links of the paper's model are on the boundary, ``J`` of rank 1).
+    """
+
+    name: ClassVar[str] = "slotine_li"
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        slope: ArrayLike | None = None,
+        damping: ArrayLike | None = None,
+        adaptation_gain: ArrayLike = DEFAULT_MASS_RATE,
+        length_scale: float = DEFAULT_LENGTH_SCALE,
+        min_mass: float = DEFAULT_MIN_MASS,
+        min_eigenvalue: float = 0.0,
+    ):
+        super().__init__(robot, dt)
+        require_vector_space(robot)
+        n = robot.nv
+        self.slope = gain_vector(table2_gain(slope, TABLE2_SLOPE, "slope", n), "slope", n)
+        self.damping = gain_vector(table2_gain(damping, TABLE2_ROBUST_GAIN, "damping", n), "damping", n)
+        model = robot.model
+        self.bodies = model.njoints - 1
+        size = PARAMETERS_PER_BODY * self.bodies
+        length = float(gain_vector(length_scale, "length_scale", 1)[0])
+        gain = np.asarray(adaptation_gain, dtype=float)
+        if gain.ndim == 0:
+            pattern = float(gain) * np.array([1.0] + [length**2] * 3 + [length**4] * 6)
+            gain = np.tile(pattern, self.bodies)
+        elif gain.shape == (PARAMETERS_PER_BODY,):
+            gain = np.tile(gain, self.bodies)
+        self.adaptation_gain = gain_vector(gain, "adaptation_gain", size, allow_zero=True)
+        self.length_scale = length
+        for label, value in (("min_mass", min_mass), ("min_eigenvalue", min_eigenvalue)):
+            if not np.isfinite(value) or value < 0.0:
+                raise ConfigurationError(f"{label} must be finite and >= 0, got {value!r}.")
+        self.min_mass = float(min_mass)
+        self.min_eigenvalue = float(min_eigenvalue)
+        nominal = np.concatenate(
+            [np.asarray(model.inertias[j].toDynamicParameters()) for j in range(1, model.njoints)]
+        )
+        self.nominal_parameters = project_consistent(nominal.copy(), self.min_mass, self.min_eigenvalue)
+        self._model = model
+        self._data = model.createData()
+        self._model_no_gravity = model.copy()
+        self._model_no_gravity.gravity = pin.Motion.Zero()
+        self._data_no_gravity = self._model_no_gravity.createData()
+        self._zero = np.zeros(n)
+        self.parameters = self.nominal_parameters.copy()
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(slope={self.slope.tolist()}, damping={self.damping.tolist()}, "
+            f"adaptation_gain={self.adaptation_gain[:PARAMETERS_PER_BODY].tolist()} (body 1), "
+            f"min_mass={self.min_mass}, min_eigenvalue={self.min_eigenvalue}, dt={self.dt})"
+        )
+
+    def reset(self) -> None:
+        """Restore the nominal parameter estimate."""
+        self.parameters = self.nominal_parameters.copy()
+
+    def regressor(self, q: Vector, v: Vector, v_r: Vector, a_r: Vector) -> Matrix:
+        """``Y`` with ``Y theta = M(q) a_r + C(q, v) v_r + G(q)``. Shape (nv, 10 nb)."""
+        return self._regressor(q, v, v - v_r, a_r)
+
+    def _regressor(self, q: Vector, v: Vector, difference: Vector, a_r: Vector) -> Matrix:
+        # Polarization of C(q, x) x, see the module docstring; difference = v - v_r.
+        half = 0.5 * difference
+        Y = pin.computeJointTorqueRegressor(self._model, self._data, q, v - half, a_r).copy()
+        Y -= pin.computeJointTorqueRegressor(
+            self._model_no_gravity, self._data_no_gravity, q, half, self._zero
+        )
+        return Y
+
+    def _terms(self, q: Vector, v: Vector, ref: ReferenceSample) -> tuple[Matrix, Vector]:
+        edot = v - ref.v
+        s = edot + self.slope * (q - ref.q)
+        return self._regressor(q, v, s, ref.a - self.slope * edot), s  # v - v_r = s
+
+    def sliding_surface(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """``s = e' + Lambda e`` [rad/s]. Shape (nv,)."""
+        return (v - ref.v) + self.slope * (q - ref.q)
+
+    def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """``Y(q, v, v_r, a_r) theta^ - K_D s`` [N m]. Shape (nv,)."""
+        Y, s = self._terms(q, v, ref)
+        tau = Y @ self.parameters
+        tau -= self.damping * s
+        return tau
+
+    def update(self, t: float, q: Vector, v: Vector, ref: ReferenceSample, tau: Vector) -> None:
+        """``theta^ <- P(theta^ - dt Gamma Y^T s)``: one Euler step, then the projection."""
+        Y, s = self._terms(q, v, ref)
+        self.parameters -= self.dt * self.adaptation_gain * (Y.T @ s)
+        project_consistent(self.parameters, self.min_mass, self.min_eigenvalue)
+
+    def masses(self) -> Vector:
+        """Estimated mass of every body [kg]. Shape (nb,)."""
+        return self.parameters[::PARAMETERS_PER_BODY].copy()
+
+    def adapted_gains(self) -> dict[str, Vector]:
+        """``mass``: the estimated body masses [kg], shape (nv,), when there is one body per joint."""
+        if self.bodies != self.robot.nv:
+            return {}
+        return {"mass": self.masses()}

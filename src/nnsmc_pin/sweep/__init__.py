@@ -1,0 +1,55 @@
+"""Robustness sweeps: grids of runs through any executor, saved run by run, as one tidy table."""
+
+from nnsmc_pin.sweep.runner import (
+    METRIC_NAMES,
+    RunRecord,
+    SerialExecutor,
+    SweepOutcome,
+    execute_run,
+    local_executor,
+    run_sweep,
+)
+from nnsmc_pin.sweep.spec import (
+    AXES,
+    ControllerEntry,
+    RunSpec,
+    SweepSpec,
+    load_sweep_spec,
+    make_sweep,
+    parse_sweep_spec,
+)
+from nnsmc_pin.sweep.table import (
+    TABLE_COLUMNS,
+    controller_summary,
+    format_summary,
+    read_table,
+    run_scores,
+    tidy_rows,
+    wins_by,
+    write_table,
+)
+
+__all__ = [
+    "AXES",
+    "METRIC_NAMES",
+    "TABLE_COLUMNS",
+    "ControllerEntry",
+    "RunRecord",
+    "RunSpec",
+    "SerialExecutor",
+    "SweepOutcome",
+    "SweepSpec",
+    "controller_summary",
+    "execute_run",
+    "format_summary",
+    "load_sweep_spec",
+    "local_executor",
+    "make_sweep",
+    "parse_sweep_spec",
+    "read_table",
+    "run_scores",
+    "run_sweep",
+    "tidy_rows",
+    "wins_by",
+    "write_table",
+]

@@ -1,0 +1,361 @@
+"""Run a sweep through any :class:`concurrent.futures.Executor`, saving each run as it finishes.
+
+Layout of a sweep directory::
+
+    DIR/runs/<run_id>.json    one finished run: its parameters, status and metrics
+    DIR/table.csv             the tidy table of all runs of the spec (see :mod:`.table`)
+
+Each run file is written to a temporary file in the same folder and moved into place with
+:func:`os.replace`, which is atomic: a crash leaves either the whole file or none. A run whose file
+exists is not run again, so an interrupted sweep resumes where it stopped. The results are written
+by the submitting process, so a remote executor (Dask) needs no shared file system.
+
+A run that raises (:class:`SimulationDivergedError`, or anything else) is recorded with status
+``"diverged"`` or ``"error"`` and its message; the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import math
+import multiprocessing
+import os
+import tempfile
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from threading import Lock
+
+from nnsmc_pin.controllers.registry import make_controller
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
+from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.simulation.plant import build_plant
+from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
+
+METRIC_NAMES: tuple[str, ...] = METRICS_COLUMNS[3:]
+"""Metrics of every run: ``rmse, max_abs, itae, effort, tv, chattering`` (:mod:`nnsmc_pin.metrics`)."""
+
+STATUSES = ("ok", "diverged", "error")
+"""Run outcomes: finished, :class:`SimulationDivergedError`, any other exception."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """The outcome of one run.
+
+    Attributes:
+        run: What was run.
+        status: One of :data:`STATUSES`.
+        error: Exception type and message; empty when ``ok``.
+        diverged_time: Simulated time of the first bad sample [s], for a diverged run.
+        metrics: ``(joint, window, metric, value)`` rows, joint 1-based; empty unless ``ok``.
+        wall_time: Seconds of computation (not part of the table, which must be reproducible).
+    """
+
+    run: RunSpec
+    status: str
+    error: str = ""
+    diverged_time: float | None = None
+    metrics: tuple[tuple[int, str, str, float], ...] = field(default=())
+    wall_time: float = 0.0
+
+    def to_json(self) -> str:
+        """Serialize; floats round-trip exactly (``repr``), NaN as ``NaN``."""
+        from dataclasses import asdict
+
+        return json.dumps(
+            {
+                "run_id": self.run.run_id,
+                "run": asdict(self.run),
+                "status": self.status,
+                "error": self.error,
+                "diverged_time": self.diverged_time,
+                "metrics": [list(row) for row in self.metrics],
+                "wall_time": self.wall_time,
+            },
+            indent=1,
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> RunRecord:
+        """Inverse of :meth:`to_json`."""
+        data = json.loads(text)
+        return cls(
+            run=RunSpec(**data["run"]),
+            status=data["status"],
+            error=data["error"],
+            diverged_time=data["diverged_time"],
+            metrics=tuple((int(j), str(w), str(m), float(v)) for j, w, m, v in data["metrics"]),
+            wall_time=float(data["wall_time"]),
+        )
+
+
+def simulate_run(spec: SweepSpec, run: RunSpec):  # noqa: ANN201 - SimulationResult
+    """Simulate one run: the controller on the perturbed nominal model, the true plant.
+
+    Returns:
+        The :class:`~nnsmc_pin.simulation.result.SimulationResult`.
+    """
+    scenario = spec.run_scenario(run)
+    # Loaded per run (2 ms): RobotModel holds a Pinocchio data, so threads must not share one.
+    robot = load_robot(scenario.robot)
+    nominal = robot.perturbed(run.mass_scale, run.length_scale)
+    entry = spec.entry(run.controller)
+    controller = make_controller(
+        entry.controller, nominal, scenario.dt, **entry.constructor_gains(scenario.dt, robot.nv)
+    )
+    measurement = spec.measurement_model(run)
+    result = simulate(
+        scenario,
+        controller,
+        plant=build_plant(scenario, robot),
+        measurement=False if measurement is None else measurement,
+    )
+    return result
+
+
+def execute_run(spec: SweepSpec, run: RunSpec) -> RunRecord:
+    """Run one point and compute its metrics; never raises for a failing simulation.
+
+    Windows ``before`` / ``after`` split at the run's payload step time, also when the payload
+    mass is 0, so that every run of a step time has the same windows.
+    """
+    start = time.perf_counter()
+    try:
+        result = simulate_run(spec, run)
+        step = run.payload_step_time if run.payload_step_time > 0.0 else None
+        rows = metrics_rows([result], step_time=step)
+    except SimulationDivergedError as e:
+        when = getattr(e, "time", None)
+        return RunRecord(run, "diverged", f"{type(e).__name__}: {e}",
+                         None if when is None else float(when),
+                         wall_time=time.perf_counter() - start)
+    except Exception as e:  # noqa: BLE001 - a sweep records every failure and goes on
+        return RunRecord(run, "error", f"{type(e).__name__}: {e}",
+                         wall_time=time.perf_counter() - start)
+    metrics = tuple(
+        (row.joint, row.window, name, float(getattr(row, name)))
+        for row in rows
+        for name in METRIC_NAMES
+    )
+    return RunRecord(run, "ok", metrics=metrics, wall_time=time.perf_counter() - start)
+
+
+class SerialExecutor(cf.Executor):
+    """An executor that runs each task in the calling thread, at submission."""
+
+    def __init__(self) -> None:
+        self._lock = Lock()
+
+    def submit(self, fn, /, *args, **kwargs):  # noqa: D102
+        future: cf.Future = cf.Future()
+        with self._lock:
+            future.set_running_or_notify_cancel()
+            try:
+                future.set_result(fn(*args, **kwargs))
+            except BaseException as e:  # noqa: BLE001 - delivered through the future
+                future.set_exception(e)
+        return future
+
+
+def local_executor(workers: int | None = None) -> cf.Executor:
+    """A process pool of ``workers`` processes (all cores by default); in-process for 1 worker.
+
+    The workers fork from a ``forkserver`` that has already imported the simulator, which is cheap
+    and safe even when the parent runs threads (a Dask client, for example).
+    """
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if workers < 1:
+        raise ConfigurationError(f"workers must be >= 1, got {workers}.")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["nnsmc_pin.sweep.runner"])
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=context)
+
+
+def run_path(out: Path, run: RunSpec) -> Path:
+    """File of a finished run."""
+    return out / "runs" / f"{run.run_id}.json"
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace`."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def load_record(out: Path, run: RunSpec) -> RunRecord | None:
+    """The saved record of ``run``, or None if it has not finished (or its file is unreadable)."""
+    path = run_path(out, run)
+    try:
+        record = RunRecord.from_json(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return record if record.run == run else None
+
+
+OnRun = Callable[[RunRecord, int, int], None]
+"""Called after each finished run is saved, with ``(record, runs done, total runs)``."""
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`run_sweep` did.
+
+    Attributes:
+        records: Every run's record, in the spec's order.
+        executed: Runs computed by this call (the others were loaded from disk).
+        elapsed: Wall-clock time of this call [s].
+    """
+
+    records: list[RunRecord]
+    executed: int
+    elapsed: float
+
+    @property
+    def runs_per_second(self) -> float:
+        """Runs computed per second of wall time by this call."""
+        return self.executed / self.elapsed if self.elapsed > 0 else math.nan
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: str | os.PathLike[str],
+    executor: cf.Executor | None = None,
+    *,
+    workers: int | None = None,
+    on_run: OnRun | None = None,
+    progress: bool = False,
+    max_pending: int | None = None,
+    retry_failed: bool = False,
+) -> SweepOutcome:
+    """Run every run of ``spec`` that has no saved result under ``out``.
+
+    Args:
+        spec: The sweep.
+        out: Sweep directory; results go to ``out/runs``.
+        executor: Where to run; a local process pool of ``workers`` processes when None (shut down
+            afterwards). A given executor is left open.
+        workers: Processes of the default pool; all cores when None.
+        on_run: Callback after each saved run. An exception it raises (``KeyboardInterrupt``
+            included) stops the sweep: runs not started are cancelled, the ones already finished
+            are saved, and the exception propagates. Rerun to resume.
+        progress: Draw a progress bar with the estimated time left on standard error.
+        max_pending: Runs submitted ahead of the results; bounds the work lost to an
+            interruption. Default four per worker, or 64 for a given executor.
+        retry_failed: Run again the runs saved as diverged or failed.
+
+    Returns:
+        The records of all runs, in the order of :meth:`SweepSpec.runs`.
+    """
+    start = time.perf_counter()
+    out = Path(out)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    runs = spec.runs()
+    saved: dict[str, RunRecord] = {}
+    todo: list[RunSpec] = []
+    for run in runs:
+        record = load_record(out, run)
+        if record is None or (retry_failed and record.status != "ok"):
+            todo.append(run)
+        else:
+            saved[run.run_id] = record
+    own = executor is None
+    if todo and own:
+        workers = min(workers or os.cpu_count() or 1, len(todo))
+        executor = SerialExecutor() if workers == 1 else local_executor(workers)
+    window = max_pending or (4 * (workers or 1) if own else 64)
+    bar = _Bar(len(runs), len(saved)) if progress else None
+    executed = 0
+    pending: set[cf.Future] = set()
+    queue = iter(todo)
+
+    def save(record: RunRecord) -> None:
+        nonlocal executed
+        write_atomic(run_path(out, record.run), record.to_json())
+        saved[record.run.run_id] = record
+        executed += 1
+
+    try:
+        _fill(pending, queue, window, executor, spec)
+        while pending:
+            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for future in done:
+                pending.discard(future)
+                record = future.result()
+                save(record)
+                if bar is not None:
+                    bar.run_done(record)
+                if on_run is not None:
+                    on_run(record, len(saved), len(runs))
+            _fill(pending, queue, window, executor, spec)
+    except BaseException:
+        for future in pending:
+            future.cancel()
+        for future in pending:
+            if future.done() and not future.cancelled() and future.exception() is None:
+                save(future.result())
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if own and executor is not None:
+            executor.shutdown(wait=True, cancel_futures=True)
+    return SweepOutcome([saved[run.run_id] for run in runs], executed, time.perf_counter() - start)
+
+
+def _fill(
+    pending: set[cf.Future], queue: Iterable[RunSpec], window: int, executor, spec: SweepSpec
+) -> None:
+    while len(pending) < window:
+        run = next(queue, None)  # type: ignore[call-overload]
+        if run is None:
+            return
+        pending.add(executor.submit(execute_run, spec, run))
+
+
+class _Bar:
+    """Runs done, diverged count and time left, on standard error."""
+
+    def __init__(self, total: int, skipped: int):
+        import sys
+
+        self.stream = sys.stderr
+        self.total, self.done, self.skipped = total, skipped, skipped
+        self.failed = 0
+        self.start = time.monotonic()
+        self._draw()
+
+    def run_done(self, record: RunRecord) -> None:
+        self.done += 1
+        self.failed += record.status != "ok"
+        self._draw()
+
+    def _draw(self) -> None:
+        computed = self.done - self.skipped
+        elapsed = time.monotonic() - self.start
+        left = self.total - self.done
+        eta = f"{elapsed / computed * left:7.1f} s left" if computed else "    ? s left"
+        width = 30
+        filled = int(round(width * self.done / max(self.total, 1)))
+        self.stream.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs "
+            f"({self.failed} failed) {eta}"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()

@@ -1,0 +1,550 @@
+"""Sweep specifications: a base scenario, the controllers, and the grid of perturbations.
+
+A sweep is the Cartesian product of its axes, one run per point (:class:`RunSpec`)::
+
+    controllers x payload_mass x payload_step_time x mass_scale x length_scale
+                x friction_scale x position_noise x replicate
+
+* ``payload_mass`` [kg] and ``payload_step_time`` [s] replace the scenario's payload by a single
+  step from the scenario's initial mass to ``payload_mass`` at ``payload_step_time`` (a step time of
+  0 means that mass from the start).
+* ``mass_scale`` and ``length_scale`` are errors of the *nominal* model (eq. 2): the controller is
+  built on ``robot.perturbed(mass_scale, length_scale)`` while the plant stays the true robot.
+* ``friction_scale`` multiplies the plant's viscous and Coulomb coefficients.
+* ``position_noise`` [rad] is the standard deviation of the encoder noise of
+  :class:`~nnsmc_pin.simulation.measurement.MeasurementModel`; the velocity the controller sees is
+  its backward difference. ``replicate`` counts ``repeats`` noise realizations per point.
+
+Every run gets a stable id: a hash of its parameters and of the sweep's context (scenario, duration,
+controller gains, measurement options), so a changed spec never reuses a stale result. The noise
+seed of a run is derived from the spec's ``seed`` and the run's parameters *except the controller*:
+all controllers at one grid point see the same noise realization (common random numbers), which
+makes the per-point comparison of controllers fairer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from nnsmc_pin.controllers.adaptation import default_learning_rates
+from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
+from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.resources import scenario_dir
+from nnsmc_pin.simulation.measurement import MeasurementModel
+from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+
+AXES: tuple[str, ...] = (
+    "payload_mass",
+    "payload_step_time",
+    "mass_scale",
+    "length_scale",
+    "friction_scale",
+    "position_noise",
+)
+"""Keys of the ``[grid]`` table, in the order of the product (after the controllers)."""
+
+RATE_SCALES = ("learning_rate_scale", "slope_rate_scale", "gain_rate_scale")
+"""NNSMC pseudo-gains: factors on :func:`default_learning_rates` (all rows, the two slope rows
+``lambda1, lambda2``, or the three gain rows ``k1, k2, k3``)."""
+
+_TOP_KEYS = frozenset(
+    {"name", "description", "scenario", "duration", "seed", "repeats", "controllers", "grid",
+     "measurement", "gains", "variants"}
+)
+
+
+def _digest(payload: object, length: int = 16) -> str:
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=_jsonable)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:length]
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serializable: {value!r}")
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """One controller of a sweep: a registry controller with its gain overrides.
+
+    Attributes:
+        label: Name in the results, e.g. ``"nnsmc"`` or a variant such as ``"nnsmc-fast"``.
+        controller: Registry name (:data:`~nnsmc_pin.controllers.registry.CONTROLLERS`).
+        gains: Constructor keyword arguments as canonical JSON (hashable); NNSMC also takes the
+            :data:`RATE_SCALES` factors.
+    """
+
+    label: str
+    controller: str
+    gains: str = "{}"
+
+    @classmethod
+    def make(cls, label: str, controller: str, gains: dict[str, Any] | None = None) -> ControllerEntry:
+        """Build an entry from a gain dictionary (numbers, lists or arrays)."""
+        return cls(label, controller, json.dumps(gains or {}, sort_keys=True, default=_jsonable))
+
+    @property
+    def gain_table(self) -> dict[str, Any]:
+        """The gain overrides as a dictionary."""
+        return json.loads(self.gains)
+
+    def constructor_gains(self, dt: float, nv: int) -> dict[str, Any]:
+        """Keyword arguments for :func:`make_controller`, learning-rate scales resolved.
+
+        Args:
+            dt: Control period [s].
+            nv: Number of joints.
+        """
+        gains = self.gain_table
+        scales = {key: gains.pop(key) for key in RATE_SCALES if key in gains}
+        if scales:
+            if self.controller != "nnsmc":
+                raise ConfigurationError(
+                    f"Controller {self.label!r} ({self.controller}) has {sorted(scales)}, which only "
+                    "the nnsmc controller takes."
+                )
+            rates = np.array(gains.get("learning_rates", default_learning_rates(dt, nv)), dtype=float)
+            rates = np.broadcast_to(rates, (5, nv)).copy()
+            rates *= scales.get("learning_rate_scale", 1.0)
+            rates[:2] *= scales.get("slope_rate_scale", 1.0)
+            rates[2:] *= scales.get("gain_rate_scale", 1.0)
+            gains["learning_rates"] = rates
+        return gains
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: a controller at one point of the grid.
+
+    Attributes:
+        controller: Label of the controller entry.
+        payload_mass: Payload after the step [kg].
+        payload_step_time: Time of the payload step [s]; 0 for a constant payload.
+        mass_scale: Nominal-model mass (and inertia) factor [-].
+        length_scale: Nominal-model link-length factor [-].
+        friction_scale: Factor on the plant's friction coefficients [-].
+        position_noise: Encoder position noise standard deviation [rad].
+        replicate: Index of the noise realization, ``0 .. repeats - 1``.
+        seed: Noise seed (0 for a run without noise).
+        context: Digest of the sweep's context (scenario, duration, gains, measurement options).
+    """
+
+    controller: str
+    payload_mass: float
+    payload_step_time: float
+    mass_scale: float
+    length_scale: float
+    friction_scale: float
+    position_noise: float
+    replicate: int
+    seed: int
+    context: str
+
+    @property
+    def run_id(self) -> str:
+        """Stable 16-hex-digit id: a SHA-256 of every field."""
+        return _digest(dataclasses.asdict(self))
+
+    @property
+    def point(self) -> tuple[object, ...]:
+        """The grid point without the controller: runs of one point are compared head to head."""
+        return tuple(getattr(self, name) for name in AXES) + (self.replicate,)
+
+    def parameters(self) -> dict[str, object]:
+        """The swept parameters as a dictionary (the run's columns of the table)."""
+        return {
+            name: getattr(self, name) for name in ("controller", *AXES, "replicate", "seed")
+        }
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A robustness sweep.
+
+    Attributes:
+        name: Sweep name.
+        description: One line of text.
+        scenario: Base scenario: robot, reference, control period, mode, friction.
+        duration: Simulated time of every run [s].
+        controllers: Controller entries, in order.
+        grid: Values of each axis of :data:`AXES`.
+        repeats: Noise realizations per grid point, >= 1.
+        seed: Master seed; each run's noise seed is derived from it.
+        measurement: Base encoder options (keys of ``MeasurementModel`` except ``position_noise``
+            and ``seed``), or None. The measurement model is used when it is given or a run has
+            ``position_noise > 0``.
+        source: File the spec was read from, if any.
+    """
+
+    name: str
+    description: str
+    scenario: Scenario
+    duration: float
+    controllers: tuple[ControllerEntry, ...]
+    grid: dict[str, tuple[float, ...]]
+    repeats: int = 1
+    seed: int = 0
+    measurement: dict[str, Any] | None = None
+    source: Path | None = None
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @property
+    def context(self) -> str:
+        """Digest of everything but the grid that determines a run's result."""
+        s = self.scenario
+        return _digest(
+            {
+                "robot": s.robot,
+                "dt": s.dt,
+                "mode": s.mode,
+                "substeps": s.substeps,
+                "log_period": s.log_period,
+                "integrator": s.integrator,
+                "reference": {
+                    key: getattr(s.reference, key) for key in ("offset", "amplitude", "period", "phase")
+                },
+                "initial_mass": float(s.payload.masses[0]),
+                "viscous": s.viscous_friction,
+                "coulomb": s.coulomb_friction,
+                "duration": self.duration,
+                "controllers": [dataclasses.astuple(entry) for entry in self.controllers],
+                "measurement": self.measurement,
+            }
+        )
+
+    def entry(self, label: str) -> ControllerEntry:
+        """The controller entry called ``label``."""
+        for entry in self.controllers:
+            if entry.label == label:
+                return entry
+        raise ConfigurationError(
+            f"No controller {label!r} in sweep {self.name!r}; it has {self.labels}."
+        )
+
+    @property
+    def labels(self) -> list[str]:
+        """Controller labels, in order."""
+        return [entry.label for entry in self.controllers]
+
+    def uses_measurement(self, position_noise: float) -> bool:
+        """Whether a run with this noise level reads its state through the encoder model."""
+        return self.measurement is not None or position_noise > 0.0
+
+    def runs(self) -> list[RunSpec]:
+        """All runs, controllers outermost, then the axes in :data:`AXES` order, then replicates."""
+        context = self.context
+        runs = []
+        axes = [self.grid[name] for name in AXES]
+        for label in self.labels:
+            for values in itertools.product(*axes, range(self.repeats)):
+                point = dict(zip(AXES, values[:-1]))
+                replicate = int(values[-1])
+                noisy = point["position_noise"] > 0.0 or (
+                    self.measurement is not None and self.measurement.get("velocity_noise", 0.0) > 0.0
+                )
+                seed = _derive_seed(self.seed, point, replicate, context) if noisy else 0
+                runs.append(
+                    RunSpec(label, **point, replicate=replicate, seed=seed, context=context)
+                )
+        return runs
+
+    @property
+    def size(self) -> int:
+        """Number of runs."""
+        return len(self.controllers) * self.repeats * math.prod(len(v) for v in self.grid.values())
+
+    def run_scenario(self, run: RunSpec) -> Scenario:
+        """The base scenario with the run's payload, friction, duration and measurement."""
+        from nnsmc_pin.simulation.scenario import PayloadSchedule
+
+        initial = float(self.scenario.payload.masses[0])
+        if run.payload_step_time > 0.0:
+            payload = PayloadSchedule(np.array([0.0, run.payload_step_time]),
+                                      np.array([initial, run.payload_mass]))
+        else:
+            payload = PayloadSchedule(np.zeros(1), np.array([run.payload_mass]))
+        return dataclasses.replace(
+            self.scenario,
+            duration=self.duration,
+            payload=payload,
+            viscous_friction=self.scenario.viscous_friction * run.friction_scale,
+            coulomb_friction=self.scenario.coulomb_friction * run.friction_scale,
+            measurement=None,
+        )
+
+    def measurement_model(self, run: RunSpec) -> MeasurementModel | None:
+        """The run's encoder model, or None when it reads the true state."""
+        if not self.uses_measurement(run.position_noise):
+            return None
+        table = dict(self.measurement or {"counts_per_rev": None})
+        return MeasurementModel(**table, position_noise=run.position_noise, seed=run.seed)
+
+
+def _derive_seed(master: int, point: dict[str, float], replicate: int, context: str) -> int:
+    # SHA-256, not hash(): Python's string hashing is salted per process.
+    digest = _digest({"seed": master, "point": point, "replicate": replicate, "context": context})
+    return int(digest[:15], 16)
+
+
+def _validate(spec: SweepSpec) -> None:
+    if not spec.controllers:
+        raise ConfigurationError("controllers: a sweep needs at least one controller.")
+    labels = spec.labels
+    if len(set(labels)) != len(labels):
+        raise ConfigurationError(f"controllers: labels must be unique, got {labels}.")
+    missing = [axis for axis in AXES if axis not in spec.grid]
+    if missing:
+        raise ConfigurationError(f"grid: missing axes {missing}.")
+    for axis, values in spec.grid.items():
+        if axis not in AXES:
+            raise ConfigurationError(f"grid.{axis}: unknown axis; the axes are {list(AXES)}.")
+        if not values:
+            raise ConfigurationError(f"grid.{axis}: needs at least one value.")
+        for value in values:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigurationError(f"grid.{axis}: values must be finite numbers, got {value!r}.")
+        positive = axis in ("mass_scale", "length_scale")
+        if any((v <= 0.0) if positive else (v < 0.0) for v in values):
+            raise ConfigurationError(
+                f"grid.{axis}: values must be {'> 0' if positive else '>= 0'}, got {list(values)}."
+            )
+        if len(set(values)) != len(values):
+            raise ConfigurationError(f"grid.{axis}: values repeat, got {list(values)}.")
+    if not (isinstance(spec.duration, (int, float)) and spec.duration > 0.0):
+        raise ConfigurationError(f"duration must be > 0 [s], got {spec.duration!r}.")
+    late = [t for t in spec.grid["payload_step_time"] if t >= spec.duration]
+    if late:
+        raise ConfigurationError(
+            f"grid.payload_step_time: steps {late} s are not before the end of the run "
+            f"(duration = {spec.duration} s)."
+        )
+    if isinstance(spec.repeats, bool) or not isinstance(spec.repeats, int) or spec.repeats < 1:
+        raise ConfigurationError(f"repeats must be an integer >= 1, got {spec.repeats!r}.")
+    if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
+        raise ConfigurationError(f"seed must be an integer >= 0, got {spec.seed!r}.")
+    if spec.measurement is not None:
+        known = set(MeasurementModel.__dataclass_fields__) - {"position_noise", "seed"}
+        unknown = set(spec.measurement) - known
+        if unknown:
+            raise ConfigurationError(
+                f"measurement.{sorted(unknown)[0]}: unknown key; the keys are {sorted(known)} "
+                "(position_noise is a grid axis, the seed is derived)."
+            )
+        MeasurementModel(**spec.measurement)
+    if spec.scenario.mode == "continuous" and (
+        spec.measurement is not None or any(v > 0.0 for v in spec.grid["position_noise"])
+    ):
+        raise ConfigurationError(
+            f"measurement / grid.position_noise: scenario {spec.scenario.name!r} runs in continuous "
+            "mode, where the encoder model is not available; use a sampled scenario."
+        )
+    robot = load_robot(spec.scenario.robot)
+    for entry in spec.controllers:
+        if entry.controller not in CONTROLLERS:
+            raise ConfigurationError(
+                f"controllers: unknown controller {entry.controller!r} for {entry.label!r}; choose "
+                f"one of {list(CONTROLLERS)}."
+            )
+        try:
+            make_controller(entry.controller, robot, spec.scenario.dt,
+                            **entry.constructor_gains(spec.scenario.dt, robot.nv))
+        except NnsmcError as e:
+            raise ConfigurationError(f"gains.{entry.label}: {e}") from e
+
+
+def resolve_spec_path(name_or_path: str | os.PathLike[str]) -> Path:
+    """A spec file: the path itself, or a bundled spec by name (e.g. ``"sweep-paper"``).
+
+    Raises:
+        ConfigurationError: Neither a file nor a bundled spec.
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    bundled = scenario_dir() / f"{name_or_path}.toml"
+    if bundled.is_file():
+        return bundled
+    available = sorted(p.stem for p in scenario_dir().glob("*sweep*.toml"))
+    raise ConfigurationError(
+        f"No sweep spec {str(name_or_path)!r}: not a file, and not one of the bundled specs "
+        f"{available}."
+    )
+
+
+def load_sweep_spec(name_or_path: str | os.PathLike[str]) -> SweepSpec:
+    """Read a sweep spec TOML file, or a bundled one by name.
+
+    Raises:
+        ConfigurationError: Unreadable file, unknown key, or an invalid value; the message names
+            the offending key.
+    """
+    path = resolve_spec_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise ConfigurationError(f"Sweep spec {str(path)!r} is not valid TOML: {e}.") from e
+    try:
+        return parse_sweep_spec(data, path)
+    except NnsmcError as e:
+        raise ConfigurationError(f"Sweep spec {str(path)!r}: {e}") from e
+
+
+def parse_sweep_spec(data: dict[str, Any], path: Path | None = None) -> SweepSpec:
+    """Build a :class:`SweepSpec` from the parsed TOML (see :func:`load_sweep_spec`).
+
+    Args:
+        data: The TOML document as a dictionary.
+        path: The file it came from; a relative ``scenario`` path is resolved against its folder.
+    """
+    unknown = set(data) - _TOP_KEYS
+    if unknown:
+        raise ConfigurationError(
+            f"{sorted(unknown)[0]}: unknown key; the top-level keys are {sorted(_TOP_KEYS)}."
+        )
+    if "scenario" not in data:
+        raise ConfigurationError("scenario: missing key (a bundled scenario name or a TOML path).")
+    scenario_ref = str(data["scenario"])
+    if path is not None and (path.parent / scenario_ref).is_file():
+        scenario_ref = str(path.parent / scenario_ref)
+    scenario = load_scenario(scenario_ref)
+    duration = data.get("duration", scenario.duration)
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)):
+        raise ConfigurationError(f"duration must be a number [s], got {duration!r}.")
+
+    names = data.get("controllers", ["pd", "pdg", "smc", "nnsmc"])
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ConfigurationError(f"controllers must be a list of names, got {names!r}.")
+    gains = _table(data, "gains")
+    variants = _table(data, "variants")
+    entries = []
+    for label in names:
+        if label in variants:
+            variant = dict(_table(variants, label, f"variants.{label}"))
+            if "controller" not in variant:
+                raise ConfigurationError(f"variants.{label}.controller: missing key.")
+            controller = str(variant.pop("controller"))
+            merged = {**scenario.controllers.get(controller, {}), **variant}
+        else:
+            controller = label
+            merged = dict(scenario.controllers.get(controller, {}))
+        merged.update(_table(gains, label, f"gains.{label}"))
+        entries.append(ControllerEntry.make(label, controller, merged))
+    extra = sorted((set(variants) | set(gains)) - set(names))
+    if extra:
+        raise ConfigurationError(
+            f"gains/variants.{extra[0]}: not in controllers = {names}; add it there or remove it."
+        )
+
+    grid_table = _table(data, "grid")
+    defaults = _scenario_axes(scenario)
+    grid: dict[str, tuple[float, ...]] = {}
+    for axis, value in grid_table.items():
+        if axis not in AXES:
+            raise ConfigurationError(f"grid.{axis}: unknown axis; the axes are {list(AXES)}.")
+        values = value if isinstance(value, list) else [value]
+        grid[axis] = tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                           for v in values)
+    for axis in AXES:
+        grid.setdefault(axis, defaults[axis])
+    measurement = data.get("measurement")
+    if measurement is not None and not isinstance(measurement, dict):
+        raise ConfigurationError(f"measurement must be a table, got {measurement!r}.")
+    if measurement is None and scenario.measurement is not None:
+        measurement = {k: v for k, v in scenario.measurement.items() if k not in ("seed", "position_noise")}
+    return SweepSpec(
+        name=str(data.get("name", path.stem if path else "sweep")),
+        description=str(data.get("description", "")),
+        scenario=scenario,
+        duration=float(duration),
+        controllers=tuple(entries),
+        grid=grid,
+        repeats=data.get("repeats", 1),
+        seed=data.get("seed", 0),
+        measurement=measurement,
+        source=path,
+    )
+
+
+def _table(data: dict[str, Any], key: str, where: str | None = None) -> dict[str, Any]:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ConfigurationError(f"{where or key} must be a table, got {value!r}.")
+    return value
+
+
+def _scenario_axes(scenario: Scenario) -> dict[str, tuple[float, ...]]:
+    """Axis values that reproduce the base scenario: its payload step, no model error, no noise."""
+    step = scenario.payload.step_time
+    return {
+        "payload_mass": (float(scenario.payload.masses[-1]),),
+        "payload_step_time": (0.0 if step is None else step,),
+        "mass_scale": (1.0,),
+        "length_scale": (1.0,),
+        "friction_scale": (1.0,),
+        "position_noise": (0.0,),
+    }
+
+
+def make_sweep(
+    scenario: Scenario | str,
+    controllers: list[str | ControllerEntry],
+    *,
+    duration: float | None = None,
+    grid: dict[str, list[float] | tuple[float, ...]] | None = None,
+    name: str = "sweep",
+    repeats: int = 1,
+    seed: int = 0,
+    measurement: dict[str, Any] | None = None,
+) -> SweepSpec:
+    """Build a sweep in code; axes left out of ``grid`` keep the scenario's values.
+
+    Args:
+        scenario: Base scenario, or its name or path.
+        controllers: Registry names (with the scenario's gains) or :class:`ControllerEntry` objects.
+        duration: Simulated time of each run [s]; the scenario's by default.
+        grid: Values per axis of :data:`AXES`.
+        name: Sweep name.
+        repeats: Noise realizations per grid point.
+        seed: Master seed.
+        measurement: Base encoder options, see :class:`SweepSpec`.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    entries = tuple(
+        entry if isinstance(entry, ControllerEntry)
+        else ControllerEntry.make(entry, entry, scenario.controllers.get(entry, {}))
+        for entry in controllers
+    )
+    axes = _scenario_axes(scenario)
+    for axis, values in (grid or {}).items():
+        axes[axis] = tuple(float(v) for v in values)
+    return SweepSpec(
+        name=name,
+        description="",
+        scenario=scenario,
+        duration=float(scenario.duration if duration is None else duration),
+        controllers=entries,
+        grid=axes,
+        repeats=repeats,
+        seed=seed,
+        measurement=measurement,
+    )

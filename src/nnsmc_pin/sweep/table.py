@@ -1,0 +1,231 @@
+"""The tidy table of a sweep and its summaries.
+
+One row per run x joint x window x metric (:data:`TABLE_COLUMNS`), the run's parameters as
+columns; a run that diverged or failed has a single row with an empty metric and a NaN value.
+Units are SI, as in :mod:`nnsmc_pin.metrics`.
+
+Summaries rank runs by one *score* per run: a metric of one window combined over the joints
+(:data:`JOINT_COMBINATION`): for RMSE the root-sum-square, i.e. the RMS of the error vector's norm.
+A diverged or failed run scores +inf, so it loses every comparison and is its controller's worst case.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections import defaultdict
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from nnsmc_pin.sweep.runner import RunRecord
+from nnsmc_pin.sweep.spec import AXES
+
+RUN_COLUMNS: tuple[str, ...] = ("run_id", "controller", *AXES, "replicate", "seed", "status", "error",
+                                "diverged_time")
+"""The run's columns, repeated on each of its rows."""
+TABLE_COLUMNS: tuple[str, ...] = (*RUN_COLUMNS, "joint", "window", "metric", "value")
+"""Columns of ``table.csv``, in order."""
+
+JOINT_COMBINATION = {
+    "rmse": "rss",
+    "max_abs": "max",
+    "itae": "sum",
+    "effort": "sum",
+    "tv": "sum",
+    "chattering": "rss",
+}
+"""How :func:`run_scores` combines a metric over the joints: root-sum-square, max or sum."""
+
+Row = dict[str, object]
+
+
+def tidy_rows(records: Sequence[RunRecord]) -> list[Row]:
+    """The table as a list of rows (dictionaries keyed by :data:`TABLE_COLUMNS`)."""
+    rows: list[Row] = []
+    for record in records:
+        run: Row = {"run_id": record.run.run_id, **record.run.parameters(), "status": record.status,
+                    "error": record.error, "diverged_time": record.diverged_time}
+        if record.status != "ok":
+            rows.append({**run, "joint": None, "window": "", "metric": "", "value": math.nan})
+            continue
+        for joint, window, metric, value in record.metrics:
+            rows.append({**run, "joint": joint, "window": window, "metric": metric, "value": value})
+    return rows
+
+
+def _cell(value: object) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def write_table(rows: Sequence[Row], out: str | os.PathLike[str], parquet: bool = True) -> list[Path]:
+    """Write ``out/table.csv``, and ``out/table.parquet`` when pyarrow is installed.
+
+    Floats are written with ``repr``, so the CSV round-trips every value exactly.
+
+    Returns:
+        The files written.
+    """
+    from nnsmc_pin.sweep.runner import write_atomic
+
+    out = Path(out)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(TABLE_COLUMNS)
+    for row in rows:
+        writer.writerow([_cell(row[column]) for column in TABLE_COLUMNS])
+    paths = [out / "table.csv"]
+    write_atomic(paths[0], buffer.getvalue())
+    if parquet:
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            return paths
+        pq.write_table(pa.Table.from_pylist([dict(row) for row in rows]), out / "table.parquet")
+        paths.append(out / "table.parquet")
+    return paths
+
+
+_INT_COLUMNS = ("replicate", "seed", "joint")
+_FLOAT_COLUMNS = (*AXES, "diverged_time", "value")
+
+
+def read_table(path: str | os.PathLike[str]) -> list[Row]:
+    """Read ``table.csv`` back into typed rows, as :func:`tidy_rows` makes them."""
+    rows = []
+    with Path(path).open(newline="", encoding="utf-8") as stream:
+        for raw in csv.DictReader(stream):
+            row: Row = dict(raw)
+            for column in _INT_COLUMNS:
+                row[column] = int(raw[column]) if raw[column] else None
+            for column in _FLOAT_COLUMNS:
+                row[column] = float(raw[column]) if raw[column] else None
+            rows.append(row)
+    return rows
+
+
+def run_scores(records: Sequence[RunRecord], metric: str = "rmse", window: str = "whole") -> list[float]:
+    """One score per record (+inf unless ``ok``), the metric combined over joints."""
+    how = JOINT_COMBINATION[metric]
+    scores = []
+    for record in records:
+        values = [v for _, w, m, v in record.metrics if w == window and m == metric]
+        if record.status != "ok" or not values:
+            scores.append(math.inf)
+        elif how == "rss":
+            scores.append(math.sqrt(sum(v * v for v in values)))
+        elif how == "max":
+            scores.append(max(values))
+        else:
+            scores.append(sum(values))
+    return scores
+
+
+def controller_summary(
+    records: Sequence[RunRecord], metric: str = "rmse", window: str = "whole"
+) -> list[Row]:
+    """Per controller: runs, failures, median / 90th percentile / worst score, and the worst run."""
+    scores = run_scores(records, metric, window)
+    by_controller: dict[str, list[tuple[float, RunRecord]]] = defaultdict(list)
+    for score, record in zip(scores, records):
+        by_controller[record.run.controller].append((score, record))
+    summary = []
+    for controller, items in by_controller.items():
+        values = np.array([score for score, _ in items])
+        finite = values[np.isfinite(values)]
+        worst_score, worst = max(items, key=lambda item: item[0])
+        summary.append(
+            {
+                "controller": controller,
+                "runs": len(items),
+                "failed": int(np.sum(~np.isfinite(values))),
+                "median": float(np.median(values)) if values.size else math.nan,
+                "p90": float(np.quantile(finite, 0.9)) if finite.size else math.nan,
+                "worst": worst_score,
+                "worst_run": worst.run,
+                "worst_status": worst.status,
+            }
+        )
+    return summary
+
+
+def wins_by(
+    records: Sequence[RunRecord], axis: str = "payload_mass", metric: str = "rmse", window: str = "whole"
+) -> dict[float, dict[str, tuple[float, float]]]:
+    """Per value of ``axis``: for each controller, its median score and the fraction of wins.
+
+    A *win* is the lowest score among the controllers at one grid point (all axes and the
+    replicate equal); a point where every controller failed has no winner.
+
+    Returns:
+        ``{axis value: {controller: (median score, fraction of points won)}}``.
+    """
+    scores = run_scores(records, metric, window)
+    index = AXES.index(axis)
+    points: dict[tuple[object, ...], list[tuple[float, str]]] = defaultdict(list)
+    values: dict[float, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for score, record in zip(scores, records):
+        points[record.run.point].append((score, record.run.controller))
+        values[record.run.point[index]][record.run.controller].append(score)
+    wins: dict[float, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    contested: dict[float, int] = defaultdict(int)
+    for point, entries in points.items():
+        best = min(entries)
+        if math.isfinite(best[0]):
+            wins[point[index]][best[1]] += 1
+            contested[point[index]] += 1
+    table = {}
+    for value in sorted(values):
+        table[value] = {
+            controller: (
+                float(np.median(controller_scores)),
+                wins[value][controller] / contested[value] if contested[value] else 0.0,
+            )
+            for controller, controller_scores in values[value].items()
+        }
+    return table
+
+
+def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: str = "whole") -> str:
+    """A text summary: per controller distribution and worst case, then who wins per payload mass.
+
+    Scores are printed in [deg] for RMSE and max |e| (the table keeps radians).
+    """
+    to_unit = math.degrees if metric in ("rmse", "max_abs") else float
+    unit = "deg" if metric in ("rmse", "max_abs") else "SI"
+    lines = [f"Score: {metric} over the {window!r} window, combined over joints "
+             f"({JOINT_COMBINATION[metric]}), in [{unit}]; failed runs score inf.", ""]
+    header = f"{'controller':<14s} {'runs':>5s} {'failed':>6s} {'median':>10s} {'p90':>10s} {'worst':>10s}  worst case"
+    lines += [header, "-" * len(header)]
+    for row in controller_summary(records, metric, window):
+        run = row["worst_run"]
+        case = ", ".join(f"{axis}={getattr(run, axis):g}" for axis in AXES)
+        lines.append(
+            f"{row['controller']:<14s} {row['runs']:>5d} {row['failed']:>6d} "
+            f"{to_unit(row['median']):>10.4g} {to_unit(row['p90']):>10.4g} "
+            f"{to_unit(row['worst']):>10.4g}  {row['worst_status']}: {case}"
+        )
+    for axis in ("payload_mass", "mass_scale", "friction_scale", "position_noise"):
+        table = wins_by(records, axis, metric, window)
+        if len(table) < 2 and axis != "payload_mass":
+            continue
+        controllers = list(next(iter(table.values())))
+        lines += ["", f"By {axis}: median score [{unit}] / fraction of grid points won"]
+        lines.append(f"{axis:>16s} " + " ".join(f"{c:>18s}" for c in controllers))
+        for value, entries in table.items():
+            cells = []
+            for controller in controllers:
+                median, won = entries.get(controller, (math.nan, 0.0))
+                cells.append(f"{to_unit(median):>10.4g} / {100 * won:4.0f}%")
+            winner = max(entries, key=lambda c: entries[c][1])
+            lines.append(f"{value:>16g} " + " ".join(f"{cell:>18s}" for cell in cells)
+                         + f"   -> {winner}")
+    return "\n".join(lines)

@@ -1,0 +1,414 @@
+"""Robustness sweeps: spec parsing, run ids and seeds, execution, resume, Dask, table and CLI."""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.simulation.experiment import run_controller
+from nnsmc_pin.simulation.scenario import PayloadSchedule, load_scenario
+from nnsmc_pin.sweep import (
+    AXES,
+    METRIC_NAMES,
+    TABLE_COLUMNS,
+    ControllerEntry,
+    SerialExecutor,
+    execute_run,
+    format_summary,
+    load_sweep_spec,
+    make_sweep,
+    parse_sweep_spec,
+    read_table,
+    run_scores,
+    run_sweep,
+    tidy_rows,
+    wins_by,
+    write_table,
+)
+from nnsmc_pin.sweep.cli import add_sweep_parser, sweep_main
+from nnsmc_pin.sweep.runner import RunRecord, run_path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def tiny(controllers=("pd", "smc"), duration=1.0, **grid):
+    axes = {"payload_mass": [0.0, 2.0], "payload_step_time": [0.5]}
+    axes.update(grid)
+    return make_sweep("paper-exp", list(controllers), duration=duration, grid=axes)
+
+
+def comparable(rows):
+    """Rows with NaN replaced by a marker, so that equal tables compare equal."""
+    return [
+        {k: ("nan" if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
+        for row in rows
+    ]
+
+
+class RecordingExecutor(cf.Executor):
+    """Runs each task at submission in this thread and records the run ids it executed."""
+
+    def __init__(self):
+        self.executed: list[str] = []
+
+    def submit(self, fn, /, *args, **kwargs):
+        future = cf.Future()
+        self.executed.append(args[1].run_id)
+        future.set_result(fn(*args, **kwargs))
+        return future
+
+
+# --- spec ---------------------------------------------------------------------------------------
+
+
+def test_bundled_spec_parses_to_its_grid():
+    spec = load_sweep_spec("sweep-paper")
+    expected = len(spec.controllers) * math.prod(len(spec.grid[a]) for a in AXES) * spec.repeats
+    runs = spec.runs()
+    assert len(runs) == spec.size == expected == 144
+    assert len({run.run_id for run in runs}) == len(runs)
+    assert spec.labels == ["pd", "pdg", "smc", "nnsmc"]
+    assert spec.grid["mass_scale"] == (0.7, 1.0, 1.3)
+
+
+def test_grid_order_and_size():
+    spec = tiny(("pd", "pdg", "smc"), mass_scale=[0.8, 1.2], friction_scale=[1.0, 2.0, 3.0])
+    runs = spec.runs()
+    assert len(runs) == spec.size == 3 * 2 * 2 * 3
+    # Controllers outermost, then the axes in AXES order.
+    assert [r.controller for r in runs[:12]] == ["pd"] * 12
+    assert [r.friction_scale for r in runs[:3]] == [1.0, 2.0, 3.0]
+    assert runs[0].point == runs[12].point
+
+
+BASE = {
+    "scenario": "paper-exp",
+    "duration": 1.0,
+    "controllers": ["pd", "smc"],
+    "grid": {"payload_mass": [0.0, 2.0], "payload_step_time": [0.5]},
+}
+
+
+def with_changes(**changes):
+    data = json.loads(json.dumps(BASE))
+    for dotted, value in changes.items():
+        table = data
+        *parents, key = dotted.split("__")
+        for parent in parents:
+            table = table.setdefault(parent, {})
+        table[key] = value
+    return data
+
+
+@pytest.mark.parametrize(
+    ("data", "key"),
+    [
+        (with_changes(colour="red"), "colour"),
+        (with_changes(grid__payload_masses=[1.0]), "grid.payload_masses"),
+        (with_changes(grid__mass_scale=[1.0, -0.5]), "grid.mass_scale"),
+        (with_changes(grid__friction_scale=["high"]), "grid.friction_scale"),
+        (with_changes(grid__length_scale=[1.0, 1.0]), "grid.length_scale"),
+        (with_changes(grid__payload_step_time=[2.0]), "grid.payload_step_time"),
+        (with_changes(controllers=["pd", "lqr"]), "controllers"),
+        (with_changes(gains__pd={"kp": -1.0}), "gains.pd"),
+        (with_changes(gains__nnsmc={"slope_dead_zone": 1e-6}), "gains/variants.nnsmc"),
+        (with_changes(measurement={"resolution": 1.0}), "measurement.resolution"),
+        (with_changes(repeats=0), "repeats"),
+        (with_changes(variants__fast={"gain_rate_scale": 2.0}, controllers=["fast"]),
+         "variants.fast.controller"),
+    ],
+)
+def test_bad_spec_names_the_key(data, key):
+    with pytest.raises(ConfigurationError, match=key.replace(".", r"\.")):
+        parse_sweep_spec(data)
+
+
+def test_noise_needs_a_sampled_scenario():
+    data = with_changes(scenario="paper-sim", grid__position_noise=[1e-4], grid__payload_step_time=[0.5])
+    with pytest.raises(ConfigurationError, match="continuous"):
+        parse_sweep_spec(data)
+
+
+def test_spec_file_errors_name_the_file(tmp_path):
+    path = tmp_path / "broken-sweep.toml"
+    path.write_text('scenario = "paper-exp"\nduration = 1.0\n[grid]\nmass_scal = [1.0]\n')
+    with pytest.raises(ConfigurationError, match=r"broken-sweep\.toml.*grid\.mass_scal"):
+        load_sweep_spec(path)
+    with pytest.raises(ConfigurationError, match="sweep-paper"):
+        load_sweep_spec("no-such-sweep")
+
+
+def test_variants_and_rate_scales():
+    data = with_changes(
+        controllers=["nnsmc", "nnsmc-fast"],
+        variants__nnsmc_fast={"controller": "nnsmc", "gain_rate_scale": 3.0, "slope_rate_scale": 0.5},
+    )
+    data["variants"]["nnsmc-fast"] = data["variants"].pop("nnsmc_fast")
+    spec = parse_sweep_spec(data)
+    from nnsmc_pin.controllers.adaptation import default_learning_rates
+
+    gains = spec.entry("nnsmc-fast").constructor_gains(spec.scenario.dt, 3)
+    default = default_learning_rates(spec.scenario.dt, 3)
+    np.testing.assert_allclose(gains["learning_rates"][:2], 0.5 * default[:2], rtol=1e-15)
+    np.testing.assert_allclose(gains["learning_rates"][2:], 3.0 * default[2:], rtol=1e-15)
+    assert spec.entry("nnsmc").constructor_gains(spec.scenario.dt, 3) == {}
+
+
+# --- ids and seeds ------------------------------------------------------------------------------
+
+
+def test_run_ids_are_stable_across_processes():
+    ids = [run.run_id for run in load_sweep_spec("sweep-paper").runs()]
+    code = (
+        "from nnsmc_pin.sweep import load_sweep_spec; "
+        "print(' '.join(r.run_id for r in load_sweep_spec('sweep-paper').runs()))"
+    )
+    other = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True,
+        env={"PYTHONPATH": str(SRC), "PYTHONHASHSEED": "12345"},
+    ).stdout.split()
+    assert other == ids
+
+
+def test_run_ids_follow_the_parameters():
+    spec = tiny(mass_scale=[1.0, 1.3])
+    ids = {run.point + (run.controller,): run.run_id for run in spec.runs()}
+    # Adding an axis value keeps the existing runs' ids (so a grown sweep resumes).
+    grown = tiny(mass_scale=[1.0, 1.3, 1.6])
+    grown_ids = {run.point + (run.controller,): run.run_id for run in grown.runs()}
+    assert all(grown_ids[key] == value for key, value in ids.items())
+    # A change of the context (duration, gains) changes every id.
+    assert not set(ids.values()) & {r.run_id for r in tiny(duration=1.5, mass_scale=[1.0, 1.3]).runs()}
+    regained = make_sweep("paper-exp", ["pd", ControllerEntry.make("smc", "smc", {"robust_gain": 20.0})],
+                          duration=1.0, grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.5],
+                                              "mass_scale": [1.0, 1.3]})
+    assert not set(ids.values()) & {r.run_id for r in regained.runs()}
+
+
+def test_noise_seeds_are_shared_by_controllers_and_differ_by_replicate():
+    spec = make_sweep("paper-exp", ["pd", "smc"], duration=1.0, repeats=2, seed=7,
+                      grid={"payload_step_time": [0.5], "position_noise": [0.0, 1e-4]})
+    runs = spec.runs()
+    seeds = {(r.controller, r.position_noise, r.replicate): r.seed for r in runs}
+    assert seeds[("pd", 0.0, 0)] == seeds[("pd", 0.0, 1)] == 0
+    assert seeds[("pd", 1e-4, 0)] == seeds[("smc", 1e-4, 0)] != seeds[("pd", 1e-4, 1)]
+    other = dataclasses.replace(spec, seed=8)
+    assert other.runs()[2].seed != runs[2].seed
+    # The seed reaches the encoder model: one seed reproduces a run, another changes it.
+    noisy = [r for r in runs if r.controller == "smc" and r.position_noise > 0]
+    first, again, second = (execute_run(spec, noisy[0]), execute_run(spec, noisy[0]),
+                            execute_run(spec, noisy[1]))
+    assert first.metrics == again.metrics
+    assert first.metrics != second.metrics
+
+
+# --- execution ----------------------------------------------------------------------------------
+
+
+def test_nominal_run_equals_run_controller():
+    spec = tiny(("nnsmc",), duration=1.0)
+    run = [r for r in spec.runs() if r.payload_mass == 2.0][0]
+    record = execute_run(spec, run)
+    assert record.status == "ok", record.error
+    scenario = dataclasses.replace(load_scenario("paper-exp"),
+                                   payload=PayloadSchedule(np.array([0.0, 0.5]), np.array([0.0, 2.0])))
+    result = run_controller(scenario, "nnsmc", duration=1.0)
+    from nnsmc_pin.metrics import metrics_rows
+
+    expected = [(r.joint, r.window, m, getattr(r, m)) for r in metrics_rows([result]) for m in METRIC_NAMES]
+    assert record.metrics == tuple(expected)
+
+
+def test_model_error_reaches_the_controller_only():
+    spec = tiny(("pd", "smc"), mass_scale=[1.0, 1.3], friction_scale=[1.0, 4.0])
+    records = [execute_run(spec, run) for run in spec.runs() if run.payload_mass == 2.0]
+    by = {(r.run.controller, r.run.mass_scale, r.run.friction_scale): r.metrics for r in records}
+    # PD uses no model: a wrong nominal mass cannot change it, friction of the plant does.
+    assert by[("pd", 1.0, 1.0)] == by[("pd", 1.3, 1.0)]
+    assert by[("pd", 1.0, 1.0)] != by[("pd", 1.0, 4.0)]
+    # SMC's computed torque uses the nominal model.
+    assert by[("smc", 1.0, 1.0)] != by[("smc", 1.3, 1.0)]
+
+
+def test_diverged_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    spec = make_sweep(
+        "paper-exp",
+        ["pd", ControllerEntry.make("smc-hot", "smc", {"robust_gain": 2000.0})],
+        duration=1.0,
+        grid={"payload_step_time": [0.5]},
+    )
+    outcome = run_sweep(spec, tmp_path, SerialExecutor())
+    pd, hot = outcome.records
+    assert pd.status == "ok"
+    assert hot.status == "diverged"
+    assert "SimulationDivergedError" in hot.error and "diverged at t =" in hot.error
+    assert 0.0 < hot.diverged_time < 0.1
+    assert run_scores(outcome.records) == [run_scores([pd])[0], math.inf]
+    rows = tidy_rows(outcome.records)
+    failed = [row for row in rows if row["controller"] == "smc-hot"]
+    assert len(failed) == 1 and math.isnan(failed[0]["value"]) and failed[0]["metric"] == ""
+    # Saved, so a rerun does not try it again.
+    assert run_sweep(spec, tmp_path, SerialExecutor()).executed == 0
+
+
+def test_failing_run_is_recorded_as_error(tmp_path, monkeypatch):
+    spec = tiny(("pd",))
+    import nnsmc_pin.sweep.runner as runner
+
+    def broken(spec, run):
+        if run.payload_mass == 2.0:
+            raise RuntimeError("solver exploded")
+        return original(spec, run)
+
+    original = runner.simulate_run
+    monkeypatch.setattr(runner, "simulate_run", broken)
+    records = run_sweep(spec, tmp_path, SerialExecutor()).records
+    assert [r.status for r in records] == ["ok", "error"]
+    assert records[1].error == "RuntimeError: solver exploded"
+
+
+# --- nothing is lost ----------------------------------------------------------------------------
+
+
+def test_interrupted_sweep_resumes_without_running_twice(tmp_path):
+    spec = tiny(("pd", "pdg", "smc"), mass_scale=[1.0, 1.2])  # 12 runs
+    reference = run_sweep(spec, tmp_path / "reference", SerialExecutor())
+
+    def stop_after_five(record, done, total):
+        if done == 5:
+            raise KeyboardInterrupt
+
+    first = RecordingExecutor()
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, tmp_path / "resumed", first, on_run=stop_after_five, max_pending=3)
+    saved = {path.stem for path in (tmp_path / "resumed" / "runs").glob("*.json")}
+    # Every run that was executed was saved (the finished ones in flight too), nothing else.
+    assert saved == set(first.executed)
+    assert 5 <= len(saved) < spec.size
+    assert not list((tmp_path / "resumed" / "runs").glob("*.tmp"))
+
+    second = RecordingExecutor()
+    outcome = run_sweep(spec, tmp_path / "resumed", second)
+    assert not set(second.executed) & saved
+    assert sorted(first.executed + second.executed) == sorted(r.run_id for r in spec.runs())
+    assert outcome.executed == spec.size - len(saved)
+    assert comparable(tidy_rows(outcome.records)) == comparable(tidy_rows(reference.records))
+
+
+def test_unreadable_run_file_is_run_again(tmp_path):
+    spec = tiny(("pd",))
+    run_sweep(spec, tmp_path, SerialExecutor())
+    broken = run_path(tmp_path, spec.runs()[1])
+    broken.write_text('{"run_id": "truncat')
+    again = RecordingExecutor()
+    outcome = run_sweep(spec, tmp_path, again)
+    assert again.executed == [spec.runs()[1].run_id]
+    assert RunRecord.from_json(broken.read_text()) == outcome.records[1]
+
+
+def test_record_round_trips_exactly(tmp_path):
+    spec = tiny(("smc",))
+    record = execute_run(spec, spec.runs()[1])
+    assert RunRecord.from_json(record.to_json()) == record
+
+
+# --- executors ----------------------------------------------------------------------------------
+
+
+def test_process_pool_and_dask_equal_serial(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = make_sweep("paper-exp", ["pd", "nnsmc"], duration=1.0, repeats=1, seed=3,
+                      grid={"payload_mass": [0.0, 3.0], "payload_step_time": [0.5],
+                            "position_noise": [0.0, 2e-4]})
+    serial = tidy_rows(run_sweep(spec, tmp_path / "serial", SerialExecutor()).records)
+    pool = tidy_rows(run_sweep(spec, tmp_path / "pool", workers=2).records)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        executor = client.get_executor(pure=False)
+        dask_rows = tidy_rows(run_sweep(spec, tmp_path / "dask", executor).records)
+    assert comparable(pool) == comparable(serial)
+    assert comparable(dask_rows) == comparable(serial)  # same seeds: bitwise-equal metrics
+
+
+# --- table and summaries ------------------------------------------------------------------------
+
+
+def test_table_columns_rows_and_csv_round_trip(tmp_path):
+    spec = tiny(("pd", "nnsmc"))
+    records = run_sweep(spec, tmp_path, SerialExecutor()).records
+    rows = tidy_rows(records)
+    # 4 runs x 3 joints x 3 windows (whole, before, after) x 6 metrics.
+    assert len(rows) == 4 * 3 * 3 * len(METRIC_NAMES)
+    assert all(tuple(row) == TABLE_COLUMNS for row in rows)
+    assert {row["window"] for row in rows} == {"whole", "before", "after"}
+    assert {row["metric"] for row in rows} == set(METRIC_NAMES)
+    paths = write_table(rows, tmp_path)
+    header = paths[0].read_text().splitlines()[0].split(",")
+    assert tuple(header) == TABLE_COLUMNS
+    assert comparable(read_table(paths[0])) == comparable(rows)
+
+
+def test_summary_wins_and_worst_case(tmp_path):
+    spec = tiny(("pd", "smc"))
+    records = run_sweep(spec, tmp_path, SerialExecutor()).records
+    table = wins_by(records, "payload_mass")
+    assert set(table) == {0.0, 2.0}
+    # SMC with the exact model tracks far better than PD without gravity compensation.
+    for entries in table.values():
+        assert entries["smc"][1] == 1.0 and entries["pd"][1] == 0.0
+        assert entries["smc"][0] < entries["pd"][0]
+    text = format_summary(records)
+    assert "By payload_mass" in text and "-> smc" in text
+
+
+def test_sweep_figures(tmp_path, close_figures):
+    from nnsmc_pin.plotting.sweep_figures import save_sweep_figures
+
+    spec = tiny(("pd", "smc"))
+    records = run_sweep(spec, tmp_path, SerialExecutor()).records
+    paths = save_sweep_figures(records, tmp_path)
+    assert [p.name for p in paths] == ["sweep_distribution.png", "sweep_worst_case.png"]
+    assert all(p.stat().st_size > 5000 for p in paths)
+
+
+# --- command line -------------------------------------------------------------------------------
+
+
+def test_cli_end_to_end(tmp_path, capsys):
+    spec_path = tmp_path / "tiny-sweep.toml"
+    spec_path.write_text(
+        'name = "tiny"\nscenario = "paper-exp"\nduration = 1.0\ncontrollers = ["pd", "smc"]\n'
+        "[grid]\npayload_mass = [0.0, 2.0]\npayload_step_time = [0.5]\n"
+    )
+    parser = argparse.ArgumentParser()
+    add_sweep_parser(parser.add_subparsers(dest="command"))
+    out = tmp_path / "out"
+    args = parser.parse_args(["sweep", str(spec_path), "--out", str(out), "--workers", "1",
+                              "--no-progress"])
+    assert args.run is sweep_main
+    assert sweep_main(args) == 0
+    printed = capsys.readouterr().out
+    assert "4 runs computed" in printed and "By payload_mass" in printed and "-> smc" in printed
+    assert (out / "table.csv").is_file() and (out / "sweep_distribution.png").is_file()
+    assert len(list((out / "runs").glob("*.json"))) == 4
+    assert sweep_main(args) == 0
+    assert "0 runs computed" in capsys.readouterr().out
+
+
+def test_cli_resolves_the_bundled_spec_by_name():
+    parser = argparse.ArgumentParser()
+    add_sweep_parser(parser.add_subparsers(dest="command"))
+    args = parser.parse_args(["sweep", "sweep-paper", "--out", "x", "--dask-scheduler", "tcp://h:1"])
+    assert args.dask_scheduler == "tcp://h:1"
+    assert load_sweep_spec(args.spec).name == "sweep-paper"
