@@ -26,7 +26,17 @@ GAINS = {
     "pdg": {"kp": False, "kd": True},
     "smc": {"slope": False, "robust_gain": False, "switching_gain": True},
     "nnsmc": {"lambda1": False, "lambda2": False, "k1": True, "k2": True, "k3": True},
+    "slotine_li": {"slope": False, "damping": False, "adaptation_gain": True},
+    "asmc": {
+        "slope": False,
+        "robust_gain": False,
+        "switching_gain": True,
+        "adaptation_rate": True,
+        "dead_zone": True,
+        "boundary_layer": False,
+    },
 }
+GAINS["nnsmc_fd"] = GAINS["nnsmc_auto"] = GAINS["nnsmc"]
 
 
 @pytest.fixture(scope="module")
@@ -37,8 +47,10 @@ def six_dof() -> RobotModel:
 def six_dof_gains(name: str) -> dict:
     if name in ("pd", "pdg"):
         return {"kp": 50.0, "kd": 5.0}
-    if name == "smc":
+    if name in ("smc", "asmc"):
         return {"slope": 5.0, "robust_gain": 10.0}
+    if name == "slotine_li":
+        return {"slope": 5.0, "damping": 10.0}
     return {"lambda1": 5.0, "k1": 10.0, "k3": 0.0}
 
 
@@ -50,7 +62,7 @@ def random_state(rng, n):
 
 
 def test_names_and_registry():
-    assert NAMES == ["pd", "pdg", "smc", "nnsmc"]
+    assert NAMES[:4] == ["pd", "pdg", "smc", "nnsmc"]
     for name, cls in CONTROLLERS.items():
         assert cls.name == name
 

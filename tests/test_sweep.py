@@ -124,8 +124,10 @@ def with_changes(**changes):
         (with_changes(gains__nnsmc={"slope_dead_zone": 1e-6}), "gains/variants.nnsmc"),
         (with_changes(measurement={"resolution": 1.0}), "measurement.resolution"),
         (with_changes(repeats=0), "repeats"),
-        (with_changes(variants__fast={"gain_rate_scale": 2.0}, controllers=["fast"]),
-         "variants.fast.controller"),
+        (
+            with_changes(variants__fast={"gain_rate_scale": 2.0}, controllers=["fast"]),
+            "variants.fast.controller",
+        ),
     ],
 )
 def test_bad_spec_names_the_key(data, key):
@@ -161,7 +163,7 @@ def test_variants_and_rate_scales():
     default = default_learning_rates(spec.scenario.dt, 3)
     np.testing.assert_allclose(gains["learning_rates"][:2], 0.5 * default[:2], rtol=1e-15)
     np.testing.assert_allclose(gains["learning_rates"][2:], 3.0 * default[2:], rtol=1e-15)
-    assert spec.entry("nnsmc").constructor_gains(spec.scenario.dt, 3) == {}
+    assert "learning_rates" not in spec.entry("nnsmc").constructor_gains(spec.scenario.dt, 3)
 
 
 # --- ids and seeds ------------------------------------------------------------------------------
@@ -174,7 +176,10 @@ def test_run_ids_are_stable_across_processes():
         "print(' '.join(r.run_id for r in load_sweep_spec('sweep-paper').runs()))"
     )
     other = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True,
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
         env={"PYTHONPATH": str(SRC), "PYTHONHASHSEED": "12345"},
     ).stdout.split()
     assert other == ids
@@ -189,15 +194,24 @@ def test_run_ids_follow_the_parameters():
     assert all(grown_ids[key] == value for key, value in ids.items())
     # A change of the context (duration, gains) changes every id.
     assert not set(ids.values()) & {r.run_id for r in tiny(duration=1.5, mass_scale=[1.0, 1.3]).runs()}
-    regained = make_sweep("paper-exp", ["pd", ControllerEntry.make("smc", "smc", {"robust_gain": 20.0})],
-                          duration=1.0, grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.5],
-                                              "mass_scale": [1.0, 1.3]})
+    regained = make_sweep(
+        "paper-exp",
+        ["pd", ControllerEntry.make("smc", "smc", {"robust_gain": 20.0})],
+        duration=1.0,
+        grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.5], "mass_scale": [1.0, 1.3]},
+    )
     assert not set(ids.values()) & {r.run_id for r in regained.runs()}
 
 
 def test_noise_seeds_are_shared_by_controllers_and_differ_by_replicate():
-    spec = make_sweep("paper-exp", ["pd", "smc"], duration=1.0, repeats=2, seed=7,
-                      grid={"payload_step_time": [0.5], "position_noise": [0.0, 1e-4]})
+    spec = make_sweep(
+        "paper-exp",
+        ["pd", "smc"],
+        duration=1.0,
+        repeats=2,
+        seed=7,
+        grid={"payload_step_time": [0.5], "position_noise": [0.0, 1e-4]},
+    )
     runs = spec.runs()
     seeds = {(r.controller, r.position_noise, r.replicate): r.seed for r in runs}
     assert seeds[("pd", 0.0, 0)] == seeds[("pd", 0.0, 1)] == 0
@@ -206,8 +220,11 @@ def test_noise_seeds_are_shared_by_controllers_and_differ_by_replicate():
     assert other.runs()[2].seed != runs[2].seed
     # The seed reaches the encoder model: one seed reproduces a run, another changes it.
     noisy = [r for r in runs if r.controller == "smc" and r.position_noise > 0]
-    first, again, second = (execute_run(spec, noisy[0]), execute_run(spec, noisy[0]),
-                            execute_run(spec, noisy[1]))
+    first, again, second = (
+        execute_run(spec, noisy[0]),
+        execute_run(spec, noisy[0]),
+        execute_run(spec, noisy[1]),
+    )
     assert first.metrics == again.metrics
     assert first.metrics != second.metrics
 
@@ -220,12 +237,15 @@ def test_nominal_run_equals_run_controller():
     run = [r for r in spec.runs() if r.payload_mass == 2.0][0]
     record = execute_run(spec, run)
     assert record.status == "ok", record.error
-    scenario = dataclasses.replace(load_scenario("paper-exp"),
-                                   payload=PayloadSchedule(np.array([0.0, 0.5]), np.array([0.0, 2.0])))
+    scenario = dataclasses.replace(
+        load_scenario("paper-exp"), payload=PayloadSchedule(np.array([0.0, 0.5]), np.array([0.0, 2.0]))
+    )
     result = run_controller(scenario, "nnsmc", duration=1.0)
     from nnsmc_pin.metrics import metrics_rows
 
-    expected = [(r.joint, r.window, m, getattr(r, m)) for r in metrics_rows([result]) for m in METRIC_NAMES]
+    expected = [
+        (r.joint, r.window, m, getattr(r, m)) for r in metrics_rows([result]) for m in METRIC_NAMES
+    ]
     assert record.metrics == tuple(expected)
 
 
@@ -327,14 +347,22 @@ def test_record_round_trips_exactly(tmp_path):
 
 def test_process_pool_and_dask_equal_serial(tmp_path):
     distributed = pytest.importorskip("distributed")
-    spec = make_sweep("paper-exp", ["pd", "nnsmc"], duration=1.0, repeats=1, seed=3,
-                      grid={"payload_mass": [0.0, 3.0], "payload_step_time": [0.5],
-                            "position_noise": [0.0, 2e-4]})
+    spec = make_sweep(
+        "paper-exp",
+        ["pd", "nnsmc"],
+        duration=1.0,
+        repeats=1,
+        seed=3,
+        grid={"payload_mass": [0.0, 3.0], "payload_step_time": [0.5], "position_noise": [0.0, 2e-4]},
+    )
     serial = tidy_rows(run_sweep(spec, tmp_path / "serial", SerialExecutor()).records)
     pool = tidy_rows(run_sweep(spec, tmp_path / "pool", workers=2).records)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
         executor = client.get_executor(pure=False)
         dask_rows = tidy_rows(run_sweep(spec, tmp_path / "dask", executor).records)
     assert comparable(pool) == comparable(serial)
@@ -394,8 +422,9 @@ def test_cli_end_to_end(tmp_path, capsys):
     parser = argparse.ArgumentParser()
     add_sweep_parser(parser.add_subparsers(dest="command"))
     out = tmp_path / "out"
-    args = parser.parse_args(["sweep", str(spec_path), "--out", str(out), "--workers", "1",
-                              "--no-progress"])
+    args = parser.parse_args(
+        ["sweep", str(spec_path), "--out", str(out), "--workers", "1", "--no-progress"]
+    )
     assert args.run is sweep_main
     assert sweep_main(args) == 0
     printed = capsys.readouterr().out

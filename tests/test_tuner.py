@@ -41,10 +41,13 @@ def scenarios():
 @pytest.fixture(scope="module")
 def tuned(scenarios, tmp_path_factory):
     train, holdout = scenarios
-    grid = candidate_grid(gain_rate_scales=(0.25, 4.0), gain_dead_zones=(GAIN_DEAD_ZONE, 25 * GAIN_DEAD_ZONE))
+    grid = candidate_grid(
+        gain_rate_scales=(0.25, 4.0), gain_dead_zones=(GAIN_DEAD_ZONE, 25 * GAIN_DEAD_ZONE)
+    )
     out = tmp_path_factory.mktemp("tune")
-    return tune_learning_rates(train, holdout, grid, train_duration=DURATION,
-                               executor=SerialExecutor(), out=out), out
+    return tune_learning_rates(
+        train, holdout, grid, train_duration=DURATION, executor=SerialExecutor(), out=out
+    ), out
 
 
 def test_candidate_grid_is_the_product():
@@ -68,18 +71,26 @@ def test_tuner_scores_match_direct_simulation(tuned, scenarios):
     result, _ = tuned
     train, holdout = scenarios
     np.testing.assert_allclose(
-        result.default_train, rss_rmse(run_controller(train, "nnsmc", duration=DURATION)), rtol=1e-12,
+        result.default_train,
+        rss_rmse(run_controller(train, "nnsmc", duration=DURATION)),
+        rtol=1e-12,
         err_msg="default NNSMC on the training scenario",
     )
     best = result.best
     rates = dict(best.entry().constructor_gains(holdout.dt, 3))
-    tuned_holdout = dataclasses.replace(holdout, controllers={"nnsmc": rates})
+    tuned_holdout = dataclasses.replace(
+        holdout, controllers={"nnsmc": {**holdout.controllers.get("nnsmc", {}), **rates}}
+    )
     np.testing.assert_allclose(
-        result.best_holdout, rss_rmse(run_controller(tuned_holdout, "nnsmc")), rtol=1e-12,
+        result.best_holdout,
+        rss_rmse(run_controller(tuned_holdout, "nnsmc")),
+        rtol=1e-12,
         err_msg=f"best candidate {best.label} on the held-out scenario",
     )
     np.testing.assert_allclose(
-        result.default_holdout, rss_rmse(run_controller(holdout, "nnsmc")), rtol=1e-12,
+        result.default_holdout,
+        rss_rmse(run_controller(holdout, "nnsmc")),
+        rtol=1e-12,
         err_msg="default NNSMC on the held-out scenario",
     )
 

@@ -252,7 +252,7 @@ class FiniteDifferenceNNSMC(NeuralSlidingModeController):
         sensitivity: PlantSensitivity | None = None,
     ):
         sensitivity = sensitivity or FiniteDifferenceSensitivity(robot.nv)
-        if learning_rates is None:
+        if learning_rates is None and np.isfinite(dt) and dt > 0.0:  # else super() rejects dt
             bound = getattr(sensitivity, "bound", None)
             if bound is None:
                 raise ConfigurationError(

@@ -196,7 +196,12 @@ class SlotineLiController(Controller):
         self.bodies = model.njoints - 1
         size = PARAMETERS_PER_BODY * self.bodies
         length = float(gain_vector(length_scale, "length_scale", 1)[0])
-        gain = np.asarray(adaptation_gain, dtype=float)
+        try:
+            gain = np.asarray(adaptation_gain, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise ConfigurationError(
+                f"Gain adaptation_gain must be numeric, got {adaptation_gain!r}."
+            ) from e
         if gain.ndim == 0:
             pattern = float(gain) * np.array([1.0] + [length**2] * 3 + [length**4] * 6)
             gain = np.tile(pattern, self.bodies)

@@ -21,8 +21,17 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from nnsmc_pin.simulation.result import SimulationResult  # noqa: E402
 
-LINE_STYLES = {"pd": "-.", "pdg": ":", "smc": "-", "nnsmc": "--"}
-COLORS = {"pd": "tab:green", "pdg": "tab:purple", "smc": "tab:orange", "nnsmc": "tab:red"}
+LINE_STYLES = {
+    "pd": "-.", "pdg": ":", "smc": "-", "nnsmc": "--",
+    "slotine_li": "-", "asmc": "-.", "nnsmc_fd": ":", "nnsmc_auto": "--",
+}
+COLORS = {
+    "pd": "tab:green", "pdg": "tab:purple", "smc": "tab:orange", "nnsmc": "tab:red",
+    "slotine_li": "tab:blue", "asmc": "tab:brown", "nnsmc_fd": "tab:pink", "nnsmc_auto": "tab:cyan",
+}
+ERROR_LINEAR_RANGE = 0.1
+"""[deg] The error axes are linear within +-0.1 deg and logarithmic beyond, so that PD's large error
+and the sliding-mode controllers' small one show in one plot."""
 
 
 def _style(name: str) -> dict[str, object]:
@@ -31,6 +40,11 @@ def _style(name: str) -> dict[str, object]:
 
 def _any(results: Mapping[str, SimulationResult]) -> SimulationResult:
     return next(iter(results.values()))
+
+
+def _legend(fig: Figure, ax: plt.Axes, entries: int) -> None:
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=min(entries, 4),
+               fontsize="small")
 
 
 def payload_figure(results: Mapping[str, SimulationResult]) -> Figure:
@@ -55,8 +69,8 @@ def tracking_figure(results: Mapping[str, SimulationResult]) -> Figure:
             ax.plot(run.t, np.rad2deg(run.q[:, joint]), **_style(name))
         ax.set_ylabel(f"q{joint + 1} [deg]")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(loc="upper right", ncol=len(results) + 1, fontsize="small")
-    axes[0, 0].set_title("Tracking (Figures 6-8 a)")
+    _legend(fig, axes[0, 0], len(results) + 1)
+    fig.suptitle("Tracking (Figures 6-8 a)")
     axes[-1, 0].set_xlabel("time [s]")
     return fig
 
@@ -73,10 +87,11 @@ def tracking_error_figure(results: Mapping[str, SimulationResult]) -> Figure:
         step = result.payload_step_time
         if step is not None:
             ax.axvline(step, color="grey", linewidth=0.8)
+        ax.set_yscale("symlog", linthresh=ERROR_LINEAR_RANGE)
         ax.set_ylabel(f"e{joint + 1} [deg]")
         ax.grid(alpha=0.3)
-    axes[0, 0].legend(loc="upper right", ncol=len(results), fontsize="small")
-    axes[0, 0].set_title("Tracking error (Figures 6-8 b)")
+    _legend(fig, axes[0, 0], len(results))
+    fig.suptitle("Tracking error e = q - q_d (Figures 6-8 b)")
     axes[-1, 0].set_xlabel("time [s]")
     return fig
 

@@ -48,8 +48,15 @@ def distribution_figure(
         patch.set_alpha(0.5)
     for position, count in enumerate(failed, 1):
         if count:
-            ax.annotate(f"{count} failed", (position, 1.0), xycoords=("data", "axes fraction"),
-                        ha="center", va="top", color="tab:red", fontsize=8)
+            ax.annotate(
+                f"{count} failed",
+                (position, 1.0),
+                xycoords=("data", "axes fraction"),
+                ha="center",
+                va="top",
+                color="tab:red",
+                fontsize=8,
+            )
     ax.set_yscale("log")
     ax.set_ylabel(f"{metric} ({JOINT_COMBINATION[metric]} over joints) [{unit}]")
     ax.set_title(f"Sweep: {metric}, window {window!r}, {len(records)} runs")
@@ -58,7 +65,9 @@ def distribution_figure(
 
 
 def worst_case_figure(
-    records: Sequence[RunRecord], metric: str = "rmse", window: str = "whole",
+    records: Sequence[RunRecord],
+    metric: str = "rmse",
+    window: str = "whole",
     axis: str = "payload_mass",
 ) -> Figure:
     """Worst (largest finite) score of each controller per value of ``axis``, as grouped bars."""
@@ -73,8 +82,11 @@ def worst_case_figure(
     for i, controller in enumerate(controllers):
         heights = []
         for value in values:
-            mine = [s for s, r in zip(scores, records)
-                    if r.run.controller == controller and getattr(r.run, axis) == value]
+            mine = [
+                s
+                for s, r in zip(scores, records)
+                if r.run.controller == controller and getattr(r.run, axis) == value
+            ]
             finite = [s for s in mine if math.isfinite(s)]
             heights.append(max(finite) * factor if finite else np.nan)
         positions = np.arange(len(values)) + (i - (len(controllers) - 1) / 2) * width
@@ -96,8 +108,10 @@ def save_sweep_figures(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, fig in (("sweep_distribution.png", distribution_figure(records, metric)),
-                      ("sweep_worst_case.png", worst_case_figure(records, metric))):
+    for name, fig in (
+        ("sweep_distribution.png", distribution_figure(records, metric)),
+        ("sweep_worst_case.png", worst_case_figure(records, metric)),
+    ):
         path = out / name
         fig.savefig(path, dpi=120)
         plt.close(fig)

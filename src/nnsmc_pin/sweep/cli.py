@@ -21,14 +21,20 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     )
     parser.add_argument("spec", help="sweep spec TOML file, or a bundled spec name (sweep-paper)")
     parser.add_argument("--out", required=True, help="sweep directory (runs/, table.csv, figures)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="local worker processes (default: all cores)")
-    parser.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
-                        help="run on a Dask distributed cluster, e.g. tcp://host:8786")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
+    )
+    parser.add_argument(
+        "--dask-scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask distributed cluster, e.g. tcp://host:8786",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    parser.add_argument("--retry-failed", action="store_true",
-                        help="run again the runs saved as diverged or failed")
+    parser.add_argument(
+        "--retry-failed", action="store_true", help="run again the runs saved as diverged or failed"
+    )
     parser.set_defaults(run=sweep_main)
     return parser
 
@@ -39,8 +45,11 @@ def sweep_main(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.workers is not None and args.dask_scheduler is not None:
         raise ConfigurationError("Give --workers or --dask-scheduler, not both.")
-    print(f"Sweep {spec.name}: {spec.size} runs of {spec.duration:g} s on scenario "
-          f"{spec.scenario.name!r} ({spec.description})", flush=True)
+    print(
+        f"Sweep {spec.name}: {spec.size} runs of {spec.duration:g} s on scenario "
+        f"{spec.scenario.name!r} ({spec.description})",
+        flush=True,
+    )
     progress = not getattr(args, "no_progress", False)
     retry = getattr(args, "retry_failed", False)
     if args.dask_scheduler is not None:
@@ -51,15 +60,18 @@ def sweep_main(args: argparse.Namespace) -> int:
                 "--dask-scheduler needs dask.distributed: pip install 'nnsmc-pin[dask]'."
             ) from e
         with Client(args.dask_scheduler) as client:
-            outcome = run_sweep(spec, out, client.get_executor(pure=False), progress=progress,
-                                retry_failed=retry)
+            outcome = run_sweep(
+                spec, out, client.get_executor(pure=False), progress=progress, retry_failed=retry
+            )
     else:
         outcome = run_sweep(spec, out, workers=args.workers, progress=progress, retry_failed=retry)
     records = outcome.records
     paths = write_table(tidy_rows(records), out)
-    print(f"\n{outcome.executed} runs computed in {outcome.elapsed:.1f} s "
-          f"({outcome.runs_per_second:.2f} runs/s), {len(records) - outcome.executed} loaded; "
-          f"table: {', '.join(str(p) for p in paths)}\n")
+    print(
+        f"\n{outcome.executed} runs computed in {outcome.elapsed:.1f} s "
+        f"({outcome.runs_per_second:.2f} runs/s), {len(records) - outcome.executed} loaded; "
+        f"table: {', '.join(str(p) for p in paths)}\n"
+    )
     print(format_summary(records))
     if not getattr(args, "no_plots", False):
         from nnsmc_pin.plotting.sweep_figures import save_sweep_figures

@@ -33,6 +33,7 @@ from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.simulation.plant import build_plant
+from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import simulate
 from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
 
@@ -94,7 +95,7 @@ class RunRecord:
         )
 
 
-def simulate_run(spec: SweepSpec, run: RunSpec):  # noqa: ANN201 - SimulationResult
+def simulate_run(spec: SweepSpec, run: RunSpec) -> SimulationResult:
     """Simulate one run: the controller on the perturbed nominal model, the true plant.
 
     Returns:
@@ -131,16 +132,17 @@ def execute_run(spec: SweepSpec, run: RunSpec) -> RunRecord:
         rows = metrics_rows([result], step_time=step)
     except SimulationDivergedError as e:
         when = getattr(e, "time", None)
-        return RunRecord(run, "diverged", f"{type(e).__name__}: {e}",
-                         None if when is None else float(when),
-                         wall_time=time.perf_counter() - start)
+        return RunRecord(
+            run,
+            "diverged",
+            f"{type(e).__name__}: {e}",
+            None if when is None else float(when),
+            wall_time=time.perf_counter() - start,
+        )
     except Exception as e:  # noqa: BLE001 - a sweep records every failure and goes on
-        return RunRecord(run, "error", f"{type(e).__name__}: {e}",
-                         wall_time=time.perf_counter() - start)
+        return RunRecord(run, "error", f"{type(e).__name__}: {e}", wall_time=time.perf_counter() - start)
     metrics = tuple(
-        (row.joint, row.window, name, float(getattr(row, name)))
-        for row in rows
-        for name in METRIC_NAMES
+        (row.joint, row.window, name, float(getattr(row, name))) for row in rows for name in METRIC_NAMES
     )
     return RunRecord(run, "ok", metrics=metrics, wall_time=time.perf_counter() - start)
 

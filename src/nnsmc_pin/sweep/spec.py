@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from nnsmc_pin.controllers.adaptation import default_learning_rates
+from nnsmc_pin.controllers.adaptation import WeightBox, default_learning_rates
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.model.robot import load_robot
@@ -60,8 +60,19 @@ RATE_SCALES = ("learning_rate_scale", "slope_rate_scale", "gain_rate_scale")
 ``lambda1, lambda2``, or the three gain rows ``k1, k2, k3``)."""
 
 _TOP_KEYS = frozenset(
-    {"name", "description", "scenario", "duration", "seed", "repeats", "controllers", "grid",
-     "measurement", "gains", "variants"}
+    {
+        "name",
+        "description",
+        "scenario",
+        "duration",
+        "seed",
+        "repeats",
+        "controllers",
+        "grid",
+        "measurement",
+        "gains",
+        "variants",
+    }
 )
 
 
@@ -113,6 +124,17 @@ class ControllerEntry:
             nv: Number of joints.
         """
         gains = self.gain_table
+        box = gains.get("box")
+        if isinstance(box, dict):
+            # The scenario files' [controllers.NAME.box] table, as in controller_options().
+            try:
+                gains["box"] = WeightBox(
+                    np.asarray(box["lower"], float), np.asarray(box["upper"], float)
+                )
+            except KeyError as e:
+                raise ConfigurationError(
+                    f"gains.{self.label}.box needs both 'lower' and 'upper', missing {e}."
+                ) from e
         scales = {key: gains.pop(key) for key in RATE_SCALES if key in gains}
         if scales:
             if self.controller != "nnsmc":
@@ -169,9 +191,7 @@ class RunSpec:
 
     def parameters(self) -> dict[str, object]:
         """The swept parameters as a dictionary (the run's columns of the table)."""
-        return {
-            name: getattr(self, name) for name in ("controller", *AXES, "replicate", "seed")
-        }
+        return {name: getattr(self, name) for name in ("controller", *AXES, "replicate", "seed")}
 
 
 @dataclass(frozen=True)
@@ -262,9 +282,7 @@ class SweepSpec:
                     self.measurement is not None and self.measurement.get("velocity_noise", 0.0) > 0.0
                 )
                 seed = _derive_seed(self.seed, point, replicate, context) if noisy else 0
-                runs.append(
-                    RunSpec(label, **point, replicate=replicate, seed=seed, context=context)
-                )
+                runs.append(RunSpec(label, **point, replicate=replicate, seed=seed, context=context))
         return runs
 
     @property
@@ -278,8 +296,9 @@ class SweepSpec:
 
         initial = float(self.scenario.payload.masses[0])
         if run.payload_step_time > 0.0:
-            payload = PayloadSchedule(np.array([0.0, run.payload_step_time]),
-                                      np.array([initial, run.payload_mass]))
+            payload = PayloadSchedule(
+                np.array([0.0, run.payload_step_time]), np.array([initial, run.payload_mass])
+            )
         else:
             payload = PayloadSchedule(np.zeros(1), np.array([run.payload_mass]))
         return dataclasses.replace(
@@ -320,7 +339,11 @@ def _validate(spec: SweepSpec) -> None:
         if not values:
             raise ConfigurationError(f"grid.{axis}: needs at least one value.")
         for value in values:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
                 raise ConfigurationError(f"grid.{axis}: values must be finite numbers, got {value!r}.")
         positive = axis in ("mass_scale", "length_scale")
         if any((v <= 0.0) if positive else (v < 0.0) for v in values):
@@ -365,8 +388,12 @@ def _validate(spec: SweepSpec) -> None:
                 f"one of {list(CONTROLLERS)}."
             )
         try:
-            make_controller(entry.controller, robot, spec.scenario.dt,
-                            **entry.constructor_gains(spec.scenario.dt, robot.nv))
+            make_controller(
+                entry.controller,
+                robot,
+                spec.scenario.dt,
+                **entry.constructor_gains(spec.scenario.dt, robot.nv),
+            )
         except NnsmcError as e:
             raise ConfigurationError(f"gains.{entry.label}: {e}") from e
 
@@ -385,8 +412,7 @@ def resolve_spec_path(name_or_path: str | os.PathLike[str]) -> Path:
         return bundled
     available = sorted(p.stem for p in scenario_dir().glob("*sweep*.toml"))
     raise ConfigurationError(
-        f"No sweep spec {str(name_or_path)!r}: not a file, and not one of the bundled specs "
-        f"{available}."
+        f"No sweep spec {str(name_or_path)!r}: not a file, and not one of the bundled specs {available}."
     )
 
 
@@ -461,15 +487,18 @@ def parse_sweep_spec(data: dict[str, Any], path: Path | None = None) -> SweepSpe
         if axis not in AXES:
             raise ConfigurationError(f"grid.{axis}: unknown axis; the axes are {list(AXES)}.")
         values = value if isinstance(value, list) else [value]
-        grid[axis] = tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v
-                           for v in values)
+        grid[axis] = tuple(
+            float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values
+        )
     for axis in AXES:
         grid.setdefault(axis, defaults[axis])
     measurement = data.get("measurement")
     if measurement is not None and not isinstance(measurement, dict):
         raise ConfigurationError(f"measurement must be a table, got {measurement!r}.")
     if measurement is None and scenario.measurement is not None:
-        measurement = {k: v for k, v in scenario.measurement.items() if k not in ("seed", "position_noise")}
+        measurement = {
+            k: v for k, v in scenario.measurement.items() if k not in ("seed", "position_noise")
+        }
     return SweepSpec(
         name=str(data.get("name", path.stem if path else "sweep")),
         description=str(data.get("description", "")),
@@ -530,7 +559,8 @@ def make_sweep(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     entries = tuple(
-        entry if isinstance(entry, ControllerEntry)
+        entry
+        if isinstance(entry, ControllerEntry)
         else ControllerEntry.make(entry, entry, scenario.controllers.get(entry, {}))
         for entry in controllers
     )

@@ -24,8 +24,16 @@ import numpy as np
 from nnsmc_pin.sweep.runner import RunRecord
 from nnsmc_pin.sweep.spec import AXES
 
-RUN_COLUMNS: tuple[str, ...] = ("run_id", "controller", *AXES, "replicate", "seed", "status", "error",
-                                "diverged_time")
+RUN_COLUMNS: tuple[str, ...] = (
+    "run_id",
+    "controller",
+    *AXES,
+    "replicate",
+    "seed",
+    "status",
+    "error",
+    "diverged_time",
+)
 """The run's columns, repeated on each of its rows."""
 TABLE_COLUMNS: tuple[str, ...] = (*RUN_COLUMNS, "joint", "window", "metric", "value")
 """Columns of ``table.csv``, in order."""
@@ -47,8 +55,13 @@ def tidy_rows(records: Sequence[RunRecord]) -> list[Row]:
     """The table as a list of rows (dictionaries keyed by :data:`TABLE_COLUMNS`)."""
     rows: list[Row] = []
     for record in records:
-        run: Row = {"run_id": record.run.run_id, **record.run.parameters(), "status": record.status,
-                    "error": record.error, "diverged_time": record.diverged_time}
+        run: Row = {
+            "run_id": record.run.run_id,
+            **record.run.parameters(),
+            "status": record.status,
+            "error": record.error,
+            "diverged_time": record.diverged_time,
+        }
         if record.status != "ok":
             rows.append({**run, "joint": None, "window": "", "metric": "", "value": math.nan})
             continue
@@ -201,9 +214,15 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
     """
     to_unit = math.degrees if metric in ("rmse", "max_abs") else float
     unit = "deg" if metric in ("rmse", "max_abs") else "SI"
-    lines = [f"Score: {metric} over the {window!r} window, combined over joints "
-             f"({JOINT_COMBINATION[metric]}), in [{unit}]; failed runs score inf.", ""]
-    header = f"{'controller':<14s} {'runs':>5s} {'failed':>6s} {'median':>10s} {'p90':>10s} {'worst':>10s}  worst case"
+    lines = [
+        f"Score: {metric} over the {window!r} window, combined over joints "
+        f"({JOINT_COMBINATION[metric]}), in [{unit}]; failed runs score inf.",
+        "",
+    ]
+    header = (
+        f"{'controller':<14s} {'runs':>5s} {'failed':>6s} {'median':>10s} {'p90':>10s} "
+        f"{'worst':>10s}  worst case"
+    )
     lines += [header, "-" * len(header)]
     for row in controller_summary(records, metric, window):
         run = row["worst_run"]
@@ -226,6 +245,7 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
                 median, won = entries.get(controller, (math.nan, 0.0))
                 cells.append(f"{to_unit(median):>10.4g} / {100 * won:4.0f}%")
             winner = max(entries, key=lambda c: entries[c][1])
-            lines.append(f"{value:>16g} " + " ".join(f"{cell:>18s}" for cell in cells)
-                         + f"   -> {winner}")
+            lines.append(
+                f"{value:>16g} " + " ".join(f"{cell:>18s}" for cell in cells) + f"   -> {winner}"
+            )
     return "\n".join(lines)

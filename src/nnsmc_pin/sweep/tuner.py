@@ -53,8 +53,10 @@ class Candidate:
     @property
     def label(self) -> str:
         """Name of the candidate in the sweep table."""
-        return (f"nnsmc[s{self.slope_rate_scale:g}/g{self.gain_rate_scale:g}/"
-                f"es{self.gain_dead_zone:.3g}/ee{self.slope_dead_zone:.3g}]")
+        return (
+            f"nnsmc[s{self.slope_rate_scale:g}/g{self.gain_rate_scale:g}/"
+            f"es{self.gain_dead_zone:.3g}/ee{self.slope_dead_zone:.3g}]"
+        )
 
     def entry(self, base_gains: dict | None = None, label: str | None = None) -> ControllerEntry:
         """The sweep controller entry, over the scenario's NNSMC gains ``base_gains``."""
@@ -194,8 +196,9 @@ def tune_learning_rates(
         entries += [c.entry(base_gains) for c in candidates]
         spec = make_sweep(train, entries, duration=train_duration, name="tune-train")
         outcome = run_sweep(spec, root / "train", executor, workers=workers)
-        scores = dict(zip((r.run.controller for r in outcome.records),
-                          run_scores(outcome.records, metric, window)))
+        scores = dict(
+            zip((r.run.controller for r in outcome.records), run_scores(outcome.records, metric, window))
+        )
         ranked = sorted(((c, scores[c.label]) for c in candidates), key=lambda item: item[1])
         best = ranked[0][0]
         holdout_gains = holdout.controllers.get("nnsmc", {})
