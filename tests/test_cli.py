@@ -28,3 +28,88 @@ def test_bad_arguments_exit_nonzero(tmp_path, args):
     result = _run(args, tmp_path)
     assert result.returncode != 0
     assert "Traceback" not in result.stderr
+
+
+def test_simulate_writes_npz_and_metrics(tmp_path):
+    import csv
+
+    import numpy as np
+
+    result = _run(
+        [
+            "simulate",
+            "--scenario",
+            "paper-exp",
+            "--controller",
+            "nnsmc",
+            "--duration",
+            "1",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    with np.load(tmp_path / "out" / "nnsmc.npz") as data:
+        for key in ("t", "q", "v", "q_ref", "v_ref", "tau", "lambda1", "lambda2", "k1", "k2", "k3"):
+            assert key in data, key
+        assert data["q"].shape == (1000, 3)
+    with open(tmp_path / "out" / "metrics.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == [
+        "controller",
+        "joint",
+        "window",
+        "rmse",
+        "max_abs",
+        "itae",
+        "effort",
+        "tv",
+        "chattering",
+    ]
+    # 1 s of paper-exp ends before its payload step at 10 s: one window, one row per joint.
+    assert [(row["window"], row["joint"]) for row in rows] == [
+        ("whole", "1"),
+        ("whole", "2"),
+        ("whole", "3"),
+    ]
+    assert "rmse[deg]" in result.stdout
+
+
+def test_compare_writes_figures(tmp_path):
+    out = tmp_path / "cmp"
+    result = _run(
+        [
+            "compare",
+            "--scenario",
+            "paper-exp",
+            "--duration",
+            "1",
+            "--controllers",
+            "pd",
+            "nnsmc",
+            "--out",
+            str(out),
+        ],
+        tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    for name in (
+        "pd.npz",
+        "nnsmc.npz",
+        "metrics.csv",
+        "fig05_payload.png",
+        "fig09_gains.png",
+        "fig10_slopes.png",
+    ):
+        assert (out / name).is_file(), name
+
+
+def test_unknown_controller_and_bad_scenario_are_clear_errors(tmp_path):
+    result = _run(["simulate", "--controller", "lqr"], tmp_path)
+    assert result.returncode == 2 and "invalid choice: 'lqr'" in result.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text("name = 'x'\nduration = -1\n[reference]\noffset_deg = [0, 0, 0]\n")
+    result = _run(["simulate", "--scenario", str(bad), "--controller", "smc"], tmp_path)
+    assert result.returncode == 2
+    assert "nnsmc-pin: error:" in result.stderr and "Traceback" not in result.stderr

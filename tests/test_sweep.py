@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.experiment import run_controller
 from nnsmc_pin.simulation.scenario import PayloadSchedule, load_scenario
@@ -75,9 +76,9 @@ def test_bundled_spec_parses_to_its_grid():
     spec = load_sweep_spec("sweep-paper")
     expected = len(spec.controllers) * math.prod(len(spec.grid[a]) for a in AXES) * spec.repeats
     runs = spec.runs()
-    assert len(runs) == spec.size == expected == 144
+    assert len(runs) == spec.size == expected == 288
     assert len({run.run_id for run in runs}) == len(runs)
-    assert spec.labels == ["pd", "pdg", "smc", "nnsmc"]
+    assert spec.labels == list(CONTROLLERS)
     assert spec.grid["mass_scale"] == (0.7, 1.0, 1.3)
 
 

@@ -128,6 +128,11 @@ def _animate(args: argparse.Namespace) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html, encoding="utf-8")
     print(f"Wrote {out} ({len(html.encode()) / 1e6:.2f} MB): {', '.join(names)} and the reference")
+    if args.screenshot:
+        from nnsmc_pin.visualization.browser import screenshot
+
+        png = screenshot(out, args.screenshot, virtual_time_ms=int(1000 * args.screenshot_time))
+        print(f"Wrote {png}: headless Chromium at t = {args.screenshot_time:g} s of the animation")
     return 0
 
 
@@ -186,7 +191,17 @@ def build_parser() -> argparse.ArgumentParser:
     animate.add_argument(
         "--ghosts", action="store_true", help="also draw the reference as translucent arms"
     )
+    animate.add_argument(
+        "--screenshot", default=None, metavar="PNG", help="also render a frame in headless Chromium"
+    )
+    animate.add_argument(
+        "--screenshot-time", type=float, default=24.0, help="animation time of that frame [s]"
+    )
     animate.set_defaults(run=_animate)
+
+    from nnsmc_pin.sweep.cli import add_sweep_parser
+
+    add_sweep_parser(commands)
     return parser
 
 

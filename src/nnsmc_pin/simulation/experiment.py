@@ -8,7 +8,6 @@ from typing import Any
 import numpy as np
 
 from nnsmc_pin.controllers.adaptation import WeightBox
-
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel, load_robot

@@ -115,7 +115,7 @@ class Scenario:
 
 def bundled_scenarios() -> list[str]:
     """Names of the scenarios that ship with the package."""
-    return sorted(path.stem for path in scenario_dir().glob("*.toml"))
+    return sorted(path.stem for path in scenario_dir().glob("*.toml") if "sweep" not in path.stem)
 
 
 def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
@@ -136,6 +136,10 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise ConfigurationError(f"Scenario file {str(path)!r} is not valid TOML: {e}.") from e
+    if "grid" in data and "reference" not in data:
+        raise ConfigurationError(
+            f"{str(path)!r} is a sweep spec, not a scenario: run it with `nnsmc-pin sweep {path}`."
+        )
     try:
         return _parse(data, path)
     except NnsmcError as e:

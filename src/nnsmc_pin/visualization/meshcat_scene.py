@@ -220,7 +220,7 @@ class MeshcatScene:
                     geometry.Sphere(0.05), geometry.MeshLambertMaterial(color=_hex(PAYLOAD_COLOR))
                 )
         width = spacing * (len(tracks) - 1)
-        self.set_camera(target=(0.25, 0.0, 0.3), distance=1.0 + 0.8 * width)
+        self.set_camera(target=(0.25, 0.0, 0.3), distance=0.8 + 0.65 * width)
         animation = self._meshcat.animation.Animation(default_framerate=fps)
         for index, time in enumerate(times):
             with animation.at_frame(self.viewer, index) as frame:

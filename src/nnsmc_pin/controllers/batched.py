@@ -1,0 +1,332 @@
+"""The paper's control laws vectorized over runs, for the batched simulator.
+
+Each batched controller is built from scalar controllers of one class that share one nominal
+model (:func:`batch_controllers` groups them), and evaluates exactly the arithmetic of the scalar
+``torque`` and ``update`` on joint-major arrays: a state of ``m`` runs is ``q`` of shape (nv, m),
+column ``j`` being run ``j`` (Pinocchio's ``*InParallel`` functions take that layout). The model
+terms go through ``pin.rneaInParallel`` / ``pin.abaInParallel`` on a :class:`pin.ModelPool` of the
+nominal model:
+
+- ``M a + C(q, v) w + G`` by the two RNEA calls of :class:`ComputedTorque`;
+- ``G(q) = rnea(q, 0, 0)``, where :class:`PDGravityController` calls
+  ``computeGeneralizedGravity``;
+- ``diag(M^-1(q))`` of :class:`ModelSensitivity` as ``aba(q, 0, e_j)[j]`` on the zero-gravity
+  model, where the scalar path calls ``computeMinverse``.
+
+The last two are the same quantities by other algorithms, so they agree with the scalar path to
+rounding (about 1e-16 relative), not bit for bit.
+
+Every method takes ``members``: the positions, among the controller's own runs, of the columns
+passed in, or None for all of them in order. The batched simulator uses it for runs that step
+alone (the adaptive integrator's masked lockstep).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from nnsmc_pin.controllers.adaptation import WEIGHT_NAMES
+from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
+from nnsmc_pin.controllers.pd import PDController, PDGravityController
+from nnsmc_pin.controllers.sensitivity import ModelSensitivity
+from nnsmc_pin.controllers.smc import SlidingModeController
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.trajectory import ReferenceSample
+
+Batch = NDArray[np.float64]
+"""Joint-major batch: shape (nv, m), one column per run."""
+Members = NDArray[np.intp] | None
+
+
+def _columns(values: Batch, members: Members) -> Batch:
+    """The columns (last axis) of ``values`` for ``members``; the array itself for all runs."""
+    return values if members is None else values[..., members]
+
+
+class BatchedComputedTorque:
+    """``M^(q) a + C^(q, v) w + G^(q)`` of one nominal model for many states at once.
+
+    Args:
+        model: The nominal Pinocchio model.
+        num_threads: Threads of ``rneaInParallel`` / ``abaInParallel``.
+    """
+
+    def __init__(self, model: pin.Model, num_threads: int):
+        self.num_threads = int(num_threads)
+        self.nv = model.nv
+        self._pool = pin.ModelPool(model, self.num_threads)
+        no_gravity = model.copy()
+        no_gravity.gravity = pin.Motion.Zero()
+        self._pool_no_gravity = pin.ModelPool(no_gravity, self.num_threads)
+
+    def with_difference(self, q: Batch, v: Batch, d: Batch, a: Batch) -> Batch:
+        """``M(q) a + C(q, v) (v - d) + G(q)`` [N m], as :meth:`ComputedTorque.with_difference`."""
+        half = 0.5 * d
+        tau = pin.rneaInParallel(self.num_threads, self._pool, q, v - half, a).reshape(q.shape)
+        tau -= pin.rneaInParallel(
+            self.num_threads, self._pool_no_gravity, q, half, np.zeros_like(q)
+        ).reshape(q.shape)
+        return tau
+
+    def gravity(self, q: Batch) -> Batch:
+        """``G^(q)`` [N m] by ``rnea(q, 0, 0)``. Shape (nv, m)."""
+        zero = np.zeros_like(q)
+        return pin.rneaInParallel(self.num_threads, self._pool, q, zero, zero).reshape(q.shape)
+
+    def inverse_inertia_diagonal(self, q: Batch) -> Batch:
+        """``diag(M^-1(q))`` [1/(kg m^2)] by ``aba(q, 0, e_j)[j]`` without gravity. Shape (nv, m)."""
+        n, m = q.shape
+        tiled = np.repeat(q, n, axis=1)  # column r n + j is run r, unit torque on joint j
+        unit = np.tile(np.eye(n), (1, m))
+        response = pin.abaInParallel(
+            self.num_threads, self._pool_no_gravity, tiled, np.zeros_like(tiled), unit
+        ).reshape(n, m * n)  # Pinocchio returns a vector for a batch of one
+        return response.reshape(n, m, n).diagonal(axis1=0, axis2=2).T
+
+
+class BatchedController(ABC):
+    """A control law for ``m`` runs of one controller class and one nominal model.
+
+    Attributes:
+        runs: The global run indices of the columns, in order. Shape (m,).
+        name: The scalar controllers' name (``pd``, ``pdg``, ``smc``, ``nnsmc``).
+        dt: Control period [s].
+    """
+
+    name: ClassVar[str]
+    scalar_type: ClassVar[type[Controller]]
+
+    def __init__(self, controllers: Sequence[Controller], runs: Sequence[int], num_threads: int):
+        self.runs = np.asarray(runs, dtype=np.intp)
+        self.dt = controllers[0].dt
+        self.nv = controllers[0].robot.nv
+        self.num_threads = num_threads
+
+    @staticmethod
+    def _stack(controllers: Sequence[Controller], attribute: str) -> Batch:
+        return np.stack([getattr(c, attribute) for c in controllers], axis=-1)
+
+    def reset(self) -> None:
+        """Return every run to its initial state."""
+
+    @abstractmethod
+    def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
+        """Joint torques [N m] of the ``members`` runs. Every array shape (nv, len(members))."""
+
+    def update(self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch,
+               members: Members) -> None:
+        """One adaptation step of the ``members`` runs (a no-op for fixed gains)."""
+
+    def adapted_gains(self) -> dict[str, Batch]:
+        """Current adapted weights by name, each shape (nv, m); empty for fixed gains."""
+        return {}
+
+
+class BatchedPD(BatchedController):
+    """:class:`PDController`, eq. (7), over runs."""
+
+    name = "pd"
+    scalar_type = PDController
+
+    def __init__(self, controllers: Sequence[Controller], runs: Sequence[int], num_threads: int):
+        super().__init__(controllers, runs, num_threads)
+        self.kp = self._stack(controllers, "kp")
+        self.kd = self._stack(controllers, "kd")
+
+    def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
+        """``Kp (q_d - q) + Kd (q_d' - q')`` [N m]."""
+        return _columns(self.kp, members) * (ref.q - q) + _columns(self.kd, members) * (ref.v - v)
+
+
+class BatchedPDGravity(BatchedPD):
+    """:class:`PDGravityController` over runs; ``G^`` by ``rneaInParallel``."""
+
+    name = "pdg"
+    scalar_type = PDGravityController
+
+    def __init__(self, controllers: Sequence[Controller], runs: Sequence[int], num_threads: int):
+        super().__init__(controllers, runs, num_threads)
+        self.dynamics = BatchedComputedTorque(controllers[0].robot.model, num_threads)
+
+    def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
+        """``G^(q) + Kp (q_d - q) + Kd (q_d' - q')`` [N m]."""
+        tau = self.dynamics.gravity(q)
+        tau += _columns(self.kp, members) * (ref.q - q)
+        tau += _columns(self.kd, members) * (ref.v - v)
+        return tau
+
+
+class BatchedSMC(BatchedController):
+    """:class:`SlidingModeController`, eq. (14), over runs."""
+
+    name = "smc"
+    scalar_type = SlidingModeController
+
+    def __init__(self, controllers: Sequence[Controller], runs: Sequence[int], num_threads: int):
+        super().__init__(controllers, runs, num_threads)
+        self.slope = self._stack(controllers, "slope")
+        self.robust_gain = self._stack(controllers, "robust_gain")
+        self.switching_gain = self._stack(controllers, "switching_gain")
+        self.dynamics = BatchedComputedTorque(controllers[0].robot.model, num_threads)
+
+    def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
+        """SMC torque [N m], eq. (14), in the scalar law's order of operations."""
+        slope = _columns(self.slope, members)
+        edot = v - ref.v
+        s = edot + slope * (q - ref.q)
+        tau = self.dynamics.with_difference(q, v, s, ref.a - slope * edot)
+        tau -= _columns(self.switching_gain, members) * np.tanh(s)
+        tau -= _columns(self.robust_gain, members) * s
+        return tau
+
+
+class BatchedNNSMC(BatchedController):
+    """:class:`NeuralSlidingModeController` with :class:`ModelSensitivity`, over runs.
+
+    The weights are a (5, nv, m) block, rows as in :data:`WEIGHT_NAMES`; learning rates, box,
+    dead zones and bias input are per run.
+    """
+
+    name = "nnsmc"
+    scalar_type = NeuralSlidingModeController
+
+    def __init__(self, controllers: Sequence[Controller], runs: Sequence[int], num_threads: int):
+        super().__init__(controllers, runs, num_threads)
+        for c in controllers:
+            assert isinstance(c, NeuralSlidingModeController)
+            if type(c.sensitivity) is not ModelSensitivity:
+                raise ConfigurationError(
+                    f"The batched NNSMC supports only ModelSensitivity, got {c.sensitivity!r}; "
+                    "run this controller through simulate()."
+                )
+        nnsmc = [c for c in controllers if isinstance(c, NeuralSlidingModeController)]
+        self.initial = np.stack([c.initial_weights.values for c in nnsmc], axis=-1)
+        self.rates = np.stack([c.adaptation.learning_rates for c in nnsmc], axis=-1)
+        self.lower = np.stack([c.adaptation.box.lower for c in nnsmc], axis=-1)
+        self.upper = np.stack([c.adaptation.box.upper for c in nnsmc], axis=-1)
+        self.offset_input = np.array([c.adaptation.offset_input for c in nnsmc])
+        self.gain_threshold = np.array([c.adaptation._gain_threshold for c in nnsmc])
+        self.slope_threshold = np.array([c.adaptation._slope_threshold for c in nnsmc])
+        self.sensitivity_scale = np.array([c.sensitivity._scale for c in nnsmc])
+        self.dynamics = BatchedComputedTorque(controllers[0].robot.model, num_threads)
+        self.weights = self.initial.copy()
+        self._refresh()
+
+    def _refresh(self) -> None:
+        self.lambda_eqv = self.weights[0] / self.weights[1]
+        self.offset_torque = self.weights[4] * self.offset_input
+
+    def reset(self) -> None:
+        """Restore the initial weights."""
+        self.weights = self.initial.copy()
+        self._refresh()
+
+    def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
+        """NNSMC torque [N m] with the current weights, as the scalar ``torque``."""
+        w = _columns(self.weights, members)
+        lambda_eqv = _columns(self.lambda_eqv, members)
+        e = q - ref.q
+        edot = v - ref.v
+        difference = lambda_eqv * e
+        difference += edot
+        s = w[1] * difference
+        tau = self.dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
+        tau -= w[2] * s  # Eq. (22)-(23)
+        tau -= w[3] * np.tanh(s)
+        tau -= _columns(self.offset_torque, members)
+        return tau
+
+    def update(self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch,
+               members: Members) -> None:
+        """One step of eq. (35)-(39) for the ``members`` runs, as ``GradientAdaptation``.
+
+        The scalar law skips a run whose joints all lie inside both dead zones; here the dead-zone
+        gates zero its step instead, which leaves the weights unchanged all the same.
+        """
+        values = _columns(self.weights, members).copy()
+        sensitivity = _columns(self.sensitivity_scale, members) * (
+            self.dynamics.inverse_inertia_diagonal(q)
+        )
+        e, edot = q - ref.q, v - ref.v
+        e_squared = e * e
+        s = values[0] * e
+        s += values[1] * edot  # Eq. (19)
+        tanh_s = np.tanh(s)
+        g = e * sensitivity
+        c = 1.0 - tanh_s * tanh_s
+        c *= values[3]
+        c += values[2]
+        h = c * g
+        h *= e_squared > _columns(self.slope_threshold, members)
+        g *= e_squared > _columns(self.gain_threshold, members)
+        step = np.empty_like(values)
+        np.multiply(h, e, out=step[0])
+        np.multiply(h, edot, out=step[1])
+        np.multiply(g, s, out=step[2])
+        np.multiply(g, tanh_s, out=step[3])
+        np.multiply(g, _columns(self.offset_input, members), out=step[4])
+        step *= _columns(self.rates, members)
+        values += step
+        np.maximum(values, _columns(self.lower, members), out=values)
+        np.minimum(values, _columns(self.upper, members), out=values)
+        if members is None:
+            self.weights = values
+        else:
+            self.weights[..., members] = values
+        self._refresh()
+
+    def adapted_gains(self) -> dict[str, Batch]:
+        """The five weights and ``lambda_eqv``, each shape (nv, m), as the scalar law names them."""
+        gains = {name: self.weights[row].copy() for row, name in enumerate(WEIGHT_NAMES)}
+        gains["lambda_eqv"] = self.weights[0] / self.weights[1]
+        return gains
+
+
+BATCHED: tuple[type[BatchedController], ...] = (BatchedPD, BatchedPDGravity, BatchedSMC, BatchedNNSMC)
+"""Batched laws, matched to scalar controllers by exact class."""
+
+
+def batch_controllers(controllers: Sequence[Controller], num_threads: int = 2) -> list[BatchedController]:
+    """Group scalar controllers by class and nominal model into batched laws.
+
+    Runs whose nominal models are equal (``pin.Model ==``) share one pool, so a sweep over model
+    errors costs one group per distinct nominal model.
+
+    Args:
+        controllers: One controller per run, in run order; each class must be in :data:`BATCHED`
+            (subclasses such as ``nnsmc_fd`` are refused, their laws differ).
+        num_threads: Threads of the Pinocchio batch calls.
+
+    Returns:
+        The batched laws; together their ``runs`` cover ``range(len(controllers))`` once.
+
+    Raises:
+        ConfigurationError: A controller has no batched law.
+    """
+    by_type = {cls.scalar_type: cls for cls in BATCHED}
+    groups: list[tuple[type[BatchedController], pin.Model, list[int]]] = []
+    for run, controller in enumerate(controllers):
+        cls = by_type.get(type(controller))
+        if cls is None:
+            raise ConfigurationError(
+                f"No batched law for {type(controller).__name__} (run {run}); the batched "
+                f"simulator supports {[c.scalar_type.__name__ for c in BATCHED]}. Run it with "
+                "simulate()."
+            )
+        model = controller.robot.model
+        for group_cls, group_model, members in groups:
+            if group_cls is cls and (group_model is model or group_model == model):
+                members.append(run)
+                break
+        else:
+            groups.append((cls, model, [run]))
+    return [
+        cls([controllers[i] for i in members], members, num_threads) for cls, _, members in groups
+    ]
