@@ -45,8 +45,7 @@ def controllers(name: str, robot, dt: float, runs: int, seed: int = 0):
         "nnsmc": ("k1", getattr(getattr(base, "initial_weights", None), "k1", None)),
     }[name]
     return [
-        make_controller(name, robot, dt, **{key: nominal * rng.uniform(0.8, 1.2)})
-        for _ in range(runs)
+        make_controller(name, robot, dt, **{key: nominal * rng.uniform(0.8, 1.2)}) for _ in range(runs)
     ]
 
 

@@ -120,8 +120,9 @@ class BatchedController(ABC):
     def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
         """Joint torques [N m] of the ``members`` runs. Every array shape (nv, len(members))."""
 
-    def update(self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch,
-               members: Members) -> None:
+    def update(
+        self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch, members: Members
+    ) -> None:
         """One adaptation step of the ``members`` runs (a no-op for fixed gains)."""
 
     def adapted_gains(self) -> dict[str, Batch]:
@@ -243,8 +244,9 @@ class BatchedNNSMC(BatchedController):
         tau -= _columns(self.offset_torque, members)
         return tau
 
-    def update(self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch,
-               members: Members) -> None:
+    def update(
+        self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch, members: Members
+    ) -> None:
         """One step of eq. (35)-(39) for the ``members`` runs, as ``GradientAdaptation``.
 
         The scalar law skips a run whose joints all lie inside both dead zones; here the dead-zone
@@ -293,7 +295,9 @@ BATCHED: tuple[type[BatchedController], ...] = (BatchedPD, BatchedPDGravity, Bat
 """Batched laws, matched to scalar controllers by exact class."""
 
 
-def batch_controllers(controllers: Sequence[Controller], num_threads: int = 2) -> list[BatchedController]:
+def batch_controllers(
+    controllers: Sequence[Controller], num_threads: int = 2
+) -> list[BatchedController]:
     """Group scalar controllers by class and nominal model into batched laws.
 
     Runs whose nominal models are equal (``pin.Model ==``) share one pool, so a sweep over model
@@ -327,6 +331,4 @@ def batch_controllers(controllers: Sequence[Controller], num_threads: int = 2) -
                 break
         else:
             groups.append((cls, model, [run]))
-    return [
-        cls([controllers[i] for i in members], members, num_threads) for cls, _, members in groups
-    ]
+    return [cls([controllers[i] for i in members], members, num_threads) for cls, _, members in groups]

@@ -192,8 +192,9 @@ class _BatchControl:
             tau[:, cols] = law.torque(_take(t, cols), q[:, cols], v[:, cols], sub, members)
         return tau
 
-    def update(self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch,
-               index: Index) -> None:
+    def update(
+        self, t: float, q: Batch, v: Batch, ref: ReferenceSample, tau: Batch, index: Index
+    ) -> None:
         for law, cols, members in self._parts(index):
             if cols is None:
                 law.update(t, q, v, ref, tau, members)
@@ -403,8 +404,19 @@ def simulate_batch(
                 else:
                     assert isinstance(integrator, DormandPrince45)
                     q_next, v_next, failed, found = _dp45_interval(
-                        integrator, control, plant, reference, t, (k + 1) * dt, qs, vs, a0,
-                        live, count, accepted, rejected,
+                        integrator,
+                        control,
+                        plant,
+                        reference,
+                        t,
+                        (k + 1) * dt,
+                        qs,
+                        vs,
+                        a0,
+                        live,
+                        count,
+                        accepted,
+                        rejected,
                     )
                     if failed:
                         survivors = np.isin(
@@ -457,7 +469,9 @@ def _initial(value: ArrayLike | None, default: Batch, count: int, nv: int, name:
     elif array.shape == (count, nv):
         array = np.ascontiguousarray(array.T)
     else:
-        raise ConfigurationError(f"{name} must have shape ({nv},) or ({count}, {nv}), got {array.shape}.")
+        raise ConfigurationError(
+            f"{name} must have shape ({nv},) or ({count}, {nv}), got {array.shape}."
+        )
     if not np.all(np.isfinite(array)):
         raise ConfigurationError(f"{name} must be finite, got {value!r}.")
     return array
@@ -553,12 +567,24 @@ def _dp45_interval(
             rejected[runs[retry]] += 1
             rejections[retry] += 1
             h[retry] = h_retry[bad]
-            fail = (h_retry[bad] < integrator.min_step) | (rejections[retry] >= integrator.max_rejections)
+            fail = (h_retry[bad] < integrator.min_step) | (
+                rejections[retry] >= integrator.max_rejections
+            )
             for p, local in zip(retry[fail], np.flatnonzero(bad)[fail]):
                 failed.append(int(runs[p]))
-                found.append(_dp45_error(integrator, float(t[p]), float(h_retry[local]),
-                                         float(norm[local]), int(rejections[p]), y[:, p],
-                                         ratio[:, local], st[:, :, local], int(runs[p])))
+                found.append(
+                    _dp45_error(
+                        integrator,
+                        float(t[p]),
+                        float(h_retry[local]),
+                        float(norm[local]),
+                        int(rejections[p]),
+                        y[:, p],
+                        ratio[:, local],
+                        st[:, :, local],
+                        int(runs[p]),
+                    )
+                )
             retry = retry[~fail]
             still = np.sort(np.concatenate((still, retry)))
         active = still
@@ -566,8 +592,15 @@ def _dp45_interval(
 
 
 def _dp45_error(
-    integrator: DormandPrince45, t: float, h: float, norm: float, rejections: int, y: Batch,
-    ratio: Batch, stages: Batch, run: int,
+    integrator: DormandPrince45,
+    t: float,
+    h: float,
+    norm: float,
+    rejections: int,
+    y: Batch,
+    ratio: Batch,
+    stages: Batch,
+    run: int,
 ) -> SimulationDivergedError:
     """The error :meth:`DormandPrince45._fail` raises, for one run of the batch."""
     try:
@@ -608,12 +641,15 @@ class _BatchLog:
                 for history in self.gains[g].values():
                     history[row, :, j] = np.nan
 
-    def check(self, row: int, limits: DivergenceLimits, live: Index, plants: Sequence[Plant],
-              period: float) -> tuple[list[int], list[SimulationDivergedError]]:
+    def check(
+        self, row: int, limits: DivergenceLimits, live: Index, plants: Sequence[Plant], period: float
+    ) -> tuple[list[int], list[SimulationDivergedError]]:
         """The runs whose logged sample ``row`` is out of bounds, and their errors."""
-        blocks = (("q", self.q[row], limits.position, "rad"),
-                  ("qdot", self.v[row], limits.velocity, "rad/s"),
-                  ("tau", self.tau[row], limits.torque, "N m"))
+        blocks = (
+            ("q", self.q[row], limits.position, "rad"),
+            ("qdot", self.v[row], limits.velocity, "rad/s"),
+            ("tau", self.tau[row], limits.torque, "N m"),
+        )
         runs = np.arange(self.q.shape[2]) if live is None else live
         bad = np.zeros(runs.size, dtype=bool)
         for _, values, bound, _ in blocks:
