@@ -44,6 +44,15 @@ Batch = NDArray[np.float64]
 """Joint-major batch: shape (nv, m), one column per run."""
 Members = NDArray[np.intp] | None
 
+PARALLEL_BATCH = 64
+"""Smallest batch handed to more than one thread: below it, waking the OpenMP team costs more
+than it saves (measured: masked-lockstep iterations with a few runs ran 15x slower on 2 threads)."""
+
+
+def threads_for(num_threads: int, batch: int) -> int:
+    """Threads for a Pinocchio batch call of ``batch`` states."""
+    return num_threads if batch >= PARALLEL_BATCH else 1
+
 
 def _columns(values: Batch, members: Members) -> Batch:
     """The columns (last axis) of ``values`` for ``members``; the array itself for all runs."""
@@ -69,16 +78,20 @@ class BatchedComputedTorque:
     def with_difference(self, q: Batch, v: Batch, d: Batch, a: Batch) -> Batch:
         """``M(q) a + C(q, v) (v - d) + G(q)`` [N m], as :meth:`ComputedTorque.with_difference`."""
         half = 0.5 * d
-        tau = pin.rneaInParallel(self.num_threads, self._pool, q, v - half, a).reshape(q.shape)
+        tau = pin.rneaInParallel(
+            threads_for(self.num_threads, q.shape[1]), self._pool, q, v - half, a
+        ).reshape(q.shape)
         tau -= pin.rneaInParallel(
-            self.num_threads, self._pool_no_gravity, q, half, np.zeros_like(q)
+            threads_for(self.num_threads, q.shape[1]), self._pool_no_gravity, q, half, np.zeros_like(q)
         ).reshape(q.shape)
         return tau
 
     def gravity(self, q: Batch) -> Batch:
         """``G^(q)`` [N m] by ``rnea(q, 0, 0)``. Shape (nv, m)."""
         zero = np.zeros_like(q)
-        return pin.rneaInParallel(self.num_threads, self._pool, q, zero, zero).reshape(q.shape)
+        return pin.rneaInParallel(
+            threads_for(self.num_threads, q.shape[1]), self._pool, q, zero, zero
+        ).reshape(q.shape)
 
     def inverse_inertia_diagonal(self, q: Batch) -> Batch:
         """``diag(M^-1(q))`` [1/(kg m^2)] by ``aba(q, 0, e_j)[j]`` without gravity. Shape (nv, m)."""
@@ -86,7 +99,11 @@ class BatchedComputedTorque:
         tiled = np.repeat(q, n, axis=1)  # column r n + j is run r, unit torque on joint j
         unit = np.tile(np.eye(n), (1, m))
         response = pin.abaInParallel(
-            self.num_threads, self._pool_no_gravity, tiled, np.zeros_like(tiled), unit
+            threads_for(self.num_threads, tiled.shape[1]),
+            self._pool_no_gravity,
+            tiled,
+            np.zeros_like(tiled),
+            unit,
         ).reshape(n, m * n)  # Pinocchio returns a vector for a batch of one
         return response.reshape(n, m, n).diagonal(axis1=0, axis2=2).T
 

@@ -6,12 +6,15 @@ import contextlib
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import TypeVar
 
 import pinocchio as pin
 
 from nnsmc_pin.exceptions import ModelLoadError, ModelStructureError, UrdfNotFoundError
+
+T = TypeVar("T")
 
 
 @contextlib.contextmanager
@@ -72,20 +75,33 @@ def build_model_from_xml(text: str) -> pin.Model:
     return _build(lambda: pin.buildModelFromXML(text), "The URDF text")
 
 
-def _build(build, origin: str) -> pin.Model:  # type: ignore[no-untyped-def]
+def _quietly(call: Callable[[], T], failure_message: Callable[[str], str]) -> T:
+    """Run a Pinocchio parser, re-raising its failure as :class:`ModelLoadError`.
+
+    urdfdom reports errors on the C++ standard error, not in the exception: that text is captured
+    and handed to ``failure_message``, which words the error.
+    """
     with _captured_stderr() as messages:
         try:
-            model = build()
+            result = call()
         except (ValueError, RuntimeError) as e:
             failure: Exception | None = e
         else:
             failure = None
     if failure is not None:
         detail = messages[0].replace("\n", " ") if messages and messages[0] else str(failure)
-        raise ModelLoadError(
-            f"{origin} is not a valid URDF model: {detail}. Check it with `check_urdf` or "
-            "yourdfpy's URDF.load(...).validate()."
-        ) from failure
+        raise ModelLoadError(failure_message(detail)) from failure
+    return result
+
+
+def _build(build: Callable[[], pin.Model], origin: str) -> pin.Model:
+    model = _quietly(
+        build,
+        lambda detail: (
+            f"{origin} is not a valid URDF model: {detail}. Check it with `check_urdf` "
+            "or yourdfpy's URDF.load(...).validate()."
+        ),
+    )
     check_fully_actuated(model, origin)
     return model
 
@@ -129,20 +145,14 @@ def build_visual_model(
     """
     path = Path(path)
     dirs = list(package_dirs) or [str(parent) for parent in path.parents][:4]
-    with _captured_stderr() as messages:
-        try:
-            visual = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs)
-        except (ValueError, RuntimeError) as e:
-            failure: Exception | None = e
-        else:
-            failure = None
-    if failure is not None:
-        detail = messages[0].replace("\n", " ") if messages and messages[0] else str(failure)
-        raise ModelLoadError(
-            f"The visual geometry of {str(path)!r} could not be loaded: {detail}. A package:// mesh "
-            f"path must resolve against package_dirs (tried {dirs}); pass the folder that holds "
-            "the package."
-        ) from failure
+    visual = _quietly(
+        lambda: pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs),
+        lambda detail: (
+            f"The visual geometry of {str(path)!r} could not be loaded: {detail}. A "
+            f"package:// mesh path must resolve against package_dirs (tried {dirs}); pass the folder "
+            "that holds the package."
+        ),
+    )
     check_meshes(visual, str(path))
     return visual
 

@@ -45,7 +45,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.controllers.batched import BatchedController, batch_controllers
+from nnsmc_pin.controllers.batched import BatchedController, batch_controllers, threads_for
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.simulation.integrators import (
@@ -151,11 +151,17 @@ class _BatchPlant:
         parts = _groups(keys, len(self.models))
         if parts[0][1] is None:
             pool = self.pools[parts[0][0]]
-            return pin.abaInParallel(self.num_threads, pool, q, v, tau).reshape(q.shape)
+            return pin.abaInParallel(threads_for(self.num_threads, q.shape[1]), pool, q, v, tau).reshape(
+                q.shape
+            )
         a = np.empty_like(q)
         for key, cols in parts:
             a[:, cols] = pin.abaInParallel(
-                self.num_threads, self.pools[key], q[:, cols], v[:, cols], tau[:, cols]
+                threads_for(self.num_threads, cols.size),
+                self.pools[key],
+                q[:, cols],
+                v[:, cols],
+                tau[:, cols],
             ).reshape(q.shape[0], cols.size)
         return a
 
