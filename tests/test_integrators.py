@@ -63,8 +63,13 @@ def test_dp45_error_estimate_is_the_local_error_of_order_four():
 
 def test_dp45_fsal_acceleration_is_the_end_state_acceleration():
     q, v, a, _ = dp45_step(_oscillator, 0.0, np.array([1.0, 0.5]), np.array([0.0, 1.0]), 0.1)
-    np.testing.assert_allclose(a, _oscillator(0.1, q, v), rtol=0, atol=1e-15,
-                               err_msg="stage 7 is accel(t + h, y_next): first same as last")
+    np.testing.assert_allclose(
+        a,
+        _oscillator(0.1, q, v),
+        rtol=0,
+        atol=1e-15,
+        err_msg="stage 7 is accel(t + h, y_next): first same as last",
+    )
 
 
 def test_dp45_global_error_is_proportional_to_the_tolerance():
@@ -136,11 +141,13 @@ def test_dp45_steps_near_its_stability_limit_on_a_stiff_pole():
 def test_dp45_stops_at_a_finite_time_blow_up():
     """qddot = 2 q^3 with q(0) = qdot(0) = 1 has q = 1 / (1 - t): it leaves every bound at t = 1."""
     integrator = DormandPrince45()
-    with np.errstate(over="ignore", invalid="ignore"), pytest.raises(
-        SimulationDivergedError, match="min_step"
-    ) as info:
-        integrator.advance(lambda t, q, v: 2.0 * q**3, 0.0, 2.0, np.ones(1), np.ones(1),
-                           2.0 * np.ones(1))
+    with (
+        np.errstate(over="ignore", invalid="ignore"),
+        pytest.raises(SimulationDivergedError, match="min_step") as info,
+    ):
+        integrator.advance(
+            lambda t, q, v: 2.0 * q**3, 0.0, 2.0, np.ones(1), np.ones(1), 2.0 * np.ones(1)
+        )
     np.testing.assert_allclose(info.value.time, 1.0, atol=1e-3, err_msg="blow-up time")
     assert info.value.joint == 0
 
@@ -148,8 +155,12 @@ def test_dp45_stops_at_a_finite_time_blow_up():
 def test_dp45_stops_on_a_non_finite_acceleration():
     with pytest.raises(SimulationDivergedError, match=r"t = 0\.5 s"):
         DormandPrince45().advance(
-            lambda t, q, v: np.full(1, np.nan if t > 0.5 else 0.0), 0.0, 1.0, np.zeros(1),
-            np.zeros(1), np.zeros(1),
+            lambda t, q, v: np.full(1, np.nan if t > 0.5 else 0.0),
+            0.0,
+            1.0,
+            np.zeros(1),
+            np.zeros(1),
+            np.zeros(1),
         )
 
 
@@ -158,29 +169,36 @@ def test_rk4_advance_matches_integrate():
     q0, v0 = _exact(0.0)
     q, v = integrator.advance(_oscillator, 0.0, 0.5, q0, v0, _oscillator(0.0, q0, v0))
     q_ref, v_ref = integrate(_oscillator, q0, v0, 0.01, 50)
-    np.testing.assert_allclose(np.r_[q, v], np.r_[q_ref, v_ref], rtol=0, atol=1e-15,
-                               err_msg="same steps, same result")
+    np.testing.assert_allclose(
+        np.r_[q, v], np.r_[q_ref, v_ref], rtol=0, atol=1e-15, err_msg="same steps, same result"
+    )
     assert integrator.stats.accepted == 50 and integrator.stats.evaluations == 4 * 50 - 1
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"rtol": 0.0}, "rtol"),
-    ({"atol": -1e-9}, "atol"),
-    ({"atol": (1e-9, math.nan)}, "atol"),
-    ({"safety": 1.5}, "safety"),
-    ({"min_step": 1e-3, "max_step": 1e-4}, "min_step < max_step"),
-    ({"max_rejections": 0}, "max_rejections"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"rtol": 0.0}, "rtol"),
+        ({"atol": -1e-9}, "atol"),
+        ({"atol": (1e-9, math.nan)}, "atol"),
+        ({"safety": 1.5}, "safety"),
+        ({"min_step": 1e-3, "max_step": 1e-4}, "min_step < max_step"),
+        ({"max_rejections": 0}, "max_rejections"),
+    ],
+)
 def test_dp45_rejects_bad_options(kwargs, message):
     with pytest.raises(ConfigurationError, match=message):
         DormandPrince45(**kwargs)
 
 
-@pytest.mark.parametrize("table, message", [
-    ({"method": "euler"}, "method must be one of"),
-    ({"method": "rk4"}, "exactly the key 'step'"),
-    ({"method": "dp45", "step": 1e-4}, "Unknown key"),
-])
+@pytest.mark.parametrize(
+    "table, message",
+    [
+        ({"method": "euler"}, "method must be one of"),
+        ({"method": "rk4"}, "exactly the key 'step'"),
+        ({"method": "dp45", "step": 1e-4}, "Unknown key"),
+    ],
+)
 def test_integrator_table_errors(table, message):
     with pytest.raises(ConfigurationError, match=message):
         integrator_from_table(table)

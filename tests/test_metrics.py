@@ -29,9 +29,19 @@ def _result(error, tau, payload_step=None, controller="test"):
     t = np.arange(samples) * DT
     mass = np.zeros(samples) if payload_step is None else np.where(t < payload_step, 0.0, 2.0)
     zeros = np.zeros_like(error)
-    return SimulationResult(t=t, q=error.copy(), v=zeros, q_ref=zeros, v_ref=zeros, tau=tau,
-                            payload_mass=mass, controller=controller, scenario="hand-made",
-                            dt=DT, log_period=DT)
+    return SimulationResult(
+        t=t,
+        q=error.copy(),
+        v=zeros,
+        q_ref=zeros,
+        v_ref=zeros,
+        tau=tau,
+        payload_mass=mass,
+        controller=controller,
+        scenario="hand-made",
+        dt=DT,
+        log_period=DT,
+    )
 
 
 def test_rmse_and_max_of_a_sampled_sine():
@@ -51,15 +61,23 @@ def test_itae_and_effort_of_constants():
     np.testing.assert_allclose(itae(t, e), expected, rtol=1e-12, err_msg="ITAE of a constant")
     # Time counts from the window start: shifting t changes nothing.
     np.testing.assert_allclose(itae(t + 7.0, e), expected, rtol=1e-9, err_msg="shifted ITAE")
-    np.testing.assert_allclose(effort(t, 3.0 * e), 9.0 * np.array([4.0, 1.0]) * samples * DT,
-                               rtol=1e-12, err_msg="effort of a constant torque")
+    np.testing.assert_allclose(
+        effort(t, 3.0 * e),
+        9.0 * np.array([4.0, 1.0]) * samples * DT,
+        rtol=1e-12,
+        err_msg="effort of a constant torque",
+    )
 
 
 def test_total_variation():
     ramp = np.linspace(0.0, 5.0, 101)
     square = np.append(np.tile([1.0, -1.0], 50), 1.0)  # 100 jumps of 2
-    np.testing.assert_allclose(total_variation(np.column_stack([ramp, square])), [5.0, 200.0],
-                               rtol=1e-12, err_msg="TV of a ramp and an alternating signal")
+    np.testing.assert_allclose(
+        total_variation(np.column_stack([ramp, square])),
+        [5.0, 200.0],
+        rtol=1e-12,
+        err_msg="TV of a ramp and an alternating signal",
+    )
 
 
 def test_chattering_index_separates_trend_from_chatter():
@@ -72,8 +90,12 @@ def test_chattering_index_separates_trend_from_chatter():
     # Trend: |tau''| window^2 / 24 = 10 (pi)^2 0.02^2 / 24 = 1.6e-3 at most.
     assert values[0] < 10.0 * np.pi**2 * 0.02**2 / 24
     # Alternating +-A, span 2m + 1 = 21 samples: average +-A / 21, residue A (1 - 1/21).
-    np.testing.assert_allclose(values[1], amplitude * (1 - 1 / 21), rtol=0.05,
-                               err_msg="chattering index of a +-A square wave on a trend")
+    np.testing.assert_allclose(
+        values[1],
+        amplitude * (1 - 1 / 21),
+        rtol=0.05,
+        err_msg="chattering index of a +-A square wave on a trend",
+    )
     assert np.isnan(chattering_index(t[:10], trend[:10], window=0.02)).all()
 
 
@@ -84,12 +106,15 @@ def test_windows_split_at_the_payload_step():
     result = _result(error, np.ones((samples, 3)), payload_step=2.0)
     windows = metric_windows(result)
     assert windows == {"whole": (0.0, np.inf), "before": (0.0, 2.0), "after": (2.0, np.inf)}
-    np.testing.assert_allclose(tracking_metrics(result, *windows["before"]).rmse, 1.0,
-                               err_msg="before window holds only the t < 2 s samples")
-    np.testing.assert_allclose(tracking_metrics(result, *windows["after"]).rmse, 3.0,
-                               err_msg="after window starts at the step")
-    np.testing.assert_allclose(tracking_metrics(result).rmse, np.sqrt((1 + 9) / 2),
-                               err_msg="whole run")
+    np.testing.assert_allclose(
+        tracking_metrics(result, *windows["before"]).rmse,
+        1.0,
+        err_msg="before window holds only the t < 2 s samples",
+    )
+    np.testing.assert_allclose(
+        tracking_metrics(result, *windows["after"]).rmse, 3.0, err_msg="after window starts at the step"
+    )
+    np.testing.assert_allclose(tracking_metrics(result).rmse, np.sqrt((1 + 9) / 2), err_msg="whole run")
     with pytest.raises(ConfigurationError, match="holds no sample"):
         tracking_metrics(result, 10.0, 11.0)
     assert list(metric_windows(_result(error, error))) == ["whole"]
@@ -104,9 +129,13 @@ def test_metrics_csv_has_exactly_the_columns(tmp_path):
     path = write_metrics_csv(rows, tmp_path / "metrics.csv")
     with path.open() as stream:
         table = list(csv.DictReader(stream))
-    assert tuple(table[0]) == METRICS_COLUMNS == (
-        "controller", "joint", "window", "rmse", "max_abs", "itae", "effort", "tv", "chattering")
+    assert (
+        tuple(table[0])
+        == METRICS_COLUMNS
+        == ("controller", "joint", "window", "rmse", "max_abs", "itae", "effort", "tv", "chattering")
+    )
     assert {row["window"] for row in table} == {"whole", "before", "after"}
     assert {row["joint"] for row in table} == {"1", "2", "3"}
-    np.testing.assert_allclose([float(row["rmse"]) for row in table], 0.01, rtol=1e-12,
-                               err_msg="rmse column")
+    np.testing.assert_allclose(
+        [float(row["rmse"]) for row in table], 0.01, rtol=1e-12, err_msg="rmse column"
+    )

@@ -38,7 +38,10 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
     )
     client.execute()
     errors = [
-        output for cell in notebook.cells if cell.cell_type == "code" for output in cell.outputs
+        output
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for output in cell.outputs
         if output.output_type == "error"
     ]
     assert not errors

@@ -26,8 +26,9 @@ def test_friction_value_and_sign():
     v = np.array([0.5, -0.25, 0.0])
     # f1 v + f2 sign(v), with sign(0) = 0: no Coulomb torque at rest.
     expected = np.array([0.002 * 0.5 + 0.002, 0.02 * -0.25 - 0.02, 0.0])
-    np.testing.assert_allclose(friction.torque(v), expected, rtol=0, atol=1e-15,
-                               err_msg="tau_f = f1 v + f2 sign(v) per joint")
+    np.testing.assert_allclose(
+        friction.torque(v), expected, rtol=0, atol=1e-15, err_msg="tau_f = f1 v + f2 sign(v) per joint"
+    )
     # Friction dissipates: it opposes every nonzero velocity.
     assert np.all(friction.torque(v)[:2] * v[:2] > 0.0)
 
@@ -38,8 +39,12 @@ def test_plant_subtracts_friction_that_aba_ignores(robot, paper_plant):
     data = model.createData()
     tau_f = 0.002 * np.array([1, 10, 10]) * v + 0.002 * np.array([1, 10, 10]) * np.sign(v)
     expected = pin.aba(model, data, q, v, tau - tau_f)
-    np.testing.assert_allclose(paper_plant.acceleration(0.0, q, v, tau), expected, rtol=1e-12,
-                               err_msg="plant qddot = aba(q, v, tau - tau_f)")
+    np.testing.assert_allclose(
+        paper_plant.acceleration(0.0, q, v, tau),
+        expected,
+        rtol=1e-12,
+        err_msg="plant qddot = aba(q, v, tau - tau_f)",
+    )
     no_friction = pin.aba(model, data, q, v, tau)
     assert np.abs(no_friction - expected).max() > 1e-3, "friction must change the acceleration"
 
@@ -52,17 +57,28 @@ def test_payload_applies_only_from_the_step_time(robot, paper_plant):
     loaded = pin.aba(loaded_robot.model, loaded_robot.model.createData(), q, v, tau)
     assert paper_plant.payload_mass(20.0 - 1e-9) == 0.0
     assert paper_plant.payload_mass(20.0) == 2.0
-    np.testing.assert_allclose(paper_plant.acceleration(20.0 - 1e-9, q, v, tau), free,
-                               rtol=1e-12, err_msg="no payload before t = 20 s")
-    np.testing.assert_allclose(paper_plant.acceleration(20.0, q, v, tau), loaded,
-                               rtol=1e-12, err_msg="2 kg payload from t = 20 s on")
+    np.testing.assert_allclose(
+        paper_plant.acceleration(20.0 - 1e-9, q, v, tau),
+        free,
+        rtol=1e-12,
+        err_msg="no payload before t = 20 s",
+    )
+    np.testing.assert_allclose(
+        paper_plant.acceleration(20.0, q, v, tau),
+        loaded,
+        rtol=1e-12,
+        err_msg="2 kg payload from t = 20 s on",
+    )
     assert np.abs(loaded - free).max() > 0.1, "a 2 kg payload must change the falling arm"
 
 
 def test_payload_levels_leave_the_nominal_model_alone(robot, paper_plant):
     mass = robot.total_mass
-    np.testing.assert_allclose([level.total_mass for level in paper_plant.levels],
-                               [mass, mass + 2.0], err_msg="one model per payload level")
+    np.testing.assert_allclose(
+        [level.total_mass for level in paper_plant.levels],
+        [mass, mass + 2.0],
+        err_msg="one model per payload level",
+    )
     assert robot.total_mass == mass
     assert paper_plant.levels[0] is not robot
 
@@ -111,15 +127,20 @@ def test_rk4_is_fourth_order(robot):
     for steps in (64, 128):
         q, v = integrate(accel, q0, v0, horizon / steps, steps)
         errors.append(np.abs(np.r_[q - q_ref, v - v_ref]).max())
-    np.testing.assert_allclose(errors[0] / errors[1], 16.0, rtol=0.1,
-                               err_msg=f"error ratio for h -> h/2, errors {errors}")
+    np.testing.assert_allclose(
+        errors[0] / errors[1], 16.0, rtol=0.1, err_msg=f"error ratio for h -> h/2, errors {errors}"
+    )
 
 
 def test_rk4_stability_limit_constant():
     # |R(z)| = 1 at z = -2.785...: the boundary used to choose the continuous-mode step.
     z = -RK4_STABILITY_LIMIT
-    np.testing.assert_allclose(abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24), 1.0, rtol=1e-9,
-                               err_msg="RK4 amplification factor at the real-axis limit")
+    np.testing.assert_allclose(
+        abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24),
+        1.0,
+        rtol=1e-9,
+        err_msg="RK4 amplification factor at the real-axis limit",
+    )
 
 
 def test_schedule_with_three_levels(robot):

@@ -70,8 +70,11 @@ class CountingController(Controller):
     def torque(self, t, q, v, ref):
         self.torque_calls += 1
         self.seen.append((t, self.updates))
-        return pin.computeGeneralizedGravity(self.robot.model, self._data, q) - 50.0 * (
-            q - ref.q) - 5.0 * (v - ref.v)
+        return (
+            pin.computeGeneralizedGravity(self.robot.model, self._data, q)
+            - 50.0 * (q - ref.q)
+            - 5.0 * (v - ref.v)
+        )
 
     def update(self, t, q, v, ref, tau):
         self.updates += 1
@@ -121,8 +124,14 @@ def test_sampled_1khz_diverges_at_the_vertical_pose(robot, paper_sim):
     np.testing.assert_allclose(m11, 5.478e-4, rtol=1e-3, err_msg="M11 at the vertical pose")
     assert 1.0 - ROBUST_GAIN[0] * 1e-3 / m11 < -20.0
     with pytest.raises(SimulationDivergedError, match=r"in joint 1 \(joint1\)") as info:
-        simulate(paper_sim, SlidingComputedTorque(robot, 1e-3), mode="sampled", dt=1e-3,
-                 duration=1.0, log_period=1e-3)
+        simulate(
+            paper_sim,
+            SlidingComputedTorque(robot, 1e-3),
+            mode="sampled",
+            dt=1e-3,
+            duration=1.0,
+            log_period=1e-3,
+        )
     assert info.value.time < 0.02, str(info.value)
     assert info.value.joint == 0
     assert "t = " in str(info.value)
@@ -130,8 +139,14 @@ def test_sampled_1khz_diverges_at_the_vertical_pose(robot, paper_sim):
 
 def test_sampled_loop_is_stable_below_the_sampling_limit(robot, paper_sim):
     # Stable when K1 dt / M11 < 2: dt = 50 us gives 1.14 (factor -0.14).
-    result = simulate(paper_sim, SlidingComputedTorque(robot, 5e-5), mode="sampled", dt=5e-5,
-                      duration=0.5, log_period=1e-3)
+    result = simulate(
+        paper_sim,
+        SlidingComputedTorque(robot, 5e-5),
+        mode="sampled",
+        dt=5e-5,
+        duration=0.5,
+        log_period=1e-3,
+    )
     assert np.abs(result.error).max() < 1e-3
 
 
@@ -153,14 +168,17 @@ def test_default_paper_sim_is_converged_in_tolerance(robot, paper_sim):
     rmse = []
     for scale in (1.0, 0.5):
         integrator = DormandPrince45(rtol=1e-7 * scale, atol=(1e-9 * scale, 1e-6 * scale))
-        result = simulate(paper_sim, SlidingComputedTorque(robot, paper_sim.dt), duration=12.0,
-                          integrator=integrator)
+        result = simulate(
+            paper_sim, SlidingComputedTorque(robot, paper_sim.dt), duration=12.0, integrator=integrator
+        )
         assert result.mode == "continuous" and result.log_period == pytest.approx(1e-3)
         rmse.append(_rmse(result))
-    np.testing.assert_allclose(rmse[1], rmse[0], rtol=0.05,
-                               err_msg="RMSE per joint changes by more than 5 % when tol halves")
-    np.testing.assert_allclose(rmse[1], rmse[0], rtol=5e-3,
-                               err_msg="change beyond the tolerance-based bound of 0.5 %")
+    np.testing.assert_allclose(
+        rmse[1], rmse[0], rtol=0.05, err_msg="RMSE per joint changes by more than 5 % when tol halves"
+    )
+    np.testing.assert_allclose(
+        rmse[1], rmse[0], rtol=5e-3, err_msg="change beyond the tolerance-based bound of 0.5 %"
+    )
 
 
 def test_dp45_agrees_with_fixed_step_rk4(robot, paper_sim):
@@ -173,8 +191,15 @@ def test_dp45_agrees_with_fixed_step_rk4(robot, paper_sim):
     """
     runs = {}
     for integrator in (DormandPrince45(), FixedStepRK4(5e-5)):
-        runs[integrator.name] = simulate(paper_sim, SlidingComputedTorque(robot, paper_sim.dt),
-                                         duration=0.5, integrator=integrator), integrator.stats
+        runs[integrator.name] = (
+            simulate(
+                paper_sim,
+                SlidingComputedTorque(robot, paper_sim.dt),
+                duration=0.5,
+                integrator=integrator,
+            ),
+            integrator.stats,
+        )
     (dp45, dp45_stats), (rk4, rk4_stats) = runs["dp45"], runs["rk4"]
     np.testing.assert_allclose(dp45.q, rk4.q, rtol=0, atol=1e-6, err_msg="DP45 vs RK4 50 us")
     assert rk4_stats.accepted == 20 * 500
@@ -189,11 +214,13 @@ def test_halving_the_control_period_with_frozen_adaptation(robot, paper_sim):
     rmse = []
     for dt in (1e-3, 5e-4):
         controller = nnsmc.NeuralSlidingModeController(robot, dt)
-        result = simulate(paper_sim, controller, dt=dt, duration=2.0, log_period=1e-3,
-                          freeze_adaptation=True)
+        result = simulate(
+            paper_sim, controller, dt=dt, duration=2.0, log_period=1e-3, freeze_adaptation=True
+        )
         k1 = result.gains["k1"]
-        np.testing.assert_allclose(k1, np.broadcast_to(k1[0], k1.shape), rtol=0,
-                                   err_msg="frozen weights")
+        np.testing.assert_allclose(
+            k1, np.broadcast_to(k1[0], k1.shape), rtol=0, err_msg="frozen weights"
+        )
         rmse.append(_rmse(result))
     np.testing.assert_allclose(rmse[1], rmse[0], rtol=1e-3, err_msg="RMSE vs control period")
 
@@ -225,26 +252,30 @@ def test_continuous_mode_adapts_once_per_control_period(robot, paper_exp):
     """The control law runs at every integrator stage; update() once per dt, at t_k."""
     controller = CountingController(robot, 1e-3)
     integrator = DormandPrince45()
-    result = simulate(paper_exp, controller, mode="continuous", duration=0.1,
-                      integrator=integrator)
+    result = simulate(paper_exp, controller, mode="continuous", duration=0.1, integrator=integrator)
     assert controller.updates == 100
-    np.testing.assert_allclose(controller.update_times, np.arange(100) * 1e-3, rtol=0,
-                               atol=1e-15, err_msg="one update at each control instant")
+    np.testing.assert_allclose(
+        controller.update_times,
+        np.arange(100) * 1e-3,
+        rtol=0,
+        atol=1e-15,
+        err_msg="one update at each control instant",
+    )
     # One call per control instant (logged, reused as the first stage) plus the stages.
     assert controller.torque_calls == 100 + integrator.stats.evaluations
     assert integrator.stats.accepted >= 100
     # Weights are held over [t_k, t_k+1]: a stage at time t has seen k = t / dt updates.
     t, seen = np.array(controller.seen).T
     assert np.all((seen <= t / 1e-3 + 1e-9) & (seen >= t / 1e-3 - 1.0 - 1e-9)), "held weights"
-    np.testing.assert_allclose(result.gains["k1"][:, 0], np.arange(100),
-                               err_msg="gains are logged before the period's update")
+    np.testing.assert_allclose(
+        result.gains["k1"][:, 0], np.arange(100), err_msg="gains are logged before the period's update"
+    )
     np.testing.assert_allclose(result.t, np.arange(100) * 1e-3, err_msg="logged at t_k")
 
 
 def test_continuous_rk4_calls_per_stage(robot, paper_exp):
     controller = CountingController(robot, 1e-3)
-    simulate(paper_exp, controller, mode="continuous", duration=0.1,
-             integrator=FixedStepRK4(2.5e-4))
+    simulate(paper_exp, controller, mode="continuous", duration=0.1, integrator=FixedStepRK4(2.5e-4))
     # 4 RK4 steps per period, 4 stages each, the first reused from the control instant.
     assert controller.torque_calls == 100 * (1 + 4 * 4 - 1)
     assert controller.updates == 100
@@ -265,8 +296,9 @@ def test_sampled_mode_calls_once_per_sample_and_freezes(robot, paper_exp):
     frozen = simulate(paper_exp, controller, duration=0.1, freeze_adaptation=True)
     assert controller.updates == 0
     np.testing.assert_allclose(frozen.gains["k1"], 0.0, err_msg="frozen gains do not move")
-    np.testing.assert_allclose(frozen.q, result.q, atol=1e-9,
-                               err_msg="substeps only refine the plant integration")
+    np.testing.assert_allclose(
+        frozen.q, result.q, atol=1e-9, err_msg="substeps only refine the plant integration"
+    )
 
 
 def test_controller_built_for_another_dt_is_rejected(robot, paper_exp):
@@ -274,13 +306,16 @@ def test_controller_built_for_another_dt_is_rejected(robot, paper_exp):
         simulate(paper_exp, CountingController(robot, 1e-3), dt=5e-4)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"dt": -1e-3}, "dt must be a positive"),
-    ({"mode": "hybrid"}, "mode must be one of"),
-    ({"duration": 0.0105}, "whole multiple"),
-    ({"substeps": 0}, "substeps"),
-    ({"mode": "continuous", "integrator": FixedStepRK4(3e-4)}, "whole multiple of the RK4 step"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"dt": -1e-3}, "dt must be a positive"),
+        ({"mode": "hybrid"}, "mode must be one of"),
+        ({"duration": 0.0105}, "whole multiple"),
+        ({"substeps": 0}, "substeps"),
+        ({"mode": "continuous", "integrator": FixedStepRK4(3e-4)}, "whole multiple of the RK4 step"),
+    ],
+)
 def test_bad_arguments(robot, paper_exp, kwargs, message):
     with pytest.raises(ConfigurationError, match=message):
         simulate(paper_exp, CountingController(robot, 1e-3), **kwargs)
@@ -288,8 +323,9 @@ def test_bad_arguments(robot, paper_exp, kwargs, message):
 
 def test_payload_is_logged_and_applied_from_the_step(robot, paper_exp):
     schedule = PayloadSchedule(np.array([0.0, 0.05]), np.array([0.0, 2.0]))
-    loaded = simulate(paper_exp, CountingController(robot, 1e-3), plant=Plant(robot, schedule),
-                      duration=0.1)
+    loaded = simulate(
+        paper_exp, CountingController(robot, 1e-3), plant=Plant(robot, schedule), duration=0.1
+    )
     free = simulate(paper_exp, CountingController(robot, 1e-3), plant=Plant(robot), duration=0.1)
     np.testing.assert_array_equal(loaded.payload_mass, np.where(loaded.t < 0.05 - 1e-12, 0, 2.0))
     assert loaded.payload_step_time == pytest.approx(0.05)
@@ -304,27 +340,43 @@ def test_measurement_quantizes_and_differentiates(robot, paper_exp):
     model = MeasurementModel()
     step = 2 * math.pi / PAPER_ENCODER_COUNTS
     assert model.resolution == pytest.approx(step) and PAPER_ENCODER_COUNTS == 20000
-    np.testing.assert_allclose(model.quantize(np.array([0.49 * step, 0.51 * step, -1.2 * step])),
-                               [0.0, step, -step], atol=1e-18, err_msg="nearest count")
+    np.testing.assert_allclose(
+        model.quantize(np.array([0.49 * step, 0.51 * step, -1.2 * step])),
+        [0.0, step, -step],
+        atol=1e-18,
+        err_msg="nearest count",
+    )
     result = simulate(paper_exp, CountingController(robot, 1e-3), duration=0.2, measurement=model)
     counts = result.q_measured / step
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6, err_msg="whole counts")
     np.testing.assert_array_less(np.abs(result.q_measured - result.q), 0.5 * step + 1e-12)
-    np.testing.assert_allclose(result.v_measured[1:], np.diff(result.q_measured, axis=0) / 1e-3,
-                               rtol=1e-12, atol=1e-9, err_msg="backward difference velocity")
+    np.testing.assert_allclose(
+        result.v_measured[1:],
+        np.diff(result.q_measured, axis=0) / 1e-3,
+        rtol=1e-12,
+        atol=1e-9,
+        err_msg="backward difference velocity",
+    )
     np.testing.assert_allclose(result.v_measured[0], 0.0, err_msg="no predecessor at k = 0")
 
 
 def test_measurement_noise_is_seeded(robot, paper_exp):
     noisy = MeasurementModel(counts_per_rev=None, position_noise=1e-4, seed=7)
-    runs = [simulate(paper_exp, CountingController(robot, 1e-3), duration=0.05, measurement=noisy)
-            for _ in range(2)]
+    runs = [
+        simulate(paper_exp, CountingController(robot, 1e-3), duration=0.05, measurement=noisy)
+        for _ in range(2)
+    ]
     np.testing.assert_array_equal(runs[0].q_measured, runs[1].q_measured)
     spread = np.std(runs[0].q_measured - runs[0].q)
     np.testing.assert_allclose(spread, 1e-4, rtol=0.3, err_msg="noise level (150 samples)")
     with pytest.raises(ConfigurationError, match="mode='sampled'"):
-        simulate(paper_exp, CountingController(robot, 1e-3), mode="continuous", duration=0.05,
-                 measurement=noisy)
+        simulate(
+            paper_exp,
+            CountingController(robot, 1e-3),
+            mode="continuous",
+            duration=0.05,
+            measurement=noisy,
+        )
 
 
 def test_save_and_load_npz(tmp_path, robot, paper_exp):
@@ -351,10 +403,12 @@ def test_reference_table_matches_the_reference(robot, paper_exp, mode):
     result = simulate(paper_exp, CountingController(robot, 1e-3), mode=mode, duration=0.5)
     for k in (0, 123, 499):
         sample = paper_exp.reference(result.t[k])
-        np.testing.assert_allclose(result.q_ref[k], sample.q, rtol=1e-12, atol=1e-14,
-                                   err_msg=f"q_ref row {k}")
-        np.testing.assert_allclose(result.v_ref[k], sample.v, rtol=1e-12, atol=1e-14,
-                                   err_msg=f"v_ref row {k}")
+        np.testing.assert_allclose(
+            result.q_ref[k], sample.q, rtol=1e-12, atol=1e-14, err_msg=f"q_ref row {k}"
+        )
+        np.testing.assert_allclose(
+            result.v_ref[k], sample.v, rtol=1e-12, atol=1e-14, err_msg=f"v_ref row {k}"
+        )
 
 
 def test_library_smc_runs_on_paper_exp(robot, paper_exp):
@@ -362,11 +416,15 @@ def test_library_smc_runs_on_paper_exp(robot, paper_exp):
     controller = smc.SlidingModeController(robot, paper_exp.dt)
     mine = simulate(paper_exp, SlidingComputedTorque(robot, paper_exp.dt), duration=2.0)
     theirs = simulate(paper_exp, controller, duration=2.0)
-    np.testing.assert_allclose(theirs.tau, mine.tau, rtol=1e-9, atol=1e-9,
-                               err_msg="controllers/smc.py and the test's eq. (14) agree")
+    np.testing.assert_allclose(
+        theirs.tau,
+        mine.tau,
+        rtol=1e-9,
+        atol=1e-9,
+        err_msg="controllers/smc.py and the test's eq. (14) agree",
+    )
 
 
 def test_build_plant_uses_the_scenario(robot, paper_sim):
     plant = build_plant(paper_sim, robot)
-    np.testing.assert_allclose(plant.friction.viscous, [0.002, 0.02, 0.02],
-                               err_msg="Table 2 f1")
+    np.testing.assert_allclose(plant.friction.viscous, [0.002, 0.02, 0.02], err_msg="Table 2 f1")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -75,7 +76,35 @@ class SinusoidalReference:
             -self.amplitude * omega**2 * sin,
         )
 
+    def table(
+        self, t: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Desired positions, velocities and accelerations at many times. Each (len(t), n)."""
+        t = np.asarray(t, dtype=float)[:, None]
+        omega = 2.0 * np.pi / self.period
+        angle = t * omega + self.phase
+        sin = np.sin(angle)
+        return (
+            self.offset + self.amplitude * sin,
+            self.amplitude * omega * np.cos(angle),
+            -self.amplitude * omega**2 * sin,
+        )
+
     def positions(self, t: ArrayLike) -> NDArray[np.float64]:
         """Desired positions at many times [rad]. Shape (len(t), n)."""
         t = np.asarray(t, dtype=float)[:, None]
         return self.offset + self.amplitude * np.sin(2.0 * np.pi * t / self.period + self.phase)
+
+
+def reference_table(
+    reference: Callable[[float], ReferenceSample], times: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Positions, velocities and accelerations of any reference at ``times``. Each (len(t), n).
+
+    Vectorized for :class:`SinusoidalReference`; other references are sampled one time at a time.
+    """
+    if isinstance(reference, SinusoidalReference):
+        return reference.table(times)
+    samples = [reference(float(t)) for t in np.asarray(times, dtype=float)]
+    q, v, a = (np.array([sample[i] for sample in samples]) for i in range(3))
+    return q, v, a

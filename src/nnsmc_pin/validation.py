@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.exceptions import StateError
+from nnsmc_pin.exceptions import ConfigurationError, StateError
 
 
 def finite_array(
@@ -33,3 +35,33 @@ def finite_array(
     if not np.all(np.isfinite(array)):
         raise StateError(f"{name} must be finite, got {array}. Check the caller for NaN or inf.")
     return array
+
+
+def positive_time(value: object, name: str) -> float:
+    """Return a duration or period [s], checking it is a finite positive number.
+
+    Raises:
+        ConfigurationError: ``value`` is not a finite number > 0.
+    """
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not (math.isfinite(value) and value > 0.0)
+    ):
+        raise ConfigurationError(f"{name} must be a positive number [s], got {value!r}.")
+    return float(value)
+
+
+def whole_multiple(value: float, step: float, name: str, step_name: str) -> int:
+    """How many ``step`` make ``value`` [s], checking that it is a whole number >= 1.
+
+    Raises:
+        ConfigurationError: ``value`` is not a whole multiple of ``step``.
+    """
+    count = round(value / step)
+    if count < 1 or not math.isclose(count * step, value, rel_tol=1e-9):
+        raise ConfigurationError(
+            f"{name}={value} s must be a whole multiple of {step_name}={step} s; got "
+            f"{value / step:.6g} steps."
+        )
+    return int(count)

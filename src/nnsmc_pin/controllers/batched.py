@@ -230,9 +230,11 @@ class BatchedNNSMC(BatchedController):
         self.lower = np.stack([c.adaptation.box.lower for c in nnsmc], axis=-1)
         self.upper = np.stack([c.adaptation.box.upper for c in nnsmc], axis=-1)
         self.offset_input = np.array([c.adaptation.offset_input for c in nnsmc])
-        self.gain_threshold = np.array([c.adaptation._gain_threshold for c in nnsmc])
-        self.slope_threshold = np.array([c.adaptation._slope_threshold for c in nnsmc])
-        self.sensitivity_scale = np.array([c.sensitivity._scale for c in nnsmc])
+        # Thresholds on e^2 (E = e^2 / 2 > dead zone) and dq/dtau = dt^2/2 diag(M^-1), as the
+        # scalar GradientAdaptation and ModelSensitivity compute them.
+        self.gain_threshold = np.array([2.0 * c.adaptation.gain_dead_zone for c in nnsmc])
+        self.slope_threshold = np.array([2.0 * c.adaptation.slope_dead_zone for c in nnsmc])
+        self.sensitivity_scale = np.array([0.5 * c.sensitivity.dt**2 for c in nnsmc])
         self.dynamics = BatchedComputedTorque(controllers[0].robot.model, num_threads)
         self.weights = self.initial.copy()
         self._refresh()

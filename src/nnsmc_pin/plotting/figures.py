@@ -22,12 +22,24 @@ from matplotlib.figure import Figure  # noqa: E402
 from nnsmc_pin.simulation.result import SimulationResult  # noqa: E402
 
 LINE_STYLES = {
-    "pd": "-.", "pdg": ":", "smc": "-", "nnsmc": "--",
-    "slotine_li": "-", "asmc": "-.", "nnsmc_fd": ":", "nnsmc_auto": "--",
+    "pd": "-.",
+    "pdg": ":",
+    "smc": "-",
+    "nnsmc": "--",
+    "slotine_li": "-",
+    "asmc": "-.",
+    "nnsmc_fd": ":",
+    "nnsmc_auto": "--",
 }
 COLORS = {
-    "pd": "tab:green", "pdg": "tab:purple", "smc": "tab:orange", "nnsmc": "tab:red",
-    "slotine_li": "tab:blue", "asmc": "tab:brown", "nnsmc_fd": "tab:pink", "nnsmc_auto": "tab:cyan",
+    "pd": "tab:green",
+    "pdg": "tab:purple",
+    "smc": "tab:orange",
+    "nnsmc": "tab:red",
+    "slotine_li": "tab:blue",
+    "asmc": "tab:brown",
+    "nnsmc_fd": "tab:pink",
+    "nnsmc_auto": "tab:cyan",
 }
 ERROR_LINEAR_RANGE = 0.1
 """[deg] The error axes are linear within +-0.1 deg and logarithmic beyond, so that PD's large error
@@ -43,8 +55,12 @@ def _any(results: Mapping[str, SimulationResult]) -> SimulationResult:
 
 
 def _legend(fig: Figure, ax: plt.Axes, entries: int) -> None:
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=min(entries, 4),
-               fontsize="small")
+    fig.legend(
+        *ax.get_legend_handles_labels(),
+        loc="outside lower center",
+        ncol=min(entries, 4),
+        fontsize="small",
+    )
 
 
 def payload_figure(results: Mapping[str, SimulationResult]) -> Figure:

@@ -49,9 +49,9 @@ from nnsmc_pin.controllers.batched import BatchedController, batch_controllers, 
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.simulation.integrators import (
-    _A,
-    _C,
-    _E,
+    DP45_A,
+    DP45_C,
+    DP45_E,
     DormandPrince45,
     FixedStepRK4,
     Integrator,
@@ -63,11 +63,9 @@ from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
 from nnsmc_pin.simulation.simulator import (
     DivergenceLimits,
-    _positive,
-    _reference_table,
-    _whole_multiple,
 )
-from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
+from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
+from nnsmc_pin.validation import positive_time, whole_multiple
 
 Batch = NDArray[np.float64]
 Index = NDArray[np.intp] | None
@@ -293,12 +291,12 @@ def simulate_batch(
     mode = scenario.mode if mode is None else mode
     if mode not in SIMULATION_MODES:
         raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
-    dt = _positive(scenario.dt if dt is None else dt, "dt")
-    duration = _positive(scenario.duration if duration is None else duration, "duration")
-    steps = _whole_multiple(duration, dt, "duration", "dt")
+    dt = positive_time(scenario.dt if dt is None else dt, "dt")
+    duration = positive_time(scenario.duration if duration is None else duration, "duration")
+    steps = whole_multiple(duration, dt, "duration", "dt")
     if log_period is None:
         log_period = dt if scenario.log_period is None else scenario.log_period
-    every = _whole_multiple(_positive(log_period, "log_period"), dt, "log_period", "dt")
+    every = whole_multiple(positive_time(log_period, "log_period"), dt, "log_period", "dt")
     substeps = scenario.substeps if substeps is None else substeps
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
@@ -321,6 +319,8 @@ def simulate_batch(
                 f"simulate_batch supports DormandPrince45 and FixedStepRK4, got {integrator!r}."
             )
         integrator.check_period(dt)
+    first_step = getattr(integrator, "first_step", None)
+    carried_steps = np.full(count, np.nan if first_step is None else first_step)
     if plants is None:
         plants = build_plant(scenario, load_robot(scenario.robot))
     plant_list = [plants] * count if isinstance(plants, Plant) else list(plants)
@@ -340,7 +340,7 @@ def simulate_batch(
     control = _BatchControl(batch_controllers(controllers, num_threads), count)
     plant = _BatchPlant(plant_list, steps, dt, num_threads)
 
-    q_table, v_table, a_table = _reference_table(scenario.reference, np.arange(steps) * dt)
+    q_table, v_table, a_table = reference_table(scenario.reference, np.arange(steps) * dt)
     q = _initial(q0, q_table[0], count, nv, "q0")
     v = _initial(v0, v_table[0], count, nv, "v0")
 
@@ -423,6 +423,7 @@ def simulate_batch(
                         count,
                         accepted,
                         rejected,
+                        carried_steps,
                     )
                     if failed:
                         survivors = np.isin(
@@ -497,10 +498,12 @@ def _dp45_interval(
     count: int,
     accepted: NDArray[np.int64],
     rejected: NDArray[np.int64],
+    carried: Batch,
 ) -> tuple[Batch, Batch, list[int], list[SimulationDivergedError]]:
     """:meth:`DormandPrince45.advance` over ``[t0, t_end]`` for every live run, masked lockstep.
 
-    The integrator's carried step sizes live in ``integrator._batch_h`` (one per run).
+    ``carried`` holds each run's step size, carried from one interval to the next as the scalar
+    integrator carries its own; it is updated in place (NaN: no step taken yet).
 
     Returns:
         ``(q, v)`` at ``t_end`` for the live runs (failed runs hold their last state), the
@@ -509,10 +512,6 @@ def _dp45_interval(
     n = q.shape[0]
     m = q.shape[1]
     runs = np.arange(count) if live is None else live
-    carried = getattr(integrator, "_batch_h", None)
-    if carried is None or carried.shape != (count,):
-        first = np.nan if integrator.first_step is None else integrator.first_step
-        carried = integrator._batch_h = np.full(count, first)  # type: ignore[attr-defined]
     rtol, max_step = integrator.rtol, integrator.max_step
     atol = np.repeat(integrator.atol, n)[:, None]
     y = np.concatenate((q, v))
@@ -537,15 +536,15 @@ def _dp45_interval(
         hs = np.where(last, remaining, np.where(wanted > 0.5 * remaining, 0.5 * remaining, wanted))
         ys = _take(y, pick)
         st = stages if whole else stages[:, :, active]
-        for i, row in enumerate(_A, start=1):
+        for i, row in enumerate(DP45_A, start=1):
             y_i = ys + hs * np.tensordot(row, st[:i], axes=1)
             st[i, :n] = y_i[n:]
-            stage_times = ts + _C[i] * hs
+            stage_times = ts + DP45_C[i] * hs
             ref = reference(stage_times)
             tau = control.torque(stage_times, y_i[:n], y_i[n:], ref, index)
             st[i, n:] = plant.accel(y_i[:n], y_i[n:], tau, index)
         scale = atol + rtol * np.maximum(np.abs(ys), np.abs(y_i))
-        ratio = (hs * np.tensordot(_E, st, axes=1)) / scale
+        ratio = (hs * np.tensordot(DP45_E, st, axes=1)) / scale
         norm = np.sqrt(np.sum(ratio * ratio, axis=0) / (2 * n))
         ok = norm <= 1.0  # NaN is rejected
         shrink = np.maximum(integrator.min_factor, integrator.safety * norm**-0.2)
@@ -608,13 +607,10 @@ def _dp45_error(
     stages: Batch,
     run: int,
 ) -> SimulationDivergedError:
-    """The error :meth:`DormandPrince45._fail` raises, for one run of the batch."""
-    try:
-        integrator._fail(t, h, h, norm, rejections, y, ratio, stages)
-    except SimulationDivergedError as error:
-        error.args = (f"Run {run}: {error.args[0]}",)
-        return error
-    raise AssertionError("DormandPrince45._fail returned")  # pragma: no cover
+    """The error :meth:`DormandPrince45.divergence_error` gives, for one run of the batch."""
+    error = integrator.divergence_error(t, h, h, norm, rejections, y, ratio, stages)
+    error.args = (f"Run {run}: {error.args[0]}",)
+    return error
 
 
 class _BatchLog:

@@ -43,8 +43,8 @@ DP5_STABILITY_LIMIT = 3.3066
 """Largest ``h |lambda|`` for which the fifth-order Dormand-Prince solution is stable (real axis)."""
 
 # Dormand & Prince (1980) coefficients, as in Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2.
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
-_A = (
+DP45_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+DP45_A = (
     np.array([1 / 5]),
     np.array([3 / 40, 9 / 40]),
     np.array([44 / 45, -56 / 15, 32 / 9]),
@@ -52,9 +52,9 @@ _A = (
     np.array([9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656]),
     np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]),
 )
-_B = _A[5]
-"""Fifth-order weights; stage 7 is evaluated at the new state (FSAL), so ``_A[5]`` is ``_B``."""
-_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+DP45_B = DP45_A[5]
+"""Fifth-order weights; stage 7 is evaluated at the new state (FSAL), so ``DP45_A[5]`` is ``DP45_B``."""
+DP45_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
 """Fifth- minus fourth-order weights over the seven stages: the local error estimate."""
 
 
@@ -127,11 +127,11 @@ def dp45_step(
     stages = np.empty((7, 2 * n))
     stages[0, :n] = v
     stages[0, n:] = accel(t, q, v) if a1 is None else a1
-    for i, row in enumerate(_A, start=1):
+    for i, row in enumerate(DP45_A, start=1):
         y_i = y + h * (row @ stages[:i])
         stages[i, :n] = y_i[n:]
-        stages[i, n:] = accel(t + _C[i] * h, y_i[:n], y_i[n:])
-    return y_i[:n], y_i[n:], stages[6, n:], h * (_E @ stages)
+        stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
+    return y_i[:n], y_i[n:], stages[6, n:], h * (DP45_E @ stages)
 
 
 @dataclass
@@ -181,8 +181,10 @@ class FixedStepRK4:
     name = "rk4"
 
     def __init__(self, step: float):
-        if isinstance(step, bool) or not isinstance(step, (int, float)) or not (
-            math.isfinite(step) and step > 0.0
+        if (
+            isinstance(step, bool)
+            or not isinstance(step, (int, float))
+            or not (math.isfinite(step) and step > 0.0)
         ):
             raise ConfigurationError(f"RK4 step must be a positive number [s], got {step!r}.")
         self.step = float(step)
@@ -280,8 +282,10 @@ class DormandPrince45:
         if first_step is not None:
             checks["first_step"] = (first_step, 0.0, math.inf)
         for name, (value, low, high) in checks.items():
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                low < value <= high and not math.isnan(value)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (low < value <= high and not math.isnan(value))
             ):
                 raise ConfigurationError(
                     f"DormandPrince45 {name} must be a number in ({low}, {high}], got {value!r}."
@@ -290,8 +294,10 @@ class DormandPrince45:
             raise ConfigurationError(
                 f"DormandPrince45 needs min_step < max_step, got {min_step} and {max_step} s."
             )
-        if isinstance(max_rejections, bool) or not isinstance(max_rejections, int) or (
-            max_rejections < 1
+        if (
+            isinstance(max_rejections, bool)
+            or not isinstance(max_rejections, int)
+            or (max_rejections < 1)
         ):
             raise ConfigurationError(
                 f"DormandPrince45 max_rejections must be an integer >= 1, got {max_rejections!r}."
@@ -300,8 +306,10 @@ class DormandPrince45:
         self.atol = (float(atol_pair[0]), float(atol_pair[1]))
         self.first_step = None if first_step is None else float(first_step)
         self.min_step, self.max_step = float(min_step), float(max_step)
-        self.safety, self.min_factor, self.max_factor = float(safety), float(min_factor), float(
-            max_factor
+        self.safety, self.min_factor, self.max_factor = (
+            float(safety),
+            float(min_factor),
+            float(max_factor),
         )
         self.max_rejections = max_rejections
         self.reset()
@@ -361,13 +369,13 @@ class DormandPrince45:
                 if h > 0.5 * remaining:
                     h = 0.5 * remaining
                 last = False
-            for i, row in enumerate(_A, start=1):
+            for i, row in enumerate(DP45_A, start=1):
                 y_i = y + h * (row @ stages[:i])
                 stages[i, :n] = y_i[n:]
-                stages[i, n:] = accel(t + _C[i] * h, y_i[:n], y_i[n:])
+                stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
             stats.evaluations += 6
             scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_i))
-            ratio = (h * (_E @ stages)) / scale
+            ratio = (h * (DP45_E @ stages)) / scale
             norm = math.sqrt(float(ratio @ ratio) / (2 * n))
             if norm <= 1.0:  # NaN is rejected
                 factor = (
@@ -402,9 +410,9 @@ class DormandPrince45:
                 else max(self.min_factor, self.safety * norm**-0.2)
             )
             if h < self.min_step or rejections >= self.max_rejections:
-                self._fail(t, tried, h, norm, rejections, y, ratio, stages)
+                raise self.divergence_error(t, tried, h, norm, rejections, y, ratio, stages)
 
-    def _fail(
+    def divergence_error(
         self,
         t: float,
         tried: float,
@@ -414,7 +422,8 @@ class DormandPrince45:
         y: Vector,
         ratio: Vector,
         stages: Vector,
-    ) -> None:
+    ) -> SimulationDivergedError:
+        """The error to raise when the step-size control fails: where, in which joint, and why."""
         n = y.shape[0] // 2
         worst = int(np.argmax(np.where(np.isfinite(ratio), np.abs(ratio), np.inf)))
         joint, signal = worst % n, ("q" if worst < n else "qdot")
@@ -430,14 +439,14 @@ class DormandPrince45:
             signal = "qddot"
             hint = (
                 f"The acceleration of joint {joint + 1} is not finite at t = "
-                f"{t + _C[stage] * tried:.9g} s: check the torque for NaN or inf there."
+                f"{t + DP45_C[stage] * tried:.9g} s: check the torque for NaN or inf there."
             )
         else:
             hint = (
                 "The closed loop is blowing up or is discontinuous in the state: lower the gains, "
                 "or loosen rtol/atol."
             )
-        raise SimulationDivergedError(
+        return SimulationDivergedError(
             f"Simulation diverged at t = {t:.6g} s in joint {joint + 1}: the Dormand-Prince error "
             f"control failed ({why}; scaled error {norm:.3g}). State: q = {y[:n]}, "
             f"qdot = {y[n:]}. {hint}",
@@ -465,15 +474,21 @@ def integrator_from_table(table: dict[str, object]) -> Integrator:
     if method == "rk4":
         if set(options) != {"step"}:
             raise ConfigurationError(
-                f"[integrator] method = 'rk4' takes exactly the key 'step' [s], got "
-                f"{sorted(options)}."
+                f"[integrator] method = 'rk4' takes exactly the key 'step' [s], got {sorted(options)}."
             )
         return FixedStepRK4(options["step"])  # type: ignore[arg-type]
     if method != "dp45":
         raise ConfigurationError(f"[integrator] method must be one of {INTEGRATORS}, got {method!r}.")
     known = {
-        "rtol", "atol", "first_step", "min_step", "max_step", "safety", "min_factor",
-        "max_factor", "max_rejections",
+        "rtol",
+        "atol",
+        "first_step",
+        "min_step",
+        "max_step",
+        "safety",
+        "min_factor",
+        "max_factor",
+        "max_rejections",
     }
     unknown = set(options) - known
     if unknown:

@@ -135,7 +135,7 @@ class SimulationResult:
         signals.update({"tau": self.tau, **self.gains})
         for name, values in signals.items():
             for joint in range(values.shape[1]):
-                columns[f"{name}{joint + 1}" if name[-1].isalpha() else f"{name}_{joint + 1}"] = (
-                    values[:, joint]
-                )
+                columns[f"{name}{joint + 1}" if name[-1].isalpha() else f"{name}_{joint + 1}"] = values[
+                    :, joint
+                ]
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))

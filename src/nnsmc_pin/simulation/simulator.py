@@ -56,8 +56,8 @@ from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_
 from nnsmc_pin.simulation.plant import Plant, build_plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
-from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
-from nnsmc_pin.validation import finite_array
+from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
+from nnsmc_pin.validation import finite_array, positive_time, whole_multiple
 
 Vector = NDArray[np.float64]
 
@@ -150,13 +150,13 @@ def simulate(
     mode = scenario.mode if mode is None else mode
     if mode not in SIMULATION_MODES:
         raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
-    dt = _positive(scenario.dt if dt is None else dt, "dt")
-    duration = _positive(scenario.duration if duration is None else duration, "duration")
-    steps = _whole_multiple(duration, dt, "duration", "dt")
+    dt = positive_time(scenario.dt if dt is None else dt, "dt")
+    duration = positive_time(scenario.duration if duration is None else duration, "duration")
+    steps = whole_multiple(duration, dt, "duration", "dt")
     if log_period is None:
         log_period = dt if scenario.log_period is None else scenario.log_period
-    period = _positive(log_period, "log_period")
-    every = _whole_multiple(period, dt, "log_period", "dt")
+    period = positive_time(log_period, "log_period")
+    every = whole_multiple(period, dt, "log_period", "dt")
     substeps = scenario.substeps if substeps is None else substeps
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
@@ -188,7 +188,7 @@ def simulate(
         controller.reset()
 
     # The reference at the control instants; continuous mode samples it between them as well.
-    q_table, v_table, a_table = _reference_table(scenario.reference, np.arange(steps) * dt)
+    q_table, v_table, a_table = reference_table(scenario.reference, np.arange(steps) * dt)
     ref0 = ReferenceSample(q_table[0], v_table[0], a_table[0])
     q = ref0.q.copy() if q0 is None else finite_array(q0, "q0", (nv,)).copy()
     v = ref0.v.copy() if v0 is None else finite_array(v0, "v0", (nv,)).copy()
@@ -328,8 +328,11 @@ class _Log:
         """Raise if a sample in rows ``checked .. row`` is non-finite or out of bounds."""
         lo, hi = self.checked, row + 1
         self.checked = hi
-        blocks = (("q", self.q, limits.position, "rad"), ("qdot", self.v, limits.velocity, "rad/s"),
-                  ("tau", self.tau, limits.torque, "N m"))
+        blocks = (
+            ("q", self.q, limits.position, "rad"),
+            ("qdot", self.v, limits.velocity, "rad/s"),
+            ("tau", self.tau, limits.torque, "N m"),
+        )
         bad = np.zeros(hi - lo, dtype=bool)
         for _, values, bound, _ in blocks:
             bad |= ~np.all(np.abs(values[lo:hi]) <= bound, axis=1)  # NaN fails the comparison
@@ -355,27 +358,9 @@ class _Log:
                 raise error
 
 
-def _positive(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-        math.isfinite(value) and value > 0.0
-    ):
-        raise ConfigurationError(f"{name} must be a positive number [s], got {value!r}.")
-    return float(value)
-
-
-def _whole_multiple(value: float, step: float, name: str, step_name: str) -> int:
-    count = round(value / step)
-    if count < 1 or not math.isclose(count * step, value, rel_tol=1e-9):
-        raise ConfigurationError(
-            f"{name}={value} s must be a whole multiple of {step_name}={step} s; got "
-            f"{value / step:.6g} steps."
-        )
-    return int(count)
-
-
-def _measurement(scenario: Scenario, measurement: MeasurementModel | bool | None) -> (
-    MeasurementModel | None
-):
+def _measurement(
+    scenario: Scenario, measurement: MeasurementModel | bool | None
+) -> MeasurementModel | None:
     if measurement is None:
         table = scenario.measurement
         return None if table is None else measurement_from_table(table)
@@ -402,18 +387,3 @@ def _reference_function(reference: object) -> Callable[[float], ReferenceSample]
 
         return sinusoid
     return reference  # type: ignore[return-value]
-
-
-def _reference_table(reference: object, times: Vector) -> tuple[Vector, Vector, Vector]:
-    """Desired positions, velocities and accelerations at ``times``. Each shape (len(times), n)."""
-    if isinstance(reference, SinusoidalReference):
-        omega = 2.0 * np.pi / reference.period
-        angle = times[:, None] * omega + reference.phase
-        sin, cos = np.sin(angle), np.cos(angle)
-        return (
-            reference.offset + reference.amplitude * sin,
-            reference.amplitude * omega * cos,
-            -reference.amplitude * omega**2 * sin,
-        )
-    samples = [reference(float(t)) for t in times]  # type: ignore[operator]
-    return tuple(np.array([sample[i] for sample in samples]) for i in range(3))  # type: ignore[return-value]
