@@ -19,8 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from nnsmc_pin import load_robot, load_scenario
-from nnsmc_pin.controllers.registry import make_controller
-from nnsmc_pin.simulation.experiment import PAPER_COMPARISON, run_comparison
+from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
+from nnsmc_pin.simulation.experiment import run_comparison
 from nnsmc_pin.simulation.simulator import build_plant, simulate
 
 REPEAT = 20000
@@ -55,7 +55,7 @@ def main() -> None:
     plant = build_plant(short, robot)
     ref = short.reference(0.5)
     print(f"{'controller':<10s} {'torque':>12s} {'update':>12s} {'closed-loop step':>20s}")
-    for name in PAPER_COMPARISON:
+    for name in PAPER_CONTROLLERS:
         controller = make_controller(name, robot, short.dt)
         torque = per_call_us(lambda c=controller: c.torque(0.5, q, v, ref), 5000)
         t_tau = controller.torque(0.5, q, v, ref)

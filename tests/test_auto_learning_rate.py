@@ -51,28 +51,101 @@ def test_step_is_bounded_and_weights_stay_in_the_box(seed):
         assert np.all(np.isfinite(adaptation.effective_learning_rates()))
 
 
-def test_max_step_is_the_fraction_of_the_box_per_second():
-    initial, adaptation = law()
-    box = adaptation.box
-    expected = np.asarray(STEP_FRACTIONS)[:, None] * (box.upper - box.lower) * DT
-    np.testing.assert_allclose(adaptation.max_step, expected)
+@pytest.mark.parametrize("row", range(5))
+def test_a_free_weight_crosses_its_fraction_of_the_box_per_second(row):
+    """After 1/dt saturated steps a free weight has moved by exactly fraction * (upper - lower).
+
+    Only ``row`` may move (the other fractions are 0), and k2 = 0, so its gradient is the same at
+    every step: then r_k = (1 - beta^k) g^2 < g^2 and every step is clipped to the trust region
+    (|g| / sqrt(r_k) >= 1 / sqrt(1 - e^-1) = 1.26 after 1 s). e > 0 and s > 0 on every joint, so
+    each weight moves up, into the box's interior (the largest move, k1 by 31 of 62.5, stays
+    inside). Tolerance: 1000 additions, each rounded by at most ulp(w)/2; the worst is lambda2
+    (w ~ 1, moved by 0.075), 1.5e-12 relative, so rtol = 1e-11.
+    """
+    n = 3
+    initial = NNSMCWeights.from_gains(
+        np.full(n, 10.0), np.ones(n), np.full(n, 12.5), np.zeros(n), np.full(n, 0.001)
+    )
+    box = WeightBox.around(initial)
+    fractions = np.zeros(5)
+    fractions[row] = STEP_FRACTIONS[row]
+    adaptation = NormalizedGradientAdaptation(box, DT, step_fractions=fractions)
+    e, edot = np.array([0.05, 0.02, 0.03]), np.array([0.1, 0.2, 0.3])
+    values = initial.values.copy()
+    for _ in range(round(1.0 / DT)):
+        adaptation.step_in_place(values, e, edot, np.full(n, 1e-6))
+    moved = values - initial.values
+    np.testing.assert_allclose(
+        moved[row],
+        STEP_FRACTIONS[row] * (box.upper[row] - box.lower[row]),
+        rtol=1e-11,
+        err_msg=f"{WEIGHT_NAMES[row]} after one second of saturated steps",
+    )
+    others = np.arange(5) != row
+    np.testing.assert_array_equal(moved[others], 0.0, err_msg="weights with fraction 0 stay put")
+
+
+def one_step_cost_gradient(weights, e, edot, sensitivity, offset_input=1.0):
+    """Central finite differences of E_i(w) = 1/2 (e_i + S_i (u_i(w) - u_i(w0)))^2. Shape (5, nv).
+
+    The cost the adaptation descends, eq. (24), through the network output u of eq. (19)-(22),
+    written out here independently of the library. Joint i's cost depends on joint i's weights
+    only, so perturbing a whole row gives every joint's derivative at once. Also returns the
+    rounding bound of each row (eps E / h), below which the sign of a difference means nothing.
+    """
+    w0 = weights.values
+
+    def output(w):
+        s = w[0] * e + w[1] * edot
+        return -w[2] * s - w[3] * np.tanh(s) - w[4] * offset_input
+
+    u0 = output(w0)
+
+    def cost(w):
+        return 0.5 * (e + sensitivity * (output(w) - u0)) ** 2
+
+    numeric, rounding = np.empty_like(w0), np.empty(5)
+    for row in range(5):
+        h = 1e-5 * np.abs(w0[row]).max()
+        plus, minus = w0.copy(), w0.copy()
+        plus[row] += h
+        minus[row] -= h
+        numeric[row] = (cost(plus) - cost(minus)) / (2.0 * h)
+        rounding[row] = 10.0 * np.finfo(float).eps * cost(w0).max() / h
+    return numeric, rounding
 
 
 def test_step_follows_the_descent_direction(rng):
+    """Every weight outside its dead zone moves against dE/dw of the one-step cost, eq. (35)-(39).
+
+    Checked against central differences of E, not against the law's own gradient.
+    """
     initial, adaptation = law()
+    checked = 0
     for _ in range(20):
         e, edot = random_errors(rng)
         sensitivity = np.full(3, 1e-6)
+        numeric, rounding = one_step_cost_gradient(initial, e, edot, sensitivity)
+        active = np.empty((5, 3), dtype=bool)
+        active[0:2] = 0.5 * e**2 > adaptation.slope_dead_zone
+        active[2:] = 0.5 * e**2 > adaptation.gain_dead_zone
         values = initial.values.copy()
-        descent = -adaptation.gradient(initial, e, edot, sensitivity) * adaptation.active(e)
         adaptation.reset()
         adaptation.step_in_place(values, e, edot, sensitivity)
         step = values - initial.values
-        moved = np.abs(step) > 0
-        # Where the box does not stop it, every weight moves along -dE/dw, eq. (35)-(39).
+        # Where the box does not stop it, a weight moves exactly when it is outside its dead zone.
         free = (initial.values > adaptation.box.lower) & (initial.values < adaptation.box.upper)
-        np.testing.assert_array_equal(np.sign(step[moved]), np.sign(descent[moved]))
-        assert np.all(moved[free] == (descent[free] != 0)), "only nonzero gradients move weights"
+        np.testing.assert_array_equal(
+            step[free] != 0, active[free], err_msg="only weights outside the dead zones move"
+        )
+        significant = active & (np.abs(numeric) > 10.0 * rounding[:, None])
+        np.testing.assert_array_equal(
+            np.sign(step[significant]),
+            -np.sign(numeric[significant]),
+            err_msg="step against the finite-difference dE/dw",
+        )
+        checked += np.count_nonzero(significant)
+    assert checked > 0.9 * 20 * 15, f"only {checked} signs were above rounding"
 
 
 def test_first_step_of_a_fresh_law_is_the_full_trust_region(rng):
@@ -83,7 +156,14 @@ def test_first_step_of_a_fresh_law_is_the_full_trust_region(rng):
     adaptation.step_in_place(values, e, edot, np.full(3, 1e-6))
     step = np.abs(values - initial.values)
     lower_blocked = values == adaptation.box.lower
-    np.testing.assert_allclose(step[~lower_blocked], adaptation.max_step[~lower_blocked], rtol=1e-12)
+    # |w + max_step - w| recovers max_step to ulp(w)/2: at most 1.5e-12 relative (lambda2: w ~ 1,
+    # max_step 7.5e-5), hence rtol = 1e-11.
+    np.testing.assert_allclose(
+        step[~lower_blocked],
+        adaptation.max_step[~lower_blocked],
+        rtol=1e-11,
+        err_msg="first step = max_step",
+    )
 
 
 def test_step_is_invariant_to_the_sensitivity_scale(rng):
@@ -95,7 +175,9 @@ def test_step_is_invariant_to_the_sensitivity_scale(rng):
         sensitivity = rng.uniform(1e-7, 1e-5, 3)
         slow.step_in_place(values_slow, e, edot, sensitivity)
         fast.step_in_place(values_fast, e, edot, 1000.0 * sensitivity)
-    # Scaling g by c scales sqrt(r) by c; only epsilon = 1e-30 breaks the invariance.
+    # Scaling g by c scales sqrt(r) by c; only epsilon = 1e-30 breaks the invariance, and c = 1000
+    # (not a power of two) rounds g differently by an ulp per step: over 300 steps that stays
+    # below 1e-13 relative, so rtol = 1e-10 is far from any real dependence on the scale.
     np.testing.assert_allclose(values_fast, values_slow, rtol=1e-10, err_msg="scale-free steps")
 
 
@@ -132,11 +214,58 @@ def test_controller_reset_forgets_gradient_history(robot, rng):
         ({"step_fractions": (1.0, 2.0)}, "step_fractions"),
         ({"step_fractions": (-1.0, 0, 0, 0, 0)}, "step_fractions"),
         ({"memory": 0.0}, "memory"),
+        ({"memory": "1"}, "memory"),
+        ({"memory": True}, "memory"),
+        ({"memory": float("nan")}, "memory"),
+        ({"step_fractions": "fast"}, "step_fractions"),
+        ({"step_fractions": [0.1, 0.1, 0.1, 0.1, float("nan")]}, "step_fractions"),
+        ({"gain_dead_zone": "x"}, "gain_dead_zone"),
+        ({"slope_dead_zone": True}, "slope_dead_zone"),
+        ({"offset_input": float("nan")}, "offset_input"),
     ],
 )
 def test_bad_parameters(robot, kwargs, match):
+    # From the class itself: make_controller would turn a raw TypeError into a ConfigurationError.
     with pytest.raises(ConfigurationError, match=match):
-        make_controller("nnsmc_auto", robot, DT, **kwargs)
+        AutoLearningRateNNSMC(robot, DT, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"dt": "1e-3"}, "dt"),
+        ({"dt": True}, "dt"),
+        ({"dt": float("nan")}, "dt"),
+        ({"epsilon": 0.0}, "epsilon"),
+        ({"epsilon": "1e-30"}, "epsilon"),
+    ],
+)
+def test_bad_law_parameters(kwargs, match):
+    initial, _ = law()
+    arguments = {"box": WeightBox.around(initial), "dt": DT, **kwargs}
+    with pytest.raises(ConfigurationError, match=match):
+        NormalizedGradientAdaptation(**arguments)
+
+
+def test_controller_is_the_nnsmc_composed_with_the_normalized_law(robot, rng):
+    """nnsmc_auto is NeuralSlidingModeController(adaptation=NormalizedGradientAdaptation(...))."""
+    from nnsmc_pin import ReferenceSample
+    from nnsmc_pin.controllers import NeuralSlidingModeController
+    from nnsmc_pin.controllers.batched import batch_controllers
+
+    auto = AutoLearningRateNNSMC(robot, DT)
+    assert not hasattr(auto.adaptation, "learning_rates"), "no fake learning rates"
+    law = NormalizedGradientAdaptation(WeightBox.around(auto.initial_weights), DT)
+    composed = NeuralSlidingModeController(robot, DT, adaptation=law)
+    for k in range(20):
+        q = rng.uniform(-1.0, 1.0, 3)
+        ref = ReferenceSample(q - 0.05 * rng.normal(size=3), rng.normal(size=3), np.zeros(3))
+        v = rng.normal(size=3)
+        for controller in (auto, composed):
+            controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
+    np.testing.assert_array_equal(auto.weights.values, composed.weights.values, err_msg="weights")
+    with pytest.raises(ConfigurationError, match="GradientAdaptation"):
+        batch_controllers([composed])
 
 
 @pytest.fixture(scope="module")

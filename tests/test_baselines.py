@@ -59,6 +59,7 @@ def test_regressor_with_nominal_parameters_is_the_nominal_rnea(robot, seed):
     rng = np.random.default_rng(seed)
     controller = SlotineLiController(robot, DT)
     q, v, _, a = random_state(rng, robot.nv)
+    # As above: sums of O(10) N m terms, rounding ~1e-14 N m each.
     np.testing.assert_allclose(
         controller.regressor(q, v, v, a) @ controller.parameters,
         pin.rnea(robot.model, robot.model.createData(), q, v, a),
@@ -83,6 +84,8 @@ def test_frozen_slotine_li_equals_smc_without_switching(robot, rng):
     for _ in range(5):
         q, v, qd, vd = random_state(rng, robot.nv)
         ref = ReferenceSample(qd, vd, rng.uniform(-1, 1, robot.nv))
+        # Regressor times parameters against two RNEA calls: the same sums of O(10-100) N m
+        # terms in another order, rounding ~1e-13 N m; a wrong term would be O(1) N m.
         np.testing.assert_allclose(
             controller.torque(0.0, q, v, ref),
             smc.torque(0.0, q, v, ref),
@@ -143,8 +146,15 @@ def test_slotine_li_update_is_the_projected_euler_step(robot, rng):
     # The point-mass estimate is on the boundary J >= 0: a generic step leaves it and is projected.
     assert not is_consistent(expected)
     controller.update(0.0, q, v, ref, np.zeros(robot.nv))
+    # The test builds Y from v_r = q_d' - Lambda e, the controller from s: the steps differ by
+    # rounding (~1e-16 relative), which the projection's eigen-decomposition carries through;
+    # rtol = 1e-12 leaves a wide margin, atol covers the parameters that stay 0.
     np.testing.assert_allclose(
-        controller.parameters, project_consistent(expected.copy()), rtol=1e-12, atol=1e-15
+        controller.parameters,
+        project_consistent(expected.copy()),
+        rtol=1e-12,
+        atol=1e-15,
+        err_msg="one Euler step of -Gamma Y^T s, then the projection",
     )
     assert is_consistent(controller.parameters)
 
@@ -199,6 +209,7 @@ def test_slotine_li_payload_body_mass_moves_toward_the_truth(paper_exp_runs):
     # Body 3 carries the 2 kg payload at its tool: 5 kg nominal, 7 kg true. The trajectory does not
     # excite every parameter, so the estimate need not converge: it reaches about 5.9 kg by 14 s
     # (and stays near 6 kg at 20 s) while the first moment and inertia absorb the rest.
+    # 0.05 kg: 1 % of the nominal 5 kg, far below the 2 kg payload the estimate must then see.
     np.testing.assert_allclose(before[2], 5.0, atol=0.05, err_msg="no payload, no mass change")
     assert 5.5 < mass[-1, 2] < 7.5, f"payload body mass estimate {mass[-1, 2]} kg (true 7 kg)"
     assert np.all(np.isfinite(mass)) and np.all(mass > 0.0)
@@ -268,7 +279,11 @@ def test_asmc_decreases_inside_the_band_with_plestan_law(robot):
     zero = np.zeros(robot.nv)
     q, small = np.array([0.1, 0.5, 0.8]), np.array([0.01, 0.02, -0.03])
     controller.update(0.0, q, small, ReferenceSample(q, zero, zero), zero)
-    np.testing.assert_allclose(controller.switching_gain, 5.0 - DT * 100.0 * np.abs(small))
+    np.testing.assert_allclose(
+        controller.switching_gain,
+        5.0 - DT * 100.0 * np.abs(small),
+        err_msg="inside the band alpha decreases at gamma |s|",
+    )
     for _ in range(10000):
         controller.update(0.0, q, small, ReferenceSample(q, zero, zero), zero)
     np.testing.assert_allclose(controller.switching_gain, 1.0, err_msg="held at alpha_min")
@@ -282,7 +297,9 @@ def test_asmc_gain_is_bounded_under_adversarial_errors(robot, rng):
         controller.update(0.0, q, v, ReferenceSample(zero, zero, zero), zero)
         assert np.all(controller.switching_gain <= controller.max_switching_gain)
         assert np.all(controller.switching_gain >= controller.min_switching_gain)
-    np.testing.assert_allclose(controller.max_switching_gain, controller.robust_gain)
+    np.testing.assert_allclose(
+        controller.max_switching_gain, controller.robust_gain, err_msg="default alpha_max = K phi"
+    )
 
 
 # --- Properties over every controller --------------------------------------------------------------
@@ -320,8 +337,12 @@ def test_at_rest_on_the_reference_torque_is_gravity(robot, rng, name):
     controller = make_controller(name, robot, DT)
     q = rng.uniform(-1, 1, robot.nv)
     zero = np.zeros(robot.nv)
+    # Another Pinocchio algorithm for the same G(q): rounding of |G| < 100 N m, ~1e-14 N m.
     np.testing.assert_allclose(
-        controller.torque(0.0, q, zero, ReferenceSample(q, zero, zero)), robot.gravity(q), atol=1e-12
+        controller.torque(0.0, q, zero, ReferenceSample(q, zero, zero)),
+        robot.gravity(q),
+        atol=1e-12,
+        err_msg=f"{name} at rest on the reference",
     )
 
 
@@ -342,13 +363,31 @@ def test_bad_parameters_raise(robot, name, kwargs, match):
         make_controller(name, robot, DT, **kwargs)
 
 
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"min_mass": "x"},
+        {"min_mass": True},
+        {"min_mass": float("nan")},
+        {"min_eigenvalue": "0"},
+        {"min_eigenvalue": float("inf")},
+    ],
+)
+def test_slotine_li_scalar_parameters_are_checked(robot, kwargs):
+    """Straight from the class: make_controller would hide a raw TypeError."""
+    with pytest.raises(ConfigurationError, match=next(iter(kwargs))):
+        SlotineLiController(robot, DT, **kwargs)
+
+
 def test_nnsmc_fd_defaults(robot):
     controller = make_controller("nnsmc_fd", robot, DT)
     assert isinstance(controller, FiniteDifferenceNNSMC)
     assert isinstance(controller.sensitivity, FiniteDifferenceSensitivity)
     model_rates = make_controller("nnsmc", robot, DT).adaptation.learning_rates
     # Rescaled by dt^2 / (2 M_ref bound) = 5e-4 at dt = 1 ms, bound = 1e-3 rad/(N m).
-    np.testing.assert_allclose(controller.adaptation.learning_rates, 5e-4 * model_rates)
+    np.testing.assert_allclose(
+        controller.adaptation.learning_rates, 5e-4 * model_rates, err_msg="finite-difference rates"
+    )
 
 
 # --- n-joint robots ----------------------------------------------------------------------------------

@@ -20,9 +20,8 @@ from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.simulation.batch import simulate_batch
 from nnsmc_pin.simulation.integrators import FixedStepRK4, integrator_from_table
-from nnsmc_pin.simulation.plant import build_plant
-from nnsmc_pin.simulation.scenario import PayloadSchedule
-from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.simulation.plant import PayloadSchedule
+from nnsmc_pin.simulation.simulator import build_plant, simulate
 
 ATOL = 1e-9
 

@@ -102,6 +102,8 @@ def test_nnsmc_at_rest_adds_only_the_offset(robot, rng):
     q = rng.uniform(-np.pi, np.pi, 3)
     zero = np.zeros(3)
     tau = controller.torque(0.0, q, zero, ReferenceSample(q.copy(), zero, zero))
+    # Two RNEA calls against computeGeneralizedGravity differ by rounding: |G| < 100 N m, so
+    # 1e-10 N m is ~1e4 ulps of slack, and 1e-7 of the offset it checks.
     np.testing.assert_allclose(
         tau, robot.gravity(q) - 0.001, atol=1e-10, err_msg="Table 2 offset gain 0.001 times K_o = 1"
     )
@@ -118,12 +120,18 @@ def test_pd_laws_eq7(robot, rng):
     q, v, ref = random_state(rng, 3)
     kp, kd = np.array([100.0, 50.0, 50.0]), np.array([10.0, 10.0, 10.0])
     expected = -kp * (q - ref.q) - kd * (v - ref.v)
-    np.testing.assert_allclose(PDController(robot, DT).torque(0, q, v, ref), expected, rtol=1e-14)
+    # The same products summed with the other signs: a few ulps, rtol = 1e-14.
+    np.testing.assert_allclose(
+        PDController(robot, DT).torque(0, q, v, ref), expected, rtol=1e-14, err_msg="PD, eq. (7)"
+    )
+    # Plus G^ from the same Pinocchio model, summed in another order: rounding of |G| < 100 N m
+    # is ~1e-14 N m, so 1e-12 leaves a hundredfold margin.
     np.testing.assert_allclose(
         PDGravityController(robot, DT).torque(0, q, v, ref),
         expected + robot.gravity(q),
         rtol=1e-12,
         atol=1e-12,
+        err_msg="PD plus gravity compensation",
     )
 
 
@@ -142,6 +150,8 @@ def test_smc_matches_eq14_with_explicit_matrices(robot, six_dof, rng):
                 - alpha * np.tanh(s)
                 - k * s
             )
+            # Two RNEA calls against explicit M, C, G: rounding of ~1e-13 relative; a wrong
+            # term is O(1), so 1e-10 is both safe and strict.
             np.testing.assert_allclose(
                 controller.torque(0.0, q, v, ref),
                 expected,
@@ -159,6 +169,8 @@ def test_coriolis_symmetric_in_velocities_and_two_rnea_identity(robot, six_dof, 
             q = rng.uniform(-np.pi, np.pi, model.nv)
             v, w, a = rng.normal(size=(3, model.nv))
             cvw = model.coriolis_matrix(q, v) @ w
+            # Two matrix-vector products of O(10) entries: rounding ~1e-14 relative (rtol 1e-10),
+            # atol for entries that cancel to ~0.
             np.testing.assert_allclose(
                 cvw,
                 model.coriolis_matrix(q, w) @ v,
@@ -212,11 +224,22 @@ def test_repr_shows_gains(name, robot):
         assert f"{gain}=" in text, text
 
 
+BAD_DT = [0.0, -1e-3, float("nan"), float("inf"), "1e-3", True, None]
+
+
 @pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("dt", [0.0, -1e-3, float("nan"), float("inf")])
+@pytest.mark.parametrize("dt", BAD_DT)
 def test_bad_dt(name, dt, robot):
     with pytest.raises(ConfigurationError, match="dt"):
         make_controller(name, robot, dt)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("dt", BAD_DT)
+def test_bad_dt_from_the_class_itself(name, dt, robot):
+    """Not only through make_controller, which turns a TypeError into a ConfigurationError."""
+    with pytest.raises(ConfigurationError, match="dt"):
+        CONTROLLERS[name](robot, dt)
 
 
 BAD_VALUES = {
@@ -293,6 +316,7 @@ def test_smc_exact_model_drives_s_to_zero(robot):
     increases = np.flatnonzero(np.diff(lyapunov) > 1e-12 * lyapunov[:-1])
     assert increases.size == 0, f"V increased at steps {increases[:10]}: {lyapunov[increases[:10]]}"
     error = q - reference(steps * h).q
+    # |e| decays with V (see the docstring) from 0.1 rad to far below 1e-4 rad.
     np.testing.assert_allclose(error, 0.0, atol=1e-4, err_msg="SMC with the exact model must converge")
     assert lyapunov[-1] < np.exp(-2.0 * 12.5 / 3.9 * steps * h) * lyapunov[0]
 

@@ -138,3 +138,24 @@ def test_every_error_is_an_nnsmc_error():
     ):
         assert issubclass(cls, NnsmcError)
         assert issubclass(cls, ValueError)
+
+
+@pytest.mark.parametrize(
+    ("d0", "d1", "d2"), [(0.5, 0.2471, 0.036), (0.2453, 0.0, 0.036), (0.2453, True, 0.036)]
+)
+def test_cylinder_without_stroke_or_with_bad_lengths(d0, d1, d2):
+    from nnsmc_pin import HydraulicCylinder
+
+    with pytest.raises(ConfigurationError, match="d0|d1"):
+        HydraulicCylinder(d0, d1, d2)
+
+
+@pytest.mark.parametrize("mass", ["2", True, float("nan"), -0.1])
+def test_payload_mass_must_be_a_number(robot, mass):
+    with pytest.raises(ConfigurationError, match="Payload mass"):
+        robot.with_payload(mass)
+
+
+def test_bool_is_not_a_mass():
+    with pytest.raises(ConfigurationError, match="m1"):
+        ManipulatorParams(m1=True)

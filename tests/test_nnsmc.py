@@ -93,21 +93,74 @@ def test_torque_is_model_part_plus_network_output(robot, rng):
         )
         s = w.lambda1 * e + w.lambda2 * edot
         expected += -w.k1 * s - w.k2 * np.tanh(s) - w.k3 * 1.0
-        np.testing.assert_allclose(controller.torque(0.0, q, v, ref), expected, rtol=1e-10, atol=1e-10)
+        # Two RNEA calls against explicit M, C, G: rounding ~1e-13 relative of |tau| ~ 10-100 N m;
+        # any wrong term is O(1), so 1e-10 is strict and safe.
+        np.testing.assert_allclose(
+            controller.torque(0.0, q, v, ref),
+            expected,
+            rtol=1e-10,
+            atol=1e-10,
+            err_msg="torque, eq. (14) + (22)",
+        )
         np.testing.assert_allclose(
             controller.model_torque(q, v, ref, lam) + controller.network_output(w, e, edot),
             expected,
             rtol=1e-10,
             atol=1e-10,
+            err_msg="model_torque + network_output",
         )
+
+
+def expected_torque(robot, weights, q, v, ref, offset_input=1.0):
+    """Eq. (14) with lambda_eqv = lambda1 / lambda2 and the network output, eq. (22)."""
+    e, edot = q - ref.q, v - ref.v
+    lam = weights.lambda1 / weights.lambda2
+    s = weights.lambda1 * e + weights.lambda2 * edot
+    return (
+        robot.coriolis_matrix(q, v) @ (ref.v - lam * e)
+        + robot.gravity(q)
+        + robot.mass_matrix(q) @ (ref.a - lam * edot)
+        - weights.k1 * s
+        - weights.k2 * np.tanh(s)
+        - weights.k3 * offset_input
+    )
+
+
+@pytest.mark.parametrize("row", range(5))
+def test_torque_sees_weights_edited_in_place(robot, rng, row):
+    """Editing one weight in place changes the torque as the closed form says, whichever weight.
+
+    lambda1, lambda2 enter through lambda_eqv and k3 through the offset term: a cache of either
+    would leave the torque on the old weights. Tolerance as in the test above.
+    """
+    controller = NeuralSlidingModeController(robot, DT)
+    q, v, ref = state(rng, 3)
+    controller.torque(0.0, q, v, ref)  # whatever a first call may cache
+    controller.weights.values[row] *= 1.5
+    expected = expected_torque(robot, controller.weights, q, v, ref)
+    np.testing.assert_allclose(
+        controller.torque(0.0, q, v, ref),
+        expected,
+        rtol=1e-10,
+        atol=1e-10,
+        err_msg=f"torque after editing {WEIGHT_NAMES[row]} in place",
+    )
+    before = expected_torque(robot, controller.initial_weights, q, v, ref)
+    assert np.all(np.abs(expected - before) > 1e-6), "the edit must change the torque"
 
 
 def test_nnsmc_with_table2_initial_weights_equals_smc_plus_offset(robot, rng):
     """Remark 3: initialized like SMC (lambda1 = lambda, lambda2 = 1, k1 = K, k2 = alpha)."""
     nnsmc, smc = NeuralSlidingModeController(robot, DT), SlidingModeController(robot, DT)
     q, v, ref = state(rng, 3)
+    # The same model terms; lambda_eqv = lambda / 1 and s = 1 (e' + lambda e) are exact, so only
+    # the summation order differs: a few ulps of |tau| < 100 N m.
     np.testing.assert_allclose(
-        nnsmc.torque(0.0, q, v, ref), smc.torque(0.0, q, v, ref) - 0.001, rtol=1e-12, atol=1e-12
+        nnsmc.torque(0.0, q, v, ref),
+        smc.torque(0.0, q, v, ref) - 0.001,
+        rtol=1e-12,
+        atol=1e-12,
+        err_msg="NNSMC at Table 2 = SMC - k3 K_o",
     )
 
 
@@ -202,8 +255,10 @@ def test_gradient_has_no_overflow_for_large_s(robot):
     with np.errstate(all="raise"):
         grad = law.gradient(w, e, edot, np.full(3, 1e-6))
     assert np.all(np.isfinite(grad))
-    # Saturated tanh: du/ds = -k1 exactly.
-    np.testing.assert_allclose(grad[0, :2], e[:2] * 1e-6 * (-12.5) * e[:2], rtol=1e-12)
+    # Saturated tanh: du/ds = -k1 exactly; the products differ in order only (a few ulps).
+    np.testing.assert_allclose(
+        grad[0, :2], e[:2] * 1e-6 * (-12.5) * e[:2], rtol=1e-12, err_msg="dE/dlambda1, |s| >> 1"
+    )
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -234,13 +289,15 @@ def test_weights_stay_in_box_under_adversarial_inputs(robot, seed):
 
 def test_default_box_around_table2(robot):
     box = NeuralSlidingModeController(robot, DT).adaptation.box
-    np.testing.assert_allclose(box.lower[0], [5.0, 5.0, 10.0])
-    np.testing.assert_allclose(box.upper[0], [50.0, 50.0, 100.0])
-    np.testing.assert_allclose(box.lower[1], 0.5)
-    np.testing.assert_allclose(box.upper[1], 2.0)
-    np.testing.assert_allclose(box.lower[2:], 0.0)
-    np.testing.assert_allclose(box.upper[2], [62.5, 75.0, 62.5])
-    np.testing.assert_allclose(box.upper[3:], [[12.5, 15.0, 12.5]] * 2)
+    np.testing.assert_allclose(box.lower[0], [5.0, 5.0, 10.0], err_msg="lambda1 >= w0 / 2")
+    np.testing.assert_allclose(box.upper[0], [50.0, 50.0, 100.0], err_msg="lambda1 <= 5 w0")
+    np.testing.assert_allclose(box.lower[1], 0.5, err_msg="lambda2 >= w0 / 2")
+    np.testing.assert_allclose(box.upper[1], 2.0, err_msg="lambda2 <= 2 w0")
+    np.testing.assert_allclose(box.lower[2:], 0.0, err_msg="k >= 0")
+    np.testing.assert_allclose(box.upper[2], [62.5, 75.0, 62.5], err_msg="k1 <= 5 w0")
+    np.testing.assert_allclose(
+        box.upper[3:], [[12.5, 15.0, 12.5]] * 2, err_msg="k2, k3 <= k1_0 * 1 rad/s"
+    )
 
 
 def test_dead_zones(robot):
@@ -280,8 +337,8 @@ def test_reset_restores_initial_weights_and_adapted_gains_are_copies(robot, rng)
     assert list(initial) == [*WEIGHT_NAMES, "lambda_eqv"]
     for key, value in initial.items():
         assert value.shape == (3,), key
-    np.testing.assert_allclose(initial["lambda1"], [10, 10, 20])
-    np.testing.assert_allclose(initial["k3"], 0.001)
+    np.testing.assert_allclose(initial["lambda1"], [10, 10, 20], err_msg="Table 2 lambda")
+    np.testing.assert_allclose(initial["k3"], 0.001, err_msg="Table 2 Ko")
     for k in range(50):
         q, v, ref = state(rng, 3, error_scale=0.2)
         controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
@@ -297,9 +354,15 @@ def test_reset_restores_initial_weights_and_adapted_gains_are_copies(robot, rng)
 
 def test_default_learning_rates_scale_with_dt():
     np.testing.assert_allclose(
-        default_learning_rates(1e-3, 2), np.repeat(np.array(ADAPTATION_RATES)[:, None], 2, 1) * 1e3
+        default_learning_rates(1e-3, 2),
+        np.repeat(np.array(ADAPTATION_RATES)[:, None], 2, 1) * 1e3,
+        err_msg="eta = rho / dt, one column per joint",
     )
-    np.testing.assert_allclose(default_learning_rates(5e-4, 3), 2.0 * default_learning_rates(1e-3, 3))
+    np.testing.assert_allclose(
+        default_learning_rates(5e-4, 3),
+        2.0 * default_learning_rates(1e-3, 3),
+        err_msg="halving dt doubles eta",
+    )
 
 
 def test_adaptation_speed_per_second_independent_of_dt(robot):
@@ -313,6 +376,8 @@ def test_adaptation_speed_per_second_independent_of_dt(robot):
         for _ in range(int(round(0.01 / dt))):
             controller.update(0.0, q, v, ref, np.zeros(3))
         moved.append(controller.weights.k1 - controller.initial_weights.k1)
+    # Euler steps of dt and dt/2 of the same weight ODE differ by O(dt) of the change (measured:
+    # 1.5e-4 relative); rtol = 1e-2 asks for the 1/dt scaling, without which they differ by 2x.
     np.testing.assert_allclose(moved[0], moved[1], rtol=1e-2, err_msg="k1 change over 10 ms")
     assert np.all(moved[0] > 0)
 
@@ -332,6 +397,15 @@ def test_default_sensitivity_is_the_model(robot):
         ({"gain_dead_zone": -1.0}, "gain_dead_zone"),
         ({"slope_dead_zone": float("nan")}, "slope_dead_zone"),
         ({"offset_input": float("inf")}, "offset_input"),
+        ({"learning_rates": "fast"}, "learning_rates"),
+        ({"gain_dead_zone": "x"}, "gain_dead_zone"),
+        ({"gain_dead_zone": True}, "gain_dead_zone"),
+        ({"gain_dead_zone": float("nan")}, "gain_dead_zone"),
+        ({"slope_dead_zone": "1e-6"}, "slope_dead_zone"),
+        ({"slope_dead_zone": False}, "slope_dead_zone"),
+        ({"offset_input": "1"}, "offset_input"),
+        ({"offset_input": True}, "offset_input"),
+        ({"offset_input": float("nan")}, "offset_input"),
         ({"k1": 1000.0, "box": WeightBox.around(NNSMCWeights(np.ones((5, 3))))}, "outside the box"),
     ],
 )
@@ -354,13 +428,78 @@ def test_bad_boxes():
         WeightBox(lower, ok)
 
 
-def test_step_is_pure_and_equals_in_place(robot, rng):
-    law = adaptive(robot).adaptation
+def test_step_is_the_documented_closed_form(robot, rng):
+    """``step`` = project(w - rates * active(e) * gradient(w, ...)), inputs unchanged.
+
+    ``gradient`` is the one checked by central differences above; the hot path computes the same
+    products in another order, so they agree to rounding: a few ulps of the step, far below
+    rtol = 1e-12 of the weights, and far below any wrong factor (steps are > 1e-4 of the weights).
+    """
+    n = robot.nv
+    law = adaptive(
+        robot,
+        rates=rng.uniform(0.5, 2.0, (5, n)),
+        gain_dead_zone=GAIN_DEAD_ZONE,
+        slope_dead_zone=SLOPE_DEAD_ZONE,
+        box=None,  # the default box around Table 2, which some steps reach
+    ).adaptation
     assert isinstance(law, GradientAdaptation)
-    w = random_weights(rng, 3)
-    copy = w.copy()
-    e, edot, s = rng.normal(size=(3, 3)) * 0.1
-    new = law.step(w, e, edot, np.abs(s))
-    np.testing.assert_array_equal(w.values, copy.values)
-    law.step_in_place(copy.values, e, edot, np.abs(s))
-    np.testing.assert_array_equal(new.values, copy.values)
+    box = law.box
+    # Joint 1 inside both dead zones, joint 2 between them, joint 3 outside both.
+    e = np.array([0.9, 1.5, 3.0]) * ENCODER_COUNT * np.sign(rng.normal(size=n))
+    clipped = free = 0
+    for _ in range(20):
+        w = NNSMCWeights(rng.uniform(box.lower, box.upper))
+        before = w.copy()
+        edot = rng.normal(size=n)
+        sensitivity = rng.uniform(1e-2, 1e2, n)
+        new = law.step(w, e, edot, sensitivity)
+        np.testing.assert_array_equal(w.values, before.values, err_msg="step must not modify w")
+        gate = np.zeros((5, n), dtype=bool)
+        gate[0:2] = 0.5 * e**2 > SLOPE_DEAD_ZONE
+        gate[2:] = 0.5 * e**2 > GAIN_DEAD_ZONE
+        unclipped = w.values - law.learning_rates * gate * law.gradient(w, e, edot, sensitivity)
+        expected = np.clip(unclipped, box.lower, box.upper)
+        np.testing.assert_allclose(
+            new.values, expected, rtol=1e-12, atol=0, err_msg="step vs its closed form"
+        )
+        outside = (unclipped < box.lower) | (unclipped > box.upper)
+        clipped += np.count_nonzero(outside)
+        free += np.count_nonzero(gate & ~outside)
+    assert clipped > 0 and free > 0, "both the projection and free steps must be exercised"
+
+
+def test_adaptation_law_is_composed_not_built_twice(robot, rng):
+    """A given law is used as is; its own parameters may not also be passed to the controller."""
+    n = robot.nv
+    box = WeightBox.around(NeuralSlidingModeController(robot, DT).initial_weights)
+    law = GradientAdaptation(np.full(5, 2.0), 0.0, 0.0, box, offset_input=1.7)
+    controller = NeuralSlidingModeController(robot, DT, adaptation=law)
+    assert controller.adaptation is law
+    q, v, ref = state(rng, n)
+    np.testing.assert_allclose(
+        controller.torque(0.0, q, v, ref),
+        expected_torque(robot, controller.weights, q, v, ref, offset_input=1.7),
+        rtol=1e-10,  # as in test_torque_is_model_part_plus_network_output
+        atol=1e-10,
+        err_msg="torque with the law's K_o",
+    )
+    expected = law.step(controller.weights, q - ref.q, v - ref.v, controller.sensitivity.sensitivity(q))
+    controller.update(0.0, q, v, ref, controller.torque(0.0, q, v, ref))
+    np.testing.assert_array_equal(controller.weights.values, expected.values, err_msg="law's step")
+    for name, value in (
+        ("learning_rates", np.ones(5)),
+        ("gain_dead_zone", 0.0),
+        ("slope_dead_zone", 0.0),
+        ("offset_input", 1.0),
+        ("box", box),
+    ):
+        with pytest.raises(ConfigurationError, match=name):
+            NeuralSlidingModeController(robot, DT, adaptation=law, **{name: value})
+    with pytest.raises(ConfigurationError, match="AdaptationLaw"):
+        NeuralSlidingModeController(robot, DT, adaptation=object())
+    small = WeightBox(np.full((5, n), 0.5), np.ones((5, n)))
+    with pytest.raises(ConfigurationError, match="outside the box"):
+        NeuralSlidingModeController(
+            robot, DT, adaptation=GradientAdaptation(np.ones(5), 0.0, 0.0, small)
+        )

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import importlib
 
+import pytest
+
 import nnsmc_pin
 
 
@@ -13,6 +15,17 @@ def test_star_import_names_exist():
     missing = [name for name in nnsmc_pin.__all__ if name not in namespace]
     assert not missing
     assert list(nnsmc_pin.__all__) == sorted(nnsmc_pin.__all__)
+
+
+@pytest.mark.parametrize(
+    "package", ["nnsmc_pin.model", "nnsmc_pin.controllers", "nnsmc_pin.simulation", "nnsmc_pin.plotting"]
+)
+def test_subpackage_star_imports(package):
+    module = importlib.import_module(package)
+    namespace: dict[str, object] = {}
+    exec(f"from {package} import *", namespace)
+    assert [name for name in module.__all__ if name not in namespace] == []
+    assert list(module.__all__) == sorted(module.__all__)
 
 
 def test_py_typed_ships():

@@ -7,11 +7,9 @@ import pinocchio as pin
 import pytest
 
 from nnsmc_pin import ConfigurationError
-from nnsmc_pin.controllers import (
-    FiniteDifferenceSensitivity,
-    ModelSensitivity,
-    compare_sensitivities,
-)
+from nnsmc_pin.controllers import FiniteDifferenceSensitivity, ModelSensitivity
+from nnsmc_pin.simulation import compare_sensitivities
+from nnsmc_pin.simulation.integrators import integrate
 
 DT = 1e-3
 TABLE2_FRICTION = (0.002, 0.02, 0.02)
@@ -45,18 +43,10 @@ def test_model_sensitivity_matches_one_step_response(robot, rng):
     sensitivity = ModelSensitivity(robot, DT)
 
     def step(q, v, tau, substeps=20):
-        h = DT / substeps
-        for _ in range(substeps):
-            # Classical RK4 on the first-order system (q, v).
-            a1 = robot.forward_dynamics(q, v, tau)
-            v2 = v + 0.5 * h * a1
-            a2 = robot.forward_dynamics(q + 0.5 * h * v, v2, tau)
-            v3 = v + 0.5 * h * a2
-            a3 = robot.forward_dynamics(q + 0.5 * h * v2, v3, tau)
-            v4 = v + h * a3
-            a4 = robot.forward_dynamics(q + h * v3, v4, tau)
-            q = q + h / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
-            v = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        # Classical RK4 (the simulator's rk4_step) with the torque held over the period.
+        q, _ = integrate(
+            lambda t, q, v: robot.forward_dynamics(q, v, tau), q, v, DT / substeps, substeps
+        )
         return q
 
     for _ in range(5):
@@ -159,6 +149,9 @@ def test_finite_difference_reset():
         {"smoothing": 1.5},
         {"initial": -1e-4},
         {"initial": 1.0},
+        {"smoothing": True},
+        {"smoothing": "0.1"},
+        {"initial": "0"},
     ],
 )
 def test_finite_difference_bad_parameters(kwargs):
@@ -167,8 +160,9 @@ def test_finite_difference_bad_parameters(kwargs):
 
 
 def test_model_sensitivity_bad_dt(robot):
-    with pytest.raises(ConfigurationError, match="dt"):
-        ModelSensitivity(robot, 0.0)
+    for bad_dt in (0.0, "0.001", True, float("nan")):
+        with pytest.raises(ConfigurationError, match="dt"):
+            ModelSensitivity(robot, bad_dt)
 
 
 def test_model_beats_finite_difference_on_plant_with_friction_noise_payload(robot):
@@ -215,3 +209,7 @@ def test_comparison_bad_parameters(robot):
         compare_sensitivities(robot, noise_std=-1.0)
     with pytest.raises(ConfigurationError, match="viscous_friction"):
         compare_sensitivities(robot, viscous_friction=[1.0, 2.0])
+    with pytest.raises(ConfigurationError, match="dt"):
+        compare_sensitivities(robot, dt="0.001")
+    with pytest.raises(ConfigurationError, match="duration"):
+        compare_sensitivities(robot, duration=True)

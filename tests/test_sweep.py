@@ -17,13 +17,17 @@ import pytest
 from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.experiment import run_controller
-from nnsmc_pin.simulation.scenario import PayloadSchedule, load_scenario
+from nnsmc_pin.simulation.plant import PayloadSchedule
+from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.sweep import (
     AXES,
     METRIC_NAMES,
     TABLE_COLUMNS,
     ControllerEntry,
+    RunRecord,
+    RunSpec,
     SerialExecutor,
+    controller_summary,
     execute_run,
     format_summary,
     load_sweep_spec,
@@ -37,7 +41,7 @@ from nnsmc_pin.sweep import (
     write_table,
 )
 from nnsmc_pin.sweep.cli import add_sweep_parser, sweep_main
-from nnsmc_pin.sweep.runner import RunRecord, run_path
+from nnsmc_pin.sweep.runner import run_path
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
@@ -401,8 +405,48 @@ def test_summary_wins_and_worst_case(tmp_path):
     assert "By payload_mass" in text and "-> smc" in text
 
 
+def test_summary_ignores_nan_scores_whatever_the_order():
+    """A NaN score (chattering on a window too short for it) neither wins, loses nor poisons a median.
+
+    Before the fix, max(..., key=score) returned whichever item came first next to a NaN, and
+    np.median returned NaN.
+    """
+
+    def record(controller, mass, value, status="ok"):
+        run = RunSpec(controller, mass, 0.5, 1.0, 1.0, 1.0, 0.0, 0, 0, "context")
+        metrics = tuple((joint, "whole", "chattering", value) for joint in (1, 2, 3))
+        return RunRecord(run, status, metrics=metrics if status == "ok" else ())
+
+    records = [
+        record("nnsmc", 0.0, math.nan),
+        record("nnsmc", 1.0, 1.0),
+        record("nnsmc", 2.0, 3.0),
+        record("smc", 0.0, 2.0),
+        record("smc", 1.0, 2.0),
+        record("smc", 2.0, math.nan, status="diverged"),
+    ]
+    for order in (records, records[::-1], records[1:] + records[:1]):
+        summary = {row["controller"]: row for row in controller_summary(order, "chattering")}
+        nnsmc, smc = summary["nnsmc"], summary["smc"]
+        assert (nnsmc["runs"], nnsmc["failed"], nnsmc["undefined"]) == (3, 0, 1)
+        np.testing.assert_allclose(
+            [nnsmc["median"], nnsmc["worst"]],
+            [2.0 * math.sqrt(3.0), 3.0 * math.sqrt(3.0)],
+            err_msg="median and worst over the two defined scores",
+        )
+        assert nnsmc["worst_run"].payload_mass == 2.0
+        assert (smc["failed"], smc["undefined"], smc["worst"]) == (1, 0, math.inf)
+        wins = wins_by(order, "payload_mass", "chattering")
+        # At 0 kg only SMC has a score; at 2 kg only NNSMC finished.
+        assert wins[0.0]["smc"][1] == 1.0 and wins[0.0]["nnsmc"][1] == 0.0
+        assert wins[2.0]["nnsmc"][1] == 1.0
+        assert math.isnan(wins[0.0]["nnsmc"][0]), "no defined score at that mass: no median"
+        text = format_summary(order, "chattering")
+        assert "NaN scores, left out of median, p90 and worst: nnsmc 1." in text
+
+
 def test_sweep_figures(tmp_path, close_figures):
-    from nnsmc_pin.plotting.sweep_figures import save_sweep_figures
+    from nnsmc_pin.sweep.figures import save_sweep_figures
 
     spec = tiny(("pd", "smc"))
     records = run_sweep(spec, tmp_path, SerialExecutor()).records

@@ -1,5 +1,6 @@
 """nnsmc-pin: neural-network sliding mode control (Truong, Tran and Ahn, 2019) on Pinocchio."""
 
+from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import (
     ActuatorRangeError,
     ConfigurationError,
@@ -10,6 +11,7 @@ from nnsmc_pin.exceptions import (
     StateError,
     UrdfNotFoundError,
 )
+from nnsmc_pin.metrics import metrics_rows
 from nnsmc_pin.model import (
     PAPER_ROBOT,
     HydraulicCylinder,
@@ -19,31 +21,47 @@ from nnsmc_pin.model import (
     manipulator,
     manipulator_urdf,
 )
-from nnsmc_pin.simulation.scenario import PayloadSchedule, Scenario, load_scenario
+from nnsmc_pin.simulation import (
+    PayloadSchedule,
+    Scenario,
+    SimulationResult,
+    load_scenario,
+    run_comparison,
+    run_controller,
+    simulate,
+)
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ActuatorRangeError",
+    "CONTROLLERS",
     "ConfigurationError",
     "HydraulicCylinder",
     "ManipulatorParams",
     "ModelLoadError",
     "ModelStructureError",
     "NnsmcError",
+    "PAPER_CONTROLLERS",
     "PAPER_ROBOT",
     "PayloadSchedule",
     "ReferenceSample",
     "RobotModel",
     "Scenario",
     "SimulationDivergedError",
+    "SimulationResult",
     "SinusoidalReference",
     "StateError",
     "UrdfNotFoundError",
     "__version__",
     "load_robot",
     "load_scenario",
+    "make_controller",
     "manipulator",
     "manipulator_urdf",
+    "metrics_rows",
+    "run_comparison",
+    "run_controller",
+    "simulate",
 ]

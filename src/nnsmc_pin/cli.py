@@ -11,14 +11,14 @@ from pathlib import Path
 
 import numpy as np
 
-from nnsmc_pin.controllers.registry import CONTROLLERS
+from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.metrics import MetricsRow, metrics_rows, write_metrics_csv
 from nnsmc_pin.model import ManipulatorParams, load_robot
 from nnsmc_pin.model.appendix_a import ERRATA
 from nnsmc_pin.model.consistency import condition_numbers, model_checks
 from nnsmc_pin.progress import ProgressBar
-from nnsmc_pin.simulation.experiment import PAPER_COMPARISON, run_controller
+from nnsmc_pin.simulation.experiment import run_controller
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
 
@@ -102,7 +102,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
 def _compare(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario or (f"{args.robot}-sim" if args.robot else "paper-sim"))
-    names = args.controllers or list(PAPER_COMPARISON)
+    names = args.controllers or list(PAPER_CONTROLLERS)
     results = _run_and_save(scenario, names, Path(args.out), args.duration)
     from nnsmc_pin.plotting import save_paper_figures
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import partial
 from typing import NamedTuple
 
 import numpy as np
@@ -30,12 +31,14 @@ class SinusoidalReference:
         amplitude: [rad]. Shape (n,).
         period: [s], positive. Shape (n,).
         phase: [rad]. Shape (n,).
+        omega: ``2 pi / period`` [rad/s], computed from ``period``. Shape (n,).
     """
 
     offset: NDArray[np.float64]
     amplitude: NDArray[np.float64]
     period: NDArray[np.float64]
     phase: NDArray[np.float64]
+    omega: NDArray[np.float64] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         offset = finite_array(self.offset, "offset")
@@ -47,6 +50,7 @@ class SinusoidalReference:
             object.__setattr__(self, name, value)
         if np.any(self.period <= 0.0):
             raise ConfigurationError(f"Reference periods must be positive [s], got {self.period}.")
+        object.__setattr__(self, "omega", 2.0 * np.pi / self.period)
 
     @classmethod
     def from_degrees(
@@ -65,35 +69,57 @@ class SinusoidalReference:
         """Number of joints."""
         return int(self.offset.shape[0])
 
+    def sampler(self, batch: bool = False) -> Callable[[ArrayLike], ReferenceSample]:
+        """``t -> ReferenceSample`` with the constants precomputed, for hot loops.
+
+        Args:
+            batch: Lay the joints along the first axis: times of shape (m,) give fields of shape
+                (n, m), as :mod:`nnsmc_pin.simulation.batch` uses them. Otherwise a time [s] gives
+                fields of shape (n,), and times of shape (T, 1) give fields of shape (T, n).
+        """
+        constants = (self.offset, self.amplitude, self.omega, self.phase)
+        if batch:
+            constants = tuple(value[:, None] for value in constants)
+        offset, amplitude, omega, phase = constants
+        return partial(
+            _sinusoid, offset, amplitude, omega, phase, amplitude * omega, -amplitude * omega**2
+        )
+
     def __call__(self, t: float) -> ReferenceSample:
         """Sample the reference at time ``t`` [s]."""
-        omega = 2.0 * np.pi / self.period
-        angle = omega * t + self.phase
-        sin, cos = np.sin(angle), np.cos(angle)
-        return ReferenceSample(
-            self.offset + self.amplitude * sin,
-            self.amplitude * omega * cos,
-            -self.amplitude * omega**2 * sin,
-        )
+        return self.sampler()(t)
 
     def table(
         self, t: ArrayLike
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Desired positions, velocities and accelerations at many times. Each (len(t), n)."""
-        t = np.asarray(t, dtype=float)[:, None]
-        omega = 2.0 * np.pi / self.period
-        angle = t * omega + self.phase
-        sin = np.sin(angle)
-        return (
-            self.offset + self.amplitude * sin,
-            self.amplitude * omega * np.cos(angle),
-            -self.amplitude * omega**2 * sin,
-        )
+        q, v, a = self.sampler()(np.asarray(t, dtype=float)[:, None])
+        return q, v, a
 
     def positions(self, t: ArrayLike) -> NDArray[np.float64]:
         """Desired positions at many times [rad]. Shape (len(t), n)."""
-        t = np.asarray(t, dtype=float)[:, None]
-        return self.offset + self.amplitude * np.sin(2.0 * np.pi * t / self.period + self.phase)
+        return self.table(t)[0]
+
+
+def _sinusoid(
+    offset: NDArray[np.float64],
+    amplitude: NDArray[np.float64],
+    omega: NDArray[np.float64],
+    phase: NDArray[np.float64],
+    speed: NDArray[np.float64],
+    curvature: NDArray[np.float64],
+    t: ArrayLike,
+) -> ReferenceSample:
+    """Eq. (44)-(45) and their first two derivatives at ``t`` [s].
+
+    ``speed`` is ``amplitude omega`` and ``curvature`` is ``-amplitude omega^2``.
+
+    The one implementation of the sinusoid: :class:`SinusoidalReference` binds the constants with
+    :meth:`SinusoidalReference.sampler`, and ``t`` broadcasts against them.
+    """
+    angle = omega * t + phase
+    sin = np.sin(angle)
+    return ReferenceSample(offset + amplitude * sin, speed * np.cos(angle), curvature * sin)
 
 
 def reference_table(

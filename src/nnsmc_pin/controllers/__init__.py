@@ -6,6 +6,7 @@ Every controller has ``torque(t, q, v, ref)`` (pure), ``update(...)`` (one adapt
 """
 
 from nnsmc_pin.controllers.adaptation import (
+    AdaptationLaw,
     GradientAdaptation,
     NNSMCWeights,
     WeightBox,
@@ -27,15 +28,13 @@ from nnsmc_pin.controllers.sensitivity import (
     FiniteDifferenceSensitivity,
     ModelSensitivity,
     PlantSensitivity,
-    SensitivityComparison,
-    SensitivityScore,
-    compare_sensitivities,
 )
 from nnsmc_pin.controllers.sliding_surface import SlidingSurface
 from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
 
 __all__ = [
+    "AdaptationLaw",
     "AdaptiveSlidingModeController",
     "AutoLearningRateNNSMC",
     "BASELINES",
@@ -53,13 +52,10 @@ __all__ = [
     "PDController",
     "PDGravityController",
     "PlantSensitivity",
-    "SensitivityComparison",
-    "SensitivityScore",
     "SlidingModeController",
     "SlidingSurface",
     "SlotineLiController",
     "WeightBox",
-    "compare_sensitivities",
     "default_learning_rates",
     "gain_vector",
     "make_controller",

@@ -22,11 +22,13 @@ slope.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nnsmc_pin.controllers.base import scalar_parameter
 from nnsmc_pin.controllers.sliding_surface import SlidingSurface
 from nnsmc_pin.exceptions import ConfigurationError
 
@@ -126,7 +128,7 @@ class NNSMCWeights:
         """Copies of the five weights and ``lambda_eqv``, by name, each of shape (nv,)."""
         block = self.values.copy()  # one copy; the rows are views of it
         gains = {name: block[row] for row, name in enumerate(WEIGHT_NAMES)}
-        gains["lambda_eqv"] = block[0] / block[1]
+        gains["lambda_eqv"] = self.lambda_eqv  # a new array
         return gains
 
 
@@ -195,19 +197,21 @@ class WeightBox:
 
     def project(self, values: Block) -> Block:
         """Clip a (5, nv) block into the box, in place, and return it."""
-        return np.clip(values, self.lower, self.upper, out=values)
+        # np.maximum and np.minimum: a third of np.clip's overhead, in the adaptation hot path.
+        np.maximum(values, self.lower, out=values)
+        np.minimum(values, self.upper, out=values)
+        return values
 
 
-class GradientAdaptation:
-    """One step of gradient descent on ``E_i = 1/2 e_i^2``, eq. (35)-(39), with dead zones and box.
+class AdaptationLaw(ABC):
+    """What every adaptation law of the NNSMC weights shares: dead zones, box, bias input, gradient.
 
     Gains ``k`` adapt only on joints where ``E_i > epsilon_s``, slopes ``lambda`` only where
-    ``E_i > epsilon_e`` (the dead zones of Section 3.2). After the step the weights are projected
-    into the box.
+    ``E_i > epsilon_e`` (the dead zones of Section 3.2). After a step the weights are projected
+    into the box. Subclasses choose the step from :meth:`gradient`; a law with memory (a gradient
+    history) clears it in :meth:`reset`, which the controller calls from its own ``reset``.
 
     Args:
-        learning_rates: Per-step ``eta`` for rows (lambda1, lambda2, k1, k2, k3), >= 0. Shape (5,)
-            or (5, nv).
         gain_dead_zone: epsilon_s [rad^2], >= 0.
         slope_dead_zone: epsilon_e [rad^2], >= 0.
         box: Admissible weights.
@@ -216,46 +220,24 @@ class GradientAdaptation:
 
     def __init__(
         self,
-        learning_rates: ArrayLike,
         gain_dead_zone: float,
         slope_dead_zone: float,
         box: WeightBox,
         offset_input: float = 1.0,
     ):
-        n = box.lower.shape[1]
-        rates = np.asarray(learning_rates, dtype=float)
-        if rates.shape == (5,):
-            rates = np.repeat(rates[:, None], n, axis=1)
-        if rates.shape != (5, n):
-            raise ConfigurationError(
-                f"learning_rates must have shape (5,) or (5, {n}) (rows {WEIGHT_NAMES}), got "
-                f"shape {rates.shape}."
-            )
-        if not np.all(np.isfinite(rates)) or np.any(rates < 0.0):
-            raise ConfigurationError(f"learning_rates must be finite and >= 0, got {rates}.")
-        for name, value in (("gain_dead_zone", gain_dead_zone), ("slope_dead_zone", slope_dead_zone)):
-            if not np.isfinite(value) or value < 0.0:
-                raise ConfigurationError(
-                    f"{name} is a threshold on E = e^2/2 [rad^2] and must be >= 0, got {value!r}."
-                )
-        if not np.isfinite(offset_input):
-            raise ConfigurationError(f"offset_input K_o must be finite, got {offset_input!r}.")
-        self.learning_rates = rates
-        self.gain_dead_zone = float(gain_dead_zone)
-        self.slope_dead_zone = float(slope_dead_zone)
+        meaning = "a threshold on E = e^2/2 [rad^2]"
+        self.gain_dead_zone = scalar_parameter(gain_dead_zone, "gain_dead_zone", meaning, 0.0)
+        self.slope_dead_zone = scalar_parameter(slope_dead_zone, "slope_dead_zone", meaning, 0.0)
+        self.offset_input = scalar_parameter(offset_input, "offset_input", "the bias input K_o [-]")
         self.box = box
-        self.offset_input = float(offset_input)
+        # Eq. (24): E > eps  <=>  e^2 > 2 eps, compared on e^2 in the hot paths.
         self._gain_threshold = 2.0 * self.gain_dead_zone
         self._slope_threshold = 2.0 * self.slope_dead_zone
         self._lowest_threshold = min(self._gain_threshold, self._slope_threshold)
         self._highest_threshold = max(self._gain_threshold, self._slope_threshold)
-        self._step = np.empty((5, n))
 
-    def __repr__(self) -> str:
-        return (
-            f"GradientAdaptation(learning_rates={self.learning_rates.tolist()}, "
-            f"gain_dead_zone={self.gain_dead_zone:.3g}, slope_dead_zone={self.slope_dead_zone:.3g})"
-        )
+    def reset(self) -> None:
+        """Forget any history of the law; the weights themselves belong to the controller."""
 
     def gradient(self, weights: NNSMCWeights, e: Vector, edot: Vector, sensitivity: Vector) -> Block:
         """``dE_i/dw_i`` for every weight, through ``u`` and the sensitivity. Shape (5, nv).
@@ -289,16 +271,65 @@ class GradientAdaptation:
         return gate
 
     def step(self, weights: NNSMCWeights, e: Vector, edot: Vector, sensitivity: Vector) -> NNSMCWeights:
-        """The weights after one step, eq. (35)-(39), projected into the box; inputs unchanged.
-
-        Equal to ``project(w - learning_rates * active(e) * gradient(w, e, edot, sensitivity))``.
-        """
+        """The weights after one :meth:`step_in_place` on a copy; ``weights`` is unchanged."""
         values = weights.values.copy()
         self.step_in_place(values, e, edot, sensitivity)
         return NNSMCWeights(values)
 
+    @abstractmethod
     def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
-        """:meth:`step` on a (5, nv) weight block, in place: the controllers' hot path.
+        """One adaptation step on a (5, nv) weight block, in place.
+
+        Args:
+            values: The weights, rows as in :data:`WEIGHT_NAMES`; modified. Shape (5, nv).
+            e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
+            edot: Its rate [rad/s]. Shape (nv,).
+            sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
+
+        Returns:
+            False if every weight was inside its dead zone (nothing changed), True otherwise.
+        """
+
+
+class GradientAdaptation(AdaptationLaw):
+    """One step of gradient descent on ``E_i = 1/2 e_i^2``, eq. (35)-(39), with dead zones and box.
+
+    Args:
+        learning_rates: Per-step ``eta`` for rows (lambda1, lambda2, k1, k2, k3), >= 0. Shape (5,)
+            or (5, nv).
+        gain_dead_zone: epsilon_s [rad^2], >= 0.
+        slope_dead_zone: epsilon_e [rad^2], >= 0.
+        box: Admissible weights.
+        offset_input: The bias input K_o of eq. (21) [-].
+    """
+
+    def __init__(
+        self,
+        learning_rates: ArrayLike,
+        gain_dead_zone: float,
+        slope_dead_zone: float,
+        box: WeightBox,
+        offset_input: float = 1.0,
+    ):
+        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input)
+        n = box.lower.shape[1]
+        self.learning_rates = weight_block(learning_rates, "learning_rates", n)
+        if np.any(self.learning_rates < 0.0):
+            raise ConfigurationError(
+                f"learning_rates must be finite and >= 0, got {self.learning_rates}."
+            )
+        self._step = np.empty((5, n))
+
+    def __repr__(self) -> str:
+        return (
+            f"GradientAdaptation(learning_rates={self.learning_rates.tolist()}, "
+            f"gain_dead_zone={self.gain_dead_zone:.3g}, slope_dead_zone={self.slope_dead_zone:.3g})"
+        )
+
+    def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
+        """``w <- project(w - learning_rates * active(e) * gradient(w, e, edot, sensitivity))``.
+
+        Eq. (35)-(39), in place: the controllers' hot path.
 
         Returns:
             False if every joint was inside both dead zones (nothing changed), True otherwise.
@@ -334,6 +365,28 @@ class GradientAdaptation:
         np.multiply(g, self.offset_input, out=step[4])
         step *= self.learning_rates
         values += step
-        np.maximum(values, self.box.lower, out=values)
-        np.minimum(values, self.box.upper, out=values)
+        self.box.project(values)
         return True
+
+
+def weight_block(value: ArrayLike, name: str, n: int) -> Block:
+    """A per-weight parameter as a finite (5, n) block; shape (5,) applies to every joint.
+
+    Raises:
+        ConfigurationError: Not numeric, not finite, or of another shape.
+    """
+    try:
+        block = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ConfigurationError(
+            f"{name} must be numeric, one row per weight {WEIGHT_NAMES}, got {value!r}."
+        ) from e
+    if block.shape == (5,):
+        block = np.repeat(block[:, None], n, axis=1)
+    if block.shape != (5, n):
+        raise ConfigurationError(
+            f"{name} must have shape (5,) or (5, {n}) (rows {WEIGHT_NAMES}), got shape {block.shape}."
+        )
+    if not np.all(np.isfinite(block)):
+        raise ConfigurationError(f"{name} must be finite, got {block}.")
+    return block

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.pd import table2_gain
+from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, TABLE2_SWITCHING_GAIN
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
@@ -133,12 +134,11 @@ class AdaptiveSlidingModeController(Controller):
 
     def sliding_surface(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """``s = e' + lambda e`` [rad/s], eq. (8). Shape (nv,)."""
-        return (v - ref.v) + self.slope * (q - ref.q)
+        return slope_surface(self.slope, q, v, ref)[0]
 
     def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """Eq. (14) with the current switching gain [N m]. Shape (nv,)."""
-        edot = v - ref.v
-        s = edot + self.slope * (q - ref.q)
+        s, edot = slope_surface(self.slope, q, v, ref)
         tau = self._dynamics.with_difference(q, v, s, ref.a - self.slope * edot)
         tau -= self.switching_gain * np.tanh(s / self.boundary_layer)
         tau -= self.robust_gain * s

@@ -13,7 +13,9 @@ so it can log :meth:`Controller.adapted_gains` at each step and tests can freeze
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
+from numbers import Real
 from typing import ClassVar
 
 import numpy as np
@@ -22,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
+from nnsmc_pin.validation import positive_time
 
 
 class Controller(ABC):
@@ -37,10 +40,8 @@ class Controller(ABC):
     """Short name used on the command line and in file names: ``pd``, ``pdg``, ``smc``, ``nnsmc``."""
 
     def __init__(self, robot: RobotModel, dt: float):
-        if not np.isfinite(dt) or dt <= 0.0:
-            raise ConfigurationError(f"Control period dt must be a positive number [s], got {dt!r}.")
         self.robot = robot
-        self.dt = float(dt)
+        self.dt = positive_time(dt, "dt")
 
     def reset(self) -> None:
         """Return the controller to its initial state (initial gains, empty memory)."""
@@ -97,3 +98,37 @@ def gain_vector(value: ArrayLike, name: str, n: int, allow_zero: bool = False) -
         bound = ">= 0" if allow_zero else "> 0"
         raise ConfigurationError(f"Gain {name} must be {bound} for every joint, got {array}.")
     return array
+
+
+def scalar_parameter(
+    value: object, name: str, meaning: str, minimum: float | None = None, strict: bool = False
+) -> float:
+    """Validate a scalar parameter: a real number (not a bool or a string), finite, bounded below.
+
+    Args:
+        value: The parameter as passed by the caller.
+        name: Parameter name for the error message, e.g. ``"gain_dead_zone"``.
+        meaning: What it is, with its unit, for the error message, e.g. ``"a threshold [rad^2]"``.
+        minimum: Lower bound, or None for any finite number.
+        strict: Whether ``value`` must exceed ``minimum`` rather than reach it.
+
+    Returns:
+        The value as a float.
+
+    Raises:
+        ConfigurationError: Not a real number, not finite, or below ``minimum``.
+    """
+    if minimum is None:
+        bound = ""
+    else:
+        bound = f" {'>' if strict else '>='} {minimum:g}"
+    message = f"{name} is {meaning} and must be a finite number{bound}, got {value!r}."
+    # np.isfinite on raw input would raise TypeError for a string and accept True as 1.
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
+        raise ConfigurationError(message)
+    number = float(value)
+    if not math.isfinite(number) or (
+        minimum is not None and (number <= minimum if strict else number < minimum)
+    ):
+        raise ConfigurationError(message)
+    return number

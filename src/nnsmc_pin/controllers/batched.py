@@ -25,17 +25,18 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import ClassVar
+from typing import ClassVar, cast
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from nnsmc_pin.controllers.adaptation import WEIGHT_NAMES
+from nnsmc_pin.controllers.adaptation import GradientAdaptation, NNSMCWeights
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
 from nnsmc_pin.controllers.sensitivity import ModelSensitivity
+from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.trajectory import ReferenceSample
@@ -197,8 +198,7 @@ class BatchedSMC(BatchedController):
     def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
         """SMC torque [N m], eq. (14), in the scalar law's order of operations."""
         slope = _columns(self.slope, members)
-        edot = v - ref.v
-        s = edot + slope * (q - ref.q)
+        s, edot = slope_surface(slope, q, v, ref)
         tau = self.dynamics.with_difference(q, v, s, ref.a - slope * edot)
         tau -= _columns(self.switching_gain, members) * np.tanh(s)
         tau -= _columns(self.robust_gain, members) * s
@@ -224,9 +224,15 @@ class BatchedNNSMC(BatchedController):
                     f"The batched NNSMC supports only ModelSensitivity, got {c.sensitivity!r}; "
                     "run this controller through simulate()."
                 )
+            if type(c.adaptation) is not GradientAdaptation:
+                raise ConfigurationError(
+                    f"The batched NNSMC supports only GradientAdaptation, got {c.adaptation!r}; "
+                    "run this controller through simulate()."
+                )
         nnsmc = [c for c in controllers if isinstance(c, NeuralSlidingModeController)]
         self.initial = np.stack([c.initial_weights.values for c in nnsmc], axis=-1)
-        self.rates = np.stack([c.adaptation.learning_rates for c in nnsmc], axis=-1)
+        laws = [c.adaptation for c in nnsmc if isinstance(c.adaptation, GradientAdaptation)]
+        self.rates = np.stack([law.learning_rates for law in laws], axis=-1)
         self.lower = np.stack([c.adaptation.box.lower for c in nnsmc], axis=-1)
         self.upper = np.stack([c.adaptation.box.upper for c in nnsmc], axis=-1)
         self.offset_input = np.array([c.adaptation.offset_input for c in nnsmc])
@@ -234,33 +240,28 @@ class BatchedNNSMC(BatchedController):
         # scalar GradientAdaptation and ModelSensitivity compute them.
         self.gain_threshold = np.array([2.0 * c.adaptation.gain_dead_zone for c in nnsmc])
         self.slope_threshold = np.array([2.0 * c.adaptation.slope_dead_zone for c in nnsmc])
-        self.sensitivity_scale = np.array([0.5 * c.sensitivity.dt**2 for c in nnsmc])
+        self.sensitivity_scale = np.array(
+            [0.5 * cast(ModelSensitivity, c.sensitivity).dt ** 2 for c in nnsmc]
+        )
         self.dynamics = BatchedComputedTorque(controllers[0].robot.model, num_threads)
         self.weights = self.initial.copy()
-        self._refresh()
-
-    def _refresh(self) -> None:
-        self.lambda_eqv = self.weights[0] / self.weights[1]
-        self.offset_torque = self.weights[4] * self.offset_input
+        """The current weights, shape (5, nv, m); :meth:`torque` reads them at every call."""
 
     def reset(self) -> None:
         """Restore the initial weights."""
         self.weights = self.initial.copy()
-        self._refresh()
 
     def torque(self, t: Batch, q: Batch, v: Batch, ref: ReferenceSample, members: Members) -> Batch:
         """NNSMC torque [N m] with the current weights, as the scalar ``torque``."""
-        w = _columns(self.weights, members)
-        lambda_eqv = _columns(self.lambda_eqv, members)
-        e = q - ref.q
-        edot = v - ref.v
-        difference = lambda_eqv * e
-        difference += edot
+        weights = NNSMCWeights(_columns(self.weights, members))
+        w = weights.values
+        lambda_eqv = weights.lambda_eqv
+        difference, edot = slope_surface(lambda_eqv, q, v, ref)
         s = w[1] * difference
         tau = self.dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
         tau -= w[2] * s  # Eq. (22)-(23)
         tau -= w[3] * np.tanh(s)
-        tau -= _columns(self.offset_torque, members)
+        tau -= w[4] * _columns(self.offset_input, members)
         return tau
 
     def update(
@@ -301,13 +302,10 @@ class BatchedNNSMC(BatchedController):
             self.weights = values
         else:
             self.weights[..., members] = values
-        self._refresh()
 
     def adapted_gains(self) -> dict[str, Batch]:
         """The five weights and ``lambda_eqv``, each shape (nv, m), as the scalar law names them."""
-        gains = {name: self.weights[row].copy() for row, name in enumerate(WEIGHT_NAMES)}
-        gains["lambda_eqv"] = self.weights[0] / self.weights[1]
-        return gains
+        return NNSMCWeights(self.weights).as_dict()
 
 
 BATCHED: tuple[type[BatchedController], ...] = (BatchedPD, BatchedPDGravity, BatchedSMC, BatchedNNSMC)

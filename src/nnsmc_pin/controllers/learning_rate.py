@@ -32,15 +32,17 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.adaptation import (
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
-    WEIGHT_NAMES,
-    GradientAdaptation,
+    AdaptationLaw,
     NNSMCWeights,
     WeightBox,
+    weight_block,
 )
-from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
+from nnsmc_pin.controllers.base import scalar_parameter
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController, initial_weights
 from nnsmc_pin.controllers.sensitivity import PlantSensitivity
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.validation import positive_time
 
 Vector = NDArray[np.float64]
 Block = NDArray[np.float64]
@@ -55,8 +57,11 @@ MEMORY = 1.0
 """Default time constant of the RMS average [s]."""
 
 
-class NormalizedGradientAdaptation(GradientAdaptation):
+class NormalizedGradientAdaptation(AdaptationLaw):
     """RMS-normalized, trust-region gradient steps on the NNSMC weights; see the module docstring.
+
+    Shares the dead zones, box, bias input and gradient of eq. (30)-(34) with the plain
+    :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`; only the step differs.
 
     Args:
         box: Admissible weights.
@@ -81,29 +86,22 @@ class NormalizedGradientAdaptation(GradientAdaptation):
         offset_input: float = 1.0,
         epsilon: float = 1e-30,
     ):
+        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input)
         n = box.lower.shape[1]
-        if not np.isfinite(dt) or dt <= 0.0:
-            raise ConfigurationError(f"Control period dt must be a positive number [s], got {dt!r}.")
-        if not np.isfinite(memory) or memory <= 0.0:
-            raise ConfigurationError(f"memory is a time constant [s] and must be > 0, got {memory!r}.")
-        if not np.isfinite(epsilon) or epsilon <= 0.0:
-            raise ConfigurationError(f"epsilon must be > 0, got {epsilon!r}.")
-        fractions = np.asarray(step_fractions, dtype=float)
-        if fractions.shape == (5,):
-            fractions = np.repeat(fractions[:, None], n, axis=1)
-        if fractions.shape != (5, n) or not np.all(np.isfinite(fractions)) or np.any(fractions < 0):
+        self.dt = positive_time(dt, "dt")
+        self.memory = positive_time(memory, "memory")
+        self.epsilon = scalar_parameter(
+            epsilon, "epsilon", "added to the RMS gradient", 0.0, strict=True
+        )
+        fractions = weight_block(step_fractions, "step_fractions", n)
+        if np.any(fractions < 0.0):
             raise ConfigurationError(
-                f"step_fractions must be finite, >= 0, of shape (5,) or (5, {n}) (rows "
-                f"{WEIGHT_NAMES}), got {step_fractions!r}."
+                f"step_fractions are fractions of the box per second [1/s] and must be >= 0, got "
+                f"{fractions}."
             )
-        self.max_step = fractions * (box.upper - box.lower) * dt
-        # The parent's learning_rates are unused by this law; keep the bound there for repr.
-        super().__init__(self.max_step, gain_dead_zone, slope_dead_zone, box, offset_input)
         self.step_fractions = fractions
-        self.memory = float(memory)
-        self.dt = float(dt)
-        self.epsilon = float(epsilon)
-        self._beta = float(np.exp(-dt / memory))
+        self.max_step = fractions * (box.upper - box.lower) * self.dt
+        self._beta = float(np.exp(-self.dt / self.memory))
         self.reset()
 
     def __repr__(self) -> str:
@@ -146,9 +144,10 @@ class NormalizedGradientAdaptation(GradientAdaptation):
 class AutoLearningRateNNSMC(NeuralSlidingModeController):
     """NNSMC whose learning rates adapt online: :class:`NormalizedGradientAdaptation`.
 
-    The same control law, weights, dead zones, box and sensitivity as
-    :class:`~nnsmc_pin.controllers.nnsmc.NeuralSlidingModeController`; only the adaptation step
-    differs. Instead of learning rates it takes how fast each weight may move.
+    :class:`~nnsmc_pin.controllers.nnsmc.NeuralSlidingModeController` composed with a
+    :class:`NormalizedGradientAdaptation` law: the same control law, weights, dead zones, box and
+    sensitivity; only the adaptation step differs. Instead of learning rates it takes how fast each
+    weight may move.
 
     Args:
         robot: Nominal model, eq. (2).
@@ -179,31 +178,17 @@ class AutoLearningRateNNSMC(NeuralSlidingModeController):
         box: WeightBox | None = None,
         sensitivity: PlantSensitivity | None = None,
     ):
-        super().__init__(
-            robot,
+        # The law needs the box, which defaults to one around the initial weights.
+        initial = initial_weights(robot.nv, lambda1, lambda2, k1, k2, k3)
+        law = NormalizedGradientAdaptation(
+            box or WeightBox.around(initial),
             dt,
-            lambda1,
-            lambda2,
-            k1,
-            k2,
-            k3,
-            offset_input=offset_input,
-            gain_dead_zone=gain_dead_zone,
-            slope_dead_zone=slope_dead_zone,
-            box=box,
-            sensitivity=sensitivity,
-        )
-        self.adaptation = NormalizedGradientAdaptation(
-            self.adaptation.box,
-            self.dt,
             step_fractions,
             memory,
             gain_dead_zone,
             slope_dead_zone,
             offset_input,
         )
-
-    def reset(self) -> None:
-        """Restore the initial weights and forget the sensitivity and gradient histories."""
-        super().reset()
-        self.adaptation.reset()
+        super().__init__(
+            robot, dt, lambda1, lambda2, k1, k2, k3, sensitivity=sensitivity, adaptation=law
+        )

@@ -8,9 +8,9 @@ Per joint ``i`` the network (Figure 4) has inputs ``(e_i, e_i')`` (eq. 18), firs
     q_s' = q_d' - lambda_eqv e,  q_s'' = q_d'' - lambda_eqv e',  lambda_eqv = lambda1 / lambda2,
 
 i.e. eq. (14) with the current equivalent slope (eq. 41) and the network output in place of the
-robust term. The controller is a composition: a :class:`SlidingSurface`, a
-:class:`GradientAdaptation` law, a :class:`PlantSensitivity`, and the weights as explicit state
-(:class:`NNSMCWeights`).
+robust term. The controller is a composition: a :class:`SlidingSurface`, an
+:class:`AdaptationLaw` (:class:`GradientAdaptation` by default), a :class:`PlantSensitivity`, and
+the weights as explicit state (:class:`NNSMCWeights`).
 
 Our reading of Table 2's "Ko = diag(0.001, ...)": ``K_o`` is a unit bias input (``K_o = 1``) and 0.001
 is the initial offset gain ``k_i3`` (Figure 9c plots "offset gains"). Both are parameters.
@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.adaptation import (
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
+    AdaptationLaw,
     GradientAdaptation,
     NNSMCWeights,
     WeightBox,
@@ -39,11 +40,12 @@ from nnsmc_pin.controllers.sensitivity import (
     ModelSensitivity,
     PlantSensitivity,
 )
-from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.controllers.sliding_surface import SlidingSurface, slope_surface
 from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, TABLE2_SWITCHING_GAIN
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
+from nnsmc_pin.validation import positive_time
 
 Vector = NDArray[np.float64]
 
@@ -53,12 +55,34 @@ TABLE2_OFFSET_GAIN = (0.001, 0.001, 0.001)
 """Initial offset gain k_i3, Table 2's "Ko" in our reading [N m]."""
 
 
+def initial_weights(
+    n: int,
+    lambda1: ArrayLike | None = None,
+    lambda2: ArrayLike | None = None,
+    k1: ArrayLike | None = None,
+    k2: ArrayLike | None = None,
+    k3: ArrayLike | None = None,
+) -> NNSMCWeights:
+    """Validated initial NNSMC weights of ``n`` joints; None selects the Table 2 value.
+
+    Raises:
+        ConfigurationError: A weight of the wrong shape, non-finite, negative, or a zero slope.
+    """
+    return NNSMCWeights.from_gains(
+        gain_vector(table2_gain(lambda1, TABLE2_SLOPE, "lambda1", n), "lambda1", n),
+        gain_vector(table2_gain(lambda2, TABLE2_LAMBDA2, "lambda2", n), "lambda2", n),
+        gain_vector(table2_gain(k1, TABLE2_ROBUST_GAIN, "k1", n), "k1", n, allow_zero=True),
+        gain_vector(table2_gain(k2, TABLE2_SWITCHING_GAIN, "k2", n), "k2", n, allow_zero=True),
+        gain_vector(table2_gain(k3, TABLE2_OFFSET_GAIN, "k3", n), "k3", n, allow_zero=True),
+    )
+
+
 class NeuralSlidingModeController(Controller):
     """NNSMC: sliding mode control with online gradient adaptation of slopes and gains.
 
-    :meth:`torque` reads the weights; :meth:`update` performs one step of eq. (35)-(39). Defaults
-    are Table 2's initial values; the learning rates, dead zones and box are our choice (see
-    :mod:`nnsmc_pin.controllers.adaptation`).
+    :meth:`torque` reads the weights; :meth:`update` performs one step of the adaptation law,
+    by default eq. (35)-(39). Defaults are Table 2's initial values; the learning rates, dead zones
+    and box are our choice (see :mod:`nnsmc_pin.controllers.adaptation`).
 
     Args:
         robot: Nominal model, eq. (2).
@@ -79,6 +103,10 @@ class NeuralSlidingModeController(Controller):
         sensitivity: Estimator of ``dq_i/dtau_i``. Default :class:`ModelSensitivity`. The default
             learning rates assume its scale, ``dt^2 / (2 M_ii)``; the finite-difference ratio is
             orders of magnitude larger, so scale the rates down if you use it.
+        adaptation: The adaptation law, e.g. a
+            :class:`~nnsmc_pin.controllers.learning_rate.NormalizedGradientAdaptation`. Default a
+            :class:`GradientAdaptation` built from the five arguments above; a given law carries
+            them itself, so they must then be left out.
     """
 
     name: ClassVar[str] = "nnsmc"
@@ -92,24 +120,45 @@ class NeuralSlidingModeController(Controller):
         k1: ArrayLike | None = None,
         k2: ArrayLike | None = None,
         k3: ArrayLike | None = None,
-        offset_input: float = 1.0,
+        offset_input: float | None = None,
         learning_rates: ArrayLike | None = None,
-        gain_dead_zone: float = GAIN_DEAD_ZONE,
-        slope_dead_zone: float = SLOPE_DEAD_ZONE,
+        gain_dead_zone: float | None = None,
+        slope_dead_zone: float | None = None,
         box: WeightBox | None = None,
         sensitivity: PlantSensitivity | None = None,
+        adaptation: AdaptationLaw | None = None,
     ):
         super().__init__(robot, dt)
         require_vector_space(robot)
         n = robot.nv
-        initial = NNSMCWeights.from_gains(
-            gain_vector(table2_gain(lambda1, TABLE2_SLOPE, "lambda1", n), "lambda1", n),
-            gain_vector(table2_gain(lambda2, TABLE2_LAMBDA2, "lambda2", n), "lambda2", n),
-            gain_vector(table2_gain(k1, TABLE2_ROBUST_GAIN, "k1", n), "k1", n, allow_zero=True),
-            gain_vector(table2_gain(k2, TABLE2_SWITCHING_GAIN, "k2", n), "k2", n, allow_zero=True),
-            gain_vector(table2_gain(k3, TABLE2_OFFSET_GAIN, "k3", n), "k3", n, allow_zero=True),
-        )
-        box = box or WeightBox.around(initial)
+        initial = initial_weights(n, lambda1, lambda2, k1, k2, k3)
+        law_arguments = {
+            "offset_input": offset_input,
+            "learning_rates": learning_rates,
+            "gain_dead_zone": gain_dead_zone,
+            "slope_dead_zone": slope_dead_zone,
+            "box": box,
+        }
+        if adaptation is None:
+            adaptation = GradientAdaptation(
+                default_learning_rates(self.dt, n) if learning_rates is None else learning_rates,
+                GAIN_DEAD_ZONE if gain_dead_zone is None else gain_dead_zone,
+                SLOPE_DEAD_ZONE if slope_dead_zone is None else slope_dead_zone,
+                box or WeightBox.around(initial),
+                1.0 if offset_input is None else offset_input,
+            )
+        elif not isinstance(adaptation, AdaptationLaw):
+            raise ConfigurationError(
+                f"adaptation must be an AdaptationLaw such as GradientAdaptation, got {adaptation!r}."
+            )
+        else:
+            given = [name for name, value in law_arguments.items() if value is not None]
+            if given:
+                raise ConfigurationError(
+                    f"Pass {', '.join(given)} to the adaptation law, not to the controller: "
+                    f"{adaptation!r} already has its own."
+                )
+        box = adaptation.box
         if box.lower.shape != (5, n):
             raise ConfigurationError(f"box must have shape (5, {n}), got {box.lower.shape}.")
         if not box.contains(initial):
@@ -118,32 +167,13 @@ class NeuralSlidingModeController(Controller):
                 f"{box.upper.tolist()}]. Widen the box or change the initial weights."
             )
         self.surface = SlidingSurface()
-        self.adaptation = GradientAdaptation(
-            default_learning_rates(self.dt, n) if learning_rates is None else learning_rates,
-            gain_dead_zone,
-            slope_dead_zone,
-            box,
-            offset_input,
-        )
+        self.adaptation = adaptation
         self.sensitivity = sensitivity or ModelSensitivity(robot, self.dt)
         self.initial_weights = initial
         self._dynamics = ComputedTorque(robot)
         self.weights = initial.copy()
-
-    @property
-    def weights(self) -> NNSMCWeights:
-        """The current weights: the controller's state. Assign a new object to change them."""
-        return self._weights
-
-    @weights.setter
-    def weights(self, weights: NNSMCWeights) -> None:
-        self._weights = weights
-        self._refresh()
-
-    def _refresh(self) -> None:
-        # Derived from the weights, recomputed only when they change, to keep torque() lean.
-        self._lambda_eqv = self._weights.lambda_eqv
-        self._offset_torque = self._weights.k3 * self.adaptation.offset_input
+        """The current weights: the controller's state. :meth:`torque` reads them at every call,
+        so they may be edited in place or replaced."""
 
     def __repr__(self) -> str:
         w = self.weights
@@ -151,13 +181,14 @@ class NeuralSlidingModeController(Controller):
             f"{type(self).__name__}(lambda1={w.lambda1.tolist()}, lambda2={w.lambda2.tolist()}, "
             f"k1={w.k1.tolist()}, k2={w.k2.tolist()}, k3={w.k3.tolist()}, "
             f"offset_input={self.adaptation.offset_input}, dt={self.dt}, "
-            f"sensitivity={self.sensitivity!r})"
+            f"sensitivity={self.sensitivity!r}, adaptation={self.adaptation!r})"
         )
 
     def reset(self) -> None:
-        """Restore the initial weights and clear the sensitivity estimator."""
+        """Restore the initial weights, clear the sensitivity estimator and the law's history."""
         self.weights = self.initial_weights.copy()
         self.sensitivity.reset()
+        self.adaptation.reset()
 
     def network_output(self, weights: NNSMCWeights, e: Vector, edot: Vector) -> Vector:
         """``u = -k1 s - k2 tanh(s) - k3 K_o`` [N m], eq. (19)-(23), for given weights. Shape (nv,)."""
@@ -169,30 +200,27 @@ class NeuralSlidingModeController(Controller):
 
     def model_torque(self, q: Vector, v: Vector, ref: ReferenceSample, lambda_eqv: Vector) -> Vector:
         """``C^ q_s' + G^ + M^ q_s''`` [N m] with slope ``lambda_eqv`` [1/s]. Shape (nv,)."""
-        e, edot = q - ref.q, v - ref.v
-        return self._dynamics.with_difference(q, v, edot + lambda_eqv * e, ref.a - lambda_eqv * edot)
+        difference, edot = slope_surface(lambda_eqv, q, v, ref)  # v - q_s'
+        return self._dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
 
     def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """NNSMC torque [N m] with the current weights. Shape (nv,)."""
-        w = self._weights.values
-        lambda_eqv = self._lambda_eqv
-        e = q - ref.q
-        edot = v - ref.v
+        weights = self.weights
+        w = weights.values
+        lambda_eqv = weights.lambda_eqv  # Eq. (41), from the same weights as the gains below
         # v - q_s' = e' + lambda_eqv e, and s = lambda2 (e' + lambda_eqv e), eq. (19), (41).
-        difference = lambda_eqv * e
-        difference += edot
+        difference, edot = slope_surface(lambda_eqv, q, v, ref)
         s = w[1] * difference
         tau = self._dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
         tau -= w[2] * s  # Eq. (22)-(23)
         tau -= w[3] * np.tanh(s)
-        tau -= self._offset_torque
+        tau -= w[4] * self.adaptation.offset_input
         return tau
 
     def update(self, t: float, q: Vector, v: Vector, ref: ReferenceSample, tau: Vector) -> None:
         """One adaptation step, eq. (35)-(39); then the sensitivity estimator sees the sample."""
         sensitivity = self.sensitivity.sensitivity(q)
-        if self.adaptation.step_in_place(self._weights.values, q - ref.q, v - ref.v, sensitivity):
-            self._refresh()
+        self.adaptation.step_in_place(self.weights.values, q - ref.q, v - ref.v, sensitivity)
         self.sensitivity.observe(q, tau)
 
     def adapted_gains(self) -> dict[str, Vector]:
@@ -252,7 +280,8 @@ class FiniteDifferenceNNSMC(NeuralSlidingModeController):
         sensitivity: PlantSensitivity | None = None,
     ):
         sensitivity = sensitivity or FiniteDifferenceSensitivity(robot.nv)
-        if learning_rates is None and np.isfinite(dt) and dt > 0.0:  # else super() rejects dt
+        if learning_rates is None:
+            dt = positive_time(dt, "dt")  # the default rates need it
             bound = getattr(sensitivity, "bound", None)
             if bound is None:
                 raise ConfigurationError(

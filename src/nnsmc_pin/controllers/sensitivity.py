@@ -10,8 +10,9 @@ Two estimators share the :class:`PlantSensitivity` interface:
   samples, made safe: regularized when ``Delta tau -> 0``, clipped to the physical sign, and
   low-pass filtered.
 
-Why the model is the default: :func:`compare_sensitivities` runs a closed loop and scores both
-against the plant's true one-step sensitivity (``tests/test_sensitivity.py``). On the paper's robot
+Why the model is the default: :func:`nnsmc_pin.simulation.sensitivity_study.compare_sensitivities`
+runs a closed loop and scores both against the plant's true one-step sensitivity
+(``tests/test_sensitivity.py``). On the paper's robot
 with a 2 kg payload the model ignores, Table 2 friction and 1e-5 rad position noise, the model has
 the right sign at every sample and a median error of 13-28 % (the payload's inertia). The ratio
 mostly measures ``v dt / Delta tau``, the motion already under way, not the effect of the torque:
@@ -23,19 +24,16 @@ clipped, filtered estimate sits at 0 and the adaptation never starts. Print the 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from nnsmc_pin.controllers.base import Controller, gain_vector
-from nnsmc_pin.controllers.smc import SlidingModeController
+from nnsmc_pin.controllers.base import gain_vector
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
+from nnsmc_pin.validation import positive_time
 
 Vector = NDArray[np.float64]
 
@@ -76,9 +74,7 @@ class ModelSensitivity(PlantSensitivity):
     name: ClassVar[str] = "model"
 
     def __init__(self, robot: RobotModel, dt: float):
-        if not np.isfinite(dt) or dt <= 0.0:
-            raise ConfigurationError(f"Control period dt must be a positive number [s], got {dt!r}.")
-        self.dt = float(dt)
+        self.dt = positive_time(dt, "Control period dt")
         self._model = robot.model
         self._data = robot.model.createData()
         self._scale = 0.5 * self.dt**2
@@ -131,10 +127,12 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
             raise ConfigurationError(f"Number of joints must be >= 1, got {n!r}.")
         self.regularization = float(gain_vector(regularization, "regularization", 1)[0])
         self.bound = float(gain_vector(bound, "bound", 1)[0])
-        if not np.isfinite(smoothing) or not 0.0 < smoothing <= 1.0:
-            raise ConfigurationError(f"smoothing must be in (0, 1], got {smoothing!r}.")
-        if not np.isfinite(initial) or not 0.0 <= initial <= self.bound:
-            raise ConfigurationError(f"initial must be in [0, bound={self.bound}], got {initial!r}.")
+        if not _is_real(smoothing) or not 0.0 < smoothing <= 1.0:
+            raise ConfigurationError(f"smoothing must be a number in (0, 1], got {smoothing!r}.")
+        if not _is_real(initial) or not 0.0 <= initial <= self.bound:
+            raise ConfigurationError(
+                f"initial must be a number in [0, bound={self.bound}], got {initial!r}."
+            )
         self.n = int(n)
         self.smoothing = float(smoothing)
         self.initial = float(initial)
@@ -179,182 +177,10 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
         self._tau_previous = np.array(tau, dtype=float)
 
 
-class SensitivityScore(NamedTuple):
-    """How well one estimator tracks the true one-step sensitivity, per joint.
-
-    Attributes:
-        name: Estimator name.
-        sign_agreement: Fraction of samples where the estimate has the true sign (a zero estimate
-            counts as wrong: it stops the adaptation). Shape (nv,).
-        median_relative_error: Median of ``|S_est - S_true| / |S_true|``. Shape (nv,).
-        median_ratio: Median of ``S_est / S_true`` (1 is perfect). Shape (nv,).
-    """
-
-    name: str
-    sign_agreement: Vector
-    median_relative_error: Vector
-    median_ratio: Vector
-
-
-@dataclass(frozen=True)
-class SensitivityComparison:
-    """Scores of several estimators on one closed-loop run.
-
-    Attributes:
-        scores: One score per estimator.
-        true_median: Median true sensitivity ``dq_{k+1,i}/dtau_{k,i}`` [rad/(N m)]. Shape (nv,).
-    """
-
-    scores: tuple[SensitivityScore, ...]
-    true_median: Vector
-
-    @property
-    def best(self) -> str:
-        """Name of the estimator with the smallest worst-joint median relative error."""
-        return min(self.scores, key=lambda score: float(np.max(score.median_relative_error))).name
-
-    def table(self) -> str:
-        """A plain-text table, one line per estimator and joint."""
-        lines = [f"{'estimator':<20} {'joint':>5} {'sign ok':>8} {'med rel err':>12} {'med ratio':>11}"]
-        for score in self.scores:
-            for j in range(len(score.sign_agreement)):
-                lines.append(
-                    f"{score.name:<20} {j + 1:>5} {score.sign_agreement[j]:>8.1%} "
-                    f"{score.median_relative_error[j]:>12.3g} {score.median_ratio[j]:>11.3g}"
-                )
-        lines.append(f"true one-step sensitivity, median per joint [rad/(N m)]: {self.true_median}")
-        return "\n".join(lines)
-
-
-def compare_sensitivities(
-    robot: RobotModel,
-    plant: RobotModel | None = None,
-    estimators: Mapping[str, PlantSensitivity] | None = None,
-    controller: Controller | None = None,
-    reference: Callable[[float], ReferenceSample] | None = None,
-    duration: float = 2.0,
-    dt: float = 1e-3,
-    viscous_friction: ArrayLike = 0.0,
-    coulomb_friction: ArrayLike = 0.0,
-    noise_std: float = 0.0,
-    substeps: int = 2,
-    probe: float = 1e-3,
-    seed: int = 0,
-) -> SensitivityComparison:
-    """Score sensitivity estimators against the true one-step sensitivity of a plant.
-
-    A controller (SMC on ``robot`` by default) tracks ``reference`` on ``plant`` (``robot`` by
-    default) with joint friction ``tau_f = f1 q' + f2 sign(q')``, integrated by classical RK4
-    with ``substeps`` substeps per control period and a zero-order-hold torque. The controller and
-    the estimators see ``q`` with Gaussian noise and ``q'`` by backward difference of the noisy
-    ``q``. At every sample, the true sensitivity is the central difference of the plant's ``q``
-    after one period with respect to each held torque, with step ``probe`` [N m].
-
-    This is a self-contained test rig for choosing the default estimator, not the simulator.
-
-    Args:
-        robot: Nominal model (for the controller and :class:`ModelSensitivity`).
-        plant: True plant; ``robot`` by default.
-        estimators: Estimators by name; by default the model and the finite-difference ratio.
-        controller: Closed-loop controller; :class:`SlidingModeController` with Table 2 gains.
-        reference: ``t -> ReferenceSample``; by default a 0.3 rad, 4 s sinusoid about 0.5 rad.
-        duration: Run length [s].
-        dt: Control period [s].
-        viscous_friction: f1 [N m s/rad], >= 0. Shape () or (nv,).
-        coulomb_friction: f2 [N m], >= 0. Shape () or (nv,).
-        noise_std: Standard deviation of the position noise [rad], >= 0.
-        substeps: Integrator substeps per control period, >= 1.
-        probe: Torque step of the central difference [N m], > 0.
-        seed: Seed of the noise.
-
-    Returns:
-        One score per estimator.
-    """
-    n = robot.nv
-    plant = plant or robot
-    if not np.isfinite(duration) or duration <= 0.0 or not np.isfinite(dt) or dt <= 0.0:
-        raise ConfigurationError(f"duration and dt must be > 0 [s], got {duration!r} and {dt!r}.")
-    if substeps < 1 or not np.isfinite(noise_std) or noise_std < 0.0 or not probe > 0.0:
-        raise ConfigurationError(
-            f"Need substeps >= 1, noise_std >= 0 and probe > 0; got {substeps!r}, {noise_std!r}, "
-            f"{probe!r}."
-        )
-    f1 = gain_vector(viscous_friction, "viscous_friction", n, allow_zero=True)
-    f2 = gain_vector(coulomb_friction, "coulomb_friction", n, allow_zero=True)
-    if estimators is None:
-        estimators = {
-            ModelSensitivity.name: ModelSensitivity(robot, dt),
-            FiniteDifferenceSensitivity.name: FiniteDifferenceSensitivity(n),
-        }
-    controller = controller or SlidingModeController(robot, dt)
-    reference = reference or SinusoidalReference(
-        np.full(n, 0.5), np.full(n, 0.3), np.full(n, 4.0), np.zeros(n)
+def _is_real(value: object) -> bool:
+    """A finite int or float, not a bool or a string (``np.isfinite`` accepts bools, raises on text)."""
+    return (
+        not isinstance(value, bool)
+        and isinstance(value, (int, float, np.integer, np.floating))
+        and bool(np.isfinite(value))
     )
-    for estimator in estimators.values():
-        estimator.reset()
-    controller.reset()
-    rng = np.random.default_rng(seed)
-    model, data = plant.model, plant.model.createData()
-    h = dt / substeps
-
-    def acceleration(q: Vector, v: Vector, tau: Vector) -> Vector:
-        return pin.aba(model, data, q, v, tau - f1 * v - f2 * np.sign(v))
-
-    def plant_step(q: Vector, v: Vector, tau: Vector) -> tuple[Vector, Vector]:
-        # RK4: its one-step dq/dtau is dt^2/2 M^-1 up to O(h^3); semi-implicit Euler would add a
-        # bias of 1/substeps and blur the comparison.
-        for _ in range(substeps):
-            a1 = acceleration(q, v, tau)
-            v2 = v + 0.5 * h * a1
-            a2 = acceleration(q + 0.5 * h * v, v2, tau)
-            v3 = v + 0.5 * h * a2
-            a3 = acceleration(q + 0.5 * h * v2, v3, tau)
-            v4 = v + h * a3
-            a4 = acceleration(q + h * v3, v4, tau)
-            q = q + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        return q, v
-
-    start = reference(0.0)
-    q, v = start.q.copy(), start.v.copy()
-    steps = int(round(duration / dt))
-    truth = np.empty((steps, n))
-    estimates = {name: np.empty((steps, n)) for name in estimators}
-    q_measured_previous = q + noise_std * rng.standard_normal(n)
-    for k in range(steps):
-        t = k * dt
-        q_measured = q + noise_std * rng.standard_normal(n)
-        v_measured = v if k == 0 else (q_measured - q_measured_previous) / dt
-        q_measured_previous = q_measured
-        ref = reference(t)
-        tau = controller.torque(t, q_measured, v_measured, ref)
-        controller.update(t, q_measured, v_measured, ref, tau)
-        for name, estimator in estimators.items():
-            estimates[name][k] = estimator.sensitivity(q_measured)
-            estimator.observe(q_measured, tau)
-        for j in range(n):
-            bump = np.zeros(n)
-            bump[j] = probe
-            q_plus, _ = plant_step(q, v, tau + bump)
-            q_minus, _ = plant_step(q, v, tau - bump)
-            truth[k, j] = (q_plus[j] - q_minus[j]) / (2.0 * probe)
-        q, v = plant_step(q, v, tau)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            raise ConfigurationError(
-                f"The comparison's closed loop diverged at t = {t:.4f} s (q = {q}, v = {v}). Use "
-                "a stabilizing controller or a smaller dt."
-            )
-    # Skip the estimators' start-up (a filter needs a few time constants).
-    warm = min(steps // 5, 200)
-    scores = []
-    for name, values in estimates.items():
-        est, true = values[warm:], truth[warm:]
-        scores.append(
-            SensitivityScore(
-                name,
-                np.mean(np.sign(est) == np.sign(true), axis=0),
-                np.median(np.abs(est - true) / np.abs(true), axis=0),
-                np.median(est / true, axis=0),
-            )
-        )
-    return SensitivityComparison(tuple(scores), np.median(truth[warm:], axis=0))

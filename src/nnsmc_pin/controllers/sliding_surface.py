@@ -1,11 +1,38 @@
-"""The NNSMC's first layer: a sliding surface with two adapted weights, eq. (18)-(20), (40)-(41)."""
+"""Sliding surfaces: ``s = e' + lambda e``, eq. (8), and the NNSMC's first layer, eq. (18)-(20).
+
+Every sliding-mode law of the package (SMC, adaptive SMC, Slotine-Li, NNSMC and their batched
+forms) computes ``s = e' + lambda e`` with :func:`slope_surface`; the NNSMC's network uses
+:class:`SlidingSurface`.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
 
+from nnsmc_pin.trajectory import ReferenceSample
+
 Vector = NDArray[np.float64]
+
+
+def slope_surface(slope: Vector, q: Vector, v: Vector, ref: ReferenceSample) -> tuple[Vector, Vector]:
+    """``(s, e')`` with ``s = e' + lambda e`` [rad/s], ``e = q - q_d``, eq. (7)-(8) with n = 2.
+
+    ``v - q_s' = s`` and ``q_s'' = q_d'' - lambda e'`` (eq. 13), so the model terms of the laws
+    need exactly these two. A plain tuple, not a NamedTuple: this runs in every ``torque`` call,
+    where building a NamedTuple would cost about as much as the arithmetic.
+
+    Args:
+        slope: lambda [1/s]. Shape (nv,), or (nv, m) for ``m`` runs in the batched laws.
+        q: Joint positions [rad]. Shape as ``slope``.
+        v: Joint velocities [rad/s]. Shape as ``slope``.
+        ref: Reference sample; ``ref.q`` and ``ref.v`` shaped as ``q``.
+
+    Returns:
+        ``s`` [rad/s] and the error rate ``e' = q' - q_d'`` [rad/s], each shaped as ``q``.
+    """
+    edot = v - ref.v
+    return edot + slope * (q - ref.q), edot
 
 
 class SlidingSurface:
@@ -13,8 +40,10 @@ class SlidingSurface:
 
     The inputs are ``x_i1 = (e_i, e_i')``, eq. (18), and the activation ``f_i1`` of eq. (20) is the
     identity. On the surface ``s_i = 0``, ``e_i' = -lambda_i-eqv e_i`` with the equivalent slope
-    ``lambda_i-eqv = lambda_i1 / lambda_i2``, eq. (41). The weights are passed in, not held: they
-    are the NNSMC's explicit state (:class:`~nnsmc_pin.controllers.adaptation.NNSMCWeights`).
+    ``lambda_i-eqv = lambda_i1 / lambda_i2``, eq. (41)
+    (:attr:`~nnsmc_pin.controllers.adaptation.NNSMCWeights.lambda_eqv`). The weights are passed
+    in, not held: they are the NNSMC's explicit state
+    (:class:`~nnsmc_pin.controllers.adaptation.NNSMCWeights`).
     """
 
     def __repr__(self) -> str:
@@ -31,11 +60,6 @@ class SlidingSurface:
             edot: Its rate [rad/s]. Shape (nv,).
         """
         return lambda1 * e + lambda2 * edot
-
-    @staticmethod
-    def equivalent_slope(lambda1: Vector, lambda2: Vector) -> Vector:
-        """``lambda_eqv = lambda1 / lambda2`` [1/s], eq. (41). Shape (nv,)."""
-        return lambda1 / lambda2
 
     @staticmethod
     def gradient(e: Vector, edot: Vector) -> tuple[Vector, Vector]:

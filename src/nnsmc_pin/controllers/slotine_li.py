@@ -53,9 +53,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.base import Controller, gain_vector, scalar_parameter
 from nnsmc_pin.controllers.computed_torque import require_vector_space
 from nnsmc_pin.controllers.pd import table2_gain
+from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
@@ -209,11 +210,10 @@ class SlotineLiController(Controller):
             gain = np.tile(gain, self.bodies)
         self.adaptation_gain = gain_vector(gain, "adaptation_gain", size, allow_zero=True)
         self.length_scale = length
-        for label, value in (("min_mass", min_mass), ("min_eigenvalue", min_eigenvalue)):
-            if not np.isfinite(value) or value < 0.0:
-                raise ConfigurationError(f"{label} must be finite and >= 0, got {value!r}.")
-        self.min_mass = float(min_mass)
-        self.min_eigenvalue = float(min_eigenvalue)
+        self.min_mass = scalar_parameter(min_mass, "min_mass", "a mass bound [kg]", 0.0)
+        self.min_eigenvalue = scalar_parameter(
+            min_eigenvalue, "min_eigenvalue", "a bound of the pseudo-inertia eigenvalues", 0.0
+        )
         nominal = np.concatenate(
             [np.asarray(model.inertias[j].toDynamicParameters()) for j in range(1, model.njoints)]
         )
@@ -251,13 +251,12 @@ class SlotineLiController(Controller):
         return Y
 
     def _terms(self, q: Vector, v: Vector, ref: ReferenceSample) -> tuple[Matrix, Vector]:
-        edot = v - ref.v
-        s = edot + self.slope * (q - ref.q)
+        s, edot = slope_surface(self.slope, q, v, ref)
         return self._regressor(q, v, s, ref.a - self.slope * edot), s  # v - v_r = s
 
     def sliding_surface(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """``s = e' + Lambda e`` [rad/s]. Shape (nv,)."""
-        return (v - ref.v) + self.slope * (q - ref.q)
+        return slope_surface(self.slope, q, v, ref)[0]
 
     def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """``Y(q, v, v_r, a_r) theta^ - K_D s`` [N m]. Shape (nv,)."""

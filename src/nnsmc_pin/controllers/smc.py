@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.pd import table2_gain
+from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 
@@ -72,12 +73,11 @@ class SlidingModeController(Controller):
 
     def sliding_surface(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """``s = e' + lambda e`` [rad/s], eq. (8). Shape (nv,)."""
-        return (v - ref.v) + self.slope * (q - ref.q)
+        return slope_surface(self.slope, q, v, ref)[0]
 
     def torque(self, t: float, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
         """SMC torque [N m], eq. (14). Shape (nv,)."""
-        edot = v - ref.v
-        s = edot + self.slope * (q - ref.q)
+        s, edot = slope_surface(self.slope, q, v, ref)
         # v - q_s' = s, so the model term needs only s and q_s''.
         tau = self._dynamics.with_difference(q, v, s, ref.a - self.slope * edot)
         tau -= self.switching_gain * np.tanh(s)

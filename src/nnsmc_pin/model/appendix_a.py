@@ -26,6 +26,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nnsmc_pin.exceptions import ModelStructureError
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.validation import finite_array
 
@@ -454,7 +455,10 @@ def _assemble(
         fn = item.corrected_value
         if printed:
             if item.printed_value is None and name != "C22":
-                raise ValueError(f"Appendix A entry {name} cannot be evaluated as printed.")
+                raise ModelStructureError(
+                    f"Appendix A entry {name} cannot be evaluated as printed (it prints an "
+                    "undefined symbol); use the corrected entry."
+                )
             fn = item.printed_value or _zero  # the omitted C22 counts as zero
         values.append(fn(p, q, v))
     return np.array(values, dtype=float).reshape(shape)

@@ -20,7 +20,7 @@ APPENDIX_TOLERANCE = 1e-9
 """Largest deviation allowed between Pinocchio and the corrected Appendix A (absolute, SI units)."""
 
 SKEW_TOLERANCE = 1e-6
-"""Largest entry allowed in the symmetric part of Mdot - 2C; Mdot by central differences."""
+"""Largest entry allowed in N + N^T, N = Mdot - 2C; Mdot by central differences."""
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ def mass_matrix_rate(
 
 
 def skew_defect(robot: RobotModel, q: NDArray[np.float64], v: NDArray[np.float64]) -> float:
-    """Largest entry of the symmetric part of ``Mdot - 2C``; zero for a Christoffel C."""
+    """Largest entry of ``N + N^T``, ``N = Mdot - 2C``: zero for a Christoffel C."""
     n = mass_matrix_rate(robot, q, v) - 2.0 * robot.coriolis_matrix(q, v)
     return float(np.abs(n + n.T).max())
 
@@ -137,5 +137,7 @@ def model_checks(
             at_least=True,
         )
     )
-    checks.append(Check("max |sym(Mdot - 2C)|, Mdot by central differences", skew, SKEW_TOLERANCE))
+    checks.append(
+        Check("max |N + N^T|, N = Mdot - 2C, Mdot by central differences", skew, SKEW_TOLERANCE)
+    )
     return checks

@@ -24,13 +24,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.exceptions import ActuatorRangeError
-from nnsmc_pin.model.params import ManipulatorParams
+from nnsmc_pin.exceptions import ActuatorRangeError, ConfigurationError
 from nnsmc_pin.validation import finite_array
+
+if TYPE_CHECKING:
+    from nnsmc_pin.model.params import ManipulatorParams
 
 _RANGE_TOLERANCE = 1e-12
 
@@ -48,6 +51,24 @@ class HydraulicCylinder:
     d0: float
     d1: float
     d2: float
+
+    def __post_init__(self) -> None:
+        for name in ("d0", "d1", "d2"):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (math.isfinite(value) and value > 0.0)
+            ):
+                raise ConfigurationError(
+                    f"HydraulicCylinder.{name} must be a finite positive length [m], got {value!r}."
+                )
+        if not abs(self.d1 - self.d2) < self.d0 < self.d1 + self.d2:
+            raise ConfigurationError(
+                f"The retracted cylinder length d0={self.d0} must lie between |d1 - d2|="
+                f"{abs(self.d1 - self.d2):.6g} and d1 + d2={self.d1 + self.d2:.6g}, or the cylinder "
+                "has no stroke."
+            )
 
     @classmethod
     def from_params(cls, params: ManipulatorParams) -> HydraulicCylinder:

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass, fields
 
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.cylinder import HydraulicCylinder
 
 STANDARD_GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]. The paper does not state its value; Pinocchio's default."""
@@ -60,7 +61,12 @@ class ManipulatorParams:
     def __post_init__(self) -> None:
         for field in fields(self):
             value = getattr(self, field.name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0.0:
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+                or value <= 0.0
+            ):
                 raise ConfigurationError(
                     f"ManipulatorParams.{field.name} must be a finite positive number, got "
                     f"{value!r}. Give it in SI units ([kg], [m], [m/s^2])."
@@ -75,9 +81,4 @@ class ManipulatorParams:
                 f"The cylinder hinge on link 3 (d2={self.d2}) must lie on link 3 (l3={self.l3}): "
                 "choose d2 < l3."
             )
-        if not (abs(self.d1 - self.d2) < self.d0 < self.d1 + self.d2):
-            raise ConfigurationError(
-                f"The retracted cylinder length d0={self.d0} must lie between |d1 - d2|="
-                f"{abs(self.d1 - self.d2):.6g} and d1 + d2={self.d1 + self.d2:.6g}, or the cylinder "
-                "has no stroke."
-            )
+        HydraulicCylinder(self.d0, self.d1, self.d2)  # checks that the cylinder has a stroke

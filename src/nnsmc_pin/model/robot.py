@@ -107,7 +107,7 @@ class RobotModel:
         return np.array(pin.crba(self.model, self.data, self.check_configuration(q)))
 
     def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> Matrix:
-        """Coriolis matrix C(q, v) in Christoffel form, so that Mdot - 2C is skew. Shape (nv, nv)."""
+        """Coriolis matrix C(q, v) [kg m^2/s], Christoffel form: Mdot - 2C is skew. Shape (nv, nv)."""
         q, v = self.check_configuration(q), self.check_velocity(v)
         return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v))
 
@@ -176,8 +176,12 @@ class RobotModel:
         Returns:
             A new :class:`RobotModel`. This model is left unchanged.
         """
-        if not np.isfinite(mass) or mass < 0.0:
-            raise ConfigurationError(f"Payload mass must be finite and >= 0 [kg], got {mass!r}.")
+        if (
+            isinstance(mass, bool)
+            or not isinstance(mass, (int, float))
+            or not (np.isfinite(mass) and mass >= 0.0)
+        ):
+            raise ConfigurationError(f"Payload mass must be a number >= 0 [kg], got {mass!r}.")
         frame = frame or self.ee_frame
         if not self.model.existFrame(frame):
             raise ModelStructureError(f"Frame {frame!r} is not in model {self.name!r}.")

@@ -6,7 +6,6 @@ converted to degrees here, at the edge, for the axis labels.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -139,11 +138,8 @@ def gains_figure(result: SimulationResult) -> Figure:
 
 def slopes_figure(result: SimulationResult) -> Figure:
     """Figure 10: the sliding-surface weights lambda1 (on e), lambda2 (on edot) and their ratio."""
-    gains = dict(result.gains)
-    gains["lambda_eqv"] = gains["lambda1"] / gains["lambda2"]
-    with_ratio = dataclasses.replace(result, gains=gains)
     return _gain_grid(
-        with_ratio,
+        result,
         [
             ("lambda1", "lambda1 (on e)"),
             ("lambda2", "lambda2 (on edot)"),

@@ -1,1 +1,65 @@
-"""Closed-loop simulation: scenarios, the true plant, integrators and results."""
+"""Closed-loop simulation: scenarios, the true plant, integrators, the simulator and results.
+
+The layer above the controllers: :func:`simulate` runs one controller on the true :class:`Plant` of a
+:class:`Scenario`, :func:`simulate_batch` many at once, :func:`run_comparison` the paper's set.
+"""
+
+from nnsmc_pin.simulation.batch import BatchResult, simulate_batch
+from nnsmc_pin.simulation.experiment import controller_options, run_comparison, run_controller
+from nnsmc_pin.simulation.integrators import (
+    DormandPrince45,
+    FixedStepRK4,
+    IntegrationStats,
+    Integrator,
+    integrate,
+    integrator_from_table,
+    rk4_step,
+)
+from nnsmc_pin.simulation.measurement import (
+    PAPER_ENCODER_COUNTS,
+    MeasurementModel,
+    Sensor,
+    measurement_from_table,
+)
+from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.sensitivity_study import (
+    SensitivityComparison,
+    SensitivityScore,
+    compare_sensitivities,
+)
+from nnsmc_pin.simulation.simulator import DivergenceLimits, build_plant, simulate
+
+__all__ = [
+    "BatchResult",
+    "DivergenceLimits",
+    "DormandPrince45",
+    "FixedStepRK4",
+    "IntegrationStats",
+    "Integrator",
+    "JointFriction",
+    "MeasurementModel",
+    "PAPER_ENCODER_COUNTS",
+    "PayloadSchedule",
+    "Plant",
+    "SIMULATION_MODES",
+    "Scenario",
+    "SensitivityComparison",
+    "SensitivityScore",
+    "Sensor",
+    "SimulationResult",
+    "build_plant",
+    "bundled_scenarios",
+    "compare_sensitivities",
+    "controller_options",
+    "integrate",
+    "integrator_from_table",
+    "load_scenario",
+    "measurement_from_table",
+    "rk4_step",
+    "run_comparison",
+    "run_controller",
+    "simulate",
+    "simulate_batch",
+]

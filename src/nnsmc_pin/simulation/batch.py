@@ -58,12 +58,10 @@ from nnsmc_pin.simulation.integrators import (
     integrator_from_table,
     rk4_step,
 )
-from nnsmc_pin.simulation.plant import Plant, build_plant
+from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
-from nnsmc_pin.simulation.simulator import (
-    DivergenceLimits,
-)
+from nnsmc_pin.simulation.simulator import DivergenceLimits, build_plant
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
 from nnsmc_pin.validation import positive_time, whole_multiple
 
@@ -210,20 +208,7 @@ class _BatchControl:
 def _batch_reference(reference: object) -> Callable[[Batch], ReferenceSample]:
     """``t -> ReferenceSample`` for times of shape (m,), each field shape (n, m)."""
     if isinstance(reference, SinusoidalReference):
-        # The constants and the order of operations of the scalar path's _reference_function.
-        omega = 2.0 * np.pi / reference.period
-        offset, phase, amplitude = reference.offset, reference.phase, reference.amplitude
-        speed, curvature = amplitude * omega, -amplitude * omega**2
-        omega, phase = omega[:, None], phase[:, None]
-        offset, amplitude = offset[:, None], amplitude[:, None]
-        speed, curvature = speed[:, None], curvature[:, None]
-
-        def sinusoid(t: Batch) -> ReferenceSample:
-            angle = omega * t + phase
-            sin = np.sin(angle)
-            return ReferenceSample(offset + amplitude * sin, speed * np.cos(angle), curvature * sin)
-
-        return sinusoid
+        return reference.sampler(batch=True)
 
     def sampled(t: Batch) -> ReferenceSample:
         samples = [reference(float(x)) for x in t]  # type: ignore[operator]

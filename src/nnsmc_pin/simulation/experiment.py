@@ -15,9 +15,6 @@ from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import build_plant, simulate
 
-PAPER_COMPARISON: tuple[str, ...] = PAPER_CONTROLLERS
-"""The controllers of the paper's comparison, plus PD with gravity compensation."""
-
 Progress = Callable[[str, float], None]
 """Called with ``(controller name, fraction of its run done)``."""
 
@@ -68,10 +65,13 @@ def run_controller(
 
 def run_comparison(
     scenario: Scenario,
-    names: Sequence[str] = PAPER_COMPARISON,
+    names: Sequence[str] = PAPER_CONTROLLERS,
     progress: Progress | None = None,
     duration: float | None = None,
 ) -> dict[str, SimulationResult]:
-    """Simulate several controllers on the same scenario; results by controller name."""
+    """Simulate several controllers on the same scenario; results by controller name.
+
+    ``names`` defaults to :data:`~nnsmc_pin.controllers.registry.PAPER_CONTROLLERS`.
+    """
     robot = load_robot(scenario.robot)
     return {name: run_controller(scenario, name, robot, progress, duration) for name in names}

@@ -233,9 +233,10 @@ class DormandPrince45:
     would otherwise leave a sliver shorter than itself.
 
     The defaults come from a convergence study on paper-sim (see ``tests/test_integrators.py``
-    and ``tests/test_simulation.py``): at ``rtol = 1e-7, atol = 1e-9`` the tracking RMSE of every
-    joint differs from a tenfold tighter run by well under 1 %, at about the cost of one step per
-    1 ms control period away from the vertical pose.
+    and ``tests/test_simulation.py``): at ``rtol = 1e-7, atol = (1e-9, 1e-6)`` (1e-9 rad on
+    positions, 1e-6 rad/s on velocities) the tracking RMSE of every joint differs from a tenfold
+    tighter run by well under 1 %, at about the cost of one step per 1 ms control period away
+    from the vertical pose.
 
     Args:
         rtol: Relative tolerance, > 0.

@@ -32,10 +32,48 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.simulation.scenario import PayloadSchedule, Scenario
 from nnsmc_pin.validation import finite_array
 
 Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PayloadSchedule:
+    """Piecewise-constant payload mass at the end effector.
+
+    Attributes:
+        times: Switching times [s], increasing, the first one 0. Shape (k,).
+        masses: Mass from each switching time on [kg], >= 0. Shape (k,).
+    """
+
+    times: NDArray[np.float64]
+    masses: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        times = np.asarray(self.times, dtype=float)
+        masses = np.asarray(self.masses, dtype=float)
+        if times.ndim != 1 or times.shape != masses.shape or times.size == 0:
+            raise ConfigurationError(
+                f"payload.times and payload.masses must be lists of equal length >= 1, got "
+                f"{times.tolist()} and {masses.tolist()}."
+            )
+        if times[0] != 0.0 or np.any(np.diff(times) <= 0.0) or not np.all(np.isfinite(times)):
+            raise ConfigurationError(
+                f"payload.times must start at 0 and increase strictly [s], got {times.tolist()}."
+            )
+        if np.any(masses < 0.0) or not np.all(np.isfinite(masses)):
+            raise ConfigurationError(f"payload.masses must be >= 0 [kg], got {masses.tolist()}.")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "masses", masses)
+
+    def mass_at(self, t: float) -> float:
+        """Payload mass at time ``t`` [kg]."""
+        return float(self.masses[np.searchsorted(self.times, t, side="right") - 1])
+
+    @property
+    def step_time(self) -> float | None:
+        """Time of the first mass change [s], or None for a constant payload."""
+        return float(self.times[1]) if self.times.size > 1 else None
 
 
 @dataclass(frozen=True)
@@ -144,10 +182,6 @@ class Plant:
         """Payload mass at time ``t`` [s], in [kg]."""
         return self.payload.mass_at(t)
 
-    def friction_torque(self, v: ArrayLike) -> Vector:
-        """Friction torque [N m] at joint velocity ``v`` [rad/s]. Shape (nv,)."""
-        return self.friction.torque(self.robot.check_velocity(v))
-
     def acceleration(self, t: float, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Vector:
         """Joint acceleration [rad/s^2] of the true plant, eq. (1). Shape (nv,).
 
@@ -189,29 +223,3 @@ class Plant:
         kinetic = float(pin.computeKineticEnergy(model, data, q, v))
         potential = float(pin.computePotentialEnergy(model, data, q))
         return kinetic, potential
-
-
-def build_plant(
-    scenario: Scenario,
-    robot: RobotModel,
-    payload_offset: ArrayLike = (0.0, 0.0, 0.0),
-    payload_frame: str | None = None,
-) -> Plant:
-    """The true plant of a scenario: ``robot`` plus the scenario's payload schedule and friction.
-
-    Args:
-        scenario: Provides the payload schedule and the friction coefficients.
-        robot: The URDF model (without payload), e.g. from :func:`nnsmc_pin.load_robot`.
-        payload_offset: Point-mass position in the payload frame [m]. Shape (3,).
-        payload_frame: Frame carrying the payload; the end effector by default.
-
-    Raises:
-        ConfigurationError: The scenario's friction does not have one entry per joint.
-    """
-    if scenario.viscous_friction.shape != (robot.nv,):
-        raise ConfigurationError(
-            f"Scenario {scenario.name!r} gives friction for {scenario.viscous_friction.shape[0]} "
-            f"joints, but robot {robot.name!r} has {robot.nv}."
-        )
-    friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
-    return Plant(robot, scenario.payload, friction, payload_offset, payload_frame)

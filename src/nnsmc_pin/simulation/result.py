@@ -22,8 +22,10 @@ _META = ("controller", "scenario", "dt", "mode", "log_period")
 class SimulationResult:
     """Time histories of one simulation, one row per logged sample.
 
-    Samples are taken at the control instants (sampled mode) or integration steps (continuous
-    mode), every ``log_period``. The torque at row ``k`` is the one applied from ``t[k]`` on.
+    Samples are taken at the control instants in both modes, every ``log_period`` (a multiple of
+    the control period ``dt``). The torque at row ``k`` is the one the controller computed at
+    ``t[k]``: held until the next control instant in sampled mode, the control law's value at
+    ``t[k]`` in continuous mode.
 
     Attributes:
         t: Time [s]. Shape (T,).
@@ -37,7 +39,7 @@ class SimulationResult:
             controllers. Each shape (T, n).
         controller: Controller name (``pd``, ``pdg``, ``smc``, ``nnsmc``, ...).
         scenario: Scenario name.
-        dt: Control period (sampled mode) or integration step (continuous mode) [s].
+        dt: Control period [s], in both modes (the integrator's steps are not logged).
         mode: ``"sampled"`` or ``"continuous"``.
         log_period: Spacing of the logged samples [s].
         q_measured: Positions the controller read [rad], when a measurement model was used.

@@ -19,49 +19,11 @@ from numpy.typing import NDArray
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.simulation.integrators import integrator_from_table
+from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.trajectory import SinusoidalReference
 
 SIMULATION_MODES = ("sampled", "continuous")
 """How the controller meets the integrator, see :func:`nnsmc_pin.simulation.simulator.simulate`."""
-
-
-@dataclass(frozen=True)
-class PayloadSchedule:
-    """Piecewise-constant payload mass at the end effector.
-
-    Attributes:
-        times: Switching times [s], increasing, the first one 0. Shape (k,).
-        masses: Mass from each switching time on [kg], >= 0. Shape (k,).
-    """
-
-    times: NDArray[np.float64]
-    masses: NDArray[np.float64]
-
-    def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float)
-        masses = np.asarray(self.masses, dtype=float)
-        if times.ndim != 1 or times.shape != masses.shape or times.size == 0:
-            raise ConfigurationError(
-                f"payload.times and payload.masses must be lists of equal length >= 1, got "
-                f"{times.tolist()} and {masses.tolist()}."
-            )
-        if times[0] != 0.0 or np.any(np.diff(times) <= 0.0) or not np.all(np.isfinite(times)):
-            raise ConfigurationError(
-                f"payload.times must start at 0 and increase strictly [s], got {times.tolist()}."
-            )
-        if np.any(masses < 0.0) or not np.all(np.isfinite(masses)):
-            raise ConfigurationError(f"payload.masses must be >= 0 [kg], got {masses.tolist()}.")
-        object.__setattr__(self, "times", times)
-        object.__setattr__(self, "masses", masses)
-
-    def mass_at(self, t: float) -> float:
-        """Payload mass at time ``t`` [kg]."""
-        return float(self.masses[np.searchsorted(self.times, t, side="right") - 1])
-
-    @property
-    def step_time(self) -> float | None:
-        """Time of the first mass change [s], or None for a constant payload."""
-        return float(self.times[1]) if self.times.size > 1 else None
 
 
 @dataclass(frozen=True)

@@ -50,10 +50,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
-from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table, rk4_step
 from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
-from nnsmc_pin.simulation.plant import Plant, build_plant
+from nnsmc_pin.simulation.plant import JointFriction, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
@@ -90,6 +90,32 @@ class DivergenceLimits:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and value > 0.0):
                 raise ConfigurationError(f"DivergenceLimits.{name} must be > 0, got {value!r}.")
+
+
+def build_plant(
+    scenario: Scenario,
+    robot: RobotModel,
+    payload_offset: ArrayLike = (0.0, 0.0, 0.0),
+    payload_frame: str | None = None,
+) -> Plant:
+    """The true plant of a scenario: ``robot`` plus the scenario's payload schedule and friction.
+
+    Args:
+        scenario: Provides the payload schedule and the friction coefficients.
+        robot: The URDF model (without payload), e.g. from :func:`nnsmc_pin.load_robot`.
+        payload_offset: Point-mass position in the payload frame [m]. Shape (3,).
+        payload_frame: Frame carrying the payload; the end effector by default.
+
+    Raises:
+        ConfigurationError: The scenario's friction does not have one entry per joint.
+    """
+    if scenario.viscous_friction.shape != (robot.nv,):
+        raise ConfigurationError(
+            f"Scenario {scenario.name!r} gives friction for {scenario.viscous_friction.shape[0]} "
+            f"joints, but robot {robot.name!r} has {robot.nv}."
+        )
+    friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
+    return Plant(robot, scenario.payload, friction, payload_offset, payload_frame)
 
 
 def simulate(
@@ -236,7 +262,7 @@ def simulate(
                     progress(k / steps)
         else:
             assert integrator is not None
-            reference = _reference_function(scenario.reference)
+            reference = _stage_reference(scenario.reference)
             advance = integrator.advance
 
             def closed_loop(t: float, q: Vector, v: Vector) -> Vector:
@@ -345,17 +371,18 @@ class _Log:
                 joint = int(joints[0])
                 name = plant.robot.joint_names[joint]
                 t = first * period
-                error = SimulationDivergedError(
+                raise SimulationDivergedError(
                     f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
                     f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
                     f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
                     f"qdot = {self.v[first]}, tau = {self.tau[first]}. A sampled loop with a "
                     "large gain on a small inertia is unstable when gain * dt / M_ii > 2: reduce "
                     "dt, use mode='continuous' (the control law inside the integrator), or lower "
-                    "the gains."
+                    "the gains.",
+                    time=t,
+                    joint=joint,
+                    signal=label,
                 )
-                error.time, error.joint, error.signal = t, joint, label  # type: ignore[attr-defined]
-                raise error
 
 
 def _measurement(
@@ -373,17 +400,10 @@ def _measurement(
     )
 
 
-def _reference_function(reference: object) -> Callable[[float], ReferenceSample]:
-    """``t -> ReferenceSample`` for the integrator stages, with the sinusoid's constants hoisted."""
+def _stage_reference(
+    reference: Callable[[float], ReferenceSample],
+) -> Callable[[float], ReferenceSample]:
+    """``t -> ReferenceSample`` for the integrator stages: the sinusoid's own fast path if it has one."""
     if isinstance(reference, SinusoidalReference):
-        omega = 2.0 * np.pi / reference.period
-        offset, phase, amplitude = reference.offset, reference.phase, reference.amplitude
-        speed, curvature = amplitude * omega, -amplitude * omega**2
-
-        def sinusoid(t: float) -> ReferenceSample:
-            angle = omega * t + phase
-            sin = np.sin(angle)
-            return ReferenceSample(offset + amplitude * sin, speed * np.cos(angle), curvature * sin)
-
-        return sinusoid
-    return reference  # type: ignore[return-value]
+        return reference.sampler()
+    return reference

@@ -1,8 +1,8 @@
 """Robustness sweeps: grids of runs through any executor, saved run by run, as one tidy table."""
 
+from nnsmc_pin.sweep.record import RunRecord
 from nnsmc_pin.sweep.runner import (
     METRIC_NAMES,
-    RunRecord,
     SerialExecutor,
     SweepOutcome,
     execute_run,

@@ -74,7 +74,7 @@ def sweep_main(args: argparse.Namespace) -> int:
     )
     print(format_summary(records))
     if not getattr(args, "no_plots", False):
-        from nnsmc_pin.plotting.sweep_figures import save_sweep_figures
+        from nnsmc_pin.sweep.figures import save_sweep_figures
 
         figures = save_sweep_figures(records, out)
         print(f"\nFigures: {', '.join(str(p) for p in figures)}")

@@ -17,14 +17,12 @@ A run that raises (:class:`SimulationDivergedError`, or anything else) is record
 from __future__ import annotations
 
 import concurrent.futures as cf
-import json
 import math
 import multiprocessing
 import os
-import tempfile
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from threading import Lock
 
@@ -32,67 +30,13 @@ from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
 from nnsmc_pin.model.robot import load_robot
-from nnsmc_pin.simulation.plant import build_plant
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.simulation.simulator import build_plant, simulate
+from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
 
 METRIC_NAMES: tuple[str, ...] = METRICS_COLUMNS[3:]
 """Metrics of every run: ``rmse, max_abs, itae, effort, tv, chattering`` (:mod:`nnsmc_pin.metrics`)."""
-
-STATUSES = ("ok", "diverged", "error")
-"""Run outcomes: finished, :class:`SimulationDivergedError`, any other exception."""
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """The outcome of one run.
-
-    Attributes:
-        run: What was run.
-        status: One of :data:`STATUSES`.
-        error: Exception type and message; empty when ``ok``.
-        diverged_time: Simulated time of the first bad sample [s], for a diverged run.
-        metrics: ``(joint, window, metric, value)`` rows, joint 1-based; empty unless ``ok``.
-        wall_time: Seconds of computation (not part of the table, which must be reproducible).
-    """
-
-    run: RunSpec
-    status: str
-    error: str = ""
-    diverged_time: float | None = None
-    metrics: tuple[tuple[int, str, str, float], ...] = field(default=())
-    wall_time: float = 0.0
-
-    def to_json(self) -> str:
-        """Serialize; floats round-trip exactly (``repr``), NaN as ``NaN``."""
-        from dataclasses import asdict
-
-        return json.dumps(
-            {
-                "run_id": self.run.run_id,
-                "run": asdict(self.run),
-                "status": self.status,
-                "error": self.error,
-                "diverged_time": self.diverged_time,
-                "metrics": [list(row) for row in self.metrics],
-                "wall_time": self.wall_time,
-            },
-            indent=1,
-        )
-
-    @classmethod
-    def from_json(cls, text: str) -> RunRecord:
-        """Inverse of :meth:`to_json`."""
-        data = json.loads(text)
-        return cls(
-            run=RunSpec(**data["run"]),
-            status=data["status"],
-            error=data["error"],
-            diverged_time=data["diverged_time"],
-            metrics=tuple((int(j), str(w), str(m), float(v)) for j, w, m, v in data["metrics"]),
-            wall_time=float(data["wall_time"]),
-        )
 
 
 def simulate_run(spec: SweepSpec, run: RunSpec) -> SimulationResult:
@@ -181,21 +125,6 @@ def local_executor(workers: int | None = None) -> cf.Executor:
 def run_path(out: Path, run: RunSpec) -> Path:
     """File of a finished run."""
     return out / "runs" / f"{run.run_id}.json"
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace`."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def load_record(out: Path, run: RunSpec) -> RunRecord | None:

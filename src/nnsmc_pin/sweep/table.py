@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from nnsmc_pin.sweep.runner import RunRecord
+from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.spec import AXES
 
 RUN_COLUMNS: tuple[str, ...] = (
@@ -86,8 +86,6 @@ def write_table(rows: Sequence[Row], out: str | os.PathLike[str], parquet: bool 
     Returns:
         The files written.
     """
-    from nnsmc_pin.sweep.runner import write_atomic
-
     out = Path(out)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
@@ -145,7 +143,11 @@ def run_scores(records: Sequence[RunRecord], metric: str = "rmse", window: str =
 def controller_summary(
     records: Sequence[RunRecord], metric: str = "rmse", window: str = "whole"
 ) -> list[Row]:
-    """Per controller: runs, failures, median / 90th percentile / worst score, and the worst run."""
+    """Per controller: runs, failures, median / 90th percentile / worst score, and the worst run.
+
+    ``failed`` counts the runs that scored +inf (diverged or failed); ``undefined`` counts the
+    finished runs whose score is NaN, which are left out of the median, p90 and worst case.
+    """
     scores = run_scores(records, metric, window)
     by_controller: dict[str, list[tuple[float, RunRecord]]] = defaultdict(list)
     for score, record in zip(scores, records):
@@ -154,13 +156,18 @@ def controller_summary(
     for controller, items in by_controller.items():
         values = np.array([score for score, _ in items])
         finite = values[np.isfinite(values)]
-        worst_score, worst = max(items, key=lambda item: item[0])
+        # A NaN score (e.g. chattering on a window too short for it) is left out of the ranking:
+        # max() and np.median would otherwise depend on the order of the runs or return NaN.
+        scored = [item for item in items if not math.isnan(item[0])]
+        worst_score, worst = max(scored, key=lambda item: item[0]) if scored else (math.nan, items[0][1])
+        ranked = values[~np.isnan(values)]
         summary.append(
             {
                 "controller": controller,
                 "runs": len(items),
-                "failed": int(np.sum(~np.isfinite(values))),
-                "median": float(np.median(values)) if values.size else math.nan,
+                "failed": int(np.sum(np.isinf(values))),
+                "undefined": int(np.sum(np.isnan(values))),
+                "median": float(np.median(ranked)) if ranked.size else math.nan,
                 "p90": float(np.quantile(finite, 0.9)) if finite.size else math.nan,
                 "worst": worst_score,
                 "worst_run": worst.run,
@@ -176,7 +183,8 @@ def wins_by(
     """Per value of ``axis``: for each controller, its median score and the fraction of wins.
 
     A *win* is the lowest score among the controllers at one grid point (all axes and the
-    replicate equal); a point where every controller failed has no winner.
+    replicate equal); a point where every controller failed has no winner. NaN scores are left
+    out of both the wins and the medians.
 
     Returns:
         ``{axis value: {controller: (median score, fraction of points won)}}``.
@@ -186,12 +194,15 @@ def wins_by(
     points: dict[tuple[object, ...], list[tuple[float, str]]] = defaultdict(list)
     values: dict[float, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     for score, record in zip(scores, records):
+        controller_values = values[record.run.point[index]][record.run.controller]
+        if math.isnan(score):
+            continue
         points[record.run.point].append((score, record.run.controller))
-        values[record.run.point[index]][record.run.controller].append(score)
+        controller_values.append(score)
     wins: dict[float, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     contested: dict[float, int] = defaultdict(int)
     for point, entries in points.items():
-        best = min(entries)
+        best = min(entries) if entries else (math.inf, "")
         if math.isfinite(best[0]):
             wins[point[index]][best[1]] += 1
             contested[point[index]] += 1
@@ -199,7 +210,7 @@ def wins_by(
     for value in sorted(values):
         table[value] = {
             controller: (
-                float(np.median(controller_scores)),
+                float(np.median(controller_scores)) if controller_scores else math.nan,
                 wins[value][controller] / contested[value] if contested[value] else 0.0,
             )
             for controller, controller_scores in values[value].items()
@@ -224,7 +235,8 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
         f"{'worst':>10s}  worst case"
     )
     lines += [header, "-" * len(header)]
-    for row in controller_summary(records, metric, window):
+    summary = controller_summary(records, metric, window)
+    for row in summary:
         run = row["worst_run"]
         case = ", ".join(f"{axis}={getattr(run, axis):g}" for axis in AXES)
         lines.append(
@@ -232,6 +244,9 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
             f"{to_unit(row['median']):>10.4g} {to_unit(row['p90']):>10.4g} "
             f"{to_unit(row['worst']):>10.4g}  {row['worst_status']}: {case}"
         )
+    undefined = [f"{row['controller']} {row['undefined']}" for row in summary if row["undefined"]]
+    if undefined:
+        lines.append(f"NaN scores, left out of median, p90 and worst: {', '.join(undefined)}.")
     for axis in ("payload_mass", "mass_scale", "friction_scale", "position_noise"):
         table = wins_by(records, axis, metric, window)
         if len(table) < 2 and axis != "payload_mass":

@@ -1,6 +1,8 @@
 """Figures of a robustness sweep: score distributions per controller, and the worst cases.
 
-They take the sweep's run records as input; the sweep machinery never imports this module.
+They take the sweep's run records as input and import only the record and table modules, not
+the runner or the simulator; the sweep machinery never imports this module (the ``sweep``
+subcommand does, lazily, unless ``--no-plots``). The core library never imports it either.
 """
 
 from __future__ import annotations
@@ -19,9 +21,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from nnsmc_pin.plotting.figures import COLORS  # noqa: E402
-from nnsmc_pin.sweep.runner import RunRecord  # noqa: E402
-from nnsmc_pin.sweep.spec import AXES  # noqa: E402
-from nnsmc_pin.sweep.table import JOINT_COMBINATION, run_scores  # noqa: E402
+from nnsmc_pin.sweep.record import RunRecord  # noqa: E402
+from nnsmc_pin.sweep.table import AXES, JOINT_COMBINATION, run_scores  # noqa: E402
 
 
 def _scale(metric: str) -> tuple[float, str]:

@@ -1,0 +1,82 @@
+"""The record of one sweep run, and how it is written to disk.
+
+:mod:`.runner` produces records; :mod:`.table` and :mod:`.figures` read them without importing
+the runner or the simulator.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from nnsmc_pin.sweep.spec import RunSpec
+
+STATUSES = ("ok", "diverged", "error")
+"""Run outcomes: finished, :class:`SimulationDivergedError`, any other exception."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """The outcome of one run.
+
+    Attributes:
+        run: What was run.
+        status: One of :data:`STATUSES`.
+        error: Exception type and message; empty when ``ok``.
+        diverged_time: Simulated time of the first bad sample [s], for a diverged run.
+        metrics: ``(joint, window, metric, value)`` rows, joint 1-based; empty unless ``ok``.
+        wall_time: Seconds of computation (not part of the table, which must be reproducible).
+    """
+
+    run: RunSpec
+    status: str
+    error: str = ""
+    diverged_time: float | None = None
+    metrics: tuple[tuple[int, str, str, float], ...] = field(default=())
+    wall_time: float = 0.0
+
+    def to_json(self) -> str:
+        """Serialize; floats round-trip exactly (``repr``), NaN as ``NaN``."""
+        return json.dumps(
+            {
+                "run_id": self.run.run_id,
+                "run": asdict(self.run),
+                "status": self.status,
+                "error": self.error,
+                "diverged_time": self.diverged_time,
+                "metrics": [list(row) for row in self.metrics],
+                "wall_time": self.wall_time,
+            },
+            indent=1,
+        )
+
+    @classmethod
+    def from_json(cls, text: str) -> RunRecord:
+        """Inverse of :meth:`to_json`."""
+        data = json.loads(text)
+        return cls(
+            run=RunSpec(**data["run"]),
+            status=data["status"],
+            error=data["error"],
+            diverged_time=data["diverged_time"],
+            metrics=tuple((int(j), str(w), str(m), float(v)) for j, w, m, v in data["metrics"]),
+            wall_time=float(data["wall_time"]),
+        )
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace`."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
