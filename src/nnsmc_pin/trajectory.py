@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -77,7 +77,12 @@ class SinusoidalReference:
                 (n, m), as :mod:`nnsmc_pin.simulation.batch` uses them. Otherwise a time [s] gives
                 fields of shape (n,), and times of shape (T, 1) give fields of shape (T, n).
         """
-        constants = (self.offset, self.amplitude, self.omega, self.phase)
+        constants: tuple[NDArray[np.float64], ...] = (
+            self.offset,
+            self.amplitude,
+            self.omega,
+            self.phase,
+        )
         if batch:
             constants = tuple(value[:, None] for value in constants)
         offset, amplitude, omega, phase = constants
@@ -117,7 +122,8 @@ def _sinusoid(
     The one implementation of the sinusoid: :class:`SinusoidalReference` binds the constants with
     :meth:`SinusoidalReference.sampler`, and ``t`` broadcasts against them.
     """
-    angle = omega * t + phase
+    # ``t`` is a time [s] or an array of times; either broadcasts against the constants.
+    angle = omega * cast("NDArray[np.float64]", t) + phase
     sin = np.sin(angle)
     return ReferenceSample(offset + amplitude * sin, speed * np.cos(angle), curvature * sin)
 

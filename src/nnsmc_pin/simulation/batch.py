@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar, cast
 
 import numpy as np
 import pinocchio as pin
@@ -68,6 +69,8 @@ from nnsmc_pin.validation import positive_time, whole_multiple
 Batch = NDArray[np.float64]
 Index = NDArray[np.intp] | None
 """Global run indices of the columns at hand, or None for all runs in order."""
+
+_Scalar = TypeVar("_Scalar", bound=np.generic)
 
 
 @dataclass
@@ -100,7 +103,7 @@ def _groups(keys: NDArray[np.intp], count: int) -> list[tuple[int, NDArray[np.in
     return [(int(key), np.flatnonzero(keys == key)) for key in np.unique(keys)]
 
 
-def _take(values: Batch, columns: NDArray[np.intp] | None) -> Batch:
+def _take(values: NDArray[_Scalar], columns: NDArray[np.intp] | None) -> NDArray[_Scalar]:
     return values if columns is None or values.shape[-1] == 1 else values[..., columns]
 
 
@@ -152,6 +155,7 @@ class _BatchPlant:
             )
         a = np.empty_like(q)
         for key, cols in parts:
+            assert cols is not None  # several keys: each has its positions (one key returned above)
             a[:, cols] = pin.abaInParallel(
                 threads_for(self.num_threads, cols.size),
                 self.pools[key],
@@ -434,7 +438,7 @@ def simulate_batch(
         level_of_row = np.searchsorted(switches, ref_rows, side="right") - 1
         results.append(
             SimulationResult(
-                t=ref_rows * dt,
+                t=cast(Batch, ref_rows * dt),
                 q=log.q[:, :, run].copy(),
                 v=log.v[:, :, run].copy(),
                 q_ref=q_table[ref_rows],
@@ -625,8 +629,8 @@ class _BatchLog:
             dead = np.setdiff1d(np.arange(self.q.shape[2]), live)
             for run in dead:
                 g, j = self.where[int(run)]
-                for history in self.gains[g].values():
-                    history[row, :, j] = np.nan
+                for gain_history in self.gains[g].values():
+                    gain_history[row, :, j] = np.nan
 
     def check(
         self, row: int, limits: DivergenceLimits, live: Index, plants: Sequence[Plant], period: float

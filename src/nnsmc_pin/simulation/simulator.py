@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -298,7 +299,7 @@ def simulate(
         progress(1.0)
     ref_rows = np.arange(rows) * every
     return SimulationResult(
-        t=ref_rows * dt,
+        t=cast("NDArray[np.float64]", ref_rows * dt),
         q=log.q,
         v=log.v,
         q_ref=q_table[ref_rows],

@@ -31,6 +31,7 @@ import json
 import math
 import os
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -535,7 +536,7 @@ def _scenario_axes(scenario: Scenario) -> dict[str, tuple[float, ...]]:
 
 def make_sweep(
     scenario: Scenario | str,
-    controllers: list[str | ControllerEntry],
+    controllers: Sequence[str | ControllerEntry],
     *,
     duration: float | None = None,
     grid: dict[str, list[float] | tuple[float, ...]] | None = None,

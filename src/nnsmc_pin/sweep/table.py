@@ -18,6 +18,7 @@ import os
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -194,7 +195,8 @@ def wins_by(
     points: dict[tuple[object, ...], list[tuple[float, str]]] = defaultdict(list)
     values: dict[float, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     for score, record in zip(scores, records):
-        controller_values = values[record.run.point[index]][record.run.controller]
+        axis_value = cast(float, record.run.point[index])
+        controller_values = values[axis_value][record.run.controller]
         if math.isnan(score):
             continue
         points[record.run.point].append((score, record.run.controller))
@@ -204,8 +206,9 @@ def wins_by(
     for point, entries in points.items():
         best = min(entries) if entries else (math.inf, "")
         if math.isfinite(best[0]):
-            wins[point[index]][best[1]] += 1
-            contested[point[index]] += 1
+            point_value = cast(float, point[index])
+            wins[point_value][best[1]] += 1
+            contested[point_value] += 1
     table = {}
     for value in sorted(values):
         table[value] = {
@@ -241,8 +244,8 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
         case = ", ".join(f"{axis}={getattr(run, axis):g}" for axis in AXES)
         lines.append(
             f"{row['controller']:<14s} {row['runs']:>5d} {row['failed']:>6d} "
-            f"{to_unit(row['median']):>10.4g} {to_unit(row['p90']):>10.4g} "
-            f"{to_unit(row['worst']):>10.4g}  {row['worst_status']}: {case}"
+            f"{to_unit(cast(float, row['median'])):>10.4g} {to_unit(cast(float, row['p90'])):>10.4g} "
+            f"{to_unit(cast(float, row['worst'])):>10.4g}  {row['worst_status']}: {case}"
         )
     undefined = [f"{row['controller']} {row['undefined']}" for row in summary if row["undefined"]]
     if undefined:

@@ -208,7 +208,7 @@ class MeshcatScene:
             animated.append((track.name, track, q))
             color = track.color or CONTROLLER_COLORS["smc"]
             self.draw_path("actual", [self.robot.ee_position(x) for x in q], color, track.name)
-            if ref_q is not None:
+            if reference is not None and ref_q is not None:
                 ref_path = [self.robot.ee_position(x) for x in ref_q]
                 self.draw_path("reference", ref_path, (0.3, 0.3, 0.3, 1.0), track.name)
                 if ghosts:
