@@ -344,29 +344,70 @@ class GradientAdaptation(AdaptationLaw):
         if max(squares) <= self._lowest_threshold:
             return False  # every joint inside both dead zones: nothing adapts
         gated = min(squares) <= self._highest_threshold
-        s = values[0] * e
-        s += values[1] * edot  # Eq. (19)
-        tanh_s = np.tanh(s)
-        # -dE/dk = g (s, tanh s, K_o) and -dE/dlambda = g c (e, e'), with g = e S and
-        # c = -du/ds = k1 + k2 (1 - tanh^2 s) > 0. Eq. (35)-(39).
-        g = e * sensitivity
-        c = 1.0 - tanh_s * tanh_s
-        c *= values[3]
-        c += values[2]
-        h = c * g
-        if gated:  # some joint inside a dead zone
-            h *= e_squared > self._slope_threshold
-            g *= e_squared > self._gain_threshold
-        step = self._step
-        np.multiply(h, e, out=step[0])
-        np.multiply(h, edot, out=step[1])
-        np.multiply(g, s, out=step[2])
-        np.multiply(g, tanh_s, out=step[3])
-        np.multiply(g, self.offset_input, out=step[4])
-        step *= self.learning_rates
+        step = descent_step(
+            values,
+            e,
+            edot,
+            sensitivity,
+            self.offset_input,
+            self.learning_rates,
+            slope_active=e_squared > self._slope_threshold if gated else None,
+            gain_active=e_squared > self._gain_threshold if gated else None,
+            out=self._step,
+        )
         values += step
         self.box.project(values)
         return True
+
+
+def descent_step(
+    values: NDArray[np.float64],
+    e: NDArray[np.float64],
+    edot: NDArray[np.float64],
+    sensitivity: NDArray[np.float64],
+    offset_input: float | NDArray[np.float64],
+    learning_rates: NDArray[np.float64],
+    slope_active: NDArray[np.bool_] | None = None,
+    gain_active: NDArray[np.bool_] | None = None,
+    out: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """The gradient step ``-eta dE/dw`` of the five weights, eq. (35)-(39).
+
+    With ``g = e S`` and ``c = -du/ds = k1 + k2 (1 - tanh^2 s) > 0``: ``-dE/dk = g (s, tanh s, K_o)``
+    and ``-dE/dlambda = g c (e, e')``. Shape-agnostic: ``values`` of shape (5, n) with ``e`` of
+    shape (n,) for one run, or (5, n, m) with (n, m) for m runs in lockstep.
+
+    Args:
+        values: Weights ``(lambda1, lambda2, k1, k2, k3)``.
+        e: Tracking error [rad].
+        edot: Error rate [rad/s].
+        sensitivity: ``dq_i/dtau_i`` [rad/(N m)].
+        offset_input: The bias input K_o.
+        learning_rates: eta, same shape as ``values``.
+        slope_active: Where the slopes adapt (outside epsilon_e), or None for everywhere.
+        gain_active: Where the gains adapt (outside epsilon_s), or None for everywhere.
+        out: Array to write the step into, same shape as ``values``.
+    """
+    s = values[0] * e
+    s += values[1] * edot  # Eq. (19)
+    tanh_s = np.tanh(s)
+    g = e * sensitivity
+    c = 1.0 - tanh_s * tanh_s
+    c *= values[3]
+    c += values[2]
+    h = c * g
+    if slope_active is not None:
+        h *= slope_active
+    if gain_active is not None:
+        g *= gain_active
+    step = np.empty_like(values) if out is None else out
+    np.multiply(h, e, out=step[0])
+    np.multiply(h, edot, out=step[1])
+    np.multiply(g, s, out=step[2])
+    np.multiply(g, tanh_s, out=step[3])
+    np.multiply(g, offset_input, out=step[4])
+    step *= learning_rates
+    return step
 
 
 def weight_block(value: ArrayLike, name: str, n: int) -> Block:

@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from nnsmc_pin.controllers.adaptation import GradientAdaptation, NNSMCWeights
+from nnsmc_pin.controllers.adaptation import GradientAdaptation, NNSMCWeights, descent_step
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
@@ -278,23 +278,16 @@ class BatchedNNSMC(BatchedController):
         )
         e, edot = q - ref.q, v - ref.v
         e_squared = e * e
-        s = values[0] * e
-        s += values[1] * edot  # Eq. (19)
-        tanh_s = np.tanh(s)
-        g = e * sensitivity
-        c = 1.0 - tanh_s * tanh_s
-        c *= values[3]
-        c += values[2]
-        h = c * g
-        h *= e_squared > _columns(self.slope_threshold, members)
-        g *= e_squared > _columns(self.gain_threshold, members)
-        step = np.empty_like(values)
-        np.multiply(h, e, out=step[0])
-        np.multiply(h, edot, out=step[1])
-        np.multiply(g, s, out=step[2])
-        np.multiply(g, tanh_s, out=step[3])
-        np.multiply(g, _columns(self.offset_input, members), out=step[4])
-        step *= _columns(self.rates, members)
+        step = descent_step(
+            values,
+            e,
+            edot,
+            sensitivity,
+            _columns(self.offset_input, members),
+            _columns(self.rates, members),
+            slope_active=e_squared > _columns(self.slope_threshold, members),
+            gain_active=e_squared > _columns(self.gain_threshold, members),
+        )
         values += step
         np.maximum(values, _columns(self.lower, members), out=values)
         np.minimum(values, _columns(self.upper, members), out=values)
