@@ -61,10 +61,9 @@ from nnsmc_pin.simulation.integrators import (
 )
 from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
-from nnsmc_pin.simulation.simulator import DivergenceLimits, build_plant
+from nnsmc_pin.simulation.scenario import Scenario
+from nnsmc_pin.simulation.simulator import DivergenceLimits, build_plant, run_timing
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
-from nnsmc_pin.validation import positive_time, whole_multiple
 
 Batch = NDArray[np.float64]
 Index = NDArray[np.intp] | None
@@ -277,18 +276,9 @@ def simulate_batch(
         raise ConfigurationError("simulate_batch needs at least one controller.")
     if isinstance(num_threads, bool) or not isinstance(num_threads, int) or num_threads < 1:
         raise ConfigurationError(f"num_threads must be an integer >= 1, got {num_threads!r}.")
-    mode = scenario.mode if mode is None else mode
-    if mode not in SIMULATION_MODES:
-        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
-    dt = positive_time(scenario.dt if dt is None else dt, "dt")
-    duration = positive_time(scenario.duration if duration is None else duration, "duration")
-    steps = whole_multiple(duration, dt, "duration", "dt")
-    if log_period is None:
-        log_period = dt if scenario.log_period is None else scenario.log_period
-    every = whole_multiple(positive_time(log_period, "log_period"), dt, "log_period", "dt")
-    substeps = scenario.substeps if substeps is None else substeps
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    mode, dt, duration, steps, log_period, every, substeps = run_timing(
+        scenario, mode, dt, duration, log_period, substeps
+    )
     if scenario.measurement is not None:
         raise ConfigurationError(
             f"Scenario {scenario.name!r} has a [measurement] table; the batched simulator feeds "

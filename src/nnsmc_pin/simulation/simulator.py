@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import cast
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -119,6 +119,54 @@ def build_plant(
     return Plant(robot, scenario.payload, friction, payload_offset, payload_frame)
 
 
+class RunTiming(NamedTuple):
+    """The resolved mode and clock of a run; arguments left at None take the scenario's value."""
+
+    mode: str
+    dt: float
+    """Control period [s]."""
+    duration: float
+    """Simulated time [s]."""
+    steps: int
+    """Control periods in the run."""
+    log_period: float
+    """Spacing of the logged samples [s]."""
+    every: int
+    """Control periods per logged sample."""
+    substeps: int
+    """RK4 steps per control period in sampled mode."""
+
+
+def run_timing(
+    scenario: Scenario,
+    mode: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    log_period: float | None = None,
+    substeps: int | None = None,
+) -> RunTiming:
+    """Resolve and check a run's mode, periods and counts against its scenario.
+
+    Raises:
+        ConfigurationError: An unknown mode, a non-positive time, a duration or log period that is
+            not a whole multiple of ``dt``, or ``substeps`` not an integer >= 1.
+    """
+    mode = scenario.mode if mode is None else mode
+    if mode not in SIMULATION_MODES:
+        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
+    dt = positive_time(scenario.dt if dt is None else dt, "dt")
+    duration = positive_time(scenario.duration if duration is None else duration, "duration")
+    steps = whole_multiple(duration, dt, "duration", "dt")
+    if log_period is None:
+        log_period = dt if scenario.log_period is None else scenario.log_period
+    period = positive_time(log_period, "log_period")
+    every = whole_multiple(period, dt, "log_period", "dt")
+    substeps = scenario.substeps if substeps is None else substeps
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    return RunTiming(mode, dt, duration, steps, period, every, substeps)
+
+
 def simulate(
     scenario: Scenario,
     controller: Controller,
@@ -174,19 +222,9 @@ def simulate(
         SimulationDivergedError: A state or torque became non-finite or left ``limits``, or the
             adaptive integrator could not meet its tolerance above its minimum step.
     """
-    mode = scenario.mode if mode is None else mode
-    if mode not in SIMULATION_MODES:
-        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
-    dt = positive_time(scenario.dt if dt is None else dt, "dt")
-    duration = positive_time(scenario.duration if duration is None else duration, "duration")
-    steps = whole_multiple(duration, dt, "duration", "dt")
-    if log_period is None:
-        log_period = dt if scenario.log_period is None else scenario.log_period
-    period = positive_time(log_period, "log_period")
-    every = whole_multiple(period, dt, "log_period", "dt")
-    substeps = scenario.substeps if substeps is None else substeps
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    mode, dt, duration, steps, period, every, substeps = run_timing(
+        scenario, mode, dt, duration, log_period, substeps
+    )
     if not math.isclose(controller.dt, dt, rel_tol=1e-9):
         raise ConfigurationError(
             f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
