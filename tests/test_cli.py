@@ -113,3 +113,9 @@ def test_unknown_controller_and_bad_scenario_are_clear_errors(tmp_path):
     result = _run(["simulate", "--scenario", str(bad), "--controller", "smc"], tmp_path)
     assert result.returncode == 2
     assert "nnsmc-pin: error:" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_compare_for_a_robot_without_a_bundled_scenario(tmp_path):
+    result = _run(["compare", "--robot", "nao", "--out", str(tmp_path)], tmp_path)
+    assert result.returncode == 2
+    assert "No bundled scenario for robot 'nao'" in result.stderr and "ur5-sim" in result.stderr

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
-from nnsmc_pin.exceptions import NnsmcError
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.metrics import MetricsRow, metrics_rows, write_metrics_csv
 from nnsmc_pin.model import ManipulatorParams, load_robot
 from nnsmc_pin.model.appendix_a import ERRATA
@@ -20,7 +20,7 @@ from nnsmc_pin.model.consistency import condition_numbers, model_checks
 from nnsmc_pin.progress import ProgressBar
 from nnsmc_pin.simulation.experiment import run_controller
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, load_scenario
 
 
 def _check_model(args: argparse.Namespace) -> int:
@@ -101,7 +101,15 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario or (f"{args.robot}-sim" if args.robot else "paper-sim"))
+    if args.robot and not args.scenario:
+        if f"{args.robot}-sim" not in bundled_scenarios():
+            raise ConfigurationError(
+                f"No bundled scenario for robot {args.robot!r} (bundled: {bundled_scenarios()}). "
+                f"Write a scenario TOML with robot = {args.robot!r} and per-joint gains (see "
+                "ur5-sim.toml) and pass it with --scenario."
+            )
+        args.scenario = f"{args.robot}-sim"
+    scenario = load_scenario(args.scenario or "paper-sim")
     names = args.controllers or list(PAPER_CONTROLLERS)
     results = _run_and_save(scenario, names, Path(args.out), args.duration)
     from nnsmc_pin.plotting import save_paper_figures
