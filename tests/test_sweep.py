@@ -65,10 +65,13 @@ class RecordingExecutor(cf.Executor):
 
     def __init__(self):
         self.executed: list[str] = []
+        self.tasks: list[tuple[str, int]] = []  # (function name, runs) per task
 
     def submit(self, fn, /, *args, **kwargs):
         future = cf.Future()
-        self.executed.append(args[1].run_id)
+        runs = args[1] if isinstance(args[1], list) else [args[1]]
+        self.executed += [run.run_id for run in runs]
+        self.tasks.append((fn.__name__, len(runs)))
         future.set_result(fn(*args, **kwargs))
         return future
 
@@ -372,6 +375,81 @@ def test_process_pool_and_dask_equal_serial(tmp_path):
         dask_rows = tidy_rows(run_sweep(spec, tmp_path / "dask", executor).records)
     assert comparable(pool) == comparable(serial)
     assert comparable(dask_rows) == comparable(serial)  # same seeds: bitwise-equal metrics
+
+
+def assert_same_records(batched, scalar):
+    assert [r.run for r in batched] == [r.run for r in scalar]
+    for b, s in zip(batched, scalar):
+        assert (b.status, b.error, b.diverged_time) == (s.status, s.error, s.diverged_time)
+        assert [m[:3] for m in b.metrics] == [m[:3] for m in s.metrics]
+        # simulate_batch follows the scalar arithmetic to rounding (~1e-12 relative).
+        np.testing.assert_allclose(
+            [m[3] for m in b.metrics],
+            [m[3] for m in s.metrics],
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=f"run {b.run}",
+        )
+
+
+def test_batched_sweep_equals_per_run_sweep(tmp_path):
+    spec = make_sweep(
+        "paper-exp",
+        ["pd", "pdg", "smc", "nnsmc", ControllerEntry.make("smc-hot", "smc", {"robust_gain": 2000.0})],
+        duration=1.0,
+        grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.5], "mass_scale": [0.8, 1.0]},
+    )
+    scalar = run_sweep(spec, tmp_path / "scalar", SerialExecutor()).records
+    recording = RecordingExecutor()
+    outcome = run_sweep(spec, tmp_path / "batched", recording, batched=True, batch_size=3)
+    # 4 runs per controller in near-equal chunks of at most 3; no run alone.
+    assert recording.tasks == [("execute_batch", 2)] * 10
+    assert outcome.executed == spec.size
+    assert_same_records(outcome.records, scalar)
+    assert {r.status for r in outcome.records if r.run.controller == "smc-hot"} == {"diverged"}
+    table, expected = tidy_rows(outcome.records), tidy_rows(scalar)
+    assert [{**row, "value": 0.0} for row in table] == [{**row, "value": 0.0} for row in expected]
+    np.testing.assert_allclose(
+        [row["value"] for row in table],
+        [row["value"] for row in expected],
+        rtol=1e-9,
+        atol=1e-12,
+        err_msg="table values, batched vs per run",
+    )
+    # The same file format: each run file reads back to the record that was returned.
+    for record in outcome.records:
+        assert RunRecord.from_json(run_path(tmp_path / "batched", record.run).read_text()) == record
+
+
+def test_batched_sweep_runs_unsupported_runs_alone(tmp_path):
+    spec = make_sweep(
+        "paper-exp",
+        ["pd", "nnsmc_fd", "asmc"],
+        duration=0.5,
+        seed=5,
+        grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.25], "position_noise": [0.0, 2e-4]},
+    )
+    scalar = run_sweep(spec, tmp_path / "scalar", SerialExecutor()).records
+    recording = RecordingExecutor()
+    outcome = run_sweep(spec, tmp_path / "batched", recording, batched=True)
+    # pd without noise is one batch; the noisy pd runs and the two controllers without a
+    # batched law go one by one.
+    assert recording.tasks == [("execute_batch", 2)] + [("execute_run", 1)] * 10
+    assert sorted(recording.executed) == sorted(r.run_id for r in spec.runs())
+    assert outcome.executed == spec.size
+    assert_same_records(outcome.records, scalar)
+
+
+def test_batched_sweep_resumes_without_running_again(tmp_path):
+    spec = tiny(("pd", "smc", "nnsmc"), mass_scale=[1.0, 1.2])
+    first = run_sweep(spec, tmp_path, SerialExecutor(), batched=True)
+    assert first.executed == spec.size
+    assert len(list((tmp_path / "runs").glob("*.json"))) == spec.size
+    assert not list((tmp_path / "runs").glob("*.tmp"))
+    again = RecordingExecutor()
+    outcome = run_sweep(spec, tmp_path, again, batched=True)
+    assert outcome.executed == 0 and again.executed == []
+    assert outcome.records == first.records
 
 
 # --- table and summaries ------------------------------------------------------------------------

@@ -305,6 +305,22 @@ BATCHED: tuple[type[BatchedController], ...] = (BatchedPD, BatchedPDGravity, Bat
 """Batched laws, matched to scalar controllers by exact class."""
 
 
+def has_batched_law(controller: Controller) -> bool:
+    """Whether :func:`batch_controllers` accepts ``controller``.
+
+    True for the exact classes of :data:`BATCHED`; an NNSMC also needs its default
+    :class:`ModelSensitivity` and :class:`GradientAdaptation`.
+    """
+    if type(controller) not in {cls.scalar_type for cls in BATCHED}:
+        return False
+    if isinstance(controller, NeuralSlidingModeController):
+        return (
+            type(controller.sensitivity) is ModelSensitivity
+            and type(controller.adaptation) is GradientAdaptation
+        )
+    return True
+
+
 def batch_controllers(
     controllers: Sequence[Controller], num_threads: int = 2
 ) -> list[BatchedController]:

@@ -62,7 +62,12 @@ from nnsmc_pin.simulation.integrators import (
 from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.simulator import DivergenceLimits, build_plant, run_timing
+from nnsmc_pin.simulation.simulator import (
+    DIVERGENCE_HINT,
+    DivergenceLimits,
+    build_plant,
+    run_timing,
+)
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
 
 Batch = NDArray[np.float64]
@@ -650,7 +655,7 @@ class _BatchLog:
                         f"({name}): {label} = {values[joint, run]:.6g} {unit} exceeds the bound "
                         f"{bound:g} {unit} (or is not finite). State at that sample: q = "
                         f"{self.q[row][:, run]}, qdot = {self.v[row][:, run]}, tau = "
-                        f"{self.tau[row][:, run]}."
+                        f"{self.tau[row][:, run]}. {DIVERGENCE_HINT}"
                     )
                     error.time, error.joint, error.signal = t, joint, label  # type: ignore[attr-defined]
                     found_runs.append(int(run))

@@ -119,6 +119,13 @@ def build_plant(
     return Plant(robot, scenario.payload, friction, payload_offset, payload_frame)
 
 
+DIVERGENCE_HINT = (
+    "A sampled loop with a large gain on a small inertia is unstable when gain * dt / M_ii > 2: "
+    "reduce dt, use mode='continuous' (the control law inside the integrator), or lower the gains."
+)
+"""How to fix a loop whose state or torque left its bounds; ends the divergence message."""
+
+
 class RunTiming(NamedTuple):
     """The resolved mode and clock of a run; arguments left at None take the scenario's value."""
 
@@ -414,10 +421,7 @@ class _Log:
                     f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
                     f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
                     f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
-                    f"qdot = {self.v[first]}, tau = {self.tau[first]}. A sampled loop with a "
-                    "large gain on a small inertia is unstable when gain * dt / M_ii > 2: reduce "
-                    "dt, use mode='continuous' (the control law inside the integrator), or lower "
-                    "the gains.",
+                    f"qdot = {self.v[first]}, tau = {self.tau[first]}. {DIVERGENCE_HINT}",
                     time=t,
                     joint=joint,
                     signal=label,

@@ -35,6 +35,12 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     parser.add_argument(
         "--retry-failed", action="store_true", help="run again the runs saved as diverged or failed"
     )
+    parser.add_argument(
+        "--batched",
+        action="store_true",
+        help="simulate the runs that allow it (pd, pdg, smc, nnsmc without encoder noise) in "
+        "lockstep batches, one batch per task",
+    )
     parser.set_defaults(run=sweep_main)
     return parser
 
@@ -52,6 +58,7 @@ def sweep_main(args: argparse.Namespace) -> int:
     )
     progress = not getattr(args, "no_progress", False)
     retry = getattr(args, "retry_failed", False)
+    batched = getattr(args, "batched", False)
     if args.dask_scheduler is not None:
         try:
             from distributed import Client
@@ -61,10 +68,22 @@ def sweep_main(args: argparse.Namespace) -> int:
             ) from e
         with Client(args.dask_scheduler) as client:
             outcome = run_sweep(
-                spec, out, client.get_executor(pure=False), progress=progress, retry_failed=retry
+                spec,
+                out,
+                client.get_executor(pure=False),
+                progress=progress,
+                retry_failed=retry,
+                batched=batched,
             )
     else:
-        outcome = run_sweep(spec, out, workers=args.workers, progress=progress, retry_failed=retry)
+        outcome = run_sweep(
+            spec,
+            out,
+            workers=args.workers,
+            progress=progress,
+            retry_failed=retry,
+            batched=batched,
+        )
     records = outcome.records
     paths = write_table(tidy_rows(records), out)
     print(
