@@ -21,6 +21,7 @@ def test_check_model_passes_from_another_folder(tmp_path):
     assert "m22 [wrong expression]" in result.stdout
     assert "All checks passed." in result.stdout
     assert "cond(M) along trajectory (44)" in result.stdout
+    assert "is no valid factorization" in result.stdout
 
 
 @pytest.mark.parametrize("args", [["check-model", "--states", "x"], ["no-such-command"]])

@@ -16,7 +16,11 @@ from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.metrics import MetricsRow, metrics_rows, write_metrics_csv
 from nnsmc_pin.model import ManipulatorParams, load_robot
 from nnsmc_pin.model.appendix_a import ERRATA
-from nnsmc_pin.model.consistency import condition_numbers, model_checks
+from nnsmc_pin.model.consistency import (
+    condition_numbers,
+    model_checks,
+    printed_coriolis_defects,
+)
 from nnsmc_pin.progress import ProgressBar
 from nnsmc_pin.simulation.experiment import run_controller
 from nnsmc_pin.simulation.result import SimulationResult
@@ -40,6 +44,12 @@ def _check_model(args: argparse.Namespace) -> int:
             f"  {status} {check.name}: {check.value:.3e} "
             f"({'>' if check.at_least else '<='} {check.tolerance:.0e})"
         )
+    product, skew = printed_coriolis_defects(robot, ManipulatorParams(), args.states, args.seed)
+    print(
+        "\n  Appendix A's C as printed (C22 omitted, read as 0) is no valid factorization:\n"
+        f"  max |C_printed v - C v| = {product:.3g} N m, max |N + N^T| = {skew:.3g} with "
+        "N = Mdot - 2 C_printed\n  (both are 0 for Pinocchio's C)."
+    )
     scenario = load_scenario("paper-sim")
     times = np.arange(0.0, scenario.duration, 0.01)
     cond = condition_numbers(robot, scenario.reference, times)

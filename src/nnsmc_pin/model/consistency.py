@@ -94,6 +94,25 @@ def appendix_deviations(
     return worst
 
 
+def printed_coriolis_defects(
+    robot: RobotModel, params: ManipulatorParams, count: int = 500, seed: int = 0
+) -> tuple[float, float]:
+    """How far Appendix A's C as printed (the omitted C22 read as zero) is from a valid one.
+
+    Returns:
+        ``(max |C_printed v - C v| [N m], max |N + N^T|, N = Mdot - 2 C_printed)`` over seeded
+        random states; both are zero for a valid Christoffel factorization.
+    """
+    require_paper_structure(robot)
+    product = skew = 0.0
+    for q, v in zip(*random_states(count, seed), strict=True):
+        printed = appendix_a.printed_coriolis_matrix(params, q, v)
+        product = max(product, float(np.abs((printed - robot.coriolis_matrix(q, v)) @ v).max()))
+        n = mass_matrix_rate(robot, q, v) - 2.0 * printed
+        skew = max(skew, float(np.abs(n + n.T).max()))
+    return product, skew
+
+
 def is_inertia_singular(q: NDArray[np.float64], tolerance: float = 1e-12) -> bool:
     """Whether M(q) of the paper's model is singular.
 
