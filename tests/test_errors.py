@@ -159,3 +159,15 @@ def test_payload_mass_must_be_a_number(robot, mass):
 def test_bool_is_not_a_mass():
     with pytest.raises(ConfigurationError, match="m1"):
         ManipulatorParams(m1=True)
+
+
+def test_weight_box_table_needs_both_bounds(tmp_path):
+    from nnsmc_pin.resources import scenario_dir
+    from nnsmc_pin.simulation import controller_options
+
+    text = (scenario_dir() / "paper-sim.toml").read_text()
+    text += "\n[controllers.nnsmc.box]\nlower = [[0.5, 0.5, 1.0]]\n"
+    path = tmp_path / "box.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigurationError, match=r"controllers\.nnsmc\.box.*'upper'"):
+        controller_options(load_scenario(path), "nnsmc")

@@ -5,11 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import numpy as np
-
-from nnsmc_pin.controllers.adaptation import WeightBox
+from nnsmc_pin.controllers.adaptation import weight_box_from_table
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
-from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
@@ -27,13 +24,7 @@ def controller_options(scenario: Scenario, name: str) -> dict[str, Any]:
     """
     options = dict(scenario.controllers.get(name, {}))
     if isinstance(options.get("box"), dict):
-        box = options["box"]
-        try:
-            options["box"] = WeightBox(np.asarray(box["lower"]), np.asarray(box["upper"]))
-        except KeyError as e:
-            raise ConfigurationError(
-                f"[controllers.{name}.box] needs both 'lower' and 'upper', missing {e}."
-            ) from e
+        options["box"] = weight_box_from_table(options["box"], f"controllers.{name}.box")
     return options
 
 

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from nnsmc_pin.controllers.adaptation import WeightBox, default_learning_rates
+from nnsmc_pin.controllers.adaptation import default_learning_rates, weight_box_from_table
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.model.robot import load_robot
@@ -126,16 +126,8 @@ class ControllerEntry:
         """
         gains = self.gain_table
         box = gains.get("box")
-        if isinstance(box, dict):
-            # The scenario files' [controllers.NAME.box] table, as in controller_options().
-            try:
-                gains["box"] = WeightBox(
-                    np.asarray(box["lower"], float), np.asarray(box["upper"], float)
-                )
-            except KeyError as e:
-                raise ConfigurationError(
-                    f"gains.{self.label}.box needs both 'lower' and 'upper', missing {e}."
-                ) from e
+        if isinstance(box, dict):  # as a scenario file's [controllers.NAME.box]
+            gains["box"] = weight_box_from_table(box, f"gains.{self.label}.box")
         scales = {key: gains.pop(key) for key in RATE_SCALES if key in gains}
         if scales:
             if self.controller != "nnsmc":
