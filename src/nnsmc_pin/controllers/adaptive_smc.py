@@ -23,9 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
-from nnsmc_pin.controllers.pd import table2_gain
 from nnsmc_pin.controllers.sliding_surface import slope_surface
-from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, TABLE2_SWITCHING_GAIN
+from nnsmc_pin.controllers.smc import sliding_mode_gains
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
@@ -82,16 +81,7 @@ class AdaptiveSlidingModeController(Controller):
         super().__init__(robot, dt)
         require_vector_space(robot)
         n = robot.nv
-        self.slope = gain_vector(table2_gain(slope, TABLE2_SLOPE, "slope", n), "slope", n)
-        self.robust_gain = gain_vector(
-            table2_gain(robust_gain, TABLE2_ROBUST_GAIN, "robust_gain", n), "robust_gain", n
-        )
-        initial = gain_vector(
-            table2_gain(switching_gain, TABLE2_SWITCHING_GAIN, "switching_gain", n),
-            "switching_gain",
-            n,
-            allow_zero=True,
-        )
+        self.slope, self.robust_gain, initial = sliding_mode_gains(n, slope, robust_gain, switching_gain)
         self.adaptation_rate = gain_vector(adaptation_rate, "adaptation_rate", n, allow_zero=True)
         self.dead_zone = gain_vector(dead_zone, "dead_zone", n, allow_zero=True)
         self.decrease = bool(decrease)

@@ -24,6 +24,29 @@ TABLE2_SWITCHING_GAIN = (0.005, 0.005, 0.005)
 """Gain alpha of the smoothed switching term alpha tanh(s), Table 2 [N m]."""
 
 
+def sliding_mode_gains(
+    n: int,
+    slope: ArrayLike | None,
+    robust_gain: ArrayLike | None,
+    switching_gain: ArrayLike | None,
+) -> tuple[Vector, Vector, Vector]:
+    """Validated ``(lambda, K, alpha)`` of eq. (14), Table 2's where None. Each shape (n,).
+
+    Raises:
+        ConfigurationError: A gain of the wrong shape, not finite, or not positive (alpha >= 0).
+    """
+    return (
+        gain_vector(table2_gain(slope, TABLE2_SLOPE, "slope", n), "slope", n),
+        gain_vector(table2_gain(robust_gain, TABLE2_ROBUST_GAIN, "robust_gain", n), "robust_gain", n),
+        gain_vector(
+            table2_gain(switching_gain, TABLE2_SWITCHING_GAIN, "switching_gain", n),
+            "switching_gain",
+            n,
+            allow_zero=True,
+        ),
+    )
+
+
 class SlidingModeController(Controller):
     """SMC, eq. (14): ``tau = C^ q_s' + G^ + M^ q_s'' - alpha tanh(s) - K s``.
 
@@ -51,16 +74,8 @@ class SlidingModeController(Controller):
     ):
         super().__init__(robot, dt)
         require_vector_space(robot)
-        n = robot.nv
-        self.slope = gain_vector(table2_gain(slope, TABLE2_SLOPE, "slope", n), "slope", n)
-        self.robust_gain = gain_vector(
-            table2_gain(robust_gain, TABLE2_ROBUST_GAIN, "robust_gain", n), "robust_gain", n
-        )
-        self.switching_gain = gain_vector(
-            table2_gain(switching_gain, TABLE2_SWITCHING_GAIN, "switching_gain", n),
-            "switching_gain",
-            n,
-            allow_zero=True,
+        self.slope, self.robust_gain, self.switching_gain = sliding_mode_gains(
+            robot.nv, slope, robust_gain, switching_gain
         )
         self._dynamics = ComputedTorque(robot)
 
