@@ -1,16 +1,14 @@
-"""Cost of one closed-loop step, as a ratio to the bare Pinocchio calls a step needs.
+"""Cost of one closed-loop step of the Python engine, as a ratio to the bare Pinocchio calls.
 
-Run: python benchmarks/bench_step.py [--full]
+Run: python benchmarks/bench_step.py   (the native engine: benchmarks/bench_native.py)
 
 The baseline ("floor") is measured in the same process: one crba + computeCoriolisMatrix +
 computeGeneralizedGravity + aba on the 3-DOF model. Every figure is printed in microseconds and as a
-multiple of that floor, so the ratios can be compared across machines. ``--full`` also times the
-simulation part of ``nnsmc-pin compare`` on paper-sim (all four controllers, 40 s).
+multiple of that floor, so the ratios can be compared across machines.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import time
 import timeit
@@ -20,7 +18,6 @@ import pinocchio as pin
 
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
-from nnsmc_pin.simulation.experiment import run_comparison
 from nnsmc_pin.simulation.simulator import build_plant, simulate
 
 REPEAT = 20000
@@ -32,10 +29,6 @@ def per_call_us(fn, number: int = REPEAT) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--full", action="store_true", help="also time the 40 s paper comparison")
-    args = parser.parse_args()
-
     robot = load_robot()
     model, data = robot.model, robot.model.createData()
     rng = np.random.default_rng(0)
@@ -63,26 +56,13 @@ def main() -> None:
         controller.reset()
         steps = round(short.duration / short.dt)
         start = time.perf_counter()
-        simulate(short, controller, plant=plant)
+        simulate(short, controller, plant=plant, engine="python")
         step = 1e6 * (time.perf_counter() - start) / steps
         print(
             f"{name:<10s} {torque:7.2f} us {torque / floor:3.1f}x {update:7.2f} us "
             f"{update / floor:3.1f}x {step:9.2f} us {step / floor:5.1f}x"
         )
     print("\nTarget: a full NNSMC closed-loop step <= 3x the floor.")
-
-    if args.full:
-        paper = load_scenario("paper-sim")
-        start = time.perf_counter()
-        results = run_comparison(paper)
-        wall = time.perf_counter() - start
-        steps = sum(len(r.t) for r in results.values())
-        print(
-            f"\nSimulation part of `compare` on paper-sim ({', '.join(results)}, "
-            f"{paper.duration:g} s each, {steps} logged samples): {wall:.1f} s "
-            f"= {wall / 2.0:.1f}x the 2 s target, {1e6 * wall / steps / floor:.0f}x the floor per "
-            "logged 1 ms sample"
-        )
 
 
 if __name__ == "__main__":

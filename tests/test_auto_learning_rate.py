@@ -251,7 +251,6 @@ def test_controller_is_the_nnsmc_composed_with_the_normalized_law(robot, rng):
     """nnsmc_auto is NeuralSlidingModeController(adaptation=NormalizedGradientAdaptation(...))."""
     from nnsmc_pin import ReferenceSample
     from nnsmc_pin.controllers import NeuralSlidingModeController
-    from nnsmc_pin.controllers.batched import batch_controllers
 
     auto = AutoLearningRateNNSMC(robot, DT)
     assert not hasattr(auto.adaptation, "learning_rates"), "no fake learning rates"
@@ -264,8 +263,6 @@ def test_controller_is_the_nnsmc_composed_with_the_normalized_law(robot, rng):
         for controller in (auto, composed):
             controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
     np.testing.assert_array_equal(auto.weights.values, composed.weights.values, err_msg="weights")
-    with pytest.raises(ConfigurationError, match="GradientAdaptation"):
-        batch_controllers([composed])
 
 
 @pytest.fixture(scope="module")

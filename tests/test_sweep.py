@@ -298,8 +298,8 @@ def test_failing_run_is_recorded_as_error(tmp_path, monkeypatch):
             raise RuntimeError("solver exploded")
         return original(spec, run)
 
-    original = runner.simulate_run
-    monkeypatch.setattr(runner, "simulate_run", broken)
+    original = runner.build_run
+    monkeypatch.setattr(runner, "build_run", broken)
     records = run_sweep(spec, tmp_path, SerialExecutor()).records
     assert [r.status for r in records] == ["ok", "error"]
     assert records[1].error == "RuntimeError: solver exploded"
@@ -318,7 +318,9 @@ def test_interrupted_sweep_resumes_without_running_twice(tmp_path):
 
     first = RecordingExecutor()
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(spec, tmp_path / "resumed", first, on_run=stop_after_five, max_pending=3)
+        run_sweep(
+            spec, tmp_path / "resumed", first, on_run=stop_after_five, max_pending=3, chunk_size=1
+        )
     saved = {path.stem for path in (tmp_path / "resumed" / "runs").glob("*.json")}
     # Every run that was executed was saved (the finished ones in flight too), nothing else.
     assert saved == set(first.executed)
@@ -377,12 +379,12 @@ def test_process_pool_and_dask_equal_serial(tmp_path):
     assert comparable(dask_rows) == comparable(serial)  # same seeds: bitwise-equal metrics
 
 
-def assert_same_records(batched, scalar):
-    assert [r.run for r in batched] == [r.run for r in scalar]
-    for b, s in zip(batched, scalar):
+def assert_same_records(native, python):
+    assert [r.run for r in native] == [r.run for r in python]
+    for b, s in zip(native, python):
         assert (b.status, b.error, b.diverged_time) == (s.status, s.error, s.diverged_time)
         assert [m[:3] for m in b.metrics] == [m[:3] for m in s.metrics]
-        # simulate_batch follows the scalar arithmetic to rounding (~1e-12 relative).
+        # The kernel follows the Python loop's arithmetic to rounding (tests/test_native.py).
         np.testing.assert_allclose(
             [m[3] for m in b.metrics],
             [m[3] for m in s.metrics],
@@ -392,36 +394,30 @@ def assert_same_records(batched, scalar):
         )
 
 
-def test_batched_sweep_equals_per_run_sweep(tmp_path):
+def test_native_chunked_sweep_equals_python_sweep(tmp_path):
     spec = make_sweep(
         "paper-exp",
         ["pd", "pdg", "smc", "nnsmc", ControllerEntry.make("smc-hot", "smc", {"robust_gain": 2000.0})],
         duration=1.0,
         grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.5], "mass_scale": [0.8, 1.0]},
     )
-    scalar = run_sweep(spec, tmp_path / "scalar", SerialExecutor()).records
+    python = run_sweep(spec, tmp_path / "python", SerialExecutor(), engine="python").records
     recording = RecordingExecutor()
-    outcome = run_sweep(spec, tmp_path / "batched", recording, batched=True, batch_size=3)
-    # 4 runs per controller in near-equal chunks of at most 3; no run alone.
-    assert recording.tasks == [("execute_batch", 2)] * 10
+    outcome = run_sweep(spec, tmp_path / "native", recording, chunk_size=3)
+    # 20 runs in near-equal chunks of at most 3, in the spec's order.
+    assert recording.tasks == [("execute_chunk", 3)] * 6 + [("execute_chunk", 2)]
+    assert recording.executed == [run.run_id for run in spec.runs()]
     assert outcome.executed == spec.size
-    assert_same_records(outcome.records, scalar)
+    assert_same_records(outcome.records, python)
     assert {r.status for r in outcome.records if r.run.controller == "smc-hot"} == {"diverged"}
-    table, expected = tidy_rows(outcome.records), tidy_rows(scalar)
+    table, expected = tidy_rows(outcome.records), tidy_rows(python)
     assert [{**row, "value": 0.0} for row in table] == [{**row, "value": 0.0} for row in expected]
-    np.testing.assert_allclose(
-        [row["value"] for row in table],
-        [row["value"] for row in expected],
-        rtol=1e-9,
-        atol=1e-12,
-        err_msg="table values, batched vs per run",
-    )
     # The same file format: each run file reads back to the record that was returned.
     for record in outcome.records:
-        assert RunRecord.from_json(run_path(tmp_path / "batched", record.run).read_text()) == record
+        assert RunRecord.from_json(run_path(tmp_path / "native", record.run).read_text()) == record
 
 
-def test_batched_sweep_runs_unsupported_runs_alone(tmp_path):
+def test_noisy_sweep_runs_natively_and_equals_python(tmp_path):
     spec = make_sweep(
         "paper-exp",
         ["pd", "nnsmc_fd", "asmc"],
@@ -429,25 +425,24 @@ def test_batched_sweep_runs_unsupported_runs_alone(tmp_path):
         seed=5,
         grid={"payload_mass": [0.0, 2.0], "payload_step_time": [0.25], "position_noise": [0.0, 2e-4]},
     )
-    scalar = run_sweep(spec, tmp_path / "scalar", SerialExecutor()).records
-    recording = RecordingExecutor()
-    outcome = run_sweep(spec, tmp_path / "batched", recording, batched=True)
-    # pd without noise is one batch; the noisy pd runs and the two controllers without a
-    # batched law go one by one.
-    assert recording.tasks == [("execute_batch", 2)] + [("execute_run", 1)] * 10
-    assert sorted(recording.executed) == sorted(r.run_id for r in spec.runs())
-    assert outcome.executed == spec.size
-    assert_same_records(outcome.records, scalar)
+    python = run_sweep(spec, tmp_path / "python", SerialExecutor(), engine="python").records
+    outcome = run_sweep(spec, tmp_path / "native", SerialExecutor(), engine="native")
+    assert_same_records(outcome.records, python)
 
 
-def test_batched_sweep_resumes_without_running_again(tmp_path):
+def test_sweep_rejects_an_unknown_engine(tmp_path):
+    with pytest.raises(ConfigurationError, match="engine must be one of"):
+        run_sweep(tiny(("pd",)), tmp_path, SerialExecutor(), engine="fast")
+
+
+def test_chunked_sweep_resumes_without_running_again(tmp_path):
     spec = tiny(("pd", "smc", "nnsmc"), mass_scale=[1.0, 1.2])
-    first = run_sweep(spec, tmp_path, SerialExecutor(), batched=True)
+    first = run_sweep(spec, tmp_path, SerialExecutor())
     assert first.executed == spec.size
     assert len(list((tmp_path / "runs").glob("*.json"))) == spec.size
     assert not list((tmp_path / "runs").glob("*.tmp"))
     again = RecordingExecutor()
-    outcome = run_sweep(spec, tmp_path, again, batched=True)
+    outcome = run_sweep(spec, tmp_path, again)
     assert outcome.executed == 0 and again.executed == []
     assert outcome.records == first.records
 

@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 import textwrap
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -21,10 +22,10 @@ from nnsmc_pin.model.consistency import (
     model_checks,
     printed_coriolis_defects,
 )
-from nnsmc_pin.progress import ProgressBar
-from nnsmc_pin.simulation.experiment import run_controller
+from nnsmc_pin.simulation.experiment import run_comparison
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.simulator import ENGINES
 
 
 def _check_model(args: argparse.Namespace) -> int:
@@ -87,15 +88,17 @@ def format_metrics(rows: Sequence[MetricsRow]) -> str:
 
 
 def _run_and_save(
-    scenario: Scenario, names: Sequence[str], out: Path, duration: float | None
+    scenario: Scenario, names: Sequence[str], out: Path, duration: float | None, engine: str
 ) -> dict[str, SimulationResult]:
     out.mkdir(parents=True, exist_ok=True)
-    bar = ProgressBar(len(names))
-    results = {}
-    for name in names:
-        results[name] = run_controller(scenario, name, progress=bar.update, duration=duration)
-        results[name].save_npz(out / f"{name}.npz")
-        bar.task_done(name)
+    start = time.perf_counter()
+    results = run_comparison(scenario, names, duration, engine)
+    print(
+        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {engine})",
+        flush=True,
+    )
+    for name, result in results.items():
+        result.save_npz(out / f"{name}.npz")
     rows = metrics_rows(results.values())
     write_metrics_csv(rows, out / "metrics.csv")
     print(f"Scenario {scenario.name}: {scenario.description}")
@@ -106,7 +109,7 @@ def _run_and_save(
 
 def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    _run_and_save(scenario, [args.controller], Path(args.out), args.duration)
+    _run_and_save(scenario, [args.controller], Path(args.out), args.duration, args.engine)
     return 0
 
 
@@ -121,7 +124,7 @@ def _compare(args: argparse.Namespace) -> int:
         args.scenario = f"{args.robot}-sim"
     scenario = load_scenario(args.scenario or "paper-sim")
     names = args.controllers or list(PAPER_CONTROLLERS)
-    results = _run_and_save(scenario, names, Path(args.out), args.duration)
+    results = _run_and_save(scenario, names, Path(args.out), args.duration, args.engine)
     from nnsmc_pin.plotting import save_paper_figures
 
     figures = save_paper_figures(results, args.out)
@@ -135,11 +138,7 @@ def _animate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out = Path(args.out)
     names = args.controllers or ["pd", "smc", "nnsmc"]
-    bar = ProgressBar(len(names))
-    results = []
-    for name in names:
-        results.append(run_controller(scenario, name, progress=bar.update, duration=args.duration))
-        bar.task_done(name)
+    results = list(run_comparison(scenario, names, args.duration, args.engine).values())
     tracks = [ArmTrack.from_result(result) for result in results]
     reference = ArmTrack.reference_of(results[0])
     html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)
@@ -216,6 +215,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--screenshot-time", type=float, default=24.0, help="animation time of that frame [s]"
     )
     animate.set_defaults(run=_animate)
+    for sub in (simulate, compare, animate):
+        sub.add_argument(
+            "--engine",
+            choices=ENGINES,
+            default="auto",
+            help="native (the compiled kernel), python (the reference loop), or auto (default: "
+            "native where supported)",
+        )
 
     from nnsmc_pin.sweep.cli import add_sweep_parser
 

@@ -69,23 +69,13 @@ class SinusoidalReference:
         """Number of joints."""
         return int(self.offset.shape[0])
 
-    def sampler(self, batch: bool = False) -> Callable[[ArrayLike], ReferenceSample]:
+    def sampler(self) -> Callable[[ArrayLike], ReferenceSample]:
         """``t -> ReferenceSample`` with the constants precomputed, for hot loops.
 
-        Args:
-            batch: Lay the joints along the first axis: times of shape (m,) give fields of shape
-                (n, m), as :mod:`nnsmc_pin.simulation.batch` uses them. Otherwise a time [s] gives
-                fields of shape (n,), and times of shape (T, 1) give fields of shape (T, n).
+        A time [s] gives fields of shape (n,), and times of shape (T, 1) give fields of shape
+        (T, n). The native kernel's ``reference.hpp`` binds the same constants.
         """
-        constants: tuple[NDArray[np.float64], ...] = (
-            self.offset,
-            self.amplitude,
-            self.omega,
-            self.phase,
-        )
-        if batch:
-            constants = tuple(value[:, None] for value in constants)
-        offset, amplitude, omega, phase = constants
+        offset, amplitude, omega, phase = self.offset, self.amplitude, self.omega, self.phase
         return partial(
             _sinusoid, offset, amplitude, omega, phase, amplitude * omega, -amplitude * omega**2
         )

@@ -75,6 +75,7 @@ class ModelSensitivity(PlantSensitivity):
 
     def __init__(self, robot: RobotModel, dt: float):
         self.dt = positive_time(dt, "Control period dt")
+        self.robot = robot
         self._model = robot.model
         self._data = robot.model.createData()
         self._scale = 0.5 * self.dt**2
@@ -151,6 +152,22 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
         self._q_previous: Vector | None = None
         self._tau_previous: Vector | None = None
         self._tau_before: Vector | None = None
+
+    @property
+    def history(self) -> tuple[Vector | None, Vector | None, Vector | None]:
+        """``(q_{k-1}, tau_{k-1}, tau_{k-2})`` of the last observed samples, None before them."""
+        return self._q_previous, self._tau_previous, self._tau_before
+
+    def restore(
+        self,
+        estimate: Vector,
+        history: tuple[Vector | None, Vector | None, Vector | None],
+    ) -> None:
+        """Set the estimate [rad/(N m)] and the :attr:`history`, e.g. after a native run."""
+        self._estimate = np.array(estimate, dtype=float)
+        self._q_previous, self._tau_previous, self._tau_before = (
+            None if value is None else np.array(value, dtype=float) for value in history
+        )
 
     def sensitivity(self, q: Vector) -> Vector:
         """The filtered estimate [rad/(N m)], in ``[0, bound]``. Shape (nv,)."""

@@ -1,8 +1,8 @@
 """Sliding surfaces: ``s = e' + lambda e``, eq. (8), and the NNSMC's first layer, eq. (18)-(20).
 
-Every sliding-mode law of the package (SMC, adaptive SMC, Slotine-Li, NNSMC and their batched
-forms) computes ``s = e' + lambda e`` with :func:`slope_surface`; the NNSMC's network uses
-:class:`SlidingSurface`.
+Every sliding-mode law of the package (SMC, adaptive SMC, Slotine-Li, NNSMC) computes
+``s = e' + lambda e`` with :func:`slope_surface` (in the kernel: ``slope_surface`` of
+``controller.hpp``); the NNSMC's network uses :class:`SlidingSurface`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def slope_surface(slope: Vector, q: Vector, v: Vector, ref: ReferenceSample) -> 
     where building a NamedTuple would cost about as much as the arithmetic.
 
     Args:
-        slope: lambda [1/s]. Shape (nv,), or (nv, m) for ``m`` runs in the batched laws.
+        slope: lambda [1/s]. Shape (nv,).
         q: Joint positions [rad]. Shape as ``slope``.
         v: Joint velocities [rad/s]. Shape as ``slope``.
         ref: Reference sample; ``ref.q`` and ``ref.v`` shaped as ``q``.

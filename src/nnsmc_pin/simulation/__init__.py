@@ -1,10 +1,10 @@
 """Closed-loop simulation: scenarios, the true plant, integrators, the simulator and results.
 
 The layer above the controllers: :func:`simulate` runs one controller on the true :class:`Plant` of a
-:class:`Scenario`, :func:`simulate_batch` many at once, :func:`run_comparison` the paper's set.
+:class:`Scenario` (on the compiled kernel or the Python loop), :func:`execute_many` many at once,
+:func:`run_comparison` the paper's set.
 """
 
-from nnsmc_pin.simulation.batch import BatchResult, simulate_batch
 from nnsmc_pin.simulation.experiment import controller_options, run_comparison, run_controller
 from nnsmc_pin.simulation.integrators import (
     DormandPrince45,
@@ -29,12 +29,21 @@ from nnsmc_pin.simulation.sensitivity_study import (
     SensitivityScore,
     compare_sensitivities,
 )
-from nnsmc_pin.simulation.simulator import DivergenceLimits, build_plant, simulate
+from nnsmc_pin.simulation.simulator import (
+    ENGINES,
+    DivergenceLimits,
+    SimulationSpec,
+    build_plant,
+    execute,
+    execute_many,
+    resolve_run,
+    simulate,
+)
 
 __all__ = [
-    "BatchResult",
     "DivergenceLimits",
     "DormandPrince45",
+    "ENGINES",
     "FixedStepRK4",
     "IntegrationStats",
     "Integrator",
@@ -49,17 +58,20 @@ __all__ = [
     "SensitivityScore",
     "Sensor",
     "SimulationResult",
+    "SimulationSpec",
     "build_plant",
     "bundled_scenarios",
     "compare_sensitivities",
     "controller_options",
+    "execute",
+    "execute_many",
     "integrate",
     "integrator_from_table",
     "load_scenario",
     "measurement_from_table",
+    "resolve_run",
     "rk4_step",
     "run_comparison",
     "run_controller",
     "simulate",
-    "simulate_batch",
 ]

@@ -7,10 +7,17 @@ from typing import Any
 
 from nnsmc_pin.controllers.adaptation import weight_box_from_table
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
+from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.simulator import build_plant, simulate
+from nnsmc_pin.simulation.simulator import (
+    SimulationSpec,
+    build_plant,
+    execute_many,
+    resolve_run,
+    simulate,
+)
 
 Progress = Callable[[str, float], None]
 """Called with ``(controller name, fraction of its run done)``."""
@@ -28,17 +35,28 @@ def controller_options(scenario: Scenario, name: str) -> dict[str, Any]:
     return options
 
 
+def controller_run(
+    scenario: Scenario, name: str, robot: RobotModel | None = None, duration: float | None = None
+) -> SimulationSpec:
+    """The resolved run of controller ``name`` on ``scenario``, as :func:`run_controller` runs it.
+
+    The controller's nominal model is the scenario's robot without payload or friction; its gains
+    are the constructor's defaults (Table 2) updated by the scenario's ``[controllers.NAME]`` table.
+    """
+    robot = robot or load_robot(scenario.robot)
+    controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
+    return resolve_run(scenario, controller, plant=build_plant(scenario, robot), duration=duration)
+
+
 def run_controller(
     scenario: Scenario,
     name: str,
     robot: RobotModel | None = None,
     progress: Progress | None = None,
     duration: float | None = None,
+    engine: str = "auto",
 ) -> SimulationResult:
-    """Simulate one controller on a scenario.
-
-    The controller's nominal model is the scenario's robot without payload or friction; its gains
-    are the constructor's defaults (Table 2) updated by the scenario's ``[controllers.NAME]`` table.
+    """Simulate one controller on a scenario, see :func:`controller_run`.
 
     Args:
         scenario: The experiment.
@@ -46,23 +64,37 @@ def run_controller(
         robot: Nominal robot; loaded from ``scenario.robot`` by default.
         progress: Progress callback.
         duration: Simulated time [s]; the scenario's by default.
+        engine: ``"auto"``, ``"native"`` or ``"python"``, see :func:`simulate`.
     """
     robot = robot or load_robot(scenario.robot)
     controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
     plant = build_plant(scenario, robot)
     report = None if progress is None else (lambda fraction: progress(name, fraction))
-    return simulate(scenario, controller, plant=plant, progress=report, duration=duration)
+    return simulate(scenario, controller, plant=plant, progress=report, duration=duration, engine=engine)
 
 
 def run_comparison(
     scenario: Scenario,
     names: Sequence[str] = PAPER_CONTROLLERS,
-    progress: Progress | None = None,
     duration: float | None = None,
+    engine: str = "auto",
+    threads: int | None = None,
 ) -> dict[str, SimulationResult]:
-    """Simulate several controllers on the same scenario; results by controller name.
+    """Simulate several controllers on the same scenario, as one batch; results by name.
 
-    ``names`` defaults to :data:`~nnsmc_pin.controllers.registry.PAPER_CONTROLLERS`.
+    ``names`` defaults to :data:`~nnsmc_pin.controllers.registry.PAPER_CONTROLLERS`. The runs the
+    kernel supports share one native batch call on ``threads`` threads (all cores by default).
+
+    Raises:
+        SimulationDivergedError: The first run that diverged, with its controller named.
     """
     robot = load_robot(scenario.robot)
-    return {name: run_controller(scenario, name, robot, progress, duration) for name in names}
+    specs = [controller_run(scenario, name, robot, duration) for name in names]
+    results = {}
+    for name, outcome in zip(names, execute_many(specs, engine, threads)):
+        if isinstance(outcome, SimulationDivergedError):
+            raise SimulationDivergedError(
+                f"Controller {name!r}: {outcome}", outcome.time, outcome.joint, outcome.signal
+            ) from outcome
+        results[name] = outcome
+    return results

@@ -82,6 +82,22 @@ class MeasurementModel:
         q = np.asarray(q, dtype=float)
         return q.copy() if step == 0.0 else step * np.round(q / step)
 
+    def noise_tables(self, steps: int, nv: int) -> tuple[Vector | None, Vector | None]:
+        """The position [rad] and velocity [rad/s] noise of ``steps`` samples, each (steps, nv).
+
+        Drawn from a generator seeded as a fresh :class:`Sensor`'s, in the Sensor's order (per
+        sample the positions, then the velocities), so they are the samples that sensor adds;
+        None where that noise is off. The native engine takes its noise from here.
+        """
+        rng = np.random.default_rng(self.seed)
+        widths = [nv if self.position_noise > 0.0 else 0, nv if self.velocity_noise > 0.0 else 0]
+        if not any(widths):
+            return None, None
+        draws = rng.standard_normal((steps, sum(widths)))
+        position = self.position_noise * draws[:, : widths[0]] if widths[0] else None
+        velocity = self.velocity_noise * draws[:, widths[0] :] if widths[1] else None
+        return position, velocity
+
     def sensor(self, dt: float, nv: int) -> Sensor:
         """A fresh stateful sensor sampled every ``dt`` [s] for ``nv`` joints."""
         return Sensor(self, dt, nv)
@@ -96,11 +112,12 @@ class Sensor:
         self.model = model
         self.dt = float(dt)
         self.nv = nv
-        self._beta = (
+        self.filter_factor = (
             1.0
             if model.velocity_cutoff is None
             else 1.0 - math.exp(-2.0 * math.pi * model.velocity_cutoff * dt)
         )
+        """beta of the velocity filter, step 3 of the module docstring."""
         self._rng = np.random.default_rng(model.seed)
         self._q_prev: Vector | None = None
         self._v_filtered = np.zeros(nv)
@@ -116,7 +133,7 @@ class Sensor:
         else:
             difference = (q_meas - self._q_prev) / self.dt
         self._q_prev = q_meas
-        self._v_filtered = self._v_filtered + self._beta * (difference - self._v_filtered)
+        self._v_filtered = self._v_filtered + self.filter_factor * (difference - self._v_filtered)
         v_meas = self._v_filtered.copy()
         if model.velocity_noise > 0.0:
             v_meas += self._rng.normal(0.0, model.velocity_noise, self.nv)

@@ -24,6 +24,7 @@ by an impulse at the switching time, as in the paper's step profile (Figure 5).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,7 +112,7 @@ class JointFriction:
     def torque(self, v: ArrayLike) -> Vector:
         """Friction torque [N m] opposing the joint velocity ``v`` [rad/s], sign(0) = 0. Shape (nv,)."""
         v = np.asarray(v, dtype=float)
-        return self.viscous * v + self.coulomb * np.sign(v)
+        return self.viscous * v + self.coulomb * np.sign(v)  # the kernel's plant.hpp: the same
 
 
 class Plant:
@@ -158,21 +159,28 @@ class Plant:
         )
         self._models = [level.model for level in self.levels]
         self._datas = [level.model.createData() for level in self.levels]
-        self._f1 = self.friction.viscous
-        self._f2 = self.friction.coulomb
-        self._has_friction = bool(np.any(self._f1) or np.any(self._f2))
+        self._has_friction = bool(np.any(self.friction.viscous) or np.any(self.friction.coulomb))
 
     def __repr__(self) -> str:
         return (
             f"Plant(robot={self.robot.name!r}, payload_times={self.payload.times.tolist()}, "
-            f"payload_masses={self.payload.masses.tolist()}, viscous={self._f1.tolist()}, "
-            f"coulomb={self._f2.tolist()})"
+            f"payload_masses={self.payload.masses.tolist()}, "
+            f"viscous={self.friction.viscous.tolist()}, coulomb={self.friction.coulomb.tolist()})"
         )
 
     @property
     def nv(self) -> int:
         """Number of joints."""
         return self.robot.nv
+
+    def level_steps(self, dt: float) -> list[int]:
+        """First control period of each payload level for control period ``dt`` [s].
+
+        The one rule of both engines: a switch takes effect at the first control instant at or
+        after its time (``ceil(t / dt)``, with a 1e-9 guard against rounding). Shape (levels,),
+        the first entry 0.
+        """
+        return [math.ceil(t / dt - 1e-9) for t in self.payload.times]
 
     def level_at(self, t: float) -> int:
         """Index of the payload level active at time ``t`` [s] (a switch applies from its time on)."""
@@ -209,7 +217,7 @@ class Plant:
             A new array of joint accelerations [rad/s^2]. Shape (nv,).
         """
         if self._has_friction:
-            tau = tau - self._f1 * v - self._f2 * np.sign(v)
+            tau = tau - self.friction.torque(v)
         return pin.aba(self._models[level], self._datas[level], q, v, tau)
 
     def energy(self, level: int, q: ArrayLike, v: ArrayLike) -> tuple[float, float]:

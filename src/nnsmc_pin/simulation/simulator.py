@@ -42,7 +42,7 @@ adaptive integrator also raises it when its step would fall below ``min_step``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple, cast
 
@@ -174,6 +174,121 @@ def run_timing(
     return RunTiming(mode, dt, duration, steps, period, every, substeps)
 
 
+ENGINES = ("auto", "native", "python")
+"""Names of :func:`simulate`'s engines: the compiled kernel, the Python loop, or the first that fits."""
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """One run, resolved and validated: everything an engine needs and nothing else.
+
+    Built by :func:`resolve_run` from a scenario and its overrides; executed into a
+    :class:`SimulationResult` by :func:`execute` on the Python loop (:func:`run_python`) or the
+    compiled kernel (:mod:`nnsmc_pin.simulation.native`).
+
+    Attributes:
+        scenario: Name of the scenario, for the result.
+        plant: The true plant: models per payload level and friction.
+        controller: The controller, in the state the run starts from.
+        reference: The joint reference ``t -> ReferenceSample``.
+        timing: Mode, control period, duration, logging and substeps.
+        integrator: The continuous-mode integrator (None in sampled mode).
+        measurement: The encoder model, or None when the controller reads the true state.
+        limits: Divergence bounds.
+        q0: Initial joint positions [rad]. Shape (nv,).
+        v0: Initial joint velocities [rad/s]. Shape (nv,).
+        adapt: Whether :meth:`Controller.update` runs (False freezes the weights).
+    """
+
+    scenario: str
+    plant: Plant
+    controller: Controller
+    reference: Callable[[float], ReferenceSample]
+    timing: RunTiming
+    integrator: Integrator | None
+    measurement: MeasurementModel | None
+    limits: DivergenceLimits
+    q0: Vector
+    v0: Vector
+    adapt: bool = True
+
+    @property
+    def rows(self) -> int:
+        """Logged samples of the run."""
+        return (self.timing.steps + self.timing.every - 1) // self.timing.every
+
+    def times(self) -> Vector:
+        """The control instants ``k dt`` [s]. Shape (steps,)."""
+        return np.arange(self.timing.steps) * self.timing.dt
+
+
+def resolve_run(
+    scenario: Scenario,
+    controller: Controller,
+    *,
+    plant: Plant | None = None,
+    mode: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    substeps: int | None = None,
+    integrator: Integrator | None = None,
+    log_period: float | None = None,
+    measurement: MeasurementModel | bool | None = None,
+    freeze_adaptation: bool = False,
+    q0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
+    limits: DivergenceLimits | None = None,
+) -> SimulationSpec:
+    """Resolve a scenario and its overrides once into a validated :class:`SimulationSpec`.
+
+    Arguments are those of :func:`simulate`; arguments left at None take the scenario's value.
+
+    Raises:
+        ConfigurationError: Bad mode, period, duration, integrator, measurement, initial state, or
+            a controller built for another ``dt``.
+    """
+    timing = run_timing(scenario, mode, dt, duration, log_period, substeps)
+    if not math.isclose(controller.dt, timing.dt, rel_tol=1e-9):
+        raise ConfigurationError(
+            f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
+            f"simulation's control period is dt={timing.dt} s (mode {timing.mode!r}); build it "
+            f"with dt={timing.dt}."
+        )
+    model = _measurement(scenario, measurement)
+    if model is not None and timing.mode == "continuous":
+        raise ConfigurationError(
+            "The measurement model samples the encoders at the control period; use "
+            "mode='sampled', or measurement=False for a continuous run."
+        )
+    if timing.mode == "continuous":
+        if integrator is None:
+            integrator = integrator_from_table(scenario.integrator or {})
+        integrator.check_period(timing.dt)
+    else:
+        integrator = None
+    plant = plant if plant is not None else build_plant(scenario, load_robot(scenario.robot))
+    nv = plant.nv
+    if scenario.reference.dof != nv:
+        raise ConfigurationError(
+            f"Scenario {scenario.name!r} has a {scenario.reference.dof}-joint reference but the "
+            f"plant has {nv} joints."
+        )
+    q_start, v_start, _ = reference_table(scenario.reference, np.zeros(1))
+    return SimulationSpec(
+        scenario=scenario.name,
+        plant=plant,
+        controller=controller,
+        reference=scenario.reference,
+        timing=timing,
+        integrator=integrator,
+        measurement=model,
+        limits=limits or DivergenceLimits(),
+        q0=q_start[0] if q0 is None else finite_array(q0, "q0", (nv,)).copy(),
+        v0=v_start[0] if v0 is None else finite_array(v0, "v0", (nv,)).copy(),
+        adapt=not freeze_adaptation,
+    )
+
+
 def simulate(
     scenario: Scenario,
     controller: Controller,
@@ -192,6 +307,7 @@ def simulate(
     v0: ArrayLike | None = None,
     limits: DivergenceLimits | None = None,
     progress: Callable[[float], None] | None = None,
+    engine: str = "auto",
 ) -> SimulationResult:
     """Run ``controller`` on the true plant of ``scenario``.
 
@@ -201,7 +317,8 @@ def simulate(
         scenario: Reference, payload, friction, duration and the default mode, control period
             and integrator.
         controller: The controller, built with ``dt`` equal to the run's control period. Its
-            nominal model is its own business; the plant does not use it.
+            nominal model is its own business; the plant does not use it. After the run it holds
+            its final adapted state, whichever engine ran it.
         plant: The true plant; by default :func:`build_plant` of the scenario's robot.
         mode: ``"sampled"`` or ``"continuous"``, see the module docstring.
         dt: Control period [s]: sampling, adaptation and (by default) logging period.
@@ -209,7 +326,7 @@ def simulate(
         substeps: RK4 steps per control period in sampled mode, >= 1.
         integrator: Continuous-mode integrator, e.g. ``DormandPrince45(rtol=1e-8)`` or
             ``FixedStepRK4(5e-5)``; by default built from the scenario's ``[integrator]`` table.
-            It is reset before the run, and its ``stats`` count the steps taken afterwards.
+            Its ``stats`` count the steps of this run afterwards.
         log_period: Spacing of the recorded samples [s], an integer multiple of ``dt``.
         measurement: Encoder model; None uses the scenario's ``[measurement]`` table if it has
             one, False forces the true state.
@@ -218,68 +335,145 @@ def simulate(
         q0: Initial joint positions [rad]; ``q_d(0)`` by default. Shape (nv,).
         v0: Initial joint velocities [rad/s]; ``qdot_d(0)`` by default. Shape (nv,).
         limits: Divergence bounds; :class:`DivergenceLimits` defaults when None.
-        progress: Called with the completed fraction in [0, 1] about every 1 % of the run.
+        progress: Called with the completed fraction in [0, 1] about every 1 % of the run (the
+            native engine reports only the end).
+        engine: ``"native"`` (the compiled kernel), ``"python"`` (the reference loop) or
+            ``"auto"`` (native whenever it supports the controller and scenario, else Python).
 
     Returns:
         The logged run, one row per ``log_period`` at the control instants.
 
     Raises:
-        ConfigurationError: Bad mode, period, duration, integrator, or a controller built for
-            another ``dt``.
+        ConfigurationError: Bad mode, period, duration, integrator, engine, a controller built
+            for another ``dt``, or ``engine="native"`` for a run the kernel does not support.
         SimulationDivergedError: A state or torque became non-finite or left ``limits``, or the
             adaptive integrator could not meet its tolerance above its minimum step.
     """
-    mode, dt, duration, steps, period, every, substeps = run_timing(
-        scenario, mode, dt, duration, log_period, substeps
-    )
-    if not math.isclose(controller.dt, dt, rel_tol=1e-9):
-        raise ConfigurationError(
-            f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
-            f"simulation's control period is dt={dt} s (mode {mode!r}); build it with dt={dt}."
-        )
-    model = _measurement(scenario, measurement)
-    if model is not None and mode == "continuous":
-        raise ConfigurationError(
-            "The measurement model samples the encoders at the control period; use "
-            "mode='sampled', or measurement=False for a continuous run."
-        )
-    if mode == "continuous":
-        if integrator is None:
-            integrator = integrator_from_table(scenario.integrator or {})
-        integrator.check_period(dt)
-        integrator.reset()
-    plant = plant if plant is not None else build_plant(scenario, load_robot(scenario.robot))
-    nv = plant.nv
-    if scenario.reference.dof != nv:
-        raise ConfigurationError(
-            f"Scenario {scenario.name!r} has a {scenario.reference.dof}-joint reference but the "
-            f"plant has {nv} joints."
-        )
-    limits = limits or DivergenceLimits()
     if reset:
         controller.reset()
+    spec = resolve_run(
+        scenario,
+        controller,
+        plant=plant,
+        mode=mode,
+        dt=dt,
+        duration=duration,
+        substeps=substeps,
+        integrator=integrator,
+        log_period=log_period,
+        measurement=measurement,
+        freeze_adaptation=freeze_adaptation,
+        q0=q0,
+        v0=v0,
+        limits=limits,
+    )
+    return execute(spec, engine, progress)
 
-    # The reference at the control instants; continuous mode samples it between them as well.
-    q_table, v_table, a_table = reference_table(scenario.reference, np.arange(steps) * dt)
-    ref0 = ReferenceSample(q_table[0], v_table[0], a_table[0])
-    q = ref0.q.copy() if q0 is None else finite_array(q0, "q0", (nv,)).copy()
-    v = ref0.v.copy() if v0 is None else finite_array(v0, "v0", (nv,)).copy()
 
-    rows = (steps + every - 1) // every
-    log = _Log(rows, nv, model is not None)
-    # A payload switch takes effect at the first control instant at or after its time.
-    switch_steps = [math.ceil(t / dt - 1e-9) for t in plant.payload.times] + [steps + 1]
-    level_of_row = np.searchsorted(switch_steps, np.arange(rows) * every, side="right") - 1
-    adapt = not freeze_adaptation
+def execute(
+    spec: SimulationSpec, engine: str = "auto", progress: Callable[[float], None] | None = None
+) -> SimulationResult:
+    """Execute a resolved run on an engine, see :func:`simulate`.
+
+    Raises:
+        ConfigurationError: Unknown engine, or ``"native"`` for a run the kernel does not support.
+        SimulationDivergedError: As :func:`simulate`.
+    """
+    from nnsmc_pin.simulation import native
+
+    if choose_engine(spec, engine) == "python":
+        return run_python(spec, progress)
+    result = native.run(spec)
+    if progress is not None:
+        progress(1.0)
+    return result
+
+
+def execute_many(
+    specs: Sequence[SimulationSpec], engine: str = "auto", threads: int | None = None
+) -> list[SimulationResult | SimulationDivergedError]:
+    """Execute many resolved runs; a diverged run gives its error and the others go on.
+
+    The runs the chosen engine puts on the kernel go through one native batch call on ``threads``
+    threads (all cores by default), each in its own workspace; the others run one by one on the
+    Python engine. Either way each result is the one :func:`execute` gives for that run alone.
+
+    Raises:
+        ConfigurationError: As :func:`choose_engine`, or a controller shared between runs.
+    """
+    from nnsmc_pin.simulation import native
+
+    engines = [choose_engine(spec, engine) for spec in specs]
+    outcomes: list[SimulationResult | SimulationDivergedError | None] = [None] * len(specs)
+    chosen = [index for index, name in enumerate(engines) if name == "native"]
+    if chosen:
+        for index, outcome in zip(chosen, native.run_many([specs[i] for i in chosen], threads)):
+            outcomes[index] = outcome
+    for index, name in enumerate(engines):
+        if name == "python":
+            try:
+                outcomes[index] = run_python(specs[index])
+            except SimulationDivergedError as e:
+                outcomes[index] = e
+    return [outcome for outcome in outcomes if outcome is not None]
+
+
+def choose_engine(spec: SimulationSpec, engine: str) -> str:
+    """``"native"`` or ``"python"``: the engine that runs ``spec`` when ``engine`` is asked for.
+
+    Raises:
+        ConfigurationError: Unknown engine, or ``"native"`` for a run the kernel does not support
+            (the message names what is unsupported).
+    """
+    from nnsmc_pin.simulation import native
+
+    if engine not in ENGINES:
+        raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
+    if engine == "python":
+        return "python"
+    reason = native.unsupported(spec)
+    if reason is None:
+        return "native"
+    if engine == "native":
+        raise ConfigurationError(
+            f"The native engine cannot run this simulation: {reason}. Use engine='python' (or "
+            "'auto', which falls back to it)."
+        )
+    return "python"
+
+
+def run_python(
+    spec: SimulationSpec, progress: Callable[[float], None] | None = None
+) -> SimulationResult:
+    """The Python engine: the reference loop, the paper's equations in one readable place.
+
+    Raises:
+        SimulationDivergedError: As :func:`simulate`.
+    """
+    mode, dt, _, steps, _, every, substeps = spec.timing
+    plant, controller, limits = spec.plant, spec.controller, spec.limits
+    nv = plant.nv
+    q_table, v_table, a_table = reference_table(spec.reference, spec.times())
+    q, v = spec.q0.copy(), spec.v0.copy()
+    rows = spec.rows
+    log = RunLog.empty(rows, nv, spec.measurement is not None)
+    level_steps = plant.level_steps(dt) + [steps + 1]
+    adapt = spec.adapt
     torque, update = controller.torque, controller.update
     accel_plant = plant.accel
     report = max(1, steps // 100)
     level = 0
 
+    def check(row: int) -> None:
+        error = log.divergence(log.checked, row + 1, limits, plant, every * dt)
+        log.checked = row + 1
+        if error is not None:
+            raise error
+
     with np.errstate(over="ignore", invalid="ignore"):
         if mode == "sampled":
             h = dt / substeps
-            sensor = model.sensor(dt, nv) if model is not None else None
+            sensor = spec.measurement.sensor(dt, nv) if spec.measurement is not None else None
             tau = np.zeros(nv)
 
             def held(t: float, q: Vector, v: Vector) -> Vector:
@@ -299,16 +493,18 @@ def simulate(
                     row = k // every
                     log.record(row, q, v, tau, controller.adapted_gains(), q_read, v_read)
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
-                        log.check(row, limits, plant, every * dt)
-                while k >= switch_steps[level + 1]:
+                        check(row)
+                while k >= level_steps[level + 1]:
                     level += 1
                 for i in range(substeps):
                     q, v = rk4_step(held, t + i * h, q, v, h)
                 if progress is not None and k % report == 0:
                     progress(k / steps)
         else:
-            assert integrator is not None
-            reference = _stage_reference(scenario.reference)
+            assert spec.integrator is not None
+            integrator = spec.integrator
+            integrator.reset()
+            reference = _stage_reference(spec.reference)
             advance = integrator.advance
 
             def closed_loop(t: float, q: Vector, v: Vector) -> Vector:
@@ -317,62 +513,91 @@ def simulate(
             for k in range(steps):
                 t = k * dt
                 ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
-                while k >= switch_steps[level + 1]:
+                while k >= level_steps[level + 1]:
                     level += 1
                 tau = torque(t, q, v, ref)
                 if k % every == 0:
                     row = k // every
                     log.record(row, q, v, tau, controller.adapted_gains(), q, v)
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
-                        log.check(row, limits, plant, every * dt)
+                        check(row)
                 try:
                     q_next, v_next = advance(
                         closed_loop, t, (k + 1) * dt, q, v, accel_plant(level, q, v, tau)
                     )
                 except SimulationDivergedError:
-                    # A non-finite or out-of-bounds logged sample is the clearer report.
-                    if k % every == 0:
-                        log.check(k // every, limits, plant, every * dt)
+                    check(k // every)  # a logged sample out of bounds is the clearer report
                     raise
                 if adapt:
                     update(t, q, v, ref, tau)
                 q, v = q_next, v_next
                 if progress is not None and k % report == 0:
                     progress(k / steps)
-    log.check(rows - 1, limits, plant, every * dt)
+    check(rows - 1)
     if progress is not None:
         progress(1.0)
-    ref_rows = np.arange(rows) * every
+    return assemble_result(spec, log)
+
+
+def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
+    """The :class:`SimulationResult` of a finished run from its log, for either engine."""
+    timing = spec.timing
+    ref_rows = np.arange(spec.rows) * timing.every
+    q_ref, v_ref, _ = reference_table(spec.reference, ref_rows * timing.dt)
+    levels = np.searchsorted(spec.plant.level_steps(timing.dt), ref_rows, side="right") - 1
+    controller = spec.controller
     return SimulationResult(
-        t=cast("NDArray[np.float64]", ref_rows * dt),
+        t=cast("NDArray[np.float64]", ref_rows * timing.dt),
         q=log.q,
         v=log.v,
-        q_ref=q_table[ref_rows],
-        v_ref=v_table[ref_rows],
+        q_ref=q_ref,
+        v_ref=v_ref,
         tau=log.tau,
-        payload_mass=plant.payload.masses[level_of_row],
+        payload_mass=spec.plant.payload.masses[levels],
         gains=log.gains,
         controller=getattr(controller, "name", type(controller).__name__),
-        scenario=scenario.name,
-        dt=dt,
-        mode=mode,
-        log_period=every * dt,
+        scenario=spec.scenario,
+        dt=timing.dt,
+        mode=timing.mode,
+        log_period=timing.every * timing.dt,
         q_measured=log.q_read,
         v_measured=log.v_read,
     )
 
 
-class _Log:
-    """Preallocated histories, filled row by row."""
+@dataclass
+class RunLog:
+    """The logged histories of a run, one row per logged sample; either engine fills one.
 
-    def __init__(self, rows: int, nv: int, measured: bool):
-        self.q = np.empty((rows, nv))
-        self.v = np.empty((rows, nv))
-        self.tau = np.empty((rows, nv))
-        self.q_read = np.empty((rows, nv)) if measured else None
-        self.v_read = np.empty((rows, nv)) if measured else None
-        self.gains: dict[str, Vector] = {}
-        self.checked = 0
+    Attributes:
+        q: True joint positions [rad]. Shape (rows, nv).
+        v: True joint velocities [rad/s]. Shape (rows, nv).
+        tau: Commanded torques [N m]. Shape (rows, nv).
+        q_read: Positions the controller read [rad], with a measurement model. Shape (rows, nv).
+        v_read: Velocities the controller read [rad/s], likewise.
+        gains: Adapted weights by name, each shape (rows, ...).
+        checked: Rows already checked for divergence.
+    """
+
+    q: Vector
+    v: Vector
+    tau: Vector
+    q_read: Vector | None
+    v_read: Vector | None
+    gains: dict[str, Vector]
+    checked: int = 0
+
+    @classmethod
+    def empty(cls, rows: int, nv: int, measured: bool) -> RunLog:
+        """Preallocated histories of ``rows`` samples."""
+        return cls(
+            np.empty((rows, nv)),
+            np.empty((rows, nv)),
+            np.empty((rows, nv)),
+            np.empty((rows, nv)) if measured else None,
+            np.empty((rows, nv)) if measured else None,
+            {},
+        )
 
     def record(
         self,
@@ -384,6 +609,7 @@ class _Log:
         q_read: Vector,
         v_read: Vector,
     ) -> None:
+        """Write one logged sample."""
         self.q[row] = q
         self.v[row] = v
         self.tau[row] = tau
@@ -396,10 +622,14 @@ class _Log:
                 history = self.gains[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
             history[row] = value
 
-    def check(self, row: int, limits: DivergenceLimits, plant: Plant, period: float) -> None:
-        """Raise if a sample in rows ``checked .. row`` is non-finite or out of bounds."""
-        lo, hi = self.checked, row + 1
-        self.checked = hi
+    def divergence(
+        self, lo: int, hi: int, limits: DivergenceLimits, plant: Plant, period: float
+    ) -> SimulationDivergedError | None:
+        """The error of the first sample in rows ``lo .. hi - 1`` that is out of bounds, or None.
+
+        Non-finite values are out of bounds. The one divergence check of both engines: the kernel
+        stops at the first such row and reports it through this method.
+        """
         blocks = (
             ("q", self.q, limits.position, "rad"),
             ("qdot", self.v, limits.velocity, "rad/s"),
@@ -409,7 +639,7 @@ class _Log:
         for _, values, bound, _ in blocks:
             bad |= ~np.all(np.abs(values[lo:hi]) <= bound, axis=1)  # NaN fails the comparison
         if not bad.any():
-            return
+            return None
         first = lo + int(np.argmax(bad))
         for label, values, bound, unit in blocks:
             joints = np.flatnonzero(~(np.abs(values[first]) <= bound))
@@ -417,7 +647,7 @@ class _Log:
                 joint = int(joints[0])
                 name = plant.robot.joint_names[joint]
                 t = first * period
-                raise SimulationDivergedError(
+                return SimulationDivergedError(
                     f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
                     f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
                     f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
@@ -426,6 +656,7 @@ class _Log:
                     joint=joint,
                     signal=label,
                 )
+        raise AssertionError("unreachable: a bad row has a bad joint")
 
 
 def _measurement(

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.simulation.simulator import ENGINES
 from nnsmc_pin.sweep.runner import run_sweep
 from nnsmc_pin.sweep.spec import load_sweep_spec
 from nnsmc_pin.sweep.table import format_summary, tidy_rows, write_table
@@ -36,10 +37,11 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         "--retry-failed", action="store_true", help="run again the runs saved as diverged or failed"
     )
     parser.add_argument(
-        "--batched",
-        action="store_true",
-        help="simulate the runs that allow it (pd, pdg, smc, nnsmc without encoder noise) in "
-        "lockstep batches, one batch per task",
+        "--engine",
+        choices=ENGINES,
+        default="auto",
+        help="native (the compiled kernel), python (the reference loop), or auto (default: "
+        "native where supported)",
     )
     parser.set_defaults(run=sweep_main)
     return parser
@@ -58,7 +60,7 @@ def sweep_main(args: argparse.Namespace) -> int:
     )
     progress = not getattr(args, "no_progress", False)
     retry = getattr(args, "retry_failed", False)
-    batched = getattr(args, "batched", False)
+    engine = getattr(args, "engine", "auto")
     if args.dask_scheduler is not None:
         try:
             from distributed import Client
@@ -73,7 +75,7 @@ def sweep_main(args: argparse.Namespace) -> int:
                 client.get_executor(pure=False),
                 progress=progress,
                 retry_failed=retry,
-                batched=batched,
+                engine=engine,
             )
     else:
         outcome = run_sweep(
@@ -82,7 +84,7 @@ def sweep_main(args: argparse.Namespace) -> int:
             workers=args.workers,
             progress=progress,
             retry_failed=retry,
-            batched=batched,
+            engine=engine,
         )
     records = outcome.records
     paths = write_table(tidy_rows(records), out)

@@ -13,10 +13,10 @@ by the submitting process, so a remote executor (Dask) needs no shared file syst
 A run that raises (:class:`SimulationDivergedError`, or anything else) is recorded with status
 ``"diverged"`` or ``"error"`` and its message; the sweep goes on.
 
-With ``batched=True`` the runs that allow it are simulated in lockstep by
-:func:`~nnsmc_pin.simulation.batch.simulate_batch`, one executor task per chunk of runs of one
-controller (:func:`plan_batches`, :func:`execute_batch`); each run is still saved to its own file,
-with the same content as the per-run path up to rounding.
+Runs go to the executor in chunks (:func:`plan_chunks`, :func:`execute_chunk`): the runs of a
+chunk that the compiled kernel supports are simulated by one native batch call, the others one by
+one on the Python engine; each run is still saved to its own file, with the content a run alone
+gives.
 """
 
 from __future__ import annotations
@@ -30,20 +30,26 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from threading import Lock
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.controllers.batched import has_batched_law
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
 from nnsmc_pin.model.robot import load_robot
-from nnsmc_pin.simulation.batch import simulate_batch
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.simulator import build_plant, simulate
+from nnsmc_pin.simulation.simulator import (
+    ENGINES,
+    SimulationSpec,
+    build_plant,
+    choose_engine,
+    execute,
+    execute_many,
+    resolve_run,
+)
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
 
@@ -66,6 +72,16 @@ class RunSetup(NamedTuple):
     plant: Plant
     measurement: MeasurementModel | None
 
+    def resolve(self) -> SimulationSpec:
+        """The run as a validated :class:`~nnsmc_pin.simulation.simulator.SimulationSpec`."""
+        self.controller.reset()
+        return resolve_run(
+            self.scenario,
+            self.controller,
+            plant=self.plant,
+            measurement=False if self.measurement is None else self.measurement,
+        )
+
 
 def build_run(spec: SweepSpec, run: RunSpec) -> RunSetup:
     """The scenario, controller, plant and encoder model of one run."""
@@ -80,22 +96,16 @@ def build_run(spec: SweepSpec, run: RunSpec) -> RunSetup:
     return RunSetup(scenario, controller, build_plant(scenario, robot), spec.measurement_model(run))
 
 
-def simulate_run(spec: SweepSpec, run: RunSpec) -> SimulationResult:
+def simulate_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> SimulationResult:
     """Simulate one run: the controller on the perturbed nominal model, the true plant.
 
     Returns:
         The :class:`~nnsmc_pin.simulation.result.SimulationResult`.
     """
-    setup = build_run(spec, run)
-    return simulate(
-        setup.scenario,
-        setup.controller,
-        plant=setup.plant,
-        measurement=False if setup.measurement is None else setup.measurement,
-    )
+    return execute(build_run(spec, run).resolve(), engine)
 
 
-def execute_run(spec: SweepSpec, run: RunSpec) -> RunRecord:
+def execute_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> RunRecord:
     """Run one point and compute its metrics; never raises for a failing simulation.
 
     Windows ``before`` / ``after`` split at the run's payload step time, also when the payload
@@ -103,114 +113,70 @@ def execute_run(spec: SweepSpec, run: RunSpec) -> RunRecord:
     """
     start = time.perf_counter()
     try:
-        result = simulate_run(spec, run)
+        result = simulate_run(spec, run, engine)
         return _finished_record(run, result, start, 0.0)
     except Exception as e:  # noqa: BLE001 - a sweep records every failure and goes on
         return _failed_record(run, e, time.perf_counter() - start)
 
 
-def execute_batch(spec: SweepSpec, runs: Sequence[RunSpec], num_threads: int = 1) -> list[RunRecord]:
-    """Run several points of one controller in lockstep with :func:`simulate_batch`.
+def execute_chunk(
+    spec: SweepSpec, runs: Sequence[RunSpec], engine: str = "auto", threads: int = 1
+) -> list[RunRecord]:
+    """Run several points; those the kernel supports in one native batch call.
 
-    Each run's controller, nominal model and plant are those of :func:`build_run`; the records
-    equal those of :func:`execute_run` up to rounding (about 1e-12 relative), and a run that
-    diverges is recorded as diverged while the others go on. Every run must be
-    batchable (see :func:`plan_batches`). Each record's ``wall_time`` is its share of the batch.
+    The records equal those of :func:`execute_run` one by one: the batch runs each point in
+    its own workspace with the same arithmetic. A run that diverges is recorded as diverged while
+    the others go on. Each record's ``wall_time`` is its share of the batch.
 
     Args:
         spec: The sweep.
-        runs: The runs, all on the spec's base scenario and duration.
-        num_threads: Threads of the Pinocchio batch calls.
+        runs: The points.
+        engine: As for :func:`~nnsmc_pin.simulation.simulator.simulate`; runs that need the
+            Python engine go one by one.
+        threads: Threads of the native batch.
 
     Returns:
         One record per run, in order.
     """
     start = time.perf_counter()
-    try:
-        setups = [build_run(spec, run) for run in runs]
-        batch = simulate_batch(
-            setups[0].scenario,
-            [setup.controller for setup in setups],
-            plants=[setup.plant for setup in setups],
-            num_threads=num_threads,
-        )
-    except Exception:  # noqa: BLE001 - each run alone then gets the record the scalar path gives it
-        return [execute_run(spec, run) for run in runs]
-    share = (time.perf_counter() - start) / len(runs)
-    records = []
-    for index, (run, result, error) in enumerate(zip(runs, batch.results, batch.errors)):
+    records: dict[int, RunRecord] = {}
+    resolved: dict[int, SimulationSpec] = {}
+    for index, run in enumerate(runs):
+        try:
+            resolved[index] = build_run(spec, run).resolve()
+            choose_engine(resolved[index], engine)
+        except Exception as e:  # noqa: BLE001 - as in execute_run
+            resolved.pop(index, None)
+            records[index] = _failed_record(run, e, time.perf_counter() - start)
+    outcomes = execute_many(list(resolved.values()), engine, threads)
+    share = (time.perf_counter() - start) / max(len(resolved), 1)
+    for index, outcome in zip(resolved, outcomes):
         metrics_start = time.perf_counter()
-        if error is not None:
-            records.append(_failed_record(run, _as_scalar_error(error, index), share))
+        run = runs[index]
+        if isinstance(outcome, SimulationDivergedError):
+            records[index] = _failed_record(run, outcome, share)
             continue
         try:
-            records.append(_finished_record(run, result, metrics_start, share))
+            records[index] = _finished_record(run, outcome, metrics_start, share)
         except Exception as e:  # noqa: BLE001 - as in execute_run
-            records.append(_failed_record(run, e, share + time.perf_counter() - metrics_start))
-    return records
+            records[index] = _failed_record(run, e, share + time.perf_counter() - metrics_start)
+    return [records[index] for index in range(len(runs))]
 
 
-def plan_batches(
-    spec: SweepSpec, runs: Sequence[RunSpec], batch_size: int
-) -> tuple[list[list[RunSpec]], list[RunSpec]]:
-    """Split runs into lockstep batches and runs for the scalar path.
-
-    A run can be batched when it reads the true state (no encoder model) and its controller has a
-    batched law (:func:`~nnsmc_pin.controllers.batched.has_batched_law`). Batchable runs are
-    grouped by controller label (all runs of a spec share its base scenario and duration) into
-    near-equal chunks of at most ``batch_size``.
-
-    Returns:
-        ``(batches, singles)``: the chunks, in the order of ``runs`` within each, and the rest.
-    """
-    if batch_size < 1:
-        raise ConfigurationError(f"batch_size must be >= 1, got {batch_size}.")
-    supported = {label for label in spec.labels if _has_batched_law(spec, label)}
-    by_label: dict[str, list[RunSpec]] = {}
-    singles = []
-    for run in runs:
-        if run.controller in supported and not spec.uses_measurement(run.position_noise):
-            by_label.setdefault(run.controller, []).append(run)
-        else:
-            singles.append(run)
-    batches = []
-    for group in by_label.values():
-        count = math.ceil(len(group) / batch_size)
-        size, extra = divmod(len(group), count)
-        first = 0
-        for i in range(count):
-            last = first + size + (i < extra)
-            batches.append(group[first:last])
-            first = last
-    return batches, singles
-
-
-def _has_batched_law(spec: SweepSpec, label: str) -> bool:
-    # The class, sensitivity and adaptation law of a controller do not depend on the model error.
-    robot = load_robot(spec.scenario.robot)
-    entry = spec.entry(label)
-    dt = spec.scenario.dt
-    return has_batched_law(
-        make_controller(entry.controller, robot, dt, **entry.constructor_gains(dt, robot.nv))
-    )
-
-
-def _as_scalar_error(error: SimulationDivergedError, index: int) -> SimulationDivergedError:
-    """The batch's divergence in the scalar path's words: without the ``"Run <index>: "`` prefix.
-
-    The index is the run's column in its batch, which means nothing in a sweep's records.
-    """
-    message = str(error)
-    prefix = f"Run {index}: "
-    if message.startswith(prefix):
-        message = message[len(prefix) :]
-        message = message[:1].upper() + message[1:]
-    return SimulationDivergedError(
-        message,
-        getattr(error, "time", None),
-        getattr(error, "joint", None),
-        getattr(error, "signal", None),
-    )
+def plan_chunks(runs: Sequence[RunSpec], chunk_size: int) -> list[list[RunSpec]]:
+    """Split runs into near-equal chunks of at most ``chunk_size``, in order."""
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ConfigurationError(f"chunk_size must be an integer >= 1, got {chunk_size!r}.")
+    if not runs:
+        return []
+    count = math.ceil(len(runs) / chunk_size)
+    size, extra = divmod(len(runs), count)
+    chunks, first = [], 0
+    for i in range(count):
+        last = first + size + (i < extra)
+        chunks.append(list(runs[first:last]))
+        first = last
+    return chunks
 
 
 def _finished_record(run: RunSpec, result: SimulationResult, start: float, extra: float) -> RunRecord:
@@ -315,8 +281,8 @@ def run_sweep(
     progress: bool = False,
     max_pending: int | None = None,
     retry_failed: bool = False,
-    batched: bool = False,
-    batch_size: int = 64,
+    engine: str = "auto",
+    chunk_size: int = 8,
 ) -> SweepOutcome:
     """Run every run of ``spec`` that has no saved result under ``out``.
 
@@ -333,15 +299,17 @@ def run_sweep(
         max_pending: Runs submitted ahead of the results; bounds the work lost to an
             interruption. Default four per worker, or 64 for a given executor.
         retry_failed: Run again the runs saved as diverged or failed.
-        batched: Simulate the runs that allow it in lockstep (:func:`execute_batch`), one task
-            of up to ``batch_size`` runs of one controller each; the other runs (encoder noise,
-            controllers without a batched law) go one task per run as usual. Each task counts
-            once in ``max_pending``; a batch's runs are saved when the whole batch finishes.
-        batch_size: Most runs per batch.
+        engine: As for :func:`~nnsmc_pin.simulation.simulator.simulate`: ``"auto"`` runs what
+            the kernel supports natively and the rest on the Python engine.
+        chunk_size: Most runs per executor task (:func:`execute_chunk`). Each task counts once
+            in ``max_pending``; a chunk's runs are saved when the whole chunk finishes, so an
+            interruption loses at most one chunk per worker.
 
     Returns:
         The records of all runs, in the order of :meth:`SweepSpec.runs`.
     """
+    if engine not in ENGINES:
+        raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
     start = time.perf_counter()
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
@@ -358,18 +326,11 @@ def run_sweep(
     if todo and own:
         workers = min(workers or os.cpu_count() or 1, len(todo))
         executor = SerialExecutor() if workers == 1 else local_executor(workers)
-    window = max_pending or (4 * (workers or 1) if own else 64)
+    window = max_pending or (4 * (workers or 1) if own else 16)
     bar = _Bar(len(runs), len(saved)) if progress else None
     executed = 0
     pending: set[cf.Future] = set()
-    tasks: list[tuple[Callable[..., Any], object]] = []
-    singles = todo
-    if batched and todo:
-        batches, singles = plan_batches(spec, todo, batch_size)
-        # The large tasks first, so that the workers finish together.
-        tasks += [(execute_batch, batch) for batch in batches]
-    tasks += [(execute_run, run) for run in singles]
-    queue = iter(tasks)
+    queue = iter(plan_chunks(todo, chunk_size))
 
     def save(record: RunRecord) -> None:
         nonlocal executed
@@ -378,24 +339,26 @@ def run_sweep(
         executed += 1
 
     try:
-        _fill(pending, queue, window, executor, spec)
+        _fill(pending, queue, window, executor, spec, engine)
         while pending:
             done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             for future in done:
                 pending.discard(future)
-                for record in _records(future.result()):
+                records = future.result()
+                for record in records:  # the whole chunk is saved before any callback can stop us
                     save(record)
+                for index, record in enumerate(records):
                     if bar is not None:
                         bar.run_done(record)
                     if on_run is not None:
-                        on_run(record, len(saved), len(runs))
-            _fill(pending, queue, window, executor, spec)
+                        on_run(record, len(saved) - len(records) + index + 1, len(runs))
+            _fill(pending, queue, window, executor, spec, engine)
     except BaseException:
         for future in pending:
             future.cancel()
         for future in pending:
             if future.done() and not future.cancelled() and future.exception() is None:
-                for record in _records(future.result()):
+                for record in future.result():
                     save(record)
         raise
     finally:
@@ -408,22 +371,17 @@ def run_sweep(
 
 def _fill(
     pending: set[cf.Future],
-    queue: Iterator[tuple[Callable[..., Any], object]],
+    queue: Iterator[list[RunSpec]],
     window: int,
     executor,
     spec: SweepSpec,
+    engine: str,
 ) -> None:
     while len(pending) < window:
-        task = next(queue, None)
-        if task is None:
+        chunk = next(queue, None)
+        if chunk is None:
             return
-        fn, work = task
-        pending.add(executor.submit(fn, spec, work))
-
-
-def _records(result: RunRecord | list[RunRecord]) -> list[RunRecord]:
-    """The records of a finished task: one run, or a batch."""
-    return result if isinstance(result, list) else [result]
+        pending.add(executor.submit(execute_chunk, spec, chunk, engine))
 
 
 class _Bar:

@@ -1,0 +1,42 @@
+// The interface every kernel controller shares, twin of controllers/base.py: torque() never changes
+// the controller, update() performs one adaptation step, log_gains() writes the adapted weights.
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "model.hpp"
+
+namespace nnsmc {
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  // Joint torque [N m] for the measured state (q, v) at time t [s].
+  virtual void torque(double t, const Vector& q, const Vector& v, const ReferenceSample& ref,
+                      Vector& tau) = 0;
+  // One adaptation step, given the torque tau applied from t on.
+  virtual void update(double t, const Vector& q, const Vector& v, const ReferenceSample& ref,
+                      const Vector& tau) {}
+  // Width of one logged row of adapted gains (0 for fixed-gain laws).
+  virtual int gain_width() const { return 0; }
+  virtual void log_gains(double* row) const {}
+  // The adapted state after the run, flat, for the Python object to take back.
+  virtual Vector final_state() const { return Vector(); }
+};
+
+// e' = v - q_d' and s = e' + lambda e [rad/s], eq. (7)-(8); twin of sliding_surface.slope_surface.
+inline void slope_surface(const Vector& slope, const Vector& q, const Vector& v,
+                          const ReferenceSample& ref, Vector& s, Vector& edot) {
+  edot.noalias() = v - ref.v;
+  s = edot + slope.cwiseProduct(q - ref.q);
+}
+
+// y = tanh(x) elementwise by std::tanh (Eigen's packet tanh may be an approximation; numpy's is
+// libm's), into a preallocated y.
+inline void tanh_into(const Vector& x, Vector& y) {
+  for (Eigen::Index i = 0; i < x.size(); ++i) y[i] = std::tanh(x[i]);
+}
+
+}  // namespace nnsmc

@@ -1,0 +1,44 @@
+// Shared types of the kernel, and the immutable Pinocchio model handle (twin of model/robot.py).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Dense>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+#include <pinocchio/serialization.hpp>  // Model::loadFromString (Boost text archive)
+
+namespace nnsmc {
+
+using Vector = Eigen::VectorXd;
+using Matrix = Eigen::MatrixXd;
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Model = pinocchio::Model;
+using Data = pinocchio::Data;
+
+// An immutable robot model: the Pinocchio model, and a copy of it without gravity for the
+// polarization identity of computed_torque.hpp. Shared read-only by every run and thread of a
+// batch; each run owns its pinocchio::Data.
+struct RobotModel {
+  Model model;
+  Model model_no_gravity;
+
+  // From the text of Python's pin.Model.saveToString() (Boost serialization).
+  explicit RobotModel(const std::string& serialized) {
+    model.loadFromString(serialized);
+    model_no_gravity = model;
+    model_no_gravity.gravity.setZero();
+  }
+  int nv() const { return model.nv; }
+};
+
+using ModelHandle = std::shared_ptr<RobotModel>;  // shared read-only
+
+// One reference sample q_d, q_d', q_d'' [rad, rad/s, rad/s^2] (twin of trajectory.ReferenceSample).
+struct ReferenceSample {
+  Vector q, v, a;
+  explicit ReferenceSample(int n = 0) : q(n), v(n), a(n) {}
+};
+
+}  // namespace nnsmc

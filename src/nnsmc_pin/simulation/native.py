@@ -1,0 +1,370 @@
+"""The native engine: a :class:`SimulationSpec` executed by the compiled kernel ``nnsmc_pin._core``.
+
+The kernel (C++17 on the Pinocchio of the ``pin`` wheel, bound with nanobind; sources in
+``src/cpp/nnsmc/``, a header per concept named as its Python twin) runs a whole closed loop with
+the GIL released: reference, plant (``aba`` of the true model per payload level, friction),
+controller, integrator, measurement model, divergence detection and logging into preallocated
+arrays. It is an implementation of the Python loop (:func:`~.simulator.run_python`), which stays
+the specification: ``tests/test_native.py`` holds the two equal to 1e-9 for every built-in
+controller and both modes.
+
+What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``, ``nnsmc`` with
+either sensitivity, ``nnsmc_fd``, ``nnsmc_auto``, ``asmc``, ``slotine_li``; a user's subclass is
+Python code, so it runs on the Python engine), sinusoidal references, the ``dp45`` and ``rk4``
+integrators and the encoder model. :func:`unsupported` says why a run is not among them.
+
+Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
+:class:`~nnsmc_pin.model.robot.RobotModel` and cached beside it; a batch shares them read-only
+between threads, each run with its own ``pinocchio::Data``.
+"""
+
+from __future__ import annotations
+
+import os
+import weakref
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.controllers.adaptation import WEIGHT_NAMES, GradientAdaptation
+from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
+from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.controllers.learning_rate import AutoLearningRateNNSMC, NormalizedGradientAdaptation
+from nnsmc_pin.controllers.nnsmc import FiniteDifferenceNNSMC, NeuralSlidingModeController
+from nnsmc_pin.controllers.pd import PDController, PDGravityController
+from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity, ModelSensitivity
+from nnsmc_pin.controllers.slotine_li import PARAMETERS_PER_BODY, SlotineLiController
+from nnsmc_pin.controllers.smc import SlidingModeController
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
+from nnsmc_pin.simulation.measurement import MeasurementModel
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.simulator import RunLog, SimulationSpec, assemble_result
+from nnsmc_pin.trajectory import SinusoidalReference
+
+try:
+    from nnsmc_pin import _core
+except ImportError as e:  # pragma: no cover - a broken build
+    _core = None
+    _IMPORT_ERROR: ImportError | None = e
+else:
+    _IMPORT_ERROR = None
+
+Vector = NDArray[np.float64]
+
+NNSMC_CONTROLLERS = (NeuralSlidingModeController, FiniteDifferenceNNSMC, AutoLearningRateNNSMC)
+NATIVE_CONTROLLERS: tuple[type[Controller], ...] = (
+    PDController,
+    PDGravityController,
+    SlidingModeController,
+    *NNSMC_CONTROLLERS,
+    AdaptiveSlidingModeController,
+    SlotineLiController,
+)
+"""Controller classes the kernel implements, matched exactly (a subclass is Python code)."""
+
+_MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary()
+
+
+def available() -> bool:
+    """Whether the compiled kernel imports."""
+    return _core is not None
+
+
+def unsupported(spec: SimulationSpec) -> str | None:
+    """Why the kernel cannot run ``spec``, or None when it can."""
+    if _core is None:
+        return f"the compiled kernel nnsmc_pin._core does not import ({_IMPORT_ERROR})"
+    controller = spec.controller
+    kind = type(controller)
+    if kind not in NATIVE_CONTROLLERS:
+        return (
+            f"controller {kind.__name__} is not a built-in controller (the kernel runs "
+            f"{', '.join(sorted(c.__name__ for c in NATIVE_CONTROLLERS))})"
+        )
+    if isinstance(controller, NeuralSlidingModeController):
+        law, sensitivity = controller.adaptation, controller.sensitivity
+        if type(law) not in (GradientAdaptation, NormalizedGradientAdaptation):
+            return f"adaptation law {type(law).__name__} is not built in"
+        if type(sensitivity) not in (ModelSensitivity, FiniteDifferenceSensitivity):
+            return f"sensitivity {type(sensitivity).__name__} is not built in"
+        if isinstance(sensitivity, ModelSensitivity) and sensitivity.robot is not controller.robot:
+            return "the ModelSensitivity is built on another model than the controller's"
+    if type(spec.reference) is not SinusoidalReference:
+        return f"reference {type(spec.reference).__name__} is not a SinusoidalReference"
+    if spec.integrator is not None and type(spec.integrator) not in (DormandPrince45, FixedStepRK4):
+        return f"integrator {type(spec.integrator).__name__} is not built in"
+    if spec.measurement is not None and type(spec.measurement) is not MeasurementModel:
+        return f"measurement model {type(spec.measurement).__name__} is not built in"
+    return None
+
+
+def run(spec: SimulationSpec) -> SimulationResult:
+    """Execute ``spec`` on the kernel; the controller keeps its final adapted state.
+
+    Raises:
+        ConfigurationError: The kernel does not support ``spec`` (see :func:`unsupported`).
+        SimulationDivergedError: As :func:`~nnsmc_pin.simulation.simulator.simulate`.
+    """
+    result = run_many([spec], threads=1)[0]
+    if isinstance(result, SimulationDivergedError):
+        raise result
+    return result
+
+
+def run_many(
+    specs: Sequence[SimulationSpec], threads: int | None = None
+) -> list[SimulationResult | SimulationDivergedError]:
+    """Execute many runs on a pool of threads; a diverged run gives its error, the others go on.
+
+    Args:
+        specs: The runs; each controller object must appear in one run only.
+        threads: Worker threads; all cores by default.
+
+    Raises:
+        ConfigurationError: The kernel does not support one of the runs, or a controller is
+            shared between runs.
+    """
+    for spec in specs:
+        reason = unsupported(spec)
+        if reason is not None:
+            raise ConfigurationError(f"The native engine cannot run this simulation: {reason}.")
+    if len({id(spec.controller) for spec in specs}) != len(specs):
+        raise ConfigurationError(
+            "Each run of a batch needs its own controller object (they hold the adapted state)."
+        )
+    natives = [_run_spec(spec) for spec in specs]
+    count = (os.cpu_count() or 1) if threads is None else threads
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ConfigurationError(f"threads must be an integer >= 1, got {threads!r}.")
+    outputs = _core.simulate_batch(natives, count)
+    return [_finish(spec, output) for spec, output in zip(specs, outputs)]
+
+
+def native_model(robot: RobotModel) -> Any:
+    """The kernel's read-only copy of ``robot.model``, parsed once per :class:`RobotModel`."""
+    model = _MODELS.get(robot)
+    if model is None:
+        model = _MODELS[robot] = _core.Model(robot.model.saveToString())
+    return model
+
+
+def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
+    """Two ``rnea`` and one ``aba`` per evaluation, nothing else: the kernel's lower bound.
+
+    Args:
+        plant: Model of the forward dynamics.
+        nominal: Model of the two inverse-dynamics calls.
+        evaluations: Right-hand-side evaluations to reproduce.
+    """
+    rng = np.random.default_rng(0)
+    q, v, tau = (rng.uniform(-1.0, 1.0, plant.nv) for _ in range(3))
+    _core.pinocchio_floor(native_model(plant), native_model(nominal), q, v, tau, int(evaluations))
+
+
+def _run_spec(spec: SimulationSpec) -> Any:
+    timing, plant = spec.timing, spec.plant
+    native = _core.RunSpec()
+    native.plant.levels = [native_model(level) for level in plant.levels]
+    native.plant.switch_steps = plant.level_steps(timing.dt)[1:]
+    native.plant.viscous = plant.friction.viscous
+    native.plant.coulomb = plant.friction.coulomb
+    reference = spec.reference
+    assert isinstance(reference, SinusoidalReference)
+    sinusoid = native.reference
+    sinusoid.offset, sinusoid.amplitude = reference.offset, reference.amplitude
+    sinusoid.omega, sinusoid.phase = reference.omega, reference.phase
+    # The constants SinusoidalReference.sampler binds, computed the same way.
+    sinusoid.speed = reference.amplitude * reference.omega
+    sinusoid.curvature = -reference.amplitude * reference.omega**2
+    native.q0, native.v0 = spec.q0, spec.v0
+    native.sampled = timing.mode == "sampled"
+    native.dt, native.steps, native.every, native.substeps = (
+        timing.dt,
+        timing.steps,
+        timing.every,
+        timing.substeps,
+    )
+    _integrator(native.integrator, spec.integrator)
+    if spec.measurement is not None:
+        _measurement(native.measurement, spec.measurement, timing.dt, timing.steps, plant.nv)
+    native.position_limit = spec.limits.position
+    native.velocity_limit = spec.limits.velocity
+    native.torque_limit = spec.limits.torque
+    native.adapt = spec.adapt
+    _controller(native.controller, spec.controller)
+    return native
+
+
+def _integrator(native: Any, integrator: object) -> None:
+    if isinstance(integrator, FixedStepRK4):
+        native.method, native.step = _core.RK4, integrator.step
+    elif isinstance(integrator, DormandPrince45):
+        native.method = _core.DP45
+        native.rtol, (native.atol_q, native.atol_v) = integrator.rtol, integrator.atol
+        native.first_step = integrator.first_step or 0.0
+        native.min_step, native.max_step = integrator.min_step, integrator.max_step
+        native.safety, native.min_factor = integrator.safety, integrator.min_factor
+        native.max_factor, native.max_rejections = integrator.max_factor, integrator.max_rejections
+
+
+def _measurement(native: Any, model: MeasurementModel, dt: float, steps: int, nv: int) -> None:
+    native.enabled = True
+    native.resolution = model.resolution
+    native.beta = model.sensor(dt, nv).filter_factor
+    position, velocity = model.noise_tables(steps, nv)
+    if position is not None:
+        native.position_noise = position
+    if velocity is not None:
+        native.velocity_noise = velocity
+
+
+def _controller(native: Any, controller: Controller) -> None:
+    native.nominal = native_model(controller.robot)
+    if isinstance(controller, PDController):
+        native.kind = _core.PD
+        native.pd.kp, native.pd.kd = controller.kp, controller.kd
+        native.pd.gravity = isinstance(controller, PDGravityController)
+    elif isinstance(controller, SlidingModeController):
+        native.kind = _core.SMC
+        native.smc.slope = controller.slope
+        native.smc.robust_gain = controller.robust_gain
+        native.smc.switching_gain = controller.switching_gain
+    elif isinstance(controller, NeuralSlidingModeController):
+        native.kind = _core.NNSMC
+        _nnsmc(native.nnsmc, controller)
+    elif isinstance(controller, AdaptiveSlidingModeController):
+        native.kind = _core.ASMC
+        spec = native.asmc
+        for name in (
+            "slope",
+            "robust_gain",
+            "switching_gain",
+            "adaptation_rate",
+            "dead_zone",
+            "boundary_layer",
+            "min_switching_gain",
+            "max_switching_gain",
+            "decrease",
+            "dt",
+        ):
+            setattr(spec, name, getattr(controller, name))
+    elif isinstance(controller, SlotineLiController):
+        native.kind = _core.SLOTINE_LI
+        spec = native.slotine_li
+        spec.slope, spec.damping = controller.slope, controller.damping
+        spec.adaptation_gain, spec.parameters = controller.adaptation_gain, controller.parameters
+        spec.min_mass, spec.min_eigenvalue = controller.min_mass, controller.min_eigenvalue
+        spec.dt, spec.log_masses = controller.dt, controller.bodies == controller.robot.nv
+
+
+def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
+    native.weights = controller.weights.values
+    law, adaptation = controller.adaptation, native.adaptation
+    adaptation.lower, adaptation.upper = law.box.lower, law.box.upper
+    adaptation.offset_input = law.offset_input
+    if isinstance(law, NormalizedGradientAdaptation):
+        adaptation.normalized = True
+        adaptation.gain_dead_zone, adaptation.slope_dead_zone = law.gain_dead_zone, law.slope_dead_zone
+        adaptation.max_step, adaptation.epsilon = law.max_step, law.epsilon
+        adaptation.beta = float(np.exp(-law.dt / law.memory))  # as the law computes it
+        adaptation.mean_square = law.mean_square
+    else:
+        assert isinstance(law, GradientAdaptation)
+        adaptation.learning_rates = law.learning_rates
+        # Eq. (24): E > eps <=> e^2 > 2 eps, as the law compares.
+        adaptation.gain_threshold = 2.0 * law.gain_dead_zone
+        adaptation.slope_threshold = 2.0 * law.slope_dead_zone
+    sensitivity, estimator = controller.sensitivity, native.sensitivity
+    if isinstance(sensitivity, FiniteDifferenceSensitivity):
+        estimator.finite_difference = True
+        estimator.regularization = sensitivity.regularization
+        estimator.regularization_squared = sensitivity.regularization**2
+        estimator.bound, estimator.smoothing = sensitivity.bound, sensitivity.smoothing
+        estimator.sign_only = sensitivity.sign_only
+        estimator.estimate = sensitivity.sensitivity(np.zeros(controller.robot.nv))
+        q_previous, tau_previous, tau_before = sensitivity.history
+        estimator.observed = 0 if q_previous is None else 1 if tau_before is None else 2
+        if q_previous is not None:
+            estimator.q_previous = q_previous
+        if tau_previous is not None:
+            estimator.tau_previous = tau_previous
+        if tau_before is not None:
+            estimator.tau_before = tau_before
+    else:
+        assert isinstance(sensitivity, ModelSensitivity)
+        estimator.scale = 0.5 * sensitivity.dt**2  # as ModelSensitivity computes it
+
+
+def _gains(controller: Controller, table: Vector, nv: int) -> dict[str, Vector]:
+    """The logged gains in the names of ``controller.adapted_gains()``."""
+    if table.shape[1] == 0:
+        return {}
+    if isinstance(controller, NeuralSlidingModeController):
+        names = (*WEIGHT_NAMES, "lambda_eqv")
+        return {name: table[:, i * nv : (i + 1) * nv].copy() for i, name in enumerate(names)}
+    if isinstance(controller, AdaptiveSlidingModeController):
+        return {"alpha": table.copy()}
+    return {"mass": table.copy()}
+
+
+def _restore(controller: Controller, state: Vector) -> None:
+    """Give the controller object its final adapted state, as after a Python run."""
+    nv = controller.robot.nv
+    if isinstance(controller, NeuralSlidingModeController):
+        controller.weights.values[...] = state[: 5 * nv].reshape(5, nv)
+        law = controller.adaptation
+        if isinstance(law, NormalizedGradientAdaptation):
+            law.mean_square[...] = state[5 * nv : 10 * nv].reshape(5, nv)
+        sensitivity = controller.sensitivity
+        if isinstance(sensitivity, FiniteDifferenceSensitivity):
+            block = state[10 * nv :]
+            observed = int(block[4 * nv])
+            sensitivity.restore(
+                block[:nv],
+                (
+                    block[nv : 2 * nv] if observed >= 1 else None,
+                    block[2 * nv : 3 * nv] if observed >= 1 else None,
+                    block[3 * nv : 4 * nv] if observed >= 2 else None,
+                ),
+            )
+    elif isinstance(controller, AdaptiveSlidingModeController):
+        controller.switching_gain = state.copy()
+    elif isinstance(controller, SlotineLiController):
+        controller.parameters = state.copy()
+        assert controller.parameters.size == PARAMETERS_PER_BODY * controller.bodies
+
+
+def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationDivergedError:
+    nv = spec.plant.nv
+    rows = int(output.rows)
+    log = RunLog(
+        np.array(output.q),
+        np.array(output.v),
+        np.array(output.tau),
+        np.array(output.q_read) if spec.measurement is not None else None,
+        np.array(output.v_read) if spec.measurement is not None else None,
+        _gains(spec.controller, np.asarray(output.gains), nv),
+    )
+    _restore(spec.controller, np.asarray(output.final_state))
+    integrator = spec.integrator
+    if integrator is not None:
+        stats = output.stats
+        integrator.stats = IntegrationStats(
+            stats.accepted, stats.rejected, stats.evaluations, stats.smallest_step, stats.largest_step
+        )
+    period = spec.timing.every * spec.timing.dt
+    if output.status == _core.LEFT_LIMITS:
+        error = log.divergence(rows - 1, rows, spec.limits, spec.plant, period)
+        assert error is not None
+        return error
+    if output.status == _core.STEP_FAILED:
+        assert isinstance(integrator, DormandPrince45)
+        f = output.failure
+        return integrator.divergence_error(
+            f.t, f.tried, f.h, f.norm, f.rejections, np.array(f.y), np.array(f.ratio), np.array(f.stages)
+        )
+    return assemble_result(spec, log)
