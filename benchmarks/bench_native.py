@@ -5,9 +5,10 @@ Run on an idle machine:  python benchmarks/bench_native.py [--quick]
 Figures:
 1. A 40 s paper-sim NNSMC run: Python engine / native engine (target >= 40x), and native / the
    C++ floor, i.e. two ``rnea`` and one ``aba`` per right-hand-side evaluation for the run's own
-   evaluation count with nothing else (target <= 1.5x).
+   evaluation count with nothing else (target <= 1.5x); with the default Dormand-Prince 5(4) and
+   with ROS2 (``[integrator] method = "ros2"``).
 2. The simulation part of ``nnsmc-pin compare`` (pd, pdg, smc, nnsmc x 40 s paper-sim) as one
-   native batch on 2 threads (target < 0.5 s).
+   native batch on 2 threads (target < 0.5 s), with either integrator.
 3. ``sweep sweep-paper`` (288 runs of 5 s, all 8 controllers) on 2 worker processes, in runs/s
    (target >= 100).
 4. 1000 runs x 40 s of paper-sim NNSMC with per-run learning rates (target < 120 s) and 1000 x
@@ -29,6 +30,7 @@ from nnsmc_pin.controllers.adaptation import default_learning_rates
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.experiment import controller_run
+from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import execute, execute_many
 from nnsmc_pin.sweep import load_sweep_spec, run_sweep
 
@@ -43,18 +45,24 @@ def line(label: str, measured: str, target: str, met: bool) -> None:
     print(f"  {label:<58s} {measured:>16s}   target {target:<10s} {'met' if met else 'NOT met'}")
 
 
-def single_run(robot) -> None:
+def with_integrator(spec, method: str):
+    return spec if method == "dp45" else replace(spec, integrator=Rosenbrock2())
+
+
+def single_run(robot, method: str) -> None:
     scenario = load_scenario("paper-sim")
-    spec = controller_run(scenario, "nnsmc", robot)
+    spec = with_integrator(controller_run(scenario, "nnsmc", robot), method)
     native_time, _ = timed(execute, spec, "native")
     stats = spec.integrator.stats
     # The kernel evaluates the closed loop once per control instant (torque, plant) besides the
     # integrator's stages.
     evaluations = stats.evaluations + spec.timing.steps
     floor_time, _ = timed(native.floor, robot, robot, evaluations)
-    spec = controller_run(scenario, "nnsmc", robot)
+    spec = with_integrator(controller_run(scenario, "nnsmc", robot), method)
     python_time, _ = timed(execute, spec, "python")
-    print(f"1. paper-sim NNSMC 40 s: {evaluations} evaluations ({stats.accepted} steps accepted)")
+    print(
+        f"1. paper-sim NNSMC 40 s, {method}: {evaluations} evaluations ({stats.accepted} steps accepted)"
+    )
     print(
         f"   python {python_time:.2f} s, native {native_time:.3f} s, floor {floor_time:.3f} s "
         f"({1e6 * floor_time / evaluations:.2f} us per evaluation)"
@@ -64,11 +72,14 @@ def single_run(robot) -> None:
     line("native / floor", f"{overhead:.2f}x", "<= 1.5x", overhead <= 1.5)
 
 
-def comparison(robot) -> None:
+def comparison(robot, method: str) -> None:
     scenario = load_scenario("paper-sim")
-    specs = [controller_run(scenario, name, robot) for name in ("pd", "pdg", "smc", "nnsmc")]
+    specs = [
+        with_integrator(controller_run(scenario, name, robot), method)
+        for name in ("pd", "pdg", "smc", "nnsmc")
+    ]
     seconds, _ = timed(execute_many, specs, "native", 2)
-    print("2. compare simulation (pd, pdg, smc, nnsmc x 40 s paper-sim, 2 threads)")
+    print(f"2. compare simulation (pd, pdg, smc, nnsmc x 40 s paper-sim, 2 threads), {method}")
     line("wall time", f"{seconds:.2f} s", "< 0.5 s", seconds < 0.5)
 
 
@@ -81,7 +92,7 @@ def sweep() -> None:
     line("runs per second, 2 workers", f"{rate:.0f}", ">= 100", rate >= 100)
 
 
-def nnsmc_runs(robot, scenario_name: str, count: int, seed: int = 0) -> list:
+def nnsmc_runs(robot, scenario_name: str, count: int, method: str = "dp45", seed: int = 0) -> list:
     scenario = load_scenario(scenario_name)
     rng = np.random.default_rng(seed)
     specs = []
@@ -91,7 +102,7 @@ def nnsmc_runs(robot, scenario_name: str, count: int, seed: int = 0) -> list:
         controller = NeuralSlidingModeController(
             robot, scenario.dt, learning_rates=rates, **_table_gains(scenario)
         )
-        specs.append(replace(spec, controller=controller))
+        specs.append(with_integrator(replace(spec, controller=controller), method))
     return specs
 
 
@@ -105,15 +116,16 @@ def _table_gains(scenario) -> dict:
 
 def many_runs(robot, quick: bool) -> None:
     count = 64 if quick else 1000
-    for scenario_name, target in (("paper-sim", 120.0), ("paper-exp", 40.0)):
-        specs = nnsmc_runs(robot, scenario_name, count)
+    cases = (("paper-sim", "dp45", 120.0), ("paper-sim", "ros2", 120.0), ("paper-exp", "rk4", 40.0))
+    for scenario_name, method, target in cases:
+        specs = nnsmc_runs(robot, scenario_name, count, method if method == "ros2" else "dp45")
         seconds, outcomes = timed(execute_many, specs, "native", 2)
         failed = sum(not hasattr(outcome, "q") for outcome in outcomes)
         total = seconds * 1000 / count
         duration = load_scenario(scenario_name).duration
         print(
-            f"4. {count} x {duration:g} s of {scenario_name} NNSMC (per-run rates), 2 threads: "
-            f"{seconds:.1f} s ({failed} diverged)"
+            f"4. {count} x {duration:g} s of {scenario_name} NNSMC (per-run rates), {method}, "
+            f"2 threads: {seconds:.1f} s ({failed} diverged)"
         )
         label = f"1000 runs{' (extrapolated)' if quick else ''}"
         line(label, f"{total:.0f} s", f"< {target:g} s", total < target)
@@ -133,8 +145,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="64 runs instead of 1000 in figure 4")
     args = parser.parse_args()
     robot = load_robot()
-    single_run(robot)
-    comparison(robot)
+    for method in ("dp45", "ros2"):
+        single_run(robot, method)
+    for method in ("dp45", "ros2"):
+        comparison(robot, method)
     sweep()
     many_runs(robot, args.quick)
     scaling(robot)

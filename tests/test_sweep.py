@@ -318,9 +318,7 @@ def test_interrupted_sweep_resumes_without_running_twice(tmp_path):
 
     first = RecordingExecutor()
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(
-            spec, tmp_path / "resumed", first, on_run=stop_after_five, max_pending=3, chunk_size=1
-        )
+        run_sweep(spec, tmp_path / "resumed", first, on_run=stop_after_five, max_pending=3, chunk_size=1)
     saved = {path.stem for path in (tmp_path / "resumed" / "runs").glob("*.json")}
     # Every run that was executed was saved (the finished ones in flight too), nothing else.
     assert saved == set(first.executed)

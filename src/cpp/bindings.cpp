@@ -161,9 +161,11 @@ NB_MODULE(_core, m) {
       .def_rw("safety", &IntegratorSpec::safety)
       .def_rw("min_factor", &IntegratorSpec::min_factor)
       .def_rw("max_factor", &IntegratorSpec::max_factor)
-      .def_rw("max_rejections", &IntegratorSpec::max_rejections);
+      .def_rw("max_rejections", &IntegratorSpec::max_rejections)
+      .def_rw("jacobian_every", &IntegratorSpec::jacobian_every);
   m.attr("DP45") = static_cast<int>(IntegratorSpec::DP45);
   m.attr("RK4") = static_cast<int>(IntegratorSpec::RK4);
+  m.attr("ROS2") = static_cast<int>(IntegratorSpec::ROS2);
 
   nb::class_<MeasurementSpec>(m, "MeasurementSpec")
       .def(nb::init<>())

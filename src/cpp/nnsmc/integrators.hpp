@@ -11,7 +11,7 @@
 namespace nnsmc {
 
 struct IntegratorSpec {
-  enum Method { DP45 = 0, RK4 = 1 };
+  enum Method { DP45 = 0, RK4 = 1, ROS2 = 2 };
   int method = DP45;
   double step = 0.0;  // RK4 step [s]
   double rtol = 1e-7, atol_q = 1e-9, atol_v = 1e-6;
@@ -19,6 +19,7 @@ struct IntegratorSpec {
   double min_step = 1e-9, max_step = INFINITY;
   double safety = 0.9, min_factor = 0.2, max_factor = 10.0;
   int max_rejections = 50;
+  int jacobian_every = 10;  // ROS2: control periods between Jacobian refreshes
 };
 
 struct IntegrationStats {

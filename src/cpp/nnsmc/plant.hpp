@@ -26,13 +26,15 @@ class Plant {
     has_friction_ = (spec.viscous.array() != 0.0).any() || (spec.coulomb.array() != 0.0).any();
   }
 
-  // qddot = M^-1 (tau - tau_f - C v - G) on the model of payload level `level` [rad/s^2].
-  void accel(int level, const Vector& q, const Vector& v, const Vector& tau, Vector& out) {
+  // qddot = M^-1 (tau - tau_f - C v - G) on the model of payload level `level` [rad/s^2]; with
+  // `held` the Coulomb term uses that sign instead of sign(v) (a Jacobian, rosenbrock.hpp).
+  void accel(int level, const Vector& q, const Vector& v, const Vector& tau, Vector& out,
+             const Vector* held = nullptr) {
     const Model& model = spec_.levels[level]->model;
     Data& data = datas_[level];
     if (has_friction_) {
-      for (Eigen::Index i = 0; i < tau.size(); ++i)
-        tau_[i] = tau[i] - (spec_.viscous[i] * v[i] + spec_.coulomb[i] * sign(v[i]));  // JointFriction.torque
+      for (Eigen::Index i = 0; i < tau.size(); ++i)  // JointFriction.torque
+        tau_[i] = tau[i] - (spec_.viscous[i] * v[i] + spec_.coulomb[i] * (held ? (*held)[i] : sign(v[i])));
       out = pinocchio::aba(model, data, q, v, tau_);
     } else {
       out = pinocchio::aba(model, data, q, v, tau);

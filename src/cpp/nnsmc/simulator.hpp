@@ -16,6 +16,7 @@
 #include "pd.hpp"
 #include "plant.hpp"
 #include "reference.hpp"
+#include "rosenbrock.hpp"
 #include "slotine_li.hpp"
 #include "smc.hpp"
 
@@ -166,11 +167,15 @@ class Simulation {
     const double dt = spec_.dt;
     const IntegratorSpec& method = spec_.integrator;
     DormandPrince45 dp45(method, n_);
+    Rosenbrock2 ros2(method, n_);
     int level = 0;
-    auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a) {
+    auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
       sample_sinusoid(spec_.reference, t, stage_ref_);
       controller_->torque(t, q, v, stage_ref_, stage_tau_);
-      plant_.accel(level, q, v, stage_tau_, a);
+      plant_.accel(level, q, v, stage_tau_, a, held);
+    };
+    auto explicit_loop = [&](double t, const Vector& q, const Vector& v, Vector& a) {
+      closed_loop(t, q, v, a, nullptr);
     };
     for (long k = 0; k < spec_.steps; ++k) {
       const double t = static_cast<double>(k) * dt;
@@ -183,7 +188,12 @@ class Simulation {
       v_next_ = v_;
       const double t_end = static_cast<double>(k + 1) * dt;
       if (method.method == IntegratorSpec::DP45) {
-        if (!dp45.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, out.failure)) {
+        if (!dp45.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, out.failure)) {
+          out.status = RunOutput::STEP_FAILED;
+          break;
+        }
+      } else if (method.method == IntegratorSpec::ROS2) {
+        if (!ros2.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, level, out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
         }
@@ -191,7 +201,7 @@ class Simulation {
         const long count = std::max(1L, static_cast<long>(std::nearbyint((t_end - t) / method.step)));
         const double hh = (t_end - t) / count;
         for (long i = 0; i < count; ++i)
-          rk4_.step(closed_loop, t + i * hh, q_next_, v_next_, hh, i == 0 ? &a0_ : nullptr);
+          rk4_.step(explicit_loop, t + i * hh, q_next_, v_next_, hh, i == 0 ? &a0_ : nullptr);
         dp45.stats.accepted += count;
         dp45.stats.evaluations += 4 * count - 1;
         dp45.stats.smallest_step = std::min(dp45.stats.smallest_step, hh);
@@ -201,7 +211,7 @@ class Simulation {
       q_ = q_next_;
       v_ = v_next_;
     }
-    out.stats = dp45.stats;
+    out.stats = method.method == IntegratorSpec::ROS2 ? ros2.stats : dp45.stats;
   }
 
   const RunSpec& spec_;

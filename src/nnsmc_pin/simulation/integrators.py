@@ -33,8 +33,9 @@ from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 
 Vector = NDArray[np.float64]
 
-Acceleration = Callable[[float, Vector, Vector], Vector]
-"""``accel(t, q, v) -> qddot``: joint acceleration [rad/s^2] at time ``t`` [s]. Shape (nv,)."""
+Acceleration = Callable[..., Vector]
+"""``accel(t, q, v) -> qddot``: joint acceleration [rad/s^2] at time ``t`` [s]. Shape (nv,). The
+simulator's closed loop also takes ``sign``, the Coulomb friction's sign to hold (for Jacobians)."""
 
 RK4_STABILITY_LIMIT = 2.785293563405282
 """Largest ``h |lambda|`` for which RK4 is stable on a real negative eigenvalue ``lambda``."""
@@ -166,9 +167,20 @@ class Integrator(Protocol):
         """Forget the carried step size and zero :attr:`stats`."""
 
     def advance(
-        self, accel: Acceleration, t: float, t_end: float, q: Vector, v: Vector, a: Vector
+        self,
+        accel: Acceleration,
+        t: float,
+        t_end: float,
+        q: Vector,
+        v: Vector,
+        a: Vector,
+        level: object = None,
     ) -> tuple[Vector, Vector]:
-        """Integrate from ``t`` to ``t_end`` [s], given ``a = accel(t, q, v)``; return ``(q, v)``."""
+        """Integrate from ``t`` to ``t_end`` [s], given ``a = accel(t, q, v)``; return ``(q, v)``.
+
+        ``level`` is the plant's payload level over the interval (a method that keeps a Jacobian
+        refreshes it when the level changes; the explicit methods ignore it).
+        """
 
 
 class FixedStepRK4:
@@ -207,7 +219,14 @@ class FixedStepRK4:
         self.stats = IntegrationStats()
 
     def advance(
-        self, accel: Acceleration, t: float, t_end: float, q: Vector, v: Vector, a: Vector
+        self,
+        accel: Acceleration,
+        t: float,
+        t_end: float,
+        q: Vector,
+        v: Vector,
+        a: Vector,
+        level: object = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] in equal steps of about :attr:`step`."""
         count = max(1, round((t_end - t) / self.step))
@@ -331,7 +350,14 @@ class DormandPrince45:
         self._stages: Vector | None = None
 
     def advance(
-        self, accel: Acceleration, t: float, t_end: float, q: Vector, v: Vector, a: Vector
+        self,
+        accel: Acceleration,
+        t: float,
+        t_end: float,
+        q: Vector,
+        v: Vector,
+        a: Vector,
+        level: object = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] with as many accepted steps as the tolerance needs.
 
@@ -342,6 +368,7 @@ class DormandPrince45:
             q: Joint positions at ``t`` [rad]. Shape (nv,).
             v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
             a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
+            level: The plant's payload level (unused by this explicit method).
 
         Returns:
             New arrays ``(q, v)`` at ``t_end``.
@@ -457,14 +484,15 @@ class DormandPrince45:
         )
 
 
-INTEGRATORS = ("dp45", "rk4")
+INTEGRATORS = ("dp45", "rk4", "ros2")
 """Names accepted by :func:`integrator_from_table`."""
 
 
 def integrator_from_table(table: dict[str, object]) -> Integrator:
     """Build an integrator from a scenario's ``[integrator]`` table.
 
-    ``method = "dp45"`` (the default) takes the keyword arguments of :class:`DormandPrince45`;
+    ``method = "dp45"`` (the default) takes the keyword arguments of :class:`DormandPrince45`,
+    ``method = "ros2"`` those of :class:`~nnsmc_pin.simulation.rosenbrock.Rosenbrock2`;
     ``method = "rk4"`` needs ``step`` [s].
 
     Raises:
@@ -478,7 +506,7 @@ def integrator_from_table(table: dict[str, object]) -> Integrator:
                 f"[integrator] method = 'rk4' takes exactly the key 'step' [s], got {sorted(options)}."
             )
         return FixedStepRK4(options["step"])  # type: ignore[arg-type]
-    if method != "dp45":
+    if method not in ("dp45", "ros2"):
         raise ConfigurationError(f"[integrator] method must be one of {INTEGRATORS}, got {method!r}.")
     known = {
         "rtol",
@@ -491,10 +519,16 @@ def integrator_from_table(table: dict[str, object]) -> Integrator:
         "max_factor",
         "max_rejections",
     }
+    if method == "ros2":
+        known.add("jacobian_every")
     unknown = set(options) - known
     if unknown:
         raise ConfigurationError(
-            f"Unknown key(s) {sorted(unknown)} in [integrator] for method 'dp45'; the known keys "
-            f"are {sorted(known)}."
+            f"Unknown key(s) {sorted(unknown)} in [integrator] for method {method!r}; the known "
+            f"keys are {sorted(known)}."
         )
+    if method == "ros2":
+        from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
+
+        return Rosenbrock2(**options)  # type: ignore[arg-type]
     return DormandPrince45(**options)  # type: ignore[arg-type]

@@ -10,8 +10,8 @@ controller and both modes.
 
 What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``, ``nnsmc`` with
 either sensitivity, ``nnsmc_fd``, ``nnsmc_auto``, ``asmc``, ``slotine_li``; a user's subclass is
-Python code, so it runs on the Python engine), sinusoidal references, the ``dp45`` and ``rk4``
-integrators and the encoder model. :func:`unsupported` says why a run is not among them.
+Python code, so it runs on the Python engine), sinusoidal references, the ``dp45``, ``rk4``
+and ``ros2`` integrators and the encoder model. :func:`unsupported` says why a run is not among them.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
 :class:`~nnsmc_pin.model.robot.RobotModel` and cached beside it; a batch shares them read-only
@@ -42,11 +42,12 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import RunLog, SimulationSpec, assemble_result
 from nnsmc_pin.trajectory import SinusoidalReference
 
 try:
-    from nnsmc_pin import _core
+    from nnsmc_pin import _core  # type: ignore[attr-defined]
 except ImportError as e:  # pragma: no cover - a broken build
     _core = None
     _IMPORT_ERROR: ImportError | None = e
@@ -95,7 +96,11 @@ def unsupported(spec: SimulationSpec) -> str | None:
             return "the ModelSensitivity is built on another model than the controller's"
     if type(spec.reference) is not SinusoidalReference:
         return f"reference {type(spec.reference).__name__} is not a SinusoidalReference"
-    if spec.integrator is not None and type(spec.integrator) not in (DormandPrince45, FixedStepRK4):
+    if spec.integrator is not None and type(spec.integrator) not in (
+        DormandPrince45,
+        FixedStepRK4,
+        Rosenbrock2,
+    ):
         return f"integrator {type(spec.integrator).__name__} is not built in"
     if spec.measurement is not None and type(spec.measurement) is not MeasurementModel:
         return f"measurement model {type(spec.measurement).__name__} is not built in"
@@ -202,8 +207,10 @@ def _run_spec(spec: SimulationSpec) -> Any:
 def _integrator(native: Any, integrator: object) -> None:
     if isinstance(integrator, FixedStepRK4):
         native.method, native.step = _core.RK4, integrator.step
-    elif isinstance(integrator, DormandPrince45):
-        native.method = _core.DP45
+    elif isinstance(integrator, (DormandPrince45, Rosenbrock2)):
+        native.method = _core.DP45 if isinstance(integrator, DormandPrince45) else _core.ROS2
+        if isinstance(integrator, Rosenbrock2):
+            native.jacobian_every = integrator.jacobian_every
         native.rtol, (native.atol_q, native.atol_v) = integrator.rtol, integrator.atol
         native.first_step = integrator.first_step or 0.0
         native.min_step, native.max_step = integrator.min_step, integrator.max_step
@@ -362,9 +369,10 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
         assert error is not None
         return error
     if output.status == _core.STEP_FAILED:
-        assert isinstance(integrator, DormandPrince45)
         f = output.failure
-        return integrator.divergence_error(
-            f.t, f.tried, f.h, f.norm, f.rejections, np.array(f.y), np.array(f.ratio), np.array(f.stages)
-        )
+        where = (f.t, f.tried, f.h, f.norm, f.rejections, np.array(f.y), np.array(f.ratio))
+        if isinstance(integrator, Rosenbrock2):
+            return integrator.divergence_error(*where)
+        assert isinstance(integrator, DormandPrince45)
+        return integrator.divergence_error(*where, np.array(f.stages))
     return assemble_result(spec, log)

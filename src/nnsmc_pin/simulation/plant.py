@@ -109,10 +109,14 @@ class JointFriction:
         """No friction on ``nv`` joints."""
         return cls(np.zeros(nv), np.zeros(nv))
 
-    def torque(self, v: ArrayLike) -> Vector:
-        """Friction torque [N m] opposing the joint velocity ``v`` [rad/s], sign(0) = 0. Shape (nv,)."""
+    def torque(self, v: ArrayLike, sign: Vector | None = None) -> Vector:
+        """Friction torque [N m] opposing the joint velocity ``v`` [rad/s], sign(0) = 0. Shape (nv,).
+
+        ``sign`` replaces ``sign(v)`` in the Coulomb term when given (a Jacobian with the sign
+        held, :mod:`~nnsmc_pin.simulation.rosenbrock`). The kernel's ``plant.hpp`` computes the same.
+        """
         v = np.asarray(v, dtype=float)
-        return self.viscous * v + self.coulomb * np.sign(v)  # the kernel's plant.hpp: the same
+        return self.viscous * v + self.coulomb * (np.sign(v) if sign is None else sign)
 
 
 class Plant:
@@ -204,7 +208,7 @@ class Plant:
         tau = finite_array(tau, "tau", (self.nv,))
         return self.accel(self.level_at(t), q, v, tau)
 
-    def accel(self, level: int, q: Vector, v: Vector, tau: Vector) -> Vector:
+    def accel(self, level: int, q: Vector, v: Vector, tau: Vector, sign: Vector | None = None) -> Vector:
         """Unchecked :meth:`acceleration` for the integrator's inner loop.
 
         Args:
@@ -212,12 +216,13 @@ class Plant:
             q: Joint positions [rad], float64. Shape (nv,).
             v: Joint velocities [rad/s], float64. Shape (nv,).
             tau: Applied joint torques [N m], float64. Shape (nv,).
+            sign: The sign of the Coulomb friction, ``sign(v)`` when None. Shape (nv,).
 
         Returns:
             A new array of joint accelerations [rad/s^2]. Shape (nv,).
         """
         if self._has_friction:
-            tau = tau - self.friction.torque(v)
+            tau = tau - self.friction.torque(v, sign)
         return pin.aba(self._models[level], self._datas[level], q, v, tau)
 
     def energy(self, level: int, q: ArrayLike, v: ArrayLike) -> tuple[float, float]:

@@ -219,7 +219,7 @@ class SimulationSpec:
 
     def times(self) -> Vector:
         """The control instants ``k dt`` [s]. Shape (steps,)."""
-        return np.arange(self.timing.steps) * self.timing.dt
+        return np.arange(self.timing.steps, dtype=float) * self.timing.dt
 
 
 def resolve_run(
@@ -507,8 +507,8 @@ def run_python(
             reference = _stage_reference(spec.reference)
             advance = integrator.advance
 
-            def closed_loop(t: float, q: Vector, v: Vector) -> Vector:
-                return accel_plant(level, q, v, torque(t, q, v, reference(t)))
+            def closed_loop(t: float, q: Vector, v: Vector, sign: Vector | None = None) -> Vector:
+                return accel_plant(level, q, v, torque(t, q, v, reference(t)), sign)
 
             for k in range(steps):
                 t = k * dt
@@ -523,7 +523,7 @@ def run_python(
                         check(row)
                 try:
                     q_next, v_next = advance(
-                        closed_loop, t, (k + 1) * dt, q, v, accel_plant(level, q, v, tau)
+                        closed_loop, t, (k + 1) * dt, q, v, accel_plant(level, q, v, tau), level
                     )
                 except SimulationDivergedError:
                     check(k // every)  # a logged sample out of bounds is the clearer report

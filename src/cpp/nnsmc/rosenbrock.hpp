@@ -1,0 +1,190 @@
+// The second-order Rosenbrock-W method ROS2 (Verwer, Spee, Blom & Hundsdorfer 1999) with error
+// control and a finite-difference Jacobian, friction sign held. Twin of simulation/rosenbrock.py:
+//   W k1 = f(t, y),  W k2 = f(t + h, y + h k1) - 2 k1,  y_new = y + 3/2 h k1 + 1/2 h k2,
+//   W = I - gamma h J,  gamma = 1 + 1/sqrt(2),  error estimate h/2 (k1 + k2).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "integrators.hpp"
+
+namespace nnsmc {
+
+// Gaussian elimination with partial pivoting, P A = L U, in place: rosenbrock.lu_factor's
+// operations in its order, so both engines solve bit for bit alike (LAPACK's and Eigen's LU
+// order theirs differently).
+inline void lu_factor(Matrix& lu, Eigen::VectorXi& pivots) {
+  const Eigen::Index size = lu.rows();
+  for (Eigen::Index k = 0; k < size; ++k) {
+    Eigen::Index p = k;
+    for (Eigen::Index i = k + 1; i < size; ++i)
+      if (std::abs(lu(i, k)) > std::abs(lu(p, k))) p = i;  // the first largest, as numpy.argmax
+    pivots[k] = static_cast<int>(p);
+    if (p != k) lu.row(k).swap(lu.row(p));
+    for (Eigen::Index i = k + 1; i < size; ++i) lu(i, k) /= lu(k, k);
+    for (Eigen::Index i = k + 1; i < size; ++i)
+      for (Eigen::Index j = k + 1; j < size; ++j) lu(i, j) -= lu(i, k) * lu(k, j);
+  }
+}
+
+// x with A x = b from lu_factor's factors, column by column (rosenbrock.lu_solve).
+inline void lu_solve(const Matrix& lu, const Eigen::VectorXi& pivots, Vector& x) {
+  const Eigen::Index size = x.size();
+  for (Eigen::Index k = 0; k < size; ++k)  // x <- P b: the row swaps in the order they were made
+    if (pivots[k] != k) std::swap(x[k], x[pivots[k]]);
+  for (Eigen::Index k = 0; k < size; ++k)  // L y = P b, L unit lower triangular
+    for (Eigen::Index i = k + 1; i < size; ++i) x[i] -= lu(i, k) * x[k];
+  for (Eigen::Index k = size - 1; k >= 0; --k) {
+    x[k] /= lu(k, k);
+    for (Eigen::Index i = 0; i < k; ++i) x[i] -= lu(i, k) * x[k];
+  }
+}
+
+class Rosenbrock2 {
+ public:
+  static inline const double gamma = 1.0 + 1.0 / std::sqrt(2.0);  // as Python's ROS2_GAMMA
+
+  Rosenbrock2(const IntegratorSpec& spec, int n)
+      : spec_(spec), n_(n), jacobian_(Matrix::Zero(2 * n, 2 * n)), lu_(2 * n, 2 * n), pivots_(2 * n), y_(2 * n), f0_(2 * n), k1_(2 * n),
+        k2_(2 * n), y1_(2 * n), f1_(2 * n), y_new_(2 * n), ratio_(2 * n), atol_(2 * n), y_j_(2 * n),
+        sign_(n), a_(n), q_(n), v_(n), base_(n) {
+    atol_.head(n).setConstant(spec.atol_q);
+    atol_.tail(n).setConstant(spec.atol_v);
+    h_ = spec.first_step;
+  }
+
+  IntegrationStats stats;
+
+  // accel(t, q, v, a, sign): sign nullptr for the true plant, else the Coulomb sign to hold.
+  template <class Accel>
+  bool advance(Accel&& accel, double t, double t_end, Vector& q, Vector& v, const Vector& a,
+               int level, StepFailure& failure) {
+    const int n = n_;
+    y_ << q, v;
+    f0_ << v, a;
+    if (!has_jacobian_ || age_ >= spec_.jacobian_every || level != level_) {
+      refresh(accel, t, a);
+      level_ = level;
+    }
+    ++age_;
+    double h = std::min(h_ > 0.0 ? h_ : t_end - t, spec_.max_step);
+    int rejections = 0;
+    while (true) {
+      const double remaining = t_end - t;
+      const double wanted = h;
+      bool last;
+      if (h >= remaining * (1.0 - 1e-12)) {
+        h = remaining;
+        last = true;
+      } else {
+        if (h > 0.5 * remaining) h = 0.5 * remaining;
+        last = false;
+      }
+      factor(h);
+      k1_ = f0_;
+      lu_solve(lu_, pivots_, k1_);
+      y1_ = y_ + h * k1_;
+      q_ = y1_.head(n);
+      v_ = y1_.tail(n);
+      accel(t + h, q_, v_, a_, nullptr);
+      f1_ << v_, a_;
+      k2_ = f1_ - 2.0 * k1_;
+      lu_solve(lu_, pivots_, k2_);
+      ++stats.evaluations;
+      y_new_ = y_ + (1.5 * h) * k1_ + (0.5 * h) * k2_;
+      double squares = 0.0;
+      for (int j = 0; j < 2 * n; ++j) {
+        const double scale = atol_[j] + spec_.rtol * std::max(std::abs(y_[j]), std::abs(y_new_[j]));
+        ratio_[j] = ((0.5 * h) * (k1_[j] + k2_[j])) / scale;
+        squares += ratio_[j] * ratio_[j];
+      }
+      const double norm = std::sqrt(squares / (2 * n));
+      if (norm <= 1.0) {  // NaN is rejected
+        double grow = norm == 0.0 ? spec_.max_factor
+                                  : std::min(spec_.max_factor,
+                                             std::max(spec_.min_factor, spec_.safety * std::pow(norm, -0.5)));
+        if (rejections) grow = std::min(grow, 1.0);
+        ++stats.accepted;
+        stats.smallest_step = std::min(stats.smallest_step, h);
+        stats.largest_step = std::max(stats.largest_step, h);
+        t = last ? t_end : t + h;
+        y_ = y_new_;
+        double h_next = h * grow;
+        if (h < wanted && grow >= 1.0) h_next = std::max(h_next, wanted);
+        h = std::min(h_next, spec_.max_step);
+        if (last) {
+          h_ = h;
+          q = y_.head(n);
+          v = y_.tail(n);
+          return true;
+        }
+        q_ = y_.head(n);
+        v_ = y_.tail(n);
+        accel(t, q_, v_, a_, nullptr);
+        ++stats.evaluations;
+        f0_ << v_, a_;
+        rejections = 0;
+        continue;
+      }
+      ++stats.rejected;
+      ++rejections;
+      const double tried = h;
+      h *= std::isfinite(norm) ? std::max(spec_.min_factor, spec_.safety * std::pow(norm, -0.5))
+                               : spec_.min_factor;
+      if (h < spec_.min_step || rejections >= spec_.max_rejections) {
+        failure = StepFailure{t, tried, h, norm, rejections, y_, ratio_, RowMatrix()};
+        return false;
+      }
+      if (rejections == 1) {  // a fresh Jacobian before trying again
+        a_ = f0_.tail(n);
+        refresh(accel, t, a_);
+      }
+    }
+  }
+
+ private:
+  // Forward differences of (q, v) -> (v, accel) at (t, y_), the friction sign held at sign(v).
+  template <class Accel>
+  void refresh(Accel&& accel, double t, const Vector& a) {
+    const int n = n_;
+    base_ = a;  // `a` may alias a_, which the evaluations below overwrite
+    for (int i = 0; i < n; ++i) sign_[i] = sign(y_[n + i]);
+    jacobian_.setZero();
+    jacobian_.topRightCorner(n, n).setIdentity();
+    for (int j = 0; j < 2 * n; ++j) {
+      const double delta = 1.4901161193847656e-08 * std::max(1.0, std::abs(y_[j]));
+      y_j_ = y_;
+      y_j_[j] += delta;
+      q_ = y_j_.head(n);
+      v_ = y_j_.tail(n);
+      accel(t, q_, v_, a_, &sign_);
+      jacobian_.block(n, j, n, 1) = (a_ - base_) / delta;
+    }
+    stats.evaluations += 2 * n;
+    has_jacobian_ = true;
+    age_ = 0;
+    factored_ = false;
+  }
+
+  // LU of W = I - gamma h J, kept while J and h (to 1e-9) do not change (Rosenbrock2._lu).
+  void factor(double h) {
+    if (factored_ && !(std::abs(h - factored_h_) > 1e-9 * factored_h_)) return;
+    lu_ = Matrix::Identity(2 * n_, 2 * n_) - (gamma * h) * jacobian_;
+    lu_factor(lu_, pivots_);
+    factored_h_ = h;
+    factored_ = true;
+  }
+
+  const IntegratorSpec& spec_;
+  int n_;
+  Matrix jacobian_;
+  Matrix lu_;
+  Eigen::VectorXi pivots_;
+  Vector y_, f0_, k1_, k2_, y1_, f1_, y_new_, ratio_, atol_, y_j_, sign_, a_, q_, v_, base_;
+  double h_ = 0.0, factored_h_ = 0.0;
+  int age_ = 0, level_ = -1;
+  bool has_jacobian_ = false, factored_ = false;
+};
+
+}  // namespace nnsmc
