@@ -35,6 +35,49 @@ struct StepFailure {
   RowMatrix stages;
 };
 
+// The error-per-step control of the adaptive methods (DP45 and ROS2), twin of
+// integrators.ErrorControlledIntegrator: `exponent` is -1 / (order of the error estimate + 1).
+struct StepControl {
+  const IntegratorSpec& spec;
+  double exponent;
+
+  // The step to try with `remaining` [s] left to the control instant; true if it ends there.
+  static bool fit(double& h, double remaining) {
+    if (h >= remaining * (1.0 - 1e-12)) {
+      h = remaining;
+      return true;
+    }
+    if (h > 0.5 * remaining) h = 0.5 * remaining;
+    return false;
+  }
+
+  // Record an accepted step h (`wanted` before fitting it); the next step.
+  double accepted(IntegrationStats& stats, double h, double wanted, double norm, int rejections) const {
+    ++stats.accepted;
+    stats.smallest_step = std::min(stats.smallest_step, h);
+    stats.largest_step = std::max(stats.largest_step, h);
+    double factor = norm == 0.0 ? spec.max_factor
+                                : std::min(spec.max_factor,
+                                           std::max(spec.min_factor, spec.safety * std::pow(norm, exponent)));
+    if (rejections) factor = std::min(factor, 1.0);
+    // A step shortened to reach the control instant says little about the step allowed.
+    double h_next = h * factor;
+    if (h < wanted && factor >= 1.0) h_next = std::max(h_next, wanted);
+    return std::min(h_next, spec.max_step);
+  }
+
+  // Record a rejected step h; the step to try instead.
+  double rejected(IntegrationStats& stats, double h, double norm) const {
+    ++stats.rejected;
+    return h * (std::isfinite(norm) ? std::max(spec.min_factor, spec.safety * std::pow(norm, exponent))
+                                    : spec.min_factor);
+  }
+
+  bool gives_up(double h, int rejections) const {
+    return h < spec.min_step || rejections >= spec.max_rejections;
+  }
+};
+
 // Workspace of the RK4 step: q, v at t are read; q_next, v_next written.
 struct RK4 {
   Vector a1, a2, a3, a4, v2, v3, v4, q_stage;
@@ -99,16 +142,8 @@ class DormandPrince45 {
     double h = std::min(h_ > 0.0 ? h_ : t_end - t, spec_.max_step);
     int rejections = 0;
     while (true) {
-      const double remaining = t_end - t;
       const double wanted = h;
-      bool last;
-      if (h >= remaining * (1.0 - 1e-12)) {
-        h = remaining;
-        last = true;
-      } else {
-        if (h > 0.5 * remaining) h = 0.5 * remaining;
-        last = false;
-      }
+      const bool last = StepControl::fit(h, t_end - t);
       for (int i = 1; i <= 6; ++i) {
         for (int j = 0; j < 2 * n; ++j) {
           double sum = 0.0;
@@ -132,20 +167,11 @@ class DormandPrince45 {
       }
       const double norm = std::sqrt(squares / (2 * n));
       if (norm <= 1.0) {  // NaN is rejected
-        double factor = norm == 0.0 ? spec_.max_factor
-                                    : std::min(spec_.max_factor,
-                                               std::max(spec_.min_factor, spec_.safety * std::pow(norm, -0.2)));
-        if (rejections) factor = std::min(factor, 1.0);
-        ++stats.accepted;
-        stats.smallest_step = std::min(stats.smallest_step, h);
-        stats.largest_step = std::max(stats.largest_step, h);
+        const double h_next = control_.accepted(stats, h, wanted, norm, rejections);
         t = last ? t_end : t + h;
         y_ = y_i_;
         stages_.row(0) = stages_.row(6);
-        // A step shortened to reach t_end says little about the step the dynamics allow.
-        double h_next = h * factor;
-        if (h < wanted && factor >= 1.0) h_next = std::max(h_next, wanted);
-        h = std::min(h_next, spec_.max_step);
+        h = h_next;
         rejections = 0;
         if (last) {
           h_ = h;
@@ -155,12 +181,10 @@ class DormandPrince45 {
         }
         continue;
       }
-      ++stats.rejected;
       ++rejections;
       const double tried = h;
-      h *= std::isfinite(norm) ? std::max(spec_.min_factor, spec_.safety * std::pow(norm, -0.2))
-                               : spec_.min_factor;
-      if (h < spec_.min_step || rejections >= spec_.max_rejections) {
+      h = control_.rejected(stats, h, norm);
+      if (control_.gives_up(h, rejections)) {
         failure = StepFailure{t, tried, h, norm, rejections, y_, ratio_, stages_};
         return false;
       }
@@ -169,6 +193,7 @@ class DormandPrince45 {
 
  private:
   const IntegratorSpec& spec_;
+  StepControl control_{spec_, -0.2};
   int n_;
   RowMatrix stages_;
   Vector y_, y_i_, scale_, ratio_, q_, v_, a_, atol_;

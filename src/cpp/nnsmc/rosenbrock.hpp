@@ -71,16 +71,8 @@ class Rosenbrock2 {
     double h = std::min(h_ > 0.0 ? h_ : t_end - t, spec_.max_step);
     int rejections = 0;
     while (true) {
-      const double remaining = t_end - t;
       const double wanted = h;
-      bool last;
-      if (h >= remaining * (1.0 - 1e-12)) {
-        h = remaining;
-        last = true;
-      } else {
-        if (h > 0.5 * remaining) h = 0.5 * remaining;
-        last = false;
-      }
+      const bool last = StepControl::fit(h, t_end - t);
       factor(h);
       k1_ = f0_;
       lu_solve(lu_, pivots_, k1_);
@@ -101,18 +93,10 @@ class Rosenbrock2 {
       }
       const double norm = std::sqrt(squares / (2 * n));
       if (norm <= 1.0) {  // NaN is rejected
-        double grow = norm == 0.0 ? spec_.max_factor
-                                  : std::min(spec_.max_factor,
-                                             std::max(spec_.min_factor, spec_.safety * std::pow(norm, -0.5)));
-        if (rejections) grow = std::min(grow, 1.0);
-        ++stats.accepted;
-        stats.smallest_step = std::min(stats.smallest_step, h);
-        stats.largest_step = std::max(stats.largest_step, h);
+        const double h_next = control_.accepted(stats, h, wanted, norm, rejections);
         t = last ? t_end : t + h;
         y_ = y_new_;
-        double h_next = h * grow;
-        if (h < wanted && grow >= 1.0) h_next = std::max(h_next, wanted);
-        h = std::min(h_next, spec_.max_step);
+        h = h_next;
         if (last) {
           h_ = h;
           q = y_.head(n);
@@ -127,12 +111,10 @@ class Rosenbrock2 {
         rejections = 0;
         continue;
       }
-      ++stats.rejected;
       ++rejections;
       const double tried = h;
-      h *= std::isfinite(norm) ? std::max(spec_.min_factor, spec_.safety * std::pow(norm, -0.5))
-                               : spec_.min_factor;
-      if (h < spec_.min_step || rejections >= spec_.max_rejections) {
+      h = control_.rejected(stats, h, norm);
+      if (control_.gives_up(h, rejections)) {
         failure = StepFailure{t, tried, h, norm, rejections, y_, ratio_, RowMatrix()};
         return false;
       }
@@ -177,6 +159,7 @@ class Rosenbrock2 {
   }
 
   const IntegratorSpec& spec_;
+  StepControl control_{spec_, -0.5};
   int n_;
   Matrix jacobian_;
   Matrix lu_;

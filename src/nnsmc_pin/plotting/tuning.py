@@ -3,7 +3,10 @@
 The notebook ``05_interactive_tuning`` binds ipywidgets sliders to :class:`TuningKnobs` and calls
 :meth:`TuningDashboard.update` on every change. Each update is a full run of the scenario on the
 compiled kernel (:func:`~nnsmc_pin.simulation.simulator.simulate` with ``engine="native"``), so
-what the figure shows is the closed loop, not an approximation of it.
+what the figure shows is the closed loop, not an approximation of it. The dashboard integrates with
+ROS2 by default (0.4 s per 40 s run instead of Dormand-Prince's 1.0 s; its post-payload RMSEs differ
+from Dormand-Prince's by at most 2e-3 relative on paper-sim, see the README's "Integrators");
+``TuningDashboard(method="dp45")`` gives the default integrator's numbers.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import build_plant, simulate
 
@@ -49,10 +53,14 @@ class TuningKnobs:
                 raise ConfigurationError(f"TuningKnobs.{name} must be a number >= 0, got {value!r}.")
 
 
-def tuning_run(knobs: TuningKnobs, scenario: Scenario | None = None) -> SimulationResult:
+def tuning_run(
+    knobs: TuningKnobs, scenario: Scenario | None = None, method: str = "ros2"
+) -> SimulationResult:
     """Run NNSMC with ``knobs`` on ``scenario`` (paper-sim by default) on the native engine.
 
     The payload keeps the scenario's switching times; its last level becomes ``payload_mass``.
+    ``method`` names the continuous-mode integrator: ``"ros2"``, or ``"dp45"`` for the scenario's
+    own ``[integrator]`` table.
     """
     scenario = scenario or load_scenario("paper-sim")
     payload = scenario.payload
@@ -70,7 +78,17 @@ def tuning_run(knobs: TuningKnobs, scenario: Scenario | None = None) -> Simulati
         gain_dead_zone=0.5 * (knobs.gain_dead_zone_counts * ENCODER_COUNT) ** 2,
         slope_dead_zone=0.5 * (knobs.slope_dead_zone_counts * ENCODER_COUNT) ** 2,
     )
-    return simulate(scenario, controller, plant=build_plant(scenario, robot), engine="native")
+    if method not in ("ros2", "dp45"):
+        raise ConfigurationError(f"method must be 'ros2' or 'dp45', got {method!r}.")
+    # ROS2 with its own tolerances; None: the scenario's own [integrator] (DP45 for paper-sim).
+    integrator = Rosenbrock2() if method == "ros2" and scenario.mode == "continuous" else None
+    return simulate(
+        scenario,
+        controller,
+        plant=build_plant(scenario, robot),
+        integrator=integrator,
+        engine="native",
+    )
 
 
 class TuningDashboard:
@@ -82,8 +100,9 @@ class TuningDashboard:
         last_seconds: Wall time of the last run [s].
     """
 
-    def __init__(self, scenario: Scenario | None = None):
+    def __init__(self, scenario: Scenario | None = None, method: str = "ros2"):
         self.scenario = scenario or load_scenario("paper-sim")
+        self.method = method
         self.figure: Figure = plt.figure(figsize=(8, 6.5), layout="constrained")
         self.axes = self.figure.subplots(3, 1, sharex=True)
         self.runs = 0
@@ -93,7 +112,7 @@ class TuningDashboard:
     def update(self, knobs: TuningKnobs) -> SimulationResult:
         """Run the scenario with ``knobs`` and redraw the figure."""
         start = time.perf_counter()
-        result = tuning_run(knobs, self.scenario)
+        result = tuning_run(knobs, self.scenario, self.method)
         self.last_seconds = time.perf_counter() - start
         self.runs += 1
         self.result = result
@@ -112,7 +131,7 @@ class TuningDashboard:
         self.axes[-1].set_xlabel("time [s]")
         rmse = np.degrees(np.sqrt(np.mean(result.error[result.t >= self._step_time()] ** 2, axis=0)))
         self.axes[0].set_title(
-            f"NNSMC on {self.scenario.name}: RMSE after the payload "
+            f"NNSMC on {self.scenario.name} ({self.method}): RMSE after the payload "
             f"{', '.join(f'{value:.3f}' for value in rmse)} deg (run {self.runs}, "
             f"{self.last_seconds:.2f} s)"
         )

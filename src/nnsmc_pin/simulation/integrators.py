@@ -241,21 +241,16 @@ class FixedStepRK4:
         return q, v
 
 
-class DormandPrince45:
-    """Dormand-Prince 5(4) with FSAL and error-per-step control (local extrapolation).
+class ErrorControlledIntegrator:
+    """Error-per-step control shared by the adaptive methods (:class:`DormandPrince45`, ROS2).
 
     A step of size ``h`` is accepted when the RMS over the ``2 nv`` components of ``(q, qdot)`` of
     ``error_i / (atol + rtol max(|y_i|, |y_new_i|))`` is at most 1, Hairer-Norsett-Wanner II.4.
-    The next step is ``h min(max_factor, max(min_factor, safety norm^(-1/5)))``, and at most
-    ``h`` right after a rejection. The step size carries over from one :meth:`advance` to the
-    next; a step is shortened to end exactly at ``t_end``, and split into two equal halves when it
-    would otherwise leave a sliver shorter than itself.
-
-    The defaults come from a convergence study on paper-sim (see ``tests/test_integrators.py``
-    and ``tests/test_simulation.py``): at ``rtol = 1e-7, atol = (1e-9, 1e-6)`` (1e-9 rad on
-    positions, 1e-6 rad/s on velocities) the tracking RMSE of every joint differs from a tenfold
-    tighter run by well under 1 %, at about the cost of one step per 1 ms control period away
-    from the vertical pose.
+    The next step is ``h min(max_factor, max(min_factor, safety norm^exponent))``, with the
+    exponent ``-1 / (order of the error estimate + 1)``, and at most ``h`` right after a rejection.
+    The step size carries over from one ``advance`` to the next; a step is shortened to end
+    exactly at the control instant, and split into two equal halves when it would otherwise leave
+    a sliver shorter than itself. The kernel's ``integrators.hpp`` has the same rules.
 
     Args:
         rtol: Relative tolerance, > 0.
@@ -271,21 +266,24 @@ class DormandPrince45:
         max_rejections: Consecutive rejections tolerated before giving up, >= 1.
     """
 
-    name = "dp45"
+    error_exponent: float
+    """``-1 / (q + 1)`` for an error estimate of order ``q``."""
+    _h: float | None
+    """The step carried to the next ``advance`` [s]."""
 
     def __init__(
         self,
-        rtol: float = 1e-7,
-        atol: float | tuple[float, float] = (1e-9, 1e-6),
-        *,
-        first_step: float | None = None,
-        min_step: float = 1e-9,
-        max_step: float = math.inf,
-        safety: float = 0.9,
-        min_factor: float = 0.2,
-        max_factor: float = 10.0,
-        max_rejections: int = 50,
+        rtol: float,
+        atol: float | tuple[float, float],
+        first_step: float | None,
+        min_step: float,
+        max_step: float,
+        safety: float,
+        min_factor: float,
+        max_factor: float,
+        max_rejections: int,
     ):
+        method = type(self).__name__
         atol_pair = (
             (atol, atol) if not isinstance(atol, (tuple, list)) or len(atol) != 2 else tuple(atol)
         )
@@ -308,11 +306,11 @@ class DormandPrince45:
                 or not (low < value <= high and not math.isnan(value))
             ):
                 raise ConfigurationError(
-                    f"DormandPrince45 {name} must be a number in ({low}, {high}], got {value!r}."
+                    f"{method} {name} must be a number in ({low}, {high}], got {value!r}."
                 )
         if not min_step < max_step:
             raise ConfigurationError(
-                f"DormandPrince45 needs min_step < max_step, got {min_step} and {max_step} s."
+                f"{method} needs min_step < max_step, got {min_step} and {max_step} s."
             )
         if (
             isinstance(max_rejections, bool)
@@ -320,18 +318,109 @@ class DormandPrince45:
             or (max_rejections < 1)
         ):
             raise ConfigurationError(
-                f"DormandPrince45 max_rejections must be an integer >= 1, got {max_rejections!r}."
+                f"{method} max_rejections must be an integer >= 1, got {max_rejections!r}."
             )
         self.rtol = float(rtol)
         self.atol = (float(atol_pair[0]), float(atol_pair[1]))
         self.first_step = None if first_step is None else float(first_step)
         self.min_step, self.max_step = float(min_step), float(max_step)
-        self.safety, self.min_factor, self.max_factor = (
-            float(safety),
-            float(min_factor),
-            float(max_factor),
-        )
+        self.safety, self.min_factor = float(safety), float(min_factor)
+        self.max_factor = float(max_factor)
         self.max_rejections = max_rejections
+        self.stats = IntegrationStats()
+
+    def check_period(self, dt: float) -> None:
+        """Any control period [s] will do."""
+
+    def _first_step(self, t: float, t_end: float) -> float:
+        """The carried step, or the interval's length before the first step, within max_step."""
+        return min(self._h or (t_end - t), self.max_step)
+
+    @staticmethod
+    def _fit(h: float, remaining: float) -> tuple[float, bool]:
+        """The step to try with ``remaining`` [s] left to the control instant; whether it ends there."""
+        if h >= remaining * (1.0 - 1e-12):
+            return remaining, True
+        return (0.5 * remaining if h > 0.5 * remaining else h), False
+
+    def _scaled_error(self, error: Vector, y: Vector, y_new: Vector) -> tuple[float, Vector]:
+        """The RMS norm of the scaled error (NaN for a non-finite step) and the scaled error."""
+        n = y.shape[0] // 2
+        scale = np.repeat(self.atol, n) + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
+        ratio = error / scale
+        return math.sqrt(float(ratio @ ratio) / y.shape[0]), ratio
+
+    def _accepted(self, h: float, wanted: float, norm: float, rejections: int) -> float:
+        """Record an accepted step ``h`` (``wanted`` before fitting it); return the next step."""
+        stats = self.stats
+        stats.accepted += 1
+        stats.smallest_step = min(stats.smallest_step, h)
+        stats.largest_step = max(stats.largest_step, h)
+        factor = (
+            self.max_factor
+            if norm == 0.0
+            else min(self.max_factor, max(self.min_factor, self.safety * norm**self.error_exponent))
+        )
+        if rejections:
+            factor = min(factor, 1.0)
+        # A step shortened to reach the control instant says little about the step allowed.
+        h_next = h * factor
+        if h < wanted and factor >= 1.0:
+            h_next = max(h_next, wanted)
+        return min(h_next, self.max_step)
+
+    def _rejected(self, h: float, norm: float) -> float:
+        """Record a rejected step ``h``; return the step to try instead."""
+        self.stats.rejected += 1
+        return h * (
+            self.min_factor
+            if not math.isfinite(norm)
+            else max(self.min_factor, self.safety * norm**self.error_exponent)
+        )
+
+    def _gives_up(self, h: float, rejections: int) -> bool:
+        """Whether the step ``h`` to try next is too short, or too many tries were rejected."""
+        return h < self.min_step or rejections >= self.max_rejections
+
+    def _why(self, h: float, rejections: int) -> str:
+        """Why the control gave up, for the divergence message."""
+        if h < self.min_step:
+            return f"the step fell to {h:.3g} s, below min_step={self.min_step:g} s"
+        return f"{rejections} steps in a row were rejected (max_rejections={self.max_rejections})"
+
+
+class DormandPrince45(ErrorControlledIntegrator):
+    """Dormand-Prince 5(4) with FSAL and error-per-step control (local extrapolation).
+
+    The step-size control is :class:`ErrorControlledIntegrator`'s with the exponent -1/5 of the
+    embedded fourth-order estimate.
+
+    The defaults come from a convergence study on paper-sim (see ``tests/test_integrators.py``
+    and ``tests/test_simulation.py``): at ``rtol = 1e-7, atol = (1e-9, 1e-6)`` (1e-9 rad on
+    positions, 1e-6 rad/s on velocities) the tracking RMSE of every joint differs from a tenfold
+    tighter run by well under 1 %, at about the cost of one step per 1 ms control period away
+    from the vertical pose. The arguments are :class:`ErrorControlledIntegrator`'s.
+    """
+
+    name = "dp45"
+    error_exponent = -0.2
+
+    def __init__(
+        self,
+        rtol: float = 1e-7,
+        atol: float | tuple[float, float] = (1e-9, 1e-6),
+        *,
+        first_step: float | None = None,
+        min_step: float = 1e-9,
+        max_step: float = math.inf,
+        safety: float = 0.9,
+        min_factor: float = 0.2,
+        max_factor: float = 10.0,
+        max_rejections: int = 50,
+    ):
+        super().__init__(
+            rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor, max_rejections
+        )
         self.reset()
 
     def __repr__(self) -> str:
@@ -339,9 +428,6 @@ class DormandPrince45:
             f"DormandPrince45(rtol={self.rtol}, atol={self.atol}, min_step={self.min_step}, "
             f"max_step={self.max_step})"
         )
-
-    def check_period(self, dt: float) -> None:
-        """Any control period [s] will do."""
 
     def reset(self) -> None:
         """Forget the carried step size and zero :attr:`stats`."""
@@ -384,60 +470,30 @@ class DormandPrince45:
         y = np.concatenate((q, v))
         stages[0, :n] = v
         stages[0, n:] = a
-        rtol, stats = self.rtol, self.stats
-        atol = np.repeat(self.atol, n)
-        h = min(self._h or (t_end - t), self.max_step)
+        h = self._first_step(t, t_end)
         rejections = 0
         while True:
-            remaining = t_end - t
             wanted = h
-            if h >= remaining * (1.0 - 1e-12):
-                h, last = remaining, True
-            else:
-                if h > 0.5 * remaining:
-                    h = 0.5 * remaining
-                last = False
+            h, last = self._fit(h, t_end - t)
             for i, row in enumerate(DP45_A, start=1):
                 y_i = y + h * (row @ stages[:i])
                 stages[i, :n] = y_i[n:]
                 stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
-            stats.evaluations += 6
-            scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_i))
-            ratio = (h * (DP45_E @ stages)) / scale
-            norm = math.sqrt(float(ratio @ ratio) / (2 * n))
+            self.stats.evaluations += 6
+            norm, ratio = self._scaled_error(h * (DP45_E @ stages), y, y_i)
             if norm <= 1.0:  # NaN is rejected
-                factor = (
-                    self.max_factor
-                    if norm == 0.0
-                    else min(self.max_factor, max(self.min_factor, self.safety * norm**-0.2))
-                )
-                if rejections:
-                    factor = min(factor, 1.0)
-                stats.accepted += 1
-                stats.smallest_step = min(stats.smallest_step, h)
-                stats.largest_step = max(stats.largest_step, h)
+                h_next = self._accepted(h, wanted, norm, rejections)
                 t = t_end if last else t + h
                 y = y_i
                 stages[0] = stages[6]
-                # A step shortened to reach t_end says little about the step the dynamics allow.
-                h_next = h * factor
-                if h < wanted and factor >= 1.0:
-                    h_next = max(h_next, wanted)
-                h = min(h_next, self.max_step)
-                rejections = 0
+                h, rejections = h_next, 0
                 if last:
                     self._h = h
                     return y[:n].copy(), y[n:].copy()
                 continue
-            stats.rejected += 1
             rejections += 1
-            tried = h
-            h *= (
-                self.min_factor
-                if not math.isfinite(norm)
-                else max(self.min_factor, self.safety * norm**-0.2)
-            )
-            if h < self.min_step or rejections >= self.max_rejections:
+            tried, h = h, self._rejected(h, norm)
+            if self._gives_up(h, rejections):
                 raise self.divergence_error(t, tried, h, norm, rejections, y, ratio, stages)
 
     def divergence_error(
@@ -455,11 +511,7 @@ class DormandPrince45:
         n = y.shape[0] // 2
         worst = int(np.argmax(np.where(np.isfinite(ratio), np.abs(ratio), np.inf)))
         joint, signal = worst % n, ("q" if worst < n else "qdot")
-        why = (
-            f"the step fell to {h:.3g} s, below min_step={self.min_step:g} s"
-            if h < self.min_step
-            else f"{rejections} steps in a row were rejected (max_rejections={self.max_rejections})"
-        )
+        why = self._why(h, rejections)
         bad = ~np.all(np.isfinite(stages[1:, n:]), axis=1)
         if bad.any():
             stage = 1 + int(np.argmax(bad))

@@ -41,7 +41,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
-from nnsmc_pin.simulation.integrators import Acceleration, IntegrationStats, Vector
+from nnsmc_pin.simulation.integrators import (
+    Acceleration,
+    ErrorControlledIntegrator,
+    IntegrationStats,
+    Vector,
+)
 
 ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 """gamma of ROS2: the value that makes it L-stable."""
@@ -87,24 +92,17 @@ def lu_solve(factors: tuple[Vector, NDArray[np.intp]], b: Vector) -> Vector:
     return x
 
 
-class Rosenbrock2:
+class Rosenbrock2(ErrorControlledIntegrator):
     """ROS2 with error control and a finite-difference Jacobian; see the module docstring.
 
     Args:
-        rtol: Relative tolerance, > 0.
-        atol: Absolute tolerance, > 0: one number, or ``(positions [rad], velocities [rad/s])``.
+        rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor,
+            max_rejections: As for :class:`ErrorControlledIntegrator`.
         jacobian_every: Control periods between two Jacobian refreshes, >= 1.
-        first_step: First step [s]; the first interval's length when None.
-        min_step: Smallest admissible step [s]; needing a shorter one raises
-            :class:`SimulationDivergedError`.
-        max_step: Largest step [s].
-        safety: Safety factor of the step-size update, in (0, 1).
-        min_factor: Smallest step-size ratio between two steps, in (0, 1).
-        max_factor: Largest step-size ratio between two steps, > 1.
-        max_rejections: Consecutive rejections tolerated before giving up, >= 1.
     """
 
     name = "ros2"
+    error_exponent = -0.5
 
     def __init__(
         self,
@@ -120,43 +118,14 @@ class Rosenbrock2:
         max_factor: float = 5.0,
         max_rejections: int = 50,
     ):
-        pair = (atol, atol) if not isinstance(atol, (tuple, list)) or len(atol) != 2 else tuple(atol)
-        checks = {
-            "rtol": (rtol, 0.0, math.inf),
-            "atol (positions)": (pair[0], 0.0, math.inf),
-            "atol (velocities)": (pair[1], 0.0, math.inf),
-            "min_step": (min_step, 0.0, math.inf),
-            "max_step": (max_step, 0.0, math.inf),
-            "safety": (safety, 0.0, 1.0),
-            "min_factor": (min_factor, 0.0, 1.0),
-            "max_factor": (max_factor, 1.0, math.inf),
-        }
-        if first_step is not None:
-            checks["first_step"] = (first_step, 0.0, math.inf)
-        for label, (value, low, high) in checks.items():
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (low < value <= high and not math.isnan(value))
-            ):
-                raise ConfigurationError(
-                    f"Rosenbrock2 {label} must be a number in ({low}, {high}], got {value!r}."
-                )
-        for label, count in (("jacobian_every", jacobian_every), ("max_rejections", max_rejections)):
-            if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-                raise ConfigurationError(f"Rosenbrock2 {label} must be an integer >= 1, got {count!r}.")
-        if not min_step < max_step:
+        super().__init__(
+            rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor, max_rejections
+        )
+        if isinstance(jacobian_every, bool) or not isinstance(jacobian_every, int) or jacobian_every < 1:
             raise ConfigurationError(
-                f"Rosenbrock2 needs min_step < max_step, got {min_step} and {max_step} s."
+                f"Rosenbrock2 jacobian_every must be an integer >= 1, got {jacobian_every!r}."
             )
-        self.rtol = float(rtol)
-        self.atol = (float(pair[0]), float(pair[1]))
         self.jacobian_every = jacobian_every
-        self.first_step = None if first_step is None else float(first_step)
-        self.min_step, self.max_step = float(min_step), float(max_step)
-        self.safety, self.min_factor = float(safety), float(min_factor)
-        self.max_factor = float(max_factor)
-        self.max_rejections = max_rejections
         self.reset()
 
     def __repr__(self) -> str:
@@ -164,9 +133,6 @@ class Rosenbrock2:
             f"Rosenbrock2(rtol={self.rtol}, atol={self.atol}, jacobian_every={self.jacobian_every}, "
             f"min_step={self.min_step}, max_step={self.max_step})"
         )
-
-    def check_period(self, dt: float) -> None:
-        """Any control period [s] will do."""
 
     def reset(self) -> None:
         """Forget the carried step size and the Jacobian; zero :attr:`stats`."""
@@ -204,71 +170,41 @@ class Rosenbrock2:
                 ``max_rejections`` times in a row.
         """
         n = q.shape[0]
-        stats, rtol = self.stats, self.rtol
-        atol = np.repeat(self.atol, n)
         y = np.concatenate((q, v))
         f0 = np.concatenate((v, a))
         if self._jacobian is None or self._age >= self.jacobian_every or level != self._level:
             self._refresh(accel, t, q, v, a)
             self._level = level
         self._age += 1
-        h = min(self._h or (t_end - t), self.max_step)
+        h = self._first_step(t, t_end)
         rejections = 0
         while True:
-            remaining = t_end - t
             wanted = h
-            if h >= remaining * (1.0 - 1e-12):
-                h, last = remaining, True
-            else:
-                if h > 0.5 * remaining:
-                    h = 0.5 * remaining
-                last = False
+            h, last = self._fit(h, t_end - t)
             factor = self._lu(h)
             k1 = lu_solve(factor, f0)
             y1 = y + h * k1
             a1 = accel(t + h, y1[:n], y1[n:])
             f1 = np.concatenate((y1[n:], a1))
             k2 = lu_solve(factor, f1 - 2.0 * k1)
-            stats.evaluations += 1
+            self.stats.evaluations += 1
             y_new = y + (1.5 * h) * k1 + (0.5 * h) * k2
-            scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
-            ratio = ((0.5 * h) * (k1 + k2)) / scale
-            norm = math.sqrt(float(ratio @ ratio) / (2 * n))
+            norm, ratio = self._scaled_error((0.5 * h) * (k1 + k2), y, y_new)
             if norm <= 1.0:  # NaN is rejected
-                grow = (
-                    self.max_factor
-                    if norm == 0.0
-                    else min(self.max_factor, max(self.min_factor, self.safety * norm**-0.5))
-                )
-                if rejections:
-                    grow = min(grow, 1.0)
-                stats.accepted += 1
-                stats.smallest_step = min(stats.smallest_step, h)
-                stats.largest_step = max(stats.largest_step, h)
+                h_next = self._accepted(h, wanted, norm, rejections)
                 t = t_end if last else t + h
                 y = y_new
-                h_next = h * grow
-                if h < wanted and grow >= 1.0:
-                    h_next = max(h_next, wanted)
-                h = min(h_next, self.max_step)
+                h, rejections = h_next, 0
                 if last:
                     self._h = h
                     return y[:n].copy(), y[n:].copy()
-                q, v = y[:n], y[n:]
-                a = accel(t, q, v)
-                stats.evaluations += 1
-                f0 = np.concatenate((v, a))
-                rejections = 0
+                a = accel(t, y[:n], y[n:])
+                self.stats.evaluations += 1
+                f0 = np.concatenate((y[n:], a))
                 continue
-            stats.rejected += 1
             rejections += 1
-            tried = h
-            h *= (
-                self.min_factor
-                if not math.isfinite(norm)
-                else max(self.min_factor, self.safety * norm**-0.5)
-            )
-            if h < self.min_step or rejections >= self.max_rejections:
+            tried, h = h, self._rejected(h, norm)
+            if self._gives_up(h, rejections):
                 raise self.divergence_error(t, tried, h, norm, rejections, y, ratio)
             if rejections == 1:  # a fresh Jacobian before trying again
                 self._refresh(accel, t, y[:n], y[n:], f0[n:])
@@ -309,11 +245,7 @@ class Rosenbrock2:
         n = y.shape[0] // 2
         worst = int(np.argmax(np.where(np.isfinite(ratio), np.abs(ratio), np.inf)))
         joint, signal = worst % n, ("q" if worst < n else "qdot")
-        why = (
-            f"the step fell to {h:.3g} s, below min_step={self.min_step:g} s"
-            if h < self.min_step
-            else f"{rejections} steps in a row were rejected (max_rejections={self.max_rejections})"
-        )
+        why = self._why(h, rejections)
         return SimulationDivergedError(
             f"Simulation diverged at t = {t:.6g} s in joint {joint + 1}: the ROS2 error control "
             f"failed ({why}; scaled error {norm:.3g} after a step of {tried:.3g} s). State: "
