@@ -51,6 +51,9 @@ nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
 target_link_libraries(_core PRIVATE pinocchio::pinocchio_default)
 target_compile_features(_core PRIVATE cxx_std_17)
+# The kernel repeats the Python engine's floating-point operations in order: no fused multiply-add
+# contraction (GCC contracts by default where the target has FMA, e.g. aarch64).
+target_compile_options(_core PRIVATE -ffp-contract=off)
 
 # Run-time lookup of libpinocchio_default.so / libboost_serialization.so without LD_LIBRARY_PATH.
 # The module is installed as <site-packages>/nnsmc_pin/_core*.so and the libraries live in

@@ -46,7 +46,7 @@ def line(label: str, measured: str, target: str, met: bool) -> None:
 
 
 def with_integrator(spec, method: str):
-    return spec if method == "dp45" else replace(spec, integrator=Rosenbrock2())
+    return replace(spec, integrator=Rosenbrock2()) if method == "ros2" else spec
 
 
 def single_run(robot, method: str) -> None:
@@ -92,7 +92,7 @@ def sweep() -> None:
     line("runs per second, 2 workers", f"{rate:.0f}", ">= 100", rate >= 100)
 
 
-def nnsmc_runs(robot, scenario_name: str, count: int, method: str = "dp45", seed: int = 0) -> list:
+def nnsmc_runs(robot, scenario_name: str, count: int, method: str, seed: int = 0) -> list:
     scenario = load_scenario(scenario_name)
     rng = np.random.default_rng(seed)
     specs = []
@@ -118,9 +118,12 @@ def many_runs(robot, quick: bool) -> None:
     count = 64 if quick else 1000
     cases = (("paper-sim", "dp45", 120.0), ("paper-sim", "ros2", 120.0), ("paper-exp", "rk4", 40.0))
     for scenario_name, method, target in cases:
-        specs = nnsmc_runs(robot, scenario_name, count, method if method == "ros2" else "dp45")
-        seconds, outcomes = timed(execute_many, specs, "native", 2)
-        failed = sum(not hasattr(outcome, "q") for outcome in outcomes)
+        seconds, failed = 0.0, 0
+        for first in range(0, count, 64):  # in chunks, so that the logs of 1000 runs never coexist
+            specs = nnsmc_runs(robot, scenario_name, min(64, count - first), method, seed=first)
+            elapsed, outcomes = timed(execute_many, specs, "native", 2)
+            seconds += elapsed
+            failed += sum(not hasattr(outcome, "q") for outcome in outcomes)
         total = seconds * 1000 / count
         duration = load_scenario(scenario_name).duration
         print(
@@ -132,9 +135,9 @@ def many_runs(robot, quick: bool) -> None:
 
 
 def scaling(robot) -> None:
-    specs = nnsmc_runs(robot, "paper-exp", 8)
+    specs = nnsmc_runs(robot, "paper-exp", 8, "rk4")
     one, _ = timed(execute_many, specs, "native", 1)
-    specs = nnsmc_runs(robot, "paper-exp", 8)
+    specs = nnsmc_runs(robot, "paper-exp", 8, "rk4")
     two, _ = timed(execute_many, specs, "native", 2)
     print(f"5. thread scaling, 8 x 20 s paper-exp NNSMC: 1 thread {one:.2f} s, 2 threads {two:.2f} s")
     line("speed-up 1 -> 2 threads", f"{one / two:.2f}x", "(report)", True)

@@ -28,14 +28,10 @@ from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.experiment import controller_options, controller_run
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import MeasurementModel
+from nnsmc_pin.simulation.plant import JointFriction, Plant
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
-from nnsmc_pin.simulation.simulator import (
-    build_plant,
-    choose_engine,
-    execute,
-    execute_many,
-    simulate,
-)
+from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many, simulate
+from nnsmc_pin.simulation.spec import build_plant
 
 ATOL = 1e-9
 RTOL = 1e-9
@@ -116,11 +112,12 @@ def test_native_equals_python_for_every_controller(scenario_name, duration, name
         np.testing.assert_allclose(value, other, rtol=RTOL, err_msg=f"{name}: final {key}")
 
 
+@pytest.mark.parametrize("robot_name", ["ur5", "panda"])
 @pytest.mark.parametrize("name", ["pdg", "smc", "nnsmc", "slotine_li"])
-def test_native_equals_python_on_ur5(name):
+def test_native_equals_python_on_example_robot_data_arms(robot_name, name):
     pytest.importorskip("example_robot_data")
-    runs = both_engines(load_scenario("ur5-sim"), name, duration=1.0)
-    assert_same_run(runs["native"][0], runs["python"][0], f"{name} on ur5-sim")
+    runs = both_engines(load_scenario(f"{robot_name}-sim"), name, duration=1.0)
+    assert_same_run(runs["native"][0], runs["python"][0], f"{name} on {robot_name}-sim")
 
 
 @pytest.fixture(scope="module")
@@ -297,9 +294,62 @@ def test_a_controller_shared_between_runs_is_refused():
         native.run_many([spec, spec])
 
 
-def test_floor_runs_the_bare_pinocchio_calls():
+def test_floor_checks_its_arguments():
     robot = load_robot()
     native.floor(robot, robot, 1000)
+    with pytest.raises(ConfigurationError, match="evaluations"):
+        native.floor(robot, robot, -1)
+    pytest.importorskip("example_robot_data")
+    with pytest.raises(ConfigurationError, match="one size"):
+        native.floor(robot, load_robot("ur5"), 10)
+
+
+class UserPlant(Plant):
+    """A plant of a user's: other physics, which only the Python engine runs."""
+
+    def accel(self, level, q, v, tau, sign=None):
+        return super().accel(level, q, v, 0.9 * tau, sign)
+
+
+def test_a_plant_of_a_users_runs_on_python_and_native_refuses_it():
+    scenario = load_scenario("paper-exp")
+    robot = load_robot()
+    friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
+    plant = UserPlant(robot, scenario.payload, friction)
+    controller = make_controller("smc", robot, scenario.dt)
+    with pytest.raises(ConfigurationError, match="UserPlant is not the built-in Plant"):
+        simulate(scenario, controller, plant=plant, duration=0.1, engine="native")
+    weak = simulate(scenario, controller, plant=plant, duration=0.3)  # auto: the Python loop
+    strong = simulate(scenario, controller, duration=0.3)
+    assert np.max(np.abs(weak.q - strong.q)) > 1e-6
+
+
+@pytest.mark.parametrize("name", ["nnsmc", "nnsmc_fd", "nnsmc_auto", "asmc", "slotine_li"])
+def test_adapting_runs_continued_without_reset_match(name):
+    """Two chained runs, the second from the state the first left (reset=False, q0, v0)."""
+    scenario = load_scenario("paper-exp")
+    robot = load_robot()
+    finals = {}
+    for engine in ("native", "python"):
+        controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
+        q0 = scenario.reference(0.0).q + 0.02  # an initial error, so that every law adapts
+        first = simulate(scenario, controller, duration=0.5, q0=q0, engine=engine)
+        second = simulate(
+            scenario,
+            controller,
+            duration=0.5,
+            reset=False,
+            q0=first.q[-1],
+            v0=first.v[-1],
+            engine=engine,
+        )
+        finals[engine] = (first, second, controller.adapted_gains())
+    for part in (0, 1):
+        assert_same_run(finals["native"][part], finals["python"][part], f"{name}, run {part + 1}")
+    gains = finals["native"][1].gains
+    assert any(np.any(values != values[0]) for values in gains.values()), "nothing adapted"
+    for key, value in finals["python"][2].items():
+        np.testing.assert_allclose(finals["native"][2][key], value, rtol=RTOL, err_msg=key)
 
 
 @pytest.mark.parametrize("name", ["smc", "nnsmc", "slotine_li"])

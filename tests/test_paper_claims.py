@@ -23,7 +23,8 @@ def _rmse_after(result):
 
 @pytest.fixture(scope="module")
 def paper_sim():
-    return run_comparison(load_scenario("paper-sim"), ["pd", "smc", "nnsmc"])
+    # On the native engine, which tests/test_native.py holds equal to the Python loop.
+    return run_comparison(load_scenario("paper-sim"), ["pd", "smc", "nnsmc"], engine="native")
 
 
 def test_after_the_payload_nnsmc_beats_smc_beats_pd_on_every_joint(paper_sim):
@@ -56,7 +57,7 @@ def test_paper_exp_runs_and_says_where_nnsmc_loses():
     the smallest, and after 20 s its weights are still below Table 2's (lambda1 5.1 vs 10, k1 11.5
     vs 12.5). The paper reports NNSMC best on every joint.
     """
-    results = run_comparison(load_scenario("paper-exp"), ["smc", "nnsmc"])
+    results = run_comparison(load_scenario("paper-exp"), ["smc", "nnsmc"], engine="native")
     smc, nnsmc = _rmse_after(results["smc"]), _rmse_after(results["nnsmc"])
     assert np.all(nnsmc[1:] < smc[1:]), f"{np.rad2deg(nnsmc)} vs {np.rad2deg(smc)}"
     assert nnsmc[0] > smc[0], "joint 1 now beats SMC: update the README and this test"

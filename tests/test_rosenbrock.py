@@ -10,7 +10,8 @@ from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.integrators import DormandPrince45, integrator_from_table
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2, lu_factor, lu_solve
-from nnsmc_pin.simulation.simulator import build_plant, simulate
+from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.simulation.spec import build_plant
 
 
 def test_lu_solves_like_numpy(rng):
@@ -48,7 +49,7 @@ def test_ros2_is_second_order_and_stable_far_beyond_the_explicit_limit(rate):
             q, v = method.advance(accel, t, t + h, q, v, accel(t, q, v))
             t += h
         errors.append(abs(v[0] - np.exp(-rate * 0.2)))
-        assert abs(v[0]) <= 1.0
+        assert abs(v[0]) < (1e-6 if rate > 1.0 else 1.0)  # L-stable: the stiff mode is damped
     if rate == 1.0:
         assert 3.0 < errors[0] / errors[1] < 5.0  # halving h divides the error by ~4: order 2
 
@@ -64,14 +65,22 @@ def test_jacobian_holds_the_friction_sign_at_a_velocity_reversal():
     def accel(t, q_, v_, sign=None):
         return plant.accel(0, q_, v_, tau, sign)
 
-    method = Rosenbrock2()
-    method._refresh(accel, 0.0, q, v, accel(0.0, q, v))
-    held = np.max(np.abs(method._jacobian))
+    jacobian = Rosenbrock2().jacobian(accel, 0.0, q, v, accel(0.0, q, v))
+    held = np.max(np.abs(jacobian))
     # The live sign would put f2 / (M delta) ~ 1e6 / 1.5e-8 into the velocity columns.
     naive = np.max(np.abs((accel(0.0, q, v + 1.5e-8) - accel(0.0, q, v)) / 1.5e-8))
     assert held < 1e-3 * naive
-    np.testing.assert_array_equal(method._jacobian[:3, :3], 0.0)
-    np.testing.assert_array_equal(method._jacobian[:3, 3:], np.eye(3))
+    np.testing.assert_array_equal(jacobian[:3, :3], 0.0)
+    np.testing.assert_array_equal(jacobian[:3, 3:], np.eye(3))
+    # Away from the reversal it is the derivative: a central difference of the velocity column.
+    v = np.array([0.3, -0.2, 0.1])
+    jacobian = Rosenbrock2().jacobian(accel, 0.0, q, v, accel(0.0, q, v))
+    step = 1e-6
+    for j in range(3):
+        dv = np.zeros(3)
+        dv[j] = step
+        central = (accel(0.0, q, v + dv) - accel(0.0, q, v - dv)) / (2 * step)
+        np.testing.assert_allclose(jacobian[3:, 3 + j], central, rtol=1e-5, atol=1e-3, err_msg=f"v{j}")
 
 
 def test_ros2_stays_close_to_dormand_prince_on_paper_sim():

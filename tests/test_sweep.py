@@ -7,6 +7,7 @@ import concurrent.futures as cf
 import dataclasses
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -188,7 +189,7 @@ def test_run_ids_are_stable_across_processes():
         capture_output=True,
         text=True,
         check=True,
-        env={"PYTHONPATH": str(SRC), "PYTHONHASHSEED": "12345"},
+        env={"PYTHONPATH": str(SRC), "PYTHONHASHSEED": "12345", "PATH": os.environ["PATH"]},
     ).stdout.split()
     assert other == ids
 

@@ -75,10 +75,19 @@ class SinusoidalReference:
         A time [s] gives fields of shape (n,), and times of shape (T, 1) give fields of shape
         (T, n). The native kernel's ``reference.hpp`` binds the same constants.
         """
-        offset, amplitude, omega, phase = self.offset, self.amplitude, self.omega, self.phase
         return partial(
-            _sinusoid, offset, amplitude, omega, phase, amplitude * omega, -amplitude * omega**2
+            _sinusoid, self.offset, self.amplitude, self.omega, self.phase, self.speed, self.curvature
         )
+
+    @property
+    def speed(self) -> NDArray[np.float64]:
+        """``amplitude omega`` [rad/s], the velocity amplitude. Shape (n,)."""
+        return self.amplitude * self.omega
+
+    @property
+    def curvature(self) -> NDArray[np.float64]:
+        """``-amplitude omega^2`` [rad/s^2]: the acceleration is ``curvature sin(angle)``. Shape (n,)."""
+        return -self.amplitude * self.omega**2
 
     def __call__(self, t: float) -> ReferenceSample:
         """Sample the reference at time ``t`` [s]."""

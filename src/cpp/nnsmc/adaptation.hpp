@@ -1,11 +1,12 @@
-// The NNSMC adaptation laws on a (5, n) weight block, rows (lambda1, lambda2, k1, k2, k3).
-// Twin of controllers/adaptation.py (gradient descent, eq. 35-39) and
-// controllers/learning_rate.py (RMS-normalized trust-region steps).
+// The NNSMC adaptation laws on a (5, n) weight block, rows (lambda1, lambda2, k1, k2, k3): the
+// weight box and gradient descent, eq. (35)-(39), twin of controllers/adaptation.py; the
+// RMS-normalized law is in learning_rate.hpp.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 
+#include "learning_rate.hpp"
 #include "model.hpp"
 
 namespace nnsmc {
@@ -32,8 +33,12 @@ class Adaptation {
 
   // One step on the weights W, in place; false when every weight sat in its dead zone.
   bool step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& sensitivity) {
-    const bool changed = spec_.normalized ? normalized_step(W, e, edot, sensitivity)
-                                          : gradient_step(W, e, edot, sensitivity);
+    const bool changed =
+        spec_.normalized
+            ? normalized_gradient_step(W, mean_square_, e, edot, sensitivity, spec_.offset_input,
+                                       spec_.slope_dead_zone, spec_.gain_dead_zone, spec_.beta,
+                                       spec_.epsilon, spec_.max_step)
+            : gradient_step(W, e, edot, sensitivity);
     if (changed) W = W.cwiseMax(spec_.lower).cwiseMin(spec_.upper);  // WeightBox.project
     return changed;
   }
@@ -75,39 +80,6 @@ class Adaptation {
     }
     step_ = step_.cwiseProduct(spec_.learning_rates);
     W += step_;
-    return true;
-  }
-
-  // RMSprop with a trust region, learning_rate.NormalizedGradientAdaptation.step_in_place.
-  bool normalized_step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& S) {
-    const Eigen::Index n = e.size();
-    bool any = false;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double cost = 0.5 * e[i] * e[i];  // Eq. (24)
-      any = any || cost > spec_.slope_dead_zone || cost > spec_.gain_dead_zone;
-    }
-    if (!any) return false;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double cost = 0.5 * e[i] * e[i];
-      const double slope_active = cost > spec_.slope_dead_zone;
-      const double gain_active = cost > spec_.gain_dead_zone;
-      const double s = W(0, i) * e[i] + W(1, i) * edot[i];
-      const double tanh_s = std::tanh(s);
-      const double du_ds = -(W(2, i) + W(3, i) * (1.0 - tanh_s * tanh_s));  // Eq. (33)-(34)
-      const double factor = e[i] * S[i];
-      const double gradient[5] = {du_ds * e[i], du_ds * edot[i], -s, -tanh_s, -spec_.offset_input};
-      const double active[5] = {slope_active, slope_active, gain_active, gain_active, gain_active};
-      for (int r = 0; r < 5; ++r) {
-        double direction = -(gradient[r] * factor);
-        direction *= active[r];
-        if (active[r] != 0.0)
-          mean_square_(r, i) =
-              spec_.beta * mean_square_(r, i) + (1.0 - spec_.beta) * direction * direction;
-        double ratio = direction / (std::sqrt(mean_square_(r, i)) + spec_.epsilon);
-        ratio = std::min(std::max(ratio, -1.0), 1.0);
-        W(r, i) += spec_.max_step(r, i) * ratio;
-      }
-    }
     return true;
   }
 

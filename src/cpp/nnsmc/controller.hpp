@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "model.hpp"
+#include "sliding_surface.hpp"
 
 namespace nnsmc {
 
@@ -26,12 +27,6 @@ class Controller {
   virtual Vector final_state() const { return Vector(); }
 };
 
-// e' = v - q_d' and s = e' + lambda e [rad/s], eq. (7)-(8); twin of sliding_surface.slope_surface.
-inline void slope_surface(const Vector& slope, const Vector& q, const Vector& v,
-                          const ReferenceSample& ref, Vector& s, Vector& edot) {
-  edot.noalias() = v - ref.v;
-  s = edot + slope.cwiseProduct(q - ref.q);
-}
 
 // y = tanh(x) elementwise by std::tanh (Eigen's packet tanh may be an approximation; numpy's is
 // libm's), into a preallocated y.

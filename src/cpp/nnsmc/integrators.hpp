@@ -103,6 +103,30 @@ struct RK4 {
   }
 };
 
+// RK4 with a fixed step that divides the control period (integrators.FixedStepRK4).
+class FixedStepRK4 {
+ public:
+  FixedStepRK4(const IntegratorSpec& spec, int n) : spec_(spec), rk4_(n) {}
+
+  IntegrationStats stats;
+
+  // From t to t_end [s] in equal steps of about spec.step, given a = accel(t, q, v).
+  template <class Accel>
+  void advance(Accel&& accel, double t, double t_end, Vector& q, Vector& v, const Vector& a) {
+    const long count = std::max(1L, static_cast<long>(std::nearbyint((t_end - t) / spec_.step)));
+    const double h = (t_end - t) / count;
+    for (long i = 0; i < count; ++i) rk4_.step(accel, t + i * h, q, v, h, i == 0 ? &a : nullptr);
+    stats.accepted += count;
+    stats.evaluations += 4 * count - 1;
+    stats.smallest_step = std::min(stats.smallest_step, h);
+    stats.largest_step = std::max(stats.largest_step, h);
+  }
+
+ private:
+  const IntegratorSpec& spec_;
+  RK4 rk4_;
+};
+
 // Dormand & Prince (1980), Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2.
 struct DP45Tableau {
   static constexpr double c[7] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0};

@@ -15,7 +15,7 @@
 #include "nnsmc.hpp"
 #include "pd.hpp"
 #include "plant.hpp"
-#include "reference.hpp"
+#include "trajectory.hpp"
 #include "rosenbrock.hpp"
 #include "slotine_li.hpp"
 #include "smc.hpp"
@@ -89,6 +89,18 @@ inline void check_spec(const RunSpec& spec) {
     throw std::invalid_argument("one switch step per payload level after the first is needed");
   if (spec.steps < 1 || spec.every < 1 || spec.substeps < 1 || !(spec.dt > 0.0))
     throw std::invalid_argument("run specification: steps, every, substeps and dt must be positive");
+  const MeasurementSpec& m = spec.measurement;
+  for (const RowMatrix* noise : {&m.position_noise, &m.velocity_noise})
+    if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
+      throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
+  if (spec.controller.kind == ControllerSpec::NNSMC_LAW) {
+    const NNSMCSpec& w = spec.controller.nnsmc;
+    const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
+                                 w.adaptation.normalized ? &w.adaptation.max_step : &w.adaptation.learning_rates};
+    for (const RowMatrix* block : blocks)
+      if (block->rows() != 5 || block->cols() != n)
+        throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
+  }
 }
 
 class Simulation {
@@ -168,6 +180,7 @@ class Simulation {
     const IntegratorSpec& method = spec_.integrator;
     DormandPrince45 dp45(method, n_);
     Rosenbrock2 ros2(method, n_);
+    FixedStepRK4 rk4(method, n_);
     int level = 0;
     auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
       sample_sinusoid(spec_.reference, t, stage_ref_);
@@ -198,20 +211,15 @@ class Simulation {
           break;
         }
       } else {
-        const long count = std::max(1L, static_cast<long>(std::nearbyint((t_end - t) / method.step)));
-        const double hh = (t_end - t) / count;
-        for (long i = 0; i < count; ++i)
-          rk4_.step(explicit_loop, t + i * hh, q_next_, v_next_, hh, i == 0 ? &a0_ : nullptr);
-        dp45.stats.accepted += count;
-        dp45.stats.evaluations += 4 * count - 1;
-        dp45.stats.smallest_step = std::min(dp45.stats.smallest_step, hh);
-        dp45.stats.largest_step = std::max(dp45.stats.largest_step, hh);
+        rk4.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
       }
       if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_);
       q_ = q_next_;
       v_ = v_next_;
     }
-    out.stats = method.method == IntegratorSpec::ROS2 ? ros2.stats : dp45.stats;
+    out.stats = method.method == IntegratorSpec::ROS2 ? ros2.stats
+                : method.method == IntegratorSpec::RK4  ? rk4.stats
+                                                        : dp45.stats;
   }
 
   const RunSpec& spec_;

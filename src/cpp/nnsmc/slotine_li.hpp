@@ -60,7 +60,7 @@ class SlotineLi final : public Controller {
         theta_(spec.parameters),
         n_(robot_->nv()),
         s_(n_), edot_(n_), a_(n_), half_(n_), velocity_(n_), zero_(Vector::Zero(n_)),
-        Y_(n_, theta_.size()) {}
+        Y_(n_, theta_.size()), gradient_(theta_.size()) {}
 
   void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
               Vector& tau) override {
@@ -72,7 +72,8 @@ class SlotineLi final : public Controller {
   void update(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
               const Vector&) override {
     regressor(q, v, ref);
-    theta_ -= (spec_.dt * spec_.adaptation_gain).cwiseProduct(Y_.transpose() * s_);
+    gradient_.noalias() = Y_.transpose() * s_;  // Y^T s
+    theta_ -= (spec_.dt * spec_.adaptation_gain).cwiseProduct(gradient_);
     project_consistent(theta_, spec_.min_mass, spec_.min_eigenvalue);
   }
 
@@ -100,6 +101,7 @@ class SlotineLi final : public Controller {
   int n_;
   Vector s_, edot_, a_, half_, velocity_, zero_;
   Matrix Y_;
+  Vector gradient_;
 };
 
 }  // namespace nnsmc

@@ -232,10 +232,12 @@ class AdaptationLaw(ABC):
         self.offset_input = scalar_parameter(offset_input, "offset_input", "the bias input K_o [-]")
         self.box = box
         # Eq. (24): E > eps  <=>  e^2 > 2 eps, compared on e^2 in the hot paths.
-        self._gain_threshold = 2.0 * self.gain_dead_zone
-        self._slope_threshold = 2.0 * self.slope_dead_zone
-        self._lowest_threshold = min(self._gain_threshold, self._slope_threshold)
-        self._highest_threshold = max(self._gain_threshold, self._slope_threshold)
+        self.gain_threshold = 2.0 * self.gain_dead_zone
+        """epsilon_s as a bound on e^2 [rad^2]: the hot paths (and the kernel) compare e^2."""
+        self.slope_threshold = 2.0 * self.slope_dead_zone
+        """epsilon_e as a bound on e^2 [rad^2]."""
+        self._lowest_threshold = min(self.gain_threshold, self.slope_threshold)
+        self._highest_threshold = max(self.gain_threshold, self.slope_threshold)
 
     def reset(self) -> None:
         """Forget any history of the law; the weights themselves belong to the controller."""
@@ -352,8 +354,8 @@ class GradientAdaptation(AdaptationLaw):
             sensitivity,
             self.offset_input,
             self.learning_rates,
-            slope_active=e_squared > self._slope_threshold if gated else None,
-            gain_active=e_squared > self._gain_threshold if gated else None,
+            slope_active=e_squared > self.slope_threshold if gated else None,
+            gain_active=e_squared > self.gain_threshold if gated else None,
             out=self._step,
         )
         values += step

@@ -101,7 +101,8 @@ class NormalizedGradientAdaptation(AdaptationLaw):
             )
         self.step_fractions = fractions
         self.max_step = fractions * (box.upper - box.lower) * self.dt
-        self._beta = float(np.exp(-self.dt / self.memory))
+        self.beta = float(np.exp(-self.dt / self.memory))
+        """Forgetting factor of the mean square per step, ``exp(-dt / memory)``."""
         self.reset()
 
     def __repr__(self) -> str:
@@ -132,7 +133,7 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         direction *= active
         np.copyto(
             self.mean_square,
-            self._beta * self.mean_square + (1.0 - self._beta) * direction * direction,
+            self.beta * self.mean_square + (1.0 - self.beta) * direction * direction,
             where=active,
         )
         ratio = np.clip(direction / (np.sqrt(self.mean_square) + self.epsilon), -1.0, 1.0)

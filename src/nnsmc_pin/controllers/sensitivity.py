@@ -78,14 +78,15 @@ class ModelSensitivity(PlantSensitivity):
         self.robot = robot
         self._model = robot.model
         self._data = robot.model.createData()
-        self._scale = 0.5 * self.dt**2
+        self.scale = 0.5 * self.dt**2
+        """``dt^2 / 2`` [s^2]."""
 
     def __repr__(self) -> str:
         return f"ModelSensitivity(dt={self.dt})"
 
     def sensitivity(self, q: Vector) -> Vector:
         """``dt^2 / 2 diag(M^-1(q))`` [rad/(N m)]. Shape (nv,)."""
-        return self._scale * pin.computeMinverse(self._model, self._data, q).diagonal()
+        return self.scale * pin.computeMinverse(self._model, self._data, q).diagonal()
 
 
 class FiniteDifferenceSensitivity(PlantSensitivity):
@@ -152,6 +153,11 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
         self._q_previous: Vector | None = None
         self._tau_previous: Vector | None = None
         self._tau_before: Vector | None = None
+
+    @property
+    def estimate(self) -> Vector:
+        """The filtered estimate [rad/(N m)], in ``[0, bound]``; a copy. Shape (nv,)."""
+        return self._estimate.copy()
 
     @property
     def history(self) -> tuple[Vector | None, Vector | None, Vector | None]:

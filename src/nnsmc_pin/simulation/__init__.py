@@ -29,16 +29,8 @@ from nnsmc_pin.simulation.sensitivity_study import (
     SensitivityScore,
     compare_sensitivities,
 )
-from nnsmc_pin.simulation.simulator import (
-    ENGINES,
-    DivergenceLimits,
-    SimulationSpec,
-    build_plant,
-    execute,
-    execute_many,
-    resolve_run,
-    simulate,
-)
+from nnsmc_pin.simulation.simulator import ENGINES, execute, execute_many, simulate
+from nnsmc_pin.simulation.spec import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 
 __all__ = [
     "DivergenceLimits",

@@ -11,13 +11,8 @@ from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.simulator import (
-    SimulationSpec,
-    build_plant,
-    execute_many,
-    resolve_run,
-    simulate,
-)
+from nnsmc_pin.simulation.simulator import execute, execute_many
+from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
 
 Progress = Callable[[str, float], None]
 """Called with ``(controller name, fraction of its run done)``."""
@@ -56,7 +51,7 @@ def run_controller(
     duration: float | None = None,
     engine: str = "auto",
 ) -> SimulationResult:
-    """Simulate one controller on a scenario, see :func:`controller_run`.
+    """Simulate one controller on a scenario: :func:`controller_run` on an engine.
 
     Args:
         scenario: The experiment.
@@ -64,13 +59,11 @@ def run_controller(
         robot: Nominal robot; loaded from ``scenario.robot`` by default.
         progress: Progress callback.
         duration: Simulated time [s]; the scenario's by default.
-        engine: ``"auto"``, ``"native"`` or ``"python"``, see :func:`simulate`.
+        engine: ``"auto"``, ``"native"`` or ``"python"``, see
+            :func:`~nnsmc_pin.simulation.simulator.simulate`.
     """
-    robot = robot or load_robot(scenario.robot)
-    controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
-    plant = build_plant(scenario, robot)
     report = None if progress is None else (lambda fraction: progress(name, fraction))
-    return simulate(scenario, controller, plant=plant, progress=report, duration=duration, engine=engine)
+    return execute(controller_run(scenario, name, robot, duration), engine, report)
 
 
 def run_comparison(

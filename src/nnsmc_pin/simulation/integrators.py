@@ -128,11 +128,33 @@ def dp45_step(
     stages = np.empty((7, 2 * n))
     stages[0, :n] = v
     stages[0, n:] = accel(t, q, v) if a1 is None else a1
+    y_new = dp45_stages(accel, t, y, h, stages)
+    return y_new[:n], y_new[n:], stages[6, n:], h * (DP45_E @ stages)
+
+
+def dp45_stages(accel: Acceleration, t: float, y: Vector, h: float, stages: Vector) -> Vector:
+    """Stages 2-7 of a Dormand-Prince step: the one stage loop of the Python engine.
+
+    :func:`dp45_step` and :class:`DormandPrince45` call it; the kernel's twin is in
+    ``integrators.hpp``.
+
+    Args:
+        accel: Joint acceleration function, called six times.
+        t: Time at the start of the step [s].
+        y: ``(q, v)`` at ``t``. Shape (2 nv,).
+        h: Step [s].
+        stages: Rows of ``(qdot, qddot)`` per stage, the first one filled; rows 2-7 are written.
+            Shape (7, 2 nv).
+
+    Returns:
+        The fifth-order solution at ``t + h``, stacked as ``(q, v)``. Shape (2 nv,).
+    """
+    n = y.shape[0] // 2
     for i, row in enumerate(DP45_A, start=1):
         y_i = y + h * (row @ stages[:i])
         stages[i, :n] = y_i[n:]
         stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
-    return y_i[:n], y_i[n:], stages[6, n:], h * (DP45_E @ stages)
+    return y_i
 
 
 @dataclass
@@ -475,10 +497,7 @@ class DormandPrince45(ErrorControlledIntegrator):
         while True:
             wanted = h
             h, last = self._fit(h, t_end - t)
-            for i, row in enumerate(DP45_A, start=1):
-                y_i = y + h * (row @ stages[:i])
-                stages[i, :n] = y_i[n:]
-                stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
+            y_i = dp45_stages(accel, t, y, h, stages)
             self.stats.evaluations += 6
             norm, ratio = self._scaled_error(h * (DP45_E @ stages), y, y_i)
             if norm <= 1.0:  # NaN is rejected

@@ -21,14 +21,17 @@ between threads, each run with its own ``pinocchio::Data``.
 from __future__ import annotations
 
 import os
+import warnings
 import weakref
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
+from packaging.version import Version
 
-from nnsmc_pin.controllers.adaptation import WEIGHT_NAMES, GradientAdaptation
+from nnsmc_pin.controllers.adaptation import GradientAdaptation
 from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.controllers.learning_rate import AutoLearningRateNNSMC, NormalizedGradientAdaptation
@@ -37,22 +40,33 @@ from nnsmc_pin.controllers.pd import PDController, PDGravityController
 from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity, ModelSensitivity
 from nnsmc_pin.controllers.slotine_li import PARAMETERS_PER_BODY, SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
-from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
 from nnsmc_pin.simulation.measurement import MeasurementModel
+from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
-from nnsmc_pin.simulation.simulator import RunLog, SimulationSpec, assemble_result
+from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
 from nnsmc_pin.trajectory import SinusoidalReference
 
+_IMPORT_ERROR: str | None = None
 try:
     from nnsmc_pin import _core  # type: ignore[attr-defined]
 except ImportError as e:  # pragma: no cover - a broken build
     _core = None
-    _IMPORT_ERROR: ImportError | None = e
+    _IMPORT_ERROR = f"the compiled kernel nnsmc_pin._core does not import ({e})"
 else:
-    _IMPORT_ERROR = None
+    if Version(_core.pinocchio_version()) != Version(pin.__version__):  # pragma: no cover
+        _IMPORT_ERROR = (
+            f"the kernel was built against Pinocchio {_core.pinocchio_version()} but pin "
+            f"{pin.__version__} is installed; reinstall nnsmc-pin (pip install --force-reinstall .)"
+        )
+        _core = None
+_WARNED = False
+
+BATCH = 32
+"""Runs per kernel call in :func:`run_many`: bounds the memory of the logs in flight."""
 
 Vector = NDArray[np.float64]
 
@@ -71,14 +85,36 @@ _MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary(
 
 
 def available() -> bool:
-    """Whether the compiled kernel imports."""
-    return _core is not None
+    """Whether the compiled kernel imports and matches the installed Pinocchio."""
+    return _IMPORT_ERROR is None
+
+
+def warn_unavailable() -> None:
+    """Warn once that ``engine="auto"`` falls back to Python because the kernel is missing."""
+    global _WARNED
+    if _IMPORT_ERROR is not None and not _WARNED:
+        _WARNED = True
+        warnings.warn(
+            f"nnsmc-pin runs on the Python engine, about 25x slower: {_IMPORT_ERROR}. Reinstall "
+            "with a C++ compiler present (pip install .).",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 def unsupported(spec: SimulationSpec) -> str | None:
     """Why the kernel cannot run ``spec``, or None when it can."""
-    if _core is None:
-        return f"the compiled kernel nnsmc_pin._core does not import ({_IMPORT_ERROR})"
+    if _IMPORT_ERROR is not None:
+        return _IMPORT_ERROR
+    plant = spec.plant
+    parts: tuple[tuple[object, type], ...] = (
+        (plant, Plant),
+        (plant.friction, JointFriction),
+        (plant.payload, PayloadSchedule),
+    )
+    for value, builtin in parts:
+        if type(value) is not builtin:
+            return f"the plant's {type(value).__name__} is not the built-in {builtin.__name__}"
     controller = spec.controller
     kind = type(controller)
     if kind not in NATIVE_CONTROLLERS:
@@ -137,23 +173,47 @@ def run_many(
         reason = unsupported(spec)
         if reason is not None:
             raise ConfigurationError(f"The native engine cannot run this simulation: {reason}.")
-    if len({id(spec.controller) for spec in specs}) != len(specs):
-        raise ConfigurationError(
-            "Each run of a batch needs its own controller object (they hold the adapted state)."
-        )
-    natives = [_run_spec(spec) for spec in specs]
+    require_own_controllers(specs)
     count = (os.cpu_count() or 1) if threads is None else threads
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
         raise ConfigurationError(f"threads must be an integer >= 1, got {threads!r}.")
-    outputs = _core.simulate_batch(natives, count)
-    return [_finish(spec, output) for spec, output in zip(specs, outputs)]
+    results: list[SimulationResult | SimulationDivergedError] = []
+    for first in range(0, len(specs), BATCH):
+        chunk = specs[first : first + BATCH]
+        natives = [_run_spec(spec) for spec in chunk]
+        try:
+            outputs = _core.simulate_batch(natives, count)
+        except (ValueError, RuntimeError, MemoryError) as e:  # the kernel's checks, or no memory
+            raise ConfigurationError(
+                f"The native engine refused the run specification: {e}. Run it with "
+                "engine='python' to see which value is wrong, and report the case."
+            ) from e
+        del natives
+        while outputs:  # the C++ logs are freed as their copies are made
+            results.append(_finish(chunk[len(results) - first], outputs.pop(0)))
+    return results
+
+
+def require_own_controllers(specs: Sequence[SimulationSpec]) -> None:
+    """Raise :class:`ConfigurationError` if two runs share a controller (it holds their state)."""
+    if len({id(spec.controller) for spec in specs}) != len(specs):
+        raise ConfigurationError(
+            "Each run of a batch needs its own controller object (they hold the adapted state): "
+            "build one per run, e.g. with make_controller."
+        )
 
 
 def native_model(robot: RobotModel) -> Any:
     """The kernel's read-only copy of ``robot.model``, parsed once per :class:`RobotModel`."""
     model = _MODELS.get(robot)
     if model is None:
-        model = _MODELS[robot] = _core.Model(robot.model.saveToString())
+        try:
+            model = _MODELS[robot] = _core.Model(robot.model.saveToString())
+        except (ValueError, RuntimeError) as e:
+            raise ModelLoadError(
+                f"The native engine could not read the model of {robot.name!r} ({e}); use "
+                "engine='python' for it."
+            ) from e
     return model
 
 
@@ -163,8 +223,17 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
     Args:
         plant: Model of the forward dynamics.
         nominal: Model of the two inverse-dynamics calls.
-        evaluations: Right-hand-side evaluations to reproduce.
+        evaluations: Right-hand-side evaluations to reproduce, >= 0.
+
+    Raises:
+        ConfigurationError: ``evaluations`` is not an integer >= 0, or the models differ in size.
     """
+    if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < 0:
+        raise ConfigurationError(f"evaluations must be an integer >= 0, got {evaluations!r}.")
+    if plant.nv != nominal.nv:
+        raise ConfigurationError(
+            f"The floor needs two models of one size, got {plant.nv} and {nominal.nv} joints."
+        )
     rng = np.random.default_rng(0)
     q, v, tau = (rng.uniform(-1.0, 1.0, plant.nv) for _ in range(3))
     _core.pinocchio_floor(native_model(plant), native_model(nominal), q, v, tau, int(evaluations))
@@ -182,9 +251,7 @@ def _run_spec(spec: SimulationSpec) -> Any:
     sinusoid = native.reference
     sinusoid.offset, sinusoid.amplitude = reference.offset, reference.amplitude
     sinusoid.omega, sinusoid.phase = reference.omega, reference.phase
-    # The constants SinusoidalReference.sampler binds, computed the same way.
-    sinusoid.speed = reference.amplitude * reference.omega
-    sinusoid.curvature = -reference.amplitude * reference.omega**2
+    sinusoid.speed, sinusoid.curvature = reference.speed, reference.curvature
     native.q0, native.v0 = spec.q0, spec.v0
     native.sampled = timing.mode == "sampled"
     native.dt, native.steps, native.every, native.substeps = (
@@ -277,14 +344,13 @@ def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
         adaptation.normalized = True
         adaptation.gain_dead_zone, adaptation.slope_dead_zone = law.gain_dead_zone, law.slope_dead_zone
         adaptation.max_step, adaptation.epsilon = law.max_step, law.epsilon
-        adaptation.beta = float(np.exp(-law.dt / law.memory))  # as the law computes it
+        adaptation.beta = law.beta
         adaptation.mean_square = law.mean_square
     else:
         assert isinstance(law, GradientAdaptation)
         adaptation.learning_rates = law.learning_rates
-        # Eq. (24): E > eps <=> e^2 > 2 eps, as the law compares.
-        adaptation.gain_threshold = 2.0 * law.gain_dead_zone
-        adaptation.slope_threshold = 2.0 * law.slope_dead_zone
+        adaptation.gain_threshold = law.gain_threshold
+        adaptation.slope_threshold = law.slope_threshold
     sensitivity, estimator = controller.sensitivity, native.sensitivity
     if isinstance(sensitivity, FiniteDifferenceSensitivity):
         estimator.finite_difference = True
@@ -292,7 +358,7 @@ def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
         estimator.regularization_squared = sensitivity.regularization**2
         estimator.bound, estimator.smoothing = sensitivity.bound, sensitivity.smoothing
         estimator.sign_only = sensitivity.sign_only
-        estimator.estimate = sensitivity.sensitivity(np.zeros(controller.robot.nv))
+        estimator.estimate = sensitivity.estimate
         q_previous, tau_previous, tau_before = sensitivity.history
         estimator.observed = 0 if q_previous is None else 1 if tau_before is None else 2
         if q_previous is not None:
@@ -303,19 +369,18 @@ def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
             estimator.tau_before = tau_before
     else:
         assert isinstance(sensitivity, ModelSensitivity)
-        estimator.scale = 0.5 * sensitivity.dt**2  # as ModelSensitivity computes it
+        estimator.scale = sensitivity.scale
 
 
-def _gains(controller: Controller, table: Vector, nv: int) -> dict[str, Vector]:
-    """The logged gains in the names of ``controller.adapted_gains()``."""
-    if table.shape[1] == 0:
+def _gains(names: list[str], table: Vector) -> dict[str, Vector]:
+    """The logged gains by the names of ``controller.adapted_gains()``.
+
+    The kernel's ``log_gains`` writes them in that order, as equal-width blocks of columns.
+    """
+    if not names:
         return {}
-    if isinstance(controller, NeuralSlidingModeController):
-        names = (*WEIGHT_NAMES, "lambda_eqv")
-        return {name: table[:, i * nv : (i + 1) * nv].copy() for i, name in enumerate(names)}
-    if isinstance(controller, AdaptiveSlidingModeController):
-        return {"alpha": table.copy()}
-    return {"mass": table.copy()}
+    width = table.shape[1] // len(names)
+    return {name: table[:, i * width : (i + 1) * width].copy() for i, name in enumerate(names)}
 
 
 def _restore(controller: Controller, state: Vector) -> None:
@@ -346,7 +411,7 @@ def _restore(controller: Controller, state: Vector) -> None:
 
 
 def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationDivergedError:
-    nv = spec.plant.nv
+    names = list(spec.controller.adapted_gains())  # the names; the values are the initial ones
     rows = int(output.rows)
     log = RunLog(
         np.array(output.q),
@@ -354,7 +419,7 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
         np.array(output.tau),
         np.array(output.q_read) if spec.measurement is not None else None,
         np.array(output.v_read) if spec.measurement is not None else None,
-        _gains(spec.controller, np.asarray(output.gains), nv),
+        _gains(names, np.asarray(output.gains)),
     )
     _restore(spec.controller, np.asarray(output.final_state))
     integrator = spec.integrator

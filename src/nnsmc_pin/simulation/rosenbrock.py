@@ -210,7 +210,23 @@ class Rosenbrock2(ErrorControlledIntegrator):
                 self._refresh(accel, t, y[:n], y[n:], f0[n:])
 
     def _refresh(self, accel: Acceleration, t: float, q: Vector, v: Vector, a: Vector) -> None:
-        """Forward-difference Jacobian of ``(q, v) -> (v, accel)``, friction sign held, at ``t``."""
+        self._jacobian = self.jacobian(accel, t, q, v, a)
+        self._age = 0
+        self._factor = None
+
+    def jacobian(self, accel: Acceleration, t: float, q: Vector, v: Vector, a: Vector) -> Vector:
+        """Forward-difference Jacobian of ``(q, v) -> (v, accel)`` at ``t``, friction sign held.
+
+        Args:
+            accel: Joint acceleration ``accel(t, q, v, sign=None)``.
+            t: Time [s].
+            q: Joint positions [rad]. Shape (nv,).
+            v: Joint velocities [rad/s]. Shape (nv,).
+            a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
+
+        Returns:
+            ``[[0, I], [da/dq, da/dv]]``. Shape (2 nv, 2 nv). Counts ``2 nv`` evaluations.
+        """
         n = q.shape[0]
         sign = np.sign(v)
         jacobian = np.zeros((2 * n, 2 * n))
@@ -222,9 +238,7 @@ class Rosenbrock2(ErrorControlledIntegrator):
             y_j[j] += delta
             jacobian[n:, j] = (accel(t, y_j[:n], y_j[n:], sign) - a) / delta
         self.stats.evaluations += 2 * n
-        self._jacobian = jacobian
-        self._age = 0
-        self._factor = None
+        return jacobian
 
     def _lu(self, h: float) -> tuple[Vector, NDArray[np.intp]]:
         """LU factors of ``W = I - gamma h' J``, kept while ``J`` and ``h`` (to 1e-9) do not change.

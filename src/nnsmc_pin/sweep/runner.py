@@ -41,15 +41,8 @@ from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.simulator import (
-    ENGINES,
-    SimulationSpec,
-    build_plant,
-    choose_engine,
-    execute,
-    execute_many,
-    resolve_run,
-)
+from nnsmc_pin.simulation.simulator import ENGINES, choose_engine, execute, execute_many
+from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
 
@@ -148,7 +141,12 @@ def execute_chunk(
         except Exception as e:  # noqa: BLE001 - as in execute_run
             resolved.pop(index, None)
             records[index] = _failed_record(run, e, time.perf_counter() - start)
-    outcomes = execute_many(list(resolved.values()), engine, threads)
+    try:
+        outcomes = execute_many(list(resolved.values()), engine, threads)
+    except Exception:  # noqa: BLE001 - a refused batch: each run alone gets its own record
+        return [
+            records[i] if i in records else execute_run(spec, runs[i], engine) for i in range(len(runs))
+        ]
     share = (time.perf_counter() - start) / max(len(resolved), 1)
     for index, outcome in zip(resolved, outcomes):
         metrics_start = time.perf_counter()

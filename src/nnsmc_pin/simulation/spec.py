@@ -1,0 +1,384 @@
+"""A run resolved once: the validated specification that either engine executes.
+
+:func:`resolve_run` turns a scenario and its overrides into a :class:`SimulationSpec` (plant,
+controller, reference, timing, integrator, encoder model, divergence bounds, initial state). The
+engines (:func:`~nnsmc_pin.simulation.simulator.run_python` and :mod:`.native`) execute it into a
+:class:`RunLog`, and :func:`assemble_result` makes the :class:`SimulationResult` of either.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple, cast
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.model.robot import RobotModel, load_robot
+from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table
+from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
+from nnsmc_pin.simulation.plant import JointFriction, Plant
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
+from nnsmc_pin.trajectory import ReferenceSample, reference_table
+from nnsmc_pin.validation import finite_array, positive_time, whole_multiple
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class DivergenceLimits:
+    """Bounds beyond which a run counts as diverged. Non-finite values always do.
+
+    The defaults are far beyond any motion of the tracking tasks (reference speeds below 1 rad/s,
+    torques below 100 N m for the paper's arm) yet tight enough to catch a transient numerical
+    blow-up that recovers by itself: PD with gravity compensation in continuous mode with a
+    fixed RK4 step of 1e-4 s spins joint 1 up to 665 rad/s and 6.6e3 N m near t = 9.7 s, then
+    settles.
+
+    Attributes:
+        position: Largest admissible ``|q_i|`` [rad] (about 16 turns).
+        velocity: Largest admissible ``|qdot_i|`` [rad/s] (about 950 rpm).
+        torque: Largest admissible ``|tau_i|`` [N m].
+    """
+
+    position: float = 100.0
+    velocity: float = 100.0
+    torque: float = 1.0e4
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "torque"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0.0):
+                raise ConfigurationError(f"DivergenceLimits.{name} must be > 0, got {value!r}.")
+
+
+def build_plant(
+    scenario: Scenario,
+    robot: RobotModel,
+    payload_offset: ArrayLike = (0.0, 0.0, 0.0),
+    payload_frame: str | None = None,
+) -> Plant:
+    """The true plant of a scenario: ``robot`` plus the scenario's payload schedule and friction.
+
+    Args:
+        scenario: Provides the payload schedule and the friction coefficients.
+        robot: The URDF model (without payload), e.g. from :func:`nnsmc_pin.load_robot`.
+        payload_offset: Point-mass position in the payload frame [m]. Shape (3,).
+        payload_frame: Frame carrying the payload; the end effector by default.
+
+    Raises:
+        ConfigurationError: The scenario's friction does not have one entry per joint.
+    """
+    if scenario.viscous_friction.shape != (robot.nv,):
+        raise ConfigurationError(
+            f"Scenario {scenario.name!r} gives friction for {scenario.viscous_friction.shape[0]} "
+            f"joints, but robot {robot.name!r} has {robot.nv}."
+        )
+    friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
+    return Plant(robot, scenario.payload, friction, payload_offset, payload_frame)
+
+
+DIVERGENCE_HINT = (
+    "A sampled loop with a large gain on a small inertia is unstable when gain * dt / M_ii > 2: "
+    "reduce dt, use mode='continuous' (the control law inside the integrator), or lower the gains."
+)
+"""How to fix a loop whose state or torque left its bounds; ends the divergence message."""
+
+
+class RunTiming(NamedTuple):
+    """The resolved mode and clock of a run; arguments left at None take the scenario's value."""
+
+    mode: str
+    dt: float
+    """Control period [s]."""
+    duration: float
+    """Simulated time [s]."""
+    steps: int
+    """Control periods in the run."""
+    log_period: float
+    """Spacing of the logged samples [s]."""
+    every: int
+    """Control periods per logged sample."""
+    substeps: int
+    """RK4 steps per control period in sampled mode."""
+
+
+def run_timing(
+    scenario: Scenario,
+    mode: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    log_period: float | None = None,
+    substeps: int | None = None,
+) -> RunTiming:
+    """Resolve and check a run's mode, periods and counts against its scenario.
+
+    Raises:
+        ConfigurationError: An unknown mode, a non-positive time, a duration or log period that is
+            not a whole multiple of ``dt``, or ``substeps`` not an integer >= 1.
+    """
+    mode = scenario.mode if mode is None else mode
+    if mode not in SIMULATION_MODES:
+        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
+    dt = positive_time(scenario.dt if dt is None else dt, "dt")
+    duration = positive_time(scenario.duration if duration is None else duration, "duration")
+    steps = whole_multiple(duration, dt, "duration", "dt")
+    if log_period is None:
+        log_period = dt if scenario.log_period is None else scenario.log_period
+    period = positive_time(log_period, "log_period")
+    every = whole_multiple(period, dt, "log_period", "dt")
+    substeps = scenario.substeps if substeps is None else substeps
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    return RunTiming(mode, dt, duration, steps, period, every, substeps)
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """One run, resolved and validated: everything an engine needs and nothing else.
+
+    Built by :func:`resolve_run` from a scenario and its overrides; executed into a
+    :class:`SimulationResult` by :func:`execute` on the Python loop (:func:`run_python`) or the
+    compiled kernel (:mod:`nnsmc_pin.simulation.native`).
+
+    Attributes:
+        scenario: Name of the scenario, for the result.
+        plant: The true plant: models per payload level and friction.
+        controller: The controller, in the state the run starts from.
+        reference: The joint reference ``t -> ReferenceSample``.
+        timing: Mode, control period, duration, logging and substeps.
+        integrator: The continuous-mode integrator (None in sampled mode).
+        measurement: The encoder model, or None when the controller reads the true state.
+        limits: Divergence bounds.
+        q0: Initial joint positions [rad]. Shape (nv,).
+        v0: Initial joint velocities [rad/s]. Shape (nv,).
+        adapt: Whether :meth:`Controller.update` runs (False freezes the weights).
+    """
+
+    scenario: str
+    plant: Plant
+    controller: Controller
+    reference: Callable[[float], ReferenceSample]
+    timing: RunTiming
+    integrator: Integrator | None
+    measurement: MeasurementModel | None
+    limits: DivergenceLimits
+    q0: Vector
+    v0: Vector
+    adapt: bool = True
+
+    @property
+    def rows(self) -> int:
+        """Logged samples of the run."""
+        return (self.timing.steps + self.timing.every - 1) // self.timing.every
+
+    def times(self) -> Vector:
+        """The control instants ``k dt`` [s]. Shape (steps,)."""
+        return np.arange(self.timing.steps, dtype=float) * self.timing.dt
+
+
+def resolve_run(
+    scenario: Scenario,
+    controller: Controller,
+    *,
+    plant: Plant | None = None,
+    mode: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    substeps: int | None = None,
+    integrator: Integrator | None = None,
+    log_period: float | None = None,
+    measurement: MeasurementModel | bool | None = None,
+    freeze_adaptation: bool = False,
+    q0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
+    limits: DivergenceLimits | None = None,
+) -> SimulationSpec:
+    """Resolve a scenario and its overrides once into a validated :class:`SimulationSpec`.
+
+    Arguments are those of :func:`simulate`; arguments left at None take the scenario's value.
+
+    Raises:
+        ConfigurationError: Bad mode, period, duration, integrator, measurement, initial state, or
+            a controller built for another ``dt``.
+    """
+    timing = run_timing(scenario, mode, dt, duration, log_period, substeps)
+    if not math.isclose(controller.dt, timing.dt, rel_tol=1e-9):
+        raise ConfigurationError(
+            f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
+            f"simulation's control period is dt={timing.dt} s (mode {timing.mode!r}); build it "
+            f"with dt={timing.dt}."
+        )
+    model = _measurement(scenario, measurement)
+    if model is not None and timing.mode == "continuous":
+        raise ConfigurationError(
+            "The measurement model samples the encoders at the control period; use "
+            "mode='sampled', or measurement=False for a continuous run."
+        )
+    if timing.mode == "continuous":
+        if integrator is None:
+            integrator = integrator_from_table(scenario.integrator or {})
+        integrator.check_period(timing.dt)
+    else:
+        integrator = None
+    plant = plant if plant is not None else build_plant(scenario, load_robot(scenario.robot))
+    nv = plant.nv
+    if scenario.reference.dof != nv:
+        raise ConfigurationError(
+            f"Scenario {scenario.name!r} has a {scenario.reference.dof}-joint reference but the "
+            f"plant has {nv} joints."
+        )
+    q_start, v_start, _ = reference_table(scenario.reference, np.zeros(1))
+    return SimulationSpec(
+        scenario=scenario.name,
+        plant=plant,
+        controller=controller,
+        reference=scenario.reference,
+        timing=timing,
+        integrator=integrator,
+        measurement=model,
+        limits=limits or DivergenceLimits(),
+        q0=q_start[0] if q0 is None else finite_array(q0, "q0", (nv,)).copy(),
+        v0=v_start[0] if v0 is None else finite_array(v0, "v0", (nv,)).copy(),
+        adapt=not freeze_adaptation,
+    )
+
+
+def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
+    """The :class:`SimulationResult` of a finished run from its log, for either engine."""
+    timing = spec.timing
+    ref_rows = np.arange(spec.rows) * timing.every
+    q_ref, v_ref, _ = reference_table(spec.reference, ref_rows * timing.dt)
+    levels = np.searchsorted(spec.plant.level_steps(timing.dt), ref_rows, side="right") - 1
+    controller = spec.controller
+    return SimulationResult(
+        t=cast("NDArray[np.float64]", ref_rows * timing.dt),
+        q=log.q,
+        v=log.v,
+        q_ref=q_ref,
+        v_ref=v_ref,
+        tau=log.tau,
+        payload_mass=spec.plant.payload.masses[levels],
+        gains=log.gains,
+        controller=getattr(controller, "name", type(controller).__name__),
+        scenario=spec.scenario,
+        dt=timing.dt,
+        mode=timing.mode,
+        log_period=timing.every * timing.dt,
+        q_measured=log.q_read,
+        v_measured=log.v_read,
+    )
+
+
+@dataclass
+class RunLog:
+    """The logged histories of a run, one row per logged sample; either engine fills one.
+
+    Attributes:
+        q: True joint positions [rad]. Shape (rows, nv).
+        v: True joint velocities [rad/s]. Shape (rows, nv).
+        tau: Commanded torques [N m]. Shape (rows, nv).
+        q_read: Positions the controller read [rad], with a measurement model. Shape (rows, nv).
+        v_read: Velocities the controller read [rad/s], likewise.
+        gains: Adapted weights by name, each shape (rows, ...).
+        checked: Rows already checked for divergence.
+    """
+
+    q: Vector
+    v: Vector
+    tau: Vector
+    q_read: Vector | None
+    v_read: Vector | None
+    gains: dict[str, Vector]
+    checked: int = 0
+
+    @classmethod
+    def empty(cls, rows: int, nv: int, measured: bool) -> RunLog:
+        """Preallocated histories of ``rows`` samples."""
+        return cls(
+            np.empty((rows, nv)),
+            np.empty((rows, nv)),
+            np.empty((rows, nv)),
+            np.empty((rows, nv)) if measured else None,
+            np.empty((rows, nv)) if measured else None,
+            {},
+        )
+
+    def record(
+        self,
+        row: int,
+        q: Vector,
+        v: Vector,
+        tau: Vector,
+        gains: dict[str, Vector],
+        q_read: Vector,
+        v_read: Vector,
+    ) -> None:
+        """Write one logged sample."""
+        self.q[row] = q
+        self.v[row] = v
+        self.tau[row] = tau
+        if self.q_read is not None and self.v_read is not None:
+            self.q_read[row] = q_read
+            self.v_read[row] = v_read
+        for name, value in gains.items():
+            history = self.gains.get(name)
+            if history is None:
+                history = self.gains[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
+            history[row] = value
+
+    def divergence(
+        self, lo: int, hi: int, limits: DivergenceLimits, plant: Plant, period: float
+    ) -> SimulationDivergedError | None:
+        """The error of the first sample in rows ``lo .. hi - 1`` that is out of bounds, or None.
+
+        Non-finite values are out of bounds. The one divergence check of both engines: the kernel
+        stops at the first such row and reports it through this method.
+        """
+        blocks = (
+            ("q", self.q, limits.position, "rad"),
+            ("qdot", self.v, limits.velocity, "rad/s"),
+            ("tau", self.tau, limits.torque, "N m"),
+        )
+        bad = np.zeros(hi - lo, dtype=bool)
+        for _, values, bound, _ in blocks:
+            bad |= ~np.all(np.abs(values[lo:hi]) <= bound, axis=1)  # NaN fails the comparison
+        if not bad.any():
+            return None
+        first = lo + int(np.argmax(bad))
+        for label, values, bound, unit in blocks:
+            joints = np.flatnonzero(~(np.abs(values[first]) <= bound))
+            if joints.size:
+                joint = int(joints[0])
+                name = plant.robot.joint_names[joint]
+                t = first * period
+                return SimulationDivergedError(
+                    f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
+                    f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
+                    f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
+                    f"qdot = {self.v[first]}, tau = {self.tau[first]}. {DIVERGENCE_HINT}",
+                    time=t,
+                    joint=joint,
+                    signal=label,
+                )
+        raise AssertionError("unreachable: a bad row has a bad joint")
+
+
+def _measurement(
+    scenario: Scenario, measurement: MeasurementModel | bool | None
+) -> MeasurementModel | None:
+    if measurement is None:
+        table = scenario.measurement
+        return None if table is None else measurement_from_table(table)
+    if measurement is False:
+        return None
+    if isinstance(measurement, MeasurementModel):
+        return measurement
+    raise ConfigurationError(
+        f"measurement must be a MeasurementModel, False or None, got {measurement!r}."
+    )
