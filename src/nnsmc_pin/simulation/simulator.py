@@ -11,7 +11,8 @@ two modes differ in how the control law meets the plant:
 * ``"continuous"``: a hybrid system, like a Simulink model with a continuous plant and control
   law and a discrete adaptation block. The control law ``torque(t, q, v, q_d(t))`` is part of
   the ODE and is evaluated at every stage of the integrator (:mod:`.integrators`: adaptive
-  Dormand-Prince 5(4) by default, or fixed-step RK4), with the weights held over each control
+  Dormand-Prince 5(4) by default, or fixed-step RK4; :mod:`.rosenbrock`: the stiff-aware ROS2),
+  with the weights held over each control
   interval ``[t_k, t_k + dt]``. At each control instant ``t_k`` the simulator logs the state
   and ``tau_k = torque(t_k, ...)``, integrates the interval, then runs one ``update(t_k, ...)``
   with the state and torque at ``t_k``; the new weights act from ``t_{k+1}`` on, as in sampled
