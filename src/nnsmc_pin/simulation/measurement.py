@@ -82,6 +82,12 @@ class MeasurementModel:
         q = np.asarray(q, dtype=float)
         return q.copy() if step == 0.0 else step * np.round(q / step)
 
+    def filter_factor(self, dt: float) -> float:
+        """The velocity filter's beta for a sample period ``dt`` [s]; 1 without a cut-off (step 3)."""
+        if self.velocity_cutoff is None:
+            return 1.0
+        return 1.0 - math.exp(-2.0 * math.pi * self.velocity_cutoff * dt)
+
     def noise_tables(self, steps: int, nv: int) -> tuple[Vector | None, Vector | None]:
         """The position [rad] and velocity [rad/s] noise of ``steps`` samples, each (steps, nv).
 
@@ -112,11 +118,7 @@ class Sensor:
         self.model = model
         self.dt = float(dt)
         self.nv = nv
-        self.filter_factor = (
-            1.0
-            if model.velocity_cutoff is None
-            else 1.0 - math.exp(-2.0 * math.pi * model.velocity_cutoff * dt)
-        )
+        self.filter_factor = model.filter_factor(dt)
         """beta of the velocity filter, step 3 of the module docstring."""
         self._rng = np.random.default_rng(model.seed)
         self._q_prev: Vector | None = None

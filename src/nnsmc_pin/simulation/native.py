@@ -288,7 +288,7 @@ def _integrator(native: Any, integrator: object) -> None:
 def _measurement(native: Any, model: MeasurementModel, dt: float, steps: int, nv: int) -> None:
     native.enabled = True
     native.resolution = model.resolution
-    native.beta = model.sensor(dt, nv).filter_factor
+    native.beta = model.filter_factor(dt)
     position, velocity = model.noise_tables(steps, nv)
     if position is not None:
         native.position_noise = position
