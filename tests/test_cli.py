@@ -36,6 +36,8 @@ def test_simulate_writes_npz_and_metrics(tmp_path):
 
     import numpy as np
 
+    from nnsmc_pin.metrics import METRICS_UNITS
+
     result = _run(
         [
             "simulate",
@@ -57,16 +59,8 @@ def test_simulate_writes_npz_and_metrics(tmp_path):
         assert data["q"].shape == (1000, 3)
     with open(tmp_path / "out" / "metrics.csv") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == [
-        "controller",
-        "joint",
-        "window",
-        "rmse",
-        "max_abs",
-        "itae",
-        "effort",
-        "tv",
-        "chattering",
+    assert list(rows[0]) == ["controller", "joint", "window"] + [
+        f"{name} [{unit}]" for name, unit in METRICS_UNITS.items()
     ]
     # 1 s of paper-exp ends before its payload step at 10 s: one window, one row per joint.
     assert [(row["window"], row["joint"]) for row in rows] == [

@@ -99,7 +99,7 @@ def test_dp45_global_error_is_proportional_to_the_tolerance():
 def free_plant():
     plant = Plant(load_robot())
     zero = np.zeros(plant.nv)
-    return plant, (lambda t, q, v: plant.accel(0, q, v, zero))
+    return plant, (lambda t, q, v: plant.accel(q, v, zero))
 
 
 def test_dp45_conserves_the_energy_of_the_free_plant(free_plant):
@@ -112,12 +112,12 @@ def test_dp45_conserves_the_energy_of_the_free_plant(free_plant):
     """
     plant, accel = free_plant
     q0, v0 = np.array([0.0, 2.5, 0.6]), np.array([0.3, 0.0, 0.0])
-    energy0 = sum(plant.energy(0, q0, v0))
+    energy0 = sum(plant.energy(q0, v0))
     drifts = []
     for integrator in (DormandPrince45(), DormandPrince45(rtol=1e-8, atol=(1e-10, 1e-7))):
         q, v = integrator.advance(accel, 0.0, 1.0, q0, v0, accel(0.0, q0, v0))
         assert np.abs(v).max() > 1.0, "the arm must actually move"
-        drifts.append(abs(sum(plant.energy(0, q, v)) - energy0) / abs(energy0))
+        drifts.append(abs(sum(plant.energy(q, v)) - energy0) / abs(energy0))
     np.testing.assert_array_less(drifts[0], 3e-7, err_msg="relative energy drift, defaults")
     np.testing.assert_array_less(drifts[1], drifts[0], err_msg="a tighter tolerance drifts less")
 
@@ -194,9 +194,10 @@ def test_dp45_rejects_bad_options(kwargs, message):
 @pytest.mark.parametrize(
     "table, message",
     [
-        ({"method": "euler"}, "method must be one of"),
-        ({"method": "rk4"}, "exactly the key 'step'"),
-        ({"method": "dp45", "step": 1e-4}, "Unknown key"),
+        ({"method": "euler"}, r"method: must be one of \['dp45', 'ros2', 'rk4'\]"),
+        ({"method": "rk4"}, "missing required key 'step'"),
+        ({"method": "dp45", "step": 1e-4}, "unknown key 'step'; did you mean 'min_step'"),
+        ({"method": "dp45", "rtol": True}, "rtol: must be a number"),
     ],
 )
 def test_integrator_table_errors(table, message):

@@ -129,13 +129,16 @@ def test_metrics_csv_has_exactly_the_columns(tmp_path):
     path = write_metrics_csv(rows, tmp_path / "metrics.csv")
     with path.open() as stream:
         table = list(csv.DictReader(stream))
-    assert (
-        tuple(table[0])
-        == METRICS_COLUMNS
-        == ("controller", "joint", "window", "rmse", "max_abs", "itae", "effort", "tv", "chattering")
+    assert METRICS_COLUMNS == (
+        "controller", "joint", "window", "rmse", "max_abs", "itae", "effort", "tv", "chattering",
+        "saturation",
+    )
+    assert tuple(table[0]) == (
+        "controller", "joint", "window", "rmse [rad]", "max_abs [rad]", "itae [rad s^2]",
+        "effort [N^2 m^2 s]", "tv [N m]", "chattering [N m]", "saturation [fraction of samples]",
     )
     assert {row["window"] for row in table} == {"whole", "before", "after"}
     assert {row["joint"] for row in table} == {"1", "2", "3"}
     np.testing.assert_allclose(
-        [float(row["rmse"]) for row in table], 0.01, rtol=1e-12, err_msg="rmse column"
+        [float(row["rmse [rad]"]) for row in table], 0.01, rtol=1e-12, err_msg="rmse column"
     )

@@ -28,7 +28,8 @@ from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.experiment import controller_options, controller_run
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.plant import JointFriction, Plant
+from nnsmc_pin.model.nominal import NominalModel
+from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many, simulate
 from nnsmc_pin.simulation.spec import build_plant
@@ -53,12 +54,12 @@ def both_engines(scenario, name, robot=None, **kwargs):
 
 def assert_same_run(native_result, python_result, label):
     torque_scale = max(1.0, float(np.max(np.abs(python_result.tau))))
-    for signal in ("q", "v", "tau", "q_ref", "payload_mass"):
+    for signal in ("q", "v", "tau", "tau_cmd", "q_ref", "payload_mass"):
         np.testing.assert_allclose(
             getattr(native_result, signal),
             getattr(python_result, signal),
             rtol=0.0,
-            atol=ATOL * (torque_scale if signal == "tau" else 1.0),
+            atol=ATOL * (torque_scale if signal.startswith("tau") else 1.0),
             err_msg=f"{label}: {signal}",
         )
     for signal in ("q_measured", "v_measured"):
@@ -110,6 +111,62 @@ def test_native_equals_python_for_every_controller(scenario_name, duration, name
     ):
         assert key == other_key
         np.testing.assert_allclose(value, other, rtol=RTOL, err_msg=f"{name}: final {key}")
+
+
+def _scenario_data(base, **changes):
+    """A bundled scenario with issue 9's data: payload ramps and rigid payloads, model error and
+    actuator limits."""
+    return replace(load_scenario(base), **changes)
+
+
+DATA_CASES = {
+    "ramp, offset, inertia": dict(
+        payload=PayloadSchedule(
+            np.array([0.0, 0.5, 1.5]),
+            np.array([0.0, 0.5, 2.0]),
+            "linear",
+            offset=np.array([0.03, -0.02, 0.05]),
+            inertia=np.diag([0.01, 0.02, 0.015]),
+        )
+    ),
+    "nominal error": dict(nominal=NominalModel(np.array([0.7, 0.8, 1.2]), np.array(0.95), 0.5)),
+    "torque limits": dict(torque_limit=np.array([500.0, 43.5, 9.9])),
+}
+
+
+@pytest.mark.parametrize("case", list(DATA_CASES))
+@pytest.mark.parametrize("scenario_name, duration", [("paper-exp", 2.5), ("paper-sim", 1.5)])
+@pytest.mark.parametrize("name", ["smc", "nnsmc"])
+def test_native_equals_python_on_scenario_data(case, scenario_name, duration, name):
+    scenario = _scenario_data(scenario_name, **DATA_CASES[case])
+    specs = [controller_run(scenario, name, duration=duration) for _ in range(2)]
+    assert native.unsupported(specs[0]) is None
+    native_result, python_result = execute(specs[0], "native"), execute(specs[1], "python")
+    assert_same_run(native_result, python_result, f"{name} on {scenario_name} with {case}")
+    if case == "torque limits" and scenario_name == "paper-exp":
+        assert python_result.saturation.max() > 0.0, "the limits act"
+
+
+@pytest.mark.parametrize("method", ["dp45", "ros2"])
+def test_native_equals_python_with_a_ramp_and_limits_in_continuous_mode(method):
+    scenario = _scenario_data(
+        "paper-sim",
+        **DATA_CASES["ramp, offset, inertia"],
+        torque_limit=np.array([500.0, 38.5, 500.0]),  # 90 % of the peak command
+        integrator={"method": method},
+    )
+    specs = [controller_run(scenario, "nnsmc", duration=2.0) for _ in range(2)]
+    native_result, python_result = execute(specs[0], "native"), execute(specs[1], "python")
+    assert_same_run(native_result, python_result, f"ramp and limits with {method}")
+    assert_same_stats(specs[0].integrator.stats, specs[1].integrator.stats)
+
+
+def test_native_equals_python_with_a_rate_limit():
+    scenario = _scenario_data("paper-exp", rate_limit=np.array([1000.0, 1000.0, 1000.0]))
+    specs = [controller_run(scenario, "nnsmc", duration=2.0) for _ in range(2)]
+    native_result, python_result = execute(specs[0], "native"), execute(specs[1], "python")
+    assert_same_run(native_result, python_result, "rate limit")
+    assert python_result.saturation.max() > 0.0, "the rate limit acts"
 
 
 @pytest.mark.parametrize("robot_name", ["ur5", "panda"])
@@ -307,8 +364,8 @@ def test_floor_checks_its_arguments():
 class UserPlant(Plant):
     """A plant of a user's: other physics, which only the Python engine runs."""
 
-    def accel(self, level, q, v, tau, sign=None):
-        return super().accel(level, q, v, 0.9 * tau, sign)
+    def accel(self, q, v, tau, sign=None):
+        return super().accel(q, v, 0.9 * tau, sign)
 
 
 def test_a_plant_of_a_users_runs_on_python_and_native_refuses_it():

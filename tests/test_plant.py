@@ -56,8 +56,8 @@ def test_payload_applies_only_from_the_step_time(robot, paper_plant):
     free = pin.aba(robot.model, data, q, v, tau)
     loaded_robot = robot.with_payload(2.0)
     loaded = pin.aba(loaded_robot.model, loaded_robot.model.createData(), q, v, tau)
-    assert paper_plant.payload_mass(20.0 - 1e-9) == 0.0
-    assert paper_plant.payload_mass(20.0) == 2.0
+    assert paper_plant.payload.mass_at(20.0 - 1e-9) == 0.0
+    assert paper_plant.payload.mass_at(20.0) == 2.0
     np.testing.assert_allclose(
         paper_plant.acceleration(20.0 - 1e-9, q, v, tau),
         free,
@@ -73,15 +73,17 @@ def test_payload_applies_only_from_the_step_time(robot, paper_plant):
     assert np.abs(loaded - free).max() > 0.1, "a 2 kg payload must change the falling arm"
 
 
-def test_payload_levels_leave_the_nominal_model_alone(robot, paper_plant):
+def test_loading_the_payload_leaves_the_robot_model_alone(robot, paper_plant):
     mass = robot.total_mass
-    np.testing.assert_allclose(
-        [level.total_mass for level in paper_plant.levels],
-        [mass, mass + 2.0],
-        err_msg="one model per payload level",
-    )
-    assert robot.total_mass == mass
-    assert paper_plant.levels[0] is not robot
+    inertias = [pin.Inertia(i) for i in robot.model.inertias]
+    carried = []
+    for payload in (0.0, 2.0, 0.0):
+        paper_plant.load_payload(payload)
+        carried.append(sum(i.mass for i in paper_plant.model.inertias))
+    np.testing.assert_allclose(carried, [mass, mass + 2.0, mass], rtol=1e-15, err_msg="plant mass")
+    assert robot.total_mass == mass and paper_plant.model is not robot.model
+    for before, after in zip(inertias, robot.model.inertias):
+        np.testing.assert_array_equal(before.matrix(), after.matrix(), err_msg="robot inertias")
 
 
 def test_build_plant_rejects_friction_of_the_wrong_length(robot):
@@ -93,7 +95,7 @@ def test_build_plant_rejects_friction_of_the_wrong_length(robot):
 
 def _free_fall(plant):
     zero = np.zeros(plant.nv)
-    return lambda t, q, v: plant.accel(0, q, v, zero)
+    return lambda t, q, v: plant.accel(q, v, zero)
 
 
 def test_energy_is_conserved_without_friction(robot):
@@ -106,10 +108,10 @@ def test_energy_is_conserved_without_friction(robot):
     """
     plant = Plant(robot)
     q0, v0 = np.array([0.0, 2.5, 0.6]), np.array([0.3, 0.0, 0.0])
-    energy0 = sum(plant.energy(0, q0, v0))
+    energy0 = sum(plant.energy(q0, v0))
     q, v = integrate(_free_fall(plant), q0, v0, 1e-3, 1000)
     assert np.abs(v).max() > 1.0, "the arm must actually move"
-    drift = (sum(plant.energy(0, q, v)) - energy0) / abs(energy0)
+    drift = (sum(plant.energy(q, v)) - energy0) / abs(energy0)
     np.testing.assert_allclose(drift, 0.0, atol=1e-7, err_msg="relative energy drift over 1 s")
 
 
@@ -146,4 +148,5 @@ def test_rk4_stability_limit_constant():
 
 def test_schedule_with_three_levels(robot):
     plant = Plant(robot, PayloadSchedule(np.array([0.0, 1.0, 2.0]), np.array([0.0, 1.0, 0.5])))
-    assert [plant.level_at(t) for t in (0.0, 0.999, 1.0, 5.0)] == [0, 0, 1, 2]
+    assert [plant.payload.mass_at(t) for t in (0.0, 0.999, 1.0, 5.0)] == [0.0, 0.0, 1.0, 0.5]
+    assert plant.payload.changes(0.25, 40)[0].tolist() == [0, 4, 8]

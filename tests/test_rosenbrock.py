@@ -63,7 +63,7 @@ def test_jacobian_holds_the_friction_sign_at_a_velocity_reversal():
     tau = np.zeros(3)
 
     def accel(t, q_, v_, sign=None):
-        return plant.accel(0, q_, v_, tau, sign)
+        return plant.accel(q_, v_, tau, sign)
 
     jacobian = Rosenbrock2().jacobian(accel, 0.0, q, v, accel(0.0, q, v))
     held = np.max(np.abs(jacobian))
@@ -102,7 +102,7 @@ def test_ros2_from_a_scenario_table_and_bad_options():
     assert isinstance(method, Rosenbrock2) and method.jacobian_every == 5
     with pytest.raises(ConfigurationError, match="jacobian_every"):
         Rosenbrock2(jacobian_every=0)
-    with pytest.raises(ConfigurationError, match="Unknown key"):
+    with pytest.raises(ConfigurationError, match="unknown key 'step'"):
         integrator_from_table({"method": "ros2", "step": 1e-3})
     with pytest.raises(ConfigurationError, match="rtol"):
         Rosenbrock2(rtol=-1.0)

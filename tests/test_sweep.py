@@ -130,7 +130,7 @@ def with_changes(**changes):
         (with_changes(grid__payload_step_time=[2.0]), "grid.payload_step_time"),
         (with_changes(controllers=["pd", "lqr"]), "controllers"),
         (with_changes(gains__pd={"kp": -1.0}), "gains.pd"),
-        (with_changes(gains__nnsmc={"slope_dead_zone": 1e-6}), "gains/variants.nnsmc"),
+        (with_changes(gains__nnsmc={"slope_dead_zone": 1e-6}), "gains.nnsmc"),
         (with_changes(measurement={"resolution": 1.0}), "measurement.resolution"),
         (with_changes(repeats=0), "repeats"),
         (

@@ -44,12 +44,23 @@ NB_MODULE(_core, m) {
       .def(nb::init<const std::string&>(), "serialized"_a)
       .def_prop_ro("nv", &RobotModel::nv);
 
+  nb::class_<ActuatorSpec>(m, "ActuatorSpec")
+      .def(nb::init<>())
+      .def_rw("torque", &ActuatorSpec::torque)
+      .def_rw("rate", &ActuatorSpec::rate)
+      .def_rw("limited", &ActuatorSpec::limited);
+
   nb::class_<PlantSpec>(m, "PlantSpec")
       .def(nb::init<>())
-      .def_rw("levels", &PlantSpec::levels)
-      .def_rw("switch_steps", &PlantSpec::switch_steps)
+      .def_rw("robot", &PlantSpec::robot)
+      .def_rw("payload_joint", &PlantSpec::payload_joint)
+      .def_rw("lever", &PlantSpec::lever)
+      .def_rw("inertia_per_kg", &PlantSpec::inertia_per_kg)
+      .def_rw("change_steps", &PlantSpec::change_steps)
+      .def_rw("change_masses", &PlantSpec::change_masses)
       .def_rw("viscous", &PlantSpec::viscous)
-      .def_rw("coulomb", &PlantSpec::coulomb);
+      .def_rw("coulomb", &PlantSpec::coulomb)
+      .def_rw("actuators", &PlantSpec::actuators);
 
   nb::class_<SinusoidSpec>(m, "SinusoidSpec")
       .def(nb::init<>())
@@ -217,6 +228,7 @@ NB_MODULE(_core, m) {
       .def_ro("q", &RunOutput::q)
       .def_ro("v", &RunOutput::v)
       .def_ro("tau", &RunOutput::tau)
+      .def_ro("tau_cmd", &RunOutput::tau_cmd)
       .def_ro("q_read", &RunOutput::q_read)
       .def_ro("v_read", &RunOutput::v_read)
       .def_ro("gains", &RunOutput::gains)

@@ -7,7 +7,7 @@ import math
 import sys
 import textwrap
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -75,16 +75,34 @@ def format_metrics(rows: Sequence[MetricsRow]) -> str:
     """The metrics as a text table; errors in [deg] for reading, the CSV keeps SI units."""
     header = (
         f"{'controller':<10s} {'joint':>5s} {'window':<7s} {'rmse[deg]':>10s} {'max|e|[deg]':>11s} "
-        f"{'itae[rad s^2]':>13s} {'effort[N2m2s]':>13s} {'tv[N m]':>10s} {'chatter[N m]':>12s}"
+        f"{'itae[rad s^2]':>13s} {'effort[N2m2s]':>13s} {'tv[N m]':>10s} {'chatter[N m]':>12s} "
+        f"{'sat[%]':>6s}"
     )
     lines = [header, "-" * len(header)]
     for row in rows:
         lines.append(
             f"{row.controller:<10s} {row.joint:>5d} {row.window:<7s} {math.degrees(row.rmse):>10.4f} "
             f"{math.degrees(row.max_abs):>11.4f} {row.itae:>13.4g} {row.effort:>13.4g} "
-            f"{row.tv:>10.4g} {row.chattering:>12.4g}"
+            f"{row.tv:>10.4g} {row.chattering:>12.4g} {100 * row.saturation:>6.1f}"
         )
     return "\n".join(lines)
+
+
+def saturation_warnings(results: Iterable[SimulationResult]) -> list[str]:
+    """One warning line per run whose actuators limited its commands."""
+    lines = []
+    for result in results:
+        fraction = result.saturation
+        if fraction.any():
+            joints = ", ".join(
+                f"joint {j + 1} {100 * fraction[j]:.1f} % (limit {result.torque_limit[j]:g} N m)"
+                for j in np.flatnonzero(fraction)
+                if result.torque_limit is not None
+            )
+            lines.append(
+                f"warning: {result.controller} saturated its actuators: {joints} of the samples"
+            )
+    return lines
 
 
 def _run_and_save(
@@ -99,10 +117,12 @@ def _run_and_save(
     )
     for name, result in results.items():
         result.save_npz(out / f"{name}.npz")
-    rows = metrics_rows(results.values())
+    rows = metrics_rows(results.values(), windows=scenario.windows)
     write_metrics_csv(rows, out / "metrics.csv")
     print(f"Scenario {scenario.name}: {scenario.description}")
     print(format_metrics(rows))
+    for line in saturation_warnings(results.values()):
+        print(line)
     print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
     return results
 

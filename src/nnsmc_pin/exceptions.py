@@ -54,3 +54,17 @@ class SimulationDivergedError(NnsmcError, RuntimeError):
     ):
         super().__init__(message)
         self.time, self.joint, self.signal = time, joint, signal
+
+
+class SchemaError(ConfigurationError):
+    """A scenario file, sweep spec or gain table has an unknown, missing or invalid entry.
+
+    Attributes:
+        path: The file, when the table came from one.
+        line: The 1-based line of the entry in it, when found.
+        key: The entry's dotted name, e.g. ``"payload.masses"``.
+    """
+
+    def __init__(self, message: str, path: object = None, line: int | None = None, key: str = ""):
+        super().__init__(message)
+        self.path, self.line, self.key = path, line, key

@@ -5,8 +5,9 @@ interval until the next one, ``dt_k = t_(k+1) - t_k`` (the last sample reuses th
 spacing), so integrals are sums ``sum_k f_k dt_k``. That rule is exact for a torque held between
 control samples (zero-order hold), and first order in the spacing for the tracking error.
 
-Every metric is computed per joint, over a window ``[start, stop)`` of the run: the whole run, and
-before and after the payload change (:func:`metric_windows`). TV and chattering depend on the
+Every metric is computed per joint, over a window ``[start, stop)`` of the run: the whole run,
+before the first payload change and after the last one (:func:`metric_windows`), or the windows a
+scenario names. TV and chattering depend on the
 sampling of the log: they are measured on the logged torque.
 """
 
@@ -124,6 +125,7 @@ class JointMetrics(NamedTuple):
     effort: Array
     tv: Array
     chattering: Array
+    saturation: Array
 
 
 def tracking_metrics(
@@ -145,6 +147,7 @@ def tracking_metrics(
         )
     t, e, tau = result.t[mask], result.error[mask], result.tau[mask]
     return JointMetrics(
+        saturation=np.mean(tau != result.tau_cmd[mask], axis=0),
         rmse=rmse(e),
         max_abs=max_abs_error(e),
         itae=itae(t, e, start if np.isfinite(start) else None),
@@ -155,20 +158,26 @@ def tracking_metrics(
 
 
 def metric_windows(
-    result: SimulationResult, step_time: float | None = None
+    result: SimulationResult,
+    step_time: float | None = None,
+    windows: dict[str, tuple[float, float]] | None = None,
 ) -> dict[str, tuple[float, float]]:
-    """The windows ``{"whole", "before", "after"}`` as ``(start, stop)`` times [s].
+    """The metric windows ``name -> (start, stop)`` [s]: ``whole``, then the others.
 
-    ``before`` is ``[0, step_time)`` and ``after`` is ``[step_time, end]``, where ``step_time`` is
-    the first payload change of the run (from its logged payload mass) unless given. Without a
-    change only ``whole`` is returned.
+    By default ``before`` is ``[0, first payload change)`` and ``after`` is ``[end of the last
+    change, end]``, read from the logged payload mass (a ramp's end, a step's time); without a
+    change only ``whole``. ``step_time`` [s] puts both bounds at one time instead, and ``windows``
+    (a scenario's ``[metrics] windows``) replaces ``before`` and ``after`` by its own.
     """
-    step = result.payload_step_time if step_time is None else step_time
-    windows = {"whole": (0.0, np.inf)}
-    if step is not None and result.t[0] < step <= result.t[-1]:
-        windows["before"] = (0.0, float(step))
-        windows["after"] = (float(step), np.inf)
-    return windows
+    if windows is not None:
+        return {"whole": (0.0, np.inf), **windows}
+    first = result.payload_step_time if step_time is None else step_time
+    last = result.payload_settle_time if step_time is None else step_time
+    chosen = {"whole": (0.0, np.inf)}
+    if first is not None and last is not None and result.t[0] < first and last <= result.t[-1]:
+        chosen["before"] = (0.0, float(first))
+        chosen["after"] = (float(last), np.inf)
+    return chosen
 
 
 class MetricsRow(NamedTuple):
@@ -183,24 +192,39 @@ class MetricsRow(NamedTuple):
     effort: float
     tv: float
     chattering: float
+    saturation: float
 
 
 METRICS_COLUMNS: tuple[str, ...] = MetricsRow._fields
-"""Columns of ``metrics.csv``, in order."""
+"""Fields of a metrics row, in order."""
+
+METRICS_UNITS: dict[str, str] = {
+    "rmse": "rad",
+    "max_abs": "rad",
+    "itae": "rad s^2",
+    "effort": "N^2 m^2 s",
+    "tv": "N m",
+    "chattering": "N m",
+    "saturation": "fraction of samples",
+}
+"""SI unit of each metric; ``metrics.csv`` writes them in its header, ``rmse [rad]``."""
 
 
 def metrics_rows(
-    results: Iterable[SimulationResult], step_time: float | None = None
+    results: Iterable[SimulationResult],
+    step_time: float | None = None,
+    windows: dict[str, tuple[float, float]] | None = None,
 ) -> list[MetricsRow]:
     """Tidy metric rows for several runs: by controller, then window, then joint.
 
     Args:
         results: The runs; each one's ``controller`` names its rows.
         step_time: Payload change time [s] splitting the windows; each run's own by default.
+        windows: Named windows replacing ``before`` and ``after``, see :func:`metric_windows`.
     """
     rows: list[MetricsRow] = []
     for result in results:
-        for window, (start, stop) in metric_windows(result, step_time).items():
+        for window, (start, stop) in metric_windows(result, step_time, windows).items():
             values = tracking_metrics(result, start, stop)
             for joint in range(result.nv):
                 rows.append(
@@ -215,11 +239,16 @@ def metrics_rows(
 
 
 def write_metrics_csv(rows: Sequence[MetricsRow], path: str | os.PathLike[str]) -> Path:
-    """Write ``rows`` to ``path`` with the header :data:`METRICS_COLUMNS`. Returns the path."""
+    """Write ``rows`` to ``path``; the header names :data:`METRICS_COLUMNS` with their
+    :data:`METRICS_UNITS` (``rmse [rad]``). Returns the path.
+    """
     path = Path(path)
     with path.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
-        writer.writerow(METRICS_COLUMNS)
+        writer.writerow(
+            f"{name} [{METRICS_UNITS[name]}]" if name in METRICS_UNITS else name
+            for name in METRICS_COLUMNS
+        )
         for row in rows:
             writer.writerow(
                 [value if isinstance(value, (str, int)) else repr(float(value)) for value in row]

@@ -16,6 +16,7 @@ using Matrix = Eigen::MatrixXd;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using Model = pinocchio::Model;
 using Data = pinocchio::Data;
+using Inertia = pinocchio::Inertia;
 
 // An immutable robot model: the Pinocchio model, and a copy of it without gravity for the
 // polarization identity of computed_torque.hpp. Shared read-only by every run and thread of a

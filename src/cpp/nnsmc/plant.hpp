@@ -1,58 +1,73 @@
-// The true plant, eq. (1): one model per payload level, joint friction, forward dynamics by aba.
-// Twin of simulation/plant.py.
+// The true plant, eq. (1): the robot carrying the current payload, joint friction, forward dynamics
+// by aba. Twin of simulation/plant.py.
 #pragma once
 
 #include <vector>
 
 #include <pinocchio/algorithm/aba.hpp>
 
+#include "actuators.hpp"
 #include "model.hpp"
 
 namespace nnsmc {
 
 struct PlantSpec {
-  std::vector<ModelHandle> levels;  // levels[i] carries payload mass i of the schedule
-  std::vector<long> switch_steps;   // first control period of each level after the first
-                                    // (Plant.level_steps, the one rule, computed in Python)
-  Vector viscous, coulomb;          // f1 [N m s/rad], f2 [N m]
+  ModelHandle robot;                 // the payload-free robot
+  int payload_joint = 0;             // PayloadAttachment.joint
+  Eigen::Vector3d lever = Eigen::Vector3d::Zero();           // PayloadAttachment.lever [m]
+  Eigen::Matrix3d inertia_per_kg = Eigen::Matrix3d::Zero();  // PayloadAttachment.inertia_per_kg
+  std::vector<long> change_steps;    // PayloadSchedule.changes, the one rule, computed in Python:
+  std::vector<double> change_masses; // period change_steps[i] on carries change_masses[i] [kg]
+  Vector viscous, coulomb;           // f1 [N m s/rad], f2 [N m]
+  ActuatorSpec actuators;
 };
 
 inline double sign(double x) { return (x > 0.0) - (x < 0.0); }  // numpy.sign, sign(0) = 0
 
 class Plant {
  public:
-  explicit Plant(const PlantSpec& spec) : spec_(spec), tau_(spec.viscous.size()) {
-    for (const auto& level : spec.levels) datas_.emplace_back(level->model);
+  explicit Plant(const PlantSpec& spec)
+      : spec_(spec), model_(spec.robot->model), data_(model_), body_(model_.inertias[spec.payload_joint]),
+        tau_(spec.viscous.size()) {
     has_friction_ = (spec.viscous.array() != 0.0).any() || (spec.coulomb.array() != 0.0).any();
+    load_payload(spec.change_masses.empty() ? 0.0 : spec.change_masses[0]);
   }
 
-  // qddot = M^-1 (tau - tau_f - C v - G) on the model of payload level `level` [rad/s^2]; with
-  // `held` the Coulomb term uses that sign instead of sign(v) (a Jacobian, rosenbrock.hpp).
-  void accel(int level, const Vector& q, const Vector& v, const Vector& tau, Vector& out,
-             const Vector* held = nullptr) {
-    const Model& model = spec_.levels[level]->model;
-    Data& data = datas_[level];
+  // Plant.load_payload and PayloadAttachment.loaded: the carrying body plus the payload's inertia.
+  void load_payload(double mass) {
+    mass_ = mass;
+    model_.inertias[spec_.payload_joint] =
+        mass == 0.0 ? body_ : body_ + Inertia(mass, spec_.lever, Eigen::Matrix3d(mass * spec_.inertia_per_kg));
+  }
+
+  // The payload changes due at control period k, from the change after `next` on; returns the
+  // index of the next change still ahead.
+  size_t load_payload_at_step(long k, size_t next) {
+    while (next < spec_.change_steps.size() && k >= spec_.change_steps[next]) load_payload(spec_.change_masses[next++]);
+    return next;
+  }
+
+  double mass() const { return mass_; }
+
+  // qddot = M^-1 (tau - tau_f - C v - G) with the loaded payload [rad/s^2]; with `held` the
+  // Coulomb term uses that sign instead of sign(v) (a Jacobian, rosenbrock.hpp).
+  void accel(const Vector& q, const Vector& v, const Vector& tau, Vector& out, const Vector* held = nullptr) {
     if (has_friction_) {
       for (Eigen::Index i = 0; i < tau.size(); ++i)  // JointFriction.torque
         tau_[i] = tau[i] - (spec_.viscous[i] * v[i] + spec_.coulomb[i] * (held ? (*held)[i] : sign(v[i])));
-      out = pinocchio::aba(model, data, q, v, tau_);
+      out = pinocchio::aba(model_, data_, q, v, tau_);
     } else {
-      out = pinocchio::aba(model, data, q, v, tau);
+      out = pinocchio::aba(model_, data_, q, v, tau);
     }
-  }
-
-  // The payload level active in control period k: a switch applies from the first control
-  // instant at or after its time (the one rule; Python computes switch_steps from the times).
-  int level_at_step(long k, int level) const {
-    while (level + 1 < static_cast<int>(spec_.levels.size()) && k >= spec_.switch_steps[level])
-      ++level;
-    return level;
   }
 
  private:
   const PlantSpec& spec_;
-  std::vector<Data> datas_;
+  Model model_;  // this run's copy: its payload body changes during the run
+  Data data_;
+  Inertia body_;
   Vector tau_;
+  double mass_ = 0.0;
   bool has_friction_ = false;
 };
 

@@ -59,13 +59,13 @@ class Rosenbrock2 {
   // accel(t, q, v, a, sign): sign nullptr for the true plant, else the Coulomb sign to hold.
   template <class Accel>
   bool advance(Accel&& accel, double t, double t_end, Vector& q, Vector& v, const Vector& a,
-               int level, StepFailure& failure) {
+               double payload, StepFailure& failure) {
     const int n = n_;
     y_ << q, v;
     f0_ << v, a;
-    if (!has_jacobian_ || age_ >= spec_.jacobian_every || level != level_) {
+    if (!has_jacobian_ || age_ >= spec_.jacobian_every || payload != payload_) {
       refresh(accel, t, a);
-      level_ = level;
+      payload_ = payload;
     }
     ++age_;
     double h = std::min(h_ > 0.0 ? h_ : t_end - t, spec_.max_step);
@@ -166,7 +166,8 @@ class Rosenbrock2 {
   Eigen::VectorXi pivots_;
   Vector y_, f0_, k1_, k2_, y1_, f1_, y_new_, ratio_, atol_, y_j_, sign_, a_, q_, v_, base_;
   double h_ = 0.0, factored_h_ = 0.0;
-  int age_ = 0, level_ = -1;
+  int age_ = 0;
+  double payload_ = -1.0;  // the payload mass [kg] of the Jacobian
   bool has_jacobian_ = false, factored_ = false;
 };
 

@@ -53,7 +53,7 @@ struct RunOutput {
   enum Status { FINISHED = 0, LEFT_LIMITS = 1, STEP_FAILED = 2 };
   int status = FINISHED;
   long rows = 0;  // rows logged (all of them unless the run stopped early)
-  RowMatrix q, v, tau, q_read, v_read, gains;
+  RowMatrix q, v, tau, tau_cmd, q_read, v_read, gains;
   StepFailure failure;
   IntegrationStats stats;
   Vector final_state;
@@ -79,14 +79,19 @@ inline bool within(const Vector& x, double bound) {
 
 inline void check_spec(const RunSpec& spec) {
   const Eigen::Index n = spec.q0.size();
-  if (!spec.controller.nominal || spec.plant.levels.empty())
+  if (!spec.controller.nominal || !spec.plant.robot)
     throw std::invalid_argument("run specification without a nominal model or a plant model");
   if (spec.controller.nominal->nv() != n || spec.v0.size() != n || spec.reference.offset.size() != n)
     throw std::invalid_argument("run specification: sizes of q0, v0, the reference and the model differ");
-  for (const auto& level : spec.plant.levels)
-    if (!level || level->nv() != n) throw std::invalid_argument("plant model of another size");
-  if (spec.plant.switch_steps.size() + 1 != spec.plant.levels.size())
-    throw std::invalid_argument("one switch step per payload level after the first is needed");
+  const PlantSpec& plant = spec.plant;
+  if (plant.robot->nv() != n) throw std::invalid_argument("plant model of another size");
+  if (plant.payload_joint < 0 || plant.payload_joint >= plant.robot->model.njoints)
+    throw std::invalid_argument("payload joint out of range");
+  if (plant.change_steps.empty() || plant.change_steps.size() != plant.change_masses.size() ||
+      plant.change_steps[0] != 0)
+    throw std::invalid_argument("payload changes: one mass per change, the first at period 0");
+  if (plant.actuators.torque.size() != n || (plant.actuators.rate.size() && plant.actuators.rate.size() != n))
+    throw std::invalid_argument("actuator limits: one per joint");
   if (spec.steps < 1 || spec.every < 1 || spec.substeps < 1 || !(spec.dt > 0.0))
     throw std::invalid_argument("run specification: steps, every, substeps and dt must be positive");
   const MeasurementSpec& m = spec.measurement;
@@ -107,7 +112,7 @@ class Simulation {
  public:
   explicit Simulation(const RunSpec& spec)
       : spec_(spec), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
-        controller_(make_controller(spec.controller)), q_(spec.q0), v_(spec.v0), tau_(n_),
+        controller_(make_controller(spec.controller)), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
         ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
         v_next_(n_), a0_(n_), rk4_(n_) {}
 
@@ -117,6 +122,7 @@ class Simulation {
     out.q.resize(rows, n_);
     out.v.resize(rows, n_);
     out.tau.resize(rows, n_);
+    out.tau_cmd.resize(rows, n_);
     out.gains.resize(rows, controller_->gain_width());
     if (spec_.measurement.enabled) {
       out.q_read.resize(rows, n_);
@@ -135,6 +141,7 @@ class Simulation {
     out.q.row(row) = q_.transpose();
     out.v.row(row) = v_.transpose();
     out.tau.row(row) = tau_.transpose();
+    out.tau_cmd.row(row) = tau_cmd_.transpose();
     if (spec_.measurement.enabled) {
       out.q_read.row(row) = q_read.transpose();
       out.v_read.row(row) = v_read.transpose();
@@ -142,7 +149,7 @@ class Simulation {
     if (out.gains.cols()) controller_->log_gains(out.gains.row(row).data());
     out.rows = row + 1;
     if (within(q_, spec_.position_limit) && within(v_, spec_.velocity_limit) &&
-        within(tau_, spec_.torque_limit))
+        within(tau_cmd_, spec_.torque_limit))
       return true;
     out.status = RunOutput::LEFT_LIMITS;
     return false;
@@ -154,8 +161,9 @@ class Simulation {
   void sampled(RunOutput& out) {
     const double dt = spec_.dt, h = dt / spec_.substeps;
     Sensor sensor(spec_.measurement, dt, n_);
-    int level = 0;
-    auto held = [&](double, const Vector& q, const Vector& v, Vector& a) { plant_.accel(level, q, v, tau_, a); };
+    const ActuatorSpec& actuators = spec_.plant.actuators;
+    size_t change = 0;
+    auto held = [&](double, const Vector& q, const Vector& v, Vector& a) { plant_.accel(q, v, tau_, a); };
     for (long k = 0; k < spec_.steps; ++k) {
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
@@ -166,10 +174,11 @@ class Simulation {
         q_read = &q_read_;
         v_read = &v_read_;
       }
-      controller_->torque(t, *q_read, *v_read, ref_, tau_);
-      if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_);
+      controller_->torque(t, *q_read, *v_read, ref_, tau_cmd_);
+      if (actuators.limited) apply_limits(actuators, tau_cmd_, dt, tau_); else tau_ = tau_cmd_;
       if (k % spec_.every == 0 && !record(out, k, *q_read, *v_read)) return;
-      level = plant_.level_at_step(k, level);
+      if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_cmd_);
+      change = plant_.load_payload_at_step(k, change);
       for (int i = 0; i < spec_.substeps; ++i) rk4_.step(held, t + i * h, q_, v_, h, nullptr);
     }
   }
@@ -181,11 +190,13 @@ class Simulation {
     DormandPrince45 dp45(method, n_);
     Rosenbrock2 ros2(method, n_);
     FixedStepRK4 rk4(method, n_);
-    int level = 0;
+    const ActuatorSpec& actuators = spec_.plant.actuators;
+    size_t change = 0;
     auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
       sample_sinusoid(spec_.reference, t, stage_ref_);
       controller_->torque(t, q, v, stage_ref_, stage_tau_);
-      plant_.accel(level, q, v, stage_tau_, a, held);
+      if (actuators.limited) clip_torque(actuators, stage_tau_, stage_tau_);
+      plant_.accel(q, v, stage_tau_, a, held);
     };
     auto explicit_loop = [&](double t, const Vector& q, const Vector& v, Vector& a) {
       closed_loop(t, q, v, a, nullptr);
@@ -193,10 +204,11 @@ class Simulation {
     for (long k = 0; k < spec_.steps; ++k) {
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
-      level = plant_.level_at_step(k, level);
-      controller_->torque(t, q_, v_, ref_, tau_);
+      change = plant_.load_payload_at_step(k, change);
+      controller_->torque(t, q_, v_, ref_, tau_cmd_);
+      if (actuators.limited) clip_torque(actuators, tau_cmd_, tau_); else tau_ = tau_cmd_;
       if (k % spec_.every == 0 && !record(out, k, q_, v_)) break;
-      plant_.accel(level, q_, v_, tau_, a0_);
+      plant_.accel(q_, v_, tau_, a0_);
       q_next_ = q_;
       v_next_ = v_;
       const double t_end = static_cast<double>(k + 1) * dt;
@@ -206,14 +218,14 @@ class Simulation {
           break;
         }
       } else if (method.method == IntegratorSpec::ROS2) {
-        if (!ros2.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, level, out.failure)) {
+        if (!ros2.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, plant_.mass(), out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
         }
       } else {
         rk4.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
       }
-      if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_);
+      if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_cmd_);
       q_ = q_next_;
       v_ = v_next_;
     }
@@ -226,7 +238,7 @@ class Simulation {
   int n_;
   Plant plant_;
   std::unique_ptr<Controller> controller_;
-  Vector q_, v_, tau_;
+  Vector q_, v_, tau_, tau_cmd_;
   ReferenceSample ref_, stage_ref_;
   Vector stage_tau_, q_read_, v_read_, q_next_, v_next_, a0_;
   RK4 rk4_;

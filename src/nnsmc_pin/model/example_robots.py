@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pinocchio as pin
 
@@ -22,13 +24,20 @@ def load_example_robot(name: str, ee_frame: str | None = None) -> RobotModel:
     """Load an example-robot-data robot by name, e.g. ``"ur5"`` or ``"panda"``.
 
     Finger joints are locked at the SRDF's reference posture, which also becomes
-    :attr:`RobotModel.home`.
+    :attr:`RobotModel.home`. A robot is parsed once per process (about 1.7 s for the UR5, most of
+    it example-robot-data's loader); each call returns new copies of its models.
 
     Raises:
         ModelLoadError: example-robot-data is not installed, or the name is unknown.
         ModelStructureError: The robot is floating-base (a free-flyer root) or has a joint with
             ``nq != nv``.
     """
+    model, visual, home, frame = _parsed(name)
+    return RobotModel(model.copy(), ee_frame or frame, name, visual.copy(), home.copy())
+
+
+@functools.cache
+def _parsed(name: str) -> tuple[pin.Model, pin.GeometryModel, np.ndarray, str | None]:
     try:
         import example_robot_data
     except ImportError as e:
@@ -52,6 +61,5 @@ def load_example_robot(name: str, ee_frame: str | None = None) -> RobotModel:
         keep = [i for i in range(len(home)) if i not in {j - 1 for j in locked}]
         home = home[keep]
     check_fully_actuated(model, f"Robot {name!r}")
-    if ee_frame is None:
-        ee_frame = DEFAULT_EE_FRAMES.get(name, "tool0" if model.existFrame("tool0") else None)
-    return RobotModel(model, ee_frame, name, visual, home)
+    frame = DEFAULT_EE_FRAMES.get(name, "tool0" if model.existFrame("tool0") else None)
+    return model, visual, home, frame

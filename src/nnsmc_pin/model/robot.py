@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,32 @@ Matrix = NDArray[np.float64]
 
 PAPER_ROBOT = "manipulator_3dof"
 """Name of the bundled model of the paper's manipulator."""
+
+
+@dataclass(frozen=True)
+class PayloadAttachment:
+    """A payload expressed in the joint that carries it: the payload of mass ``m`` is the inertia
+    ``Inertia(m, lever, m inertia_per_kg)`` added to that joint's body.
+
+    Attributes:
+        joint: Index of the carrying joint.
+        lever: Centre of mass in the joint frame [m]. Shape (3,).
+        inertia_per_kg: Rotational inertia about the centre of mass per kg, in joint axes [m^2].
+            Shape (3, 3).
+    """
+
+    joint: int
+    lever: Vector
+    inertia_per_kg: Matrix
+
+    def loaded(self, body: pin.Inertia, mass: float) -> pin.Inertia:
+        """The carrying body's inertia ``body`` with ``mass`` [kg] of payload; ``body`` at 0.
+
+        The kernel's ``plant.hpp`` computes the same sum.
+        """
+        if mass == 0.0:
+            return body
+        return body + pin.Inertia(mass, self.lever, mass * self.inertia_per_kg)
 
 
 class RobotModel:
@@ -164,14 +191,20 @@ class RobotModel:
         )
 
     def with_payload(
-        self, mass: float, offset: ArrayLike = (0.0, 0.0, 0.0), frame: str | None = None
+        self,
+        mass: float,
+        offset: ArrayLike = (0.0, 0.0, 0.0),
+        frame: str | None = None,
+        inertia: ArrayLike | None = None,
     ) -> RobotModel:
-        """Return a new model with a point mass rigidly attached to a frame.
+        """Return a new model with a payload rigidly attached to a frame.
 
         Args:
             mass: Payload mass [kg], >= 0.
-            offset: Payload position in the frame [m]. Shape (3,).
+            offset: The payload's centre of mass in the frame [m]. Shape (3,).
             frame: Frame the payload is attached to; the end effector by default.
+            inertia: Rotational inertia about the centre of mass, in the frame's axes, per kg of
+                payload [m^2]; a point mass when None. Shape (3, 3).
 
         Returns:
             A new :class:`RobotModel`. This model is left unchanged.
@@ -182,16 +215,47 @@ class RobotModel:
             or not (np.isfinite(mass) and mass >= 0.0)
         ):
             raise ConfigurationError(f"Payload mass must be a number >= 0 [kg], got {mass!r}.")
+        attachment = self.payload_attachment(offset, frame, inertia)
+        model = self.model.copy()
+        model.inertias[attachment.joint] = attachment.loaded(model.inertias[attachment.joint], mass)
+        return self._derived(model)
+
+    def payload_attachment(
+        self,
+        offset: ArrayLike = (0.0, 0.0, 0.0),
+        frame: str | None = None,
+        inertia: ArrayLike | None = None,
+    ) -> PayloadAttachment:
+        """Where a payload sits, expressed in the joint that carries it; see :meth:`with_payload`.
+
+        Raises:
+            ModelStructureError: ``frame`` is not in the model.
+            ConfigurationError: A bad offset or inertia.
+        """
         frame = frame or self.ee_frame
         if not self.model.existFrame(frame):
-            raise ModelStructureError(f"Frame {frame!r} is not in model {self.name!r}.")
-        offset = finite_array(offset, "offset", (3,))
-        model = self.model.copy()
-        attach = model.frames[model.getFrameId(frame)]
-        payload = pin.Inertia(float(mass), offset, np.zeros((3, 3)))
-        joint = attach.parentJoint
-        model.inertias[joint] = model.inertias[joint] + attach.placement.act(payload)
-        return self._derived(model)
+            raise ModelStructureError(
+                f"Frame {frame!r} is not in model {self.name!r}; frames: "
+                f"{[f.name for f in self.model.frames]}."
+            )
+        offset = finite_array(offset, "payload offset", (3,))
+        per_kg = (
+            np.zeros((3, 3)) if inertia is None else finite_array(inertia, "payload inertia", (3, 3))
+        )
+        if not np.allclose(per_kg, per_kg.T, rtol=0.0, atol=1e-12) or np.any(
+            np.linalg.eigvalsh(per_kg) < -1e-12
+        ):
+            raise ConfigurationError(
+                f"The payload inertia must be symmetric positive semi-definite [kg m^2], got "
+                f"{per_kg.tolist()}."
+            )
+        attach = self.model.frames[self.model.getFrameId(frame)]
+        rotation = attach.placement.rotation
+        return PayloadAttachment(
+            joint=int(attach.parentJoint),
+            lever=np.asarray(attach.placement.act(offset), dtype=float),
+            inertia_per_kg=rotation @ per_kg @ rotation.T,
+        )
 
     def perturbed(
         self,

@@ -5,12 +5,11 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from nnsmc_pin.controllers.adaptation import weight_box_from_table
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
+from nnsmc_pin.simulation.scenario import Scenario, constructor_options
 from nnsmc_pin.simulation.simulator import execute, execute_many
 from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
 
@@ -19,15 +18,10 @@ Progress = Callable[[str, float], None]
 
 
 def controller_options(scenario: Scenario, name: str) -> dict[str, Any]:
-    """Constructor keywords of controller ``name`` from the scenario's ``[controllers.NAME]``.
-
-    A ``box`` sub-table (``lower``, ``upper``: 5 rows of per-joint bounds, in the order lambda1,
-    lambda2, k1, k2, k3) becomes the NNSMC's :class:`WeightBox`.
+    """Constructor keywords of controller ``name`` from the scenario's ``[controllers.NAME]``
+    (checked when the scenario loaded); a ``box`` table becomes the NNSMC's :class:`WeightBox`.
     """
-    options = dict(scenario.controllers.get(name, {}))
-    if isinstance(options.get("box"), dict):
-        options["box"] = weight_box_from_table(options["box"], f"controllers.{name}.box")
-    return options
+    return constructor_options(scenario.controllers.get(name, {}))
 
 
 def controller_run(
@@ -35,11 +29,13 @@ def controller_run(
 ) -> SimulationSpec:
     """The resolved run of controller ``name`` on ``scenario``, as :func:`run_controller` runs it.
 
-    The controller's nominal model is the scenario's robot without payload or friction; its gains
-    are the constructor's defaults (Table 2) updated by the scenario's ``[controllers.NAME]`` table.
+    The controller's nominal model is the scenario's robot without the true payload or friction,
+    with the scenario's ``[nominal]`` model error; its gains are the constructor's defaults
+    (Table 2) updated by the scenario's ``[controllers.NAME]`` table. ``robot`` is the true robot.
     """
     robot = robot or load_robot(scenario.robot)
-    controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
+    nominal = scenario.nominal_robot(robot)
+    controller = make_controller(name, nominal, scenario.dt, **controller_options(scenario, name))
     return resolve_run(scenario, controller, plant=build_plant(scenario, robot), duration=duration)
 
 

@@ -22,7 +22,7 @@ as the control period elsewhere.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -30,6 +30,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.schema import (
+    REQUIRED,
+    Key,
+    Source,
+    Table,
+    Variant,
+    array,
+    check_value,
+    choice,
+    integer,
+    number,
+)
 
 Vector = NDArray[np.float64]
 
@@ -196,12 +208,12 @@ class Integrator(Protocol):
         q: Vector,
         v: Vector,
         a: Vector,
-        level: object = None,
+        payload: object = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s], given ``a = accel(t, q, v)``; return ``(q, v)``.
 
-        ``level`` is the plant's payload level over the interval (a method that keeps a Jacobian
-        refreshes it when the level changes; the explicit methods ignore it).
+        ``payload`` is the plant's payload mass over the interval (a method that keeps a Jacobian
+        refreshes it when the mass changes; the explicit methods ignore it).
         """
 
 
@@ -248,7 +260,7 @@ class FixedStepRK4:
         q: Vector,
         v: Vector,
         a: Vector,
-        level: object = None,
+        payload: object = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] in equal steps of about :attr:`step`."""
         count = max(1, round((t_end - t) / self.step))
@@ -465,7 +477,7 @@ class DormandPrince45(ErrorControlledIntegrator):
         q: Vector,
         v: Vector,
         a: Vector,
-        level: object = None,
+        payload: object = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] with as many accepted steps as the tolerance needs.
 
@@ -476,7 +488,7 @@ class DormandPrince45(ErrorControlledIntegrator):
             q: Joint positions at ``t`` [rad]. Shape (nv,).
             v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
             a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
-            level: The plant's payload level (unused by this explicit method).
+            payload: The plant's payload mass (unused by this explicit method).
 
         Returns:
             New arrays ``(q, v)`` at ``t_end``.
@@ -559,47 +571,72 @@ INTEGRATORS = ("dp45", "rk4", "ros2")
 """Names accepted by :func:`integrator_from_table`."""
 
 
-def integrator_from_table(table: dict[str, object]) -> Integrator:
-    """Build an integrator from a scenario's ``[integrator]`` table.
+def _tolerances(method: str, rtol: float, atol: tuple[float, float], max_factor: float) -> Table:
+    return Table(
+        (
+            Key("method", choice(*INTEGRATORS), method, doc="the integration method"),
+            Key("rtol", number(positive=True), rtol, doc="relative tolerance"),
+            Key(
+                "atol",
+                array(1, positive=True, scalar=True),
+                list(atol),
+                "rad, rad/s",
+                "absolute tolerance: one number, or [positions, velocities]",
+            ),
+            Key("first_step", number(positive=True), None, "s", "first trial step", "automatic"),
+            Key("min_step", number(positive=True), 1e-9, "s", "smallest step before failing"),
+            Key("max_step", number(positive=True, finite=False), math.inf, "s", "largest step"),
+            Key("safety", number(positive=True), 0.9, doc="factor on the optimal step"),
+            Key("min_factor", number(positive=True), 0.2, doc="smallest step change factor"),
+            Key("max_factor", number(positive=True), max_factor, doc="largest step change factor"),
+            Key("max_rejections", integer(1), 50, doc="rejections in a row before failing"),
+        )
+        + (
+            (Key("jacobian_every", integer(1), 10, doc="accepted steps per Jacobian refresh"),)
+            if method == "ros2"
+            else ()
+        ),
+        f"{method.upper()} with error control.",
+    )
+
+
+INTEGRATOR_SCHEMA = Variant(
+    "method",
+    {
+        "dp45": _tolerances("dp45", 1e-7, (1e-9, 1e-6), 10.0),
+        "ros2": _tolerances("ros2", 1e-4, (1e-6, 1e-3), 5.0),
+        "rk4": Table(
+            (
+                Key("method", choice(*INTEGRATORS), "rk4", doc="the integration method"),
+                Key("step", number(positive=True), REQUIRED, "s", "the fixed step"),
+            ),
+            "Classical Runge-Kutta with a fixed step.",
+        ),
+    },
+    "dp45",
+    "Continuous-mode integrator.",
+)
+"""The ``[integrator]`` table: ``method`` and that method's options."""
+
+
+def integrator_from_table(table: Mapping[str, object], source: Source | None = None) -> Integrator:
+    """Build an integrator from a scenario's ``[integrator]`` table (:data:`INTEGRATOR_SCHEMA`).
 
     ``method = "dp45"`` (the default) takes the keyword arguments of :class:`DormandPrince45`,
     ``method = "ros2"`` those of :class:`~nnsmc_pin.simulation.rosenbrock.Rosenbrock2`;
     ``method = "rk4"`` needs ``step`` [s].
 
     Raises:
-        ConfigurationError: Unknown method or key, or an invalid value.
+        SchemaError: Unknown method or key, or an invalid value.
     """
-    options = dict(table)
-    method = options.pop("method", "dp45")
+    options = check_value(dict(table), INTEGRATOR_SCHEMA, source or Source(), (), "integrator")
+    method = options.pop("method")
     if method == "rk4":
-        if set(options) != {"step"}:
-            raise ConfigurationError(
-                f"[integrator] method = 'rk4' takes exactly the key 'step' [s], got {sorted(options)}."
-            )
-        return FixedStepRK4(options["step"])  # type: ignore[arg-type]
-    if method not in ("dp45", "ros2"):
-        raise ConfigurationError(f"[integrator] method must be one of {INTEGRATORS}, got {method!r}.")
-    known = {
-        "rtol",
-        "atol",
-        "first_step",
-        "min_step",
-        "max_step",
-        "safety",
-        "min_factor",
-        "max_factor",
-        "max_rejections",
-    }
-    if method == "ros2":
-        known.add("jacobian_every")
-    unknown = set(options) - known
-    if unknown:
-        raise ConfigurationError(
-            f"Unknown key(s) {sorted(unknown)} in [integrator] for method {method!r}; the known "
-            f"keys are {sorted(known)}."
-        )
+        return FixedStepRK4(options["step"])
+    atol = np.asarray(options["atol"], dtype=float)
+    options["atol"] = float(atol) if atol.ndim == 0 else tuple(float(x) for x in atol)
     if method == "ros2":
         from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 
-        return Rosenbrock2(**options)  # type: ignore[arg-type]
-    return DormandPrince45(**options)  # type: ignore[arg-type]
+        return Rosenbrock2(**options)
+    return DormandPrince45(**options)

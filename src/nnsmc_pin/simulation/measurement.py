@@ -21,12 +21,14 @@ the size of joint 1's whole reference velocity on trajectory (44).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.schema import Key, Source, Table, integer, number, validate
 
 Vector = NDArray[np.float64]
 
@@ -142,19 +144,37 @@ class Sensor:
         return q_meas, v_meas
 
 
-def measurement_from_table(table: dict[str, object]) -> MeasurementModel:
+MEASUREMENT_SCHEMA = Table(
+    (
+        Key(
+            "counts_per_rev",
+            number(positive=True),
+            PAPER_ENCODER_COUNTS,
+            doc="encoder counts per revolution",
+        ),
+        Key("position_noise", number(minimum=0.0), 0.0, "rad", "std of additive position noise"),
+        Key("velocity_noise", number(minimum=0.0), 0.0, "rad/s", "std of additive velocity noise"),
+        Key(
+            "velocity_cutoff",
+            number(positive=True),
+            None,
+            "Hz",
+            "first-order velocity filter cut-off",
+            "no filter",
+        ),
+        Key("seed", integer(0), 0, doc="seed of the noise generator"),
+    ),
+    "The encoder model; present means the controller reads encoders, not the true state.",
+)
+"""The ``[measurement]`` table: the keys of :class:`MeasurementModel`."""
+
+
+def measurement_from_table(
+    table: Mapping[str, object], source: Source | None = None
+) -> MeasurementModel:
     """Build a :class:`MeasurementModel` from a scenario's ``[measurement]`` table.
 
     Raises:
-        ConfigurationError: Unknown key or invalid value.
+        SchemaError: Unknown key or invalid value.
     """
-    known = set(MeasurementModel.__dataclass_fields__)
-    unknown = set(table) - known
-    if unknown:
-        raise ConfigurationError(
-            f"Unknown key(s) {sorted(unknown)} in [measurement]; the known keys are {sorted(known)}."
-        )
-    try:
-        return MeasurementModel(**table)  # type: ignore[arg-type]
-    except TypeError as e:
-        raise ConfigurationError(f"Invalid [measurement] table {table!r}: {e}.") from e
+    return MeasurementModel(**validate(table, MEASUREMENT_SCHEMA, source, ("measurement",)))

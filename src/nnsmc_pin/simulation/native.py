@@ -42,6 +42,7 @@ from nnsmc_pin.controllers.slotine_li import PARAMETERS_PER_BODY, SlotineLiContr
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.simulation.actuators import ActuatorLimits
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
@@ -111,6 +112,7 @@ def unsupported(spec: SimulationSpec) -> str | None:
         (plant, Plant),
         (plant.friction, JointFriction),
         (plant.payload, PayloadSchedule),
+        (plant.actuators, ActuatorLimits),
     )
     for value, builtin in parts:
         if type(value) is not builtin:
@@ -242,10 +244,18 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
 def _run_spec(spec: SimulationSpec) -> Any:
     timing, plant = spec.timing, spec.plant
     native = _core.RunSpec()
-    native.plant.levels = [native_model(level) for level in plant.levels]
-    native.plant.switch_steps = plant.level_steps(timing.dt)[1:]
+    native.plant.robot = native_model(plant.robot)
+    attachment = plant.attachment
+    native.plant.payload_joint = attachment.joint
+    native.plant.lever, native.plant.inertia_per_kg = attachment.lever, attachment.inertia_per_kg
+    first_steps, masses = plant.payload.changes(timing.dt, timing.steps)
+    native.plant.change_steps, native.plant.change_masses = first_steps.tolist(), masses.tolist()
     native.plant.viscous = plant.friction.viscous
     native.plant.coulomb = plant.friction.coulomb
+    actuators = native.plant.actuators
+    actuators.torque, actuators.limited = plant.actuators.torque, plant.actuators.limited
+    if plant.actuators.rate is not None:
+        actuators.rate = plant.actuators.rate
     reference = spec.reference
     assert isinstance(reference, SinusoidalReference)
     sinusoid = native.reference
@@ -411,15 +421,17 @@ def _restore(controller: Controller, state: Vector) -> None:
 
 
 def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationDivergedError:
-    names = list(spec.controller.adapted_gains())  # the names; the values are the initial ones
+    initial = {name: np.array(value) for name, value in spec.controller.adapted_gains().items()}
     rows = int(output.rows)
     log = RunLog(
         np.array(output.q),
         np.array(output.v),
         np.array(output.tau),
+        np.array(output.tau_cmd),
         np.array(output.q_read) if spec.measurement is not None else None,
         np.array(output.v_read) if spec.measurement is not None else None,
-        _gains(names, np.asarray(output.gains)),
+        _gains(list(initial), np.asarray(output.gains)),
+        initial_gains=initial,
     )
     _restore(spec.controller, np.asarray(output.final_state))
     integrator = spec.integrator

@@ -1,14 +1,16 @@
 """The true plant: the URDF robot plus a payload schedule and joint friction, eq. (1).
 
 The plant is what the robot really is. It differs from the controller's nominal model (eq. 2) in
-two ways that the controller does not know about:
+three ways that the controller does not know about:
 
-* a point-mass payload at the end effector, piecewise constant in time (:class:`PayloadSchedule`);
+* a payload at the end effector, a point mass or a rigid body, whose mass follows a profile in
+  time: steps or ramps (:class:`PayloadSchedule`);
+* actuator limits on the commanded torque (:class:`~nnsmc_pin.simulation.actuators.ActuatorLimits`);
 * joint friction ``tau_f = f1 qdot + f2 sign(qdot)`` (Table 2, "Disturbance"; the ``F_d qdot +
   F_s(qdot)`` of eq. 1), which Pinocchio's ``aba`` ignores, so the plant subtracts it itself.
 
 Forward dynamics is ``qddot = M(q)^-1 (tau - tau_f - C(q, qdot) qdot - G(q))``, computed by ``pin.aba``
-on the model of the active payload level.
+on the model carrying the current payload mass.
 
 Coulomb friction uses ``sign(0) = 0`` (``numpy.sign``) and no smoothing: the discontinuity at zero
 velocity is not located by the fixed-step integrator, so a step across a velocity reversal sees a
@@ -18,63 +20,159 @@ one-sided friction torque at each Runge-Kutta stage. The resulting error is of o
 error of a few microradians, far below the tracking errors studied here. Without a stiction model,
 a joint whose velocity stays near zero dithers within that band instead of sticking.
 
-Payload changes are instantaneous and keep the joint velocities continuous: the payload is caught
-by an impulse at the switching time, as in the paper's step profile (Figure 5).
+Payload changes happen at control instants and keep the joint velocities continuous: a step is a
+payload caught by an impulse at the switching time, as in the paper's step profile (Figure 5).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.model.robot import PayloadAttachment, RobotModel
+from nnsmc_pin.simulation.actuators import ActuatorLimits
 from nnsmc_pin.validation import finite_array
 
 Vector = NDArray[np.float64]
 
 
+INTERPOLATIONS = ("previous", "linear")
+"""How a payload profile joins its samples: held (steps) or linear (ramps)."""
+
+
 @dataclass(frozen=True)
 class PayloadSchedule:
-    """Piecewise-constant payload mass at the end effector.
+    """The payload at the end effector over time: a mass profile and where the payload sits.
 
     Attributes:
-        times: Switching times [s], increasing, the first one 0. Shape (k,).
-        masses: Mass from each switching time on [kg], >= 0. Shape (k,).
+        times: Sample times [s], increasing, the first one 0. Shape (k,).
+        masses: Mass at each sample time [kg], >= 0. Shape (k,).
+        interpolation: ``"previous"``: each mass holds from its time to the next (steps);
+            ``"linear"``: the mass ramps linearly between samples. Constant after the last time.
+        offset: The payload's centre of mass in ``frame`` [m]. Shape (3,).
+        frame: Frame carrying the payload; the robot's end effector when None.
+        inertia: Rotational inertia about the centre of mass in ``frame``'s axes at the largest
+            mass of ``masses`` [kg m^2], scaled by ``mass / max(masses)`` at other masses (the
+            same body, less dense); a point mass when None. Shape (3, 3).
     """
 
     times: NDArray[np.float64]
     masses: NDArray[np.float64]
+    interpolation: str = "previous"
+    offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    frame: str | None = None
+    inertia: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float)
-        masses = np.asarray(self.masses, dtype=float)
-        if times.ndim != 1 or times.shape != masses.shape or times.size == 0:
+        times = finite_array(self.times, "payload.times").reshape(-1)
+        masses = finite_array(self.masses, "payload.masses").reshape(-1)
+        if times.shape != masses.shape or times.size == 0:
             raise ConfigurationError(
                 f"payload.times and payload.masses must be lists of equal length >= 1, got "
                 f"{times.tolist()} and {masses.tolist()}."
             )
-        if times[0] != 0.0 or np.any(np.diff(times) <= 0.0) or not np.all(np.isfinite(times)):
+        if times[0] != 0.0 or np.any(np.diff(times) <= 0.0):
             raise ConfigurationError(
                 f"payload.times must start at 0 and increase strictly [s], got {times.tolist()}."
             )
-        if np.any(masses < 0.0) or not np.all(np.isfinite(masses)):
+        if np.any(masses < 0.0):
             raise ConfigurationError(f"payload.masses must be >= 0 [kg], got {masses.tolist()}.")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ConfigurationError(
+                f"payload.interpolation must be one of {list(INTERPOLATIONS)}, got "
+                f"{self.interpolation!r}."
+            )
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "masses", masses)
+        object.__setattr__(self, "offset", finite_array(self.offset, "payload.offset", (3,)))
+        if self.inertia is not None:
+            inertia = finite_array(self.inertia, "payload.inertia", (3, 3))
+            object.__setattr__(self, "inertia", inertia)
 
     def mass_at(self, t: float) -> float:
-        """Payload mass at time ``t`` [kg]."""
+        """Payload mass at time ``t`` [s], in [kg]."""
+        if self.interpolation == "linear":
+            return float(np.interp(t, self.times, self.masses))
         return float(self.masses[np.searchsorted(self.times, t, side="right") - 1])
+
+    def changes(self, dt: float, steps: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """The mass of each control period, as the periods where it changes and its new values.
+
+        The one rule of both engines: the mass is sampled at the control instants ``k dt`` and held
+        over the period. A step of ``"previous"`` takes effect at the first control instant at or
+        after its time (``ceil(t / dt)``, with a 1e-9 guard against rounding); a ramp of
+        ``"linear"`` becomes a staircase of one step per period, ``mass_at(k dt)``.
+
+        Returns:
+            ``(first_steps, masses)``: period ``k`` carries ``masses[i]`` for the last ``i`` with
+            ``first_steps[i] <= k``. ``first_steps[0]`` is 0 and the entries increase.
+        """
+        if self.interpolation == "previous":
+            first = np.array([math.ceil(t / dt - 1e-9) for t in self.times], dtype=np.int64)
+            keep = np.append(first[1:] != first[:-1], True)  # two switches in one period: the last
+            first, masses = first[keep], self.masses[keep]
+            first[0] = 0
+            return first[first < max(steps, 1)], masses[first < max(steps, 1)]
+        ramps = [0]
+        for i in np.flatnonzero(self.masses[1:] != self.masses[:-1]):
+            lo = math.ceil(self.times[i] / dt - 1e-9)
+            hi = math.ceil(self.times[i + 1] / dt - 1e-9)
+            ramps.extend(range(max(lo, 1), min(hi, steps - 1) + 1))
+        first = np.unique(np.array(ramps, dtype=np.int64))
+        masses = np.interp(first * dt, self.times, self.masses)
+        change = np.append(True, masses[1:] != masses[:-1])
+        return first[change], masses[change]
 
     @property
     def step_time(self) -> float | None:
         """Time of the first mass change [s], or None for a constant payload."""
-        return float(self.times[1]) if self.times.size > 1 else None
+        changed = np.flatnonzero(self.masses[1:] != self.masses[:-1])
+        if changed.size == 0:
+            return None
+        return float(self.times[changed[0] + (1 if self.interpolation == "previous" else 0)])
+
+    @property
+    def settle_time(self) -> float | None:
+        """Time from which the mass stays constant [s] (the end of the last change), or None."""
+        changed = np.flatnonzero(self.masses[1:] != self.masses[:-1])
+        return None if changed.size == 0 else float(self.times[changed[-1] + 1])
+
+    def scaled(self, factor: float) -> PayloadSchedule:
+        """The same profile with every mass times ``factor`` (>= 0)."""
+        return replace(self, masses=self.masses * float(factor))
+
+    def shifted(self, delay: float) -> PayloadSchedule:
+        """The same profile ``delay`` [s] later (earlier when negative): the mass at ``t`` becomes the
+        mass at ``t - delay``, with the profile's initial mass before it starts.
+        """
+        times = self.times[1:] + float(delay)
+        inside = times > 0.0
+        if not inside.all():  # samples moved before 0: start from the mass at -delay
+            first = self.mass_at(-float(delay))
+            keep = np.flatnonzero(inside)
+            return replace(
+                self,
+                times=np.concatenate(([0.0], times[keep])),
+                masses=np.concatenate(([first], self.masses[1:][keep])),
+            )
+        if self.interpolation == "linear" and delay > 0.0:  # hold the initial mass until the ramp
+            return replace(
+                self,
+                times=np.concatenate(([0.0, float(delay)], times)),
+                masses=np.concatenate((self.masses[:1], self.masses)),
+            )
+        return replace(self, times=np.concatenate(([0.0], times)))
+
+    def attachment(self, robot: RobotModel) -> PayloadAttachment:
+        """Where the payload sits on ``robot``, per kg (:meth:`RobotModel.payload_attachment`)."""
+        top = float(self.masses.max())
+        per_kg = None if self.inertia is None or top == 0.0 else self.inertia / top
+        return robot.payload_attachment(self.offset, self.frame, per_kg)
 
 
 @dataclass(frozen=True)
@@ -120,16 +218,19 @@ class JointFriction:
 
 
 class Plant:
-    """The simulated robot: URDF model, payload schedule and joint friction.
+    """The simulated robot: URDF model, payload profile, joint friction and actuator limits.
 
-    One :class:`RobotModel` is built per payload level at construction (with
-    :meth:`RobotModel.with_payload`), so switching the payload during a run costs nothing.
+    The plant owns one copy of the robot's model whose payload-carrying body is reloaded by
+    :meth:`load_payload` when the payload mass changes (the engines do it at the control periods
+    :meth:`PayloadSchedule.changes` gives), so a payload ramp costs one inertia sum per period.
 
     Attributes:
         robot: The payload-free robot the plant was built from.
-        payload: Payload mass over time.
+        payload: Payload profile over time.
         friction: Joint friction.
-        levels: One model per payload level, ``levels[i]`` carrying ``payload.masses[i]``.
+        actuators: Torque (and rate) limits the plant applies to the commanded torques.
+        attachment: Where the payload sits, per kg, in its carrying joint.
+        mass: The payload mass currently loaded [kg].
     """
 
     def __init__(
@@ -137,39 +238,44 @@ class Plant:
         robot: RobotModel,
         payload: PayloadSchedule | None = None,
         friction: JointFriction | None = None,
-        payload_offset: ArrayLike = (0.0, 0.0, 0.0),
-        payload_frame: str | None = None,
+        actuators: ActuatorLimits | None = None,
     ):
         """Build the plant.
 
         Args:
             robot: The robot without payload (the URDF model).
-            payload: Payload schedule; no payload when None.
+            payload: Payload profile; no payload when None.
             friction: Joint friction; none when None.
-            payload_offset: Position of the point mass in ``payload_frame`` [m]. Shape (3,).
-            payload_frame: Frame carrying the payload; the robot's end effector by default.
+            actuators: Actuator limits; the URDF's effort limits when None
+                (:meth:`ActuatorLimits.of`).
         """
         self.robot = robot
         self.payload = payload or PayloadSchedule(np.zeros(1), np.zeros(1))
         self.friction = friction or JointFriction.none(robot.nv)
-        if self.friction.viscous.shape != (robot.nv,):
-            raise ConfigurationError(
-                f"Friction has {self.friction.viscous.shape[0]} entries but robot {robot.name!r} "
-                f"has {robot.nv} joints."
-            )
-        self.levels: tuple[RobotModel, ...] = tuple(
-            robot.with_payload(float(mass), payload_offset, payload_frame)
-            for mass in self.payload.masses
-        )
-        self._models = [level.model for level in self.levels]
-        self._datas = [level.model.createData() for level in self.levels]
+        self.actuators = actuators or ActuatorLimits.of(robot)
+        for name, size in (
+            ("Friction", self.friction.viscous.shape[0]),
+            ("The actuator limits", self.actuators.torque.shape[0]),
+        ):
+            if size != robot.nv:
+                raise ConfigurationError(
+                    f"{name} has {size} entries but robot {robot.name!r} has {robot.nv} joints."
+                )
+        self.attachment = self.payload.attachment(robot)
+        self._model = robot.model.copy()
+        self._data = self._model.createData()
+        self._body = robot.model.inertias[self.attachment.joint].copy()
         self._has_friction = bool(np.any(self.friction.viscous) or np.any(self.friction.coulomb))
+        self.mass = 0.0
+        self.load_payload(float(self.payload.masses[0]))
 
     def __repr__(self) -> str:
         return (
             f"Plant(robot={self.robot.name!r}, payload_times={self.payload.times.tolist()}, "
             f"payload_masses={self.payload.masses.tolist()}, "
-            f"viscous={self.friction.viscous.tolist()}, coulomb={self.friction.coulomb.tolist()})"
+            f"interpolation={self.payload.interpolation!r}, "
+            f"viscous={self.friction.viscous.tolist()}, coulomb={self.friction.coulomb.tolist()}, "
+            f"torque_limit={self.actuators.torque.tolist()})"
         )
 
     @property
@@ -177,28 +283,26 @@ class Plant:
         """Number of joints."""
         return self.robot.nv
 
-    def level_steps(self, dt: float) -> list[int]:
-        """First control period of each payload level for control period ``dt`` [s].
+    @property
+    def model(self) -> pin.Model:
+        """The plant's model with the payload currently loaded (read it, do not modify it)."""
+        return self._model
 
-        The one rule of both engines: a switch takes effect at the first control instant at or
-        after its time (``ceil(t / dt)``, with a 1e-9 guard against rounding). Shape (levels,),
-        the first entry 0.
+    def load_payload(self, mass: float) -> None:
+        """Carry ``mass`` [kg] of payload from now on; the joint velocities stay as they are.
+
+        A step in mass is a payload caught by an impulse at that instant, as in the paper's step
+        profile (Figure 5). During a ramp the mass grows by a step per control period, which is the
+        accreted mass arriving at the end effector's velocity.
         """
-        return [math.ceil(t / dt - 1e-9) for t in self.payload.times]
-
-    def level_at(self, t: float) -> int:
-        """Index of the payload level active at time ``t`` [s] (a switch applies from its time on)."""
-        return int(np.searchsorted(self.payload.times, t, side="right") - 1)
-
-    def payload_mass(self, t: float) -> float:
-        """Payload mass at time ``t`` [s], in [kg]."""
-        return self.payload.mass_at(t)
+        self.mass = mass
+        self._model.inertias[self.attachment.joint] = self.attachment.loaded(self._body, mass)
 
     def acceleration(self, t: float, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Vector:
-        """Joint acceleration [rad/s^2] of the true plant, eq. (1). Shape (nv,).
+        """Joint acceleration [rad/s^2] of the true plant, eq. (1), at time ``t``. Shape (nv,).
 
         Args:
-            t: Time [s]; selects the payload level.
+            t: Time [s]; selects the payload mass, :meth:`PayloadSchedule.mass_at`.
             q: Joint positions [rad]. Shape (nv,).
             v: Joint velocities [rad/s]. Shape (nv,).
             tau: Applied joint torques [N m]. Shape (nv,).
@@ -206,13 +310,13 @@ class Plant:
         q = self.robot.check_configuration(q)
         v = self.robot.check_velocity(v)
         tau = finite_array(tau, "tau", (self.nv,))
-        return self.accel(self.level_at(t), q, v, tau)
+        self.load_payload(self.payload.mass_at(t))
+        return self.accel(q, v, tau)
 
-    def accel(self, level: int, q: Vector, v: Vector, tau: Vector, sign: Vector | None = None) -> Vector:
-        """Unchecked :meth:`acceleration` for the integrator's inner loop.
+    def accel(self, q: Vector, v: Vector, tau: Vector, sign: Vector | None = None) -> Vector:
+        """Unchecked :meth:`acceleration` with the loaded payload, for the integrator's inner loop.
 
         Args:
-            level: Payload level index, see :meth:`level_at`.
             q: Joint positions [rad], float64. Shape (nv,).
             v: Joint velocities [rad/s], float64. Shape (nv,).
             tau: Applied joint torques [N m], float64. Shape (nv,).
@@ -223,16 +327,15 @@ class Plant:
         """
         if self._has_friction:
             tau = tau - self.friction.torque(v, sign)
-        return pin.aba(self._models[level], self._datas[level], q, v, tau)
+        return pin.aba(self._model, self._data, q, v, tau)
 
-    def energy(self, level: int, q: ArrayLike, v: ArrayLike) -> tuple[float, float]:
-        """Kinetic and potential energy [J] of the plant at payload ``level``.
+    def energy(self, q: ArrayLike, v: ArrayLike) -> tuple[float, float]:
+        """Kinetic and potential energy [J] of the plant with the loaded payload.
 
         The potential energy is Pinocchio's, ``-sum_i m_i g . c_i`` (zero at the base height).
         """
         q = self.robot.check_configuration(q)
         v = self.robot.check_velocity(v)
-        model, data = self._models[level], self._datas[level]
-        kinetic = float(pin.computeKineticEnergy(model, data, q, v))
-        potential = float(pin.computePotentialEnergy(model, data, q))
+        kinetic = float(pin.computeKineticEnergy(self._model, self._data, q, v))
+        potential = float(pin.computePotentialEnergy(self._model, self._data, q))
         return kinetic, potential

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,7 +15,7 @@ from nnsmc_pin.exceptions import ConfigurationError
 
 Array = NDArray[np.float64]
 
-_SIGNALS = ("t", "q", "v", "q_ref", "v_ref", "tau", "payload_mass")
+_SIGNALS = ("t", "q", "v", "q_ref", "v_ref", "tau", "tau_cmd", "payload_mass")
 _META = ("controller", "scenario", "dt", "mode", "log_period")
 
 
@@ -25,7 +26,8 @@ class SimulationResult:
     Samples are taken at the control instants in both modes, every ``log_period`` (a multiple of
     the control period ``dt``). The torque at row ``k`` is the one the controller computed at
     ``t[k]``: held until the next control instant in sampled mode, the control law's value at
-    ``t[k]`` in continuous mode.
+    ``t[k]`` in continuous mode. The adapted weights at row ``k`` are the ones that produced it,
+    in both modes, so a log replays exactly; the weights before the run are in ``metadata``.
 
     Attributes:
         t: Time [s]. Shape (T,).
@@ -33,7 +35,8 @@ class SimulationResult:
         v: True joint velocities [rad/s]. Shape (T, n).
         q_ref: Desired positions [rad]. Shape (T, n).
         v_ref: Desired velocities [rad/s]. Shape (T, n).
-        tau: Commanded joint torques [N m]. Shape (T, n).
+        tau: Applied joint torques [N m]: the commands after the actuator limits. Shape (T, n).
+        tau_cmd: Commanded joint torques [N m], the controller's output. Shape (T, n).
         payload_mass: Payload mass of the plant [kg]. Shape (T,).
         gains: Adapted weights by name (e.g. ``lambda1``, ``k1``), empty for fixed-gain
             controllers. Each shape (T, n).
@@ -45,6 +48,10 @@ class SimulationResult:
         q_measured: Positions the controller read [rad], when a measurement model was used.
             Shape (T, n).
         v_measured: Velocities the controller read [rad/s], likewise. Shape (T, n).
+        torque_limit: The actuators' torque limits [N m] (inf: none). Shape (n,).
+        metadata: JSON-ready facts of the run: ``initial_gains`` (the adapted weights before the
+            first sample), ``controller`` (its gains, as its ``repr``), ``nominal`` (the model
+            error) and anything a caller adds.
     """
 
     t: Array
@@ -62,6 +69,20 @@ class SimulationResult:
     log_period: float = 0.0
     q_measured: Array | None = None
     v_measured: Array | None = None
+    torque_limit: Array | None = None
+    metadata: dict[str, Any] = field(default_factory=dict)
+    tau_cmd: Array = None  # type: ignore[assignment]  # ``tau`` when not given (no limits)
+
+    def __post_init__(self) -> None:
+        if self.tau_cmd is None:
+            self.tau_cmd = self.tau
+
+    @property
+    def saturation(self) -> Array:
+        """Fraction of the logged samples in which each joint's actuator limited the command.
+        Shape (n,).
+        """
+        return np.mean(self.tau != self.tau_cmd, axis=0)
 
     @property
     def error(self) -> Array:
@@ -79,18 +100,28 @@ class SimulationResult:
         changes = np.flatnonzero(np.diff(self.payload_mass) != 0.0)
         return float(self.t[changes[0] + 1]) if changes.size else None
 
+    @property
+    def payload_settle_time(self) -> float | None:
+        """First logged time after the last change of the payload mass [s], or None if it never
+        changes: the end of a ramp, or a step's time.
+        """
+        changes = np.flatnonzero(np.diff(self.payload_mass) != 0.0)
+        return float(self.t[changes[-1] + 1]) if changes.size else None
+
     def save_npz(self, path: str | os.PathLike[str]) -> Path:
         """Write the result to a compressed ``.npz`` file.
 
         Keys: ``t, q, v, q_ref, v_ref, tau, payload_mass``, one key per adapted gain (for NNSMC
         ``lambda1, lambda2, k1, k2, k3``), ``q_measured``/``v_measured`` when present, and the
-        metadata ``controller, scenario, dt, mode, log_period`` as 0-d arrays.
+        metadata ``controller, scenario, dt, mode, log_period`` as 0-d arrays, ``torque_limit``,
+        and :attr:`metadata` as a JSON string under ``metadata``.
 
         Returns:
             The path written.
         """
         path = Path(path)
-        clash = set(self.gains) & set(_SIGNALS + _META + ("q_measured", "v_measured", "gain_names"))
+        reserved = ("q_measured", "v_measured", "gain_names", "torque_limit", "metadata")
+        clash = set(self.gains) & set(_SIGNALS + _META + reserved)
         if clash:
             raise ConfigurationError(f"Adapted gain names {sorted(clash)} clash with result keys.")
         arrays: dict[str, Any] = {name: getattr(self, name) for name in _SIGNALS}
@@ -100,6 +131,9 @@ class SimulationResult:
                 arrays[name] = getattr(self, name)
         arrays.update({name: np.asarray(getattr(self, name)) for name in _META})
         arrays["gain_names"] = np.asarray(list(self.gains), dtype=str)
+        if self.torque_limit is not None:
+            arrays["torque_limit"] = self.torque_limit
+        arrays["metadata"] = np.asarray(json.dumps(self.metadata))
         np.savez_compressed(path, **arrays)
         return path
 
@@ -118,6 +152,8 @@ class SimulationResult:
                 log_period=float(data["log_period"]),
                 q_measured=np.array(data["q_measured"]) if "q_measured" in data else None,
                 v_measured=np.array(data["v_measured"]) if "v_measured" in data else None,
+                torque_limit=np.array(data["torque_limit"]) if "torque_limit" in data else None,
+                metadata=json.loads(str(data["metadata"])) if "metadata" in data else {},
             )
 
     def to_pandas(self) -> Any:
@@ -134,7 +170,7 @@ class SimulationResult:
             ) from e
         columns: dict[str, Array] = {"payload_mass": self.payload_mass}
         signals = {"q": self.q, "v": self.v, "q_ref": self.q_ref, "v_ref": self.v_ref}
-        signals.update({"tau": self.tau, **self.gains})
+        signals.update({"tau": self.tau, "tau_cmd": self.tau_cmd, **self.gains})
         for name, values in signals.items():
             for joint in range(values.shape[1]):
                 columns[f"{name}{joint + 1}" if name[-1].isalpha() else f"{name}_{joint + 1}"] = values[

@@ -11,7 +11,7 @@ photochemical dispersion problems", SIAM Journal on Scientific Computing 20(4), 
 It is L-stable and of order two for *any* matrix ``J`` (a W-method), so the Jacobian may be
 approximate and old: it is formed by forward differences of the closed loop (``2 nv``
 evaluations) and refreshed every ``jacobian_every`` control periods, after a rejected step, and
-when the payload level changes. A step costs two evaluations, the first of which the simulator
+when the payload mass changes. A step costs two evaluations, the first of which the simulator
 already has, so away from rejections a control period costs ``1 + 2 nv / jacobian_every``
 evaluations beyond the one at its start. Near the vertical pose of paper-sim, where the closed
 loop's pole ``-K_1 / M_11`` reaches ``-2.3e4 1/s``, Dormand-Prince needs steps of 3e-6 to 1e-4 s;
@@ -141,7 +141,7 @@ class Rosenbrock2(ErrorControlledIntegrator):
         self._jacobian: Vector | None = None
         self._age = 0
         self._factor: tuple[float, tuple[Vector, NDArray[np.intp]]] | None = None
-        self._level: object = None
+        self._payload: object = None
 
     def advance(
         self,
@@ -151,7 +151,7 @@ class Rosenbrock2(ErrorControlledIntegrator):
         q: Vector,
         v: Vector,
         a: Vector,
-        level: object = None,
+        payload: object = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] given ``a = accel(t, q, v)``; return ``(q, v)``.
 
@@ -163,7 +163,7 @@ class Rosenbrock2(ErrorControlledIntegrator):
             q: Joint positions at ``t`` [rad]. Shape (nv,).
             v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
             a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
-            level: The plant's payload level; a change refreshes the Jacobian.
+            payload: The plant's payload mass; a change refreshes the Jacobian.
 
         Raises:
             SimulationDivergedError: The step fell below ``min_step`` or was rejected
@@ -172,9 +172,9 @@ class Rosenbrock2(ErrorControlledIntegrator):
         n = q.shape[0]
         y = np.concatenate((q, v))
         f0 = np.concatenate((v, a))
-        if self._jacobian is None or self._age >= self.jacobian_every or level != self._level:
+        if self._jacobian is None or self._age >= self.jacobian_every or payload != self._payload:
             self._refresh(accel, t, q, v, a)
-            self._level = level
+            self._payload = payload
         self._age += 1
         h = self._first_step(t, t_end)
         rejections = 0

@@ -172,7 +172,7 @@ def compare_sensitivities(
         # RK4: its one-step dq/dtau is dt^2/2 M^-1 up to O(h^3); semi-implicit Euler would add a
         # bias of 1/substeps and blur the comparison. The torque is held over the period.
         def held(t: float, q: Vector, v: Vector) -> Vector:
-            return accel(0, q, v, tau)
+            return accel(q, v, tau)
 
         for i in range(substeps):
             q, v = rk4_step(held, i * h, q, v, h)

@@ -238,18 +238,28 @@ def run_python(
     q, v = spec.q0.copy(), spec.v0.copy()
     rows = spec.rows
     log = RunLog.empty(rows, nv, spec.measurement is not None)
-    level_steps = plant.level_steps(dt) + [steps + 1]
+    log.initial_gains = {name: np.array(value) for name, value in controller.adapted_gains().items()}
+    change_steps, change_masses = plant.payload.changes(dt, steps)
+    change_steps = np.append(change_steps, steps + 1)
     adapt = spec.adapt
-    torque, update = controller.torque, controller.update
+    torque, update, gains = controller.torque, controller.update, controller.adapted_gains
     accel_plant = plant.accel
+    actuators = plant.actuators
+    limited = actuators.limited
     report = max(1, steps // 100)
-    level = 0
+    change = 0
 
     def check(row: int) -> None:
         error = log.divergence(log.checked, row + 1, limits, plant, every * dt)
         log.checked = row + 1
         if error is not None:
             raise error
+
+    def load_payload(k: int) -> None:
+        nonlocal change
+        while k >= change_steps[change]:
+            plant.load_payload(float(change_masses[change]))
+            change += 1
 
     with np.errstate(over="ignore", invalid="ignore"):
         if mode == "sampled":
@@ -258,7 +268,7 @@ def run_python(
             tau = np.zeros(nv)
 
             def held(t: float, q: Vector, v: Vector) -> Vector:
-                return accel_plant(level, q, v, tau)
+                return accel_plant(q, v, tau)
 
             for k in range(steps):
                 t = k * dt
@@ -267,16 +277,16 @@ def run_python(
                     q_read, v_read = q, v
                 else:
                     q_read, v_read = sensor.measure(q)
-                tau = torque(t, q_read, v_read, ref)
-                if adapt:
-                    update(t, q_read, v_read, ref, tau)
+                tau_cmd = torque(t, q_read, v_read, ref)
+                tau = actuators.apply(tau_cmd, tau, dt) if limited else tau_cmd
                 if k % every == 0:
                     row = k // every
-                    log.record(row, q, v, tau, controller.adapted_gains(), q_read, v_read)
+                    log.record(row, q, v, tau, tau_cmd, gains(), q_read, v_read)
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
                         check(row)
-                while k >= level_steps[level + 1]:
-                    level += 1
+                if adapt:
+                    update(t, q_read, v_read, ref, tau_cmd)
+                load_payload(k)
                 for i in range(substeps):
                     q, v = rk4_step(held, t + i * h, q, v, h)
                 if progress is not None and k % report == 0:
@@ -287,30 +297,31 @@ def run_python(
             integrator.reset()
             reference = _stage_reference(spec.reference)
             advance = integrator.advance
+            clip = actuators.clip if limited else (lambda tau: tau)
 
             def closed_loop(t: float, q: Vector, v: Vector, sign: Vector | None = None) -> Vector:
-                return accel_plant(level, q, v, torque(t, q, v, reference(t)), sign)
+                return accel_plant(q, v, clip(torque(t, q, v, reference(t))), sign)
 
             for k in range(steps):
                 t = k * dt
                 ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
-                while k >= level_steps[level + 1]:
-                    level += 1
-                tau = torque(t, q, v, ref)
+                load_payload(k)
+                tau_cmd = torque(t, q, v, ref)
+                tau = clip(tau_cmd)
                 if k % every == 0:
                     row = k // every
-                    log.record(row, q, v, tau, controller.adapted_gains(), q, v)
+                    log.record(row, q, v, tau, tau_cmd, gains(), q, v)
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
                         check(row)
                 try:
                     q_next, v_next = advance(
-                        closed_loop, t, (k + 1) * dt, q, v, accel_plant(level, q, v, tau), level
+                        closed_loop, t, (k + 1) * dt, q, v, accel_plant(q, v, tau), plant.mass
                     )
                 except SimulationDivergedError:
                     check(k // every)  # a logged sample out of bounds is the clearer report
                     raise
                 if adapt:
-                    update(t, q, v, ref, tau)
+                    update(t, q, v, ref, tau_cmd)
                 q, v = q_next, v_next
                 if progress is not None and k % report == 0:
                     progress(k / steps)

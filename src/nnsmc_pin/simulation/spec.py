@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple, cast
 
 import numpy as np
@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
+from nnsmc_pin.simulation.actuators import ActuatorLimits
 from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table
 from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.simulation.plant import JointFriction, Plant
@@ -57,22 +58,15 @@ class DivergenceLimits:
                 raise ConfigurationError(f"DivergenceLimits.{name} must be > 0, got {value!r}.")
 
 
-def build_plant(
-    scenario: Scenario,
-    robot: RobotModel,
-    payload_offset: ArrayLike = (0.0, 0.0, 0.0),
-    payload_frame: str | None = None,
-) -> Plant:
-    """The true plant of a scenario: ``robot`` plus the scenario's payload schedule and friction.
+def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
+    """The true plant of a scenario: ``robot`` plus the scenario's payload, friction and actuators.
 
     Args:
-        scenario: Provides the payload schedule and the friction coefficients.
+        scenario: Provides the payload profile, the friction and the actuator limits.
         robot: The URDF model (without payload), e.g. from :func:`nnsmc_pin.load_robot`.
-        payload_offset: Point-mass position in the payload frame [m]. Shape (3,).
-        payload_frame: Frame carrying the payload; the end effector by default.
 
     Raises:
-        ConfigurationError: The scenario's friction does not have one entry per joint.
+        ConfigurationError: The scenario's friction or limits do not have one entry per joint.
     """
     if scenario.viscous_friction.shape != (robot.nv,):
         raise ConfigurationError(
@@ -80,7 +74,8 @@ def build_plant(
             f"joints, but robot {robot.name!r} has {robot.nv}."
         )
     friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
-    return Plant(robot, scenario.payload, friction, payload_offset, payload_frame)
+    actuators = ActuatorLimits.of(robot, scenario.torque_limit, scenario.rate_limit)
+    return Plant(robot, scenario.payload, friction, actuators)
 
 
 DIVERGENCE_HINT = (
@@ -158,6 +153,7 @@ class SimulationSpec:
         q0: Initial joint positions [rad]. Shape (nv,).
         v0: Initial joint velocities [rad/s]. Shape (nv,).
         adapt: Whether :meth:`Controller.update` runs (False freezes the weights).
+        metadata: JSON-ready facts of the scenario for the result (model error, payload, limits).
     """
 
     scenario: str
@@ -171,6 +167,7 @@ class SimulationSpec:
     q0: Vector
     v0: Vector
     adapt: bool = True
+    metadata: dict[str, object] = field(default_factory=dict)
 
     @property
     def rows(self) -> int:
@@ -227,6 +224,17 @@ def resolve_run(
     else:
         integrator = None
     plant = plant if plant is not None else build_plant(scenario, load_robot(scenario.robot))
+    if plant.actuators.rate is not None and timing.mode == "continuous":
+        raise ConfigurationError(
+            "The actuators' rate limit applies per control period, in mode='sampled' only; drop "
+            "rate_limit or simulate in the sampled mode."
+        )
+    end = getattr(scenario.reference, "end", math.inf)
+    if end < timing.duration - 1e-12:
+        raise ConfigurationError(
+            f"The reference of scenario {scenario.name!r} ends at t = {end} s, before the end of "
+            f"the run ({timing.duration} s); shorten the duration or extend the reference."
+        )
     nv = plant.nv
     if scenario.reference.dof != nv:
         raise ConfigurationError(
@@ -246,6 +254,7 @@ def resolve_run(
         q0=q_start[0] if q0 is None else finite_array(q0, "q0", (nv,)).copy(),
         v0=v_start[0] if v0 is None else finite_array(v0, "v0", (nv,)).copy(),
         adapt=not freeze_adaptation,
+        metadata=_metadata(scenario, plant),
     )
 
 
@@ -254,7 +263,8 @@ def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
     timing = spec.timing
     ref_rows = np.arange(spec.rows) * timing.every
     q_ref, v_ref, _ = reference_table(spec.reference, ref_rows * timing.dt)
-    levels = np.searchsorted(spec.plant.level_steps(timing.dt), ref_rows, side="right") - 1
+    first_steps, masses = spec.plant.payload.changes(timing.dt, timing.steps)
+    levels = np.searchsorted(first_steps, ref_rows, side="right") - 1
     controller = spec.controller
     return SimulationResult(
         t=cast("NDArray[np.float64]", ref_rows * timing.dt),
@@ -263,7 +273,9 @@ def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
         q_ref=q_ref,
         v_ref=v_ref,
         tau=log.tau,
-        payload_mass=spec.plant.payload.masses[levels],
+        tau_cmd=log.tau_cmd,
+        torque_limit=spec.plant.actuators.torque,
+        payload_mass=masses[levels],
         gains=log.gains,
         controller=getattr(controller, "name", type(controller).__name__),
         scenario=spec.scenario,
@@ -272,6 +284,13 @@ def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
         log_period=timing.every * timing.dt,
         q_measured=log.q_read,
         v_measured=log.v_read,
+        metadata={
+            **spec.metadata,
+            "initial_gains": {
+                name: np.asarray(value).tolist() for name, value in log.initial_gains.items()
+            },
+            "controller": repr(controller),
+        },
     )
 
 
@@ -282,25 +301,30 @@ class RunLog:
     Attributes:
         q: True joint positions [rad]. Shape (rows, nv).
         v: True joint velocities [rad/s]. Shape (rows, nv).
-        tau: Commanded torques [N m]. Shape (rows, nv).
+        tau: Applied torques [N m], the commands after the actuator limits. Shape (rows, nv).
+        tau_cmd: Commanded torques [N m], the controller's output. Shape (rows, nv).
         q_read: Positions the controller read [rad], with a measurement model. Shape (rows, nv).
         v_read: Velocities the controller read [rad/s], likewise.
         gains: Adapted weights by name, each shape (rows, ...).
         checked: Rows already checked for divergence.
+        initial_gains: The adapted weights before the first sample.
     """
 
     q: Vector
     v: Vector
     tau: Vector
+    tau_cmd: Vector
     q_read: Vector | None
     v_read: Vector | None
     gains: dict[str, Vector]
     checked: int = 0
+    initial_gains: dict[str, Vector] = field(default_factory=dict)
 
     @classmethod
     def empty(cls, rows: int, nv: int, measured: bool) -> RunLog:
         """Preallocated histories of ``rows`` samples."""
         return cls(
+            np.empty((rows, nv)),
             np.empty((rows, nv)),
             np.empty((rows, nv)),
             np.empty((rows, nv)),
@@ -315,14 +339,16 @@ class RunLog:
         q: Vector,
         v: Vector,
         tau: Vector,
+        tau_cmd: Vector,
         gains: dict[str, Vector],
         q_read: Vector,
         v_read: Vector,
     ) -> None:
-        """Write one logged sample."""
+        """Write one logged sample; ``gains`` are the weights that produced ``tau_cmd``."""
         self.q[row] = q
         self.v[row] = v
         self.tau[row] = tau
+        self.tau_cmd[row] = tau_cmd
         if self.q_read is not None and self.v_read is not None:
             self.q_read[row] = q_read
             self.v_read[row] = v_read
@@ -343,7 +369,7 @@ class RunLog:
         blocks = (
             ("q", self.q, limits.position, "rad"),
             ("qdot", self.v, limits.velocity, "rad/s"),
-            ("tau", self.tau, limits.torque, "N m"),
+            ("tau", self.tau_cmd, limits.torque, "N m"),
         )
         bad = np.zeros(hi - lo, dtype=bool)
         for _, values, bound, _ in blocks:
@@ -361,12 +387,31 @@ class RunLog:
                     f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
                     f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
                     f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
-                    f"qdot = {self.v[first]}, tau = {self.tau[first]}. {DIVERGENCE_HINT}",
+                    f"qdot = {self.v[first]}, tau = {self.tau_cmd[first]}. {DIVERGENCE_HINT}",
                     time=t,
                     joint=joint,
                     signal=label,
                 )
         raise AssertionError("unreachable: a bad row has a bad joint")
+
+
+def _metadata(scenario: Scenario, plant: Plant) -> dict[str, object]:
+    payload = plant.payload
+    return {
+        "nominal": scenario.nominal.metadata(),
+        "payload": {
+            "times": payload.times.tolist(),
+            "masses": payload.masses.tolist(),
+            "interpolation": payload.interpolation,
+            "offset": payload.offset.tolist(),
+            "frame": payload.frame or plant.robot.ee_frame,
+            "inertia": None if payload.inertia is None else payload.inertia.tolist(),
+        },
+        "actuators": {
+            "torque_limit": [float(x) for x in plant.actuators.torque],
+            "rate_limit": None if plant.actuators.rate is None else plant.actuators.rate.tolist(),
+        },
+    }
 
 
 def _measurement(

@@ -55,7 +55,7 @@ class RunSetup(NamedTuple):
 
     Attributes:
         scenario: The base scenario with the run's payload, friction and duration.
-        controller: The controller, built on ``robot.perturbed(mass_scale, length_scale)`` (eq. 2).
+        controller: The controller, built on the run's nominal model (eq. 2).
         plant: The true robot with the run's payload schedule and friction.
         measurement: The run's encoder model, or None when it reads the true state.
     """
@@ -81,7 +81,7 @@ def build_run(spec: SweepSpec, run: RunSpec) -> RunSetup:
     scenario = spec.run_scenario(run)
     # Loaded per run (2 ms): RobotModel holds a Pinocchio data, so threads must not share one.
     robot = load_robot(scenario.robot)
-    nominal = robot.perturbed(run.mass_scale, run.length_scale)
+    nominal = scenario.nominal_robot(robot)
     entry = spec.entry(run.controller)
     controller = make_controller(
         entry.controller, nominal, scenario.dt, **entry.constructor_gains(scenario.dt, robot.nv)

@@ -5,11 +5,13 @@ A sweep is the Cartesian product of its axes, one run per point (:class:`RunSpec
     controllers x payload_mass x payload_step_time x mass_scale x length_scale
                 x friction_scale x position_noise x replicate
 
-* ``payload_mass`` [kg] and ``payload_step_time`` [s] replace the scenario's payload by a single
-  step from the scenario's initial mass to ``payload_mass`` at ``payload_step_time`` (a step time of
-  0 means that mass from the start).
-* ``mass_scale`` and ``length_scale`` are errors of the *nominal* model (eq. 2): the controller is
-  built on ``robot.perturbed(mass_scale, length_scale)`` while the plant stays the true robot.
+* ``payload_mass`` [kg] *scales* the scenario's payload profile so that its largest mass becomes
+  ``payload_mass`` (every mass times ``payload_mass / max(masses)``); ``payload_step_time`` [s]
+  *shifts* the whole profile in time so that its first change happens then. A sweep never
+  replaces the profile: a ramp stays a ramp, a staircase a staircase.
+* ``mass_scale`` and ``length_scale`` are errors of the *nominal* model (eq. 2), multiplying the
+  scenario's ``[nominal]`` factors: the controller is built on the scaled model while the plant
+  stays the true robot.
 * ``friction_scale`` multiplies the plant's viscous and Coulomb coefficients.
 * ``position_noise`` [rad] is the standard deviation of the encoder noise of
   :class:`~nnsmc_pin.simulation.measurement.MeasurementModel`; the velocity the controller sees is
@@ -25,12 +27,12 @@ makes the per-point comparison of controllers fairer.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import hashlib
 import itertools
 import json
 import math
 import os
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,11 +42,26 @@ import numpy as np
 
 from nnsmc_pin.controllers.adaptation import default_learning_rates, weight_box_from_table
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
-from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.resources import scenario_dir
-from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+from nnsmc_pin.schema import (
+    REQUIRED,
+    Invalid,
+    Key,
+    Kind,
+    OpenTable,
+    Source,
+    Table,
+    array,
+    check_value,
+    integer,
+    number,
+    text,
+    validate,
+)
+from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA, MeasurementModel
+from nnsmc_pin.simulation.scenario import Scenario, check_gains, load_scenario, read_toml
 
 AXES: tuple[str, ...] = (
     "payload_mass",
@@ -60,21 +77,14 @@ RATE_SCALES = ("learning_rate_scale", "slope_rate_scale", "gain_rate_scale")
 """NNSMC pseudo-gains: factors on :func:`default_learning_rates` (all rows, the two slope rows
 ``lambda1, lambda2``, or the three gain rows ``k1, k2, k3``)."""
 
-_TOP_KEYS = frozenset(
-    {
-        "name",
-        "description",
-        "scenario",
-        "duration",
-        "seed",
-        "repeats",
-        "controllers",
-        "grid",
-        "measurement",
-        "gains",
-        "variants",
-    }
-)
+AXIS_DOCS = {
+    "payload_mass": "[kg] largest mass of the scenario's payload profile, which is scaled to it",
+    "payload_step_time": "[s] time of the profile's first change, which is shifted to it",
+    "mass_scale": "nominal model masses / true masses, times the scenario's [nominal]",
+    "length_scale": "nominal model link lengths / true lengths, times the scenario's [nominal]",
+    "friction_scale": "factor on the plant's friction coefficients",
+    "position_noise": "[rad] encoder noise std (> 0 switches on the encoder model)",
+}
 
 
 def _digest(payload: object, length: int = 16) -> str:
@@ -232,10 +242,10 @@ class SweepSpec:
                 "substeps": s.substeps,
                 "log_period": s.log_period,
                 "integrator": s.integrator,
-                "reference": {
-                    key: getattr(s.reference, key) for key in ("offset", "amplitude", "period", "phase")
-                },
-                "initial_mass": float(s.payload.masses[0]),
+                "reference": repr(s.reference),
+                "payload": repr(s.payload),
+                "nominal": s.nominal.metadata(),
+                "actuators": [s.torque_limit, s.rate_limit],
                 "viscous": s.viscous_friction,
                 "coulomb": s.coulomb_friction,
                 "duration": self.duration,
@@ -284,22 +294,29 @@ class SweepSpec:
         return len(self.controllers) * self.repeats * math.prod(len(v) for v in self.grid.values())
 
     def run_scenario(self, run: RunSpec) -> Scenario:
-        """The base scenario with the run's payload, friction, duration and measurement."""
-        from nnsmc_pin.simulation.scenario import PayloadSchedule
-
-        initial = float(self.scenario.payload.masses[0])
-        if run.payload_step_time > 0.0:
-            payload = PayloadSchedule(
-                np.array([0.0, run.payload_step_time]), np.array([initial, run.payload_mass])
-            )
-        else:
-            payload = PayloadSchedule(np.zeros(1), np.array([run.payload_mass]))
+        """The base scenario with the run's payload (scaled and shifted), model error, friction,
+        duration and measurement.
+        """
+        base = self.scenario
+        payload = base.payload
+        top = float(payload.masses.max())
+        if run.payload_mass != top:
+            payload = payload.scaled(run.payload_mass / top)
+        start = base.payload.step_time
+        if start is not None and run.payload_step_time != start:
+            payload = payload.shifted(run.payload_step_time - start)
+        nominal = dataclasses.replace(
+            base.nominal,
+            mass_scale=base.nominal.mass_scale * run.mass_scale,
+            length_scale=base.nominal.length_scale * run.length_scale,
+        )
         return dataclasses.replace(
-            self.scenario,
+            base,
             duration=self.duration,
             payload=payload,
-            viscous_friction=self.scenario.viscous_friction * run.friction_scale,
-            coulomb_friction=self.scenario.coulomb_friction * run.friction_scale,
+            nominal=nominal,
+            viscous_friction=base.viscous_friction * run.friction_scale,
+            coulomb_friction=base.coulomb_friction * run.friction_scale,
             measurement=None,
         )
 
@@ -353,19 +370,26 @@ def _validate(spec: SweepSpec) -> None:
             f"grid.payload_step_time: steps {late} s are not before the end of the run "
             f"(duration = {spec.duration} s)."
         )
+    payload = spec.scenario.payload
+    if float(payload.masses.max()) == 0.0 and any(m != 0.0 for m in spec.grid["payload_mass"]):
+        raise ConfigurationError(
+            f"grid.payload_mass scales the scenario's payload profile, but scenario "
+            f"{spec.scenario.name!r} carries none; give it a [payload] profile (times, masses)."
+        )
+    if payload.step_time is None and spec.grid["payload_step_time"] != (0.0,):
+        raise ConfigurationError(
+            f"grid.payload_step_time shifts the scenario's payload profile, but the payload of "
+            f"scenario {spec.scenario.name!r} never changes; give it a [payload] profile that does."
+        )
     if isinstance(spec.repeats, bool) or not isinstance(spec.repeats, int) or spec.repeats < 1:
         raise ConfigurationError(f"repeats must be an integer >= 1, got {spec.repeats!r}.")
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
         raise ConfigurationError(f"seed must be an integer >= 0, got {spec.seed!r}.")
     if spec.measurement is not None:
-        known = set(MeasurementModel.__dataclass_fields__) - {"position_noise", "seed"}
-        unknown = set(spec.measurement) - known
-        if unknown:
-            raise ConfigurationError(
-                f"measurement.{sorted(unknown)[0]}: unknown key; the keys are {sorted(known)} "
-                "(position_noise is a grid axis, the seed is derived)."
-            )
-        MeasurementModel(**spec.measurement)
+        options = validate(
+            spec.measurement, SWEEP_SCHEMA.key("measurement").kind, None, ("measurement",)
+        )  # type: ignore[arg-type]
+        MeasurementModel(**options)
     if spec.scenario.mode == "continuous" and (
         spec.measurement is not None or any(v > 0.0 for v in spec.grid["position_noise"])
     ):
@@ -417,107 +441,205 @@ def load_sweep_spec(name_or_path: str | os.PathLike[str]) -> SweepSpec:
             the offending key.
     """
     path = resolve_spec_path(name_or_path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise ConfigurationError(f"Sweep spec {str(path)!r} is not valid TOML: {e}.") from e
-    try:
-        return parse_sweep_spec(data, path)
-    except NnsmcError as e:
-        raise ConfigurationError(f"Sweep spec {str(path)!r}: {e}") from e
+    data, source = read_toml(path)
+    return parse_sweep_spec(data, path, source)
 
 
-def parse_sweep_spec(data: dict[str, Any], path: Path | None = None) -> SweepSpec:
+def _names() -> Kind:
+    def convert(value: Any) -> list[str]:
+        if not isinstance(value, list) or not value or not all(isinstance(n, str) for n in value):
+            raise Invalid(f"must be a non-empty list of controller names or labels, got {value!r}")
+        return value
+
+    return Kind("list of strings", convert)
+
+
+def _axis(value: Any) -> tuple[float, ...]:
+    values = array(1, finite=True, scalar=True).convert(value)
+    return tuple(float(v) for v in np.atleast_1d(values))
+
+
+_ANY_TABLE = OpenTable(Kind("value", lambda value: value), describe="key")
+
+SWEEP_SCHEMA = Table(
+    (
+        Key("name", text(), None, doc="sweep name", default_doc="the file's stem"),
+        Key("description", text(), "", doc="one line of text"),
+        Key(
+            "scenario",
+            text(),
+            REQUIRED,
+            doc="base scenario: a bundled name or a TOML path (relative to this file)",
+        ),
+        Key(
+            "duration", number(positive=True), None, "s", "simulated time of each run", "the scenario's"
+        ),
+        Key("seed", integer(0), 0, doc="master seed of the noise"),
+        Key("repeats", integer(1), 1, doc="noise realizations per grid point"),
+        Key(
+            "controllers",
+            _names(),
+            ["pd", "pdg", "smc", "nnsmc"],
+            doc="controller names or variant labels",
+        ),
+        Key(
+            "grid",
+            Table(
+                tuple(
+                    Key(
+                        axis,
+                        Kind("number or list of numbers", _axis),
+                        None,
+                        doc=AXIS_DOCS[axis],
+                        default_doc="the scenario's",
+                    )
+                    for axis in AXES
+                ),
+                "The axes of the product.",
+            ),
+            {},
+        ),
+        Key(
+            "measurement",
+            Table(
+                tuple(
+                    key for key in MEASUREMENT_SCHEMA.keys if key.name not in ("position_noise", "seed")
+                ),
+                "Base encoder options of every run (position_noise is a grid axis, the seed is derived).",
+            ),
+            None,
+        ),
+        Key("gains", OpenTable(_ANY_TABLE, describe="label"), {}, doc="gain overrides by label"),
+        Key(
+            "variants",
+            OpenTable(_ANY_TABLE, describe="label"),
+            {},
+            doc="new labels: `controller = NAME` and its gains",
+        ),
+    ),
+    "A robustness sweep.",
+)
+"""The sweep-spec format."""
+
+
+def parse_sweep_spec(
+    data: dict[str, Any], path: Path | None = None, source: Source | None = None
+) -> SweepSpec:
     """Build a :class:`SweepSpec` from the parsed TOML (see :func:`load_sweep_spec`).
 
     Args:
         data: The TOML document as a dictionary.
         path: The file it came from; a relative ``scenario`` path is resolved against its folder.
+        source: Its text, to locate errors by line.
     """
-    unknown = set(data) - _TOP_KEYS
-    if unknown:
-        raise ConfigurationError(
-            f"{sorted(unknown)[0]}: unknown key; the top-level keys are {sorted(_TOP_KEYS)}."
-        )
-    if "scenario" not in data:
-        raise ConfigurationError("scenario: missing key (a bundled scenario name or a TOML path).")
-    scenario_ref = str(data["scenario"])
+    source = source or Source(path)
+    values = validate(data, SWEEP_SCHEMA, source)
+    scenario_ref = values["scenario"]
     if path is not None and (path.parent / scenario_ref).is_file():
         scenario_ref = str(path.parent / scenario_ref)
-    scenario = load_scenario(scenario_ref)
-    duration = data.get("duration", scenario.duration)
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)):
-        raise ConfigurationError(f"duration must be a number [s], got {duration!r}.")
+    try:
+        scenario = load_scenario(scenario_ref)
+    except SchemaError:
+        raise
+    except NnsmcError as e:
+        raise source.error((), "scenario", str(e)) from e
+    duration = values["duration"] or scenario.duration
 
-    names = data.get("controllers", ["pd", "pdg", "smc", "nnsmc"])
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        raise ConfigurationError(f"controllers must be a list of names, got {names!r}.")
-    gains = _table(data, "gains")
-    variants = _table(data, "variants")
+    names = values["controllers"]
+    gains, variants = values["gains"], values["variants"]
     entries = []
     for label in names:
         if label in variants:
-            variant = dict(_table(variants, label, f"variants.{label}"))
-            if "controller" not in variant:
-                raise ConfigurationError(f"variants.{label}.controller: missing key.")
-            controller = str(variant.pop("controller"))
-            merged = {**scenario.controllers.get(controller, {}), **variant}
+            variant = dict(variants[label])
+            controller = variant.pop("controller", None)
+            if not isinstance(controller, str):
+                raise source.error(
+                    ("variants", label),
+                    "controller",
+                    f"needs the registry name of the controller, one of {list(CONTROLLERS)}; got {controller!r}.",
+                )
+            merged = {
+                **scenario.controllers.get(controller, {}),
+                **_gain_table_of(controller, variant, source, ("variants", label)),
+            }
         else:
             controller = label
+            if controller not in CONTROLLERS:
+                match = difflib.get_close_matches(label, list(CONTROLLERS), n=1)
+                hint = f" (did you mean {match[0]!r}?)" if match else ""
+                raise source.error(
+                    (),
+                    "controllers",
+                    f"unknown controller {label!r}{hint}; choose from {list(CONTROLLERS)}, or "
+                    f"define it as [variants.{label}] with controller = NAME.",
+                )
             merged = dict(scenario.controllers.get(controller, {}))
-        merged.update(_table(gains, label, f"gains.{label}"))
+        merged.update(_gain_table_of(controller, gains.get(label, {}), source, ("gains", label)))
         entries.append(ControllerEntry.make(label, controller, merged))
     extra = sorted((set(variants) | set(gains)) - set(names))
     if extra:
-        raise ConfigurationError(
-            f"gains/variants.{extra[0]}: not in controllers = {names}; add it there or remove it."
+        raise source.error(
+            ("gains" if extra[0] in gains else "variants",),
+            extra[0],
+            f"not in controllers = {names}; add it there or remove it.",
         )
-
-    grid_table = _table(data, "grid")
-    defaults = _scenario_axes(scenario)
-    grid: dict[str, tuple[float, ...]] = {}
-    for axis, value in grid_table.items():
-        if axis not in AXES:
-            raise ConfigurationError(f"grid.{axis}: unknown axis; the axes are {list(AXES)}.")
-        values = value if isinstance(value, list) else [value]
-        grid[axis] = tuple(
-            float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in values
-        )
-    for axis in AXES:
-        grid.setdefault(axis, defaults[axis])
-    measurement = data.get("measurement")
-    if measurement is not None and not isinstance(measurement, dict):
-        raise ConfigurationError(f"measurement must be a table, got {measurement!r}.")
+    grid = _scenario_axes(scenario)
+    grid.update({axis: value for axis, value in values["grid"].items() if value is not None})
+    measurement = values["measurement"]
     if measurement is None and scenario.measurement is not None:
         measurement = {
             k: v for k, v in scenario.measurement.items() if k not in ("seed", "position_noise")
         }
-    return SweepSpec(
-        name=str(data.get("name", path.stem if path else "sweep")),
-        description=str(data.get("description", "")),
-        scenario=scenario,
-        duration=float(duration),
-        controllers=tuple(entries),
-        grid=grid,
-        repeats=data.get("repeats", 1),
-        seed=data.get("seed", 0),
-        measurement=measurement,
-        source=path,
-    )
+    try:
+        return SweepSpec(
+            name=values["name"] or (path.stem if path else "sweep"),
+            description=values["description"],
+            scenario=scenario,
+            duration=float(duration),
+            controllers=tuple(entries),
+            grid=grid,
+            repeats=values["repeats"],
+            seed=values["seed"],
+            measurement=measurement,
+            source=path,
+        )
+    except SchemaError:
+        raise
+    except NnsmcError as e:
+        raise SchemaError(f"{path or 'sweep spec'}: {e}", path) from e
 
 
-def _table(data: dict[str, Any], key: str, where: str | None = None) -> dict[str, Any]:
-    value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise ConfigurationError(f"{where or key} must be a table, got {value!r}.")
-    return value
+def _gain_table_of(
+    controller: str, gains: dict[str, Any], source: Source, table: tuple[str, ...]
+) -> dict[str, Any]:
+    """A sweep's gain table of ``controller``: its constructor's keys, plus the NNSMC's
+    :data:`RATE_SCALES`.
+    """
+    if controller not in CONTROLLERS:
+        raise source.error(
+            table[:-1],
+            table[-1],
+            f"unknown controller {controller!r}; choose one of {list(CONTROLLERS)}.",
+        )
+    scales = {key: gains[key] for key in RATE_SCALES if key in gains}
+    for key, value in scales.items():
+        if controller != "nnsmc":
+            raise source.error(
+                table,
+                key,
+                f"only the nnsmc controller takes the learning-rate scales {list(RATE_SCALES)}.",
+            )
+        check_value(value, number(positive=True), source, table, key)
+    rest = {key: value for key, value in gains.items() if key not in RATE_SCALES}
+    checked = check_gains(controller, rest, source, table) if rest else {}
+    return {**checked, **scales}
 
 
 def _scenario_axes(scenario: Scenario) -> dict[str, tuple[float, ...]]:
     """Axis values that reproduce the base scenario: its payload step, no model error, no noise."""
     step = scenario.payload.step_time
     return {
-        "payload_mass": (float(scenario.payload.masses[-1]),),
+        "payload_mass": (float(scenario.payload.masses.max()),),
         "payload_step_time": (0.0 if step is None else step,),
         "mass_scale": (1.0,),
         "length_scale": (1.0,),

@@ -1,0 +1,64 @@
+"""The controller's model error relative to the plant: what the controller believes, eq. (2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.validation import finite_array
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    """How the controller's nominal model differs from the true robot.
+
+    Attributes:
+        mass_scale: Factor on each body's mass and rotational inertia, one or per joint
+            (:meth:`RobotModel.perturbed`). Shape () or (nv,).
+        length_scale: Factor on each link length, one or per joint. Shape () or (nv,).
+        payload: Payload mass the controller knows about [kg], >= 0, carried where the plant's
+            payload sits.
+    """
+
+    mass_scale: NDArray[np.float64] = field(default_factory=lambda: np.ones(()))
+    length_scale: NDArray[np.float64] = field(default_factory=lambda: np.ones(()))
+    payload: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("mass_scale", "length_scale"):
+            object.__setattr__(self, name, finite_array(getattr(self, name), name))
+
+    @property
+    def exact(self) -> bool:
+        """Whether the controller's model is the true robot without payload."""
+        return bool(np.all(self.mass_scale == 1.0) and np.all(self.length_scale == 1.0)) and (
+            self.payload == 0.0
+        )
+
+    def of(
+        self,
+        robot: RobotModel,
+        offset: ArrayLike = (0.0, 0.0, 0.0),
+        frame: str | None = None,
+        inertia_per_kg: ArrayLike | None = None,
+    ) -> RobotModel:
+        """The nominal model of ``robot``: scaled, then carrying the known payload placed as the
+        plant's (:meth:`RobotModel.with_payload`'s ``offset``, ``frame``, ``inertia``).
+        """
+        if self.exact:
+            return robot
+        model = robot.perturbed(self.mass_scale, self.length_scale)
+        if self.payload == 0.0:
+            return model
+        return model.with_payload(self.payload, offset, frame, inertia_per_kg)
+
+    def metadata(self) -> dict[str, object]:
+        """The model error as JSON-ready values, for a result's metadata."""
+        return {
+            "mass_scale": self.mass_scale.tolist(),
+            "length_scale": self.length_scale.tolist(),
+            "payload": self.payload,
+        }
