@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nnsmc_pin import load_robot, load_scenario
+from nnsmc_pin import SplineReference, load_reference_table, load_robot, load_scenario
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
@@ -366,3 +366,106 @@ def test_rosenbrock_native_equals_python(name, user_scenario):
             runs[engine] = (result, integrator.stats)
         assert_same_run(runs["native"][0], runs["python"][0], f"ros2, {name} on {scenario.name}")
         assert_same_stats(runs["native"][1], runs["python"][1])
+
+
+# ---------------------------------------------------------------------------------------------
+# Spline references (waypoints and tables) on both engines.
+
+SPLINE_DURATION = 3.0
+
+
+def waypoint_reference() -> SplineReference:
+    """A brisk waypoint motion (peaks near 2 rad/s on joint 1) that keeps the arm well away from
+    the vertical pose of paper-sim's t = 0 (q2 >= 20 deg, q3 >= 30 deg): M11 stays large, so the
+    1 kHz sampled loop of paper-exp is stable on it."""
+    return SplineReference.from_waypoints_deg(
+        [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0],
+        [
+            [0.0, 30.0, 50.0],
+            [35.0, 45.0, 30.0],
+            [-25.0, 20.0, 75.0],
+            [20.0, 50.0, 40.0],
+            [-10.0, 25.0, 70.0],
+            [30.0, 40.0, 45.0],
+            [0.0, 35.0, 60.0],
+        ],
+    )
+
+
+@pytest.fixture(scope="module")
+def table_reference(tmp_path_factory) -> SplineReference:
+    """A logged task: positions, velocities and accelerations every 20 ms, as a .npz file."""
+    t = np.linspace(0.0, SPLINE_DURATION, 151)
+    offset, amplitude = np.deg2rad([10.0, 35.0, 55.0]), np.deg2rad([30.0, 12.0, 20.0])
+    omega, phase = np.array([2.5, 4.0, 3.0]), np.array([0.0, 1.0, -0.5])
+    angle = np.outer(t, omega) + phase
+    path = tmp_path_factory.mktemp("table") / "task.npz"
+    np.savez(
+        path,
+        t=t,
+        q_d=offset + amplitude * np.sin(angle),
+        v_d=amplitude * omega * np.cos(angle),
+        a_d=-amplitude * omega**2 * np.sin(angle),
+    )
+    return load_reference_table(path, dof=3)
+
+
+@pytest.mark.parametrize("kind", ["waypoints", "table"])
+def test_kernel_samples_spline_references_as_python_does(kind, table_reference, rng):
+    reference = waypoint_reference() if kind == "waypoints" else table_reference
+    # Random times, every break exactly (the interval rule), and times beyond both ends.
+    times = np.concatenate(
+        [rng.uniform(reference.start - 0.2, reference.end + 0.2, 2000), reference.breaks]
+    )
+    expected = reference.table(times)
+    sampled = native._core.reference_table(native.native_reference(reference), times)
+    for i, field in enumerate(("q", "v", "a")):
+        # The same operations in the same order, without fused multiply-add: the same floats.
+        np.testing.assert_array_equal(sampled[i], expected[i], err_msg=f"{kind}: {field}")
+
+
+def test_kernel_samples_a_padded_linear_spline_as_python_does():
+    reference = SplineReference(np.array([0.0, 1.0, 3.0]), np.array([[[2.0], [0.5]], [[-1.0], [2.5]]]))
+    assert reference.degree == 2
+    times = np.linspace(-1.0, 4.0, 101)
+    expected = reference.table(times)
+    sampled = native._core.reference_table(native.native_reference(reference), times)
+    for i in range(3):
+        np.testing.assert_array_equal(sampled[i], expected[i], err_msg=f"field {i}")
+    np.testing.assert_array_equal(expected[2], 0.0, err_msg="a linear spline has no acceleration")
+
+
+@pytest.mark.parametrize("kind", ["waypoints", "table"])
+@pytest.mark.parametrize("scenario_name", ["paper-exp", "paper-sim"])  # sampled RK4; continuous DP45
+@pytest.mark.parametrize("name", ["smc", "nnsmc"])
+def test_native_equals_python_on_spline_references(kind, scenario_name, name, table_reference):
+    reference = waypoint_reference() if kind == "waypoints" else table_reference
+    scenario = replace(load_scenario(scenario_name), reference=reference)
+    runs = both_engines(scenario, name, duration=SPLINE_DURATION)
+    native_result, python_result = runs["native"][0], runs["python"][0]
+    label = f"{name} on {scenario_name} with a {kind} reference"
+    assert_same_run(native_result, python_result, label)
+    # The runs are the tracking task they claim to be: the reference moves briskly, M11 stays
+    # far from the vertical pose's 5.5e-4 kg m^2, and the arm follows within a few degrees.
+    robot = load_robot()
+    q_ref = native_result.q_ref
+    assert np.max(np.abs(np.diff(q_ref, axis=0))) / scenario.dt > 1.0, label
+    assert min(robot.mass_matrix(q)[0, 0] for q in q_ref[::50]) > 0.05, label
+    assert np.max(np.abs(native_result.q - q_ref)) < np.deg2rad(5.0), label
+
+
+class UserReference(SplineReference):
+    """A user's reference: its sampling may differ, so only the Python engine runs it."""
+
+
+def test_native_refuses_an_unknown_reference_with_the_reason():
+    scenario = load_scenario("paper-exp")
+    spline = waypoint_reference()
+    user = UserReference(np.array(spline.breaks), np.array(spline.coefficients))
+    spec = controller_run(replace(scenario, reference=user), "smc", load_robot(), duration=0.2)
+    assert "UserReference is not built in" in native.unsupported(spec)
+    assert choose_engine(spec, "auto") == "python"
+    spline_spec = controller_run(replace(scenario, reference=spline), "smc", load_robot(), duration=0.2)
+    assert native.unsupported(spline_spec) is None
+    with pytest.raises(ConfigurationError, match="cannot sample a UserReference"):
+        native.native_reference(user)

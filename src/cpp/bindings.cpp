@@ -2,12 +2,14 @@
 // the entry points. No physics here (see the headers in nnsmc/).
 #include <chrono>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <pinocchio/algorithm/aba.hpp>
@@ -59,6 +61,22 @@ NB_MODULE(_core, m) {
       .def_rw("phase", &SinusoidSpec::phase)
       .def_rw("speed", &SinusoidSpec::speed)
       .def_rw("curvature", &SinusoidSpec::curvature);
+
+  nb::class_<PiecewisePolynomialSpec>(m, "PiecewisePolynomialSpec")
+      .def(nb::init<>())
+      .def_rw("breaks", &PiecewisePolynomialSpec::breaks)
+      .def_rw("coefficients", &PiecewisePolynomialSpec::coefficients)
+      .def_rw("velocity", &PiecewisePolynomialSpec::velocity)
+      .def_rw("acceleration", &PiecewisePolynomialSpec::acceleration)
+      .def_rw("degree", &PiecewisePolynomialSpec::degree);
+
+  nb::class_<ReferenceSpec>(m, "ReferenceSpec")
+      .def(nb::init<>())
+      .def_rw("kind", &ReferenceSpec::kind)
+      .def_rw("sinusoid", &ReferenceSpec::sinusoid)
+      .def_rw("piecewise_polynomial", &ReferenceSpec::piecewise_polynomial);
+  m.attr("SINUSOID") = static_cast<int>(ReferenceSpec::SINUSOID);
+  m.attr("PIECEWISE_POLYNOMIAL") = static_cast<int>(ReferenceSpec::PIECEWISE_POLYNOMIAL);
 
   nb::class_<PDSpec>(m, "PDSpec")
       .def(nb::init<>())
@@ -243,6 +261,22 @@ NB_MODULE(_core, m) {
         return simulate_batch(pointers, threads);
       },
       "specs"_a, "threads"_a, "Run many specifications on a pool of threads, with the GIL released.");
+  m.def(
+      "reference_table",
+      [](const ReferenceSpec& reference, const Vector& times) {
+        check_reference(reference, reference.dof());
+        const Eigen::Index n = reference.dof();
+        RowMatrix q(times.size(), n), v(times.size(), n), a(times.size(), n);
+        ReferenceSample sample(static_cast<int>(n));
+        for (Eigen::Index k = 0; k < times.size(); ++k) {
+          sample_reference(reference, times[k], sample);
+          q.row(k) = sample.q.transpose();
+          v.row(k) = sample.v.transpose();
+          a.row(k) = sample.a.transpose();
+        }
+        return std::make_tuple(q, v, a);
+      },
+      "reference"_a, "times"_a, "q_d, q_d', q_d'' at each time, as the kernel samples them (for tests).");
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");
 }

@@ -7,6 +7,8 @@ from nnsmc_pin.exceptions import (
     ModelLoadError,
     ModelStructureError,
     NnsmcError,
+    ReferenceDataError,
+    ReferenceFileNotFoundError,
     SimulationDivergedError,
     StateError,
     UrdfNotFoundError,
@@ -30,7 +32,12 @@ from nnsmc_pin.simulation import (
     run_controller,
     simulate,
 )
-from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
+from nnsmc_pin.trajectory import (
+    ReferenceSample,
+    SinusoidalReference,
+    SplineReference,
+    load_reference_table,
+)
 
 __version__ = "0.1.0"
 
@@ -46,15 +53,19 @@ __all__ = [
     "PAPER_CONTROLLERS",
     "PAPER_ROBOT",
     "PayloadSchedule",
+    "ReferenceDataError",
+    "ReferenceFileNotFoundError",
     "ReferenceSample",
     "RobotModel",
     "Scenario",
     "SimulationDivergedError",
     "SimulationResult",
     "SinusoidalReference",
+    "SplineReference",
     "StateError",
     "UrdfNotFoundError",
     "__version__",
+    "load_reference_table",
     "load_robot",
     "load_scenario",
     "make_controller",

@@ -54,3 +54,11 @@ class SimulationDivergedError(NnsmcError, RuntimeError):
     ):
         super().__init__(message)
         self.time, self.joint, self.signal = time, joint, signal
+
+
+class ReferenceDataError(ConfigurationError):
+    """A reference trajectory's times, samples, coefficients or table file are invalid."""
+
+
+class ReferenceFileNotFoundError(ReferenceDataError, FileNotFoundError):
+    """The table given to :func:`nnsmc_pin.load_reference_table` does not exist."""

@@ -36,7 +36,7 @@ struct ControllerSpec {
 struct RunSpec {
   PlantSpec plant;
   ControllerSpec controller;
-  SinusoidSpec reference;
+  ReferenceSpec reference;
   Vector q0, v0;
   bool sampled = true;
   double dt = 1e-3;  // control period [s]
@@ -81,8 +81,9 @@ inline void check_spec(const RunSpec& spec) {
   const Eigen::Index n = spec.q0.size();
   if (!spec.controller.nominal || spec.plant.levels.empty())
     throw std::invalid_argument("run specification without a nominal model or a plant model");
-  if (spec.controller.nominal->nv() != n || spec.v0.size() != n || spec.reference.offset.size() != n)
+  if (spec.controller.nominal->nv() != n || spec.v0.size() != n || spec.reference.dof() != n)
     throw std::invalid_argument("run specification: sizes of q0, v0, the reference and the model differ");
+  check_reference(spec.reference, n);
   for (const auto& level : spec.plant.levels)
     if (!level || level->nv() != n) throw std::invalid_argument("plant model of another size");
   if (spec.plant.switch_steps.size() + 1 != spec.plant.levels.size())
@@ -148,7 +149,7 @@ class Simulation {
     return false;
   }
 
-  void reference_at(long k) { sample_sinusoid(spec_.reference, static_cast<double>(k) * spec_.dt, ref_); }
+  void reference_at(long k) { sample_reference(spec_.reference, static_cast<double>(k) * spec_.dt, ref_); }
 
   // Zero-order hold: torque and one adaptation step per sample, substeps RK4 steps of the plant.
   void sampled(RunOutput& out) {
@@ -183,7 +184,7 @@ class Simulation {
     FixedStepRK4 rk4(method, n_);
     int level = 0;
     auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
-      sample_sinusoid(spec_.reference, t, stage_ref_);
+      sample_reference(spec_.reference, t, stage_ref_);
       controller_->torque(t, q, v, stage_ref_, stage_tau_);
       plant_.accel(level, q, v, stage_tau_, a, held);
     };

@@ -10,7 +10,8 @@ controller and both modes.
 
 What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``, ``nnsmc`` with
 either sensitivity, ``nnsmc_fd``, ``nnsmc_auto``, ``asmc``, ``slotine_li``; a user's subclass is
-Python code, so it runs on the Python engine), sinusoidal references, the ``dp45``, ``rk4``
+Python code, so it runs on the Python engine), sinusoidal and spline references (waypoints and
+tables), the ``dp45``, ``rk4``
 and ``ros2`` integrators and the encoder model. :func:`unsupported` says why a run is not among them.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
@@ -48,7 +49,7 @@ from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
-from nnsmc_pin.trajectory import SinusoidalReference
+from nnsmc_pin.trajectory import SinusoidalReference, SplineReference
 
 _IMPORT_ERROR: str | None = None
 try:
@@ -80,6 +81,9 @@ NATIVE_CONTROLLERS: tuple[type[Controller], ...] = (
     SlotineLiController,
 )
 """Controller classes the kernel implements, matched exactly (a subclass is Python code)."""
+
+NATIVE_REFERENCES: tuple[type, ...] = (SinusoidalReference, SplineReference)
+"""Reference classes the kernel samples, matched exactly (a subclass may override the sampling)."""
 
 _MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary()
 
@@ -130,8 +134,11 @@ def unsupported(spec: SimulationSpec) -> str | None:
             return f"sensitivity {type(sensitivity).__name__} is not built in"
         if isinstance(sensitivity, ModelSensitivity) and sensitivity.robot is not controller.robot:
             return "the ModelSensitivity is built on another model than the controller's"
-    if type(spec.reference) is not SinusoidalReference:
-        return f"reference {type(spec.reference).__name__} is not a SinusoidalReference"
+    if type(spec.reference) not in NATIVE_REFERENCES:
+        return (
+            f"reference {type(spec.reference).__name__} is not built in (the kernel runs "
+            f"{' and '.join(r.__name__ for r in NATIVE_REFERENCES)})"
+        )
     if spec.integrator is not None and type(spec.integrator) not in (
         DormandPrince45,
         FixedStepRK4,
@@ -246,12 +253,7 @@ def _run_spec(spec: SimulationSpec) -> Any:
     native.plant.switch_steps = plant.level_steps(timing.dt)[1:]
     native.plant.viscous = plant.friction.viscous
     native.plant.coulomb = plant.friction.coulomb
-    reference = spec.reference
-    assert isinstance(reference, SinusoidalReference)
-    sinusoid = native.reference
-    sinusoid.offset, sinusoid.amplitude = reference.offset, reference.amplitude
-    sinusoid.omega, sinusoid.phase = reference.omega, reference.phase
-    sinusoid.speed, sinusoid.curvature = reference.speed, reference.curvature
+    native.reference = native_reference(spec.reference)
     native.q0, native.v0 = spec.q0, spec.v0
     native.sampled = timing.mode == "sampled"
     native.dt, native.steps, native.every, native.substeps = (
@@ -268,6 +270,37 @@ def _run_spec(spec: SimulationSpec) -> Any:
     native.torque_limit = spec.limits.torque
     native.adapt = spec.adapt
     _controller(native.controller, spec.controller)
+    return native
+
+
+def native_reference(reference: object) -> Any:
+    """The kernel's ``ReferenceSpec`` of a built-in reference, with the Python side's floats.
+
+    Raises:
+        ConfigurationError: ``reference`` is not one of :data:`NATIVE_REFERENCES`.
+    """
+    native = _core.ReferenceSpec()
+    if type(reference) is SinusoidalReference:
+        native.kind = _core.SINUSOID
+        sinusoid = native.sinusoid
+        sinusoid.offset, sinusoid.amplitude = reference.offset, reference.amplitude
+        sinusoid.omega, sinusoid.phase = reference.omega, reference.phase
+        sinusoid.speed, sinusoid.curvature = reference.speed, reference.curvature
+    elif type(reference) is SplineReference:
+        native.kind = _core.PIECEWISE_POLYNOMIAL
+        polynomial = native.piecewise_polynomial
+        dof = reference.dof
+        polynomial.breaks = reference.breaks
+        polynomial.degree = reference.degree
+        # (k, count, n) -> (k count, n): row i count + j is power (degree - j) of piece i
+        polynomial.coefficients = reference.coefficients.reshape(-1, dof)
+        polynomial.velocity = reference.velocity_coefficients.reshape(-1, dof)
+        polynomial.acceleration = reference.acceleration_coefficients.reshape(-1, dof)
+    else:
+        raise ConfigurationError(
+            f"The native engine cannot sample a {type(reference).__name__}: it runs "
+            f"{' and '.join(r.__name__ for r in NATIVE_REFERENCES)}."
+        )
     return native
 
 

@@ -62,7 +62,12 @@ from nnsmc_pin.simulation.spec import (
     assemble_result,
     resolve_run,
 )
-from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference, reference_table
+from nnsmc_pin.trajectory import (
+    ReferenceSample,
+    SinusoidalReference,
+    SplineReference,
+    reference_table,
+)
 
 Vector = NDArray[np.float64]
 
@@ -324,6 +329,6 @@ def _stage_reference(
     reference: Callable[[float], ReferenceSample],
 ) -> Callable[[float], ReferenceSample]:
     """``t -> ReferenceSample`` for the integrator stages: the sinusoid's own fast path if it has one."""
-    if isinstance(reference, SinusoidalReference):
+    if isinstance(reference, (SinusoidalReference, SplineReference)):
         return reference.sampler()
     return reference

@@ -45,6 +45,7 @@ from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+from nnsmc_pin.trajectory import SplineReference
 
 AXES: tuple[str, ...] = (
     "payload_mass",
@@ -80,6 +81,14 @@ _TOP_KEYS = frozenset(
 def _digest(payload: object, length: int = 16) -> str:
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=_jsonable)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:length]
+
+
+def _reference_fields(reference: object) -> dict[str, object]:
+    """What defines a reference, for the digest: a sinusoid's constants, a spline's arrays' hash."""
+    if isinstance(reference, SplineReference):
+        arrays = reference.breaks.tobytes() + reference.coefficients.tobytes()
+        return {"spline": hashlib.sha256(arrays).hexdigest(), "shape": reference.coefficients.shape}
+    return {key: getattr(reference, key) for key in ("offset", "amplitude", "period", "phase")}
 
 
 def _jsonable(value: object) -> object:
@@ -232,9 +241,7 @@ class SweepSpec:
                 "substeps": s.substeps,
                 "log_period": s.log_period,
                 "integrator": s.integrator,
-                "reference": {
-                    key: getattr(s.reference, key) for key in ("offset", "amplitude", "period", "phase")
-                },
+                "reference": _reference_fields(s.reference),
                 "initial_mass": float(s.payload.masses[0]),
                 "viscous": s.viscous_friction,
                 "coulomb": s.coulomb_friction,
