@@ -68,3 +68,11 @@ class SchemaError(ConfigurationError):
     def __init__(self, message: str, path: object = None, line: int | None = None, key: str = ""):
         super().__init__(message)
         self.path, self.line, self.key = path, line, key
+
+
+class ReferenceDataError(ConfigurationError):
+    """A reference trajectory's times, samples, coefficients or table file are invalid."""
+
+
+class ReferenceFileNotFoundError(ReferenceDataError, FileNotFoundError):
+    """The table given to :func:`nnsmc_pin.load_reference_table` does not exist."""

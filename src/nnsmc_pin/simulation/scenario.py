@@ -497,8 +497,8 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     if dt > duration:
         raise source.error((), "dt", f"dt = {dt} s is longer than duration = {duration} s.")
     reference = _reference(values["reference"], n, path, source, joints)
-    end = getattr(reference, "end", np.inf)
-    if end < duration - 1e-12:
+    if isinstance(reference, SplineReference) and reference.end < duration - 1e-9 * reference.end:
+        end = reference.end
         raise source.error(
             ("reference",),
             None,

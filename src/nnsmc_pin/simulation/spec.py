@@ -25,7 +25,7 @@ from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_
 from nnsmc_pin.simulation.plant import JointFriction, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
-from nnsmc_pin.trajectory import ReferenceSample, reference_table
+from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
 from nnsmc_pin.validation import finite_array, positive_time, whole_multiple
 
 Vector = NDArray[np.float64]
@@ -229,12 +229,8 @@ def resolve_run(
             "The actuators' rate limit applies per control period, in mode='sampled' only; drop "
             "rate_limit or simulate in the sampled mode."
         )
-    end = getattr(scenario.reference, "end", math.inf)
-    if end < timing.duration - 1e-12:
-        raise ConfigurationError(
-            f"The reference of scenario {scenario.name!r} ends at t = {end} s, before the end of "
-            f"the run ({timing.duration} s); shorten the duration or extend the reference."
-        )
+    if isinstance(scenario.reference, SplineReference):
+        scenario.reference.check_covers(0.0, timing.duration)
     nv = plant.nv
     if scenario.reference.dof != nv:
         raise ConfigurationError(

@@ -62,6 +62,8 @@ from nnsmc_pin.schema import (
 )
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA, MeasurementModel
 from nnsmc_pin.simulation.scenario import Scenario, check_gains, load_scenario, read_toml
+from nnsmc_pin.simulation.plant import PayloadSchedule
+from nnsmc_pin.trajectory import SplineReference
 
 AXES: tuple[str, ...] = (
     "payload_mass",
@@ -90,6 +92,26 @@ AXIS_DOCS = {
 def _digest(payload: object, length: int = 16) -> str:
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=_jsonable)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:length]
+
+
+def _reference_fields(reference: object) -> dict[str, object]:
+    """What defines a reference, for the digest: a sinusoid's constants, a spline's arrays' hash."""
+    if isinstance(reference, SplineReference):
+        arrays = reference.breaks.tobytes() + reference.coefficients.tobytes()
+        return {"spline": hashlib.sha256(arrays).hexdigest(), "shape": reference.coefficients.shape}
+    return {key: getattr(reference, key) for key in ("offset", "amplitude", "period", "phase")}
+
+
+def _payload_fields(payload: PayloadSchedule) -> dict[str, object]:
+    """What defines a payload profile, for the digest."""
+    return {
+        "times": payload.times,
+        "masses": payload.masses,
+        "interpolation": payload.interpolation,
+        "offset": payload.offset,
+        "frame": payload.frame,
+        "inertia": payload.inertia,
+    }
 
 
 def _jsonable(value: object) -> object:
@@ -242,8 +264,8 @@ class SweepSpec:
                 "substeps": s.substeps,
                 "log_period": s.log_period,
                 "integrator": s.integrator,
-                "reference": repr(s.reference),
-                "payload": repr(s.payload),
+                "reference": _reference_fields(s.reference),
+                "payload": _payload_fields(s.payload),
                 "nominal": s.nominal.metadata(),
                 "actuators": [s.torque_limit, s.rate_limit],
                 "viscous": s.viscous_friction,
