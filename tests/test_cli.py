@@ -120,3 +120,26 @@ def test_compare_for_a_robot_without_a_bundled_scenario(tmp_path):
     result = _run(["compare", "--robot", "nao", "--out", str(tmp_path)], tmp_path)
     assert result.returncode == 2
     assert "No bundled scenario for robot 'nao'" in result.stderr and "ur5-sim" in result.stderr
+
+
+def test_simulate_has_its_own_default_folder_and_a_manifest(tmp_path, monkeypatch, capsys):
+    import json
+
+    from nnsmc_pin.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    args = ["simulate", "--scenario", "paper-exp", "--controller", "pd", "--duration", "0.2"]
+    assert main(args) == 0
+    out = tmp_path / "results" / "simulate-pd"
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.csv", "nnsmc-pin.json", "pd.npz"]
+    manifest = json.loads((out / "nnsmc-pin.json").read_text())
+    assert manifest["command"] == "simulate" and manifest["controllers"] == ["pd"]
+    assert manifest["scenario"] == "paper-exp" and manifest["duration"] == 0.2
+    assert manifest["files"] == ["pd.npz", "metrics.csv"] and manifest["argv"] == args
+    assert main(args) == 0, "the same command may rewrite its own folder"
+    capsys.readouterr()
+    compare = ["compare", "--scenario", "paper-exp", "--controllers", "pd", "--duration", "0.2"]
+    assert main([*compare, "--out", str(out)]) == 2
+    assert "holds the results of `nnsmc-pin simulate --controller pd`" in capsys.readouterr().err
+    assert main([*compare, "--out", str(out), "--force"]) == 0
+    assert json.loads((out / "nnsmc-pin.json").read_text())["command"] == "compare"

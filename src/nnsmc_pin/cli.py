@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
+import shlex
 import sys
 import textwrap
 import time
@@ -12,6 +14,16 @@ from pathlib import Path
 
 import numpy as np
 
+from nnsmc_pin.arguments import (
+    PROG,
+    Parser,
+    non_negative_int,
+    non_negative_seconds,
+    positive_int,
+    positive_number,
+    positive_seconds,
+    robot_argument,
+)
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.metrics import MetricsRow, metrics_rows, write_metrics_csv
@@ -21,6 +33,17 @@ from nnsmc_pin.model.consistency import (
     condition_numbers,
     model_checks,
     printed_coriolis_defects,
+)
+from nnsmc_pin.outputs import (
+    MAX_GAINS_PER_JOINT,
+    MEASURED_PER_JOINT,
+    SIGNALS_PER_JOINT,
+    check_log_size,
+    check_no_overwrite,
+    check_output_dir,
+    check_output_file,
+    estimate_log_bytes,
+    write_manifest,
 )
 from nnsmc_pin.simulation.experiment import run_comparison
 from nnsmc_pin.simulation.result import SimulationResult
@@ -87,20 +110,74 @@ def format_metrics(rows: Sequence[MetricsRow]) -> str:
     return "\n".join(lines)
 
 
+PAPER_FIGURES = (
+    "fig05_payload.png",
+    "fig06-08_tracking.png",
+    "fig06-08_errors.png",
+    "fig09_gains.png",
+    "fig10_slopes.png",
+)
+"""Files :func:`nnsmc_pin.plotting.save_paper_figures` may write (Figures 9-10 only for NNSMC)."""
+
+
+def _check_logs(
+    args: argparse.Namespace, scenario: Scenario, names: Sequence[str], disk: Path | None
+) -> None:
+    """Refuse a duration whose logs fit neither in memory nor (when ``disk``) on the disk."""
+    robot = load_robot(scenario.robot)
+    duration = args.duration or scenario.duration
+    log_period = scenario.log_period or scenario.dt
+    arrays = SIGNALS_PER_JOINT + MAX_GAINS_PER_JOINT
+    arrays += MEASURED_PER_JOINT if scenario.measurement is not None else 0
+    estimate = estimate_log_bytes(duration, log_period, robot.nv, arrays, len(names))
+    what = (
+        f"{len(names)} controller(s) x {robot.nv} joints x {arrays} arrays over {duration:g} s, "
+        f"logged every {log_period:g} s"
+    )
+    check_log_size(estimate, what, disk)
+
+
 def _run_and_save(
-    scenario: Scenario, names: Sequence[str], out: Path, duration: float | None, engine: str
+    args: argparse.Namespace,
+    scenario: Scenario,
+    names: Sequence[str],
+    out: Path,
+    figures: Sequence[str] = (),
 ) -> dict[str, SimulationResult]:
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    results = run_comparison(scenario, names, duration, engine)
+    """Check ``out``, simulate, then write the manifest, the results and the metrics."""
+    files = [f"{name}.npz" for name in names] + ["metrics.csv", *figures]
+    check_no_overwrite(out, args.command, files, names, args.force)
+    _check_logs(args, scenario, names, out)
+    duration = args.duration or scenario.duration
     print(
-        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {engine})",
+        f"Simulating {', '.join(names)} on {scenario.name} ({duration:g} s, engine {args.engine})",
         flush=True,
+    )
+    start = time.perf_counter()
+    results = run_comparison(scenario, names, args.duration, args.engine)
+    print(
+        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
+        flush=True,
+    )
+    # The manifest goes first: an interrupted write leaves a folder the same command may rewrite.
+    write_manifest(
+        out,
+        args.command,
+        controllers=list(names),
+        scenario=scenario.name,
+        scenario_source=str(scenario.source),
+        robot=scenario.robot,
+        duration=duration,
+        engine=args.engine,
+        files=files,
+        argv=list(args.argv),
     )
     for name, result in results.items():
         result.save_npz(out / f"{name}.npz")
+        args.written.append(f"{name}.npz")
     rows = metrics_rows(results.values())
     write_metrics_csv(rows, out / "metrics.csv")
+    args.written.append("metrics.csv")
     print(f"Scenario {scenario.name}: {scenario.description}")
     print(format_metrics(rows))
     print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
@@ -108,26 +185,40 @@ def _run_and_save(
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    if args.out is None:
+        args.out = f"results/simulate-{args.controller}"
+    out = check_output_dir(args.out)
     scenario = load_scenario(args.scenario)
-    _run_and_save(scenario, [args.controller], Path(args.out), args.duration, args.engine)
+    _run_and_save(args, scenario, [args.controller], out)
     return 0
 
 
-def _compare(args: argparse.Namespace) -> int:
-    if args.robot and not args.scenario:
-        if f"{args.robot}-sim" not in bundled_scenarios():
+def _compare_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``compare``: ``--scenario``, with ``--robot`` in place of its robot."""
+    robot = args.robot
+    if robot is not None and args.scenario is None and not isinstance(robot, Path):
+        if f"{robot}-sim" not in bundled_scenarios():
             raise ConfigurationError(
-                f"No bundled scenario for robot {args.robot!r} (bundled: {bundled_scenarios()}). "
-                f"Write a scenario TOML with robot = {args.robot!r} and per-joint gains (see "
+                f"No bundled scenario for robot {robot!r} (bundled: {bundled_scenarios()}). "
+                f"Write a scenario TOML with robot = {robot!r} and per-joint gains (see "
                 "ur5-sim.toml) and pass it with --scenario."
             )
-        args.scenario = f"{args.robot}-sim"
+        return load_scenario(f"{robot}-sim")
     scenario = load_scenario(args.scenario or "paper-sim")
+    if robot is not None:
+        scenario = dataclasses.replace(scenario, robot=str(robot))
+    return scenario
+
+
+def _compare(args: argparse.Namespace) -> int:
+    out = check_output_dir(args.out)
+    scenario = _compare_scenario(args)
     names = args.controllers or list(PAPER_CONTROLLERS)
-    results = _run_and_save(scenario, names, Path(args.out), args.duration, args.engine)
+    results = _run_and_save(args, scenario, names, out, PAPER_FIGURES)
     from nnsmc_pin.plotting import save_paper_figures
 
-    figures = save_paper_figures(results, args.out)
+    figures = save_paper_figures(results, out)
+    args.written.extend(path.name for path in figures)
     print(f"Wrote figures {', '.join(path.name for path in figures)}")
     return 0
 
@@ -135,15 +226,20 @@ def _compare(args: argparse.Namespace) -> int:
 def _animate(args: argparse.Namespace) -> int:
     from nnsmc_pin.visualization.meshcat_scene import ArmTrack, animation_html
 
+    out = check_output_file(args.out, (".html", ".htm"))
+    if args.screenshot:
+        check_output_file(args.screenshot, (".png",), "--screenshot")
     scenario = load_scenario(args.scenario)
-    out = Path(args.out)
     names = args.controllers or ["pd", "smc", "nnsmc"]
+    _check_logs(args, scenario, names, None)
+    print(f"Simulating {', '.join(names)} on {scenario.name} (engine {args.engine})", flush=True)
     results = list(run_comparison(scenario, names, args.duration, args.engine).values())
     tracks = [ArmTrack.from_result(result) for result in results]
     reference = ArmTrack.reference_of(results[0])
     html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html, encoding="utf-8")
+    args.written.append(str(out))
     print(f"Wrote {out} ({len(html.encode()) / 1e6:.2f} MB): {', '.join(names)} and the reference")
     if args.screenshot:
         from nnsmc_pin.visualization.browser import screenshot
@@ -153,27 +249,64 @@ def _animate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``nnsmc-pin``."""
-    parser = argparse.ArgumentParser(
-        prog="nnsmc-pin", description="Neural-network sliding mode control on Pinocchio."
+def _interrupted(args: argparse.Namespace) -> str:
+    """What an interrupted simulate, compare, animate or check-model left behind, in one line."""
+    if args.command == "check-model":
+        return "check-model writes nothing."
+    rerun = f"{PROG} {shlex.join(args.argv)}"
+    where = getattr(args, "out", None)
+    if not args.written:
+        return f"nothing was written to {where}; run `{rerun}` to start again."
+    return (
+        f"stopped while writing to {where} (done: {', '.join(args.written)}); run `{rerun}` to "
+        "write it all again."
     )
-    commands = parser.add_subparsers(dest="command", required=True)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``nnsmc-pin``; its errors are one line, exit code 2."""
+    parser = Parser(prog=PROG, description="Neural-network sliding mode control on Pinocchio.")
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     check = commands.add_parser(
         "check-model", help="print the Appendix A errata and check Pinocchio against it"
     )
-    check.add_argument("--states", type=int, default=500, help="random states to compare")
-    check.add_argument("--seed", type=int, default=0, help="seed of the random states")
+    check.add_argument(
+        "--states", type=positive_int, default=500, help="random states to compare (>= 1)"
+    )
+    check.add_argument(
+        "--seed", type=non_negative_int, default=0, help="seed of the random states (>= 0)"
+    )
     check.set_defaults(run=_check_model)
 
-    simulate = commands.add_parser("simulate", help="run one controller on a scenario")
-    compare = commands.add_parser(
-        "compare", help="run the PD / PDG / SMC / NNSMC comparison and write figures"
+    simulate = commands.add_parser(
+        "simulate",
+        help="run one controller on a scenario",
+        description="Run one controller on a scenario; write CONTROLLER.npz, metrics.csv and the "
+        "manifest nnsmc-pin.json to --out.",
     )
+    compare = commands.add_parser(
+        "compare",
+        help="run the PD / PDG / SMC / NNSMC comparison and write figures",
+        description="Run several controllers on one scenario; write NAME.npz, metrics.csv, the "
+        "paper's figures and the manifest nnsmc-pin.json to --out.",
+    )
+    simulate.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: results/simulate-CONTROLLER, apart from compare's results)",
+    )
+    compare.add_argument("--out", default="results", help="output folder (default: results)")
     for sub in (simulate, compare):
-        sub.add_argument("--out", default="results", help="output folder (default: results)")
         sub.add_argument(
-            "--duration", type=float, default=None, help="simulated time [s] (default: scenario)"
+            "--duration",
+            type=positive_seconds,
+            default=None,
+            help="simulated time [s] (default: scenario)",
+        )
+        sub.add_argument(
+            "--force",
+            action="store_true",
+            help="overwrite results in --out that another command wrote (see nnsmc-pin.json)",
         )
     simulate.add_argument("--scenario", default="paper-sim", help="bundled name or TOML path")
     simulate.add_argument("--controller", required=True, choices=list(CONTROLLERS))
@@ -181,7 +314,13 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument(
         "--scenario", default=None, help="bundled name or TOML path (default: paper-sim)"
     )
-    compare.add_argument("--robot", default=None, help="use the bundled scenario ROBOT-sim")
+    compare.add_argument(
+        "--robot",
+        type=robot_argument,
+        default=None,
+        help="a robot name (ur5, panda: the bundled scenario ROBOT-sim) or a path ending in "
+        ".urdf; with --scenario, or for a .urdf, it replaces the scenario's robot",
+    )
     compare.add_argument(
         "--controllers",
         nargs="+",
@@ -195,7 +334,9 @@ def build_parser() -> argparse.ArgumentParser:
         "animate", help="write a self-contained HTML animation of several controllers' runs"
     )
     animate.add_argument("--scenario", default="paper-sim", help="bundled name or TOML path")
-    animate.add_argument("--out", default="animation.html", help="HTML file to write")
+    animate.add_argument(
+        "--out", default="animation.html", help="HTML file to write (ends in .html)"
+    )
     animate.add_argument(
         "--controllers",
         nargs="+",
@@ -203,8 +344,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="controllers shown side by side (default: pd smc nnsmc)",
     )
-    animate.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
-    animate.add_argument("--duration", type=float, default=None, help="simulated time [s]")
+    animate.add_argument(
+        "--fps", type=positive_number, default=10.0, help="frames per second (default 10)"
+    )
+    animate.add_argument(
+        "--duration", type=positive_seconds, default=None, help="simulated time [s]"
+    )
     animate.add_argument(
         "--ghosts", action="store_true", help="also draw the reference as translucent arms"
     )
@@ -212,7 +357,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--screenshot", default=None, metavar="PNG", help="also render a frame in headless Chromium"
     )
     animate.add_argument(
-        "--screenshot-time", type=float, default=24.0, help="animation time of that frame [s]"
+        "--screenshot-time",
+        type=non_negative_seconds,
+        default=24.0,
+        help="animation time of that frame [s]",
     )
     animate.set_defaults(run=_animate)
     for sub in (simulate, compare, animate):
@@ -223,6 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
             help="native (the compiled kernel), python (the reference loop), or auto (default: "
             "native where supported)",
         )
+    for sub in (check, simulate, compare, animate):
+        sub.set_defaults(interrupted=_interrupted)
 
     from nnsmc_pin.sweep.cli import add_sweep_parser
 
@@ -230,13 +380,29 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split()) or type(error).__name__
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
-    args = build_parser().parse_args(argv)
+    """Run the command line; returns the exit code.
+
+    Exit codes: 0 on success, 1 when ``check-model`` finds a failing check, 2 for any error (one
+    line on standard error, ``nnsmc-pin: error: ...``), 130 when interrupted (Ctrl-C).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # --help, or a usage error already printed as one line
+        return e.code if isinstance(e.code, int) else int(e.code is not None)
+    args.argv, args.written = argv, []
     try:
         return int(args.run(args))
-    except NnsmcError as e:
-        print(f"nnsmc-pin: error: {e}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted: {args.interrupted(args)}", file=sys.stderr, flush=True)
+        return 130
+    except (NnsmcError, OSError) as e:
+        print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr, flush=True)
         return 2
 
 

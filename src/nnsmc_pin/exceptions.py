@@ -54,3 +54,28 @@ class SimulationDivergedError(NnsmcError, RuntimeError):
     ):
         super().__init__(message)
         self.time, self.joint, self.signal = time, joint, signal
+
+
+class RobotSourceError(ModelLoadError, TypeError):
+    """The robot given to :func:`nnsmc_pin.load_robot` is neither a robot name nor a ``.urdf`` path."""
+
+
+class OutputPathError(NnsmcError, OSError):
+    """An output path cannot be written: a file where a folder is wanted, or no permission."""
+
+
+class OutputExistsError(OutputPathError, FileExistsError):
+    """A command would overwrite results it did not write (another command's, or foreign files)."""
+
+
+class LogSizeError(NnsmcError, ValueError):
+    """The logs of a requested run would not fit on the disk or in memory.
+
+    Attributes:
+        estimate: Estimated size of the logs [bytes].
+        available: Free space it was compared with [bytes].
+    """
+
+    def __init__(self, message: str, estimate: int, available: int):
+        super().__init__(message)
+        self.estimate, self.available = estimate, available

@@ -21,12 +21,20 @@ def finite_array(
         shape: Required shape, or None for any shape.
 
     Raises:
-        StateError: The value is not numeric, not finite, or of the wrong shape.
+        StateError: The value is not real-valued (complex, text), not finite, or of the wrong shape.
     """
     try:
-        array = np.asarray(value, dtype=float)
+        raw = np.asarray(value)
+        # dtype=float alone would drop an imaginary part (with a warning) and parse strings.
+        if raw.dtype.kind not in "biufO":
+            raise TypeError(f"dtype {raw.dtype}")
+        array = np.asarray(raw, dtype=float)
     except (TypeError, ValueError) as e:
-        raise StateError(f"{name} must be a number or an array of numbers, got {value!r}.") from e
+        kind = "complex " if np.iscomplexobj(value) else ""
+        raise StateError(
+            f"{name} must be a real number or an array of real numbers, got {kind}{value!r}. "
+            "Pass floats (for a complex array, its .real if the imaginary part is meant to be 0)."
+        ) from e
     if shape is not None and array.shape != shape:
         raise StateError(
             f"{name} must have shape {shape}, got shape {array.shape}: {array}. Pass one value "

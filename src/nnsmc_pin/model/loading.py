@@ -12,7 +12,12 @@ from typing import TypeVar
 
 import pinocchio as pin
 
-from nnsmc_pin.exceptions import ModelLoadError, ModelStructureError, UrdfNotFoundError
+from nnsmc_pin.exceptions import (
+    ModelLoadError,
+    ModelStructureError,
+    RobotSourceError,
+    UrdfNotFoundError,
+)
 
 T = TypeVar("T")
 
@@ -46,6 +51,41 @@ def _check_xml(text: str, origin: str) -> None:
         )
     if root.find("link") is None:
         raise ModelLoadError(f"{origin} has no <link> element. A URDF needs at least one link.")
+
+
+def robot_source(source: object) -> Path | str:
+    """Tell a URDF path from a robot name, by the ``.urdf`` suffix alone.
+
+    Whatever exists on disk never changes the answer: ``"ur5"`` is the robot ur5 even where a
+    folder ``ur5`` exists, and a URDF file is only ever given by a path ending in ``.urdf``.
+
+    Args:
+        source: A robot name such as ``"ur5"`` (a ``str``), or a path ending in ``.urdf``
+            (``str`` or ``os.PathLike``).
+
+    Returns:
+        The path, as a :class:`~pathlib.Path`, or the name, as a ``str``.
+
+    Raises:
+        RobotSourceError: ``source`` is not a ``str`` or path, is empty, or is a path that does
+            not end in ``.urdf``.
+    """
+    if not isinstance(source, (str, os.PathLike)):
+        raise RobotSourceError(
+            f"A robot is a name such as 'ur5' or the path of a .urdf file, got {source!r} of type "
+            f"{type(source).__name__}."
+        )
+    text = os.fspath(source)
+    if not isinstance(text, str):
+        text = os.fsdecode(text)
+    if text.lower().endswith(".urdf"):
+        return Path(text)
+    if isinstance(source, os.PathLike) or not text.strip() or "/" in text or os.sep in text:
+        raise RobotSourceError(
+            f"Robot {text!r} is neither a robot name (such as 'ur5', without a folder) nor a path "
+            "ending in .urdf. Pass a URDF file by a path ending in .urdf (rename it if needed)."
+        )
+    return text
 
 
 def build_model_from_urdf(path: str | os.PathLike[str]) -> pin.Model:

@@ -21,6 +21,7 @@ from nnsmc_pin.model.loading import (
     build_model_from_xml,
     build_visual_model,
     check_fully_actuated,
+    robot_source,
 )
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.urdf import manipulator_urdf
@@ -264,9 +265,10 @@ def load_robot(
 
     Args:
         source: None (or ``"manipulator_3dof"``) for the bundled 3-DOF manipulator of the paper;
-            the path of a fixed-base URDF file; or the name of an example-robot-data robot such as
-            ``"ur5"`` or ``"panda"`` (needs the ``robots`` extra). The Panda's two finger joints are
-            locked, leaving its 7-DOF arm.
+            the path of a fixed-base URDF file, which must end in ``.urdf``; or the name of an
+            example-robot-data robot such as ``"ur5"`` or ``"panda"`` (needs the ``robots``
+            extra). Only the suffix tells a path from a name, never what exists on disk. The
+            Panda's two finger joints are locked, leaving its 7-DOF arm.
         ee_frame: End-effector frame. By default ``"tool"`` for the bundled robot, ``"tool0"`` for
             UR robots, ``"panda_hand_tcp"`` for the Panda, and the last body frame otherwise.
         package_dirs: Folders that ``package://`` mesh paths of a URDF file resolve against.
@@ -276,21 +278,22 @@ def load_robot(
 
     Raises:
         UrdfNotFoundError: ``source`` names no existing file.
+        RobotSourceError: ``source`` is not a ``str`` or path, or is a path without ``.urdf``.
         ModelLoadError: The URDF is malformed, a mesh is missing, or the name is unknown.
         ModelStructureError: The robot is not fixed-base and fully actuated.
     """
     if source is None or source == PAPER_ROBOT:
         source = bundled_urdf()
         ee_frame = ee_frame or "tool"
-    path = Path(source)
-    if path.suffix.lower() == ".urdf" or path.exists():
+    path = robot_source(source)
+    if isinstance(path, Path):
         model = build_model_from_urdf(path)
         visual = build_visual_model(model, path, package_dirs)
         name = PAPER_ROBOT if path == bundled_urdf() else path.stem
         return RobotModel(model, ee_frame, name, visual)
     from nnsmc_pin.model.example_robots import load_example_robot  # imports RobotModel
 
-    return load_example_robot(str(source), ee_frame)
+    return load_example_robot(path, ee_frame)
 
 
 def require_paper_structure(robot: RobotModel) -> None:

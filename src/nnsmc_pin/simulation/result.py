@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, OutputPathError
 
 Array = NDArray[np.float64]
 
@@ -86,10 +86,21 @@ class SimulationResult:
         ``lambda1, lambda2, k1, k2, k3``), ``q_measured``/``v_measured`` when present, and the
         metadata ``controller, scenario, dt, mode, log_period`` as 0-d arrays.
 
+        Args:
+            path: File to write. ``.npz`` is appended when it is not the suffix, as
+                :func:`numpy.savez_compressed` does: ``run`` and ``run.v1`` become ``run.npz`` and
+                ``run.v1.npz``.
+
         Returns:
-            The path written.
+            The path written, with its ``.npz`` suffix.
+
+        Raises:
+            OutputPathError: The path is a folder, its folder does not exist, or it is not
+                writable.
         """
         path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
         clash = set(self.gains) & set(_SIGNALS + _META + ("q_measured", "v_measured", "gain_names"))
         if clash:
             raise ConfigurationError(f"Adapted gain names {sorted(clash)} clash with result keys.")
@@ -100,7 +111,17 @@ class SimulationResult:
                 arrays[name] = getattr(self, name)
         arrays.update({name: np.asarray(getattr(self, name)) for name in _META})
         arrays["gain_names"] = np.asarray(list(self.gains), dtype=str)
-        np.savez_compressed(path, **arrays)
+        if path.is_dir():
+            raise OutputPathError(
+                f"Cannot save the result to {str(path)!r}: it is a folder. Pass a file name."
+            )
+        try:
+            np.savez_compressed(path, **arrays)
+        except OSError as e:
+            raise OutputPathError(
+                f"Cannot save the result to {str(path)!r}: {e.strerror or e}. Create the folder "
+                "first, or pass a path you can write to."
+            ) from e
         return path
 
     @classmethod

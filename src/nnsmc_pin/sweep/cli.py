@@ -3,13 +3,26 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
 
+from nnsmc_pin.arguments import PROG, positive_int
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.outputs import (
+    MAX_GAINS_PER_JOINT,
+    MEASURED_PER_JOINT,
+    SIGNALS_PER_JOINT,
+    check_log_size,
+    check_no_overwrite,
+    check_output_dir,
+    estimate_log_bytes,
+    write_manifest,
+)
 from nnsmc_pin.simulation.simulator import ENGINES
-from nnsmc_pin.sweep.runner import run_sweep
-from nnsmc_pin.sweep.spec import load_sweep_spec
+from nnsmc_pin.sweep.runner import run_path, run_sweep
+from nnsmc_pin.sweep.spec import SweepSpec, load_sweep_spec
 from nnsmc_pin.sweep.table import format_summary, tidy_rows, write_table
 
 
@@ -23,7 +36,10 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     parser.add_argument("spec", help="sweep spec TOML file, or a bundled spec name (sweep-paper)")
     parser.add_argument("--out", required=True, help="sweep directory (runs/, table.csv, figures)")
     parser.add_argument(
-        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="local worker processes, >= 1 (default: all cores)",
     )
     parser.add_argument(
         "--dask-scheduler",
@@ -43,16 +59,69 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
         help="native (the compiled kernel), python (the reference loop), or auto (default: "
         "native where supported)",
     )
-    parser.set_defaults(run=sweep_main)
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into an --out that holds another command's results (see nnsmc-pin.json)",
+    )
+    parser.set_defaults(run=sweep_main, interrupted=sweep_interrupted)
     return parser
+
+
+CHUNK_SIZE = 8
+"""Runs per task; a worker holds the logs of one chunk at a time (see :func:`run_sweep`)."""
+
+
+def _check_sweep_memory(spec: SweepSpec, workers: int | None) -> None:
+    """Refuse a sweep whose runs in flight would not fit in memory (a sweep keeps no logs)."""
+    scenario = spec.scenario
+    joints = load_robot(scenario.robot).nv
+    arrays = SIGNALS_PER_JOINT + MAX_GAINS_PER_JOINT + MEASURED_PER_JOINT
+    log_period = scenario.log_period or scenario.dt
+    in_flight = min(spec.size, CHUNK_SIZE * (workers or 1))
+    estimate = estimate_log_bytes(spec.duration, log_period, joints, arrays, in_flight)
+    check_log_size(
+        estimate,
+        f"{in_flight} runs in flight x {joints} joints x {arrays} arrays over {spec.duration:g} s, "
+        f"logged every {log_period:g} s",
+    )
+
+
+def sweep_interrupted(args: argparse.Namespace) -> str:
+    """The line printed when a sweep is interrupted: runs saved, and the command that resumes."""
+    rerun = f"{PROG} {shlex.join(args.argv)}"
+    spec = getattr(args, "spec_loaded", None)
+    if spec is None:
+        return f"no run was started; run `{rerun}` to start the sweep."
+    out = Path(args.out)
+    saved = sum(run_path(out, run).is_file() for run in spec.runs())
+    return (
+        f"{saved} of {spec.size} runs are saved in {out / 'runs'}; resume with `{rerun}` "
+        "(it skips the saved runs)."
+    )
 
 
 def sweep_main(args: argparse.Namespace) -> int:
     """Run the sweep of ``args.spec`` into ``args.out`` and print its summary. Returns 0."""
-    spec = load_sweep_spec(args.spec)
-    out = Path(args.out)
+    out = check_output_dir(args.out)
     if args.workers is not None and args.dask_scheduler is not None:
         raise ConfigurationError("Give --workers or --dask-scheduler, not both.")
+    spec = load_sweep_spec(args.spec)
+    # Without a manifest the folder is taken as an earlier sweep's: no other command writes these names.
+    check_no_overwrite(out, "sweep", (), force=getattr(args, "force", False))
+    if args.dask_scheduler is None:
+        _check_sweep_memory(spec, args.workers)
+    write_manifest(
+        out,
+        "sweep",
+        spec=spec.name,
+        spec_source=str(args.spec),
+        runs=spec.size,
+        duration=spec.duration,
+        engine=getattr(args, "engine", "auto"),
+        argv=list(getattr(args, "argv", [])),
+    )
+    args.spec_loaded = spec
     print(
         f"Sweep {spec.name}: {spec.size} runs of {spec.duration:g} s on scenario "
         f"{spec.scenario.name!r} ({spec.description})",

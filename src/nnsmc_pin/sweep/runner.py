@@ -25,12 +25,14 @@ import concurrent.futures as cf
 import math
 import multiprocessing
 import os
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from threading import Lock
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.controllers.registry import make_controller
@@ -203,7 +205,7 @@ class SerialExecutor(cf.Executor):
     """An executor that runs each task in the calling thread, at submission."""
 
     def __init__(self) -> None:
-        self._lock = Lock()
+        self._lock = threading.Lock()
 
     def submit(self, fn, /, *args, **kwargs):  # noqa: D102
         future: cf.Future = cf.Future()
@@ -216,18 +218,96 @@ class SerialExecutor(cf.Executor):
         return future
 
 
+def check_workers(workers: object) -> int | None:
+    """Return ``workers`` if it is None (all cores) or an integer >= 1.
+
+    Raises:
+        ConfigurationError: ``workers`` is 0, negative or not an integer. 0 never means "all
+            cores": pass None for that.
+    """
+    if workers is None:
+        return None
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigurationError(
+            f"workers must be an integer >= 1, or None for all {os.cpu_count() or 1} cores; got "
+            f"{workers!r}."
+        )
+    return workers
+
+
+PARENT_POLL_PERIOD = 0.2
+"""How often a worker checks that its parent is alive [s]."""
+
+
+def _watch_parent(parent: int, main: int) -> None:
+    """Exit this worker as soon as its parent (the forkserver) or the sweep's process is gone.
+
+    A worker blocks reading the task queue, whose write end the other workers hold too, so it never
+    sees an end of file when the sweep's process is killed (``kill -9``); without this watch it
+    would idle forever as an orphan.
+    """
+    while True:
+        time.sleep(PARENT_POLL_PERIOD)
+        if os.getppid() != parent or not _process_alive(main):
+            os._exit(1)
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a killed parent stays a zombie until its own parent reaps it
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _init_worker(main: int) -> None:
+    """Initializer of each pool worker: Ctrl-C is the parent's to handle, and die with the parent."""
+    # The terminal sends SIGINT to the whole process group; the parent stops the workers itself.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG: killed when the forkserver exits
+        except (OSError, AttributeError):
+            pass
+    threading.Thread(
+        target=_watch_parent, args=(os.getppid(), main), daemon=True, name="nnsmc-parent-watch"
+    ).start()
+
+
 def local_executor(workers: int | None = None) -> cf.Executor:
     """A process pool of ``workers`` processes (all cores by default); in-process for 1 worker.
 
     The workers fork from a ``forkserver`` that has already imported the simulator, which is cheap
-    and safe even when the parent runs threads (a Dask client, for example).
+    and safe even when the parent runs threads (a Dask client, for example). They ignore SIGINT
+    (the parent handles Ctrl-C and stops them) and exit within :data:`PARENT_POLL_PERIOD` when the
+    parent dies, even by ``kill -9``.
+
+    Raises:
+        ConfigurationError: ``workers`` is not None or an integer >= 1.
     """
-    workers = (os.cpu_count() or 1) if workers is None else workers
-    if workers < 1:
-        raise ConfigurationError(f"workers must be >= 1, got {workers}.")
+    workers = check_workers(workers) or os.cpu_count() or 1
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(["nnsmc_pin.sweep.runner"])
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    return cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),)
+    )
+
+
+def stop_workers(executor: cf.Executor) -> None:
+    """Terminate the processes of a local pool at once, losing the chunks they were running."""
+    processes = getattr(executor, "_processes", None) or {}
+    for process in list(processes.values()):
+        if process.is_alive():
+            process.terminate()
 
 
 def run_path(out: Path, run: RunSpec) -> Path:
@@ -289,7 +369,7 @@ def run_sweep(
         out: Sweep directory; results go to ``out/runs``.
         executor: Where to run; a local process pool of ``workers`` processes when None (shut down
             afterwards). A given executor is left open.
-        workers: Processes of the default pool; all cores when None.
+        workers: Processes of the default pool; all cores when None. 0 is an error.
         on_run: Callback after each saved run. An exception it raises (``KeyboardInterrupt``
             included) stops the sweep: runs not started are cancelled, the ones already finished
             are saved, and the exception propagates. Rerun to resume.
@@ -308,6 +388,11 @@ def run_sweep(
     """
     if engine not in ENGINES:
         raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
+    workers = check_workers(workers)
+    if max_pending is not None and (
+        isinstance(max_pending, bool) or not isinstance(max_pending, int) or max_pending < 1
+    ):
+        raise ConfigurationError(f"max_pending must be an integer >= 1 or None, got {max_pending!r}.")
     start = time.perf_counter()
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
@@ -325,7 +410,8 @@ def run_sweep(
         workers = min(workers or os.cpu_count() or 1, len(todo))
         executor = SerialExecutor() if workers == 1 else local_executor(workers)
     window = max_pending or (4 * (workers or 1) if own else 16)
-    bar = _Bar(len(runs), len(saved)) if progress else None
+    bar = _progress_bar(len(runs), len(saved)) if progress else None
+    failed = 0
     executed = 0
     pending: set[cf.Future] = set()
     queue = iter(plan_chunks(todo, chunk_size))
@@ -347,7 +433,9 @@ def run_sweep(
                     save(record)
                 for index, record in enumerate(records):
                     if bar is not None:
-                        bar.run_done(record)
+                        failed += record.status != "ok"
+                        bar.set_postfix_str(f"{failed} failed", refresh=False)
+                        bar.update(1)
                     if on_run is not None:
                         on_run(record, len(saved) - len(records) + index + 1, len(runs))
             _fill(pending, queue, window, executor, spec, engine)
@@ -358,6 +446,8 @@ def run_sweep(
             if future.done() and not future.cancelled() and future.exception() is None:
                 for record in future.result():
                     save(record)
+        if own and executor is not None:
+            stop_workers(executor)  # an interrupted sweep stops now, not after the running chunks
         raise
     finally:
         if bar is not None:
@@ -382,36 +472,17 @@ def _fill(
         pending.add(executor.submit(execute_chunk, spec, chunk, engine))
 
 
-class _Bar:
-    """Runs done, diverged count and time left, on standard error."""
+def _progress_bar(total: int, skipped: int) -> Any:
+    """A tqdm bar on standard error: runs done of ``total`` (``skipped`` already saved), time left."""
+    from tqdm import tqdm
 
-    def __init__(self, total: int, skipped: int):
-        import sys
-
-        self.stream = sys.stderr
-        self.total, self.done, self.skipped = total, skipped, skipped
-        self.failed = 0
-        self.start = time.monotonic()
-        self._draw()
-
-    def run_done(self, record: RunRecord) -> None:
-        self.done += 1
-        self.failed += record.status != "ok"
-        self._draw()
-
-    def _draw(self) -> None:
-        computed = self.done - self.skipped
-        elapsed = time.monotonic() - self.start
-        left = self.total - self.done
-        eta = f"{elapsed / computed * left:7.1f} s left" if computed else "    ? s left"
-        width = 30
-        filled = int(round(width * self.done / max(self.total, 1)))
-        self.stream.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} runs "
-            f"({self.failed} failed) {eta}"
-        )
-        self.stream.flush()
-
-    def close(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
+    return tqdm(
+        total=total,
+        initial=skipped,
+        unit="run",
+        desc="sweep",
+        dynamic_ncols=True,
+        postfix="0 failed",
+        smoothing=0.1,
+        leave=False,  # erased when done or interrupted: the summary or the interruption line follows
+    )

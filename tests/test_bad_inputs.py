@@ -1,0 +1,548 @@
+"""Bad inputs, as a new user would try them: each is refused clearly, before anything is written.
+
+Every case expects either one of our exceptions (an :class:`NnsmcError` subclass) from the Python
+API, or, from the command line, exit code 2 with ONE line on standard error that starts with
+``nnsmc-pin: error:``, and the folder it would write to absent or unchanged.
+
+Sections:
+    1. Command line: argument types and names, refused while parsing.
+    2. Command line: output paths (file vs folder, permission, size of the logs).
+    3. Command line: overwriting another command's results.
+    4. Python API.
+    5. Ctrl-C and ``kill -9`` (subprocesses).
+    6. Scenario files and sweep specs (added with the schema validation).
+
+The command line runs in-process (``nnsmc_pin.cli.main``), except in section 5.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nnsmc_pin.cli import main
+from nnsmc_pin.exceptions import (
+    ConfigurationError,
+    LogSizeError,
+    NnsmcError,
+    OutputPathError,
+    RobotSourceError,
+    StateError,
+)
+from nnsmc_pin.outputs import MANIFEST, check_log_size, check_output_dir, estimate_log_bytes
+
+PREFIX = "nnsmc-pin: error:"
+
+
+def snapshot(root: Path) -> dict[str, str]:
+    """Every file and folder under ``root``, with a hash of each file's content."""
+    if not root.exists():
+        return {}
+    if root.is_file():
+        return {".": hashlib.sha1(root.read_bytes()).hexdigest()}
+    tree = {}
+    for path in sorted(root.rglob("*")):
+        key = str(path.relative_to(root))
+        tree[key] = "dir" if path.is_dir() else hashlib.sha1(path.read_bytes()).hexdigest()
+    return tree
+
+
+def refused(capsys, args: list[str], root: Path, *needles: str) -> str:
+    """Run the command line on ``args``; check exit 2, one error line, ``root`` untouched."""
+    before = snapshot(root)
+    code = main([str(arg) for arg in args])
+    err = capsys.readouterr().err
+    assert code == 2, f"exit {code}, stderr: {err!r}"
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, f"not one line: {err!r}"
+    assert lines[0].startswith(PREFIX), lines[0]
+    assert "Traceback" not in err
+    for needle in needles:
+        assert needle in lines[0], f"{needle!r} not in {lines[0]!r}"
+    assert snapshot(root) == before, "something was written"
+    return lines[0]
+
+
+@pytest.fixture
+def work(tmp_path, monkeypatch):
+    """An empty current folder, so that default outputs (results/, animation.html) land in it."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+# --- 1. command line: argument types and names --------------------------------------------------
+
+PARSE_ERRORS = [
+    (["check-model", "--states", "0"], "--states", "whole number >= 1"),
+    (["check-model", "--states", "-3"], "--states", "got '-3'"),
+    (["check-model", "--states", "x"], "--states", "got 'x'"),
+    (["check-model", "--states", "2.5"], "--states", "whole number"),
+    (["check-model", "--seed", "-1"], "--seed", "whole number >= 0"),
+    (["simulate", "--controller", "smc", "--duration", "abc"], "--duration", "positive number"),
+    (["simulate", "--controller", "smc", "--duration", "0"], "--duration", "got '0'"),
+    (["simulate", "--controller", "smc", "--duration", "-1"], "--duration", "got '-1'"),
+    (["simulate", "--controller", "smc", "--duration", "nan"], "--duration", "got 'nan'"),
+    (["simulate", "--controller", "smc", "--duration", "inf"], "--duration", "got 'inf'"),
+    (["compare", "--duration", "-2"], "--duration", "seconds"),
+    (["animate", "--duration", "0"], "--duration", "seconds"),
+    (["animate", "--fps", "0"], "--fps", "positive number"),
+    (["animate", "--fps", "-5"], "--fps", "got '-5'"),
+    (["animate", "--screenshot-time", "-1"], "--screenshot-time", ">= 0"),
+    (["sweep", "sweep-paper", "--out", "s", "--workers", "0"], "--workers", "whole number >= 1"),
+    (["sweep", "sweep-paper", "--out", "s", "--workers", "-2"], "--workers", "got '-2'"),
+    (["sweep", "sweep-paper", "--out", "s", "--workers", "two"], "--workers", "got 'two'"),
+    (["sweep", "sweep-paper"], "required", "--out"),
+    (["simulate", "--controller", "lqr"], "invalid choice: 'lqr'", "simulate --help"),
+    (["simulate"], "required", "--controller"),
+    (["simulate", "--controller", "pd", "--engine", "warp"], "--engine", "invalid choice"),
+    (["compare", "--controllers"], "--controllers", "expected at least one"),
+    (["compare", "--robot", "robots/arm"], "--robot", "ending in .urdf"),
+    (["compare", "--robot", "missing.urdf"], "--robot", "no URDF file at 'missing.urdf'"),
+    (["compare", "--robot", ""], "--robot", "neither a robot name"),
+    (["no-such-command"], "invalid choice", "no-such-command"),
+    ([], "required", "command"),
+    (["compare", "--no-such-flag"], "unrecognized arguments", "--no-such-flag"),
+]
+
+
+@pytest.mark.parametrize(
+    ("args", "first", "second"), PARSE_ERRORS, ids=[" ".join(c[0]) or "nothing" for c in PARSE_ERRORS]
+)
+def test_bad_arguments_are_one_line_before_anything_runs(capsys, work, args, first, second):
+    refused(capsys, args, work, first, second)
+
+
+def test_compare_robot_named_like_an_existing_folder_is_the_robot(capsys, work, monkeypatch):
+    # `compare --robot ur5 --out ur5` took the folder ur5 for a URDF file; now ur5 is the robot.
+    (work / "ur5").mkdir()
+    from nnsmc_pin import cli
+
+    seen = {}
+
+    def fake_run(args, scenario, names, out, figures=()):
+        seen.update(robot=scenario.robot, out=out)
+        raise KeyboardInterrupt  # stop before simulating
+
+    monkeypatch.setattr(cli, "_run_and_save", fake_run)
+    assert main(["compare", "--robot", "ur5", "--out", "ur5"]) == 130
+    assert seen == {"robot": "ur5", "out": Path("ur5")}
+    assert "nothing was written to ur5" in capsys.readouterr().err
+
+
+# --- 2. command line: output paths --------------------------------------------------------------
+
+
+@pytest.fixture
+def a_file(work):
+    path = work / "taken"
+    path.write_text("not a folder\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["simulate", "--controller", "pd", "--duration", "0.1"],
+        ["compare", "--duration", "0.1"],
+        ["sweep", "sweep-paper", "--workers", "1"],
+    ],
+    ids=["simulate", "compare", "sweep"],
+)
+def test_out_is_an_existing_file(capsys, a_file, command):
+    refused(capsys, [*command, "--out", a_file], a_file.parent, "is an existing file")
+
+
+@pytest.mark.parametrize("command", ["simulate", "compare"])
+def test_out_below_a_file(capsys, a_file, command):
+    extra = ["--controller", "pd"] if command == "simulate" else []
+    refused(
+        capsys, [command, *extra, "--out", a_file / "sub"], a_file.parent, "is a file, not a folder"
+    )
+
+
+def test_animate_out_is_a_folder(capsys, work):
+    (work / "anim").mkdir()
+    refused(capsys, ["animate", "--out", "anim"], work, "is a folder, but a file is wanted")
+
+
+def test_animate_out_is_not_html(capsys, work):
+    refused(capsys, ["animate", "--out", "anim.npz"], work, "must end in .html")
+
+
+def test_animate_screenshot_is_a_folder(capsys, work):
+    (work / "shots").mkdir()
+    refused(capsys, ["animate", "--screenshot", "shots"], work, "--screenshot", "is a folder")
+
+
+@pytest.mark.skipif(not Path("/sys").is_dir(), reason="needs a /sys, where no one may write")
+@pytest.mark.parametrize("command", [["compare"], ["simulate", "--controller", "pd"]])
+def test_out_where_no_one_may_write(capsys, work, command):
+    refused(capsys, [*command, "--out", "/sys/nnsmc-pin-out"], work, "no permission to write")
+
+
+@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root may write anywhere")
+def test_out_in_a_read_only_folder(capsys, work):
+    locked = work / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        refused(capsys, ["compare", "--out", locked / "out"], work, "no permission to write")
+    finally:
+        locked.chmod(0o700)
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["simulate", "--controller", "nnsmc", "--out", "res"],
+        ["compare", "--out", "res"],
+        ["animate", "--out", "res/anim.html"],
+    ],
+    ids=["simulate", "compare", "animate"],
+)
+def test_duration_whose_logs_do_not_fit(capsys, work, command):
+    line = refused(capsys, [*command, "--duration", "1e7"], work, "would take", "GiB")
+    assert "--duration" in line
+
+
+def test_logs_larger_than_the_free_disk(capsys, work, monkeypatch):
+    import shutil
+
+    from nnsmc_pin import outputs
+
+    monkeypatch.setattr(outputs.shutil, "disk_usage", lambda path: shutil._ntuple_diskusage(1, 1, 1))
+    refused(capsys, ["compare", "--duration", "1", "--out", "res"], work, "free on the disk")
+
+
+# --- 3. command line: overwriting another command's results -----------------------------------
+
+
+def manifest_folder(root: Path, command: str, controllers=("nnsmc",), files=()) -> Path:
+    root.mkdir(parents=True)
+    (root / MANIFEST).write_text(json.dumps({"command": command, "controllers": list(controllers)}))
+    for name in files:
+        (root / name).write_text("results\n")
+    return root
+
+
+def test_simulate_into_compare_results(capsys, work):
+    out = manifest_folder(work / "results", "compare", ["pd", "nnsmc"], ["nnsmc.npz", "metrics.csv"])
+    refused(
+        capsys,
+        ["simulate", "--controller", "nnsmc", "--out", out],
+        work,
+        "`nnsmc-pin compare`",
+        "--force",
+    )
+
+
+def test_compare_into_simulate_results(capsys, work):
+    out = manifest_folder(work / "results", "simulate", ["pd"], ["pd.npz", "metrics.csv"])
+    refused(capsys, ["compare", "--out", out], work, "simulate --controller pd", "another --out")
+
+
+def test_simulate_into_another_controllers_folder(capsys, work):
+    out = manifest_folder(work / "results" / "simulate-nnsmc", "simulate", ["nnsmc"])
+    refused(capsys, ["simulate", "--controller", "pd", "--out", out], work, "--controller nnsmc")
+
+
+def test_compare_into_a_sweep(capsys, work):
+    out = manifest_folder(work / "sweep", "sweep", [])
+    refused(capsys, ["compare", "--out", out], work, "`nnsmc-pin sweep`")
+
+
+def test_sweep_into_compare_results(capsys, work):
+    out = manifest_folder(work / "results", "compare", ["pd"])
+    refused(capsys, ["sweep", "sweep-paper", "--out", out, "--workers", "1"], work, "compare")
+
+
+@pytest.mark.parametrize("existing", ["pd.npz", "metrics.csv", "fig05_payload.png"])
+def test_compare_over_files_without_manifest(capsys, work, existing):
+    (work / "old").mkdir()
+    (work / "old" / existing).write_text("someone's results\n")
+    refused(capsys, ["compare", "--out", "old"], work, existing, "no nnsmc-pin.json")
+
+
+def test_simulate_over_an_unreadable_manifest(capsys, work):
+    (work / "res").mkdir()
+    (work / "res" / MANIFEST).write_text("{not json")
+    refused(capsys, ["simulate", "--controller", "pd", "--out", "res"], work, "unreadable manifest")
+
+
+def test_simulate_default_folder_is_its_own(capsys, work):
+    # compare's default folder `results` holds compare's results; simulate's default is apart.
+    manifest_folder(work / "results", "compare", ["pd", "pdg", "smc", "nnsmc"], ["nnsmc.npz"])
+    refused(capsys, ["simulate", "--controller", "nnsmc", "--duration", "1e7"], work, "GiB")
+
+
+# --- 4. Python API ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "source",
+    [123, 1.5, ["ur5"], b"ur5", Path("ur5"), "robots/arm", "", "   "],
+    ids=["int", "float", "list", "bytes", "Path-without-suffix", "folder-path", "empty", "blank"],
+)
+def test_load_robot_refuses_what_is_neither_name_nor_urdf(source):
+    from nnsmc_pin import load_robot
+
+    with pytest.raises(RobotSourceError) as info:
+        load_robot(source)
+    assert isinstance(info.value, NnsmcError)
+
+
+def test_load_robot_type_error_is_a_type_error():
+    from nnsmc_pin import load_robot
+
+    with pytest.raises(TypeError, match="got 123 of type int"):
+        load_robot(123)
+
+
+def test_load_robot_name_wins_over_a_folder_of_that_name(work):
+    pytest.importorskip("example_robot_data")
+    from nnsmc_pin import load_robot
+
+    (work / "ur5").mkdir()
+    assert load_robot("ur5").nv == 6
+
+
+@pytest.mark.parametrize(
+    "value",
+    [1 + 2j, [0.0, 1j, 0.0], np.array([1.0, 2.0, 3.0], dtype=complex), ["1", "2", "3"], "abc"],
+    ids=["complex-scalar", "complex-list", "complex-zero-imag", "strings", "text"],
+)
+def test_finite_array_refuses_what_is_not_real(value):
+    from nnsmc_pin.validation import finite_array
+
+    with pytest.raises(StateError, match="real number"):
+        finite_array(value, "q")
+
+
+def test_robot_refuses_a_complex_q(robot):
+    with pytest.raises(StateError, match="complex"):
+        robot.gravity(np.array([0.0, 0.5j, 0.0]))
+
+
+@pytest.fixture
+def short_result():
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    t = np.arange(3) * 0.01
+    zeros = np.zeros((3, 3))
+    return SimulationResult(t, zeros, zeros, zeros, zeros, zeros, np.zeros(3), controller="pd")
+
+
+def test_save_npz_to_a_folder(tmp_path, short_result):
+    (tmp_path / "run.npz").mkdir()
+    with pytest.raises(OutputPathError, match="is a folder"):
+        short_result.save_npz(tmp_path / "run.npz")
+
+
+def test_save_npz_into_a_missing_folder(tmp_path, short_result):
+    with pytest.raises(OutputPathError, match="Create the folder"):
+        short_result.save_npz(tmp_path / "missing" / "run.npz")
+    assert not (tmp_path / "missing").exists()
+
+
+@pytest.mark.parametrize(("name", "written"), [("run", "run.npz"), ("run.v1", "run.v1.npz")])
+def test_save_npz_returns_the_path_numpy_wrote(tmp_path, short_result, name, written):
+    path = short_result.save_npz(tmp_path / name)
+    assert path == tmp_path / written and path.is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [written]
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"workers": 0}, {"workers": -1}, {"workers": 1.5}, {"workers": True}, {"max_pending": 0}],
+    ids=["workers-0", "workers-negative", "workers-float", "workers-bool", "max_pending-0"],
+)
+def test_run_sweep_refuses_bad_pool_options(tmp_path, options):
+    from nnsmc_pin.sweep import make_sweep, run_sweep
+
+    spec = make_sweep("paper-exp", ["pd"], duration=0.1, grid={"payload_mass": [0.0]})
+    with pytest.raises(ConfigurationError, match="must be an integer >= 1"):
+        run_sweep(spec, tmp_path / "sweep", **options)
+    assert not (tmp_path / "sweep").exists()
+
+
+def test_local_executor_refuses_zero_workers():
+    from nnsmc_pin.sweep.runner import local_executor
+
+    with pytest.raises(ConfigurationError, match="None for all"):
+        local_executor(0)
+
+
+def test_check_output_dir_refuses_a_file(tmp_path):
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(OutputPathError, match="is an existing file") as info:
+        check_output_dir(tmp_path / "f")
+    assert isinstance(info.value, OSError)
+
+
+def test_log_size_estimate_is_in_the_message():
+    estimate = estimate_log_bytes(1e7, 1e-3, 3, 10, 4)
+    with pytest.raises(LogSizeError, match="GiB") as info:
+        check_log_size(estimate, "4 controllers")
+    assert info.value.estimate == estimate
+
+
+# --- 5. Ctrl-C and kill -9 (subprocesses) -------------------------------------------------------
+
+
+def _cli(args: list[str], cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "nnsmc_pin.cli", *args],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a terminal's foreground job
+    )
+
+
+def _wait_for_line(process: subprocess.Popen, start: str, timeout: float = 120.0) -> str:
+    deadline = time.monotonic() + timeout
+    assert process.stdout is not None
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        if line.startswith(start):
+            return line
+        if not line and process.poll() is not None:
+            break
+    raise AssertionError(f"no line starting {start!r}; stderr: {process.stderr.read()}")
+
+
+def _process_table() -> dict[int, tuple[int, str]]:
+    """pid -> (parent pid, state) of every process, from /proc."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            table[int(entry.name)] = (int(fields[1]), fields[0])
+    return table
+
+
+def _descendants(pid: int) -> set[int]:
+    table = _process_table()
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {child for child, (parent, _) in table.items() if parent in frontier} - found
+        found |= frontier
+    return found
+
+
+def _workers(pid: int) -> set[int]:
+    """Grandchildren of ``pid``: the pool's workers, children of the forkserver."""
+    table = _process_table()
+    children = {child for child, (parent, _) in table.items() if parent == pid}
+    return {child for child, (parent, _) in table.items() if parent in children}
+
+
+def _wait_for_workers(process: subprocess.Popen, count: int = 2) -> set[int]:
+    deadline = time.monotonic() + 60
+    while len(_workers(process.pid)) < count and time.monotonic() < deadline:
+        assert process.poll() is None, process.stderr.read()
+        time.sleep(0.2)
+    time.sleep(0.5)
+    assert len(_workers(process.pid)) >= count, f"no {count} workers: {_process_table()}"
+    return _descendants(process.pid)
+
+
+def _alive(pids: set[int]) -> set[int]:
+    table = _process_table()
+    return {pid for pid in pids if pid in table and table[pid][1] != "Z"}
+
+
+def _slow_sweep(folder: Path) -> Path:
+    spec = folder / "slow-sweep.toml"
+    spec.write_text(
+        'name = "slow"\nscenario = "paper-exp"\nduration = 4.0\ncontrollers = ["pd", "smc", "nnsmc"]\n'
+        "[grid]\npayload_mass = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5]\npayload_step_time = [1.0, 2.0]\n"
+    )
+    return spec
+
+
+needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+
+
+@needs_proc
+def test_ctrl_c_on_a_sweep_is_one_line_with_the_resume_command(tmp_path):
+    spec = _slow_sweep(tmp_path)
+    args = ["sweep", str(spec), "--out", "out", "--workers", "2", "--no-progress", "--no-plots"]
+    args += ["--engine", "python"]
+    process = _cli(args, tmp_path)
+    try:
+        _wait_for_line(process, "Sweep slow")
+        children = _wait_for_workers(process)
+        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("nnsmc-pin: interrupted:") and "runs are saved in" in lines[0]
+    assert f"nnsmc-pin {' '.join(args)}" in lines[0] and "skips the saved runs" in lines[0]
+    deadline = time.monotonic() + 5
+    while _alive(children) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _alive(children), "worker processes outlived the interrupted sweep"
+
+
+@needs_proc
+def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
+    args = ["compare", "--engine", "python", "--controllers", "nnsmc", "--out", "out"]
+    process = _cli(args, tmp_path)
+    try:
+        _wait_for_line(process, "Simulating nnsmc")
+        time.sleep(0.5)
+        os.killpg(process.pid, signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
+    assert not (tmp_path / "out").exists()
+
+
+@needs_proc
+def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
+    spec = _slow_sweep(tmp_path)
+    args = ["sweep", str(spec), "--out", "out", "--workers", "2", "--no-progress", "--no-plots"]
+    process = _cli([*args, "--engine", "python"], tmp_path)
+    children: set[int] = set()
+    try:
+        _wait_for_line(process, "Sweep slow")
+        children = _wait_for_workers(process)
+        process.kill()  # SIGKILL: no handler, no cleanup in the parent
+        process.wait(timeout=10)
+        deadline = time.monotonic() + 5
+        while _alive(children) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = _alive(children)
+    finally:
+        if process.poll() is None:
+            process.kill()
+        for pid in _alive(children):  # do not leak them into the rest of the test session
+            os.kill(pid, signal.SIGKILL)
+    assert not left, f"orphaned worker processes still alive: {sorted(left)}"
+
+
+# --- 6. scenario files and sweep specs ----------------------------------------------------------
+# (to come with the schema validation of scenario.py and sweep/spec.py)
