@@ -164,9 +164,7 @@ def test_out_is_an_existing_file(capsys, a_file, command):
 @pytest.mark.parametrize("command", ["simulate", "compare"])
 def test_out_below_a_file(capsys, a_file, command):
     extra = ["--controller", "pd"] if command == "simulate" else []
-    refused(
-        capsys, [command, *extra, "--out", a_file / "sub"], a_file.parent, "is a file, not a folder"
-    )
+    refused(capsys, [command, *extra, "--out", a_file / "sub"], a_file.parent, "is a file, not a folder")
 
 
 def test_animate_out_is_a_folder(capsys, work):
@@ -368,7 +366,9 @@ def test_save_npz_returns_the_path_numpy_wrote(tmp_path, short_result, name, wri
 def test_run_sweep_refuses_bad_pool_options(tmp_path, options):
     from nnsmc_pin.sweep import make_sweep, run_sweep
 
-    spec = make_sweep("paper-exp", ["pd"], duration=0.1, grid={"payload_mass": [0.0]})
+    spec = make_sweep(
+        "paper-exp", ["pd"], duration=0.1, grid={"payload_mass": [0.0], "payload_step_time": [0.05]}
+    )
     with pytest.raises(ConfigurationError, match="must be an integer >= 1"):
         run_sweep(spec, tmp_path / "sweep", **options)
     assert not (tmp_path / "sweep").exists()

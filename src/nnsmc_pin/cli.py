@@ -159,19 +159,18 @@ def _run_and_save(
         f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
         flush=True,
     )
-    # The manifest goes first: an interrupted write leaves a folder the same command may rewrite.
-    write_manifest(
-        out,
-        args.command,
-        controllers=list(names),
-        scenario=scenario.name,
-        scenario_source=str(scenario.source),
-        robot=scenario.robot,
-        duration=duration,
-        engine=args.engine,
-        files=files,
-        argv=list(args.argv),
-    )
+    args.manifest = {
+        "controllers": list(names),
+        "scenario": scenario.name,
+        "scenario_source": str(scenario.source),
+        "robot": scenario.robot,
+        "duration": duration,
+        "engine": args.engine,
+        "argv": list(args.argv),
+    }
+    # The manifest goes first, with the files the command may write: an interrupted write leaves
+    # a folder that the same command may rewrite. It is rewritten with the files written at the end.
+    write_manifest(out, args.command, **args.manifest, files=files)
     for name, result in results.items():
         result.save_npz(out / f"{name}.npz")
         args.written.append(f"{name}.npz")
@@ -190,6 +189,7 @@ def _simulate(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out)
     scenario = load_scenario(args.scenario)
     _run_and_save(args, scenario, [args.controller], out)
+    write_manifest(out, args.command, **args.manifest, files=args.written)
     return 0
 
 
@@ -219,6 +219,7 @@ def _compare(args: argparse.Namespace) -> int:
 
     figures = save_paper_figures(results, out)
     args.written.extend(path.name for path in figures)
+    write_manifest(out, args.command, **args.manifest, files=args.written)
     print(f"Wrote figures {', '.join(path.name for path in figures)}")
     return 0
 
@@ -334,9 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
         "animate", help="write a self-contained HTML animation of several controllers' runs"
     )
     animate.add_argument("--scenario", default="paper-sim", help="bundled name or TOML path")
-    animate.add_argument(
-        "--out", default="animation.html", help="HTML file to write (ends in .html)"
-    )
+    animate.add_argument("--out", default="animation.html", help="HTML file to write (ends in .html)")
     animate.add_argument(
         "--controllers",
         nargs="+",
@@ -347,9 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     animate.add_argument(
         "--fps", type=positive_number, default=10.0, help="frames per second (default 10)"
     )
-    animate.add_argument(
-        "--duration", type=positive_seconds, default=None, help="simulated time [s]"
-    )
+    animate.add_argument("--duration", type=positive_seconds, default=None, help="simulated time [s]")
     animate.add_argument(
         "--ghosts", action="store_true", help="also draw the reference as translucent arms"
     )

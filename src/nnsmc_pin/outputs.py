@@ -47,7 +47,8 @@ SCALARS_PER_SAMPLE = 2
 
 
 def _gib(size: float) -> str:
-    return f"{size / 2**30:.3g} GiB"
+    gib = size / 2**30
+    return f"{gib:,.0f} GiB" if gib >= 100 else f"{gib:.3g} GiB"
 
 
 def nearest_existing(path: Path) -> Path:
