@@ -212,6 +212,15 @@ def test_duration_whose_logs_do_not_fit(capsys, work, command):
     assert "--duration" in line
 
 
+def test_sweep_whose_runs_in_flight_do_not_fit(capsys, work):
+    spec = work / "long.toml"
+    spec.write_text(
+        'name = "long"\nscenario = "paper-exp"\nduration = 1e7\ncontrollers = ["pd"]\n'
+        "[grid]\npayload_mass = [0.0]\npayload_step_time = [1.0]\n"
+    )
+    refused(capsys, ["sweep", spec, "--out", "sw", "--workers", "1"], work, "runs in flight", "GiB")
+
+
 def test_logs_larger_than_the_free_disk(capsys, work, monkeypatch):
     import shutil
 

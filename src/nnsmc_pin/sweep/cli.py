@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -21,7 +22,7 @@ from nnsmc_pin.outputs import (
     write_manifest,
 )
 from nnsmc_pin.simulation.simulator import ENGINES
-from nnsmc_pin.sweep.runner import run_path, run_sweep
+from nnsmc_pin.sweep.runner import DEFAULT_CHUNK_SIZE, run_path, run_sweep
 from nnsmc_pin.sweep.spec import SweepSpec, load_sweep_spec
 from nnsmc_pin.sweep.table import format_summary, tidy_rows, write_table
 
@@ -68,17 +69,13 @@ def add_sweep_parser(subparsers: argparse._SubParsersAction) -> argparse.Argumen
     return parser
 
 
-CHUNK_SIZE = 8
-"""Runs per task; a worker holds the logs of one chunk at a time (see :func:`run_sweep`)."""
-
-
 def _check_sweep_memory(spec: SweepSpec, workers: int | None) -> None:
     """Refuse a sweep whose runs in flight would not fit in memory (a sweep keeps no logs)."""
     scenario = spec.scenario
     joints = load_robot(scenario.robot).nv
     arrays = SIGNALS_PER_JOINT + MAX_GAINS_PER_JOINT + MEASURED_PER_JOINT
     log_period = scenario.log_period or scenario.dt
-    in_flight = min(spec.size, CHUNK_SIZE * (workers or 1))
+    in_flight = min(spec.size, DEFAULT_CHUNK_SIZE * (workers or os.cpu_count() or 1))
     estimate = estimate_log_bytes(spec.duration, log_period, joints, arrays, in_flight)
     check_log_size(
         estimate,

@@ -325,6 +325,9 @@ def load_record(out: Path, run: RunSpec) -> RunRecord | None:
     return record if record.run == run else None
 
 
+DEFAULT_CHUNK_SIZE = 8
+"""Runs per executor task of :func:`run_sweep`; a worker holds the logs of one chunk at a time."""
+
 OnRun = Callable[[RunRecord, int, int], None]
 """Called after each finished run is saved, with ``(record, runs done, total runs)``."""
 
@@ -360,7 +363,7 @@ def run_sweep(
     max_pending: int | None = None,
     retry_failed: bool = False,
     engine: str = "auto",
-    chunk_size: int = 8,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
 ) -> SweepOutcome:
     """Run every run of ``spec`` that has no saved result under ``out``.
 
