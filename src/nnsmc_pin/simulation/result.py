@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, OutputPathError
 
 Array = NDArray[np.float64]
 
@@ -116,10 +116,21 @@ class SimulationResult:
         metadata ``controller, scenario, dt, mode, log_period`` as 0-d arrays, ``torque_limit``,
         and :attr:`metadata` as a JSON string under ``metadata``.
 
+        Args:
+            path: File to write. ``.npz`` is appended when it is not the suffix, as
+                :func:`numpy.savez_compressed` does: ``run`` and ``run.v1`` become ``run.npz`` and
+                ``run.v1.npz``.
+
         Returns:
-            The path written.
+            The path written, with its ``.npz`` suffix.
+
+        Raises:
+            OutputPathError: The path is a folder, its folder does not exist, or it is not
+                writable.
         """
         path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
         reserved = ("q_measured", "v_measured", "gain_names", "torque_limit", "metadata")
         clash = set(self.gains) & set(_SIGNALS + _META + reserved)
         if clash:
@@ -134,7 +145,17 @@ class SimulationResult:
         if self.torque_limit is not None:
             arrays["torque_limit"] = self.torque_limit
         arrays["metadata"] = np.asarray(json.dumps(self.metadata))
-        np.savez_compressed(path, **arrays)
+        if path.is_dir():
+            raise OutputPathError(
+                f"Cannot save the result to {str(path)!r}: it is a folder. Pass a file name."
+            )
+        try:
+            np.savez_compressed(path, **arrays)
+        except OSError as e:
+            raise OutputPathError(
+                f"Cannot save the result to {str(path)!r}: {e.strerror or e}. Create the folder "
+                "first, or pass a path you can write to."
+            ) from e
         return path
 
     @classmethod
