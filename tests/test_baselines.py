@@ -20,6 +20,7 @@ from nnsmc_pin.controllers import (
 from nnsmc_pin.controllers.slotine_li import (
     PARAMETERS_PER_BODY,
     is_consistent,
+    parameters_from_pseudo_inertia,
     project_consistent,
     pseudo_inertia,
 )
@@ -122,6 +123,26 @@ def test_projection_keeps_estimates_consistent_under_adversarial_updates(robot, 
         controller.update(0.0, q, v, ref, np.zeros(robot.nv))
         assert is_consistent(controller.parameters, tolerance=1e-9)
         assert np.all(controller.masses() >= 0.01 - 1e-12)
+
+
+def test_pseudo_inertia_agrees_with_pinocchios(rng):
+    bodies = rng.normal(size=(6, PARAMETERS_PER_BODY)) * np.logspace(-3, 2, 6)[:, None]
+    expected = np.stack([pin.PseudoInertia.FromDynamicParameters(b).toMatrix() for b in bodies])
+    np.testing.assert_allclose(
+        pseudo_inertia(bodies),
+        expected,
+        rtol=1e-14,
+        atol=1e-15,
+        err_msg="our pseudo-inertia matrices against pin.PseudoInertia.toMatrix()",
+    )
+    for body, J in zip(bodies, expected):
+        np.testing.assert_allclose(
+            parameters_from_pseudo_inertia(J[None]),
+            pin.PseudoInertia.FromMatrix(J).toDynamicParameters(),
+            rtol=1e-13,
+            atol=1e-14,
+            err_msg="our inverse against pin.PseudoInertia.FromMatrix().toDynamicParameters()",
+        )
 
 
 def test_consistent_parameters_are_left_bit_for_bit(robot, rng):

@@ -29,7 +29,7 @@ from nnsmc_pin.controllers.sensitivity import (
     ModelSensitivity,
     PlantSensitivity,
 )
-from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.controllers.sliding_surface import sliding_surface, sliding_surface_gradient
 from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
 
@@ -53,10 +53,11 @@ __all__ = [
     "PDGravityController",
     "PlantSensitivity",
     "SlidingModeController",
-    "SlidingSurface",
     "SlotineLiController",
     "WeightBox",
     "default_learning_rates",
     "gain_vector",
     "make_controller",
+    "sliding_surface",
+    "sliding_surface_gradient",
 ]

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import scalar_parameter
-from nnsmc_pin.controllers.sliding_surface import SlidingSurface
+from nnsmc_pin.controllers.sliding_surface import sliding_surface, sliding_surface_gradient
 from nnsmc_pin.exceptions import ConfigurationError
 
 Vector = NDArray[np.float64]
@@ -252,11 +252,11 @@ class AdaptationLaw(ABC):
             sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
         """
         w = weights.values
-        s = SlidingSurface.value(w[0], w[1], e, edot)  # Eq. (19)
+        s = sliding_surface(w[0], w[1], e, edot)  # Eq. (19)
         tanh_s = np.tanh(s)
         du_ds = -(w[2] + w[3] * (1.0 - tanh_s * tanh_s))  # Eq. (33)-(34), overflow-free
         grad = np.empty_like(w)
-        ds_dlambda1, ds_dlambda2 = SlidingSurface.gradient(e, edot)
+        ds_dlambda1, ds_dlambda2 = sliding_surface_gradient(e, edot)
         grad[0] = du_ds * ds_dlambda1  # Eq. (33)
         grad[1] = du_ds * ds_dlambda2  # Eq. (34)
         grad[2] = -s  # Eq. (30)

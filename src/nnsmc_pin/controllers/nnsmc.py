@@ -8,7 +8,7 @@ Per joint ``i`` the network (Figure 4) has inputs ``(e_i, e_i')`` (eq. 18), firs
     q_s' = q_d' - lambda_eqv e,  q_s'' = q_d'' - lambda_eqv e',  lambda_eqv = lambda1 / lambda2,
 
 i.e. eq. (14) with the current equivalent slope (eq. 41) and the network output in place of the
-robust term. The controller is a composition: a :class:`SlidingSurface`, an
+robust term. The controller is a composition: a :func:`sliding_surface`, an
 :class:`AdaptationLaw` (:class:`GradientAdaptation` by default), a :class:`PlantSensitivity`, and
 the weights as explicit state (:class:`NNSMCWeights`).
 
@@ -34,25 +34,26 @@ from nnsmc_pin.controllers.adaptation import (
 )
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
-from nnsmc_pin.controllers.pd import table2_gain
 from nnsmc_pin.controllers.sensitivity import (
     FiniteDifferenceSensitivity,
     ModelSensitivity,
     PlantSensitivity,
 )
-from nnsmc_pin.controllers.sliding_surface import SlidingSurface, slope_surface
-from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, TABLE2_SWITCHING_GAIN
+from nnsmc_pin.controllers.sliding_surface import sliding_surface, slope_surface
+from nnsmc_pin.controllers.table2 import (
+    TABLE2_LAMBDA2,
+    TABLE2_OFFSET_GAIN,
+    TABLE2_ROBUST_GAIN,
+    TABLE2_SLOPE,
+    TABLE2_SWITCHING_GAIN,
+    table2_gain,
+)
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 from nnsmc_pin.validation import positive_time
 
 Vector = NDArray[np.float64]
-
-TABLE2_LAMBDA2 = (1.0, 1.0, 1.0)
-"""Initial weight of the error rate, Table 2 [-]."""
-TABLE2_OFFSET_GAIN = (0.001, 0.001, 0.001)
-"""Initial offset gain k_i3, Table 2's "Ko" in our reading [N m]."""
 
 
 def initial_weights(
@@ -166,7 +167,6 @@ class NeuralSlidingModeController(Controller):
                 f"Initial weights {initial.values.tolist()} lie outside the box [{box.lower.tolist()}, "
                 f"{box.upper.tolist()}]. Widen the box or change the initial weights."
             )
-        self.surface = SlidingSurface()
         self.adaptation = adaptation
         self.sensitivity = sensitivity or ModelSensitivity(robot, self.dt)
         self.initial_weights = initial
@@ -192,7 +192,7 @@ class NeuralSlidingModeController(Controller):
 
     def network_output(self, weights: NNSMCWeights, e: Vector, edot: Vector) -> Vector:
         """``u = -k1 s - k2 tanh(s) - k3 K_o`` [N m], eq. (19)-(23), for given weights. Shape (nv,)."""
-        s = self.surface.value(weights.lambda1, weights.lambda2, e, edot)
+        s = sliding_surface(weights.lambda1, weights.lambda2, e, edot)
         u = weights.k1 * s
         u += weights.k2 * np.tanh(s)
         u += weights.k3 * self.adaptation.offset_input

@@ -9,37 +9,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.controllers.table2 import TABLE2_KD, TABLE2_KP, table2_gain
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 
 Vector = NDArray[np.float64]
-
-TABLE2_KP = (100.0, 50.0, 50.0)
-"""Proportional gain of Table 2 [N m/rad], one per joint of the paper's robot."""
-TABLE2_KD = (10.0, 10.0, 10.0)
-"""Derivative gain of Table 2 [N m s/rad]."""
-
-
-def table2_gain(value: ArrayLike | None, table: tuple[float, ...], name: str, n: int) -> ArrayLike:
-    """Return ``value``, or its Table 2 default when it is None.
-
-    A default that is the same for every joint (e.g. Kd = diag(10, 10, 10)) applies to any number
-    of joints; one that differs per joint only to the paper's 3-joint robot.
-
-    Raises:
-        ConfigurationError: ``value`` is None and the per-joint default does not fit ``n`` joints.
-    """
-    if value is not None:
-        return value
-    if len(set(table)) == 1:
-        return table[0]
-    if n != len(table):
-        raise ConfigurationError(
-            f"The Table 2 default of gain {name} is for the paper's {len(table)}-joint robot; this "
-            f"robot has {n} joints. Pass {name} explicitly (a number or {n} numbers)."
-        )
-    return table
 
 
 class PDController(Controller):

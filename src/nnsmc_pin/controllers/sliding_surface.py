@@ -2,7 +2,9 @@
 
 Every sliding-mode law of the package (SMC, adaptive SMC, Slotine-Li, NNSMC) computes
 ``s = e' + lambda e`` with :func:`slope_surface` (in the kernel: ``slope_surface`` of
-``controller.hpp``); the NNSMC's network uses :class:`SlidingSurface`.
+``sliding_surface.hpp``); the NNSMC's network computes its first layer with :func:`sliding_surface`
+and differentiates it with :func:`sliding_surface_gradient` (in the kernel: inline in
+``adaptation.hpp`` and ``nnsmc.hpp``).
 """
 
 from __future__ import annotations
@@ -35,8 +37,8 @@ def slope_surface(slope: Vector, q: Vector, v: Vector, ref: ReferenceSample) -> 
     return edot + slope * (q - ref.q), edot
 
 
-class SlidingSurface:
-    """Per-joint surface ``s_i = lambda_i1 e_i + lambda_i2 e_i'``, eq. (19)-(20), (40).
+def sliding_surface(lambda1: Vector, lambda2: Vector, e: Vector, edot: Vector) -> Vector:
+    """Per-joint surface ``s_i = lambda_i1 e_i + lambda_i2 e_i'`` [rad/s], eq. (19)-(20), (40).
 
     The inputs are ``x_i1 = (e_i, e_i')``, eq. (18), and the activation ``f_i1`` of eq. (20) is the
     identity. On the surface ``s_i = 0``, ``e_i' = -lambda_i-eqv e_i`` with the equivalent slope
@@ -44,24 +46,24 @@ class SlidingSurface:
     (:attr:`~nnsmc_pin.controllers.adaptation.NNSMCWeights.lambda_eqv`). The weights are passed
     in, not held: they are the NNSMC's explicit state
     (:class:`~nnsmc_pin.controllers.adaptation.NNSMCWeights`).
+
+    Args:
+        lambda1: Weight of the error [1/s]. Shape (nv,).
+        lambda2: Weight of the error rate [-]. Shape (nv,).
+        e: Tracking error ``q - q_d`` [rad], eq. (7). Shape (nv,).
+        edot: Its rate [rad/s]. Shape (nv,).
+
+    Returns:
+        ``s``. Shape (nv,).
     """
+    return lambda1 * e + lambda2 * edot
 
-    def __repr__(self) -> str:
-        return "SlidingSurface()"
 
-    @staticmethod
-    def value(lambda1: Vector, lambda2: Vector, e: Vector, edot: Vector) -> Vector:
-        """``s = lambda1 e + lambda2 e'``, eq. (19)-(20). Shape (nv,).
+def sliding_surface_gradient(e: Vector, edot: Vector) -> tuple[Vector, Vector]:
+    """``(ds/dlambda1, ds/dlambda2) = (e, e')``: the last factor of eq. (33)-(34).
 
-        Args:
-            lambda1: Weight of the error [1/s]. Shape (nv,).
-            lambda2: Weight of the error rate [-]. Shape (nv,).
-            e: Tracking error ``q - q_d`` [rad], eq. (7). Shape (nv,).
-            edot: Its rate [rad/s]. Shape (nv,).
-        """
-        return lambda1 * e + lambda2 * edot
-
-    @staticmethod
-    def gradient(e: Vector, edot: Vector) -> tuple[Vector, Vector]:
-        """``(ds/dlambda1, ds/dlambda2) = (e, e')``: the last factor of eq. (33)-(34)."""
-        return e, edot
+    Args:
+        e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
+        edot: Its rate [rad/s]. Shape (nv,).
+    """
+    return e, edot

@@ -55,9 +55,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller, gain_vector, scalar_parameter
 from nnsmc_pin.controllers.computed_torque import require_vector_space
-from nnsmc_pin.controllers.pd import table2_gain
 from nnsmc_pin.controllers.sliding_surface import slope_surface
-from nnsmc_pin.controllers.smc import TABLE2_ROBUST_GAIN, TABLE2_SLOPE
+from nnsmc_pin.controllers.table2 import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, table2_gain
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample

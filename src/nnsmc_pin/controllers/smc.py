@@ -9,19 +9,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
-from nnsmc_pin.controllers.pd import table2_gain
 from nnsmc_pin.controllers.sliding_surface import slope_surface
+from nnsmc_pin.controllers.table2 import (
+    TABLE2_ROBUST_GAIN,
+    TABLE2_SLOPE,
+    TABLE2_SWITCHING_GAIN,
+    table2_gain,
+)
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 
 Vector = NDArray[np.float64]
-
-TABLE2_SLOPE = (10.0, 10.0, 20.0)
-"""Slope lambda of the sliding surface, Table 2 [1/s]."""
-TABLE2_ROBUST_GAIN = (12.5, 15.0, 12.5)
-"""Linear reaching gain K, Table 2 [N m s/rad]."""
-TABLE2_SWITCHING_GAIN = (0.005, 0.005, 0.005)
-"""Gain alpha of the smoothed switching term alpha tanh(s), Table 2 [N m]."""
 
 
 def sliding_mode_gains(
