@@ -125,34 +125,64 @@ def test_projection_keeps_estimates_consistent_under_adversarial_updates(robot, 
         assert np.all(controller.masses() >= 0.01 - 1e-12)
 
 
-def test_pseudo_inertia_agrees_with_pinocchios(rng):
-    bodies = rng.normal(size=(6, PARAMETERS_PER_BODY)) * np.logspace(-3, 2, 6)[:, None]
-    expected = np.stack([pin.PseudoInertia.FromDynamicParameters(b).toMatrix() for b in bodies])
-    np.testing.assert_allclose(
-        pseudo_inertia(bodies),
-        expected,
-        rtol=1e-14,
-        atol=1e-15,
-        err_msg="our pseudo-inertia matrices against pin.PseudoInertia.toMatrix()",
-    )
-    for body, J in zip(bodies, expected):
+def random_boxes(rng, count):
+    """Solid boxes at random placements: physically realizable bodies. Shape (count, 10)."""
+    bodies = []
+    for _ in range(count):
+        box = pin.Inertia.FromBox(rng.uniform(0.1, 5.0), *rng.uniform(0.01, 0.5, 3))
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        bodies.append(placement.act(box).toDynamicParameters())
+    return np.array(bodies)
+
+
+def test_pseudo_inertia_of_a_point_mass_is_m_times_the_outer_product_of_its_position(rng):
+    # A point mass m at c: Sigma = int r r^T dm = m c c^T, h = m c, so J = m [c; 1][c; 1]^T.
+    for _ in range(5):
+        mass, com = rng.uniform(0.1, 5.0), rng.normal(size=3)
+        parameters = pin.Inertia(mass, com, np.zeros((3, 3))).toDynamicParameters()
+        lever = np.append(com, 1.0)
         np.testing.assert_allclose(
-            parameters_from_pseudo_inertia(J[None]),
-            pin.PseudoInertia.FromMatrix(J).toDynamicParameters(),
-            rtol=1e-13,
+            pseudo_inertia(parameters)[0],
+            mass * np.outer(lever, lever),
+            rtol=1e-14,
             atol=1e-14,
-            err_msg="our inverse against pin.PseudoInertia.FromMatrix().toDynamicParameters()",
+            err_msg=f"pseudo-inertia of a point mass {mass} kg at {com} m",
         )
 
 
+def test_pseudo_inertia_round_trips_to_the_same_body(rng):
+    bodies = random_boxes(rng, 6)
+    J = pseudo_inertia(bodies)
+    # Entries O(1-10) (kg m^2, kg m, kg) through sums of three terms: relative rounding ~1e-15.
+    np.testing.assert_allclose(
+        parameters_from_pseudo_inertia(J),
+        bodies.reshape(-1),
+        rtol=1e-13,
+        atol=1e-14,
+        err_msg="dynamic parameters -> pseudo-inertia -> dynamic parameters",
+    )
+    for body, back in zip(bodies, parameters_from_pseudo_inertia(J).reshape(-1, PARAMETERS_PER_BODY)):
+        assert pin.Inertia.FromDynamicParameters(back).isApprox(
+            pin.Inertia.FromDynamicParameters(body), 1e-12
+        ), f"Inertia -> PseudoInertia -> Inertia changed the body {body}"
+
+
+def test_pseudo_inertia_is_positive_definite_exactly_for_physical_bodies(rng):
+    for body in random_boxes(rng, 6):
+        assert np.linalg.eigvalsh(pseudo_inertia(body)[0]).min() > 0.0, f"box {body}"
+        assert is_consistent(body), f"box {body}"
+    # Principal moments about the COM (1, 1, 3) kg m^2: positive definite, but I_zz > I_xx + I_yy
+    # breaks the triangle inequality, so no mass density has them (Sigma_zz = (1 + 1 - 3) / 2 < 0).
+    impossible = pin.Inertia(1.0, np.zeros(3), np.diag([1.0, 1.0, 3.0])).toDynamicParameters()
+    assert np.linalg.eigvalsh(pseudo_inertia(impossible)[0]).min() == pytest.approx(-0.5)
+    assert not is_consistent(impossible)
+    negative_mass = pin.Inertia(-1.0, np.zeros(3), np.diag([1.0, 1.0, 1.0])).toDynamicParameters()
+    assert not is_consistent(negative_mass)
+
+
 def test_consistent_parameters_are_left_bit_for_bit(robot, rng):
-    # Solid boxes at random placements: physically realizable, strictly inside the set.
-    bodies = []
-    for _ in range(4):
-        box = pin.Inertia.FromBox(rng.uniform(0.1, 5.0), *rng.uniform(0.01, 0.5, 3))
-        rotation = pin.exp3(rng.normal(size=3))
-        bodies.append(pin.SE3(rotation, rng.normal(size=3)).act(box).toDynamicParameters())
-    parameters = np.concatenate(bodies)
+    # Physically realizable, strictly inside the set.
+    parameters = random_boxes(rng, 4).reshape(-1)
     before = parameters.copy()
     project_consistent(parameters)
     np.testing.assert_array_equal(parameters, before)

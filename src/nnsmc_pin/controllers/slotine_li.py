@@ -30,7 +30,7 @@ with the rotational inertia about the joint frame's origin. It starts from the n
 knows no payload. After every step each body's estimate is projected onto the physically consistent
 set of Wensing, Kim and Slotine (2017), "Linear matrix inequalities for physically consistent
 inertial parameter identification: a statistical perspective on the mass distribution", IEEE
-Robotics and Automation Letters 3(1), 60-67: the pseudo-inertia matrix
+Robotics and Automation Letters 3(1), 60-67: the pseudo-inertia matrix (``pin.PseudoInertia``)
 
     J = [[Sigma, h], [h^T, m]],   Sigma = 1/2 tr(I) 1 - I,   h = m c,
 
@@ -79,7 +79,7 @@ DEFAULT_MIN_MASS = 1e-3
 
 
 def pseudo_inertia(parameters: ArrayLike) -> Matrix:
-    """Pseudo-inertia matrices ``J`` of bodies from their dynamic parameters.
+    """Pseudo-inertia matrices ``J`` of bodies from their dynamic parameters (``pin.PseudoInertia``).
 
     Args:
         parameters: Pinocchio's dynamic parameters, body by body. Shape (10 nb,) or (nb, 10).
@@ -88,31 +88,24 @@ def pseudo_inertia(parameters: ArrayLike) -> Matrix:
         ``[[1/2 tr(I) 1 - I, h], [h^T, m]]`` per body [kg m^2, kg m, kg]. Shape (nb, 4, 4).
     """
     p = np.asarray(parameters, dtype=float).reshape(-1, PARAMETERS_PER_BODY)
-    inertia = np.empty((p.shape[0], 3, 3))
-    inertia[:, 0, 0], inertia[:, 1, 1], inertia[:, 2, 2] = p[:, 4], p[:, 6], p[:, 9]
-    inertia[:, 0, 1] = inertia[:, 1, 0] = p[:, 5]
-    inertia[:, 0, 2] = inertia[:, 2, 0] = p[:, 7]
-    inertia[:, 1, 2] = inertia[:, 2, 1] = p[:, 8]
-    trace = np.trace(inertia, axis1=1, axis2=2)
-    J = np.zeros((p.shape[0], 4, 4))
-    J[:, :3, :3] = 0.5 * trace[:, None, None] * np.eye(3) - inertia
-    J[:, :3, 3] = J[:, 3, :3] = p[:, 1:4]
-    J[:, 3, 3] = p[:, 0]
-    return J
+    return np.stack([pin.PseudoInertia.FromDynamicParameters(body).toMatrix() for body in p])
 
 
 def parameters_from_pseudo_inertia(J: ArrayLike) -> Vector:
-    """Inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``. Shape (10 nb,)."""
+    """Inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``. Shape (10 nb,).
+
+    ``pin.PseudoInertia.FromMatrix`` reads the upper-right ``h`` and the upper-left block as it is,
+    so ``J`` is symmetrized first: an eigen-reconstruction ``V diag(l) V^T`` is symmetric only up
+    to rounding, and the kernel's twin (``slotine_li.hpp``) averages the two halves in the same way.
+
+    Args:
+        J: Pseudo-inertia matrices, body by body. Shape (nb, 4, 4).
+    """
     J = np.asarray(J, dtype=float)
-    sigma = 0.5 * (J[:, :3, :3] + np.swapaxes(J[:, :3, :3], 1, 2))
-    inertia = np.trace(sigma, axis1=1, axis2=2)[:, None, None] * np.eye(3) - sigma
-    h = 0.5 * (J[:, :3, 3] + J[:, 3, :3])
-    p = np.empty((J.shape[0], PARAMETERS_PER_BODY))
-    p[:, 0] = J[:, 3, 3]
-    p[:, 1:4] = h
-    p[:, 4], p[:, 5], p[:, 6] = inertia[:, 0, 0], inertia[:, 0, 1], inertia[:, 1, 1]
-    p[:, 7], p[:, 8], p[:, 9] = inertia[:, 0, 2], inertia[:, 1, 2], inertia[:, 2, 2]
-    return p.reshape(-1)
+    symmetric = 0.5 * (J + np.swapaxes(J, 1, 2))
+    return np.concatenate(
+        [pin.PseudoInertia.FromMatrix(body).toDynamicParameters() for body in symmetric]
+    )
 
 
 def project_consistent(
