@@ -87,17 +87,9 @@ def color_fraction(
     Shading changes a surface's brightness but hardly its hue, so this finds a colored object
     under any lighting, and never the white-grey background or the grid.
     """
-    import colorsys
+    from matplotlib.colors import rgb_to_hsv
 
-    target_hue = colorsys.rgb_to_hsv(*rgb)[0]
-    pixels = image.reshape(-1, 3).astype(float) / 255.0
-    high, low = pixels.max(axis=1), pixels.min(axis=1)
-    saturation = np.where(high > 0, (high - low) / np.maximum(high, 1e-12), 0.0)
-    r, g, b = pixels.T
-    span = np.maximum(high - low, 1e-12)
-    hue = (
-        np.select([high == r, high == g], [((g - b) / span) % 6, (b - r) / span + 2], (r - g) / span + 4)
-        / 6.0
-    )
+    target_hue = rgb_to_hsv(rgb)[0]
+    hue, saturation, value = rgb_to_hsv(image.reshape(-1, 3) / 255.0).T
     distance = np.abs((hue - target_hue + 0.5) % 1.0 - 0.5)
-    return float(np.mean((distance < hue_tol) & (saturation > min_saturation) & (high > 0.15)))
+    return float(np.mean((distance < hue_tol) & (saturation > min_saturation) & (value > 0.15)))
