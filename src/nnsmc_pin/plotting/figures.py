@@ -131,7 +131,7 @@ def gains_figure(result: SimulationResult) -> Figure:
     """Figure 9: the adapted robust gains k1 (K), k2 (alpha) and k3 (offset) of each joint."""
     return _gain_grid(
         result,
-        [("k1", "K = k1 [N m]"), ("k2", "alpha = k2 [N m]"), ("k3", "offset k3 [N m]")],
+        [("k1", "K = k1 [N m s/rad]"), ("k2", "alpha = k2 [N m]"), ("k3", "offset k3 [N m]")],
         "Adaptive gains (Figure 9)",
     )
 
@@ -141,8 +141,8 @@ def slopes_figure(result: SimulationResult) -> Figure:
     return _gain_grid(
         result,
         [
-            ("lambda1", "lambda1 (on e)"),
-            ("lambda2", "lambda2 (on edot)"),
+            ("lambda1", "lambda1 (on e) [1/s]"),
+            ("lambda2", "lambda2 (on edot) [-]"),
             ("lambda_eqv", "lambda1 / lambda2 [1/s]"),
         ],
         "Sliding-surface slopes (Figure 10)",
