@@ -40,13 +40,53 @@ def test_before_the_payload_nnsmc_stays_at_smc_level(paper_sim):
         assert np.all(np.abs(paper_sim[name].error[: len(paper_sim[name].t) // 2]) < np.deg2rad(0.05))
 
 
-def test_nnsmc_weights_stay_bounded_and_positive(paper_sim):
-    gains = paper_sim["nnsmc"].gains
-    names = ("lambda1", "lambda2", "k1", "k2", "k3")
-    box = WeightBox.around(NNSMCWeights.from_gains(*(gains[n][0] for n in names)))
-    for k in range(0, len(paper_sim["nnsmc"].t), 250):
-        assert box.contains(NNSMCWeights.from_gains(*(gains[n][k] for n in names))), k
-    assert np.all(gains["lambda_eqv"] > 0)
+WEIGHTS = ("lambda1", "lambda2", "k1", "k2", "k3")
+
+
+def test_nnsmc_weights_hold_before_the_payload_and_adapt_after(paper_sim):
+    """The dead zones hold the weights at Table 2's until the payload; then the gains rise.
+
+    Measured K = k1 at 40 s [N m s/rad]: 12.8 / 75 / 51 from 12.5 / 15 / 12.5. The gains of joints
+    2 and 3 grow several times and joint 1's hardly moves; Section 4 says the opposite ("the
+    robust gains of these joints [2 and 3] did not change much").
+    """
+    result = paper_sim["nnsmc"]
+    payload_time = result.payload_step_time
+    before = result.t < payload_time
+    for name in WEIGHTS:
+        values = result.gains[name]
+        np.testing.assert_array_equal(
+            values[before],
+            np.broadcast_to(values[0], values[before].shape),
+            err_msg=f"NNSMC {name} must stay at its initial value before the payload at {payload_time} s",
+        )
+    initial, final = result.gains["k1"][0], result.gains["k1"][-1]
+    assert np.all(final[1:] > 2.0 * initial[1:]), f"k1 {initial} -> {final}: joints 2, 3 did not adapt"
+    assert abs(final[0] - initial[0]) < 0.1 * initial[0], f"k1 {initial} -> {final}: joint 1 moved"
+
+
+def test_nnsmc_slopes_converge_inside_their_box(paper_sim):
+    """Section 4: lambda_e and lambda_de "converged and remained at the value".
+
+    The slope weights are never clipped by the box (the gradient sets them, not our bounds; k2 of
+    joints 2 and 3 does sit on its bound), and they move at most half as much in the last 5 s as
+    in the 5 s after the payload. Measured for lambda1 of joint 2: +8.5 then +0.94 [1/s].
+    """
+    result = paper_sim["nnsmc"]
+    t, gains = result.t, result.gains
+    box = WeightBox.around(NNSMCWeights.from_gains(*(gains[name][0] for name in WEIGHTS)))
+    payload_time = result.payload_step_time
+    early = (t >= payload_time) & (t < payload_time + 5.0)
+    late = t >= t[-1] - 5.0
+    for row, name in enumerate(("lambda1", "lambda2")):
+        values = gains[name]
+        assert np.all((values > box.lower[row]) & (values < box.upper[row])), (
+            f"{name} reached its box [{box.lower[row]}, {box.upper[row]}]"
+        )
+        early_change, late_change = np.ptp(values[early], axis=0), np.ptp(values[late], axis=0)
+        assert np.all(late_change <= 0.5 * early_change), (
+            f"{name} still moves: {late_change} in the last 5 s vs {early_change} after the payload"
+        )
 
 
 def test_paper_exp_runs_and_says_where_nnsmc_loses():
