@@ -216,10 +216,20 @@ def test_printed_row_two_is_the_non_christoffel_factorization(symbolic, states, 
     for q, v, _ in list(zip(*states, strict=True))[:100]:
         printed = appendix_a.printed_coriolis_matrix(params, q, v)
         printed[1, 1] = -2 * b * np.sin(q[2]) * v[2]
-        np.testing.assert_allclose(printed[1] @ v, symbolic["C"](q, v)[1] @ v, atol=TOL)
+        np.testing.assert_allclose(
+            printed[1] @ v,
+            symbolic["C"](q, v)[1] @ v,
+            atol=TOL,
+            err_msg=f"printed C row 2 (C22 = -2 m3 l2 l3 s3 qdot3) @ qdot against sympy's, q={q}",
+        )
         n = mass_matrix_rate(robot, q, v) - 2 * printed
         # sym(Mdot - 2C)[1, 1] = 2 (dm22/dq3 qdot3 - 2 C22) / 2 = 2 m3 l2 l3 s3 qdot3 != 0
-        np.testing.assert_allclose(n[1, 1], 2 * b * np.sin(q[2]) * v[2], atol=1e-7)
+        np.testing.assert_allclose(
+            n[1, 1],
+            2 * b * np.sin(q[2]) * v[2],
+            atol=1e-7,
+            err_msg=f"sym(Mdot - 2C)[1, 1] of the printed C against 2 m3 l2 l3 s3 qdot3, q={q}",
+        )
 
 
 def test_mdot_minus_2c_is_skew_for_pinocchio(robot, states):
@@ -233,4 +243,9 @@ def test_mass_matrix_symbolic_rate_matches_finite_difference(symbolic, robot, st
     """The finite-difference Mdot used above, against the exact Mdot = C + C^T of sympy's C."""
     for q, v, _ in list(zip(*states, strict=True))[:100]:
         c = symbolic["C"](q, v)
-        np.testing.assert_allclose(mass_matrix_rate(robot, q, v), c + c.T, atol=1e-7)
+        np.testing.assert_allclose(
+            mass_matrix_rate(robot, q, v),
+            c + c.T,
+            atol=1e-7,
+            err_msg=f"finite-difference Mdot against sympy's C + C^T, q={q}",
+        )

@@ -189,8 +189,16 @@ def test_nothing_moves_inside_the_dead_zones(rng):
         e = rng.uniform(-0.9, 0.9, 3) * ENCODER_COUNT  # below one count: both dead zones
         changed = adaptation.step_in_place(values, e, rng.normal(size=3), np.full(3, 1e-6))
         assert not changed
-    np.testing.assert_array_equal(values, initial.values)
-    np.testing.assert_array_equal(adaptation.mean_square, 0.0)
+    np.testing.assert_array_equal(
+        values,
+        initial.values,
+        err_msg="weights must not move while every error is below one encoder count (dead zones)",
+    )
+    np.testing.assert_array_equal(
+        adaptation.mean_square,
+        0.0,
+        err_msg="the gradient mean square must stay zero inside the dead zones",
+    )
 
 
 def test_controller_reset_forgets_gradient_history(robot, rng):
@@ -205,8 +213,14 @@ def test_controller_reset_forgets_gradient_history(robot, rng):
         controller.update(k * DT, q, np.zeros(3), ref, np.zeros(3))
     assert np.any(controller.adaptation.mean_square > 0)
     controller.reset()
-    np.testing.assert_array_equal(controller.adaptation.mean_square, 0.0)
-    np.testing.assert_array_equal(controller.weights.values, controller.initial_weights.values)
+    np.testing.assert_array_equal(
+        controller.adaptation.mean_square, 0.0, err_msg="reset() must clear the gradient mean square"
+    )
+    np.testing.assert_array_equal(
+        controller.weights.values,
+        controller.initial_weights.values,
+        err_msg="reset() must restore the initial weights",
+    )
 
 
 @pytest.mark.parametrize(
@@ -263,7 +277,11 @@ def test_controller_is_the_nnsmc_composed_with_the_normalized_law(robot, rng):
         v = rng.normal(size=3)
         for controller in (auto, composed):
             controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
-    np.testing.assert_array_equal(auto.weights.values, composed.weights.values, err_msg="weights")
+    np.testing.assert_array_equal(
+        auto.weights.values,
+        composed.weights.values,
+        err_msg="AutoLearningRateNNSMC weights against NNSMC + NormalizedGradientAdaptation",
+    )
 
 
 @pytest.fixture(scope="module")

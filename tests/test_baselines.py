@@ -76,7 +76,11 @@ def test_initial_parameters_are_the_nominal_model_unchanged(robot):
         [robot.model.inertias[j].toDynamicParameters() for j in range(1, robot.model.njoints)]
     )
     # The point-mass links have a rank-1 pseudo-inertia, on the boundary: projection leaves it.
-    np.testing.assert_array_equal(controller.parameters, nominal)
+    np.testing.assert_array_equal(
+        controller.parameters,
+        nominal,
+        err_msg="Slotine-Li initial parameters against the nominal model's dynamic parameters",
+    )
     assert is_consistent(controller.parameters)
 
 
@@ -185,7 +189,11 @@ def test_consistent_parameters_are_left_bit_for_bit(robot, rng):
     parameters = random_boxes(rng, 4).reshape(-1)
     before = parameters.copy()
     project_consistent(parameters)
-    np.testing.assert_array_equal(parameters, before)
+    np.testing.assert_array_equal(
+        parameters,
+        before,
+        err_msg="projection of physically consistent parameters must leave them bit for bit",
+    )
 
 
 def test_slotine_li_update_is_the_projected_euler_step(robot, rng):
@@ -314,7 +322,9 @@ def test_asmc_gain_grows_with_error_and_stops_in_the_dead_zone(robot):
         controller.update(0.0, q, small, ReferenceSample(q, zero, zero), zero)
     np.testing.assert_array_equal(controller.switching_gain, grown, err_msg="dead zone: no change")
     controller.reset()
-    np.testing.assert_array_equal(controller.switching_gain, start)
+    np.testing.assert_array_equal(
+        controller.switching_gain, start, err_msg="reset() must restore the initial switching gain alpha"
+    )
 
 
 def test_asmc_decreases_inside_the_band_with_plestan_law(robot):
@@ -374,13 +384,21 @@ def test_torque_is_pure_and_reset_restores_state(robot, rng, name):
     ref = ReferenceSample(qd, vd, np.zeros(robot.nv))
     initial = controller.adapted_gains()
     first = controller.torque(0.0, q, v, ref)
-    np.testing.assert_array_equal(controller.torque(0.0, q, v, ref), first, err_msg="pure torque")
+    np.testing.assert_array_equal(
+        controller.torque(0.0, q, v, ref),
+        first,
+        err_msg="torque() must be pure: a second call gives the same torque",
+    )
     for k in range(20):
         controller.update(k * DT, q, v, ref, first)
     controller.reset()
-    np.testing.assert_array_equal(controller.torque(0.0, q, v, ref), first, err_msg="after reset")
+    np.testing.assert_array_equal(
+        controller.torque(0.0, q, v, ref), first, err_msg="torque after reset() against the first torque"
+    )
     for key, value in initial.items():
-        np.testing.assert_array_equal(controller.adapted_gains()[key], value, err_msg=key)
+        np.testing.assert_array_equal(
+            controller.adapted_gains()[key], value, err_msg=f"adapted gain {key} after reset()"
+        )
         assert value.shape == (robot.nv,)
 
 

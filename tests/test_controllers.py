@@ -113,7 +113,9 @@ def test_plain_pd_at_rest_is_zero(robot, rng):
     q = rng.uniform(-np.pi, np.pi, 3)
     zero = np.zeros(3)
     tau = PDController(robot, DT).torque(0.0, q, zero, ReferenceSample(q.copy(), zero, zero))
-    np.testing.assert_array_equal(tau, zero)
+    np.testing.assert_array_equal(
+        tau, zero, err_msg="plain PD torque with zero error and zero velocity error"
+    )
 
 
 def test_pd_laws_eq7(robot, rng):
@@ -180,7 +182,11 @@ def test_coriolis_symmetric_in_velocities_and_two_rnea_identity(robot, six_dof, 
             )
             expected = model.mass_matrix(q) @ a + cvw + model.gravity(q)
             np.testing.assert_allclose(
-                dynamics(q, v, w, a), expected, rtol=1e-10, atol=1e-10, err_msg=model.name
+                dynamics(q, v, w, a),
+                expected,
+                rtol=1e-10,
+                atol=1e-10,
+                err_msg=f"{model.name}: dynamics(q, v, w, a) against M a + C(q, w) v + G",
             )
 
 
@@ -190,7 +196,11 @@ def test_computed_torque_does_not_touch_robot_data(robot):
     robot.gravity(q)
     before = robot.data.g.copy()
     SlidingModeController(robot, DT).torque(0.0, q + 1.0, np.ones(3), ReferenceSample(q, q, q))
-    np.testing.assert_array_equal(robot.data.g, before)
+    np.testing.assert_array_equal(
+        robot.data.g,
+        before,
+        err_msg="SMC torque must not write the shared RobotModel's Pinocchio data (data.g)",
+    )
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -272,7 +282,9 @@ def test_zero_gain_only_where_allowed(name, robot):
 
 def test_scalar_gain_broadcasts(robot):
     controller = SlidingModeController(robot, DT, slope=4.0)
-    np.testing.assert_array_equal(controller.slope, [4.0, 4.0, 4.0])
+    np.testing.assert_array_equal(
+        controller.slope, [4.0, 4.0, 4.0], err_msg="scalar slope broadcast to every joint"
+    )
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -24,7 +24,13 @@ def test_jacobian_is_derivative_of_eq3(cylinder, rng):
     h = 1e-7
     for q3 in rng.uniform(h, cylinder.q3_max - h, 50):
         fd = (cylinder.position(q3 + h) - cylinder.position(q3 - h)) / (2 * h)
-        np.testing.assert_allclose(cylinder.jacobian(q3), fd, rtol=1e-6, atol=1e-12)
+        np.testing.assert_allclose(
+            cylinder.jacobian(q3),
+            fd,
+            rtol=1e-6,
+            atol=1e-12,
+            err_msg=f"eq. (4) Jacobian against a central difference of eq. (3), q3={q3}",
+        )
         assert cylinder.jacobian(q3) < 0, "opening the elbow retracts the piston"
 
 
@@ -34,12 +40,22 @@ def test_printed_eq4_is_the_magnitude(cylinder, rng):
         printed = (
             d1 * d2 * np.sin(np.pi - q3) / np.sqrt(d1**2 + d2**2 - 2 * d1 * d2 * np.cos(np.pi - q3))
         )
-        np.testing.assert_allclose(printed, -cylinder.jacobian(q3), rtol=1e-14)
+        np.testing.assert_allclose(
+            printed,
+            -cylinder.jacobian(q3),
+            rtol=1e-14,
+            err_msg=f"printed eq. (4) against -J_a3 (the printed one is its magnitude), q3={q3}",
+        )
 
 
 def test_inverse_map_round_trip(cylinder, rng):
     q3 = rng.uniform(0, cylinder.q3_max, 100)
-    np.testing.assert_allclose(cylinder.joint_angle(cylinder.position(q3)), q3, atol=1e-9)
+    np.testing.assert_allclose(
+        cylinder.joint_angle(cylinder.position(q3)),
+        q3,
+        atol=1e-9,
+        err_msg="joint_angle(position(q3)) against q3 [rad]",
+    )
 
 
 def test_torque_is_virtual_work(cylinder):
@@ -54,7 +70,11 @@ def test_torque_is_virtual_work(cylinder):
 def test_actuator_velocity_map(cylinder):
     q, v = np.array([0.1, 0.2, 0.5]), np.array([1.0, -2.0, 0.5])
     mapped = cylinder.actuator_velocity(q, v)
-    np.testing.assert_allclose(mapped[:2], v[:2])
+    np.testing.assert_allclose(
+        mapped[:2],
+        v[:2],
+        err_msg="joints 1 and 2 are direct drives: actuator velocity equals joint velocity",
+    )
     assert mapped[2] == pytest.approx(cylinder.jacobian(0.5) * 0.5)
 
 

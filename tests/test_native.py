@@ -84,7 +84,10 @@ def assert_same_stats(native_stats, python_stats):
     assert [getattr(native_stats, c) for c in counts] == [getattr(python_stats, c) for c in counts]
     for bound in ("smallest_step", "largest_step"):
         np.testing.assert_allclose(
-            getattr(native_stats, bound), getattr(python_stats, bound), rtol=1e-6, err_msg=bound
+            getattr(native_stats, bound),
+            getattr(python_stats, bound),
+            rtol=1e-6,
+            err_msg=f"integrator {bound}: native vs Python",
         )
 
 
@@ -265,7 +268,12 @@ def test_auto_falls_back_to_python_and_native_refuses_with_the_reason():
     user = UserSMC(robot, scenario.dt)
     user_run = simulate(scenario, user, duration=0.2)  # auto: the Python loop
     reference = simulate(scenario, make_controller("smc", robot, scenario.dt), duration=0.2)
-    np.testing.assert_allclose(user_run.q, reference.q, atol=ATOL)
+    np.testing.assert_allclose(
+        user_run.q,
+        reference.q,
+        atol=ATOL,
+        err_msg="user SMC subclass on the Python loop against the built-in SMC: q",
+    )
     with pytest.raises(ConfigurationError, match="UserSMC is not a built-in controller"):
         simulate(scenario, user, duration=0.2, engine="native")
     with pytest.raises(ConfigurationError, match="engine must be one of"):
@@ -349,7 +357,9 @@ def test_adapting_runs_continued_without_reset_match(name):
     gains = finals["native"][1].gains
     assert any(np.any(values != values[0]) for values in gains.values()), "nothing adapted"
     for key, value in finals["python"][2].items():
-        np.testing.assert_allclose(finals["native"][2][key], value, rtol=RTOL, err_msg=key)
+        np.testing.assert_allclose(
+            finals["native"][2][key], value, rtol=RTOL, err_msg=f"{name}: final {key}, native vs Python"
+        )
 
 
 @pytest.mark.parametrize("name", ["smc", "nnsmc", "slotine_li"])

@@ -326,7 +326,11 @@ def test_inside_dead_zone_nothing_changes_over_many_steps(robot, rng):
         )
         v = rng.normal(size=3)
         controller.update(k * DT, q, v, ref, controller.torque(k * DT, q, v, ref))
-    np.testing.assert_array_equal(controller.weights.values, initial.values)
+    np.testing.assert_array_equal(
+        controller.weights.values,
+        initial.values,
+        err_msg="weights must not move while every error is below one encoder count (dead zones)",
+    )
 
 
 def test_reset_restores_initial_weights_and_adapted_gains_are_copies(robot, rng):
@@ -348,8 +352,12 @@ def test_reset_restores_initial_weights_and_adapted_gains_are_copies(robot, rng)
     assert np.all(controller.weights.k1 >= 0.0), "adapted_gains() must return copies"
     controller.reset()
     for key, value in controller.adapted_gains().items():
-        np.testing.assert_array_equal(value, initial[key], err_msg=key)
-    np.testing.assert_array_equal(controller.sensitivity.sensitivity(np.zeros(3)), 1e-4)
+        np.testing.assert_array_equal(value, initial[key], err_msg=f"{key} after reset()")
+    np.testing.assert_array_equal(
+        controller.sensitivity.sensitivity(np.zeros(3)),
+        1e-4,
+        err_msg="reset() must restore the sensitivity estimate to its initial 1e-4 rad/(N m)",
+    )
 
 
 def test_default_learning_rates_scale_with_dt():

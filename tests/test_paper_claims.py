@@ -58,7 +58,7 @@ def test_nnsmc_weights_hold_before_the_payload_and_adapt_after(paper_sim):
         np.testing.assert_array_equal(
             values[before],
             np.broadcast_to(values[0], values[before].shape),
-            err_msg=f"NNSMC {name} must stay at its initial value before the payload at {payload_time} s",
+            err_msg=f"NNSMC {name} must hold its initial value until the payload at {payload_time} s",
         )
     initial, final = result.gains["k1"][0], result.gains["k1"][-1]
     assert np.all(final[1:] > 2.0 * initial[1:]), f"k1 {initial} -> {final}: joints 2, 3 did not adapt"

@@ -19,11 +19,19 @@ def test_lu_solves_like_numpy(rng):
         A = rng.normal(size=(size, size)) + 0.1 * np.eye(size)
         b = rng.normal(size=size)
         np.testing.assert_allclose(
-            lu_solve(lu_factor(A), b), np.linalg.solve(A, b), rtol=1e-9, atol=1e-12, err_msg=f"{size}"
+            lu_solve(lu_factor(A), b),
+            np.linalg.solve(A, b),
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=f"LU solve against numpy, size {size}",
         )
     # Partial pivoting: a zero leading entry is no problem.
     A = np.array([[0.0, 1.0], [1.0, 1.0]])
-    np.testing.assert_allclose(lu_solve(lu_factor(A), np.array([1.0, 2.0])), [1.0, 1.0])
+    np.testing.assert_allclose(
+        lu_solve(lu_factor(A), np.array([1.0, 2.0])),
+        [1.0, 1.0],
+        err_msg="LU with partial pivoting on a matrix with a zero leading entry",
+    )
 
 
 def exponential_decay(rate):
@@ -70,8 +78,16 @@ def test_jacobian_holds_the_friction_sign_at_a_velocity_reversal():
     # The live sign would put f2 / (M delta) ~ 1e6 / 1.5e-8 into the velocity columns.
     naive = np.max(np.abs((accel(0.0, q, v + 1.5e-8) - accel(0.0, q, v)) / 1.5e-8))
     assert held < 1e-3 * naive
-    np.testing.assert_array_equal(jacobian[:3, :3], 0.0)
-    np.testing.assert_array_equal(jacobian[:3, 3:], np.eye(3))
+    np.testing.assert_array_equal(
+        jacobian[:3, :3],
+        0.0,
+        err_msg="position block of the Jacobian held at a velocity reversal: dqdot/dq = 0",
+    )
+    np.testing.assert_array_equal(
+        jacobian[:3, 3:],
+        np.eye(3),
+        err_msg="velocity block of the Jacobian at a velocity reversal: dqdot/dv = identity",
+    )
     # Away from the reversal it is the derivative: a central difference of the velocity column.
     v = np.array([0.3, -0.2, 0.1])
     jacobian = Rosenbrock2().jacobian(accel, 0.0, q, v, accel(0.0, q, v))
@@ -80,7 +96,13 @@ def test_jacobian_holds_the_friction_sign_at_a_velocity_reversal():
         dv = np.zeros(3)
         dv[j] = step
         central = (accel(0.0, q, v + dv) - accel(0.0, q, v - dv)) / (2 * step)
-        np.testing.assert_allclose(jacobian[3:, 3 + j], central, rtol=1e-5, atol=1e-3, err_msg=f"v{j}")
+        np.testing.assert_allclose(
+            jacobian[3:, 3 + j],
+            central,
+            rtol=1e-5,
+            atol=1e-3,
+            err_msg=f"Jacobian column dv{j} against a central difference",
+        )
 
 
 def test_ros2_stays_close_to_dormand_prince_on_paper_sim():

@@ -30,7 +30,10 @@ def test_model_sensitivity_is_half_dt_squared_aba_derivative(robot, rng):
             err_msg="ABA derivative dqdd/dtau must be M^-1",
         )
         np.testing.assert_allclose(
-            sensitivity.sensitivity(q), 0.5 * DT**2 * np.diag(ddq_dtau), rtol=1e-9
+            sensitivity.sensitivity(q),
+            0.5 * DT**2 * np.diag(ddq_dtau),
+            rtol=1e-9,
+            err_msg=f"model sensitivity against dt^2/2 diag(M^-1), q={q}",
         )
 
 
@@ -59,7 +62,12 @@ def test_model_sensitivity_matches_one_step_response(robot, rng):
                 for j, b in enumerate(np.eye(3))
             ]
         )
-        np.testing.assert_allclose(sensitivity.sensitivity(q), true, rtol=1e-2, err_msg=f"q={q}")
+        np.testing.assert_allclose(
+            sensitivity.sensitivity(q),
+            true,
+            rtol=1e-2,
+            err_msg=f"model sensitivity against a probed RK4 step, q={q}",
+        )
 
 
 def feed(estimator, qs, taus):
@@ -80,13 +88,23 @@ def test_finite_difference_safe_when_torque_constant(sign_only):
     assert np.all(np.isfinite(values))
     assert np.all((values >= 0) & (values <= estimator.bound))
     # Delta tau = 0 carries no information: every raw sample is 0, the estimate decays to it.
-    np.testing.assert_allclose(values[-1], 5e-4 * (1 - estimator.smoothing) ** (steps - 2), rtol=1e-12)
+    np.testing.assert_allclose(
+        values[-1],
+        5e-4 * (1 - estimator.smoothing) ** (steps - 2),
+        rtol=1e-12,
+        err_msg="with Delta tau = 0 the estimate decays geometrically from its initial 5e-4",
+    )
 
 
 def test_finite_difference_regularization_limits():
     estimator = FiniteDifferenceSensitivity(1, regularization=1e-3, bound=1.0)
     # |Delta tau| >> eps: the ratio itself.
-    np.testing.assert_allclose(estimator.raw_ratio(np.array([2e-4]), np.array([1.0])), 2e-4, rtol=1e-6)
+    np.testing.assert_allclose(
+        estimator.raw_ratio(np.array([2e-4]), np.array([1.0])),
+        2e-4,
+        rtol=1e-6,
+        err_msg="regularized ratio against Delta q / Delta tau when |Delta tau| >> eps",
+    )
     # Delta tau -> 0: goes to 0 like Delta q Delta tau / eps^2, never divides by zero.
     for dtau in (1e-6, 1e-12, 0.0, -0.0):
         value = estimator.raw_ratio(np.array([1e-4]), np.array([dtau]))
@@ -125,7 +143,12 @@ def test_finite_difference_recovers_a_clean_linear_plant(rng):
     feed(estimator, qs, taus)
     # Samples with Delta tau < 0 give the same positive ratio: every raw sample equals S
     # up to the regularization eps^2 / Delta tau^2 ~ 1e-12.
-    np.testing.assert_allclose(estimator.sensitivity(qs[-1]), true, rtol=1e-6)
+    np.testing.assert_allclose(
+        estimator.sensitivity(qs[-1]),
+        true,
+        rtol=1e-6,
+        err_msg="finite-difference estimate against the true sensitivity, negative Delta tau included",
+    )
 
 
 def test_finite_difference_reset():
@@ -136,7 +159,11 @@ def test_finite_difference_reset():
         np.random.default_rng(1).normal(size=(20, 2)),
     )
     estimator.reset()
-    np.testing.assert_array_equal(estimator.sensitivity(np.zeros(2)), 1e-4)
+    np.testing.assert_array_equal(
+        estimator.sensitivity(np.zeros(2)),
+        1e-4,
+        err_msg="reset() must restore the initial estimate 1e-4 rad/(N m)",
+    )
 
 
 @pytest.mark.parametrize(
@@ -184,7 +211,11 @@ def test_model_beats_finite_difference_on_plant_with_friction_noise_payload(robo
     scores = {score.name: score for score in comparison.scores}
     model, ratio = scores["model"], scores["finite-difference"]
     assert comparison.best == "model"
-    np.testing.assert_array_equal(model.sign_agreement, 1.0)
+    np.testing.assert_array_equal(
+        model.sign_agreement,
+        1.0,
+        err_msg="the model sensitivity's sign must agree with the true plant's on every joint",
+    )
     assert np.all(model.median_relative_error < 1.0), model
     assert np.all(model.median_ratio > 1.0), "a payload makes the true plant heavier than the model"
     assert np.all(ratio.median_relative_error > 10.0), ratio
@@ -199,7 +230,12 @@ def test_comparison_on_exact_plant_is_exact_for_the_model(robot):
     """
     comparison = compare_sensitivities(robot, duration=0.5)
     model = next(score for score in comparison.scores if score.name == "model")
-    np.testing.assert_allclose(model.median_ratio, 1.0, rtol=1e-3)
+    np.testing.assert_allclose(
+        model.median_ratio,
+        1.0,
+        rtol=1e-3,
+        err_msg="median model / true sensitivity ratio without payload, friction or noise",
+    )
 
 
 def test_comparison_bad_parameters(robot):

@@ -328,11 +328,19 @@ def test_payload_is_logged_and_applied_from_the_step(robot, paper_exp):
         paper_exp, CountingController(robot, 1e-3), plant=Plant(robot, schedule), duration=0.1
     )
     free = simulate(paper_exp, CountingController(robot, 1e-3), plant=Plant(robot), duration=0.1)
-    np.testing.assert_array_equal(loaded.payload_mass, np.where(loaded.t < 0.05 - 1e-12, 0, 2.0))
+    np.testing.assert_array_equal(
+        loaded.payload_mass,
+        np.where(loaded.t < 0.05 - 1e-12, 0, 2.0),
+        err_msg="logged payload mass: 0 kg before 0.05 s, 2 kg from then on",
+    )
     assert loaded.payload_step_time == pytest.approx(0.05)
     # The state at t = 0.05 s is reached before the payload acts; it differs from then on.
     before = loaded.t <= 0.05 + 1e-12
-    np.testing.assert_array_equal(loaded.q[before], free.q[before])
+    np.testing.assert_array_equal(
+        loaded.q[before],
+        free.q[before],
+        err_msg="q with and without the payload must agree until the payload acts at 0.05 s",
+    )
     assert np.abs(loaded.q[~before] - free.q[~before]).min(axis=0)[1] > 0.0
     assert np.abs(loaded.q[-1] - free.q[-1])[1] > 1e-4, "2 kg at the tip must pull joint 2"
 
@@ -350,7 +358,11 @@ def test_measurement_quantizes_and_differentiates(robot, paper_exp):
     result = simulate(paper_exp, CountingController(robot, 1e-3), duration=0.2, measurement=model)
     counts = result.q_measured / step
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6, err_msg="whole counts")
-    np.testing.assert_array_less(np.abs(result.q_measured - result.q), 0.5 * step + 1e-12)
+    np.testing.assert_array_less(
+        np.abs(result.q_measured - result.q),
+        0.5 * step + 1e-12,
+        err_msg="quantization error |q_measured - q| must stay below half an encoder count",
+    )
     np.testing.assert_allclose(
         result.v_measured[1:],
         np.diff(result.q_measured, axis=0) / 1e-3,
@@ -367,7 +379,11 @@ def test_measurement_noise_is_seeded(robot, paper_exp):
         simulate(paper_exp, CountingController(robot, 1e-3), duration=0.05, measurement=noisy)
         for _ in range(2)
     ]
-    np.testing.assert_array_equal(runs[0].q_measured, runs[1].q_measured)
+    np.testing.assert_array_equal(
+        runs[0].q_measured,
+        runs[1].q_measured,
+        err_msg="two runs with the same noise seed must measure the same q",
+    )
     spread = np.std(runs[0].q_measured - runs[0].q)
     np.testing.assert_allclose(spread, 1e-4, rtol=0.3, err_msg="noise level (150 samples)")
     with pytest.raises(ConfigurationError, match="mode='sampled'"):
@@ -387,8 +403,12 @@ def test_save_and_load_npz(tmp_path, robot, paper_exp):
         assert {"t", "q", "v", "q_ref", "v_ref", "tau", "k1"} <= set(data.files)
     loaded = SimulationResult.load_npz(path)
     for name in ("t", "q", "v", "q_ref", "v_ref", "tau", "payload_mass"):
-        np.testing.assert_array_equal(getattr(loaded, name), getattr(result, name), err_msg=name)
-    np.testing.assert_array_equal(loaded.gains["k1"], result.gains["k1"])
+        np.testing.assert_array_equal(
+            getattr(loaded, name), getattr(result, name), err_msg=f"{name} after an npz round trip"
+        )
+    np.testing.assert_array_equal(
+        loaded.gains["k1"], result.gains["k1"], err_msg="k1 after an npz round trip"
+    )
     assert (loaded.controller, loaded.scenario, loaded.mode) == ("counting", "paper-exp", "sampled")
     assert loaded.dt == result.dt
 

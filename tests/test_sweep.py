@@ -170,8 +170,18 @@ def test_variants_and_rate_scales():
 
     gains = spec.entry("nnsmc-fast").constructor_gains(spec.scenario.dt, 3)
     default = default_learning_rates(spec.scenario.dt, 3)
-    np.testing.assert_allclose(gains["learning_rates"][:2], 0.5 * default[:2], rtol=1e-15)
-    np.testing.assert_allclose(gains["learning_rates"][2:], 3.0 * default[2:], rtol=1e-15)
+    np.testing.assert_allclose(
+        gains["learning_rates"][:2],
+        0.5 * default[:2],
+        rtol=1e-15,
+        err_msg="nnsmc-fast slope learning rates: slope_rate_scale 0.5 times the defaults",
+    )
+    np.testing.assert_allclose(
+        gains["learning_rates"][2:],
+        3.0 * default[2:],
+        rtol=1e-15,
+        err_msg="nnsmc-fast gain learning rates: gain_rate_scale 3 times the defaults",
+    )
     assert "learning_rates" not in spec.entry("nnsmc").constructor_gains(spec.scenario.dt, 3)
 
 

@@ -53,30 +53,63 @@ def test_visuals_do_not_change_dynamics(robot, rng):
     data = bare.createData()
     for _ in range(20):
         q, v = rng.uniform(-np.pi, np.pi, 3), rng.normal(size=3)
-        np.testing.assert_allclose(pin.crba(bare, data, q), robot.mass_matrix(q), atol=1e-15)
         np.testing.assert_allclose(
-            pin.nonLinearEffects(bare, data, q, v), robot.nonlinear_effects(q, v), atol=1e-13
+            pin.crba(bare, data, q),
+            robot.mass_matrix(q),
+            atol=1e-15,
+            err_msg=f"CRBA of the URDF without visuals against the bundled model, q={q}",
+        )
+        np.testing.assert_allclose(
+            pin.nonLinearEffects(bare, data, q, v),
+            robot.nonlinear_effects(q, v),
+            atol=1e-13,
+            err_msg=f"nonlinear effects of the URDF without visuals against the bundled model, q={q}",
         )
 
 
 def test_geometry_matches_appendix_a_reading(robot, params):
     """Upright at q = 0; joint 2 tips the arm towards +x; masses at the distal ends."""
     l1, l2, l3 = params.l1, params.l2, params.l3
-    np.testing.assert_allclose(robot.ee_position(np.zeros(3)), [0, 0, l1 + l2 + l3], atol=1e-15)
+    np.testing.assert_allclose(
+        robot.ee_position(np.zeros(3)),
+        [0, 0, l1 + l2 + l3],
+        atol=1e-15,
+        err_msg="end effector upright at q = 0: (0, 0, l1 + l2 + l3)",
+    )
     q = np.array([0.0, np.pi / 2, 0.0])
-    np.testing.assert_allclose(robot.ee_position(q), [l2 + l3, 0, l1], atol=1e-15)
+    np.testing.assert_allclose(
+        robot.ee_position(q),
+        [l2 + l3, 0, l1],
+        atol=1e-15,
+        err_msg="joint 2 at 90 deg tips the arm towards +x: (l2 + l3, 0, l1)",
+    )
     q = np.array([np.pi / 2, np.pi / 2, 0.0])
-    np.testing.assert_allclose(robot.ee_position(q), [0, l2 + l3, l1], atol=1e-15)
+    np.testing.assert_allclose(
+        robot.ee_position(q),
+        [0, l2 + l3, l1],
+        atol=1e-15,
+        err_msg="joints 1 and 2 at 90 deg point the arm towards +y: (0, l2 + l3, l1)",
+    )
     masses = [inertia.mass for inertia in robot.model.inertias[1:]]
-    np.testing.assert_allclose(masses, [params.m1, params.m2, params.m3])
+    np.testing.assert_allclose(
+        masses, [params.m1, params.m2, params.m3], err_msg="link masses against Table 1"
+    )
     for inertia in robot.model.inertias[1:]:
-        np.testing.assert_array_equal(inertia.inertia, np.zeros((3, 3)))
+        np.testing.assert_array_equal(
+            inertia.inertia,
+            np.zeros((3, 3)),
+            err_msg="links are point masses: zero rotational inertia about the COM",
+        )
 
 
 def test_generator_follows_parameters():
     params = ManipulatorParams(m2=3.0, l2=0.6, l3=0.25)
     model = manipulator(params)
-    np.testing.assert_allclose(model.ee_position(np.zeros(3)), [0, 0, 0.1 + 0.6 + 0.25])
+    np.testing.assert_allclose(
+        model.ee_position(np.zeros(3)),
+        [0, 0, 0.1 + 0.6 + 0.25],
+        err_msg="end effector at q = 0 follows the generator's l1 + l2 + l3",
+    )
     assert model.model.inertias[2].mass == pytest.approx(3.0)
 
 
