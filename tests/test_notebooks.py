@@ -1,19 +1,28 @@
-"""Every notebook runs top to bottom, in bounded time, from a clean kernel."""
+"""Every notebook runs top to bottom from a clean kernel and shows what its text says it shows."""
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+from nnsmc_pin.model import appendix_a
 
 nbclient = pytest.importorskip("nbclient")
 nbformat = pytest.importorskip("nbformat")
 
 NOTEBOOKS = sorted((Path(__file__).parents[1] / "notebooks").glob("*.ipynb"))
 pytestmark = pytest.mark.notebook
+
+# ipykernel's own backend, named so that an MPLBACKEND set outside cannot replace it: figures then
+# arrive as image/png outputs, which the checks count.
+INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 
 
 def test_there_are_five_numbered_notebooks():
@@ -27,21 +36,116 @@ def test_notebook_is_committed_without_outputs(path):
             assert cell["outputs"] == [] and cell["execution_count"] is None, path.name
 
 
+def cell_with(notebook, snippet: str):
+    """The one code cell whose source contains ``snippet``."""
+    cells = [cell for cell in notebook.cells if cell.cell_type == "code" and snippet in cell.source]
+    assert len(cells) == 1, f"{len(cells)} code cells contain {snippet!r}"
+    return cells[0]
+
+
+def printed(cell) -> str:
+    """What a cell printed to stdout."""
+    return "".join(
+        out.text for out in cell.outputs if out.output_type == "stream" and out.name == "stdout"
+    )
+
+
+def figure_count(notebook) -> int:
+    return sum(
+        "image/png" in out.get("data", {})
+        for cell in notebook.cells
+        if cell.cell_type == "code"
+        for out in cell.outputs
+    )
+
+
+def check_model_consistency(notebook):
+    checks = printed(cell_with(notebook, "model_checks(")).splitlines()
+    assert len(checks) >= 7, checks
+    assert all(line.startswith("ok ") for line in checks), "\n".join(checks)
+    errata = printed(cell_with(notebook, "appendix_a.ERRATA")).count("corrected:")
+    assert errata == len(appendix_a.ERRATA), f"{errata} errata printed"
+    # Each erratum the notebook evaluates is a real error: printed and true differ by O(1).
+    gaps = re.findall(
+        r"max \|printed - true\| = ([0-9.]+)", printed(cell_with(notebook, "printed_value"))
+    )
+    assert gaps and all(float(gap) > 0.1 for gap in gaps), gaps
+    match = re.search(r"max cond\(M\) = ([0-9.e+]+)", printed(cell_with(notebook, "condition_numbers(")))
+    assert match and 1.0 < float(match[1]) < 1e6, match
+    assert "stroke" in printed(cell_with(notebook, "HydraulicCylinder.from_params"))
+    assert figure_count(notebook) == 2
+
+
+def check_paper_simulation(notebook):
+    assert figure_count(notebook) == 5, "Figures 5, 6-8 (positions and errors), 9 and 10"
+    rows = re.findall(
+        r"^(\w+)\s+(\d)\s+(\w+)\s+([0-9.]+)\s+([0-9.]+)$",
+        printed(cell_with(notebook, "metrics_rows(")),
+        re.MULTILINE,
+    )
+    rmse = {(name, int(joint), window): float(value) for name, joint, window, value, _ in rows}
+    assert len(rmse) == 4 * 3 * 3, "pd, pdg, smc, nnsmc x 3 joints x whole, before, after"
+    for joint in (1, 2, 3):
+        after = {name: rmse[(name, joint, "after")] for name in ("pd", "smc", "nnsmc")}
+        assert after["nnsmc"] < after["smc"] < after["pd"], f"joint {joint} RMSE after [deg]: {after}"
+
+
+def check_meshcat(notebook):
+    match = re.search(
+        r"([0-9.]+) MB of self-contained HTML", printed(cell_with(notebook, "animation_html("))
+    )
+    assert match and 0.1 < float(match[1]) < 20.0, match
+    frame = cell_with(notebook, "<iframe")
+    assert any("<iframe" in out.get("data", {}).get("text/html", "") for out in frame.outputs)
+
+
+def check_other_robots(notebook):
+    assert figure_count(notebook) == 2
+    text = printed(cell_with(notebook, 'row.window == "after"'))
+    for robot, nv in (("ur5", 6), ("panda", 7)):
+        block = text.split(f"{robot}\n", 1)[1]
+        rmse = {
+            (name, int(joint)): float(value)
+            for name, joint, value in re.findall(
+                r"^  (\w+)\s+joint (\d): +([0-9.]+)$", block, re.MULTILINE
+            )[: 3 * nv]
+        }
+        assert len(rmse) == 3 * nv, f"{robot}: pdg, smc, nnsmc x {nv} joints"
+        assert all(rmse[("smc", j)] < rmse[("pdg", j)] for j in range(1, nv + 1)), (robot, rmse)
+        worst = {name: max(rmse[(name, j)] for j in range(1, nv + 1)) for name in ("smc", "nnsmc")}
+        assert worst["nnsmc"] < worst["smc"], (robot, worst)
+        assert all(math.isfinite(value) for value in rmse.values())
+
+
+def check_interactive_tuning(notebook):
+    widget = cell_with(notebook, "widgets.VBox")
+    assert any(
+        "application/vnd.jupyter.widget-view+json" in out.get("data", {}) for out in widget.outputs
+    )
+    assert printed(cell_with(notebook, "dashboard.runs == 2")).startswith("2 runs, ")
+
+
+CHECKS: dict[str, Callable[[object], None]] = {
+    "01_model_consistency": check_model_consistency,
+    "02_paper_simulation": check_paper_simulation,
+    "03_meshcat": check_meshcat,
+    "04_other_robots": check_other_robots,
+    "05_interactive_tuning": check_interactive_tuning,
+}
+
+
+def test_every_notebook_has_its_checks():
+    assert sorted(CHECKS) == [path.stem for path in NOTEBOOKS]
+
+
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda path: path.stem)
-def test_notebook_runs(path, tmp_path, monkeypatch):
+def test_notebook_runs_and_shows_its_results(path, tmp_path, monkeypatch):
     # The kernel must be this interpreter, whatever `python` is first on PATH.
     monkeypatch.setenv("PATH", os.path.dirname(sys.executable) + os.pathsep + os.environ["PATH"])
-    monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv("MPLBACKEND", INLINE_BACKEND)
     notebook = nbformat.read(path, as_version=4)
     client = nbclient.NotebookClient(
         notebook, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
     )
-    client.execute()
-    errors = [
-        output
-        for cell in notebook.cells
-        if cell.cell_type == "code"
-        for output in cell.outputs
-        if output.output_type == "error"
-    ]
-    assert not errors
+    client.execute()  # raises CellExecutionError on the first failing cell
+    CHECKS[path.stem](notebook)

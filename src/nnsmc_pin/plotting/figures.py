@@ -10,15 +10,11 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg", force=False)
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from nnsmc_pin.simulation.result import SimulationResult  # noqa: E402
+from nnsmc_pin.simulation.result import SimulationResult
 
 LINE_STYLES = {
     "pd": "-.",

@@ -124,13 +124,14 @@ class SimulationResult:
         """A ``pandas.DataFrame`` indexed by time, one column per signal and joint (``q1, q2, ...``).
 
         Raises:
-            ImportError: pandas is not installed (``pip install pandas``).
+            ImportError: pandas is not installed (``pip install nnsmc-pin[tables]``).
         """
         try:
             import pandas as pd
         except ImportError as e:
             raise ImportError(
-                "SimulationResult.to_pandas needs pandas; install it with `pip install pandas`."
+                "SimulationResult.to_pandas needs pandas; install it with "
+                "`pip install nnsmc-pin[tables]`."
             ) from e
         columns: dict[str, Array] = {"payload_mass": self.payload_mass}
         signals = {"q": self.q, "v": self.v, "q_ref": self.q_ref, "v_ref": self.v_ref}

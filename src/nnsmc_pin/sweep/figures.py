@@ -12,17 +12,13 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg", force=False)
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from nnsmc_pin.plotting.figures import COLORS  # noqa: E402
-from nnsmc_pin.sweep.record import RunRecord  # noqa: E402
-from nnsmc_pin.sweep.table import AXES, JOINT_COMBINATION, run_scores  # noqa: E402
+from nnsmc_pin.plotting.figures import COLORS
+from nnsmc_pin.sweep.record import RunRecord
+from nnsmc_pin.sweep.table import AXES, JOINT_COMBINATION, run_scores
 
 
 def _scale(metric: str) -> tuple[float, str]:

@@ -7,6 +7,23 @@ Units are SI, as in :mod:`nnsmc_pin.metrics`.
 Summaries rank runs by one *score* per run: a metric of one window combined over the joints
 (:data:`JOINT_COMBINATION`): for RMSE the root-sum-square, i.e. the RMS of the error vector's norm.
 A diverged or failed run scores +inf, so it loses every comparison and is its controller's worst case.
+
+Why the summaries use plain Python and numpy, not pandas. pandas is not a dependency, and a
+groupby would not earn it one:
+
+* ``nnsmc-pin`` builds its ``sweep`` sub-command with every invocation (``cli.py`` imports
+  :mod:`nnsmc_pin.sweep`), so a pandas import here would cost every command, ``compare`` included,
+  its import time (several times numpy's), and ``pip install .`` a second large compiled wheel, for
+  about forty lines.
+* The summaries group one score per run (thousands at most), not the tidy table, and their rules are
+  the substance: a failed run is +inf (counted in ``failed``, the worst case, never a win), a NaN
+  score is left out of median, p90, worst and wins but counted in ``undefined``, p90 is over finite
+  scores, the worst run is the first maximum and a tied win goes to the first controller name in
+  sort order. pandas' ``skipna`` drops NaN but keeps inf, ``idxmax`` breaks ties by position and
+  ``groupby`` sorts its keys unless told not to, so each rule would need the same explicit masks.
+
+pandas belongs one step later: ``table.csv`` (and ``table.parquet`` with pyarrow, the ``tables``
+extra) is tidy, one observation per row, for ``pandas.read_csv`` or ``read_parquet``.
 """
 
 from __future__ import annotations
@@ -80,7 +97,7 @@ def _cell(value: object) -> str:
 
 
 def write_table(rows: Sequence[Row], out: str | os.PathLike[str], parquet: bool = True) -> list[Path]:
-    """Write ``out/table.csv``, and ``out/table.parquet`` when pyarrow is installed.
+    """Write ``out/table.csv``, and ``out/table.parquet`` when pyarrow is installed (``tables`` extra).
 
     Floats are written with ``repr``, so the CSV round-trips every value exactly.
 
