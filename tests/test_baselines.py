@@ -20,6 +20,7 @@ from nnsmc_pin.controllers import (
 from nnsmc_pin.controllers.slotine_li import (
     PARAMETERS_PER_BODY,
     is_consistent,
+    parameters_from_pseudo_inertia,
     project_consistent,
     pseudo_inertia,
 )
@@ -75,7 +76,11 @@ def test_initial_parameters_are_the_nominal_model_unchanged(robot):
         [robot.model.inertias[j].toDynamicParameters() for j in range(1, robot.model.njoints)]
     )
     # The point-mass links have a rank-1 pseudo-inertia, on the boundary: projection leaves it.
-    np.testing.assert_array_equal(controller.parameters, nominal)
+    np.testing.assert_array_equal(
+        controller.parameters,
+        nominal,
+        err_msg="Slotine-Li initial parameters against the nominal model's dynamic parameters",
+    )
     assert is_consistent(controller.parameters)
 
 
@@ -124,17 +129,71 @@ def test_projection_keeps_estimates_consistent_under_adversarial_updates(robot, 
         assert np.all(controller.masses() >= 0.01 - 1e-12)
 
 
-def test_consistent_parameters_are_left_bit_for_bit(robot, rng):
-    # Solid boxes at random placements: physically realizable, strictly inside the set.
+def random_boxes(rng, count):
+    """Solid boxes at random placements: physically realizable bodies. Shape (count, 10)."""
     bodies = []
-    for _ in range(4):
+    for _ in range(count):
         box = pin.Inertia.FromBox(rng.uniform(0.1, 5.0), *rng.uniform(0.01, 0.5, 3))
-        rotation = pin.exp3(rng.normal(size=3))
-        bodies.append(pin.SE3(rotation, rng.normal(size=3)).act(box).toDynamicParameters())
-    parameters = np.concatenate(bodies)
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        bodies.append(placement.act(box).toDynamicParameters())
+    return np.array(bodies)
+
+
+def test_pseudo_inertia_of_a_point_mass_is_m_times_the_outer_product_of_its_position(rng):
+    # A point mass m at c: Sigma = int r r^T dm = m c c^T, h = m c, so J = m [c; 1][c; 1]^T.
+    for _ in range(5):
+        mass, com = rng.uniform(0.1, 5.0), rng.normal(size=3)
+        parameters = pin.Inertia(mass, com, np.zeros((3, 3))).toDynamicParameters()
+        lever = np.append(com, 1.0)
+        np.testing.assert_allclose(
+            pseudo_inertia(parameters)[0],
+            mass * np.outer(lever, lever),
+            rtol=1e-14,
+            atol=1e-14,
+            err_msg=f"pseudo-inertia of a point mass {mass} kg at {com} m",
+        )
+
+
+def test_pseudo_inertia_round_trips_to_the_same_body(rng):
+    bodies = random_boxes(rng, 6)
+    J = pseudo_inertia(bodies)
+    # Entries O(1-10) (kg m^2, kg m, kg) through sums of three terms: relative rounding ~1e-15.
+    np.testing.assert_allclose(
+        parameters_from_pseudo_inertia(J),
+        bodies.reshape(-1),
+        rtol=1e-13,
+        atol=1e-14,
+        err_msg="dynamic parameters -> pseudo-inertia -> dynamic parameters",
+    )
+    for body, back in zip(bodies, parameters_from_pseudo_inertia(J).reshape(-1, PARAMETERS_PER_BODY)):
+        assert pin.Inertia.FromDynamicParameters(back).isApprox(
+            pin.Inertia.FromDynamicParameters(body), 1e-12
+        ), f"Inertia -> PseudoInertia -> Inertia changed the body {body}"
+
+
+def test_pseudo_inertia_is_positive_definite_exactly_for_physical_bodies(rng):
+    for body in random_boxes(rng, 6):
+        assert np.linalg.eigvalsh(pseudo_inertia(body)[0]).min() > 0.0, f"box {body}"
+        assert is_consistent(body), f"box {body}"
+    # Principal moments about the COM (1, 1, 3) kg m^2: positive definite, but I_zz > I_xx + I_yy
+    # breaks the triangle inequality, so no mass density has them (Sigma_zz = (1 + 1 - 3) / 2 < 0).
+    impossible = pin.Inertia(1.0, np.zeros(3), np.diag([1.0, 1.0, 3.0])).toDynamicParameters()
+    assert np.linalg.eigvalsh(pseudo_inertia(impossible)[0]).min() == pytest.approx(-0.5)
+    assert not is_consistent(impossible)
+    negative_mass = pin.Inertia(-1.0, np.zeros(3), np.diag([1.0, 1.0, 1.0])).toDynamicParameters()
+    assert not is_consistent(negative_mass)
+
+
+def test_consistent_parameters_are_left_bit_for_bit(robot, rng):
+    # Physically realizable, strictly inside the set.
+    parameters = random_boxes(rng, 4).reshape(-1)
     before = parameters.copy()
     project_consistent(parameters)
-    np.testing.assert_array_equal(parameters, before)
+    np.testing.assert_array_equal(
+        parameters,
+        before,
+        err_msg="projection of physically consistent parameters must leave them bit for bit",
+    )
 
 
 def test_slotine_li_update_is_the_projected_euler_step(robot, rng):
@@ -263,7 +322,9 @@ def test_asmc_gain_grows_with_error_and_stops_in_the_dead_zone(robot):
         controller.update(0.0, q, small, ReferenceSample(q, zero, zero), zero)
     np.testing.assert_array_equal(controller.switching_gain, grown, err_msg="dead zone: no change")
     controller.reset()
-    np.testing.assert_array_equal(controller.switching_gain, start)
+    np.testing.assert_array_equal(
+        controller.switching_gain, start, err_msg="reset() must restore the initial switching gain alpha"
+    )
 
 
 def test_asmc_decreases_inside_the_band_with_plestan_law(robot):
@@ -323,13 +384,21 @@ def test_torque_is_pure_and_reset_restores_state(robot, rng, name):
     ref = ReferenceSample(qd, vd, np.zeros(robot.nv))
     initial = controller.adapted_gains()
     first = controller.torque(0.0, q, v, ref)
-    np.testing.assert_array_equal(controller.torque(0.0, q, v, ref), first, err_msg="pure torque")
+    np.testing.assert_array_equal(
+        controller.torque(0.0, q, v, ref),
+        first,
+        err_msg="torque() must be pure: a second call gives the same torque",
+    )
     for k in range(20):
         controller.update(k * DT, q, v, ref, first)
     controller.reset()
-    np.testing.assert_array_equal(controller.torque(0.0, q, v, ref), first, err_msg="after reset")
+    np.testing.assert_array_equal(
+        controller.torque(0.0, q, v, ref), first, err_msg="torque after reset() against the first torque"
+    )
     for key, value in initial.items():
-        np.testing.assert_array_equal(controller.adapted_gains()[key], value, err_msg=key)
+        np.testing.assert_array_equal(
+            controller.adapted_gains()[key], value, err_msg=f"adapted gain {key} after reset()"
+        )
         assert value.shape == (robot.nv,)
 
 
