@@ -366,3 +366,26 @@ def test_rosenbrock_native_equals_python(name, user_scenario):
             runs[engine] = (result, integrator.stats)
         assert_same_run(runs["native"][0], runs["python"][0], f"ros2, {name} on {scenario.name}")
         assert_same_stats(runs["native"][1], runs["python"][1])
+
+
+@pytest.mark.parametrize("scenario_name, duration", CASES)
+@pytest.mark.parametrize("name", ["nnsmc", "nnsmc_fd", "nnsmc_auto"])
+def test_full_gradient_native_equals_python(scenario_name, duration, name):
+    """The full-gradient option (slopes also through the feed-forward) in both engines.
+
+    Starts 0.02 rad off the reference so that the slopes leave their dead zone at once; the test
+    checks that they move, and moved differently from the network-only law.
+    """
+    scenario = load_scenario(scenario_name)
+    robot = load_robot(scenario.robot)
+    q0 = scenario.reference(0.0).q + 0.02
+    results = {}
+    for engine, path in (("native", "full"), ("python", "full"), ("native", "network")):
+        options = controller_options(scenario, name) | {"gradient_path": path}
+        controller = make_controller(name, robot, scenario.dt, **options)
+        results[engine, path] = simulate(scenario, controller, duration=duration, q0=q0, engine=engine)
+    full = results["native", "full"]
+    assert_same_run(full, results["python", "full"], f"{name} (full gradient) on {scenario_name}")
+    for slope in ("lambda1", "lambda2"):
+        assert np.any(full.gains[slope] != full.gains[slope][0]), f"{slope} never adapted"
+    assert not np.array_equal(full.gains["lambda2"], results["native", "network"].gains["lambda2"])

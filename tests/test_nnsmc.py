@@ -166,15 +166,18 @@ def test_nnsmc_with_table2_initial_weights_equals_smc_plus_offset(robot, rng):
 
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("kind", ["model", "constant"])
-def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind):
+@pytest.mark.parametrize("path", ["network", "full"])
+def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind, path):
     """Each of the five laws (35)-(39) equals eta * (-dE_i/dw_i) by central differences.
 
     One-step plant: q+(w) = q + dt v + S tau(w), with S the sensitivity the controller uses (the
-    default model one, or an O(1) constant that makes the check well conditioned) and
-    tau(w) = model part (held at the current lambda_eqv: the paper backpropagates through the
-    network output only) + u(w). The target is chosen so that at the current weights the predicted
-    error equals the measured e, i.e. E_i = 1/2 (q+_i(w) - q+_i(w0) + e_i)^2, the cost the paper
-    attributes to the current torque.
+    default model one, or an O(1) constant that makes the check well conditioned), held fixed,
+    and tau(w) = model part + u(w). With ``gradient_path="network"`` the model part is held at the
+    current lambda_eqv (the paper backpropagates through the network output only); with
+    ``"full"`` it is the controller's own feed-forward at lambda_eqv(w) = lambda1 / lambda2, so
+    the slopes' derivatives run through both paths. The target is chosen so that at the current
+    weights the predicted error equals the measured e, i.e.
+    E_i = 1/2 (q+_i(w) - q+_i(w0) + e_i)^2, the cost the paper attributes to the current torque.
 
     Tolerance: truncation of the central difference is ~(h/w)^2 = 1e-10 relative; rounding is
     about eps E / h, which is the absolute tolerance (it dominates with the model's S ~ 1e-7).
@@ -184,7 +187,11 @@ def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind):
     n = robot.nv
     sensitivity_object = ConstantSensitivity(rng.uniform(0.2, 2.0, n)) if kind == "constant" else None
     controller = adaptive(
-        robot, rates=rng.uniform(0.5, 2.0, (5, n)), sensitivity=sensitivity_object, offset_input=1.7
+        robot,
+        rates=rng.uniform(0.5, 2.0, (5, n)),
+        sensitivity=sensitivity_object,
+        offset_input=1.7,
+        gradient_path=path,
     )
     controller.weights = random_weights(rng, n)
     q, v, ref = state(rng, n)
@@ -192,24 +199,33 @@ def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind):
     e, edot = q - ref.q, v - ref.v
     sensitivity = controller.sensitivity.sensitivity(q)
     held = controller.model_torque(q, v, ref, w0.lambda_eqv)
-    u0 = controller.network_output(w0, e, edot)
+
+    def torque(values):
+        weights = NNSMCWeights(values)
+        model = controller.model_torque(q, v, ref, weights.lambda_eqv) if path == "full" else held
+        return model + controller.network_output(weights, e, edot)
+
+    tau0 = torque(w0.values)
+    np.testing.assert_allclose(
+        tau0, controller.torque(0.0, q, v, ref), rtol=1e-12, atol=1e-12, err_msg="tau(w0)"
+    )
 
     def cost(values):
         # q+(w) - target = (q+(w) - q+(w0)) + e, with q+(w) - q+(w0) = S (tau(w) - tau(w0)) written
         # out, because S tau ~ 1e-7 rad vanishes in rounding next to q ~ 1 rad.
-        predicted_error = e + sensitivity * (
-            held + controller.network_output(NNSMCWeights(values), e, edot) - (held + u0)
-        )
+        predicted_error = e + sensitivity * (torque(values) - tau0)
         return 0.5 * predicted_error**2
 
     numeric = np.empty((5, n))
     rounding = np.empty(5)
     for row in range(5):
         step = 1e-5 * np.abs(w0.values[row]).max()
-        plus, minus = w0.values.copy(), w0.values.copy()
-        plus[row] += step
-        minus[row] -= step
-        numeric[row] = (cost(plus) - cost(minus)) / (2.0 * step)  # joint i's cost, joint i's weight
+        # One joint at a time: through the feed-forward, joint j's slopes move every tau_i.
+        for i in range(n):
+            plus, minus = w0.values.copy(), w0.values.copy()
+            plus[row, i] += step
+            minus[row, i] -= step
+            numeric[row, i] = (cost(plus)[i] - cost(minus)[i]) / (2.0 * step)  # E_i, w_i
         rounding[row] = 10.0 * np.finfo(float).eps * cost(w0.values).max() / step
 
     tau = controller.torque(0.0, q, v, ref)
@@ -224,13 +240,50 @@ def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind):
             err_msg=f"update of {name} is not -eta dE/d{name} ({kind} sensitivity)",
         )
         np.testing.assert_allclose(
-            controller.adaptation.gradient(w0, e, edot, sensitivity)[row],
+            controller.adaptation.gradient(
+                w0, e, edot, sensitivity, controller.slope_feedforward(q, v, ref)
+            )[row],
             numeric[row],
             rtol=1e-6,
             atol=rounding[row],
             err_msg=f"GradientAdaptation.gradient, {name}",
         )
     assert np.all(np.abs(direction) > 10 * rounding[:, None]), "gradients too small to test anything"
+    if path == "full":  # the second path is not negligible here, so the check has teeth
+        network = controller.adaptation.gradient(w0, e, edot, sensitivity, np.zeros(n))
+        assert np.all(np.abs(network[:2] - numeric[:2]) > 1e-3 * np.abs(numeric[:2])), path
+
+
+def test_slope_feedforward_is_the_model_torques_derivative(robot, rng):
+    """``f_i = dtau_ff_i/dlambda_i`` of ComputedTorque against central differences of the RNEA
+    feed-forward ``M (a - lambda e') + C (v - (e' + lambda e)) + G``; truncation ~(h/lambda)^2."""
+    controller = adaptive(robot, gradient_path="full")
+    for _ in range(4):
+        q, v, ref = state(rng, robot.nv)
+        lambda_eqv = rng.uniform(2.0, 20.0, robot.nv)
+        numeric = np.empty(robot.nv)
+        for i in range(robot.nv):
+            h = 1e-6 * lambda_eqv[i]
+            plus, minus = lambda_eqv.copy(), lambda_eqv.copy()
+            plus[i] += h
+            minus[i] -= h
+            difference = controller.model_torque(q, v, ref, plus) - controller.model_torque(
+                q, v, ref, minus
+            )
+            numeric[i] = difference[i] / (2.0 * h)
+        np.testing.assert_allclose(
+            controller.slope_feedforward(q, v, ref), numeric, rtol=1e-7, atol=1e-9, err_msg="f"
+        )
+
+
+def test_full_gradient_needs_the_slope_feedforward_and_a_known_path(robot, rng):
+    box = wide_box(robot.nv)
+    law = GradientAdaptation(np.ones(5), 0.0, 0.0, box, gradient_path="full")
+    q, v, ref = state(rng, robot.nv)
+    with pytest.raises(ConfigurationError, match="slope_feedforward"):
+        law.step(random_weights(rng, robot.nv), q - ref.q, v - ref.v, np.ones(robot.nv))
+    with pytest.raises(ConfigurationError, match="gradient_path"):
+        GradientAdaptation(np.ones(5), 0.0, 0.0, box, gradient_path="both")
 
 
 def test_update_signs_follow_the_paper(robot):

@@ -78,6 +78,7 @@ NB_MODULE(_core, m) {
       .def_rw("lower", &AdaptationSpec::lower)
       .def_rw("upper", &AdaptationSpec::upper)
       .def_rw("offset_input", &AdaptationSpec::offset_input)
+      .def_rw("full_gradient", &AdaptationSpec::full_gradient)
       .def_rw("learning_rates", &AdaptationSpec::learning_rates)
       .def_rw("gain_threshold", &AdaptationSpec::gain_threshold)
       .def_rw("slope_threshold", &AdaptationSpec::slope_threshold)

@@ -1,6 +1,9 @@
 // The NNSMC adaptation laws on a (5, n) weight block, rows (lambda1, lambda2, k1, k2, k3): the
 // weight box and gradient descent, eq. (35)-(39), twin of controllers/adaptation.py; the
-// RMS-normalized law is in learning_rate.hpp.
+// RMS-normalized law is in learning_rate.hpp. With full_gradient the slope gradients also run
+// through the feed-forward's lambda_eqv = lambda1 / lambda2 (eq. 41), given the slope feed-forward
+// f_i = dtau_ff_i/dlambda_eqv_i = -(C^_ii e_i + M^_ii e'_i) (computed_torque.hpp):
+//   -dE/dlambda1 += -e S f / lambda2,   -dE/dlambda2 += e S f lambda1 / lambda2^2.
 #pragma once
 
 #include <algorithm>
@@ -15,6 +18,7 @@ struct AdaptationSpec {
   bool normalized = false;
   RowMatrix lower, upper;  // the weight box, (5, n)
   double offset_input = 1.0;  // K_o of eq. (21)
+  bool full_gradient = false;  // gradient_path == "full": slopes also through the feed-forward
   // Gradient law: eta (5, n) and the dead zones as thresholds on e^2 (2 epsilon) [rad^2].
   RowMatrix learning_rates;
   double gain_threshold = 0.0, slope_threshold = 0.0;
@@ -31,14 +35,16 @@ class Adaptation {
     if (mean_square_.rows() != 5 || mean_square_.cols() != n) mean_square_ = RowMatrix::Zero(5, n);
   }
 
-  // One step on the weights W, in place; false when every weight sat in its dead zone.
-  bool step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& sensitivity) {
+  // One step on the weights W, in place; false when every weight sat in its dead zone. The slope
+  // feed-forward f is read only with full_gradient.
+  bool step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& sensitivity,
+            const Vector& f) {
     const bool changed =
         spec_.normalized
             ? normalized_gradient_step(W, mean_square_, e, edot, sensitivity, spec_.offset_input,
                                        spec_.slope_dead_zone, spec_.gain_dead_zone, spec_.beta,
-                                       spec_.epsilon, spec_.max_step)
-            : gradient_step(W, e, edot, sensitivity);
+                                       spec_.epsilon, spec_.max_step, spec_.full_gradient, f)
+            : gradient_step(W, e, edot, sensitivity, f);
     if (changed) W = W.cwiseMax(spec_.lower).cwiseMin(spec_.upper);  // WeightBox.project
     return changed;
   }
@@ -47,7 +53,8 @@ class Adaptation {
 
  private:
   // Eq. (35)-(39): w <- w - eta active(e) dE/dw, as descent_step computes it.
-  bool gradient_step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& S) {
+  bool gradient_step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& S,
+                     const Vector& f) {
     const Eigen::Index n = e.size();
     const double lowest = std::min(spec_.gain_threshold, spec_.slope_threshold);
     const double highest = std::max(spec_.gain_threshold, spec_.slope_threshold);
@@ -67,13 +74,24 @@ class Adaptation {
       c *= W(3, i);
       c += W(2, i);
       double h = c * g;
+      double path = 0.0;
+      if (spec_.full_gradient) {
+        path = g * f[i];
+        path /= W(1, i);
+      }
       if (gated) {
         const double e2 = e[i] * e[i];
-        h *= static_cast<double>(e2 > spec_.slope_threshold);
+        const double slope_active = static_cast<double>(e2 > spec_.slope_threshold);
+        h *= slope_active;
+        path *= slope_active;
         g *= static_cast<double>(e2 > spec_.gain_threshold);
       }
       step_(0, i) = h * e[i];
       step_(1, i) = h * edot[i];
+      if (spec_.full_gradient) {  // through the feed-forward's lambda_eqv, eq. (41)
+        step_(0, i) -= path;
+        step_(1, i) += path * (W(0, i) / W(1, i));
+      }
       step_(2, i) = g * s;
       step_(3, i) = g * tanh_s;
       step_(4, i) = g * spec_.offset_input;

@@ -3,6 +3,7 @@
 // with rnea_0 on the model without gravity (polarization of the quadratic form C(q, x) x).
 #pragma once
 
+#include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include "model.hpp"
@@ -25,6 +26,16 @@ class ComputedTorque {
     velocity_.noalias() = v - half_;
     tau = pinocchio::rnea(robot_->model, data_, q, velocity_, a);
     tau -= pinocchio::rnea(robot_->model_no_gravity, data_no_gravity_, q, half_, zero_);
+  }
+
+  // f_i = dtau_i/dlambda_i = -(C^_ii(q, v) e_i + M^_ii(q) e'_i) [N m s]: the NNSMC's slope
+  // feed-forward (full gradient). crba fills the upper triangle only; the diagonal is all we read.
+  void slope_feedforward(const Vector& q, const Vector& v, const Vector& e, const Vector& edot,
+                         Vector& f) {
+    pinocchio::crba(robot_->model, data_, q);
+    f = data_.M.diagonal().cwiseProduct(edot);
+    pinocchio::computeCoriolisMatrix(robot_->model, data_, q, v);
+    for (Eigen::Index i = 0; i < f.size(); ++i) f[i] = -(data_.C(i, i) * e[i] + f[i]);
   }
 
   // G^(q) [N m].

@@ -28,7 +28,7 @@ class NNSMC final : public Controller {
         W_(spec.weights),
         n_(nominal->nv()),
         lambda_eqv_(n_), difference_(n_), edot_(n_), s_(n_), a_(n_), tanh_s_(n_), e_(n_),
-        S_(n_) {}
+        S_(n_), f_(Vector::Zero(n_)) {}
 
   void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
               Vector& tau) override {
@@ -49,7 +49,8 @@ class NNSMC final : public Controller {
     sensitivity_.sensitivity(q, S_);
     e_ = q - ref.q;
     edot_ = v - ref.v;
-    adaptation_.step(W_, e_, edot_, S_);  // Eq. (35)-(39)
+    if (spec_.adaptation.full_gradient) dynamics_.slope_feedforward(q, v, e_, edot_, f_);
+    adaptation_.step(W_, e_, edot_, S_, f_);  // Eq. (35)-(39)
     sensitivity_.observe(q, tau);
   }
 
@@ -75,7 +76,7 @@ class NNSMC final : public Controller {
   Sensitivity sensitivity_;
   RowMatrix W_;
   int n_;
-  Vector lambda_eqv_, difference_, edot_, s_, a_, tanh_s_, e_, S_;
+  Vector lambda_eqv_, difference_, edot_, s_, a_, tanh_s_, e_, S_, f_;
 };
 
 }  // namespace nnsmc

@@ -14,10 +14,24 @@ and gradient *descent* ``w <- w - eta dE/dw`` gives exactly the final laws (35)-
 print ``+ eta dE/dw`` and ``dE/dq = -e``: two sign slips that cancel. We use ``1 - tanh^2 s`` where
 eq. (33)-(34) print ``4 e^(-2s) / (1 + e^(-2s))^2``, which overflows for ``s << 0``.
 
-All five gradients are taken at the same (current) weights, a simultaneous step. The gradient runs
-through the network output ``u`` only, as in the paper's network (Figure 4): the model-based part of
-the torque is a feed-forward that is not differentiated, although it uses the current equivalent
-slope.
+All five gradients are taken at the same (current) weights, a simultaneous step.
+
+Which path the slope gradients follow (``gradient_path``, :data:`GRADIENT_PATHS`):
+
+- ``"network"`` (the paper's eq. 33-34 and 38-39): through the network output ``u`` only, as in
+  Figure 4. The model-based part of the torque is a feed-forward that is not differentiated,
+  although it uses the current equivalent slope ``lambda_eqv = lambda1 / lambda2`` (eq. 41).
+- ``"full"``: through both paths. The feed-forward ``tau_ff = C^ q_s' + G^ + M^ q_s''`` with
+  ``q_s' = q_d' - lambda_eqv e`` and ``q_s'' = q_d'' - lambda_eqv e'`` adds, with
+  ``f_i = dtau_ff_i/dlambda_eqv_i = -(C^_ii e_i + M^_ii e_i')`` (the *slope feed-forward*, which
+  the controller computes from its nominal model)::
+
+      dE/dlambda1 = e S (du/ds e  + f / lambda2)
+      dE/dlambda2 = e S (du/ds e' - f lambda1 / lambda2^2)
+
+  with the same diagonal sensitivity ``S``; the gains ``k`` have no second path. This is the
+  gradient of the one-step cost the sensitivity models, ``1/2 (e_i + S_i (tau_i(w) - tau_i(w0)))^2``
+  (checked by finite differences in ``tests/test_nnsmc.py``).
 """
 
 from __future__ import annotations
@@ -38,6 +52,11 @@ Block = NDArray[np.float64]
 
 WEIGHT_NAMES = ("lambda1", "lambda2", "k1", "k2", "k3")
 """Row order of every (5, nv) weight block: slopes first, then output gains."""
+
+GRADIENT_PATHS = ("network", "full")
+"""Paths of the slope gradients: the network output only (eq. 33-34), or it and the feed-forward."""
+DEFAULT_GRADIENT_PATH = "network"
+"""The default path; README "Which gradient" gives the measurements behind the choice."""
 
 ENCODER_COUNT = 2.0 * np.pi / 5000.0
 """One count of the paper's 5000-pulse encoders, Section 5 [rad]."""
@@ -217,6 +236,8 @@ class AdaptationLaw(ABC):
         slope_dead_zone: epsilon_e [rad^2], >= 0.
         box: Admissible weights.
         offset_input: The bias input K_o of eq. (21) [-].
+        gradient_path: ``"network"`` (eq. 33-34: through ``u`` only) or ``"full"`` (also through
+            the feed-forward's ``lambda_eqv``); see the module docstring.
     """
 
     def __init__(
@@ -225,7 +246,17 @@ class AdaptationLaw(ABC):
         slope_dead_zone: float,
         box: WeightBox,
         offset_input: float = 1.0,
+        gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
+        if gradient_path not in GRADIENT_PATHS:
+            raise ConfigurationError(
+                f"gradient_path must be one of {', '.join(map(repr, GRADIENT_PATHS))}, got "
+                f"{gradient_path!r}."
+            )
+        self.gradient_path = gradient_path
+        self.full_gradient = gradient_path == "full"
+        """Whether the slope gradients include the feed-forward path; the controller then passes
+        the slope feed-forward ``f`` to :meth:`step_in_place`."""
         meaning = "a threshold on E = e^2/2 [rad^2]"
         self.gain_dead_zone = scalar_parameter(gain_dead_zone, "gain_dead_zone", meaning, 0.0)
         self.slope_dead_zone = scalar_parameter(slope_dead_zone, "slope_dead_zone", meaning, 0.0)
@@ -242,14 +273,26 @@ class AdaptationLaw(ABC):
     def reset(self) -> None:
         """Forget any history of the law; the weights themselves belong to the controller."""
 
-    def gradient(self, weights: NNSMCWeights, e: Vector, edot: Vector, sensitivity: Vector) -> Block:
-        """``dE_i/dw_i`` for every weight, through ``u`` and the sensitivity. Shape (5, nv).
+    def gradient(
+        self,
+        weights: NNSMCWeights,
+        e: Vector,
+        edot: Vector,
+        sensitivity: Vector,
+        slope_feedforward: Vector | None = None,
+    ) -> Block:
+        """``dE_i/dw_i`` for every weight, along :attr:`gradient_path`. Shape (5, nv).
 
         Args:
             weights: Current weights.
             e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
             edot: Its rate [rad/s]. Shape (nv,).
             sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
+            slope_feedforward: ``f_i = dtau_ff_i/dlambda_eqv_i`` [N m s]. Shape (nv,). Required
+                by the full gradient, ignored by the network one.
+
+        Raises:
+            ConfigurationError: The full gradient without ``slope_feedforward``.
         """
         w = weights.values
         s = SlidingSurface.value(w[0], w[1], e, edot)  # Eq. (19)
@@ -259,6 +302,11 @@ class AdaptationLaw(ABC):
         ds_dlambda1, ds_dlambda2 = SlidingSurface.gradient(e, edot)
         grad[0] = du_ds * ds_dlambda1  # Eq. (33)
         grad[1] = du_ds * ds_dlambda2  # Eq. (34)
+        if self.full_gradient:
+            # The feed-forward path: dlambda_eqv/dlambda1 = 1/lambda2, /dlambda2 = -lambda_eqv/lambda2.
+            dtau_dlambda1 = require_feedforward(slope_feedforward) / w[1]
+            grad[0] += dtau_dlambda1
+            grad[1] -= dtau_dlambda1 * (w[0] / w[1])
         grad[2] = -s  # Eq. (30)
         grad[3] = -tanh_s  # Eq. (31)
         grad[4] = -self.offset_input  # Eq. (32), with the K_o the paper drops
@@ -273,14 +321,28 @@ class AdaptationLaw(ABC):
         gate[2:] = cost > self.gain_dead_zone
         return gate
 
-    def step(self, weights: NNSMCWeights, e: Vector, edot: Vector, sensitivity: Vector) -> NNSMCWeights:
+    def step(
+        self,
+        weights: NNSMCWeights,
+        e: Vector,
+        edot: Vector,
+        sensitivity: Vector,
+        slope_feedforward: Vector | None = None,
+    ) -> NNSMCWeights:
         """The weights after one :meth:`step_in_place` on a copy; ``weights`` is unchanged."""
         values = weights.values.copy()
-        self.step_in_place(values, e, edot, sensitivity)
+        self.step_in_place(values, e, edot, sensitivity, slope_feedforward)
         return NNSMCWeights(values)
 
     @abstractmethod
-    def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
+    def step_in_place(
+        self,
+        values: Block,
+        e: Vector,
+        edot: Vector,
+        sensitivity: Vector,
+        slope_feedforward: Vector | None = None,
+    ) -> bool:
         """One adaptation step on a (5, nv) weight block, in place.
 
         Args:
@@ -288,6 +350,8 @@ class AdaptationLaw(ABC):
             e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
             edot: Its rate [rad/s]. Shape (nv,).
             sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
+            slope_feedforward: ``dtau_ff_i/dlambda_eqv_i`` [N m s], for the full gradient.
+                Shape (nv,).
 
         Returns:
             False if every weight was inside its dead zone (nothing changed), True otherwise.
@@ -304,6 +368,7 @@ class GradientAdaptation(AdaptationLaw):
         slope_dead_zone: epsilon_e [rad^2], >= 0.
         box: Admissible weights.
         offset_input: The bias input K_o of eq. (21) [-].
+        gradient_path: ``"network"`` (eq. 38-39) or ``"full"``; see the module docstring.
     """
 
     def __init__(
@@ -313,8 +378,9 @@ class GradientAdaptation(AdaptationLaw):
         slope_dead_zone: float,
         box: WeightBox,
         offset_input: float = 1.0,
+        gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
-        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input)
+        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input, gradient_path)
         n = box.lower.shape[1]
         self.learning_rates = weight_block(learning_rates, "learning_rates", n)
         if np.any(self.learning_rates < 0.0):
@@ -326,10 +392,18 @@ class GradientAdaptation(AdaptationLaw):
     def __repr__(self) -> str:
         return (
             f"GradientAdaptation(learning_rates={self.learning_rates.tolist()}, "
-            f"gain_dead_zone={self.gain_dead_zone:.3g}, slope_dead_zone={self.slope_dead_zone:.3g})"
+            f"gain_dead_zone={self.gain_dead_zone:.3g}, slope_dead_zone={self.slope_dead_zone:.3g}, "
+            f"gradient_path={self.gradient_path!r})"
         )
 
-    def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
+    def step_in_place(
+        self,
+        values: Block,
+        e: Vector,
+        edot: Vector,
+        sensitivity: Vector,
+        slope_feedforward: Vector | None = None,
+    ) -> bool:
         """``w <- project(w - learning_rates * active(e) * gradient(w, e, edot, sensitivity))``.
 
         Eq. (35)-(39), in place: the controllers' hot path.
@@ -357,6 +431,7 @@ class GradientAdaptation(AdaptationLaw):
             slope_active=e_squared > self.slope_threshold if gated else None,
             gain_active=e_squared > self.gain_threshold if gated else None,
             out=self._step,
+            slope_feedforward=require_feedforward(slope_feedforward) if self.full_gradient else None,
         )
         values += step
         self.box.project(values)
@@ -373,11 +448,14 @@ def descent_step(
     slope_active: NDArray[np.bool_] | None = None,
     gain_active: NDArray[np.bool_] | None = None,
     out: NDArray[np.float64] | None = None,
+    slope_feedforward: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The gradient step ``-eta dE/dw`` of the five weights, eq. (35)-(39).
 
     With ``g = e S`` and ``c = -du/ds = k1 + k2 (1 - tanh^2 s) > 0``: ``-dE/dk = g (s, tanh s, K_o)``
-    and ``-dE/dlambda = g c (e, e')``. Shape-agnostic: ``values`` of shape (5, n) with ``e`` of
+    and ``-dE/dlambda = g c (e, e')``. With ``slope_feedforward`` ``f`` (the full gradient) the
+    slopes add ``p = g f / lambda2``: ``-dE/dlambda1 = g c e - p``, ``-dE/dlambda2 = g c e' +
+    p lambda1 / lambda2``. Shape-agnostic: ``values`` of shape (5, n) with ``e`` of
     shape (n,) for one run, or (5, n, m) with (n, m) for m runs in lockstep.
 
     Args:
@@ -390,6 +468,8 @@ def descent_step(
         slope_active: Where the slopes adapt (outside epsilon_e), or None for everywhere.
         gain_active: Where the gains adapt (outside epsilon_s), or None for everywhere.
         out: Array to write the step into, same shape as ``values``.
+        slope_feedforward: ``dtau_ff_i/dlambda_eqv_i`` [N m s] for the full gradient, or None for
+            the network path only (eq. 38-39).
     """
     s = values[0] * e
     s += values[1] * edot  # Eq. (19)
@@ -399,18 +479,42 @@ def descent_step(
     c *= values[3]
     c += values[2]
     h = c * g
+    path = None
+    if slope_feedforward is not None:
+        path = g * slope_feedforward
+        path /= values[1]
     if slope_active is not None:
         h *= slope_active
+        if path is not None:
+            path *= slope_active
     if gain_active is not None:
         g *= gain_active
     step = np.empty_like(values) if out is None else out
     np.multiply(h, e, out=step[0])
     np.multiply(h, edot, out=step[1])
+    if path is not None:
+        step[0] -= path  # Through the feed-forward's lambda_eqv, eq. (41)
+        step[1] += path * (values[0] / values[1])
     np.multiply(g, s, out=step[2])
     np.multiply(g, tanh_s, out=step[3])
     np.multiply(g, offset_input, out=step[4])
     step *= learning_rates
     return step
+
+
+def require_feedforward(slope_feedforward: Vector | None) -> Vector:
+    """``slope_feedforward`` itself; the full gradient cannot do without it.
+
+    Raises:
+        ConfigurationError: It is None.
+    """
+    if slope_feedforward is None:
+        raise ConfigurationError(
+            "The full gradient (gradient_path='full') needs slope_feedforward = "
+            "dtau_ff/dlambda_eqv; the NNSMC controller computes it from its nominal model "
+            "(ComputedTorque.slope_feedforward)."
+        )
+    return slope_feedforward
 
 
 def weight_box_from_table(table: dict[str, Any], where: str) -> WeightBox:

@@ -60,6 +60,20 @@ class ComputedTorque:
         tau -= pin.rnea(self._model_no_gravity, self._data_no_gravity, q, half, self._zero)
         return tau
 
+    def slope_feedforward(self, q: Vector, v: Vector, e: Vector, edot: Vector) -> Vector:
+        """``f_i = d tau_i/d lambda_i = -(C^_ii(q, v) e_i + M^_ii(q) e_i')`` [N m s]. Shape (nv,).
+
+        The derivative of ``M^ (q_d'' - lambda e') + C^ (q_d' - lambda e) + G^`` along each joint's
+        own slope ``lambda_i``: the feed-forward path of the NNSMC's full gradient
+        (:mod:`nnsmc_pin.controllers.adaptation`). Only the diagonals are needed, so this takes
+        ``crba`` and ``computeCoriolisMatrix`` (the Christoffel form the RNEA trick reproduces).
+        """
+        inertia = pin.crba(self._model, self._data, q).diagonal()
+        coriolis = pin.computeCoriolisMatrix(self._model, self._data, q, v).diagonal()
+        f = coriolis * e
+        f += inertia * edot
+        return -f
+
     def gravity(self, q: Vector) -> Vector:
         """``G^(q)`` [N m]. Shape (nv,)."""
         return pin.computeGeneralizedGravity(self._model, self._data, q)

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.adaptation import (
+    DEFAULT_GRADIENT_PATH,
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
@@ -73,6 +74,8 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         slope_dead_zone: epsilon_e [rad^2], >= 0.
         offset_input: The bias input K_o of eq. (21) [-].
         epsilon: Added to the RMS to avoid 0/0 [unit of the gradient], > 0.
+        gradient_path: ``"network"`` or ``"full"``, as for
+            :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`.
     """
 
     def __init__(
@@ -85,8 +88,9 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         slope_dead_zone: float = SLOPE_DEAD_ZONE,
         offset_input: float = 1.0,
         epsilon: float = 1e-30,
+        gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
-        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input)
+        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input, gradient_path)
         n = box.lower.shape[1]
         self.dt = positive_time(dt, "dt")
         self.memory = positive_time(memory, "memory")
@@ -109,7 +113,7 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         return (
             f"NormalizedGradientAdaptation(step_fractions={self.step_fractions[:, 0].tolist()}, "
             f"memory={self.memory}, gain_dead_zone={self.gain_dead_zone:.3g}, "
-            f"slope_dead_zone={self.slope_dead_zone:.3g})"
+            f"slope_dead_zone={self.slope_dead_zone:.3g}, gradient_path={self.gradient_path!r})"
         )
 
     def reset(self) -> None:
@@ -120,7 +124,14 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         """The current automatic ``eta = max_step / (sqrt(r) + epsilon)``. Shape (5, nv)."""
         return self.max_step / (np.sqrt(self.mean_square) + self.epsilon)
 
-    def step_in_place(self, values: Block, e: Vector, edot: Vector, sensitivity: Vector) -> bool:
+    def step_in_place(
+        self,
+        values: Block,
+        e: Vector,
+        edot: Vector,
+        sensitivity: Vector,
+        slope_feedforward: Vector | None = None,
+    ) -> bool:
         """One normalized step on a (5, nv) weight block, in place.
 
         Returns:
@@ -129,7 +140,7 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         active = self.active(e)
         if not active.any():
             return False
-        direction = -self.gradient(NNSMCWeights(values), e, edot, sensitivity)
+        direction = -self.gradient(NNSMCWeights(values), e, edot, sensitivity, slope_feedforward)
         direction *= active
         np.copyto(
             self.mean_square,
@@ -158,6 +169,7 @@ class AutoLearningRateNNSMC(NeuralSlidingModeController):
         step_fractions: Largest fraction of the box crossed per second [1/s]. Shape (5,) or
             (5, nv). Default :data:`STEP_FRACTIONS`.
         memory: Time constant of the RMS normalization [s]. Default 1 s.
+        gradient_path: ``"network"`` or ``"full"``; see :mod:`nnsmc_pin.controllers.adaptation`.
     """
 
     name: ClassVar[str] = "nnsmc_auto"
@@ -178,6 +190,7 @@ class AutoLearningRateNNSMC(NeuralSlidingModeController):
         slope_dead_zone: float = SLOPE_DEAD_ZONE,
         box: WeightBox | None = None,
         sensitivity: PlantSensitivity | None = None,
+        gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
         # The law needs the box, which defaults to one around the initial weights.
         initial = initial_weights(robot.nv, lambda1, lambda2, k1, k2, k3)
@@ -189,6 +202,7 @@ class AutoLearningRateNNSMC(NeuralSlidingModeController):
             gain_dead_zone,
             slope_dead_zone,
             offset_input,
+            gradient_path=gradient_path,
         )
         super().__init__(
             robot, dt, lambda1, lambda2, k1, k2, k3, sensitivity=sensitivity, adaptation=law

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.adaptation import (
+    DEFAULT_GRADIENT_PATH,
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
@@ -100,6 +101,9 @@ class NeuralSlidingModeController(Controller):
         slope_dead_zone: epsilon_e [rad^2]: slopes adapt only where ``e_i^2/2 > epsilon_e``.
             Default two encoder counts of error.
         box: Admissible weights. Default :meth:`WeightBox.around` the initial weights.
+        gradient_path: Path of the slope gradients, ``"network"`` (eq. 38-39, the default) or
+            ``"full"`` (also through the feed-forward's ``lambda_eqv``); see
+            :mod:`nnsmc_pin.controllers.adaptation`.
         sensitivity: Estimator of ``dq_i/dtau_i``. Default :class:`ModelSensitivity`. The default
             learning rates assume its scale, ``dt^2 / (2 M_ii)``; the finite-difference ratio is
             orders of magnitude larger, so scale the rates down if you use it.
@@ -127,6 +131,7 @@ class NeuralSlidingModeController(Controller):
         box: WeightBox | None = None,
         sensitivity: PlantSensitivity | None = None,
         adaptation: AdaptationLaw | None = None,
+        gradient_path: str | None = None,
     ):
         super().__init__(robot, dt)
         require_vector_space(robot)
@@ -138,6 +143,7 @@ class NeuralSlidingModeController(Controller):
             "gain_dead_zone": gain_dead_zone,
             "slope_dead_zone": slope_dead_zone,
             "box": box,
+            "gradient_path": gradient_path,
         }
         if adaptation is None:
             adaptation = GradientAdaptation(
@@ -146,6 +152,7 @@ class NeuralSlidingModeController(Controller):
                 SLOPE_DEAD_ZONE if slope_dead_zone is None else slope_dead_zone,
                 box or WeightBox.around(initial),
                 1.0 if offset_input is None else offset_input,
+                DEFAULT_GRADIENT_PATH if gradient_path is None else gradient_path,
             )
         elif not isinstance(adaptation, AdaptationLaw):
             raise ConfigurationError(
@@ -220,8 +227,18 @@ class NeuralSlidingModeController(Controller):
     def update(self, t: float, q: Vector, v: Vector, ref: ReferenceSample, tau: Vector) -> None:
         """One adaptation step, eq. (35)-(39); then the sensitivity estimator sees the sample."""
         sensitivity = self.sensitivity.sensitivity(q)
-        self.adaptation.step_in_place(self.weights.values, q - ref.q, v - ref.v, sensitivity)
+        e, edot = q - ref.q, v - ref.v
+        law = self.adaptation
+        feedforward = self._dynamics.slope_feedforward(q, v, e, edot) if law.full_gradient else None
+        law.step_in_place(self.weights.values, e, edot, sensitivity, feedforward)
         self.sensitivity.observe(q, tau)
+
+    def slope_feedforward(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
+        """``dtau_ff_i/dlambda_eqv_i`` [N m s] of the model part, the full gradient's second path.
+
+        Shape (nv,). See :meth:`ComputedTorque.slope_feedforward`.
+        """
+        return self._dynamics.slope_feedforward(q, v, q - ref.q, v - ref.v)
 
     def adapted_gains(self) -> dict[str, Vector]:
         """``lambda1``, ``lambda2``, ``k1``, ``k2``, ``k3`` and ``lambda_eqv``, each shape (nv,)."""
@@ -278,6 +295,7 @@ class FiniteDifferenceNNSMC(NeuralSlidingModeController):
         slope_dead_zone: float = SLOPE_DEAD_ZONE,
         box: WeightBox | None = None,
         sensitivity: PlantSensitivity | None = None,
+        gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
         sensitivity = sensitivity or FiniteDifferenceSensitivity(robot.nv)
         if learning_rates is None:
@@ -303,4 +321,5 @@ class FiniteDifferenceNNSMC(NeuralSlidingModeController):
             slope_dead_zone,
             box,
             sensitivity,
+            gradient_path=gradient_path,
         )

@@ -340,6 +340,7 @@ def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
     law, adaptation = controller.adaptation, native.adaptation
     adaptation.lower, adaptation.upper = law.box.lower, law.box.upper
     adaptation.offset_input = law.offset_input
+    adaptation.full_gradient = law.full_gradient
     if isinstance(law, NormalizedGradientAdaptation):
         adaptation.normalized = True
         adaptation.gain_dead_zone, adaptation.slope_dead_zone = law.gain_dead_zone, law.slope_dead_zone
