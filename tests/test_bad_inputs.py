@@ -36,9 +36,12 @@ from nnsmc_pin.exceptions import (
     NnsmcError,
     OutputPathError,
     RobotSourceError,
+    SchemaError,
     StateError,
 )
 from nnsmc_pin.outputs import MANIFEST, check_log_size, check_output_dir, estimate_log_bytes
+from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.sweep.spec import load_sweep_spec
 
 PREFIX = "nnsmc-pin: error:"
 
@@ -554,4 +557,176 @@ def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
 
 
 # --- 6. scenario files and sweep specs ----------------------------------------------------------
-# (to come with the schema validation of scenario.py and sweep/spec.py)
+# Each case is a change to a valid file; each must raise SchemaError (a ConfigurationError) that
+# names the offending key, with its line, and write nothing.
+
+BASE_SCENARIO = """\
+name = "base"
+duration = 0.05
+dt = 0.001
+
+[reference]
+offset_deg = [0.0, 20.0, 40.0]
+amplitude_deg = [30.0, 20.0, 20.0]
+period = [5.0, 5.0, 5.0]
+phase_deg = [0.0, 90.0, 0.0]
+
+[payload]
+times = [0.0, 0.02]
+masses = [0.0, 2.0]
+"""
+
+SCENARIO_CASES = {
+    "misspelled table": ("[frictoin]\nviscous = 0.1\n", "did you mean 'friction'"),
+    "misspelled key": ("durration = 3.0\n", "did you mean 'duration'"),
+    "table of another tool": ("[model]\nmass_scale = 0.7\n", "unknown table 'model'"),
+    "boolean dt": (None, "must be a number"),
+    "payload masses as strings": ('[payload]\ntimes = [0.0]\nmasses = ["2"]\n', "masses"),
+    "negative payload": ("[payload]\ntimes = [0.0]\nmasses = [-1.0]\n", "masses"),
+    "unknown interpolation": ('[payload]\ninterpolation = "cubic"\n', "one of"),
+    "payload frame absent": ('[payload]\nframe = "gripper"\n', "gripper"),
+    "friction per joint, two of three": ("[friction]\nviscous = [0.1, 0.2]\n", "one entry per joint"),
+    "negative friction": ("[friction]\ncoulomb = -0.1\n", ">= 0"),
+    "nominal mass scale 0": ("[nominal]\nmass_scale = 0.0\n", "> 0"),
+    "nominal misspelled": ("[nominal]\nmass_scal = 0.7\n", "did you mean 'mass_scale'"),
+    "torque limit 0": ("[actuators]\ntorque_limit = 0.0\n", "> 0"),
+    "unknown controller table": ("[controllers.nnsmcc]\nlambda1 = 1.0\n", "did you mean 'nnsmc'"),
+    "unknown gain": ("[controllers.smc]\nrobust_gian = 5.0\n", "did you mean 'robust_gain'"),
+    "bad gain value": ("[controllers.smc]\nrobust_gain = -5.0\n", "robust"),
+    "weight box of the wrong shape": (
+        "[controllers.nnsmc.box]\nlower = [[0.0, 0.0, 0.0]]\nupper = [[1.0, 1.0, 1.0]]\n",
+        "shape",
+    ),
+    "integrator misspelled": (
+        'mode = "continuous"\n[integrator]\nmethod = "dp45"\nrtoll = 1e-6\n',
+        "rtol",
+    ),
+    "integrator unknown": ('mode = "continuous"\n[integrator]\nmethod = "euler"\n', "one of"),
+    "measurement misspelled": ("[measurement]\ncounts_per_revolution = 5000\n", "counts_per_rev"),
+    "rate limit in continuous mode": (
+        'mode = "continuous"\n[actuators]\nrate_limit = 100.0\n',
+        "sampled",
+    ),
+    "window inverted": ("[metrics.windows]\nlate = [2.0, 1.0]\n", "start < stop"),
+}
+
+
+def _scenario_file(tmp_path, extra, replace=None):
+    text = BASE_SCENARIO
+    if replace:
+        text = text.replace(*replace)
+    # Tables given by a case replace the base's table of the same name.
+    for header in ("[payload]",):
+        if extra and extra.startswith(header):
+            text = text[: text.index(header)]
+    path = tmp_path / "case.toml"
+    path.write_text(extra_top(text, extra), encoding="utf-8")
+    return path
+
+
+def extra_top(text, extra):
+    """Top-level keys go before the first table; tables at the end."""
+    if not extra:
+        return text
+    if not extra.lstrip().startswith("[") and "\n[" not in extra:
+        head, tail = text.split("\n[", 1)
+        return f"{head}\n{extra}\n[{tail}"
+    if not extra.lstrip().startswith("["):
+        top, tables = extra.split("\n[", 1)
+        head, tail = text.split("\n[", 1)
+        return f"{head}\n{top}\n[{tail}\n[{tables}"
+    return text + "\n" + extra
+
+
+@pytest.mark.parametrize("case", list(SCENARIO_CASES))
+def test_bad_scenario_file_names_the_key(tmp_path, case):
+    extra, fragment = SCENARIO_CASES[case]
+    replace = ("dt = 0.001", "dt = true") if case == "boolean dt" else None
+    path = _scenario_file(tmp_path, extra, replace)
+    with pytest.raises(SchemaError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert fragment in message, message
+    assert str(path) in message and "\n" not in message, message
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"], "nothing written"
+
+
+def test_a_misspelled_key_is_located_by_line(tmp_path):
+    path = _scenario_file(tmp_path, "durration = 3.0\n")
+    with pytest.raises(SchemaError) as info:
+        load_scenario(path)
+    line = path.read_text().splitlines().index("durration = 3.0") + 1
+    assert info.value.line == line and f"{path}:{line}:" in str(info.value), str(info.value)
+
+
+def test_a_waypoint_reference_shorter_than_the_run_is_refused(tmp_path):
+    text = BASE_SCENARIO.split("[reference]")[0] + (
+        '[reference]\nkind = "waypoints"\ntimes = [0.0, 0.01]\n'
+        "positions_deg = [[0.0, 20.0, 40.0], [1.0, 21.0, 41.0]]\n"
+    )
+    path = tmp_path / "short.toml"
+    path.write_text(text)
+    with pytest.raises(SchemaError, match="ends at t = 0.01 s"):
+        load_scenario(path)
+
+
+def test_a_reference_table_file_that_is_missing_is_refused(tmp_path):
+    text = BASE_SCENARIO.split("[reference]")[0] + '[reference]\nkind = "table"\nfile = "nope.csv"\n'
+    path = tmp_path / "table.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigurationError, match="nope.csv"):
+        load_scenario(path)
+
+
+@pytest.mark.parametrize("bad", [None, 12, 3.5, ["paper-sim"]])
+def test_load_scenario_refuses_what_is_not_a_name_or_path(bad):
+    with pytest.raises(ConfigurationError, match="bundled name or a TOML path"):
+        load_scenario(bad)
+
+
+BASE_SWEEP = """\
+scenario = "paper-exp"
+duration = 0.05
+controllers = ["pd", "smc"]
+
+[grid]
+payload_mass = [0.0, 2.0]
+"""
+
+SWEEP_CASES = {
+    "unknown axis": ("[grid]\npayload_mas = [1.0]\n", "did you mean 'payload_mass'"),
+    "misspelled top key": ("repeat = 2\n", "did you mean 'repeats'"),
+    "boolean seed": ("seed = true\n", "integer"),
+    "axis of strings": ('[grid]\nmass_scale = ["a"]\n', "mass_scale"),
+    "unknown gain": ("[gains.smc]\nrobust_gian = 2.0\n", "did you mean 'robust_gain'"),
+    "variant without controller": ("[variants.fast]\ngain_rate_scale = 2.0\n", "controller"),
+    "rate scale on smc": ("[gains.smc]\ngain_rate_scale = 2.0\n", "only the nnsmc"),
+    "gains for an unlisted label": ("[gains.nnsmc]\nk1 = 1.0\n", "not in controllers"),
+    "measurement seed": ("[measurement]\nseed = 3\n", "seed"),
+}
+
+
+@pytest.mark.parametrize("case", list(SWEEP_CASES))
+def test_bad_sweep_spec_names_the_key(tmp_path, case):
+    extra, fragment = SWEEP_CASES[case]
+    text = BASE_SWEEP
+    if extra.startswith("[grid]"):
+        text = text.split("[grid]")[0]
+    if not extra.startswith("["):
+        text = extra + text
+    else:
+        text = text + "\n" + extra
+    path = tmp_path / "sweep.toml"
+    path.write_text(text)
+    with pytest.raises(SchemaError) as info:
+        load_sweep_spec(path)
+    assert fragment in str(info.value), str(info.value)
+
+
+def test_sweep_payload_axes_need_a_profile_to_scale(tmp_path):
+    scenario = tmp_path / "flat.toml"
+    scenario.write_text(BASE_SCENARIO.split("[payload]")[0])
+    path = tmp_path / "sweep.toml"
+    path.write_text(f'scenario = "{scenario}"\n[grid]\npayload_mass = [1.0]\n')
+    with pytest.raises(ConfigurationError, match="carries none"):
+        load_sweep_spec(path)

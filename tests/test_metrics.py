@@ -130,12 +130,28 @@ def test_metrics_csv_has_exactly_the_columns(tmp_path):
     with path.open() as stream:
         table = list(csv.DictReader(stream))
     assert METRICS_COLUMNS == (
-        "controller", "joint", "window", "rmse", "max_abs", "itae", "effort", "tv", "chattering",
+        "controller",
+        "joint",
+        "window",
+        "rmse",
+        "max_abs",
+        "itae",
+        "effort",
+        "tv",
+        "chattering",
         "saturation",
     )
     assert tuple(table[0]) == (
-        "controller", "joint", "window", "rmse [rad]", "max_abs [rad]", "itae [rad s^2]",
-        "effort [N^2 m^2 s]", "tv [N m]", "chattering [N m]", "saturation [fraction of samples]",
+        "controller",
+        "joint",
+        "window",
+        "rmse [rad]",
+        "max_abs [rad]",
+        "itae [rad s^2]",
+        "effort [N^2 m^2 s]",
+        "tv [N m]",
+        "chattering [N m]",
+        "saturation [fraction of samples]",
     )
     assert {row["window"] for row in table} == {"whole", "before", "after"}
     assert {row["joint"] for row in table} == {"1", "2", "3"}

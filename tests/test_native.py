@@ -24,11 +24,11 @@ from nnsmc_pin import SplineReference, load_reference_table, load_robot, load_sc
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.experiment import controller_options, controller_run
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many, simulate

@@ -12,7 +12,13 @@ import pytest
 
 from nnsmc_pin import load_robot
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
-from nnsmc_pin.metrics import METRICS_UNITS, metric_windows, metrics_rows, tracking_metrics, write_metrics_csv
+from nnsmc_pin.metrics import (
+    METRICS_UNITS,
+    metric_windows,
+    metrics_rows,
+    tracking_metrics,
+    write_metrics_csv,
+)
 from nnsmc_pin.simulation.actuators import ActuatorLimits
 from nnsmc_pin.simulation.experiment import controller_run, run_comparison
 from nnsmc_pin.simulation.plant import PayloadSchedule, Plant
@@ -74,7 +80,9 @@ def test_nominal_model_error_reaches_the_controller_only():
     spec = controller_run(scenario, "smc")
     true_masses = [spec.plant.robot.model.inertias[j].mass for j in range(1, 4)]
     nominal_masses = [spec.controller.robot.model.inertias[j].mass for j in range(1, 4)]
-    np.testing.assert_allclose(nominal_masses, 0.7 * np.array(true_masses), rtol=1e-14, err_msg="[nominal]")
+    np.testing.assert_allclose(
+        nominal_masses, 0.7 * np.array(true_masses), rtol=1e-14, err_msg="[nominal]"
+    )
     known = dataclasses.replace(scenario, nominal=dataclasses.replace(scenario.nominal, payload=1.5))
     carried = controller_run(known, "smc").controller.robot.total_mass
     assert carried == pytest.approx(0.7 * sum(true_masses) + 1.5)
@@ -116,14 +124,18 @@ def test_rate_limit_bounds_the_torque_slew():
     result = run_comparison(scenario, ["pd"])["pd"]
     slew = np.abs(np.diff(result.tau, axis=0)).max() / scenario.dt
     assert slew <= 200.0 * (1 + 1e-12), slew
-    assert np.all(np.abs(result.tau[0]) <= 0.2 * (1 + 1e-12)), f"starts from zero torque: {result.tau[0]}"
+    assert np.all(np.abs(result.tau[0]) <= 0.2 * (1 + 1e-12)), (
+        f"starts from zero torque: {result.tau[0]}"
+    )
 
 
 def test_after_window_starts_when_the_ramp_ends():
     scenario = dataclasses.replace(load_scenario("ramp-waypoints"), duration=14.0)
     result = run_comparison(scenario, ["pd"])["pd"]
     windows = metric_windows(result)
-    assert windows["before"] == (0.0, pytest.approx(8.001)) and windows["after"][0] == pytest.approx(12.0)
+    assert windows["before"] == (0.0, pytest.approx(8.001)) and windows["after"][0] == pytest.approx(
+        12.0
+    )
     explicit = metric_windows(result, windows={"late": (13.0, math.inf)})
     assert list(explicit) == ["whole", "late"]
 
@@ -173,4 +185,11 @@ def test_npz_keeps_commands_limits_and_metadata(tmp_path):
     np.testing.assert_array_equal(loaded.torque_limit, result.torque_limit, err_msg="limits")
     assert loaded.metadata["nominal"]["mass_scale"] == [0.7, 0.7, 0.7]
     assert loaded.metadata["payload"]["interpolation"] == "linear"
-    assert set(loaded.metadata["initial_gains"]) == {"lambda1", "lambda2", "k1", "k2", "k3", "lambda_eqv"}
+    assert set(loaded.metadata["initial_gains"]) == {
+        "lambda1",
+        "lambda2",
+        "k1",
+        "k2",
+        "k3",
+        "lambda_eqv",
+    }

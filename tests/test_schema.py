@@ -51,7 +51,7 @@ def test_errors_name_the_key_and_the_fix(data, fragment):
 
 
 def test_errors_carry_file_and_line():
-    text = 'dt = 1.0\n\n[box]\nlower = [1.0]\nlowest = 2.0\n'
+    text = "dt = 1.0\n\n[box]\nlower = [1.0]\nlowest = 2.0\n"
     source = Source(Path("case.toml"), text)
     with pytest.raises(SchemaError) as info:
         validate({"dt": 1.0, "box": {"lower": [1.0], "lowest": 2.0}}, SCHEMA, source)

@@ -239,8 +239,9 @@ def metrics_rows(
 
 
 def write_metrics_csv(rows: Sequence[MetricsRow], path: str | os.PathLike[str]) -> Path:
-    """Write ``rows`` to ``path``; the header names :data:`METRICS_COLUMNS` with their
-    :data:`METRICS_UNITS` (``rmse [rad]``). Returns the path.
+    """Write ``rows`` to ``path`` and return the path.
+
+    The header names :data:`METRICS_COLUMNS` with their :data:`METRICS_UNITS` (``rmse [rad]``).
     """
     path = Path(path)
     with path.open("w", newline="", encoding="utf-8") as stream:

@@ -379,7 +379,11 @@ def check_value(
                     f"unknown {kind.describe} {entry!r}{_closest(entry, kind.names)} "
                     f"Valid: {list(kind.names)}.",
                 )
-            check = kind.value if isinstance(kind.value, (Kind, Table, OpenTable, Variant)) else kind.value(entry)
+            check = (
+                kind.value
+                if isinstance(kind.value, (Kind, Table, OpenTable, Variant))
+                else kind.value(entry)
+            )
             entries[entry] = check_value(item, check, source, table + (name,), entry)
         return entries
     try:
@@ -416,23 +420,22 @@ def markdown(schema: Table, prefix: str = "") -> str:
         meaning = key.doc or getattr(key.kind, "doc", "")
         lines.append(f"| `{key.name}` | {kind} | {key.unit or '-'} | {default} | {meaning} |")
     text = "\n".join(lines) + "\n"
-    for path, kind in nested:
-        if isinstance(kind, Table):
-            text += "\n" + markdown(kind, path)
-        elif isinstance(kind, Variant):
-            text += f"\n#### `[{path}]`\n\n{kind.doc} The keys depend on `{kind.tag}` "
-            text += f'(default `"{kind.default}"`).\n'
-            for tag, inner in kind.tables.items():
-                body = markdown(inner, path).split("\n", 2)[2]
-                text += f'\n`{kind.tag} = "{tag}"`: {inner.doc}\n\n{body}'
+    for path, sub in nested:
+        if isinstance(sub, Table):
+            text += "\n" + markdown(sub, path)
+        elif isinstance(sub, Variant):
+            text += f"\n#### `[{path}]`\n\n{sub.doc} The keys depend on `{sub.tag}` "
+            text += f'(default `"{sub.default}"`).\n'
+            for tag, table in sub.tables.items():
+                body = markdown(table, path).split("\n", 2)[2]
+                text += f'\n`{sub.tag} = "{tag}"`:\n\n{body}'
         else:
-            names = f" Names: {', '.join(f'`{n}`' for n in kind.names)}." if kind.names else ""
-            inner = kind.value if isinstance(kind.value, (Kind, Table)) else None
-            text += f"\n#### `[{path}]`\n\n{kind.doc}{names}\n"
-            if isinstance(inner, Table):
-                text += "\n" + markdown(inner, f"{path}.NAME").split("\n", 2)[2]
-            elif isinstance(inner, Kind):
-                text += f"\nEach entry: `NAME = {inner.describe}`.\n"
+            names = f" Names: {', '.join(f'`{n}`' for n in sub.names)}." if sub.names else ""
+            text += f"\n#### `[{path}]`\n\n{sub.doc}{names}\n"
+            if isinstance(sub.value, Table):
+                text += "\n" + markdown(sub.value, f"{path}.NAME").split("\n", 2)[2]
+            elif isinstance(sub.value, Kind):
+                text += f"\nEach entry: `NAME = {sub.value.describe}`.\n"
     return text
 
 

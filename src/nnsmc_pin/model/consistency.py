@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from nnsmc_pin.model import appendix_a
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel, require_paper_structure
-from nnsmc_pin.trajectory import SinusoidalReference
+from nnsmc_pin.trajectory import SinusoidalReference, SplineReference
 
 APPENDIX_TOLERANCE = 1e-9
 """Largest deviation allowed between Pinocchio and the corrected Appendix A (absolute, SI units)."""
@@ -125,7 +125,7 @@ def is_inertia_singular(q: NDArray[np.float64], tolerance: float = 1e-12) -> boo
 
 
 def condition_numbers(
-    robot: RobotModel, reference: SinusoidalReference, times: NDArray[np.float64]
+    robot: RobotModel, reference: SinusoidalReference | SplineReference, times: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """2-norm condition number of M(q_d(t)) at each time. Shape (len(times),)."""
     return np.array([np.linalg.cond(robot.mass_matrix(q)) for q in reference.positions(times)])

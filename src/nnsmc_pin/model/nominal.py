@@ -45,8 +45,10 @@ class NominalModel:
         frame: str | None = None,
         inertia_per_kg: ArrayLike | None = None,
     ) -> RobotModel:
-        """The nominal model of ``robot``: scaled, then carrying the known payload placed as the
-        plant's (:meth:`RobotModel.with_payload`'s ``offset``, ``frame``, ``inertia``).
+        """The nominal model of ``robot``: scaled, then carrying the known payload.
+
+        The payload sits where the plant's does (:meth:`RobotModel.with_payload`'s ``offset``,
+        ``frame``, ``inertia``).
         """
         if self.exact:
             return robot

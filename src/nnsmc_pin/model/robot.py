@@ -38,8 +38,10 @@ PAPER_ROBOT = "manipulator_3dof"
 
 @dataclass(frozen=True)
 class PayloadAttachment:
-    """A payload expressed in the joint that carries it: the payload of mass ``m`` is the inertia
-    ``Inertia(m, lever, m inertia_per_kg)`` added to that joint's body.
+    """A payload expressed in the joint that carries it.
+
+    The payload of mass ``m`` is the inertia ``Inertia(m, lever, m inertia_per_kg)`` added to that
+    joint's body.
 
     Attributes:
         joint: Index of the carrying joint.
@@ -260,8 +262,8 @@ class RobotModel:
 
     def perturbed(
         self,
-        mass_scale: float | Sequence[float] = 1.0,
-        length_scale: float | Sequence[float] = 1.0,
+        mass_scale: ArrayLike = 1.0,
+        length_scale: ArrayLike = 1.0,
     ) -> RobotModel:
         """Return a new model with scaled masses and link lengths, for robustness studies.
 
@@ -300,7 +302,7 @@ class RobotModel:
     def _derived(self, model: pin.Model) -> RobotModel:
         return RobotModel(model, self.ee_frame, self.name, self.visual_model, self.home)
 
-    def _per_joint(self, scale: float | Sequence[float], name: str) -> Vector:
+    def _per_joint(self, scale: ArrayLike, name: str) -> Vector:
         values = np.broadcast_to(finite_array(scale, name), (self.nv,)).astype(float)
         if np.any(values <= 0.0):
             raise ConfigurationError(f"{name} must be positive (a factor, 1 = nominal), got {values}.")

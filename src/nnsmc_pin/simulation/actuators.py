@@ -43,8 +43,10 @@ class ActuatorLimits:
     def of(
         cls, robot: RobotModel, torque: ArrayLike | None = None, rate: ArrayLike | None = None
     ) -> ActuatorLimits:
-        """The limits of ``robot``'s drives: ``torque`` [N m] or, when None, the URDF's effort limits
-        (a joint without one, 0 or inf in the model, is unlimited); ``rate`` [N m/s] or none.
+        """The limits of ``robot``'s drives.
+
+        ``torque`` [N m] or, when None, the URDF's effort limits (a joint without one, 0 or inf in
+        the model, is unlimited); ``rate`` [N m/s] or none.
         """
         if torque is None:
             effort = np.array(robot.model.effortLimit, dtype=float)

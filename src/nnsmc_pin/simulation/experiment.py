@@ -18,8 +18,9 @@ Progress = Callable[[str, float], None]
 
 
 def controller_options(scenario: Scenario, name: str) -> dict[str, Any]:
-    """Constructor keywords of controller ``name`` from the scenario's ``[controllers.NAME]``
-    (checked when the scenario loaded); a ``box`` table becomes the NNSMC's :class:`WeightBox`.
+    """Constructor keywords of controller ``name`` from the scenario's ``[controllers.NAME]``.
+
+    The table was checked when the scenario loaded; a ``box`` becomes the NNSMC's WeightBox.
     """
     return constructor_options(scenario.controllers.get(name, {}))
 

@@ -147,8 +147,10 @@ class PayloadSchedule:
         return replace(self, masses=self.masses * float(factor))
 
     def shifted(self, delay: float) -> PayloadSchedule:
-        """The same profile ``delay`` [s] later (earlier when negative): the mass at ``t`` becomes the
-        mass at ``t - delay``, with the profile's initial mass before it starts.
+        """The same profile ``delay`` [s] later (earlier when negative).
+
+        The mass at ``t`` becomes the mass at ``t - delay``, with the profile's initial mass before
+        it starts.
         """
         times = self.times[1:] + float(delay)
         inside = times > 0.0

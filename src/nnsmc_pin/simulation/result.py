@@ -79,9 +79,7 @@ class SimulationResult:
 
     @property
     def saturation(self) -> Array:
-        """Fraction of the logged samples in which each joint's actuator limited the command.
-        Shape (n,).
-        """
+        """Fraction of the logged samples in which each joint's actuator limited it. Shape (n,)."""
         return np.mean(self.tau != self.tau_cmd, axis=0)
 
     @property
@@ -102,8 +100,9 @@ class SimulationResult:
 
     @property
     def payload_settle_time(self) -> float | None:
-        """First logged time after the last change of the payload mass [s], or None if it never
-        changes: the end of a ramp, or a step's time.
+        """First logged time after the last payload-mass change [s], or None if it never changes.
+
+        The end of a ramp, or a step's time.
         """
         changes = np.flatnonzero(np.diff(self.payload_mass) != 0.0)
         return float(self.t[changes[-1] + 1]) if changes.size else None

@@ -1,5 +1,7 @@
-"""Scenarios as data: TOML files that describe a robot, a reference, a payload, friction, actuator
-limits, the controller's model error and the controllers' gains.
+"""Scenarios as data: TOML files that describe a closed-loop experiment.
+
+A scenario gives a robot, a reference, a payload, friction, actuator limits, the controller's
+model error and the controllers' gains.
 
 The bundled scenarios live in ``nnsmc_pin/scenarios``; :func:`load_scenario` takes their name or the
 path of a file of your own. Every key is checked when the file loads, against :data:`SCENARIO_SCHEMA`
@@ -73,8 +75,9 @@ def _passthrough(describe: str) -> Kind:
 
 
 def _gain_table(name: str) -> Table:
-    """The keys a ``[controllers.NAME]`` table may have: the constructor's, values checked by
-    building the controller once the robot is known.
+    """The keys a ``[controllers.NAME]`` table may have: the constructor's.
+
+    Their values are checked by building the controller once the robot is known.
     """
     parameters = inspect.signature(CONTROLLERS[name]).parameters
     keys = []
@@ -156,7 +159,8 @@ SCENARIO_SCHEMA = Table(
             "mode",
             choice(*SIMULATION_MODES),
             "sampled",
-            doc="`sampled`: control law at dt with zero-order hold; `continuous`: control law at every integrator stage",
+            doc="`sampled`: control law at dt with zero-order hold; `continuous`: control law at "
+            "every integrator stage",
         ),
         Key("substeps", integer(1), 1, doc="RK4 steps per control period in sampled mode"),
         Key(
@@ -215,7 +219,8 @@ SCENARIO_SCHEMA = Table(
                         array(2),
                         None,
                         "kg m^2",
-                        "rotational inertia about the centre of mass, in `frame` axes, at the largest mass (scaled with the mass)",
+                        "rotational inertia about the centre of mass, in `frame` axes, at the "
+                        "largest mass (scaled with the mass)",
                         "a point mass",
                     ),
                 ),
@@ -502,7 +507,8 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         raise source.error(
             ("reference",),
             None,
-            f"ends at t = {end} s, before the end of the run ({duration} s); extend it or shorten `duration`.",
+            f"ends at t = {end} s, before the end of the run ({duration} s); extend it or "
+            "shorten `duration`.",
         )
     payload_values = values["payload"]
     try:
@@ -617,8 +623,9 @@ GAINS_SCHEMA = OpenTable(_gain_table, tuple(CONTROLLERS), "controller")
 def check_gains(
     name: str, gains: dict[str, Any], source: Source, table: tuple[str, ...]
 ) -> dict[str, Any]:
-    """Check the gain table of controller ``name`` at ``[table.name]`` against its constructor;
-    the entries given (a ``box`` stays a table, see :func:`constructor_options`).
+    """Check the gain table of controller ``name`` at ``[table.name]`` against its constructor.
+
+    Returns the entries given (a ``box`` stays a table, see :func:`constructor_options`).
 
     Raises:
         SchemaError: Unknown controller or key, with the closest valid name.

@@ -61,8 +61,8 @@ from nnsmc_pin.schema import (
     validate,
 )
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA, MeasurementModel
-from nnsmc_pin.simulation.scenario import Scenario, check_gains, load_scenario, read_toml
 from nnsmc_pin.simulation.plant import PayloadSchedule
+from nnsmc_pin.simulation.scenario import Scenario, check_gains, load_scenario, read_toml
 from nnsmc_pin.trajectory import SplineReference
 
 AXES: tuple[str, ...] = (
@@ -316,8 +316,9 @@ class SweepSpec:
         return len(self.controllers) * self.repeats * math.prod(len(v) for v in self.grid.values())
 
     def run_scenario(self, run: RunSpec) -> Scenario:
-        """The base scenario with the run's payload (scaled and shifted), model error, friction,
-        duration and measurement.
+        """The base scenario with the run's payload, model error, friction and duration.
+
+        The payload profile is scaled and shifted, never replaced; the measurement is the run's.
         """
         base = self.scenario
         payload = base.payload
@@ -408,9 +409,7 @@ def _validate(spec: SweepSpec) -> None:
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
         raise ConfigurationError(f"seed must be an integer >= 0, got {spec.seed!r}.")
     if spec.measurement is not None:
-        options = validate(
-            spec.measurement, SWEEP_SCHEMA.key("measurement").kind, None, ("measurement",)
-        )  # type: ignore[arg-type]
+        options = validate(spec.measurement, SWEEP_MEASUREMENT_SCHEMA, None, ("measurement",))
         MeasurementModel(**options)
     if spec.scenario.mode == "continuous" and (
         spec.measurement is not None or any(v > 0.0 for v in spec.grid["position_noise"])
@@ -483,6 +482,11 @@ def _axis(value: Any) -> tuple[float, ...]:
 
 _ANY_TABLE = OpenTable(Kind("value", lambda value: value), describe="key")
 
+SWEEP_MEASUREMENT_SCHEMA = Table(
+    tuple(key for key in MEASUREMENT_SCHEMA.keys if key.name not in ("position_noise", "seed")),
+    "Base encoder options of every run (position_noise is a grid axis, the seed is derived).",
+)
+
 SWEEP_SCHEMA = Table(
     (
         Key("name", text(), None, doc="sweep name", default_doc="the file's stem"),
@@ -521,16 +525,7 @@ SWEEP_SCHEMA = Table(
             ),
             {},
         ),
-        Key(
-            "measurement",
-            Table(
-                tuple(
-                    key for key in MEASUREMENT_SCHEMA.keys if key.name not in ("position_noise", "seed")
-                ),
-                "Base encoder options of every run (position_noise is a grid axis, the seed is derived).",
-            ),
-            None,
-        ),
+        Key("measurement", SWEEP_MEASUREMENT_SCHEMA, None, doc="base encoder options"),
         Key("gains", OpenTable(_ANY_TABLE, describe="label"), {}, doc="gain overrides by label"),
         Key(
             "variants",
@@ -578,7 +573,8 @@ def parse_sweep_spec(
                 raise source.error(
                     ("variants", label),
                     "controller",
-                    f"needs the registry name of the controller, one of {list(CONTROLLERS)}; got {controller!r}.",
+                    f"needs the registry name of the controller, one of {list(CONTROLLERS)}; got "
+                    f"{controller!r}.",
                 )
             merged = {
                 **scenario.controllers.get(controller, {}),
@@ -634,9 +630,7 @@ def parse_sweep_spec(
 def _gain_table_of(
     controller: str, gains: dict[str, Any], source: Source, table: tuple[str, ...]
 ) -> dict[str, Any]:
-    """A sweep's gain table of ``controller``: its constructor's keys, plus the NNSMC's
-    :data:`RATE_SCALES`.
-    """
+    """A sweep's gain table of ``controller``: its constructor's keys and the RATE_SCALES."""
     if controller not in CONTROLLERS:
         raise source.error(
             table[:-1],
