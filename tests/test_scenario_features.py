@@ -193,3 +193,55 @@ def test_npz_keeps_commands_limits_and_metadata(tmp_path):
         "k3",
         "lambda_eqv",
     }
+
+
+def test_ramp_nominal_and_waypoints_run_through_compare(tmp_path, capsys):
+    from nnsmc_pin.cli import main
+
+    out = tmp_path / "out"
+    code = main(
+        [
+            "compare",
+            "--scenario",
+            "ramp-waypoints",
+            "--duration",
+            "13",
+            "--out",
+            str(out),
+            "--controllers",
+            "pd",
+            "smc",
+            "nnsmc",
+        ]
+    )
+    assert code == 0, capsys.readouterr().err
+    rows = (out / "metrics.csv").read_text().splitlines()
+    windows = {row.split(",")[2] for row in rows[1:]}
+    assert windows == {"whole", "before", "after"}, windows
+    result = SimulationResult.load_npz(out / "nnsmc.npz")
+    assert result.metadata["nominal"]["mass_scale"] == [0.7, 0.7, 0.7]
+    ramp = result.payload_mass[(result.t > 8.0) & (result.t < 12.0)]
+    assert np.all(np.diff(ramp) > 0.0) and 0.0 < ramp[0] < ramp[-1] < 2.0, "a ramp, not a step"
+
+
+def test_ramp_nominal_and_waypoints_run_through_a_sweep_that_scales_the_profile(tmp_path, capsys):
+    from nnsmc_pin.cli import main
+    from nnsmc_pin.sweep.spec import load_sweep_spec
+
+    spec_path = tmp_path / "ramp-sweep.toml"
+    spec_path.write_text(
+        'scenario = "ramp-waypoints"\nduration = 13.0\ncontrollers = ["smc", "nnsmc"]\n'
+        "[grid]\npayload_mass = [1.0, 3.0]\npayload_step_time = [9.0]\n"
+    )
+    spec = load_sweep_spec(spec_path)
+    run = spec.runs()[-1]
+    payload = spec.run_scenario(run).payload
+    assert payload.interpolation == "linear"
+    # Scaled to 3 kg and shifted by +1 s: the ramp now runs from 9 s to 13 s.
+    np.testing.assert_allclose(
+        [payload.mass_at(t) for t in (8.5, 9.0, 11.0, 13.0)], [0.0, 0.0, 1.5, 3.0], err_msg="profile"
+    )
+    code = main(["sweep", str(spec_path), "--out", str(tmp_path / "sweep"), "--workers", "1"])
+    assert code == 0, capsys.readouterr().err
+    records = list((tmp_path / "sweep" / "runs").glob("*.json"))
+    assert len(records) == 4

@@ -38,7 +38,7 @@ def test_defaults_fill_in_and_values_convert():
         ({"dt": 1.0, "steps": True}, "must be an integer"),
         ({"dt": 1.0, "mode": "c"}, "must be one of ['a', 'b']"),
         ({"dt": 1.0, "bx": {}}, "unknown table 'bx'; did you mean 'box'?"),
-        ({"dt": 1.0, "box": {"lowr": [1.0]}}, "[box] lowr: unknown key 'lowr'; did you mean 'lower'?"),
+        ({"dt": 1.0, "box": {"lowr": [1.0]}}, "box.lowr: unknown key 'lowr'; did you mean 'lower'?"),
         ({"dt": 1.0, "box": {"lower": [1.0, "x"]}}, "must be a list of numbers"),
         ({}, "missing required key 'dt'"),
     ],

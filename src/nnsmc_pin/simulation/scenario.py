@@ -417,26 +417,32 @@ def bundled_scenarios() -> list[str]:
 
 
 def scenario_path(name_or_path: str | os.PathLike[str]) -> Path:
-    """The file of a bundled scenario name or of a path.
+    """The file of a bundled scenario name, or of a path.
+
+    A string ending in ``.toml`` (or a path object) is a file; any other string is a bundled name,
+    never a file of that name in the current folder.
 
     Raises:
-        ConfigurationError: Neither a file nor a bundled name.
+        ConfigurationError: Not a bundled name, or not an existing file.
     """
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise ConfigurationError(
             f"A scenario is a bundled name or a TOML path, got {name_or_path!r} "
             f"({type(name_or_path).__name__}); bundled: {bundled_scenarios()}."
         )
+    text_ = os.fspath(name_or_path)
+    if isinstance(name_or_path, str) and not text_.endswith(".toml"):
+        bundled = scenario_dir() / f"{text_}.toml"  # a name is a name, whatever is on disk
+        if "/" not in text_ and bundled.is_file():
+            return bundled
+        raise ConfigurationError(
+            f"No bundled scenario {text_!r} (bundled: {bundled_scenarios()}); a scenario file "
+            "is a path ending in .toml."
+        )
     path = Path(name_or_path)
-    if path.is_file():
-        return path
-    bundled = scenario_dir() / f"{name_or_path}.toml"
-    if bundled.is_file() and path.suffix != ".toml":
-        return bundled
-    raise ConfigurationError(
-        f"No scenario {str(name_or_path)!r}: not a file, and not one of the bundled scenarios "
-        f"{bundled_scenarios()}."
-    )
+    if not path.is_file():
+        raise ConfigurationError(f"No scenario file {str(path)!r}: it does not exist.")
+    return path
 
 
 def read_toml(path: Path) -> tuple[dict[str, Any], Source]:
