@@ -239,7 +239,9 @@ def test_waypoint_spline_passes_through_the_waypoints_at_rest_at_both_ends():
     assert reference.start == 0.0 and reference.end == 3.0 and reference.dof == 3
     assert reference.degree == 3 and reference.pieces == 4
     # scipy stores each piece's value at its left break as given: exact there.
-    np.testing.assert_array_equal(reference(0.7).q, np.deg2rad(WAYPOINTS_DEG[1]))
+    np.testing.assert_array_equal(
+        reference(0.7).q, np.deg2rad(WAYPOINTS_DEG[1]), err_msg="passes through waypoint 1"
+    )
 
 
 @pytest.mark.parametrize("kind", ["quintic", "hermite", "not-a-knot"])
@@ -266,9 +268,11 @@ def test_spline_table_equals_samples_and_extends_the_end_pieces():
         for i in range(3):
             # Both paths do the same float operations: equal, not merely close.
             np.testing.assert_array_equal(table[i][k], sample[i], err_msg=f"t={t}, field {i}")
-    np.testing.assert_array_equal(reference_table(reference, times)[0], table[0])
+    np.testing.assert_array_equal(
+        reference_table(reference, times)[0], table[0], err_msg="reference_table == table"
+    )
     column = reference.sampler()(times[:, None])
-    np.testing.assert_array_equal(column.q, table[0])
+    np.testing.assert_array_equal(column.q, table[0], err_msg="sampler on a column == table")
     # Beyond the end the last piece extrapolates, continuously.
     last = piece_value(reference, reference.pieces - 1, 3.05 - 2.2, 0)
     np.testing.assert_allclose(table[0][-1], last, rtol=0, atol=1e3 * EPS, err_msg="extrapolation")
