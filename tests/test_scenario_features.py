@@ -245,3 +245,12 @@ def test_ramp_nominal_and_waypoints_run_through_a_sweep_that_scales_the_profile(
     assert code == 0, capsys.readouterr().err
     records = list((tmp_path / "sweep" / "runs").glob("*.json"))
     assert len(records) == 4
+
+
+def test_compare_warns_for_each_saturated_controller(saturated):
+    from nnsmc_pin.cli import saturation_warnings
+
+    limited, free = saturated
+    lines = saturation_warnings([limited, free])
+    assert len(lines) == 1 and lines[0].startswith("warning: smc saturated its actuators: joint 2 in")
+    assert "(limit 43.5 N m)" in lines[0], lines[0]

@@ -117,14 +117,13 @@ def saturation_warnings(results: Iterable[SimulationResult]) -> list[str]:
     for result in results:
         fraction = result.saturation
         if fraction.any():
+            limits = result.torque_limit
             joints = ", ".join(
-                f"joint {j + 1} {100 * fraction[j]:.1f} % (limit {result.torque_limit[j]:g} N m)"
+                f"joint {j + 1} in {100 * fraction[j]:.1f} % of the samples"
+                + ("" if limits is None else f" (limit {limits[j]:g} N m)")
                 for j in np.flatnonzero(fraction)
-                if result.torque_limit is not None
             )
-            lines.append(
-                f"warning: {result.controller} saturated its actuators: {joints} of the samples"
-            )
+            lines.append(f"warning: {result.controller} saturated its actuators: {joints}")
     return lines
 
 
