@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import math
 import shlex
 import sys
@@ -166,6 +165,12 @@ def _run_and_save(
     check_no_overwrite(out, args.command, files, names, args.force)
     _check_logs(args, scenario, names, out)
     duration = args.duration or scenario.duration
+    for window, (start_time, _) in (scenario.windows or {}).items():
+        if start_time >= duration:
+            raise ConfigurationError(
+                f"Metric window {window!r} of scenario {scenario.name!r} starts at {start_time} s, "
+                f"at or after the end of the run ({duration} s); lengthen --duration."
+            )
     print(
         f"Simulating {', '.join(names)} on {scenario.name} ({duration:g} s, engine {args.engine})",
         flush=True,
@@ -225,7 +230,7 @@ def _compare_scenario(args: argparse.Namespace) -> Scenario:
         return load_scenario(f"{robot}-sim")
     scenario = load_scenario(args.scenario or "paper-sim")
     if robot is not None:
-        scenario = dataclasses.replace(scenario, robot=str(robot))
+        scenario = load_scenario(args.scenario or "paper-sim", robot=str(robot))
     return scenario
 
 

@@ -52,13 +52,20 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _float(value: Any) -> float:
+    try:
+        return float(value)
+    except OverflowError:
+        raise Invalid(f"must be a number of at most 1.8e308, got {value!r}") from None
+
+
 def number(minimum: float | None = None, positive: bool = False, finite: bool = True) -> Kind:
     """A real number (a boolean is not one), optionally ``>= minimum`` or ``> 0``."""
 
     def convert(value: Any) -> float:
         if not _is_number(value):
             raise Invalid(f"must be a number, got {value!r}")
-        value = float(value)
+        value = _float(value)
         if finite and not math.isfinite(value):
             raise Invalid(f"must be finite, got {value!r}")
         if positive and not value > 0.0:
@@ -71,17 +78,20 @@ def number(minimum: float | None = None, positive: bool = False, finite: bool = 
     return Kind(f"number{bound}", convert)
 
 
-def integer(minimum: int | None = None) -> Kind:
-    """A whole number (not a boolean, not a float), optionally ``>= minimum``."""
+def integer(minimum: int | None = None, maximum: int | None = None) -> Kind:
+    """A whole number (not a boolean, not a float) in ``[minimum, maximum]`` where given."""
 
     def convert(value: Any) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise Invalid(f"must be an integer, got {value!r}")
         if minimum is not None and value < minimum:
             raise Invalid(f"must be an integer >= {minimum}, got {value!r}")
+        if maximum is not None and value > maximum:
+            raise Invalid(f"must be an integer <= {maximum}, got {value!r}")
         return value
 
-    return Kind("integer" if minimum is None else f"integer >= {minimum}", convert)
+    bounds = [f">= {minimum}"] * (minimum is not None) + [f"<= {maximum}"] * (maximum is not None)
+    return Kind(" ".join(["integer", *bounds]), convert)
 
 
 def text() -> Kind:
@@ -139,9 +149,11 @@ def array(
 
     def convert(value: Any) -> np.ndarray:
         if scalar and _is_number(value):
-            values = np.asarray(float(value))
+            values = np.asarray(_float(value))
         else:
             values = _nested_numbers(value, ndim)
+            if values.size == 0:
+                raise Invalid(f"must not be empty, got {value!r}")
         if np.isnan(values).any() or (finite and not np.isfinite(values).all()):
             raise Invalid(f"must be finite, got {value!r}")
         if positive and not (values > 0.0).all():
@@ -162,10 +174,12 @@ def _nested_numbers(value: Any, ndim: int) -> np.ndarray:
     if ndim == 1:
         if not isinstance(value, list) or not all(_is_number(x) for x in value):
             raise Invalid(f"must be {shape}, got {value!r}")
-        return np.array(value, dtype=float)
+        return np.array([_float(x) for x in value], dtype=float)
     if not isinstance(value, list) or not all(isinstance(row, list) for row in value):
         raise Invalid(f"must be {shape}, got {value!r}")
     rows = [_nested_numbers(row, 1) for row in value]
+    if not rows or not rows[0].size:
+        raise Invalid(f"must not be empty, got {value!r}")
     if len({row.shape for row in rows}) > 1:
         raise Invalid(f"must be {shape} (rows of one length), got {value!r}")
     return np.array(rows, dtype=float).reshape(len(rows), -1)
@@ -264,7 +278,7 @@ class Source:
     def __post_init__(self) -> None:
         table: tuple[str, ...] = ()
         for line in self.text.splitlines():
-            header = re.match(r"\s*\[\[?\s*([^\]]+?)\s*\]\]?", line)
+            header = re.match(r"\s*\[\[?\s*([A-Za-z_][\w\-\.\"' ]*?)\s*\]\]?\s*(#.*)?$", line)
             key = re.match(r"\s*([A-Za-z0-9_\-\.\"']+)\s*=", line)
             if header:
                 table = tuple(part.strip().strip("\"'") for part in header.group(1).split("."))
@@ -294,6 +308,11 @@ class Source:
         place = "" if self.path is None else f"{self.path}:{line}: " if line else f"{self.path}: "
         label = where if key else f"[{where}]"
         return SchemaError(f"{place}{label}: {message}", self.path, line, where)
+
+
+def closest(name: str, options: Any) -> str:
+    """``"; did you mean 'x'?"`` for the option closest to ``name``, or ``""``."""
+    return _closest(name, options)
 
 
 def _closest(name: str, options: Any) -> str:
@@ -327,7 +346,8 @@ def validate(
             raise source.error(
                 table,
                 name,
-                f"unknown {kind} {name!r}{_closest(name, known)} Valid keys here: {sorted(known)}.",
+                f"unknown {kind} {name!r}{_closest(name, known) or '.'} "
+                f"Valid keys here: {sorted(known)}.",
             )
     values: dict[str, Any] = {}
     for key in schema.keys:
@@ -376,7 +396,7 @@ def check_value(
                 raise source.error(
                     table + (name,),
                     entry,
-                    f"unknown {kind.describe} {entry!r}{_closest(entry, kind.names)} "
+                    f"unknown {kind.describe} {entry!r}{_closest(entry, kind.names) or '.'} "
                     f"Valid: {list(kind.names)}.",
                 )
             check = (

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.validation import finite_array
 
@@ -29,7 +30,16 @@ class NominalModel:
 
     def __post_init__(self) -> None:
         for name in ("mass_scale", "length_scale"):
-            object.__setattr__(self, name, finite_array(getattr(self, name), name))
+            scale = finite_array(getattr(self, name), name)
+            if scale.ndim > 1 or np.any(scale <= 0.0):
+                raise ConfigurationError(
+                    f"{name} must be a factor > 0, one or one per joint, got {scale.tolist()}."
+                )
+            object.__setattr__(self, name, scale)
+        payload = self.payload
+        if isinstance(payload, bool) or not isinstance(payload, (int, float)) or not payload >= 0.0:
+            raise ConfigurationError(f"The known payload must be a mass >= 0 [kg], got {payload!r}.")
+        object.__setattr__(self, "payload", float(payload))
 
     @property
     def exact(self) -> bool:
@@ -47,8 +57,11 @@ class NominalModel:
     ) -> RobotModel:
         """The nominal model of ``robot``: scaled, then carrying the known payload.
 
-        The payload sits where the plant's does (:meth:`RobotModel.with_payload`'s ``offset``,
-        ``frame``, ``inertia``).
+        Args:
+            robot: The true robot, without payload.
+            offset: The payload's centre of mass in ``frame`` [m]. Shape (3,).
+            frame: Frame carrying the payload; the end effector when None.
+            inertia_per_kg: Rotational inertia per kg of payload [m^2]; a point mass when None.
         """
         if self.exact:
             return robot

@@ -51,10 +51,8 @@ class ActuatorLimits:
         if torque is None:
             effort = np.array(robot.model.effortLimit, dtype=float)
             torque = np.where((effort > 0.0) & np.isfinite(effort), effort, np.inf)
-        torque = np.broadcast_to(np.asarray(torque, dtype=float), (robot.nv,))
-        return cls(
-            torque, None if rate is None else np.broadcast_to(np.asarray(rate, float), (robot.nv,))
-        )
+        rate = None if rate is None else _per_joint(rate, "rate_limit", robot.nv)
+        return cls(_per_joint(torque, "torque_limit", robot.nv), rate)
 
     @classmethod
     def none(cls, nv: int) -> ActuatorLimits:
@@ -80,6 +78,15 @@ class ActuatorLimits:
             step = self.rate * dt
             tau_cmd = np.minimum(np.maximum(tau_cmd, tau_before - step), tau_before + step)
         return self.clip(tau_cmd)
+
+
+def _per_joint(value: ArrayLike, name: str, nv: int) -> Vector:
+    try:
+        return np.broadcast_to(np.asarray(value, dtype=float), (nv,)).copy()
+    except (TypeError, ValueError) as e:
+        raise ConfigurationError(
+            f"{name} must be one number or one per joint ({nv}), got {value!r}."
+        ) from e
 
 
 def _limits(value: ArrayLike, name: str, unit: str, shape: tuple[int, ...] | None = None) -> Vector:

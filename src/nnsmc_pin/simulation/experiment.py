@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
@@ -34,10 +35,19 @@ def controller_run(
     with the scenario's ``[nominal]`` model error; its gains are the constructor's defaults
     (Table 2) updated by the scenario's ``[controllers.NAME]`` table. ``robot`` is the true robot.
     """
-    robot = robot or load_robot(scenario.robot)
+    robot = robot or load_robot(scenario.robot)  # the true robot
     nominal = scenario.nominal_robot(robot)
     controller = make_controller(name, nominal, scenario.dt, **controller_options(scenario, name))
-    return resolve_run(scenario, controller, plant=build_plant(scenario, robot), duration=duration)
+    spec = resolve_run(scenario, controller, plant=build_plant(scenario, robot), duration=duration)
+    return with_nominal(spec, scenario)
+
+
+def with_nominal(spec: SimulationSpec, scenario: Scenario) -> SimulationSpec:
+    """``spec`` with the scenario's ``[nominal]`` model error in its metadata.
+
+    For a controller built on :meth:`Scenario.nominal_robot`, as :func:`controller_run` builds it.
+    """
+    return replace(spec, metadata={**spec.metadata, "nominal": scenario.nominal.metadata()})
 
 
 def run_controller(
@@ -53,7 +63,7 @@ def run_controller(
     Args:
         scenario: The experiment.
         name: Controller name, e.g. ``"nnsmc"``.
-        robot: Nominal robot; loaded from ``scenario.robot`` by default.
+        robot: The true robot; loaded from ``scenario.robot`` by default.
         progress: Progress callback.
         duration: Simulated time [s]; the scenario's by default.
         engine: ``"auto"``, ``"native"`` or ``"python"``, see

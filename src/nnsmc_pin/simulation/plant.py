@@ -143,8 +143,10 @@ class PayloadSchedule:
         return None if changed.size == 0 else float(self.times[changed[-1] + 1])
 
     def scaled(self, factor: float) -> PayloadSchedule:
-        """The same profile with every mass times ``factor`` (>= 0)."""
-        return replace(self, masses=self.masses * float(factor))
+        """The same body ``factor`` (>= 0) times as heavy: every mass and the inertia scaled."""
+        factor = float(factor)
+        inertia = None if self.inertia is None else self.inertia * factor
+        return replace(self, masses=self.masses * factor, inertia=inertia)
 
     def shifted(self, delay: float) -> PayloadSchedule:
         """The same profile ``delay`` [s] later (earlier when negative).
@@ -154,7 +156,7 @@ class PayloadSchedule:
         """
         times = self.times[1:] + float(delay)
         inside = times > 0.0
-        if not inside.all():  # samples moved before 0: start from the mass at -delay
+        if delay < 0.0:  # the profile started before 0: start from its mass at -delay
             first = self.mass_at(-float(delay))
             keep = np.flatnonzero(inside)
             return replace(
@@ -170,11 +172,15 @@ class PayloadSchedule:
             )
         return replace(self, times=np.concatenate(([0.0], times)))
 
+    @property
+    def inertia_per_kg(self) -> NDArray[np.float64] | None:
+        """The rotational inertia per kg of payload [m^2], or None for a point mass. Shape (3, 3)."""
+        top = float(self.masses.max())
+        return None if self.inertia is None or top == 0.0 else self.inertia / top
+
     def attachment(self, robot: RobotModel) -> PayloadAttachment:
         """Where the payload sits on ``robot``, per kg (:meth:`RobotModel.payload_attachment`)."""
-        top = float(self.masses.max())
-        per_kg = None if self.inertia is None or top == 0.0 else self.inertia / top
-        return robot.payload_attachment(self.offset, self.frame, per_kg)
+        return robot.payload_attachment(self.offset, self.frame, self.inertia_per_kg)
 
 
 @dataclass(frozen=True)

@@ -163,7 +163,7 @@ class SimulationResult:
         with np.load(Path(path), allow_pickle=False) as data:
             gain_names = [str(name) for name in data["gain_names"]]
             return cls(
-                **{name: np.array(data[name]) for name in _SIGNALS},
+                **{name: np.array(data[name]) for name in _SIGNALS if name in data},
                 gains={name: np.array(data[name]) for name in gain_names},
                 controller=str(data["controller"]),
                 scenario=str(data["scenario"]),

@@ -70,8 +70,26 @@ def _window(value: Any) -> tuple[float, float]:
     return float(window[0]), float(window[1])
 
 
-def _passthrough(describe: str) -> Kind:
-    return Kind(describe, lambda value: value)
+def _gain_value(flags: bool) -> Kind:
+    """A gain as its constructor takes it: numbers, lists of numbers, strings, tables.
+
+    Booleans only for a flag (``flags``), never in place of a number.
+    """
+
+    def convert(value: Any) -> Any:
+        if not flags and _has_bool(value):
+            raise Invalid(f"must be a number or numbers, not a boolean; got {value!r}")
+        return value
+
+    return Kind("as the constructor takes it", convert)
+
+
+def _has_bool(value: Any) -> bool:
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, list):
+        return any(_has_bool(item) for item in value)
+    return False
 
 
 def _gain_table(name: str) -> Table:
@@ -87,7 +105,7 @@ def _gain_table(name: str) -> Table:
         if parameter.name == "box":
             kind: Kind | Table = WEIGHT_BOX_SCHEMA
         else:
-            kind = _passthrough("as the constructor takes it")
+            kind = _gain_value("bool" in str(parameter.annotation))
         keys.append(Key(parameter.name, kind, None))
     return Table(tuple(keys), f"Gains of {CONTROLLERS[name].__name__}.")
 
@@ -162,7 +180,7 @@ SCENARIO_SCHEMA = Table(
             doc="`sampled`: control law at dt with zero-order hold; `continuous`: control law at "
             "every integrator stage",
         ),
-        Key("substeps", integer(1), 1, doc="RK4 steps per control period in sampled mode"),
+        Key("substeps", integer(1, 100_000), 1, doc="RK4 steps per control period, sampled mode only"),
         Key(
             "log_period",
             number(positive=True),
@@ -406,9 +424,7 @@ class Scenario:
 
 
 def _nominal_robot(nominal: NominalModel, payload: PayloadSchedule, robot: RobotModel) -> RobotModel:
-    top = float(payload.masses.max())
-    per_kg = None if payload.inertia is None or top == 0.0 else payload.inertia / top
-    return nominal.of(robot, payload.offset, payload.frame, per_kg)
+    return nominal.of(robot, payload.offset, payload.frame, payload.inertia_per_kg)
 
 
 def bundled_scenarios() -> list[str]:
@@ -458,8 +474,11 @@ def read_toml(path: Path) -> tuple[dict[str, Any], Source]:
         raise ConfigurationError(f"{path}: not a readable TOML file: {e}.") from e
 
 
-def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
+def load_scenario(name_or_path: str | os.PathLike[str], robot: str | None = None) -> Scenario:
     """Load a bundled scenario by name (e.g. ``"paper-sim"``) or a scenario TOML file.
+
+    ``robot`` replaces the file's ``robot`` (a bundled name, or a path ending in ``.urdf``),
+    and everything per joint is checked against it.
 
     Raises:
         SchemaError: An unknown, missing or invalid entry, with its file and line.
@@ -472,6 +491,8 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
         raise ConfigurationError(
             f"{str(path)!r} is a sweep spec, not a scenario: run it with `nnsmc-pin sweep {path}`."
         )
+    if robot is not None:
+        data["robot"] = str(Path(robot).resolve()) if robot.lower().endswith(".urdf") else robot
     return parse_scenario(data, source)
 
 
@@ -484,7 +505,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     values = validate(data, SCENARIO_SCHEMA, source)
     path = source.path or Path("<scenario>")
     robot_name = values["robot"]
-    if robot_name.endswith(".urdf") and not Path(robot_name).is_absolute():
+    if robot_name.lower().endswith(".urdf") and not Path(robot_name).is_absolute():
         robot_name = str(path.parent / robot_name)
     try:
         robot = load_robot(robot_name)
@@ -543,6 +564,21 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
             "rate_limit",
             "applies per control period, in mode = 'sampled' only; remove it or use the sampled mode.",
         )
+    for key, mode in (("integrator", "continuous"), ("substeps", "sampled")):
+        if key in data and values["mode"] != mode:
+            raise source.error(
+                (), key, f"applies to mode = {mode!r} only; remove it or set mode = {mode!r}."
+            )
+    windows = values["metrics"]["windows"]
+    for name, (start, _) in (windows or {}).items():
+        if name == "whole" or start >= duration:
+            raise source.error(
+                ("metrics", "windows"),
+                name,
+                "is the built-in window of the whole run; name yours otherwise."
+                if name == "whole"
+                else f"starts at {start} s, at or after the end of the run ({duration} s).",
+            )
     if values["integrator"] is not None:
         try:
             integrator_from_table(data["integrator"], source).check_period(dt)
@@ -579,7 +615,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         nominal=nominal,
         torque_limit=None if torque_limit is None else joints("actuators", "torque_limit", torque_limit),
         rate_limit=None if rate_limit is None else joints("actuators", "rate_limit", rate_limit),
-        windows=values["metrics"]["windows"],
+        windows=windows,
     )
 
 

@@ -250,7 +250,7 @@ def resolve_run(
         q0=q_start[0] if q0 is None else finite_array(q0, "q0", (nv,)).copy(),
         v0=v_start[0] if v0 is None else finite_array(v0, "v0", (nv,)).copy(),
         adapt=not freeze_adaptation,
-        metadata=_metadata(scenario, plant),
+        metadata={**_metadata(plant), "controller": controller_parameters(controller)},
     )
 
 
@@ -285,7 +285,6 @@ def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
             "initial_gains": {
                 name: np.asarray(value).tolist() for name, value in log.initial_gains.items()
             },
-            "controller": repr(controller),
         },
     )
 
@@ -391,10 +390,32 @@ class RunLog:
         raise AssertionError("unreachable: a bad row has a bad joint")
 
 
-def _metadata(scenario: Scenario, plant: Plant) -> dict[str, object]:
+def controller_parameters(controller: Controller) -> dict[str, object]:
+    """Every gain of ``controller`` as JSON-ready values, taken before the run.
+
+    Its ``repr`` and its public numeric attributes, those of its parts (adaptation law, weight
+    box, sensitivity, initial weights) included; non-finite values become None.
+    """
+    return {"repr": repr(controller), "class": type(controller).__name__, **_numbers(controller)}
+
+
+def _numbers(part: object, depth: int = 0) -> dict[str, object]:
+    found: dict[str, object] = {}
+    for name, value in vars(part).items():
+        if name.startswith("_") or isinstance(value, RobotModel):
+            continue
+        if isinstance(value, (bool, int, float, str)):
+            found[name] = value if not isinstance(value, float) or math.isfinite(value) else None
+        elif isinstance(value, np.ndarray) and value.dtype.kind == "f" and value.size <= 10_000:
+            found[name] = [x if math.isfinite(x) else None for x in value.ravel().tolist()]
+        elif depth < 2 and hasattr(value, "__dict__") and type(value).__module__.startswith("nnsmc_pin"):
+            found[name] = _numbers(value, depth + 1)
+    return found
+
+
+def _metadata(plant: Plant) -> dict[str, object]:
     payload = plant.payload
     return {
-        "nominal": scenario.nominal.metadata(),
         "payload": {
             "times": payload.times.tolist(),
             "masses": payload.masses.tolist(),
@@ -404,7 +425,7 @@ def _metadata(scenario: Scenario, plant: Plant) -> dict[str, object]:
             "inertia": None if payload.inertia is None else payload.inertia.tolist(),
         },
         "actuators": {
-            "torque_limit": [float(x) for x in plant.actuators.torque],
+            "torque_limit": [float(x) if np.isfinite(x) else None for x in plant.actuators.torque],
             "rate_limit": None if plant.actuators.rate is None else plant.actuators.rate.tolist(),
         },
     }

@@ -16,7 +16,6 @@ from nnsmc_pin.controllers.adaptation import ENCODER_COUNT, default_learning_rat
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import load_robot
-from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
@@ -53,16 +52,19 @@ def tuning_run(
 ) -> SimulationResult:
     """Run NNSMC with ``knobs`` on ``scenario`` (paper-sim by default) on the native engine.
 
-    The payload keeps the scenario's switching times; its last level becomes ``payload_mass``.
+    The scenario's payload profile is scaled so that its largest mass is ``payload_mass``; the
+    controller is built on the scenario's ``[nominal]`` model. A scenario without a payload keeps
+    none.
     ``method`` names the continuous-mode integrator: ``"ros2"``, or ``"dp45"`` for the scenario's
     own ``[integrator]`` table.
     """
     scenario = scenario or load_scenario("paper-sim")
-    payload = scenario.payload
-    masses = payload.masses.copy()
-    masses[-1] = knobs.payload_mass
-    scenario = replace(scenario, payload=PayloadSchedule(payload.times, masses))
-    robot = load_robot(scenario.robot)
+    payload, top = scenario.payload, float(scenario.payload.masses.max())
+    if top > 0.0:
+        payload = payload.scaled(knobs.payload_mass / top)
+    scenario = replace(scenario, payload=payload)
+    true_robot = load_robot(scenario.robot)
+    robot = scenario.nominal_robot(true_robot)
     rates = default_learning_rates(scenario.dt, robot.nv)
     rates[0:2] *= knobs.slope_rate_scale
     rates[2:] *= knobs.gain_rate_scale
@@ -80,7 +82,7 @@ def tuning_run(
     return simulate(
         scenario,
         controller,
-        plant=build_plant(scenario, robot),
+        plant=build_plant(scenario, true_robot),
         integrator=integrator,
         engine="native",
     )

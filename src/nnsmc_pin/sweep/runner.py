@@ -39,6 +39,7 @@ from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
 from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.simulation.experiment import with_nominal
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
@@ -70,12 +71,13 @@ class RunSetup(NamedTuple):
     def resolve(self) -> SimulationSpec:
         """The run as a validated :class:`~nnsmc_pin.simulation.simulator.SimulationSpec`."""
         self.controller.reset()
-        return resolve_run(
+        spec = resolve_run(
             self.scenario,
             self.controller,
             plant=self.plant,
             measurement=False if self.measurement is None else self.measurement,
         )
+        return with_nominal(spec, self.scenario)
 
 
 def build_run(spec: SweepSpec, run: RunSpec) -> RunSetup:
@@ -103,13 +105,13 @@ def simulate_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> Simulat
 def execute_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> RunRecord:
     """Run one point and compute its metrics; never raises for a failing simulation.
 
-    Windows ``before`` / ``after`` split at the run's payload step time, also when the payload
-    mass is 0, so that every run of a step time has the same windows.
+    The metric windows are the run's :meth:`SweepSpec.run_windows`: the same for every run of a
+    step time, also when its payload mass is 0.
     """
     start = time.perf_counter()
     try:
         result = simulate_run(spec, run, engine)
-        return _finished_record(run, result, start, 0.0)
+        return _finished_record(run, result, start, 0.0, spec.run_windows(run))
     except Exception as e:  # noqa: BLE001 - a sweep records every failure and goes on
         return _failed_record(run, e, time.perf_counter() - start)
 
@@ -157,7 +159,7 @@ def execute_chunk(
             records[index] = _failed_record(run, outcome, share)
             continue
         try:
-            records[index] = _finished_record(run, outcome, metrics_start, share)
+            records[index] = _finished_record(run, outcome, metrics_start, share, spec.run_windows(run))
         except Exception as e:  # noqa: BLE001 - as in execute_run
             records[index] = _failed_record(run, e, share + time.perf_counter() - metrics_start)
     return [records[index] for index in range(len(runs))]
@@ -179,9 +181,15 @@ def plan_chunks(runs: Sequence[RunSpec], chunk_size: int) -> list[list[RunSpec]]
     return chunks
 
 
-def _finished_record(run: RunSpec, result: SimulationResult, start: float, extra: float) -> RunRecord:
-    step = run.payload_step_time if run.payload_step_time > 0.0 else None
-    rows = metrics_rows([result], step_time=step)
+def _finished_record(
+    run: RunSpec,
+    result: SimulationResult,
+    start: float,
+    extra: float,
+    windows: dict[str, tuple[float, float]] | None = None,
+) -> RunRecord:
+    # The windows of compare: from the logged payload (a ramp's end) or the scenario's own.
+    rows = metrics_rows([result], windows=windows)
     metrics = tuple(
         (row.joint, row.window, name, float(getattr(row, name))) for row in rows for name in METRIC_NAMES
     )

@@ -27,7 +27,6 @@ makes the per-point comparison of controllers fairer.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import hashlib
 import itertools
 import json
@@ -55,6 +54,7 @@ from nnsmc_pin.schema import (
     Table,
     array,
     check_value,
+    closest,
     integer,
     number,
     text,
@@ -343,6 +343,27 @@ class SweepSpec:
             measurement=None,
         )
 
+    def run_windows(self, run: RunSpec) -> dict[str, tuple[float, float]] | None:
+        """The metric windows of a run, ``name -> (start, stop)`` [s].
+
+        The scenario's ``[metrics] windows``, or ``before`` the shifted profile's first change and
+        ``after`` its last (empty: only the whole run).
+
+        Taken from the profile's times, not from its masses, so that a run scaled to 0 kg has the
+        windows of the other runs of its step time.
+        """
+        if self.scenario.windows is not None:
+            return self.scenario.windows
+        payload = self.scenario.payload
+        first, last = payload.step_time, payload.settle_time
+        if first is None or last is None or run.payload_step_time <= 0.0:
+            return {}
+        shift = run.payload_step_time - first
+        windows = {"before": (0.0, first + shift)}
+        if last + shift < self.duration:
+            windows["after"] = (last + shift, math.inf)
+        return windows
+
     def measurement_model(self, run: RunSpec) -> MeasurementModel | None:
         """The run's encoder model, or None when it reads the true state."""
         if not self.uses_measurement(run.position_noise):
@@ -583,13 +604,11 @@ def parse_sweep_spec(
         else:
             controller = label
             if controller not in CONTROLLERS:
-                match = difflib.get_close_matches(label, list(CONTROLLERS), n=1)
-                hint = f" (did you mean {match[0]!r}?)" if match else ""
                 raise source.error(
                     (),
                     "controllers",
-                    f"unknown controller {label!r}{hint}; choose from {list(CONTROLLERS)}, or "
-                    f"define it as [variants.{label}] with controller = NAME.",
+                    f"unknown controller {label!r}{closest(label, CONTROLLERS) or '.'} Choose from "
+                    f"{list(CONTROLLERS)}, or define it as [variants.{label}] with controller = NAME.",
                 )
             merged = dict(scenario.controllers.get(controller, {}))
         merged.update(_gain_table_of(controller, gains.get(label, {}), source, ("gains", label)))
