@@ -9,6 +9,7 @@ from nnsmc_pin import ConfigurationError, load_scenario
 from nnsmc_pin.controllers import (
     AutoLearningRateNNSMC,
     FiniteDifferenceSensitivity,
+    NeuralSlidingModeController,
     NNSMCWeights,
     NormalizedGradientAdaptation,
     WeightBox,
@@ -205,7 +206,8 @@ def test_controller_reset_forgets_gradient_history(robot, rng):
     from nnsmc_pin import ReferenceSample
 
     controller = make_controller("nnsmc_auto", robot, DT)
-    assert isinstance(controller, AutoLearningRateNNSMC)
+    assert type(controller) is NeuralSlidingModeController, "a configuration, not a subclass"
+    assert controller.name == "nnsmc_auto" == AutoLearningRateNNSMC(robot, DT).name
     assert isinstance(controller.adaptation, NormalizedGradientAdaptation)
     q = np.array([0.1, 0.4, 0.7])
     ref = ReferenceSample(q - 0.05, np.zeros(3), np.zeros(3))
@@ -265,7 +267,6 @@ def test_bad_law_parameters(kwargs, match):
 def test_controller_is_the_nnsmc_composed_with_the_normalized_law(robot, rng):
     """nnsmc_auto is NeuralSlidingModeController(adaptation=NormalizedGradientAdaptation(...))."""
     from nnsmc_pin import ReferenceSample
-    from nnsmc_pin.controllers import NeuralSlidingModeController
 
     auto = AutoLearningRateNNSMC(robot, DT)
     assert not hasattr(auto.adaptation, "learning_rates"), "no fake learning rates"

@@ -593,6 +593,11 @@ SCENARIO_CASES = {
     "unknown controller table": ("[controllers.nnsmcc]\nlambda1 = 1.0\n", "did you mean 'nnsmc'"),
     "unknown gain": ("[controllers.smc]\nrobust_gian = 5.0\n", "did you mean 'robust_gain'"),
     "bad gain value": ("[controllers.smc]\nrobust_gain = -5.0\n", "robust"),
+    "gain of another NNSMC configuration": (
+        "[controllers.nnsmc_fd]\nstep_fractions = [0.1, 0.1, 0.1, 0.1, 0.1]\n",
+        "step_fractions",
+    ),
+    "bad gain of a configuration": ("[controllers.nnsmc_auto]\nmemory = 0.0\n", "memory"),
     "weight box of the wrong shape": (
         "[controllers.nnsmc.box]\nlower = [[0.0, 0.0, 0.0]]\nupper = [[1.0, 1.0, 1.0]]\n",
         "shape",

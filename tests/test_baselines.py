@@ -14,6 +14,8 @@ from nnsmc_pin.controllers import (
     AdaptiveSlidingModeController,
     FiniteDifferenceNNSMC,
     FiniteDifferenceSensitivity,
+    GradientAdaptation,
+    NeuralSlidingModeController,
     SlotineLiController,
     make_controller,
 )
@@ -451,8 +453,17 @@ def test_slotine_li_scalar_parameters_are_checked(robot, kwargs):
 
 def test_nnsmc_fd_defaults(robot):
     controller = make_controller("nnsmc_fd", robot, DT)
-    assert isinstance(controller, FiniteDifferenceNNSMC)
+    assert type(controller) is NeuralSlidingModeController, "a configuration, not a subclass"
+    assert controller.name == "nnsmc_fd"
     assert isinstance(controller.sensitivity, FiniteDifferenceSensitivity)
+    assert type(controller.adaptation) is GradientAdaptation
+    direct = FiniteDifferenceNNSMC(robot, DT)
+    assert direct.name == "nnsmc_fd"
+    np.testing.assert_array_equal(
+        direct.adaptation.learning_rates,
+        controller.adaptation.learning_rates,
+        err_msg="FiniteDifferenceNNSMC(...) against make_controller('nnsmc_fd', ...)",
+    )
     model_rates = make_controller("nnsmc", robot, DT).adaptation.learning_rates
     # Rescaled by dt^2 / (2 M_ref bound) = 5e-4 at dt = 1 ms, bound = 1e-3 rad/(N m).
     np.testing.assert_allclose(

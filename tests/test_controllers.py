@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,6 +16,7 @@ from nnsmc_pin.controllers import (
     PDController,
     PDGravityController,
     SlidingModeController,
+    controller_parameters,
     make_controller,
 )
 
@@ -65,6 +68,26 @@ def test_names_and_registry():
     assert NAMES[:4] == ["pd", "pdg", "smc", "nnsmc"]
     for name, cls in CONTROLLERS.items():
         assert cls.name == name
+
+
+def test_every_name_is_a_configuration_whose_instances_carry_it(robot):
+    """Results are named by the instance's ``name``; scenario tables take the builder's gains."""
+    for name, config in CONTROLLERS.items():
+        controller = make_controller(name, robot, DT)
+        assert controller.name == name, f"{name} builds a controller named {controller.name!r}"
+        gains = tuple(inspect.signature(config).parameters)[2:]  # after robot, dt
+        assert controller_parameters(name) == config.parameters == gains, name
+    # One NNSMC class, three configurations; a given gain of each reaches the instance.
+    nnsmc = [
+        name for name in NAMES if type(make_controller(name, robot, DT)) is NeuralSlidingModeController
+    ]
+    assert nnsmc == ["nnsmc", "nnsmc_fd", "nnsmc_auto"]
+    assert "step_fractions" in controller_parameters("nnsmc_auto")
+    assert "learning_rates" not in controller_parameters("nnsmc_auto")
+    for name in nnsmc:
+        assert make_controller(name, robot, DT, offset_input=1.7).offset_input == 1.7, name
+    with pytest.raises(ConfigurationError, match="lqr"):
+        controller_parameters("lqr")
 
 
 def test_unknown_controller_name(robot):

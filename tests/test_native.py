@@ -21,7 +21,9 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import SplineReference, load_reference_table, load_robot, load_scenario
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
+from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.nominal import NominalModel
@@ -335,6 +337,56 @@ def test_auto_falls_back_to_python_and_native_refuses_with_the_reason():
         simulate(scenario, user, duration=0.2, engine="native")
     with pytest.raises(ConfigurationError, match="engine must be one of"):
         execute(spec, "fast")
+
+
+class UserNNSMC(NeuralSlidingModeController):
+    """A user's NNSMC: Python code that the kernel cannot know."""
+
+
+def test_native_runs_the_nnsmc_by_its_composition_and_refuses_a_subclass():
+    """The kernel's NNSMC follows the law and sensitivity it is composed with, whatever built it;
+    a subclass is refused with the reason (and runs on the Python loop)."""
+    scenario = load_scenario("paper-exp")
+    robot = load_robot()
+    composed = NeuralSlidingModeController(
+        robot,
+        scenario.dt,
+        sensitivity=FiniteDifferenceSensitivity(robot.nv),
+        learning_rates=make_controller("nnsmc_fd", robot, scenario.dt).adaptation.learning_rates,
+    )
+    q0 = scenario.reference(0.0).q + 0.02
+    by_hand = simulate(scenario, composed, duration=0.5, q0=q0, engine="native")
+    registered = make_controller("nnsmc_fd", robot, scenario.dt)
+    by_name = simulate(scenario, registered, duration=0.5, q0=q0, engine="python")
+    assert_same_run(by_hand, by_name, "NNSMC + FiniteDifferenceSensitivity against nnsmc_fd")
+    assert (by_hand.controller, by_name.controller) == ("nnsmc", "nnsmc_fd")
+    user = UserNNSMC(robot, scenario.dt)
+    with pytest.raises(
+        ConfigurationError,
+        match="UserNNSMC is not a built-in controller: it subclasses NeuralSlidingModeController",
+    ):
+        simulate(scenario, user, duration=0.1, engine="native")
+    assert choose_engine(controller_run(scenario, "nnsmc", robot, duration=0.1), "auto") == "native"
+
+
+@pytest.mark.parametrize("name", ["nnsmc", "nnsmc_fd", "nnsmc_auto"])
+def test_offset_input_is_the_networks_in_both_engines(name):
+    """K_o of eq. (21), a parameter of the controller's network, reaches the kernel's torque and
+    its adaptation step (eq. 37) as it does the Python loop's; 1.7 changes the run, so the check
+    has teeth."""
+    scenario = load_scenario("paper-exp")
+    robot = load_robot()
+    q0 = scenario.reference(0.0).q + 0.02
+    results = {}
+    for engine, offset_input in (("native", 1.7), ("python", 1.7), ("native", 1.0)):
+        options = controller_options(scenario, name) | {"offset_input": offset_input}
+        controller = make_controller(name, robot, scenario.dt, **options)
+        results[engine, offset_input] = simulate(
+            scenario, controller, duration=1.0, q0=q0, engine=engine
+        )
+    assert_same_run(results["native", 1.7], results["python", 1.7], f"{name} with K_o = 1.7")
+    assert results["native", 1.7].controller == name
+    assert not np.array_equal(results["native", 1.7].tau, results["native", 1.0].tau), "K_o unused"
 
 
 def test_batch_on_two_threads_equals_runs_alone_and_isolates_a_divergence():

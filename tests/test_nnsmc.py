@@ -241,7 +241,12 @@ def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind, path):
         )
         np.testing.assert_allclose(
             controller.adaptation.gradient(
-                w0, e, edot, sensitivity, controller.slope_feedforward(q, v, ref)
+                w0,
+                e,
+                edot,
+                sensitivity,
+                controller.slope_feedforward(q, v, ref),
+                offset_input=controller.offset_input,
             )[row],
             numeric[row],
             rtol=1e-6,
@@ -250,7 +255,9 @@ def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind, path):
         )
     assert np.all(np.abs(direction) > 10 * rounding[:, None]), "gradients too small to test anything"
     if path == "full":  # the second path is not negligible here, so the check has teeth
-        network = controller.adaptation.gradient(w0, e, edot, sensitivity, np.zeros(n))
+        network = controller.adaptation.gradient(
+            w0, e, edot, sensitivity, np.zeros(n), offset_input=controller.offset_input
+        )
         assert np.all(np.abs(network[:2] - numeric[:2]) > 1e-3 * np.abs(numeric[:2])), path
 
 
@@ -531,28 +538,37 @@ def test_step_is_the_documented_closed_form(robot, rng):
 
 
 def test_adaptation_law_is_composed_not_built_twice(robot, rng):
-    """A given law is used as is; its own parameters may not also be passed to the controller."""
+    """A given law is used as is; its own parameters may not also be passed to the controller.
+
+    K_o is the network's (eq. 21), so the controller's even with a given law, which steps with it.
+    """
     n = robot.nv
     box = WeightBox.around(NeuralSlidingModeController(robot, DT).initial_weights)
-    law = GradientAdaptation(np.full(5, 2.0), 0.0, 0.0, box, offset_input=1.7)
-    controller = NeuralSlidingModeController(robot, DT, adaptation=law)
+    law = GradientAdaptation(np.full(5, 2.0), 0.0, 0.0, box)
+    controller = NeuralSlidingModeController(robot, DT, adaptation=law, offset_input=1.7)
     assert controller.adaptation is law
+    assert controller.offset_input == 1.7
     q, v, ref = state(rng, n)
     np.testing.assert_allclose(
         controller.torque(0.0, q, v, ref),
         expected_torque(robot, controller.weights, q, v, ref, offset_input=1.7),
         rtol=1e-10,  # as in test_torque_is_model_part_plus_network_output
         atol=1e-10,
-        err_msg="torque with the law's K_o",
+        err_msg="torque with the controller's K_o",
     )
-    expected = law.step(controller.weights, q - ref.q, v - ref.v, controller.sensitivity.sensitivity(q))
+    expected = law.step(
+        controller.weights,
+        q - ref.q,
+        v - ref.v,
+        controller.sensitivity.sensitivity(q),
+        offset_input=1.7,
+    )
     controller.update(0.0, q, v, ref, controller.torque(0.0, q, v, ref))
     np.testing.assert_array_equal(controller.weights.values, expected.values, err_msg="law's step")
     for name, value in (
         ("learning_rates", np.ones(5)),
         ("gain_dead_zone", 0.0),
         ("slope_dead_zone", 0.0),
-        ("offset_input", 1.0),
         ("box", box),
     ):
         with pytest.raises(ConfigurationError, match=name):

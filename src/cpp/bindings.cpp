@@ -106,7 +106,6 @@ NB_MODULE(_core, m) {
       .def_rw("normalized", &AdaptationSpec::normalized)
       .def_rw("lower", &AdaptationSpec::lower)
       .def_rw("upper", &AdaptationSpec::upper)
-      .def_rw("offset_input", &AdaptationSpec::offset_input)
       .def_rw("full_gradient", &AdaptationSpec::full_gradient)
       .def_rw("learning_rates", &AdaptationSpec::learning_rates)
       .def_rw("gain_threshold", &AdaptationSpec::gain_threshold)
@@ -136,6 +135,7 @@ NB_MODULE(_core, m) {
   nb::class_<NNSMCSpec>(m, "NNSMCSpec")
       .def(nb::init<>())
       .def_rw("weights", &NNSMCSpec::weights)
+      .def_rw("offset_input", &NNSMCSpec::offset_input)
       .def_rw("adaptation", &NNSMCSpec::adaptation)
       .def_rw("sensitivity", &NNSMCSpec::sensitivity);
 

@@ -4,6 +4,8 @@
 // through the feed-forward's lambda_eqv = lambda1 / lambda2 (eq. 41), given the slope feed-forward
 // f_i = dtau_ff_i/dlambda_eqv_i = -(C^_ii e_i + M^_ii e'_i) (computed_torque.hpp):
 //   -dE/dlambda1 += -e S f / lambda2,   -dE/dlambda2 += e S f lambda1 / lambda2^2.
+// The law differentiates the network but does not own it: the bias input K_o of eq. (21) is the
+// controller's (NNSMCSpec::offset_input), passed to every step.
 #pragma once
 
 #include <algorithm>
@@ -17,7 +19,6 @@ namespace nnsmc {
 struct AdaptationSpec {
   bool normalized = false;
   RowMatrix lower, upper;  // the weight box, (5, n)
-  double offset_input = 1.0;  // K_o of eq. (21)
   bool full_gradient = false;  // gradient_path == "full": slopes also through the feed-forward
   // Gradient law: eta (5, n) and the dead zones as thresholds on e^2 (2 epsilon) [rad^2].
   RowMatrix learning_rates;
@@ -35,16 +36,16 @@ class Adaptation {
     if (mean_square_.rows() != 5 || mean_square_.cols() != n) mean_square_ = RowMatrix::Zero(5, n);
   }
 
-  // One step on the weights W, in place; false when every weight sat in its dead zone. The slope
-  // feed-forward f is read only with full_gradient.
+  // One step on the weights W, in place, for the network's bias input K_o; false when every
+  // weight sat in its dead zone. The slope feed-forward f is read only with full_gradient.
   bool step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& sensitivity,
-            const Vector& f) {
+            double offset_input, const Vector& f) {
     const bool changed =
         spec_.normalized
-            ? normalized_gradient_step(W, mean_square_, e, edot, sensitivity, spec_.offset_input,
+            ? normalized_gradient_step(W, mean_square_, e, edot, sensitivity, offset_input,
                                        spec_.slope_dead_zone, spec_.gain_dead_zone, spec_.beta,
                                        spec_.epsilon, spec_.max_step, spec_.full_gradient, f)
-            : gradient_step(W, e, edot, sensitivity, f);
+            : gradient_step(W, e, edot, sensitivity, offset_input, f);
     if (changed) W = W.cwiseMax(spec_.lower).cwiseMin(spec_.upper);  // WeightBox.project
     return changed;
   }
@@ -54,7 +55,7 @@ class Adaptation {
  private:
   // Eq. (35)-(39): w <- w - eta active(e) dE/dw, as descent_step computes it.
   bool gradient_step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& S,
-                     const Vector& f) {
+                     double offset_input, const Vector& f) {
     const Eigen::Index n = e.size();
     const double lowest = std::min(spec_.gain_threshold, spec_.slope_threshold);
     const double highest = std::max(spec_.gain_threshold, spec_.slope_threshold);
@@ -94,7 +95,7 @@ class Adaptation {
       }
       step_(2, i) = g * s;
       step_(3, i) = g * tanh_s;
-      step_(4, i) = g * spec_.offset_input;
+      step_(4, i) = g * offset_input;
     }
     step_ = step_.cwiseProduct(spec_.learning_rates);
     W += step_;

@@ -14,6 +14,7 @@ namespace nnsmc {
 
 struct NNSMCSpec {
   RowMatrix weights;  // (5, n) at the start of the run
+  double offset_input = 1.0;  // the network's bias input K_o of eq. (21)
   AdaptationSpec adaptation;
   SensitivitySpec sensitivity;
 };
@@ -41,7 +42,7 @@ class NNSMC final : public Controller {
     tanh_into(s_, tanh_s_);
     tau -= W_.row(2).transpose().cwiseProduct(s_);  // Eq. (22)-(23)
     tau -= W_.row(3).transpose().cwiseProduct(tanh_s_);
-    tau -= W_.row(4).transpose() * spec_.adaptation.offset_input;
+    tau -= W_.row(4).transpose() * spec_.offset_input;
   }
 
   void update(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
@@ -50,7 +51,7 @@ class NNSMC final : public Controller {
     e_ = q - ref.q;
     edot_ = v - ref.v;
     if (spec_.adaptation.full_gradient) dynamics_.slope_feedforward(q, v, e_, edot_, f_);
-    adaptation_.step(W_, e_, edot_, S_, f_);  // Eq. (35)-(39)
+    adaptation_.step(W_, e_, edot_, S_, spec_.offset_input, f_);  // Eq. (35)-(39)
     sensitivity_.observe(q, tau);
   }
 

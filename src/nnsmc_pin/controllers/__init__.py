@@ -2,7 +2,9 @@
 
 Every controller has ``torque(t, q, v, ref)`` (pure), ``update(...)`` (one adaptation step),
 ``reset()`` and ``adapted_gains()``; see :mod:`nnsmc_pin.controllers.base`. Use
-:func:`make_controller` to build one from its command-line name.
+:func:`make_controller` to build one from its registered name (:data:`CONTROLLERS`, a
+:class:`ControllerConfig` each; ``nnsmc``, ``nnsmc_fd`` and ``nnsmc_auto`` are configurations of
+one :class:`NeuralSlidingModeController`).
 """
 
 from nnsmc_pin.controllers.adaptation import (
@@ -22,6 +24,8 @@ from nnsmc_pin.controllers.registry import (
     BASELINES,
     CONTROLLERS,
     PAPER_CONTROLLERS,
+    ControllerConfig,
+    controller_parameters,
     make_controller,
 )
 from nnsmc_pin.controllers.sensitivity import (
@@ -41,6 +45,7 @@ __all__ = [
     "CONTROLLERS",
     "ComputedTorque",
     "Controller",
+    "ControllerConfig",
     "FiniteDifferenceNNSMC",
     "FiniteDifferenceSensitivity",
     "GradientAdaptation",
@@ -55,6 +60,7 @@ __all__ = [
     "SlidingModeController",
     "SlotineLiController",
     "WeightBox",
+    "controller_parameters",
     "default_learning_rates",
     "gain_vector",
     "make_controller",

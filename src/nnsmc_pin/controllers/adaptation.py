@@ -14,7 +14,10 @@ and gradient *descent* ``w <- w - eta dE/dw`` gives exactly the final laws (35)-
 print ``+ eta dE/dw`` and ``dE/dq = -e``: two sign slips that cancel. We use ``1 - tanh^2 s`` where
 eq. (33)-(34) print ``4 e^(-2s) / (1 + e^(-2s))^2``, which overflows for ``s << 0``.
 
-All five gradients are taken at the same (current) weights, a simultaneous step.
+All five gradients are taken at the same (current) weights, a simultaneous step. The law
+differentiates the network but does not own it: the network's structure, i.e. its bias input
+``K_o`` (eq. 21), is the controller's, and it passes ``K_o`` to every step (``offset_input``),
+default :data:`~nnsmc_pin.controllers.table2.TABLE2_OFFSET_INPUT`.
 
 Which path the slope gradients follow (``gradient_path``, :data:`GRADIENT_PATHS`):
 
@@ -45,6 +48,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import scalar_parameter
 from nnsmc_pin.controllers.sliding_surface import sliding_surface, sliding_surface_gradient
+from nnsmc_pin.controllers.table2 import TABLE2_OFFSET_INPUT
 from nnsmc_pin.exceptions import ConfigurationError
 
 Vector = NDArray[np.float64]
@@ -224,7 +228,7 @@ class WeightBox:
 
 
 class AdaptationLaw(ABC):
-    """What every adaptation law of the NNSMC weights shares: dead zones, box, bias input, gradient.
+    """What every adaptation law of the NNSMC weights shares: dead zones, box, gradient.
 
     Gains ``k`` adapt only on joints where ``E_i > epsilon_s``, slopes ``lambda`` only where
     ``E_i > epsilon_e`` (the dead zones of Section 3.2). After a step the weights are projected
@@ -235,7 +239,6 @@ class AdaptationLaw(ABC):
         gain_dead_zone: epsilon_s [rad^2], >= 0.
         slope_dead_zone: epsilon_e [rad^2], >= 0.
         box: Admissible weights.
-        offset_input: The bias input K_o of eq. (21) [-].
         gradient_path: ``"network"`` (eq. 33-34: through ``u`` only) or ``"full"`` (also through
             the feed-forward's ``lambda_eqv``); see the module docstring.
     """
@@ -245,7 +248,6 @@ class AdaptationLaw(ABC):
         gain_dead_zone: float,
         slope_dead_zone: float,
         box: WeightBox,
-        offset_input: float = 1.0,
         gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
         if gradient_path not in GRADIENT_PATHS:
@@ -260,7 +262,6 @@ class AdaptationLaw(ABC):
         meaning = "a threshold on E = e^2/2 [rad^2]"
         self.gain_dead_zone = scalar_parameter(gain_dead_zone, "gain_dead_zone", meaning, 0.0)
         self.slope_dead_zone = scalar_parameter(slope_dead_zone, "slope_dead_zone", meaning, 0.0)
-        self.offset_input = scalar_parameter(offset_input, "offset_input", "the bias input K_o [-]")
         self.box = box
         # Eq. (24): E > eps  <=>  e^2 > 2 eps, compared on e^2 in the hot paths.
         self.gain_threshold = 2.0 * self.gain_dead_zone
@@ -280,6 +281,7 @@ class AdaptationLaw(ABC):
         edot: Vector,
         sensitivity: Vector,
         slope_feedforward: Vector | None = None,
+        offset_input: float = TABLE2_OFFSET_INPUT,
     ) -> Block:
         """``dE_i/dw_i`` for every weight, along :attr:`gradient_path`. Shape (5, nv).
 
@@ -290,6 +292,7 @@ class AdaptationLaw(ABC):
             sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
             slope_feedforward: ``f_i = dtau_ff_i/dlambda_eqv_i`` [N m s]. Shape (nv,). Required
                 by the full gradient, ignored by the network one.
+            offset_input: The network's bias input K_o of eq. (21) [-].
 
         Raises:
             ConfigurationError: The full gradient without ``slope_feedforward``.
@@ -309,7 +312,7 @@ class AdaptationLaw(ABC):
             grad[1] -= dtau_dlambda1 * (w[0] / w[1])
         grad[2] = -s  # Eq. (30)
         grad[3] = -tanh_s  # Eq. (31)
-        grad[4] = -self.offset_input  # Eq. (32), with the K_o the paper drops
+        grad[4] = -offset_input  # Eq. (32), with the K_o the paper drops
         grad *= e * sensitivity  # dE/dq * dq/dtau, with dE/dq = +e for E = e^2/2
         return grad
 
@@ -328,10 +331,11 @@ class AdaptationLaw(ABC):
         edot: Vector,
         sensitivity: Vector,
         slope_feedforward: Vector | None = None,
+        offset_input: float = TABLE2_OFFSET_INPUT,
     ) -> NNSMCWeights:
         """The weights after one :meth:`step_in_place` on a copy; ``weights`` is unchanged."""
         values = weights.values.copy()
-        self.step_in_place(values, e, edot, sensitivity, slope_feedforward)
+        self.step_in_place(values, e, edot, sensitivity, slope_feedforward, offset_input)
         return NNSMCWeights(values)
 
     @abstractmethod
@@ -342,6 +346,7 @@ class AdaptationLaw(ABC):
         edot: Vector,
         sensitivity: Vector,
         slope_feedforward: Vector | None = None,
+        offset_input: float = TABLE2_OFFSET_INPUT,
     ) -> bool:
         """One adaptation step on a (5, nv) weight block, in place.
 
@@ -352,6 +357,8 @@ class AdaptationLaw(ABC):
             sensitivity: Plant sensitivity ``dq_i/dtau_i`` [rad/(N m)]. Shape (nv,).
             slope_feedforward: ``dtau_ff_i/dlambda_eqv_i`` [N m s], for the full gradient.
                 Shape (nv,).
+            offset_input: The network's bias input K_o of eq. (21) [-]; the controller passes
+                its own.
 
         Returns:
             False if every weight was inside its dead zone (nothing changed), True otherwise.
@@ -367,7 +374,6 @@ class GradientAdaptation(AdaptationLaw):
         gain_dead_zone: epsilon_s [rad^2], >= 0.
         slope_dead_zone: epsilon_e [rad^2], >= 0.
         box: Admissible weights.
-        offset_input: The bias input K_o of eq. (21) [-].
         gradient_path: ``"network"`` (eq. 38-39) or ``"full"``; see the module docstring.
     """
 
@@ -377,10 +383,9 @@ class GradientAdaptation(AdaptationLaw):
         gain_dead_zone: float,
         slope_dead_zone: float,
         box: WeightBox,
-        offset_input: float = 1.0,
         gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
-        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input, gradient_path)
+        super().__init__(gain_dead_zone, slope_dead_zone, box, gradient_path)
         n = box.lower.shape[1]
         self.learning_rates = weight_block(learning_rates, "learning_rates", n)
         if np.any(self.learning_rates < 0.0):
@@ -403,6 +408,7 @@ class GradientAdaptation(AdaptationLaw):
         edot: Vector,
         sensitivity: Vector,
         slope_feedforward: Vector | None = None,
+        offset_input: float = TABLE2_OFFSET_INPUT,
     ) -> bool:
         """``w <- project(w - learning_rates * active(e) * gradient(w, e, edot, sensitivity))``.
 
@@ -426,7 +432,7 @@ class GradientAdaptation(AdaptationLaw):
             e,
             edot,
             sensitivity,
-            self.offset_input,
+            offset_input,
             self.learning_rates,
             slope_active=e_squared > self.slope_threshold if gated else None,
             gain_active=e_squared > self.gain_threshold if gated else None,

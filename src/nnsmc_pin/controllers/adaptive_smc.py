@@ -16,8 +16,6 @@ Discretization: one Euler step per control period, ``alpha_{k+1} = P(alpha_k + d
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -62,7 +60,7 @@ class AdaptiveSlidingModeController(Controller):
             the sampling rate, see :mod:`nnsmc_pin.simulation.simulator`).
     """
 
-    name: ClassVar[str] = "asmc"
+    name = "asmc"
 
     def __init__(
         self,

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from numbers import Real
-from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,8 +35,10 @@ class Controller(ABC):
         dt: Control period [s].
     """
 
-    name: ClassVar[str]
-    """Short name used on the command line and in file names: ``pd``, ``pdg``, ``smc``, ``nnsmc``."""
+    name: str
+    """Short name used on the command line, in scenario tables, file names and results: ``pd``,
+    ``pdg``, ``smc``, ``nnsmc``. A class attribute; a registered configuration of a class (e.g.
+    ``nnsmc_fd``, :mod:`nnsmc_pin.controllers.registry`) gives its instances its own name."""
 
     def __init__(self, robot: RobotModel, dt: float):
         self.robot = robot

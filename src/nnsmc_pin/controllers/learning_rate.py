@@ -24,8 +24,6 @@ defaults serves the model-based and the finite-difference estimator alike.
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -41,6 +39,7 @@ from nnsmc_pin.controllers.adaptation import (
 from nnsmc_pin.controllers.base import scalar_parameter
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController, initial_weights
 from nnsmc_pin.controllers.sensitivity import PlantSensitivity
+from nnsmc_pin.controllers.table2 import TABLE2_OFFSET_INPUT
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.validation import positive_time
@@ -61,7 +60,7 @@ MEMORY = 1.0
 class NormalizedGradientAdaptation(AdaptationLaw):
     """RMS-normalized, trust-region gradient steps on the NNSMC weights; see the module docstring.
 
-    Shares the dead zones, box, bias input and gradient of eq. (30)-(34) with the plain
+    Shares the dead zones, box and gradient of eq. (30)-(34) with the plain
     :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`; only the step differs.
 
     Args:
@@ -72,7 +71,6 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         memory: Time constant of the RMS average [s], > 0; ``beta = exp(-dt / memory)``.
         gain_dead_zone: epsilon_s [rad^2], >= 0.
         slope_dead_zone: epsilon_e [rad^2], >= 0.
-        offset_input: The bias input K_o of eq. (21) [-].
         epsilon: Added to the RMS to avoid 0/0 [unit of the gradient], > 0.
         gradient_path: ``"network"`` or ``"full"``, as for
             :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`.
@@ -86,11 +84,10 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         memory: float = MEMORY,
         gain_dead_zone: float = GAIN_DEAD_ZONE,
         slope_dead_zone: float = SLOPE_DEAD_ZONE,
-        offset_input: float = 1.0,
         epsilon: float = 1e-30,
         gradient_path: str = DEFAULT_GRADIENT_PATH,
     ):
-        super().__init__(gain_dead_zone, slope_dead_zone, box, offset_input, gradient_path)
+        super().__init__(gain_dead_zone, slope_dead_zone, box, gradient_path)
         n = box.lower.shape[1]
         self.dt = positive_time(dt, "dt")
         self.memory = positive_time(memory, "memory")
@@ -131,6 +128,7 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         edot: Vector,
         sensitivity: Vector,
         slope_feedforward: Vector | None = None,
+        offset_input: float = TABLE2_OFFSET_INPUT,
     ) -> bool:
         """One normalized step on a (5, nv) weight block, in place.
 
@@ -140,7 +138,9 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         active = self.active(e)
         if not active.any():
             return False
-        direction = -self.gradient(NNSMCWeights(values), e, edot, sensitivity, slope_feedforward)
+        direction = -self.gradient(
+            NNSMCWeights(values), e, edot, sensitivity, slope_feedforward, offset_input
+        )
         direction *= active
         np.copyto(
             self.mean_square,
@@ -153,57 +153,78 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         return True
 
 
-class AutoLearningRateNNSMC(NeuralSlidingModeController):
-    """NNSMC whose learning rates adapt online: :class:`NormalizedGradientAdaptation`.
+def AutoLearningRateNNSMC(
+    robot: RobotModel,
+    dt: float,
+    lambda1: ArrayLike | None = None,
+    lambda2: ArrayLike | None = None,
+    k1: ArrayLike | None = None,
+    k2: ArrayLike | None = None,
+    k3: ArrayLike | None = None,
+    offset_input: float = TABLE2_OFFSET_INPUT,
+    step_fractions: ArrayLike = STEP_FRACTIONS,
+    memory: float = MEMORY,
+    gain_dead_zone: float = GAIN_DEAD_ZONE,
+    slope_dead_zone: float = SLOPE_DEAD_ZONE,
+    box: WeightBox | None = None,
+    sensitivity: PlantSensitivity | None = None,
+    gradient_path: str = DEFAULT_GRADIENT_PATH,
+) -> NeuralSlidingModeController:
+    """The ``nnsmc_auto`` configuration: NNSMC whose learning rates adapt online.
 
-    :class:`~nnsmc_pin.controllers.nnsmc.NeuralSlidingModeController` composed with a
-    :class:`NormalizedGradientAdaptation` law: the same control law, weights, dead zones, box and
-    sensitivity; only the adaptation step differs. Instead of learning rates it takes how fast each
-    weight may move.
+    A :class:`~nnsmc_pin.controllers.nnsmc.NeuralSlidingModeController` named ``nnsmc_auto``,
+    composed with a :class:`NormalizedGradientAdaptation` law: the same network, weights, dead
+    zones, box and sensitivity; only the adaptation step differs. Instead of learning rates it
+    takes how fast each weight may move.
+
+    A function, named as the class it once was so that calls keep working; test a controller's
+    configuration with ``controller.name == "nnsmc_auto"``, not ``isinstance``.
 
     Args:
         robot: Nominal model, eq. (2).
         dt: Control period [s].
-        lambda1, lambda2, k1, k2, k3, offset_input, gain_dead_zone, slope_dead_zone, box,
-            sensitivity: As for :class:`NeuralSlidingModeController` (Table 2 defaults).
+        lambda1: Initial surface weight of ``e`` [1/s], as for
+            :class:`~nnsmc_pin.controllers.nnsmc.NeuralSlidingModeController` (Table 2 default).
+        lambda2: Initial surface weight of ``e'`` [-], likewise.
+        k1: Initial linear gain [N m s/rad], likewise.
+        k2: Initial tanh gain [N m], likewise.
+        k3: Initial offset gain [N m], likewise.
+        offset_input: The network's bias input K_o of eq. (21) [-], likewise.
+        gain_dead_zone: epsilon_s [rad^2], likewise.
+        slope_dead_zone: epsilon_e [rad^2], likewise.
+        box: Admissible weights; default :meth:`WeightBox.around` the initial weights.
+        sensitivity: Estimator of ``dq_i/dtau_i``; default the model's. The law's steps do not
+            depend on its scale, so either serves with the same defaults.
         step_fractions: Largest fraction of the box crossed per second [1/s]. Shape (5,) or
             (5, nv). Default :data:`STEP_FRACTIONS`.
         memory: Time constant of the RMS normalization [s]. Default 1 s.
         gradient_path: ``"network"`` or ``"full"``; see :mod:`nnsmc_pin.controllers.adaptation`.
+
+    Raises:
+        ConfigurationError: A bad gain or law parameter.
     """
-
-    name: ClassVar[str] = "nnsmc_auto"
-
-    def __init__(
-        self,
-        robot: RobotModel,
-        dt: float,
-        lambda1: ArrayLike | None = None,
-        lambda2: ArrayLike | None = None,
-        k1: ArrayLike | None = None,
-        k2: ArrayLike | None = None,
-        k3: ArrayLike | None = None,
-        offset_input: float = 1.0,
-        step_fractions: ArrayLike = STEP_FRACTIONS,
-        memory: float = MEMORY,
-        gain_dead_zone: float = GAIN_DEAD_ZONE,
-        slope_dead_zone: float = SLOPE_DEAD_ZONE,
-        box: WeightBox | None = None,
-        sensitivity: PlantSensitivity | None = None,
-        gradient_path: str = DEFAULT_GRADIENT_PATH,
-    ):
-        # The law needs the box, which defaults to one around the initial weights.
-        initial = initial_weights(robot.nv, lambda1, lambda2, k1, k2, k3)
-        law = NormalizedGradientAdaptation(
-            box or WeightBox.around(initial),
-            dt,
-            step_fractions,
-            memory,
-            gain_dead_zone,
-            slope_dead_zone,
-            offset_input,
-            gradient_path=gradient_path,
-        )
-        super().__init__(
-            robot, dt, lambda1, lambda2, k1, k2, k3, sensitivity=sensitivity, adaptation=law
-        )
+    # The law needs the box, which defaults to one around the initial weights.
+    initial = initial_weights(robot.nv, lambda1, lambda2, k1, k2, k3)
+    law = NormalizedGradientAdaptation(
+        box or WeightBox.around(initial),
+        dt,
+        step_fractions,
+        memory,
+        gain_dead_zone,
+        slope_dead_zone,
+        gradient_path=gradient_path,
+    )
+    controller = NeuralSlidingModeController(
+        robot,
+        dt,
+        lambda1,
+        lambda2,
+        k1,
+        k2,
+        k3,
+        offset_input,
+        sensitivity=sensitivity,
+        adaptation=law,
+    )
+    controller.name = "nnsmc_auto"
+    return controller

@@ -8,17 +8,22 @@ Per joint ``i`` the network (Figure 4) has inputs ``(e_i, e_i')`` (eq. 18), firs
     q_s' = q_d' - lambda_eqv e,  q_s'' = q_d'' - lambda_eqv e',  lambda_eqv = lambda1 / lambda2,
 
 i.e. eq. (14) with the current equivalent slope (eq. 41) and the network output in place of the
-robust term. The controller is a composition: a :func:`sliding_surface`, an
-:class:`AdaptationLaw` (:class:`GradientAdaptation` by default), a :class:`PlantSensitivity`, and
-the weights as explicit state (:class:`NNSMCWeights`).
+robust term. The controller is a composition: the network (a :func:`sliding_surface`, the hidden
+layer with its bias input ``K_o`` and the output weights), an :class:`AdaptationLaw`
+(:class:`GradientAdaptation` by default), a :class:`PlantSensitivity`, and the weights as explicit
+state (:class:`NNSMCWeights`). ``K_o`` is part of the network's structure (eq. 21), so it is the
+controller's: the law is given it at every step, as it is given the network's inputs ``e, e'``.
+
+There is one NNSMC class. Its variants are registered configurations
+(:mod:`nnsmc_pin.controllers.registry`) that compose it with another sensitivity or law:
+``nnsmc_fd`` (:func:`FiniteDifferenceNNSMC`) and ``nnsmc_auto``
+(:func:`~nnsmc_pin.controllers.learning_rate.AutoLearningRateNNSMC`).
 
 Our reading of Table 2's "Ko = diag(0.001, ...)": ``K_o`` is a unit bias input (``K_o = 1``) and 0.001
 is the initial offset gain ``k_i3`` (Figure 9c plots "offset gains"). Both are parameters.
 """
 
 from __future__ import annotations
-
-from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,7 +38,7 @@ from nnsmc_pin.controllers.adaptation import (
     WeightBox,
     default_learning_rates,
 )
-from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.base import Controller, gain_vector, scalar_parameter
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.sensitivity import (
     FiniteDifferenceSensitivity,
@@ -44,6 +49,7 @@ from nnsmc_pin.controllers.sliding_surface import sliding_surface, slope_surface
 from nnsmc_pin.controllers.table2 import (
     TABLE2_LAMBDA2,
     TABLE2_OFFSET_GAIN,
+    TABLE2_OFFSET_INPUT,
     TABLE2_ROBUST_GAIN,
     TABLE2_SLOPE,
     TABLE2_SWITCHING_GAIN,
@@ -94,7 +100,8 @@ class NeuralSlidingModeController(Controller):
         k1: Initial linear gain (SMC's K) [N m s/rad], >= 0. Table 2.
         k2: Initial tanh gain (SMC's alpha) [N m], >= 0. Table 2.
         k3: Initial offset gain [N m], >= 0. Table 2 "Ko" (our reading).
-        offset_input: The bias input K_o of eq. (21) [-]. Default 1.
+        offset_input: The network's bias input K_o of eq. (21) [-], finite. Default 1 (our reading
+            of Table 2). The adaptation law differentiates the network with it, eq. (37).
         learning_rates: Per-step eta for (lambda1, lambda2, k1, k2, k3), >= 0. Shape (5,) or
             (5, nv). Default :func:`default_learning_rates` (our choice, scaled by 1/dt).
         gain_dead_zone: epsilon_s [rad^2]: gains adapt only where ``e_i^2/2 > epsilon_s``. Default
@@ -110,11 +117,16 @@ class NeuralSlidingModeController(Controller):
             orders of magnitude larger, so scale the rates down if you use it.
         adaptation: The adaptation law, e.g. a
             :class:`~nnsmc_pin.controllers.learning_rate.NormalizedGradientAdaptation`. Default a
-            :class:`GradientAdaptation` built from the five arguments above; a given law carries
-            them itself, so they must then be left out.
+            :class:`GradientAdaptation` built from learning_rates, the dead zones, box and
+            gradient_path; a given law carries them itself, so they must then be left out.
+
+    Attributes:
+        name: ``nnsmc``, or the name of the registered configuration that built the controller
+            (``nnsmc_fd``, ``nnsmc_auto``); results carry it.
+        offset_input: K_o [-], eq. (21).
     """
 
-    name: ClassVar[str] = "nnsmc"
+    name = "nnsmc"
 
     def __init__(
         self,
@@ -138,8 +150,12 @@ class NeuralSlidingModeController(Controller):
         require_vector_space(robot)
         n = robot.nv
         initial = initial_weights(n, lambda1, lambda2, k1, k2, k3)
+        self.offset_input = scalar_parameter(
+            TABLE2_OFFSET_INPUT if offset_input is None else offset_input,
+            "offset_input",
+            "the network's bias input K_o of eq. (21) [-]",
+        )
         law_arguments = {
-            "offset_input": offset_input,
             "learning_rates": learning_rates,
             "gain_dead_zone": gain_dead_zone,
             "slope_dead_zone": slope_dead_zone,
@@ -152,7 +168,6 @@ class NeuralSlidingModeController(Controller):
                 GAIN_DEAD_ZONE if gain_dead_zone is None else gain_dead_zone,
                 SLOPE_DEAD_ZONE if slope_dead_zone is None else slope_dead_zone,
                 box or WeightBox.around(initial),
-                1.0 if offset_input is None else offset_input,
                 DEFAULT_GRADIENT_PATH if gradient_path is None else gradient_path,
             )
         elif not isinstance(adaptation, AdaptationLaw):
@@ -185,9 +200,9 @@ class NeuralSlidingModeController(Controller):
     def __repr__(self) -> str:
         w = self.weights
         return (
-            f"{type(self).__name__}(lambda1={w.lambda1.tolist()}, lambda2={w.lambda2.tolist()}, "
-            f"k1={w.k1.tolist()}, k2={w.k2.tolist()}, k3={w.k3.tolist()}, "
-            f"offset_input={self.adaptation.offset_input}, dt={self.dt}, "
+            f"{type(self).__name__}(name={self.name!r}, lambda1={w.lambda1.tolist()}, "
+            f"lambda2={w.lambda2.tolist()}, k1={w.k1.tolist()}, k2={w.k2.tolist()}, "
+            f"k3={w.k3.tolist()}, offset_input={self.offset_input}, dt={self.dt}, "
             f"sensitivity={self.sensitivity!r}, adaptation={self.adaptation!r})"
         )
 
@@ -202,7 +217,7 @@ class NeuralSlidingModeController(Controller):
         s = sliding_surface(weights.lambda1, weights.lambda2, e, edot)
         u = weights.k1 * s
         u += weights.k2 * np.tanh(s)
-        u += weights.k3 * self.adaptation.offset_input
+        u += weights.k3 * self.offset_input  # Eq. (21): the hidden layer's bias input
         return -u
 
     def model_torque(self, q: Vector, v: Vector, ref: ReferenceSample, lambda_eqv: Vector) -> Vector:
@@ -221,7 +236,7 @@ class NeuralSlidingModeController(Controller):
         tau = self._dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
         tau -= w[2] * s  # Eq. (22)-(23)
         tau -= w[3] * np.tanh(s)
-        tau -= w[4] * self.adaptation.offset_input
+        tau -= w[4] * self.offset_input
         return tau
 
     def update(self, t: float, q: Vector, v: Vector, ref: ReferenceSample, tau: Vector) -> None:
@@ -230,7 +245,7 @@ class NeuralSlidingModeController(Controller):
         e, edot = q - ref.q, v - ref.v
         law = self.adaptation
         feedforward = self._dynamics.slope_feedforward(q, v, e, edot) if law.full_gradient else None
-        law.step_in_place(self.weights.values, e, edot, sensitivity, feedforward)
+        law.step_in_place(self.weights.values, e, edot, sensitivity, feedforward, self.offset_input)
         self.sensitivity.observe(q, tau)
 
     def slope_feedforward(self, q: Vector, v: Vector, ref: ReferenceSample) -> Vector:
@@ -269,57 +284,61 @@ def finite_difference_learning_rates(dt: float, n: int, bound: float) -> NDArray
     return default_learning_rates(dt, n) * scale
 
 
-class FiniteDifferenceNNSMC(NeuralSlidingModeController):
-    """NNSMC with the paper's finite-difference sensitivity ``Delta q_i / Delta tau_i``.
+def FiniteDifferenceNNSMC(
+    robot: RobotModel,
+    dt: float,
+    lambda1: ArrayLike | None = None,
+    lambda2: ArrayLike | None = None,
+    k1: ArrayLike | None = None,
+    k2: ArrayLike | None = None,
+    k3: ArrayLike | None = None,
+    offset_input: float = TABLE2_OFFSET_INPUT,
+    learning_rates: ArrayLike | None = None,
+    gain_dead_zone: float = GAIN_DEAD_ZONE,
+    slope_dead_zone: float = SLOPE_DEAD_ZONE,
+    box: WeightBox | None = None,
+    sensitivity: PlantSensitivity | None = None,
+    gradient_path: str = DEFAULT_GRADIENT_PATH,
+) -> NeuralSlidingModeController:
+    """The ``nnsmc_fd`` configuration: NNSMC with the paper's sensitivity ``Delta q_i / Delta tau_i``.
 
-    :class:`NeuralSlidingModeController` with ``sensitivity`` defaulting to
-    :class:`~nnsmc_pin.controllers.sensitivity.FiniteDifferenceSensitivity` and the learning rates
-    to :func:`finite_difference_learning_rates`. Registered as ``nnsmc_fd`` to show next to the
-    model-based ``nnsmc``. Same arguments as :class:`NeuralSlidingModeController`.
+    A :class:`NeuralSlidingModeController` named ``nnsmc_fd``, composed with a
+    :class:`~nnsmc_pin.controllers.sensitivity.FiniteDifferenceSensitivity` and, unless given,
+    the learning rates of :func:`finite_difference_learning_rates`. Registered to show next to the
+    model-based ``nnsmc``. Arguments as for :class:`NeuralSlidingModeController`.
+
+    A function, named as the class it once was so that calls keep working; test a controller's
+    configuration with ``controller.name == "nnsmc_fd"``, not ``isinstance``.
+
+    Raises:
+        ConfigurationError: A bad gain, or no learning rates for a sensitivity without a
+            ``bound`` to scale the default ones by.
     """
-
-    name: ClassVar[str] = "nnsmc_fd"
-
-    def __init__(
-        self,
-        robot: RobotModel,
-        dt: float,
-        lambda1: ArrayLike | None = None,
-        lambda2: ArrayLike | None = None,
-        k1: ArrayLike | None = None,
-        k2: ArrayLike | None = None,
-        k3: ArrayLike | None = None,
-        offset_input: float = 1.0,
-        learning_rates: ArrayLike | None = None,
-        gain_dead_zone: float = GAIN_DEAD_ZONE,
-        slope_dead_zone: float = SLOPE_DEAD_ZONE,
-        box: WeightBox | None = None,
-        sensitivity: PlantSensitivity | None = None,
-        gradient_path: str = DEFAULT_GRADIENT_PATH,
-    ):
-        sensitivity = sensitivity or FiniteDifferenceSensitivity(robot.nv)
-        if learning_rates is None:
-            dt = positive_time(dt, "dt")  # the default rates need it
-            bound = getattr(sensitivity, "bound", None)
-            if bound is None:
-                raise ConfigurationError(
-                    f"Pass learning_rates for sensitivity {sensitivity!r}: the default rates of "
-                    "nnsmc_fd are scaled by the bound of a FiniteDifferenceSensitivity."
-                )
-            learning_rates = finite_difference_learning_rates(dt, robot.nv, bound)
-        super().__init__(
-            robot,
-            dt,
-            lambda1,
-            lambda2,
-            k1,
-            k2,
-            k3,
-            offset_input,
-            learning_rates,
-            gain_dead_zone,
-            slope_dead_zone,
-            box,
-            sensitivity,
-            gradient_path=gradient_path,
-        )
+    sensitivity = sensitivity or FiniteDifferenceSensitivity(robot.nv)
+    if learning_rates is None:
+        dt = positive_time(dt, "dt")  # the default rates need it
+        bound = getattr(sensitivity, "bound", None)
+        if bound is None:
+            raise ConfigurationError(
+                f"Pass learning_rates for sensitivity {sensitivity!r}: the default rates of "
+                "nnsmc_fd are scaled by the bound of a FiniteDifferenceSensitivity."
+            )
+        learning_rates = finite_difference_learning_rates(dt, robot.nv, bound)
+    controller = NeuralSlidingModeController(
+        robot,
+        dt,
+        lambda1,
+        lambda2,
+        k1,
+        k2,
+        k3,
+        offset_input,
+        learning_rates,
+        gain_dead_zone,
+        slope_dead_zone,
+        box,
+        sensitivity,
+        gradient_path=gradient_path,
+    )
+    controller.name = "nnsmc_fd"
+    return controller

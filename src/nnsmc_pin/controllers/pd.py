@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -29,7 +27,7 @@ class PDController(Controller):
         kd: Derivative gain [N m s/rad], >= 0. Shape () or (nv,). Default Table 2.
     """
 
-    name: ClassVar[str] = "pd"
+    name = "pd"
 
     def __init__(
         self,
@@ -58,7 +56,7 @@ class PDGravityController(PDController):
     Same arguments as :class:`PDController`. Reported as ``pdg`` next to the plain ``pd``.
     """
 
-    name: ClassVar[str] = "pdg"
+    name = "pdg"
 
     def __init__(
         self,

@@ -47,8 +47,6 @@ Y_k^T s_k)``, with ``Y_k`` and ``s_k`` the regressor and surface at sample ``k``
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -167,7 +165,7 @@ class SlotineLiController(Controller):
             point-mass links of the paper's model are on the boundary, ``J`` of rank 1).
     """
 
-    name: ClassVar[str] = "slotine_li"
+    name = "slotine_li"
 
     def __init__(
         self,

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -60,7 +58,7 @@ class SlidingModeController(Controller):
         switching_gain: alpha [N m], >= 0. Shape () or (nv,). Default Table 2.
     """
 
-    name: ClassVar[str] = "smc"
+    name = "smc"
 
     def __init__(
         self,

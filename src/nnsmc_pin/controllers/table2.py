@@ -26,6 +26,9 @@ TABLE2_LAMBDA2 = (1.0, 1.0, 1.0)
 """Initial NNSMC weight lambda_2 of the error rate [-]."""
 TABLE2_OFFSET_GAIN = (0.001, 0.001, 0.001)
 """Initial NNSMC offset gain k_i3, Table 2's "Ko" in our reading [N m]."""
+TABLE2_OFFSET_INPUT = 1.0
+"""The NNSMC network's bias input K_o of eq. (21) [-]: a unit input, in our reading of Table 2's
+"Ko" (whose 0.001 is the initial gain on it, :data:`TABLE2_OFFSET_GAIN`)."""
 
 
 def table2_gain(value: ArrayLike | None, table: tuple[float, ...], name: str, n: int) -> ArrayLike:

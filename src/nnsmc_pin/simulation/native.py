@@ -8,11 +8,12 @@ arrays. It is an implementation of the Python loop (:func:`~.simulator.run_pytho
 the specification: ``tests/test_native.py`` holds the two equal to 1e-9 for every built-in
 controller and both modes.
 
-What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``, ``nnsmc`` with
-either sensitivity, ``nnsmc_fd``, ``nnsmc_auto``, ``asmc``, ``slotine_li``; a user's subclass is
-Python code, so it runs on the Python engine), sinusoidal and spline references (waypoints and
-tables), the ``dp45``, ``rk4``
-and ``ros2`` integrators and the encoder model. :func:`unsupported` says why a run is not among them.
+What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``, ``asmc``,
+``slotine_li``, and the NNSMC composed with either built-in sensitivity and either built-in
+adaptation law, which covers the configurations ``nnsmc``, ``nnsmc_fd`` and ``nnsmc_auto``; a user's
+subclass is Python code, so it runs on the Python engine), sinusoidal and spline references
+(waypoints and tables), the ``dp45``, ``rk4`` and ``ros2`` integrators and the encoder model.
+:func:`unsupported` says why a run is not among them.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
 :class:`~nnsmc_pin.model.robot.RobotModel` and cached beside it; a batch shares them read-only
@@ -35,8 +36,8 @@ from packaging.version import Version
 from nnsmc_pin.controllers.adaptation import GradientAdaptation
 from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.controllers.learning_rate import AutoLearningRateNNSMC, NormalizedGradientAdaptation
-from nnsmc_pin.controllers.nnsmc import FiniteDifferenceNNSMC, NeuralSlidingModeController
+from nnsmc_pin.controllers.learning_rate import NormalizedGradientAdaptation
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
 from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity, ModelSensitivity
 from nnsmc_pin.controllers.slotine_li import PARAMETERS_PER_BODY, SlotineLiController
@@ -72,16 +73,29 @@ BATCH = 32
 
 Vector = NDArray[np.float64]
 
-NNSMC_CONTROLLERS = (NeuralSlidingModeController, FiniteDifferenceNNSMC, AutoLearningRateNNSMC)
 NATIVE_CONTROLLERS: tuple[type[Controller], ...] = (
     PDController,
     PDGravityController,
     SlidingModeController,
-    *NNSMC_CONTROLLERS,
+    NeuralSlidingModeController,
     AdaptiveSlidingModeController,
     SlotineLiController,
 )
 """Controller classes the kernel implements, matched exactly (a subclass is Python code)."""
+
+NATIVE_ADAPTATION_LAWS: dict[type, bool] = {
+    GradientAdaptation: False,
+    NormalizedGradientAdaptation: True,
+}
+"""The NNSMC adaptation laws the kernel implements, matched exactly, and whether each is the
+normalized one (``AdaptationSpec.normalized``)."""
+
+NATIVE_SENSITIVITIES: dict[type, bool] = {
+    ModelSensitivity: False,
+    FiniteDifferenceSensitivity: True,
+}
+"""The plant sensitivities the kernel implements, matched exactly, and whether each is the
+finite-difference one (``SensitivitySpec.finite_difference``)."""
 
 NATIVE_REFERENCES: tuple[type, ...] = (SinusoidalReference, SplineReference)
 """Reference classes the kernel samples, matched exactly (a subclass may override the sampling)."""
@@ -124,16 +138,30 @@ def unsupported(spec: SimulationSpec) -> str | None:
     controller = spec.controller
     kind = type(controller)
     if kind not in NATIVE_CONTROLLERS:
+        parent = next((c for c in NATIVE_CONTROLLERS if isinstance(controller, c)), None)
+        if parent is not None:
+            return (
+                f"controller {kind.__name__} is not a built-in controller: it subclasses "
+                f"{parent.__name__}, and its Python code may change what the kernel computes "
+                "(use engine='python', or compose the built-in class instead of subclassing it)"
+            )
         return (
             f"controller {kind.__name__} is not a built-in controller (the kernel runs "
             f"{', '.join(sorted(c.__name__ for c in NATIVE_CONTROLLERS))})"
         )
     if isinstance(controller, NeuralSlidingModeController):
+        # The NNSMC's behaviour is its composition; the kernel runs the built-in parts.
         law, sensitivity = controller.adaptation, controller.sensitivity
-        if type(law) not in (GradientAdaptation, NormalizedGradientAdaptation):
-            return f"adaptation law {type(law).__name__} is not built in"
-        if type(sensitivity) not in (ModelSensitivity, FiniteDifferenceSensitivity):
-            return f"sensitivity {type(sensitivity).__name__} is not built in"
+        if type(law) not in NATIVE_ADAPTATION_LAWS:
+            return (
+                f"adaptation law {type(law).__name__} is not built in (the kernel runs "
+                f"{' and '.join(kind.__name__ for kind in NATIVE_ADAPTATION_LAWS)})"
+            )
+        if type(sensitivity) not in NATIVE_SENSITIVITIES:
+            return (
+                f"sensitivity {type(sensitivity).__name__} is not built in (the kernel runs "
+                f"{' and '.join(kind.__name__ for kind in NATIVE_SENSITIVITIES)})"
+            )
         if isinstance(sensitivity, ModelSensitivity) and sensitivity.robot is not controller.robot:
             return "the ModelSensitivity is built on another model than the controller's"
     if type(spec.reference) not in NATIVE_REFERENCES:
@@ -380,12 +408,12 @@ def _controller(native: Any, controller: Controller) -> None:
 
 def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
     native.weights = controller.weights.values
+    native.offset_input = controller.offset_input  # Eq. (21), the network's
     law, adaptation = controller.adaptation, native.adaptation
     adaptation.lower, adaptation.upper = law.box.lower, law.box.upper
-    adaptation.offset_input = law.offset_input
     adaptation.full_gradient = law.full_gradient
+    adaptation.normalized = NATIVE_ADAPTATION_LAWS[type(law)]
     if isinstance(law, NormalizedGradientAdaptation):
-        adaptation.normalized = True
         adaptation.gain_dead_zone, adaptation.slope_dead_zone = law.gain_dead_zone, law.slope_dead_zone
         adaptation.max_step, adaptation.epsilon = law.max_step, law.epsilon
         adaptation.beta = law.beta
@@ -396,8 +424,8 @@ def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
         adaptation.gain_threshold = law.gain_threshold
         adaptation.slope_threshold = law.slope_threshold
     sensitivity, estimator = controller.sensitivity, native.sensitivity
+    estimator.finite_difference = NATIVE_SENSITIVITIES[type(sensitivity)]
     if isinstance(sensitivity, FiniteDifferenceSensitivity):
-        estimator.finite_difference = True
         estimator.regularization = sensitivity.regularization
         estimator.regularization_squared = sensitivity.regularization**2
         estimator.bound, estimator.smoothing = sensitivity.bound, sensitivity.smoothing

@@ -12,7 +12,6 @@ Angles are in degrees in the files (keys ending in ``_deg``) and in radians ever
 
 from __future__ import annotations
 
-import inspect
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -23,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.controllers.adaptation import WeightBox
-from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
+from nnsmc_pin.controllers.registry import CONTROLLERS, controller_parameters, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
@@ -75,21 +74,18 @@ def _passthrough(describe: str) -> Kind:
 
 
 def _gain_table(name: str) -> Table:
-    """The keys a ``[controllers.NAME]`` table may have: the constructor's.
+    """The keys a ``[controllers.NAME]`` table may have: the gains of its configuration's builder.
 
     Their values are checked by building the controller once the robot is known.
     """
-    parameters = inspect.signature(CONTROLLERS[name]).parameters
     keys = []
-    for parameter in parameters.values():
-        if parameter.name in ("robot", "dt") or parameter.kind is inspect.Parameter.VAR_KEYWORD:
-            continue
-        if parameter.name == "box":
+    for parameter in controller_parameters(name):
+        if parameter == "box":
             kind: Kind | Table = WEIGHT_BOX_SCHEMA
         else:
             kind = _passthrough("as the constructor takes it")
-        keys.append(Key(parameter.name, kind, None))
-    return Table(tuple(keys), f"Gains of {CONTROLLERS[name].__name__}.")
+        keys.append(Key(parameter, kind, None))
+    return Table(tuple(keys), f"Gains of {name}: {CONTROLLERS[name].summary}.")
 
 
 WEIGHT_BOX_SCHEMA = Table(
