@@ -407,10 +407,17 @@ def _numbers(part: object, depth: int = 0) -> dict[str, object]:
         if isinstance(value, (bool, int, float, str)):
             found[name] = value if not isinstance(value, float) or math.isfinite(value) else None
         elif isinstance(value, np.ndarray) and value.dtype.kind == "f" and value.size <= 10_000:
-            found[name] = [x if math.isfinite(x) else None for x in value.ravel().tolist()]
+            found[name] = _finite(value.tolist())
         elif depth < 2 and hasattr(value, "__dict__") and type(value).__module__.startswith("nnsmc_pin"):
             found[name] = _numbers(value, depth + 1)
     return found
+
+
+def _finite(values: object) -> object:
+    """Nested lists of floats with the non-finite ones as None (JSON has no inf)."""
+    if isinstance(values, list):
+        return [_finite(value) for value in values]
+    return values if not isinstance(values, float) or math.isfinite(values) else None
 
 
 def _metadata(plant: Plant) -> dict[str, object]:
