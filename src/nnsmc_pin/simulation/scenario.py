@@ -12,6 +12,7 @@ Angles are in degrees in the files (keys ending in ``_deg``) and in radians ever
 
 from __future__ import annotations
 
+import inspect
 import os
 import tomllib
 from dataclasses import dataclass, field
