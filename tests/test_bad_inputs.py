@@ -613,6 +613,15 @@ SCENARIO_CASES = {
         "sampled",
     ),
     "window inverted": ("[metrics.windows]\nlate = [2.0, 1.0]\n", "start < stop"),
+    "window after the run": ("[metrics.windows]\nlate = [5.0, 6.0]\n", "after the end of the run"),
+    "window named whole": ("[metrics.windows]\nwhole = [0.0, 0.01]\n", "built-in window"),
+    "boolean gain": ("[controllers.smc]\nslope = true\n", "not a boolean"),
+    "boolean in a gain list": ("[controllers.smc]\nslope = [1.0, true, 1.0]\n", "not a boolean"),
+    "empty inertia": ("[payload]\ntimes = [0.0]\nmasses = [1.0]\ninertia = []\n", "not be empty"),
+    "huge number": ("[friction]\nviscous = " + "9" * 400 + "\n", "at most 1.8e308"),
+    "absurd substeps": ("substeps = 10000000000\n", "<= 100000"),
+    "integrator in sampled mode": ('[integrator]\nmethod = "rk4"\nstep = 1e-4\n', "continuous"),
+    "substeps in continuous mode": ('mode = "continuous"\nsubsteps = 2\n', "sampled"),
 }
 
 
@@ -654,6 +663,18 @@ def test_bad_scenario_file_names_the_key(tmp_path, case):
     assert fragment in message, message
     assert str(path) in message and "\n" not in message, message
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"], "nothing written"
+
+
+def test_a_key_after_a_multi_line_array_is_located_by_line(tmp_path):
+    text = BASE_SCENARIO.split("[reference]")[0] + (
+        '[reference]\nkind = "waypoints"\ntimes = [0.0, 1.0]\npositions_deg = [\n'
+        "    [0.0, 20.0, 40.0],\n    [1.0, 21.0, 41.0],\n]\nbogus = 1\n"
+    )
+    path = tmp_path / "rows.toml"
+    path.write_text(text)
+    with pytest.raises(SchemaError) as info:
+        load_scenario(path)
+    assert info.value.line == text.splitlines().index("bogus = 1") + 1, str(info.value)
 
 
 def test_a_misspelled_key_is_located_by_line(tmp_path):

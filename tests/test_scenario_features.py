@@ -4,6 +4,7 @@ and logs that replay exactly (issue 9, sections 2 to 4)."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -46,24 +47,39 @@ def test_previous_payload_steps_at_the_first_instant_at_or_after_the_switch():
     assert schedule.step_time == pytest.approx(0.0105) and schedule.settle_time == 0.02
 
 
-@pytest.mark.parametrize("delay", [-0.5, 0.75])
-def test_shifted_and_scaled_profiles_keep_their_shape(delay):
-    schedule = PayloadSchedule(np.array([0.0, 1.0, 2.0]), np.array([0.5, 0.5, 2.0]), "linear")
+@pytest.mark.parametrize("interpolation", ["linear", "previous"])
+@pytest.mark.parametrize("delay", [-0.5, -1.5, 0.75])
+@pytest.mark.parametrize("masses", [[0.5, 0.5, 2.0], [0.0, 1.0, 3.0]])
+def test_shifted_and_scaled_profiles_keep_their_shape(delay, masses, interpolation):
+    schedule = PayloadSchedule(np.array([0.0, 1.0, 2.0]), np.array(masses), interpolation)
     moved = schedule.shifted(delay).scaled(2.0)
     for t in np.linspace(0.0, 4.0, 81):
-        assert moved.mass_at(t) == pytest.approx(2.0 * schedule.mass_at(max(t - delay, 0.0))), t
+        expected = 2.0 * schedule.mass_at(max(t - delay, 0.0))
+        assert moved.mass_at(t) == pytest.approx(expected, abs=1e-12), (t, moved)
 
 
-def test_rigid_payload_adds_its_kinetic_energy():
-    """A payload of mass m at offset c with inertia I adds 1/2 m |v_c|^2 + 1/2 w^T I w."""
-    robot = load_robot()
+def test_a_scaled_rigid_payload_keeps_its_density():
+    inertia = np.diag([0.02, 0.03, 0.01])
+    schedule = PayloadSchedule(np.array([0.0, 1.0]), np.array([0.0, 2.0]), inertia=inertia)
+    np.testing.assert_allclose(
+        schedule.scaled(3.0).inertia_per_kg, inertia / 2.0, rtol=1e-15, err_msg="per kg"
+    )
+
+
+@pytest.mark.parametrize("robot_name", ["manipulator_3dof", "ur5"])
+def test_rigid_payload_adds_its_kinetic_energy(robot_name):
+    """A payload of mass m at offset c with inertia I adds 1/2 m |v_c|^2 + 1/2 w^T I w.
+
+    On the UR5 the end-effector frame is rotated against its joint, which tests ``R I R^T``.
+    """
+    robot = load_robot(robot_name)
     rng = np.random.default_rng(3)
     offset = np.array([0.05, -0.02, 0.1])
     inertia = np.diag([0.02, 0.03, 0.01])  # at 2 kg
     schedule = PayloadSchedule(np.zeros(1), np.array([2.0]), offset=offset, inertia=inertia)
     plant, bare = Plant(robot, schedule), Plant(robot)
     for _ in range(5):
-        q, v = rng.uniform(-1.0, 1.0, 3), rng.uniform(-1.0, 1.0, 3)
+        q, v = rng.uniform(-1.0, 1.0, robot.nv), rng.uniform(-1.0, 1.0, robot.nv)
         added = plant.energy(q, v)[0] - bare.energy(q, v)[0]
         model, data = robot.model, robot.model.createData()
         pin.forwardKinematics(model, data, q, v)
@@ -94,6 +110,11 @@ def test_default_torque_limits_are_the_urdf_effort_limits():
         np.testing.assert_array_equal(
             ActuatorLimits.of(robot).torque, np.array(robot.model.effortLimit), err_msg=name
         )
+    robot = load_robot()
+    robot.model.effortLimit = np.array([0.0, np.inf, 30.0])  # no limit in the URDF: unlimited
+    limits = ActuatorLimits.of(robot)
+    np.testing.assert_array_equal(limits.torque, [np.inf, np.inf, 30.0], err_msg="0 and inf")
+    np.testing.assert_array_equal(limits.clip(np.array([-1e6, 1e6, 31.0])), [-1e6, 1e6, 30.0])
 
 
 @pytest.fixture(scope="module")
@@ -230,7 +251,7 @@ def test_ramp_nominal_and_waypoints_run_through_a_sweep_that_scales_the_profile(
 
     spec_path = tmp_path / "ramp-sweep.toml"
     spec_path.write_text(
-        'scenario = "ramp-waypoints"\nduration = 13.0\ncontrollers = ["smc", "nnsmc"]\n'
+        'scenario = "ramp-waypoints"\nduration = 14.0\ncontrollers = ["smc", "nnsmc"]\n'
         "[grid]\npayload_mass = [1.0, 3.0]\npayload_step_time = [9.0]\n"
     )
     spec = load_sweep_spec(spec_path)
@@ -243,8 +264,10 @@ def test_ramp_nominal_and_waypoints_run_through_a_sweep_that_scales_the_profile(
     )
     code = main(["sweep", str(spec_path), "--out", str(tmp_path / "sweep"), "--workers", "1"])
     assert code == 0, capsys.readouterr().err
-    records = list((tmp_path / "sweep" / "runs").glob("*.json"))
-    assert len(records) == 4
+    records = [json.loads(path.read_text()) for path in (tmp_path / "sweep" / "runs").glob("*.json")]
+    assert len(records) == 4 and all(r["status"] == "ok" for r in records), records
+    after = {m[1] for r in records for m in r["metrics"]}
+    assert after == {"whole", "before", "after"}, after
 
 
 def test_compare_warns_for_each_saturated_controller(saturated):

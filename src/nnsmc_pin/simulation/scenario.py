@@ -149,8 +149,9 @@ _TABLE = Table(
             doc="CSV or npz of `t, q_d` [s, rad] (optional `v_d, a_d`), relative to the scenario file",
         ),
     ),
-    "A recorded trajectory, interpolated with continuous acceleration "
-    "(:func:`~nnsmc_pin.trajectory.load_reference_table`).",
+    "A recorded trajectory (:func:`~nnsmc_pin.trajectory.load_reference_table`): a quintic "
+    "through `q_d, v_d, a_d` (C2), a cubic Hermite through `q_d, v_d` (C1: the acceleration "
+    "jumps at the samples) or a not-a-knot cubic through `q_d` (C2).",
 )
 
 SCENARIO_SCHEMA = Table(

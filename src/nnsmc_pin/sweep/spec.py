@@ -79,13 +79,15 @@ RATE_SCALES = ("learning_rate_scale", "slope_rate_scale", "gain_rate_scale")
 """NNSMC pseudo-gains: factors on :func:`default_learning_rates` (all rows, the two slope rows
 ``lambda1, lambda2``, or the three gain rows ``k1, k2, k3``)."""
 
+AXIS_UNITS = {"payload_mass": "kg", "payload_step_time": "s", "position_noise": "rad"}
+
 AXIS_DOCS = {
-    "payload_mass": "[kg] largest mass of the scenario's payload profile, which is scaled to it",
-    "payload_step_time": "[s] time of the profile's first change, which is shifted to it",
+    "payload_mass": "largest mass of the scenario's payload profile, which is scaled to it",
+    "payload_step_time": "time of the profile's first change, which is shifted to it",
     "mass_scale": "nominal model masses / true masses, times the scenario's [nominal]",
     "length_scale": "nominal model link lengths / true lengths, times the scenario's [nominal]",
     "friction_scale": "factor on the plant's friction coefficients",
-    "position_noise": "[rad] encoder noise std (> 0 switches on the encoder model)",
+    "position_noise": "encoder noise std (> 0 switches on the encoder model)",
 }
 
 
@@ -537,8 +539,9 @@ SWEEP_SCHEMA = Table(
                         axis,
                         Kind("number or list of numbers", _axis),
                         None,
-                        doc=AXIS_DOCS[axis],
-                        default_doc="the scenario's",
+                        AXIS_UNITS.get(axis, ""),
+                        AXIS_DOCS[axis],
+                        "the scenario's (1 for the factors, 0 for the noise)",
                     )
                     for axis in AXES
                 ),
@@ -547,10 +550,25 @@ SWEEP_SCHEMA = Table(
             {},
         ),
         Key("measurement", SWEEP_MEASUREMENT_SCHEMA, None, doc="base encoder options"),
-        Key("gains", OpenTable(_ANY_TABLE, describe="label"), {}, doc="gain overrides by label"),
+        Key(
+            "gains",
+            OpenTable(
+                _ANY_TABLE,
+                describe="label",
+                doc="Gain overrides by controller label, the keys of that controller's "
+                "`[controllers.NAME]`; `nnsmc` also takes `learning_rate_scale`, "
+                "`slope_rate_scale` and `gain_rate_scale`.",
+            ),
+            {},
+            doc="gain overrides by label",
+        ),
         Key(
             "variants",
-            OpenTable(_ANY_TABLE, describe="label"),
+            OpenTable(
+                _ANY_TABLE,
+                describe="label",
+                doc="New labels: `controller = NAME` (a registry name) and that controller's gains.",
+            ),
             {},
             doc="new labels: `controller = NAME` and its gains",
         ),
