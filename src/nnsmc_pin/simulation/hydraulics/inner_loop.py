@@ -1,0 +1,114 @@
+"""From a joint-torque command to a valve command: the torque loop and the direct mode.
+
+The paper's controllers compute joint torques; on the hydraulic arm they run over an inner loop per
+actuator. Both loops work in actuator space, with the force ``F = tau / J`` (``J = 1`` for a rotary
+drive, ``J_a3`` of eq. 4 for the cylinder) and are evaluated continuously, inside the plant's
+right-hand side: they stand for the analog force loop of a servo amplifier (the bench's SVA-R-1)
+with ideal pressure sensors and the actuator's true velocity. The outer controller, at 1 kHz, only
+holds the torque command between its samples.
+
+Torque loop (``mode = "torque"``), after Boaventura et al. (2012): a proportional force loop plus
+the load-velocity compensation, scaled by the inverse of the flow equation. From the chamber
+equations (:mod:`.chamber`) and the valve flows (:mod:`.servo_valve`), the rate of the hydraulic
+force ``F_h = p_a A_a - p_b A_b`` is, for a spool opening ``x`` and no leakage::
+
+    F_h' = beta k_v x (A_a g_a / V_a + A_b g_b / V_b) - beta y' (A_a^2 / V_a + A_b^2 / V_b)
+
+The loop asks for ``F_h' = omega_f (F* - F_h)`` and solves for ``x``: the ``y'`` term is the
+load-velocity compensation (the flow the moving load takes away, which a plain force loop would
+see as a disturbance), the ``g`` terms invert the flow equation at the current pressures, and the
+leakage term is added likewise. With an ideal valve the closed force loop is first order with
+bandwidth ``omega_f``; the spool's lag (``2 zeta / omega_v``) and the valve's saturation make the
+real one slower, which :func:`~nnsmc_pin.simulation.hydraulics.bandwidth.torque_bandwidth` measures.
+
+Direct mode (``mode = "direct"``): the static inverse of the flow equation, without pressure
+feedback. The command gives the chamber pressures ``p_a*, p_b*`` that produce ``F*`` around the
+mid pressure ``(p_s + p_t) / 2``; the valve opening is the one that, at those pressures, passes the
+steady flow ``A_a y' + Q_leak``. The force then follows from the leakage's pressure gain and the
+integral action of the chambers, not from a loop: expect a slow, load-dependent torque response.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve, signed_sqrt
+
+Vector = NDArray[np.float64]
+
+_MIN_JACOBIAN = 1e-4
+"""Smallest ``|J|`` [m/rad] the loops divide by (the cylinder's Jacobian vanishes at q3 = 0)."""
+
+
+def actuator_force(tau: Vector, jacobian: Vector) -> Vector:
+    """``F = tau / J`` [N or N m], with ``|J|`` kept above 1e-4 and its sign. Shape (n,)."""
+    safe = np.where(jacobian >= 0.0, 1.0, -1.0) * np.maximum(np.abs(jacobian), _MIN_JACOBIAN)
+    return tau / safe
+
+
+@dataclass(frozen=True)
+class InnerLoop:
+    """The inner loops of all actuators, vectorized over the joints.
+
+    Attributes:
+        valve: The valves (flow coefficient, laminar transition).
+        mode: ``"torque"`` or ``"direct"``.
+        force_bandwidth: ``omega_f`` [rad/s] of the torque loop.
+        bulk_modulus: ``beta`` [Pa].
+        supply_pressure: ``p_s`` [Pa].
+        tank_pressure: ``p_t`` [Pa].
+        area_a: ``A_a`` per actuator [m^2 or m^3/rad]. Shape (n,).
+        area_b: ``A_b`` per actuator. Shape (n,).
+        leakage: Cross-port leakage coefficients ``C_l`` [m^3/(s Pa)]. Shape (n,).
+    """
+
+    valve: ServoValve
+    mode: str
+    force_bandwidth: float
+    bulk_modulus: float
+    supply_pressure: float
+    tank_pressure: float
+    area_a: Vector
+    area_b: Vector
+    leakage: Vector
+
+    def command(
+        self,
+        tau_ref: Vector,
+        jacobian: Vector,
+        ydot: Vector,
+        p_a: Vector,
+        p_b: Vector,
+        volume_a: Vector,
+        volume_b: Vector,
+    ) -> Vector:
+        """The valve command ``u`` (fraction of full opening, unsaturated) per actuator. Shape (n,)."""
+        force_ref = actuator_force(tau_ref, jacobian)
+        if self.mode == "direct":
+            return self._direct(force_ref, ydot)
+        a_a, a_b, beta = self.area_a, self.area_b, self.bulk_modulus
+        force = a_a * p_a - a_b * p_b
+        wanted = self.force_bandwidth * (force_ref - force) / beta
+        wanted = wanted + ydot * (a_a * a_a / volume_a + a_b * a_b / volume_b)
+        leakage = self.leakage * (p_a - p_b)
+        wanted = wanted + leakage * (a_a / volume_a + a_b / volume_b)
+        ps, pt = self.supply_pressure, self.tank_pressure
+        tr = self.valve.parameters.transition_pressure
+        forward = wanted >= 0.0
+        g_a = np.abs(signed_sqrt(np.where(forward, ps - p_a, p_a - pt), tr))
+        g_b = np.abs(signed_sqrt(np.where(forward, p_b - pt, ps - p_b), tr))
+        gain = self.valve.flow_coefficient * (a_a * g_a / volume_a + a_b * g_b / volume_b)
+        return wanted / np.maximum(gain, 1e-12)
+
+    def _direct(self, force_ref: Vector, ydot: Vector) -> Vector:
+        ps, pt = self.supply_pressure, self.tank_pressure
+        a_a, a_b = self.area_a, self.area_b
+        mid = 0.5 * (ps + pt)
+        shift = (force_ref - mid * (a_a - a_b)) / (a_a + a_b)
+        p_a = np.clip(mid + shift, pt, ps)
+        p_b = np.clip(mid - shift, pt, ps)
+        flow = a_a * ydot + self.leakage * (p_a - p_b)
+        return self.valve.opening_for(flow, p_a, p_b, ps, pt, a_b / a_a)

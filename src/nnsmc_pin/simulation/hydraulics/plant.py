@@ -1,0 +1,384 @@
+"""The hydraulic plant: the rigid arm of :class:`~nnsmc_pin.simulation.plant.Plant` driven by valves.
+
+State vector, shape (6 n,) for n joints, in this order::
+
+    x = (q [rad], v [rad/s], p_a [Pa], p_b [Pa], x_v [-], x_v' [1/s])
+
+joint positions and velocities, the two chamber pressures of each actuator, and each valve's spool
+position (fraction of full opening) and velocity.
+
+Right-hand side (:meth:`HydraulicPlant.rhs`), with the torque command ``tau*`` held by the 1 kHz
+controller:
+
+1. actuator kinematics, eq. (3)-(6): ``y, J`` per joint (``y = q``, ``J = 1`` for a rotary drive;
+   ``d3`` and the signed ``J_a3`` for the cylinder), ``y' = J v``;
+2. chamber volumes ``V_a = V_0 + A_a (y - y_lo)``, ``V_b = V_0 + A_b (y_hi - y)``;
+3. actuator torque ``tau = J (p_a A_a - p_b A_b + F_stop)``, eq. (5), with the end stops' contact;
+4. arm: ``v' = M(q)^-1 (tau - tau_f - C v - G)``, eq. (1), by the rigid plant (payload, friction);
+5. inner loop (:mod:`.inner_loop`): valve command ``u`` from ``tau*``, pressures and ``y'``;
+6. valve flows and chambers (:mod:`.servo_valve`, :mod:`.chamber`): ``p_a', p_b'``, clamped;
+7. spool: ``x_v'' = omega_v^2 (sat(u) - x_v) - 2 zeta omega_v x_v'``.
+
+Integrator. Fixed-step RK4 inside each control period, with ``substeps`` steps. The pressure and
+spool dynamics are stiff next to the arm's: the hydraulic natural frequencies
+(:func:`natural_frequencies`, ``omega_h^2 = beta (A_a^2 / V_a + A_b^2 / V_b) J^2 / m_eff``) are a few
+to a few tens of Hz, the spool's 80 Hz, and the fastest eigenvalue of the linearized right-hand
+side (:func:`fastest_eigenvalue`) comes from the inner force loop closing through the spool.
+RK4's stability region reaches ``|h lambda| = 2.78`` on the real axis and 2.83 on the imaginary
+axis; :func:`choose_substeps` takes ``h |lambda|_max <= 0.5`` over a set of states, where RK4's
+relative error per step is below ``(0.5)^5 / 120 = 2.6e-4`` for every mode: well inside the
+stability region, so the step is set by accuracy, not stability. An implicit method would allow
+longer steps, but the fast modes are not much faster than what the loop must resolve (the spool
+and the force loop matter to the result), so RK4 at that step is both simple and accurate.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.cylinder import HydraulicCylinder
+from nnsmc_pin.model.params import ManipulatorParams
+from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.simulation.actuators import ActuatorLimits
+from nnsmc_pin.simulation.hydraulics.chamber import clamped_rate, pressure_rate, stored_mass
+from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator
+from nnsmc_pin.simulation.hydraulics.end_stop import end_stop_force
+from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop, actuator_force
+from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters
+from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
+from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
+from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+
+Vector = NDArray[np.float64]
+
+Actuator = RotaryActuator | CylinderActuator
+
+_STEP_ACCURACY = 0.5
+"""Largest ``h |lambda|`` of the RK4 substeps, see the module docstring."""
+
+
+class HydraulicTerms(NamedTuple):
+    """The intermediate quantities of one evaluation of the right-hand side; each shape (n,).
+
+    Attributes:
+        y: Actuator positions [rad or m].
+        ydot: Actuator velocities [rad/s or m/s].
+        jacobian: ``dy/dq`` [- or m/rad].
+        volume_a: Chamber volumes a [m^3].
+        volume_b: Chamber volumes b [m^3].
+        torque: Delivered joint torques [N m], hydraulic plus end stops.
+        stop_torque: The end stops' share [N m].
+        command: Valve commands ``u`` before saturation [-].
+        flow_a: Valve flows into chambers a [m^3/s].
+        flow_b: Valve flows into chambers b [m^3/s].
+        leakage: Cross-port leakage flows, a to b [m^3/s].
+        p_a_rate: ``p_a'`` [Pa/s], after the clamps.
+        p_b_rate: ``p_b'`` [Pa/s], after the clamps.
+    """
+
+    y: Vector
+    ydot: Vector
+    jacobian: Vector
+    volume_a: Vector
+    volume_b: Vector
+    torque: Vector
+    stop_torque: Vector
+    command: Vector
+    flow_a: Vector
+    flow_b: Vector
+    leakage: Vector
+    p_a_rate: Vector
+    p_b_rate: Vector
+
+
+class HydraulicPlant(Plant):
+    """The arm of :class:`Plant` (payload, friction) driven by valve-controlled actuators.
+
+    A :class:`Plant` whose torques are not ideal: :meth:`advance` takes the controller's torque
+    command over one control period and returns the joint state after it, with the hydraulic state
+    (pressures, spools) kept in :attr:`state`. The torque-source limits of :class:`Plant` do not
+    apply (``actuators`` is unlimited); the valves' saturation limits the torque instead.
+
+    Attributes:
+        parameters: The hydraulic parameters.
+        drives: One actuator per joint.
+        valve: The valves.
+        inner_loop: The torque-to-valve loop.
+        state: The full state vector, see the module docstring. Shape (6 n,).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        parameters: HydraulicParameters,
+        payload: PayloadSchedule | None = None,
+        friction: JointFriction | None = None,
+        cylinder: HydraulicCylinder | None = None,
+    ):
+        """Build the plant.
+
+        Args:
+            robot: The robot without payload.
+            parameters: One actuator per joint, the valve, the fluid and the inner loop.
+            payload: Payload profile; none when None.
+            friction: Joint friction; none when None.
+            cylinder: Kinematics of a cylinder joint; Table 1's when None.
+
+        Raises:
+            ConfigurationError: Not one actuator per joint, or a rotary joint without finite limits.
+        """
+        super().__init__(robot, payload, friction, ActuatorLimits.none(robot.nv))
+        if len(parameters.actuators) != robot.nv:
+            raise ConfigurationError(
+                f"The hydraulic parameters {parameters.source!r} give {len(parameters.actuators)} "
+                f"actuators but robot {robot.name!r} has {robot.nv} joints; give one "
+                "[actuators.jointN] table per joint."
+            )
+        self.parameters = parameters
+        cylinder = cylinder or HydraulicCylinder.from_params(ManipulatorParams())
+        low, high = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        drives: list[Actuator] = []
+        for joint, actuator in enumerate(parameters.actuators):
+            if actuator.kind == "cylinder":
+                drives.append(CylinderActuator(actuator, cylinder))
+            else:
+                drives.append(RotaryActuator(actuator, (float(low[joint]), float(high[joint]))))
+        self.drives = tuple(drives)
+        self._cylinders = [j for j, d in enumerate(drives) if isinstance(d, CylinderActuator)]
+        areas = np.array([a.areas for a in parameters.actuators])
+        self._area_a, self._area_b = areas[:, 0].copy(), areas[:, 1].copy()
+        self._dead = np.array([a.dead_volume for a in parameters.actuators])
+        self._leak = np.array([a.leakage for a in parameters.actuators])
+        self._travel = np.array([d.travel for d in drives])
+        self._stops = np.array([d.stops for d in drives])
+        self._stop_k = np.array([a.stop_stiffness for a in parameters.actuators])
+        self._stop_c = np.array([a.stop_damping for a in parameters.actuators])
+        fluid = parameters.fluid
+        self.valve = ServoValve(parameters.valve)
+        self.inner_loop = InnerLoop(
+            self.valve,
+            parameters.inner_loop.mode,
+            2.0 * math.pi * parameters.inner_loop.force_bandwidth,
+            fluid.bulk_modulus,
+            fluid.supply_pressure,
+            fluid.tank_pressure,
+            self._area_a,
+            self._area_b,
+            self._leak,
+        )
+        self.tau_ref = np.zeros(robot.nv)
+        self.state = np.zeros(6 * robot.nv)
+        self.reset(0.5 * (low + high), np.zeros(robot.nv))
+
+    def __repr__(self) -> str:
+        p = self.parameters
+        return (
+            f"HydraulicPlant(robot={self.robot.name!r}, parameters={p.source!r}, "
+            f"supply_pressure={p.fluid.supply_pressure:g}, bulk_modulus={p.fluid.bulk_modulus:g}, "
+            f"valve_frequency={p.valve.natural_frequency:g}, inner_loop={p.inner_loop.mode!r}, "
+            f"force_bandwidth={p.inner_loop.force_bandwidth:g}, "
+            f"kinds={[a.kind for a in p.actuators]}, payload_masses={self.payload.masses.tolist()})"
+        )
+
+    # -- state -----------------------------------------------------------------------------------
+
+    def split(self, x: Vector) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector]:
+        """``(q, v, p_a, p_b, x_v, x_v')`` views of a state vector."""
+        n = self.nv
+        return x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n : 4 * n], x[4 * n : 5 * n], x[5 * n :]
+
+    def holding_pressures(self, q: Vector, torque: Vector) -> tuple[Vector, Vector]:
+        """Chamber pressures [Pa] that deliver ``torque`` [N m] at ``q``, around mid pressure."""
+        _, jacobian = self.kinematics(q)
+        fluid = self.parameters.fluid
+        mid = 0.5 * (fluid.supply_pressure + fluid.tank_pressure)
+        force = actuator_force(np.asarray(torque, dtype=float), jacobian)
+        shift = (force - mid * (self._area_a - self._area_b)) / (self._area_a + self._area_b)
+        low, high = fluid.tank_pressure, fluid.supply_pressure
+        return np.clip(mid + shift, low, high), np.clip(mid - shift, low, high)
+
+    def reset(self, q: Vector, v: Vector, torque: Vector | None = None) -> None:
+        """Start from joint state ``(q, v)`` with the chambers holding ``torque`` [N m].
+
+        ``torque`` defaults to the plant's gravity torque ``G(q)`` with the loaded payload: the arm
+        at rest on the bench, the valves centred. The torque command starts at the same value.
+        """
+        q = np.asarray(q, dtype=float)
+        if torque is None:
+            torque = pin.computeGeneralizedGravity(self.model, self._data, q).copy()
+        p_a, p_b = self.holding_pressures(q, torque)
+        n = self.nv
+        self.state = np.concatenate((q, np.asarray(v, dtype=float), p_a, p_b, np.zeros(2 * n)))
+        self.tau_ref = np.array(torque, dtype=float)
+
+    # -- right-hand side -------------------------------------------------------------------------
+
+    def kinematics(self, q: Vector) -> tuple[Vector, Vector]:
+        """``(y, J)`` of every actuator at joint positions ``q``, eq. (3)-(4) and (6)."""
+        y = np.array(q, dtype=float)
+        jacobian = np.ones(self.nv)
+        for joint in self._cylinders:
+            y[joint], jacobian[joint] = self.drives[joint].kinematics(float(q[joint]))
+        return y, jacobian
+
+    def terms(self, x: Vector, tau_ref: Vector) -> HydraulicTerms:
+        """Everything but the accelerations at state ``x`` under command ``tau_ref`` [N m]."""
+        q, v, p_a, p_b, x_v, _ = self.split(x)
+        fluid = self.parameters.fluid
+        y, jacobian = self.kinematics(q)
+        ydot = jacobian * v
+        a_a, a_b = self._area_a, self._area_b
+        # floor at half the dead volume: only a run deep inside a stop gets there
+        volume_a = np.maximum(self._dead + a_a * (y - self._travel[:, 0]), 0.5 * self._dead)
+        volume_b = np.maximum(self._dead + a_b * (self._travel[:, 1] - y), 0.5 * self._dead)
+        stop = end_stop_force(
+            y, ydot, self._stops[:, 0], self._stops[:, 1], self._stop_k, self._stop_c
+        )
+        torque = jacobian * (a_a * p_a - a_b * p_b + stop)  # eq. (5)
+        command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
+        ps, pt = fluid.supply_pressure, fluid.tank_pressure
+        flow_a, flow_b = self.valve.flows(x_v, p_a, p_b, ps, pt)
+        leakage = self._leak * (p_a - p_b)
+        beta = fluid.bulk_modulus
+        rate_a = pressure_rate(beta, volume_a, flow_a, a_a * ydot, leakage)
+        rate_b = pressure_rate(beta, volume_b, flow_b, -a_b * ydot, -leakage)
+        return HydraulicTerms(
+            y,
+            ydot,
+            jacobian,
+            volume_a,
+            volume_b,
+            torque,
+            jacobian * stop,
+            command,
+            flow_a,
+            flow_b,
+            leakage,
+            clamped_rate(p_a, rate_a, pt, ps),
+            clamped_rate(p_b, rate_b, pt, ps),
+        )
+
+    def rhs(self, x: Vector, tau_ref: Vector) -> Vector:
+        """``x'`` of the state ``x`` under the held torque command ``tau_ref`` [N m]. Shape (6 n,)."""
+        q, v, _, _, x_v, x_v_rate = self.split(x)
+        terms = self.terms(x, tau_ref)
+        acceleration = self.accel(q, v, terms.torque)
+        spool = self.valve.spool_acceleration(terms.command, x_v, x_v_rate)
+        return np.concatenate((v, acceleration, terms.p_a_rate, terms.p_b_rate, x_v_rate, spool))
+
+    # -- stepping --------------------------------------------------------------------------------
+
+    def advance(self, tau_ref: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
+        """Hold ``tau_ref`` [N m] for ``dt`` [s] over ``substeps`` RK4 steps; the new ``(q, v)``."""
+        self.tau_ref = np.array(tau_ref, dtype=float)
+        x = self.state
+        h = dt / substeps
+        f = self.rhs
+        for _ in range(substeps):
+            k1 = f(x, tau_ref)
+            k2 = f(x + 0.5 * h * k1, tau_ref)
+            k3 = f(x + 0.5 * h * k2, tau_ref)
+            k4 = f(x + h * k3, tau_ref)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            self._clamp(x)
+        self.state = x
+        n = self.nv
+        return x[:n].copy(), x[n : 2 * n].copy()
+
+    def _clamp(self, x: Vector) -> None:
+        """Keep the pressures in ``[p_t, p_s]`` after a step (the clamps of :mod:`.chamber`)."""
+        n, fluid = self.nv, self.parameters.fluid
+        np.clip(x[2 * n : 4 * n], fluid.tank_pressure, fluid.supply_pressure, out=x[2 * n : 4 * n])
+
+    def signals(self) -> dict[str, Vector]:
+        """The hydraulic signals of the current state, for the run's log; each shape (n,).
+
+        ``p_a, p_b`` [Pa], ``spool`` [-] (``x_v``), ``valve_command`` [-] (``u``, unsaturated),
+        ``stop_torque`` [N m] and ``valve_saturated`` (1 where ``|u| >= 1``).
+        """
+        _, _, p_a, p_b, x_v, _ = self.split(self.state)
+        terms = self.terms(self.state, self.tau_ref)
+        return {
+            "p_a": p_a.copy(),
+            "p_b": p_b.copy(),
+            "spool": x_v.copy(),
+            "valve_command": terms.command,
+            "stop_torque": terms.stop_torque,
+            "valve_saturated": (np.abs(terms.command) >= 1.0).astype(float),
+        }
+
+    def delivered_torque(self) -> Vector:
+        """The joint torques [N m] the actuators deliver at the current state. Shape (n,)."""
+        return self.terms(self.state, self.tau_ref).torque
+
+    def stored_oil(self, x: Vector | None = None) -> float:
+        """Oil mass in all chambers [kg] at state ``x`` (the current one by default)."""
+        x = self.state if x is None else x
+        terms = self.terms(x, self.tau_ref)
+        _, _, p_a, p_b, _, _ = self.split(x)
+        fluid = self.parameters.fluid
+        rho, beta = fluid.density, fluid.bulk_modulus
+        return float(
+            stored_mass(rho, beta, terms.volume_a, p_a).sum()
+            + stored_mass(rho, beta, terms.volume_b, p_b).sum()
+        )
+
+    # -- frequencies and step --------------------------------------------------------------------
+
+    def natural_frequencies(self, q: Vector) -> Vector:
+        """Hydraulic natural frequency of each actuator at ``q`` [rad/s], the others held.
+
+        ``omega_h = sqrt(beta (A_a^2 / V_a + A_b^2 / V_b) J^2 / M_ii(q))`` (Merritt 1967: the
+        chambers' oil springs on the joint's own inertia; ``4 beta A^2 / V_t`` for a symmetric
+        actuator at mid stroke). Shape (n,).
+        """
+        q = np.asarray(q, dtype=float)
+        stiffness = self.chamber_stiffness(q)
+        inertia = np.diag(pin.crba(self.model, self._data, q)).copy()
+        return np.sqrt(stiffness / inertia)
+
+    def chamber_stiffness(self, q: Vector) -> Vector:
+        """Joint stiffness of the closed chambers [N m/rad]: ``beta (A_a^2/V_a + A_b^2/V_b) J^2``."""
+        y, jacobian = self.kinematics(np.asarray(q, dtype=float))
+        volume_a = self._dead + self._area_a * (y - self._travel[:, 0])
+        volume_b = self._dead + self._area_b * (self._travel[:, 1] - y)
+        beta = self.parameters.fluid.bulk_modulus
+        linear = beta * (self._area_a**2 / volume_a + self._area_b**2 / volume_b)
+        return linear * jacobian**2
+
+    def jacobian_matrix(self, x: Vector, tau_ref: Vector) -> Vector:
+        """``d rhs / d x`` by central differences, scaled per state. Shape (6 n, 6 n)."""
+        n = x.size
+        scale = np.concatenate(
+            (np.full(2 * self.nv, 1e-6), np.full(2 * self.nv, 1e2), np.full(2 * self.nv, 1e-6))
+        )
+        matrix = np.empty((n, n))
+        for i in range(n):
+            step = np.zeros(n)
+            step[i] = scale[i]
+            matrix[:, i] = (self.rhs(x + step, tau_ref) - self.rhs(x - step, tau_ref)) / (2 * scale[i])
+        return matrix
+
+    def fastest_eigenvalue(self, x: Vector, tau_ref: Vector) -> complex:
+        """The eigenvalue of largest modulus of the linearized right-hand side [1/s]."""
+        values = np.linalg.eigvals(self.jacobian_matrix(x, tau_ref))
+        return complex(values[np.argmax(np.abs(values))])
+
+
+def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> int:
+    """RK4 substeps per control period ``dt`` [s] with ``h |lambda|_max <= 0.5`` over ``states``.
+
+    Each state is linearized with the command that holds it (its own delivered torque), so the
+    inner loop's poles are included.
+    """
+    fastest = 0.0
+    for x in states:
+        torque = plant.terms(x, np.zeros(plant.nv)).torque
+        fastest = max(fastest, abs(plant.fastest_eigenvalue(x, torque)))
+    return max(1, math.ceil(dt * fastest / _STEP_ACCURACY))

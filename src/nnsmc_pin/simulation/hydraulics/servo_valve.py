@@ -1,0 +1,104 @@
+"""The servo valve: second-order spool dynamics and turbulent orifice flows.
+
+Spool (Jelali and Kroll 2003, the usual reduced model of a servo valve's dynamics)::
+
+    x_v'' = omega_v^2 (sat(u) - x_v) - 2 zeta omega_v x_v'
+
+with ``u`` the command and ``x_v`` the spool position, both as fractions of the full opening, and
+``sat`` the amplifier's saturation to ``[-1, 1]``. The orifice opening is the spool position
+clipped to ``[-1, 1]`` (the spool's mechanical end) less the overlap ``o`` (a dead band)::
+
+    x_e = sign(x_v) max(|clip(x_v)| - o, 0) / (1 - o)
+
+so full opening still gives the rated flow.
+
+Flows (Merritt 1967, the turbulent orifice equation ``Q = C_d A(x) sqrt(2 dp / rho)`` lumped into
+``k_v``) of a 4-way critically centred valve with matched symmetric edges, positive into a
+chamber::
+
+    x_e >= 0:  Q_a =  k_v x_e g(p_s - p_a),   Q_b = -k_v x_e g(p_b - p_t)
+    x_e <  0:  Q_a = -k_v |x_e| g(p_a - p_t), Q_b =  k_v |x_e| g(p_s - p_b)
+
+``k_v = Q_n / sqrt(dp_n)`` from the rated flow ``Q_n`` at the rated drop ``dp_n`` per edge.
+
+``g`` is the sign-safe square root ``sqrt(|dp|) sign(dp)``, with a laminar region: ``g(dp) = dp /
+(dp^2 + dp_tr^2)^(1/4)``. It equals ``sqrt(|dp|) sign(dp)`` to within 0.5 % for ``|dp| > 10 dp_tr``
+and has the finite slope ``1 / sqrt(dp_tr)`` at ``dp = 0``, where the turbulent law's slope is
+infinite. Assumptions: no flow forces on the spool, no valve null leakage (a critically centred
+spool with zero radial clearance; the actuator's cross-port leakage is in :mod:`.chamber`), matched
+edges, and a constant discharge coefficient.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.simulation.hydraulics.parameters import ValveParameters
+
+Vector = NDArray[np.float64]
+
+
+def signed_sqrt(dp: Vector, transition: float) -> Vector:
+    """``sqrt(|dp|) sign(dp)`` with a laminar region below ``transition`` [Pa]; [sqrt(Pa)]."""
+    return dp / np.sqrt(np.sqrt(dp * dp + transition * transition))
+
+
+@dataclass(frozen=True)
+class ServoValve:
+    """The valves of all joints, one per joint, vectorized over the joints.
+
+    Attributes:
+        parameters: The valve type.
+    """
+
+    parameters: ValveParameters
+
+    @property
+    def flow_coefficient(self) -> float:
+        """``k_v`` [m^3/(s sqrt(Pa))]."""
+        return self.parameters.flow_coefficient
+
+    def spool_acceleration(self, u: Vector, x: Vector, xdot: Vector) -> Vector:
+        """``x_v''`` [1/s^2] of the spool for command ``u``. Shape (n,)."""
+        w = self.parameters.omega
+        target = np.minimum(np.maximum(u, -1.0), 1.0)
+        return w * w * (target - x) - 2.0 * self.parameters.damping * w * xdot
+
+    def opening(self, x: Vector) -> Vector:
+        """The effective orifice opening ``x_e`` in [-1, 1] for spool position ``x``. Shape (n,)."""
+        x = np.minimum(np.maximum(x, -1.0), 1.0)
+        o = self.parameters.overlap
+        if o == 0.0:
+            return x
+        return np.sign(x) * np.maximum(np.abs(x) - o, 0.0) / (1.0 - o)
+
+    def flows(
+        self, x: Vector, p_a: Vector, p_b: Vector, p_s: float, p_t: float
+    ) -> tuple[Vector, Vector]:
+        """The flows into chambers a and b [m^3/s] at spool position ``x``. Each shape (n,)."""
+        x_e = self.opening(x)
+        k, tr = self.parameters.flow_coefficient, self.parameters.transition_pressure
+        forward = x_e >= 0.0
+        g_a = signed_sqrt(np.where(forward, p_s - p_a, p_a - p_t), tr)
+        g_b = signed_sqrt(np.where(forward, p_b - p_t, p_s - p_b), tr)
+        q_a = k * x_e * g_a  # x_e < 0 flips the sign: out of a, into b
+        q_b = -k * x_e * g_b
+        return q_a, q_b
+
+    def opening_for(
+        self, q_a: Vector, p_a: Vector, p_b: Vector, p_s: float, p_t: float, area_ratio: Vector
+    ) -> Vector:
+        """The static inverse of :meth:`flows`: the opening that passes ``q_a`` into chamber a.
+
+        The return edge must pass ``area_ratio q_a`` out of b at the same opening; the valve
+        opening is the one for whichever edge is limiting (the larger opening). Shape (n,).
+        """
+        k, tr = self.parameters.flow_coefficient, self.parameters.transition_pressure
+        forward = q_a >= 0.0
+        g_a = np.abs(signed_sqrt(np.where(forward, p_s - p_a, p_a - p_t), tr))
+        g_b = np.abs(signed_sqrt(np.where(forward, p_b - p_t, p_s - p_b), tr))
+        g = np.minimum(g_a, g_b / np.maximum(area_ratio, 1e-12))
+        return q_a / (k * np.maximum(g, np.sqrt(tr) * 1e-3))
