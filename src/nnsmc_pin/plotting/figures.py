@@ -148,7 +148,10 @@ def slopes_figure(result: SimulationResult) -> Figure:
 def save_paper_figures(
     results: Mapping[str, SimulationResult], out: str | os.PathLike[str], adaptive: str = "nnsmc"
 ) -> list[Path]:
-    """Write Figures 5-10 as PNG files into ``out``; returns the paths written."""
+    """Write Figures 5-10 as PNG files into ``out`` (and ``hydraulics.png`` for a hydraulic run).
+
+    Returns the paths written.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     figures = {
@@ -159,6 +162,8 @@ def save_paper_figures(
     if adaptive in results and results[adaptive].gains:
         figures["fig09_gains"] = gains_figure(results[adaptive])
         figures["fig10_slopes"] = slopes_figure(results[adaptive])
+    if any("p_a" in result.signals for result in results.values()):
+        figures["hydraulics"] = hydraulics_figure(results)
     paths = []
     for name, fig in figures.items():
         path = out / f"{name}.png"
@@ -166,3 +171,38 @@ def save_paper_figures(
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def hydraulics_figure(results: Mapping[str, SimulationResult]) -> Figure:
+    """The hydraulic bench: chamber pressures, spool positions, torque commanded vs delivered.
+
+    One column per joint; rows: ``p_a`` and ``p_b`` [bar], spool position [-], and ``tau_cmd``
+    (dashed) against the delivered ``tau`` (solid) [N m], for every run that logged them.
+    """
+    runs = {name: r for name, r in results.items() if "p_a" in r.signals}
+    first = next(iter(runs.values()))
+    n = first.nv
+    fig, axes = plt.subplots(
+        3, n, figsize=(4.2 * n, 8.0), sharex=True, squeeze=False, layout="constrained"
+    )
+    for name, result in runs.items():
+        style = _style(name)
+        for j in range(n):
+            axes[0, j].plot(result.t, result.signals["p_a"][:, j] / 1e5, **style)
+            axes[0, j].plot(result.t, result.signals["p_b"][:, j] / 1e5, color=style["color"], alpha=0.5)
+            axes[1, j].plot(result.t, result.signals["spool"][:, j], **style)
+            axes[2, j].plot(result.t, result.tau[:, j], **style)
+            axes[2, j].plot(
+                result.t, result.tau_cmd[:, j], color=style["color"], linestyle=":", linewidth=0.8
+            )
+    for j in range(n):
+        axes[0, j].set_title(f"joint {j + 1}")
+        axes[0, j].set_ylabel("p_a (solid), p_b (light) [bar]")
+        axes[1, j].set_ylabel("spool x_v [-]")
+        axes[2, j].set_ylabel("tau delivered, commanded (dotted) [N m]")
+        axes[2, j].set_xlabel("t [s]")
+        for ax in axes[:, j]:
+            ax.grid(True, alpha=0.3)
+    _legend(fig, axes[0, 0], len(runs))
+    fig.suptitle("Hydraulic bench: chamber pressures, spools, torque commanded vs delivered")
+    return fig

@@ -44,6 +44,7 @@ from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.actuators import ActuatorLimits
+from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
@@ -109,6 +110,8 @@ def warn_unavailable() -> None:
 
 def unsupported(spec: SimulationSpec) -> str | None:
     """Why the kernel cannot run ``spec``, or None when it can."""
+    if isinstance(spec.plant, HydraulicPlant):
+        return "the hydraulic plant is not in the kernel yet"
     if _IMPORT_ERROR is not None:
         return _IMPORT_ERROR
     plant = spec.plant

@@ -49,6 +49,8 @@ class SimulationResult:
             Shape (T, n).
         v_measured: Velocities the controller read [rad/s], likewise. Shape (T, n).
         torque_limit: The actuators' torque limits [N m] (inf: none). Shape (n,).
+        signals: Extra signals of the plant by name, e.g. the hydraulic plant's ``p_a``, ``p_b``
+            [Pa], ``spool`` [-], ``valve_command`` [-], ``valve_saturated`` (0/1). Each (T, n).
         metadata: JSON-ready facts of the run: ``initial_gains`` (the adapted weights before the
             first sample), ``controller`` (its gains, as its ``repr``), ``nominal`` (the model
             error) and anything a caller adds.
@@ -70,6 +72,7 @@ class SimulationResult:
     q_measured: Array | None = None
     v_measured: Array | None = None
     torque_limit: Array | None = None
+    signals: dict[str, Array] = field(default_factory=dict)
     metadata: dict[str, Any] = field(default_factory=dict)
     tau_cmd: Array = None  # type: ignore[assignment]  # ``tau`` when not given (no limits)
 
@@ -79,7 +82,13 @@ class SimulationResult:
 
     @property
     def saturation(self) -> Array:
-        """Fraction of the logged samples in which each joint's actuator limited it. Shape (n,)."""
+        """Fraction of the logged samples in which each joint's actuator limited it. Shape (n,).
+
+        On the hydraulic plant, where the delivered torque always differs from the command, the
+        fraction of samples with the valve command at its limit.
+        """
+        if "valve_saturated" in self.signals:
+            return np.mean(self.signals["valve_saturated"] > 0.0, axis=0)
         return np.mean(self.tau != self.tau_cmd, axis=0)
 
     @property
@@ -130,7 +139,8 @@ class SimulationResult:
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
-        reserved = ("q_measured", "v_measured", "gain_names", "torque_limit", "metadata")
+        reserved: tuple[str, ...] = ("q_measured", "v_measured", "gain_names", "torque_limit")
+        reserved += ("metadata", "signal_names") + tuple(f"signal_{n}" for n in self.signals)
         clash = set(self.gains) & set(_SIGNALS + _META + reserved)
         if clash:
             raise ConfigurationError(f"Adapted gain names {sorted(clash)} clash with result keys.")
@@ -141,6 +151,8 @@ class SimulationResult:
                 arrays[name] = getattr(self, name)
         arrays.update({name: np.asarray(getattr(self, name)) for name in _META})
         arrays["gain_names"] = np.asarray(list(self.gains), dtype=str)
+        arrays["signal_names"] = np.asarray(list(self.signals), dtype=str)
+        arrays.update({f"signal_{name}": value for name, value in self.signals.items()})
         if self.torque_limit is not None:
             arrays["torque_limit"] = self.torque_limit
         arrays["metadata"] = np.asarray(json.dumps(self.metadata))
@@ -162,6 +174,7 @@ class SimulationResult:
         """Read a result written by :meth:`save_npz`."""
         with np.load(Path(path), allow_pickle=False) as data:
             gain_names = [str(name) for name in data["gain_names"]]
+            signal_names = [str(n) for n in data["signal_names"]] if "signal_names" in data else []
             return cls(
                 **{name: np.array(data[name]) for name in _SIGNALS},
                 gains={name: np.array(data[name]) for name in gain_names},
@@ -173,6 +186,7 @@ class SimulationResult:
                 q_measured=np.array(data["q_measured"]) if "q_measured" in data else None,
                 v_measured=np.array(data["v_measured"]) if "v_measured" in data else None,
                 torque_limit=np.array(data["torque_limit"]) if "torque_limit" in data else None,
+                signals={name: np.array(data[f"signal_{name}"]) for name in signal_names},
                 metadata=json.loads(str(data["metadata"])) if "metadata" in data else {},
             )
 

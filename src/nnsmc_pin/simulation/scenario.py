@@ -46,6 +46,11 @@ from nnsmc_pin.schema import (
     text,
     validate,
 )
+from nnsmc_pin.simulation.hydraulics.parameters import (
+    SCENARIO_HYDRAULICS_SCHEMA,
+    HydraulicParameters,
+    scenario_parameters,
+)
 from nnsmc_pin.simulation.integrators import INTEGRATOR_SCHEMA, integrator_from_table
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA
 from nnsmc_pin.simulation.plant import INTERPOLATIONS, PayloadSchedule
@@ -334,6 +339,13 @@ SCENARIO_SCHEMA = Table(
             default_doc='`method = "dp45"`',
         ),
         Key(
+            "hydraulics",
+            SCENARIO_HYDRAULICS_SCHEMA,
+            None,
+            doc="the hydraulic plant (sampled mode, Python engine)",
+            default_doc="none: ideal torque sources",
+        ),
+        Key(
             "controllers",
             OpenTable(
                 _gain_table,
@@ -377,6 +389,7 @@ class Scenario:
         torque_limit: Actuator torque limits [N m], shape (n,); None: the URDF's effort limits.
         rate_limit: Actuator torque-rate limits [N m/s], shape (n,); None: no limit.
         windows: Metric windows ``name -> (start, stop)`` [s]; None: the default windows.
+        hydraulics: The hydraulic bench's parameters (``[hydraulics]``); None: torque sources.
     """
 
     name: str
@@ -399,6 +412,7 @@ class Scenario:
     torque_limit: NDArray[np.float64] | None = None
     rate_limit: NDArray[np.float64] | None = None
     windows: dict[str, tuple[float, float]] | None = None
+    hydraulics: HydraulicParameters | None = None
 
     def nominal_robot(self, robot: RobotModel | None = None) -> RobotModel:
         """The controller's model: ``robot`` (the scenario's by default) with ``[nominal]``'s error."""
@@ -550,6 +564,24 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
             raise
         except NnsmcError as e:
             raise source.error(("integrator",), None, str(e)) from e
+    hydraulics = None
+    if values["hydraulics"] is not None:
+        if values["mode"] != "sampled":
+            raise source.error(
+                ("hydraulics",), None, "the hydraulic plant runs in mode = 'sampled' only."
+            )
+        try:
+            hydraulics = scenario_parameters(values["hydraulics"], path)
+        except SchemaError:
+            raise
+        except NnsmcError as e:
+            raise source.error(("hydraulics",), "parameters", str(e)) from e
+        if len(hydraulics.actuators) != n:
+            raise source.error(
+                ("hydraulics",),
+                "parameters",
+                f"gives {len(hydraulics.actuators)} actuators for the {n} joints of {robot.name!r}.",
+            )
     controllers = {}
     nominal_robot = _nominal_robot(nominal, payload, robot)
     for name, gains in values["controllers"].items():
@@ -580,6 +612,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         torque_limit=None if torque_limit is None else joints("actuators", "torque_limit", torque_limit),
         rate_limit=None if rate_limit is None else joints("actuators", "rate_limit", rate_limit),
         windows=values["metrics"]["windows"],
+        hydraulics=hydraulics,
     )
 
 

@@ -20,6 +20,7 @@ from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.simulation.actuators import ActuatorLimits
+from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
 from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table
 from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.simulation.plant import JointFriction, Plant
@@ -61,6 +62,9 @@ class DivergenceLimits:
 def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
     """The true plant of a scenario: ``robot`` plus the scenario's payload, friction and actuators.
 
+    A scenario with a ``[hydraulics]`` table gets a
+    :class:`~nnsmc_pin.simulation.hydraulics.plant.HydraulicPlant` in place of torque sources.
+
     Args:
         scenario: Provides the payload profile, the friction and the actuator limits.
         robot: The URDF model (without payload), e.g. from :func:`nnsmc_pin.load_robot`.
@@ -74,6 +78,8 @@ def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
             f"joints, but robot {robot.name!r} has {robot.nv}."
         )
     friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
+    if scenario.hydraulics is not None:
+        return HydraulicPlant(robot, scenario.hydraulics, scenario.payload, friction)
     actuators = ActuatorLimits.of(robot, scenario.torque_limit, scenario.rate_limit)
     return Plant(robot, scenario.payload, friction, actuators)
 
@@ -280,6 +286,7 @@ def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
         log_period=timing.every * timing.dt,
         q_measured=log.q_read,
         v_measured=log.v_read,
+        signals=log.signals,
         metadata={
             **spec.metadata,
             "initial_gains": {
@@ -304,6 +311,8 @@ class RunLog:
         gains: Adapted weights by name, each shape (rows, ...).
         checked: Rows already checked for divergence.
         initial_gains: The adapted weights before the first sample.
+        signals: Extra signals of the plant by name (the hydraulic plant's pressures, spools),
+            each shape (rows, ...).
     """
 
     q: Vector
@@ -315,6 +324,7 @@ class RunLog:
     gains: dict[str, Vector]
     checked: int = 0
     initial_gains: dict[str, Vector] = field(default_factory=dict)
+    signals: dict[str, Vector] = field(default_factory=dict)
 
     @classmethod
     def empty(cls, rows: int, nv: int, measured: bool) -> RunLog:
@@ -352,6 +362,14 @@ class RunLog:
             history = self.gains.get(name)
             if history is None:
                 history = self.gains[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
+            history[row] = value
+
+    def record_signals(self, row: int, signals: dict[str, Vector]) -> None:
+        """Write one logged sample of the plant's extra signals."""
+        for name, value in signals.items():
+            history = self.signals.get(name)
+            if history is None:
+                history = self.signals[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
             history[row] = value
 
     def divergence(
@@ -393,7 +411,11 @@ class RunLog:
 
 def _metadata(scenario: Scenario, plant: Plant) -> dict[str, object]:
     payload = plant.payload
+    extra: dict[str, object] = {}
+    if isinstance(plant, HydraulicPlant):
+        extra["hydraulics"] = repr(plant)
     return {
+        **extra,
         "nominal": scenario.nominal.metadata(),
         "payload": {
             "times": payload.times.tolist(),

@@ -164,9 +164,7 @@ class HydraulicParameters:
         return replace(
             self,
             fluid=replace(self.fluid, bulk_modulus=self.fluid.bulk_modulus * bulk_modulus),
-            valve=replace(
-                self.valve, natural_frequency=self.valve.natural_frequency * valve_bandwidth
-            ),
+            valve=replace(self.valve, natural_frequency=self.valve.natural_frequency * valve_bandwidth),
             inner_loop=replace(
                 self.inner_loop, force_bandwidth=self.inner_loop.force_bandwidth * force_bandwidth
             ),
@@ -243,7 +241,7 @@ HYDRAULICS_SCHEMA = Table(
         Key(
             "actuators",
             OpenTable(
-                Variant("kind", {"rotary": _ROTARY, "cylinder": _CYLINDER}, "rotary"),
+                Variant("kind", {"rotary": _ROTARY, "cylinder": _CYLINDER}, "rotary"),  # type: ignore[arg-type]
                 describe="joint (joint1, joint2, ...)",
                 doc="One actuator per joint, `[actuators.jointN]`.",
             ),
@@ -364,6 +362,4 @@ def scenario_parameters(values: dict[str, Any], scenario_file: Path) -> Hydrauli
     if values["inner_loop"] is not None:
         loop = replace(loop, mode=values["inner_loop"])
     substeps = parameters.substeps if values["substeps"] is None else values["substeps"]
-    return replace(
-        parameters, fluid=fluid, valve=valve, inner_loop=loop, substeps=substeps
-    )
+    return replace(parameters, fluid=fluid, valve=valve, inner_loop=loop, substeps=substeps)

@@ -237,9 +237,7 @@ class HydraulicPlant(Plant):
         # floor at half the dead volume: only a run deep inside a stop gets there
         volume_a = np.maximum(self._dead + a_a * (y - self._travel[:, 0]), 0.5 * self._dead)
         volume_b = np.maximum(self._dead + a_b * (self._travel[:, 1] - y), 0.5 * self._dead)
-        stop = end_stop_force(
-            y, ydot, self._stops[:, 0], self._stops[:, 1], self._stop_k, self._stop_c
-        )
+        stop = end_stop_force(y, ydot, self._stops[:, 0], self._stops[:, 1], self._stop_k, self._stop_c)
         torque = jacobian * (a_a * p_a - a_b * p_b + stop)  # eq. (5)
         command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
         ps, pt = fluid.supply_pressure, fluid.tank_pressure
@@ -264,19 +262,32 @@ class HydraulicPlant(Plant):
             clamped_rate(p_b, rate_b, pt, ps),
         )
 
-    def rhs(self, x: Vector, tau_ref: Vector) -> Vector:
-        """``x'`` of the state ``x`` under the held torque command ``tau_ref`` [N m]. Shape (6 n,)."""
+    def rhs(self, x: Vector, tau_ref: Vector, sign: Vector | None = None) -> Vector:
+        """``x'`` of the state ``x`` under the held torque command ``tau_ref`` [N m]. Shape (6 n,).
+
+        ``sign`` holds the sign of the Coulomb friction (:meth:`Plant.accel`), for linearizations.
+        """
         q, v, _, _, x_v, x_v_rate = self.split(x)
         terms = self.terms(x, tau_ref)
-        acceleration = self.accel(q, v, terms.torque)
+        acceleration = self.accel(q, v, terms.torque, sign)
         spool = self.valve.spool_acceleration(terms.command, x_v, x_v_rate)
         return np.concatenate((v, acceleration, terms.p_a_rate, terms.p_b_rate, x_v_rate, spool))
 
     # -- stepping --------------------------------------------------------------------------------
 
-    def advance(self, tau_ref: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
-        """Hold ``tau_ref`` [N m] for ``dt`` [s] over ``substeps`` RK4 steps; the new ``(q, v)``."""
+    def command(self, tau_ref: Vector) -> None:
+        """Hold the torque command ``tau_ref`` [N m] from now on (the controller's new sample)."""
         self.tau_ref = np.array(tau_ref, dtype=float)
+
+    def substeps_for(self, dt: float) -> int:
+        """RK4 steps per control period: the parameters' ``substeps``, else :func:`choose_substeps`."""
+        if self.parameters.substeps is not None:
+            return self.parameters.substeps
+        return choose_substeps(self, [self.state], dt)
+
+    def advance(self, dt: float, substeps: int) -> tuple[Vector, Vector]:
+        """Advance ``dt`` [s] under the held command in ``substeps`` RK4 steps; the new ``(q, v)``."""
+        tau_ref = self.tau_ref
         x = self.state
         h = dt / substeps
         f = self.rhs
@@ -353,8 +364,12 @@ class HydraulicPlant(Plant):
         return linear * jacobian**2
 
     def jacobian_matrix(self, x: Vector, tau_ref: Vector) -> Vector:
-        """``d rhs / d x`` by central differences, scaled per state. Shape (6 n, 6 n)."""
+        """``d rhs / d x`` by central differences, scaled per state. Shape (6 n, 6 n).
+
+        The Coulomb friction's sign is held at ``sign(v)``: its jump at ``v = 0`` has no slope.
+        """
         n = x.size
+        sign = np.sign(x[self.nv : 2 * self.nv])
         scale = np.concatenate(
             (np.full(2 * self.nv, 1e-6), np.full(2 * self.nv, 1e2), np.full(2 * self.nv, 1e-6))
         )
@@ -362,7 +377,8 @@ class HydraulicPlant(Plant):
         for i in range(n):
             step = np.zeros(n)
             step[i] = scale[i]
-            matrix[:, i] = (self.rhs(x + step, tau_ref) - self.rhs(x - step, tau_ref)) / (2 * scale[i])
+            forward, backward = self.rhs(x + step, tau_ref, sign), self.rhs(x - step, tau_ref, sign)
+            matrix[:, i] = (forward - backward) / (2 * scale[i])
         return matrix
 
     def fastest_eigenvalue(self, x: Vector, tau_ref: Vector) -> complex:

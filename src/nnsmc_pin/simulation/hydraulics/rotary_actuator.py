@@ -4,7 +4,8 @@ A rotary drive (vane or rack-and-pinion) of displacement ``D`` [m^3/rad] on the 
 actuator coordinate is the joint angle itself (eq. 6, the identity rows), its chamber volumes are
 ``V_a = V_0 + D (q - q_lo)`` and ``V_b = V_0 + D (q_hi - q)`` over the travel ``[q_lo, q_hi]``,
 which is the URDF joint range (the single source of the arm's geometry). End stops at the ends of
-the travel are a stiff, damped contact (:func:`~nnsmc_pin.simulation.hydraulics.end_stop.end_stop_force`).
+the travel are a stiff, damped contact
+(:func:`~nnsmc_pin.simulation.hydraulics.end_stop.end_stop_force`).
 """
 
 from __future__ import annotations
