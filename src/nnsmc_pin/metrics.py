@@ -146,8 +146,12 @@ def tracking_metrics(
             f"[{result.t[0]}, {result.t[-1]}] s."
         )
     t, e, tau = result.t[mask], result.error[mask], result.tau[mask]
+    if "valve_saturated" in result.signals:  # hydraulic: tau always differs from the command
+        saturated = result.signals["valve_saturated"][mask] > 0.0
+    else:
+        saturated = tau != result.tau_cmd[mask]
     return JointMetrics(
-        saturation=np.mean(tau != result.tau_cmd[mask], axis=0),
+        saturation=np.mean(saturated, axis=0),
         rmse=rmse(e),
         max_abs=max_abs_error(e),
         itae=itae(t, e, start if np.isfinite(start) else None),
