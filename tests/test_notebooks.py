@@ -25,8 +25,8 @@ pytestmark = pytest.mark.notebook
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 
 
-def test_there_are_five_numbered_notebooks():
-    assert [path.name[:3] for path in NOTEBOOKS] == ["01_", "02_", "03_", "04_", "05_"]
+def test_there_are_six_numbered_notebooks():
+    assert [path.name[:3] for path in NOTEBOOKS] == ["01_", "02_", "03_", "04_", "05_", "06_"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda path: path.stem)
@@ -125,12 +125,40 @@ def check_interactive_tuning(notebook):
     assert printed(cell_with(notebook, "dashboard.runs == 2")).startswith("2 runs, ")
 
 
+def check_hydraulic_bench(notebook):
+    assert figure_count(notebook) == 3, "tracking, hydraulics, torque-loop step responses"
+    rmse = re.findall(
+        r"^joint (\d): RMSE ([0-9.]+) deg$",
+        printed(cell_with(notebook, "run_controller(")),
+        re.MULTILINE,
+    )
+    assert [joint for joint, _ in rmse] == ["1", "2", "3"], rmse
+    # Before the payload SMC tracks the bench to hundredths of a degree (0.03-0.05 deg measured).
+    assert all(0.0 < float(value) < 0.5 for _, value in rmse), rmse
+    torque = re.findall(
+        r"max +([0-9.]+) N m, RMS\(tau - tau_cmd\) +([0-9.]+) N m, valve saturated ([0-9.]+) %",
+        printed(cell_with(notebook, "valve_saturated")),
+    )
+    assert len(torque) == 3, torque
+    # The 20 Hz inner loop lags the command, but delivers it: the RMS gap is a fraction of the peak.
+    assert all(0.0 < float(gap) < 0.3 * float(peak) for peak, gap, _ in torque), torque
+    assert all(float(share) == 0.0 for *_, share in torque), "SMC saturates no valve (README)"
+    bandwidth = re.findall(
+        r"bandwidth ([0-9.]+) Hz \(design ([0-9.]+) Hz\)",
+        printed(cell_with(notebook, "step_bandwidth(")),
+    )
+    assert len(bandwidth) == 3, bandwidth
+    # As tests/test_hydraulics.py: the spool's lag slows the first-order design by < 20 %.
+    assert all(0.8 * float(d) < float(m) <= 1.05 * float(d) for m, d in bandwidth), bandwidth
+
+
 CHECKS: dict[str, Callable[[object], None]] = {
     "01_model_consistency": check_model_consistency,
     "02_paper_simulation": check_paper_simulation,
     "03_meshcat": check_meshcat,
     "04_other_robots": check_other_robots,
     "05_interactive_tuning": check_interactive_tuning,
+    "06_hydraulic_bench": check_hydraulic_bench,
 }
 
 

@@ -568,3 +568,88 @@ def test_cli_resolves_the_bundled_spec_by_name():
     args = parser.parse_args(["sweep", "sweep-paper", "--out", "x", "--dask-scheduler", "tcp://h:1"])
     assert args.dask_scheduler == "tcp://h:1"
     assert load_sweep_spec(args.spec).name == "sweep-paper"
+
+
+# --- The hydraulic bench's axes (issue 10, section 3) ---
+
+
+def test_torque_source_runs_keep_their_ids_and_seeds():
+    # Values computed on main before the hydraulic axes existed: saved results stay valid.
+    runs = load_sweep_spec("sweep-paper").runs()
+    assert (runs[0].run_id, runs[-1].run_id) == ("75399d4b8320a2c8", "61c2ce759e589960")
+    noisy = make_sweep(
+        "paper-exp",
+        ["smc"],
+        duration=1.0,
+        grid={"position_noise": [1e-4], "payload_step_time": [0.5]},
+        seed=3,
+    ).runs()[0]
+    assert (noisy.run_id, noisy.seed) == ("9865d311327644bd", 776064809360285085)
+
+
+@pytest.mark.parametrize(
+    "axis", ["supply_pressure_scale", "bulk_modulus_scale", "valve_bandwidth_scale"]
+)
+def test_hydraulic_axes_need_a_hydraulic_scenario(axis):
+    with pytest.raises(ConfigurationError, match=rf"{axis} = \[1.0, 2.0\].*paper-bench"):
+        tiny(**{axis: [1.0, 2.0]})
+    assert {run.run_id for run in tiny(**{axis: [1.0]}).runs()} == {r.run_id for r in tiny().runs()}
+    with pytest.raises(ConfigurationError, match=rf"grid.{axis}: values must be > 0"):
+        make_sweep("paper-bench", ["smc"], duration=3.0, grid={axis: [0.0, 1.0]})
+
+
+def test_supply_pressure_stays_above_the_tank():
+    scenario = load_scenario("paper-bench")
+    bench = scenario.hydraulics
+    assert bench is not None
+    # A return line at 5 bar: 0.04 x 100 bar supply would fall below it.
+    raised = dataclasses.replace(bench, fluid=dataclasses.replace(bench.fluid, tank_pressure=5e5))
+    scenario = dataclasses.replace(scenario, hydraulics=raised)
+    grid = {"payload_step_time": [1.5], "supply_pressure_scale": [0.04, 1.0]}
+    with pytest.raises(ConfigurationError, match=r"supply_pressure_scale: \[0.04\].*tank pressure"):
+        make_sweep(scenario, ["smc"], duration=3.0, grid=grid)
+    make_sweep(scenario, ["smc"], duration=3.0, grid={**grid, "supply_pressure_scale": [0.06, 1.0]})
+
+
+def test_bench_sweep_scales_the_plant_and_runs():
+    from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
+    from nnsmc_pin.sweep.runner import build_run
+
+    spec = load_sweep_spec("sweep-bench")
+    base = spec.scenario.hydraulics
+    assert base is not None
+    assert spec.labels == ["pdg", "smc", "nnsmc"]
+    assert spec.size == 3 * 2 * 2 * 2 == len(spec.runs())
+    runs = spec.runs()
+    assert len({run.run_id for run in runs}) == len(runs)
+    assert len({run.point for run in runs}) == 8
+    for run in runs[:8]:
+        plant = build_run(spec, run).plant
+        assert isinstance(plant, HydraulicPlant)
+        bench = plant.parameters
+        np.testing.assert_allclose(
+            [bench.fluid.supply_pressure, bench.fluid.bulk_modulus, bench.valve.natural_frequency],
+            [
+                base.fluid.supply_pressure * run.supply_pressure_scale,
+                base.fluid.bulk_modulus * run.bulk_modulus_scale,
+                base.valve.natural_frequency * run.valve_bandwidth_scale,
+            ],
+            rtol=1e-15,
+            err_msg=f"run {run.parameters()}",
+        )
+        # What the scales leave alone stays the scenario's.
+        assert bench.inner_loop == base.inner_loop and bench.actuators == base.actuators
+    # The nominal bench and the most degraded one, 0.2 s each (the Python engine), the payload
+    # step moved inside the short run.
+    short = dataclasses.replace(spec, duration=0.2, grid={**spec.grid, "payload_step_time": (0.1,)})
+    picked = [
+        next(r for r in short.runs() if r.controller == "smc" and r.point[6:9] == scales)
+        for scales in ((1.0, 1.0, 1.0), (0.7, 0.5, 2.0))
+    ]
+    records = [execute_run(short, run) for run in picked]
+    for record in records:
+        assert record.status == "ok", record.error
+        values = [value for *_, value in record.metrics]
+        assert values and all(math.isfinite(v) for v in values), record.metrics
+    # Same controller, reference and noise: only the bench differs, and so does the tracking.
+    assert records[0].metrics != records[1].metrics

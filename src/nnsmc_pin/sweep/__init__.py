@@ -12,6 +12,7 @@ from nnsmc_pin.sweep.runner import (
 )
 from nnsmc_pin.sweep.spec import (
     AXES,
+    HYDRAULIC_AXES,
     ControllerEntry,
     RunSpec,
     SweepSpec,
@@ -32,6 +33,7 @@ from nnsmc_pin.sweep.table import (
 
 __all__ = [
     "AXES",
+    "HYDRAULIC_AXES",
     "METRIC_NAMES",
     "TABLE_COLUMNS",
     "ControllerEntry",

@@ -3,7 +3,8 @@
 A sweep is the Cartesian product of its axes, one run per point (:class:`RunSpec`)::
 
     controllers x payload_mass x payload_step_time x mass_scale x length_scale
-                x friction_scale x position_noise x replicate
+                x friction_scale x position_noise x supply_pressure_scale
+                x bulk_modulus_scale x valve_bandwidth_scale x replicate
 
 * ``payload_mass`` [kg] *scales* the scenario's payload profile so that its largest mass becomes
   ``payload_mass`` (every mass times ``payload_mass / max(masses)``); ``payload_step_time`` [s]
@@ -16,12 +17,18 @@ A sweep is the Cartesian product of its axes, one run per point (:class:`RunSpec
 * ``position_noise`` [rad] is the standard deviation of the encoder noise of
   :class:`~nnsmc_pin.simulation.measurement.MeasurementModel`; the velocity the controller sees is
   its backward difference. ``replicate`` counts ``repeats`` noise realizations per point.
+* ``supply_pressure_scale``, ``bulk_modulus_scale`` and ``valve_bandwidth_scale`` multiply the
+  supply pressure ``p_s``, the bulk modulus ``beta`` and the servo valves' natural frequency of the
+  scenario's ``[hydraulics]`` bench (issue 10). A scenario without one takes only 1. A run with a
+  factor other than 1 chooses its RK4 substeps from its own fastest eigenvalue.
 
 Every run gets a stable id: a hash of its parameters and of the sweep's context (scenario, duration,
 controller gains, measurement options), so a changed spec never reuses a stale result. The noise
 seed of a run is derived from the spec's ``seed`` and the run's parameters *except the controller*:
 all controllers at one grid point see the same noise realization (common random numbers), which
-makes the per-point comparison of controllers fairer.
+makes the per-point comparison of controllers fairer. The hydraulic factors enter the id and the
+seed only when they differ from 1, so the runs of a torque-source sweep keep the ids (and the saved
+results) they had before those axes existed.
 """
 
 from __future__ import annotations
@@ -72,8 +79,18 @@ AXES: tuple[str, ...] = (
     "length_scale",
     "friction_scale",
     "position_noise",
+    "supply_pressure_scale",
+    "bulk_modulus_scale",
+    "valve_bandwidth_scale",
 )
 """Keys of the ``[grid]`` table, in the order of the product (after the controllers)."""
+
+HYDRAULIC_AXES: tuple[str, ...] = (
+    "supply_pressure_scale",
+    "bulk_modulus_scale",
+    "valve_bandwidth_scale",
+)
+"""The axes that scale the scenario's ``[hydraulics]`` bench; only 1 without one."""
 
 RATE_SCALES = ("learning_rate_scale", "slope_rate_scale", "gain_rate_scale")
 """NNSMC pseudo-gains: factors on :func:`default_learning_rates` (all rows, the two slope rows
@@ -88,7 +105,18 @@ AXIS_DOCS = {
     "length_scale": "nominal model link lengths / true lengths, times the scenario's [nominal]",
     "friction_scale": "factor on the plant's friction coefficients",
     "position_noise": "encoder noise std (> 0 switches on the encoder model)",
+    "supply_pressure_scale": "factor on the [hydraulics] supply pressure p_s (hydraulic scenarios only)",
+    "bulk_modulus_scale": "factor on the [hydraulics] bulk modulus beta (hydraulic scenarios only)",
+    "valve_bandwidth_scale": "factor on the servo valves' natural frequency (hydraulic scenarios only)",
 }
+
+
+def _identity(fields: dict[str, Any]) -> dict[str, Any]:
+    """``fields`` without the hydraulic factors at 1: what ids and seeds hash.
+
+    Torque-source runs thereby keep the ids and noise seeds they had before the hydraulic axes.
+    """
+    return {k: v for k, v in fields.items() if not (k in HYDRAULIC_AXES and v == 1.0)}
 
 
 def _digest(payload: object, length: int = 16) -> str:
@@ -193,6 +221,9 @@ class RunSpec:
         replicate: Index of the noise realization, ``0 .. repeats - 1``.
         seed: Noise seed (0 for a run without noise).
         context: Digest of the sweep's context (scenario, duration, gains, measurement options).
+        supply_pressure_scale: Factor on the hydraulic supply pressure [-].
+        bulk_modulus_scale: Factor on the hydraulic bulk modulus [-].
+        valve_bandwidth_scale: Factor on the servo valves' natural frequency [-].
     """
 
     controller: str
@@ -205,11 +236,15 @@ class RunSpec:
     replicate: int
     seed: int
     context: str
+    # Defaults, after the other fields: records saved before these axes existed still load.
+    supply_pressure_scale: float = 1.0
+    bulk_modulus_scale: float = 1.0
+    valve_bandwidth_scale: float = 1.0
 
     @property
     def run_id(self) -> str:
-        """Stable 16-hex-digit id: a SHA-256 of every field."""
-        return _digest(dataclasses.asdict(self))
+        """Stable 16-hex-digit id: a SHA-256 of every field (the hydraulic factors unless 1)."""
+        return _digest(_identity(dataclasses.asdict(self)))
 
     @property
     def point(self) -> tuple[object, ...]:
@@ -275,6 +310,12 @@ class SweepSpec:
                 "duration": self.duration,
                 "controllers": [dataclasses.astuple(entry) for entry in self.controllers],
                 "measurement": self.measurement,
+                # Only when present, so that torque-source sweeps keep their context.
+                **(
+                    {}
+                    if s.hydraulics is None
+                    else {"hydraulics": dataclasses.asdict(dataclasses.replace(s.hydraulics, source=""))}
+                ),
             }
         )
 
@@ -318,9 +359,11 @@ class SweepSpec:
         return len(self.controllers) * self.repeats * math.prod(len(v) for v in self.grid.values())
 
     def run_scenario(self, run: RunSpec) -> Scenario:
-        """The base scenario with the run's payload, model error, friction and duration.
+        """The base scenario with the run's payload, model error, friction, bench and duration.
 
         The payload profile is scaled and shifted, never replaced; the measurement is the run's.
+        The hydraulic bench is scaled only when a factor differs from 1 (it then chooses its own
+        substeps).
         """
         base = self.scenario
         payload = base.payload
@@ -335,11 +378,26 @@ class SweepSpec:
             mass_scale=base.nominal.mass_scale * run.mass_scale,
             length_scale=base.nominal.length_scale * run.length_scale,
         )
+        hydraulics = base.hydraulics
+        factors = {axis: getattr(run, axis) for axis in HYDRAULIC_AXES}
+        if any(value != 1.0 for value in factors.values()):
+            if hydraulics is None:
+                raise ConfigurationError(
+                    f"{', '.join(f'{k} = {v:g}' for k, v in factors.items())}: scenario "
+                    f"{base.name!r} has no [hydraulics] bench to scale; use a hydraulic scenario "
+                    "such as paper-bench, or keep these factors at 1."
+                )
+            hydraulics = hydraulics.scaled(
+                supply_pressure=run.supply_pressure_scale,
+                bulk_modulus=run.bulk_modulus_scale,
+                valve_bandwidth=run.valve_bandwidth_scale,
+            )
         return dataclasses.replace(
             base,
             duration=self.duration,
             payload=payload,
             nominal=nominal,
+            hydraulics=hydraulics,
             viscous_friction=base.viscous_friction * run.friction_scale,
             coulomb_friction=base.coulomb_friction * run.friction_scale,
             measurement=None,
@@ -376,7 +434,9 @@ class SweepSpec:
 
 def _derive_seed(master: int, point: dict[str, float], replicate: int, context: str) -> int:
     # SHA-256, not hash(): Python's string hashing is salted per process.
-    digest = _digest({"seed": master, "point": point, "replicate": replicate, "context": context})
+    digest = _digest(
+        {"seed": master, "point": _identity(point), "replicate": replicate, "context": context}
+    )
     return int(digest[:15], 16)
 
 
@@ -401,7 +461,7 @@ def _validate(spec: SweepSpec) -> None:
                 or not math.isfinite(value)
             ):
                 raise ConfigurationError(f"grid.{axis}: values must be finite numbers, got {value!r}.")
-        positive = axis in ("mass_scale", "length_scale")
+        positive = axis in ("mass_scale", "length_scale", *HYDRAULIC_AXES)
         if any((v <= 0.0) if positive else (v < 0.0) for v in values):
             raise ConfigurationError(
                 f"grid.{axis}: values must be {'> 0' if positive else '>= 0'}, got {list(values)}."
@@ -427,6 +487,7 @@ def _validate(spec: SweepSpec) -> None:
             f"grid.payload_step_time shifts the scenario's payload profile, but the payload of "
             f"scenario {spec.scenario.name!r} never changes; give it a [payload] profile that does."
         )
+    _validate_hydraulic_axes(spec)
     if isinstance(spec.repeats, bool) or not isinstance(spec.repeats, int) or spec.repeats < 1:
         raise ConfigurationError(f"repeats must be an integer >= 1, got {spec.repeats!r}.")
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
@@ -457,6 +518,31 @@ def _validate(spec: SweepSpec) -> None:
             )
         except NnsmcError as e:
             raise ConfigurationError(f"gains.{entry.label}: {e}") from e
+
+
+def _validate_hydraulic_axes(spec: SweepSpec) -> None:
+    """The hydraulic factors: only 1 without a bench, and a supply that stays above the tank."""
+    hydraulics = spec.scenario.hydraulics
+    if hydraulics is None:
+        scaled = {axis: list(spec.grid[axis]) for axis in HYDRAULIC_AXES if spec.grid[axis] != (1.0,)}
+        if scaled:
+            raise ConfigurationError(
+                f"grid: {', '.join(f'{k} = {v}' for k, v in scaled.items())} scale the scenario's "
+                f"[hydraulics] bench, but scenario {spec.scenario.name!r} drives its joints with "
+                "ideal torque sources; use a hydraulic scenario such as paper-bench, or remove "
+                "these axes (or set them to 1)."
+            )
+        return
+    fluid = hydraulics.fluid
+    low = [
+        v for v in spec.grid["supply_pressure_scale"] if v * fluid.supply_pressure <= fluid.tank_pressure
+    ]
+    if low:
+        raise ConfigurationError(
+            f"grid.supply_pressure_scale: {low} put the supply pressure (p_s = "
+            f"{fluid.supply_pressure:g} Pa) at or below the tank pressure ({fluid.tank_pressure:g} Pa); "
+            "use larger factors."
+        )
 
 
 def resolve_spec_path(name_or_path: str | os.PathLike[str]) -> Path:
@@ -698,6 +784,7 @@ def _scenario_axes(scenario: Scenario) -> dict[str, tuple[float, ...]]:
         "length_scale": (1.0,),
         "friction_scale": (1.0,),
         "position_noise": (0.0,),
+        **{axis: (1.0,) for axis in HYDRAULIC_AXES},
     }
 
 

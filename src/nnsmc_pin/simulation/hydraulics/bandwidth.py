@@ -48,14 +48,36 @@ def blocked_step_response(
     return t.astype(np.float64), torque
 
 
-def torque_bandwidth(plant: HydraulicPlant, q: Vector, joint: int, step: float) -> float:
+def torque_bandwidth(
+    plant: HydraulicPlant,
+    q: Vector,
+    joint: int,
+    step: float,
+    duration: float = 0.1,
+    h: float = 1e-5,
+) -> float:
     """Bandwidth [Hz] of the torque loop on a blocked joint: ``1 / (2 pi t_63)`` of a step.
 
     ``t_63`` is the time the delivered torque takes to cover 63.2 % of the step, which for a
     first-order loop is its time constant; for the real loop (spool lag, flow nonlinearity) it is
-    the equivalent first-order bandwidth.
+    the equivalent first-order bandwidth. ``duration`` [s] and ``h`` [s] as for
+    :func:`blocked_step_response`; see :func:`step_bandwidth`.
     """
-    t, torque = blocked_step_response(plant, q, joint, step)
+    t, torque = blocked_step_response(plant, q, joint, step, duration, h)
+    return step_bandwidth(t, torque, step)
+
+
+def step_bandwidth(t: Vector, torque: Vector, step: float) -> float:
+    """Equivalent first-order bandwidth [Hz] of a torque step response: ``1 / (2 pi t_63)``.
+
+    Args:
+        t: Times [s] from the step, shape (k,).
+        torque: Delivered torque [N m], shape (k,); ``torque[0]`` is the value before the step.
+        step: Size of the commanded step [N m].
+
+    Returns:
+        The bandwidth, or 0 when the response never covers 63.2 % of the step within ``t``.
+    """
     target = torque[0] + (1.0 - math.exp(-1.0)) * step
     reached = np.flatnonzero((torque - target) * np.sign(step) >= 0.0)
     if reached.size == 0:

@@ -158,12 +158,23 @@ class HydraulicParameters:
     source: str = ""
 
     def scaled(
-        self, bulk_modulus: float = 1.0, valve_bandwidth: float = 1.0, force_bandwidth: float = 1.0
+        self,
+        bulk_modulus: float = 1.0,
+        valve_bandwidth: float = 1.0,
+        force_bandwidth: float = 1.0,
+        supply_pressure: float = 1.0,
     ) -> HydraulicParameters:
-        """The same bench with the bulk modulus and the valve and force-loop bandwidths scaled."""
+        """The same bench with its supply, bulk modulus, valve and force-loop bandwidths scaled.
+
+        The substeps are chosen again (None), since the scales move the fastest eigenvalue.
+        """
         return replace(
             self,
-            fluid=replace(self.fluid, bulk_modulus=self.fluid.bulk_modulus * bulk_modulus),
+            fluid=replace(
+                self.fluid,
+                bulk_modulus=self.fluid.bulk_modulus * bulk_modulus,
+                supply_pressure=self.fluid.supply_pressure * supply_pressure,
+            ),
             valve=replace(self.valve, natural_frequency=self.valve.natural_frequency * valve_bandwidth),
             inner_loop=replace(
                 self.inner_loop, force_bandwidth=self.inner_loop.force_bandwidth * force_bandwidth
