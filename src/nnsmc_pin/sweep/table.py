@@ -40,7 +40,7 @@ from typing import cast
 import numpy as np
 
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
-from nnsmc_pin.sweep.spec import AXES
+from nnsmc_pin.sweep.spec import AXES, HYDRAULIC_AXES
 
 RUN_COLUMNS: tuple[str, ...] = (
     "run_id",
@@ -258,7 +258,12 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
     summary = controller_summary(records, metric, window)
     for row in summary:
         run = row["worst_run"]
-        case = ", ".join(f"{axis}={getattr(run, axis):g}" for axis in AXES)
+        # The hydraulic factors only where they differ from 1, as in the run ids.
+        case = ", ".join(
+            f"{axis}={getattr(run, axis):g}"
+            for axis in AXES
+            if axis not in HYDRAULIC_AXES or getattr(run, axis) != 1.0
+        )
         lines.append(
             f"{row['controller']:<14s} {row['runs']:>5d} {row['failed']:>6d} "
             f"{to_unit(cast(float, row['median'])):>10.4g} {to_unit(cast(float, row['p90'])):>10.4g} "
@@ -267,7 +272,7 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
     undefined = [f"{row['controller']} {row['undefined']}" for row in summary if row["undefined"]]
     if undefined:
         lines.append(f"NaN scores, left out of median, p90 and worst: {', '.join(undefined)}.")
-    for axis in ("payload_mass", "mass_scale", "friction_scale", "position_noise"):
+    for axis in ("payload_mass", "mass_scale", "friction_scale", "position_noise", *HYDRAULIC_AXES):
         table = wins_by(records, axis, metric, window)
         if len(table) < 2 and axis != "payload_mass":
             continue
