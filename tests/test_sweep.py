@@ -22,6 +22,7 @@ from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.sweep import (
     AXES,
+    HYDRAULIC_AXES,
     METRIC_NAMES,
     TABLE_COLUMNS,
     ControllerEntry,
@@ -485,6 +486,9 @@ def test_summary_wins_and_worst_case(tmp_path):
         assert entries["smc"][0] < entries["pd"][0]
     text = format_summary(records)
     assert "By payload_mass" in text and "-> smc" in text
+    # A torque-source sweep's summary does not mention the hydraulic factors, all at 1.
+    assert "position_noise=0" in text, text
+    assert not any(f"{axis}=" in text or f"By {axis}" in text for axis in HYDRAULIC_AXES)
 
 
 def test_summary_ignores_nan_scores_whatever_the_order():
