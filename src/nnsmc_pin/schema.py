@@ -215,13 +215,10 @@ class Table:
     Attributes:
         keys: Its keys, in documentation order.
         doc: What the table is for.
-        check: Cross-key check on the converted values (``values, where -> None``), raising
-            :class:`Invalid`.
     """
 
     keys: tuple[Key, ...]
     doc: str = ""
-    check: Callable[[dict[str, Any]], None] | None = None
 
     def key(self, name: str) -> Key:
         """The key called ``name``."""
@@ -360,11 +357,6 @@ def validate(
                 values[key.name] = key.default
             continue
         values[key.name] = check_value(data[key.name], key.kind, source, table, key.name)
-    if schema.check is not None:
-        try:
-            schema.check(values)
-        except Invalid as e:
-            raise source.error(table, None, str(e)) from None
     return values
 
 

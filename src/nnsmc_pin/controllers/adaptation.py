@@ -41,7 +41,6 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -521,24 +520,6 @@ def require_feedforward(slope_feedforward: Vector | None) -> Vector:
             "(ComputedTorque.slope_feedforward)."
         )
     return slope_feedforward
-
-
-def weight_box_from_table(table: dict[str, Any], where: str) -> WeightBox:
-    """A :class:`WeightBox` from a TOML-style table with ``lower`` and ``upper``.
-
-    Args:
-        table: ``{"lower": ..., "upper": ...}``, each 5 rows (lambda1, lambda2, k1, k2, k3) of
-            per-joint bounds.
-        where: Where the table comes from, for the error message, e.g. ``"controllers.nnsmc.box"``.
-
-    Raises:
-        ConfigurationError: A bound is missing or the box is invalid.
-    """
-    try:
-        lower, upper = table["lower"], table["upper"]
-    except KeyError as e:
-        raise ConfigurationError(f"[{where}] needs both 'lower' and 'upper', missing {e}.") from e
-    return WeightBox(np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
 
 
 def weight_block(value: ArrayLike, name: str, n: int) -> Block:

@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from nnsmc_pin.controllers.adaptation import default_learning_rates, weight_box_from_table
+from nnsmc_pin.controllers.adaptation import default_learning_rates
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.robot import load_robot
@@ -69,7 +69,13 @@ from nnsmc_pin.schema import (
 )
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA, MeasurementModel
 from nnsmc_pin.simulation.plant import PayloadSchedule
-from nnsmc_pin.simulation.scenario import Scenario, check_gains, load_scenario, read_toml
+from nnsmc_pin.simulation.scenario import (
+    Scenario,
+    check_gains,
+    constructor_options,
+    load_scenario,
+    read_toml,
+)
 from nnsmc_pin.trajectory import SplineReference
 
 AXES: tuple[str, ...] = (
@@ -186,10 +192,7 @@ class ControllerEntry:
             dt: Control period [s].
             nv: Number of joints.
         """
-        gains = self.gain_table
-        box = gains.get("box")
-        if isinstance(box, dict):  # as a scenario file's [controllers.NAME.box]
-            gains["box"] = weight_box_from_table(box, f"gains.{self.label}.box")
+        gains = constructor_options(self.gain_table)  # a box table becomes a WeightBox
         scales = {key: gains.pop(key) for key in RATE_SCALES if key in gains}
         if scales:
             if self.controller != "nnsmc":
