@@ -46,7 +46,7 @@ from nnsmc_pin.outputs import (
 )
 from nnsmc_pin.simulation.experiment import run_comparison
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, late_window, load_scenario
 from nnsmc_pin.simulation.simulator import ENGINES
 
 
@@ -165,12 +165,12 @@ def _run_and_save(
     check_no_overwrite(out, args.command, files, names, args.force)
     _check_logs(args, scenario, names, out)
     duration = args.duration or scenario.duration
-    for window, (start_time, _) in (scenario.windows or {}).items():
-        if start_time >= duration:
-            raise ConfigurationError(
-                f"Metric window {window!r} of scenario {scenario.name!r} starts at {start_time} s, "
-                f"at or after the end of the run ({duration} s); lengthen --duration."
-            )
+    late = late_window(scenario.windows, duration)
+    if late is not None:
+        raise ConfigurationError(
+            f"Metric window {late[0]!r} of scenario {scenario.name!r} {late[1][:-1]}; lengthen "
+            "--duration."
+        )
     print(
         f"Simulating {', '.join(names)} on {scenario.name} ({duration:g} s, engine {args.engine})",
         flush=True,

@@ -583,15 +583,15 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
                 (), key, f"applies to mode = {mode!r} only; remove it or set mode = {mode!r}."
             )
     windows = values["metrics"]["windows"]
-    for name, (start, _) in (windows or {}).items():
-        if name == "whole" or start >= duration:
-            raise source.error(
-                ("metrics", "windows"),
-                name,
-                "is the built-in window of the whole run; name yours otherwise."
-                if name == "whole"
-                else f"starts at {start} s, at or after the end of the run ({duration} s).",
-            )
+    if windows and "whole" in windows:
+        raise source.error(
+            ("metrics", "windows"),
+            "whole",
+            "is the built-in window of the whole run; name yours otherwise.",
+        )
+    late = late_window(windows, duration)
+    if late is not None:
+        raise source.error(("metrics", "windows"), *late)
     if values["integrator"] is not None:
         try:
             integrator_from_table(data["integrator"], source).check_period(dt)
@@ -649,6 +649,19 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         windows=windows,
         hydraulics=hydraulics,
     )
+
+
+def late_window(
+    windows: dict[str, tuple[float, float]] | None, duration: float
+) -> tuple[str, str] | None:
+    """The first metric window that starts at or after the end of a ``duration`` [s] run.
+
+    Returns ``(name, reason)``, or None when every window starts inside the run.
+    """
+    for name, (start, _) in (windows or {}).items():
+        if start >= duration:
+            return name, f"starts at {start} s, at or after the end of the run ({duration} s)."
+    return None
 
 
 def _gain_options(gains: dict[str, Any]) -> dict[str, Any]:
