@@ -8,18 +8,22 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from test_native import assert_same_run
 
+from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.simulation.experiment import controller_run
 from nnsmc_pin.simulation.hydraulics import HydraulicPlant, load_hydraulic_parameters
-from nnsmc_pin.simulation.hydraulics.bandwidth import torque_bandwidth
+from nnsmc_pin.simulation.hydraulics.bandwidth import blocked_step_response, torque_bandwidth
+from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.simulation.native import unsupported
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule
 from nnsmc_pin.simulation.scenario import load_scenario
-from nnsmc_pin.simulation.simulator import execute
+from nnsmc_pin.simulation.simulator import execute, execute_many, simulate
 
 Q_MID = np.deg2rad([0.0, 20.0, 40.0])
 
@@ -115,8 +119,9 @@ def test_centred_valve_holds_against_gravity_with_the_chamber_stiffness(paramete
     )
     stiffness = np.diag(plant.chamber_stiffness(Q_MID))
     predicted = np.linalg.solve(stiffness + dgdq, gravity_before - gravity_after)
-    for _ in range(3000):
-        q, v = plant.advance(1e-3, 2)
+    q, v = Q_MID, np.zeros(3)
+    for k in range(3000):
+        q, v = plant.advance(k * 1e-3, q, v, 1e-3, 2)
     np.testing.assert_allclose(v, 0.0, atol=1e-6, err_msg="the arm has not settled")
     # linear prediction; the chambers' volume change over the deflection is < 1 %
     np.testing.assert_allclose(q - Q_MID, predicted, rtol=0.02, atol=1e-7, err_msg="deflection")
@@ -192,17 +197,133 @@ def test_torque_loop_bandwidth_near_its_design(parameters, robot):
         assert 0.8 * design < measured <= 1.05 * design, (joint, measured)
 
 
-def test_native_refuses_the_hydraulic_plant_and_auto_falls_back():
+def test_direct_mode_opening_passes_the_demanded_flow_on_its_limiting_edge(parameters, rng):
+    """``opening_for`` inverts ``flows``: both edges pass at least the demand, one exactly."""
+    valve = ServoValve(parameters.valve)
+    fluid = parameters.fluid
+    ps, pt = fluid.supply_pressure, fluid.tank_pressure
+    p_a, p_b = rng.uniform(pt + 5e5, ps - 5e5, (2, 200))
+    ratio = rng.uniform(0.5, 1.5, 200)
+    demand = rng.uniform(-1.0, 1.0, 200) * 0.3 * parameters.valve.rated_flow
+    opening = valve.opening_for(demand, p_a, p_b, ps, pt, ratio)
+    assert np.all(np.abs(opening) <= 1.0)  # 30 % of the rated flow fits at these drops
+    q_a, q_b = valve.flows(opening, p_a, p_b, ps, pt)
+    np.testing.assert_array_equal(np.sign(q_a), np.sign(demand))
+    np.testing.assert_array_equal(np.sign(q_b), -np.sign(demand))
+    excess_a = np.abs(q_a) / np.abs(demand) - 1.0
+    excess_b = np.abs(q_b) / (ratio * np.abs(demand)) - 1.0
+    assert np.all(excess_a > -1e-12) and np.all(excess_b > -1e-12)
+    np.testing.assert_allclose(np.minimum(excess_a, excess_b), 0.0, atol=1e-12)
+
+
+def test_direct_mode_settles_at_the_commanded_torque_on_the_rotary_joints(parameters, robot):
+    """Without pressure feedback the rotary drives still reach the command: at the target
+    pressures both (symmetric) edges pass exactly the leakage flow. Measured: 100 % and 99.9 %
+    after 1 s; the cylinder, whose edges differ by its area ratio, only 55 %."""
+    direct = dataclasses.replace(
+        parameters, inner_loop=dataclasses.replace(parameters.inner_loop, mode="direct")
+    )
+    plant = HydraulicPlant(robot, direct)
+    for joint, step in ((0, 2.0), (1, 10.0)):
+        t, torque = blocked_step_response(plant, Q_MID, joint, step, duration=1.0, h=2e-4)
+        assert abs(torque[-1] - torque[0] - step) < 5e-3 * step, (joint, torque[-1] - torque[0])
+        assert abs(torque[50] - torque[0]) < 0.7 * step  # not a loop: slower than 20 Hz
+    t, torque = blocked_step_response(plant, Q_MID, 2, 5.0, duration=1.0, h=2e-4)
+    assert 0.2 * 5.0 < torque[-1] - torque[0] < 0.9 * 5.0
+
+
+def _bench_case(mode, payload_time=0.4):
+    """paper-bench with the payload step at ``payload_time`` and the inner loop in ``mode``."""
     scenario = load_scenario("paper-bench")
-    spec = controller_run(scenario, "pd", duration=0.01)
-    assert unsupported(spec) == "the hydraulic plant is not in the kernel yet"
-    with pytest.raises(ConfigurationError, match="hydraulic plant is not in the kernel yet"):
+    hydraulics = scenario.hydraulics
+    loop = dataclasses.replace(hydraulics.inner_loop, mode=mode)
+    return dataclasses.replace(
+        scenario,
+        payload=PayloadSchedule([0.0, payload_time], [0.0, 2.0]),
+        hydraulics=dataclasses.replace(hydraulics, inner_loop=loop),
+    )
+
+
+@pytest.mark.parametrize(
+    "name, mode, q3",
+    [
+        ("pd", "torque", None),
+        ("smc", "torque", None),
+        ("nnsmc", "torque", None),
+        ("nnsmc_auto", "torque", None),
+        ("smc", "direct", None),
+        ("pd", "torque", 0.06),  # starts inside joint 3's end stop
+    ],
+)
+def test_native_equals_python_on_the_bench(name, mode, q3):
+    """The kernel's bench is the Python one: runs, hydraulic signals and final state to 1e-9.
+
+    Over 1 s: the NNSMC's chattering loop on the bench amplifies the engines' last-bit
+    differences of its adaptation (1e-15 at first) tenfold about every 0.7 s (they pass 1e-9 at
+    4 s and are macroscopic after 12 s; the bench's torque sources and the other controllers stay
+    bit-identical over 20 s).
+    """
+    scenario = _bench_case(mode)
+    results, plants = {}, {}
+    for engine in ("native", "python"):
+        spec = controller_run(scenario, name, duration=1.0)
+        if q3 is not None:
+            spec = dataclasses.replace(spec, q0=np.array([spec.q0[0], spec.q0[1], q3]))
+        results[engine], plants[engine] = execute(spec, engine), spec.plant
+    native, python = results["native"], results["python"]
+    assert_same_run(native, python, f"{name} {mode}")
+    assert sorted(native.signals) == sorted(python.signals)
+    for signal, expected in python.signals.items():
+        scale = max(1.0, float(np.max(np.abs(expected))))
+        np.testing.assert_allclose(
+            native.signals[signal], expected, rtol=0.0, atol=1e-9 * scale, err_msg=signal
+        )
+    np.testing.assert_allclose(
+        plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
+    )
+    if q3 is not None:
+        assert np.abs(python.signals["stop_torque"][:, 2]).max() > 10.0  # the stop acts
+    if mode == "direct":
+        assert python.metadata["hydraulics"].count("inner_loop='direct'") == 1
+
+
+def test_bench_batch_on_two_threads_equals_runs_alone():
+    scenario = _bench_case("torque")
+    specs = [controller_run(scenario, name, duration=0.3) for name in ("pd", "smc", "nnsmc")]
+    alone = [
+        execute(controller_run(scenario, name, duration=0.3), "native")
+        for name in ("pd", "smc", "nnsmc")
+    ]
+    for batch, single in zip(execute_many(specs, "native", threads=2), alone, strict=True):
+        assert not isinstance(batch, Exception)
+        np.testing.assert_array_equal(batch.q, single.q)
+        np.testing.assert_array_equal(batch.signals["p_a"], single.signals["p_a"])
+
+
+def test_native_refuses_a_replaced_inner_loop_and_auto_falls_back():
+    spec = controller_run(load_scenario("paper-bench"), "pd", duration=0.01)
+    spec.plant.inner_loop = _CentredValve()
+    assert unsupported(spec) == "the hydraulic plant's _CentredValve is not the built-in InnerLoop"
+    with pytest.raises(ConfigurationError, match="_CentredValve is not the built-in InnerLoop"):
         execute(spec, "native")
-    result = execute(controller_run(scenario, "pd", duration=0.01), "auto")
-    assert {"p_a", "p_b", "spool"} <= set(result.signals)
+    result = execute(spec, "auto")
+    np.testing.assert_array_equal(result.signals["valve_command"], 0.0)
 
 
-@pytest.mark.slow
+def test_substeps_meant_for_torque_sources_are_refused_on_the_bench(tmp_path):
+    scenario = load_scenario("paper-bench")
+    controller = make_controller("pd", load_robot(scenario.robot), scenario.dt)
+    with pytest.raises(ConfigurationError, match=r"substeps=4 .* \[hydraulics\] substeps"):
+        simulate(scenario, controller, substeps=4, duration=0.01)
+    with pytest.raises(ConfigurationError, match="mode='sampled' only"):
+        simulate(scenario, controller, mode="continuous", measurement=False, duration=0.01)
+    text = (scenario_dir() / "paper-bench.toml").read_text()
+    path = tmp_path / "bench.toml"
+    path.write_text(text.replace("dt = 0.001", "dt = 0.001\nsubsteps = 4", 1))
+    with pytest.raises(ConfigurationError, match="substeps: sets the torque sources"):
+        load_scenario(path)
+
+
 def test_stiff_fast_limit_approaches_the_torque_source():
     """Scaling beta, the valve and force-loop bandwidths by s, the bench tends to paper-exp."""
     bench, source = load_scenario("paper-bench"), load_scenario("paper-exp")
@@ -215,7 +336,7 @@ def test_stiff_fast_limit_approaches_the_torque_source():
         hydraulics = bench.hydraulics.scaled(scale, scale, scale)
         hydraulics = dataclasses.replace(hydraulics, substeps=max(2, int(2 * scale)))
         scenario = dataclasses.replace(bench, hydraulics=hydraulics, measurement=None)
-        result = execute(controller_run(scenario, "smc", duration=0.3), "python")
+        result = execute(controller_run(scenario, "smc", duration=0.3), "native")
         errors.append(float(np.abs(result.q - reference.q).max()))
     assert errors[0] > errors[1] > errors[2], errors
     assert errors[2] < 0.25 * errors[0], errors

@@ -64,6 +64,60 @@ NB_MODULE(_core, m) {
       .def_rw("coulomb", &PlantSpec::coulomb)
       .def_rw("actuators", &PlantSpec::actuators);
 
+  nb::class_<FluidSpec>(m, "FluidSpec")
+      .def(nb::init<>())
+      .def_rw("supply_pressure", &FluidSpec::supply_pressure)
+      .def_rw("tank_pressure", &FluidSpec::tank_pressure)
+      .def_rw("bulk_modulus", &FluidSpec::bulk_modulus);
+
+  nb::class_<ValveSpec>(m, "ValveSpec")
+      .def(nb::init<>())
+      .def_rw("omega", &ValveSpec::omega)
+      .def_rw("damping", &ValveSpec::damping)
+      .def_rw("overlap", &ValveSpec::overlap)
+      .def_rw("transition_pressure", &ValveSpec::transition_pressure)
+      .def_rw("flow_coefficient", &ValveSpec::flow_coefficient);
+
+  nb::class_<InnerLoopSpec>(m, "InnerLoopSpec")
+      .def(nb::init<>())
+      .def_rw("direct", &InnerLoopSpec::direct)
+      .def_rw("force_bandwidth", &InnerLoopSpec::force_bandwidth);
+
+  nb::class_<CylinderSpec>(m, "CylinderSpec")
+      .def(nb::init<>())
+      .def_rw("d0", &CylinderSpec::d0)
+      .def_rw("d1", &CylinderSpec::d1)
+      .def_rw("d2", &CylinderSpec::d2)
+      .def_rw("q3_max", &CylinderSpec::q3_max);
+
+  nb::class_<HydraulicSpec>(m, "HydraulicSpec")
+      .def(nb::init<>())
+      .def_rw("enabled", &HydraulicSpec::enabled)
+      .def_rw("fluid", &HydraulicSpec::fluid)
+      .def_rw("valve", &HydraulicSpec::valve)
+      .def_rw("inner_loop", &HydraulicSpec::inner_loop)
+      .def_rw("cylinder", &HydraulicSpec::cylinder)
+      .def_rw("cylinders", &HydraulicSpec::cylinders)
+      .def_rw("area_a", &HydraulicSpec::area_a)
+      .def_rw("area_b", &HydraulicSpec::area_b)
+      .def_rw("dead_volume", &HydraulicSpec::dead_volume)
+      .def_rw("leakage", &HydraulicSpec::leakage)
+      .def_rw("travel_low", &HydraulicSpec::travel_low)
+      .def_rw("travel_high", &HydraulicSpec::travel_high)
+      .def_rw("stop_low", &HydraulicSpec::stop_low)
+      .def_rw("stop_high", &HydraulicSpec::stop_high)
+      .def_rw("stop_stiffness", &HydraulicSpec::stop_stiffness)
+      .def_rw("stop_damping", &HydraulicSpec::stop_damping)
+      .def_rw("initial_state", &HydraulicSpec::initial_state);
+
+  nb::class_<HydraulicLog>(m, "HydraulicLog")
+      .def_ro("p_a", &HydraulicLog::p_a)
+      .def_ro("p_b", &HydraulicLog::p_b)
+      .def_ro("spool", &HydraulicLog::spool)
+      .def_ro("valve_command", &HydraulicLog::valve_command)
+      .def_ro("stop_torque", &HydraulicLog::stop_torque)
+      .def_ro("valve_saturated", &HydraulicLog::valve_saturated);
+
   nb::class_<SinusoidSpec>(m, "SinusoidSpec")
       .def(nb::init<>())
       .def_rw("offset", &SinusoidSpec::offset)
@@ -208,6 +262,7 @@ NB_MODULE(_core, m) {
   nb::class_<RunSpec>(m, "RunSpec")
       .def(nb::init<>())
       .def_rw("plant", &RunSpec::plant)
+      .def_rw("hydraulics", &RunSpec::hydraulics)
       .def_rw("controller", &RunSpec::controller)
       .def_rw("reference", &RunSpec::reference)
       .def_rw("q0", &RunSpec::q0)
@@ -253,7 +308,9 @@ NB_MODULE(_core, m) {
       .def_ro("gains", &RunOutput::gains)
       .def_ro("failure", &RunOutput::failure)
       .def_ro("stats", &RunOutput::stats)
-      .def_ro("final_state", &RunOutput::final_state);
+      .def_ro("final_state", &RunOutput::final_state)
+      .def_ro("hydraulics", &RunOutput::hydraulics)
+      .def_ro("plant_state", &RunOutput::plant_state);
   m.attr("FINISHED") = static_cast<int>(RunOutput::FINISHED);
   m.attr("LEFT_LIMITS") = static_cast<int>(RunOutput::LEFT_LIMITS);
   m.attr("STEP_FAILED") = static_cast<int>(RunOutput::STEP_FAILED);

@@ -36,6 +36,8 @@ struct RobotModel {
 
 using ModelHandle = std::shared_ptr<RobotModel>;  // shared read-only
 
+inline double sign(double x) { return (x > 0.0) - (x < 0.0); }  // numpy.sign, sign(0) = 0
+
 // One reference sample q_d, q_d', q_d'' [rad, rad/s, rad/s^2] (twin of trajectory.ReferenceSample).
 struct ReferenceSample {
   Vector q, v, a;

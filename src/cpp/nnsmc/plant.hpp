@@ -7,6 +7,7 @@
 #include <pinocchio/algorithm/aba.hpp>
 
 #include "actuators.hpp"
+#include "integrators.hpp"
 #include "model.hpp"
 
 namespace nnsmc {
@@ -21,8 +22,6 @@ struct PlantSpec {
   Vector viscous, coulomb;           // f1 [N m s/rad], f2 [N m]
   ActuatorSpec actuators;
 };
-
-inline double sign(double x) { return (x > 0.0) - (x < 0.0); }  // numpy.sign, sign(0) = 0
 
 class Plant {
  public:
@@ -69,6 +68,37 @@ class Plant {
   Vector tau_;
   double mass_ = 0.0;
   bool has_friction_ = false;
+};
+
+// Plant.start, hold and advance of plant.py for torque sources: the actuator limits, the torque
+// held over the control period, `substeps` RK4 steps. The sampled loop's other drive is the
+// HydraulicPlant of hydraulics/plant.hpp.
+class TorqueSources {
+ public:
+  TorqueSources(Plant& plant, const ActuatorSpec& actuators, int n)
+      : plant_(plant), actuators_(actuators), tau_(Vector::Zero(n)), rk4_(n) {}
+
+  void start() { tau_.setZero(); }
+
+  const Vector& hold(const Vector& tau_cmd, double dt) {
+    if (actuators_.limited) apply_limits(actuators_, tau_cmd, dt, tau_); else tau_ = tau_cmd;
+    return tau_;
+  }
+
+  template <class Log>
+  void record(Log&, long) const {}  // no extra signals
+
+  void advance(double t, Vector& q, Vector& v, double dt, int substeps) {
+    const double h = dt / substeps;
+    auto held = [&](double, const Vector& q, const Vector& v, Vector& a) { plant_.accel(q, v, tau_, a); };
+    for (int i = 0; i < substeps; ++i) rk4_.step(held, t + i * h, q, v, h, nullptr);
+  }
+
+ private:
+  Plant& plant_;
+  const ActuatorSpec& actuators_;
+  Vector tau_;
+  RK4 rk4_;
 };
 
 }  // namespace nnsmc

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "adaptive_smc.hpp"
+#include "hydraulics/plant.hpp"
 #include "integrators.hpp"
 #include "measurement.hpp"
 #include "nnsmc.hpp"
@@ -35,6 +36,7 @@ struct ControllerSpec {
 
 struct RunSpec {
   PlantSpec plant;
+  HydraulicSpec hydraulics;  // enabled: the hydraulic bench drives the joints (sampled mode)
   ControllerSpec controller;
   ReferenceSpec reference;
   Vector q0, v0;
@@ -42,7 +44,7 @@ struct RunSpec {
   double dt = 1e-3;  // control period [s]
   long steps = 0;    // control periods
   long every = 1;    // control periods per logged row
-  int substeps = 1;  // RK4 steps per period, sampled mode
+  int substeps = 1;  // RK4 steps per period, sampled mode (Plant.substeps_for, chosen in Python)
   IntegratorSpec integrator;
   MeasurementSpec measurement;
   double position_limit = 100.0, velocity_limit = 100.0, torque_limit = 1e4;
@@ -57,6 +59,8 @@ struct RunOutput {
   StepFailure failure;
   IntegrationStats stats;
   Vector final_state;
+  HydraulicLog hydraulics;  // the hydraulic signals, with a hydraulic plant
+  Vector plant_state;       // the hydraulic plant's final state
 };
 
 inline std::unique_ptr<Controller> make_controller(const ControllerSpec& spec) {
@@ -95,6 +99,16 @@ inline void check_spec(const RunSpec& spec) {
     throw std::invalid_argument("actuator limits: one per joint");
   if (spec.steps < 1 || spec.every < 1 || spec.substeps < 1 || !(spec.dt > 0.0))
     throw std::invalid_argument("run specification: steps, every, substeps and dt must be positive");
+  const HydraulicSpec& h = spec.hydraulics;
+  if (h.enabled) {
+    if (!spec.sampled) throw std::invalid_argument("the hydraulic plant runs in the sampled mode only");
+    if (h.initial_state.size() != 6 * n) throw std::invalid_argument("hydraulic initial state: 6 nv numbers");
+    for (const Vector* x : {&h.area_a, &h.area_b, &h.dead_volume, &h.leakage, &h.travel_low, &h.travel_high,
+                            &h.stop_low, &h.stop_high, &h.stop_stiffness, &h.stop_damping})
+      if (x->size() != n) throw std::invalid_argument("hydraulic actuators: one value per joint");
+    for (int joint : h.cylinders)
+      if (joint < 0 || joint >= n) throw std::invalid_argument("hydraulic cylinder joint out of range");
+  }
   const MeasurementSpec& m = spec.measurement;
   for (const RowMatrix* noise : {&m.position_noise, &m.velocity_noise})
     if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
@@ -115,7 +129,7 @@ class Simulation {
       : spec_(spec), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
         controller_(make_controller(spec.controller)), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
         ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
-        v_next_(n_), a0_(n_), rk4_(n_) {}
+        v_next_(n_), a0_(n_) {}
 
   RunOutput run() {
     RunOutput out;
@@ -129,7 +143,17 @@ class Simulation {
       out.q_read.resize(rows, n_);
       out.v_read.resize(rows, n_);
     }
-    if (spec_.sampled) sampled(out); else continuous(out);
+    if (spec_.hydraulics.enabled) {
+      HydraulicPlant bench(spec_.hydraulics, plant_, n_);
+      out.hydraulics.resize(rows, n_);
+      sampled(out, bench);
+      out.plant_state = bench.state();
+    } else if (spec_.sampled) {
+      TorqueSources sources(plant_, spec_.plant.actuators, n_);
+      sampled(out, sources);
+    } else {
+      continuous(out);
+    }
     out.final_state = controller_->final_state();
     return out;
   }
@@ -158,13 +182,14 @@ class Simulation {
 
   void reference_at(long k) { sample_reference(spec_.reference, static_cast<double>(k) * spec_.dt, ref_); }
 
-  // Zero-order hold: torque and one adaptation step per sample, substeps RK4 steps of the plant.
-  void sampled(RunOutput& out) {
-    const double dt = spec_.dt, h = dt / spec_.substeps;
+  // Zero-order hold: torque and one adaptation step per sample; the plant (torque sources or the
+  // hydraulic bench) holds the command and advances over the period.
+  template <class Drive>
+  void sampled(RunOutput& out, Drive& drive) {
+    const double dt = spec_.dt;
     Sensor sensor(spec_.measurement, dt, n_);
-    const ActuatorSpec& actuators = spec_.plant.actuators;
-    size_t change = 0;
-    auto held = [&](double, const Vector& q, const Vector& v, Vector& a) { plant_.accel(q, v, tau_, a); };
+    size_t change = plant_.load_payload_at_step(0, 0);
+    drive.start();
     for (long k = 0; k < spec_.steps; ++k) {
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
@@ -176,11 +201,14 @@ class Simulation {
         v_read = &v_read_;
       }
       controller_->torque(t, *q_read, *v_read, ref_, tau_cmd_);
-      if (actuators.limited) apply_limits(actuators, tau_cmd_, dt, tau_); else tau_ = tau_cmd_;
-      if (k % spec_.every == 0 && !record(out, k, *q_read, *v_read)) return;
+      tau_ = drive.hold(tau_cmd_, dt);
+      if (k % spec_.every == 0) {
+        drive.record(out.hydraulics, k / spec_.every);
+        if (!record(out, k, *q_read, *v_read)) return;
+      }
       if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_cmd_);
       change = plant_.load_payload_at_step(k, change);
-      for (int i = 0; i < spec_.substeps; ++i) rk4_.step(held, t + i * h, q_, v_, h, nullptr);
+      drive.advance(t, q_, v_, dt, spec_.substeps);
     }
   }
 
@@ -242,7 +270,6 @@ class Simulation {
   Vector q_, v_, tau_, tau_cmd_;
   ReferenceSample ref_, stage_ref_;
   Vector stage_tau_, q_read_, v_read_, q_next_, v_next_, a0_;
-  RK4 rk4_;
 };
 
 inline RunOutput simulate(const RunSpec& spec) {

@@ -45,7 +45,11 @@ from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.actuators import ActuatorLimits
+from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator
+from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop
 from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
+from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
+from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
@@ -101,6 +105,12 @@ finite-difference one (``SensitivitySpec.finite_difference``)."""
 NATIVE_REFERENCES: tuple[type, ...] = (SinusoidalReference, SplineReference)
 """Reference classes the kernel samples, matched exactly (a subclass may override the sampling)."""
 
+_DRIVES = (RotaryActuator, CylinderActuator)
+"""The hydraulic actuators the kernel implements, matched exactly."""
+
+HYDRAULIC_SIGNALS = ("p_a", "p_b", "spool", "valve_command", "stop_torque", "valve_saturated")
+"""The kernel's log of :meth:`HydraulicPlant.signals`, by name."""
+
 _MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary()
 
 
@@ -124,13 +134,19 @@ def warn_unavailable() -> None:
 
 def unsupported(spec: SimulationSpec) -> str | None:
     """Why the kernel cannot run ``spec``, or None when it can."""
-    if isinstance(spec.plant, HydraulicPlant):
-        return "the hydraulic plant is not in the kernel yet"
     if _IMPORT_ERROR is not None:
         return _IMPORT_ERROR
     plant = spec.plant
+    if type(plant) is HydraulicPlant:
+        for part, builtin_part in ((plant.valve, ServoValve), (plant.inner_loop, InnerLoop)):
+            if type(part) is not builtin_part:
+                name = type(part).__name__
+                return f"the hydraulic plant's {name} is not the built-in {builtin_part.__name__}"
+        for drive in plant.drives:
+            if type(drive) not in _DRIVES:
+                return f"the hydraulic actuator {type(drive).__name__} is not built in"
     parts: tuple[tuple[object, type], ...] = (
-        (plant, Plant),
+        (plant, HydraulicPlant if type(plant) is HydraulicPlant else Plant),
         (plant.friction, JointFriction),
         (plant.payload, PayloadSchedule),
         (plant.actuators, ActuatorLimits),
@@ -297,12 +313,13 @@ def _run_spec(spec: SimulationSpec) -> Any:
     native.reference = native_reference(spec.reference)
     native.q0, native.v0 = spec.q0, spec.v0
     native.sampled = timing.mode == "sampled"
-    native.dt, native.steps, native.every, native.substeps = (
-        timing.dt,
-        timing.steps,
-        timing.every,
-        timing.substeps,
-    )
+    native.dt, native.steps, native.every = timing.dt, timing.steps, timing.every
+    if native.sampled:  # the plant's start and step, as run_python computes them
+        plant.load_payload(float(masses[0]))
+        plant.start(spec.q0, spec.v0)
+        native.substeps = plant.substeps_for(timing.dt, timing.substeps)
+    if isinstance(plant, HydraulicPlant):
+        _hydraulics(native.hydraulics, plant)
     _integrator(native.integrator, spec.integrator)
     if spec.measurement is not None:
         _measurement(native.measurement, spec.measurement, timing.dt, timing.steps, plant.nv)
@@ -343,6 +360,40 @@ def native_reference(reference: object) -> Any:
             f"{' and '.join(r.__name__ for r in NATIVE_REFERENCES)}."
         )
     return native
+
+
+def _hydraulics(native: Any, plant: HydraulicPlant) -> None:
+    """The kernel's ``HydraulicSpec`` of a started plant: its parameters and its first state."""
+    parameters = plant.parameters
+    native.enabled = True
+    fluid = parameters.fluid
+    native.fluid.supply_pressure, native.fluid.tank_pressure = fluid.supply_pressure, fluid.tank_pressure
+    native.fluid.bulk_modulus = fluid.bulk_modulus
+    valve = native.valve
+    valve.omega, valve.damping = parameters.valve.omega, parameters.valve.damping
+    valve.overlap = parameters.valve.overlap
+    valve.transition_pressure = parameters.valve.transition_pressure
+    valve.flow_coefficient = parameters.valve.flow_coefficient
+    native.inner_loop.direct = plant.inner_loop.mode == "direct"
+    native.inner_loop.force_bandwidth = plant.inner_loop.force_bandwidth
+    cylinders = [j for j, drive in enumerate(plant.drives) if isinstance(drive, CylinderActuator)]
+    native.cylinders = cylinders
+    for joint in cylinders[:1]:  # the plant's cylinders share one geometry
+        cylinder = plant.drives[joint].cylinder  # type: ignore[union-attr]
+        spec = native.cylinder
+        spec.d0, spec.d1, spec.d2, spec.q3_max = cylinder.d0, cylinder.d1, cylinder.d2, cylinder.q3_max
+    actuators = parameters.actuators
+    areas = np.array([a.areas for a in actuators])
+    native.area_a, native.area_b = areas[:, 0], areas[:, 1]
+    native.dead_volume = np.array([a.dead_volume for a in actuators])
+    native.leakage = np.array([a.leakage for a in actuators])
+    travel = np.array([drive.travel for drive in plant.drives])
+    stops = np.array([drive.stops for drive in plant.drives])
+    native.travel_low, native.travel_high = travel[:, 0], travel[:, 1]
+    native.stop_low, native.stop_high = stops[:, 0], stops[:, 1]
+    native.stop_stiffness = np.array([a.stop_stiffness for a in actuators])
+    native.stop_damping = np.array([a.stop_damping for a in actuators])
+    native.initial_state = plant.state
 
 
 def _integrator(native: Any, integrator: object) -> None:
@@ -499,6 +550,10 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
         initial_gains=initial,
     )
     _restore(spec.controller, np.asarray(output.final_state))
+    if isinstance(spec.plant, HydraulicPlant):
+        hydraulics = output.hydraulics
+        log.signals = {name: np.array(getattr(hydraulics, name)) for name in HYDRAULIC_SIGNALS}
+        spec.plant.state = np.array(output.plant_state)
     integrator = spec.integrator
     if integrator is not None:
         stats = output.stats

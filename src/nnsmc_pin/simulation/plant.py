@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import PayloadAttachment, RobotModel
 from nnsmc_pin.simulation.actuators import ActuatorLimits
+from nnsmc_pin.simulation.integrators import rk4_step
 from nnsmc_pin.validation import finite_array
 
 Vector = NDArray[np.float64]
@@ -276,6 +277,7 @@ class Plant:
         self._has_friction = bool(np.any(self.friction.viscous) or np.any(self.friction.coulomb))
         self.mass = 0.0
         self.load_payload(float(self.payload.masses[0]))
+        self._held = np.zeros(robot.nv)
 
     def __repr__(self) -> str:
         return (
@@ -347,3 +349,41 @@ class Plant:
         kinetic = float(pin.computeKineticEnergy(self._model, self._data, q, v))
         potential = float(pin.computePotentialEnergy(self._model, self._data, q))
         return kinetic, potential
+
+    # -- the sampled loop's control period (one interface for every plant) ------------------------
+
+    def start(self, q: Vector, v: Vector) -> None:
+        """Begin a sampled run at joint state ``(q, v)`` with the loaded payload: no torque yet."""
+        self._held = np.zeros(self.nv)
+
+    def substeps_for(self, dt: float, requested: int) -> int:
+        """RK4 steps per control period ``dt`` [s]: the run's ``requested`` ones."""
+        return requested
+
+    def hold(self, tau_cmd: Vector, dt: float) -> Vector:
+        """Hold the controller's new command ``tau_cmd`` [N m] over the coming period ``dt`` [s].
+
+        Returns:
+            The torque the actuators apply [N m], ``tau_cmd`` after the actuator limits
+            (:meth:`ActuatorLimits.apply`, whose rate limit starts from the last held torque).
+        """
+        actuators = self.actuators
+        self._held = actuators.apply(tau_cmd, self._held, dt) if actuators.limited else tau_cmd
+        return self._held
+
+    def signals(self) -> dict[str, Vector]:
+        """The plant's extra signals at the current instant, for the run's log: none here."""
+        return {}
+
+    def advance(self, t: float, q: Vector, v: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
+        """The joint state ``(q, v)`` at ``t + dt`` under the held torque: ``substeps`` RK4 steps."""
+        h = dt / substeps
+        held = self._held
+        accel = self.accel
+
+        def rhs(t: float, q: Vector, v: Vector) -> Vector:
+            return accel(q, v, held)
+
+        for i in range(substeps):
+            q, v = rk4_step(rhs, t + i * h, q, v, h)
+        return q, v

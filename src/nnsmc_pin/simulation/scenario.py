@@ -605,6 +605,13 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
             raise source.error(
                 ("hydraulics",), None, "the hydraulic plant runs in mode = 'sampled' only."
             )
+        if "substeps" in data:
+            raise source.error(
+                (),
+                "substeps",
+                "sets the torque sources' RK4 steps; the hydraulic bench sets its own "
+                "(use substeps in [hydraulics]).",
+            )
         try:
             hydraulics = scenario_parameters(values["hydraulics"], path)
         except SchemaError:

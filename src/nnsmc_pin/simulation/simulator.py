@@ -7,7 +7,10 @@ two modes differ in how the control law meets the plant:
 * ``"sampled"``: a digital controller. At each sample ``k`` the simulator reads the state
   (through the measurement model, if any), computes ``tau_k = torque(...)``, runs one adaptation
   step ``update(...)`` (unless frozen), and holds ``tau_k`` (zero-order hold) while ``substeps``
-  RK4 steps of ``dt / substeps`` advance the plant.
+  RK4 steps of ``dt / substeps`` advance the plant. The plant's :meth:`~.plant.Plant.hold` and
+  :meth:`~.plant.Plant.advance` make one loop serve both plants: the torque sources apply the
+  actuator limits and hold the torque, the hydraulic bench holds the torque as its inner loops'
+  command and integrates its pressures and spools as well.
 * ``"continuous"``: a hybrid system, like a Simulink model with a continuous plant and control
   law and a discrete adaptation block. The control law ``torque(t, q, v, q_d(t))`` is part of
   the ODE and is evaluated at every stage of the integrator (:mod:`.integrators`: adaptive
@@ -50,9 +53,8 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.simulation import native
-from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
-from nnsmc_pin.simulation.integrators import Integrator, rk4_step
-from nnsmc_pin.simulation.measurement import MeasurementModel, Sensor
+from nnsmc_pin.simulation.integrators import Integrator
+from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
@@ -269,20 +271,10 @@ def run_python(
 
     with np.errstate(over="ignore", invalid="ignore"):
         if mode == "sampled":
-            h = dt / substeps
             sensor = spec.measurement.sensor(dt, nv) if spec.measurement is not None else None
-            tau = np.zeros(nv)
-
-            def held(t: float, q: Vector, v: Vector) -> Vector:
-                return accel_plant(q, v, tau)
-
-            if isinstance(plant, HydraulicPlant):
-                _run_hydraulic(spec, plant, log, sensor, check, load_payload, progress)
-                check(rows - 1)
-                if progress is not None:
-                    progress(1.0)
-                return assemble_result(spec, log)
-
+            load_payload(0)
+            plant.start(q, v)
+            substeps = plant.substeps_for(dt, substeps)
             for k in range(steps):
                 t = k * dt
                 ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
@@ -291,17 +283,17 @@ def run_python(
                 else:
                     q_read, v_read = sensor.measure(q)
                 tau_cmd = torque(t, q_read, v_read, ref)
-                tau = actuators.apply(tau_cmd, tau, dt) if limited else tau_cmd
+                tau = plant.hold(tau_cmd, dt)
                 if k % every == 0:
                     row = k // every
                     log.record(row, q, v, tau, tau_cmd, gains(), q_read, v_read)
+                    log.record_signals(row, plant.signals())
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
                         check(row)
                 if adapt:
                     update(t, q_read, v_read, ref, tau_cmd)
                 load_payload(k)
-                for i in range(substeps):
-                    q, v = rk4_step(held, t + i * h, q, v, h)
+                q, v = plant.advance(t, q, v, dt, substeps)
                 if progress is not None and k % report == 0:
                     progress(k / steps)
         else:
@@ -342,51 +334,6 @@ def run_python(
     if progress is not None:
         progress(1.0)
     return assemble_result(spec, log)
-
-
-def _run_hydraulic(
-    spec: SimulationSpec,
-    plant: HydraulicPlant,
-    log: RunLog,
-    sensor: Sensor | None,
-    check: Callable[[int], None],
-    load_payload: Callable[[int], None],
-    progress: Callable[[float], None] | None,
-) -> None:
-    """The sampled loop on the hydraulic plant: the controller's torque is the inner loop's command.
-
-    Per control period: read the sensors, compute ``tau_cmd``, log the state, the torque the
-    actuators deliver at that instant (``tau``) and the hydraulic signals, adapt, then let
-    :meth:`HydraulicPlant.advance` integrate the arm, chambers and spools over the period. The
-    plant starts holding the arm against gravity with centred valves (:meth:`HydraulicPlant.reset`).
-    """
-    _, dt, _, steps, _, every, _ = spec.timing
-    controller = spec.controller
-    torque, update, gains = controller.torque, controller.update, controller.adapted_gains
-    q, v = spec.q0.copy(), spec.v0.copy()
-    q_table, v_table, a_table = reference_table(spec.reference, spec.times())
-    load_payload(0)
-    plant.reset(q, v)
-    substeps = plant.substeps_for(dt)
-    report = max(1, steps // 100)
-    for k in range(steps):
-        t = k * dt
-        ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
-        q_read, v_read = (q, v) if sensor is None else sensor.measure(q)
-        tau_cmd = torque(t, q_read, v_read, ref)
-        plant.command(tau_cmd)
-        if k % every == 0:
-            row = k // every
-            log.record(row, q, v, plant.delivered_torque(), tau_cmd, gains(), q_read, v_read)
-            log.record_signals(row, plant.signals())
-            if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
-                check(row)
-        if spec.adapt:
-            update(t, q_read, v_read, ref, tau_cmd)
-        load_payload(k)
-        q, v = plant.advance(dt, substeps)
-        if progress is not None and k % report == 0:
-            progress(k / steps)
 
 
 def _stage_reference(

@@ -235,6 +235,18 @@ def resolve_run(
             "The actuators' rate limit applies per control period, in mode='sampled' only; drop "
             "rate_limit or simulate in the sampled mode."
         )
+    if isinstance(plant, HydraulicPlant):
+        if timing.mode != "sampled":
+            raise ConfigurationError(
+                "The hydraulic plant runs in mode='sampled' only (its inner loops hold the "
+                "controller's samples); use mode='sampled'."
+            )
+        if substeps is not None:
+            raise ConfigurationError(
+                f"substeps={substeps!r} sets the torque-source plant's RK4 steps; the hydraulic "
+                "bench chooses its own from its fastest eigenvalue. Set HydraulicParameters."
+                "substeps (the [hydraulics] substeps key) to fix them."
+            )
     if isinstance(scenario.reference, SplineReference):
         scenario.reference.check_covers(0.0, timing.duration)
     nv = plant.nv

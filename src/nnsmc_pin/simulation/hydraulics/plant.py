@@ -273,22 +273,37 @@ class HydraulicPlant(Plant):
         spool = self.valve.spool_acceleration(terms.command, x_v, x_v_rate)
         return np.concatenate((v, acceleration, terms.p_a_rate, terms.p_b_rate, x_v_rate, spool))
 
-    # -- stepping --------------------------------------------------------------------------------
+    # -- the sampled loop's control period (the interface of Plant) --------------------------------
 
-    def command(self, tau_ref: Vector) -> None:
-        """Hold the torque command ``tau_ref`` [N m] from now on (the controller's new sample)."""
-        self.tau_ref = np.array(tau_ref, dtype=float)
+    def start(self, q: Vector, v: Vector) -> None:
+        """Begin a sampled run at ``(q, v)``: the chambers hold ``G(q)``, the valves centred."""
+        self.reset(q, v)
 
-    def substeps_for(self, dt: float) -> int:
-        """RK4 steps per control period: the parameters' ``substeps``, else :func:`choose_substeps`."""
+    def substeps_for(self, dt: float, requested: int) -> int:
+        """RK4 steps per control period: the parameters' ``substeps``, else :func:`choose_substeps`.
+
+        ``requested`` (the torque-source plant's setting) does not apply to the bench, whose step
+        is set by its stiff pressure dynamics.
+        """
         if self.parameters.substeps is not None:
             return self.parameters.substeps
         return choose_substeps(self, [self.state], dt)
 
-    def advance(self, dt: float, substeps: int) -> tuple[Vector, Vector]:
-        """Advance ``dt`` [s] under the held command in ``substeps`` RK4 steps; the new ``(q, v)``."""
+    def hold(self, tau_cmd: Vector, dt: float) -> Vector:
+        """Hold ``tau_cmd`` [N m] as the inner loops' command; the torque delivered now [N m]."""
+        self.tau_ref = np.array(tau_cmd, dtype=float)
+        return self.delivered_torque()
+
+    def advance(self, t: float, q: Vector, v: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
+        """Advance ``dt`` [s] under the held command in ``substeps`` RK4 steps; the new ``(q, v)``.
+
+        ``(q, v)`` are the joint part of the state (the ones the last period returned); the
+        pressures and spools are the plant's own.
+        """
         tau_ref = self.tau_ref
+        n = self.nv
         x = self.state
+        x[:n], x[n : 2 * n] = q, v
         h = dt / substeps
         f = self.rhs
         for _ in range(substeps):
@@ -299,7 +314,6 @@ class HydraulicPlant(Plant):
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             self._clamp(x)
         self.state = x
-        n = self.nv
         return x[:n].copy(), x[n : 2 * n].copy()
 
     def _clamp(self, x: Vector) -> None:
