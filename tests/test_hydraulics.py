@@ -18,7 +18,12 @@ from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.simulation.experiment import controller_run
 from nnsmc_pin.simulation.hydraulics import HydraulicPlant, load_hydraulic_parameters
-from nnsmc_pin.simulation.hydraulics.bandwidth import blocked_step_response, torque_bandwidth
+from nnsmc_pin.simulation.hydraulics.bandwidth import (
+    bandwidth_3db,
+    blocked_step_response,
+    sine_response,
+    torque_bandwidth,
+)
 from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.simulation.native import unsupported
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule
@@ -192,9 +197,26 @@ def test_torque_loop_bandwidth_near_its_design(parameters, robot):
     plant = HydraulicPlant(robot, parameters)
     design = parameters.inner_loop.force_bandwidth
     for joint, step in ((0, 1.0), (1, 5.0), (2, 2.0)):
-        measured = torque_bandwidth(plant, Q_MID, joint, step)
+        measured = torque_bandwidth(plant, Q_MID, joint, step, duration=0.03, h=2e-5)
         # the spool's lag only slows the first-order design loop, by < 20 % at omega_v = 4 omega_f
         assert 0.8 * design < measured <= 1.05 * design, (joint, measured)
+
+
+def test_torque_loop_frequency_response(parameters, robot):
+    """Small sinusoids: the loop is linear there, passes the design 20 Hz above -3 dB (with more
+    phase lag than the first-order design's -45 deg: the spool), and crosses -3 dB near 33 Hz.
+    Measured (README): -3 dB at 32.8, 33.3, 34.7 Hz; at 20 Hz gains 0.86-0.875, phase -56 deg."""
+    plant = HydraulicPlant(robot, parameters)
+    design = parameters.inner_loop.force_bandwidth
+    small = sine_response(plant, Q_MID, 1, design, amplitude=0.02)
+    large = sine_response(plant, Q_MID, 1, design, amplitude=0.2)
+    assert abs(small - large) < 1e-3 * abs(large)  # small-signal: independent of the amplitude
+    assert 1.0 / math.sqrt(2.0) < abs(large) < 1.0
+    assert -90.0 < math.degrees(np.angle(large)) < -45.0
+    bandwidth = bandwidth_3db(plant, Q_MID, 0, low=20.0, high=60.0, tolerance=0.1)
+    assert 1.3 * design < bandwidth < 1.9 * design, bandwidth
+    with pytest.raises(ConfigurationError, match="does not cross -3 dB between 50 and 60 Hz"):
+        bandwidth_3db(plant, Q_MID, 0, low=50.0, high=60.0)
 
 
 def test_direct_mode_opening_passes_the_demanded_flow_on_its_limiting_edge(parameters, rng):

@@ -1,51 +1,138 @@
-"""Measured torque-tracking bandwidth of the inner loop, on a blocked joint."""
+"""Measured torque-tracking bandwidth of the inner loop, on a blocked joint.
+
+Two measures: the step's equivalent first-order bandwidth (:func:`torque_bandwidth`, ``1 / (2 pi
+t_63)``; a large step also meets the valve's saturation) and the small-signal frequency response
+(:func:`sine_response`, :func:`bandwidth_3db`), both from simulations of the loop.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
 
 Vector = NDArray[np.float64]
 
 
-def blocked_step_response(
-    plant: HydraulicPlant, q: Vector, joint: int, step: float, duration: float = 0.1, h: float = 1e-5
+def blocked_response(
+    plant: HydraulicPlant,
+    q: Vector,
+    joint: int,
+    command: Callable[[float], float],
+    duration: float = 0.1,
+    h: float = 1e-5,
 ) -> tuple[Vector, Vector]:
-    """Delivered torque [N m] of ``joint`` after a torque-command step of ``step`` [N m].
+    """Delivered torque [N m] of ``joint`` while its torque command moves by ``command(t)`` [N m].
 
     The arm is blocked at ``q`` (``v = 0`` held: the joints do not move) and starts holding its
-    gravity torque; the command steps by ``step`` on ``joint`` at ``t = 0``. RK4 with step ``h``.
+    gravity torque; from ``t = 0`` the command of ``joint`` is that torque plus ``command(t)``,
+    evaluated at every RK4 stage. RK4 with step ``h`` [s].
 
     Returns:
         ``(t [s], tau_joint [N m])``, shape (steps + 1,) each.
     """
     plant.reset(q, np.zeros(plant.nv))
     x = plant.state.copy()
-    tau_ref = plant.tau_ref.copy()
-    tau_ref[joint] += step
+    hold = plant.tau_ref.copy()
     n = plant.nv
     blocked = np.ones(x.size)
     blocked[: 2 * n] = 0.0  # q and v frozen
 
-    def f(x: Vector) -> Vector:
+    def f(t: float, x: Vector) -> Vector:
+        tau_ref = hold.copy()
+        tau_ref[joint] += command(t)
         return plant.rhs(x, tau_ref) * blocked
 
     steps = int(round(duration / h))
     t = np.arange(steps + 1, dtype=float) * h
     torque = np.empty(steps + 1)
-    torque[0] = plant.terms(x, tau_ref).torque[joint]
+    torque[0] = plant.terms(x, hold).torque[joint]
     for i in range(steps):
-        k1 = f(x)
-        k2 = f(x + 0.5 * h * k1)
-        k3 = f(x + 0.5 * h * k2)
-        k4 = f(x + h * k3)
+        k1 = f(t[i], x)
+        k2 = f(t[i] + 0.5 * h, x + 0.5 * h * k1)
+        k3 = f(t[i] + 0.5 * h, x + 0.5 * h * k2)
+        k4 = f(t[i] + h, x + h * k3)
         x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        torque[i + 1] = plant.terms(x, tau_ref).torque[joint]
+        torque[i + 1] = plant.terms(x, hold).torque[joint]
     return t.astype(np.float64), torque
+
+
+def blocked_step_response(
+    plant: HydraulicPlant, q: Vector, joint: int, step: float, duration: float = 0.1, h: float = 1e-5
+) -> tuple[Vector, Vector]:
+    """:func:`blocked_response` to a command step of ``step`` [N m] at ``t = 0``."""
+    return blocked_response(plant, q, joint, lambda t: step, duration, h)
+
+
+def sine_response(
+    plant: HydraulicPlant,
+    q: Vector,
+    joint: int,
+    frequency: float,
+    amplitude: float = 0.2,
+    cycles: int = 8,
+    h: float = 1e-4,
+) -> complex:
+    """Measured gain ``tau / tau*`` [-] of ``joint``, blocked at ``q``, for a sinusoidal command.
+
+    The command moves by ``amplitude sin(2 pi f t)`` [N m] (:func:`blocked_response`, step ``h``
+    [s]); the delivered torque's first harmonic is fitted by least squares (with an offset and a
+    drift) over the second half of ``cycles`` periods, after the start transient. Returns the
+    complex ratio of that harmonic to the command's: its modulus is the gain, its angle the phase.
+
+    Why a simulation and not the linearized loop: at the centred spool the inner loop's flow
+    inverse and the valve's flows switch edges with the signs of the command and of the spool,
+    which the spool's lag puts at different instants. With unequal edges (a joint holding a load)
+    the loop is then not smooth at its operating point, and a Jacobian misses the small-signal
+    gain by 12 % at joint 2's -3 dB point.
+    """
+    omega = 2.0 * math.pi * frequency
+    t, torque = blocked_response(
+        plant, q, joint, lambda t: amplitude * math.sin(omega * t), cycles / frequency, h
+    )
+    late = t >= 0.5 * cycles / frequency
+    tt = t[late]
+    basis = np.column_stack((np.sin(omega * tt), np.cos(omega * tt), np.ones_like(tt), tt))
+    (sine, cosine, _, _), *_ = np.linalg.lstsq(basis, torque[late], rcond=None)
+    return complex(sine, cosine) / amplitude
+
+
+def bandwidth_3db(
+    plant: HydraulicPlant,
+    q: Vector,
+    joint: int,
+    low: float = 5.0,
+    high: float = 200.0,
+    tolerance: float = 0.02,
+) -> float:
+    """The -3 dB tracking bandwidth [Hz] of ``joint``'s torque loop: ``|tau / tau*| = 1 / sqrt(2)``.
+
+    Relative to the command, not to the static gain: the loop's purpose is ``tau = tau*``.
+    Bisection in log frequency on :func:`sine_response` between ``low`` and ``high`` [Hz] (which
+    must straddle the crossing) to a relative ``tolerance``. Assumes one crossing.
+
+    Raises:
+        ConfigurationError: The gain does not cross -3 dB between ``low`` and ``high``.
+    """
+    half_power = 1.0 / math.sqrt(2.0)
+
+    def above(f: float) -> bool:
+        return abs(sine_response(plant, q, joint, f)) >= half_power
+
+    if not above(low) or above(high):
+        raise ConfigurationError(
+            f"The torque loop of joint {joint + 1} does not cross -3 dB between {low:g} and "
+            f"{high:g} Hz; widen [low, high]."
+        )
+    while high / low > 1.0 + tolerance:
+        middle = math.sqrt(low * high)
+        low, high = (middle, high) if above(middle) else (low, middle)
+    return math.sqrt(low * high)
 
 
 def torque_bandwidth(
