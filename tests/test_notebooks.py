@@ -126,10 +126,15 @@ def check_interactive_tuning(notebook):
 
 
 def check_hydraulic_bench(notebook):
-    assert figure_count(notebook) == 3, "tracking, hydraulics, torque-loop step responses"
+    assert figure_count(notebook) == 4, "tracking, hydraulics, torque-loop step and frequency responses"
+    agree = re.search(
+        r"max \|q_native - q_python\| = ([0-9.e+-]+) rad",
+        printed(cell_with(notebook, 'engine="python"')),
+    )
+    assert agree and float(agree.group(1)) < 1e-9, "the kernel's bench is the Python one"
     rmse = re.findall(
         r"^joint (\d): RMSE ([0-9.]+) deg$",
-        printed(cell_with(notebook, "run_controller(")),
+        printed(cell_with(notebook, "duration=2.0")),
         re.MULTILINE,
     )
     assert [joint for joint, _ in rmse] == ["1", "2", "3"], rmse
@@ -150,6 +155,25 @@ def check_hydraulic_bench(notebook):
     assert len(bandwidth) == 3, bandwidth
     # As tests/test_hydraulics.py: the spool's lag slows the first-order design by < 20 %.
     assert all(0.8 * float(d) < float(m) <= 1.05 * float(d) for m, d in bandwidth), bandwidth
+    after = re.findall(
+        r"^ *(\w+) joint (\d): RMSE after the payload +([0-9.]+) deg$",
+        printed(cell_with(notebook, "RMSE after the payload")),
+        re.MULTILINE,
+    )
+    scores = {(name, int(joint)): float(value) for name, joint, value in after}
+    assert len(scores) == 9, after
+    # README: SMC beats PD+G on every joint after the payload; NNSMC beats SMC on joint 2 only.
+    assert all(scores["smc", j] < scores["pdg", j] for j in (1, 2, 3)), scores
+    assert [scores["nnsmc", j] < scores["smc", j] for j in (1, 2, 3)] == [False, True, False], scores
+    response = re.findall(
+        r"([0-9.]+) Hz: gain ([0-9.]+), phase +(-?[0-9.]+) deg",
+        printed(cell_with(notebook, "sine_response(")),
+    )
+    gains = [float(gain) for _, gain, _ in response]
+    phases = [float(phase) for *_, phase in response]
+    assert len(gains) == 6 and gains == sorted(gains, reverse=True), response
+    assert gains[0] > 0.95 and gains[2] > 1 / 2**0.5 > gains[4], response  # -3 dB between 20 and 50 Hz
+    assert phases == sorted(phases, reverse=True), response
 
 
 CHECKS: dict[str, Callable[[object], None]] = {
