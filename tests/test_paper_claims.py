@@ -8,10 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nnsmc_pin import load_scenario
-from nnsmc_pin.controllers.adaptation import NNSMCWeights, WeightBox
+from nnsmc_pin import load_robot, load_scenario
+from nnsmc_pin.controllers.adaptation import NNSMCWeights, WeightBox, default_learning_rates
+from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.metrics import metric_windows, tracking_metrics
-from nnsmc_pin.simulation.experiment import run_comparison
+from nnsmc_pin.simulation.experiment import controller_options, run_comparison
+from nnsmc_pin.simulation.simulator import execute_many
+from nnsmc_pin.simulation.spec import build_plant, resolve_run
 
 pytestmark = pytest.mark.slow
 
@@ -101,3 +104,43 @@ def test_paper_exp_runs_and_says_where_nnsmc_loses():
     smc, nnsmc = _rmse_after(results["smc"]), _rmse_after(results["nnsmc"])
     assert np.all(nnsmc[1:] < smc[1:]), f"{np.rad2deg(nnsmc)} vs {np.rad2deg(smc)}"
     assert nnsmc[0] > smc[0], "joint 1 now beats SMC: update the README and this test"
+
+
+def _nnsmc_with_scaled_learning_rates(scenario_name, scales):
+    """After-payload RMSE [rad] of NNSMC on a scenario with its learning rates times each scale."""
+    scenario = load_scenario(scenario_name)
+    robot = load_robot(scenario.robot)
+    options = controller_options(scenario, "nnsmc")
+    rates = options.pop("learning_rates", None)
+    rates = default_learning_rates(scenario.dt, robot.nv) if rates is None else np.asarray(rates)
+    specs = [
+        resolve_run(
+            scenario,
+            make_controller(
+                "nnsmc",
+                scenario.nominal_robot(robot),
+                scenario.dt,
+                learning_rates=rates * scale,
+                **options,
+            ),
+            plant=build_plant(scenario, robot),
+        )
+        for scale in scales
+    ]
+    return [_rmse_after(result) for result in execute_many(specs, "native", 2)]
+
+
+def test_remark_4_the_bench_wants_smaller_learning_rates_than_the_torque_sources():
+    """Remark 4: "due to the modeling error, the learning rates were scaled in comparison with the
+    simulation". On the bench, rates x 0.3 track joints 2-3 better than the unscaled ones (their
+    gains then stay below the box's bounds and chatter less than the 20 Hz inner loop can pass); on
+    paper-exp's torque sources the unscaled rates are better on every joint. Measured [deg] after
+    the payload, x (0.3, 1): bench 0.38/0.99/0.67 and 0.39/1.51/2.56; paper-exp 0.46/1.15/0.24 and
+    0.29/0.63/0.14. The factor was read off a scan (0.01 to 3), not fitted to the plant.
+    """
+    bench_scaled, bench = _nnsmc_with_scaled_learning_rates("paper-bench", (0.3, 1.0))
+    assert np.all(bench_scaled[1:] < 0.8 * bench[1:]), (
+        f"{np.rad2deg(bench_scaled)} vs {np.rad2deg(bench)}"
+    )
+    exp_scaled, exp = _nnsmc_with_scaled_learning_rates("paper-exp", (0.3, 1.0))
+    assert np.all(exp < exp_scaled), f"{np.rad2deg(exp)} vs {np.rad2deg(exp_scaled)}"

@@ -623,11 +623,11 @@ def test_bench_sweep_scales_the_plant_and_runs():
     base = spec.scenario.hydraulics
     assert base is not None
     assert spec.labels == ["pdg", "smc", "nnsmc"]
-    assert spec.size == 3 * 2 * 2 * 2 == len(spec.runs())
+    assert spec.size == 3 * 3 * 3 * 3 == len(spec.runs())
     runs = spec.runs()
     assert len({run.run_id for run in runs}) == len(runs)
-    assert len({run.point for run in runs}) == 8
-    for run in runs[:8]:
+    assert len({run.point for run in runs}) == 27
+    for run in runs[:27]:
         plant = build_run(spec, run).plant
         assert isinstance(plant, HydraulicPlant)
         bench = plant.parameters
@@ -643,8 +643,7 @@ def test_bench_sweep_scales_the_plant_and_runs():
         )
         # What the scales leave alone stays the scenario's.
         assert bench.inner_loop == base.inner_loop and bench.actuators == base.actuators
-    # The nominal bench and the most degraded one, 0.2 s each (the Python engine), the payload
-    # step moved inside the short run.
+    # The nominal bench and a degraded one, 0.2 s each, the payload step moved inside the short run.
     short = dataclasses.replace(spec, duration=0.2, grid={**spec.grid, "payload_step_time": (0.1,)})
     picked = [
         next(r for r in short.runs() if r.controller == "smc" and r.point[6:9] == scales)

@@ -184,7 +184,12 @@ SCENARIO_SCHEMA = Table(
             doc="`sampled`: control law at dt with zero-order hold; `continuous`: control law at "
             "every integrator stage",
         ),
-        Key("substeps", integer(1, 100_000), 1, doc="RK4 steps per control period, sampled mode only"),
+        Key(
+            "substeps",
+            integer(1, 100_000),
+            1,
+            doc="RK4 steps per control period, sampled mode with torque sources only",
+        ),
         Key(
             "log_period",
             number(positive=True),
@@ -359,7 +364,7 @@ SCENARIO_SCHEMA = Table(
             "hydraulics",
             SCENARIO_HYDRAULICS_SCHEMA,
             None,
-            doc="the hydraulic plant (sampled mode, Python engine)",
+            doc="the hydraulic plant (sampled mode)",
             default_doc="none: ideal torque sources",
         ),
         Key(
