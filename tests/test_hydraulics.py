@@ -303,6 +303,8 @@ def test_native_equals_python_on_the_bench(name, mode, q3):
     np.testing.assert_allclose(
         plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
     )
+    np.testing.assert_allclose(plants["native"].tau_ref, plants["python"].tau_ref, rtol=1e-9)
+    assert plants["native"].mass == plants["python"].mass == 2.0
     if q3 is not None:
         assert np.abs(python.signals["stop_torque"][:, 2]).max() > 10.0  # the stop acts
     if mode == "direct":
@@ -332,11 +334,53 @@ def test_native_refuses_a_replaced_inner_loop_and_auto_falls_back():
     np.testing.assert_array_equal(result.signals["valve_command"], 0.0)
 
 
+def test_native_refuses_a_plant_whose_parts_disagree():
+    spec = controller_run(load_scenario("paper-bench"), "pd", duration=0.01)
+    loop = spec.plant.inner_loop
+    spec.plant.inner_loop = dataclasses.replace(loop, bulk_modulus=2.0 * loop.bulk_modulus)
+    assert "changed apart from the plant" in unsupported(spec)
+    spec.plant.inner_loop = loop
+    assert unsupported(spec) is None
+    spec.plant.valve = ServoValve(dataclasses.replace(loop.valve.parameters, damping=0.5))
+    assert "changed apart from the plant" in unsupported(spec)
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda plant: sine_response(plant, Q_MID, 0, 0.0), "frequency must be a finite number > 0"),
+        (lambda plant: sine_response(plant, Q_MID, 0, 20.0, amplitude=0.0), "amplitude must be"),
+        (lambda plant: sine_response(plant, Q_MID, 0, 20.0, cycles=1), "cycles must be an integer >= 2"),
+        (lambda plant: sine_response(plant, Q_MID, 3, 20.0), r"joint must be an integer in \[0, 3\)"),
+        (
+            lambda plant: sine_response(plant, Q_MID, 0, 20.0, h=0.01),
+            "too long for this bench's fastest",
+        ),
+        (lambda plant: blocked_step_response(plant, Q_MID, 0, 1.0, duration=-1.0), "0 < h <= duration"),
+        (lambda plant: bandwidth_3db(plant, Q_MID, 0, low=30.0, high=20.0), "0 < low < high"),
+    ],
+)
+def test_bandwidth_measures_refuse_bad_arguments(parameters, robot, call, message):
+    with pytest.raises(ConfigurationError, match=message):
+        call(HydraulicPlant(robot, parameters))
+
+
+def test_hydraulic_parameters_refuse_bad_values_built_in_python(parameters):
+    with pytest.raises(
+        ConfigurationError, match=r"inner_loop mode must be one of \['torque', 'direct'\], got 'Direct'"
+    ):
+        dataclasses.replace(parameters.inner_loop, mode="Direct")
+    with pytest.raises(ConfigurationError, match="substeps must be an integer >= 1, or None"):
+        dataclasses.replace(parameters, substeps=0)
+
+
 def test_substeps_meant_for_torque_sources_are_refused_on_the_bench(tmp_path):
     scenario = load_scenario("paper-bench")
     controller = make_controller("pd", load_robot(scenario.robot), scenario.dt)
     with pytest.raises(ConfigurationError, match=r"substeps=4 .* \[hydraulics\] substeps"):
         simulate(scenario, controller, substeps=4, duration=0.01)
+    with pytest.raises(ConfigurationError, match=r"substeps=3 .* \[hydraulics\] substeps"):
+        simulate(dataclasses.replace(scenario, substeps=3), controller, duration=0.01)
     with pytest.raises(ConfigurationError, match="mode='sampled' only"):
         simulate(scenario, controller, mode="continuous", measurement=False, duration=0.01)
     text = (scenario_dir() / "paper-bench.toml").read_text()

@@ -309,8 +309,10 @@ NB_MODULE(_core, m) {
       .def_ro("failure", &RunOutput::failure)
       .def_ro("stats", &RunOutput::stats)
       .def_ro("final_state", &RunOutput::final_state)
+      .def_ro("payload_mass", &RunOutput::payload_mass)
       .def_ro("hydraulics", &RunOutput::hydraulics)
-      .def_ro("plant_state", &RunOutput::plant_state);
+      .def_ro("plant_state", &RunOutput::plant_state)
+      .def_ro("plant_command", &RunOutput::plant_command);
   m.attr("FINISHED") = static_cast<int>(RunOutput::FINISHED);
   m.attr("LEFT_LIMITS") = static_cast<int>(RunOutput::LEFT_LIMITS);
   m.attr("STEP_FAILED") = static_cast<int>(RunOutput::STEP_FAILED);

@@ -90,7 +90,9 @@ class TorqueSources {
 
   void advance(double t, Vector& q, Vector& v, double dt, int substeps) {
     const double h = dt / substeps;
-    auto held = [&](double, const Vector& q, const Vector& v, Vector& a) { plant_.accel(q, v, tau_, a); };
+    auto held = [&](double, const Vector& q_stage, const Vector& v_stage, Vector& a) {
+      plant_.accel(q_stage, v_stage, tau_, a);
+    };
     for (int i = 0; i < substeps; ++i) rk4_.step(held, t + i * h, q, v, h, nullptr);
   }
 

@@ -59,8 +59,10 @@ struct RunOutput {
   StepFailure failure;
   IntegrationStats stats;
   Vector final_state;
-  HydraulicLog hydraulics;  // the hydraulic signals, with a hydraulic plant
-  Vector plant_state;       // the hydraulic plant's final state
+  double payload_mass = 0.0;  // the payload loaded at the end
+  HydraulicLog hydraulics;    // the hydraulic signals, with a hydraulic plant
+  Vector plant_state;         // the hydraulic plant's final state
+  Vector plant_command;       // and the torque command it holds
 };
 
 inline std::unique_ptr<Controller> make_controller(const ControllerSpec& spec) {
@@ -148,6 +150,7 @@ class Simulation {
       out.hydraulics.resize(rows, n_);
       sampled(out, bench);
       out.plant_state = bench.state();
+      out.plant_command = bench.command();
     } else if (spec_.sampled) {
       TorqueSources sources(plant_, spec_.plant.actuators, n_);
       sampled(out, sources);
@@ -155,6 +158,7 @@ class Simulation {
       continuous(out);
     }
     out.final_state = controller_->final_state();
+    out.payload_mass = plant_.mass();
     return out;
   }
 

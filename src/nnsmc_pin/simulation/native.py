@@ -12,7 +12,9 @@ What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``
 ``slotine_li``, and the NNSMC composed with either built-in sensitivity and either built-in
 adaptation law, which covers the configurations ``nnsmc``, ``nnsmc_fd`` and ``nnsmc_auto``; a user's
 subclass is Python code, so it runs on the Python engine), sinusoidal and spline references
-(waypoints and tables), the ``dp45``, ``rk4`` and ``ros2`` integrators and the encoder model.
+(waypoints and tables), the ``dp45``, ``rk4`` and ``ros2`` integrators, the encoder model, and the
+hydraulic bench (:class:`~nnsmc_pin.simulation.hydraulics.plant.HydraulicPlant` with its built-in
+valve, inner loop and actuators; ``src/cpp/nnsmc/hydraulics/``).
 :func:`unsupported` says why a run is not among them.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
@@ -47,7 +49,8 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.actuators import ActuatorLimits
 from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator
 from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop
-from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
+from nnsmc_pin.simulation.hydraulics.parameters import INNER_LOOP_MODES
+from nnsmc_pin.simulation.hydraulics.plant import SIGNALS, ActuatorArrays, HydraulicPlant
 from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
 from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
@@ -108,9 +111,6 @@ NATIVE_REFERENCES: tuple[type, ...] = (SinusoidalReference, SplineReference)
 _DRIVES = (RotaryActuator, CylinderActuator)
 """The hydraulic actuators the kernel implements, matched exactly."""
 
-HYDRAULIC_SIGNALS = ("p_a", "p_b", "spool", "valve_command", "stop_torque", "valve_saturated")
-"""The kernel's log of :meth:`HydraulicPlant.signals`, by name."""
-
 _MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary()
 
 
@@ -137,14 +137,10 @@ def unsupported(spec: SimulationSpec) -> str | None:
     if _IMPORT_ERROR is not None:
         return _IMPORT_ERROR
     plant = spec.plant
-    if type(plant) is HydraulicPlant:
-        for part, builtin_part in ((plant.valve, ServoValve), (plant.inner_loop, InnerLoop)):
-            if type(part) is not builtin_part:
-                name = type(part).__name__
-                return f"the hydraulic plant's {name} is not the built-in {builtin_part.__name__}"
-        for drive in plant.drives:
-            if type(drive) not in _DRIVES:
-                return f"the hydraulic actuator {type(drive).__name__} is not built in"
+    if isinstance(plant, HydraulicPlant):
+        reason = _hydraulic_unsupported(plant)
+        if reason is not None:
+            return reason
     parts: tuple[tuple[object, type], ...] = (
         (plant, HydraulicPlant if type(plant) is HydraulicPlant else Plant),
         (plant.friction, JointFriction),
@@ -196,6 +192,46 @@ def unsupported(spec: SimulationSpec) -> str | None:
         return f"integrator {type(spec.integrator).__name__} is not built in"
     if spec.measurement is not None and type(spec.measurement) is not MeasurementModel:
         return f"measurement model {type(spec.measurement).__name__} is not built in"
+    return None
+
+
+def _hydraulic_unsupported(plant: HydraulicPlant) -> str | None:
+    """Why the kernel cannot run this hydraulic plant, or None.
+
+    The kernel takes one valve, one fluid, one set of actuator arrays and one cylinder geometry,
+    as :class:`HydraulicPlant` builds them; parts replaced or rebuilt apart from the plant are
+    Python code, or differ from what the kernel would be given.
+    """
+    if type(plant) is not HydraulicPlant:
+        return f"the plant {type(plant).__name__} is not the built-in HydraulicPlant"
+    loop = plant.inner_loop
+    for part, builtin in ((plant.valve, ServoValve), (loop, InnerLoop)):
+        if type(part) is not builtin:
+            return f"the hydraulic plant's {type(part).__name__} is not the built-in {builtin.__name__}"
+    drives = plant.drives
+    if any(type(drive) not in _DRIVES for drive in drives):
+        return "a hydraulic actuator is not a built-in RotaryActuator or CylinderActuator"
+    fluid, arrays = plant.parameters.fluid, plant.arrays
+    consistent = (
+        loop.mode in INNER_LOOP_MODES
+        and loop.valve == plant.valve
+        and (loop.bulk_modulus, loop.supply_pressure, loop.tank_pressure)
+        == (fluid.bulk_modulus, fluid.supply_pressure, fluid.tank_pressure)
+        and all(
+            np.array_equal(mine, theirs)
+            for mine, theirs in (
+                (loop.area_a, arrays.area_a),
+                (loop.area_b, arrays.area_b),
+                (loop.leakage, arrays.leakage),
+            )
+        )
+        and len({drives[joint].cylinder for joint in arrays.cylinders}) <= 1  # type: ignore[union-attr]
+    )
+    if not consistent:
+        return (
+            "the hydraulic plant's inner loop, valve or cylinders were changed apart from the "
+            "plant; build a HydraulicPlant from changed HydraulicParameters instead"
+        )
     return None
 
 
@@ -363,36 +399,24 @@ def native_reference(reference: object) -> Any:
 
 
 def _hydraulics(native: Any, plant: HydraulicPlant) -> None:
-    """The kernel's ``HydraulicSpec`` of a started plant: its parameters and its first state."""
-    parameters = plant.parameters
+    """The kernel's ``HydraulicSpec`` of a started plant: what its right-hand side reads."""
     native.enabled = True
-    fluid = parameters.fluid
+    fluid = plant.parameters.fluid
     native.fluid.supply_pressure, native.fluid.tank_pressure = fluid.supply_pressure, fluid.tank_pressure
     native.fluid.bulk_modulus = fluid.bulk_modulus
-    valve = native.valve
-    valve.omega, valve.damping = parameters.valve.omega, parameters.valve.damping
-    valve.overlap = parameters.valve.overlap
-    valve.transition_pressure = parameters.valve.transition_pressure
-    valve.flow_coefficient = parameters.valve.flow_coefficient
+    valve, parameters = native.valve, plant.valve.parameters
+    valve.omega, valve.damping, valve.overlap = parameters.omega, parameters.damping, parameters.overlap
+    valve.transition_pressure = parameters.transition_pressure
+    valve.flow_coefficient = parameters.flow_coefficient
     native.inner_loop.direct = plant.inner_loop.mode == "direct"
     native.inner_loop.force_bandwidth = plant.inner_loop.force_bandwidth
-    cylinders = [j for j, drive in enumerate(plant.drives) if isinstance(drive, CylinderActuator)]
-    native.cylinders = cylinders
-    for joint in cylinders[:1]:  # the plant's cylinders share one geometry
+    arrays = plant.arrays
+    for name in ActuatorArrays._fields:
+        setattr(native, name, list(arrays.cylinders) if name == "cylinders" else getattr(arrays, name))
+    for joint in arrays.cylinders[:1]:  # one geometry for all, see unsupported
         cylinder = plant.drives[joint].cylinder  # type: ignore[union-attr]
         spec = native.cylinder
         spec.d0, spec.d1, spec.d2, spec.q3_max = cylinder.d0, cylinder.d1, cylinder.d2, cylinder.q3_max
-    actuators = parameters.actuators
-    areas = np.array([a.areas for a in actuators])
-    native.area_a, native.area_b = areas[:, 0], areas[:, 1]
-    native.dead_volume = np.array([a.dead_volume for a in actuators])
-    native.leakage = np.array([a.leakage for a in actuators])
-    travel = np.array([drive.travel for drive in plant.drives])
-    stops = np.array([drive.stops for drive in plant.drives])
-    native.travel_low, native.travel_high = travel[:, 0], travel[:, 1]
-    native.stop_low, native.stop_high = stops[:, 0], stops[:, 1]
-    native.stop_stiffness = np.array([a.stop_stiffness for a in actuators])
-    native.stop_damping = np.array([a.stop_damping for a in actuators])
     native.initial_state = plant.state
 
 
@@ -550,10 +574,12 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
         initial_gains=initial,
     )
     _restore(spec.controller, np.asarray(output.final_state))
-    if isinstance(spec.plant, HydraulicPlant):
+    plant = spec.plant
+    plant.load_payload(float(output.payload_mass))  # the plant as a Python run leaves it
+    if isinstance(plant, HydraulicPlant):
         hydraulics = output.hydraulics
-        log.signals = {name: np.array(getattr(hydraulics, name)) for name in HYDRAULIC_SIGNALS}
-        spec.plant.state = np.array(output.plant_state)
+        log.signals = {name: np.array(getattr(hydraulics, name)) for name in SIGNALS}
+        plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
     integrator = spec.integrator
     if integrator is not None:
         stats = output.stats

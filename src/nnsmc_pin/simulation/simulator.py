@@ -116,7 +116,8 @@ def simulate(
         mode: ``"sampled"`` or ``"continuous"``, see the module docstring.
         dt: Control period [s]: sampling, adaptation and (by default) logging period.
         duration: Simulated time [s], a whole multiple of ``dt``.
-        substeps: RK4 steps per control period in sampled mode, >= 1.
+        substeps: RK4 steps per control period in sampled mode, >= 1, with torque sources (a
+            hydraulic plant chooses its own and refuses any other than 1).
         integrator: Continuous-mode integrator, e.g. ``DormandPrince45(rtol=1e-8)`` or
             ``FixedStepRK4(5e-5)``; by default built from the scenario's ``[integrator]`` table.
             Its ``stats`` count the steps of this run afterwards.

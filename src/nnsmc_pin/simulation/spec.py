@@ -208,7 +208,8 @@ def resolve_run(
 
     Raises:
         ConfigurationError: Bad mode, period, duration, integrator, measurement, initial state, or
-            a controller built for another ``dt``.
+            a controller built for another ``dt``; a hydraulic plant in continuous mode or with
+            ``substeps`` other than 1 (it chooses its own).
     """
     timing = run_timing(scenario, mode, dt, duration, log_period, substeps)
     if not math.isclose(controller.dt, timing.dt, rel_tol=1e-9):
@@ -241,9 +242,10 @@ def resolve_run(
                 "The hydraulic plant runs in mode='sampled' only (its inner loops hold the "
                 "controller's samples); use mode='sampled'."
             )
-        if substeps is not None:
+        requested = scenario.substeps if substeps is None else substeps
+        if requested != 1:
             raise ConfigurationError(
-                f"substeps={substeps!r} sets the torque-source plant's RK4 steps; the hydraulic "
+                f"substeps={requested!r} sets the torque-source plant's RK4 steps; the hydraulic "
                 "bench chooses its own from its fastest eigenvalue. Set HydraulicParameters."
                 "substeps (the [hydraulics] substeps key) to fix them."
             )

@@ -89,6 +89,7 @@ class HydraulicPlant {
   }
 
   const Vector& state() const { return x_; }
+  const Vector& command() const { return tau_ref_; }
 
  private:
   // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.

@@ -4,6 +4,10 @@ One module per concept: :mod:`.parameters` (the TOML and its schema), :mod:`.ser
 orifice flows), :mod:`.chamber` (pressure build-up), :mod:`.rotary_actuator` (joints 1-2),
 :mod:`.cylinder_actuator` (joint 3, eq. 3-6), :mod:`.end_stop`, :mod:`.inner_loop` (torque command to
 valve command) and :mod:`.plant` (the :class:`HydraulicPlant` and its integrator).
+
+These modules are the reference. The compiled kernel has a header for each, in
+``src/cpp/nnsmc/hydraulics/``, with the same operations in the same order; ``tests/test_hydraulics.py``
+holds the two equal.
 """
 
 from nnsmc_pin.simulation.hydraulics.parameters import (

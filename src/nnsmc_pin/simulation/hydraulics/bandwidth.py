@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
+from nnsmc_pin.simulation.hydraulics.plant import STEP_ACCURACY, HydraulicPlant
 
 Vector = NDArray[np.float64]
 
@@ -35,11 +35,27 @@ def blocked_response(
 
     Returns:
         ``(t [s], tau_joint [N m])``, shape (steps + 1,) each.
+
+    Raises:
+        ConfigurationError: A joint out of range, a bad ``duration`` or ``h``, or an ``h`` too
+            long for the bench's fastest mode (``h |lambda| > 0.5``, as :func:`.plant.choose_substeps`).
     """
-    plant.reset(q, np.zeros(plant.nv))
+    n = plant.nv
+    if isinstance(joint, bool) or not isinstance(joint, int) or not 0 <= joint < n:
+        raise ConfigurationError(f"joint must be an integer in [0, {n}), got {joint!r}.")
+    if not (duration > 0.0 and math.isfinite(duration) and h > 0.0 and h <= duration):
+        raise ConfigurationError(
+            f"duration and h must be finite with 0 < h <= duration [s], got {duration!r} and {h!r}."
+        )
+    plant.reset(q, np.zeros(n))
     x = plant.state.copy()
     hold = plant.tau_ref.copy()
-    n = plant.nv
+    fastest = abs(plant.fastest_eigenvalue(x, hold))
+    if h * fastest > STEP_ACCURACY:
+        raise ConfigurationError(
+            f"h = {h:g} s is too long for this bench's fastest mode ({fastest:.4g} 1/s): RK4 wants "
+            f"h |lambda| <= {STEP_ACCURACY}; use h <= {STEP_ACCURACY / fastest:.3g} s."
+        )
     blocked = np.ones(x.size)
     blocked[: 2 * n] = 0.0  # q and v frozen
 
@@ -90,7 +106,19 @@ def sine_response(
     which the spool's lag puts at different instants. With unequal edges (a joint holding a load)
     the loop is then not smooth at its operating point, and a Jacobian misses the small-signal
     gain by 12 % at joint 2's -3 dB point.
+
+    Raises:
+        ConfigurationError: A bad ``frequency``, ``amplitude`` or ``cycles``, or as
+            :func:`blocked_response`.
     """
+    if not (frequency > 0.0 and math.isfinite(frequency)):
+        raise ConfigurationError(f"frequency must be a finite number > 0 [Hz], got {frequency!r}.")
+    if not (amplitude != 0.0 and math.isfinite(amplitude)):
+        raise ConfigurationError(f"amplitude must be a finite nonzero torque [N m], got {amplitude!r}.")
+    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 2:
+        raise ConfigurationError(
+            f"cycles must be an integer >= 2 (the fit uses the second half), got {cycles!r}."
+        )
     omega = 2.0 * math.pi * frequency
     t, torque = blocked_response(
         plant, q, joint, lambda t: amplitude * math.sin(omega * t), cycles / frequency, h
@@ -117,8 +145,14 @@ def bandwidth_3db(
     must straddle the crossing) to a relative ``tolerance``. Assumes one crossing.
 
     Raises:
-        ConfigurationError: The gain does not cross -3 dB between ``low`` and ``high``.
+        ConfigurationError: Bad ``low``, ``high`` or ``tolerance``, or the gain does not cross
+            -3 dB between ``low`` and ``high``.
     """
+    if not (0.0 < low < high and math.isfinite(high) and tolerance > 0.0):
+        raise ConfigurationError(
+            f"bandwidth_3db needs 0 < low < high [Hz] and tolerance > 0, got low={low!r}, "
+            f"high={high!r}, tolerance={tolerance!r}."
+        )
     half_power = 1.0 / math.sqrt(2.0)
 
     def above(f: float) -> bool:

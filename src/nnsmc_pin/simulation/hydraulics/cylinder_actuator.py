@@ -59,5 +59,5 @@ class CylinderActuator:
         cyl = self.cylinder
         q3 = min(max(q3, 0.0), cyl.q3_max)
         # eq. (3) and the signed eq. (4), inline: this runs at every integrator stage
-        length = math.sqrt(cyl.d1**2 + cyl.d2**2 + 2.0 * cyl.d1 * cyl.d2 * math.cos(q3))
+        length = math.sqrt(cyl.d1 * cyl.d1 + cyl.d2 * cyl.d2 + 2.0 * cyl.d1 * cyl.d2 * math.cos(q3))
         return length - cyl.d0, -cyl.d1 * cyl.d2 * math.sin(q3) / length

@@ -135,6 +135,16 @@ class InnerLoopParameters:
     mode: str
     force_bandwidth: float
 
+    def __post_init__(self) -> None:
+        if self.mode not in INNER_LOOP_MODES:
+            raise ConfigurationError(
+                f"inner_loop mode must be one of {list(INNER_LOOP_MODES)}, got {self.mode!r}."
+            )
+        if not (self.force_bandwidth > 0.0 and math.isfinite(self.force_bandwidth)):
+            raise ConfigurationError(
+                f"force_bandwidth must be a finite number > 0 [Hz], got {self.force_bandwidth!r}."
+            )
+
 
 @dataclass(frozen=True)
 class HydraulicParameters:
@@ -156,6 +166,15 @@ class HydraulicParameters:
     actuators: tuple[ActuatorParameters, ...]
     substeps: int | None = None
     source: str = ""
+
+    def __post_init__(self) -> None:
+        substeps = self.substeps
+        if substeps is not None and (
+            isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1
+        ):
+            raise ConfigurationError(
+                f"substeps must be an integer >= 1, or None to choose them, got {substeps!r}."
+            )
 
     def scaled(
         self,

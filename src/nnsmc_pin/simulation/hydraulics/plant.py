@@ -59,8 +59,42 @@ Vector = NDArray[np.float64]
 
 Actuator = RotaryActuator | CylinderActuator
 
-_STEP_ACCURACY = 0.5
+STEP_ACCURACY = 0.5
 """Largest ``h |lambda|`` of the RK4 substeps, see the module docstring."""
+
+
+SIGNALS = ("p_a", "p_b", "spool", "valve_command", "stop_torque", "valve_saturated")
+"""The names of :meth:`HydraulicPlant.signals`, the extra signals of a run's log."""
+
+
+class ActuatorArrays(NamedTuple):
+    """The actuators' constants over the joints, each shape (n,): what the right-hand side reads.
+
+    Attributes:
+        area_a: ``A_a`` [m^2 or m^3/rad].
+        area_b: ``A_b`` [m^2 or m^3/rad].
+        dead_volume: Each chamber's volume at its end of travel [m^3].
+        leakage: Cross-port leakage coefficients ``C_l`` [m^3/(s Pa)].
+        travel_low: Start of each actuator's travel [m or rad].
+        travel_high: End of each actuator's travel [m or rad].
+        stop_low: Lower end stops [m or rad].
+        stop_high: Upper end stops [m or rad].
+        stop_stiffness: End-stop stiffness [N/m or N m/rad].
+        stop_damping: End-stop damping [N s/m or N m s/rad].
+        cylinders: The joints driven by the cylinder; the others are rotary drives.
+    """
+
+    area_a: Vector
+    area_b: Vector
+    dead_volume: Vector
+    leakage: Vector
+    travel_low: Vector
+    travel_high: Vector
+    stop_low: Vector
+    stop_high: Vector
+    stop_stiffness: Vector
+    stop_damping: Vector
+    cylinders: tuple[int, ...]
 
 
 class HydraulicTerms(NamedTuple):
@@ -100,14 +134,16 @@ class HydraulicTerms(NamedTuple):
 class HydraulicPlant(Plant):
     """The arm of :class:`Plant` (payload, friction) driven by valve-controlled actuators.
 
-    A :class:`Plant` whose torques are not ideal: :meth:`advance` takes the controller's torque
-    command over one control period and returns the joint state after it, with the hydraulic state
-    (pressures, spools) kept in :attr:`state`. The torque-source limits of :class:`Plant` do not
+    A :class:`Plant` whose torques are not ideal: :meth:`hold` takes the controller's torque command
+    as the inner loops' reference, and :meth:`advance` integrates one control period under it and
+    returns the joint state after it, with the hydraulic state (pressures, spools) kept in
+    :attr:`state`. The torque-source limits of :class:`Plant` do not
     apply (``actuators`` is unlimited); the valves' saturation limits the torque instead.
 
     Attributes:
         parameters: The hydraulic parameters.
         drives: One actuator per joint.
+        arrays: The actuators' constants as arrays over the joints.
         valve: The valves.
         inner_loop: The torque-to-valve loop.
         state: The full state vector, see the module docstring. Shape (6 n,).
@@ -150,15 +186,22 @@ class HydraulicPlant(Plant):
             else:
                 drives.append(RotaryActuator(actuator, (float(low[joint]), float(high[joint]))))
         self.drives = tuple(drives)
-        self._cylinders = [j for j, d in enumerate(drives) if isinstance(d, CylinderActuator)]
-        areas = np.array([a.areas for a in parameters.actuators])
-        self._area_a, self._area_b = areas[:, 0].copy(), areas[:, 1].copy()
-        self._dead = np.array([a.dead_volume for a in parameters.actuators])
-        self._leak = np.array([a.leakage for a in parameters.actuators])
-        self._travel = np.array([d.travel for d in drives])
-        self._stops = np.array([d.stops for d in drives])
-        self._stop_k = np.array([a.stop_stiffness for a in parameters.actuators])
-        self._stop_c = np.array([a.stop_damping for a in parameters.actuators])
+        actuators = parameters.actuators
+        areas = np.array([a.areas for a in actuators])
+        travel, stops = np.array([d.travel for d in drives]), np.array([d.stops for d in drives])
+        self.arrays = ActuatorArrays(
+            area_a=areas[:, 0].copy(),
+            area_b=areas[:, 1].copy(),
+            dead_volume=np.array([a.dead_volume for a in actuators]),
+            leakage=np.array([a.leakage for a in actuators]),
+            travel_low=travel[:, 0].copy(),
+            travel_high=travel[:, 1].copy(),
+            stop_low=stops[:, 0].copy(),
+            stop_high=stops[:, 1].copy(),
+            stop_stiffness=np.array([a.stop_stiffness for a in actuators]),
+            stop_damping=np.array([a.stop_damping for a in actuators]),
+            cylinders=tuple(j for j, d in enumerate(drives) if isinstance(d, CylinderActuator)),
+        )
         fluid = parameters.fluid
         self.valve = ServoValve(parameters.valve)
         self.inner_loop = InnerLoop(
@@ -168,9 +211,9 @@ class HydraulicPlant(Plant):
             fluid.bulk_modulus,
             fluid.supply_pressure,
             fluid.tank_pressure,
-            self._area_a,
-            self._area_b,
-            self._leak,
+            self.arrays.area_a,
+            self.arrays.area_b,
+            self.arrays.leakage,
         )
         self.tau_ref = np.zeros(robot.nv)
         self.state = np.zeros(6 * robot.nv)
@@ -199,7 +242,8 @@ class HydraulicPlant(Plant):
         fluid = self.parameters.fluid
         mid = 0.5 * (fluid.supply_pressure + fluid.tank_pressure)
         force = actuator_force(np.asarray(torque, dtype=float), jacobian)
-        shift = (force - mid * (self._area_a - self._area_b)) / (self._area_a + self._area_b)
+        a_a, a_b = self.arrays.area_a, self.arrays.area_b
+        shift = (force - mid * (a_a - a_b)) / (a_a + a_b)
         low, high = fluid.tank_pressure, fluid.supply_pressure
         return np.clip(mid + shift, low, high), np.clip(mid - shift, low, high)
 
@@ -223,7 +267,7 @@ class HydraulicPlant(Plant):
         """``(y, J)`` of every actuator at joint positions ``q``, eq. (3)-(4) and (6)."""
         y = np.array(q, dtype=float)
         jacobian = np.ones(self.nv)
-        for joint in self._cylinders:
+        for joint in self.arrays.cylinders:
             y[joint], jacobian[joint] = self.drives[joint].kinematics(float(q[joint]))
         return y, jacobian
 
@@ -233,16 +277,19 @@ class HydraulicPlant(Plant):
         fluid = self.parameters.fluid
         y, jacobian = self.kinematics(q)
         ydot = jacobian * v
-        a_a, a_b = self._area_a, self._area_b
+        arrays = self.arrays
+        a_a, a_b, dead = arrays.area_a, arrays.area_b, arrays.dead_volume
         # floor at half the dead volume: only a run deep inside a stop gets there
-        volume_a = np.maximum(self._dead + a_a * (y - self._travel[:, 0]), 0.5 * self._dead)
-        volume_b = np.maximum(self._dead + a_b * (self._travel[:, 1] - y), 0.5 * self._dead)
-        stop = end_stop_force(y, ydot, self._stops[:, 0], self._stops[:, 1], self._stop_k, self._stop_c)
+        volume_a = np.maximum(dead + a_a * (y - arrays.travel_low), 0.5 * dead)
+        volume_b = np.maximum(dead + a_b * (arrays.travel_high - y), 0.5 * dead)
+        stop = end_stop_force(
+            y, ydot, arrays.stop_low, arrays.stop_high, arrays.stop_stiffness, arrays.stop_damping
+        )
         torque = jacobian * (a_a * p_a - a_b * p_b + stop)  # eq. (5)
         command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
         ps, pt = fluid.supply_pressure, fluid.tank_pressure
         flow_a, flow_b = self.valve.flows(x_v, p_a, p_b, ps, pt)
-        leakage = self._leak * (p_a - p_b)
+        leakage = arrays.leakage * (p_a - p_b)
         beta = fluid.bulk_modulus
         rate_a = pressure_rate(beta, volume_a, flow_a, a_a * ydot, leakage)
         rate_b = pressure_rate(beta, volume_b, flow_b, -a_b * ydot, -leakage)
@@ -329,14 +376,15 @@ class HydraulicPlant(Plant):
         """
         _, _, p_a, p_b, x_v, _ = self.split(self.state)
         terms = self.terms(self.state, self.tau_ref)
-        return {
-            "p_a": p_a.copy(),
-            "p_b": p_b.copy(),
-            "spool": x_v.copy(),
-            "valve_command": terms.command,
-            "stop_torque": terms.stop_torque,
-            "valve_saturated": (np.abs(terms.command) >= 1.0).astype(float),
-        }
+        values = (
+            p_a.copy(),
+            p_b.copy(),
+            x_v.copy(),
+            terms.command,
+            terms.stop_torque,
+            (np.abs(terms.command) >= 1.0).astype(float),
+        )
+        return dict(zip(SIGNALS, values, strict=True))
 
     def delivered_torque(self) -> Vector:
         """The joint torques [N m] the actuators deliver at the current state. Shape (n,)."""
@@ -371,10 +419,12 @@ class HydraulicPlant(Plant):
     def chamber_stiffness(self, q: Vector) -> Vector:
         """Joint stiffness of the closed chambers [N m/rad]: ``beta (A_a^2/V_a + A_b^2/V_b) J^2``."""
         y, jacobian = self.kinematics(np.asarray(q, dtype=float))
-        volume_a = self._dead + self._area_a * (y - self._travel[:, 0])
-        volume_b = self._dead + self._area_b * (self._travel[:, 1] - y)
+        arrays = self.arrays
+        a_a, a_b = arrays.area_a, arrays.area_b
+        volume_a = arrays.dead_volume + a_a * (y - arrays.travel_low)
+        volume_b = arrays.dead_volume + a_b * (arrays.travel_high - y)
         beta = self.parameters.fluid.bulk_modulus
-        linear = beta * (self._area_a**2 / volume_a + self._area_b**2 / volume_b)
+        linear = beta * (a_a**2 / volume_a + a_b**2 / volume_b)
         return linear * jacobian**2
 
     def jacobian_matrix(self, x: Vector, tau_ref: Vector) -> Vector:
@@ -411,4 +461,4 @@ def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> i
     for x in states:
         torque = plant.terms(x, np.zeros(plant.nv)).torque
         fastest = max(fastest, abs(plant.fastest_eigenvalue(x, torque)))
-    return max(1, math.ceil(dt * fastest / _STEP_ACCURACY))
+    return max(1, math.ceil(dt * fastest / STEP_ACCURACY))
