@@ -14,18 +14,13 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
+
+from bench_native import timed  # benchmarks/ is the script's folder, first on sys.path
 
 from nnsmc_pin import load_scenario
 from nnsmc_pin.simulation.experiment import controller_run
 from nnsmc_pin.simulation.simulator import execute
 from nnsmc_pin.sweep import load_sweep_spec, run_sweep
-
-
-def timed(function, *args, **kwargs):
-    start = time.perf_counter()
-    value = function(*args, **kwargs)
-    return time.perf_counter() - start, value
 
 
 def engines(python_duration: float) -> None:
