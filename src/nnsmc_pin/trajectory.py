@@ -37,6 +37,32 @@ class ReferenceSample(NamedTuple):
 
 
 @dataclass(frozen=True)
+class SinusoidSpec:
+    """The kernel record of a sinusoidal reference (``trajectory.hpp``), each shape (n,)."""
+
+    offset: NDArray[np.float64]
+    amplitude: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    phase: NDArray[np.float64]
+    speed: NDArray[np.float64]
+    curvature: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PiecewisePolynomialSpec:
+    """The kernel record of a spline reference (``trajectory.hpp``).
+
+    Row ``i count + j`` of each table is power ``degree - j`` of piece ``i``, one column per joint.
+    """
+
+    breaks: NDArray[np.float64]
+    coefficients: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+    degree: int
+
+
+@dataclass(frozen=True)
 class SinusoidalReference:
     """``q_d(t) = offset + amplitude sin(2 pi t / period + phase)`` per joint, eq. (44)-(45).
 
@@ -117,6 +143,12 @@ class SinusoidalReference:
     def positions(self, t: ArrayLike) -> NDArray[np.float64]:
         """Desired positions at many times [rad]. Shape (len(t), n)."""
         return self.table(t)[0]
+
+    def kernel_spec(self) -> SinusoidSpec:
+        """What the kernel samples (:mod:`nnsmc_pin.boundary`), with this side's floats."""
+        return SinusoidSpec(
+            self.offset, self.amplitude, self.omega, self.phase, self.speed, self.curvature
+        )
 
 
 def _sinusoid(
@@ -363,6 +395,16 @@ class SplineReference:
         return (
             f"SplineReference(dof={self.dof}, pieces={self.pieces}, degree={self.degree}, "
             f"start={self.start:g} s, end={self.end:g} s)"
+        )
+
+    def kernel_spec(self) -> PiecewisePolynomialSpec:
+        """What the kernel samples: the tables (k, count, n) as (k count, n)."""
+        return PiecewisePolynomialSpec(
+            self.breaks,
+            self.coefficients.reshape(-1, self.dof),
+            self.velocity_coefficients.reshape(-1, self.dof),
+            self.acceleration_coefficients.reshape(-1, self.dof),
+            self.degree,
         )
 
 

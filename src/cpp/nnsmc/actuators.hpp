@@ -12,6 +12,7 @@ struct ActuatorSpec {
   Vector rate;       // largest |dtau_i/dt| [N m/s]; empty for no rate limit
   bool limited = false;  // any limit can act (ActuatorLimits.limited)
 };
+NNSMC_FIELDS(ActuatorSpec, torque, rate, limited)
 
 // ActuatorLimits.clip: clip(tau_cmd, -torque, torque).
 inline void clip_torque(const ActuatorSpec& spec, const Vector& tau_cmd, Vector& out) {

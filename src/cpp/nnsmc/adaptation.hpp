@@ -28,6 +28,8 @@ struct AdaptationSpec {
   double gain_dead_zone = 0.0, slope_dead_zone = 0.0, beta = 0.0, epsilon = 0.0;
   RowMatrix max_step, mean_square;
 };
+NNSMC_FIELDS(AdaptationSpec, normalized, lower, upper, full_gradient, learning_rates, gain_threshold,
+             slope_threshold, gain_dead_zone, slope_dead_zone, beta, epsilon, max_step, mean_square)
 
 class Adaptation {
  public:

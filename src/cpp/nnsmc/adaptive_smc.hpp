@@ -12,12 +12,23 @@
 
 namespace nnsmc {
 
+class AdaptiveSMC;
+
 struct AdaptiveSMCSpec {
+  using Law = AdaptiveSMC;
   Vector slope, robust_gain, switching_gain;  // lambda, K, the initial alpha
   Vector adaptation_rate, dead_zone, boundary_layer, min_switching_gain, max_switching_gain;
   bool decrease = false;
   double dt = 0.0;  // the adaptation step [s]
 };
+NNSMC_FIELDS(AdaptiveSMCSpec, slope, robust_gain, switching_gain, adaptation_rate, dead_zone, boundary_layer,
+             min_switching_gain, max_switching_gain, decrease, dt)
+
+// The adapted state after a run (AdaptiveSlidingModeController.switching_gain).
+struct AdaptiveSMCState {
+  Vector switching_gain;  // alpha [N m]
+};
+NNSMC_FIELDS(AdaptiveSMCState, switching_gain)
 
 class AdaptiveSMC final : public Controller {
  public:
@@ -54,7 +65,7 @@ class AdaptiveSMC final : public Controller {
 
   int gain_width() const override { return static_cast<int>(alpha_.size()); }
   void log_gains(double* row) const override { Eigen::Map<Vector>(row, alpha_.size()) = alpha_; }
-  Vector final_state() const override { return alpha_; }
+  AdaptiveSMCState final_state() const { return {alpha_}; }
 
  private:
   const AdaptiveSMCSpec& spec_;

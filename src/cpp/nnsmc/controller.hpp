@@ -23,8 +23,8 @@ class Controller {
   // Width of one logged row of adapted gains (0 for fixed-gain laws).
   virtual int gain_width() const { return 0; }
   virtual void log_gains(double* row) const {}
-  // The adapted state after the run, flat, for the Python object to take back.
-  virtual Vector final_state() const { return Vector(); }
+  // An adapting law also has `State final_state() const`, its adapted state after the run as a
+  // named struct (controllers.hpp collects them), for the Python object to take back.
 };
 
 

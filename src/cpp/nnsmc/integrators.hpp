@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "model.hpp"
 
@@ -12,7 +14,7 @@ namespace nnsmc {
 
 struct IntegratorSpec {
   enum Method { DP45 = 0, RK4 = 1, ROS2 = 2 };
-  int method = DP45;
+  std::string method = "dp45";  // the Python integrator's name: "dp45", "rk4" or "ros2"
   double step = 0.0;  // RK4 step [s]
   double rtol = 1e-7, atol_q = 1e-9, atol_v = 1e-6;
   double first_step = 0.0;  // 0: the first interval's length
@@ -21,11 +23,21 @@ struct IntegratorSpec {
   int max_rejections = 50;
   int jacobian_every = 10;  // ROS2: control periods between Jacobian refreshes
 };
+NNSMC_FIELDS(IntegratorSpec, method, step, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor,
+             max_factor, max_rejections, jacobian_every)
+
+inline IntegratorSpec::Method integration_method(const IntegratorSpec& spec) {
+  if (spec.method == "dp45") return IntegratorSpec::DP45;
+  if (spec.method == "rk4") return IntegratorSpec::RK4;
+  if (spec.method == "ros2") return IntegratorSpec::ROS2;
+  throw std::invalid_argument("unknown integration method " + spec.method + " (dp45, rk4 or ros2)");
+}
 
 struct IntegrationStats {
   long accepted = 0, rejected = 0, evaluations = 0;
   double smallest_step = INFINITY, largest_step = 0.0;
 };
+NNSMC_FIELDS(IntegrationStats, accepted, rejected, evaluations, smallest_step, largest_step)
 
 // What the Dormand-Prince step-size control knew when it gave up (divergence_error's arguments).
 struct StepFailure {
@@ -34,6 +46,7 @@ struct StepFailure {
   Vector y, ratio;
   RowMatrix stages;
 };
+NNSMC_FIELDS(StepFailure, t, tried, h, norm, rejections, y, ratio, stages)
 
 // The error-per-step control of the adaptive methods (DP45 and ROS2), twin of
 // integrators.ErrorControlledIntegrator: `exponent` is -1 / (order of the error estimate + 1).

@@ -10,11 +10,11 @@
 namespace nnsmc {
 
 struct MeasurementSpec {
-  bool enabled = false;
   double resolution = 0.0;  // encoder count [rad]; 0 for no quantization
   double beta = 1.0;        // filter factor 1 - exp(-2 pi f_c Ts); 1 for no filter
   RowMatrix position_noise, velocity_noise;  // (steps, n) [rad], [rad/s], or empty
 };
+NNSMC_FIELDS(MeasurementSpec, resolution, beta, position_noise, velocity_noise)
 
 class Sensor {
  public:

@@ -9,6 +9,8 @@
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/serialization.hpp>  // Model::loadFromString (Boost text archive)
 
+#include "fields.hpp"
+
 namespace nnsmc {
 
 using Vector = Eigen::VectorXd;

@@ -12,12 +12,25 @@
 
 namespace nnsmc {
 
+class NNSMC;
+
 struct NNSMCSpec {
+  using Law = NNSMC;
   RowMatrix weights;  // (5, n) at the start of the run
   double offset_input = 1.0;  // the network's bias input K_o of eq. (21)
   AdaptationSpec adaptation;
   SensitivitySpec sensitivity;
 };
+NNSMC_FIELDS(NNSMCSpec, weights, offset_input, adaptation, sensitivity)
+
+// The adapted state after a run: the weights, the normalized law's mean square and the
+// finite-difference sensitivity's estimate and history (the SensitivitySpec fields of the same names).
+struct NNSMCState {
+  RowMatrix weights, mean_square;  // (5, n)
+  Vector estimate, q_previous, tau_previous, tau_before;
+  int observed = 0;
+};
+NNSMC_FIELDS(NNSMCState, weights, mean_square, estimate, q_previous, tau_previous, tau_before, observed)
 
 class NNSMC final : public Controller {
  public:
@@ -62,12 +75,10 @@ class NNSMC final : public Controller {
     Eigen::Map<Eigen::RowVectorXd>(row + 5 * n_, n_) = W_.row(0).cwiseQuotient(W_.row(1));
   }
 
-  // Weights (5 n), the law's mean square (5 n), the sensitivity's state (4 n + 1).
-  Vector final_state() const override {
-    Vector out(10 * n_ + 4 * n_ + 1);
-    out << Eigen::Map<const Vector>(W_.data(), 5 * n_),
-        Eigen::Map<const Vector>(adaptation_.mean_square().data(), 5 * n_), sensitivity_.state();
-    return out;
+  NNSMCState final_state() const {
+    NNSMCState state{W_, adaptation_.mean_square()};
+    sensitivity_.save(state);
+    return state;
   }
 
  private:

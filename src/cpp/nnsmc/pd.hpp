@@ -6,10 +6,14 @@
 
 namespace nnsmc {
 
+class PD;
+
 struct PDSpec {
+  using Law = PD;
   Vector kp, kd;
   bool gravity = false;  // pdg: add G^(q) of the nominal model
 };
+NNSMC_FIELDS(PDSpec, kp, kd, gravity)
 
 class PD final : public Controller {
  public:

@@ -12,37 +12,58 @@
 
 namespace nnsmc {
 
+// Where the payload sits, per kg, in the joint that carries it (model/robot.py).
+struct PayloadAttachment {
+  int joint = 0;
+  Eigen::Vector3d lever = Eigen::Vector3d::Zero();           // centre of mass in the joint frame [m]
+  Eigen::Matrix3d inertia_per_kg = Eigen::Matrix3d::Zero();  // [m^2]
+};
+NNSMC_FIELDS(PayloadAttachment, joint, lever, inertia_per_kg)
+
+// PayloadSchedule.changes, the one rule, computed in Python: from control period steps[i] on the
+// plant carries masses[i] [kg].
+struct PayloadChanges {
+  std::vector<long> steps;
+  std::vector<double> masses;
+};
+NNSMC_FIELDS(PayloadChanges, steps, masses)
+
+// tau_f = f1 qdot + f2 sign(qdot) (simulation/plant.py).
+struct JointFriction {
+  Vector viscous, coulomb;  // f1 [N m s/rad], f2 [N m]
+};
+NNSMC_FIELDS(JointFriction, viscous, coulomb)
+
 struct PlantSpec {
-  ModelHandle robot;                 // the payload-free robot
-  int payload_joint = 0;             // PayloadAttachment.joint
-  Eigen::Vector3d lever = Eigen::Vector3d::Zero();           // PayloadAttachment.lever [m]
-  Eigen::Matrix3d inertia_per_kg = Eigen::Matrix3d::Zero();  // PayloadAttachment.inertia_per_kg
-  std::vector<long> change_steps;    // PayloadSchedule.changes, the one rule, computed in Python:
-  std::vector<double> change_masses; // period change_steps[i] on carries change_masses[i] [kg]
-  Vector viscous, coulomb;           // f1 [N m s/rad], f2 [N m]
+  ModelHandle robot;  // the payload-free robot
+  PayloadAttachment attachment;
+  PayloadChanges changes;
+  JointFriction friction;
   ActuatorSpec actuators;
 };
+NNSMC_FIELDS(PlantSpec, robot, attachment, changes, friction, actuators)
 
 class Plant {
  public:
   explicit Plant(const PlantSpec& spec)
-      : spec_(spec), model_(spec.robot->model), data_(model_), body_(model_.inertias[spec.payload_joint]),
-        tau_(spec.viscous.size()) {
-    has_friction_ = (spec.viscous.array() != 0.0).any() || (spec.coulomb.array() != 0.0).any();
-    load_payload(spec.change_masses.empty() ? 0.0 : spec.change_masses[0]);
+      : spec_(spec), model_(spec.robot->model), data_(model_), body_(model_.inertias[spec.attachment.joint]),
+        tau_(spec.friction.viscous.size()) {
+    has_friction_ = (spec.friction.viscous.array() != 0.0).any() || (spec.friction.coulomb.array() != 0.0).any();
+    load_payload(spec.changes.masses.empty() ? 0.0 : spec.changes.masses[0]);
   }
 
   // Plant.load_payload and PayloadAttachment.loaded: the carrying body plus the payload's inertia.
   void load_payload(double mass) {
     mass_ = mass;
-    model_.inertias[spec_.payload_joint] =
-        mass == 0.0 ? body_ : body_ + Inertia(mass, spec_.lever, Eigen::Matrix3d(mass * spec_.inertia_per_kg));
+    const PayloadAttachment& at = spec_.attachment;
+    model_.inertias[at.joint] = mass == 0.0 ? body_ : body_ + Inertia(mass, at.lever, Eigen::Matrix3d(mass * at.inertia_per_kg));
   }
 
   // The payload changes due at control period k, from the change after `next` on; returns the
   // index of the next change still ahead.
   size_t load_payload_at_step(long k, size_t next) {
-    while (next < spec_.change_steps.size() && k >= spec_.change_steps[next]) load_payload(spec_.change_masses[next++]);
+    const PayloadChanges& changes = spec_.changes;
+    while (next < changes.steps.size() && k >= changes.steps[next]) load_payload(changes.masses[next++]);
     return next;
   }
 
@@ -53,7 +74,7 @@ class Plant {
   void accel(const Vector& q, const Vector& v, const Vector& tau, Vector& out, const Vector* held = nullptr) {
     if (has_friction_) {
       for (Eigen::Index i = 0; i < tau.size(); ++i)  // JointFriction.torque
-        tau_[i] = tau[i] - (spec_.viscous[i] * v[i] + spec_.coulomb[i] * (held ? (*held)[i] : sign(v[i])));
+        tau_[i] = tau[i] - (spec_.friction.viscous[i] * v[i] + spec_.friction.coulomb[i] * (held ? (*held)[i] : sign(v[i])));
       out = pinocchio::aba(model_, data_, q, v, tau_);
     } else {
       out = pinocchio::aba(model_, data_, q, v, tau);

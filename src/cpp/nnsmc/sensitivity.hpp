@@ -23,6 +23,8 @@ struct SensitivitySpec {
   Vector estimate, q_previous, tau_previous, tau_before;
   int observed = 0;  // samples seen so far (0, 1 or 2 = "at least two")
 };
+NNSMC_FIELDS(SensitivitySpec, finite_difference, scale, regularization_squared, regularization, bound, smoothing,
+             sign_only, estimate, q_previous, tau_previous, tau_before, observed)
 
 class Sensitivity {
  public:
@@ -75,12 +77,14 @@ class Sensitivity {
     observed_ = std::min(observed_ + 1, 2);
   }
 
-  // The estimator's state: estimate, q_previous, tau_previous, tau_before (n each), observed.
-  Vector state() const {
-    const Eigen::Index n = estimate_.size();
-    Vector out(4 * n + 1);
-    out << estimate_, q_previous_, tau_previous_, tau_before_, static_cast<double>(observed_);
-    return out;
+  // The estimator's state into the fields of the same names (NNSMCState).
+  template <class State>
+  void save(State& state) const {
+    state.estimate = estimate_;
+    state.q_previous = q_previous_;
+    state.tau_previous = tau_previous_;
+    state.tau_before = tau_before_;
+    state.observed = observed_;
   }
 
  private:

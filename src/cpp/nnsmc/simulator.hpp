@@ -9,34 +9,21 @@
 #include <thread>
 #include <vector>
 
-#include "adaptive_smc.hpp"
+#include <optional>
+
+#include "controllers.hpp"
 #include "hydraulics/plant.hpp"
 #include "integrators.hpp"
 #include "measurement.hpp"
-#include "nnsmc.hpp"
-#include "pd.hpp"
 #include "plant.hpp"
-#include "trajectory.hpp"
 #include "rosenbrock.hpp"
-#include "slotine_li.hpp"
-#include "smc.hpp"
+#include "trajectory.hpp"
 
 namespace nnsmc {
 
-struct ControllerSpec {
-  enum Kind { PD_LAW = 0, SMC_LAW = 1, NNSMC_LAW = 2, ASMC_LAW = 3, SLOTINE_LI_LAW = 4 };
-  int kind = PD_LAW;
-  ModelHandle nominal;
-  PDSpec pd;
-  SMCSpec smc;
-  NNSMCSpec nnsmc;
-  AdaptiveSMCSpec asmc;
-  SlotineLiSpec slotine_li;
-};
-
 struct RunSpec {
   PlantSpec plant;
-  HydraulicSpec hydraulics;  // enabled: the hydraulic bench drives the joints (sampled mode)
+  std::optional<HydraulicSpec> hydraulics;  // the hydraulic bench drives the joints (sampled mode)
   ControllerSpec controller;
   ReferenceSpec reference;
   Vector q0, v0;
@@ -46,10 +33,12 @@ struct RunSpec {
   long every = 1;    // control periods per logged row
   int substeps = 1;  // RK4 steps per period, sampled mode (Plant.substeps_for, chosen in Python)
   IntegratorSpec integrator;
-  MeasurementSpec measurement;
+  std::optional<MeasurementSpec> measurement;  // the encoder model; none: the exact state
   double position_limit = 100.0, velocity_limit = 100.0, torque_limit = 1e4;
   bool adapt = true;
 };
+NNSMC_FIELDS(RunSpec, plant, hydraulics, controller, reference, q0, v0, sampled, dt, steps, every, substeps, integrator,
+             measurement, position_limit, velocity_limit, torque_limit, adapt)
 
 struct RunOutput {
   enum Status { FINISHED = 0, LEFT_LIMITS = 1, STEP_FAILED = 2 };
@@ -58,23 +47,14 @@ struct RunOutput {
   RowMatrix q, v, tau, tau_cmd, q_read, v_read, gains;
   StepFailure failure;
   IntegrationStats stats;
-  Vector final_state;
+  ControllerState final_state;  // the adapted state after the run
   double payload_mass = 0.0;  // the payload loaded at the end
   HydraulicLog hydraulics;    // the hydraulic signals, with a hydraulic plant
   Vector plant_state;         // the hydraulic plant's final state
   Vector plant_command;       // and the torque command it holds
 };
-
-inline std::unique_ptr<Controller> make_controller(const ControllerSpec& spec) {
-  switch (spec.kind) {
-    case ControllerSpec::PD_LAW: return std::make_unique<PD>(spec.pd, spec.nominal);
-    case ControllerSpec::SMC_LAW: return std::make_unique<SMC>(spec.smc, spec.nominal);
-    case ControllerSpec::NNSMC_LAW: return std::make_unique<NNSMC>(spec.nnsmc, spec.nominal);
-    case ControllerSpec::ASMC_LAW: return std::make_unique<AdaptiveSMC>(spec.asmc, spec.nominal);
-    case ControllerSpec::SLOTINE_LI_LAW: return std::make_unique<SlotineLi>(spec.slotine_li, spec.nominal);
-  }
-  throw std::invalid_argument("unknown controller kind");
-}
+NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
+             payload_mass, hydraulics, plant_state, plant_command)
 
 // Within the limits, and finite (NaN fails every comparison).
 inline bool within(const Vector& x, double bound) {
@@ -87,36 +67,41 @@ inline void check_spec(const RunSpec& spec) {
   const Eigen::Index n = spec.q0.size();
   if (!spec.controller.nominal || !spec.plant.robot)
     throw std::invalid_argument("run specification without a nominal model or a plant model");
-  if (spec.controller.nominal->nv() != n || spec.v0.size() != n || spec.reference.dof() != n)
+  if (spec.controller.nominal->nv() != n || spec.v0.size() != n || reference_dof(spec.reference) != n)
     throw std::invalid_argument("run specification: sizes of q0, v0, the reference and the model differ");
   check_reference(spec.reference, n);
   const PlantSpec& plant = spec.plant;
   if (plant.robot->nv() != n) throw std::invalid_argument("plant model of another size");
-  if (plant.payload_joint < 0 || plant.payload_joint >= plant.robot->model.njoints)
+  if (plant.attachment.joint < 0 || plant.attachment.joint >= plant.robot->model.njoints)
     throw std::invalid_argument("payload joint out of range");
-  if (plant.change_steps.empty() || plant.change_steps.size() != plant.change_masses.size() ||
-      plant.change_steps[0] != 0)
+  const PayloadChanges& changes = plant.changes;
+  if (changes.steps.empty() || changes.steps.size() != changes.masses.size() || changes.steps[0] != 0)
     throw std::invalid_argument("payload changes: one mass per change, the first at period 0");
+  if (plant.friction.viscous.size() != n || plant.friction.coulomb.size() != n)
+    throw std::invalid_argument("joint friction: one viscous and one Coulomb coefficient per joint");
   if (plant.actuators.torque.size() != n || (plant.actuators.rate.size() && plant.actuators.rate.size() != n))
     throw std::invalid_argument("actuator limits: one per joint");
   if (spec.steps < 1 || spec.every < 1 || spec.substeps < 1 || !(spec.dt > 0.0))
     throw std::invalid_argument("run specification: steps, every, substeps and dt must be positive");
-  const HydraulicSpec& h = spec.hydraulics;
-  if (h.enabled) {
+  if (spec.hydraulics) {
+    const HydraulicSpec& h = *spec.hydraulics;
+    const ActuatorArrays& arrays = h.arrays;
     if (!spec.sampled) throw std::invalid_argument("the hydraulic plant runs in the sampled mode only");
     if (h.initial_state.size() != 6 * n) throw std::invalid_argument("hydraulic initial state: 6 nv numbers");
-    for (const Vector* x : {&h.area_a, &h.area_b, &h.dead_volume, &h.leakage, &h.travel_low, &h.travel_high,
-                            &h.stop_low, &h.stop_high, &h.stop_stiffness, &h.stop_damping})
+    for (const Vector* x : {&arrays.area_a, &arrays.area_b, &arrays.dead_volume, &arrays.leakage, &arrays.travel_low,
+                            &arrays.travel_high, &arrays.stop_low, &arrays.stop_high, &arrays.stop_stiffness,
+                            &arrays.stop_damping})
       if (x->size() != n) throw std::invalid_argument("hydraulic actuators: one value per joint");
-    for (int joint : h.cylinders)
+    for (int joint : arrays.cylinders)
       if (joint < 0 || joint >= n) throw std::invalid_argument("hydraulic cylinder joint out of range");
   }
-  const MeasurementSpec& m = spec.measurement;
-  for (const RowMatrix* noise : {&m.position_noise, &m.velocity_noise})
-    if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
-      throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
-  if (spec.controller.kind == ControllerSpec::NNSMC_LAW) {
-    const NNSMCSpec& w = spec.controller.nnsmc;
+  if (spec.measurement)
+    for (const RowMatrix* noise : {&spec.measurement->position_noise, &spec.measurement->velocity_noise})
+      if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
+        throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
+  integration_method(spec.integrator);
+  if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&spec.controller.law)) {
+    const NNSMCSpec& w = *nnsmc;
     const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
                                  w.adaptation.normalized ? &w.adaptation.max_step : &w.adaptation.learning_rates};
     for (const RowMatrix* block : blocks)
@@ -129,7 +114,7 @@ class Simulation {
  public:
   explicit Simulation(const RunSpec& spec)
       : spec_(spec), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
-        controller_(make_controller(spec.controller)), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
+        controller_(spec.controller), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
         ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
         v_next_(n_), a0_(n_) {}
 
@@ -141,12 +126,12 @@ class Simulation {
     out.tau.resize(rows, n_);
     out.tau_cmd.resize(rows, n_);
     out.gains.resize(rows, controller_->gain_width());
-    if (spec_.measurement.enabled) {
+    if (spec_.measurement) {
       out.q_read.resize(rows, n_);
       out.v_read.resize(rows, n_);
     }
-    if (spec_.hydraulics.enabled) {
-      HydraulicPlant bench(spec_.hydraulics, plant_, n_);
+    if (spec_.hydraulics) {
+      HydraulicPlant bench(*spec_.hydraulics, plant_, n_);
       out.hydraulics.resize(rows, n_);
       sampled(out, bench);
       out.plant_state = bench.state();
@@ -157,7 +142,7 @@ class Simulation {
     } else {
       continuous(out);
     }
-    out.final_state = controller_->final_state();
+    out.final_state = controller_.final_state();
     out.payload_mass = plant_.mass();
     return out;
   }
@@ -171,7 +156,7 @@ class Simulation {
     out.v.row(row) = v_.transpose();
     out.tau.row(row) = tau_.transpose();
     out.tau_cmd.row(row) = tau_cmd_.transpose();
-    if (spec_.measurement.enabled) {
+    if (spec_.measurement) {
       out.q_read.row(row) = q_read.transpose();
       out.v_read.row(row) = v_read.transpose();
     }
@@ -191,7 +176,8 @@ class Simulation {
   template <class Drive>
   void sampled(RunOutput& out, Drive& drive) {
     const double dt = spec_.dt;
-    Sensor sensor(spec_.measurement, dt, n_);
+    static const MeasurementSpec exact;
+    Sensor sensor(spec_.measurement ? *spec_.measurement : exact, dt, n_);
     size_t change = plant_.load_payload_at_step(0, 0);
     drive.start();
     for (long k = 0; k < spec_.steps; ++k) {
@@ -199,7 +185,7 @@ class Simulation {
       reference_at(k);
       const Vector* q_read = &q_;
       const Vector* v_read = &v_;
-      if (spec_.measurement.enabled) {
+      if (spec_.measurement) {
         sensor.measure(k, q_, q_read_, v_read_);
         q_read = &q_read_;
         v_read = &v_read_;
@@ -220,6 +206,7 @@ class Simulation {
   void continuous(RunOutput& out) {
     const double dt = spec_.dt;
     const IntegratorSpec& method = spec_.integrator;
+    const IntegratorSpec::Method kind = integration_method(method);
     DormandPrince45 dp45(method, n_);
     Rosenbrock2 ros2(method, n_);
     FixedStepRK4 rk4(method, n_);
@@ -245,12 +232,12 @@ class Simulation {
       q_next_ = q_;
       v_next_ = v_;
       const double t_end = static_cast<double>(k + 1) * dt;
-      if (method.method == IntegratorSpec::DP45) {
+      if (kind == IntegratorSpec::DP45) {
         if (!dp45.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
         }
-      } else if (method.method == IntegratorSpec::ROS2) {
+      } else if (kind == IntegratorSpec::ROS2) {
         if (!ros2.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, plant_.mass(), out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
@@ -262,15 +249,13 @@ class Simulation {
       q_ = q_next_;
       v_ = v_next_;
     }
-    out.stats = method.method == IntegratorSpec::ROS2 ? ros2.stats
-                : method.method == IntegratorSpec::RK4  ? rk4.stats
-                                                        : dp45.stats;
+    out.stats = kind == IntegratorSpec::ROS2 ? ros2.stats : kind == IntegratorSpec::RK4 ? rk4.stats : dp45.stats;
   }
 
   const RunSpec& spec_;
   int n_;
   Plant plant_;
-  std::unique_ptr<Controller> controller_;
+  AnyController controller_;
   Vector q_, v_, tau_, tau_cmd_;
   ReferenceSample ref_, stage_ref_;
   Vector stage_tau_, q_read_, v_read_, q_next_, v_next_, a0_;

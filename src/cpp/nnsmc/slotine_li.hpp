@@ -13,12 +13,22 @@
 
 namespace nnsmc {
 
+class SlotineLi;
+
 struct SlotineLiSpec {
+  using Law = SlotineLi;
   Vector slope, damping, adaptation_gain;  // Lambda, K_D, Gamma (10 nb)
   Vector parameters;                       // theta at the start of the run (10 nb)
   double min_mass = 0.0, min_eigenvalue = 0.0, dt = 0.0;
   bool log_masses = false;  // one body per joint: log the estimated masses
 };
+NNSMC_FIELDS(SlotineLiSpec, slope, damping, adaptation_gain, parameters, min_mass, min_eigenvalue, dt, log_masses)
+
+// The adapted state after a run (SlotineLiController.parameters).
+struct SlotineLiState {
+  Vector parameters;  // theta (10 nb)
+};
+NNSMC_FIELDS(SlotineLiState, parameters)
 
 // Project each body's dynamic parameters onto J >= min_eigenvalue, m >= min_mass, in place
 // (slotine_li.project_consistent); consistent bodies are left bit-for-bit unchanged.
@@ -81,7 +91,7 @@ class SlotineLi final : public Controller {
   void log_gains(double* row) const override {
     for (int j = 0; j < n_; ++j) row[j] = theta_[10 * j];
   }
-  Vector final_state() const override { return theta_; }
+  SlotineLiState final_state() const { return {theta_}; }
 
  private:
   void regressor(const Vector& q, const Vector& v, const ReferenceSample& ref) {

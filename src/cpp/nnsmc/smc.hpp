@@ -7,9 +7,13 @@
 
 namespace nnsmc {
 
+class SMC;
+
 struct SMCSpec {
+  using Law = SMC;
   Vector slope, robust_gain, switching_gain;  // lambda [1/s], K [N m s/rad], alpha [N m]
 };
+NNSMC_FIELDS(SMCSpec, slope, robust_gain, switching_gain)
 
 class SMC final : public Controller {
  public:

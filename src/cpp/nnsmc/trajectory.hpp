@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <variant>
 
 #include "model.hpp"
 
@@ -16,6 +17,7 @@ namespace nnsmc {
 struct SinusoidSpec {
   Vector offset, amplitude, omega, phase, speed, curvature;
 };
+NNSMC_FIELDS(SinusoidSpec, offset, amplitude, omega, phase, speed, curvature)
 
 inline void sample_sinusoid(const SinusoidSpec& r, double t, ReferenceSample& out) {
   const Eigen::Index n = r.offset.size();
@@ -40,6 +42,7 @@ struct PiecewisePolynomialSpec {
 
   Eigen::Index pieces() const { return breaks.size() - 1; }
 };
+NNSMC_FIELDS(PiecewisePolynomialSpec, breaks, coefficients, velocity, acceleration, degree)
 
 // numpy's clip(searchsorted(breaks, t, "right") - 1, 0, k - 1): the last break <= t, and the end
 // pieces beyond the breaks.
@@ -69,35 +72,30 @@ inline void sample_piecewise_polynomial(const PiecewisePolynomialSpec& r, double
   }
 }
 
-// The run's reference: one of the two kinds.
-struct ReferenceSpec {
-  enum Kind { SINUSOID = 0, PIECEWISE_POLYNOMIAL = 1 };
-  int kind = SINUSOID;
-  SinusoidSpec sinusoid;
-  PiecewisePolynomialSpec piecewise_polynomial;
+// The run's reference: one of the closed set of kinds, each a struct above.
+using ReferenceSpec = std::variant<SinusoidSpec, PiecewisePolynomialSpec>;
 
-  Eigen::Index dof() const {
-    return kind == PIECEWISE_POLYNOMIAL ? piecewise_polynomial.coefficients.cols() : sinusoid.offset.size();
-  }
-};
+inline Eigen::Index reference_dof(const SinusoidSpec& r) { return r.offset.size(); }
+inline Eigen::Index reference_dof(const PiecewisePolynomialSpec& r) { return r.coefficients.cols(); }
+inline Eigen::Index reference_dof(const ReferenceSpec& r) {
+  return std::visit([](const auto& kind) { return reference_dof(kind); }, r);
+}
 
+inline void sample_reference(const SinusoidSpec& r, double t, ReferenceSample& out) { sample_sinusoid(r, t, out); }
+inline void sample_reference(const PiecewisePolynomialSpec& r, double t, ReferenceSample& out) {
+  sample_piecewise_polynomial(r, t, out);
+}
 inline void sample_reference(const ReferenceSpec& r, double t, ReferenceSample& out) {
-  if (r.kind == ReferenceSpec::PIECEWISE_POLYNOMIAL)
-    sample_piecewise_polynomial(r.piecewise_polynomial, t, out);
-  else
-    sample_sinusoid(r.sinusoid, t, out);
+  std::visit([&](const auto& kind) { sample_reference(kind, t, out); }, r);
 }
 
 // Sizes and order checked once per run, so that sampling needs no checks.
-inline void check_reference(const ReferenceSpec& r, Eigen::Index n) {
-  if (r.kind == ReferenceSpec::SINUSOID) {
-    const SinusoidSpec& s = r.sinusoid;
-    for (const Vector* v : {&s.offset, &s.amplitude, &s.omega, &s.phase, &s.speed, &s.curvature})
-      if (v->size() != n) throw std::invalid_argument("sinusoid reference: one constant per joint is needed");
-    return;
-  }
-  if (r.kind != ReferenceSpec::PIECEWISE_POLYNOMIAL) throw std::invalid_argument("unknown reference kind");
-  const PiecewisePolynomialSpec& p = r.piecewise_polynomial;
+inline void check_reference(const SinusoidSpec& s, Eigen::Index n) {
+  for (const Vector* v : {&s.offset, &s.amplitude, &s.omega, &s.phase, &s.speed, &s.curvature})
+    if (v->size() != n) throw std::invalid_argument("sinusoid reference: one constant per joint is needed");
+}
+
+inline void check_reference(const PiecewisePolynomialSpec& p, Eigen::Index n) {
   const Eigen::Index k = p.pieces(), d = p.degree;
   if (k < 1 || d < 2)
     throw std::invalid_argument("piecewise polynomial reference: at least one piece of degree >= 2 is needed");
@@ -108,6 +106,10 @@ inline void check_reference(const ReferenceSpec& r, Eigen::Index n) {
       p.coefficients.cols() != n || p.velocity.cols() != n || p.acceleration.cols() != n)
     throw std::invalid_argument(
         "piecewise polynomial reference: coefficients must have (pieces (degree + 1 - derivative), nv) entries");
+}
+
+inline void check_reference(const ReferenceSpec& r, Eigen::Index n) {
+  std::visit([&](const auto& kind) { check_reference(kind, n); }, r);
 }
 
 }  // namespace nnsmc

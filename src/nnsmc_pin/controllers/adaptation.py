@@ -226,6 +226,29 @@ class WeightBox:
         return values
 
 
+@dataclass(frozen=True)
+class AdaptationSpec:
+    """The kernel record of an NNSMC adaptation law (``adaptation.hpp``, ``learning_rate.hpp``).
+
+    ``normalized`` tells the two built-in laws apart; the fields of the other law are None. The
+    weight box ``lower``, ``upper`` and the rates have shape (5, nv).
+    """
+
+    normalized: bool
+    lower: Vector
+    upper: Vector
+    full_gradient: bool
+    learning_rates: Vector | None
+    gain_threshold: float | None
+    slope_threshold: float | None
+    gain_dead_zone: float | None
+    slope_dead_zone: float | None
+    beta: float | None
+    epsilon: float | None
+    max_step: Vector | None
+    mean_square: Vector | None
+
+
 class AdaptationLaw(ABC):
     """What every adaptation law of the NNSMC weights shares: dead zones, box, gradient.
 
@@ -392,6 +415,24 @@ class GradientAdaptation(AdaptationLaw):
                 f"learning_rates must be finite and >= 0, got {self.learning_rates}."
             )
         self._step = np.empty((5, n))
+
+    def kernel_spec(self) -> AdaptationSpec:
+        """What the kernel's ``adaptation.hpp`` runs: the gradient law (:mod:`nnsmc_pin.boundary`)."""
+        return AdaptationSpec(
+            normalized=False,
+            lower=self.box.lower,
+            upper=self.box.upper,
+            full_gradient=self.full_gradient,
+            learning_rates=self.learning_rates,
+            gain_threshold=self.gain_threshold,
+            slope_threshold=self.slope_threshold,
+            gain_dead_zone=None,
+            slope_dead_zone=None,
+            beta=None,
+            epsilon=None,
+            max_step=None,
+            mean_square=None,
+        )
 
     def __repr__(self) -> str:
         return (

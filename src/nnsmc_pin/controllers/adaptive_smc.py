@@ -16,6 +16,8 @@ Discretization: one Euler step per control period, ``alpha_{k+1} = P(alpha_k + d
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -33,6 +35,33 @@ DEFAULT_ADAPTATION_RATE = 200.0
 """Default gamma [N m / rad]: ``|s| = 0.1 rad/s`` raises alpha by 20 N m/s (our choice)."""
 DEFAULT_DEAD_ZONE = 0.02
 """Default epsilon [rad/s]: about ``lambda`` times two encoder counts for lambda = 10 1/s."""
+
+
+@dataclass(frozen=True)
+class AdaptiveSMCSpec:
+    """The kernel record of the adaptive SMC (``adaptive_smc.hpp``).
+
+    ``switching_gain`` is the gain at the start of the run, the other fields the controller's attributes
+    of the same names.
+    """
+
+    slope: Vector
+    robust_gain: Vector
+    switching_gain: Vector
+    adaptation_rate: Vector
+    dead_zone: Vector
+    boundary_layer: Vector
+    min_switching_gain: Vector
+    max_switching_gain: Vector
+    decrease: bool
+    dt: float
+
+
+@dataclass(frozen=True)
+class AdaptiveSMCState:
+    """The adapted state after a kernel run: the switching gain alpha [N m]. Shape (nv,)."""
+
+    switching_gain: Vector
 
 
 class AdaptiveSlidingModeController(Controller):
@@ -150,3 +179,11 @@ class AdaptiveSlidingModeController(Controller):
     def adapted_gains(self) -> dict[str, Vector]:
         """``alpha``: the switching gain [N m]. Shape (nv,)."""
         return {"alpha": self.switching_gain.copy()}
+
+    def kernel_spec(self) -> AdaptiveSMCSpec:
+        """What the kernel's ``adaptive_smc.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return AdaptiveSMCSpec(**{f.name: getattr(self, f.name) for f in fields(AdaptiveSMCSpec)})
+
+    def restore_state(self, state: AdaptiveSMCState) -> None:
+        """Take the adapted state a kernel run ended with, as after a Python run."""
+        self.switching_gain = np.array(state.switching_gain, dtype=float)

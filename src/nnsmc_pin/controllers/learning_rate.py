@@ -32,6 +32,7 @@ from nnsmc_pin.controllers.adaptation import (
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
+    AdaptationSpec,
     NNSMCWeights,
     WeightBox,
     weight_block,
@@ -105,6 +106,24 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         self.beta = float(np.exp(-self.dt / self.memory))
         """Forgetting factor of the mean square per step, ``exp(-dt / memory)``."""
         self.reset()
+
+    def kernel_spec(self) -> AdaptationSpec:
+        """What the kernel's ``learning_rate.hpp`` runs: the normalized law, its mean square included."""
+        return AdaptationSpec(
+            normalized=True,
+            lower=self.box.lower,
+            upper=self.box.upper,
+            full_gradient=self.full_gradient,
+            learning_rates=None,
+            gain_threshold=None,
+            slope_threshold=None,
+            gain_dead_zone=self.gain_dead_zone,
+            slope_dead_zone=self.slope_dead_zone,
+            beta=self.beta,
+            epsilon=self.epsilon,
+            max_step=self.max_step,
+            mean_square=self.mean_square,
+        )
 
     def __repr__(self) -> str:
         return (

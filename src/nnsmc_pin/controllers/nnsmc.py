@@ -25,14 +25,18 @@ is the initial offset gain ``k_i3`` (Figure 9c plots "offset gains"). Both are p
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nnsmc_pin.boundary import KernelUnsupported, kernel_spec_of
 from nnsmc_pin.controllers.adaptation import (
     DEFAULT_GRADIENT_PATH,
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
+    AdaptationSpec,
     GradientAdaptation,
     NNSMCWeights,
     WeightBox,
@@ -44,6 +48,7 @@ from nnsmc_pin.controllers.sensitivity import (
     FiniteDifferenceSensitivity,
     ModelSensitivity,
     PlantSensitivity,
+    SensitivitySpec,
 )
 from nnsmc_pin.controllers.sliding_surface import sliding_surface, slope_surface
 from nnsmc_pin.controllers.table2 import (
@@ -83,6 +88,38 @@ def initial_weights(
         gain_vector(table2_gain(k2, TABLE2_SWITCHING_GAIN, "k2", n), "k2", n, allow_zero=True),
         gain_vector(table2_gain(k3, TABLE2_OFFSET_GAIN, "k3", n), "k3", n, allow_zero=True),
     )
+
+
+@dataclass(frozen=True)
+class NNSMCSpec:
+    """The kernel record of the NNSMC (``nnsmc.hpp``).
+
+    The weights at the start of the run, shape (5, nv), the network's bias input K_o of eq. (21), and the
+    records of the law and the sensitivity it is composed with.
+    """
+
+    weights: Vector
+    offset_input: float
+    adaptation: AdaptationSpec
+    sensitivity: SensitivitySpec
+
+
+@dataclass(frozen=True)
+class NNSMCState:
+    """The adapted state after a kernel run.
+
+    The weights (5, nv), the normalized law's mean square (5, nv; empty for the gradient law) and the
+    finite-difference sensitivity's estimate and history (:class:`SensitivitySpec`'s fields of the same
+    names).
+    """
+
+    weights: Vector
+    mean_square: Vector
+    estimate: Vector
+    q_previous: Vector
+    tau_previous: Vector
+    tau_before: Vector
+    observed: int
 
 
 class NeuralSlidingModeController(Controller):
@@ -258,6 +295,42 @@ class NeuralSlidingModeController(Controller):
     def adapted_gains(self) -> dict[str, Vector]:
         """``lambda1``, ``lambda2``, ``k1``, ``k2``, ``k3`` and ``lambda_eqv``, each shape (nv,)."""
         return self.weights.as_dict()
+
+    def kernel_spec(self) -> NNSMCSpec:
+        """What the kernel's ``nnsmc.hpp`` runs.
+
+        The network and its composition, each part's own record (:mod:`nnsmc_pin.boundary`).  Raises:
+        KernelUnsupported: The law or the sensitivity is not built in, or the model sensitivity is built
+        on another model than the controller's.
+        """
+        sensitivity = self.sensitivity
+        if isinstance(sensitivity, ModelSensitivity) and sensitivity.robot is not self.robot:
+            raise KernelUnsupported(
+                "the ModelSensitivity is built on another model than the controller's"
+            )
+        return NNSMCSpec(
+            self.weights.values,
+            self.offset_input,
+            kernel_spec_of(self.adaptation, "adaptation law", builtin="built in"),
+            kernel_spec_of(sensitivity, "sensitivity", builtin="built in"),
+        )
+
+    def restore_state(self, state: NNSMCState) -> None:
+        """Take the adapted state a kernel run ended with, as after a Python run."""
+        self.weights.values[...] = state.weights
+        mean_square = getattr(self.adaptation, "mean_square", None)  # the normalized law's
+        if mean_square is not None:
+            mean_square[...] = state.mean_square
+        if isinstance(self.sensitivity, FiniteDifferenceSensitivity):
+            observed = state.observed
+            self.sensitivity.restore(
+                state.estimate,
+                (
+                    state.q_previous if observed >= 1 else None,
+                    state.tau_previous if observed >= 1 else None,
+                    state.tau_before if observed >= 2 else None,
+                ),
+            )
 
 
 FINITE_DIFFERENCE_REFERENCE_INERTIA = 1.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -12,6 +14,15 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 
 Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PDSpec:
+    """The kernel record of PD and PD+G (``pd.hpp``): gains [N m/rad], [N m s/rad], shape (nv,)."""
+
+    kp: Vector
+    kd: Vector
+    gravity: bool
 
 
 class PDController(Controller):
@@ -49,6 +60,10 @@ class PDController(Controller):
         """PD torque [N m], eq. (7). Shape (nv,)."""
         return self.kp * (ref.q - q) + self.kd * (ref.v - v)
 
+    def kernel_spec(self) -> PDSpec:
+        """What the kernel's ``pd.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return PDSpec(self.kp, self.kd, gravity=False)
+
 
 class PDGravityController(PDController):
     """PD plus gravity compensation from the nominal model: ``tau = G^(q) - Kp e - Kd e'``.
@@ -74,3 +89,7 @@ class PDGravityController(PDController):
         tau += self.kp * (ref.q - q)
         tau += self.kd * (ref.v - v)
         return tau
+
+    def kernel_spec(self) -> PDSpec:
+        """What the kernel's ``pd.hpp`` runs, gravity compensation on."""
+        return PDSpec(self.kp, self.kd, gravity=True)

@@ -24,6 +24,7 @@ clipped, filtered estimate sits at 0 and the adaptation never starts. Print the 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -36,6 +37,30 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.validation import positive_time
 
 Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SensitivitySpec:
+    """The kernel record of a plant sensitivity (``sensitivity.hpp``).
+
+    ``finite_difference`` tells the two built-in estimators apart; the other's fields are None.
+    The finite-difference estimator's state (``estimate`` and the history ``q_previous``,
+    ``tau_previous``, ``tau_before``, each shape (nv,), of which ``observed`` = 0, 1 or 2 samples
+    are known) crosses with it, so a run continues where the last one ended.
+    """
+
+    finite_difference: bool
+    scale: float | None
+    regularization_squared: float | None
+    regularization: float | None
+    bound: float | None
+    smoothing: float | None
+    sign_only: bool | None
+    estimate: Vector | None
+    q_previous: Vector | None
+    tau_previous: Vector | None
+    tau_before: Vector | None
+    observed: int | None
 
 
 class PlantSensitivity(ABC):
@@ -83,6 +108,10 @@ class ModelSensitivity(PlantSensitivity):
 
     def __repr__(self) -> str:
         return f"ModelSensitivity(dt={self.dt})"
+
+    def kernel_spec(self) -> SensitivitySpec:
+        """What the kernel's ``sensitivity.hpp`` runs: the model's (:mod:`nnsmc_pin.boundary`)."""
+        return SensitivitySpec(False, self.scale, *(None,) * 10)
 
     def sensitivity(self, q: Vector) -> Vector:
         """``dt^2 / 2 diag(M^-1(q))`` [rad/(N m)]. Shape (nv,)."""
@@ -163,6 +192,24 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
     def history(self) -> tuple[Vector | None, Vector | None, Vector | None]:
         """``(q_{k-1}, tau_{k-1}, tau_{k-2})`` of the last observed samples, None before them."""
         return self._q_previous, self._tau_previous, self._tau_before
+
+    def kernel_spec(self) -> SensitivitySpec:
+        """What the kernel's ``sensitivity.hpp`` runs: the estimator and its state."""
+        q_previous, tau_previous, tau_before = self.history
+        return SensitivitySpec(
+            finite_difference=True,
+            scale=None,
+            regularization_squared=self.regularization**2,
+            regularization=self.regularization,
+            bound=self.bound,
+            smoothing=self.smoothing,
+            sign_only=self.sign_only,
+            estimate=self.estimate,
+            q_previous=q_previous,
+            tau_previous=tau_previous,
+            tau_before=tau_before,
+            observed=0 if q_previous is None else 1 if tau_before is None else 2,
+        )
 
     def restore(
         self,

@@ -47,6 +47,8 @@ Y_k^T s_k)``, with ``Y_k`` and ``s_k`` the regressor and surface at sample ``k``
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -139,6 +141,31 @@ def project_consistent(
 def is_consistent(parameters: ArrayLike, tolerance: float = 1e-9) -> bool:
     """Whether every body's pseudo-inertia matrix is positive semi-definite, up to ``tolerance``."""
     return bool(np.all(np.linalg.eigvalsh(pseudo_inertia(parameters))[:, 0] >= -tolerance))
+
+
+@dataclass(frozen=True)
+class SlotineLiSpec:
+    """The kernel record of Slotine-Li (``slotine_li.hpp``).
+
+    ``parameters`` are theta at the start of the run (10 per body), ``log_masses`` whether the bodies are
+    the joints' (their masses are the logged gains).
+    """
+
+    slope: Vector
+    damping: Vector
+    adaptation_gain: Vector
+    parameters: Vector
+    min_mass: float
+    min_eigenvalue: float
+    dt: float
+    log_masses: bool
+
+
+@dataclass(frozen=True)
+class SlotineLiState:
+    """The adapted state after a kernel run: theta, 10 per body."""
+
+    parameters: Vector
 
 
 class SlotineLiController(Controller):
@@ -270,3 +297,25 @@ class SlotineLiController(Controller):
         if self.bodies != self.robot.nv:
             return {}
         return {"mass": self.masses()}
+
+    def kernel_spec(self) -> SlotineLiSpec:
+        """What the kernel's ``slotine_li.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return SlotineLiSpec(
+            self.slope,
+            self.damping,
+            self.adaptation_gain,
+            self.parameters,
+            self.min_mass,
+            self.min_eigenvalue,
+            self.dt,
+            log_masses=self.bodies == self.robot.nv,
+        )
+
+    def restore_state(self, state: SlotineLiState) -> None:
+        """Take the adapted state a kernel run ended with, as after a Python run."""
+        parameters = np.array(state.parameters, dtype=float)
+        if parameters.shape != self.parameters.shape:
+            raise ConfigurationError(
+                f"Slotine-Li parameters of shape {parameters.shape}, expected {self.parameters.shape}."
+            )
+        self.parameters = parameters

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -41,6 +43,15 @@ def sliding_mode_gains(
             allow_zero=True,
         ),
     )
+
+
+@dataclass(frozen=True)
+class SMCSpec:
+    """The kernel record of SMC (``smc.hpp``): lambda [1/s], K [N m s/rad], alpha [N m], (nv,)."""
+
+    slope: Vector
+    robust_gain: Vector
+    switching_gain: Vector
 
 
 class SlidingModeController(Controller):
@@ -94,3 +105,7 @@ class SlidingModeController(Controller):
         tau -= self.switching_gain * np.tanh(s)
         tau -= self.robust_gain * s
         return tau
+
+    def kernel_spec(self) -> SMCSpec:
+        """What the kernel's ``smc.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return SMCSpec(self.slope, self.robust_gain, self.switching_gain)

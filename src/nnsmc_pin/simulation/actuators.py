@@ -21,6 +21,18 @@ Vector = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
+class ActuatorSpec:
+    """The kernel record of the actuator limits (``actuators.hpp``).
+
+    Torque [N m], rate [N m/s] or None, and whether any limit can act.
+    """
+
+    torque: Vector
+    rate: Vector | None
+    limited: bool
+
+
+@dataclass(frozen=True)
 class ActuatorLimits:
     """Per-joint torque and torque-rate limits of the drives.
 
@@ -63,6 +75,10 @@ class ActuatorLimits:
     def limited(self) -> bool:
         """Whether any limit can act."""
         return self.rate is not None or bool(np.isfinite(self.torque).any())
+
+    def kernel_spec(self) -> ActuatorSpec:
+        """What the kernel's ``actuators.hpp`` applies (:mod:`nnsmc_pin.boundary`)."""
+        return ActuatorSpec(self.torque, self.rate, self.limited)
 
     def clip(self, tau_cmd: Vector) -> Vector:
         """The deliverable torque [N m] for the command ``tau_cmd`` [N m]. Shape (nv,)."""

@@ -217,6 +217,28 @@ class Integrator(Protocol):
         """
 
 
+@dataclass(frozen=True)
+class IntegratorSpec:
+    """The kernel record of an integrator (``integrators.hpp``, ``rosenbrock.hpp``), named by ``method``.
+
+    The fields another method does not read are None.
+    """
+
+    method: str
+    step: float | None
+    rtol: float | None
+    atol_q: float | None
+    atol_v: float | None
+    first_step: float | None
+    min_step: float | None
+    max_step: float | None
+    safety: float | None
+    min_factor: float | None
+    max_factor: float | None
+    max_rejections: int | None
+    jacobian_every: int | None
+
+
 class FixedStepRK4:
     """RK4 with a fixed step that divides the control period.
 
@@ -274,6 +296,10 @@ class FixedStepRK4:
         stats.largest_step = max(stats.largest_step, h)
         return q, v
 
+    def kernel_spec(self) -> IntegratorSpec:
+        """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return IntegratorSpec(self.name, self.step, *(None,) * 11)
+
 
 class ErrorControlledIntegrator:
     """Error-per-step control shared by the adaptive methods (:class:`DormandPrince45`, ROS2).
@@ -304,6 +330,25 @@ class ErrorControlledIntegrator:
     """``-1 / (q + 1)`` for an error estimate of order ``q``."""
     _h: float | None
     """The step carried to the next ``advance`` [s]."""
+    name: str
+    """The method's name, a subclass's (``dp45``, ``ros2``)."""
+
+    def error_control_spec(self, jacobian_every: int | None = None) -> IntegratorSpec:
+        """The kernel record of this method's step-size control (a subclass names its method)."""
+        return IntegratorSpec(
+            self.name,
+            None,
+            self.rtol,
+            *self.atol,
+            self.first_step or 0.0,
+            self.min_step,
+            self.max_step,
+            self.safety,
+            self.min_factor,
+            self.max_factor,
+            self.max_rejections,
+            jacobian_every,
+        )
 
     def __init__(
         self,
@@ -456,6 +501,10 @@ class DormandPrince45(ErrorControlledIntegrator):
             rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor, max_rejections
         )
         self.reset()
+
+    def kernel_spec(self) -> IntegratorSpec:
+        """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return self.error_control_spec()
 
     def __repr__(self) -> str:
         return (

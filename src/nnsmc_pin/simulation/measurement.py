@@ -37,6 +37,19 @@ PAPER_ENCODER_COUNTS = 4 * 5000
 
 
 @dataclass(frozen=True)
+class MeasurementSpec:
+    """The kernel record of the encoder model over one run (``measurement.hpp``).
+
+    The count [rad] (0 for none), the filter's beta, and the noise tables (steps, nv) or None.
+    """
+
+    resolution: float
+    beta: float
+    position_noise: Vector | None
+    velocity_noise: Vector | None
+
+
+@dataclass(frozen=True)
 class MeasurementModel:
     """Sensor model of the joint encoders. Every joint is assumed revolute.
 
@@ -109,6 +122,10 @@ class MeasurementModel:
     def sensor(self, dt: float, nv: int) -> Sensor:
         """A fresh stateful sensor sampled every ``dt`` [s] for ``nv`` joints."""
         return Sensor(self, dt, nv)
+
+    def kernel_spec(self, dt: float, steps: int, nv: int) -> MeasurementSpec:
+        """What the kernel's ``measurement.hpp`` reads over ``steps`` samples of ``dt`` [s]."""
+        return MeasurementSpec(self.resolution, self.filter_factor(dt), *self.noise_tables(steps, nv))
 
 
 class Sensor:

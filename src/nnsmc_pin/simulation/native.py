@@ -5,17 +5,16 @@ The kernel (C++17 on the Pinocchio of the ``pin`` wheel, bound with nanobind; so
 the GIL released: reference, plant (``aba`` of the true model per payload level, friction),
 controller, integrator, measurement model, divergence detection and logging into preallocated
 arrays. It is an implementation of the Python loop (:func:`~.simulator.run_python`), which stays
-the specification: ``tests/test_native.py`` holds the two equal to 1e-9 for every built-in
+the specification: ``tests/test_native.py`` holds the two equal to 1e-9 for every registered
 controller and both modes.
 
-What the kernel runs: the built-in controllers exactly (``pd``, ``pdg``, ``smc``, ``asmc``,
-``slotine_li``, and the NNSMC composed with either built-in sensitivity and either built-in
-adaptation law, which covers the configurations ``nnsmc``, ``nnsmc_fd`` and ``nnsmc_auto``; a user's
-subclass is Python code, so it runs on the Python engine), sinusoidal and spline references
-(waypoints and tables), the ``dp45``, ``rk4`` and ``ros2`` integrators, the encoder model, and the
-hydraulic bench (:class:`~nnsmc_pin.simulation.hydraulics.plant.HydraulicPlant` with its built-in
-valve, inner loop and actuators; ``src/cpp/nnsmc/hydraulics/``).
-:func:`unsupported` says why a run is not among them.
+What crosses the boundary is declared once per part: each built-in part returns its kernel record
+from its own ``kernel_spec()`` (:mod:`nnsmc_pin.boundary`), :func:`kernel_run` gathers them into
+a :class:`RunSpec` record, and the copier moves it into the kernel's structs by name. So the
+engine choice follows from what a run contains: a part without a kernel twin (a user's class, a
+subclass of a built-in) or a field the kernel does not declare makes :func:`unsupported` give the
+reason, ``auto`` run the Python loop and ``native`` refuse. The adapted states come back as named
+structs (``controllers.hpp``'s ``ControllerState``) into the controller's ``restore_state``.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
 :class:`~nnsmc_pin.model.robot.RobotModel` and cached beside it; a batch shares them read-only
@@ -28,38 +27,25 @@ import os
 import warnings
 import weakref
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, get_type_hints
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 from packaging.version import Version
 
-from nnsmc_pin.controllers.adaptation import GradientAdaptation
-from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
+from nnsmc_pin.boundary import KernelUnsupported, from_kernel, kernel_spec_of, to_kernel
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.controllers.learning_rate import NormalizedGradientAdaptation
-from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
-from nnsmc_pin.controllers.pd import PDController, PDGravityController
-from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity, ModelSensitivity
-from nnsmc_pin.controllers.slotine_li import PARAMETERS_PER_BODY, SlotineLiController
-from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.simulation.actuators import ActuatorLimits
-from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator
-from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop
-from nnsmc_pin.simulation.hydraulics.parameters import INNER_LOOP_MODES
-from nnsmc_pin.simulation.hydraulics.plant import SIGNALS, ActuatorArrays, HydraulicPlant
-from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
-from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
-from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
-from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.simulation.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
+from nnsmc_pin.simulation.integrators import DormandPrince45, IntegrationStats, IntegratorSpec
+from nnsmc_pin.simulation.measurement import MeasurementSpec
+from nnsmc_pin.simulation.plant import PlantSpec
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
-from nnsmc_pin.trajectory import SinusoidalReference, SplineReference
 
 _IMPORT_ERROR: str | None = None
 try:
@@ -81,35 +67,40 @@ BATCH = 32
 
 Vector = NDArray[np.float64]
 
-NATIVE_CONTROLLERS: tuple[type[Controller], ...] = (
-    PDController,
-    PDGravityController,
-    SlidingModeController,
-    NeuralSlidingModeController,
-    AdaptiveSlidingModeController,
-    SlotineLiController,
-)
-"""Controller classes the kernel implements, matched exactly (a subclass is Python code)."""
 
-NATIVE_ADAPTATION_LAWS: dict[type, bool] = {
-    GradientAdaptation: False,
-    NormalizedGradientAdaptation: True,
-}
-"""The NNSMC adaptation laws the kernel implements, matched exactly, and whether each is the
-normalized one (``AdaptationSpec.normalized``)."""
+@dataclass(frozen=True)
+class ControllerSpec:
+    """The kernel record of the controller (``controllers.hpp``).
 
-NATIVE_SENSITIVITIES: dict[type, bool] = {
-    ModelSensitivity: False,
-    FiniteDifferenceSensitivity: True,
-}
-"""The plant sensitivities the kernel implements, matched exactly, and whether each is the
-finite-difference one (``SensitivitySpec.finite_difference``)."""
+    The nominal model and the record of the law, one of the closed set ``ControllerLaw``.
+    """
 
-NATIVE_REFERENCES: tuple[type, ...] = (SinusoidalReference, SplineReference)
-"""Reference classes the kernel samples, matched exactly (a subclass may override the sampling)."""
+    nominal: RobotModel
+    law: Any
 
-_DRIVES = (RotaryActuator, CylinderActuator)
-"""The hydraulic actuators the kernel implements, matched exactly."""
+
+@dataclass(frozen=True)
+class RunSpec:
+    """The kernel record of one run (``simulator.hpp``): every part's record, and the timing."""
+
+    plant: PlantSpec
+    hydraulics: HydraulicSpec | None
+    controller: ControllerSpec
+    reference: Any
+    q0: Vector
+    v0: Vector
+    sampled: bool
+    dt: float
+    steps: int
+    every: int
+    substeps: int
+    integrator: IntegratorSpec | None
+    measurement: MeasurementSpec | None
+    position_limit: float
+    velocity_limit: float
+    torque_limit: float
+    adapt: bool
+
 
 _MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary()
 
@@ -133,105 +124,17 @@ def warn_unavailable() -> None:
 
 
 def unsupported(spec: SimulationSpec) -> str | None:
-    """Why the kernel cannot run ``spec``, or None when it can."""
+    """Why the kernel cannot run ``spec``, or None when it can.
+
+    Decided from what the run contains: every part must have a kernel twin declared by its own
+    class, and every record field a struct field of the same name (:mod:`nnsmc_pin.boundary`).
+    """
     if _IMPORT_ERROR is not None:
         return _IMPORT_ERROR
-    plant = spec.plant
-    if isinstance(plant, HydraulicPlant):
-        reason = _hydraulic_unsupported(plant)
-        if reason is not None:
-            return reason
-    parts: tuple[tuple[object, type], ...] = (
-        (plant, HydraulicPlant if type(plant) is HydraulicPlant else Plant),
-        (plant.friction, JointFriction),
-        (plant.payload, PayloadSchedule),
-        (plant.actuators, ActuatorLimits),
-    )
-    for value, builtin in parts:
-        if type(value) is not builtin:
-            return f"the plant's {type(value).__name__} is not the built-in {builtin.__name__}"
-    controller = spec.controller
-    kind = type(controller)
-    if kind not in NATIVE_CONTROLLERS:
-        parent = next((c for c in NATIVE_CONTROLLERS if isinstance(controller, c)), None)
-        if parent is not None:
-            return (
-                f"controller {kind.__name__} is not a built-in controller: it subclasses "
-                f"{parent.__name__}, and its Python code may change what the kernel computes "
-                "(use engine='python', or compose the built-in class instead of subclassing it)"
-            )
-        return (
-            f"controller {kind.__name__} is not a built-in controller (the kernel runs "
-            f"{', '.join(sorted(c.__name__ for c in NATIVE_CONTROLLERS))})"
-        )
-    if isinstance(controller, NeuralSlidingModeController):
-        # The NNSMC's behaviour is its composition; the kernel runs the built-in parts.
-        law, sensitivity = controller.adaptation, controller.sensitivity
-        if type(law) not in NATIVE_ADAPTATION_LAWS:
-            return (
-                f"adaptation law {type(law).__name__} is not built in (the kernel runs "
-                f"{' and '.join(kind.__name__ for kind in NATIVE_ADAPTATION_LAWS)})"
-            )
-        if type(sensitivity) not in NATIVE_SENSITIVITIES:
-            return (
-                f"sensitivity {type(sensitivity).__name__} is not built in (the kernel runs "
-                f"{' and '.join(kind.__name__ for kind in NATIVE_SENSITIVITIES)})"
-            )
-        if isinstance(sensitivity, ModelSensitivity) and sensitivity.robot is not controller.robot:
-            return "the ModelSensitivity is built on another model than the controller's"
-    if type(spec.reference) not in NATIVE_REFERENCES:
-        return (
-            f"reference {type(spec.reference).__name__} is not built in (the kernel runs "
-            f"{' and '.join(r.__name__ for r in NATIVE_REFERENCES)})"
-        )
-    if spec.integrator is not None and type(spec.integrator) not in (
-        DormandPrince45,
-        FixedStepRK4,
-        Rosenbrock2,
-    ):
-        return f"integrator {type(spec.integrator).__name__} is not built in"
-    if spec.measurement is not None and type(spec.measurement) is not MeasurementModel:
-        return f"measurement model {type(spec.measurement).__name__} is not built in"
-    return None
-
-
-def _hydraulic_unsupported(plant: HydraulicPlant) -> str | None:
-    """Why the kernel cannot run this hydraulic plant, or None.
-
-    The kernel takes one valve, one fluid, one set of actuator arrays and one cylinder geometry,
-    as :class:`HydraulicPlant` builds them; parts replaced or rebuilt apart from the plant are
-    Python code, or differ from what the kernel would be given.
-    """
-    if type(plant) is not HydraulicPlant:
-        return f"the plant {type(plant).__name__} is not the built-in HydraulicPlant"
-    loop = plant.inner_loop
-    for part, builtin in ((plant.valve, ServoValve), (loop, InnerLoop)):
-        if type(part) is not builtin:
-            return f"the hydraulic plant's {type(part).__name__} is not the built-in {builtin.__name__}"
-    drives = plant.drives
-    if any(type(drive) not in _DRIVES for drive in drives):
-        return "a hydraulic actuator is not a built-in RotaryActuator or CylinderActuator"
-    fluid, arrays = plant.parameters.fluid, plant.arrays
-    consistent = (
-        loop.mode in INNER_LOOP_MODES
-        and loop.valve == plant.valve
-        and (loop.bulk_modulus, loop.supply_pressure, loop.tank_pressure)
-        == (fluid.bulk_modulus, fluid.supply_pressure, fluid.tank_pressure)
-        and all(
-            np.array_equal(mine, theirs)
-            for mine, theirs in (
-                (loop.area_a, arrays.area_a),
-                (loop.area_b, arrays.area_b),
-                (loop.leakage, arrays.leakage),
-            )
-        )
-        and len({drives[joint].cylinder for joint in arrays.cylinders}) <= 1  # type: ignore[union-attr]
-    )
-    if not consistent:
-        return (
-            "the hydraulic plant's inner loop, valve or cylinders were changed apart from the "
-            "plant; build a HydraulicPlant from changed HydraulicParameters instead"
-        )
+    try:
+        to_kernel(kernel_run(spec), _core, _kernel_value)
+    except KernelUnsupported as e:
+        return str(e)
     return None
 
 
@@ -261,10 +164,8 @@ def run_many(
         ConfigurationError: The kernel does not support one of the runs, or a controller is
             shared between runs.
     """
-    for spec in specs:
-        reason = unsupported(spec)
-        if reason is not None:
-            raise ConfigurationError(f"The native engine cannot run this simulation: {reason}.")
+    if _IMPORT_ERROR is not None:
+        raise ConfigurationError(f"The native engine cannot run this simulation: {_IMPORT_ERROR}.")
     require_own_controllers(specs)
     count = (os.cpu_count() or 1) if threads is None else threads
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
@@ -272,7 +173,7 @@ def run_many(
     results: list[SimulationResult | SimulationDivergedError] = []
     for first in range(0, len(specs), BATCH):
         chunk = specs[first : first + BATCH]
-        natives = [_run_spec(spec) for spec in chunk]
+        natives = [_native_run(spec) for spec in chunk]
         try:
             outputs = _core.simulate_batch(natives, count)
         except (ValueError, RuntimeError, MemoryError) as e:  # the kernel's checks, or no memory
@@ -331,195 +232,74 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
     _core.pinocchio_floor(native_model(plant), native_model(nominal), q, v, tau, int(evaluations))
 
 
-def _run_spec(spec: SimulationSpec) -> Any:
-    timing, plant = spec.timing, spec.plant
-    native = _core.RunSpec()
-    native.plant.robot = native_model(plant.robot)
-    attachment = plant.attachment
-    native.plant.payload_joint = attachment.joint
-    native.plant.lever, native.plant.inertia_per_kg = attachment.lever, attachment.inertia_per_kg
-    first_steps, masses = plant.payload.changes(timing.dt, timing.steps)
-    native.plant.change_steps, native.plant.change_masses = first_steps.tolist(), masses.tolist()
-    native.plant.viscous = plant.friction.viscous
-    native.plant.coulomb = plant.friction.coulomb
-    actuators = native.plant.actuators
-    actuators.torque, actuators.limited = plant.actuators.torque, plant.actuators.limited
-    if plant.actuators.rate is not None:
-        actuators.rate = plant.actuators.rate
-    native.reference = native_reference(spec.reference)
-    native.q0, native.v0 = spec.q0, spec.v0
-    native.sampled = timing.mode == "sampled"
-    native.dt, native.steps, native.every = timing.dt, timing.steps, timing.every
-    if native.sampled:  # the plant's start and step, as run_python computes them
-        plant.load_payload(float(masses[0]))
+def kernel_run(spec: SimulationSpec) -> RunSpec:
+    """The kernel record of ``spec``: each part's own record, and the timing.
+
+    In the sampled mode the plant is started here, as :func:`~.simulator.run_python` starts it,
+    so the kernel gets the start state and the substeps the Python side computes (the one rule).
+
+    Raises:
+        KernelUnsupported: A part without a kernel twin (:func:`~nnsmc_pin.boundary.kernel_spec_of`).
+    """
+    timing, plant, controller = spec.timing, spec.plant, spec.controller
+    sampled = timing.mode == "sampled"
+    substeps = 1
+    plant_spec = kernel_spec_of(plant, "the plant's", timing.dt, timing.steps)
+    if sampled:
+        plant.load_payload(float(plant_spec.changes.masses[0]))
         plant.start(spec.q0, spec.v0)
-        native.substeps = plant.substeps_for(timing.dt, timing.substeps)
-    if isinstance(plant, HydraulicPlant):
-        _hydraulics(native.hydraulics, plant)
-    _integrator(native.integrator, spec.integrator)
-    if spec.measurement is not None:
-        _measurement(native.measurement, spec.measurement, timing.dt, timing.steps, plant.nv)
-    native.position_limit = spec.limits.position
-    native.velocity_limit = spec.limits.velocity
-    native.torque_limit = spec.limits.torque
-    native.adapt = spec.adapt
-    _controller(native.controller, spec.controller)
-    return native
+        substeps = plant.substeps_for(timing.dt, timing.substeps)
+    return RunSpec(
+        plant=plant_spec,
+        hydraulics=plant.kernel_bench() if isinstance(plant, HydraulicPlant) else None,
+        controller=ControllerSpec(
+            controller.robot, kernel_spec_of(controller, "controller", builtin="a built-in controller")
+        ),
+        reference=kernel_spec_of(spec.reference, "reference", builtin="built in"),
+        q0=spec.q0,
+        v0=spec.v0,
+        sampled=sampled,
+        dt=timing.dt,
+        steps=timing.steps,
+        every=timing.every,
+        substeps=substeps,
+        integrator=None if spec.integrator is None else kernel_spec_of(spec.integrator, "integrator"),
+        measurement=None
+        if spec.measurement is None
+        else kernel_spec_of(spec.measurement, "measurement model", timing.dt, timing.steps, plant.nv),
+        position_limit=spec.limits.position,
+        velocity_limit=spec.limits.velocity,
+        torque_limit=spec.limits.torque,
+        adapt=spec.adapt,
+    )
 
 
 def native_reference(reference: object) -> Any:
-    """The kernel's ``ReferenceSpec`` of a built-in reference, with the Python side's floats.
+    """The kernel's struct of a built-in reference, with the Python side's floats.
 
     Raises:
-        ConfigurationError: ``reference`` is not one of :data:`NATIVE_REFERENCES`.
+        ConfigurationError: ``reference`` has no kernel twin.
     """
-    native = _core.ReferenceSpec()
-    if type(reference) is SinusoidalReference:
-        native.kind = _core.SINUSOID
-        sinusoid = native.sinusoid
-        sinusoid.offset, sinusoid.amplitude = reference.offset, reference.amplitude
-        sinusoid.omega, sinusoid.phase = reference.omega, reference.phase
-        sinusoid.speed, sinusoid.curvature = reference.speed, reference.curvature
-    elif type(reference) is SplineReference:
-        native.kind = _core.PIECEWISE_POLYNOMIAL
-        polynomial = native.piecewise_polynomial
-        dof = reference.dof
-        polynomial.breaks = reference.breaks
-        polynomial.degree = reference.degree
-        # (k, count, n) -> (k count, n): row i count + j is power (degree - j) of piece i
-        polynomial.coefficients = reference.coefficients.reshape(-1, dof)
-        polynomial.velocity = reference.velocity_coefficients.reshape(-1, dof)
-        polynomial.acceleration = reference.acceleration_coefficients.reshape(-1, dof)
-    else:
+    try:
+        return to_kernel(kernel_spec_of(reference, "reference", builtin="built in"), _core)
+    except KernelUnsupported as e:
         raise ConfigurationError(
-            f"The native engine cannot sample a {type(reference).__name__}: it runs "
-            f"{' and '.join(r.__name__ for r in NATIVE_REFERENCES)}."
-        )
-    return native
+            f"The native engine cannot sample a {type(reference).__name__}: {e}."
+        ) from e
 
 
-def _hydraulics(native: Any, plant: HydraulicPlant) -> None:
-    """The kernel's ``HydraulicSpec`` of a started plant: what its right-hand side reads."""
-    native.enabled = True
-    fluid = plant.parameters.fluid
-    native.fluid.supply_pressure, native.fluid.tank_pressure = fluid.supply_pressure, fluid.tank_pressure
-    native.fluid.bulk_modulus = fluid.bulk_modulus
-    valve, parameters = native.valve, plant.valve.parameters
-    valve.omega, valve.damping, valve.overlap = parameters.omega, parameters.damping, parameters.overlap
-    valve.transition_pressure = parameters.transition_pressure
-    valve.flow_coefficient = parameters.flow_coefficient
-    native.inner_loop.direct = plant.inner_loop.mode == "direct"
-    native.inner_loop.force_bandwidth = plant.inner_loop.force_bandwidth
-    arrays = plant.arrays
-    for name in ActuatorArrays._fields:
-        setattr(native, name, list(arrays.cylinders) if name == "cylinders" else getattr(arrays, name))
-    for joint in arrays.cylinders[:1]:  # one geometry for all, see unsupported
-        cylinder = plant.drives[joint].cylinder  # type: ignore[union-attr]
-        spec = native.cylinder
-        spec.d0, spec.d1, spec.d2, spec.q3_max = cylinder.d0, cylinder.d1, cylinder.d2, cylinder.q3_max
-    native.initial_state = plant.state
+def _native_run(spec: SimulationSpec) -> Any:
+    try:
+        return to_kernel(kernel_run(spec), _core, _kernel_value)
+    except KernelUnsupported as e:
+        raise ConfigurationError(f"The native engine cannot run this simulation: {e}.") from e
 
 
-def _integrator(native: Any, integrator: object) -> None:
-    if isinstance(integrator, FixedStepRK4):
-        native.method, native.step = _core.RK4, integrator.step
-    elif isinstance(integrator, (DormandPrince45, Rosenbrock2)):
-        native.method = _core.DP45 if isinstance(integrator, DormandPrince45) else _core.ROS2
-        if isinstance(integrator, Rosenbrock2):
-            native.jacobian_every = integrator.jacobian_every
-        native.rtol, (native.atol_q, native.atol_v) = integrator.rtol, integrator.atol
-        native.first_step = integrator.first_step or 0.0
-        native.min_step, native.max_step = integrator.min_step, integrator.max_step
-        native.safety, native.min_factor = integrator.safety, integrator.min_factor
-        native.max_factor, native.max_rejections = integrator.max_factor, integrator.max_rejections
-
-
-def _measurement(native: Any, model: MeasurementModel, dt: float, steps: int, nv: int) -> None:
-    native.enabled = True
-    native.resolution = model.resolution
-    native.beta = model.filter_factor(dt)
-    position, velocity = model.noise_tables(steps, nv)
-    if position is not None:
-        native.position_noise = position
-    if velocity is not None:
-        native.velocity_noise = velocity
-
-
-def _controller(native: Any, controller: Controller) -> None:
-    native.nominal = native_model(controller.robot)
-    if isinstance(controller, PDController):
-        native.kind = _core.PD
-        native.pd.kp, native.pd.kd = controller.kp, controller.kd
-        native.pd.gravity = isinstance(controller, PDGravityController)
-    elif isinstance(controller, SlidingModeController):
-        native.kind = _core.SMC
-        native.smc.slope = controller.slope
-        native.smc.robust_gain = controller.robust_gain
-        native.smc.switching_gain = controller.switching_gain
-    elif isinstance(controller, NeuralSlidingModeController):
-        native.kind = _core.NNSMC
-        _nnsmc(native.nnsmc, controller)
-    elif isinstance(controller, AdaptiveSlidingModeController):
-        native.kind = _core.ASMC
-        spec = native.asmc
-        for name in (
-            "slope",
-            "robust_gain",
-            "switching_gain",
-            "adaptation_rate",
-            "dead_zone",
-            "boundary_layer",
-            "min_switching_gain",
-            "max_switching_gain",
-            "decrease",
-            "dt",
-        ):
-            setattr(spec, name, getattr(controller, name))
-    elif isinstance(controller, SlotineLiController):
-        native.kind = _core.SLOTINE_LI
-        spec = native.slotine_li
-        spec.slope, spec.damping = controller.slope, controller.damping
-        spec.adaptation_gain, spec.parameters = controller.adaptation_gain, controller.parameters
-        spec.min_mass, spec.min_eigenvalue = controller.min_mass, controller.min_eigenvalue
-        spec.dt, spec.log_masses = controller.dt, controller.bodies == controller.robot.nv
-
-
-def _nnsmc(native: Any, controller: NeuralSlidingModeController) -> None:
-    native.weights = controller.weights.values
-    native.offset_input = controller.offset_input  # Eq. (21), the network's
-    law, adaptation = controller.adaptation, native.adaptation
-    adaptation.lower, adaptation.upper = law.box.lower, law.box.upper
-    adaptation.full_gradient = law.full_gradient
-    adaptation.normalized = NATIVE_ADAPTATION_LAWS[type(law)]
-    if isinstance(law, NormalizedGradientAdaptation):
-        adaptation.gain_dead_zone, adaptation.slope_dead_zone = law.gain_dead_zone, law.slope_dead_zone
-        adaptation.max_step, adaptation.epsilon = law.max_step, law.epsilon
-        adaptation.beta = law.beta
-        adaptation.mean_square = law.mean_square
-    else:
-        assert isinstance(law, GradientAdaptation)
-        adaptation.learning_rates = law.learning_rates
-        adaptation.gain_threshold = law.gain_threshold
-        adaptation.slope_threshold = law.slope_threshold
-    sensitivity, estimator = controller.sensitivity, native.sensitivity
-    estimator.finite_difference = NATIVE_SENSITIVITIES[type(sensitivity)]
-    if isinstance(sensitivity, FiniteDifferenceSensitivity):
-        estimator.regularization = sensitivity.regularization
-        estimator.regularization_squared = sensitivity.regularization**2
-        estimator.bound, estimator.smoothing = sensitivity.bound, sensitivity.smoothing
-        estimator.sign_only = sensitivity.sign_only
-        estimator.estimate = sensitivity.estimate
-        q_previous, tau_previous, tau_before = sensitivity.history
-        estimator.observed = 0 if q_previous is None else 1 if tau_before is None else 2
-        if q_previous is not None:
-            estimator.q_previous = q_previous
-        if tau_previous is not None:
-            estimator.tau_previous = tau_previous
-        if tau_before is not None:
-            estimator.tau_before = tau_before
-    else:
-        assert isinstance(sensitivity, ModelSensitivity)
-        estimator.scale = sensitivity.scale
+def _kernel_value(value: object) -> Any:
+    """The kernel's form of a non-record value of a record: a model is parsed once."""
+    if isinstance(value, RobotModel):
+        return native_model(value)
+    raise KernelUnsupported(f"the kernel cannot take a {type(value).__name__}")
 
 
 def _gains(names: list[str], table: Vector) -> dict[str, Vector]:
@@ -533,31 +313,12 @@ def _gains(names: list[str], table: Vector) -> dict[str, Vector]:
     return {name: table[:, i * width : (i + 1) * width].copy() for i, name in enumerate(names)}
 
 
-def _restore(controller: Controller, state: Vector) -> None:
+def _restore(controller: Controller, state: Any) -> None:
     """Give the controller object its final adapted state, as after a Python run."""
-    nv = controller.robot.nv
-    if isinstance(controller, NeuralSlidingModeController):
-        controller.weights.values[...] = state[: 5 * nv].reshape(5, nv)
-        law = controller.adaptation
-        if isinstance(law, NormalizedGradientAdaptation):
-            law.mean_square[...] = state[5 * nv : 10 * nv].reshape(5, nv)
-        sensitivity = controller.sensitivity
-        if isinstance(sensitivity, FiniteDifferenceSensitivity):
-            block = state[10 * nv :]
-            observed = int(block[4 * nv])
-            sensitivity.restore(
-                block[:nv],
-                (
-                    block[nv : 2 * nv] if observed >= 1 else None,
-                    block[2 * nv : 3 * nv] if observed >= 1 else None,
-                    block[3 * nv : 4 * nv] if observed >= 2 else None,
-                ),
-            )
-    elif isinstance(controller, AdaptiveSlidingModeController):
-        controller.switching_gain = state.copy()
-    elif isinstance(controller, SlotineLiController):
-        controller.parameters = state.copy()
-        assert controller.parameters.size == PARAMETERS_PER_BODY * controller.bodies
+    if state is None:  # a law that does not adapt
+        return
+    restore = type(controller).restore_state  # type: ignore[attr-defined]
+    controller.restore_state(from_kernel(state, get_type_hints(restore)["state"]))  # type: ignore[attr-defined]
 
 
 def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationDivergedError:
@@ -573,7 +334,7 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
         _gains(list(initial), np.asarray(output.gains)),
         initial_gains=initial,
     )
-    _restore(spec.controller, np.asarray(output.final_state))
+    _restore(spec.controller, output.final_state)
     plant = spec.plant
     plant.load_payload(float(output.payload_mass))  # the plant as a Python run leaves it
     if isinstance(plant, HydraulicPlant):
@@ -582,10 +343,7 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
         plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
     integrator = spec.integrator
     if integrator is not None:
-        stats = output.stats
-        integrator.stats = IntegrationStats(
-            stats.accepted, stats.rejected, stats.evaluations, stats.smallest_step, stats.largest_step
-        )
+        integrator.stats = from_kernel(output.stats, IntegrationStats)
     period = spec.timing.every * spec.timing.dt
     if output.status == _core.LEFT_LIMITS:
         error = log.divergence(rows - 1, rows, spec.limits, spec.plant, period)

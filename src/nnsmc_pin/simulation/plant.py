@@ -33,9 +33,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from nnsmc_pin.boundary import kernel_spec_of
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import PayloadAttachment, RobotModel
-from nnsmc_pin.simulation.actuators import ActuatorLimits
+from nnsmc_pin.simulation.actuators import ActuatorLimits, ActuatorSpec
 from nnsmc_pin.simulation.integrators import rk4_step
 from nnsmc_pin.validation import finite_array
 
@@ -44,6 +45,33 @@ Vector = NDArray[np.float64]
 
 INTERPOLATIONS = ("previous", "linear")
 """How a payload profile joins its samples: held (steps) or linear (ramps)."""
+
+
+@dataclass(frozen=True)
+class PayloadChanges:
+    """The kernel record of a payload profile over one run (``plant.hpp``).
+
+    From control period ``steps[i]`` on, the plant carries ``masses[i]`` [kg]
+    (:meth:`PayloadSchedule.changes`).
+    """
+
+    steps: NDArray[np.int64]
+    masses: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """The kernel record of the plant (``plant.hpp``).
+
+    The payload-free robot, where its payload sits, the payload's changes, the friction and the actuator
+    limits.
+    """
+
+    robot: RobotModel
+    attachment: PayloadAttachment
+    changes: PayloadChanges
+    friction: JointFriction
+    actuators: ActuatorSpec
 
 
 @dataclass(frozen=True)
@@ -183,6 +211,10 @@ class PayloadSchedule:
         """Where the payload sits on ``robot``, per kg (:meth:`RobotModel.payload_attachment`)."""
         return robot.payload_attachment(self.offset, self.frame, self.inertia_per_kg)
 
+    def kernel_spec(self, dt: float, steps: int) -> PayloadChanges:
+        """What the kernel's ``plant.hpp`` loads over ``steps`` periods of ``dt`` [s]."""
+        return PayloadChanges(*self.changes(dt, steps))
+
 
 @dataclass(frozen=True)
 class JointFriction:
@@ -224,6 +256,10 @@ class JointFriction:
         """
         v = np.asarray(v, dtype=float)
         return self.viscous * v + self.coulomb * (np.sign(v) if sign is None else sign)
+
+    def kernel_spec(self) -> JointFriction:
+        """What the kernel's ``plant.hpp`` subtracts: this record itself."""
+        return self
 
 
 class Plant:
@@ -387,3 +423,16 @@ class Plant:
         for i in range(substeps):
             q, v = rk4_step(rhs, t + i * h, q, v, h)
         return q, v
+
+    def kernel_spec(self, dt: float, steps: int) -> PlantSpec:
+        """What the kernel's ``plant.hpp`` runs over ``steps`` control periods of ``dt`` [s].
+
+        Each part's own record (:mod:`nnsmc_pin.boundary`).
+        """
+        return PlantSpec(
+            self.robot,
+            self.attachment,
+            kernel_spec_of(self.payload, "the plant's", dt, steps),
+            kernel_spec_of(self.friction, "the plant's"),
+            kernel_spec_of(self.actuators, "the plant's"),
+        )

@@ -45,6 +45,7 @@ from nnsmc_pin.simulation.integrators import (
     Acceleration,
     ErrorControlledIntegrator,
     IntegrationStats,
+    IntegratorSpec,
     Vector,
 )
 
@@ -127,6 +128,10 @@ class Rosenbrock2(ErrorControlledIntegrator):
             )
         self.jacobian_every = jacobian_every
         self.reset()
+
+    def kernel_spec(self) -> IntegratorSpec:
+        """What the kernel's ``rosenbrock.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return self.error_control_spec(self.jacobian_every)
 
     def __repr__(self) -> str:
         return (

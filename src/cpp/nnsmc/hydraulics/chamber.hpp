@@ -8,6 +8,7 @@ namespace nnsmc {
 struct FluidSpec {
   double supply_pressure = 0.0, tank_pressure = 0.0, bulk_modulus = 0.0;
 };
+NNSMC_FIELDS(FluidSpec, supply_pressure, tank_pressure, bulk_modulus)
 
 // pressure_rate: p' = beta / V (Q - V' - Q_leak) [Pa/s].
 inline double pressure_rate(double bulk_modulus, double volume, double flow, double volume_rate,

@@ -11,6 +11,7 @@ struct CylinderSpec {
   double d0 = 0.0, d1 = 0.0, d2 = 0.0;  // Table 1 [m]
   double q3_max = 0.0;                  // end of the one-to-one range [rad]
 };
+NNSMC_FIELDS(CylinderSpec, d0, d1, d2, q3_max)
 
 // (d3, J_a3): piston position [m] and signed Jacobian [m/rad] at joint angle q3 [rad].
 inline void cylinder_kinematics(const CylinderSpec& c, double q3, double& y, double& jacobian) {

@@ -15,6 +15,7 @@ struct InnerLoopSpec {
   bool direct = false;           // mode "direct", else "torque"
   double force_bandwidth = 0.0;  // omega_f [rad/s]
 };
+NNSMC_FIELDS(InnerLoopSpec, direct, force_bandwidth)
 
 // One actuator's constants and its state at an evaluation of the right-hand side.
 struct ActuatorPoint {

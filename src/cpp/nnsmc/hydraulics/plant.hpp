@@ -17,18 +17,25 @@
 
 namespace nnsmc {
 
+// The actuators' constants over the joints, each one value per joint [SI] (ActuatorArrays of
+// hydraulics/plant.py): areas (A_a, A_b), dead volumes, cross-port leakage, travel and end stops.
+struct ActuatorArrays {
+  Vector area_a, area_b, dead_volume, leakage, travel_low, travel_high;
+  Vector stop_low, stop_high, stop_stiffness, stop_damping;
+  std::vector<int> cylinders;  // joints driven by the cylinder; the others are rotary drives
+};
+NNSMC_FIELDS(ActuatorArrays, area_a, area_b, dead_volume, leakage, travel_low, travel_high, stop_low, stop_high,
+             stop_stiffness, stop_damping, cylinders)
+
 struct HydraulicSpec {
-  bool enabled = false;  // false: torque sources (the actuator limits of PlantSpec)
   FluidSpec fluid;
   ValveSpec valve;
   InnerLoopSpec inner_loop;
   CylinderSpec cylinder;
-  std::vector<int> cylinders;  // joints driven by the cylinder; the others are rotary drives
-  // Per joint [SI]: areas (A_a, A_b), dead volumes, cross-port leakage, travel and end stops.
-  Vector area_a, area_b, dead_volume, leakage, travel_low, travel_high;
-  Vector stop_low, stop_high, stop_stiffness, stop_damping;
+  ActuatorArrays arrays;
   Vector initial_state;  // the state HydraulicPlant.start gives, computed in Python (6 n)
 };
+NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, initial_state)
 
 // The run's log of the hydraulic signals (HydraulicPlant.signals), one row per logged sample.
 struct HydraulicLog {
@@ -38,6 +45,7 @@ struct HydraulicLog {
     for (RowMatrix* m : {&p_a, &p_b, &spool, &valve_command, &stop_torque, &valve_saturated}) m->resize(rows, n);
   }
 };
+NNSMC_FIELDS(HydraulicLog, p_a, p_b, spool, valve_command, stop_torque, valve_saturated)
 
 class HydraulicPlant {
  public:
@@ -94,13 +102,13 @@ class HydraulicPlant {
  private:
   // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.
   void terms(const Vector& x, const Vector& tau_ref) {
-    const HydraulicSpec& s = spec_;
-    const double ps = s.fluid.supply_pressure, pt = s.fluid.tank_pressure, beta = s.fluid.bulk_modulus;
+    const ActuatorArrays& s = spec_.arrays;
+    const double ps = spec_.fluid.supply_pressure, pt = spec_.fluid.tank_pressure, beta = spec_.fluid.bulk_modulus;
     for (int i = 0; i < n_; ++i) {
       y_[i] = x[i];
       jacobian_[i] = 1.0;
     }
-    for (int joint : s.cylinders) cylinder_kinematics(s.cylinder, x[joint], y_[joint], jacobian_[joint]);
+    for (int joint : s.cylinders) cylinder_kinematics(spec_.cylinder, x[joint], y_[joint], jacobian_[joint]);
     for (int i = 0; i < n_; ++i) {
       const double p_a = x[2 * n_ + i], p_b = x[3 * n_ + i], a_a = s.area_a[i], a_b = s.area_b[i];
       const double dead = s.dead_volume[i];
@@ -111,9 +119,9 @@ class HydraulicPlant {
       stop_[i] = end_stop_force(y_[i], point.ydot, s.stop_low[i], s.stop_high[i], s.stop_stiffness[i],
                                 s.stop_damping[i]);
       torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b + stop_[i]);  // eq. (5)
-      command_[i] = inner_loop_command(s.inner_loop, s.fluid, s.valve, point, tau_ref[i]);
+      command_[i] = inner_loop_command(spec_.inner_loop, spec_.fluid, spec_.valve, point, tau_ref[i]);
       double flow_a, flow_b;
-      valve_flows(s.valve, x[4 * n_ + i], p_a, p_b, ps, pt, flow_a, flow_b);
+      valve_flows(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, flow_a, flow_b);
       const double leakage = s.leakage[i] * (p_a - p_b);
       const double rate_a = pressure_rate(beta, point.volume_a, flow_a, a_a * point.ydot, leakage);
       const double rate_b = pressure_rate(beta, point.volume_b, flow_b, -a_b * point.ydot, -leakage);

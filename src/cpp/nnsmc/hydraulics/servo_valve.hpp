@@ -16,6 +16,7 @@ struct ValveSpec {
   double transition_pressure = 0.0;  // laminar-turbulent transition [Pa]
   double flow_coefficient = 0.0;     // k_v = Q_n / sqrt(dp_n) [m^3/(s sqrt(Pa))]
 };
+NNSMC_FIELDS(ValveSpec, omega, damping, overlap, transition_pressure, flow_coefficient)
 
 // signed_sqrt: sqrt(|dp|) sign(dp) with a laminar region below `transition` [sqrt(Pa)].
 inline double signed_sqrt(double dp, double transition) {

@@ -24,10 +24,24 @@ trajectories never reach the clamps).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 
 Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FluidSpec:
+    """The kernel record of the oil the chambers hold (``chamber.hpp``).
+
+    Supply and tank pressures [Pa] and the bulk modulus [Pa].
+    """
+
+    supply_pressure: float
+    tank_pressure: float
+    bulk_modulus: float
 
 
 def pressure_rate(

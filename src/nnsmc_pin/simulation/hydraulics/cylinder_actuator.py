@@ -24,6 +24,19 @@ from nnsmc_pin.simulation.hydraulics.parameters import ActuatorParameters
 
 
 @dataclass(frozen=True)
+class CylinderSpec:
+    """The kernel record of the cylinder's geometry (``cylinder_actuator.hpp``).
+
+    Table 1's d0, d1, d2 [m] and the end of the one-to-one range q3_max [rad].
+    """
+
+    d0: float
+    d1: float
+    d2: float
+    q3_max: float
+
+
+@dataclass(frozen=True)
 class CylinderActuator:
     """The differential cylinder on joint 3.
 
@@ -34,6 +47,11 @@ class CylinderActuator:
 
     parameters: ActuatorParameters
     cylinder: HydraulicCylinder
+
+    def kernel_spec(self) -> CylinderSpec:
+        """What the kernel's ``cylinder_actuator.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
+        c = self.cylinder
+        return CylinderSpec(c.d0, c.d1, c.d2, c.q3_max)
 
     def __post_init__(self) -> None:
         margin = self.parameters.stop_margin

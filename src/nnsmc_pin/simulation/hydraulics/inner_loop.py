@@ -50,6 +50,17 @@ def actuator_force(tau: Vector, jacobian: Vector) -> Vector:
 
 
 @dataclass(frozen=True)
+class InnerLoopSpec:
+    """The kernel record of the inner loops (``inner_loop.hpp``).
+
+    The direct mode or the torque loop, and the torque loop's bandwidth omega_f [rad/s].
+    """
+
+    direct: bool
+    force_bandwidth: float
+
+
+@dataclass(frozen=True)
 class InnerLoop:
     """The inner loops of all actuators, vectorized over the joints.
 
@@ -74,6 +85,10 @@ class InnerLoop:
     area_a: Vector
     area_b: Vector
     leakage: Vector
+
+    def kernel_spec(self) -> InnerLoopSpec:
+        """What the kernel's ``inner_loop.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
+        return InnerLoopSpec(self.mode == "direct", self.force_bandwidth)
 
     def command(
         self,

@@ -35,25 +35,27 @@ and the force loop matter to the result), so RK4 at that step is both simple and
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from nnsmc_pin.boundary import KernelUnsupported, kernel_spec_of
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.actuators import ActuatorLimits
-from nnsmc_pin.simulation.hydraulics.chamber import clamped_rate, pressure_rate, stored_mass
-from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator
+from nnsmc_pin.simulation.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
+from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
 from nnsmc_pin.simulation.hydraulics.end_stop import end_stop_force
-from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop, actuator_force
-from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters
+from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actuator_force
+from nnsmc_pin.simulation.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
 from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
-from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
-from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve, ValveSpec
+from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant, PlantSpec
 
 Vector = NDArray[np.float64]
 
@@ -95,6 +97,21 @@ class ActuatorArrays(NamedTuple):
     stop_stiffness: Vector
     stop_damping: Vector
     cylinders: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class HydraulicSpec:
+    """The kernel record of the bench (``hydraulics/plant.hpp``).
+
+    What the right-hand side reads, and the state :meth:`HydraulicPlant.start` gave, shape (6 nv,).
+    """
+
+    fluid: FluidSpec
+    valve: ValveSpec
+    inner_loop: InnerLoopSpec
+    cylinder: CylinderSpec | None
+    arrays: ActuatorArrays
+    initial_state: Vector
 
 
 class HydraulicTerms(NamedTuple):
@@ -449,6 +466,63 @@ class HydraulicPlant(Plant):
         """The eigenvalue of largest modulus of the linearized right-hand side [1/s]."""
         values = np.linalg.eigvals(self.jacobian_matrix(x, tau_ref))
         return complex(values[np.argmax(np.abs(values))])
+
+
+    def kernel_spec(self, dt: float, steps: int) -> PlantSpec:
+        """The rigid arm's kernel record (:meth:`Plant.kernel_spec`); the bench: :meth:`kernel_bench`."""
+        return Plant.kernel_spec(self, dt, steps)
+
+    def kernel_bench(self) -> HydraulicSpec:
+        """What the kernel's ``hydraulics/plant.hpp`` reads, from the started plant.
+
+        The kernel takes one valve, one fluid, one set of actuator arrays and one cylinder
+        geometry, as this class builds them; parts replaced or rebuilt apart from the plant are
+        Python code, or differ from what the kernel would be given.
+
+        Raises:
+            KernelUnsupported: Such a part.
+        """
+        loop = self.inner_loop
+        for part, builtin in ((self.valve, ServoValve), (loop, InnerLoop)):
+            if type(part) is not builtin:
+                raise KernelUnsupported(
+                    f"the hydraulic plant's {type(part).__name__} is not the built-in {builtin.__name__}"
+                )
+        drives = self.drives
+        if any(type(drive) not in (RotaryActuator, CylinderActuator) for drive in drives):
+            raise KernelUnsupported(
+                "a hydraulic actuator is not a built-in RotaryActuator or CylinderActuator"
+            )
+        fluid, arrays = self.parameters.fluid, self.arrays
+        cylinders = [drive for drive in drives if isinstance(drive, CylinderActuator)]
+        consistent = (
+            loop.mode in INNER_LOOP_MODES
+            and loop.valve == self.valve
+            and (loop.bulk_modulus, loop.supply_pressure, loop.tank_pressure)
+            == (fluid.bulk_modulus, fluid.supply_pressure, fluid.tank_pressure)
+            and all(
+                np.array_equal(mine, theirs)
+                for mine, theirs in (
+                    (loop.area_a, arrays.area_a),
+                    (loop.area_b, arrays.area_b),
+                    (loop.leakage, arrays.leakage),
+                )
+            )
+            and len({drive.cylinder for drive in cylinders}) <= 1  # one geometry for all
+        )
+        if not consistent:
+            raise KernelUnsupported(
+                "the hydraulic plant's inner loop, valve or cylinders were changed apart from the "
+                "plant; build a HydraulicPlant from changed HydraulicParameters instead"
+            )
+        return HydraulicSpec(
+            FluidSpec(fluid.supply_pressure, fluid.tank_pressure, fluid.bulk_modulus),
+            kernel_spec_of(self.valve, "the hydraulic plant's"),
+            kernel_spec_of(loop, "the hydraulic plant's"),
+            kernel_spec_of(cylinders[0], "the hydraulic plant's") if cylinders else None,
+            arrays,
+            self.state,
+        )
 
 
 def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> int:

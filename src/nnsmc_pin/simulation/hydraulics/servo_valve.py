@@ -47,6 +47,21 @@ def signed_sqrt(dp: Vector, transition: float) -> Vector:
 
 
 @dataclass(frozen=True)
+class ValveSpec:
+    """The kernel record of the servo valve (``servo_valve.hpp``).
+
+    Spool natural frequency [rad/s], damping [-], overlap [-], laminar transition [Pa], flow coefficient
+    [m^3/(s sqrt(Pa))].
+    """
+
+    omega: float
+    damping: float
+    overlap: float
+    transition_pressure: float
+    flow_coefficient: float
+
+
+@dataclass(frozen=True)
 class ServoValve:
     """The valves of all joints, one per joint, vectorized over the joints.
 
@@ -55,6 +70,11 @@ class ServoValve:
     """
 
     parameters: ValveParameters
+
+    def kernel_spec(self) -> ValveSpec:
+        """What the kernel's ``servo_valve.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
+        p = self.parameters
+        return ValveSpec(p.omega, p.damping, p.overlap, p.transition_pressure, p.flow_coefficient)
 
     @property
     def flow_coefficient(self) -> float:

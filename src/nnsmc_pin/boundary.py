@@ -1,0 +1,177 @@
+"""The boundary between the two engines: kernel records, and the copier that moves them by name.
+
+A built-in part that the compiled kernel implements declares what the kernel needs as one small
+frozen dataclass (or NamedTuple), its *kernel record*, whose class name and field names are those
+of a C++ struct of ``src/cpp/nnsmc/`` and of that struct's one field list (``NNSMC_FIELDS``,
+``fields.hpp``). The part returns it from its own ``kernel_spec()`` method, so a field is written
+once on each side of the physics:
+
+* :func:`kernel_spec_of` asks a part for its record. A part whose class does not define
+  ``kernel_spec`` itself, a subclass of a built-in or a user's class, is Python code the kernel
+  cannot know: it raises :class:`KernelUnsupported`, and the default engine runs the Python loop.
+* :func:`to_kernel` moves a record into the kernel's struct of the same name, field by field, and
+  raises :class:`KernelUnsupported`, naming the field, where the record and the struct disagree on
+  a field: a key that the Python engine reads and the kernel does not know is refused, never
+  silently ignored.
+* :func:`from_kernel` reads a kernel struct back into its record (the adapted states after a run).
+
+This module knows no part and no field; it imports nothing from the engines.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import numpy as np
+
+from nnsmc_pin.exceptions import ConfigurationError
+
+R = TypeVar("R")
+
+
+class KernelUnsupported(ConfigurationError):
+    """The compiled kernel does not implement a part of a run, or a field of one.
+
+    ``auto`` then runs the Python engine; ``native`` refuses with this message.
+    """
+
+
+def is_record(value: object) -> bool:
+    """Whether ``value`` is a kernel record: a dataclass instance or a NamedTuple."""
+    return (dataclasses.is_dataclass(value) and not isinstance(value, type)) or (
+        isinstance(value, tuple) and hasattr(value, "_fields")
+    )
+
+
+def record_fields(record: object) -> tuple[str, ...]:
+    """The field names of a record, in declaration order."""
+    if isinstance(record, tuple):
+        return tuple(record._fields)  # type: ignore[attr-defined]
+    return tuple(f.name for f in dataclasses.fields(record))  # type: ignore[arg-type]
+
+
+def kernel_spec_of(part: object, what: str, *args: Any, builtin: str | None = None) -> Any:
+    """The kernel record of ``part``, from the ``kernel_spec`` its own class defines.
+
+    Args:
+        part: A built-in part (controller, reference, plant, integrator, ...).
+        what: How a message names what ``part`` is, e.g. ``"controller"`` or ``"the plant's"``;
+            the message reads ``f"{what} {type(part).__name__} is not ..."``.
+        *args: Passed to ``kernel_spec`` (e.g. the control period and the number of periods).
+        builtin: How the message names the built-in kind, e.g. ``"a built-in controller"``; by
+            default "the built-in" and the class it derives from, or "built in".
+
+    Raises:
+        KernelUnsupported: ``type(part)`` inherits ``kernel_spec`` (a subclass whose Python code
+            may change what the kernel would compute) or has none.
+    """
+    kind = type(part)
+    own = kind.__dict__.get("kernel_spec")
+    if own is None:
+        parent = next((c for c in kind.__mro__[1:] if "kernel_spec" in c.__dict__), None)
+        if parent is not None:
+            raise KernelUnsupported(
+                f"{what} {kind.__name__} is not {builtin or 'the built-in ' + parent.__name__}: "
+                f"it subclasses {parent.__name__}, and its Python code may change what the kernel "
+                "computes (use engine='python', or compose the built-in class instead of subclassing it)"
+            )
+        raise KernelUnsupported(
+            f"{what} {kind.__name__} is not {builtin or 'built in'}: it has no kernel twin "
+            "(use engine='python')"
+        )
+    return own(part, *args)
+
+
+def to_kernel(record: Any, core: Any, convert: Callable[[Any], Any] | None = None) -> Any:
+    """The kernel struct of ``record``, its fields copied by name, nested records included.
+
+    Args:
+        record: A kernel record; its class, or the first of its bases that ``core`` has, names
+            the struct.
+        core: The compiled module (``nnsmc_pin._core``).
+        convert: Turns a non-record value that is not a plain number or array into what the
+            kernel takes (e.g. a robot model into the kernel's parsed copy), or returns it as is.
+
+    A field whose value is None keeps the struct's default (an empty array, no optional part).
+
+    Raises:
+        KernelUnsupported: No kernel struct of that name, or a field on one side only (named).
+    """
+    struct = _matching_struct(record, core)
+    native = struct()
+    for name in struct.fields:
+        value = getattr(record, name)
+        if value is None:
+            continue
+        value = _value(value, core, convert, f"{type(record).__name__}.{name}")
+        if isinstance(value, np.ndarray) and isinstance(getattr(native, name), list):
+            value = value.tolist()  # a std::vector field
+        setattr(native, name, value)
+    return native
+
+
+def from_kernel(native: Any, record_type: type[R]) -> R:
+    """The record of type ``record_type`` holding the kernel struct ``native``'s fields.
+
+    Arrays are copied out of the kernel's memory.
+
+    Raises:
+        KernelUnsupported: The two disagree on a field (named).
+    """
+    mine = tuple(f.name for f in dataclasses.fields(record_type))  # type: ignore[arg-type]
+    theirs = tuple(type(native).fields)
+    if set(mine) != set(theirs):
+        raise KernelUnsupported(
+            f"the kernel's {type(native).__name__} has the fields {theirs}, but "
+            f"{record_type.__name__} has {mine}: rebuild the kernel (pip install .)"
+        )
+    values = {name: getattr(native, name) for name in mine}
+    return record_type(**{k: np.array(v) if isinstance(v, np.ndarray) else v for k, v in values.items()})
+
+
+def _matching_struct(record: Any, core: Any) -> Any:
+    """The kernel struct of ``record``'s name, once its fields are known to be the record's."""
+    struct = _struct_of(type(record), core)
+    mine, theirs = record_fields(record), tuple(struct.fields)
+    extra = [name for name in mine if name not in theirs]
+    missing = [name for name in theirs if name not in mine]
+    if extra or missing:
+        name = type(record).__name__
+        what = "; ".join(
+            part
+            for part in (
+                extra and f"field {', '.join(extra)} of {name} is not in the kernel's {struct.__name__}",
+                missing
+                and f"the kernel's field {', '.join(missing)} of {struct.__name__} is not in {name}",
+            )
+            if part
+        )
+        raise KernelUnsupported(
+            f"{what} (the kernel does not implement this part as declared; use engine='python', "
+            "or declare the field on both sides, see CONTRIBUTING.md)"
+        )
+    return struct
+
+
+def _struct_of(kind: type, core: Any) -> Any:
+    for base in kind.__mro__:
+        struct = getattr(core, base.__name__, None)
+        if struct is not None and hasattr(struct, "fields"):
+            return struct
+    raise KernelUnsupported(
+        f"{kind.__name__} has no struct of that name in the kernel (use engine='python')"
+    )
+
+
+def _value(value: Any, core: Any, convert: Callable[[Any], Any] | None, where: str) -> Any:
+    if is_record(value):
+        return to_kernel(value, core, convert)
+    if isinstance(value, (bool, int, float, str, np.ndarray, np.generic)):
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_value(item, core, convert, where) for item in value]
+    if convert is not None:
+        return convert(value)
+    raise KernelUnsupported(f"{where} holds a {type(value).__name__}, which the kernel cannot take")
