@@ -18,8 +18,8 @@ import tempfile
 from bench_native import timed  # benchmarks/ is the script's folder, first on sys.path
 
 from nnsmc_pin import load_scenario
-from nnsmc_pin.simulation.experiment import controller_run
 from nnsmc_pin.simulation.simulator import execute
+from nnsmc_pin.studies.experiment import controller_run
 from nnsmc_pin.sweep import load_sweep_spec, run_sweep
 
 

@@ -28,10 +28,10 @@ import numpy as np
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.adaptation import default_learning_rates
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation import native
-from nnsmc_pin.simulation.experiment import controller_run
-from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import execute, execute_many
+from nnsmc_pin.studies.experiment import controller_run
 from nnsmc_pin.sweep import load_sweep_spec, run_sweep
 
 
@@ -107,7 +107,7 @@ def nnsmc_runs(robot, scenario_name: str, count: int, method: str, seed: int = 0
 
 
 def _table_gains(scenario) -> dict:
-    from nnsmc_pin.simulation.experiment import controller_options
+    from nnsmc_pin.studies.experiment import controller_options
 
     options = controller_options(scenario, "nnsmc")
     options.pop("learning_rates", None)

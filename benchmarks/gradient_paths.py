@@ -30,8 +30,9 @@ from nnsmc_pin.controllers.adaptation import ADAPTATION_RATES, WEIGHT_NAMES
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.controllers.smc import TABLE2_SWITCHING_GAIN
 from nnsmc_pin.metrics import metric_windows, rmse
-from nnsmc_pin.simulation import controller_options, simulate
-from nnsmc_pin.simulation.gradient_study import bound_occupancy, descent_agreement
+from nnsmc_pin.simulation import simulate
+from nnsmc_pin.studies import controller_options
+from nnsmc_pin.studies.gradient_study import bound_occupancy, descent_agreement
 from nnsmc_pin.sweep.runner import run_sweep
 from nnsmc_pin.sweep.spec import parse_sweep_spec
 

@@ -29,12 +29,12 @@ from nnsmc_pin.boundary import (
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.controllers.smc import SlidingModeController, SMCSpec
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
+from nnsmc_pin.plant.measurement import MeasurementModel
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation import native
-from nnsmc_pin.simulation.experiment import controller_run
-from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
-from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import choose_engine, execute
+from nnsmc_pin.studies.experiment import controller_run
 
 pytestmark = pytest.mark.skipif(not native.available(), reason="the compiled kernel is not built")
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import load_robot, load_scenario
-from nnsmc_pin.simulation.experiment import run_controller
+from nnsmc_pin.studies.experiment import run_controller
 from nnsmc_pin.visualization.browser import color_fraction, find_chromium, read_png, screenshot
 from nnsmc_pin.visualization.meshcat_scene import (
     CONTROLLER_COLORS,

@@ -163,7 +163,7 @@ def test_bool_is_not_a_mass():
 
 def test_weight_box_table_needs_both_bounds(tmp_path):
     from nnsmc_pin.resources import scenario_dir
-    from nnsmc_pin.simulation import controller_options
+    from nnsmc_pin.studies import controller_options
 
     text = (scenario_dir() / "paper-sim.toml").read_text()
     text += "\n[controllers.nnsmc.box]\nlower = [[0.5, 0.5, 1.0]]\n"

@@ -8,8 +8,9 @@ import pytest
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.simulation import controller_options, simulate
-from nnsmc_pin.simulation.gradient_study import bound_occupancy, descent_agreement
+from nnsmc_pin.simulation import simulate
+from nnsmc_pin.studies import controller_options
+from nnsmc_pin.studies.gradient_study import bound_occupancy, descent_agreement
 
 
 def paper_exp_controller(**options):

@@ -15,20 +15,20 @@ from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import load_robot
-from nnsmc_pin.resources import scenario_dir
-from nnsmc_pin.simulation.experiment import controller_run
-from nnsmc_pin.simulation.hydraulics import HydraulicPlant, load_hydraulic_parameters
-from nnsmc_pin.simulation.hydraulics.bandwidth import (
+from nnsmc_pin.plant.hydraulics import HydraulicPlant, load_hydraulic_parameters
+from nnsmc_pin.plant.hydraulics.bandwidth import (
     bandwidth_3db,
     blocked_step_response,
     sine_response,
     torque_bandwidth,
 )
-from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
+from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve
+from nnsmc_pin.plant.plant import JointFriction, PayloadSchedule
+from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.simulation.native import unsupported
-from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule
 from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.simulation.simulator import execute, execute_many, simulate
+from nnsmc_pin.studies.experiment import controller_run
 
 Q_MID = np.deg2rad([0.0, 20.0, 40.0])
 

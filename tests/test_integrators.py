@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import ConfigurationError, SimulationDivergedError, load_robot
-from nnsmc_pin.simulation.integrators import (
+from nnsmc_pin.plant.integrators import (
     DP5_STABILITY_LIMIT,
     DormandPrince45,
     FixedStepRK4,
@@ -14,7 +14,7 @@ from nnsmc_pin.simulation.integrators import (
     integrate,
     integrator_from_table,
 )
-from nnsmc_pin.simulation.plant import Plant
+from nnsmc_pin.plant.plant import Plant
 
 OMEGA = np.array([1.0, 2.0])
 """Two uncoupled harmonic oscillators, q'' = -omega^2 q [rad/s]: smooth, with an exact solution."""

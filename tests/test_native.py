@@ -27,14 +27,14 @@ from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.nominal import NominalModel
+from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.measurement import MeasurementModel
+from nnsmc_pin.plant.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation import native
-from nnsmc_pin.simulation.experiment import controller_options, controller_run
-from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
-from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
-from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many, simulate
 from nnsmc_pin.simulation.spec import build_plant
+from nnsmc_pin.studies.experiment import controller_options, controller_run
 
 ATOL = 1e-9
 RTOL = 1e-9

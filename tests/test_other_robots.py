@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import load_scenario
-from nnsmc_pin.simulation.experiment import run_controller
+from nnsmc_pin.studies.experiment import run_controller
 
 pytest.importorskip("example_robot_data")
 

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 from nnsmc_pin import ConfigurationError, PayloadSchedule, load_robot, load_scenario
-from nnsmc_pin.simulation.integrators import RK4_STABILITY_LIMIT, integrate
-from nnsmc_pin.simulation.plant import JointFriction, Plant
+from nnsmc_pin.plant.integrators import RK4_STABILITY_LIMIT, integrate
+from nnsmc_pin.plant.plant import JointFriction, Plant
 from nnsmc_pin.simulation.spec import build_plant
 
 

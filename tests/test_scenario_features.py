@@ -20,12 +20,12 @@ from nnsmc_pin.metrics import (
     tracking_metrics,
     write_metrics_csv,
 )
-from nnsmc_pin.simulation.actuators import ActuatorLimits
-from nnsmc_pin.simulation.experiment import controller_run, run_comparison
-from nnsmc_pin.simulation.plant import PayloadSchedule, Plant
+from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.plant import PayloadSchedule, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.simulation.simulator import execute
+from nnsmc_pin.studies.experiment import controller_run, run_comparison
 from nnsmc_pin.trajectory import ReferenceSample
 
 

@@ -8,8 +8,8 @@ import pytest
 
 from nnsmc_pin import ConfigurationError
 from nnsmc_pin.controllers import FiniteDifferenceSensitivity, ModelSensitivity
-from nnsmc_pin.simulation import compare_sensitivities
-from nnsmc_pin.simulation.integrators import integrate
+from nnsmc_pin.plant.integrators import integrate
+from nnsmc_pin.studies import compare_sensitivities
 
 DT = 1e-3
 TABLE2_FRICTION = (0.002, 0.02, 0.02)

@@ -14,9 +14,9 @@ from nnsmc_pin import (
     load_scenario,
 )
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
-from nnsmc_pin.simulation.measurement import PAPER_ENCODER_COUNTS, MeasurementModel
-from nnsmc_pin.simulation.plant import Plant
+from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.measurement import PAPER_ENCODER_COUNTS, MeasurementModel
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import simulate
 from nnsmc_pin.simulation.spec import build_plant

@@ -17,9 +17,9 @@ import pytest
 
 from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.simulation.experiment import run_controller
-from nnsmc_pin.simulation.plant import PayloadSchedule
+from nnsmc_pin.plant.plant import PayloadSchedule
 from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.studies.experiment import run_controller
 from nnsmc_pin.sweep import (
     AXES,
     HYDRAULIC_AXES,
@@ -616,7 +616,7 @@ def test_supply_pressure_stays_above_the_tank():
 
 
 def test_bench_sweep_scales_the_plant_and_runs():
-    from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
+    from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
     from nnsmc_pin.sweep.runner import build_run
 
     spec = load_sweep_spec("sweep-bench")

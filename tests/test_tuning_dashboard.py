@@ -10,7 +10,7 @@ import pytest
 from nnsmc_pin import load_scenario
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plotting.tuning import TuningDashboard
-from nnsmc_pin.simulation.tuning import TuningKnobs, tuning_run
+from nnsmc_pin.studies.tuning import TuningKnobs, tuning_run
 
 
 @pytest.mark.parametrize("field", ["gain_rate_scale", "payload_mass", "slope_dead_zone_counts"])

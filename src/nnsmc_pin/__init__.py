@@ -23,15 +23,9 @@ from nnsmc_pin.model import (
     manipulator,
     manipulator_urdf,
 )
-from nnsmc_pin.simulation import (
-    PayloadSchedule,
-    Scenario,
-    SimulationResult,
-    load_scenario,
-    run_comparison,
-    run_controller,
-    simulate,
-)
+from nnsmc_pin.plant import PayloadSchedule
+from nnsmc_pin.simulation import Scenario, SimulationResult, load_scenario, simulate
+from nnsmc_pin.studies import run_comparison, run_controller
 from nnsmc_pin.trajectory import (
     ReferenceSample,
     SinusoidalReference,

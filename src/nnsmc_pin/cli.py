@@ -44,10 +44,10 @@ from nnsmc_pin.outputs import (
     estimate_log_bytes,
     write_manifest,
 )
-from nnsmc_pin.simulation.experiment import run_comparison
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, late_window, load_scenario
 from nnsmc_pin.simulation.simulator import ENGINES
+from nnsmc_pin.studies.experiment import run_comparison
 
 
 def _check_model(args: argparse.Namespace) -> int:

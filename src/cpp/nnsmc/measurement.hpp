@@ -1,5 +1,5 @@
 // What the controller sees: encoder quantization, backward-difference velocity, optional first-order
-// filter, additive noise. Twin of simulation/measurement.py; the noise samples are drawn on the
+// filter, additive noise. Twin of plant/measurement.py; the noise samples are drawn on the
 // Python side from the model's seeded generator, in the Sensor's order, and passed in.
 #pragma once
 

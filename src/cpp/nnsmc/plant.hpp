@@ -1,5 +1,5 @@
 // The true plant, eq. (1): the robot carrying the current payload, joint friction, forward dynamics
-// by aba. Twin of simulation/plant.py.
+// by aba. Twin of plant/plant.py.
 #pragma once
 
 #include <vector>
@@ -28,7 +28,7 @@ struct PayloadChanges {
 };
 NNSMC_FIELDS(PayloadChanges, steps, masses)
 
-// tau_f = f1 qdot + f2 sign(qdot) (simulation/plant.py).
+// tau_f = f1 qdot + f2 sign(qdot) (plant/plant.py).
 struct JointFriction {
   Vector viscous, coulomb;  // f1 [N m s/rad], f2 [N m]
 };

@@ -1,5 +1,5 @@
 // The second-order Rosenbrock-W method ROS2 (Verwer, Spee, Blom & Hundsdorfer 1999) with error
-// control and a finite-difference Jacobian, friction sign held. Twin of simulation/rosenbrock.py:
+// control and a finite-difference Jacobian, friction sign held. Twin of plant/rosenbrock.py:
 //   W k1 = f(t, y),  W k2 = f(t + h, y + h k1) - 2 k1,  y_new = y + 3/2 h k1 + 1/2 h k2,
 //   W = I - gamma h J,  gamma = 1 + 1/sqrt(2),  error estimate h/2 (k1 + k2).
 #pragma once

@@ -10,7 +10,7 @@ Two estimators share the :class:`PlantSensitivity` interface:
   samples, made safe: regularized when ``Delta tau -> 0``, clipped to the physical sign, and
   low-pass filtered.
 
-Why the model is the default: :func:`nnsmc_pin.simulation.sensitivity_study.compare_sensitivities`
+Why the model is the default: :func:`nnsmc_pin.studies.sensitivity_study.compare_sensitivities`
 runs a closed loop and scores both against the plant's true one-step sensitivity
 (``tests/test_sensitivity.py``). On the paper's robot
 with a 2 kg payload the model ignores, Table 2 friction and 1e-5 rad position noise, the model has

@@ -1,8 +1,8 @@
 """The figure of notebook 05: tracking error and adapted gains, redrawn for each knob setting.
 
-The notebook binds ipywidgets sliders to :class:`~nnsmc_pin.simulation.tuning.TuningKnobs` and
+The notebook binds ipywidgets sliders to :class:`~nnsmc_pin.studies.tuning.TuningKnobs` and
 calls :meth:`TuningDashboard.update` on every change; each update is a full native run
-(:func:`~nnsmc_pin.simulation.tuning.tuning_run`), so the figure shows the closed loop itself.
+(:func:`~nnsmc_pin.studies.tuning.tuning_run`), so the figure shows the closed loop itself.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
-from nnsmc_pin.simulation.tuning import TuningKnobs, tuning_run
+from nnsmc_pin.studies.tuning import TuningKnobs, tuning_run
 
 
 class TuningDashboard:

@@ -1,69 +1,27 @@
-"""Closed-loop simulation: scenarios, the true plant, integrators, the simulator and results.
+"""Closed-loop simulation: scenarios, the two engines and their results.
 
-The layer above the controllers: :func:`simulate` runs one controller on the true :class:`Plant` of a
-:class:`Scenario` (on the compiled kernel or the Python loop), :func:`execute_many` many at once,
-:func:`run_comparison` the paper's set.
+The layer above the controllers: :func:`simulate` runs one controller on the true plant of a
+:class:`Scenario` (:mod:`nnsmc_pin.plant`), on the compiled kernel or the Python loop;
+:func:`execute_many` runs many at once. The studies that use it are in :mod:`nnsmc_pin.studies`.
 """
 
-from nnsmc_pin.simulation.experiment import controller_options, run_comparison, run_controller
-from nnsmc_pin.simulation.integrators import (
-    DormandPrince45,
-    FixedStepRK4,
-    IntegrationStats,
-    Integrator,
-    integrate,
-    integrator_from_table,
-    rk4_step,
-)
-from nnsmc_pin.simulation.measurement import (
-    PAPER_ENCODER_COUNTS,
-    MeasurementModel,
-    Sensor,
-    measurement_from_table,
-)
-from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario, bundled_scenarios, load_scenario
-from nnsmc_pin.simulation.sensitivity_study import (
-    SensitivityComparison,
-    SensitivityScore,
-    compare_sensitivities,
-)
 from nnsmc_pin.simulation.simulator import ENGINES, execute, execute_many, simulate
 from nnsmc_pin.simulation.spec import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 
 __all__ = [
     "DivergenceLimits",
-    "DormandPrince45",
     "ENGINES",
-    "FixedStepRK4",
-    "IntegrationStats",
-    "Integrator",
-    "JointFriction",
-    "MeasurementModel",
-    "PAPER_ENCODER_COUNTS",
-    "PayloadSchedule",
-    "Plant",
     "SIMULATION_MODES",
     "Scenario",
-    "SensitivityComparison",
-    "SensitivityScore",
-    "Sensor",
     "SimulationResult",
     "SimulationSpec",
     "build_plant",
     "bundled_scenarios",
-    "compare_sensitivities",
-    "controller_options",
     "execute",
     "execute_many",
-    "integrate",
-    "integrator_from_table",
     "load_scenario",
-    "measurement_from_table",
     "resolve_run",
-    "rk4_step",
-    "run_comparison",
-    "run_controller",
     "simulate",
 ]

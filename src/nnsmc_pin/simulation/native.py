@@ -39,12 +39,12 @@ from nnsmc_pin.boundary import KernelUnsupported, from_kernel, kernel_spec_of, t
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.simulation.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
-from nnsmc_pin.simulation.integrators import DormandPrince45, IntegrationStats, IntegratorSpec
-from nnsmc_pin.simulation.measurement import MeasurementSpec
-from nnsmc_pin.simulation.plant import PlantSpec
+from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
+from nnsmc_pin.plant.integrators import DormandPrince45, IntegrationStats, IntegratorSpec
+from nnsmc_pin.plant.measurement import MeasurementSpec
+from nnsmc_pin.plant.plant import PlantSpec
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
 
 _IMPORT_ERROR: str | None = None

@@ -27,6 +27,14 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, controller_parameters, m
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
+from nnsmc_pin.plant.hydraulics.parameters import (
+    SCENARIO_HYDRAULICS_SCHEMA,
+    HydraulicParameters,
+    scenario_parameters,
+)
+from nnsmc_pin.plant.integrators import INTEGRATOR_SCHEMA, integrator_from_table
+from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA
+from nnsmc_pin.plant.plant import INTERPOLATIONS, PayloadSchedule
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.schema import (
     REQUIRED,
@@ -46,14 +54,6 @@ from nnsmc_pin.schema import (
     text,
     validate,
 )
-from nnsmc_pin.simulation.hydraulics.parameters import (
-    SCENARIO_HYDRAULICS_SCHEMA,
-    HydraulicParameters,
-    scenario_parameters,
-)
-from nnsmc_pin.simulation.integrators import INTEGRATOR_SCHEMA, integrator_from_table
-from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA
-from nnsmc_pin.simulation.plant import INTERPOLATIONS, PayloadSchedule
 from nnsmc_pin.trajectory import SinusoidalReference, SplineReference, load_reference_table
 
 SIMULATION_MODES = ("sampled", "continuous")

@@ -7,8 +7,8 @@ two modes differ in how the control law meets the plant:
 * ``"sampled"``: a digital controller. At each sample ``k`` the simulator reads the state
   (through the measurement model, if any), computes ``tau_k = torque(...)``, runs one adaptation
   step ``update(...)`` (unless frozen), and holds ``tau_k`` (zero-order hold) while ``substeps``
-  RK4 steps of ``dt / substeps`` advance the plant. The plant's :meth:`~.plant.Plant.hold` and
-  :meth:`~.plant.Plant.advance` make one loop serve both plants: the torque sources apply the
+  RK4 steps of ``dt / substeps`` advance the plant. The plant's :meth:`~nnsmc_pin.plant.Plant.hold` and
+  :meth:`~nnsmc_pin.plant.Plant.advance` make one loop serve both plants: the torque sources apply the
   actuator limits and hold the torque, the hydraulic bench holds the torque as its inner loops'
   command and integrates its pressures and spools as well.
 * ``"continuous"``: a hybrid system, like a Simulink model with a continuous plant and control
@@ -52,10 +52,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.plant.integrators import Integrator
+from nnsmc_pin.plant.measurement import MeasurementModel
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation import native
-from nnsmc_pin.simulation.integrators import Integrator
-from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.spec import (

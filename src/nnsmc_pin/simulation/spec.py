@@ -19,11 +19,11 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
-from nnsmc_pin.simulation.actuators import ActuatorLimits
-from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
-from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table
-from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
-from nnsmc_pin.simulation.plant import JointFriction, Plant
+from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
+from nnsmc_pin.plant.integrators import Integrator, integrator_from_table
+from nnsmc_pin.plant.measurement import MeasurementModel, measurement_from_table
+from nnsmc_pin.plant.plant import JointFriction, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
@@ -63,7 +63,7 @@ def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
     """The true plant of a scenario: ``robot`` plus the scenario's payload, friction and actuators.
 
     A scenario with a ``[hydraulics]`` table gets a
-    :class:`~nnsmc_pin.simulation.hydraulics.plant.HydraulicPlant` in place of torque sources.
+    :class:`~nnsmc_pin.plant.hydraulics.plant.HydraulicPlant` in place of torque sources.
 
     Args:
         scenario: Provides the payload profile, the friction and the actuator limits.

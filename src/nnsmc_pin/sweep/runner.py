@@ -39,13 +39,13 @@ from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
 from nnsmc_pin.model.robot import load_robot
-from nnsmc_pin.simulation.experiment import with_nominal
-from nnsmc_pin.simulation.measurement import MeasurementModel
-from nnsmc_pin.simulation.plant import Plant
+from nnsmc_pin.plant.measurement import MeasurementModel
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import ENGINES, choose_engine, execute, execute_many
 from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
+from nnsmc_pin.studies.experiment import with_nominal
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
 

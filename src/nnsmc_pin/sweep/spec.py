@@ -15,7 +15,7 @@ A sweep is the Cartesian product of its axes, one run per point (:class:`RunSpec
   stays the true robot.
 * ``friction_scale`` multiplies the plant's viscous and Coulomb coefficients.
 * ``position_noise`` [rad] is the standard deviation of the encoder noise of
-  :class:`~nnsmc_pin.simulation.measurement.MeasurementModel`; the velocity the controller sees is
+  :class:`~nnsmc_pin.plant.measurement.MeasurementModel`; the velocity the controller sees is
   its backward difference. ``replicate`` counts ``repeats`` noise realizations per point.
 * ``supply_pressure_scale``, ``bulk_modulus_scale`` and ``valve_bandwidth_scale`` multiply the
   supply pressure ``p_s``, the bulk modulus ``beta`` and the servo valves' natural frequency of the
@@ -50,6 +50,8 @@ from nnsmc_pin.controllers.adaptation import default_learning_rates
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.robot import load_robot
+from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA, MeasurementModel
+from nnsmc_pin.plant.plant import PayloadSchedule
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.schema import (
     REQUIRED,
@@ -67,8 +69,6 @@ from nnsmc_pin.schema import (
     text,
     validate,
 )
-from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA, MeasurementModel
-from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.scenario import (
     Scenario,
     check_gains,

@@ -1,5 +1,5 @@
 // End stops of the actuators' travel: a stiff, damped contact that pushes and never pulls. Twin of
-// simulation/hydraulics/end_stop.py.
+// plant/hydraulics/end_stop.py.
 #pragma once
 
 #include <algorithm>

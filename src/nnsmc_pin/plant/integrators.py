@@ -672,7 +672,7 @@ def integrator_from_table(table: Mapping[str, object], source: Source | None = N
     """Build an integrator from a scenario's ``[integrator]`` table (:data:`INTEGRATOR_SCHEMA`).
 
     ``method = "dp45"`` (the default) takes the keyword arguments of :class:`DormandPrince45`,
-    ``method = "ros2"`` those of :class:`~nnsmc_pin.simulation.rosenbrock.Rosenbrock2`;
+    ``method = "ros2"`` those of :class:`~nnsmc_pin.plant.rosenbrock.Rosenbrock2`;
     ``method = "rk4"`` needs ``step`` [s].
 
     Raises:
@@ -685,7 +685,7 @@ def integrator_from_table(table: Mapping[str, object], source: Source | None = N
     atol = np.asarray(options["atol"], dtype=float)
     options["atol"] = float(atol) if atol.ndim == 0 else tuple(float(x) for x in atol)
     if method == "ros2":
-        from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
+        from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 
         return Rosenbrock2(**options)
     return DormandPrince45(**options)

@@ -1,6 +1,6 @@
 """Closed-loop study of plant-sensitivity estimators, the rig that chose the NNSMC default.
 
-:func:`compare_sensitivities` runs a controller on a true :class:`~.plant.Plant` and scores each
+:func:`compare_sensitivities` runs a controller on a true :class:`~nnsmc_pin.plant.Plant` and scores each
 :class:`~nnsmc_pin.controllers.sensitivity.PlantSensitivity` against the plant's true one-step
 sensitivity ``dq_{k+1,i}/dtau_{k,i}``; see :mod:`nnsmc_pin.controllers.sensitivity` for the
 findings. Print the table with ``print(compare_sensitivities(robot, ...).table())``.
@@ -24,8 +24,8 @@ from nnsmc_pin.controllers.sensitivity import (
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.simulation.integrators import rk4_step
-from nnsmc_pin.simulation.plant import JointFriction, Plant
+from nnsmc_pin.plant.integrators import rk4_step
+from nnsmc_pin.plant.plant import JointFriction, Plant
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
 from nnsmc_pin.validation import positive_time
 

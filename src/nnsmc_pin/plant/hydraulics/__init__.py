@@ -10,10 +10,10 @@ These modules are the reference. The compiled kernel has a header for each, in
 holds the two equal.
 """
 
-from nnsmc_pin.simulation.hydraulics.parameters import (
+from nnsmc_pin.plant.hydraulics.parameters import (
     HydraulicParameters,
     load_hydraulic_parameters,
 )
-from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant, choose_substeps
+from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant, choose_substeps
 
 __all__ = ["HydraulicParameters", "HydraulicPlant", "choose_substeps", "load_hydraulic_parameters"]

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
-from nnsmc_pin.simulation.hydraulics.parameters import ActuatorParameters
+from nnsmc_pin.plant.hydraulics.parameters import ActuatorParameters
 
 
 @dataclass(frozen=True)

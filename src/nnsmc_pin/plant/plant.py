@@ -5,7 +5,7 @@ three ways that the controller does not know about:
 
 * a payload at the end effector, a point mass or a rigid body, whose mass follows a profile in
   time: steps or ramps (:class:`PayloadSchedule`);
-* actuator limits on the commanded torque (:class:`~nnsmc_pin.simulation.actuators.ActuatorLimits`);
+* actuator limits on the commanded torque (:class:`~nnsmc_pin.plant.actuators.ActuatorLimits`);
 * joint friction ``tau_f = f1 qdot + f2 sign(qdot)`` (Table 2, "Disturbance"; the ``F_d qdot +
   F_s(qdot)`` of eq. 1), which Pinocchio's ``aba`` ignores, so the plant subtracts it itself.
 
@@ -36,8 +36,8 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.boundary import kernel_spec_of
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import PayloadAttachment, RobotModel
-from nnsmc_pin.simulation.actuators import ActuatorLimits, ActuatorSpec
-from nnsmc_pin.simulation.integrators import rk4_step
+from nnsmc_pin.plant.actuators import ActuatorLimits, ActuatorSpec
+from nnsmc_pin.plant.integrators import rk4_step
 from nnsmc_pin.validation import finite_array
 
 Vector = NDArray[np.float64]
@@ -252,7 +252,7 @@ class JointFriction:
         """Friction torque [N m] opposing the joint velocity ``v`` [rad/s], sign(0) = 0. Shape (nv,).
 
         ``sign`` replaces ``sign(v)`` in the Coulomb term when given (a Jacobian with the sign
-        held, :mod:`~nnsmc_pin.simulation.rosenbrock`). The kernel's ``plant.hpp`` computes the same.
+        held, :mod:`~nnsmc_pin.plant.rosenbrock`). The kernel's ``plant.hpp`` computes the same.
         """
         v = np.asarray(v, dtype=float)
         return self.viscous * v + self.coulomb * (np.sign(v) if sign is None else sign)

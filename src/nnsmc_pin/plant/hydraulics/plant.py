@@ -1,4 +1,4 @@
-"""The hydraulic plant: the rigid arm of :class:`~nnsmc_pin.simulation.plant.Plant` driven by valves.
+"""The hydraulic plant: the rigid arm of :class:`~nnsmc_pin.plant.plant.Plant` driven by valves.
 
 State vector, shape (6 n,) for n joints, in this order::
 
@@ -47,15 +47,15 @@ from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.simulation.actuators import ActuatorLimits
-from nnsmc_pin.simulation.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
-from nnsmc_pin.simulation.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
-from nnsmc_pin.simulation.hydraulics.end_stop import end_stop_force
-from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actuator_force
-from nnsmc_pin.simulation.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
-from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
-from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve, ValveSpec
-from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant, PlantSpec
+from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
+from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
+from nnsmc_pin.plant.hydraulics.end_stop import end_stop_force
+from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actuator_force
+from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
+from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
+from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
+from nnsmc_pin.plant.plant import JointFriction, PayloadSchedule, Plant, PlantSpec
 
 Vector = NDArray[np.float64]
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.simulation.hydraulics.parameters import ValveParameters
+from nnsmc_pin.plant.hydraulics.parameters import ValveParameters
 
 Vector = NDArray[np.float64]
 

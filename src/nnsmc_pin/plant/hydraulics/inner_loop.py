@@ -19,7 +19,7 @@ load-velocity compensation (the flow the moving load takes away, which a plain f
 see as a disturbance), the ``g`` terms invert the flow equation at the current pressures, and the
 leakage term is added likewise. With an ideal valve the closed force loop is first order with
 bandwidth ``omega_f``; the spool's lag (``2 zeta / omega_v``) and the valve's saturation make the
-real one slower, which :func:`~nnsmc_pin.simulation.hydraulics.bandwidth.torque_bandwidth` measures.
+real one slower, which :func:`~nnsmc_pin.plant.hydraulics.bandwidth.torque_bandwidth` measures.
 
 Direct mode (``mode = "direct"``): the static inverse of the flow equation, without pressure
 feedback. The command gives the chamber pressures ``p_a*, p_b*`` that produce ``F*`` around the
@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve, signed_sqrt
+from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, signed_sqrt
 
 Vector = NDArray[np.float64]
 

@@ -156,7 +156,7 @@ class HydraulicParameters:
         inner_loop: Torque-to-valve loop.
         actuators: One per joint, in joint order.
         substeps: RK4 steps per control period; None chooses them from the fastest eigenvalue
-            (:func:`~nnsmc_pin.simulation.hydraulics.plant.choose_substeps`).
+            (:func:`~nnsmc_pin.plant.hydraulics.plant.choose_substeps`).
         source: The file the parameters came from.
     """
 

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.simulation.hydraulics.plant import STEP_ACCURACY, HydraulicPlant
+from nnsmc_pin.plant.hydraulics.plant import STEP_ACCURACY, HydraulicPlant
 
 Vector = NDArray[np.float64]
 

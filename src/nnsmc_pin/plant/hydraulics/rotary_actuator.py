@@ -5,7 +5,7 @@ actuator coordinate is the joint angle itself (eq. 6, the identity rows), its ch
 ``V_a = V_0 + D (q - q_lo)`` and ``V_b = V_0 + D (q_hi - q)`` over the travel ``[q_lo, q_hi]``,
 which is the URDF joint range (the single source of the arm's geometry). End stops at the ends of
 the travel are a stiff, damped contact
-(:func:`~nnsmc_pin.simulation.hydraulics.end_stop.end_stop_force`).
+(:func:`~nnsmc_pin.plant.hydraulics.end_stop.end_stop_force`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.simulation.hydraulics.parameters import ActuatorParameters
+from nnsmc_pin.plant.hydraulics.parameters import ActuatorParameters
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,47 @@
+"""The true plant: the robot as it really is, and how its state moves forward.
+
+The layer between the model and the controllers (STYLE.md: model -> plant -> controllers ->
+simulation): :class:`Plant` (the URDF robot, its payload schedule, joint friction and actuator
+limits, eq. 1), the hydraulic bench that drives the same arm through valves and cylinders
+(:mod:`.hydraulics`), the encoder model the controllers read the state through
+(:mod:`.measurement`), and the integrators that advance it (:mod:`.integrators`,
+:mod:`.rosenbrock`). Nothing here knows a controller or an engine.
+"""
+
+from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.integrators import (
+    DormandPrince45,
+    FixedStepRK4,
+    IntegrationStats,
+    Integrator,
+    integrate,
+    integrator_from_table,
+    rk4_step,
+)
+from nnsmc_pin.plant.measurement import (
+    PAPER_ENCODER_COUNTS,
+    MeasurementModel,
+    Sensor,
+    measurement_from_table,
+)
+from nnsmc_pin.plant.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+
+__all__ = [
+    "ActuatorLimits",
+    "DormandPrince45",
+    "FixedStepRK4",
+    "IntegrationStats",
+    "Integrator",
+    "JointFriction",
+    "MeasurementModel",
+    "PAPER_ENCODER_COUNTS",
+    "PayloadSchedule",
+    "Plant",
+    "Rosenbrock2",
+    "Sensor",
+    "integrate",
+    "integrator_from_table",
+    "measurement_from_table",
+    "rk4_step",
+]

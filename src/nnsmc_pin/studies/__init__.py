@@ -1,0 +1,23 @@
+"""Studies built on the simulation: the paper's comparison and the questions beyond it.
+
+The layer above the simulation, which it uses and never extends: :mod:`.experiment` (a scenario's
+controllers run and compared, :func:`run_comparison`), :mod:`.sensitivity_study` (the model and the
+finite-difference plant sensitivity scored against the true one), :mod:`.gradient_study` (the
+NNSMC's gradient paths) and :mod:`.tuning` (the learning-rate knobs of the interactive notebook).
+"""
+
+from nnsmc_pin.studies.experiment import controller_options, run_comparison, run_controller
+from nnsmc_pin.studies.sensitivity_study import (
+    SensitivityComparison,
+    SensitivityScore,
+    compare_sensitivities,
+)
+
+__all__ = [
+    "SensitivityComparison",
+    "SensitivityScore",
+    "compare_sensitivities",
+    "controller_options",
+    "run_comparison",
+    "run_controller",
+]
