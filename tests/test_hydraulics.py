@@ -324,6 +324,16 @@ def test_bench_batch_on_two_threads_equals_runs_alone():
         np.testing.assert_array_equal(batch.signals["p_a"], single.signals["p_a"])
 
 
+def test_inner_loop_reads_the_plants_fluid_and_arrays(parameters, robot):
+    """No copy: the loop holds the very fluid and actuator arrays the plant's rhs and kernel read."""
+    plant = HydraulicPlant(robot, parameters)
+    loop = plant.inner_loop
+    assert loop.fluid is plant.parameters.fluid and loop.arrays is plant.arrays
+    assert loop.bulk_modulus == plant.parameters.fluid.bulk_modulus
+    plant.arrays.leakage[0] *= 2.0  # one array, so a change reaches the loop too
+    assert loop.leakage[0] == plant.arrays.leakage[0]
+
+
 def test_native_refuses_a_replaced_inner_loop_and_auto_falls_back():
     spec = controller_run(load_scenario("paper-bench"), "pd", duration=0.01)
     spec.plant.inner_loop = _CentredValve()
@@ -337,7 +347,8 @@ def test_native_refuses_a_replaced_inner_loop_and_auto_falls_back():
 def test_native_refuses_a_plant_whose_parts_disagree():
     spec = controller_run(load_scenario("paper-bench"), "pd", duration=0.01)
     loop = spec.plant.inner_loop
-    spec.plant.inner_loop = dataclasses.replace(loop, bulk_modulus=2.0 * loop.bulk_modulus)
+    stiffer = dataclasses.replace(loop.fluid, bulk_modulus=2.0 * loop.bulk_modulus)
+    spec.plant.inner_loop = dataclasses.replace(loop, fluid=stiffer)
     assert "changed apart from the plant" in unsupported(spec)
     spec.plant.inner_loop = loop
     assert unsupported(spec) is None

@@ -31,11 +31,16 @@ integral action of the chambers, not from a loop: expect a slow, load-dependent 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve, signed_sqrt
+
+if TYPE_CHECKING:  # the plant builds its loop: plant.py imports this module
+    from nnsmc_pin.simulation.hydraulics.parameters import FluidParameters
+    from nnsmc_pin.simulation.hydraulics.plant import ActuatorArrays
 
 Vector = NDArray[np.float64]
 
@@ -53,27 +58,53 @@ def actuator_force(tau: Vector, jacobian: Vector) -> Vector:
 class InnerLoop:
     """The inner loops of all actuators, vectorized over the joints.
 
+    The loop reads the fluid and the actuator arrays of its plant, the objects themselves (not
+    copies): :class:`~nnsmc_pin.simulation.hydraulics.plant.HydraulicPlant` passes its
+    ``parameters.fluid`` and ``arrays``, the ones its right-hand side and the kernel read.
+
     Attributes:
         valve: The valves (flow coefficient, laminar transition).
         mode: ``"torque"`` or ``"direct"``.
         force_bandwidth: ``omega_f`` [rad/s] of the torque loop.
-        bulk_modulus: ``beta`` [Pa].
-        supply_pressure: ``p_s`` [Pa].
-        tank_pressure: ``p_t`` [Pa].
-        area_a: ``A_a`` per actuator [m^2 or m^3/rad]. Shape (n,).
-        area_b: ``A_b`` per actuator. Shape (n,).
-        leakage: Cross-port leakage coefficients ``C_l`` [m^3/(s Pa)]. Shape (n,).
+        fluid: The plant's fluid: ``p_s``, ``p_t``, ``beta``.
+        arrays: The plant's actuator arrays: ``A_a``, ``A_b``, ``C_l``.
     """
 
     valve: ServoValve
     mode: str
     force_bandwidth: float
-    bulk_modulus: float
-    supply_pressure: float
-    tank_pressure: float
-    area_a: Vector
-    area_b: Vector
-    leakage: Vector
+    fluid: FluidParameters
+    arrays: ActuatorArrays
+
+    @property
+    def bulk_modulus(self) -> float:
+        """``beta`` [Pa], the fluid's."""
+        return self.fluid.bulk_modulus
+
+    @property
+    def supply_pressure(self) -> float:
+        """``p_s`` [Pa], the fluid's."""
+        return self.fluid.supply_pressure
+
+    @property
+    def tank_pressure(self) -> float:
+        """``p_t`` [Pa], the fluid's."""
+        return self.fluid.tank_pressure
+
+    @property
+    def area_a(self) -> Vector:
+        """``A_a`` per actuator [m^2 or m^3/rad], the arrays'. Shape (n,)."""
+        return self.arrays.area_a
+
+    @property
+    def area_b(self) -> Vector:
+        """``A_b`` per actuator [m^2 or m^3/rad], the arrays'. Shape (n,)."""
+        return self.arrays.area_b
+
+    @property
+    def leakage(self) -> Vector:
+        """Cross-port leakage coefficients ``C_l`` [m^3/(s Pa)], the arrays'. Shape (n,)."""
+        return self.arrays.leakage
 
     def command(
         self,

@@ -202,18 +202,13 @@ class HydraulicPlant(Plant):
             stop_damping=np.array([a.stop_damping for a in actuators]),
             cylinders=tuple(j for j, d in enumerate(drives) if isinstance(d, CylinderActuator)),
         )
-        fluid = parameters.fluid
         self.valve = ServoValve(parameters.valve)
         self.inner_loop = InnerLoop(
             self.valve,
             parameters.inner_loop.mode,
             2.0 * math.pi * parameters.inner_loop.force_bandwidth,
-            fluid.bulk_modulus,
-            fluid.supply_pressure,
-            fluid.tank_pressure,
-            self.arrays.area_a,
-            self.arrays.area_b,
-            self.arrays.leakage,
+            parameters.fluid,
+            self.arrays,
         )
         self.tau_ref = np.zeros(robot.nv)
         self.state = np.zeros(6 * robot.nv)
