@@ -13,6 +13,7 @@ from nnsmc_pin.simulation.integrators import (
     dp45_step,
     integrate,
     integrator_from_table,
+    rk4_state_step,
 )
 from nnsmc_pin.simulation.plant import Plant
 
@@ -51,6 +52,27 @@ def test_dp45_is_fifth_order():
         errors.append(np.abs(np.r_[q - q_end, v - v_end]).max())
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     np.testing.assert_allclose(orders, 5.0, atol=0.25, err_msg=f"observed orders, errors {errors}")
+
+
+def test_first_order_rk4_is_fourth_order_and_rk4_to_rounding():
+    """``rk4_state_step`` on the oscillators as ``x = (q, v)``: halving h divides the error over
+    3 s by 2^4 = 16 (h omega <= 0.1, so the next term moves the order by < 0.1); each step equals
+    :func:`rk4_step`'s, the same method with other sums, to rounding (1e-15 of |x| ~ 2)."""
+
+    def rate(t, x):
+        return np.r_[x[2:], _oscillator(t, x[:2], x[2:])]
+
+    horizon, x0 = 3.0, np.r_[_exact(0.0)]
+    errors = []
+    for steps in (60, 120, 240):
+        x, h = x0, horizon / steps
+        for k in range(steps):
+            q, v = integrate(_oscillator, x[:2], x[2:], h, 1, k * h)
+            x = rk4_state_step(rate, k * h, x, h)
+            np.testing.assert_allclose(x, np.r_[q, v], rtol=0, atol=1e-15, err_msg="vs rk4_step")
+        errors.append(np.abs(x - np.r_[_exact(horizon)]).max())
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    np.testing.assert_allclose(orders, 4.0, atol=0.1, err_msg=f"observed orders, errors {errors}")
 
 
 def test_dp45_error_estimate_is_the_local_error_of_order_four():

@@ -103,6 +103,32 @@ def rk4_step(
     return q_next, v_next
 
 
+def rk4_state_step(rate: Callable[[float, Vector], Vector], t: float, x: Vector, h: float) -> Vector:
+    """One classical RK4 step of a first-order system ``x' = rate(t, x)``.
+
+    The hydraulic bench's method (:class:`~nnsmc_pin.simulation.hydraulics.plant.HydraulicPlant`
+    and :mod:`~nnsmc_pin.simulation.hydraulics.bandwidth`; the kernel's twin is in
+    ``hydraulics/plant.hpp``), whose pressures and spools are states without a second-order form.
+    It is RK4 as :func:`rk4_step`, but not bit for bit on the joints: :func:`rk4_step` integrates
+    ``(q, qdot)`` with ``q' = qdot`` from the velocity stages and sums ``2 (k2 + k3)``, this one
+    sums ``2 k2 + 2 k3``.
+
+    Args:
+        rate: ``x'`` at ``(t, x)``, called at ``t``, ``t + h/2`` (twice) and ``t + h``.
+        t: Time at the start of the step [s].
+        x: State at ``t``. Not modified.
+        h: Step [s].
+
+    Returns:
+        The state at ``t + h``, a new array.
+    """
+    k1 = rate(t, x)
+    k2 = rate(t + 0.5 * h, x + 0.5 * h * k1)
+    k3 = rate(t + 0.5 * h, x + 0.5 * h * k2)
+    k4 = rate(t + h, x + h * k3)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
 def integrate(
     accel: Acceleration, q0: Vector, v0: Vector, h: float, steps: int, t0: float = 0.0
 ) -> tuple[Vector, Vector]:

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.hydraulics.plant import STEP_ACCURACY, HydraulicPlant
+from nnsmc_pin.simulation.integrators import rk4_state_step
 
 Vector = NDArray[np.float64]
 
@@ -31,7 +32,8 @@ def blocked_response(
 
     The arm is blocked at ``q`` (``v = 0`` held: the joints do not move) and starts holding its
     gravity torque; from ``t = 0`` the command of ``joint`` is that torque plus ``command(t)``,
-    evaluated at every RK4 stage. RK4 with step ``h`` [s].
+    evaluated at every RK4 stage. RK4 with step ``h`` [s]
+    (:func:`~nnsmc_pin.simulation.integrators.rk4_state_step`, the plant's).
 
     Returns:
         ``(t [s], tau_joint [N m])``, shape (steps + 1,) each.
@@ -69,11 +71,7 @@ def blocked_response(
     torque = np.empty(steps + 1)
     torque[0] = plant.terms(x, hold).torque[joint]
     for i in range(steps):
-        k1 = f(t[i], x)
-        k2 = f(t[i] + 0.5 * h, x + 0.5 * h * k1)
-        k3 = f(t[i] + 0.5 * h, x + 0.5 * h * k2)
-        k4 = f(t[i] + h, x + h * k3)
-        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x = rk4_state_step(f, float(t[i]), x, h)
         torque[i + 1] = plant.terms(x, hold).torque[joint]
     return t.astype(np.float64), torque
 

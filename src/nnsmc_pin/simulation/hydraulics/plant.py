@@ -53,6 +53,7 @@ from nnsmc_pin.simulation.hydraulics.inner_loop import InnerLoop, actuator_force
 from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.simulation.hydraulics.rotary_actuator import RotaryActuator
 from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
+from nnsmc_pin.simulation.integrators import rk4_state_step
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 
 Vector = NDArray[np.float64]
@@ -347,13 +348,12 @@ class HydraulicPlant(Plant):
         x = self.state
         x[:n], x[n : 2 * n] = q, v
         h = dt / substeps
-        f = self.rhs
-        for _ in range(substeps):
-            k1 = f(x, tau_ref)
-            k2 = f(x + 0.5 * h * k1, tau_ref)
-            k3 = f(x + 0.5 * h * k2, tau_ref)
-            k4 = f(x + h * k3, tau_ref)
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+        def rate(_: float, x: Vector) -> Vector:  # the command is held over the period
+            return self.rhs(x, tau_ref)
+
+        for j in range(substeps):
+            x = rk4_state_step(rate, t + j * h, x, h)
             self._clamp(x)
         self.state = x
         return x[:n].copy(), x[n : 2 * n].copy()
