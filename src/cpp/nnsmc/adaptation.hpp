@@ -1,8 +1,9 @@
 // The NNSMC adaptation laws on a (5, n) weight block, rows (lambda1, lambda2, k1, k2, k3): the
-// weight box and gradient descent, eq. (35)-(39), twin of controllers/adaptation.py; the
-// RMS-normalized law is in learning_rate.hpp. With full_gradient the slope gradients also run
-// through the feed-forward's lambda_eqv = lambda1 / lambda2 (eq. 41), given the slope feed-forward
-// f_i = dtau_ff_i/dlambda_eqv_i = -(C^_ii e_i + M^_ii e'_i) (computed_torque.hpp):
+// dead zones, the descent direction of eq. (35)-(39) and the weight box, twin of
+// controllers/adaptation.py; the RMS-normalized step is in learning_rate.hpp. With full_gradient
+// the slope gradients also run through the feed-forward's lambda_eqv = lambda1 / lambda2 (eq. 41),
+// given the slope feed-forward f_i = dtau_ff_i/dlambda_eqv_i = -(C^_ii e_i + M^_ii e'_i)
+// (computed_torque.hpp):
 //   -dE/dlambda1 += -e S f / lambda2,   -dE/dlambda2 += e S f lambda1 / lambda2^2.
 // The law differentiates the network but does not own it: the bias input K_o of eq. (21) is the
 // controller's (NNSMCSpec::offset_input), passed to every step.
@@ -29,81 +30,91 @@ struct AdaptationSpec {
   RowMatrix max_step, mean_square;
 };
 
+// Section 3.2's dead zones: a weight adapts while E = e^2/2 > epsilon (eq. 24), compared as
+// e^2 > 2 epsilon (the spec's thresholds). AdaptationLaw.dead_zones.
+inline bool outside_dead_zone(double e, double threshold) { return e * e > threshold; }
+
+// The descent direction -dE/dw of joint i's five weights at W, eq. (35)-(39) without eta: with
+// g = e S and c = -du/ds = k1 + k2 (1 - tanh^2 s), -dE/dk = g (s, tanh s, K_o) and
+// -dE/dlambda = g c (e, e'), plus the feed-forward path p = g f / lambda2 with full_gradient. The
+// slope rows are multiplied by slope_active and the gain rows by gain_active (1 or 0: the dead
+// zones). The operations of descent_step (controllers/adaptation.py), in its order.
+inline void descent_direction(const RowMatrix& W, Eigen::Index i, double e, double edot, double S,
+                              double offset_input, bool full_gradient, double f,
+                              double slope_active, double gain_active, double direction[5]) {
+  double s = W(0, i) * e;
+  s += W(1, i) * edot;  // Eq. (19)
+  const double tanh_s = std::tanh(s);
+  double g = e * S;
+  double c = 1.0 - tanh_s * tanh_s;
+  c *= W(3, i);
+  c += W(2, i);
+  double h = c * g;
+  double path = 0.0;
+  if (full_gradient) {
+    path = g * f;
+    path /= W(1, i);
+  }
+  h *= slope_active;
+  path *= slope_active;
+  g *= gain_active;
+  direction[0] = h * e;
+  direction[1] = h * edot;
+  if (full_gradient) {  // through the feed-forward's lambda_eqv, eq. (41)
+    direction[0] -= path;
+    direction[1] += path * (W(0, i) / W(1, i));
+  }
+  direction[2] = g * s;
+  direction[3] = g * tanh_s;
+  direction[4] = g * offset_input;
+}
+
 class Adaptation {
  public:
+  // The normalized law's spec gives its dead zones on E = e^2/2 (gain_dead_zone, slope_dead_zone),
+  // the gradient law's as thresholds on e^2; 2 epsilon is exact, so both compare e^2 alike.
   explicit Adaptation(const AdaptationSpec& spec, int n)
-      : spec_(spec), mean_square_(spec.mean_square), step_(5, n) {
+      : spec_(spec),
+        gain_threshold_(spec.normalized ? 2.0 * spec.gain_dead_zone : spec.gain_threshold),
+        slope_threshold_(spec.normalized ? 2.0 * spec.slope_dead_zone : spec.slope_threshold),
+        mean_square_(spec.mean_square) {
     if (mean_square_.rows() != 5 || mean_square_.cols() != n) mean_square_ = RowMatrix::Zero(5, n);
   }
 
   // One step on the weights W, in place, for the network's bias input K_o; false when every
-  // weight sat in its dead zone. The slope feed-forward f is read only with full_gradient.
+  // weight sat in its dead zone. The slope feed-forward f is read only with full_gradient. Both
+  // laws step along descent_direction: the gradient law by eta (eq. 35-39), the normalized one by
+  // its RMS-normalized trust region (learning_rate.hpp).
   bool step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& sensitivity,
             double offset_input, const Vector& f) {
-    const bool changed =
-        spec_.normalized
-            ? normalized_gradient_step(W, mean_square_, e, edot, sensitivity, offset_input,
-                                       spec_.slope_dead_zone, spec_.gain_dead_zone, spec_.beta,
-                                       spec_.epsilon, spec_.max_step, spec_.full_gradient, f)
-            : gradient_step(W, e, edot, sensitivity, offset_input, f);
-    if (changed) W = W.cwiseMax(spec_.lower).cwiseMin(spec_.upper);  // WeightBox.project
-    return changed;
+    const Eigen::Index n = e.size();
+    const double lowest = std::min(gain_threshold_, slope_threshold_);
+    bool adapts = false;
+    for (Eigen::Index i = 0; i < n; ++i) adapts = adapts || outside_dead_zone(e[i], lowest);
+    if (!adapts) return false;  // every joint inside both dead zones
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double slope_active = outside_dead_zone(e[i], slope_threshold_);
+      const double gain_active = outside_dead_zone(e[i], gain_threshold_);
+      double direction[5];
+      descent_direction(W, i, e[i], edot[i], sensitivity[i], offset_input, spec_.full_gradient,
+                        spec_.full_gradient ? f[i] : 0.0, slope_active, gain_active, direction);
+      if (spec_.normalized) {
+        normalized_step(W, mean_square_, i, direction, slope_active, gain_active, spec_.beta,
+                        spec_.epsilon, spec_.max_step);
+      } else {
+        for (int r = 0; r < 5; ++r) W(r, i) += direction[r] * spec_.learning_rates(r, i);
+      }
+    }
+    W = W.cwiseMax(spec_.lower).cwiseMin(spec_.upper);  // WeightBox.project
+    return true;
   }
 
   const RowMatrix& mean_square() const { return mean_square_; }
 
  private:
-  // Eq. (35)-(39): w <- w - eta active(e) dE/dw, as descent_step computes it.
-  bool gradient_step(RowMatrix& W, const Vector& e, const Vector& edot, const Vector& S,
-                     double offset_input, const Vector& f) {
-    const Eigen::Index n = e.size();
-    const double lowest = std::min(spec_.gain_threshold, spec_.slope_threshold);
-    const double highest = std::max(spec_.gain_threshold, spec_.slope_threshold);
-    double largest = -INFINITY, smallest = INFINITY;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      largest = std::max(largest, e[i] * e[i]);
-      smallest = std::min(smallest, e[i] * e[i]);
-    }
-    if (largest <= lowest) return false;  // every joint inside both dead zones
-    const bool gated = smallest <= highest;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      double s = W(0, i) * e[i];
-      s += W(1, i) * edot[i];  // Eq. (19)
-      const double tanh_s = std::tanh(s);
-      double g = e[i] * S[i];
-      double c = 1.0 - tanh_s * tanh_s;
-      c *= W(3, i);
-      c += W(2, i);
-      double h = c * g;
-      double path = 0.0;
-      if (spec_.full_gradient) {
-        path = g * f[i];
-        path /= W(1, i);
-      }
-      if (gated) {
-        const double e2 = e[i] * e[i];
-        const double slope_active = static_cast<double>(e2 > spec_.slope_threshold);
-        h *= slope_active;
-        path *= slope_active;
-        g *= static_cast<double>(e2 > spec_.gain_threshold);
-      }
-      step_(0, i) = h * e[i];
-      step_(1, i) = h * edot[i];
-      if (spec_.full_gradient) {  // through the feed-forward's lambda_eqv, eq. (41)
-        step_(0, i) -= path;
-        step_(1, i) += path * (W(0, i) / W(1, i));
-      }
-      step_(2, i) = g * s;
-      step_(3, i) = g * tanh_s;
-      step_(4, i) = g * offset_input;
-    }
-    step_ = step_.cwiseProduct(spec_.learning_rates);
-    W += step_;
-    return true;
-  }
-
   const AdaptationSpec& spec_;
-  RowMatrix mean_square_, step_;
+  double gain_threshold_, slope_threshold_;  // [rad^2], on e^2
+  RowMatrix mean_square_;
 };
 
 }  // namespace nnsmc

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -226,13 +227,34 @@ class WeightBox:
         return values
 
 
+class DeadZones(NamedTuple):
+    """Where the weights adapt this step (:meth:`AdaptationLaw.dead_zones`).
+
+    Attributes:
+        slopes: Joints whose ``lambda1, lambda2`` adapt (outside epsilon_e), or None for every
+            joint. Shape (nv,), boolean.
+        gains: Joints whose ``k1, k2, k3`` adapt (outside epsilon_s), or None for every joint.
+    """
+
+    slopes: NDArray[np.bool_] | None
+    gains: NDArray[np.bool_] | None
+
+    def block(self, n: int) -> NDArray[np.bool_]:
+        """The gate of every weight, rows as in :data:`WEIGHT_NAMES`. Shape (5, n), boolean."""
+        gate = np.empty((5, n), dtype=bool)
+        gate[0:2] = True if self.slopes is None else self.slopes
+        gate[2:] = True if self.gains is None else self.gains
+        return gate
+
+
 class AdaptationLaw(ABC):
     """What every adaptation law of the NNSMC weights shares: dead zones, box, gradient.
 
     Gains ``k`` adapt only on joints where ``E_i > epsilon_s``, slopes ``lambda`` only where
-    ``E_i > epsilon_e`` (the dead zones of Section 3.2). After a step the weights are projected
-    into the box. Subclasses choose the step from :meth:`gradient`; a law with memory (a gradient
-    history) clears it in :meth:`reset`, which the controller calls from its own ``reset``.
+    ``E_i > epsilon_e`` (the dead zones of Section 3.2, :meth:`dead_zones`). After a step the
+    weights are projected into the box. Subclasses choose the step along the descent direction
+    of :func:`descent_step`; a law with memory (a gradient history) clears it in :meth:`reset`,
+    which the controller calls from its own ``reset``.
 
     Args:
         gain_dead_zone: epsilon_s [rad^2], >= 0.
@@ -284,6 +306,8 @@ class AdaptationLaw(ABC):
     ) -> Block:
         """``dE_i/dw_i`` for every weight, along :attr:`gradient_path`. Shape (5, nv).
 
+        The negative of :func:`descent_step` without learning rates or dead zones.
+
         Args:
             weights: Current weights.
             e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
@@ -296,32 +320,41 @@ class AdaptationLaw(ABC):
         Raises:
             ConfigurationError: The full gradient without ``slope_feedforward``.
         """
-        w = weights.values
-        s = sliding_surface(w[0], w[1], e, edot)  # Eq. (19)
-        tanh_s = np.tanh(s)
-        du_ds = -(w[2] + w[3] * (1.0 - tanh_s * tanh_s))  # Eq. (33)-(34), overflow-free
-        grad = np.empty_like(w)
-        ds_dlambda1, ds_dlambda2 = sliding_surface_gradient(e, edot)
-        grad[0] = du_ds * ds_dlambda1  # Eq. (33)
-        grad[1] = du_ds * ds_dlambda2  # Eq. (34)
-        if self.full_gradient:
-            # The feed-forward path: dlambda_eqv/dlambda1 = 1/lambda2, /dlambda2 = -lambda_eqv/lambda2.
-            dtau_dlambda1 = require_feedforward(slope_feedforward) / w[1]
-            grad[0] += dtau_dlambda1
-            grad[1] -= dtau_dlambda1 * (w[0] / w[1])
-        grad[2] = -s  # Eq. (30)
-        grad[3] = -tanh_s  # Eq. (31)
-        grad[4] = -offset_input  # Eq. (32), with the K_o the paper drops
-        grad *= e * sensitivity  # dE/dq * dq/dtau, with dE/dq = +e for E = e^2/2
-        return grad
+        step = descent_step(
+            weights.values,
+            e,
+            edot,
+            sensitivity,
+            offset_input,
+            slope_feedforward=require_feedforward(slope_feedforward) if self.full_gradient else None,
+        )
+        return np.negative(step, out=step)
+
+    def dead_zones(self, e: Vector) -> DeadZones | None:
+        """Where the weights adapt, outside the dead zones of Section 3.2: the one gate of both laws.
+
+        Gains ``k`` adapt on joints where ``E_i = e_i^2/2 > epsilon_s``, slopes where
+        ``E_i > epsilon_e`` (eq. 24), compared as ``e_i^2 > 2 epsilon`` (exact in floating point).
+
+        Args:
+            e: Tracking error ``q - q_d`` [rad]. Shape (nv,).
+
+        Returns:
+            None when every joint is inside both dead zones (nothing adapts), else the gates.
+        """
+        e_squared = e * e
+        # Reductions on NumPy arrays are slow (~1.5 us); a short list is not.
+        squares = e_squared.tolist()
+        if max(squares) <= self._lowest_threshold:
+            return None
+        if min(squares) > self._highest_threshold:
+            return DeadZones(None, None)  # every joint outside both: everything adapts
+        return DeadZones(e_squared > self.slope_threshold, e_squared > self.gain_threshold)
 
     def active(self, e: Vector) -> NDArray[np.bool_]:
-        """Which weights may adapt, outside the dead zones. Shape (5, nv), boolean."""
-        cost = 0.5 * e * e  # Eq. (24)
-        gate = np.empty((5, e.shape[0]), dtype=bool)
-        gate[0:2] = cost > self.slope_dead_zone
-        gate[2:] = cost > self.gain_dead_zone
-        return gate
+        """Which weights may adapt, outside the dead zones (:meth:`dead_zones`). Shape (5, nv)."""
+        zones = self.dead_zones(e)
+        return np.zeros((5, e.shape[0]), dtype=bool) if zones is None else zones.block(e.shape[0])
 
     def step(
         self,
@@ -420,12 +453,9 @@ class GradientAdaptation(AdaptationLaw):
         arithmetic): the dead-zone gates multiply the two per-joint factors instead of the block,
         and there is no broadcasting over the block.
         """
-        e_squared = e * e  # Eq. (24): E > eps  <=>  e^2 > 2 eps
-        # Reductions on NumPy arrays are slow (~1.5 us); a 3-element list is not.
-        squares = e_squared.tolist()
-        if max(squares) <= self._lowest_threshold:
+        zones = self.dead_zones(e)
+        if zones is None:
             return False  # every joint inside both dead zones: nothing adapts
-        gated = min(squares) <= self._highest_threshold
         step = descent_step(
             values,
             e,
@@ -433,8 +463,8 @@ class GradientAdaptation(AdaptationLaw):
             sensitivity,
             offset_input,
             self.learning_rates,
-            slope_active=e_squared > self.slope_threshold if gated else None,
-            gain_active=e_squared > self.gain_threshold if gated else None,
+            slope_active=zones.slopes,
+            gain_active=zones.gains,
             out=self._step,
             slope_feedforward=require_feedforward(slope_feedforward) if self.full_gradient else None,
         )
@@ -449,13 +479,19 @@ def descent_step(
     edot: NDArray[np.float64],
     sensitivity: NDArray[np.float64],
     offset_input: float | NDArray[np.float64],
-    learning_rates: NDArray[np.float64],
+    learning_rates: NDArray[np.float64] | None = None,
     slope_active: NDArray[np.bool_] | None = None,
     gain_active: NDArray[np.bool_] | None = None,
     out: NDArray[np.float64] | None = None,
     slope_feedforward: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
-    """The gradient step ``-eta dE/dw`` of the five weights, eq. (35)-(39).
+    """The gradient step ``-eta dE/dw`` of the five weights, eq. (35)-(39): the one NNSMC gradient.
+
+    Both adaptation laws step along it (:class:`GradientAdaptation` by ``eta``,
+    :class:`~nnsmc_pin.controllers.learning_rate.NormalizedGradientAdaptation` normalized),
+    :meth:`AdaptationLaw.gradient` is its negative without ``eta``, and the gradient study replays
+    it (:mod:`nnsmc_pin.simulation.gradient_study`); the kernel's twin is ``descent_direction`` of
+    ``adaptation.hpp``, the same operations in the same order.
 
     With ``g = e S`` and ``c = -du/ds = k1 + k2 (1 - tanh^2 s) > 0``: ``-dE/dk = g (s, tanh s, K_o)``
     and ``-dE/dlambda = g c (e, e')``. With ``slope_feedforward`` ``f`` (the full gradient) the
@@ -469,15 +505,16 @@ def descent_step(
         edot: Error rate [rad/s].
         sensitivity: ``dq_i/dtau_i`` [rad/(N m)].
         offset_input: The bias input K_o.
-        learning_rates: eta, same shape as ``values``.
+        learning_rates: eta, same shape as ``values``, or None for the descent direction
+            ``-dE/dw`` itself.
         slope_active: Where the slopes adapt (outside epsilon_e), or None for everywhere.
         gain_active: Where the gains adapt (outside epsilon_s), or None for everywhere.
         out: Array to write the step into, same shape as ``values``.
         slope_feedforward: ``dtau_ff_i/dlambda_eqv_i`` [N m s] for the full gradient, or None for
             the network path only (eq. 38-39).
     """
-    s = values[0] * e
-    s += values[1] * edot  # Eq. (19)
+    s = sliding_surface(values[0], values[1], e, edot)  # Eq. (19)
+    ds_dlambda1, ds_dlambda2 = sliding_surface_gradient(e, edot)
     tanh_s = np.tanh(s)
     g = e * sensitivity
     c = 1.0 - tanh_s * tanh_s
@@ -495,15 +532,16 @@ def descent_step(
     if gain_active is not None:
         g *= gain_active
     step = np.empty_like(values) if out is None else out
-    np.multiply(h, e, out=step[0])
-    np.multiply(h, edot, out=step[1])
+    np.multiply(h, ds_dlambda1, out=step[0])  # Eq. (38)
+    np.multiply(h, ds_dlambda2, out=step[1])  # Eq. (39)
     if path is not None:
         step[0] -= path  # Through the feed-forward's lambda_eqv, eq. (41)
         step[1] += path * (values[0] / values[1])
-    np.multiply(g, s, out=step[2])
-    np.multiply(g, tanh_s, out=step[3])
-    np.multiply(g, offset_input, out=step[4])
-    step *= learning_rates
+    np.multiply(g, s, out=step[2])  # Eq. (35)
+    np.multiply(g, tanh_s, out=step[3])  # Eq. (36)
+    np.multiply(g, offset_input, out=step[4])  # Eq. (37), with the K_o the paper drops
+    if learning_rates is not None:
+        step *= learning_rates
     return step
 
 

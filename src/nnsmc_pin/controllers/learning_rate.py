@@ -32,8 +32,9 @@ from nnsmc_pin.controllers.adaptation import (
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
-    NNSMCWeights,
     WeightBox,
+    descent_step,
+    require_feedforward,
     weight_block,
 )
 from nnsmc_pin.controllers.base import scalar_parameter
@@ -61,7 +62,8 @@ class NormalizedGradientAdaptation(AdaptationLaw):
     """RMS-normalized, trust-region gradient steps on the NNSMC weights; see the module docstring.
 
     Shares the dead zones, box and gradient of eq. (30)-(34) with the plain
-    :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`; only the step differs.
+    :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation` (its descent direction is
+    :func:`~nnsmc_pin.controllers.adaptation.descent_step`'s); only the step differs.
 
     Args:
         box: Admissible weights.
@@ -104,6 +106,7 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         self.max_step = fractions * (box.upper - box.lower) * self.dt
         self.beta = float(np.exp(-self.dt / self.memory))
         """Forgetting factor of the mean square per step, ``exp(-dt / memory)``."""
+        self._direction = np.empty((5, n))
         self.reset()
 
     def __repr__(self) -> str:
@@ -135,17 +138,24 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         Returns:
             False if every weight was inside its dead zone (nothing changed), True otherwise.
         """
-        active = self.active(e)
-        if not active.any():
+        zones = self.dead_zones(e)
+        if zones is None:
             return False
-        direction = -self.gradient(
-            NNSMCWeights(values), e, edot, sensitivity, slope_feedforward, offset_input
+        direction = descent_step(  # -dE/dw, zero inside the dead zones
+            values,
+            e,
+            edot,
+            sensitivity,
+            offset_input,
+            slope_active=zones.slopes,
+            gain_active=zones.gains,
+            out=self._direction,
+            slope_feedforward=require_feedforward(slope_feedforward) if self.full_gradient else None,
         )
-        direction *= active
         np.copyto(
             self.mean_square,
             self.beta * self.mean_square + (1.0 - self.beta) * direction * direction,
-            where=active,
+            where=zones.block(e.shape[0]),
         )
         ratio = np.clip(direction / (np.sqrt(self.mean_square) + self.epsilon), -1.0, 1.0)
         values += self.max_step * ratio

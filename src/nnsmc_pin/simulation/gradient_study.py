@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.controllers.adaptation import WEIGHT_NAMES
+from nnsmc_pin.controllers.adaptation import WEIGHT_NAMES, descent_step
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.result import SimulationResult
@@ -51,7 +51,9 @@ def descent_agreement(
     mode, where weights are logged after the update; the same row in continuous mode), the
     network-only step of ``lambda2`` is ``g c e'`` and the full descent ``g (c e' + f lambda1 /
     lambda2^2)``, ``g = e S``, ``c = -du/ds``, ``f`` the slope feed-forward (eq. 39 and the
-    module docstring of :mod:`nnsmc_pin.controllers.adaptation`); ``lambda1`` likewise.
+    module docstring of :mod:`nnsmc_pin.controllers.adaptation`); ``lambda1`` likewise. Both are
+    the controller's :func:`~nnsmc_pin.controllers.adaptation.descent_step`, and the samples
+    where the slopes adapt are its law's dead-zone gate.
 
     Args:
         result: A run logged at every control period, with the controller's gains.
@@ -75,19 +77,16 @@ def descent_agreement(
     nv = q.shape[1]
     network = np.zeros((2, len(result.t), nv))
     full = np.zeros_like(network)
+    active = np.zeros((len(result.t), nv), dtype=bool)
     for k in range(len(result.t)):
         ref = ReferenceSample(result.q_ref[k], result.v_ref[k], np.zeros(nv))
         f = controller.slope_feedforward(q[k], v[k], ref)
-        g = e[k] * controller.sensitivity.sensitivity(q[k])
-        w = weights[k]
-        s = w[0] * e[k] + w[1] * edot[k]
-        tanh_s = np.tanh(s)
-        c = w[2] + w[3] * (1.0 - tanh_s * tanh_s)
-        path = g * f / w[1]
-        network[0, k], network[1, k] = g * c * e[k], g * c * edot[k]
-        full[0, k] = network[0, k] - path
-        full[1, k] = network[1, k] + path * w[0] / w[1]
-    active = e * e > law.slope_threshold
+        sensitivity = controller.sensitivity.sensitivity(q[k])
+        # The controller's own gradient (descent_step), ungated: both paths, no learning rates.
+        arguments = (weights[k], e[k], edot[k], sensitivity, controller.offset_input)
+        network[:, k] = descent_step(*arguments)[:2]
+        full[:, k] = descent_step(*arguments, slope_feedforward=f)[:2]
+        active[k] = law.active(e[k])[0]  # the slopes' dead zone, the law's gate
     samples = active.sum(axis=0)
     agree = np.sign(network) == np.sign(full)
     with np.errstate(invalid="ignore", divide="ignore"):
