@@ -10,10 +10,12 @@ from nnsmc_pin import (
     ConfigurationError,
     PayloadSchedule,
     SimulationDivergedError,
+    __version__,
     load_robot,
     load_scenario,
 )
 from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import PAPER_ENCODER_COUNTS, MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
@@ -411,6 +413,27 @@ def test_save_and_load_npz(tmp_path, robot, paper_exp):
     )
     assert (loaded.controller, loaded.scenario, loaded.mode) == ("counting", "paper-exp", "sampled")
     assert loaded.dt == result.dt
+
+
+@pytest.mark.parametrize("engine", ["python", "native"])
+def test_a_result_records_its_engine_and_build_through_npz(tmp_path, robot, paper_exp, engine):
+    """Each engine stamps its result; the npz keeps the stamp; a file without one still loads."""
+    result = simulate(paper_exp, SlidingModeController(robot, 1e-3), duration=0.02, engine=engine)
+    assert result.engine == engine
+    assert result.build["package"] == __version__
+    assert result.build["pinocchio"] == pin.__version__, "native checks its build against pin"
+    assert set(result.build) == {"package", "pinocchio", "compiler"}
+    path = result.save_npz(tmp_path / "run.npz")
+    loaded = SimulationResult.load_npz(path)
+    assert (loaded.engine, loaded.build) == (engine, result.build)
+    with np.load(path) as data:  # a file written before engines were recorded
+        older = {key: data[key] for key in data.files if key not in ("engine", "build")}
+    np.savez_compressed(tmp_path / "older.npz", **older)
+    old = SimulationResult.load_npz(tmp_path / "older.npz")
+    assert (old.engine, old.build) == ("", {})
+    np.testing.assert_array_equal(old.q, result.q, err_msg="q of a file without an engine")
+    unknown = SimulationResult.load_npz(SimulationResult(**vars(old)).save_npz(tmp_path / "re"))
+    assert unknown.engine == "" and unknown.build == {"package": __version__}, "writer's version"
 
 
 def test_progress_reaches_one(robot, paper_exp):

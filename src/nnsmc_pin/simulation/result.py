@@ -54,6 +54,12 @@ class SimulationResult:
         metadata: JSON-ready facts of the run: ``initial_gains`` (the adapted weights before the
             first sample), ``controller`` (its gains, as its ``repr``), ``nominal`` (the model
             error) and anything a caller adds.
+        engine: The engine that produced the run, ``"native"`` (the compiled kernel) or
+            ``"python"``; ``""`` when unknown (a result built by hand, or a file written before
+            engines were recorded).
+        build: What produced the run, JSON-ready: ``package`` (the nnsmc-pin version),
+            ``pinocchio`` (the kernel's build of it, or pin's for the Python engine) and
+            ``compiler`` (the kernel's compiler, or None where unknown); empty when unknown.
     """
 
     t: Array
@@ -75,6 +81,8 @@ class SimulationResult:
     signals: dict[str, Array] = field(default_factory=dict)
     metadata: dict[str, Any] = field(default_factory=dict)
     tau_cmd: Array = None  # type: ignore[assignment]  # ``tau`` when not given (no limits)
+    engine: str = ""
+    build: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.tau_cmd is None:
@@ -121,8 +129,10 @@ class SimulationResult:
 
         Keys: ``t, q, v, q_ref, v_ref, tau, payload_mass``, one key per adapted gain (for NNSMC
         ``lambda1, lambda2, k1, k2, k3``), ``q_measured``/``v_measured`` when present, and the
-        metadata ``controller, scenario, dt, mode, log_period`` as 0-d arrays, ``torque_limit``,
-        and :attr:`metadata` as a JSON string under ``metadata``.
+        metadata ``controller, scenario, dt, mode, log_period`` and :attr:`engine` as 0-d arrays,
+        ``torque_limit``, :attr:`metadata` as a JSON string under ``metadata``, and :attr:`build`
+        as a JSON string under ``build``, whose ``package`` is the nnsmc-pin version that writes
+        the file when the result does not carry the one that produced it.
 
         Args:
             path: File to write. ``.npz`` is appended when it is not the suffix, as
@@ -140,7 +150,8 @@ class SimulationResult:
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
         reserved: tuple[str, ...] = ("q_measured", "v_measured", "gain_names", "torque_limit")
-        reserved += ("metadata", "signal_names") + tuple(f"signal_{n}" for n in self.signals)
+        reserved += ("metadata", "signal_names", "engine", "build")
+        reserved += tuple(f"signal_{n}" for n in self.signals)
         clash = set(self.gains) & set(_SIGNALS + _META + reserved)
         if clash:
             raise ConfigurationError(f"Adapted gain names {sorted(clash)} clash with result keys.")
@@ -156,6 +167,8 @@ class SimulationResult:
         if self.torque_limit is not None:
             arrays["torque_limit"] = self.torque_limit
         arrays["metadata"] = np.asarray(json.dumps(self.metadata))
+        arrays["engine"] = np.asarray(self.engine)
+        arrays["build"] = np.asarray(json.dumps({"package": package_version(), **self.build}))
         if path.is_dir():
             raise OutputPathError(
                 f"Cannot save the result to {str(path)!r}: it is a folder. Pass a file name."
@@ -171,7 +184,10 @@ class SimulationResult:
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:
-        """Read a result written by :meth:`save_npz`."""
+        """Read a result written by :meth:`save_npz`.
+
+        Files written before engines were recorded load with ``engine=""`` and an empty ``build``.
+        """
         with np.load(Path(path), allow_pickle=False) as data:
             gain_names = [str(name) for name in data["gain_names"]]
             signal_names = [str(n) for n in data["signal_names"]] if "signal_names" in data else []
@@ -188,6 +204,8 @@ class SimulationResult:
                 torque_limit=np.array(data["torque_limit"]) if "torque_limit" in data else None,
                 signals={name: np.array(data[f"signal_{name}"]) for name in signal_names},
                 metadata=json.loads(str(data["metadata"])) if "metadata" in data else {},
+                engine=str(data["engine"]) if "engine" in data else "",
+                build=json.loads(str(data["build"])) if "build" in data else {},
             )
 
     def to_pandas(self) -> Any:
@@ -212,3 +230,10 @@ class SimulationResult:
                     :, joint
                 ]
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
+
+
+def package_version() -> str:
+    """The version of the installed nnsmc-pin, ``nnsmc_pin.__version__``."""
+    from nnsmc_pin import __version__  # at call time: the package imports this module
+
+    return __version__

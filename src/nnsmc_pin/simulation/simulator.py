@@ -48,6 +48,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
@@ -56,7 +57,7 @@ from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.integrators import Integrator
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
-from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.result import SimulationResult, package_version
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.spec import (
     DivergenceLimits,
@@ -175,7 +176,7 @@ def execute(
     """
     if choose_engine(spec, engine) == "python":
         return run_python(spec, progress)
-    result = native.run(spec)
+    result = record_engine(native.run(spec), "native")
     if progress is not None:
         progress(1.0)
     return result
@@ -199,7 +200,9 @@ def execute_many(
     chosen = [index for index, name in enumerate(engines) if name == "native"]
     if chosen:
         for index, outcome in zip(chosen, native.run_many([specs[i] for i in chosen], threads)):
-            outcomes[index] = outcome
+            outcomes[index] = (
+                outcome if isinstance(outcome, Exception) else record_engine(outcome, "native")
+            )
     for index, name in enumerate(engines):
         if name == "python":
             try:
@@ -230,6 +233,25 @@ def choose_engine(spec: SimulationSpec, engine: str) -> str:
         )
     native.warn_unavailable()
     return "python"
+
+
+def record_engine(result: SimulationResult, engine: str) -> SimulationResult:
+    """``result`` with :attr:`~SimulationResult.engine` and :attr:`~SimulationResult.build` set.
+
+    The build: the package version, and for the native engine the kernel's Pinocchio and
+    compiler, for the Python one pin's version (its compiler is not the package's concern).
+    The kernel reports its compiler once it binds ``compiler()``; until then it is None.
+    """
+    if engine == "native":
+        from nnsmc_pin import _core  # type: ignore[attr-defined]  # native.run just used it
+
+        compiler = getattr(_core, "compiler", None)
+        pinocchio, built_with = _core.pinocchio_version(), compiler() if compiler else None
+    else:
+        pinocchio, built_with = pin.__version__, None
+    result.engine = engine
+    result.build = {"package": package_version(), "pinocchio": pinocchio, "compiler": built_with}
+    return result
 
 
 def run_python(
@@ -334,7 +356,7 @@ def run_python(
     check(rows - 1)
     if progress is not None:
         progress(1.0)
-    return assemble_result(spec, log)
+    return record_engine(assemble_result(spec, log), "python")
 
 
 def _stage_reference(
