@@ -23,6 +23,7 @@ from nnsmc_pin.controllers.adaptation import (
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     WEIGHT_NAMES,
+    descent_step,
 )
 
 DT = 1e-3
@@ -231,7 +232,18 @@ def test_every_update_law_is_descent_on_one_step_cost(robot, seed, kind, path):
     tau = controller.torque(0.0, q, v, ref)
     controller.update(0.0, q, v, ref, tau)
     direction = (controller.weights.values - w0.values) / controller.adaptation.learning_rates
+    feedforward = controller.slope_feedforward(q, v, ref) if path == "full" else None
+    descent = descent_step(
+        w0.values, e, edot, sensitivity, controller.offset_input, slope_feedforward=feedforward
+    )
     for row, name in enumerate(WEIGHT_NAMES):
+        np.testing.assert_allclose(
+            descent[row],
+            -numeric[row],
+            rtol=1e-6,
+            atol=rounding[row],
+            err_msg=f"descent_step, the one gradient, is not -dE/d{name} ({kind} sensitivity)",
+        )
         np.testing.assert_allclose(
             direction[row],
             -numeric[row],
