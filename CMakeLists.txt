@@ -54,6 +54,8 @@ target_compile_features(_core PRIVATE cxx_std_17)
 # The kernel repeats the Python engine's floating-point operations in order: no fused multiply-add
 # contraction (GCC contracts by default where the target has FMA, e.g. aarch64).
 target_compile_options(_core PRIVATE -ffp-contract=off)
+# The kernel's build, recorded in every log it writes (SimulationResult.build).
+target_compile_definitions(_core PRIVATE "NNSMC_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\"")
 
 # Run-time lookup of libpinocchio_default.so / libboost_serialization.so without LD_LIBRARY_PATH.
 # The module is installed as <site-packages>/nnsmc_pin/_core*.so and the libraries live in

@@ -26,9 +26,10 @@ from importlib import resources
 import numpy as np
 
 from nnsmc_pin import load_robot, load_scenario
-from nnsmc_pin.controllers.adaptation import ADAPTATION_RATES, WEIGHT_NAMES
+from nnsmc_pin.controllers.adaptation import ADAPTATION_RATES
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.controllers.smc import TABLE2_SWITCHING_GAIN
+from nnsmc_pin.controllers.weights import WEIGHT_NAMES
 from nnsmc_pin.metrics import metric_windows, rmse
 from nnsmc_pin.simulation import simulate
 from nnsmc_pin.studies import controller_options

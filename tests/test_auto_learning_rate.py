@@ -15,8 +15,9 @@ from nnsmc_pin.controllers import (
     WeightBox,
     make_controller,
 )
-from nnsmc_pin.controllers.adaptation import ENCODER_COUNT, WEIGHT_NAMES
+from nnsmc_pin.controllers.adaptation import ENCODER_COUNT
 from nnsmc_pin.controllers.learning_rate import STEP_FRACTIONS
+from nnsmc_pin.controllers.weights import WEIGHT_NAMES
 from nnsmc_pin.metrics import tracking_metrics
 from nnsmc_pin.simulation.simulator import simulate
 from nnsmc_pin.simulation.spec import build_plant

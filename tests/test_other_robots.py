@@ -32,7 +32,7 @@ def test_tracking_error_is_bounded(runs):
 
 def test_nnsmc_gains_stay_in_their_box(runs):
     scenario, results = runs
-    from nnsmc_pin.controllers.adaptation import NNSMCWeights, WeightBox
+    from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox
 
     gains = results["nnsmc"].gains
     initial = NNSMCWeights.from_gains(

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import load_robot, load_scenario
-from nnsmc_pin.controllers.adaptation import NNSMCWeights, WeightBox, default_learning_rates
+from nnsmc_pin.controllers.adaptation import default_learning_rates
 from nnsmc_pin.controllers.registry import make_controller
+from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox
 from nnsmc_pin.metrics import metric_windows, tracking_metrics
 from nnsmc_pin.simulation.simulator import execute_many
 from nnsmc_pin.simulation.spec import build_plant, resolve_run

@@ -7,8 +7,9 @@ import pinocchio as pin
 import pytest
 
 from nnsmc_pin import ConfigurationError, PayloadSchedule, load_robot, load_scenario
+from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.integrators import RK4_STABILITY_LIMIT, integrate
-from nnsmc_pin.plant.plant import JointFriction, Plant
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation.spec import build_plant
 
 

@@ -21,7 +21,8 @@ from nnsmc_pin.metrics import (
     write_metrics_csv,
 )
 from nnsmc_pin.plant.actuators import ActuatorLimits
-from nnsmc_pin.plant.plant import PayloadSchedule, Plant
+from nnsmc_pin.plant.payload import PayloadSchedule
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.simulation.simulator import execute

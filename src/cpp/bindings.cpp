@@ -77,6 +77,7 @@ struct Alternatives<std::variant<T...>> {
 NB_MODULE(_core, m) {
   m.doc() = "The compiled run kernel of nnsmc-pin (see nnsmc_pin.simulation.native).";
   m.def("pinocchio_version", []() { return std::string(PINOCCHIO_VERSION); });
+  m.def("compiler", []() { return std::string(NNSMC_COMPILER); }, "The compiler that built the kernel.");
 
   nb::class_<RobotModel>(m, "Model")
       .def(nb::init<const std::string&>(), "serialized"_a)

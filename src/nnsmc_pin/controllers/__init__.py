@@ -7,18 +7,13 @@ Every controller has ``torque(t, q, v, ref)`` (pure), ``update(...)`` (one adapt
 one :class:`NeuralSlidingModeController`).
 """
 
-from nnsmc_pin.controllers.adaptation import (
-    AdaptationLaw,
-    GradientAdaptation,
-    NNSMCWeights,
-    WeightBox,
-    default_learning_rates,
-)
+from nnsmc_pin.controllers.adaptation import AdaptationLaw, GradientAdaptation, default_learning_rates
 from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
 from nnsmc_pin.controllers.base import Controller, gain_vector
 from nnsmc_pin.controllers.computed_torque import ComputedTorque
+from nnsmc_pin.controllers.finite_difference_nnsmc import FiniteDifferenceNNSMC
 from nnsmc_pin.controllers.learning_rate import AutoLearningRateNNSMC, NormalizedGradientAdaptation
-from nnsmc_pin.controllers.nnsmc import FiniteDifferenceNNSMC, NeuralSlidingModeController
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
 from nnsmc_pin.controllers.registry import (
     BASELINES,
@@ -36,6 +31,7 @@ from nnsmc_pin.controllers.sensitivity import (
 from nnsmc_pin.controllers.sliding_surface import sliding_surface, sliding_surface_gradient
 from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
+from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox
 
 __all__ = [
     "AdaptationLaw",

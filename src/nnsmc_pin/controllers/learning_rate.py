@@ -28,19 +28,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.adaptation import (
-    DEFAULT_GRADIENT_PATH,
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
     AdaptationSpec,
-    NNSMCWeights,
-    WeightBox,
-    weight_block,
 )
 from nnsmc_pin.controllers.base import scalar_parameter
+from nnsmc_pin.controllers.gradient import DEFAULT_GRADIENT_PATH, descent_step, require_feedforward
 from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController, initial_weights
 from nnsmc_pin.controllers.sensitivity import PlantSensitivity
 from nnsmc_pin.controllers.table2 import TABLE2_OFFSET_INPUT
+from nnsmc_pin.controllers.weights import WeightBox, weight_block
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.validation import positive_time
@@ -62,7 +60,8 @@ class NormalizedGradientAdaptation(AdaptationLaw):
     """RMS-normalized, trust-region gradient steps on the NNSMC weights; see the module docstring.
 
     Shares the dead zones, box and gradient of eq. (30)-(34) with the plain
-    :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation`; only the step differs.
+    :class:`~nnsmc_pin.controllers.adaptation.GradientAdaptation` (its descent direction is
+    :func:`~nnsmc_pin.controllers.gradient.descent_step`'s); only the step differs.
 
     Args:
         box: Admissible weights.
@@ -105,6 +104,7 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         self.max_step = fractions * (box.upper - box.lower) * self.dt
         self.beta = float(np.exp(-self.dt / self.memory))
         """Forgetting factor of the mean square per step, ``exp(-dt / memory)``."""
+        self._direction = np.empty((5, n))
         self.reset()
 
     def kernel_spec(self) -> AdaptationSpec:
@@ -114,11 +114,9 @@ class NormalizedGradientAdaptation(AdaptationLaw):
             lower=self.box.lower,
             upper=self.box.upper,
             full_gradient=self.full_gradient,
+            gain_threshold=self.gain_threshold,
+            slope_threshold=self.slope_threshold,
             learning_rates=None,
-            gain_threshold=None,
-            slope_threshold=None,
-            gain_dead_zone=self.gain_dead_zone,
-            slope_dead_zone=self.slope_dead_zone,
             beta=self.beta,
             epsilon=self.epsilon,
             max_step=self.max_step,
@@ -154,17 +152,24 @@ class NormalizedGradientAdaptation(AdaptationLaw):
         Returns:
             False if every weight was inside its dead zone (nothing changed), True otherwise.
         """
-        active = self.active(e)
-        if not active.any():
+        zones = self.dead_zones(e)
+        if zones is None:
             return False
-        direction = -self.gradient(
-            NNSMCWeights(values), e, edot, sensitivity, slope_feedforward, offset_input
+        direction = descent_step(  # -dE/dw, zero inside the dead zones
+            values,
+            e,
+            edot,
+            sensitivity,
+            offset_input,
+            slope_active=zones.slopes,
+            gain_active=zones.gains,
+            out=self._direction,
+            slope_feedforward=require_feedforward(slope_feedforward) if self.full_gradient else None,
         )
-        direction *= active
         np.copyto(
             self.mean_square,
             self.beta * self.mean_square + (1.0 - self.beta) * direction * direction,
-            where=active,
+            where=zones.block(e.shape[0]),
         )
         ratio = np.clip(direction / (np.sqrt(self.mean_square) + self.epsilon), -1.0, 1.0)
         values += self.max_step * ratio

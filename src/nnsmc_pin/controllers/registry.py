@@ -17,8 +17,9 @@ from typing import Any
 
 from nnsmc_pin.controllers.adaptive_smc import AdaptiveSlidingModeController
 from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.controllers.finite_difference_nnsmc import FiniteDifferenceNNSMC
 from nnsmc_pin.controllers.learning_rate import AutoLearningRateNNSMC
-from nnsmc_pin.controllers.nnsmc import FiniteDifferenceNNSMC, NeuralSlidingModeController
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
 from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController

@@ -43,9 +43,9 @@ def sliding_surface(lambda1: Vector, lambda2: Vector, e: Vector, edot: Vector) -
     The inputs are ``x_i1 = (e_i, e_i')``, eq. (18), and the activation ``f_i1`` of eq. (20) is the
     identity. On the surface ``s_i = 0``, ``e_i' = -lambda_i-eqv e_i`` with the equivalent slope
     ``lambda_i-eqv = lambda_i1 / lambda_i2``, eq. (41)
-    (:attr:`~nnsmc_pin.controllers.adaptation.NNSMCWeights.lambda_eqv`). The weights are passed
+    (:attr:`~nnsmc_pin.controllers.weights.NNSMCWeights.lambda_eqv`). The weights are passed
     in, not held: they are the NNSMC's explicit state
-    (:class:`~nnsmc_pin.controllers.adaptation.NNSMCWeights`).
+    (:class:`~nnsmc_pin.controllers.weights.NNSMCWeights`).
 
     Args:
         lambda1: Weight of the error [1/s]. Shape (nv,).

@@ -9,6 +9,7 @@ limits, eq. 1), the hydraulic bench that drives the same arm through valves and 
 """
 
 from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.integrators import (
     DormandPrince45,
     FixedStepRK4,
@@ -24,7 +25,8 @@ from nnsmc_pin.plant.measurement import (
     Sensor,
     measurement_from_table,
 )
-from nnsmc_pin.plant.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.plant.payload import PayloadSchedule
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 
 __all__ = [

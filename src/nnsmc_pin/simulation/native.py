@@ -44,7 +44,7 @@ from nnsmc_pin.plant.integrators import DormandPrince45, IntegrationStats, Integ
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
-from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.result import SimulationResult, record_engine
 from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
 
 _IMPORT_ERROR: str | None = None
@@ -108,6 +108,11 @@ _MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary(
 def available() -> bool:
     """Whether the compiled kernel imports and matches the installed Pinocchio."""
     return _IMPORT_ERROR is None
+
+
+def kernel_build() -> tuple[str, str]:
+    """The Pinocchio version and the compiler the kernel was built with."""
+    return _core.pinocchio_version(), _core.compiler()
 
 
 def warn_unavailable() -> None:
@@ -356,4 +361,4 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
             return integrator.divergence_error(*where)
         assert isinstance(integrator, DormandPrince45)
         return integrator.divergence_error(*where, np.array(f.stages))
-    return assemble_result(spec, log)
+    return record_engine(assemble_result(spec, log), "native", *kernel_build())

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.controllers.adaptation import WeightBox
 from nnsmc_pin.controllers.registry import CONTROLLERS, controller_parameters, make_controller
+from nnsmc_pin.controllers.weights import WeightBox
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
@@ -34,7 +34,7 @@ from nnsmc_pin.plant.hydraulics.parameters import (
 )
 from nnsmc_pin.plant.integrators import INTEGRATOR_SCHEMA, integrator_from_table
 from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA
-from nnsmc_pin.plant.plant import INTERPOLATIONS, PayloadSchedule
+from nnsmc_pin.plant.payload import INTERPOLATIONS, PayloadSchedule
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.schema import (
     REQUIRED,
@@ -123,7 +123,7 @@ WEIGHT_BOX_SCHEMA = Table(
         ),
         Key("upper", array(2), REQUIRED, doc="5 rows of per-joint upper bounds"),
     ),
-    "The NNSMC's weight box (:class:`~nnsmc_pin.controllers.adaptation.WeightBox`).",
+    "The NNSMC's weight box (:class:`~nnsmc_pin.controllers.weights.WeightBox`).",
 )
 
 _SINUSOID = Table(

@@ -20,10 +20,11 @@ from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
 from nnsmc_pin.plant.integrators import Integrator, integrator_from_table
 from nnsmc_pin.plant.measurement import MeasurementModel, measurement_from_table
-from nnsmc_pin.plant.plant import JointFriction, Plant
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table

@@ -24,8 +24,9 @@ from nnsmc_pin.controllers.sensitivity import (
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.integrators import rk4_step
-from nnsmc_pin.plant.plant import JointFriction, Plant
+from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
 from nnsmc_pin.validation import positive_time
 

@@ -51,7 +51,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA, MeasurementModel
-from nnsmc_pin.plant.plant import PayloadSchedule
+from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.schema import (
     REQUIRED,

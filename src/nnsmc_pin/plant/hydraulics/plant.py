@@ -48,6 +48,7 @@ from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
 from nnsmc_pin.plant.hydraulics.end_stop import end_stop_force
@@ -55,7 +56,9 @@ from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actu
 from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
 from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
-from nnsmc_pin.plant.plant import JointFriction, PayloadSchedule, Plant, PlantSpec
+from nnsmc_pin.plant.integrators import rk4_state_step
+from nnsmc_pin.plant.payload import PayloadSchedule
+from nnsmc_pin.plant.plant import Plant, PlantSpec
 
 Vector = NDArray[np.float64]
 
@@ -219,18 +222,13 @@ class HydraulicPlant(Plant):
             stop_damping=np.array([a.stop_damping for a in actuators]),
             cylinders=tuple(j for j, d in enumerate(drives) if isinstance(d, CylinderActuator)),
         )
-        fluid = parameters.fluid
         self.valve = ServoValve(parameters.valve)
         self.inner_loop = InnerLoop(
             self.valve,
             parameters.inner_loop.mode,
             2.0 * math.pi * parameters.inner_loop.force_bandwidth,
-            fluid.bulk_modulus,
-            fluid.supply_pressure,
-            fluid.tank_pressure,
-            self.arrays.area_a,
-            self.arrays.area_b,
-            self.arrays.leakage,
+            parameters.fluid,
+            self.arrays,
         )
         self.tau_ref = np.zeros(robot.nv)
         self.state = np.zeros(6 * robot.nv)
@@ -369,13 +367,12 @@ class HydraulicPlant(Plant):
         x = self.state
         x[:n], x[n : 2 * n] = q, v
         h = dt / substeps
-        f = self.rhs
-        for _ in range(substeps):
-            k1 = f(x, tau_ref)
-            k2 = f(x + 0.5 * h * k1, tau_ref)
-            k3 = f(x + 0.5 * h * k2, tau_ref)
-            k4 = f(x + h * k3, tau_ref)
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+        def rate(_: float, x: Vector) -> Vector:  # the command is held over the period
+            return self.rhs(x, tau_ref)
+
+        for j in range(substeps):
+            x = rk4_state_step(rate, t + j * h, x, h)
             self._clamp(x)
         self.state = x
         return x[:n].copy(), x[n : 2 * n].copy()
@@ -495,20 +492,12 @@ class HydraulicPlant(Plant):
             )
         fluid, arrays = self.parameters.fluid, self.arrays
         cylinders = [drive for drive in drives if isinstance(drive, CylinderActuator)]
-        consistent = (
+        consistent = (  # the inner loop reads the plant's own parts, and one cylinder geometry
             loop.mode in INNER_LOOP_MODES
-            and loop.valve == self.valve
-            and (loop.bulk_modulus, loop.supply_pressure, loop.tank_pressure)
-            == (fluid.bulk_modulus, fluid.supply_pressure, fluid.tank_pressure)
-            and all(
-                np.array_equal(mine, theirs)
-                for mine, theirs in (
-                    (loop.area_a, arrays.area_a),
-                    (loop.area_b, arrays.area_b),
-                    (loop.leakage, arrays.leakage),
-                )
-            )
-            and len({drive.cylinder for drive in cylinders}) <= 1  # one geometry for all
+            and loop.valve is self.valve
+            and loop.fluid is fluid
+            and loop.arrays is arrays
+            and len({drive.cylinder for drive in cylinders}) <= 1
         )
         if not consistent:
             raise KernelUnsupported(
