@@ -9,7 +9,7 @@ import pinocchio as pin
 
 from nnsmc_pin.exceptions import ModelLoadError
 from nnsmc_pin.model.loading import check_fully_actuated, check_meshes
-from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.model.robot_model import RobotModel
 
 DEFAULT_EE_FRAMES = {"panda": "panda_hand_tcp"}
 """End-effector frames where the last body frame is not the tool; UR robots use ``tool0``."""
