@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,8 +32,25 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.exceptions import ActuatorRangeError, ConfigurationError
 from nnsmc_pin.validation import finite_array
 
-if TYPE_CHECKING:
-    from nnsmc_pin.model.params import ManipulatorParams
+
+class HingeGeometry(Protocol):
+    """Anything that carries the cylinder's three lengths of eq. (3) [m], e.g. ``ManipulatorParams``."""
+
+    @property
+    def d0(self) -> float:
+        """Fully retracted length [m]."""
+        ...
+
+    @property
+    def d1(self) -> float:
+        """Hinge distance from joint 3 on link 2 [m]."""
+        ...
+
+    @property
+    def d2(self) -> float:
+        """Hinge distance from joint 3 on link 3 [m]."""
+        ...
+
 
 _RANGE_TOLERANCE = 1e-12
 
@@ -71,8 +88,8 @@ class HydraulicCylinder:
             )
 
     @classmethod
-    def from_params(cls, params: ManipulatorParams) -> HydraulicCylinder:
-        """Build the cylinder of a manipulator's parameters."""
+    def from_params(cls, params: HingeGeometry) -> HydraulicCylinder:
+        """Build the cylinder of a manipulator's parameters, e.g. a ``ManipulatorParams``."""
         return cls(params.d0, params.d1, params.d2)
 
     @property
