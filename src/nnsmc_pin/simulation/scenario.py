@@ -41,7 +41,6 @@ from nnsmc_pin.schema import (
     check_value,
     choice,
     integer,
-    markdown,
     number,
     text,
     validate,
@@ -731,15 +730,3 @@ def check_gains(
     """
     checked = check_value({name: gains}, GAINS_SCHEMA, source, table[:-1], table[-1])
     return _gain_options(checked[name])
-
-
-def format_reference() -> str:
-    """The README's reference of the scenario and sweep formats, Markdown, from the schemas."""
-    from nnsmc_pin.sweep.spec import SWEEP_SCHEMA  # the sweep layer builds on this one
-
-    return (
-        "### Scenario keys\n\n"
-        + markdown(SCENARIO_SCHEMA).replace("#### Top level", "#### Top level of a scenario")
-        + "\n### Sweep-spec keys\n\n"
-        + markdown(SWEEP_SCHEMA).replace("#### Top level", "#### Top level of a sweep spec")
-    )

@@ -63,6 +63,7 @@ from nnsmc_pin.schema import (
     check_value,
     closest,
     integer,
+    markdown,
     number,
     text,
     validate,
@@ -70,6 +71,7 @@ from nnsmc_pin.schema import (
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA, MeasurementModel
 from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.scenario import (
+    SCENARIO_SCHEMA,
     Scenario,
     check_gains,
     constructor_options,
@@ -665,6 +667,16 @@ SWEEP_SCHEMA = Table(
     "A robustness sweep.",
 )
 """The sweep-spec format."""
+
+
+def format_reference() -> str:
+    """The README's reference of the scenario and sweep formats, Markdown, from the schemas."""
+    return (
+        "### Scenario keys\n\n"
+        + markdown(SCENARIO_SCHEMA).replace("#### Top level", "#### Top level of a scenario")
+        + "\n### Sweep-spec keys\n\n"
+        + markdown(SWEEP_SCHEMA).replace("#### Top level", "#### Top level of a sweep spec")
+    )
 
 
 def parse_sweep_spec(
