@@ -32,8 +32,8 @@ from nnsmc_pin.controllers.smc import TABLE2_SWITCHING_GAIN
 from nnsmc_pin.metrics import metric_windows, rmse
 from nnsmc_pin.simulation import controller_options, simulate
 from nnsmc_pin.simulation.gradient_study import bound_occupancy, descent_agreement
+from nnsmc_pin.sweep.loading import parse_sweep_spec
 from nnsmc_pin.sweep.runner import run_sweep
-from nnsmc_pin.sweep.spec import parse_sweep_spec
 
 K2_RATE = ADAPTATION_RATES[2] * TABLE2_SWITCHING_GAIN[0] / 12.5
 """The candidate separate rho of k2: k1's, scaled by alpha / K of Table 2 (0.005 / 12.5), so that

@@ -247,7 +247,7 @@ def test_ramp_nominal_and_waypoints_run_through_compare(tmp_path, capsys):
 
 def test_ramp_nominal_and_waypoints_run_through_a_sweep_that_scales_the_profile(tmp_path, capsys):
     from nnsmc_pin.cli import main
-    from nnsmc_pin.sweep.spec import load_sweep_spec
+    from nnsmc_pin.sweep.loading import load_sweep_spec
 
     spec_path = tmp_path / "ramp-sweep.toml"
     spec_path.write_text(

@@ -9,7 +9,7 @@ import pytest
 
 from nnsmc_pin.exceptions import ConfigurationError, SchemaError
 from nnsmc_pin.schema import REQUIRED, Key, Source, Table, array, choice, integer, number, validate
-from nnsmc_pin.sweep.spec import format_reference
+from nnsmc_pin.sweep.file_format import format_reference
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

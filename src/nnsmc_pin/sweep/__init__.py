@@ -1,5 +1,9 @@
 """Robustness sweeps: grids of runs through any executor, saved run by run, as one tidy table."""
 
+from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
+from nnsmc_pin.sweep.controller_entry import ControllerEntry
+from nnsmc_pin.sweep.definition import SweepSpec, make_sweep
+from nnsmc_pin.sweep.loading import load_sweep_spec, parse_sweep_spec
 from nnsmc_pin.sweep.record import RunRecord
 from nnsmc_pin.sweep.runner import (
     METRIC_NAMES,
@@ -10,16 +14,7 @@ from nnsmc_pin.sweep.runner import (
     local_executor,
     run_sweep,
 )
-from nnsmc_pin.sweep.spec import (
-    AXES,
-    HYDRAULIC_AXES,
-    ControllerEntry,
-    RunSpec,
-    SweepSpec,
-    load_sweep_spec,
-    make_sweep,
-    parse_sweep_spec,
-)
+from nnsmc_pin.sweep.sweep_run import RunSpec
 from nnsmc_pin.sweep.table import (
     TABLE_COLUMNS,
     controller_summary,

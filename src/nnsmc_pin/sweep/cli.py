@@ -22,8 +22,9 @@ from nnsmc_pin.outputs import (
     write_manifest,
 )
 from nnsmc_pin.simulation.simulator import ENGINES
+from nnsmc_pin.sweep.definition import SweepSpec
+from nnsmc_pin.sweep.loading import load_sweep_spec
 from nnsmc_pin.sweep.runner import DEFAULT_CHUNK_SIZE, run_path, run_sweep
-from nnsmc_pin.sweep.spec import SweepSpec, load_sweep_spec
 from nnsmc_pin.sweep.table import format_summary, tidy_rows, write_table
 
 

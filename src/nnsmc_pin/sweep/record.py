@@ -12,7 +12,7 @@ import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from nnsmc_pin.sweep.spec import RunSpec
+from nnsmc_pin.sweep.sweep_run import RunSpec
 
 STATUSES = ("ok", "diverged", "error")
 """Run outcomes: finished, :class:`SimulationDivergedError`, any other exception."""

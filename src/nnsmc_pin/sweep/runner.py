@@ -46,8 +46,9 @@ from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import ENGINES, choose_engine, execute, execute_many
 from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
+from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
-from nnsmc_pin.sweep.spec import RunSpec, SweepSpec
+from nnsmc_pin.sweep.sweep_run import RunSpec
 
 METRIC_NAMES: tuple[str, ...] = METRICS_COLUMNS[3:]
 """Metrics of every run: ``rmse, max_abs, itae, effort, tv, chattering`` (:mod:`nnsmc_pin.metrics`)."""

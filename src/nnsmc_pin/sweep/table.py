@@ -39,8 +39,8 @@ from typing import cast
 
 import numpy as np
 
+from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
-from nnsmc_pin.sweep.spec import AXES, HYDRAULIC_AXES
 
 RUN_COLUMNS: tuple[str, ...] = (
     "run_id",
