@@ -27,8 +27,8 @@ from nnsmc_pin.sweep import (
     TABLE_COLUMNS,
     ControllerEntry,
     RunRecord,
-    RunSpec,
     SerialExecutor,
+    SweepRun,
     controller_summary,
     execute_run,
     format_summary,
@@ -499,7 +499,7 @@ def test_summary_ignores_nan_scores_whatever_the_order():
     """
 
     def record(controller, mass, value, status="ok"):
-        run = RunSpec(controller, mass, 0.5, 1.0, 1.0, 1.0, 0.0, 0, 0, "context")
+        run = SweepRun(controller, mass, 0.5, 1.0, 1.0, 1.0, 0.0, 0, 0, "context")
         metrics = tuple((joint, "whole", "chattering", value) for joint in (1, 2, 3))
         return RunRecord(run, status, metrics=metrics if status == "ok" else ())
 

@@ -14,7 +14,7 @@ from nnsmc_pin.sweep.runner import (
     local_executor,
     run_sweep,
 )
-from nnsmc_pin.sweep.sweep_run import RunSpec
+from nnsmc_pin.sweep.sweep_run import SweepRun
 from nnsmc_pin.sweep.table import (
     TABLE_COLUMNS,
     controller_summary,
@@ -33,9 +33,9 @@ __all__ = [
     "TABLE_COLUMNS",
     "ControllerEntry",
     "RunRecord",
-    "RunSpec",
     "SerialExecutor",
     "SweepOutcome",
+    "SweepRun",
     "SweepSpec",
     "controller_summary",
     "execute_chunk",

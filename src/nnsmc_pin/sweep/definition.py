@@ -26,7 +26,7 @@ from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.file_format import SWEEP_MEASUREMENT_SCHEMA
 from nnsmc_pin.sweep.run_identity import derive_seed, digest, payload_fields, reference_fields
-from nnsmc_pin.sweep.sweep_run import RunSpec
+from nnsmc_pin.sweep.sweep_run import SweepRun
 
 
 @dataclass(frozen=True)
@@ -110,7 +110,7 @@ class SweepSpec:
         """Whether a run with this noise level reads its state through the encoder model."""
         return self.measurement is not None or position_noise > 0.0
 
-    def runs(self) -> list[RunSpec]:
+    def runs(self) -> list[SweepRun]:
         """All runs, controllers outermost, then the axes in :data:`AXES` order, then replicates."""
         context = self.context
         runs = []
@@ -123,7 +123,7 @@ class SweepSpec:
                     self.measurement is not None and self.measurement.get("velocity_noise", 0.0) > 0.0
                 )
                 seed = derive_seed(self.seed, point, replicate, context) if noisy else 0
-                runs.append(RunSpec(label, **point, replicate=replicate, seed=seed, context=context))
+                runs.append(SweepRun(label, **point, replicate=replicate, seed=seed, context=context))
         return runs
 
     @property
@@ -131,7 +131,7 @@ class SweepSpec:
         """Number of runs."""
         return len(self.controllers) * self.repeats * math.prod(len(v) for v in self.grid.values())
 
-    def run_scenario(self, run: RunSpec) -> Scenario:
+    def run_scenario(self, run: SweepRun) -> Scenario:
         """The base scenario with the run's payload, model error, friction, bench and duration.
 
         The payload profile is scaled and shifted, never replaced; the measurement is the run's.
@@ -176,7 +176,7 @@ class SweepSpec:
             measurement=None,
         )
 
-    def run_windows(self, run: RunSpec) -> dict[str, tuple[float, float]] | None:
+    def run_windows(self, run: SweepRun) -> dict[str, tuple[float, float]] | None:
         """The metric windows of a run, ``name -> (start, stop)`` [s].
 
         The scenario's ``[metrics] windows``, or ``before`` the shifted profile's first change and
@@ -197,7 +197,7 @@ class SweepSpec:
             windows["after"] = (last + shift, math.inf)
         return windows
 
-    def measurement_model(self, run: RunSpec) -> MeasurementModel | None:
+    def measurement_model(self, run: SweepRun) -> MeasurementModel | None:
         """The run's encoder model, or None when it reads the true state."""
         if not self.uses_measurement(run.position_noise):
             return None

@@ -12,7 +12,7 @@ import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from nnsmc_pin.sweep.sweep_run import RunSpec
+from nnsmc_pin.sweep.sweep_run import SweepRun
 
 STATUSES = ("ok", "diverged", "error")
 """Run outcomes: finished, :class:`SimulationDivergedError`, any other exception."""
@@ -31,7 +31,7 @@ class RunRecord:
         wall_time: Seconds of computation (not part of the table, which must be reproducible).
     """
 
-    run: RunSpec
+    run: SweepRun
     status: str
     error: str = ""
     diverged_time: float | None = None
@@ -58,7 +58,7 @@ class RunRecord:
         """Inverse of :meth:`to_json`."""
         data = json.loads(text)
         return cls(
-            run=RunSpec(**data["run"]),
+            run=SweepRun(**data["run"]),
             status=data["status"],
             error=data["error"],
             diverged_time=data["diverged_time"],

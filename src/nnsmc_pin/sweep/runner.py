@@ -48,7 +48,7 @@ from nnsmc_pin.simulation.simulator import ENGINES, choose_engine, execute, exec
 from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
-from nnsmc_pin.sweep.sweep_run import RunSpec
+from nnsmc_pin.sweep.sweep_run import SweepRun
 
 METRIC_NAMES: tuple[str, ...] = METRICS_COLUMNS[3:]
 """Metrics of every run: ``rmse, max_abs, itae, effort, tv, chattering`` (:mod:`nnsmc_pin.metrics`)."""
@@ -81,7 +81,7 @@ class RunSetup(NamedTuple):
         return with_nominal(spec, self.scenario)
 
 
-def build_run(spec: SweepSpec, run: RunSpec) -> RunSetup:
+def build_run(spec: SweepSpec, run: SweepRun) -> RunSetup:
     """The scenario, controller, plant and encoder model of one run."""
     scenario = spec.run_scenario(run)
     # Loaded per run (2 ms): RobotModel holds a Pinocchio data, so threads must not share one.
@@ -94,7 +94,7 @@ def build_run(spec: SweepSpec, run: RunSpec) -> RunSetup:
     return RunSetup(scenario, controller, build_plant(scenario, robot), spec.measurement_model(run))
 
 
-def simulate_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> SimulationResult:
+def simulate_run(spec: SweepSpec, run: SweepRun, engine: str = "auto") -> SimulationResult:
     """Simulate one run: the controller on the perturbed nominal model, the true plant.
 
     Returns:
@@ -103,7 +103,7 @@ def simulate_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> Simulat
     return execute(build_run(spec, run).resolve(), engine)
 
 
-def execute_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> RunRecord:
+def execute_run(spec: SweepSpec, run: SweepRun, engine: str = "auto") -> RunRecord:
     """Run one point and compute its metrics; never raises for a failing simulation.
 
     The metric windows are the run's :meth:`SweepSpec.run_windows`: the same for every run of a
@@ -118,7 +118,7 @@ def execute_run(spec: SweepSpec, run: RunSpec, engine: str = "auto") -> RunRecor
 
 
 def execute_chunk(
-    spec: SweepSpec, runs: Sequence[RunSpec], engine: str = "auto", threads: int = 1
+    spec: SweepSpec, runs: Sequence[SweepRun], engine: str = "auto", threads: int = 1
 ) -> list[RunRecord]:
     """Run several points; those the kernel supports in one native batch call.
 
@@ -166,7 +166,7 @@ def execute_chunk(
     return [records[index] for index in range(len(runs))]
 
 
-def plan_chunks(runs: Sequence[RunSpec], chunk_size: int) -> list[list[RunSpec]]:
+def plan_chunks(runs: Sequence[SweepRun], chunk_size: int) -> list[list[SweepRun]]:
     """Split runs into near-equal chunks of at most ``chunk_size``, in order."""
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ConfigurationError(f"chunk_size must be an integer >= 1, got {chunk_size!r}.")
@@ -183,7 +183,7 @@ def plan_chunks(runs: Sequence[RunSpec], chunk_size: int) -> list[list[RunSpec]]
 
 
 def _finished_record(
-    run: RunSpec,
+    run: SweepRun,
     result: SimulationResult,
     start: float,
     extra: float,
@@ -197,7 +197,7 @@ def _finished_record(
     return RunRecord(run, "ok", metrics=metrics, wall_time=extra + time.perf_counter() - start)
 
 
-def _failed_record(run: RunSpec, error: Exception, wall_time: float) -> RunRecord:
+def _failed_record(run: SweepRun, error: Exception, wall_time: float) -> RunRecord:
     if isinstance(error, SimulationDivergedError):
         when = getattr(error, "time", None)
         return RunRecord(
@@ -319,12 +319,12 @@ def stop_workers(executor: cf.Executor) -> None:
             process.terminate()
 
 
-def run_path(out: Path, run: RunSpec) -> Path:
+def run_path(out: Path, run: SweepRun) -> Path:
     """File of a finished run."""
     return out / "runs" / f"{run.run_id}.json"
 
 
-def load_record(out: Path, run: RunSpec) -> RunRecord | None:
+def load_record(out: Path, run: SweepRun) -> RunRecord | None:
     """The saved record of ``run``, or None if it has not finished (or its file is unreadable)."""
     path = run_path(out, run)
     try:
@@ -410,7 +410,7 @@ def run_sweep(
     (out / "runs").mkdir(parents=True, exist_ok=True)
     runs = spec.runs()
     saved: dict[str, RunRecord] = {}
-    todo: list[RunSpec] = []
+    todo: list[SweepRun] = []
     for run in runs:
         record = load_record(out, run)
         if record is None or (retry_failed and record.status != "ok"):
@@ -471,7 +471,7 @@ def run_sweep(
 
 def _fill(
     pending: set[cf.Future],
-    queue: Iterator[list[RunSpec]],
+    queue: Iterator[list[SweepRun]],
     window: int,
     executor,
     spec: SweepSpec,

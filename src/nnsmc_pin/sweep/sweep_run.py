@@ -10,7 +10,7 @@ from nnsmc_pin.sweep.run_identity import digest, identity_fields
 
 
 @dataclass(frozen=True)
-class RunSpec:
+class SweepRun:
     """One run of a sweep: a controller at one point of the grid.
 
     Attributes:
