@@ -18,8 +18,8 @@ import pinocchio as pin
 
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import simulate
-from nnsmc_pin.simulation.spec import build_plant
 
 REPEAT = 20000
 

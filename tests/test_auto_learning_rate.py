@@ -18,8 +18,8 @@ from nnsmc_pin.controllers import (
 from nnsmc_pin.controllers.adaptation import ENCODER_COUNT, WEIGHT_NAMES
 from nnsmc_pin.controllers.learning_rate import STEP_FRACTIONS
 from nnsmc_pin.metrics import tracking_metrics
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import simulate
-from nnsmc_pin.simulation.spec import build_plant
 
 DT = 1e-3
 PAYLOAD_TIME = 10.0  # [s], paper-exp

@@ -27,8 +27,8 @@ from nnsmc_pin.controllers.slotine_li import (
     pseudo_inertia,
 )
 from nnsmc_pin.metrics import tracking_metrics
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import simulate
-from nnsmc_pin.simulation.spec import build_plant
 
 DT = 1e-3
 PAYLOAD_TIME = 10.0  # [s], paper-exp

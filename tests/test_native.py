@@ -32,9 +32,9 @@ from nnsmc_pin.simulation.experiment import controller_options, controller_run
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many, simulate
-from nnsmc_pin.simulation.spec import build_plant
 
 ATOL = 1e-9
 RTOL = 1e-9

@@ -13,8 +13,8 @@ from nnsmc_pin.controllers.adaptation import NNSMCWeights, WeightBox, default_le
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.metrics import metric_windows, tracking_metrics
 from nnsmc_pin.simulation.experiment import controller_options, run_comparison
+from nnsmc_pin.simulation.resolved_run import build_plant, resolve_run
 from nnsmc_pin.simulation.simulator import execute_many
-from nnsmc_pin.simulation.spec import build_plant, resolve_run
 
 pytestmark = pytest.mark.slow
 

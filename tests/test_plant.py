@@ -9,7 +9,7 @@ import pytest
 from nnsmc_pin import ConfigurationError, PayloadSchedule, load_robot, load_scenario
 from nnsmc_pin.simulation.integrators import RK4_STABILITY_LIMIT, integrate
 from nnsmc_pin.simulation.plant import JointFriction, Plant
-from nnsmc_pin.simulation.spec import build_plant
+from nnsmc_pin.simulation.resolved_run import build_plant
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.integrators import DormandPrince45, integrator_from_table
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2, lu_factor, lu_solve
 from nnsmc_pin.simulation.simulator import simulate
-from nnsmc_pin.simulation.spec import build_plant
 
 
 def test_lu_solves_like_numpy(rng):

@@ -17,9 +17,9 @@ from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.simulation.measurement import PAPER_ENCODER_COUNTS, MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import simulate
-from nnsmc_pin.simulation.spec import build_plant
 
 SLOPE = np.array([10.0, 10.0, 20.0])  # Table 2, SMC lambda
 ROBUST_GAIN = np.array([12.5, 15.0, 12.5])  # Table 2, SMC K

@@ -22,6 +22,7 @@ from nnsmc_pin.simulation.measurement import (
     measurement_from_table,
 )
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.simulation.resolved_run import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario, bundled_scenarios, load_scenario
 from nnsmc_pin.simulation.sensitivity_study import (
@@ -30,7 +31,6 @@ from nnsmc_pin.simulation.sensitivity_study import (
     compare_sensitivities,
 )
 from nnsmc_pin.simulation.simulator import ENGINES, execute, execute_many, simulate
-from nnsmc_pin.simulation.spec import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 
 __all__ = [
     "DivergenceLimits",

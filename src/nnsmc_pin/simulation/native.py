@@ -56,9 +56,9 @@ from nnsmc_pin.simulation.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.simulation.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
+from nnsmc_pin.simulation.resolved_run import RunLog, SimulationSpec, assemble_result
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
-from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
 from nnsmc_pin.trajectory import SinusoidalReference, SplineReference
 
 _IMPORT_ERROR: str | None = None

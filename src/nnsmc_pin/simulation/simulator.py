@@ -56,15 +56,15 @@ from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.integrators import Integrator
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
-from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.spec import (
+from nnsmc_pin.simulation.resolved_run import (
     DivergenceLimits,
     RunLog,
     SimulationSpec,
     assemble_result,
     resolve_run,
 )
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.trajectory import (
     ReferenceSample,
     SinusoidalReference,

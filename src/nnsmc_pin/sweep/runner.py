@@ -42,10 +42,10 @@ from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.simulation.experiment import with_nominal
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.plant import Plant
+from nnsmc_pin.simulation.resolved_run import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import ENGINES, choose_engine, execute, execute_many
-from nnsmc_pin.simulation.spec import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.sweep_run import SweepRun
