@@ -16,7 +16,6 @@ dependency.
 from __future__ import annotations
 
 import difflib
-import math
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from nnsmc_pin.exceptions import SchemaError
+from nnsmc_pin.validation import is_real, scalar_problem
 
 REQUIRED: Any = type("Required", (), {"__repr__": lambda self: "required"})()
 """Default of a key that must be given."""
@@ -49,7 +49,7 @@ class Kind:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return is_real(value)
 
 
 def _float(value: Any) -> float:
@@ -60,35 +60,32 @@ def _float(value: Any) -> float:
 
 
 def number(minimum: float | None = None, positive: bool = False, finite: bool = True) -> Kind:
-    """A real number (a boolean is not one), optionally ``>= minimum`` or ``> 0``."""
+    """A real number (a boolean is not one), optionally ``>= minimum`` or ``> 0``.
+
+    The rules are :func:`~nnsmc_pin.validation.check_scalar`'s, which constructors apply.
+    """
 
     def convert(value: Any) -> float:
-        if not _is_number(value):
-            raise Invalid(f"must be a number, got {value!r}")
-        value = _float(value)
-        if finite and not math.isfinite(value):
-            raise Invalid(f"must be finite, got {value!r}")
-        if positive and not value > 0.0:
-            raise Invalid(f"must be > 0, got {value!r}")
-        if minimum is not None and not value >= minimum:
-            raise Invalid(f"must be >= {minimum:g}, got {value!r}")
-        return value
+        problem = scalar_problem(value, minimum=minimum, positive=positive, finite=finite)
+        if problem is not None:
+            raise Invalid(f"{problem.reason}, got {value!r}")
+        return float(value)
 
     bound = " > 0" if positive else "" if minimum is None else f" >= {minimum:g}"
     return Kind(f"number{bound}", convert)
 
 
 def integer(minimum: int | None = None, maximum: int | None = None) -> Kind:
-    """A whole number (not a boolean, not a float) in ``[minimum, maximum]`` where given."""
+    """A whole number (not a boolean, not a float) in ``[minimum, maximum]`` where given.
+
+    The rules are :func:`~nnsmc_pin.validation.check_scalar`'s, which constructors apply.
+    """
 
     def convert(value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise Invalid(f"must be an integer, got {value!r}")
-        if minimum is not None and value < minimum:
-            raise Invalid(f"must be an integer >= {minimum}, got {value!r}")
-        if maximum is not None and value > maximum:
-            raise Invalid(f"must be an integer <= {maximum}, got {value!r}")
-        return value
+        problem = scalar_problem(value, integer=True, minimum=minimum, maximum=maximum)
+        if problem is not None:
+            raise Invalid(f"{problem.reason}, got {value!r}")
+        return int(value)
 
     bounds = [f">= {minimum}"] * (minimum is not None) + [f"<= {maximum}"] * (maximum is not None)
     return Kind(" ".join(["integer", *bounds]), convert)

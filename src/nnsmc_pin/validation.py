@@ -1,8 +1,15 @@
-"""Checks of user-supplied arrays, shared by every layer."""
+"""Checks of user-supplied numbers and arrays, shared by every layer.
+
+:func:`check_scalar` is the one check of a scalar parameter (a gain, a count, a length, a bound):
+a boolean is never a number, NaN never passes, infinity only where asked for, and the range is
+stated once. The schema's ``number`` and ``integer`` kinds (:mod:`nnsmc_pin.schema`) apply the same
+rules through :func:`scalar_problem`, so a scenario file and a constructor accept the same values.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,19 +52,147 @@ def finite_array(
     return array
 
 
+class ScalarProblem(NamedTuple):
+    """Why a value is not an admissible scalar.
+
+    Attributes:
+        reason: What the value must be, e.g. ``"must be an integer >= 1"`` or ``"must be > 0"``.
+        hint: How to fix it.
+    """
+
+    reason: str
+    hint: str
+
+
+def is_real(value: object) -> bool:
+    """Whether ``value`` is a real number: an int or float (NumPy's too), never a boolean."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _bounds(
+    minimum: float | None, maximum: float | None, below: float | None, positive: bool, nonzero: bool
+) -> str:
+    """The range as the messages write it: ``" > 0"``, ``" >= 1 and <= 9"``, ``" in [0, 3)"``."""
+    if below is not None and minimum is not None:
+        return f" in [{minimum:g}, {below:g})"  # an index
+    low = " > 0" if positive else "" if minimum is None else f" >= {minimum:g}"
+    high = "" if maximum is None else f" <= {maximum:g}"
+    high += "" if below is None else f" < {below:g}"
+    if low and high:
+        return f"{low} and{high}"
+    return low or high or (" other than 0" if nonzero else "")
+
+
+def scalar_problem(
+    value: object,
+    *,
+    integer: bool = False,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    below: float | None = None,
+    positive: bool = False,
+    nonzero: bool = False,
+    finite: bool = True,
+) -> ScalarProblem | None:
+    """Why ``value`` is not an admissible scalar, or None when it is. See :func:`check_scalar`."""
+    bounds = _bounds(minimum, maximum, below, positive, nonzero)
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, (bool, np.bool_)):
+        return ScalarProblem(
+            f"must be {kind}{bounds}", f"{value!r} is a boolean, not a number: write the number."
+        )
+    if integer and not isinstance(value, (int, np.integer)):
+        return ScalarProblem(f"must be {kind}{bounds}", "Pass a whole number as an int (2, not 2.0).")
+    if not is_real(value):
+        return ScalarProblem(
+            f"must be {kind}{bounds}", f"Pass an int or a float, not a {type(value).__name__}."
+        )
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        return ScalarProblem("must be a number of at most 1.8e308", "Pass a smaller number.")
+    if finite and not math.isfinite(number):
+        return ScalarProblem("must be finite", "Check how the value was computed (NaN or inf).")
+    if math.isnan(number):
+        return ScalarProblem(f"must be {kind}{bounds}, not NaN", "Check how the value was computed.")
+    inside = (
+        (not positive or number > 0.0)
+        and (minimum is None or number >= minimum)
+        and (maximum is None or number <= maximum)
+        and (below is None or number < below)
+        and (not nonzero or number != 0.0)
+    )
+    if not inside:
+        reason = f"must be {kind}{bounds}" if integer else f"must be{bounds}"
+        return ScalarProblem(reason, f"Choose a value{bounds}.")
+    return None
+
+
+def check_scalar(
+    value: object,
+    name: str,
+    *,
+    integer: bool = False,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    below: float | None = None,
+    positive: bool = False,
+    nonzero: bool = False,
+    finite: bool = True,
+    unit: str = "",
+    alternative: str = "",
+    hint: str = "",
+) -> float:
+    """Return ``value`` as a float (an int when ``integer``), checking that it is an admissible scalar.
+
+    The one check of a scalar parameter. A boolean is never a number (``True`` is not 1 here), NaN
+    never passes, and infinity only with ``finite=False``.
+
+    Args:
+        value: The value to check.
+        name: How the message names it, e.g. ``"HydraulicCylinder.d0"`` or ``"grid.mass_scale"``.
+        integer: Require an int (a NumPy integer too; a float such as 2.0 is refused).
+        minimum: Smallest admissible value, when given.
+        maximum: Largest admissible value, when given.
+        below: Strict upper bound, when given (``joint`` below ``nv``).
+        positive: Require ``value > 0``.
+        nonzero: Require ``value != 0``.
+        finite: Refuse infinity (NaN is always refused).
+        unit: SI unit for the message, e.g. ``"s"``.
+        alternative: What else is accepted and handled by the caller, e.g. ``"or None for all
+            cores"``; it follows the requirement in the message.
+        hint: How to fix the value; replaces the generic hint of the failed check.
+
+    Raises:
+        ConfigurationError: The value is a boolean, not a number, not finite, or out of range. The
+            message names the value, says what it must be and how to fix it.
+    """
+    problem = scalar_problem(
+        value,
+        integer=integer,
+        minimum=minimum,
+        maximum=maximum,
+        below=below,
+        positive=positive,
+        nonzero=nonzero,
+        finite=finite,
+    )
+    if problem is not None:
+        requirement = problem.reason + (f" [{unit}]" if unit else "")
+        requirement += f", {alternative}" if alternative else ""
+        raise ConfigurationError(f"{name} {requirement}, got {value!r}. {hint or problem.hint}")
+    return int(value) if integer else float(value)  # type: ignore[arg-type, return-value]
+
+
 def positive_time(value: object, name: str) -> float:
     """Return a duration or period [s], checking it is a finite positive number.
 
     Raises:
         ConfigurationError: ``value`` is not a finite number > 0.
     """
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float))
-        or not (math.isfinite(value) and value > 0.0)
-    ):
-        raise ConfigurationError(f"{name} must be a positive number [s], got {value!r}.")
-    return float(value)
+    return check_scalar(value, name, positive=True, unit="s")
 
 
 def whole_multiple(value: float, step: float, name: str, step_name: str) -> int:
