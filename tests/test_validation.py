@@ -27,7 +27,11 @@ from nnsmc_pin.validation import check_scalar
         (11, {"integer": True, "minimum": 1, "maximum": 10}, [">= 1 and <= 10", "got 11"]),
         (0.0, {"nonzero": True}, ["x must be other than 0"]),
         (0, {"integer": True, "minimum": 1, "alternative": "or None"}, [">= 1, or None, got 0"]),
-        (-1.0, {"minimum": 0.0, "hint": "Give it in [kg]."}, ["got -1.0. Give it in [kg]."]),
+        (
+            -1.0,
+            {"minimum": 0.0, "hint": "Give it in [kg]."},
+            ["got -1.0. Choose a value >= 0. Give it in [kg]."],
+        ),
     ],
 )
 def test_check_scalar_refuses_with_the_value_and_a_hint(value, options, fragments):

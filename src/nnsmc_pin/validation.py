@@ -163,7 +163,8 @@ def check_scalar(
         unit: SI unit for the message, e.g. ``"s"``.
         alternative: What else is accepted and handled by the caller, e.g. ``"or None for all
             cores"``; it follows the requirement in the message.
-        hint: How to fix the value; replaces the generic hint of the failed check.
+        hint: How to fix the value in the caller's terms; follows the generic hint of the failed
+            check.
 
     Raises:
         ConfigurationError: The value is a boolean, not a number, not finite, or out of range. The
@@ -182,7 +183,8 @@ def check_scalar(
     if problem is not None:
         requirement = problem.reason + (f" [{unit}]" if unit else "")
         requirement += f", {alternative}" if alternative else ""
-        raise ConfigurationError(f"{name} {requirement}, got {value!r}. {hint or problem.hint}")
+        advice = f"{problem.hint} {hint}" if hint else problem.hint
+        raise ConfigurationError(f"{name} {requirement}, got {value!r}. {advice}")
     return int(value) if integer else float(value)  # type: ignore[arg-type, return-value]
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ActuatorRangeError, ConfigurationError
-from nnsmc_pin.validation import finite_array
+from nnsmc_pin.validation import check_scalar, finite_array
 
 
 class HingeGeometry(Protocol):
@@ -71,15 +71,7 @@ class HydraulicCylinder:
 
     def __post_init__(self) -> None:
         for name in ("d0", "d1", "d2"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (math.isfinite(value) and value > 0.0)
-            ):
-                raise ConfigurationError(
-                    f"HydraulicCylinder.{name} must be a finite positive length [m], got {value!r}."
-                )
+            check_scalar(getattr(self, name), f"HydraulicCylinder.{name}", positive=True, unit="m")
         if not abs(self.d1 - self.d2) < self.d0 < self.d1 + self.d2:
             raise ConfigurationError(
                 f"The retracted cylinder length d0={self.d0} must lie between |d1 - d2|="

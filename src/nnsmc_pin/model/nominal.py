@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.validation import finite_array
+from nnsmc_pin.validation import check_scalar, finite_array
 
 
 @dataclass(frozen=True)
@@ -36,10 +36,8 @@ class NominalModel:
                     f"{name} must be a factor > 0, one or one per joint, got {scale.tolist()}."
                 )
             object.__setattr__(self, name, scale)
-        payload = self.payload
-        if isinstance(payload, bool) or not isinstance(payload, (int, float)) or not payload >= 0.0:
-            raise ConfigurationError(f"The known payload must be a mass >= 0 [kg], got {payload!r}.")
-        object.__setattr__(self, "payload", float(payload))
+        payload = check_scalar(self.payload, "The known payload", minimum=0.0, unit="kg")
+        object.__setattr__(self, "payload", payload)
 
     @property
     def exact(self) -> bool:

@@ -18,11 +18,11 @@ expressions printed in Appendix A:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
+from nnsmc_pin.validation import check_scalar
 
 STANDARD_GRAVITY = 9.81
 """Gravitational acceleration [m/s^2]. The paper does not state its value; Pinocchio's default."""
@@ -60,17 +60,12 @@ class ManipulatorParams:
 
     def __post_init__(self) -> None:
         for field in fields(self):
-            value = getattr(self, field.name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not math.isfinite(value)
-                or value <= 0.0
-            ):
-                raise ConfigurationError(
-                    f"ManipulatorParams.{field.name} must be a finite positive number, got "
-                    f"{value!r}. Give it in SI units ([kg], [m], [m/s^2])."
-                )
+            check_scalar(
+                getattr(self, field.name),
+                f"ManipulatorParams.{field.name}",
+                positive=True,
+                hint="Give it in SI units ([kg], [m], [m/s^2]).",
+            )
         if self.d1 >= self.l2:
             raise ConfigurationError(
                 f"The cylinder hinge on link 2 (d1={self.d1}) must lie on link 2 (l2={self.l2}): "

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, ModelStructureError
 from nnsmc_pin.model.loading import check_fully_actuated
-from nnsmc_pin.validation import finite_array
+from nnsmc_pin.validation import check_scalar, finite_array
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -198,12 +198,7 @@ class RobotModel:
         Returns:
             A new :class:`RobotModel`. This model is left unchanged.
         """
-        if (
-            isinstance(mass, bool)
-            or not isinstance(mass, (int, float))
-            or not (np.isfinite(mass) and mass >= 0.0)
-        ):
-            raise ConfigurationError(f"Payload mass must be a number >= 0 [kg], got {mass!r}.")
+        mass = check_scalar(mass, "Payload mass", minimum=0.0, unit="kg")
         attachment = self.payload_attachment(offset, frame, inertia)
         model = self.model.copy()
         model.inertias[attachment.joint] = attachment.loaded(model.inertias[attachment.joint], mass)
