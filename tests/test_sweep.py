@@ -592,6 +592,23 @@ def test_torque_source_runs_keep_their_ids_and_seeds():
 
 
 @pytest.mark.parametrize(
+    ("options", "fragment"),
+    [
+        ({"mass_scale": [True]}, "grid.mass_scale: values must be a number > 0, got True"),
+        ({"friction_scale": ["2"]}, "grid.friction_scale: values must be a number >= 0, got '2'"),
+        ({"position_noise": [-1e-4]}, "grid.position_noise: values must be >= 0 [rad], got -0.0001"),
+        ({"mass_scale": [1.0, 1.0]}, "grid.mass_scale: values repeat"),
+        ({"duration": True}, "duration must be a number > 0 [s], got True"),
+        ({"duration": math.inf}, "duration must be a finite number > 0 [s], got inf"),
+    ],
+)
+def test_make_sweep_refuses_booleans_and_bad_values(options, fragment):
+    with pytest.raises(ConfigurationError) as info:
+        tiny(**options)
+    assert fragment in str(info.value), str(info.value)
+
+
+@pytest.mark.parametrize(
     "axis", ["supply_pressure_scale", "bulk_modulus_scale", "valve_bandwidth_scale"]
 )
 def test_hydraulic_axes_need_a_hydraulic_scenario(axis):

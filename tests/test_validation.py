@@ -21,11 +21,12 @@ from nnsmc_pin.validation import check_scalar
         (2.0, {"integer": True, "minimum": 1}, ["x must be an integer >= 1", "got 2.0", "int"]),
         ("3", {}, ["x must be a number", "got '3'", "not a str"]),
         (math.nan, {"finite": False, "positive": True}, ["x must be a number > 0, not NaN", "nan"]),
-        (math.inf, {}, ["x must be finite", "got inf"]),
+        (math.inf, {}, ["x must be a finite number", "got inf"]),
         (0.0, {"positive": True, "unit": "s"}, ["x must be > 0 [s]", "got 0.0", "Choose a value > 0"]),
         (3, {"integer": True, "minimum": 0, "below": 3}, ["x must be an integer in [0, 3)", "got 3"]),
         (11, {"integer": True, "minimum": 1, "maximum": 10}, [">= 1 and <= 10", "got 11"]),
         (0.0, {"nonzero": True}, ["x must be other than 0"]),
+        (math.nan, {"positive": True, "unit": "s"}, ["x must be a finite number > 0 [s]", "got nan"]),
         (0, {"integer": True, "minimum": 1, "alternative": "or None"}, [">= 1, or None, got 0"]),
         (
             -1.0,

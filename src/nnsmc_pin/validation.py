@@ -114,7 +114,9 @@ def scalar_problem(
     except OverflowError:
         return ScalarProblem("must be a number of at most 1.8e308", "Pass a smaller number.")
     if finite and not math.isfinite(number):
-        return ScalarProblem("must be finite", "Check how the value was computed (NaN or inf).")
+        return ScalarProblem(
+            f"must be a finite number{bounds}", "Check how the value was computed (NaN or inf)."
+        )
     if math.isnan(number):
         return ScalarProblem(f"must be {kind}{bounds}, not NaN", "Check how the value was computed.")
     inside = (

@@ -26,6 +26,11 @@ A sweep is the Cartesian product of its axes, one run per point
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.validation import check_scalar
+
 AXES: tuple[str, ...] = (
     "payload_mass",
     "payload_step_time",
@@ -63,3 +68,35 @@ AXIS_DOCS = {
     "bulk_modulus_scale": "factor on the [hydraulics] bulk modulus beta (hydraulic scenarios only)",
     "valve_bandwidth_scale": "factor on the servo valves' natural frequency (hydraulic scenarios only)",
 }
+
+POSITIVE_AXES: tuple[str, ...] = ("mass_scale", "length_scale", *HYDRAULIC_AXES)
+"""The factors, > 0; the other axes are >= 0."""
+
+
+def check_axis(axis: str, values: Sequence[object]) -> tuple[float, ...]:
+    """The values of the grid axis ``axis`` as floats, checked by :func:`check_scalar`.
+
+    Raises:
+        ConfigurationError: An unknown axis, no value, a value that is not a finite number, a
+            factor <= 0 or another value < 0, or a value given twice.
+    """
+    if axis not in AXES:
+        raise ConfigurationError(f"grid.{axis}: unknown axis; the axes are {list(AXES)}.")
+    if not values:
+        raise ConfigurationError(f"grid.{axis}: needs at least one value.")
+    positive = axis in POSITIVE_AXES
+    checked = tuple(
+        check_scalar(
+            value,
+            f"grid.{axis}: values",
+            positive=positive,
+            minimum=None if positive else 0.0,
+            unit=AXIS_UNITS.get(axis, ""),
+        )
+        for value in values
+    )
+    if len(set(checked)) != len(checked):
+        raise ConfigurationError(
+            f"grid.{axis}: values repeat, got {list(values)}. Give each value once."
+        )
+    return checked

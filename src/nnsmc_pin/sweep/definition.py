@@ -22,11 +22,12 @@ from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.schema import validate
 from nnsmc_pin.simulation.measurement import MeasurementModel
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
-from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
+from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES, check_axis
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.file_format import SWEEP_MEASUREMENT_SCHEMA
 from nnsmc_pin.sweep.run_identity import derive_seed, digest, payload_fields, reference_fields
 from nnsmc_pin.sweep.sweep_run import SweepRun
+from nnsmc_pin.validation import check_scalar
 
 
 @dataclass(frozen=True)
@@ -215,26 +216,8 @@ def _validate(spec: SweepSpec) -> None:
     if missing:
         raise ConfigurationError(f"grid: missing axes {missing}.")
     for axis, values in spec.grid.items():
-        if axis not in AXES:
-            raise ConfigurationError(f"grid.{axis}: unknown axis; the axes are {list(AXES)}.")
-        if not values:
-            raise ConfigurationError(f"grid.{axis}: needs at least one value.")
-        for value in values:
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not math.isfinite(value)
-            ):
-                raise ConfigurationError(f"grid.{axis}: values must be finite numbers, got {value!r}.")
-        positive = axis in ("mass_scale", "length_scale", *HYDRAULIC_AXES)
-        if any((v <= 0.0) if positive else (v < 0.0) for v in values):
-            raise ConfigurationError(
-                f"grid.{axis}: values must be {'> 0' if positive else '>= 0'}, got {list(values)}."
-            )
-        if len(set(values)) != len(values):
-            raise ConfigurationError(f"grid.{axis}: values repeat, got {list(values)}.")
-    if not (isinstance(spec.duration, (int, float)) and spec.duration > 0.0):
-        raise ConfigurationError(f"duration must be > 0 [s], got {spec.duration!r}.")
+        check_axis(axis, values)
+    check_scalar(spec.duration, "duration", positive=True, unit="s")
     late = [t for t in spec.grid["payload_step_time"] if t >= spec.duration]
     if late:
         raise ConfigurationError(
@@ -253,10 +236,8 @@ def _validate(spec: SweepSpec) -> None:
             f"scenario {spec.scenario.name!r} never changes; give it a [payload] profile that does."
         )
     _validate_hydraulic_axes(spec)
-    if isinstance(spec.repeats, bool) or not isinstance(spec.repeats, int) or spec.repeats < 1:
-        raise ConfigurationError(f"repeats must be an integer >= 1, got {spec.repeats!r}.")
-    if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
-        raise ConfigurationError(f"seed must be an integer >= 0, got {spec.seed!r}.")
+    check_scalar(spec.repeats, "repeats", integer=True, minimum=1, hint="It counts noise realizations.")
+    check_scalar(spec.seed, "seed", integer=True, minimum=0)
     if spec.measurement is not None:
         options = validate(spec.measurement, SWEEP_MEASUREMENT_SCHEMA, None, ("measurement",))
         MeasurementModel(**options)
@@ -357,12 +338,14 @@ def make_sweep(
     )
     axes = base_axes(scenario)
     for axis, values in (grid or {}).items():
-        axes[axis] = tuple(float(v) for v in values)
+        axes[axis] = check_axis(axis, values)  # float() would take True for 1.0
     return SweepSpec(
         name=name,
         description="",
         scenario=scenario,
-        duration=float(scenario.duration if duration is None else duration),
+        duration=check_scalar(
+            scenario.duration if duration is None else duration, "duration", positive=True, unit="s"
+        ),
         controllers=entries,
         grid=axes,
         repeats=repeats,

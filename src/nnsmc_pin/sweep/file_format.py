@@ -21,7 +21,7 @@ from nnsmc_pin.schema import (
 )
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA
 from nnsmc_pin.simulation.scenario import SCENARIO_SCHEMA
-from nnsmc_pin.sweep.axes import AXES, AXIS_DOCS, AXIS_UNITS
+from nnsmc_pin.sweep.axes import AXES, AXIS_DOCS, AXIS_UNITS, POSITIVE_AXES
 
 
 def _names() -> Kind:
@@ -33,9 +33,15 @@ def _names() -> Kind:
     return Kind("list of strings", convert)
 
 
-def _axis(value: Any) -> tuple[float, ...]:
-    values = array(1, finite=True, scalar=True).convert(value)
-    return tuple(float(v) for v in np.atleast_1d(values))
+def _axis(axis: str) -> Kind:
+    """The values of a grid axis: a number or a list, > 0 for the factors and >= 0 otherwise."""
+    positive = axis in POSITIVE_AXES
+    entries = array(1, minimum=None if positive else 0.0, positive=positive, scalar=True)
+
+    def convert(value: Any) -> tuple[float, ...]:
+        return tuple(float(v) for v in np.atleast_1d(entries.convert(value)))
+
+    return Kind("number or list of numbers", convert)
 
 
 _ANY_TABLE = OpenTable(Kind("value", lambda value: value), describe="key")
@@ -72,7 +78,7 @@ SWEEP_SCHEMA = Table(
                 tuple(
                     Key(
                         axis,
-                        Kind("number or list of numbers", _axis),
+                        _axis(axis),
                         None,
                         AXIS_UNITS.get(axis, ""),
                         AXIS_DOCS[axis],
