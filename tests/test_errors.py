@@ -171,3 +171,18 @@ def test_weight_box_table_needs_both_bounds(tmp_path):
     path.write_text(text)
     with pytest.raises(ConfigurationError, match=r"controllers\.nnsmc\.box.*'upper'"):
         controller_options(load_scenario(path), "nnsmc")
+
+
+@pytest.mark.parametrize("field", ["position", "velocity", "torque"])
+@pytest.mark.parametrize("value", [True, 0.0, -1.0, float("nan"), "100"])
+def test_divergence_limits_refuse_booleans_and_non_positive_bounds(field, value):
+    from nnsmc_pin.simulation import DivergenceLimits
+
+    with pytest.raises(ConfigurationError, match=rf"DivergenceLimits\.{field} must be"):
+        DivergenceLimits(**{field: value})
+
+
+def test_divergence_limits_take_infinity_as_no_bound():
+    from nnsmc_pin.simulation import DivergenceLimits
+
+    assert DivergenceLimits(torque=float("inf")).torque == float("inf")

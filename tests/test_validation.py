@@ -33,6 +33,7 @@ from nnsmc_pin.validation import check_scalar
             {"minimum": 0.0, "hint": "Give it in [kg]."},
             ["got -1.0. Choose a value >= 0. Give it in [kg]."],
         ),
+        (0.0, {"positive": True, "unit": "m", "what": "a length > 0"}, ["x must be a length > 0 [m]"]),
     ],
 )
 def test_check_scalar_refuses_with_the_value_and_a_hint(value, options, fragments):

@@ -9,7 +9,7 @@ rules through :func:`scalar_problem`, so a scenario file and a constructor accep
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Literal, NamedTuple, cast, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -132,6 +132,44 @@ def scalar_problem(
     return None
 
 
+@overload
+def check_scalar(
+    value: object,
+    name: str,
+    *,
+    integer: Literal[True],
+    minimum: float | None = None,
+    maximum: float | None = None,
+    below: float | None = None,
+    positive: bool = False,
+    nonzero: bool = False,
+    finite: bool = True,
+    unit: str = "",
+    what: str = "",
+    alternative: str = "",
+    hint: str = "",
+) -> int: ...
+
+
+@overload
+def check_scalar(
+    value: object,
+    name: str,
+    *,
+    integer: Literal[False] = False,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    below: float | None = None,
+    positive: bool = False,
+    nonzero: bool = False,
+    finite: bool = True,
+    unit: str = "",
+    what: str = "",
+    alternative: str = "",
+    hint: str = "",
+) -> float: ...
+
+
 def check_scalar(
     value: object,
     name: str,
@@ -144,6 +182,7 @@ def check_scalar(
     nonzero: bool = False,
     finite: bool = True,
     unit: str = "",
+    what: str = "",
     alternative: str = "",
     hint: str = "",
 ) -> float:
@@ -163,6 +202,8 @@ def check_scalar(
         nonzero: Require ``value != 0``.
         finite: Refuse infinity (NaN is always refused).
         unit: SI unit for the message, e.g. ``"s"``.
+        what: What the value must be in the caller's words, e.g. ``"a positive length"``; by
+            default the message states the failed rule (``"must be > 0"``).
         alternative: What else is accepted and handled by the caller, e.g. ``"or None for all
             cores"``; it follows the requirement in the message.
         hint: How to fix the value in the caller's terms; follows the generic hint of the failed
@@ -183,11 +224,12 @@ def check_scalar(
         finite=finite,
     )
     if problem is not None:
-        requirement = problem.reason + (f" [{unit}]" if unit else "")
+        requirement = (f"must be {what}" if what else problem.reason) + (f" [{unit}]" if unit else "")
         requirement += f", {alternative}" if alternative else ""
         advice = f"{problem.hint} {hint}" if hint else problem.hint
         raise ConfigurationError(f"{name} {requirement}, got {value!r}. {advice}")
-    return int(value) if integer else float(value)  # type: ignore[arg-type, return-value]
+    real = cast(float, value)  # an int, a float or a NumPy number: checked above
+    return int(real) if integer else float(real)
 
 
 def positive_time(value: object, name: str) -> float:
@@ -196,7 +238,7 @@ def positive_time(value: object, name: str) -> float:
     Raises:
         ConfigurationError: ``value`` is not a finite number > 0.
     """
-    return check_scalar(value, name, positive=True, unit="s")
+    return check_scalar(value, name, positive=True, unit="s", what="a positive number")
 
 
 def whole_multiple(value: float, step: float, name: str, step_name: str) -> int:

@@ -71,7 +71,13 @@ class HydraulicCylinder:
 
     def __post_init__(self) -> None:
         for name in ("d0", "d1", "d2"):
-            check_scalar(getattr(self, name), f"HydraulicCylinder.{name}", positive=True, unit="m")
+            check_scalar(
+                getattr(self, name),
+                f"HydraulicCylinder.{name}",
+                positive=True,
+                unit="m",
+                what="a finite positive length",
+            )
         if not abs(self.d1 - self.d2) < self.d0 < self.d1 + self.d2:
             raise ConfigurationError(
                 f"The retracted cylinder length d0={self.d0} must lie between |d1 - d2|="

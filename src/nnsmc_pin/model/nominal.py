@@ -36,7 +36,9 @@ class NominalModel:
                     f"{name} must be a factor > 0, one or one per joint, got {scale.tolist()}."
                 )
             object.__setattr__(self, name, scale)
-        payload = check_scalar(self.payload, "The known payload", minimum=0.0, unit="kg")
+        payload = check_scalar(
+            self.payload, "The known payload", minimum=0.0, unit="kg", what="a mass >= 0"
+        )
         object.__setattr__(self, "payload", payload)
 
     @property

@@ -64,6 +64,7 @@ class ManipulatorParams:
                 getattr(self, field.name),
                 f"ManipulatorParams.{field.name}",
                 positive=True,
+                what="a finite positive number",
                 hint="Give it in SI units ([kg], [m], [m/s^2]).",
             )
         if self.d1 >= self.l2:

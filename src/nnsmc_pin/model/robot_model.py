@@ -198,7 +198,7 @@ class RobotModel:
         Returns:
             A new :class:`RobotModel`. This model is left unchanged.
         """
-        mass = check_scalar(mass, "Payload mass", minimum=0.0, unit="kg")
+        mass = check_scalar(mass, "Payload mass", minimum=0.0, unit="kg", what="a number >= 0")
         attachment = self.payload_attachment(offset, frame, inertia)
         model = self.model.copy()
         model.inertias[attachment.joint] = attachment.loaded(model.inertias[attachment.joint], mass)

@@ -27,7 +27,7 @@ from nnsmc_pin.simulation.plant import JointFriction, Plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
-from nnsmc_pin.validation import finite_array, positive_time, whole_multiple
+from nnsmc_pin.validation import check_scalar, finite_array, positive_time, whole_multiple
 
 Vector = NDArray[np.float64]
 
@@ -53,10 +53,16 @@ class DivergenceLimits:
     torque: float = 1.0e4
 
     def __post_init__(self) -> None:
-        for name in ("position", "velocity", "torque"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0.0):
-                raise ConfigurationError(f"DivergenceLimits.{name} must be > 0, got {value!r}.")
+        for name, unit in (("position", "rad"), ("velocity", "rad/s"), ("torque", "N m")):
+            check_scalar(
+                getattr(self, name),
+                f"DivergenceLimits.{name}",
+                positive=True,
+                finite=False,
+                what="> 0",
+                unit=unit,
+                hint="math.inf switches the bound off.",
+            )
 
 
 def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
@@ -134,8 +140,7 @@ def run_timing(
     period = positive_time(log_period, "log_period")
     every = whole_multiple(period, dt, "log_period", "dt")
     substeps = scenario.substeps if substeps is None else substeps
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ConfigurationError(f"substeps must be an integer >= 1, got {substeps!r}.")
+    substeps = check_scalar(substeps, "substeps", integer=True, minimum=1)
     return RunTiming(mode, dt, duration, steps, period, every, substeps)
 
 

@@ -40,13 +40,14 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.simulation.integrators import (
     Acceleration,
     ErrorControlledIntegrator,
     IntegrationStats,
     Vector,
 )
+from nnsmc_pin.validation import check_scalar
 
 ROS2_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
 """gamma of ROS2: the value that makes it L-stable."""
@@ -121,11 +122,9 @@ class Rosenbrock2(ErrorControlledIntegrator):
         super().__init__(
             rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor, max_rejections
         )
-        if isinstance(jacobian_every, bool) or not isinstance(jacobian_every, int) or jacobian_every < 1:
-            raise ConfigurationError(
-                f"Rosenbrock2 jacobian_every must be an integer >= 1, got {jacobian_every!r}."
-            )
-        self.jacobian_every = jacobian_every
+        self.jacobian_every = check_scalar(
+            jacobian_every, "Rosenbrock2 jacobian_every", integer=True, minimum=1
+        )
         self.reset()
 
     def __repr__(self) -> str:

@@ -27,7 +27,7 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.integrators import rk4_step
 from nnsmc_pin.simulation.plant import JointFriction, Plant
 from nnsmc_pin.trajectory import ReferenceSample, SinusoidalReference
-from nnsmc_pin.validation import positive_time
+from nnsmc_pin.validation import check_scalar, positive_time
 
 Vector = NDArray[np.float64]
 
@@ -131,22 +131,9 @@ def compare_sensitivities(
     n = robot.nv
     duration = positive_time(duration, "duration")
     dt = positive_time(dt, "dt")
-    numbers = all(
-        not isinstance(value, bool) and isinstance(value, (int, float)) and np.isfinite(value)
-        for value in (noise_std, probe)
-    )
-    if (
-        isinstance(substeps, bool)
-        or not isinstance(substeps, int)
-        or substeps < 1
-        or not numbers
-        or noise_std < 0.0
-        or not probe > 0.0
-    ):
-        raise ConfigurationError(
-            f"Need substeps >= 1, noise_std >= 0 and probe > 0; got {substeps!r}, {noise_std!r}, "
-            f"{probe!r}."
-        )
+    substeps = check_scalar(substeps, "substeps", integer=True, minimum=1)
+    noise_std = check_scalar(noise_std, "noise_std", minimum=0.0, unit="rad")
+    probe = check_scalar(probe, "probe", positive=True, unit="N m")
     friction = JointFriction(
         gain_vector(viscous_friction, "viscous_friction", n, allow_zero=True),
         gain_vector(coulomb_friction, "coulomb_friction", n, allow_zero=True),

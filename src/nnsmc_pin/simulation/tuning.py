@@ -21,6 +21,7 @@ from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.validation import check_scalar
 
 
 @dataclass(frozen=True)
@@ -43,8 +44,7 @@ class TuningKnobs:
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
-            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0.0):
-                raise ConfigurationError(f"TuningKnobs.{name} must be a number >= 0, got {value!r}.")
+            check_scalar(value, f"TuningKnobs.{name}", minimum=0.0, what="a number >= 0")
 
 
 def tuning_run(

@@ -49,6 +49,7 @@ from nnsmc_pin.simulation.simulator import ENGINES, choose_engine, execute, exec
 from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.record import RunRecord, write_atomic
 from nnsmc_pin.sweep.sweep_run import SweepRun
+from nnsmc_pin.validation import check_scalar
 
 METRIC_NAMES: tuple[str, ...] = METRICS_COLUMNS[3:]
 """Metrics of every run: ``rmse, max_abs, itae, effort, tv, chattering`` (:mod:`nnsmc_pin.metrics`)."""
@@ -168,8 +169,7 @@ def execute_chunk(
 
 def plan_chunks(runs: Sequence[SweepRun], chunk_size: int) -> list[list[SweepRun]]:
     """Split runs into near-equal chunks of at most ``chunk_size``, in order."""
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-        raise ConfigurationError(f"chunk_size must be an integer >= 1, got {chunk_size!r}.")
+    chunk_size = check_scalar(chunk_size, "chunk_size", integer=True, minimum=1)
     if not runs:
         return []
     count = math.ceil(len(runs) / chunk_size)
@@ -236,12 +236,13 @@ def check_workers(workers: object) -> int | None:
     """
     if workers is None:
         return None
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ConfigurationError(
-            f"workers must be an integer >= 1, or None for all {os.cpu_count() or 1} cores; got "
-            f"{workers!r}."
-        )
-    return workers
+    return check_scalar(
+        workers,
+        "workers",
+        integer=True,
+        minimum=1,
+        alternative=f"or None for all {os.cpu_count() or 1} cores",
+    )
 
 
 PARENT_POLL_PERIOD = 0.2
@@ -401,10 +402,8 @@ def run_sweep(
     if engine not in ENGINES:
         raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
     workers = check_workers(workers)
-    if max_pending is not None and (
-        isinstance(max_pending, bool) or not isinstance(max_pending, int) or max_pending < 1
-    ):
-        raise ConfigurationError(f"max_pending must be an integer >= 1 or None, got {max_pending!r}.")
+    if max_pending is not None:
+        check_scalar(max_pending, "max_pending", integer=True, minimum=1, alternative="or None")
     start = time.perf_counter()
     out = Path(out)
     (out / "runs").mkdir(parents=True, exist_ok=True)

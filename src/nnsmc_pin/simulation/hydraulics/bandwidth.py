@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.hydraulics.plant import STEP_ACCURACY, HydraulicPlant
+from nnsmc_pin.validation import check_scalar
 
 Vector = NDArray[np.float64]
 
@@ -41,8 +42,7 @@ def blocked_response(
             long for the bench's fastest mode (``h |lambda| > 0.5``, as :func:`.plant.choose_substeps`).
     """
     n = plant.nv
-    if isinstance(joint, bool) or not isinstance(joint, int) or not 0 <= joint < n:
-        raise ConfigurationError(f"joint must be an integer in [0, {n}), got {joint!r}.")
+    joint = check_scalar(joint, "joint", integer=True, minimum=0, below=n)
     if not (duration > 0.0 and math.isfinite(duration) and h > 0.0 and h <= duration):
         raise ConfigurationError(
             f"duration and h must be finite with 0 < h <= duration [s], got {duration!r} and {h!r}."
@@ -111,14 +111,15 @@ def sine_response(
         ConfigurationError: A bad ``frequency``, ``amplitude`` or ``cycles``, or as
             :func:`blocked_response`.
     """
-    if not (frequency > 0.0 and math.isfinite(frequency)):
-        raise ConfigurationError(f"frequency must be a finite number > 0 [Hz], got {frequency!r}.")
-    if not (amplitude != 0.0 and math.isfinite(amplitude)):
-        raise ConfigurationError(f"amplitude must be a finite nonzero torque [N m], got {amplitude!r}.")
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 2:
-        raise ConfigurationError(
-            f"cycles must be an integer >= 2 (the fit uses the second half), got {cycles!r}."
-        )
+    frequency = check_scalar(
+        frequency, "frequency", positive=True, unit="Hz", what="a finite number > 0"
+    )
+    amplitude = check_scalar(
+        amplitude, "amplitude", nonzero=True, unit="N m", what="a finite nonzero torque"
+    )
+    cycles = check_scalar(
+        cycles, "cycles", integer=True, minimum=2, hint="The fit uses the second half."
+    )
     omega = 2.0 * math.pi * frequency
     t, torque = blocked_response(
         plant, q, joint, lambda t: amplitude * math.sin(omega * t), cycles / frequency, h

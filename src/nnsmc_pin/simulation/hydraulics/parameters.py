@@ -32,6 +32,7 @@ from nnsmc_pin.schema import (
     text,
     validate,
 )
+from nnsmc_pin.validation import check_scalar
 
 BUNDLED_PARAMETERS = Path(__file__).resolve().parent / "bench.toml"
 """The bundled parameter file of the simulated Section 5 bench."""
@@ -140,10 +141,13 @@ class InnerLoopParameters:
             raise ConfigurationError(
                 f"inner_loop mode must be one of {list(INNER_LOOP_MODES)}, got {self.mode!r}."
             )
-        if not (self.force_bandwidth > 0.0 and math.isfinite(self.force_bandwidth)):
-            raise ConfigurationError(
-                f"force_bandwidth must be a finite number > 0 [Hz], got {self.force_bandwidth!r}."
-            )
+        check_scalar(
+            self.force_bandwidth,
+            "force_bandwidth",
+            positive=True,
+            unit="Hz",
+            what="a finite number > 0",
+        )
 
 
 @dataclass(frozen=True)
@@ -168,12 +172,13 @@ class HydraulicParameters:
     source: str = ""
 
     def __post_init__(self) -> None:
-        substeps = self.substeps
-        if substeps is not None and (
-            isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1
-        ):
-            raise ConfigurationError(
-                f"substeps must be an integer >= 1, or None to choose them, got {substeps!r}."
+        if self.substeps is not None:
+            check_scalar(
+                self.substeps,
+                "substeps",
+                integer=True,
+                minimum=1,
+                alternative="or None to choose them",
             )
 
     def scaled(
