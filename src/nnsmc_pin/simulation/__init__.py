@@ -24,7 +24,8 @@ from nnsmc_pin.simulation.measurement import (
 from nnsmc_pin.simulation.plant import JointFriction, PayloadSchedule, Plant
 from nnsmc_pin.simulation.resolved_run import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.scenario_schema import SIMULATION_MODES
 from nnsmc_pin.simulation.sensitivity_study import (
     SensitivityComparison,
     SensitivityScore,

@@ -25,7 +25,8 @@ from nnsmc_pin.simulation.integrators import Integrator, integrator_from_table
 from nnsmc_pin.simulation.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.simulation.plant import JointFriction, Plant
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario
+from nnsmc_pin.simulation.scenario import Scenario
+from nnsmc_pin.simulation.scenario_schema import SIMULATION_MODES
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
 from nnsmc_pin.validation import check_scalar, finite_array, positive_time, whole_multiple
 

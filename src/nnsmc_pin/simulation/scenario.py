@@ -4,17 +4,16 @@ A scenario gives a robot, a reference, a payload, friction, actuator limits, the
 model error and the controllers' gains.
 
 The bundled scenarios live in ``nnsmc_pin/scenarios``; :func:`load_scenario` takes their name or the
-path of a file of your own. Every key is checked when the file loads, against :data:`SCENARIO_SCHEMA`
-(the README's "Scenario format" is generated from it): an unknown key or table is an error that names
-its line and the closest valid name, and the controllers' gain tables are built once to check them.
-Angles are in degrees in the files (keys ending in ``_deg``) and in radians everywhere after loading.
+path of a file of your own (:mod:`.scenario_files`). Every key is checked when the file loads,
+against :data:`~nnsmc_pin.simulation.scenario_schema.SCENARIO_SCHEMA`: an unknown key or table is an
+error that names its line and the closest valid name, and the controllers' gain tables
+(:mod:`.gain_tables`) are built once to check them. Angles are in degrees in the files (keys ending
+in ``_deg``) and in radians everywhere after loading.
 """
 
 from __future__ import annotations
 
-import inspect
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,366 +21,33 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.controllers.adaptation import WeightBox
-from nnsmc_pin.controllers.registry import CONTROLLERS, controller_parameters, make_controller
+from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
-from nnsmc_pin.resources import scenario_dir
-from nnsmc_pin.schema import (
-    REQUIRED,
-    Invalid,
-    Key,
-    Kind,
-    OpenTable,
-    Source,
-    Table,
-    Variant,
-    array,
-    check_value,
-    choice,
-    integer,
-    number,
-    text,
-    validate,
-)
-from nnsmc_pin.simulation.hydraulics.parameters import (
-    SCENARIO_HYDRAULICS_SCHEMA,
-    HydraulicParameters,
-    scenario_parameters,
-)
-from nnsmc_pin.simulation.integrators import INTEGRATOR_SCHEMA, integrator_from_table
-from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA
-from nnsmc_pin.simulation.plant import INTERPOLATIONS, PayloadSchedule
+from nnsmc_pin.schema import Source, validate
+from nnsmc_pin.simulation.gain_tables import constructor_options, gain_options
+from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters, scenario_parameters
+from nnsmc_pin.simulation.integrators import integrator_from_table
+from nnsmc_pin.simulation.plant import PayloadSchedule
+from nnsmc_pin.simulation.scenario_files import bundled_scenarios, read_toml, scenario_path
+from nnsmc_pin.simulation.scenario_schema import SCENARIO_SCHEMA, SIMULATION_MODES
 from nnsmc_pin.trajectory import SinusoidalReference, SplineReference, load_reference_table
 
-SIMULATION_MODES = ("sampled", "continuous")
-"""How the controller meets the integrator, see :func:`nnsmc_pin.simulation.simulator.simulate`."""
+__all__ = [
+    "SCENARIO_SCHEMA",
+    "SIMULATION_MODES",
+    "Reference",
+    "Scenario",
+    "bundled_scenarios",
+    "late_window",
+    "load_scenario",
+    "parse_scenario",
+    "read_toml",
+    "scenario_path",
+]
 
 Reference = SinusoidalReference | SplineReference
-
-_PER_JOINT = "number or list of one number per joint"
-
-
-def _per_joint(minimum: float | None = None, positive: bool = False, finite: bool = True) -> Kind:
-    return array(1, minimum, positive, scalar=True, finite=finite, describe=_PER_JOINT)
-
-
-def _window(value: Any) -> tuple[float, float]:
-    window = array(1, minimum=0.0, finite=False).convert(value)
-    if window.shape != (2,) or not window[0] < window[1] or not np.isfinite(window[0]):
-        raise Invalid(f"must be [start, stop] with 0 <= start < stop (stop may be inf), got {value!r}")
-    return float(window[0]), float(window[1])
-
-
-def _gain_value(flags: bool) -> Kind:
-    """A gain as its constructor takes it: numbers, lists of numbers, strings, tables.
-
-    Booleans only for a flag (``flags``), never in place of a number.
-    """
-
-    def convert(value: Any) -> Any:
-        if not flags and _has_bool(value):
-            raise Invalid(f"must be a number or numbers, not a boolean; got {value!r}")
-        return value
-
-    return Kind("as the constructor takes it", convert)
-
-
-def _has_bool(value: Any) -> bool:
-    if isinstance(value, bool):
-        return True
-    if isinstance(value, list):
-        return any(_has_bool(item) for item in value)
-    return False
-
-
-def _gain_table(name: str) -> Table:
-    """The keys a ``[controllers.NAME]`` table may have: the gains of its configuration's builder.
-
-    Their values are checked by building the controller once the robot is known.
-    """
-    keys = []
-    annotations = inspect.signature(CONTROLLERS[name]).parameters
-    for parameter in controller_parameters(name):
-        if parameter == "box":
-            kind: Kind | Table = WEIGHT_BOX_SCHEMA
-        else:
-            kind = _gain_value("bool" in str(annotations[parameter].annotation))
-        keys.append(Key(parameter, kind, None))
-    return Table(tuple(keys), f"Gains of {name}: {CONTROLLERS[name].summary}.")
-
-
-WEIGHT_BOX_SCHEMA = Table(
-    (
-        Key(
-            "lower",
-            array(2),
-            REQUIRED,
-            doc="5 rows (lambda1, lambda2, k1, k2, k3) of per-joint lower bounds",
-        ),
-        Key("upper", array(2), REQUIRED, doc="5 rows of per-joint upper bounds"),
-    ),
-    "The NNSMC's weight box (:class:`~nnsmc_pin.controllers.adaptation.WeightBox`).",
-)
-
-_SINUSOID = Table(
-    (
-        Key("kind", choice("sinusoid", "waypoints", "table"), "sinusoid", doc="the reference's kind"),
-        Key("offset_deg", _per_joint(), REQUIRED, "deg", "offset of each joint, eq. (44)-(45)"),
-        Key("amplitude_deg", _per_joint(), REQUIRED, "deg", "amplitude of each joint"),
-        Key("period", _per_joint(positive=True), REQUIRED, "s", "period of each joint"),
-        Key("phase_deg", _per_joint(), 0.0, "deg", "phase of each joint"),
-    ),
-    "`q_d = offset + amplitude sin(2 pi t / period + phase)` per joint.",
-)
-_WAYPOINTS = Table(
-    (
-        Key("kind", choice("sinusoid", "waypoints", "table"), "waypoints", doc="the reference's kind"),
-        Key("times", array(1, minimum=0.0), REQUIRED, "s", "increasing times, the first 0"),
-        Key("positions_deg", array(2), REQUIRED, "deg", "one row of joint positions per time"),
-    ),
-    "A clamped cubic spline through the waypoints: C2, zero velocity at both ends.",
-)
-_TABLE = Table(
-    (
-        Key("kind", choice("sinusoid", "waypoints", "table"), "table", doc="the reference's kind"),
-        Key(
-            "file",
-            text(),
-            REQUIRED,
-            doc="CSV or npz of `t, q_d` [s, rad] (optional `v_d, a_d`), relative to the scenario file",
-        ),
-    ),
-    "A recorded trajectory (:func:`~nnsmc_pin.trajectory.load_reference_table`): a quintic "
-    "through `q_d, v_d, a_d` (C2), a cubic Hermite through `q_d, v_d` (C1: the acceleration "
-    "jumps at the samples) or a not-a-knot cubic through `q_d` (C2).",
-)
-
-SCENARIO_SCHEMA = Table(
-    (
-        Key("name", text(), None, doc="scenario name", default_doc="the file's stem"),
-        Key("description", text(), "", doc="one line of text"),
-        Key(
-            "robot",
-            text(),
-            "manipulator_3dof",
-            doc="bundled robot name, or a path ending in `.urdf` (relative to the scenario file)",
-        ),
-        Key("duration", number(positive=True), REQUIRED, "s", "simulated time"),
-        Key(
-            "dt",
-            number(positive=True),
-            REQUIRED,
-            "s",
-            "control period: the controller's sampling and adaptation period",
-        ),
-        Key(
-            "mode",
-            choice(*SIMULATION_MODES),
-            "sampled",
-            doc="`sampled`: control law at dt with zero-order hold; `continuous`: control law at "
-            "every integrator stage",
-        ),
-        Key(
-            "substeps",
-            integer(1, 100_000),
-            1,
-            doc="RK4 steps per control period, sampled mode with torque sources only",
-        ),
-        Key(
-            "log_period",
-            number(positive=True),
-            None,
-            "s",
-            "spacing of the logged samples, a multiple of dt",
-            "dt",
-        ),
-        Key(
-            "reference",
-            Variant(
-                "kind",
-                {"sinusoid": _SINUSOID, "waypoints": _WAYPOINTS, "table": _TABLE},
-                "sinusoid",
-                "The joint reference q_d(t).",
-            ),
-            REQUIRED,
-            doc="the joint reference",
-        ),
-        Key(
-            "payload",
-            Table(
-                (
-                    Key(
-                        "times",
-                        array(1, minimum=0.0),
-                        [0.0],
-                        "s",
-                        "sample times of the mass profile, increasing, the first 0",
-                    ),
-                    Key("masses", array(1, minimum=0.0), [0.0], "kg", "payload mass at each time"),
-                    Key(
-                        "interpolation",
-                        choice(*INTERPOLATIONS),
-                        "previous",
-                        doc="`previous`: steps (each mass holds until the next time); `linear`: ramps",
-                    ),
-                    Key(
-                        "offset",
-                        array(1),
-                        [0.0, 0.0, 0.0],
-                        "m",
-                        "the payload's centre of mass in `frame`",
-                    ),
-                    Key(
-                        "frame",
-                        text(),
-                        None,
-                        doc="frame carrying the payload",
-                        default_doc="the end effector",
-                    ),
-                    Key(
-                        "inertia",
-                        array(2),
-                        None,
-                        "kg m^2",
-                        "rotational inertia about the centre of mass, in `frame` axes, at the "
-                        "largest mass (scaled with the mass)",
-                        "a point mass",
-                    ),
-                ),
-                "The true payload, unknown to the controller. Masses change at control instants.",
-            ),
-            {},
-        ),
-        Key(
-            "friction",
-            Table(
-                (
-                    Key(
-                        "viscous",
-                        _per_joint(minimum=0.0),
-                        0.0,
-                        "N m s/rad",
-                        "f1 of `tau_f = f1 qdot + f2 sign(qdot)`",
-                    ),
-                    Key("coulomb", _per_joint(minimum=0.0), 0.0, "N m", "f2"),
-                ),
-                "Joint friction of the plant, unknown to the controller.",
-            ),
-            {},
-        ),
-        Key(
-            "nominal",
-            Table(
-                (
-                    Key(
-                        "mass_scale",
-                        _per_joint(positive=True),
-                        1.0,
-                        doc="controller's model masses / true masses",
-                    ),
-                    Key(
-                        "length_scale",
-                        _per_joint(positive=True),
-                        1.0,
-                        doc="controller's model link lengths / true lengths",
-                    ),
-                    Key(
-                        "payload",
-                        number(minimum=0.0),
-                        0.0,
-                        "kg",
-                        "payload mass the controller's model carries, placed as the true payload",
-                    ),
-                ),
-                "The controller's model error relative to the plant (eq. 2).",
-            ),
-            {},
-        ),
-        Key(
-            "actuators",
-            Table(
-                (
-                    Key(
-                        "torque_limit",
-                        _per_joint(positive=True, finite=False),
-                        None,
-                        "N m",
-                        "largest deliverable torque (`inf`: none)",
-                        "the URDF's effort limits",
-                    ),
-                    Key(
-                        "rate_limit",
-                        _per_joint(positive=True, finite=False),
-                        None,
-                        "N m/s",
-                        "largest torque rate, sampled mode only",
-                        "none",
-                    ),
-                ),
-                "The plant applies `clip(tau_cmd)`; the logs keep `tau_cmd` and `tau`.",
-            ),
-            {},
-        ),
-        Key(
-            "metrics",
-            Table(
-                (
-                    Key(
-                        "windows",
-                        OpenTable(
-                            Kind("[start, stop]", _window),
-                            describe="window",
-                            doc="Named windows `name = [start, stop]` [s]; `stop` may be `inf`.",
-                        ),
-                        None,
-                        "s",
-                        "metric windows by name",
-                        "whole run, before the first payload change, after the last",
-                    ),
-                ),
-                "Windows of the tracking metrics.",
-            ),
-            {},
-        ),
-        Key(
-            "measurement",
-            MEASUREMENT_SCHEMA,
-            None,
-            doc="encoder model",
-            default_doc="none: the controller reads the true state",
-        ),
-        Key(
-            "integrator",
-            INTEGRATOR_SCHEMA,
-            None,
-            doc="continuous-mode integrator",
-            default_doc='`method = "dp45"`',
-        ),
-        Key(
-            "hydraulics",
-            SCENARIO_HYDRAULICS_SCHEMA,
-            None,
-            doc="the hydraulic plant (sampled mode)",
-            default_doc="none: ideal torque sources",
-        ),
-        Key(
-            "controllers",
-            OpenTable(
-                _gain_table,
-                tuple(CONTROLLERS),
-                "controller",
-                "Gain overrides of a controller over its Table 2 defaults: its constructor's "
-                "keyword arguments.",
-            ),
-            {},
-            doc="gains by controller name",
-        ),
-    ),
-    "A closed-loop experiment.",
-)
-"""The scenario format: every key, its kind, unit and default."""
 
 
 @dataclass(frozen=True)
@@ -442,53 +108,6 @@ class Scenario:
 
 def _nominal_robot(nominal: NominalModel, payload: PayloadSchedule, robot: RobotModel) -> RobotModel:
     return nominal.of(robot, payload.offset, payload.frame, payload.inertia_per_kg)
-
-
-def bundled_scenarios() -> list[str]:
-    """Names of the scenarios that ship with the package."""
-    return sorted(path.stem for path in scenario_dir().glob("*.toml") if "sweep" not in path.stem)
-
-
-def scenario_path(name_or_path: str | os.PathLike[str]) -> Path:
-    """The file of a bundled scenario name, or of a path.
-
-    A string ending in ``.toml`` (or a path object) is a file; any other string is a bundled name,
-    never a file of that name in the current folder.
-
-    Raises:
-        ConfigurationError: Not a bundled name, or not an existing file.
-    """
-    if not isinstance(name_or_path, (str, os.PathLike)):
-        raise ConfigurationError(
-            f"A scenario is a bundled name or a TOML path, got {name_or_path!r} "
-            f"({type(name_or_path).__name__}); bundled: {bundled_scenarios()}."
-        )
-    text_ = os.fspath(name_or_path)
-    if isinstance(name_or_path, str) and not text_.endswith(".toml"):
-        bundled = scenario_dir() / f"{text_}.toml"  # a name is a name, whatever is on disk
-        if "/" not in text_ and bundled.is_file():
-            return bundled
-        raise ConfigurationError(
-            f"No bundled scenario {text_!r} (bundled: {bundled_scenarios()}); a scenario file "
-            "is a path ending in .toml."
-        )
-    path = Path(name_or_path)
-    if not path.is_file():
-        raise ConfigurationError(f"No scenario file {str(path)!r}: it does not exist.")
-    return path
-
-
-def read_toml(path: Path) -> tuple[dict[str, Any], Source]:
-    """Parse a TOML file; its tables and the :class:`Source` that locates errors in it.
-
-    Raises:
-        ConfigurationError: Unreadable or invalid TOML.
-    """
-    try:
-        text_ = path.read_text(encoding="utf-8")
-        return tomllib.loads(text_), Source(path, text_)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as e:
-        raise ConfigurationError(f"{path}: not a readable TOML file: {e}.") from e
 
 
 def load_scenario(name_or_path: str | os.PathLike[str], robot: str | None = None) -> Scenario:
@@ -631,7 +250,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     controllers = {}
     nominal_robot = _nominal_robot(nominal, payload, robot)
     for name, gains in values["controllers"].items():
-        options = _gain_options(gains)
+        options = gain_options(gains)
         try:
             make_controller(name, nominal_robot, dt, **constructor_options(options))
         except NnsmcError as e:
@@ -675,18 +294,6 @@ def late_window(
     return None
 
 
-def _gain_options(gains: dict[str, Any]) -> dict[str, Any]:
-    return {key: value for key, value in gains.items() if value is not None}
-
-
-def constructor_options(gains: dict[str, Any]) -> dict[str, Any]:
-    """A checked gain table as constructor keywords: a ``box`` table becomes a :class:`WeightBox`."""
-    options = dict(gains)
-    if isinstance(options.get("box"), dict):
-        options["box"] = WeightBox(options["box"]["lower"], options["box"]["upper"])
-    return options
-
-
 def _reference(values: dict[str, Any], n: int, path: Path, source: Source, joints: Any) -> Reference:
     kind = values["kind"]
     try:
@@ -712,21 +319,3 @@ def _reference(values: dict[str, Any], n: int, path: Path, source: Source, joint
         if getattr(e, "key", None):
             raise
         raise source.error(("reference",), None, str(e)) from e
-
-
-GAINS_SCHEMA = OpenTable(_gain_table, tuple(CONTROLLERS), "controller")
-"""Gain tables by controller name, as ``[controllers]`` of a scenario or ``[gains]`` of a sweep."""
-
-
-def check_gains(
-    name: str, gains: dict[str, Any], source: Source, table: tuple[str, ...]
-) -> dict[str, Any]:
-    """Check the gain table of controller ``name`` at ``[table.name]`` against its constructor.
-
-    Returns the entries given (a ``box`` stays a table, see :func:`constructor_options`).
-
-    Raises:
-        SchemaError: Unknown controller or key, with the closest valid name.
-    """
-    checked = check_value({name: gains}, GAINS_SCHEMA, source, table[:-1], table[-1])
-    return _gain_options(checked[name])

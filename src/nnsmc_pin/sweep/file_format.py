@@ -20,7 +20,7 @@ from nnsmc_pin.schema import (
     text,
 )
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA
-from nnsmc_pin.simulation.scenario import SCENARIO_SCHEMA
+from nnsmc_pin.simulation.scenario_schema import SCENARIO_SCHEMA
 from nnsmc_pin.sweep.axes import AXES, AXIS_DOCS, AXIS_UNITS, POSITIVE_AXES
 
 

@@ -10,7 +10,9 @@ from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.resources import scenario_dir
 from nnsmc_pin.schema import Source, check_value, closest, number, validate
-from nnsmc_pin.simulation.scenario import check_gains, load_scenario, read_toml
+from nnsmc_pin.simulation.gain_tables import check_gains
+from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.simulation.scenario_files import read_toml
 from nnsmc_pin.sweep.axes import RATE_SCALES
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.definition import SweepSpec, base_axes
