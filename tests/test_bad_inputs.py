@@ -387,7 +387,7 @@ def test_run_sweep_refuses_bad_pool_options(tmp_path, options):
 
 
 def test_local_executor_refuses_zero_workers():
-    from nnsmc_pin.sweep.runner import local_executor
+    from nnsmc_pin.sweep.executors import local_executor
 
     with pytest.raises(ConfigurationError, match="None for all"):
         local_executor(0)

@@ -303,15 +303,15 @@ def test_diverged_run_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 def test_failing_run_is_recorded_as_error(tmp_path, monkeypatch):
     spec = tiny(("pd",))
-    import nnsmc_pin.sweep.runner as runner
+    import nnsmc_pin.sweep.execution as execution
 
     def broken(spec, run):
         if run.payload_mass == 2.0:
             raise RuntimeError("solver exploded")
         return original(spec, run)
 
-    original = runner.build_run
-    monkeypatch.setattr(runner, "build_run", broken)
+    original = execution.build_run
+    monkeypatch.setattr(execution, "build_run", broken)
     records = run_sweep(spec, tmp_path, SerialExecutor()).records
     assert [r.status for r in records] == ["ok", "error"]
     assert records[1].error == "RuntimeError: solver exploded"
@@ -634,7 +634,7 @@ def test_supply_pressure_stays_above_the_tank():
 
 def test_bench_sweep_scales_the_plant_and_runs():
     from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant
-    from nnsmc_pin.sweep.runner import build_run
+    from nnsmc_pin.sweep.execution import build_run
 
     spec = load_sweep_spec("sweep-bench")
     base = spec.scenario.hydraulics

@@ -3,17 +3,11 @@
 from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.definition import SweepSpec, make_sweep
+from nnsmc_pin.sweep.execution import METRIC_NAMES, execute_chunk, execute_run
+from nnsmc_pin.sweep.executors import SerialExecutor, local_executor
 from nnsmc_pin.sweep.loading import load_sweep_spec, parse_sweep_spec
 from nnsmc_pin.sweep.record import RunRecord
-from nnsmc_pin.sweep.runner import (
-    METRIC_NAMES,
-    SerialExecutor,
-    SweepOutcome,
-    execute_chunk,
-    execute_run,
-    local_executor,
-    run_sweep,
-)
+from nnsmc_pin.sweep.runner import SweepOutcome, run_sweep
 from nnsmc_pin.sweep.sweep_run import SweepRun
 from nnsmc_pin.sweep.table import (
     TABLE_COLUMNS,
