@@ -127,7 +127,7 @@ def test_bad_arguments_are_one_line_before_anything_runs(capsys, work, args, fir
 def test_compare_robot_named_like_an_existing_folder_is_the_robot(capsys, work, monkeypatch):
     # `compare --robot ur5 --out ur5` took the folder ur5 for a URDF file; now ur5 is the robot.
     (work / "ur5").mkdir()
-    from nnsmc_pin import cli
+    from nnsmc_pin.commands import experiments
 
     seen = {}
 
@@ -135,7 +135,7 @@ def test_compare_robot_named_like_an_existing_folder_is_the_robot(capsys, work, 
         seen.update(robot=scenario.robot, out=out)
         raise KeyboardInterrupt  # stop before simulating
 
-    monkeypatch.setattr(cli, "_run_and_save", fake_run)
+    monkeypatch.setattr(experiments, "run_and_save", fake_run)
     assert main(["compare", "--robot", "ur5", "--out", "ur5"]) == 130
     assert seen == {"robot": "ur5", "out": Path("ur5")}
     assert "nothing was written to ur5" in capsys.readouterr().err

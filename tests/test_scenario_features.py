@@ -271,7 +271,7 @@ def test_ramp_nominal_and_waypoints_run_through_a_sweep_that_scales_the_profile(
 
 
 def test_compare_warns_for_each_saturated_controller(saturated):
-    from nnsmc_pin.cli import saturation_warnings
+    from nnsmc_pin.commands.report import saturation_warnings
 
     limited, free = saturated
     lines = saturation_warnings([limited, free])

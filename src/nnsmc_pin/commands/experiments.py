@@ -1,0 +1,178 @@
+"""The ``simulate``, ``compare`` and ``animate`` commands: controllers run on a scenario, and saved."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from nnsmc_pin.commands.report import format_metrics, saturation_warnings
+from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.metrics import metrics_rows, write_metrics_csv
+from nnsmc_pin.model import load_robot
+from nnsmc_pin.outputs import (
+    MAX_GAINS_PER_JOINT,
+    MEASURED_PER_JOINT,
+    SIGNALS_PER_JOINT,
+    check_log_size,
+    check_no_overwrite,
+    check_output_dir,
+    check_output_file,
+    estimate_log_bytes,
+    write_manifest,
+)
+from nnsmc_pin.simulation.experiment import run_comparison
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, late_window, load_scenario
+
+PAPER_FIGURES = (
+    "fig05_payload.png",
+    "fig06-08_tracking.png",
+    "fig06-08_errors.png",
+    "fig09_gains.png",
+    "fig10_slopes.png",
+)
+"""Files :func:`nnsmc_pin.plotting.save_paper_figures` may write (Figures 9-10 only for NNSMC)."""
+
+
+def check_logs(
+    args: argparse.Namespace, scenario: Scenario, names: Sequence[str], disk: Path | None
+) -> None:
+    """Refuse a duration whose logs fit neither in memory nor (when ``disk``) on the disk."""
+    robot = load_robot(scenario.robot)
+    duration = args.duration or scenario.duration
+    log_period = scenario.log_period or scenario.dt
+    arrays = SIGNALS_PER_JOINT + MAX_GAINS_PER_JOINT
+    arrays += MEASURED_PER_JOINT if scenario.measurement is not None else 0
+    estimate = estimate_log_bytes(duration, log_period, robot.nv, arrays, len(names))
+    what = (
+        f"{len(names)} controller(s) x {robot.nv} joints x {arrays} arrays over {duration:g} s, "
+        f"logged every {log_period:g} s"
+    )
+    check_log_size(estimate, what, disk)
+
+
+def run_and_save(
+    args: argparse.Namespace,
+    scenario: Scenario,
+    names: Sequence[str],
+    out: Path,
+    figures: Sequence[str] = (),
+) -> dict[str, SimulationResult]:
+    """Check ``out``, simulate, then write the manifest, the results and the metrics."""
+    files = [f"{name}.npz" for name in names] + ["metrics.csv", *figures]
+    check_no_overwrite(out, args.command, files, names, args.force)
+    check_logs(args, scenario, names, out)
+    duration = args.duration or scenario.duration
+    late = late_window(scenario.windows, duration)
+    if late is not None:
+        raise ConfigurationError(
+            f"Metric window {late[0]!r} of scenario {scenario.name!r} {late[1][:-1]}; lengthen "
+            "--duration."
+        )
+    print(
+        f"Simulating {', '.join(names)} on {scenario.name} ({duration:g} s, engine {args.engine})",
+        flush=True,
+    )
+    start = time.perf_counter()
+    results = run_comparison(scenario, names, args.duration, args.engine)
+    print(
+        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
+        flush=True,
+    )
+    args.manifest = {
+        "controllers": list(names),
+        "scenario": scenario.name,
+        "scenario_source": str(scenario.source),
+        "robot": scenario.robot,
+        "duration": duration,
+        "engine": args.engine,
+        "argv": list(args.argv),
+    }
+    # The manifest goes first, with the files the command may write: an interrupted write leaves
+    # a folder that the same command may rewrite. It is rewritten with the files written at the end.
+    write_manifest(out, args.command, **args.manifest, files=files)
+    for name, result in results.items():
+        result.save_npz(out / f"{name}.npz")
+        args.written.append(f"{name}.npz")
+    rows = metrics_rows(results.values(), windows=scenario.windows)
+    write_metrics_csv(rows, out / "metrics.csv")
+    args.written.append("metrics.csv")
+    print(f"Scenario {scenario.name}: {scenario.description}")
+    print(format_metrics(rows))
+    for line in saturation_warnings(results.values()):
+        print(line)
+    print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
+    return results
+
+
+def simulate_command(args: argparse.Namespace) -> int:
+    """``simulate``: one controller on a scenario, its results and metrics saved. Returns 0."""
+    if args.out is None:
+        args.out = f"results/simulate-{args.controller}"
+    out = check_output_dir(args.out)
+    scenario = load_scenario(args.scenario)
+    run_and_save(args, scenario, [args.controller], out)
+    write_manifest(out, args.command, **args.manifest, files=args.written)
+    return 0
+
+
+def compare_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario of ``compare``: ``--scenario``, with ``--robot`` in place of its robot."""
+    robot = args.robot
+    if robot is not None and args.scenario is None and not isinstance(robot, Path):
+        if f"{robot}-sim" not in bundled_scenarios():
+            raise ConfigurationError(
+                f"No bundled scenario for robot {robot!r} (bundled: {bundled_scenarios()}). "
+                f"Write a scenario TOML with robot = {robot!r} and per-joint gains (see "
+                "ur5-sim.toml) and pass it with --scenario."
+            )
+        return load_scenario(f"{robot}-sim")
+    scenario = load_scenario(args.scenario or "paper-sim")
+    if robot is not None:
+        scenario = load_scenario(args.scenario or "paper-sim", robot=str(robot))
+    return scenario
+
+
+def compare_command(args: argparse.Namespace) -> int:
+    """``compare``: the paper's controllers (or ``--controllers``), saved with the figures. Returns 0."""
+    out = check_output_dir(args.out)
+    scenario = compare_scenario(args)
+    names = args.controllers or list(PAPER_CONTROLLERS)
+    results = run_and_save(args, scenario, names, out, PAPER_FIGURES)
+    from nnsmc_pin.plotting import save_paper_figures
+
+    figures = save_paper_figures(results, out)
+    args.written.extend(path.name for path in figures)
+    write_manifest(out, args.command, **args.manifest, files=args.written)
+    print(f"Wrote figures {', '.join(path.name for path in figures)}")
+    return 0
+
+
+def animate_command(args: argparse.Namespace) -> int:
+    """``animate``: a meshcat HTML animation of the controllers (and a screenshot). Returns 0."""
+    from nnsmc_pin.visualization.meshcat_scene import ArmTrack, animation_html
+
+    out = check_output_file(args.out, (".html", ".htm"))
+    if args.screenshot:
+        check_output_file(args.screenshot, (".png",), "--screenshot")
+    scenario = load_scenario(args.scenario)
+    names = args.controllers or ["pd", "smc", "nnsmc"]
+    check_logs(args, scenario, names, None)
+    print(f"Simulating {', '.join(names)} on {scenario.name} (engine {args.engine})", flush=True)
+    results = list(run_comparison(scenario, names, args.duration, args.engine).values())
+    tracks = [ArmTrack.from_result(result) for result in results]
+    reference = ArmTrack.reference_of(results[0])
+    html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(html, encoding="utf-8")
+    args.written.append(str(out))
+    print(f"Wrote {out} ({len(html.encode()) / 1e6:.2f} MB): {', '.join(names)} and the reference")
+    if args.screenshot:
+        from nnsmc_pin.visualization.browser import screenshot
+
+        png = screenshot(out, args.screenshot, virtual_time_ms=int(1000 * args.screenshot_time))
+        print(f"Wrote {png}: headless Chromium at t = {args.screenshot_time:g} s of the animation")
+    return 0

@@ -1,0 +1,44 @@
+"""How the commands print results: the metrics as a text table, and saturation warnings."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from nnsmc_pin.metrics import MetricsRow
+from nnsmc_pin.simulation.result import SimulationResult
+
+
+def format_metrics(rows: Sequence[MetricsRow]) -> str:
+    """The metrics as a text table; errors in [deg] for reading, the CSV keeps SI units."""
+    header = (
+        f"{'controller':<10s} {'joint':>5s} {'window':<7s} {'rmse[deg]':>10s} {'max|e|[deg]':>11s} "
+        f"{'itae[rad s^2]':>13s} {'effort[N2m2s]':>13s} {'tv[N m]':>10s} {'chatter[N m]':>12s} "
+        f"{'sat[%]':>6s}"
+    )
+    lines = [header, "-" * len(header)]
+    for row in rows:
+        lines.append(
+            f"{row.controller:<10s} {row.joint:>5d} {row.window:<7s} {math.degrees(row.rmse):>10.4f} "
+            f"{math.degrees(row.max_abs):>11.4f} {row.itae:>13.4g} {row.effort:>13.4g} "
+            f"{row.tv:>10.4g} {row.chattering:>12.4g} {100 * row.saturation:>6.1f}"
+        )
+    return "\n".join(lines)
+
+
+def saturation_warnings(results: Iterable[SimulationResult]) -> list[str]:
+    """One warning line per run whose actuators limited its commands."""
+    lines = []
+    for result in results:
+        fraction = result.saturation
+        if fraction.any():
+            limits = result.torque_limit
+            joints = ", ".join(
+                f"joint {j + 1} in {100 * fraction[j]:.1f} % of the samples"
+                + ("" if limits is None else f" (limit {limits[j]:g} N m)")
+                for j in np.flatnonzero(fraction)
+            )
+            lines.append(f"warning: {result.controller} saturated its actuators: {joints}")
+    return lines
