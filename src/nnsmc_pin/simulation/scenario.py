@@ -27,7 +27,8 @@ from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.schema import Source, validate
 from nnsmc_pin.simulation.gain_tables import constructor_options, gain_options
-from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters, scenario_parameters
+from nnsmc_pin.simulation.hydraulics.parameter_file import scenario_parameters
+from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.simulation.integrators import integrator_from_table
 from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.scenario_files import bundled_scenarios, read_toml, scenario_path

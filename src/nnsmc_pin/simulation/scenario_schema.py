@@ -26,7 +26,7 @@ from nnsmc_pin.schema import (
     text,
 )
 from nnsmc_pin.simulation.gain_tables import gain_table
-from nnsmc_pin.simulation.hydraulics.parameters import SCENARIO_HYDRAULICS_SCHEMA
+from nnsmc_pin.simulation.hydraulics.parameter_file import SCENARIO_HYDRAULICS_SCHEMA
 from nnsmc_pin.simulation.integrators import INTEGRATOR_SCHEMA
 from nnsmc_pin.simulation.measurement import MEASUREMENT_SCHEMA
 from nnsmc_pin.simulation.plant import INTERPOLATIONS

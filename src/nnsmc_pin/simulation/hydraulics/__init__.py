@@ -1,19 +1,18 @@
 """The hydraulic bench of Section 5: servo valves, chambers and actuators under the arm.
 
-One module per concept: :mod:`.parameters` (the TOML and its schema), :mod:`.servo_valve` (spool and
-orifice flows), :mod:`.chamber` (pressure build-up), :mod:`.rotary_actuator` (joints 1-2),
-:mod:`.cylinder_actuator` (joint 3, eq. 3-6), :mod:`.end_stop`, :mod:`.inner_loop` (torque command to
-valve command) and :mod:`.plant` (the :class:`HydraulicPlant` and its integrator).
+One module per concept: :mod:`.parameters` (the bench's parameters), :mod:`.parameter_file` (their
+TOML and its schema), :mod:`.servo_valve` (spool and orifice flows), :mod:`.chamber` (pressure
+build-up), :mod:`.rotary_actuator` (joints 1-2), :mod:`.cylinder_actuator` (joint 3, eq. 3-6),
+:mod:`.end_stop`, :mod:`.inner_loop` (torque command to valve command) and :mod:`.plant` (the
+:class:`HydraulicPlant` and its integrator).
 
 These modules are the reference. The compiled kernel has a header for each, in
 ``src/cpp/nnsmc/hydraulics/``, with the same operations in the same order; ``tests/test_hydraulics.py``
 holds the two equal.
 """
 
-from nnsmc_pin.simulation.hydraulics.parameters import (
-    HydraulicParameters,
-    load_hydraulic_parameters,
-)
+from nnsmc_pin.simulation.hydraulics.parameter_file import load_hydraulic_parameters
+from nnsmc_pin.simulation.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.simulation.hydraulics.plant import HydraulicPlant, choose_substeps
 
 __all__ = ["HydraulicParameters", "HydraulicPlant", "choose_substeps", "load_hydraulic_parameters"]

@@ -1,0 +1,237 @@
+"""The hydraulic bench's parameter file: its schema :data:`HYDRAULICS_SCHEMA`, and reading it.
+
+The bundled ``bench.toml`` next to this module holds typical values of a small laboratory hydraulic
+arm, each with its source or reasoning in a comment. Geometry is not in it: the joint-3 cylinder's
+hinges come from Table 1 (:class:`~nnsmc_pin.model.cylinder.HydraulicCylinder`) and the rotary
+actuators' travel from the URDF joint limits. Units are SI, pressures are gauge.
+
+A scenario points to a parameter file and may override single values in its ``[hydraulics]`` table
+(:data:`SCENARIO_HYDRAULICS_SCHEMA`).
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.schema import (
+    REQUIRED,
+    Key,
+    OpenTable,
+    Source,
+    Table,
+    Variant,
+    choice,
+    integer,
+    number,
+    text,
+    validate,
+)
+from nnsmc_pin.simulation.hydraulics.parameters import (
+    INNER_LOOP_MODES,
+    ActuatorParameters,
+    FluidParameters,
+    HydraulicParameters,
+    InnerLoopParameters,
+    ValveParameters,
+)
+
+BUNDLED_PARAMETERS = Path(__file__).resolve().parent / "bench.toml"
+"""The bundled parameter file of the simulated Section 5 bench."""
+
+
+_ACTUATOR_COMMON = (
+    Key("dead_volume", number(positive=True), REQUIRED, "m^3", "oil volume of a chamber at its end"),
+    Key("leakage", number(minimum=0.0), 0.0, "m^3/(s Pa)", "cross-port leakage coefficient"),
+    Key("stop_stiffness", number(positive=True), REQUIRED, "N m/rad or N/m", "end-stop stiffness"),
+    Key("stop_damping", number(minimum=0.0), 0.0, "N m s/rad or N s/m", "end-stop damping"),
+)
+_ROTARY = Table(
+    (
+        Key("kind", choice("rotary", "cylinder"), "rotary", doc="actuator kind"),
+        Key("displacement", number(positive=True), REQUIRED, "m^3/rad", "displacement D"),
+        *_ACTUATOR_COMMON,
+    ),
+    "A rotary actuator: torque `D (p_a - p_b)`, flow `D q'`; travel = the URDF joint range.",
+)
+_CYLINDER = Table(
+    (
+        Key("kind", choice("rotary", "cylinder"), "cylinder", doc="actuator kind"),
+        Key("bore_diameter", number(positive=True), REQUIRED, "m", "piston bore"),
+        Key("rod_diameter", number(minimum=0.0), REQUIRED, "m", "rod, smaller than the bore"),
+        *_ACTUATOR_COMMON,
+        Key("stop_margin", number(minimum=0.0), 0.0, "m", "stops inside the stroke of eq. (3)"),
+    ),
+    "The joint-3 cylinder of eq. (3)-(6); its hinges come from Table 1.",
+)
+
+HYDRAULICS_SCHEMA = Table(
+    (
+        Key(
+            "fluid",
+            Table(
+                (
+                    Key("supply_pressure", number(positive=True), REQUIRED, "Pa", "p_s, gauge"),
+                    Key("tank_pressure", number(minimum=0.0), 0.0, "Pa", "p_t, gauge"),
+                    Key("bulk_modulus", number(positive=True), REQUIRED, "Pa", "effective, constant"),
+                    Key("density", number(positive=True), 870.0, "kg/m^3", "oil density"),
+                ),
+                "Supply, return and oil.",
+            ),
+            REQUIRED,
+        ),
+        Key(
+            "valve",
+            Table(
+                (
+                    Key("rated_flow", number(positive=True), REQUIRED, "m^3/s", "Q_n"),
+                    Key("rated_pressure_drop", number(positive=True), REQUIRED, "Pa", "per edge"),
+                    Key("natural_frequency", number(positive=True), REQUIRED, "Hz", "spool"),
+                    Key("damping", number(positive=True), REQUIRED, doc="spool damping ratio"),
+                    Key("overlap", number(minimum=0.0), 0.0, doc="dead band, fraction of opening"),
+                    Key("transition_pressure", number(positive=True), 1.0e5, "Pa", "laminar below"),
+                ),
+                "The servo valve of every joint.",
+            ),
+            REQUIRED,
+        ),
+        Key(
+            "inner_loop",
+            Table(
+                (
+                    Key("mode", choice(*INNER_LOOP_MODES), "torque", doc="torque loop or direct"),
+                    Key("force_bandwidth", number(positive=True), 20.0, "Hz", "closed force loop"),
+                ),
+                "From the torque command to the valve command.",
+            ),
+            {},
+        ),
+        Key(
+            "actuators",
+            OpenTable(
+                Variant("kind", {"rotary": _ROTARY, "cylinder": _CYLINDER}, "rotary"),  # type: ignore[arg-type]
+                describe="joint (joint1, joint2, ...)",
+                doc="One actuator per joint, `[actuators.jointN]`.",
+            ),
+            REQUIRED,
+        ),
+        Key("substeps", integer(1), None, doc="RK4 steps per control period", default_doc="auto"),
+    ),
+    "The hydraulic bench's parameters.",
+)
+"""The parameter file's format."""
+
+SCENARIO_HYDRAULICS_SCHEMA = Table(
+    (
+        Key(
+            "parameters",
+            text(),
+            "bench",
+            doc="`bench` (bundled) or a parameter TOML path, relative to the scenario file",
+        ),
+        Key("supply_pressure", number(positive=True), None, "Pa", "override p_s"),
+        Key("bulk_modulus", number(positive=True), None, "Pa", "override beta"),
+        Key("valve_frequency", number(positive=True), None, "Hz", "override the spool frequency"),
+        Key("force_bandwidth", number(positive=True), None, "Hz", "override the force loop's"),
+        Key("inner_loop", choice(*INNER_LOOP_MODES), None, doc="override the inner loop's mode"),
+        Key("substeps", integer(1), None, doc="override the RK4 steps per control period"),
+    ),
+    "The hydraulic plant: valves, chambers and actuators in place of torque sources.",
+)
+"""The scenario's ``[hydraulics]`` table."""
+
+
+def load_hydraulic_parameters(path: str | os.PathLike[str] | None = None) -> HydraulicParameters:
+    """Read and validate a parameter TOML; the bundled ``bench.toml`` when None or ``"bench"``.
+
+    Raises:
+        SchemaError: An unknown, missing or invalid entry, with its file and line.
+        ConfigurationError: An unreadable file, joints not numbered 1..n, or a rod not smaller
+            than its bore.
+    """
+    file = BUNDLED_PARAMETERS if path is None or str(path) == "bench" else Path(path)
+    try:
+        body = file.read_text(encoding="utf-8")
+        data = tomllib.loads(body)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as e:
+        raise ConfigurationError(
+            f"{file}: not a readable hydraulic parameter TOML: {e}. Pass 'bench' for the bundled "
+            "parameters or the path of a file in that format."
+        ) from e
+    values = validate(data, HYDRAULICS_SCHEMA, Source(file, body))
+    return parameters_from_values(values, str(file))
+
+
+def parameters_from_values(values: dict[str, Any], source: str = "") -> HydraulicParameters:
+    """:class:`HydraulicParameters` from a table validated against :data:`HYDRAULICS_SCHEMA`."""
+    tables = values["actuators"]
+    names = [f"joint{i + 1}" for i in range(len(tables))]
+    if sorted(tables) != sorted(names):
+        raise ConfigurationError(
+            f"{source}: the actuator tables must be named joint1 .. joint{len(tables)}, got "
+            f"{sorted(tables)}."
+        )
+    actuators = []
+    for name in names:
+        table = tables[name]
+        if table["kind"] == "cylinder" and not table["rod_diameter"] < table["bore_diameter"]:
+            raise ConfigurationError(
+                f"{source}: [actuators.{name}] rod_diameter = {table['rod_diameter']} m must be "
+                f"smaller than bore_diameter = {table['bore_diameter']} m."
+            )
+        actuators.append(
+            ActuatorParameters(
+                kind=table["kind"],
+                displacement=table.get("displacement", 0.0),
+                bore_diameter=table.get("bore_diameter", 0.0),
+                rod_diameter=table.get("rod_diameter", 0.0),
+                dead_volume=table["dead_volume"],
+                leakage=table["leakage"],
+                stop_stiffness=table["stop_stiffness"],
+                stop_damping=table["stop_damping"],
+                stop_margin=table.get("stop_margin", 0.0),
+            )
+        )
+    fluid = FluidParameters(**values["fluid"])
+    if not fluid.tank_pressure < fluid.supply_pressure:
+        raise ConfigurationError(
+            f"{source}: tank_pressure = {fluid.tank_pressure} Pa must be below supply_pressure = "
+            f"{fluid.supply_pressure} Pa."
+        )
+    valve = ValveParameters(**values["valve"])
+    if not valve.overlap < 1.0:
+        raise ConfigurationError(f"{source}: valve overlap {valve.overlap} must be below 1.")
+    return HydraulicParameters(
+        fluid=fluid,
+        valve=valve,
+        inner_loop=InnerLoopParameters(**values["inner_loop"]),
+        actuators=tuple(actuators),
+        substeps=values["substeps"],
+        source=source,
+    )
+
+
+def scenario_parameters(values: dict[str, Any], scenario_file: Path) -> HydraulicParameters:
+    """The parameters of a scenario's validated ``[hydraulics]`` table, overrides applied."""
+    name = values["parameters"]
+    path: str | Path = name
+    if name != "bench" and not Path(name).is_absolute():
+        path = scenario_file.parent / name
+    parameters = load_hydraulic_parameters(path)
+    fluid, valve, loop = parameters.fluid, parameters.valve, parameters.inner_loop
+    if values["supply_pressure"] is not None:
+        fluid = replace(fluid, supply_pressure=values["supply_pressure"])
+    if values["bulk_modulus"] is not None:
+        fluid = replace(fluid, bulk_modulus=values["bulk_modulus"])
+    if values["valve_frequency"] is not None:
+        valve = replace(valve, natural_frequency=values["valve_frequency"])
+    if values["force_bandwidth"] is not None:
+        loop = replace(loop, force_bandwidth=values["force_bandwidth"])
+    if values["inner_loop"] is not None:
+        loop = replace(loop, mode=values["inner_loop"])
+    substeps = parameters.substeps if values["substeps"] is None else values["substeps"]
+    return replace(parameters, fluid=fluid, valve=valve, inner_loop=loop, substeps=substeps)
