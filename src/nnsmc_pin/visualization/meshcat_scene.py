@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.validation import check_scalar
 
 Color = tuple[float, float, float, float]
 
@@ -192,8 +193,7 @@ class MeshcatScene:
         Returns:
             The number of animation frames.
         """
-        if fps <= 0 or not np.isfinite(fps):
-            raise ConfigurationError(f"fps must be positive, got {fps!r}.")
+        fps = check_scalar(fps, "fps", positive=True, unit="1/s", what="positive")
         if not tracks:
             raise ConfigurationError("animate needs at least one ArmTrack.")
         end = min(track.t[-1] for track in tracks)
