@@ -1,8 +1,9 @@
 """Robustness sweeps: grids of runs through any executor, saved run by run, as one tidy table."""
 
 from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
+from nnsmc_pin.sweep.builder import make_sweep
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
-from nnsmc_pin.sweep.definition import SweepSpec, make_sweep
+from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.execution import METRIC_NAMES, execute_chunk, execute_run
 from nnsmc_pin.sweep.executors import SerialExecutor, local_executor
 from nnsmc_pin.sweep.loading import load_sweep_spec, parse_sweep_spec

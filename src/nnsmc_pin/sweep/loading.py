@@ -14,8 +14,9 @@ from nnsmc_pin.simulation.gain_tables import check_gains
 from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.simulation.scenario_files import read_toml
 from nnsmc_pin.sweep.axes import RATE_SCALES
+from nnsmc_pin.sweep.builder import base_axes
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
-from nnsmc_pin.sweep.definition import SweepSpec, base_axes
+from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.file_format import SWEEP_SCHEMA
 
 

@@ -26,8 +26,8 @@ import numpy as np
 from nnsmc_pin.controllers.adaptation import GAIN_DEAD_ZONE, SLOPE_DEAD_ZONE
 from nnsmc_pin.simulation.plant import PayloadSchedule
 from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+from nnsmc_pin.sweep.builder import make_sweep
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
-from nnsmc_pin.sweep.definition import make_sweep
 from nnsmc_pin.sweep.runner import run_sweep
 from nnsmc_pin.sweep.table import run_scores
 from nnsmc_pin.trajectory import SinusoidalReference
