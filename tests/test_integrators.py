@@ -6,16 +6,10 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import ConfigurationError, SimulationDivergedError, load_robot
-from nnsmc_pin.plant.integrators import (
-    DP5_STABILITY_LIMIT,
-    DormandPrince45,
-    FixedStepRK4,
-    dp45_step,
-    integrate,
-    integrator_from_table,
-    rk4_state_step,
-)
+from nnsmc_pin.plant.integrator_table import integrator_from_table
+from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
 from nnsmc_pin.plant.plant import Plant
+from nnsmc_pin.plant.runge_kutta import DP5_STABILITY_LIMIT, dp45_step, integrate, rk4_state_step
 
 OMEGA = np.array([1.0, 2.0])
 """Two uncoupled harmonic oscillators, q'' = -omega^2 q [rad/s]: smooth, with an exact solution."""

@@ -34,8 +34,8 @@ from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation import native
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many, simulate
-from nnsmc_pin.simulation.spec import build_plant
 from nnsmc_pin.studies.experiment import controller_options, controller_run
 
 ATOL = 1e-9

@@ -8,9 +8,9 @@ import pytest
 
 from nnsmc_pin import ConfigurationError, PayloadSchedule, load_robot, load_scenario
 from nnsmc_pin.plant.friction import JointFriction
-from nnsmc_pin.plant.integrators import RK4_STABILITY_LIMIT, integrate
 from nnsmc_pin.plant.plant import Plant
-from nnsmc_pin.simulation.spec import build_plant
+from nnsmc_pin.plant.runge_kutta import RK4_STABILITY_LIMIT, integrate
+from nnsmc_pin.simulation.resolved_run import build_plant
 
 
 @pytest.fixture(scope="module")

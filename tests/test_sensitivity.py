@@ -8,7 +8,7 @@ import pytest
 
 from nnsmc_pin import ConfigurationError
 from nnsmc_pin.controllers import FiniteDifferenceSensitivity, ModelSensitivity
-from nnsmc_pin.plant.integrators import integrate
+from nnsmc_pin.plant.runge_kutta import integrate
 from nnsmc_pin.studies import compare_sensitivities
 
 DT = 1e-3

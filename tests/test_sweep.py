@@ -27,8 +27,8 @@ from nnsmc_pin.sweep import (
     TABLE_COLUMNS,
     ControllerEntry,
     RunRecord,
-    RunSpec,
     SerialExecutor,
+    SweepRun,
     controller_summary,
     execute_run,
     format_summary,
@@ -303,15 +303,15 @@ def test_diverged_run_is_recorded_and_the_sweep_goes_on(tmp_path):
 
 def test_failing_run_is_recorded_as_error(tmp_path, monkeypatch):
     spec = tiny(("pd",))
-    import nnsmc_pin.sweep.runner as runner
+    import nnsmc_pin.sweep.execution as execution
 
     def broken(spec, run):
         if run.payload_mass == 2.0:
             raise RuntimeError("solver exploded")
         return original(spec, run)
 
-    original = runner.build_run
-    monkeypatch.setattr(runner, "build_run", broken)
+    original = execution.build_run
+    monkeypatch.setattr(execution, "build_run", broken)
     records = run_sweep(spec, tmp_path, SerialExecutor()).records
     assert [r.status for r in records] == ["ok", "error"]
     assert records[1].error == "RuntimeError: solver exploded"
@@ -499,7 +499,7 @@ def test_summary_ignores_nan_scores_whatever_the_order():
     """
 
     def record(controller, mass, value, status="ok"):
-        run = RunSpec(controller, mass, 0.5, 1.0, 1.0, 1.0, 0.0, 0, 0, "context")
+        run = SweepRun(controller, mass, 0.5, 1.0, 1.0, 1.0, 0.0, 0, 0, "context")
         metrics = tuple((joint, "whole", "chattering", value) for joint in (1, 2, 3))
         return RunRecord(run, status, metrics=metrics if status == "ok" else ())
 
@@ -592,6 +592,23 @@ def test_torque_source_runs_keep_their_ids_and_seeds():
 
 
 @pytest.mark.parametrize(
+    ("options", "fragment"),
+    [
+        ({"mass_scale": [True]}, "grid.mass_scale: values must be a number > 0, got True"),
+        ({"friction_scale": ["2"]}, "grid.friction_scale: values must be a number >= 0, got '2'"),
+        ({"position_noise": [-1e-4]}, "grid.position_noise: values must be >= 0 [rad], got -0.0001"),
+        ({"mass_scale": [1.0, 1.0]}, "grid.mass_scale: values repeat"),
+        ({"duration": True}, "duration must be a number > 0 [s], got True"),
+        ({"duration": math.inf}, "duration must be a finite number > 0 [s], got inf"),
+    ],
+)
+def test_make_sweep_refuses_booleans_and_bad_values(options, fragment):
+    with pytest.raises(ConfigurationError) as info:
+        tiny(**options)
+    assert fragment in str(info.value), str(info.value)
+
+
+@pytest.mark.parametrize(
     "axis", ["supply_pressure_scale", "bulk_modulus_scale", "valve_bandwidth_scale"]
 )
 def test_hydraulic_axes_need_a_hydraulic_scenario(axis):
@@ -617,7 +634,7 @@ def test_supply_pressure_stays_above_the_tank():
 
 def test_bench_sweep_scales_the_plant_and_runs():
     from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
-    from nnsmc_pin.sweep.runner import build_run
+    from nnsmc_pin.sweep.execution import build_run
 
     spec = load_sweep_spec("sweep-bench")
     base = spec.scenario.hydraulics

@@ -24,16 +24,33 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ActuatorRangeError, ConfigurationError
-from nnsmc_pin.validation import finite_array
+from nnsmc_pin.validation import check_scalar, finite_array
 
-if TYPE_CHECKING:
-    from nnsmc_pin.model.params import ManipulatorParams
+
+class HingeGeometry(Protocol):
+    """Anything that carries the cylinder's three lengths of eq. (3) [m], e.g. ``ManipulatorParams``."""
+
+    @property
+    def d0(self) -> float:
+        """Fully retracted length [m]."""
+        ...
+
+    @property
+    def d1(self) -> float:
+        """Hinge distance from joint 3 on link 2 [m]."""
+        ...
+
+    @property
+    def d2(self) -> float:
+        """Hinge distance from joint 3 on link 3 [m]."""
+        ...
+
 
 _RANGE_TOLERANCE = 1e-12
 
@@ -54,15 +71,13 @@ class HydraulicCylinder:
 
     def __post_init__(self) -> None:
         for name in ("d0", "d1", "d2"):
-            value = getattr(self, name)
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (math.isfinite(value) and value > 0.0)
-            ):
-                raise ConfigurationError(
-                    f"HydraulicCylinder.{name} must be a finite positive length [m], got {value!r}."
-                )
+            check_scalar(
+                getattr(self, name),
+                f"HydraulicCylinder.{name}",
+                positive=True,
+                unit="m",
+                what="a finite positive length",
+            )
         if not abs(self.d1 - self.d2) < self.d0 < self.d1 + self.d2:
             raise ConfigurationError(
                 f"The retracted cylinder length d0={self.d0} must lie between |d1 - d2|="
@@ -71,8 +86,8 @@ class HydraulicCylinder:
             )
 
     @classmethod
-    def from_params(cls, params: ManipulatorParams) -> HydraulicCylinder:
-        """Build the cylinder of a manipulator's parameters."""
+    def from_params(cls, params: HingeGeometry) -> HydraulicCylinder:
+        """Build the cylinder of a manipulator's parameters, e.g. a ``ManipulatorParams``."""
         return cls(params.d0, params.d1, params.d2)
 
     @property

@@ -10,15 +10,8 @@ limits, eq. 1), the hydraulic bench that drives the same arm through valves and 
 
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
-from nnsmc_pin.plant.integrators import (
-    DormandPrince45,
-    FixedStepRK4,
-    IntegrationStats,
-    Integrator,
-    integrate,
-    integrator_from_table,
-    rk4_step,
-)
+from nnsmc_pin.plant.integrator_table import integrator_from_table
+from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4, IntegrationStats, Integrator
 from nnsmc_pin.plant.measurement import (
     PAPER_ENCODER_COUNTS,
     MeasurementModel,
@@ -28,6 +21,7 @@ from nnsmc_pin.plant.measurement import (
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.plant.runge_kutta import integrate, rk4_step
 
 __all__ = [
     "ActuatorLimits",

@@ -37,8 +37,8 @@ from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import PayloadAttachment, RobotModel
 from nnsmc_pin.plant.actuators import ActuatorLimits, ActuatorSpec
 from nnsmc_pin.plant.friction import JointFriction
-from nnsmc_pin.plant.integrators import rk4_step
 from nnsmc_pin.plant.payload import PayloadChanges, PayloadSchedule
+from nnsmc_pin.plant.runge_kutta import rk4_step
 from nnsmc_pin.validation import finite_array
 
 Vector = NDArray[np.float64]

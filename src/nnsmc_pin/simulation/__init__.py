@@ -5,10 +5,11 @@ The layer above the controllers: :func:`simulate` runs one controller on the tru
 :func:`execute_many` runs many at once. The studies that use it are in :mod:`nnsmc_pin.studies`.
 """
 
+from nnsmc_pin.simulation.resolved_run import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import SIMULATION_MODES, Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, load_scenario
+from nnsmc_pin.simulation.scenario_schema import SIMULATION_MODES
 from nnsmc_pin.simulation.simulator import ENGINES, execute, execute_many, simulate
-from nnsmc_pin.simulation.spec import DivergenceLimits, SimulationSpec, build_plant, resolve_run
 
 __all__ = [
     "DivergenceLimits",

@@ -44,8 +44,8 @@ from nnsmc_pin.plant.integrators import DormandPrince45, IntegrationStats, Integ
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.simulation.resolved_run import RunLog, SimulationSpec, assemble_result
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
-from nnsmc_pin.simulation.spec import RunLog, SimulationSpec, assemble_result
 
 _IMPORT_ERROR: str | None = None
 try:

@@ -21,13 +21,13 @@ from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.python_engine import run_python
-from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.spec import (
+from nnsmc_pin.simulation.resolved_run import (
     DivergenceLimits,
     SimulationSpec,
     resolve_run,
 )
+from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.scenario import Scenario
 
 Vector = NDArray[np.float64]
 

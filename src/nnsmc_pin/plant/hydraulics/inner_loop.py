@@ -31,16 +31,13 @@ integral action of the chambers, not from a loop: expect a slow, load-dependent 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
+from nnsmc_pin.plant.hydraulics.parameters import FluidParameters
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, signed_sqrt
-
-if TYPE_CHECKING:  # the plant builds its loop: plant.py imports this module
-    from nnsmc_pin.plant.hydraulics.parameters import FluidParameters
-    from nnsmc_pin.plant.hydraulics.plant import ActuatorArrays
 
 Vector = NDArray[np.float64]
 

@@ -49,6 +49,7 @@ from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
+from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
 from nnsmc_pin.plant.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
 from nnsmc_pin.plant.hydraulics.end_stop import end_stop_force
@@ -56,9 +57,9 @@ from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actu
 from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
 from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
-from nnsmc_pin.plant.integrators import rk4_state_step
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant, PlantSpec
+from nnsmc_pin.plant.runge_kutta import rk4_state_step
 
 Vector = NDArray[np.float64]
 
@@ -70,36 +71,6 @@ STEP_ACCURACY = 0.5
 
 SIGNALS = ("p_a", "p_b", "spool", "valve_command", "stop_torque", "valve_saturated")
 """The names of :meth:`HydraulicPlant.signals`, the extra signals of a run's log."""
-
-
-class ActuatorArrays(NamedTuple):
-    """The actuators' constants over the joints, each shape (n,): what the right-hand side reads.
-
-    Attributes:
-        area_a: ``A_a`` [m^2 or m^3/rad].
-        area_b: ``A_b`` [m^2 or m^3/rad].
-        dead_volume: Each chamber's volume at its end of travel [m^3].
-        leakage: Cross-port leakage coefficients ``C_l`` [m^3/(s Pa)].
-        travel_low: Start of each actuator's travel [m or rad].
-        travel_high: End of each actuator's travel [m or rad].
-        stop_low: Lower end stops [m or rad].
-        stop_high: Upper end stops [m or rad].
-        stop_stiffness: End-stop stiffness [N/m or N m/rad].
-        stop_damping: End-stop damping [N s/m or N m s/rad].
-        cylinders: The joints driven by the cylinder; the others are rotary drives.
-    """
-
-    area_a: Vector
-    area_b: Vector
-    dead_volume: Vector
-    leakage: Vector
-    travel_low: Vector
-    travel_high: Vector
-    stop_low: Vector
-    stop_high: Vector
-    stop_stiffness: Vector
-    stop_damping: Vector
-    cylinders: tuple[int, ...]
 
 
 @dataclass(frozen=True)
