@@ -1,0 +1,59 @@
+// Super-twisting sliding mode control (Levant 1993; Moreno & Osorio 2012) on eq. (14)'s structure:
+//   tau = C^ q_s' + G^ + M^ q_s'' - k1 |s|^(1/2) sign(s) + z - K s,   z <- z + dt (-k2 sign(s)).
+// Twin of controllers/super_twisting.py: the same operations in the same order.
+#pragma once
+
+#include <cmath>
+
+#include "computed_torque.hpp"
+#include "controller.hpp"
+#include "fields.hpp"
+
+namespace nnsmc {
+
+struct SuperTwistingSpec {
+  Vector slope, robust_gain;  // lambda [1/s], K [N m s/rad] (0: Levant's plain law)
+  Vector k1, k2;              // [N m/(rad/s)^(1/2)], [N m/s]
+  Vector integral_term;       // z at the start of the run [N m]
+  double dt = 0.0;            // the step of z [s]
+};
+NNSMC_FIELDS(SuperTwistingSpec, slope, robust_gain, k1, k2, integral_term, dt)
+
+class SuperTwisting final : public Controller {
+ public:
+  SuperTwisting(const SuperTwistingSpec& spec, ModelHandle nominal)
+      : spec_(spec),
+        dynamics_(std::move(nominal)),
+        z_(spec.integral_term),
+        s_(z_.size()), edot_(z_.size()), a_(z_.size()) {}
+
+  void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
+              Vector& tau) override {
+    slope_surface(spec_.slope, q, v, ref, s_, edot_);
+    a_ = ref.a - spec_.slope.cwiseProduct(edot_);  // q_s'' = q_d'' - lambda e', eq. (13)
+    dynamics_.with_difference(q, v, s_, a_, tau);  // v - q_s' = s
+    for (Eigen::Index i = 0; i < tau.size(); ++i) {
+      tau[i] -= spec_.k1[i] * std::sqrt(std::abs(s_[i])) * sign(s_[i]);
+      tau[i] += z_[i];
+      tau[i] -= spec_.robust_gain[i] * s_[i];
+    }
+  }
+
+  void update(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
+              const Vector&) override {
+    slope_surface(spec_.slope, q, v, ref, s_, edot_);
+    for (Eigen::Index i = 0; i < z_.size(); ++i)
+      z_[i] = z_[i] + spec_.dt * (-(spec_.k2[i] * sign(s_[i])));  // z' = -k2 sign(s)
+  }
+
+  int gain_width() const override { return static_cast<int>(z_.size()); }
+  void log_gains(double* row) const override { Eigen::Map<Vector>(row, z_.size()) = z_; }
+  Vector final_state() const override { return z_; }
+
+ private:
+  const SuperTwistingSpec& spec_;
+  ComputedTorque dynamics_;
+  Vector z_, s_, edot_, a_;
+};
+
+}  // namespace nnsmc
