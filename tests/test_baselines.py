@@ -372,7 +372,7 @@ def test_asmc_gain_is_bounded_under_adversarial_errors(robot, rng):
 def test_registry_order_and_groups():
     assert list(CONTROLLERS)[:4] == ["pd", "pdg", "smc", "nnsmc"]
     assert PAPER_CONTROLLERS == ("pd", "pdg", "smc", "nnsmc")
-    assert set(BASELINES) == {"slotine_li", "asmc", "nnsmc_fd", "nnsmc_auto"}
+    assert set(BASELINES) == {"slotine_li", "asmc", "nnsmc_fd", "nnsmc_auto", "super_twisting"}
     assert tuple(CONTROLLERS) == PAPER_CONTROLLERS + BASELINES
     for name, cls in CONTROLLERS.items():
         assert cls.name == name
@@ -404,7 +404,7 @@ def test_torque_is_pure_and_reset_restores_state(robot, rng, name):
         assert value.shape == (robot.nv,)
 
 
-@pytest.mark.parametrize("name", ["slotine_li", "asmc"])
+@pytest.mark.parametrize("name", ["slotine_li", "asmc", "super_twisting"])
 def test_at_rest_on_the_reference_torque_is_gravity(robot, rng, name):
     controller = make_controller(name, robot, DT)
     q = rng.uniform(-1, 1, robot.nv)
@@ -480,6 +480,13 @@ UR5_GAINS = {
     "asmc": {"slope": 10.0, "robust_gain": UR5_K, "switching_gain": 0.01},
     "nnsmc_fd": UR5_NNSMC,
     "nnsmc_auto": UR5_NNSMC,
+    # k1, k2 scaled with the joints' K: the wrist's inertias are ~100 times the shoulder's smaller.
+    "super_twisting": {
+        "slope": 10.0,
+        "robust_gain": UR5_K,
+        "k1": [0.1 * k for k in UR5_K],
+        "k2": UR5_K,
+    },
 }
 
 
@@ -492,7 +499,7 @@ def ur5():
     return scenario, load_robot(scenario.robot)
 
 
-@pytest.mark.parametrize("name", ["slotine_li", "asmc", "nnsmc_fd"])
+@pytest.mark.parametrize("name", ["slotine_li", "asmc", "nnsmc_fd", "super_twisting"])
 def test_defaults_on_other_robots_ask_for_gains(ur5, name):
     _, robot = ur5
     with pytest.raises(ConfigurationError, match="Pass"):

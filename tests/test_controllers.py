@@ -8,29 +8,39 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from nnsmc_pin import ConfigurationError, ReferenceSample, RobotModel
+from nnsmc_pin import ConfigurationError, ReferenceSample, RobotModel, load_robot
 from nnsmc_pin.controllers import (
     CONTROLLERS,
+    AdaptiveSlidingModeController,
     ComputedTorque,
     NeuralSlidingModeController,
     PDController,
     PDGravityController,
     SlidingModeController,
+    SlotineLiController,
     controller_parameters,
     make_controller,
 )
+from nnsmc_pin.controllers.super_twisting import SuperTwistingController
 
 DT = 1e-3
 NAMES = list(CONTROLLERS)
 
-# Each controller's gain parameters and whether zero is allowed (a sign check must accept it).
-GAINS = {
-    "pd": {"kp": False, "kd": True},
-    "pdg": {"kp": False, "kd": True},
-    "smc": {"slope": False, "robust_gain": False, "switching_gain": True},
-    "nnsmc": {"lambda1": False, "lambda2": False, "k1": True, "k2": True, "k3": True},
-    "slotine_li": {"slope": False, "damping": False, "adaptation_gain": True},
-    "asmc": {
+# Each controller class's gain parameters and whether zero is allowed (a sign check must accept it).
+# A registered name takes its class's table (nnsmc, nnsmc_fd and nnsmc_auto are one class), so the
+# lists below follow the registry; a new class without an entry fails test_every_class_has_tables.
+CLASS_GAINS = {
+    PDController: {"kp": False, "kd": True},
+    SlidingModeController: {"slope": False, "robust_gain": False, "switching_gain": True},
+    NeuralSlidingModeController: {
+        "lambda1": False,
+        "lambda2": False,
+        "k1": True,
+        "k2": True,
+        "k3": True,
+    },
+    SlotineLiController: {"slope": False, "damping": False, "adaptation_gain": True},
+    AdaptiveSlidingModeController: {
         "slope": False,
         "robust_gain": False,
         "switching_gain": True,
@@ -38,8 +48,26 @@ GAINS = {
         "dead_zone": True,
         "boundary_layer": False,
     },
+    SuperTwistingController: {"slope": False, "robust_gain": True, "k1": False, "k2": False},
 }
-GAINS["nnsmc_fd"] = GAINS["nnsmc_auto"] = GAINS["nnsmc"]
+# Gains that keep each class's law stable on the 6-joint sample arm.
+CLASS_SIX_DOF_GAINS = {
+    PDController: {"kp": 50.0, "kd": 5.0},
+    SlidingModeController: {"slope": 5.0, "robust_gain": 10.0},
+    AdaptiveSlidingModeController: {"slope": 5.0, "robust_gain": 10.0},
+    SuperTwistingController: {"slope": 5.0, "robust_gain": 10.0},
+    SlotineLiController: {"slope": 5.0, "damping": 10.0},
+    NeuralSlidingModeController: {"lambda1": 5.0, "k1": 10.0, "k3": 0.0},
+}
+KINDS = {name: type(make_controller(name, load_robot(), DT)) for name in NAMES}
+
+
+def class_table(table: dict, name: str) -> dict | None:
+    """The entry of ``table`` for registered controller ``name``'s class (or a base class)."""
+    return next((table[kind] for kind in KINDS[name].__mro__ if kind in table), None)
+
+
+GAINS = {name: class_table(CLASS_GAINS, name) for name in NAMES}
 
 
 @pytest.fixture(scope="module")
@@ -48,13 +76,13 @@ def six_dof() -> RobotModel:
 
 
 def six_dof_gains(name: str) -> dict:
-    if name in ("pd", "pdg"):
-        return {"kp": 50.0, "kd": 5.0}
-    if name in ("smc", "asmc"):
-        return {"slope": 5.0, "robust_gain": 10.0}
-    if name == "slotine_li":
-        return {"slope": 5.0, "damping": 10.0}
-    return {"lambda1": 5.0, "k1": 10.0, "k3": 0.0}
+    return class_table(CLASS_SIX_DOF_GAINS, name)
+
+
+def test_every_class_has_tables():
+    for name in NAMES:
+        assert GAINS[name] is not None, f"add {KINDS[name].__name__} to CLASS_GAINS"
+        assert six_dof_gains(name) is not None, f"add {KINDS[name].__name__} to CLASS_SIX_DOF_GAINS"
 
 
 def random_state(rng, n):
@@ -100,7 +128,7 @@ def test_unknown_parameter_is_a_configuration_error(robot):
         make_controller("smc", robot, DT, kp=3.0)
 
 
-@pytest.mark.parametrize("name", ["pdg", "smc", "nnsmc"])
+@pytest.mark.parametrize("name", ["pdg", "smc", "nnsmc", "super_twisting"])
 def test_torque_at_rest_on_reference_is_gravity(name, robot, six_dof, rng):
     """e = 0, q' = 0, q_d' = q_d'' = 0: every model-based law reduces to G^(q).
 

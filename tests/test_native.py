@@ -100,10 +100,62 @@ CASES = [
 ]
 
 
+ROUNDING_SENSITIVE = {("super_twisting", "paper-sim")}
+"""Runs that their specification determines only up to their sensitivity to rounding: the
+super-twisting term ``|s|^(1/2)`` is not Lipschitz at ``s = 0``, where paper-sim starts, on joint 1
+near the vertical (``m11 = 5.5e-4 kg m^2``) and under Dormand-Prince's step control. A 1e-15 rad
+change of ``q0`` moves the Python run by about 5e-7 rad, so 1e-9 cannot be asked of two engines
+whose reference and step-size arithmetic agree to an ulp, not bitwise. Such a case is checked by
+:func:`assert_equal_up_to_rounding_sensitivity` instead."""
+
+
+def assert_equal_up_to_rounding_sensitivity(scenario, name, duration):
+    """Bitwise equal on a fixed step; with the adaptive step, within the run's own sensitivity.
+
+    Over the first tenth of ``duration``: the sensitivity shows within milliseconds, and the
+    Python engine needs small steps through the non-Lipschitz law.
+    """
+    duration = 0.1 * duration
+    robot = load_robot(scenario.robot)
+
+    def run(engine, integrator=None, shift=0.0):
+        controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
+        q0 = scenario.reference(0.0).q + np.array([shift] + [0.0] * (robot.nv - 1))
+        plant = build_plant(scenario, robot)
+        return simulate(
+            scenario,
+            controller,
+            plant=plant,
+            engine=engine,
+            duration=duration,
+            q0=q0,
+            integrator=integrator,
+        )
+
+    fixed = {engine: run(engine, FixedStepRK4(2.5e-4)) for engine in ("native", "python")}
+    for signal in ("q", "v", "tau"):
+        np.testing.assert_array_equal(
+            getattr(fixed["native"], signal),
+            getattr(fixed["python"], signal),
+            err_msg=f"{name} on {scenario.name}, fixed-step RK4: {signal}",
+        )
+    native_run, python_run, shifted = run("native"), run("python"), run("python", shift=1e-15)
+    sensitivity = np.max(np.abs(shifted.q - python_run.q))
+    assert sensitivity > 1e-8, f"{name} on {scenario.name} is no longer sensitive: remove the case"
+    difference = np.max(np.abs(native_run.q - python_run.q))
+    print(
+        f"{name} on {scenario.name}: native - Python {difference:.3g} rad, q0 + 1e-15 {sensitivity:.3g}"
+    )
+    assert difference <= 10.0 * sensitivity, (difference, sensitivity)
+
+
 @pytest.mark.parametrize("scenario_name, duration", CASES)
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_native_equals_python_for_every_controller(scenario_name, duration, name):
     scenario = load_scenario(scenario_name)
+    if (name, scenario_name) in ROUNDING_SENSITIVE:
+        assert_equal_up_to_rounding_sensitivity(scenario, name, duration)
+        return
     runs = both_engines(scenario, name, duration=duration)
     (native_result, native_controller), (python_result, python_controller) = (
         runs["native"],
@@ -441,7 +493,11 @@ def test_a_plant_of_a_users_runs_on_python_and_native_refuses_it():
     assert np.max(np.abs(weak.q - strong.q)) > 1e-6
 
 
-@pytest.mark.parametrize("name", ["nnsmc", "nnsmc_fd", "nnsmc_auto", "asmc", "slotine_li"])
+ADAPTING = [name for name in CONTROLLERS if make_controller(name, load_robot(), 1e-3).adapted_gains()]
+"""The registered controllers with adapted state (every one but the fixed-gain laws)."""
+
+
+@pytest.mark.parametrize("name", ADAPTING)
 def test_adapting_runs_continued_without_reset_match(name):
     """Two chained runs, the second from the state the first left (reset=False, q0, v0)."""
     scenario = load_scenario("paper-exp")

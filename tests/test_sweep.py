@@ -85,7 +85,8 @@ def test_bundled_spec_parses_to_its_grid():
     spec = load_sweep_spec("sweep-paper")
     expected = len(spec.controllers) * math.prod(len(spec.grid[a]) for a in AXES) * spec.repeats
     runs = spec.runs()
-    assert len(runs) == spec.size == expected == 288
+    # Every registered controller (the paper's four and the baselines) over the 36 grid points.
+    assert len(runs) == spec.size == expected == len(CONTROLLERS) * 36
     assert len({run.run_id for run in runs}) == len(runs)
     assert spec.labels == list(CONTROLLERS)
     assert spec.grid["mass_scale"] == (0.7, 1.0, 1.3)
@@ -578,8 +579,13 @@ def test_cli_resolves_the_bundled_spec_by_name():
 
 
 def test_torque_source_runs_keep_their_ids_and_seeds():
-    # Values computed on main before the hydraulic axes existed: saved results stay valid.
-    runs = load_sweep_spec("sweep-paper").runs()
+    # Values computed on main before the hydraulic axes existed: saved results stay valid. A run's
+    # context holds the sweep's controller entries, so these are the ids of the spec's eight
+    # controllers of then (adding super_twisting to the bundled spec gave its runs new ids).
+    spec = load_sweep_spec("sweep-paper")
+    then = dataclasses.replace(spec, controllers=spec.controllers[:8])
+    assert [entry.label for entry in then.controllers][-1] == "nnsmc_auto"
+    runs = then.runs()
     assert (runs[0].run_id, runs[-1].run_id) == ("75399d4b8320a2c8", "61c2ce759e589960")
     noisy = make_sweep(
         "paper-exp",

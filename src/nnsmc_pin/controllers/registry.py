@@ -22,6 +22,7 @@ from nnsmc_pin.controllers.nnsmc import FiniteDifferenceNNSMC, NeuralSlidingMode
 from nnsmc_pin.controllers.pd import PDController, PDGravityController
 from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
+from nnsmc_pin.controllers.super_twisting import SuperTwistingController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 
@@ -97,6 +98,11 @@ CONTROLLERS: dict[str, ControllerConfig] = {
             AutoLearningRateNNSMC,
             "NNSMC with automatic learning rates (RMS-normalized, trust-region steps)",
         ),
+        ControllerConfig(
+            "super_twisting",
+            SuperTwistingController,
+            "super-twisting SMC (Levant 1993) on eq. (14)'s computed torque",
+        ),
     )
 }
 """Controller configurations by name: the paper's comparison first, then :data:`BASELINES`."""
@@ -104,9 +110,9 @@ CONTROLLERS: dict[str, ControllerConfig] = {
 PAPER_CONTROLLERS: tuple[str, ...] = ("pd", "pdg", "smc", "nnsmc")
 """The paper's comparison (PD, SMC, NNSMC), plus PD with gravity compensation."""
 
-BASELINES: tuple[str, ...] = ("slotine_li", "asmc", "nnsmc_fd", "nnsmc_auto")
+BASELINES: tuple[str, ...] = ("slotine_li", "asmc", "nnsmc_fd", "nnsmc_auto", "super_twisting")
 """Beyond the paper: Slotine-Li adaptive computed torque, adaptive-gain SMC, NNSMC with the
-finite-difference sensitivity, and NNSMC with automatic learning rates."""
+finite-difference sensitivity, NNSMC with automatic learning rates, and super-twisting SMC."""
 
 
 def controller_config(name: str) -> ControllerConfig:
