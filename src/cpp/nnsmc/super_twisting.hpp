@@ -7,17 +7,25 @@
 
 #include "computed_torque.hpp"
 #include "controller.hpp"
-#include "fields.hpp"
 
 namespace nnsmc {
 
+class SuperTwisting;
+
 struct SuperTwistingSpec {
+  using Law = SuperTwisting;
   Vector slope, robust_gain;  // lambda [1/s], K [N m s/rad] (0: Levant's plain law)
   Vector k1, k2;              // [N m/(rad/s)^(1/2)], [N m/s]
   Vector integral_term;       // z at the start of the run [N m]
   double dt = 0.0;            // the step of z [s]
 };
 NNSMC_FIELDS(SuperTwistingSpec, slope, robust_gain, k1, k2, integral_term, dt)
+
+// The adapted state after a run (SuperTwistingController.integral_term).
+struct SuperTwistingState {
+  Vector integral_term;  // z [N m]
+};
+NNSMC_FIELDS(SuperTwistingState, integral_term)
 
 class SuperTwisting final : public Controller {
  public:
@@ -48,7 +56,7 @@ class SuperTwisting final : public Controller {
 
   int gain_width() const override { return static_cast<int>(z_.size()); }
   void log_gains(double* row) const override { Eigen::Map<Vector>(row, z_.size()) = z_; }
-  Vector final_state() const override { return z_; }
+  SuperTwistingState final_state() const { return {z_}; }
 
  private:
   const SuperTwistingSpec& spec_;

@@ -42,6 +42,8 @@ explicit adapted state of :meth:`SuperTwistingController.update`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -62,6 +64,29 @@ DEFAULT_K2 = 1.1 * PERTURBATION_RATE_BOUND
 DEFAULT_K1 = 5.0
 """Default k1 [N m/(rad/s)^(1/2)]: 5 N m at ``|s| = 1 rad/s``, 0.5 N m at 0.01 rad/s (our choice,
 below the sufficient condition for the paper robot's inertias, see the module docstring)."""
+
+
+@dataclass(frozen=True)
+class SuperTwistingSpec:
+    """The kernel record of the super-twisting SMC (``super_twisting.hpp``).
+
+    ``integral_term`` is ``z`` at the start of the run, ``dt`` its step; the gains as the
+    controller's attributes of the same names, each shape (nv,).
+    """
+
+    slope: Vector
+    robust_gain: Vector
+    k1: Vector
+    k2: Vector
+    integral_term: Vector
+    dt: float
+
+
+@dataclass(frozen=True)
+class SuperTwistingState:
+    """The adapted state after a kernel run: the integral ``z`` [N m]. Shape (nv,)."""
+
+    integral_term: Vector
 
 
 class SuperTwistingController(Controller):
@@ -158,6 +183,16 @@ class SuperTwistingController(Controller):
     def adapted_gains(self) -> dict[str, Vector]:
         """``z``: the integral term [N m]. Shape (nv,)."""
         return {"z": self.integral_term.copy()}
+
+    def kernel_spec(self) -> SuperTwistingSpec:
+        """What the kernel's ``super_twisting.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
+        return SuperTwistingSpec(
+            self.slope, self.robust_gain, self.k1, self.k2, self.integral_term, self.dt
+        )
+
+    def restore_state(self, state: SuperTwistingState) -> None:
+        """Take the adapted state a kernel run ended with, as after a Python run."""
+        self.integral_term = np.array(state.integral_term, dtype=float)
 
 
 def _torque_vector(value: ArrayLike, name: str, n: int) -> Vector:
