@@ -18,7 +18,18 @@ def test_star_import_names_exist():
 
 
 @pytest.mark.parametrize(
-    "package", ["nnsmc_pin.model", "nnsmc_pin.controllers", "nnsmc_pin.simulation", "nnsmc_pin.plotting"]
+    "package",
+    [
+        "nnsmc_pin.model",
+        "nnsmc_pin.plant",
+        "nnsmc_pin.plant.hydraulics",
+        "nnsmc_pin.controllers",
+        "nnsmc_pin.trajectory",
+        "nnsmc_pin.simulation",
+        "nnsmc_pin.studies",
+        "nnsmc_pin.plotting",
+        "nnsmc_pin.sweep",
+    ],
 )
 def test_subpackage_star_imports(package):
     module = importlib.import_module(package)
@@ -32,3 +43,14 @@ def test_py_typed_ships():
     root = importlib.resources.files("nnsmc_pin")
     assert (root / "py.typed").is_file()
     assert (root / "scenarios" / "paper-sim.toml").is_file()
+
+
+def test_the_version_is_the_projects():
+    import tomllib
+    from pathlib import Path
+
+    import nnsmc_pin
+    from nnsmc_pin.version import __version__
+
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert nnsmc_pin.__version__ == __version__ == pyproject["project"]["version"]

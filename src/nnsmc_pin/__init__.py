@@ -32,8 +32,7 @@ from nnsmc_pin.trajectory import (
     SplineReference,
     load_reference_table,
 )
-
-__version__ = "0.1.0"
+from nnsmc_pin.version import __version__
 
 __all__ = [
     "ActuatorRangeError",

@@ -14,11 +14,13 @@
 #include "pd.hpp"
 #include "slotine_li.hpp"
 #include "smc.hpp"
+#include "super_twisting.hpp"
 
 namespace nnsmc {
 
-using ControllerLaw = std::variant<PDSpec, SMCSpec, NNSMCSpec, AdaptiveSMCSpec, SlotineLiSpec>;
-using ControllerState = std::variant<std::monostate, NNSMCState, AdaptiveSMCState, SlotineLiState>;
+using ControllerLaw = std::variant<PDSpec, SMCSpec, NNSMCSpec, AdaptiveSMCSpec, SlotineLiSpec, SuperTwistingSpec>;
+using ControllerState =
+    std::variant<std::monostate, NNSMCState, AdaptiveSMCState, SlotineLiState, SuperTwistingState>;
 
 struct ControllerSpec {
   ModelHandle nominal;

@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, OutputPathError
+from nnsmc_pin.version import __version__
 
 Array = NDArray[np.float64]
 
@@ -251,6 +252,4 @@ def record_engine(
 
 def package_version() -> str:
     """The version of the installed nnsmc-pin, ``nnsmc_pin.__version__``."""
-    from nnsmc_pin import __version__  # at call time: the package imports this module
-
     return __version__

@@ -23,15 +23,15 @@ from nnsmc_pin.sweep.table import (
 
 __all__ = [
     "AXES",
+    "ControllerEntry",
     "HYDRAULIC_AXES",
     "METRIC_NAMES",
-    "TABLE_COLUMNS",
-    "ControllerEntry",
     "RunRecord",
     "SerialExecutor",
     "SweepOutcome",
     "SweepRun",
     "SweepSpec",
+    "TABLE_COLUMNS",
     "controller_summary",
     "execute_chunk",
     "execute_run",

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA
 from nnsmc_pin.schema import (
     REQUIRED,
@@ -23,14 +24,22 @@ from nnsmc_pin.schema import (
 from nnsmc_pin.simulation.scenario_schema import SCENARIO_SCHEMA
 from nnsmc_pin.sweep.axes import AXES, AXIS_DOCS, AXIS_UNITS, POSITIVE_AXES
 
+REGISTERED = "registered"
+"""``controllers = "registered"``: every registered controller, in the registry's order."""
+
 
 def _names() -> Kind:
     def convert(value: Any) -> list[str]:
+        if value == REGISTERED:
+            return list(CONTROLLERS)
         if not isinstance(value, list) or not value or not all(isinstance(n, str) for n in value):
-            raise Invalid(f"must be a non-empty list of controller names or labels, got {value!r}")
+            raise Invalid(
+                f"must be a non-empty list of controller names or labels, or {REGISTERED!r} for "
+                f"every registered controller, got {value!r}"
+            )
         return value
 
-    return Kind("list of strings", convert)
+    return Kind(f'list of strings, or "{REGISTERED}"', convert)
 
 
 def _axis(axis: str) -> Kind:
@@ -70,7 +79,7 @@ SWEEP_SCHEMA = Table(
             "controllers",
             _names(),
             ["pd", "pdg", "smc", "nnsmc"],
-            doc="controller names or variant labels",
+            doc='controller names or variant labels; "registered" for every registered controller',
         ),
         Key(
             "grid",
