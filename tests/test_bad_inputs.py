@@ -40,7 +40,7 @@ from nnsmc_pin.exceptions import (
     StateError,
 )
 from nnsmc_pin.outputs import MANIFEST, check_log_size, check_output_dir, estimate_log_bytes
-from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.sweep.loading import load_sweep_spec
 
 PREFIX = "nnsmc-pin: error:"

@@ -26,8 +26,8 @@ from nnsmc_pin.plant.hydraulics.bandwidth import (
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.resources import scenario_dir
+from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.simulation.native import unsupported
-from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.simulation.simulator import execute, execute_many, simulate
 from nnsmc_pin.studies.experiment import controller_run
 

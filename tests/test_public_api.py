@@ -25,6 +25,7 @@ def test_star_import_names_exist():
         "nnsmc_pin.plant.hydraulics",
         "nnsmc_pin.controllers",
         "nnsmc_pin.trajectory",
+        "nnsmc_pin.scenario",
         "nnsmc_pin.simulation",
         "nnsmc_pin.studies",
         "nnsmc_pin.plotting",

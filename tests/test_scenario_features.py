@@ -23,8 +23,8 @@ from nnsmc_pin.metrics import (
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant
+from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import load_scenario
 from nnsmc_pin.simulation.simulator import execute
 from nnsmc_pin.studies.experiment import controller_run, run_comparison
 from nnsmc_pin.trajectory import ReferenceSample

@@ -18,7 +18,7 @@ import pytest
 from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plant.payload import PayloadSchedule
-from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.studies.experiment import run_controller
 from nnsmc_pin.sweep import (
     AXES,

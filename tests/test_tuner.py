@@ -11,7 +11,7 @@ import pytest
 from nnsmc_pin.controllers.adaptation import GAIN_DEAD_ZONE
 from nnsmc_pin.metrics import metrics_rows
 from nnsmc_pin.plant.payload import PayloadSchedule
-from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.studies.experiment import run_controller
 from nnsmc_pin.sweep import SerialExecutor
 from nnsmc_pin.sweep.tuner import (

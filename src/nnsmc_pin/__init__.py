@@ -24,7 +24,8 @@ from nnsmc_pin.model import (
     manipulator_urdf,
 )
 from nnsmc_pin.plant import PayloadSchedule
-from nnsmc_pin.simulation import Scenario, SimulationResult, load_scenario, simulate
+from nnsmc_pin.scenario import Scenario, load_scenario
+from nnsmc_pin.simulation import SimulationResult, simulate
 from nnsmc_pin.studies import run_comparison, run_controller
 from nnsmc_pin.trajectory import (
     ReferenceSample,

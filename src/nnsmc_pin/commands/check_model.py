@@ -15,7 +15,7 @@ from nnsmc_pin.model.consistency import (
     model_checks,
     printed_coriolis_defects,
 )
-from nnsmc_pin.simulation.scenario import load_scenario
+from nnsmc_pin.scenario.scenario import load_scenario
 
 
 def check_model(args: argparse.Namespace) -> int:

@@ -23,8 +23,8 @@ from nnsmc_pin.outputs import (
     estimate_log_bytes,
     write_manifest,
 )
+from nnsmc_pin.scenario.scenario import Scenario, bundled_scenarios, late_window, load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario, bundled_scenarios, late_window, load_scenario
 from nnsmc_pin.studies.experiment import run_comparison
 
 PAPER_FIGURES = (

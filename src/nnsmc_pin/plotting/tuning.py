@@ -13,8 +13,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario, load_scenario
 from nnsmc_pin.studies.tuning import TuningKnobs, tuning_run
 
 

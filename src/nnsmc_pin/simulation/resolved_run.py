@@ -26,9 +26,9 @@ from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.integrators import Integrator
 from nnsmc_pin.plant.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.plant.plant import Plant
+from nnsmc_pin.scenario.file_format import SIMULATION_MODES
+from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
-from nnsmc_pin.simulation.scenario_schema import SIMULATION_MODES
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
 from nnsmc_pin.validation import check_scalar, finite_array, positive_time, whole_multiple
 

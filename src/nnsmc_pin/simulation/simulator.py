@@ -19,6 +19,7 @@ from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.plant.integrators import Integrator
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.plant import Plant
+from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.python_engine import run_python
 from nnsmc_pin.simulation.resolved_run import (
@@ -27,7 +28,6 @@ from nnsmc_pin.simulation.resolved_run import (
     resolve_run,
 )
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
 
 Vector = NDArray[np.float64]
 

@@ -9,10 +9,10 @@ from typing import Any
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel, load_robot
-from nnsmc_pin.simulation.gain_tables import constructor_options
+from nnsmc_pin.scenario.gain_tables import constructor_options
+from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation.resolved_run import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import execute, execute_many
 
 Progress = Callable[[str, float], None]

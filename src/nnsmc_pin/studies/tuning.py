@@ -17,9 +17,9 @@ from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import simulate
 from nnsmc_pin.validation import check_scalar
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.sweep.axes import HYDRAULIC_AXES, check_axis
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.definition import SweepSpec

@@ -10,7 +10,7 @@ import numpy as np
 
 from nnsmc_pin.controllers.adaptation import default_learning_rates
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.simulation.gain_tables import constructor_options
+from nnsmc_pin.scenario.gain_tables import constructor_options
 from nnsmc_pin.sweep.axes import RATE_SCALES
 from nnsmc_pin.sweep.run_identity import jsonable
 

@@ -19,8 +19,8 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.measurement import MeasurementModel
+from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.schema import validate
-from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES, check_axis
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.file_format import SWEEP_MEASUREMENT_SCHEMA

@@ -20,9 +20,9 @@ from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.plant import Plant
+from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation.resolved_run import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.scenario import Scenario
 from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many
 from nnsmc_pin.studies.experiment import with_nominal
 from nnsmc_pin.sweep.definition import SweepSpec

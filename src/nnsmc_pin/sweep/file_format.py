@@ -8,6 +8,7 @@ import numpy as np
 
 from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA
+from nnsmc_pin.scenario.file_format import SCENARIO_SCHEMA
 from nnsmc_pin.schema import (
     REQUIRED,
     Invalid,
@@ -21,7 +22,6 @@ from nnsmc_pin.schema import (
     number,
     text,
 )
-from nnsmc_pin.simulation.scenario_schema import SCENARIO_SCHEMA
 from nnsmc_pin.sweep.axes import AXES, AXIS_DOCS, AXIS_UNITS, POSITIVE_AXES
 
 REGISTERED = "registered"

@@ -9,10 +9,10 @@ from typing import Any
 from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.resources import scenario_dir
+from nnsmc_pin.scenario.files import read_toml
+from nnsmc_pin.scenario.gain_tables import check_gains
+from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.schema import Source, check_value, closest, number, validate
-from nnsmc_pin.simulation.gain_tables import check_gains
-from nnsmc_pin.simulation.scenario import load_scenario
-from nnsmc_pin.simulation.scenario_files import read_toml
 from nnsmc_pin.sweep.axes import RATE_SCALES
 from nnsmc_pin.sweep.builder import base_axes
 from nnsmc_pin.sweep.controller_entry import ControllerEntry

@@ -25,7 +25,7 @@ import numpy as np
 
 from nnsmc_pin.controllers.adaptation import GAIN_DEAD_ZONE, SLOPE_DEAD_ZONE
 from nnsmc_pin.plant.payload import PayloadSchedule
-from nnsmc_pin.simulation.scenario import Scenario, load_scenario
+from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.sweep.builder import make_sweep
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
 from nnsmc_pin.sweep.runner import run_sweep

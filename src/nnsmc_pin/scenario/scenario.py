@@ -5,7 +5,7 @@ model error and the controllers' gains.
 
 The bundled scenarios live in ``nnsmc_pin/scenarios``; :func:`load_scenario` takes their name or the
 path of a file of your own (:mod:`.scenario_files`). Every key is checked when the file loads,
-against :data:`~nnsmc_pin.simulation.scenario_schema.SCENARIO_SCHEMA`: an unknown key or table is an
+against :data:`~nnsmc_pin.scenario.file_format.SCENARIO_SCHEMA`: an unknown key or table is an
 error that names its line and the closest valid name, and the controllers' gain tables
 (:mod:`.gain_tables`) are built once to check them. Angles are in degrees in the files (keys ending
 in ``_deg``) and in radians everywhere after loading.
@@ -29,10 +29,10 @@ from nnsmc_pin.plant.hydraulics.parameter_file import scenario_parameters
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.payload import PayloadSchedule
+from nnsmc_pin.scenario.file_format import SCENARIO_SCHEMA, SIMULATION_MODES
+from nnsmc_pin.scenario.files import bundled_scenarios, read_toml, scenario_path
+from nnsmc_pin.scenario.gain_tables import constructor_options, gain_options
 from nnsmc_pin.schema import Source, validate
-from nnsmc_pin.simulation.gain_tables import constructor_options, gain_options
-from nnsmc_pin.simulation.scenario_files import bundled_scenarios, read_toml, scenario_path
-from nnsmc_pin.simulation.scenario_schema import SCENARIO_SCHEMA, SIMULATION_MODES
 from nnsmc_pin.trajectory import SinusoidalReference, SplineReference, load_reference_table
 
 __all__ = [

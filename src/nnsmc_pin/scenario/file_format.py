@@ -15,6 +15,7 @@ from nnsmc_pin.plant.hydraulics.parameter_file import SCENARIO_HYDRAULICS_SCHEMA
 from nnsmc_pin.plant.integrator_table import INTEGRATOR_SCHEMA
 from nnsmc_pin.plant.measurement import MEASUREMENT_SCHEMA
 from nnsmc_pin.plant.payload import INTERPOLATIONS
+from nnsmc_pin.scenario.gain_tables import gain_table
 from nnsmc_pin.schema import (
     REQUIRED,
     Invalid,
@@ -29,7 +30,6 @@ from nnsmc_pin.schema import (
     number,
     text,
 )
-from nnsmc_pin.simulation.gain_tables import gain_table
 
 SIMULATION_MODES = ("sampled", "continuous")
 """How the controller meets the integrator, see :func:`nnsmc_pin.simulation.simulator.simulate`."""
