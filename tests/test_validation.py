@@ -7,7 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.schema import Invalid, integer, number
 from nnsmc_pin.validation import check_scalar
 
@@ -71,3 +74,23 @@ def test_the_schema_kinds_apply_the_same_rules():
         with pytest.raises(ConfigurationError):
             check_scalar(value, "x", integer=True, minimum=1)
     assert number(minimum=0.0).convert(1) == check_scalar(1, "x", minimum=0.0) == 1.0
+
+
+@pytest.mark.parametrize(
+    "build, name",
+    [
+        (lambda: FixedStepRK4(True), "RK4 step"),
+        (lambda: DormandPrince45(rtol=True), "DormandPrince45 rtol"),
+        (lambda: DormandPrince45(max_factor=1.0), "DormandPrince45 max_factor"),
+        (lambda: DormandPrince45(max_rejections=True), "DormandPrince45 max_rejections"),
+        (lambda: MeasurementModel(position_noise=True), "position_noise"),
+        (lambda: MeasurementModel(counts_per_rev=True), "counts_per_rev"),
+        (lambda: MeasurementModel(velocity_cutoff=math.nan), "velocity_cutoff"),
+        (lambda: FiniteDifferenceSensitivity(3, smoothing=True), "smoothing"),
+        (lambda: FiniteDifferenceSensitivity(3, initial=-1.0), "initial"),
+    ],
+)
+def test_the_parts_scalars_go_through_the_one_check(build, name):
+    """Booleans and out-of-range values that the hand-written checks let through are refused."""
+    with pytest.raises(ConfigurationError, match=f"^{name} must be"):
+        build()

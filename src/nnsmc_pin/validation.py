@@ -72,12 +72,20 @@ def is_real(value: object) -> bool:
 
 
 def _bounds(
-    minimum: float | None, maximum: float | None, below: float | None, positive: bool, nonzero: bool
+    minimum: float | None,
+    maximum: float | None,
+    below: float | None,
+    positive: bool,
+    nonzero: bool,
+    above: float | None = None,
 ) -> str:
     """The range as the messages write it: ``" > 0"``, ``" >= 1 and <= 9"``, ``" in [0, 3)"``."""
     if below is not None and minimum is not None:
         return f" in [{minimum:g}, {below:g})"  # an index
+    if above is not None and maximum is not None:
+        return f" in ({above:g}, {maximum:g}]"
     low = " > 0" if positive else "" if minimum is None else f" >= {minimum:g}"
+    low = f" > {above:g}" if above is not None else low
     high = "" if maximum is None else f" <= {maximum:g}"
     high += "" if below is None else f" < {below:g}"
     if low and high:
@@ -92,12 +100,13 @@ def scalar_problem(
     minimum: float | None = None,
     maximum: float | None = None,
     below: float | None = None,
+    above: float | None = None,
     positive: bool = False,
     nonzero: bool = False,
     finite: bool = True,
 ) -> ScalarProblem | None:
     """Why ``value`` is not an admissible scalar, or None when it is. See :func:`check_scalar`."""
-    bounds = _bounds(minimum, maximum, below, positive, nonzero)
+    bounds = _bounds(minimum, maximum, below, positive, nonzero, above)
     kind = "an integer" if integer else "a number"
     if isinstance(value, (bool, np.bool_)):
         return ScalarProblem(
@@ -124,6 +133,7 @@ def scalar_problem(
         and (minimum is None or number >= minimum)
         and (maximum is None or number <= maximum)
         and (below is None or number < below)
+        and (above is None or number > above)
         and (not nonzero or number != 0.0)
     )
     if not inside:
@@ -141,6 +151,7 @@ def check_scalar(
     minimum: float | None = None,
     maximum: float | None = None,
     below: float | None = None,
+    above: float | None = None,
     positive: bool = False,
     nonzero: bool = False,
     finite: bool = True,
@@ -160,6 +171,7 @@ def check_scalar(
     minimum: float | None = None,
     maximum: float | None = None,
     below: float | None = None,
+    above: float | None = None,
     positive: bool = False,
     nonzero: bool = False,
     finite: bool = True,
@@ -178,6 +190,7 @@ def check_scalar(
     minimum: float | None = None,
     maximum: float | None = None,
     below: float | None = None,
+    above: float | None = None,
     positive: bool = False,
     nonzero: bool = False,
     finite: bool = True,
@@ -198,6 +211,7 @@ def check_scalar(
         minimum: Smallest admissible value, when given.
         maximum: Largest admissible value, when given.
         below: Strict upper bound, when given (``joint`` below ``nv``).
+        above: Strict lower bound, when given (a factor above 1).
         positive: Require ``value > 0``.
         nonzero: Require ``value != 0``.
         finite: Refuse infinity (NaN is always refused).
@@ -219,6 +233,7 @@ def check_scalar(
         minimum=minimum,
         maximum=maximum,
         below=below,
+        above=above,
         positive=positive,
         nonzero=nonzero,
         finite=finite,

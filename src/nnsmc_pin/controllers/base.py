@@ -13,9 +13,7 @@ so it can log :meth:`Controller.adapted_gains` at each step and tests can freeze
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
-from numbers import Real
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
-from nnsmc_pin.validation import positive_time
+from nnsmc_pin.validation import check_scalar, positive_time
 
 
 class Controller(ABC):
@@ -106,6 +104,8 @@ def scalar_parameter(
 ) -> float:
     """Validate a scalar parameter: a real number (not a bool or a string), finite, bounded below.
 
+    A controller's wording of :func:`~nnsmc_pin.validation.check_scalar`, the one scalar check.
+
     Args:
         value: The parameter as passed by the caller.
         name: Parameter name for the error message, e.g. ``"gain_dead_zone"``.
@@ -119,17 +119,11 @@ def scalar_parameter(
     Raises:
         ConfigurationError: Not a real number, not finite, or below ``minimum``.
     """
-    if minimum is None:
-        bound = ""
-    else:
-        bound = f" {'>' if strict else '>='} {minimum:g}"
-    message = f"{name} is {meaning} and must be a finite number{bound}, got {value!r}."
-    # np.isfinite on raw input would raise TypeError for a string and accept True as 1.
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real):
-        raise ConfigurationError(message)
-    number = float(value)
-    if not math.isfinite(number) or (
-        minimum is not None and (number <= minimum if strict else number < minimum)
-    ):
-        raise ConfigurationError(message)
-    return number
+    return check_scalar(
+        value,
+        name,
+        minimum=None if strict else minimum,
+        above=minimum if strict else None,
+        what=f"{meaning}: a finite number"
+        + ("" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"),
+    )

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from nnsmc_pin.controllers.base import gain_vector
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.validation import positive_time
+from nnsmc_pin.validation import check_scalar, positive_time
 
 Vector = NDArray[np.float64]
 
@@ -158,15 +158,17 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
             raise ConfigurationError(f"Number of joints must be >= 1, got {n!r}.")
         self.regularization = float(gain_vector(regularization, "regularization", 1)[0])
         self.bound = float(gain_vector(bound, "bound", 1)[0])
-        if not _is_real(smoothing) or not 0.0 < smoothing <= 1.0:
-            raise ConfigurationError(f"smoothing must be a number in (0, 1], got {smoothing!r}.")
-        if not _is_real(initial) or not 0.0 <= initial <= self.bound:
-            raise ConfigurationError(
-                f"initial must be a number in [0, bound={self.bound}], got {initial!r}."
-            )
         self.n = int(n)
-        self.smoothing = float(smoothing)
-        self.initial = float(initial)
+        self.smoothing = check_scalar(
+            smoothing, "smoothing", positive=True, maximum=1.0, what="a number in (0, 1]"
+        )
+        self.initial = check_scalar(
+            initial,
+            "initial",
+            minimum=0.0,
+            maximum=self.bound,
+            what=f"a number in [0, bound={self.bound}]",
+        )
         self.sign_only = bool(sign_only)
         self.reset()
 
@@ -245,12 +247,3 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
         self._q_previous = np.array(q, dtype=float)
         self._tau_before = self._tau_previous
         self._tau_previous = np.array(tau, dtype=float)
-
-
-def _is_real(value: object) -> bool:
-    """A finite int or float, not a bool or a string (``np.isfinite`` accepts bools, raises on text)."""
-    return (
-        not isinstance(value, bool)
-        and isinstance(value, (int, float, np.integer, np.floating))
-        and bool(np.isfinite(value))
-    )

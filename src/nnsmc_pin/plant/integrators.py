@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.plant.runge_kutta import DP45_C, DP45_E, Acceleration, dp45_stages, rk4_step
+from nnsmc_pin.validation import check_scalar
 
 Vector = NDArray[np.float64]
 
@@ -114,13 +115,7 @@ class FixedStepRK4:
     name = "rk4"
 
     def __init__(self, step: float):
-        if (
-            isinstance(step, bool)
-            or not isinstance(step, (int, float))
-            or not (math.isfinite(step) and step > 0.0)
-        ):
-            raise ConfigurationError(f"RK4 step must be a positive number [s], got {step!r}.")
-        self.step = float(step)
+        self.step = check_scalar(step, "RK4 step", positive=True, unit="s", what="a positive number")
         self.stats = IntegrationStats()
 
     def __repr__(self) -> str:
@@ -244,26 +239,19 @@ class ErrorControlledIntegrator:
         if first_step is not None:
             checks["first_step"] = (first_step, 0.0, math.inf)
         for name, (value, low, high) in checks.items():
-            if (
-                isinstance(value, bool)
-                or not isinstance(value, (int, float))
-                or not (low < value <= high and not math.isnan(value))
-            ):
-                raise ConfigurationError(
-                    f"{method} {name} must be a number in ({low}, {high}], got {value!r}."
-                )
+            check_scalar(
+                value,
+                f"{method} {name}",
+                above=low,
+                maximum=None if high == math.inf else high,
+                finite=False,
+                what=f"a number in ({low}, {high}]",
+            )
         if not min_step < max_step:
             raise ConfigurationError(
                 f"{method} needs min_step < max_step, got {min_step} and {max_step} s."
             )
-        if (
-            isinstance(max_rejections, bool)
-            or not isinstance(max_rejections, int)
-            or (max_rejections < 1)
-        ):
-            raise ConfigurationError(
-                f"{method} max_rejections must be an integer >= 1, got {max_rejections!r}."
-            )
+        check_scalar(max_rejections, f"{method} max_rejections", integer=True, minimum=1)
         self.rtol = float(rtol)
         self.atol = (float(atol_pair[0]), float(atol_pair[1]))
         self.first_step = None if first_step is None else float(first_step)

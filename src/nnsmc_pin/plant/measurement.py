@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.schema import Key, Source, Table, integer, number, validate
+from nnsmc_pin.validation import check_scalar
 
 Vector = NDArray[np.float64]
 
@@ -68,22 +69,24 @@ class MeasurementModel:
     seed: int | None = 0
 
     def __post_init__(self) -> None:
-        if self.counts_per_rev is not None and not (
-            math.isfinite(self.counts_per_rev) and self.counts_per_rev > 0
-        ):
-            raise ConfigurationError(
-                f"counts_per_rev must be a positive number or None, got {self.counts_per_rev!r}."
+        if self.counts_per_rev is not None:
+            check_scalar(
+                self.counts_per_rev,
+                "counts_per_rev",
+                positive=True,
+                what="a positive number",
+                alternative="or None",
             )
         for name in ("position_noise", "velocity_noise"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ConfigurationError(f"{name} must be >= 0, got {value!r}.")
-        if self.velocity_cutoff is not None and not (
-            math.isfinite(self.velocity_cutoff) and self.velocity_cutoff > 0.0
-        ):
-            raise ConfigurationError(
-                f"velocity_cutoff must be a positive frequency [Hz] or None, got "
-                f"{self.velocity_cutoff!r}."
+            check_scalar(getattr(self, name), name, minimum=0.0)
+        if self.velocity_cutoff is not None:
+            check_scalar(
+                self.velocity_cutoff,
+                "velocity_cutoff",
+                positive=True,
+                unit="Hz",
+                what="a positive frequency",
+                alternative="or None",
             )
 
     @property

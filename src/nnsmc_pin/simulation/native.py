@@ -46,6 +46,7 @@ from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation.resolved_run import RunLog, SimulationSpec, assemble_result
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
+from nnsmc_pin.validation import check_scalar
 
 _IMPORT_ERROR: str | None = None
 try:
@@ -173,8 +174,7 @@ def run_many(
         raise ConfigurationError(f"The native engine cannot run this simulation: {_IMPORT_ERROR}.")
     require_own_controllers(specs)
     count = (os.cpu_count() or 1) if threads is None else threads
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise ConfigurationError(f"threads must be an integer >= 1, got {threads!r}.")
+    check_scalar(count, "threads", integer=True, minimum=1, alternative="or None for all cores")
     results: list[SimulationResult | SimulationDivergedError] = []
     for first in range(0, len(specs), BATCH):
         chunk = specs[first : first + BATCH]
@@ -226,8 +226,7 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
     Raises:
         ConfigurationError: ``evaluations`` is not an integer >= 0, or the models differ in size.
     """
-    if isinstance(evaluations, bool) or not isinstance(evaluations, int) or evaluations < 0:
-        raise ConfigurationError(f"evaluations must be an integer >= 0, got {evaluations!r}.")
+    check_scalar(evaluations, "evaluations", integer=True, minimum=0)
     if plant.nv != nominal.nv:
         raise ConfigurationError(
             f"The floor needs two models of one size, got {plant.nv} and {nominal.nv} joints."
