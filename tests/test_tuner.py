@@ -18,7 +18,9 @@ from nnsmc_pin.sweep.tuner import (
     DEFAULT_LABEL,
     Candidate,
     candidate_grid,
+    gain_grid,
     holdout_scenario,
+    tune_gains,
     tune_learning_rates,
 )
 
@@ -102,3 +104,26 @@ def test_report_states_both_scenarios(tuned):
     assert "train scenario" in text and "held-out scenario" in text
     assert result.best.label in text
     assert DEFAULT_LABEL not in [c.label for c, _ in result.candidates]
+
+
+def test_any_controllers_gains_tune_by_the_same_procedure(scenarios):
+    """gain_grid + tune_gains: the super-twisting SMC's k1, k2 ranked on train, checked held out,
+    each score that of a direct run with those gains."""
+    train, holdout = scenarios
+    grid = gain_grid("super_twisting", k1=(2.0, 10.0), k2=(22.0, 500.0))
+    assert [c.label for c in grid][:2] == [
+        "super_twisting[k1=2/k2=22]",
+        "super_twisting[k1=2/k2=500]",
+    ]
+    result = tune_gains(train, holdout, grid, train_duration=DURATION, executor=SerialExecutor())
+    scores = [score for _, score in result.candidates]
+    assert scores == sorted(scores) and len(scores) == 4
+    best = result.best
+    tuned_train = dataclasses.replace(train, controllers={"super_twisting": dict(best.gains)})
+    direct = run_controller(tuned_train, "super_twisting", duration=DURATION)
+    np.testing.assert_allclose(result.best_train, rss_rmse(direct), rtol=1e-12, err_msg=best.label)
+    default = run_controller(holdout, "super_twisting")
+    np.testing.assert_allclose(result.default_holdout, rss_rmse(default), rtol=1e-12)
+    assert "super_twisting" in result.report() and best.label in result.report()
+    with pytest.raises(ValueError, match="one controller at a time"):
+        tune_gains(train, holdout, [*grid, Candidate()], executor=SerialExecutor())

@@ -1,12 +1,16 @@
-"""Offline tuning of the NNSMC learning rates and dead zones, with a held-out check.
+"""Offline tuning of a controller's gains, with a held-out check.
 
 The paper set its learning rates by trial and error (Remarks 2 and 4). This tuner does the trial
-and error systematically: a grid of candidates, each a factor on the slope rows (``lambda1``,
-``lambda2``) and on the gain rows (``k1, k2, k3``) of :func:`default_learning_rates`, and the two
-dead zones ``epsilon_s`` (gains) and ``epsilon_e`` (slopes). Every candidate, and the defaults, run
-on a *training* scenario through the sweep machinery (any executor, saved and resumable); the best
+and error systematically: a grid of candidates, every candidate and the defaults run on a
+*training* scenario through the sweep machinery (any executor, saved and resumable), and the best
 by training score is then run, with the defaults, on a *held-out* scenario with another trajectory
 and payload. Only the held-out numbers say whether the tuning generalizes.
+
+Candidates: for the NNSMC, :func:`candidate_grid` (a factor on the slope rows ``lambda1,
+lambda2`` and on the gain rows ``k1, k2, k3`` of :func:`default_learning_rates`, and the two dead
+zones ``epsilon_s`` and ``epsilon_e``) with :func:`tune_learning_rates`; for any registered
+controller, :func:`gain_grid` over its constructor's gains with :func:`tune_gains` (e.g. the
+super-twisting SMC's ``k1`` and ``k2``).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from collections.abc import Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +38,8 @@ from nnsmc_pin.sweep.table import run_scores
 from nnsmc_pin.trajectory import SinusoidalReference
 
 DEFAULT_LABEL = "nnsmc-default"
-"""Label of the untuned NNSMC (default rates and dead zones) in the tuner's sweeps."""
+"""Label of the untuned NNSMC (default rates and dead zones) in the tuner's sweeps; another
+controller's defaults are ``"<name>-default"``."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +57,7 @@ class Candidate:
     gain_rate_scale: float = 1.0
     gain_dead_zone: float = GAIN_DEAD_ZONE
     slope_dead_zone: float = SLOPE_DEAD_ZONE
+    controller = "nnsmc"
 
     @property
     def label(self) -> str:
@@ -64,6 +71,38 @@ class Candidate:
         """The sweep controller entry, over the scenario's NNSMC gains ``base_gains``."""
         gains = {**(base_gains or {}), **dataclasses.asdict(self)}
         return ControllerEntry.make(label or self.label, "nnsmc", gains)
+
+
+@dataclass(frozen=True)
+class GainCandidate:
+    """One setting of a registered controller's gains (its constructor's keyword arguments).
+
+    Attributes:
+        controller: The registered name, e.g. ``"super_twisting"``.
+        gains: ``(name, value)`` pairs, e.g. ``(("k1", 10.0), ("k2", 500.0))``.
+    """
+
+    controller: str
+    gains: tuple[tuple[str, float], ...]
+
+    @property
+    def label(self) -> str:
+        """Name of the candidate in the sweep table, e.g. ``super_twisting[k1=10/k2=500]``."""
+        return f"{self.controller}[{'/'.join(f'{k}={v:g}' for k, v in self.gains)}]"
+
+    def entry(self, base_gains: dict | None = None, label: str | None = None) -> ControllerEntry:
+        """The sweep controller entry, over the scenario's gains ``base_gains``."""
+        gains = {**(base_gains or {}), **dict(self.gains)}
+        return ControllerEntry.make(label or self.label, self.controller, gains)
+
+
+def gain_grid(controller: str, **axes: Sequence[float]) -> list[GainCandidate]:
+    """The Cartesian product of gain values, e.g. ``gain_grid("super_twisting", k1=..., k2=...)``."""
+    names = tuple(axes)
+    return [
+        GainCandidate(controller, tuple(zip(names, (float(v) for v in values), strict=True)))
+        for values in itertools.product(*(axes[name] for name in names))
+    ]
 
 
 @dataclass(frozen=True)
@@ -83,13 +122,13 @@ class TuningResult:
     metric: str
     train: str
     holdout: str
-    candidates: tuple[tuple[Candidate, float], ...]
+    candidates: tuple[tuple[Candidate | GainCandidate, float], ...]
     default_train: float
     default_holdout: float
     best_holdout: float
 
     @property
-    def best(self) -> Candidate:
+    def best(self) -> Candidate | GainCandidate:
         """The candidate with the lowest training score."""
         return self.candidates[0][0]
 
@@ -106,7 +145,8 @@ class TuningResult:
             return f"{100.0 * (new / old - 1.0):+.1f} %" if math.isfinite(new / old) else "n/a"
 
         lines = [
-            f"Learning-rate tuning, score {self.metric} [{unit}] (rss over joints, whole run)",
+            f"Tuning of {self.best.controller}, score {self.metric} [{unit}] (rss over joints, "
+            "whole run)",
             f"  train scenario   {self.train!r}: default {to(self.default_train):.5g}, best "
             f"{to(self.best_train):.5g} ({change(self.best_train, self.default_train)})",
             f"  held-out scenario {self.holdout!r}: default {to(self.default_holdout):.5g}, best "
@@ -163,6 +203,16 @@ def tune_learning_rates(
     train: Scenario | str,
     holdout: Scenario | str,
     candidates: Sequence[Candidate],
+    **options: Any,
+) -> TuningResult:
+    """Rank NNSMC learning-rate ``candidates`` (:func:`candidate_grid`): :func:`tune_gains`."""
+    return tune_gains(train, holdout, candidates, **options)
+
+
+def tune_gains(
+    train: Scenario | str,
+    holdout: Scenario | str,
+    candidates: Sequence[Candidate | GainCandidate],
     *,
     train_duration: float | None = None,
     holdout_duration: float | None = None,
@@ -174,10 +224,13 @@ def tune_learning_rates(
 ) -> TuningResult:
     """Rank ``candidates`` on ``train`` and check the best against the defaults on ``holdout``.
 
+    The candidates set gains of one controller over the scenario's ``[controllers.NAME]`` table;
+    its defaults run as ``"<name>-default"``.
+
     Args:
         train: Training scenario (or its name); its payload schedule is kept.
         holdout: Held-out scenario, e.g. :func:`holdout_scenario`.
-        candidates: Settings to try, e.g. :func:`candidate_grid`.
+        candidates: Settings to try, e.g. :func:`gain_grid` or :func:`candidate_grid`.
         train_duration: Simulated time of the training runs [s]; the scenario's by default.
         holdout_duration: Simulated time of the held-out runs [s]; the scenario's by default.
         executor: Where to run; a local process pool by default (see :func:`run_sweep`).
@@ -186,16 +239,27 @@ def tune_learning_rates(
             resumable; a temporary directory when None.
         metric: Metric of the score (:data:`~nnsmc_pin.sweep.table.JOINT_COMBINATION`).
         window: Metric window.
+
+    Raises:
+        ValueError: No candidate, or candidates of different controllers.
     """
     train = load_scenario(train) if isinstance(train, str) else train
     holdout = load_scenario(holdout) if isinstance(holdout, str) else holdout
     if not candidates:
-        raise ValueError("candidates: give at least one candidate, e.g. candidate_grid(...).")
+        raise ValueError("candidates: give at least one candidate, e.g. gain_grid(...).")
+    controllers = {c.controller for c in candidates}
+    if len(controllers) != 1:
+        raise ValueError(f"candidates: tune one controller at a time, got {sorted(controllers)}.")
+    (controller,) = controllers
+    default_label = f"{controller}-default"
+
+    def default(gains: dict) -> ControllerEntry:
+        return ControllerEntry.make(default_label, controller, dict(gains))
+
     with tempfile.TemporaryDirectory(prefix="nnsmc-tune-") as scratch:
         root = Path(out) if out is not None else Path(scratch)
-        base_gains = train.controllers.get("nnsmc", {})
-        entries = [Candidate().entry(base_gains, DEFAULT_LABEL)]
-        entries += [c.entry(base_gains) for c in candidates]
+        base_gains = train.controllers.get(controller, {})
+        entries = [default(base_gains)] + [c.entry(base_gains) for c in candidates]
         spec = make_sweep(train, entries, duration=train_duration, name="tune-train")
         outcome = run_sweep(spec, root / "train", executor, workers=workers)
         scores = dict(
@@ -203,10 +267,10 @@ def tune_learning_rates(
         )
         ranked = sorted(((c, scores[c.label]) for c in candidates), key=lambda item: item[1])
         best = ranked[0][0]
-        holdout_gains = holdout.controllers.get("nnsmc", {})
+        holdout_gains = holdout.controllers.get(controller, {})
         check = make_sweep(
             holdout,
-            [Candidate().entry(holdout_gains, DEFAULT_LABEL), best.entry(holdout_gains)],
+            [default(holdout_gains), best.entry(holdout_gains)],
             duration=holdout_duration,
             name="tune-holdout",
         )
@@ -217,7 +281,7 @@ def tune_learning_rates(
         train=train.name,
         holdout=holdout.name,
         candidates=tuple(ranked),
-        default_train=scores[DEFAULT_LABEL],
+        default_train=scores[default_label],
         default_holdout=held_scores[0],
         best_holdout=held_scores[1],
     )
