@@ -47,7 +47,7 @@ set(CMAKE_FIND_PACKAGE_PREFER_CONFIG ON)
 find_package(pinocchio CONFIG REQUIRED)
 message(STATUS "Pinocchio ${pinocchio_VERSION} from ${pinocchio_DIR}")
 
-nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp)
+nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/model.cpp)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
 target_link_libraries(_core PRIVATE pinocchio::pinocchio_default)
 target_compile_features(_core PRIVATE cxx_std_17)

@@ -15,9 +15,6 @@
 #include <nanobind/stl/variant.h>
 #include <nanobind/stl/vector.h>
 
-#include <pinocchio/algorithm/aba.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-
 #include "nnsmc/simulator.hpp"
 
 namespace nb = nanobind;
@@ -35,7 +32,7 @@ void pinocchio_floor(const RobotModel& plant, const RobotModel& nominal, const V
   for (long i = 0; i < evaluations; ++i) {
     a = pinocchio::rnea(nominal.model, data, q, v, tau);
     a -= pinocchio::rnea(nominal.model_no_gravity, data_no_gravity, q, v, tau);
-    a = pinocchio::aba(plant.model, plant_data, q, v, a);
+    a = dynamics::aba(plant.model, plant_data, q, v, a);
   }
 }
 

@@ -3,10 +3,8 @@
 // with rnea_0 on the model without gravity (polarization of the quadratic form C(q, x) x).
 #pragma once
 
-#include <pinocchio/algorithm/crba.hpp>
-#include <pinocchio/algorithm/rnea.hpp>
-
 #include "model.hpp"
+#include "model/dynamics.hpp"
 
 namespace nnsmc {
 
@@ -32,7 +30,7 @@ class ComputedTorque {
   // feed-forward (full gradient). crba fills the upper triangle only; the diagonal is all we read.
   void slope_feedforward(const Vector& q, const Vector& v, const Vector& e, const Vector& edot,
                          Vector& f) {
-    pinocchio::crba(robot_->model, data_, q);
+    dynamics::crba(robot_->model, data_, q);
     f = data_.M.diagonal().cwiseProduct(edot);
     pinocchio::computeCoriolisMatrix(robot_->model, data_, q, v);
     for (Eigen::Index i = 0; i < f.size(); ++i) f[i] = -(data_.C(i, i) * e[i] + f[i]);

@@ -7,7 +7,6 @@
 #include <Eigen/Dense>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
-#include <pinocchio/serialization.hpp>  // Model::loadFromString (Boost text archive)
 
 #include "fields.hpp"
 
@@ -27,12 +26,9 @@ struct RobotModel {
   Model model;
   Model model_no_gravity;
 
-  // From the text of Python's pin.Model.saveToString() (Boost serialization).
-  explicit RobotModel(const std::string& serialized) {
-    model.loadFromString(serialized);
-    model_no_gravity = model;
-    model_no_gravity.gravity.setZero();
-  }
+  // From the text of Python's pin.Model.saveToString() (Boost serialization, in model.cpp: the
+  // archive code is the costliest part of the build after the algorithms).
+  explicit RobotModel(const std::string& serialized);
   int nv() const { return model.nv; }
 };
 

@@ -4,11 +4,10 @@
 
 #include <vector>
 
-#include <pinocchio/algorithm/aba.hpp>
-
 #include "actuators.hpp"
 #include "integrators.hpp"
 #include "model.hpp"
+#include "model/dynamics.hpp"
 
 namespace nnsmc {
 
@@ -75,9 +74,9 @@ class Plant {
     if (has_friction_) {
       for (Eigen::Index i = 0; i < tau.size(); ++i)  // JointFriction.torque
         tau_[i] = tau[i] - (spec_.friction.viscous[i] * v[i] + spec_.friction.coulomb[i] * (held ? (*held)[i] : sign(v[i])));
-      out = pinocchio::aba(model_, data_, q, v, tau_);
+      out = dynamics::aba(model_, data_, q, v, tau_);
     } else {
-      out = pinocchio::aba(model_, data_, q, v, tau);
+      out = dynamics::aba(model_, data_, q, v, tau);
     }
   }
 

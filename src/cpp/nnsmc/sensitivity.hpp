@@ -6,10 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <pinocchio/algorithm/aba.hpp>
-
 #include "model.hpp"
-#include "plant.hpp"
+#include "model/dynamics.hpp"
 
 namespace nnsmc {
 
@@ -36,7 +34,8 @@ class Sensitivity {
         q_previous_(spec.q_previous),
         tau_previous_(spec.tau_previous),
         tau_before_(spec.tau_before),
-        observed_(spec.observed) {
+        observed_(spec.observed),
+        zero_(Vector::Zero(robot_->nv())) {
     const int n = robot_->nv();
     if (estimate_.size() != n) estimate_ = Vector::Zero(n);
     if (q_previous_.size() != n) q_previous_ = Vector::Zero(n);
@@ -49,7 +48,7 @@ class Sensitivity {
     if (spec_.finite_difference) {
       out = estimate_;
     } else {
-      pinocchio::computeMinverse(robot_->model, data_, q);
+      dynamics::minverse(robot_->model, data_, q, zero_);
       out = spec_.scale * data_.Minv.diagonal();
     }
   }
@@ -93,6 +92,7 @@ class Sensitivity {
   Data data_;
   Vector estimate_, q_previous_, tau_previous_, tau_before_;
   int observed_;
+  Vector zero_;  // the velocity and torque of minverse's aba
 };
 
 }  // namespace nnsmc
