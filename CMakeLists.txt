@@ -47,7 +47,10 @@ set(CMAKE_FIND_PACKAGE_PREFER_CONFIG ON)
 find_package(pinocchio CONFIG REQUIRED)
 message(STATUS "Pinocchio ${pinocchio_VERSION} from ${pinocchio_DIR}")
 
-nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/model.cpp)
+# One unit per family, compiled in parallel: the binding layer, the robot model's text (Boost
+# serialization), the control laws, the plants, the closed loop with its integrators.
+nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/model.cpp src/cpp/controllers.cpp
+                    src/cpp/plants.cpp src/cpp/simulation.cpp)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
 target_link_libraries(_core PRIVATE pinocchio::pinocchio_default)
 target_compile_features(_core PRIVATE cxx_std_17)

@@ -27,13 +27,7 @@ namespace {
 void pinocchio_floor(const RobotModel& plant, const RobotModel& nominal, const Vector& q,
                      const Vector& v, const Vector& tau, long evaluations) {
   nb::gil_scoped_release release;
-  Data plant_data(plant.model), data(nominal.model), data_no_gravity(nominal.model_no_gravity);
-  Vector a(q.size());
-  for (long i = 0; i < evaluations; ++i) {
-    a = pinocchio::rnea(nominal.model, data, q, v, tau);
-    a -= pinocchio::rnea(nominal.model_no_gravity, data_no_gravity, q, v, tau);
-    a = dynamics::aba(plant.model, plant_data, q, v, a);
-  }
+  pinocchio_work(plant, nominal, q, v, tau, evaluations);
 }
 
 // The Python class of struct T: a default constructor, an attribute per declared field, and the

@@ -3,11 +3,7 @@
 // clipped and filtered ratio Delta q / Delta tau.
 #pragma once
 
-#include <algorithm>
-#include <cmath>
-
 #include "model.hpp"
-#include "model/dynamics.hpp"
 
 namespace nnsmc {
 
@@ -23,76 +19,5 @@ struct SensitivitySpec {
 };
 NNSMC_FIELDS(SensitivitySpec, finite_difference, scale, regularization_squared, regularization, bound, smoothing,
              sign_only, estimate, q_previous, tau_previous, tau_before, observed)
-
-class Sensitivity {
- public:
-  Sensitivity(const SensitivitySpec& spec, ModelHandle nominal)
-      : spec_(spec),
-        robot_(std::move(nominal)),
-        data_(robot_->model),
-        estimate_(spec.estimate),
-        q_previous_(spec.q_previous),
-        tau_previous_(spec.tau_previous),
-        tau_before_(spec.tau_before),
-        observed_(spec.observed),
-        zero_(Vector::Zero(robot_->nv())) {
-    const int n = robot_->nv();
-    if (estimate_.size() != n) estimate_ = Vector::Zero(n);
-    if (q_previous_.size() != n) q_previous_ = Vector::Zero(n);
-    if (tau_previous_.size() != n) tau_previous_ = Vector::Zero(n);
-    if (tau_before_.size() != n) tau_before_ = Vector::Zero(n);
-  }
-
-  // dq_{k+1,i}/dtau_{k,i} [rad/(N m)] at measured q.
-  void sensitivity(const Vector& q, Vector& out) {
-    if (spec_.finite_difference) {
-      out = estimate_;
-    } else {
-      dynamics::minverse(robot_->model, data_, q, zero_);
-      out = spec_.scale * data_.Minv.diagonal();
-    }
-  }
-
-  // Record the measured q [rad] and the torque tau [N m] applied from now on.
-  void observe(const Vector& q, const Vector& tau) {
-    if (!spec_.finite_difference) return;
-    if (observed_ >= 2) {
-      for (Eigen::Index i = 0; i < q.size(); ++i) {
-        const double dq = q[i] - q_previous_[i];
-        const double dtau = tau_previous_[i] - tau_before_[i];
-        double ratio;
-        if (spec_.sign_only)
-          ratio = std::abs(dtau) > spec_.regularization ? spec_.bound * sign(dq * dtau) : 0.0;
-        else
-          ratio = dq * dtau / (dtau * dtau + spec_.regularization_squared);
-        if (!std::isfinite(ratio)) ratio = 0.0;
-        ratio = std::min(std::max(ratio, 0.0), spec_.bound);
-        estimate_[i] += spec_.smoothing * (ratio - estimate_[i]);
-      }
-    }
-    q_previous_ = q;
-    tau_before_ = tau_previous_;
-    tau_previous_ = tau;
-    observed_ = std::min(observed_ + 1, 2);
-  }
-
-  // The estimator's state into the fields of the same names (NNSMCState).
-  template <class State>
-  void save(State& state) const {
-    state.estimate = estimate_;
-    state.q_previous = q_previous_;
-    state.tau_previous = tau_previous_;
-    state.tau_before = tau_before_;
-    state.observed = observed_;
-  }
-
- private:
-  const SensitivitySpec& spec_;
-  ModelHandle robot_;
-  Data data_;
-  Vector estimate_, q_previous_, tau_previous_, tau_before_;
-  int observed_;
-  Vector zero_;  // the velocity and torque of minverse's aba
-};
 
 }  // namespace nnsmc

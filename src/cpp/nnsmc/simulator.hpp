@@ -2,21 +2,14 @@
 // logs. Twin of simulation/simulator.py (the same two modes, the same order of operations).
 #pragma once
 
-#include <atomic>
-#include <exception>
-#include <memory>
-#include <stdexcept>
-#include <thread>
-#include <vector>
-
 #include <optional>
+#include <vector>
 
 #include "controllers.hpp"
 #include "hydraulics/plant.hpp"
 #include "integrators.hpp"
 #include "measurement.hpp"
 #include "plant.hpp"
-#include "rosenbrock.hpp"
 #include "trajectory.hpp"
 
 namespace nnsmc {
@@ -56,240 +49,15 @@ struct RunOutput {
 NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
              payload_mass, hydraulics, plant_state, plant_command)
 
-// Within the limits, and finite (NaN fails every comparison).
-inline bool within(const Vector& x, double bound) {
-  for (Eigen::Index i = 0; i < x.size(); ++i)
-    if (!(std::abs(x[i]) <= bound)) return false;
-  return true;
-}
-
-inline void check_spec(const RunSpec& spec) {
-  const Eigen::Index n = spec.q0.size();
-  if (!spec.controller.nominal || !spec.plant.robot)
-    throw std::invalid_argument("run specification without a nominal model or a plant model");
-  if (spec.controller.nominal->nv() != n || spec.v0.size() != n || reference_dof(spec.reference) != n)
-    throw std::invalid_argument("run specification: sizes of q0, v0, the reference and the model differ");
-  check_reference(spec.reference, n);
-  const PlantSpec& plant = spec.plant;
-  if (plant.robot->nv() != n) throw std::invalid_argument("plant model of another size");
-  if (plant.attachment.joint < 0 || plant.attachment.joint >= plant.robot->model.njoints)
-    throw std::invalid_argument("payload joint out of range");
-  const PayloadChanges& changes = plant.changes;
-  if (changes.steps.empty() || changes.steps.size() != changes.masses.size() || changes.steps[0] != 0)
-    throw std::invalid_argument("payload changes: one mass per change, the first at period 0");
-  if (plant.friction.viscous.size() != n || plant.friction.coulomb.size() != n)
-    throw std::invalid_argument("joint friction: one viscous and one Coulomb coefficient per joint");
-  if (plant.actuators.torque.size() != n || (plant.actuators.rate.size() && plant.actuators.rate.size() != n))
-    throw std::invalid_argument("actuator limits: one per joint");
-  if (spec.steps < 1 || spec.every < 1 || spec.substeps < 1 || !(spec.dt > 0.0))
-    throw std::invalid_argument("run specification: steps, every, substeps and dt must be positive");
-  if (spec.hydraulics) {
-    const HydraulicSpec& h = *spec.hydraulics;
-    const ActuatorArrays& arrays = h.arrays;
-    if (!spec.sampled) throw std::invalid_argument("the hydraulic plant runs in the sampled mode only");
-    if (h.initial_state.size() != 6 * n) throw std::invalid_argument("hydraulic initial state: 6 nv numbers");
-    for (const Vector* x : {&arrays.area_a, &arrays.area_b, &arrays.dead_volume, &arrays.leakage, &arrays.travel_low,
-                            &arrays.travel_high, &arrays.stop_low, &arrays.stop_high, &arrays.stop_stiffness,
-                            &arrays.stop_damping})
-      if (x->size() != n) throw std::invalid_argument("hydraulic actuators: one value per joint");
-    for (int joint : arrays.cylinders)
-      if (joint < 0 || joint >= n) throw std::invalid_argument("hydraulic cylinder joint out of range");
-  }
-  if (spec.measurement)
-    for (const RowMatrix* noise : {&spec.measurement->position_noise, &spec.measurement->velocity_noise})
-      if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
-        throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
-  integration_method(spec.integrator);
-  if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&spec.controller.law)) {
-    const NNSMCSpec& w = *nnsmc;
-    const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
-                                 w.adaptation.normalized ? &w.adaptation.max_step : &w.adaptation.learning_rates};
-    for (const RowMatrix* block : blocks)
-      if (block->rows() != 5 || block->cols() != n)
-        throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
-  }
-}
-
-class Simulation {
- public:
-  explicit Simulation(const RunSpec& spec)
-      : spec_(spec), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
-        controller_(spec.controller), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
-        ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
-        v_next_(n_), a0_(n_) {}
-
-  RunOutput run() {
-    RunOutput out;
-    const long rows = (spec_.steps + spec_.every - 1) / spec_.every;
-    out.q.resize(rows, n_);
-    out.v.resize(rows, n_);
-    out.tau.resize(rows, n_);
-    out.tau_cmd.resize(rows, n_);
-    out.gains.resize(rows, controller_->gain_width());
-    if (spec_.measurement) {
-      out.q_read.resize(rows, n_);
-      out.v_read.resize(rows, n_);
-    }
-    if (spec_.hydraulics) {
-      HydraulicPlant bench(*spec_.hydraulics, plant_, n_);
-      out.hydraulics.resize(rows, n_);
-      sampled(out, bench);
-      out.plant_state = bench.state();
-      out.plant_command = bench.command();
-    } else if (spec_.sampled) {
-      TorqueSources sources(plant_, spec_.plant.actuators, n_);
-      sampled(out, sources);
-    } else {
-      continuous(out);
-    }
-    out.final_state = controller_.final_state();
-    out.payload_mass = plant_.mass();
-    return out;
-  }
-
- private:
-  // Log row k / every; false if it left the limits (the run then stops: Python's check reports
-  // the first such row from the log).
-  bool record(RunOutput& out, long k, const Vector& q_read, const Vector& v_read) {
-    const long row = k / spec_.every;
-    out.q.row(row) = q_.transpose();
-    out.v.row(row) = v_.transpose();
-    out.tau.row(row) = tau_.transpose();
-    out.tau_cmd.row(row) = tau_cmd_.transpose();
-    if (spec_.measurement) {
-      out.q_read.row(row) = q_read.transpose();
-      out.v_read.row(row) = v_read.transpose();
-    }
-    if (out.gains.cols()) controller_->log_gains(out.gains.row(row).data());
-    out.rows = row + 1;
-    if (within(q_, spec_.position_limit) && within(v_, spec_.velocity_limit) &&
-        within(tau_cmd_, spec_.torque_limit))
-      return true;
-    out.status = RunOutput::LEFT_LIMITS;
-    return false;
-  }
-
-  void reference_at(long k) { sample_reference(spec_.reference, static_cast<double>(k) * spec_.dt, ref_); }
-
-  // Zero-order hold: torque and one adaptation step per sample; the plant (torque sources or the
-  // hydraulic bench) holds the command and advances over the period.
-  template <class Drive>
-  void sampled(RunOutput& out, Drive& drive) {
-    const double dt = spec_.dt;
-    static const MeasurementSpec exact;
-    Sensor sensor(spec_.measurement ? *spec_.measurement : exact, dt, n_);
-    size_t change = plant_.load_payload_at_step(0, 0);
-    drive.start();
-    for (long k = 0; k < spec_.steps; ++k) {
-      const double t = static_cast<double>(k) * dt;
-      reference_at(k);
-      const Vector* q_read = &q_;
-      const Vector* v_read = &v_;
-      if (spec_.measurement) {
-        sensor.measure(k, q_, q_read_, v_read_);
-        q_read = &q_read_;
-        v_read = &v_read_;
-      }
-      controller_->torque(t, *q_read, *v_read, ref_, tau_cmd_);
-      tau_ = drive.hold(tau_cmd_, dt);
-      if (k % spec_.every == 0) {
-        drive.record(out.hydraulics, k / spec_.every);
-        if (!record(out, k, *q_read, *v_read)) return;
-      }
-      if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_cmd_);
-      change = plant_.load_payload_at_step(k, change);
-      drive.advance(t, q_, v_, dt, spec_.substeps);
-    }
-  }
-
-  // The control law inside the integrator, the weights held over each control interval.
-  void continuous(RunOutput& out) {
-    const double dt = spec_.dt;
-    const IntegratorSpec& method = spec_.integrator;
-    const IntegratorSpec::Method kind = integration_method(method);
-    DormandPrince45 dp45(method, n_);
-    Rosenbrock2 ros2(method, n_);
-    FixedStepRK4 rk4(method, n_);
-    const ActuatorSpec& actuators = spec_.plant.actuators;
-    size_t change = 0;
-    auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
-      sample_reference(spec_.reference, t, stage_ref_);
-      controller_->torque(t, q, v, stage_ref_, stage_tau_);
-      if (actuators.limited) clip_torque(actuators, stage_tau_, stage_tau_);
-      plant_.accel(q, v, stage_tau_, a, held);
-    };
-    auto explicit_loop = [&](double t, const Vector& q, const Vector& v, Vector& a) {
-      closed_loop(t, q, v, a, nullptr);
-    };
-    for (long k = 0; k < spec_.steps; ++k) {
-      const double t = static_cast<double>(k) * dt;
-      reference_at(k);
-      change = plant_.load_payload_at_step(k, change);
-      controller_->torque(t, q_, v_, ref_, tau_cmd_);
-      if (actuators.limited) clip_torque(actuators, tau_cmd_, tau_); else tau_ = tau_cmd_;
-      if (k % spec_.every == 0 && !record(out, k, q_, v_)) break;
-      plant_.accel(q_, v_, tau_, a0_);
-      q_next_ = q_;
-      v_next_ = v_;
-      const double t_end = static_cast<double>(k + 1) * dt;
-      if (kind == IntegratorSpec::DP45) {
-        if (!dp45.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, out.failure)) {
-          out.status = RunOutput::STEP_FAILED;
-          break;
-        }
-      } else if (kind == IntegratorSpec::ROS2) {
-        if (!ros2.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, plant_.mass(), out.failure)) {
-          out.status = RunOutput::STEP_FAILED;
-          break;
-        }
-      } else {
-        rk4.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
-      }
-      if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_cmd_);
-      q_ = q_next_;
-      v_ = v_next_;
-    }
-    out.stats = kind == IntegratorSpec::ROS2 ? ros2.stats : kind == IntegratorSpec::RK4 ? rk4.stats : dp45.stats;
-  }
-
-  const RunSpec& spec_;
-  int n_;
-  Plant plant_;
-  AnyController controller_;
-  Vector q_, v_, tau_, tau_cmd_;
-  ReferenceSample ref_, stage_ref_;
-  Vector stage_tau_, q_read_, v_read_, q_next_, v_next_, a0_;
-};
-
-inline RunOutput simulate(const RunSpec& spec) {
-  check_spec(spec);
-  return Simulation(spec).run();
-}
+// Run one specification to its end, or to its first divergence (simulation.cpp).
+RunOutput simulate(const RunSpec& spec);
 
 // Many runs on a pool of `threads` threads; each run has its own workspace (pinocchio::Data,
 // integrator stages, weights, logs) over its shared, immutable specification and models.
-inline std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads) {
-  for (const RunSpec* spec : specs) check_spec(*spec);
-  std::vector<RunOutput> outputs(specs.size());
-  std::vector<std::exception_ptr> errors(specs.size());
-  std::atomic<size_t> next{0};
-  auto worker = [&]() {
-    for (size_t i = next++; i < specs.size(); i = next++) {
-      try {
-        outputs[i] = Simulation(*specs[i]).run();
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    }
-  };
-  const int count = std::max(1, std::min<int>(threads, static_cast<int>(specs.size())));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < count; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
-  for (const auto& error : errors)
-    if (error) std::rethrow_exception(error);
-  return outputs;
-}
+std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads);
+
+// The bare Pinocchio work of one closed-loop evaluation, two rnea and one aba, `evaluations` times.
+void pinocchio_work(const RobotModel& plant, const RobotModel& nominal, const Vector& q, const Vector& v,
+                    const Vector& tau, long evaluations);
 
 }  // namespace nnsmc

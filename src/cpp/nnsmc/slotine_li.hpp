@@ -4,12 +4,7 @@
 //   Y(q, v, v_r, a_r) = Y_rnea(q, v - s/2, a_r) - Y_rnea,0(q, s/2, 0)   (polarization, v - v_r = s).
 #pragma once
 
-#include <algorithm>
-
-#include <Eigen/Eigenvalues>
-#include <pinocchio/algorithm/regressor.hpp>
-
-#include "controller.hpp"
+#include "model.hpp"
 
 namespace nnsmc {
 
@@ -29,89 +24,5 @@ struct SlotineLiState {
   Vector parameters;  // theta (10 nb)
 };
 NNSMC_FIELDS(SlotineLiState, parameters)
-
-// Project each body's dynamic parameters onto J >= min_eigenvalue, m >= min_mass, in place
-// (slotine_li.project_consistent); consistent bodies are left bit-for-bit unchanged.
-inline void project_consistent(Vector& p, double min_mass, double min_eigenvalue) {
-  using Matrix4 = Eigen::Matrix4d;
-  for (Eigen::Index b = 0; b < p.size() / 10; ++b) {
-    double* x = p.data() + 10 * b;
-    Eigen::Matrix3d inertia;
-    inertia << x[4], x[5], x[7], x[5], x[6], x[8], x[7], x[8], x[9];
-    const double trace = inertia(0, 0) + inertia(1, 1) + inertia(2, 2);
-    Matrix4 J = Matrix4::Zero();
-    J.topLeftCorner<3, 3>() = (0.5 * trace) * Eigen::Matrix3d::Identity() - inertia;
-    J(0, 3) = J(3, 0) = x[1];
-    J(1, 3) = J(3, 1) = x[2];
-    J(2, 3) = J(3, 2) = x[3];
-    J(3, 3) = x[0];
-    Eigen::SelfAdjointEigenSolver<Matrix4> solver(J);
-    const Eigen::Vector4d& eigenvalues = solver.eigenvalues();  // ascending
-    if (!(eigenvalues[0] < min_eigenvalue || x[0] < min_mass)) continue;
-    const Matrix4& V = solver.eigenvectors();
-    Matrix4 projected = V * eigenvalues.cwiseMax(min_eigenvalue).asDiagonal() * V.transpose();
-    projected(3, 3) = std::max(projected(3, 3), min_mass);
-    const Eigen::Matrix3d sigma =
-        0.5 * (projected.topLeftCorner<3, 3>() + projected.topLeftCorner<3, 3>().transpose());
-    const Eigen::Matrix3d I = sigma.trace() * Eigen::Matrix3d::Identity() - sigma;
-    x[0] = projected(3, 3);
-    for (int k = 0; k < 3; ++k) x[1 + k] = 0.5 * (projected(k, 3) + projected(3, k));
-    x[4] = I(0, 0), x[5] = I(0, 1), x[6] = I(1, 1), x[7] = I(0, 2), x[8] = I(1, 2), x[9] = I(2, 2);
-  }
-}
-
-class SlotineLi final : public Controller {
- public:
-  SlotineLi(const SlotineLiSpec& spec, ModelHandle nominal)
-      : spec_(spec),
-        robot_(std::move(nominal)),
-        data_(robot_->model),
-        data_no_gravity_(robot_->model_no_gravity),
-        theta_(spec.parameters),
-        n_(robot_->nv()),
-        s_(n_), edot_(n_), a_(n_), half_(n_), velocity_(n_), zero_(Vector::Zero(n_)),
-        Y_(n_, theta_.size()), gradient_(theta_.size()) {}
-
-  void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
-              Vector& tau) override {
-    regressor(q, v, ref);
-    tau.noalias() = Y_ * theta_;
-    tau -= spec_.damping.cwiseProduct(s_);
-  }
-
-  void update(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
-              const Vector&) override {
-    regressor(q, v, ref);
-    gradient_.noalias() = Y_.transpose() * s_;  // Y^T s
-    theta_ -= (spec_.dt * spec_.adaptation_gain).cwiseProduct(gradient_);
-    project_consistent(theta_, spec_.min_mass, spec_.min_eigenvalue);
-  }
-
-  int gain_width() const override { return spec_.log_masses ? n_ : 0; }
-  void log_gains(double* row) const override {
-    for (int j = 0; j < n_; ++j) row[j] = theta_[10 * j];
-  }
-  SlotineLiState final_state() const { return {theta_}; }
-
- private:
-  void regressor(const Vector& q, const Vector& v, const ReferenceSample& ref) {
-    slope_surface(spec_.slope, q, v, ref, s_, edot_);
-    a_ = ref.a - spec_.slope.cwiseProduct(edot_);  // a_r
-    half_.noalias() = 0.5 * s_;
-    velocity_.noalias() = v - half_;
-    Y_ = pinocchio::computeJointTorqueRegressor(robot_->model, data_, q, velocity_, a_);
-    Y_ -= pinocchio::computeJointTorqueRegressor(robot_->model_no_gravity, data_no_gravity_, q,
-                                                 half_, zero_);
-  }
-
-  const SlotineLiSpec& spec_;
-  ModelHandle robot_;
-  Data data_, data_no_gravity_;
-  Vector theta_;
-  int n_;
-  Vector s_, edot_, a_, half_, velocity_, zero_;
-  Matrix Y_;
-  Vector gradient_;
-};
 
 }  // namespace nnsmc

@@ -4,7 +4,10 @@
 // rnea, computeGeneralizedGravity and computeCoriolisMatrix forward any vector as an Eigen::Ref to
 // their instantiation by themselves; aba and crba are instantiated for Eigen::Ref<const VectorXd>
 // arguments and an explicit Convention only, so a VectorXd argument would compile them inline.
-// computeJointTorqueRegressor is instantiated for VectorXd arguments, as slotine_li.hpp calls it.
+// computeJointTorqueRegressor is instantiated for VectorXd arguments, but regressor.hxx defines it
+// `inline`, and GCC instantiates an inline function in sight of its definition in spite of an
+// extern template declaration (about 20 s of CPU and 1.1 GB more memory, measured): so its
+// declaration is repeated here, and no unit includes regressor.hpp.
 // Check with `nm -C` on the objects: no pinocchio::impl::*Step* symbol may be defined there.
 #pragma once
 
@@ -13,6 +16,19 @@
 #include <pinocchio/algorithm/rnea.hpp>
 
 #include "../model.hpp"
+
+namespace pinocchio {
+
+// As declared in pinocchio/algorithm/regressor.hpp (without `inline`, which does not enter the
+// symbol): the definition comes from libpinocchio_default.so.
+template <typename Scalar, int Options, template <typename, int> class JointCollectionTpl,
+          typename ConfigVectorType, typename TangentVectorType1, typename TangentVectorType2>
+typename DataTpl<Scalar, Options, JointCollectionTpl>::MatrixXs& computeJointTorqueRegressor(
+    const ModelTpl<Scalar, Options, JointCollectionTpl>& model, DataTpl<Scalar, Options, JointCollectionTpl>& data,
+    const Eigen::MatrixBase<ConfigVectorType>& q, const Eigen::MatrixBase<TangentVectorType1>& v,
+    const Eigen::MatrixBase<TangentVectorType2>& a);
+
+}  // namespace pinocchio
 
 namespace nnsmc::dynamics {
 
@@ -37,6 +53,13 @@ inline const pinocchio::Data::RowMatrixXs& minverse(const Model& model, Data& da
                                                     const ConstRef& zero) {
   pinocchio::aba(model, data, q, zero, zero, pinocchio::Convention::WORLD);
   return pinocchio::computeMinverse(model, data);
+}
+
+// The joint torque regressor Y(q, v, a) [N m per dynamic parameter], tau = Y theta.
+inline const Matrix& joint_torque_regressor(const Model& model, Data& data, const Vector& q, const Vector& v,
+                                            const Vector& a) {
+  return pinocchio::computeJointTorqueRegressor<double, 0, pinocchio::JointCollectionDefaultTpl, Vector, Vector,
+                                                Vector>(model, data, q, v, a);
 }
 
 }  // namespace nnsmc::dynamics

@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "model.hpp"
+#include "../model.hpp"
 
 namespace nnsmc {
 

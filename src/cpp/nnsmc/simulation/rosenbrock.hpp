@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "function_ref.hpp"
 #include "integrators.hpp"
 
 namespace nnsmc {
@@ -41,6 +42,9 @@ inline void lu_solve(const Matrix& lu, const Eigen::VectorXi& pivots, Vector& x)
   }
 }
 
+// accel(t, q, v, a, sign): sign nullptr for the true plant, else the Coulomb sign to hold.
+using HeldAccel = function_ref<void(double, const Vector&, const Vector&, Vector&, const Vector*)>;
+
 class Rosenbrock2 {
  public:
   static inline const double gamma = 1.0 + 1.0 / std::sqrt(2.0);  // as Python's ROS2_GAMMA
@@ -56,9 +60,7 @@ class Rosenbrock2 {
 
   IntegrationStats stats;
 
-  // accel(t, q, v, a, sign): sign nullptr for the true plant, else the Coulomb sign to hold.
-  template <class Accel>
-  bool advance(Accel&& accel, double t, double t_end, Vector& q, Vector& v, const Vector& a,
+  bool advance(HeldAccel accel, double t, double t_end, Vector& q, Vector& v, const Vector& a,
                double payload, StepFailure& failure) {
     const int n = n_;
     y_ << q, v;
@@ -127,8 +129,7 @@ class Rosenbrock2 {
 
  private:
   // Forward differences of (q, v) -> (v, accel) at (t, y_), the friction sign held at sign(v).
-  template <class Accel>
-  void refresh(Accel&& accel, double t, const Vector& a) {
+  void refresh(HeldAccel accel, double t, const Vector& a) {
     const int n = n_;
     base_ = a;  // `a` may alias a_, which the evaluations below overwrite
     for (int i = 0; i < n; ++i) sign_[i] = sign(y_[n + i]);

@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "model.hpp"
+#include <memory>
+
+#include "../model.hpp"
 #include "sliding_surface.hpp"
 
 namespace nnsmc {

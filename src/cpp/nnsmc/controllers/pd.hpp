@@ -1,0 +1,30 @@
+// Joint-space PD, eq. (7), with and without gravity compensation. Twin of controllers/pd.py.
+#pragma once
+
+#include "../pd.hpp"
+#include "computed_torque.hpp"
+#include "controller.hpp"
+
+namespace nnsmc {
+
+class PD final : public Controller {
+ public:
+  PD(const PDSpec& spec, ModelHandle nominal) : spec_(spec), dynamics_(std::move(nominal)) {}
+
+  void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
+              Vector& tau) override {
+    if (spec_.gravity) {
+      dynamics_.gravity(q, tau);
+      tau += spec_.kp.cwiseProduct(ref.q - q);
+      tau += spec_.kd.cwiseProduct(ref.v - v);
+    } else {
+      tau = spec_.kp.cwiseProduct(ref.q - q) + spec_.kd.cwiseProduct(ref.v - v);
+    }
+  }
+
+ private:
+  const PDSpec& spec_;
+  ComputedTorque dynamics_;
+};
+
+}  // namespace nnsmc

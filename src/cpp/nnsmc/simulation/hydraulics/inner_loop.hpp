@@ -1,0 +1,58 @@
+// From a joint-torque command to a valve command: the torque loop with load-velocity compensation
+// and the direct mode (static flow inverse). Twin of simulation/hydraulics/inner_loop.py, where the
+// derivation is.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "../../hydraulics/inner_loop.hpp"
+#include "chamber.hpp"
+#include "servo_valve.hpp"
+
+namespace nnsmc {
+
+// One actuator's constants and its state at an evaluation of the right-hand side.
+struct ActuatorPoint {
+  double area_a, area_b, leakage;  // [m^2 or m^3/rad], [m^3/(s Pa)]
+  double jacobian, ydot, p_a, p_b, volume_a, volume_b;
+};
+
+// actuator_force: F = tau / J, with |J| kept above 1e-4 and its sign.
+inline double actuator_force(double tau, double jacobian) {
+  const double safe = (jacobian >= 0.0 ? 1.0 : -1.0) * std::max(std::abs(jacobian), 1e-4);
+  return tau / safe;
+}
+
+// InnerLoop._direct: the opening that passes the steady flow at the pressures that give F*.
+inline double direct_command(const FluidSpec& fluid, const ValveSpec& valve, const ActuatorPoint& a,
+                             double force_ref) {
+  const double ps = fluid.supply_pressure, pt = fluid.tank_pressure;
+  const double mid = 0.5 * (ps + pt);
+  const double shift = (force_ref - mid * (a.area_a - a.area_b)) / (a.area_a + a.area_b);
+  const double p_a = std::min(std::max(mid + shift, pt), ps);
+  const double p_b = std::min(std::max(mid - shift, pt), ps);
+  const double flow = a.area_a * a.ydot + a.leakage * (p_a - p_b);
+  return valve_opening_for(valve, flow, p_a, p_b, ps, pt, a.area_b / a.area_a);
+}
+
+// InnerLoop.command: the valve command u (fraction of full opening, unsaturated).
+inline double inner_loop_command(const InnerLoopSpec& loop, const FluidSpec& fluid, const ValveSpec& valve,
+                                 const ActuatorPoint& a, double tau_ref) {
+  const double force_ref = actuator_force(tau_ref, a.jacobian);
+  if (loop.direct) return direct_command(fluid, valve, a, force_ref);
+  const double a_a = a.area_a, a_b = a.area_b, beta = fluid.bulk_modulus;
+  const double force = a_a * a.p_a - a_b * a.p_b;
+  double wanted = loop.force_bandwidth * (force_ref - force) / beta;
+  wanted = wanted + a.ydot * (a_a * a_a / a.volume_a + a_b * a_b / a.volume_b);
+  const double leakage = a.leakage * (a.p_a - a.p_b);
+  wanted = wanted + leakage * (a_a / a.volume_a + a_b / a.volume_b);
+  const double ps = fluid.supply_pressure, pt = fluid.tank_pressure, tr = valve.transition_pressure;
+  const bool forward = wanted >= 0.0;
+  const double g_a = std::abs(signed_sqrt(forward ? ps - a.p_a : a.p_a - pt, tr));
+  const double g_b = std::abs(signed_sqrt(forward ? a.p_b - pt : ps - a.p_b, tr));
+  const double gain = valve.flow_coefficient * (a_a * g_a / a.volume_a + a_b * g_b / a.volume_b);
+  return wanted / std::max(gain, 1e-12);
+}
+
+}  // namespace nnsmc

@@ -1,0 +1,61 @@
+// The true plant, eq. (1): the robot carrying the current payload, joint friction, forward dynamics
+// by aba. Twin of simulation/plant.py; the definitions are in plants.cpp.
+#pragma once
+
+#include "../plant.hpp"
+#include "integrators.hpp"
+
+namespace nnsmc {
+
+class Plant {
+ public:
+  explicit Plant(const PlantSpec& spec);
+
+  // Plant.load_payload and PayloadAttachment.loaded: the carrying body plus the payload's inertia.
+  void load_payload(double mass);
+
+  // The payload changes due at control period k, from the change after `next` on; returns the
+  // index of the next change still ahead.
+  size_t load_payload_at_step(long k, size_t next);
+
+  double mass() const { return mass_; }
+
+  // qddot = M^-1 (tau - tau_f - C v - G) with the loaded payload [rad/s^2]; with `held` the
+  // Coulomb term uses that sign instead of sign(v) (a Jacobian, rosenbrock.hpp).
+  void accel(const Vector& q, const Vector& v, const Vector& tau, Vector& out, const Vector* held = nullptr);
+
+ private:
+  const PlantSpec& spec_;
+  Model model_;  // this run's copy: its payload body changes during the run
+  Data data_;
+  Inertia body_;
+  Vector tau_;
+  double mass_ = 0.0;
+  bool has_friction_ = false;
+};
+
+struct HydraulicLog;
+
+// Plant.start, hold and advance of plant.py for torque sources: the actuator limits, the torque
+// held over the control period, `substeps` RK4 steps. The sampled loop's other drive is the
+// HydraulicPlant of hydraulics/plant.hpp.
+class TorqueSources {
+ public:
+  TorqueSources(Plant& plant, const ActuatorSpec& actuators, int n);
+
+  void start() { tau_.setZero(); }
+
+  const Vector& hold(const Vector& tau_cmd, double dt);
+
+  void record(HydraulicLog&, long) const {}  // no extra signals
+
+  void advance(double t, Vector& q, Vector& v, double dt, int substeps);
+
+ private:
+  Plant& plant_;
+  const ActuatorSpec& actuators_;
+  Vector tau_;
+  RK4 rk4_;
+};
+
+}  // namespace nnsmc
