@@ -1,18 +1,18 @@
 // The plants' translation unit: the rigid plant's dynamics (aba through the library, friction,
 // payload), the torque sources and the hydraulic plant (simulation/plant.hpp,
-// simulation/hydraulics/plant.hpp declare them).
+// plant/hydraulics/plant.hpp declare them).
 #include <algorithm>
 #include <cmath>
 
 #include "nnsmc/model/dynamics.hpp"
-#include "nnsmc/simulation/actuators.hpp"
-#include "nnsmc/simulation/hydraulics/chamber.hpp"
-#include "nnsmc/simulation/hydraulics/cylinder_actuator.hpp"
-#include "nnsmc/simulation/hydraulics/end_stop.hpp"
-#include "nnsmc/simulation/hydraulics/inner_loop.hpp"
-#include "nnsmc/simulation/hydraulics/plant.hpp"
-#include "nnsmc/simulation/hydraulics/servo_valve.hpp"
-#include "nnsmc/simulation/plant.hpp"
+#include "nnsmc/plant/actuators.hpp"
+#include "nnsmc/plant/hydraulics/chamber.hpp"
+#include "nnsmc/plant/hydraulics/cylinder_actuator.hpp"
+#include "nnsmc/plant/hydraulics/end_stop.hpp"
+#include "nnsmc/plant/hydraulics/inner_loop.hpp"
+#include "nnsmc/plant/hydraulics/plant.hpp"
+#include "nnsmc/plant/hydraulics/servo_valve.hpp"
+#include "nnsmc/plant/plant.hpp"
 
 namespace nnsmc {
 

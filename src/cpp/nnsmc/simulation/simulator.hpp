@@ -7,12 +7,12 @@
 
 #include "../controllers/controller.hpp"
 #include "../simulator.hpp"
-#include "actuators.hpp"
-#include "hydraulics/plant.hpp"
-#include "integrators.hpp"
-#include "measurement.hpp"
-#include "plant.hpp"
-#include "rosenbrock.hpp"
+#include "../plant/actuators.hpp"
+#include "../plant/hydraulics/plant.hpp"
+#include "../plant/integrators.hpp"
+#include "../plant/measurement.hpp"
+#include "../plant/plant.hpp"
+#include "../plant/rosenbrock.hpp"
 
 namespace nnsmc {
 

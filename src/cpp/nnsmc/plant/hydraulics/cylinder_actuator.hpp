@@ -1,5 +1,5 @@
 // The joint-3 cylinder's kinematics, eq. (3)-(4) with the signed Jacobian. Twin of
-// simulation/hydraulics/cylinder_actuator.py (CylinderActuator.kinematics).
+// plant/hydraulics/cylinder_actuator.py (CylinderActuator.kinematics).
 #pragma once
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // The hydraulic plant: the rigid arm of plant.hpp driven by valve-controlled actuators, integrated
-// by RK4 inside each control period. Twin of simulation/hydraulics/plant.py (HydraulicPlant.terms,
+// by RK4 inside each control period. Twin of plant/hydraulics/plant.py (HydraulicPlant.terms,
 // rhs, hold, advance, signals), in the same order of operations; the state vector is
 // x = (q, v, p_a, p_b, x_v, x_v'), each block n long. The definitions are in plants.cpp.
 #pragma once

@@ -1,5 +1,5 @@
 // The servo valve: second-order spool and turbulent orifice flows. Twin of
-// simulation/hydraulics/servo_valve.py (the equations and their assumptions are documented there).
+// plant/hydraulics/servo_valve.py (the equations and their assumptions are documented there).
 #pragma once
 
 #include <algorithm>

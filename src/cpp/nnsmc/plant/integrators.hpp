@@ -1,4 +1,4 @@
-// One-step schemes on (q, qdot) for qddot = accel(t, q, qdot). Twin of simulation/integrators.py:
+// One-step schemes on (q, qdot) for qddot = accel(t, q, qdot). Twin of plant/integrators.py:
 // classical RK4 (fixed step) and Dormand-Prince 5(4) with FSAL and error-per-step control.
 #pragma once
 

@@ -1,5 +1,5 @@
 // The actuator chambers: pressure build-up with a constant bulk modulus, and the clamps at tank and
-// supply pressure. Twin of simulation/hydraulics/chamber.py.
+// supply pressure. Twin of plant/hydraulics/chamber.py.
 #pragma once
 
 #include "../../hydraulics/chamber.hpp"

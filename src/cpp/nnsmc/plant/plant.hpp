@@ -1,5 +1,5 @@
 // The true plant, eq. (1): the robot carrying the current payload, joint friction, forward dynamics
-// by aba. Twin of simulation/plant.py; the definitions are in plants.cpp.
+// by aba. Twin of plant/plant.py; the definitions are in plants.cpp.
 #pragma once
 
 #include "../plant.hpp"

@@ -1,4 +1,4 @@
-// Actuator limits: the torque the plant delivers for a command. Twin of simulation/actuators.py.
+// Actuator limits: the torque the plant delivers for a command. Twin of plant/actuators.py.
 #pragma once
 
 #include <algorithm>

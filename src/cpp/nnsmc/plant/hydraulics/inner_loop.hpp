@@ -1,5 +1,5 @@
 // From a joint-torque command to a valve command: the torque loop with load-velocity compensation
-// and the direct mode (static flow inverse). Twin of simulation/hydraulics/inner_loop.py, where the
+// and the direct mode (static flow inverse). Twin of plant/hydraulics/inner_loop.py, where the
 // derivation is.
 #pragma once
 

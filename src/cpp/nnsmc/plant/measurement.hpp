@@ -1,5 +1,5 @@
 // What the controller sees: encoder quantization, backward-difference velocity, optional first-order
-// filter, additive noise. Twin of simulation/measurement.py.
+// filter, additive noise. Twin of plant/measurement.py.
 #pragma once
 
 #include <cmath>
