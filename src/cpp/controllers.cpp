@@ -4,13 +4,8 @@
 #include <type_traits>
 #include <utility>
 
+#define NNSMC_CONTROLLER_CLASSES  // the laws' classes of nnsmc/controllers.hpp
 #include "nnsmc/controllers.hpp"
-#include "nnsmc/controllers/adaptive_smc.hpp"
-#include "nnsmc/controllers/nnsmc.hpp"
-#include "nnsmc/controllers/pd.hpp"
-#include "nnsmc/controllers/slotine_li.hpp"
-#include "nnsmc/controllers/smc.hpp"
-#include "nnsmc/controllers/super_twisting.hpp"
 
 namespace nnsmc {
 

@@ -1,8 +1,9 @@
-// The closed set of kernel controllers, twin of controllers/registry.py: each law's spec struct in
-// ControllerLaw (its `Law` names the class that runs it), each adapting law's state struct in
+// The closed set of kernel controllers, twin of controllers/registry.py, listed once: each law's
+// spec header, its class header (in the block only the controllers unit reads), its spec struct in
+// ControllerLaw (its `Law` names the class that runs it) and, if it adapts, its state struct in
 // ControllerState. The Python side moves a controller's kernel_spec() into the alternative of the
-// same name (nnsmc_pin.boundary); a new controller is its spec header (nnsmc/), its class header
-// (nnsmc/controllers/, included by controllers.cpp) and one entry in each list.
+// same name (nnsmc_pin.boundary). A new controller is its two headers and one line in each list
+// here (CONTRIBUTING.md).
 #pragma once
 
 #include <memory>
@@ -14,6 +15,17 @@
 #include "slotine_li.hpp"
 #include "smc.hpp"
 #include "super_twisting.hpp"
+
+// The laws' classes, for controllers.cpp alone (it defines NNSMC_CONTROLLER_CLASSES): no other
+// unit reads them, so editing a law rebuilds that unit only.
+#ifdef NNSMC_CONTROLLER_CLASSES
+#include "controllers/adaptive_smc.hpp"
+#include "controllers/nnsmc.hpp"
+#include "controllers/pd.hpp"
+#include "controllers/slotine_li.hpp"
+#include "controllers/smc.hpp"
+#include "controllers/super_twisting.hpp"
+#endif
 
 namespace nnsmc {
 
