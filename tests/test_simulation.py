@@ -423,6 +423,11 @@ def test_a_result_records_its_engine_and_build_through_npz(tmp_path, robot, pape
     assert result.build["package"] == __version__
     assert result.build["pinocchio"] == pin.__version__, "native checks its build against pin"
     assert set(result.build) == {"package", "pinocchio", "compiler"}
+    compiler = result.build["compiler"]
+    if engine == "native":  # CMAKE_CXX_COMPILER_ID and _VERSION, e.g. "GNU 12.2.0"
+        assert isinstance(compiler, str) and compiler.split()[-1][0].isdigit(), compiler
+    else:
+        assert compiler is None
     path = result.save_npz(tmp_path / "run.npz")
     loaded = SimulationResult.load_npz(path)
     assert (loaded.engine, loaded.build) == (engine, result.build)
