@@ -29,7 +29,8 @@ from nnsmc_pin.boundary import (
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.controllers.smc import SlidingModeController, SMCSpec
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4, IntegrationStats
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.simulation import native

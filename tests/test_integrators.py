@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import ConfigurationError, SimulationDivergedError, load_robot
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.integrator_table import integrator_from_table
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.integrators import FixedStepRK4
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.plant.runge_kutta import DP5_STABILITY_LIMIT, dp45_step, integrate, rk4_state_step
 

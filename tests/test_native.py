@@ -27,8 +27,9 @@ from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.nominal import NominalModel
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.friction import JointFriction
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.integrators import FixedStepRK4
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant

@@ -8,8 +8,8 @@ import pytest
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.integrator_table import integrator_from_table
-from nnsmc_pin.plant.integrators import DormandPrince45
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2, lu_factor, lu_solve
 from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import simulate

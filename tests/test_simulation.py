@@ -16,7 +16,8 @@ from nnsmc_pin import (
 )
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.controllers.smc import SlidingModeController
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.integrators import FixedStepRK4
 from nnsmc_pin.plant.measurement import PAPER_ENCODER_COUNTS, MeasurementModel
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.simulation.resolved_run import build_plant

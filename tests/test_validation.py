@@ -9,7 +9,8 @@ import pytest
 
 from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.integrators import FixedStepRK4
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.schema import Invalid, integer, number
 from nnsmc_pin.validation import check_scalar

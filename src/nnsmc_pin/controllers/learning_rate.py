@@ -35,10 +35,10 @@ from nnsmc_pin.controllers.adaptation import (
 )
 from nnsmc_pin.controllers.base import scalar_parameter
 from nnsmc_pin.controllers.gradient import DEFAULT_GRADIENT_PATH, descent_step, require_feedforward
-from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController, initial_weights
+from nnsmc_pin.controllers.nnsmc import NeuralSlidingModeController
 from nnsmc_pin.controllers.sensitivity import PlantSensitivity
 from nnsmc_pin.controllers.table2 import TABLE2_OFFSET_INPUT
-from nnsmc_pin.controllers.weights import WeightBox, weight_block
+from nnsmc_pin.controllers.weights import WeightBox, initial_weights, weight_block
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.validation import positive_time

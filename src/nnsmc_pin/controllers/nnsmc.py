@@ -39,7 +39,7 @@ from nnsmc_pin.controllers.adaptation import (
     GradientAdaptation,
     default_learning_rates,
 )
-from nnsmc_pin.controllers.base import Controller, gain_vector, scalar_parameter
+from nnsmc_pin.controllers.base import Controller, scalar_parameter
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.gradient import DEFAULT_GRADIENT_PATH
 from nnsmc_pin.controllers.sensitivity import (
@@ -50,42 +50,14 @@ from nnsmc_pin.controllers.sensitivity import (
 )
 from nnsmc_pin.controllers.sliding_surface import sliding_surface, slope_surface
 from nnsmc_pin.controllers.table2 import (
-    TABLE2_LAMBDA2,
-    TABLE2_OFFSET_GAIN,
     TABLE2_OFFSET_INPUT,
-    TABLE2_ROBUST_GAIN,
-    TABLE2_SLOPE,
-    TABLE2_SWITCHING_GAIN,
-    table2_gain,
 )
-from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox
+from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox, initial_weights
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 
 Vector = NDArray[np.float64]
-
-
-def initial_weights(
-    n: int,
-    lambda1: ArrayLike | None = None,
-    lambda2: ArrayLike | None = None,
-    k1: ArrayLike | None = None,
-    k2: ArrayLike | None = None,
-    k3: ArrayLike | None = None,
-) -> NNSMCWeights:
-    """Validated initial NNSMC weights of ``n`` joints; None selects the Table 2 value.
-
-    Raises:
-        ConfigurationError: A weight of the wrong shape, non-finite, negative, or a zero slope.
-    """
-    return NNSMCWeights.from_gains(
-        gain_vector(table2_gain(lambda1, TABLE2_SLOPE, "lambda1", n), "lambda1", n),
-        gain_vector(table2_gain(lambda2, TABLE2_LAMBDA2, "lambda2", n), "lambda2", n),
-        gain_vector(table2_gain(k1, TABLE2_ROBUST_GAIN, "k1", n), "k1", n, allow_zero=True),
-        gain_vector(table2_gain(k2, TABLE2_SWITCHING_GAIN, "k2", n), "k2", n, allow_zero=True),
-        gain_vector(table2_gain(k3, TABLE2_OFFSET_GAIN, "k3", n), "k3", n, allow_zero=True),
-    )
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from nnsmc_pin.controllers.base import gain_vector
+from nnsmc_pin.controllers.table2 import (
+    TABLE2_LAMBDA2,
+    TABLE2_OFFSET_GAIN,
+    TABLE2_ROBUST_GAIN,
+    TABLE2_SLOPE,
+    TABLE2_SWITCHING_GAIN,
+    table2_gain,
+)
 from nnsmc_pin.exceptions import ConfigurationError
 
 Vector = NDArray[np.float64]
@@ -173,3 +182,25 @@ def weight_block(value: ArrayLike, name: str, n: int) -> Block:
     if not np.all(np.isfinite(block)):
         raise ConfigurationError(f"{name} must be finite, got {block}.")
     return block
+
+
+def initial_weights(
+    n: int,
+    lambda1: ArrayLike | None = None,
+    lambda2: ArrayLike | None = None,
+    k1: ArrayLike | None = None,
+    k2: ArrayLike | None = None,
+    k3: ArrayLike | None = None,
+) -> NNSMCWeights:
+    """Validated initial NNSMC weights of ``n`` joints; None selects the Table 2 value.
+
+    Raises:
+        ConfigurationError: A weight of the wrong shape, non-finite, negative, or a zero slope.
+    """
+    return NNSMCWeights.from_gains(
+        gain_vector(table2_gain(lambda1, TABLE2_SLOPE, "lambda1", n), "lambda1", n),
+        gain_vector(table2_gain(lambda2, TABLE2_LAMBDA2, "lambda2", n), "lambda2", n),
+        gain_vector(table2_gain(k1, TABLE2_ROBUST_GAIN, "k1", n), "k1", n, allow_zero=True),
+        gain_vector(table2_gain(k2, TABLE2_SWITCHING_GAIN, "k2", n), "k2", n, allow_zero=True),
+        gain_vector(table2_gain(k3, TABLE2_OFFSET_GAIN, "k3", n), "k3", n, allow_zero=True),
+    )

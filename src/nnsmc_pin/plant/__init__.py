@@ -9,9 +9,10 @@ limits, eq. 1), the hydraulic bench that drives the same arm through valves and 
 """
 
 from nnsmc_pin.plant.actuators import ActuatorLimits
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.integrator_table import integrator_from_table
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4, IntegrationStats, Integrator
+from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats, Integrator
 from nnsmc_pin.plant.measurement import (
     PAPER_ENCODER_COUNTS,
     MeasurementModel,

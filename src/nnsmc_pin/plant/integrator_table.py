@@ -12,7 +12,8 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.plant.integrators import DormandPrince45, FixedStepRK4, Integrator
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.integrators import FixedStepRK4, Integrator
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.schema import (
     REQUIRED,

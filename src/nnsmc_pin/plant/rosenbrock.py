@@ -25,7 +25,7 @@ so the discontinuity is stepped over by the error control, as Dormand-Prince doe
 implicit Radau and BDF, which iterate to convergence, stall at such a reversal instead (measured
 on paper-sim: at t = 10.0000173 s).
 
-Step-size control is that of :class:`~nnsmc_pin.plant.integrators.DormandPrince45` with the
+Step-size control is that of :class:`~nnsmc_pin.plant.dormand_prince.DormandPrince45` with the
 exponent of a first-order error estimate, ``h_new = h min(max_factor, max(min_factor, safety
 norm^(-1/2)))``, and the step never crosses a control instant. The default tolerances,
 ``rtol = 1e-4`` and ``atol = (1e-6 rad, 1e-3 rad/s)``, let paper-sim take one step per 1 ms control

@@ -39,13 +39,15 @@ from nnsmc_pin.boundary import KernelUnsupported, from_kernel, kernel_spec_of, t
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
 from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
-from nnsmc_pin.plant.integrators import DormandPrince45, IntegrationStats, IntegratorSpec
+from nnsmc_pin.plant.integrators import IntegrationStats, IntegratorSpec
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
-from nnsmc_pin.simulation.resolved_run import RunLog, SimulationSpec, assemble_result
+from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
+from nnsmc_pin.simulation.run_log import RunLog, assemble_result
 from nnsmc_pin.validation import check_scalar
 
 _IMPORT_ERROR: str | None = None

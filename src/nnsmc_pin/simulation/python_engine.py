@@ -52,12 +52,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import SimulationDivergedError
-from nnsmc_pin.simulation.resolved_run import (
-    RunLog,
-    SimulationSpec,
-    assemble_result,
-)
+from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
+from nnsmc_pin.simulation.run_log import RunLog, assemble_result
 from nnsmc_pin.trajectory import (
     ReferenceSample,
     SinusoidalReference,

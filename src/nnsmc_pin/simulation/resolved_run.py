@@ -11,13 +11,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple, cast
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
@@ -28,7 +28,7 @@ from nnsmc_pin.plant.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.scenario.file_format import SIMULATION_MODES
 from nnsmc_pin.scenario.scenario import Scenario
-from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.simulation.run_metadata import controller_parameters, plant_metadata
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
 from nnsmc_pin.validation import check_scalar, finite_array, positive_time, whole_multiple
 
@@ -91,13 +91,6 @@ def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
         return HydraulicPlant(robot, scenario.hydraulics, scenario.payload, friction)
     actuators = ActuatorLimits.of(robot, scenario.torque_limit, scenario.rate_limit)
     return Plant(robot, scenario.payload, friction, actuators)
-
-
-DIVERGENCE_HINT = (
-    "A sampled loop with a large gain on a small inertia is unstable when gain * dt / M_ii > 2: "
-    "reduce dt, use mode='continuous' (the control law inside the integrator), or lower the gains."
-)
-"""How to fix a loop whose state or torque left its bounds; ends the divergence message."""
 
 
 class RunTiming(NamedTuple):
@@ -278,208 +271,8 @@ def resolve_run(
         q0=q_start[0] if q0 is None else finite_array(q0, "q0", (nv,)).copy(),
         v0=v_start[0] if v0 is None else finite_array(v0, "v0", (nv,)).copy(),
         adapt=not freeze_adaptation,
-        metadata={**_metadata(plant), "controller": controller_parameters(controller)},
+        metadata={**plant_metadata(plant), "controller": controller_parameters(controller)},
     )
-
-
-def assemble_result(spec: SimulationSpec, log: RunLog) -> SimulationResult:
-    """The :class:`SimulationResult` of a finished run from its log, for either engine."""
-    timing = spec.timing
-    ref_rows = np.arange(spec.rows) * timing.every
-    q_ref, v_ref, _ = reference_table(spec.reference, ref_rows * timing.dt)
-    first_steps, masses = spec.plant.payload.changes(timing.dt, timing.steps)
-    levels = np.searchsorted(first_steps, ref_rows, side="right") - 1
-    controller = spec.controller
-    return SimulationResult(
-        t=cast("NDArray[np.float64]", ref_rows * timing.dt),
-        q=log.q,
-        v=log.v,
-        q_ref=q_ref,
-        v_ref=v_ref,
-        tau=log.tau,
-        tau_cmd=log.tau_cmd,
-        torque_limit=spec.plant.actuators.torque,
-        payload_mass=masses[levels],
-        gains=log.gains,
-        controller=getattr(controller, "name", type(controller).__name__),
-        scenario=spec.scenario,
-        dt=timing.dt,
-        mode=timing.mode,
-        log_period=timing.every * timing.dt,
-        q_measured=log.q_read,
-        v_measured=log.v_read,
-        signals=log.signals,
-        metadata={
-            **spec.metadata,
-            "initial_gains": {
-                name: np.asarray(value).tolist() for name, value in log.initial_gains.items()
-            },
-        },
-    )
-
-
-@dataclass
-class RunLog:
-    """The logged histories of a run, one row per logged sample; either engine fills one.
-
-    Attributes:
-        q: True joint positions [rad]. Shape (rows, nv).
-        v: True joint velocities [rad/s]. Shape (rows, nv).
-        tau: Applied torques [N m], the commands after the actuator limits. Shape (rows, nv).
-        tau_cmd: Commanded torques [N m], the controller's output. Shape (rows, nv).
-        q_read: Positions the controller read [rad], with a measurement model. Shape (rows, nv).
-        v_read: Velocities the controller read [rad/s], likewise.
-        gains: Adapted weights by name, each shape (rows, ...).
-        checked: Rows already checked for divergence.
-        initial_gains: The adapted weights before the first sample.
-        signals: Extra signals of the plant by name (the hydraulic plant's pressures, spools),
-            each shape (rows, ...).
-    """
-
-    q: Vector
-    v: Vector
-    tau: Vector
-    tau_cmd: Vector
-    q_read: Vector | None
-    v_read: Vector | None
-    gains: dict[str, Vector]
-    checked: int = 0
-    initial_gains: dict[str, Vector] = field(default_factory=dict)
-    signals: dict[str, Vector] = field(default_factory=dict)
-
-    @classmethod
-    def empty(cls, rows: int, nv: int, measured: bool) -> RunLog:
-        """Preallocated histories of ``rows`` samples."""
-        return cls(
-            np.empty((rows, nv)),
-            np.empty((rows, nv)),
-            np.empty((rows, nv)),
-            np.empty((rows, nv)),
-            np.empty((rows, nv)) if measured else None,
-            np.empty((rows, nv)) if measured else None,
-            {},
-        )
-
-    def record(
-        self,
-        row: int,
-        q: Vector,
-        v: Vector,
-        tau: Vector,
-        tau_cmd: Vector,
-        gains: dict[str, Vector],
-        q_read: Vector,
-        v_read: Vector,
-    ) -> None:
-        """Write one logged sample; ``gains`` are the weights that produced ``tau_cmd``."""
-        self.q[row] = q
-        self.v[row] = v
-        self.tau[row] = tau
-        self.tau_cmd[row] = tau_cmd
-        if self.q_read is not None and self.v_read is not None:
-            self.q_read[row] = q_read
-            self.v_read[row] = v_read
-        for name, value in gains.items():
-            history = self.gains.get(name)
-            if history is None:
-                history = self.gains[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
-            history[row] = value
-
-    def record_signals(self, row: int, signals: dict[str, Vector]) -> None:
-        """Write one logged sample of the plant's extra signals."""
-        for name, value in signals.items():
-            history = self.signals.get(name)
-            if history is None:
-                history = self.signals[name] = np.full((self.q.shape[0],) + np.shape(value), np.nan)
-            history[row] = value
-
-    def divergence(
-        self, lo: int, hi: int, limits: DivergenceLimits, plant: Plant, period: float
-    ) -> SimulationDivergedError | None:
-        """The error of the first sample in rows ``lo .. hi - 1`` that is out of bounds, or None.
-
-        Non-finite values are out of bounds. The one divergence check of both engines: the kernel
-        stops at the first such row and reports it through this method.
-        """
-        blocks = (
-            ("q", self.q, limits.position, "rad"),
-            ("qdot", self.v, limits.velocity, "rad/s"),
-            ("tau", self.tau_cmd, limits.torque, "N m"),
-        )
-        bad = np.zeros(hi - lo, dtype=bool)
-        for _, values, bound, _ in blocks:
-            bad |= ~np.all(np.abs(values[lo:hi]) <= bound, axis=1)  # NaN fails the comparison
-        if not bad.any():
-            return None
-        first = lo + int(np.argmax(bad))
-        for label, values, bound, unit in blocks:
-            joints = np.flatnonzero(~(np.abs(values[first]) <= bound))
-            if joints.size:
-                joint = int(joints[0])
-                name = plant.robot.joint_names[joint]
-                t = first * period
-                return SimulationDivergedError(
-                    f"Simulation diverged at t = {t:.6g} s in joint {joint + 1} ({name}): "
-                    f"{label} = {values[first, joint]:.6g} {unit} exceeds the bound {bound:g} "
-                    f"{unit} (or is not finite). State at that sample: q = {self.q[first]}, "
-                    f"qdot = {self.v[first]}, tau = {self.tau_cmd[first]}. {DIVERGENCE_HINT}",
-                    time=t,
-                    joint=joint,
-                    signal=label,
-                )
-        raise AssertionError("unreachable: a bad row has a bad joint")
-
-
-def controller_parameters(controller: Controller) -> dict[str, object]:
-    """Every gain of ``controller`` as JSON-ready values, taken before the run.
-
-    Its ``repr`` and its public numeric attributes, those of its parts (adaptation law, weight
-    box, sensitivity, initial weights) included; non-finite values become None.
-    """
-    return {"repr": repr(controller), "class": type(controller).__name__, **_numbers(controller)}
-
-
-def _numbers(part: object, depth: int = 0) -> dict[str, object]:
-    found: dict[str, object] = {}
-    for name, value in vars(part).items():
-        if name.startswith("_") or isinstance(value, RobotModel):
-            continue
-        if isinstance(value, (bool, int, float, str)):
-            found[name] = value if not isinstance(value, float) or math.isfinite(value) else None
-        elif isinstance(value, np.ndarray) and value.dtype.kind == "f" and value.size <= 10_000:
-            found[name] = _finite(value.tolist())
-        elif depth < 2 and hasattr(value, "__dict__") and type(value).__module__.startswith("nnsmc_pin"):
-            found[name] = _numbers(value, depth + 1)
-    return found
-
-
-def _finite(values: object) -> object:
-    """Nested lists of floats with the non-finite ones as None (JSON has no inf)."""
-    if isinstance(values, list):
-        return [_finite(value) for value in values]
-    return values if not isinstance(values, float) or math.isfinite(values) else None
-
-
-def _metadata(plant: Plant) -> dict[str, object]:
-    payload = plant.payload
-    extra: dict[str, object] = {}
-    if isinstance(plant, HydraulicPlant):
-        extra["hydraulics"] = repr(plant)
-    return {
-        **extra,
-        "payload": {
-            "times": payload.times.tolist(),
-            "masses": payload.masses.tolist(),
-            "interpolation": payload.interpolation,
-            "offset": payload.offset.tolist(),
-            "frame": payload.frame or plant.robot.ee_frame,
-            "inertia": None if payload.inertia is None else payload.inertia.tolist(),
-        },
-        "actuators": {
-            "torque_limit": [float(x) if np.isfinite(x) else None for x in plant.actuators.torque],
-            "rate_limit": None if plant.actuators.rate is None else plant.actuators.rate.tolist(),
-        },
-    }
 
 
 def _measurement(

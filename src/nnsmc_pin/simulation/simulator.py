@@ -22,11 +22,7 @@ from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.python_engine import run_python
-from nnsmc_pin.simulation.resolved_run import (
-    DivergenceLimits,
-    SimulationSpec,
-    resolve_run,
-)
+from nnsmc_pin.simulation.resolved_run import DivergenceLimits, SimulationSpec, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
 
 Vector = NDArray[np.float64]
