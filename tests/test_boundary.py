@@ -19,7 +19,6 @@ import pytest
 
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.boundary import (
-    KernelUnsupported,
     from_kernel,
     is_record,
     kernel_spec_of,
@@ -28,7 +27,7 @@ from nnsmc_pin.boundary import (
 )
 from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.controllers.smc import SlidingModeController, SMCSpec
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported
 from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats
 from nnsmc_pin.plant.measurement import MeasurementModel
@@ -161,3 +160,26 @@ def test_records_cross_and_come_back_unchanged():
     assert struct.adaptation.normalized and struct.offset_input == record.offset_input
     stats = from_kernel(core.IntegrationStats(), IntegrationStats)
     assert stats == IntegrationStats()
+
+
+def test_a_missing_value_is_refused_unless_the_record_declares_it_optional():
+    record = make_controller("smc", load_robot(), 1e-3).kernel_spec()
+    with pytest.raises(KernelUnsupported, match="SMCSpec.robust_gain is None"):
+        to_kernel(dataclasses.replace(record, robust_gain=None), core)
+    rk4 = FixedStepRK4(1e-3).kernel_spec()  # fields RK4 does not read are optional and None
+    assert rk4.rtol is None and to_kernel(rk4, core).method == "rk4"
+
+
+def test_from_kernel_refuses_a_record_of_other_fields():
+    @dataclass(frozen=True)
+    class IntegrationStats:
+        accepted: int
+
+    with pytest.raises(KernelUnsupported, match="rebuild the kernel"):
+        from_kernel(core.IntegrationStats(), IntegrationStats)
+    arrays = from_kernel(core.ActuatorArrays(), type(native.kernel_run(_bench_spec()).hydraulics.arrays))
+    assert arrays.cylinders == []
+
+
+def _bench_spec():
+    return controller_run(load_scenario("paper-bench"), "pd", load_robot(), duration=0.01)

@@ -1,7 +1,6 @@
 // The binding layer of the kernel: a nanobind class for each struct of the run specification and of
 // its output, generated from the struct's one field list (NNSMC_FIELDS, fields.hpp), and the entry
 // points. No physics and no field names here (see the headers in nnsmc/).
-#include <chrono>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -84,13 +83,6 @@ NB_MODULE(_core, m) {
   m.attr("FINISHED") = static_cast<int>(RunOutput::FINISHED);
   m.attr("LEFT_LIMITS") = static_cast<int>(RunOutput::LEFT_LIMITS);
   m.attr("STEP_FAILED") = static_cast<int>(RunOutput::STEP_FAILED);
-  m.def(
-      "simulate",
-      [](const RunSpec& spec) {
-        nb::gil_scoped_release release;
-        return simulate(spec);
-      },
-      "spec"_a, "Run one specification to its end, or to its first divergence, with the GIL released.");
   m.def(
       "simulate_batch",
       [](const nb::list& specs, int threads) {

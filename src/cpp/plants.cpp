@@ -1,5 +1,5 @@
 // The plants' translation unit: the rigid plant's dynamics (aba through the library, friction,
-// payload), the torque sources and the hydraulic plant (simulation/plant.hpp,
+// payload), the torque sources and the hydraulic plant (plant/plant.hpp,
 // plant/hydraulics/plant.hpp declare them).
 #include <algorithm>
 #include <cmath>

@@ -26,11 +26,6 @@ void check_reference(const ReferenceSpec& r, Eigen::Index n) {
   std::visit([&](const auto& kind) { check_reference(kind, n); }, r);
 }
 
-RunOutput simulate(const RunSpec& spec) {
-  check_spec(spec);
-  return Simulation(spec).run();
-}
-
 std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads) {
   for (const RunSpec* spec : specs) check_spec(*spec);
   std::vector<RunOutput> outputs(specs.size());

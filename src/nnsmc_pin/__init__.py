@@ -4,6 +4,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS, make_
 from nnsmc_pin.exceptions import (
     ActuatorRangeError,
     ConfigurationError,
+    KernelUnsupported,
     ModelLoadError,
     ModelStructureError,
     NnsmcError,
@@ -40,6 +41,7 @@ __all__ = [
     "CONTROLLERS",
     "ConfigurationError",
     "HydraulicCylinder",
+    "KernelUnsupported",
     "ManipulatorParams",
     "ModelLoadError",
     "ModelStructureError",

@@ -9,6 +9,8 @@ once on each side of the physics:
 * :func:`kernel_spec_of` asks a part for its record. A part whose class does not define
   ``kernel_spec`` itself, a subclass of a built-in or a user's class, is Python code the kernel
   cannot know: it raises :class:`KernelUnsupported`, and the default engine runs the Python loop.
+  A class that defines ``kernel_spec`` itself declares that the kernel's law computes what it
+  does: a subclass that changes ``torque`` must not.
 * :func:`to_kernel` moves a record into the kernel's struct of the same name, field by field, and
   raises :class:`KernelUnsupported`, naming the field, where the record and the struct disagree on
   a field: a key that the Python engine reads and the kernel does not know is refused, never
@@ -21,21 +23,15 @@ This module knows no part and no field; it imports nothing from the engines.
 from __future__ import annotations
 
 import dataclasses
+import types
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, Union, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import KernelUnsupported
 
 R = TypeVar("R")
-
-
-class KernelUnsupported(ConfigurationError):
-    """The compiled kernel does not implement a part of a run, or a field of one.
-
-    ``auto`` then runs the Python engine; ``native`` refuses with this message.
-    """
 
 
 def is_record(value: object) -> bool:
@@ -75,11 +71,11 @@ def kernel_spec_of(part: object, what: str, *args: Any, builtin: str | None = No
             raise KernelUnsupported(
                 f"{what} {kind.__name__} is not {builtin or 'the built-in ' + parent.__name__}: "
                 f"it subclasses {parent.__name__}, and its Python code may change what the kernel "
-                "computes (use engine='python', or compose the built-in class instead of subclassing it)"
+                "computes (compose the built-in class instead of subclassing it, or define its own "
+                "kernel_spec if it computes exactly what the built-in does)"
             )
         raise KernelUnsupported(
-            f"{what} {kind.__name__} is not {builtin or 'built in'}: it has no kernel twin "
-            "(use engine='python')"
+            f"{what} {kind.__name__} is not {builtin or 'built in'}: it has no kernel twin"
         )
     return own(part, *args)
 
@@ -94,16 +90,24 @@ def to_kernel(record: Any, core: Any, convert: Callable[[Any], Any] | None = Non
         convert: Turns a non-record value that is not a plain number or array into what the
             kernel takes (e.g. a robot model into the kernel's parsed copy), or returns it as is.
 
-    A field whose value is None keeps the struct's default (an empty array, no optional part).
+    A field whose value is None keeps the struct's default (an empty array, no optional part, or
+    a value the kernel does not read for this kind); the record must declare such a field
+    optional (``X | None``), so a missing value of any other field is refused, not defaulted.
 
     Raises:
         KernelUnsupported: No kernel struct of that name, or a field on one side only (named).
     """
     struct = _matching_struct(record, core)
     native = struct()
+    optional = _optional_fields(type(record))
     for name in struct.fields:
         value = getattr(record, name)
         if value is None:
+            if name not in optional:
+                raise KernelUnsupported(
+                    f"{type(record).__name__}.{name} is None, but it is not an optional field of "
+                    f"the record (declare it 'X | None' if the kernel may keep its default)"
+                )
             continue
         value = _value(value, core, convert, f"{type(record).__name__}.{name}")
         if isinstance(value, np.ndarray) and isinstance(getattr(native, name), list):
@@ -120,7 +124,7 @@ def from_kernel(native: Any, record_type: type[R]) -> R:
     Raises:
         KernelUnsupported: The two disagree on a field (named).
     """
-    mine = tuple(f.name for f in dataclasses.fields(record_type))  # type: ignore[arg-type]
+    mine = _type_fields(record_type)
     theirs = tuple(type(native).fields)
     if set(mine) != set(theirs):
         raise KernelUnsupported(
@@ -129,6 +133,23 @@ def from_kernel(native: Any, record_type: type[R]) -> R:
         )
     values = {name: getattr(native, name) for name in mine}
     return record_type(**{k: np.array(v) if isinstance(v, np.ndarray) else v for k, v in values.items()})
+
+
+def _type_fields(kind: type) -> tuple[str, ...]:
+    """The field names of a record type, a dataclass or a NamedTuple."""
+    if issubclass(kind, tuple):
+        return tuple(kind._fields)  # type: ignore[attr-defined]
+    return tuple(f.name for f in dataclasses.fields(kind))  # type: ignore[arg-type]
+
+
+def _optional_fields(kind: type) -> frozenset[str]:
+    """The fields whose annotation admits None (``X | None``)."""
+    hints = get_type_hints(kind)
+    return frozenset(
+        name
+        for name, hint in hints.items()
+        if get_origin(hint) in (Union, types.UnionType) and type(None) in get_args(hint)
+    )
 
 
 def _matching_struct(record: Any, core: Any) -> Any:
@@ -149,8 +170,8 @@ def _matching_struct(record: Any, core: Any) -> Any:
             if part
         )
         raise KernelUnsupported(
-            f"{what} (the kernel does not implement this part as declared; use engine='python', "
-            "or declare the field on both sides, see CONTRIBUTING.md)"
+            f"{what} (the kernel does not implement this part as declared; to run it natively, "
+            "declare the field on both sides, see CONTRIBUTING.md)"
         )
     return struct
 
@@ -161,7 +182,7 @@ def _struct_of(kind: type, core: Any) -> Any:
         if struct is not None and hasattr(struct, "fields"):
             return struct
     raise KernelUnsupported(
-        f"{kind.__name__} has no struct of that name in the kernel (use engine='python')"
+        f"{kind.__name__} has no struct of that name in the kernel"
     )
 
 

@@ -36,6 +36,14 @@ class ConfigurationError(NnsmcError, ValueError):
     """A parameter (gain, time step, mass, scale factor, scenario entry) is invalid."""
 
 
+class KernelUnsupported(ConfigurationError):
+    """The compiled kernel does not implement a part of a run, or a field of one.
+
+    ``engine="auto"`` then runs the Python engine; ``engine="native"`` refuses with this message,
+    which names the part or the field (:mod:`nnsmc_pin.boundary`).
+    """
+
+
 class SimulationDivergedError(NnsmcError, RuntimeError):
     """A closed-loop simulation produced a non-finite or exploding state or torque.
 

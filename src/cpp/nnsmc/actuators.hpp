@@ -1,4 +1,5 @@
-// Actuator limits: the torque the plant delivers for a command. Twin of plant/actuators.py.
+// The run specification's structs of the actuator limits, with their field lists: declarations only, read
+// by the binding layer and the loop. The implementation is nnsmc/plant/actuators.hpp.
 #pragma once
 
 #include "model.hpp"

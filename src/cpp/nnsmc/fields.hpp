@@ -5,7 +5,7 @@
 //   NNSMC_FIELDS(PDSpec, kp, kd, gravity)
 //
 // and the binding layer (bindings.cpp: the Python class, its attributes and its `fields` tuple) and
-// the Python copier (nnsmc_pin.simulation.boundary) iterate over that list by name. A field added to
+// the Python copier (nnsmc_pin.boundary) iterate over that list by name. A field added to
 // the struct but not to its list is invisible to Python, and the copier refuses a Python part whose
 // fields differ from the list, naming the field.
 #pragma once

@@ -1,5 +1,6 @@
-// One-step schemes on (q, qdot) for qddot = accel(t, q, qdot). Twin of plant/integrators.py:
-// classical RK4 (fixed step) and Dormand-Prince 5(4) with FSAL and error-per-step control.
+// The run specification's structs of the integrators (RK4, Dormand-Prince 5(4), ROS2) and their statistics,
+// with their field lists: declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/plant/integrators.hpp.
 #pragma once
 
 #include <cmath>

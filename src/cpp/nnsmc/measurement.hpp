@@ -1,6 +1,5 @@
-// What the controller sees: encoder quantization, backward-difference velocity, optional first-order
-// filter, additive noise. Twin of plant/measurement.py; the noise samples are drawn on the
-// Python side from the model's seeded generator, in the Sensor's order, and passed in.
+// The run specification's structs of the encoder model, with their field lists: declarations only, read by
+// the binding layer and the loop. The implementation is nnsmc/plant/measurement.hpp.
 #pragma once
 
 #include "model.hpp"

@@ -1,4 +1,6 @@
-// Joint-space PD, eq. (7), with and without gravity compensation. Twin of controllers/pd.py.
+// The run specification's structs of joint-space PD, eq. (7), with and without gravity compensation, with
+// their field lists: declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/controllers/pd.hpp.
 #pragma once
 
 #include "model.hpp"

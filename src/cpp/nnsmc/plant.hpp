@@ -1,5 +1,6 @@
-// The true plant, eq. (1): the robot carrying the current payload, joint friction, forward dynamics
-// by aba. Twin of plant/plant.py.
+// The run specification's structs of the true plant, eq. (1): payload, friction, actuators, with their
+// field lists: declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/plant/plant.hpp.
 #pragma once
 
 #include <vector>

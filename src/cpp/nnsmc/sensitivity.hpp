@@ -1,6 +1,6 @@
-// Plant sensitivity dq_i/dtau_i of the NNSMC gradients, eq. (30)-(39). Twin of
-// controllers/sensitivity.py: the model's dt^2/2 diag(M^-1(q)), or the paper's regularized,
-// clipped and filtered ratio Delta q / Delta tau.
+// The run specification's structs of the NNSMC's plant sensitivity dq_i/dtau_i, with their field lists:
+// declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/controllers/sensitivity.hpp.
 #pragma once
 
 #include "model.hpp"

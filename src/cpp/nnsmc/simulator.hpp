@@ -1,5 +1,5 @@
-// The closed loop: a run specification (immutable) executed in a per-run workspace into preallocated
-// logs. Twin of simulation/simulator.py (the same two modes, the same order of operations).
+// The run specification's structs of a run and its output, with their field lists: declarations only, read
+// by the binding layer and the loop. The implementation is nnsmc/simulation/simulator.hpp.
 #pragma once
 
 #include <optional>
@@ -48,9 +48,6 @@ struct RunOutput {
 };
 NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
              payload_mass, hydraulics, plant_state, plant_command)
-
-// Run one specification to its end, or to its first divergence (simulation.cpp).
-RunOutput simulate(const RunSpec& spec);
 
 // Many runs on a pool of `threads` threads; each run has its own workspace (pinocchio::Data,
 // integrator stages, weights, logs) over its shared, immutable specification and models.

@@ -1,7 +1,6 @@
-// Slotine-Li adaptive computed torque with the pseudo-inertia projection of Wensing, Kim and
-// Slotine (2017). Twin of controllers/slotine_li.py:
-//   tau = Y(q, v, v_r, a_r) theta - K_D s,   theta <- P(theta - dt Gamma Y^T s),
-//   Y(q, v, v_r, a_r) = Y_rnea(q, v - s/2, a_r) - Y_rnea,0(q, s/2, 0)   (polarization, v - v_r = s).
+// The run specification's structs of Slotine-Li adaptive computed torque, with their field lists:
+// declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/controllers/slotine_li.hpp.
 #pragma once
 
 #include "model.hpp"

@@ -1,5 +1,6 @@
-// Sliding mode control, eq. (8)-(14): tau = C^ q_s' + G^ + M^ q_s'' - alpha tanh(s) - K s.
-// Twin of controllers/smc.py.
+// The run specification's structs of sliding mode control, eq. (8)-(14), with their field lists:
+// declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/controllers/smc.hpp.
 #pragma once
 
 #include "model.hpp"

@@ -1,5 +1,6 @@
-// Joint references q_d(t) and their first two derivatives, twin of trajectory.py: the sinusoid of
-// eq. (44)-(45) (SinusoidalReference) and the piecewise polynomial of SplineReference.
+// The run specification's structs of the joint references (sinusoid, piecewise polynomial), with their
+// field lists: declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/simulation/trajectory.hpp.
 #pragma once
 
 #include <variant>

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.boundary import KernelUnsupported, kernel_spec_of
+from nnsmc_pin.boundary import kernel_spec_of
 from nnsmc_pin.controllers.adaptation import (
     GAIN_DEAD_ZONE,
     SLOPE_DEAD_ZONE,
@@ -53,7 +53,7 @@ from nnsmc_pin.controllers.table2 import (
     TABLE2_OFFSET_INPUT,
 )
 from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox, initial_weights
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
 

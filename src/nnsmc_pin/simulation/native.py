@@ -4,7 +4,7 @@ The kernel (C++17 on the Pinocchio of the ``pin`` wheel, bound with nanobind; so
 ``src/cpp/nnsmc/``, a header per concept named as its Python twin) runs a whole closed loop with
 the GIL released: reference, plant (``aba`` of the true model per payload level, friction),
 controller, integrator, measurement model, divergence detection and logging into preallocated
-arrays. It is an implementation of the Python loop (:func:`~.simulator.run_python`), which stays
+arrays. It is an implementation of the Python loop (:func:`~.python_engine.run_python`), which stays
 the specification: ``tests/test_native.py`` holds the two equal to 1e-9 for every registered
 controller and both modes.
 
@@ -35,9 +35,14 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from packaging.version import Version
 
-from nnsmc_pin.boundary import KernelUnsupported, from_kernel, kernel_spec_of, to_kernel
+from nnsmc_pin.boundary import from_kernel, kernel_spec_of, to_kernel
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError, SimulationDivergedError
+from nnsmc_pin.exceptions import (
+    ConfigurationError,
+    KernelUnsupported,
+    ModelLoadError,
+    SimulationDivergedError,
+)
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
@@ -241,7 +246,7 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
 def kernel_run(spec: SimulationSpec) -> RunSpec:
     """The kernel record of ``spec``: each part's own record, and the timing.
 
-    In the sampled mode the plant is started here, as :func:`~.simulator.run_python` starts it,
+    In the sampled mode the plant is started here, as :func:`~.python_engine.run_python` starts it,
     so the kernel gets the start state and the substeps the Python side computes (the one rule).
 
     Raises:
@@ -298,7 +303,10 @@ def _native_run(spec: SimulationSpec) -> Any:
     try:
         return to_kernel(kernel_run(spec), _core, _kernel_value)
     except KernelUnsupported as e:
-        raise ConfigurationError(f"The native engine cannot run this simulation: {e}.") from e
+        raise KernelUnsupported(
+            f"The native engine cannot run this simulation: {e}. Use engine='python' (or 'auto', "
+            "which falls back to it)."
+        ) from e
 
 
 def _kernel_value(value: object) -> Any:
@@ -323,8 +331,14 @@ def _restore(controller: Controller, state: Any) -> None:
     """Give the controller object its final adapted state, as after a Python run."""
     if state is None:  # a law that does not adapt
         return
-    restore = type(controller).restore_state  # type: ignore[attr-defined]
-    controller.restore_state(from_kernel(state, get_type_hints(restore)["state"]))  # type: ignore[attr-defined]
+    restore = getattr(type(controller), "restore_state", None)
+    record = None if restore is None else get_type_hints(restore).get("state")
+    if restore is None or record is None:
+        raise KernelUnsupported(
+            f"controller {type(controller).__name__} adapts in the kernel but has no "
+            "restore_state(self, state: <its state record>) to take its final state"
+        )
+    restore(controller, from_kernel(state, record))
 
 
 def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationDivergedError:
@@ -353,7 +367,8 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
     period = spec.timing.every * spec.timing.dt
     if output.status == _core.LEFT_LIMITS:
         error = log.divergence(rows - 1, rows, spec.limits, spec.plant, period)
-        assert error is not None
+        if error is None:  # the kernel and RunLog.divergence disagree on the limits
+            raise RuntimeError(f"the kernel stopped at row {rows - 1}, which is within the limits")
         return error
     if output.status == _core.STEP_FAILED:
         f = output.failure

@@ -1,6 +1,6 @@
 """Running a controller on a scenario: the entry points, and the choice of engine.
 
-:func:`simulate` resolves a scenario and its overrides into a :class:`~.spec.SimulationSpec` and
+:func:`simulate` resolves a scenario and its overrides into a :class:`~.resolved_run.SimulationSpec` and
 :func:`execute` runs it on the engine :func:`choose_engine` picks: the compiled kernel
 (:mod:`.native`) when it implements every part of the run, else the Python loop
 (:func:`~.python_engine.run_python`, the specification; its module describes the two modes and
@@ -149,16 +149,16 @@ def execute_many(
     chosen = [index for index, name in enumerate(engines) if name == "native"]
     if chosen:
         for index, outcome in zip(chosen, native.run_many([specs[i] for i in chosen], threads)):
-            outcomes[index] = (
-                outcome
-            )
+            outcomes[index] = outcome
     for index, name in enumerate(engines):
         if name == "python":
             try:
                 outcomes[index] = run_python(specs[index])
             except SimulationDivergedError as e:
                 outcomes[index] = e
-    return [outcome for outcome in outcomes if outcome is not None]
+    if any(outcome is None for outcome in outcomes):  # every run was given an engine above
+        raise RuntimeError("execute_many lost a run's outcome")
+    return outcomes  # type: ignore[return-value]
 
 
 def choose_engine(spec: SimulationSpec, engine: str) -> str:

@@ -1,5 +1,5 @@
-// The actuator chambers: pressure build-up with a constant bulk modulus, and the clamps at tank and
-// supply pressure. Twin of plant/hydraulics/chamber.py.
+// The run specification's structs of the chambers' fluid, with their field lists: declarations only, read
+// by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/chamber.hpp.
 #pragma once
 
 namespace nnsmc {

@@ -1,5 +1,6 @@
-// The joint-3 cylinder's kinematics, eq. (3)-(4) with the signed Jacobian. Twin of
-// plant/hydraulics/cylinder_actuator.py (CylinderActuator.kinematics).
+// The run specification's structs of the joint-3 cylinder's geometry, eq. (3)-(6), with their field lists:
+// declarations only, read by the binding layer and the loop. The implementation is
+// nnsmc/plant/hydraulics/cylinder_actuator.hpp.
 #pragma once
 
 namespace nnsmc {

@@ -1,6 +1,5 @@
-// From a joint-torque command to a valve command: the torque loop with load-velocity compensation
-// and the direct mode (static flow inverse). Twin of plant/hydraulics/inner_loop.py, where the
-// derivation is.
+// The run specification's structs of the inner torque loop, with their field lists: declarations only, read
+// by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/inner_loop.hpp.
 #pragma once
 
 #include "../fields.hpp"

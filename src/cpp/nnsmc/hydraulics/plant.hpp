@@ -1,7 +1,5 @@
-// The hydraulic plant: the rigid arm of plant.hpp driven by valve-controlled actuators, integrated
-// by RK4 inside each control period. Twin of plant/hydraulics/plant.py (HydraulicPlant.terms,
-// rhs, hold, advance, signals), in the same order of operations; the state vector is
-// x = (q, v, p_a, p_b, x_v, x_v'), each block n long.
+// The run specification's structs of the hydraulic bench, with their field lists: declarations only, read
+// by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/plant.hpp.
 #pragma once
 
 #include <vector>
@@ -15,7 +13,8 @@
 namespace nnsmc {
 
 // The actuators' constants over the joints, each one value per joint [SI] (ActuatorArrays of
-// hydraulics/plant.py): areas (A_a, A_b), dead volumes, cross-port leakage, travel and end stops.
+// plant/hydraulics/actuator_arrays.py): areas (A_a, A_b), dead volumes, cross-port leakage,
+// travel and end stops.
 struct ActuatorArrays {
   Vector area_a, area_b, dead_volume, leakage, travel_low, travel_high;
   Vector stop_low, stop_high, stop_stiffness, stop_damping;

@@ -1,5 +1,5 @@
-// The servo valve: second-order spool and turbulent orifice flows. Twin of
-// plant/hydraulics/servo_valve.py (the equations and their assumptions are documented there).
+// The run specification's structs of the servo valve, with their field lists: declarations only, read by
+// the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/servo_valve.hpp.
 #pragma once
 
 #include "../model.hpp"

@@ -1,5 +1,5 @@
 // The closed loop: a run specification (immutable) executed in a per-run workspace into preallocated
-// logs. Twin of simulation/simulator.py (the same two modes, the same order of operations).
+// logs. Twin of simulation/python_engine.py (the same two modes, the same order of operations).
 #pragma once
 
 #include <cmath>

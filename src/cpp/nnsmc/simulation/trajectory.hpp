@@ -1,4 +1,4 @@
-// Joint references q_d(t) and their first two derivatives, twin of trajectory.py: the sinusoid of
+// Joint references q_d(t) and their first two derivatives, twin of trajectory/: the sinusoid of
 // eq. (44)-(45) (SinusoidalReference) and the piecewise polynomial of SplineReference.
 #pragma once
 

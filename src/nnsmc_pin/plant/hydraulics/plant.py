@@ -42,8 +42,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from nnsmc_pin.boundary import KernelUnsupported, kernel_spec_of
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.boundary import kernel_spec_of
+from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
