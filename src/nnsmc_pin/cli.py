@@ -22,7 +22,7 @@ from nnsmc_pin.arguments import (
 )
 from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
-from nnsmc_pin.controllers.registry import CONTROLLERS
+from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.simulation.simulator import ENGINES
 
@@ -104,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         choices=list(CONTROLLERS),
         default=None,
-        help="controllers to compare (default: all)",
+        help=f"controllers to compare (default: the paper's {' '.join(PAPER_CONTROLLERS)})",
     )
     compare.set_defaults(run=compare_command)
 
