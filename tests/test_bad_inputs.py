@@ -410,6 +410,11 @@ def test_log_size_estimate_is_in_the_message():
 # --- 5. Ctrl-C and kill -9 (subprocesses) -------------------------------------------------------
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default, which a shell's ``&`` or ``nohup`` leaves ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _cli(args: list[str], cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "nnsmc_pin.cli", *args],
@@ -418,6 +423,7 @@ def _cli(args: list[str], cwd: Path) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,  # its own process group, as a terminal's foreground job
+        preexec_fn=_default_sigint,  # however pytest was started, the child hears Ctrl-C
     )
 
 

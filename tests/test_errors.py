@@ -186,3 +186,37 @@ def test_divergence_limits_take_infinity_as_no_bound():
     from nnsmc_pin.simulation import DivergenceLimits
 
     assert DivergenceLimits(torque=float("inf")).torque == float("inf")
+
+
+def test_a_file_that_is_not_a_result_fails_in_one_line(tmp_path):
+    """load_npz: a missing file, a folder, random bytes, a cut-short archive, an npz of other arrays
+    and a zip without .npy members each give one ResultFileError naming the file."""
+    import zipfile
+
+    from nnsmc_pin import ResultFileError, SimulationResult, load_scenario, simulate
+    from nnsmc_pin.controllers.registry import make_controller
+    from nnsmc_pin.model.robot import load_robot
+
+    scenario = load_scenario("paper-exp")
+    result = simulate(scenario, make_controller("smc", load_robot(), scenario.dt), duration=0.02)
+    good = result.save_npz(tmp_path / "good.npz")
+    whole = good.read_bytes()
+    (tmp_path / "bytes.npz").write_bytes(np.random.default_rng(0).bytes(4096))
+    (tmp_path / "short.npz").write_bytes(whole[: len(whole) // 2])
+    np.savez(tmp_path / "other.npz", x=np.ones(3))
+    with zipfile.ZipFile(tmp_path / "text.npz", "w") as archive:
+        archive.writestr("notes.txt", "not an array")
+    cases = {
+        "missing.npz": "does not exist",
+        ".": "is a folder",
+        "bytes.npz": "not a readable npz archive",
+        "short.npz": "not a readable npz archive",
+        "other.npz": "not a simulation result: it has no 'gain_names' array",
+        "text.npz": "not a simulation result",
+    }
+    for name, reason in cases.items():
+        with pytest.raises(ResultFileError) as info:
+            SimulationResult.load_npz(tmp_path / name)
+        message = str(info.value)
+        assert reason in message and str(tmp_path) in message and "\n" not in message, message
+    assert SimulationResult.load_npz(good).controller == result.controller

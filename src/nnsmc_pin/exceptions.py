@@ -98,6 +98,14 @@ class OutputExistsError(OutputPathError, FileExistsError):
     """A command would overwrite results it did not write (another command's, or foreign files)."""
 
 
+class ResultFileError(NnsmcError, ValueError):
+    """A file is not a simulation result that :meth:`SimulationResult.save_npz` wrote.
+
+    The message names the file and what is wrong with it: missing, not an npz archive, cut short,
+    or an archive without a result's arrays.
+    """
+
+
 class LogSizeError(NnsmcError, ValueError):
     """The logs of a requested run would not fit on the disk or in memory.
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError, OutputPathError
+from nnsmc_pin.exceptions import ConfigurationError, OutputPathError, ResultFileError
 from nnsmc_pin.version import __version__
 
 Array = NDArray[np.float64]
@@ -188,8 +190,33 @@ class SimulationResult:
         """Read a result written by :meth:`save_npz`.
 
         Files written before engines were recorded load with ``engine=""`` and an empty ``build``.
+
+        Raises:
+            ResultFileError: ``path`` is missing, not an npz archive, cut short, or not a result
+                (an array a result has is missing); the message names the file.
         """
-        with np.load(Path(path), allow_pickle=False) as data:
+        path = Path(path)
+        hint = "load a file that SimulationResult.save_npz (or nnsmc-pin compare/simulate) wrote"
+        if not path.is_file():
+            what = "is a folder" if path.is_dir() else "does not exist"
+            raise ResultFileError(f"Cannot read the result {path}: it {what}; {hint}.")
+        try:
+            return cls._read_npz(path)
+        except KeyError as e:  # numpy: "<name> is not a file in the archive"
+            name = str(e.args[0]).split(" is not a file")[0]
+            raise ResultFileError(
+                f"{path} is an npz archive but not a simulation result: it has no {name!r} "
+                f"array; {hint}."
+            ) from None
+        except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as e:
+            raise ResultFileError(
+                f"{path} is not a readable npz archive ({type(e).__name__}: {e}); it may be cut "
+                f"short or another kind of file; {hint}."
+            ) from None
+
+    @classmethod
+    def _read_npz(cls, path: Path) -> SimulationResult:
+        with np.load(path, allow_pickle=False) as data:
             gain_names = [str(name) for name in data["gain_names"]]
             signal_names = [str(n) for n in data["signal_names"]] if "signal_names" in data else []
             return cls(
