@@ -43,9 +43,7 @@ def is_record(value: object) -> bool:
 
 def record_fields(record: object) -> tuple[str, ...]:
     """The field names of a record, in declaration order."""
-    if isinstance(record, tuple):
-        return tuple(record._fields)  # type: ignore[attr-defined]
-    return tuple(f.name for f in dataclasses.fields(record))  # type: ignore[arg-type]
+    return _type_fields(type(record))
 
 
 def kernel_spec_of(part: object, what: str, *args: Any, builtin: str | None = None) -> Any:
@@ -142,14 +140,19 @@ def _type_fields(kind: type) -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(kind))  # type: ignore[arg-type]
 
 
+_OPTIONAL: dict[type, frozenset[str]] = {}
+"""The optional fields of each record type, read once (every run converts its records)."""
+
+
 def _optional_fields(kind: type) -> frozenset[str]:
     """The fields whose annotation admits None (``X | None``)."""
-    hints = get_type_hints(kind)
-    return frozenset(
-        name
-        for name, hint in hints.items()
-        if get_origin(hint) in (Union, types.UnionType) and type(None) in get_args(hint)
-    )
+    if kind not in _OPTIONAL:
+        _OPTIONAL[kind] = frozenset(
+            name
+            for name, hint in get_type_hints(kind).items()
+            if get_origin(hint) in (Union, types.UnionType) and type(None) in get_args(hint)
+        )
+    return _OPTIONAL[kind]
 
 
 def _matching_struct(record: Any, core: Any) -> Any:
