@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.18...3.31)
 
-project(nnsmc_pin LANGUAGES CXX)
+project(nnsmc_pin LANGUAGES C CXX)
 
 # -O3 -DNDEBUG is CMake's Release default for GCC/Clang. Do not add -march=native: it changes
 # Eigen's alignment/vectorization ABI against the prebuilt libpinocchio_*.so of the pin wheel
@@ -52,7 +52,7 @@ message(STATUS "Pinocchio ${pinocchio_VERSION} from ${pinocchio_DIR}")
 nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/model.cpp src/cpp/controllers.cpp
                     src/cpp/plants.cpp src/cpp/simulation.cpp)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
-target_link_libraries(_core PRIVATE pinocchio::pinocchio_default)
+target_link_libraries(_core PRIVATE pinocchio::pinocchio_default ${CMAKE_DL_LIBS})
 target_compile_features(_core PRIVATE cxx_std_17)
 # The kernel repeats the Python engine's floating-point operations in order: no fused multiply-add
 # contraction (GCC contracts by default where the target has FMA, e.g. aarch64).
@@ -90,6 +90,36 @@ message(STATUS "_core INSTALL_RPATH: ${_core_rpath}")
 set_target_properties(_core PROPERTIES INSTALL_RPATH "${_core_rpath}" BUILD_WITH_INSTALL_RPATH OFF)
 
 install(TARGETS _core LIBRARY DESTINATION nnsmc_pin)
+
+# The generator of the generated dynamics (src/cpp/codegen.cpp): Pinocchio's algorithms on
+# casadi::SX and CasADi's C code generator, from the casadi wheel (its headers and libcasadi.so
+# sit in the package's folder). Without optimization: its templates cost minutes and gigabytes
+# at -O1, and it runs once per model structure. It records the C compiler, which compiles the
+# code it writes.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import casadi, os; print(os.path.dirname(casadi.__file__))"
+  OUTPUT_VARIABLE _casadi_dir
+  OUTPUT_STRIP_TRAILING_WHITESPACE
+  COMMAND_ERROR_IS_FATAL ANY)
+find_library(_casadi_lib casadi PATHS "${_casadi_dir}" NO_DEFAULT_PATH REQUIRED)
+message(STATUS "casadi from ${_casadi_dir}")
+nanobind_add_module(_codegen NOMINSIZE src/cpp/codegen.cpp src/cpp/codegen/functions_motion.cpp
+                    src/cpp/codegen/functions_terms.cpp)
+target_include_directories(_codegen PRIVATE "${_casadi_dir}/include" "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
+target_link_libraries(_codegen PRIVATE pinocchio::pinocchio_default "${_casadi_lib}")
+target_compile_options(_codegen PRIVATE -O0)
+target_compile_definitions(_codegen PRIVATE "NNSMC_C_COMPILER=\"${CMAKE_C_COMPILER}\"")
+get_filename_component(_casadi_parent "${_casadi_dir}" DIRECTORY)
+if(_cmeel_prefix_name STREQUAL "cmeel.prefix" AND _casadi_parent STREQUAL _site_packages)
+  set(_codegen_rpath "$ORIGIN/../casadi;${_core_rpath}")
+else()
+  set(_codegen_rpath "${_casadi_dir};${_core_rpath}")
+endif()
+if(SKBUILD_STATE STREQUAL "editable")
+  list(APPEND _codegen_rpath "${_casadi_dir}")
+endif()
+set_target_properties(_codegen PROPERTIES INSTALL_RPATH "${_codegen_rpath}" BUILD_WITH_INSTALL_RPATH OFF)
+install(TARGETS _codegen LIBRARY DESTINATION nnsmc_pin)
 
 # Bundled URDF files: <repo>/urdf -> nnsmc_pin/urdf in the wheel (see nnsmc_pin.resources.urdf_dir).
 install(DIRECTORY urdf/ DESTINATION nnsmc_pin/urdf)

@@ -1,19 +1,23 @@
-"""Speed of the native engine, as ratios measured in this process (issue 8's targets).
+"""Speed of the native engine, as ratios measured in this process (issue 16's targets).
 
 Run on an idle machine:  python benchmarks/bench_native.py [--quick]
 
+Every native figure is taken with the generated dynamics (the default) and, beside it, with
+Pinocchio's generic algorithms (``dynamics="pinocchio"``).
+
 Figures:
-1. A 40 s paper-sim NNSMC run: Python engine / native engine (target >= 40x), and native / the
-   C++ floor, i.e. two ``rnea`` and one ``aba`` per right-hand-side evaluation for the run's own
-   evaluation count with nothing else (target <= 1.5x); with the default Dormand-Prince 5(4) and
-   with ROS2 (``[integrator] method = "ros2"``).
+1. A 40 s paper-sim NNSMC run: Python engine / native engine (target >= 100x), and native / the
+   C++ floor, i.e. the computed torque (two ``rnea``) and the forward dynamics (``aba``) per
+   right-hand-side evaluation for the run's own evaluation count with nothing else, by the same
+   dynamics; with the default Dormand-Prince 5(4) and with ROS2 (``[integrator] method = "ros2"``).
 2. The simulation part of ``nnsmc-pin compare`` (pd, pdg, smc, nnsmc x 40 s paper-sim) as one
-   native batch on 2 threads (target < 0.5 s), with either integrator.
+   native batch on 2 threads (target <= 0.25 s), with either integrator.
 3. ``sweep sweep-paper`` (288 runs of 5 s, all 8 controllers) on 2 worker processes, in runs/s
    (target >= 100).
-4. 1000 runs x 40 s of paper-sim NNSMC with per-run learning rates (target < 120 s) and 1000 x
-   20 s of paper-exp (target < 40 s), on 2 threads; ``--quick`` runs 64 and extrapolates.
+4. 1000 runs x 40 s of paper-sim NNSMC with per-run learning rates (target <= 60 s) and 1000 x
+   20 s of paper-exp (target <= 12 s), on 2 threads; ``--quick`` runs 64 and extrapolates.
 5. Thread scaling of a native batch from 1 to 2 threads.
+6. UR5 and Panda (ur5-sim, panda-sim if bundled, NNSMC): pinocchio / generated per run (reported).
 """
 
 from __future__ import annotations
@@ -49,27 +53,40 @@ def with_integrator(spec, method: str):
     return replace(spec, integrator=Rosenbrock2()) if method == "ros2" else spec
 
 
+def with_dynamics(spec, dynamics: str):
+    return replace(spec, dynamics=dynamics)
+
+
 def single_run(robot, method: str) -> None:
     scenario = load_scenario("paper-sim")
-    spec = with_integrator(controller_run(scenario, "nnsmc", robot), method)
-    native_time, _ = timed(execute, spec, "native")
-    stats = spec.integrator.stats
-    # The kernel evaluates the closed loop once per control instant (torque, plant) besides the
-    # integrator's stages.
-    evaluations = stats.evaluations + spec.timing.steps
-    floor_time, _ = timed(native.floor, robot, robot, evaluations)
+    times = {}
+    for dynamics in ("generated", "pinocchio"):
+        spec = with_dynamics(with_integrator(controller_run(scenario, "nnsmc", robot), method), dynamics)
+        execute(spec, "native")  # warm: the library is loaded, the caches are hot
+        spec = with_dynamics(with_integrator(controller_run(scenario, "nnsmc", robot), method), dynamics)
+        native_time, _ = timed(execute, spec, "native")
+        stats = spec.integrator.stats
+        # The kernel evaluates the closed loop once per control instant (torque, plant) besides
+        # the integrator's stages.
+        evaluations = stats.evaluations + spec.timing.steps
+        floor_time, _ = timed(native.floor, robot, robot, evaluations, dynamics)
+        times[dynamics] = (native_time, floor_time)
     spec = with_integrator(controller_run(scenario, "nnsmc", robot), method)
     python_time, _ = timed(execute, spec, "python")
     print(
         f"1. paper-sim NNSMC 40 s, {method}: {evaluations} evaluations ({stats.accepted} steps accepted)"
     )
-    print(
-        f"   python {python_time:.2f} s, native {native_time:.3f} s, floor {floor_time:.3f} s "
-        f"({1e6 * floor_time / evaluations:.2f} us per evaluation)"
-    )
-    speedup, overhead = python_time / native_time, native_time / floor_time
-    line("python / native", f"{speedup:.1f}x", ">= 40x", speedup >= 40)
-    line("native / floor", f"{overhead:.2f}x", "<= 1.5x", overhead <= 1.5)
+    for dynamics, (native_time, floor_time) in times.items():
+        print(
+            f"   {dynamics}: native {native_time:.3f} s, floor {floor_time:.3f} s "
+            f"({1e6 * floor_time / evaluations:.3f} us per evaluation); python {python_time:.2f} s"
+        )
+    generated, pinocchio = times["generated"], times["pinocchio"]
+    speedup = python_time / generated[0]
+    line("python / native (generated)", f"{speedup:.1f}x", ">= 100x", speedup >= 100)
+    line("python / native (pinocchio)", f"{python_time / pinocchio[0]:.1f}x", "(report)", True)
+    line("native pinocchio / generated", f"{pinocchio[0] / generated[0]:.2f}x", "(report)", True)
+    line("native / floor (generated)", f"{generated[0] / generated[1]:.2f}x", "(report)", True)
 
 
 def comparison(robot, method: str) -> None:
@@ -79,8 +96,14 @@ def comparison(robot, method: str) -> None:
         for name in ("pd", "pdg", "smc", "nnsmc")
     ]
     seconds, _ = timed(execute_many, specs, "native", 2)
+    pinocchio_specs = [
+        with_dynamics(with_integrator(controller_run(scenario, name, robot), method), "pinocchio")
+        for name in ("pd", "pdg", "smc", "nnsmc")
+    ]
+    baseline, _ = timed(execute_many, pinocchio_specs, "native", 2)
     print(f"2. compare simulation (pd, pdg, smc, nnsmc x 40 s paper-sim, 2 threads), {method}")
-    line("wall time", f"{seconds:.2f} s", "< 0.5 s", seconds < 0.5)
+    line("wall time (generated)", f"{seconds:.3f} s", "<= 0.25 s", seconds <= 0.25)
+    line("pinocchio / generated", f"{baseline / seconds:.2f}x", "(report)", True)
 
 
 def sweep() -> None:
@@ -116,7 +139,7 @@ def _table_gains(scenario) -> dict:
 
 def many_runs(robot, quick: bool) -> None:
     count = 64 if quick else 1000
-    cases = (("paper-sim", "dp45", 120.0), ("paper-sim", "ros2", 120.0), ("paper-exp", "rk4", 40.0))
+    cases = (("paper-sim", "dp45", 60.0), ("paper-sim", "ros2", 60.0), ("paper-exp", "rk4", 12.0))
     for scenario_name, method, target in cases:
         seconds, failed = 0.0, 0
         for first in range(0, count, 64):  # in chunks, so that the logs of 1000 runs never coexist
@@ -131,7 +154,7 @@ def many_runs(robot, quick: bool) -> None:
             f"2 threads: {seconds:.1f} s ({failed} diverged)"
         )
         label = f"1000 runs{' (extrapolated)' if quick else ''}"
-        line(label, f"{total:.0f} s", f"< {target:g} s", total < target)
+        line(label, f"{total:.0f} s", f"<= {target:g} s", total <= target)
 
 
 def scaling(robot) -> None:
@@ -141,6 +164,27 @@ def scaling(robot) -> None:
     two, _ = timed(execute_many, specs, "native", 2)
     print(f"5. thread scaling, 8 x 20 s paper-exp NNSMC: 1 thread {one:.2f} s, 2 threads {two:.2f} s")
     line("speed-up 1 -> 2 threads", f"{one / two:.2f}x", "(report)", True)
+
+
+def other_robots() -> None:
+    from nnsmc_pin.scenario.scenario import bundled_scenarios
+
+    for name in ("ur5-sim", "panda-sim"):
+        if name not in bundled_scenarios():
+            continue
+        scenario = load_scenario(name)
+        robot = load_robot(scenario.robot)
+        times = {}
+        for dynamics in ("generated", "pinocchio"):
+            execute(with_dynamics(controller_run(scenario, "nnsmc", robot, 1.0), dynamics), "native")
+            spec = with_dynamics(controller_run(scenario, "nnsmc", robot), dynamics)
+            times[dynamics], _ = timed(execute, spec, "native")
+        print(
+            f"6. {name} NNSMC {scenario.duration:g} s: generated {times['generated']:.3f} s, "
+            f"pinocchio {times['pinocchio']:.3f} s"
+        )
+        ratio = times["pinocchio"] / times["generated"]
+        line("pinocchio / generated", f"{ratio:.2f}x", "(report)", True)
 
 
 def main() -> None:
@@ -155,6 +199,7 @@ def main() -> None:
     sweep()
     many_runs(robot, args.quick)
     scaling(robot)
+    other_robots()
 
 
 if __name__ == "__main__":

@@ -1,8 +1,11 @@
 """The compiled kernel against the Python loop, which is its specification.
 
-Tolerances. Both engines do the same floating-point operations in the same order, through the same
-Pinocchio library, except for a few reductions (the Dormand-Prince stage sums, ``Y theta``) whose
-summation order differs, and numpy's vectorized ``tanh`` may differ from libm's by an ulp; runs then
+Tolerances. Both engines do the same floating-point operations in the same order, except for the
+rigid-body terms, which the native engine takes by default from the model's generated dynamics
+(Pinocchio's algorithms generated as C, equal to the library's calls to about 1e-16 relative,
+tests/test_generated_dynamics.py) and the Python engine from the Pinocchio library, and a few
+reductions (the Dormand-Prince stage sums, ``Y theta``) whose summation order differs, and numpy's
+vectorized ``tanh`` may differ from libm's by an ulp; runs then
 agree to about 1e-12 after 40 s of paper-sim with Dormand-Prince, to about 1e-9 with ROS2, whose
 linear solves near the vertical pose amplify such differences. We assert 1e-9 on positions [rad]
 and velocities [rad/s], 1e-9 of the run's peak torque on torques (1e-10 relative: peaks reach
@@ -10,6 +13,13 @@ and velocities [rad/s], 1e-9 of the run's peak torque on torques (1e-10 relative
 encoder quantization a 1e-16 difference can move a reading across a count boundary, after which
 the runs differ by one count (3e-4 rad), so the quantized case is compared over a short window
 (and the unquantized noise and filter over a long one).
+
+Runs that amplify rounding are compared with ``dynamics="pinocchio"`` (the same arithmetic as the
+Python loop) to 1e-9, and with the generated dynamics within their own sensitivity to a 1e-15 rad
+change of the start (:func:`assert_equal_up_to_rounding_sensitivity`): the super-twisting law at
+``s = 0``, and the finite-difference sensitivity estimator of ``nnsmc_fd`` and ``nnsmc_auto``, whose
+ratio ``dq dtau / (dtau^2 + eps^2)`` of differences of nearly equal numbers carries a 1e-16 change of
+the plant's acceleration into its adaptation (:data:`AMPLIFY_ROUNDING`).
 """
 
 from __future__ import annotations
@@ -103,6 +113,15 @@ CASES = [
 ]
 
 
+AMPLIFY_ROUNDING = ("nnsmc_fd", "nnsmc_auto")
+"""Controllers with the finite-difference sensitivity estimator, see the module docstring."""
+
+
+def same_arithmetic(name: str) -> str | None:
+    """The native engine's dynamics for an exact comparison of ``name`` with the Python loop."""
+    return "pinocchio" if name in AMPLIFY_ROUNDING else None
+
+
 ROUNDING_SENSITIVE = {("super_twisting", "paper-sim")}
 """Runs that their specification determines only up to their sensitivity to rounding: the
 super-twisting term ``|s|^(1/2)`` is not Lipschitz at ``s = 0``, where paper-sim starts, on joint 1
@@ -121,7 +140,7 @@ def assert_equal_up_to_rounding_sensitivity(scenario, name, duration):
     duration = 0.1 * duration
     robot = load_robot(scenario.robot)
 
-    def run(engine, integrator=None, shift=0.0):
+    def run(engine, integrator=None, shift=0.0, dynamics=None):
         controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
         q0 = scenario.reference(0.0).q + np.array([shift] + [0.0] * (robot.nv - 1))
         plant = build_plant(scenario, robot)
@@ -133,9 +152,14 @@ def assert_equal_up_to_rounding_sensitivity(scenario, name, duration):
             duration=duration,
             q0=q0,
             integrator=integrator,
+            dynamics=dynamics,
         )
 
-    fixed = {engine: run(engine, FixedStepRK4(2.5e-4)) for engine in ("native", "python")}
+    # bitwise needs the same arithmetic: Pinocchio's calls in both engines
+    fixed = {
+        engine: run(engine, FixedStepRK4(2.5e-4), dynamics="pinocchio")
+        for engine in ("native", "python")
+    }
     for signal in ("q", "v", "tau"):
         np.testing.assert_array_equal(
             getattr(fixed["native"], signal),
@@ -437,7 +461,7 @@ def test_offset_input_is_the_networks_in_both_engines(name):
         options = controller_options(scenario, name) | {"offset_input": offset_input}
         controller = make_controller(name, robot, scenario.dt, **options)
         results[engine, offset_input] = simulate(
-            scenario, controller, duration=1.0, q0=q0, engine=engine
+            scenario, controller, duration=1.0, q0=q0, engine=engine, dynamics=same_arithmetic(name)
         )
     assert_same_run(results["native", 1.7], results["python", 1.7], f"{name} with K_o = 1.7")
     assert results["native", 1.7].controller == name
@@ -509,7 +533,8 @@ def test_adapting_runs_continued_without_reset_match(name):
     for engine in ("native", "python"):
         controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
         q0 = scenario.reference(0.0).q + 0.02  # an initial error, so that every law adapts
-        first = simulate(scenario, controller, duration=0.5, q0=q0, engine=engine)
+        dynamics = same_arithmetic(name)
+        first = simulate(scenario, controller, duration=0.5, q0=q0, engine=engine, dynamics=dynamics)
         second = simulate(
             scenario,
             controller,
@@ -518,6 +543,7 @@ def test_adapting_runs_continued_without_reset_match(name):
             q0=first.q[-1],
             v0=first.v[-1],
             engine=engine,
+            dynamics=dynamics,
         )
         finals[engine] = (first, second, controller.adapted_gains())
     for part in (0, 1):
@@ -664,9 +690,34 @@ def test_full_gradient_native_equals_python(scenario_name, duration, name):
     for engine, path in (("native", "full"), ("python", "full"), ("native", "network")):
         options = controller_options(scenario, name) | {"gradient_path": path}
         controller = make_controller(name, robot, scenario.dt, **options)
-        results[engine, path] = simulate(scenario, controller, duration=duration, q0=q0, engine=engine)
+        results[engine, path] = simulate(
+            scenario, controller, duration=duration, q0=q0, engine=engine, dynamics=same_arithmetic(name)
+        )
     full = results["native", "full"]
     assert_same_run(full, results["python", "full"], f"{name} (full gradient) on {scenario_name}")
     for slope in ("lambda1", "lambda2"):
         assert np.any(full.gains[slope] != full.gains[slope][0]), f"{slope} never adapted"
     assert not np.array_equal(full.gains["lambda2"], results["native", "network"].gains["lambda2"])
+
+
+@pytest.mark.parametrize("name", AMPLIFY_ROUNDING)
+def test_generated_dynamics_agree_within_the_finite_difference_estimators_sensitivity(name):
+    """nnsmc_fd and nnsmc_auto with the generated dynamics: as close to the Python loop as the
+    Python loop is to itself from a start 1e-15 rad away (full gradient, paper-exp, 3 s: the case
+    that amplifies rounding most)."""
+    scenario = load_scenario("paper-exp")
+    robot = load_robot()
+
+    def run(engine, shift=0.0):
+        options = controller_options(scenario, name) | {"gradient_path": "full"}
+        controller = make_controller(name, robot, scenario.dt, **options)
+        q0 = scenario.reference(0.0).q + 0.02 + np.array([shift, 0.0, 0.0])
+        return simulate(scenario, controller, duration=3.0, q0=q0, engine=engine)
+
+    python_run, shifted, generated = run("python"), run("python", 1e-15), run("native")
+    assert generated.build["dynamics"] == "generated"
+    sensitivity = float(np.max(np.abs(shifted.q - python_run.q)))
+    difference = float(np.max(np.abs(generated.q - python_run.q)))
+    print(f"{name}: generated - Python {difference:.3g} rad, q0 + 1e-15 {sensitivity:.3g}")
+    assert sensitivity > 1e-8, "no longer rounding-sensitive: compare at 1e-9 instead"
+    assert difference <= 10.0 * sensitivity, (difference, sensitivity)

@@ -423,7 +423,8 @@ def test_a_result_records_its_engine_and_build_through_npz(tmp_path, robot, pape
     assert result.engine == engine
     assert result.build["package"] == __version__
     assert result.build["pinocchio"] == pin.__version__, "native checks its build against pin"
-    assert set(result.build) == {"package", "pinocchio", "compiler"}
+    assert set(result.build) == {"package", "pinocchio", "compiler", "dynamics"}
+    assert result.build["dynamics"] == ("generated" if engine == "native" else "pinocchio")
     compiler = result.build["compiler"]
     if engine == "native":  # CMAKE_CXX_COMPILER_ID and _VERSION, e.g. "GNU 12.2.0"
         assert isinstance(compiler, str) and compiler.split()[-1][0].isdigit(), compiler

@@ -14,6 +14,7 @@
 #include <nanobind/stl/variant.h>
 #include <nanobind/stl/vector.h>
 
+#include "nnsmc/model/dynamics.hpp"
 #include "nnsmc/simulator.hpp"
 
 namespace nb = nanobind;
@@ -22,7 +23,8 @@ using namespace nnsmc;
 
 namespace {
 
-// The bare Pinocchio work of one closed-loop evaluation, two rnea and one aba, `evaluations` times.
+// The bare rigid-body work of one closed-loop evaluation, the computed torque (two rnea) and the
+// forward dynamics (aba), `evaluations` times, by each model's dynamics (Pinocchio or generated).
 void pinocchio_floor(const RobotModel& plant, const RobotModel& nominal, const Vector& q,
                      const Vector& v, const Vector& tau, long evaluations) {
   nb::gil_scoped_release release;
@@ -71,7 +73,29 @@ NB_MODULE(_core, m) {
 
   nb::class_<RobotModel>(m, "Model")
       .def(nb::init<const std::string&>(), "serialized"_a)
-      .def_prop_ro("nv", &RobotModel::nv);
+      .def_prop_ro("nv", &RobotModel::nv)
+      .def_prop_ro("generated", [](const RobotModel& model) { return model.generated != nullptr; })
+      .def("use_generated", &RobotModel::use_generated, "path"_a, "key"_a,
+           "Evaluate by the generated library at path, made for the structure key names.");
+
+  // The kernel's rigid-body terms of one model, for the tests of the generated dynamics.
+  nb::class_<Dynamics>(m, "Dynamics")
+      .def(nb::init<const RobotModel&>(), "model"_a, nb::keep_alive<1, 2>())
+      .def_prop_ro("generated", &Dynamics::generated)
+      .def("forward", [](Dynamics& d, const Vector& q, const Vector& v, const Vector& tau) { return Vector(d.forward(q, v, tau)); })
+      .def("computed_torque",
+           [](Dynamics& d, const Vector& q, const Vector& w, const Vector& a, const Vector& h) {
+             Vector tau;
+             d.computed_torque(q, w, a, h, tau);
+             return tau;
+           })
+      .def("mass", [](Dynamics& d, const Vector& q) { return Matrix(d.mass(q)); })
+      .def("coriolis", [](Dynamics& d, const Vector& q, const Vector& v) { return Matrix(d.coriolis(q, v)); })
+      .def("gravity", [](Dynamics& d, const Vector& q) { return Vector(d.gravity(q)); })
+      .def("minverse", [](Dynamics& d, const Vector& q) { return Matrix(d.minverse(q)); })
+      .def("regressor", [](Dynamics& d, const Vector& q, const Vector& w, const Vector& a, const Vector& h) {
+        return Matrix(d.regressor(q, w, a, h));
+      });
 
   bind_structs<ActuatorSpec, PayloadAttachment, PayloadChanges, JointFriction, PlantSpec>(m);
   bind_structs<FluidSpec, ValveSpec, InnerLoopSpec, CylinderSpec, ActuatorArrays, HydraulicSpec, HydraulicLog>(m);

@@ -17,7 +17,7 @@
 namespace nnsmc {
 
 Plant::Plant(const PlantSpec& spec)
-    : spec_(spec), model_(spec.robot->model), data_(model_), body_(model_.inertias[spec.attachment.joint]),
+    : spec_(spec), model_(spec.robot->model), dynamics_(*spec.robot, &model_), body_(model_.inertias[spec.attachment.joint]),
       tau_(spec.friction.viscous.size()) {
   has_friction_ = (spec.friction.viscous.array() != 0.0).any() || (spec.friction.coulomb.array() != 0.0).any();
   load_payload(spec.changes.masses.empty() ? 0.0 : spec.changes.masses[0]);
@@ -27,6 +27,7 @@ void Plant::load_payload(double mass) {
   mass_ = mass;
   const PayloadAttachment& at = spec_.attachment;
   model_.inertias[at.joint] = mass == 0.0 ? body_ : body_ + Inertia(mass, at.lever, Eigen::Matrix3d(mass * at.inertia_per_kg));
+  dynamics_.body_changed(at.joint);
 }
 
 size_t Plant::load_payload_at_step(long k, size_t next) {
@@ -39,9 +40,9 @@ void Plant::accel(const Vector& q, const Vector& v, const Vector& tau, Vector& o
   if (has_friction_) {
     for (Eigen::Index i = 0; i < tau.size(); ++i)  // JointFriction.torque
       tau_[i] = tau[i] - (spec_.friction.viscous[i] * v[i] + spec_.friction.coulomb[i] * (held ? (*held)[i] : sign(v[i])));
-    out = dynamics::aba(model_, data_, q, v, tau_);
+    out = dynamics_.forward(q, v, tau_);
   } else {
-    out = dynamics::aba(model_, data_, q, v, tau);
+    out = dynamics_.forward(q, v, tau);
   }
 }
 

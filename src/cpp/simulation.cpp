@@ -52,12 +52,11 @@ std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, 
 
 void pinocchio_work(const RobotModel& plant, const RobotModel& nominal, const Vector& q, const Vector& v,
                     const Vector& tau, long evaluations) {
-  Data plant_data(plant.model), data(nominal.model), data_no_gravity(nominal.model_no_gravity);
+  Dynamics forward(plant), inverse(nominal);
   Vector a(q.size());
   for (long i = 0; i < evaluations; ++i) {
-    a = pinocchio::rnea(nominal.model, data, q, v, tau);
-    a -= pinocchio::rnea(nominal.model_no_gravity, data_no_gravity, q, v, tau);
-    a = dynamics::aba(plant.model, plant_data, q, v, a);
+    inverse.computed_torque(q, v, tau, v, a);
+    a = forward.forward(q, v, a);
   }
 }
 

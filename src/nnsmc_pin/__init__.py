@@ -4,6 +4,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS, make_
 from nnsmc_pin.exceptions import (
     ActuatorRangeError,
     ConfigurationError,
+    GeneratedDynamicsError,
     KernelUnsupported,
     ModelLoadError,
     ModelStructureError,
@@ -41,6 +42,7 @@ __all__ = [
     "ActuatorRangeError",
     "CONTROLLERS",
     "ConfigurationError",
+    "GeneratedDynamicsError",
     "HydraulicCylinder",
     "KernelUnsupported",
     "ManipulatorParams",

@@ -24,6 +24,7 @@ from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
+from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
 from nnsmc_pin.simulation.simulator import ENGINES
 
 
@@ -144,6 +145,14 @@ def build_parser() -> argparse.ArgumentParser:
             default="auto",
             help="native (the compiled kernel), python (the reference loop), or auto (default: "
             "native where supported)",
+        )
+        sub.add_argument(
+            "--dynamics",
+            choices=DYNAMICS,
+            default=None,
+            help="the native engine's rigid-body terms: generated (Pinocchio's algorithms "
+            "generated as C for the model, cached) or pinocchio (its generic algorithms); default: "
+            "the scenario's dynamics key, else generated where it builds",
         )
     for sub in (check, simulate, compare, animate):
         sub.set_defaults(interrupted=_interrupted)

@@ -44,6 +44,14 @@ class KernelUnsupported(ConfigurationError):
     """
 
 
+class GeneratedDynamicsError(ConfigurationError):
+    """The generated dynamics of a model cannot be generated, compiled or loaded.
+
+    Where ``dynamics`` is left at its default the native engine then evaluates Pinocchio's
+    algorithms, with one warning; ``dynamics="generated"`` refuses with this message.
+    """
+
+
 class SimulationDivergedError(NnsmcError, RuntimeError):
     """A closed-loop simulation produced a non-finite or exploding state or torque.
 

@@ -22,13 +22,23 @@ using Inertia = pinocchio::Inertia;
 // An immutable robot model: the Pinocchio model, and a copy of it without gravity for the
 // polarization identity of computed_torque.hpp. Shared read-only by every run and thread of a
 // batch; each run owns its pinocchio::Data.
+class GeneratedLibrary;
+
 struct RobotModel {
   Model model;
   Model model_no_gravity;
+  // The model's generated dynamics (model/generated.hpp), or null: Pinocchio's algorithms. Set
+  // once by use_generated, before any run reads the model.
+  std::shared_ptr<const GeneratedLibrary> generated;
+  Vector parameters;  // the bodies' inertial parameters, 10 per joint (the generated code's input)
 
   // From the text of Python's pin.Model.saveToString() (Boost serialization, in model.cpp: the
   // archive code is the costliest part of the build after the algorithms).
   explicit RobotModel(const std::string& serialized);
+
+  // Evaluate this model by the library at `path`, generated for the structure `key` names
+  // (std::runtime_error if the library does not load or does not match).
+  void use_generated(const std::string& path, const std::string& key);
   int nv() const { return model.nv; }
 };
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from nnsmc_pin.commands.report import format_metrics, saturation_warnings
@@ -113,10 +114,15 @@ def simulate_command(args: argparse.Namespace) -> int:
     if args.out is None:
         args.out = f"results/simulate-{args.controller}"
     out = check_output_dir(args.out)
-    scenario = load_scenario(args.scenario)
+    scenario = with_dynamics(load_scenario(args.scenario), args)
     run_and_save(args, scenario, [args.controller], out)
     write_manifest(out, args.command, **args.manifest, files=args.written)
     return 0
+
+
+def with_dynamics(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """``scenario`` with ``--dynamics`` in place of its ``dynamics`` key, when given."""
+    return scenario if args.dynamics is None else replace(scenario, dynamics=args.dynamics)
 
 
 def compare_scenario(args: argparse.Namespace) -> Scenario:
@@ -139,7 +145,7 @@ def compare_scenario(args: argparse.Namespace) -> Scenario:
 def compare_command(args: argparse.Namespace) -> int:
     """``compare``: the paper's controllers (or ``--controllers``), saved with the figures. Returns 0."""
     out = check_output_dir(args.out)
-    scenario = compare_scenario(args)
+    scenario = with_dynamics(compare_scenario(args), args)
     names = args.controllers or list(PAPER_CONTROLLERS)
     results = run_and_save(args, scenario, names, out, PAPER_FIGURES)
     from nnsmc_pin.plotting import save_paper_figures
@@ -158,7 +164,7 @@ def animate_command(args: argparse.Namespace) -> int:
     out = check_output_file(args.out, (".html", ".htm"))
     if args.screenshot:
         check_output_file(args.screenshot, (".png",), "--screenshot")
-    scenario = load_scenario(args.scenario)
+    scenario = with_dynamics(load_scenario(args.scenario), args)
     names = args.controllers or ["pd", "smc", "nnsmc"]
     check_logs(args, scenario, names, None)
     print(f"Simulating {', '.join(names)} on {scenario.name} (engine {args.engine})", flush=True)

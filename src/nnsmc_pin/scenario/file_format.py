@@ -107,6 +107,14 @@ SCENARIO_SCHEMA = Table(
             "every integrator stage",
         ),
         Key(
+            "dynamics",
+            choice("generated", "pinocchio"),
+            None,
+            doc="rigid-body terms of the native engine: `generated` (Pinocchio's algorithms "
+            "generated as C for the model, compiled on first use and cached) or `pinocchio` (its "
+            "generic algorithms); unset: generated where it builds, else pinocchio with a warning",
+        ),
+        Key(
             "substeps",
             integer(1, 100_000),
             1,

@@ -78,6 +78,8 @@ class Scenario:
         rate_limit: Actuator torque-rate limits [N m/s], shape (n,); None: no limit.
         windows: Metric windows ``name -> (start, stop)`` [s]; None: the default windows.
         hydraulics: The hydraulic bench's parameters (``[hydraulics]``); None: torque sources.
+        dynamics: The native engine's rigid-body terms, ``"generated"`` or ``"pinocchio"``; None:
+            generated where it builds (:mod:`nnsmc_pin.simulation.generated_dynamics`).
     """
 
     name: str
@@ -101,6 +103,7 @@ class Scenario:
     rate_limit: NDArray[np.float64] | None = None
     windows: dict[str, tuple[float, float]] | None = None
     hydraulics: HydraulicParameters | None = None
+    dynamics: str | None = None
 
     def nominal_robot(self, robot: RobotModel | None = None) -> RobotModel:
         """The controller's model: ``robot`` (the scenario's by default) with ``[nominal]``'s error."""
@@ -279,6 +282,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         rate_limit=None if rate_limit is None else joints("actuators", "rate_limit", rate_limit),
         windows=windows,
         hydraulics=hydraulics,
+        dynamics=values["dynamics"],
     )
 
 

@@ -17,8 +17,10 @@ reason, ``auto`` run the Python loop and ``native`` refuse. The adapted states c
 structs (``controllers.hpp``'s ``ControllerState``) into the controller's ``restore_state``.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
-:class:`~nnsmc_pin.model.robot.RobotModel` and cached beside it; a batch shares them read-only
-between threads, each run with its own ``pinocchio::Data``.
+:class:`~nnsmc_pin.model.robot.RobotModel` and choice of dynamics and cached beside it; a batch
+shares them read-only between threads, each run with its own ``pinocchio::Data`` or generated
+workspace. A run's rigid-body terms are Pinocchio's generic algorithms or their generated code
+(:mod:`~nnsmc_pin.simulation.generated_dynamics`), as :func:`run_dynamics` decides.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from nnsmc_pin.boundary import from_kernel, kernel_spec_of, to_kernel
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import (
     ConfigurationError,
+    GeneratedDynamicsError,
     KernelUnsupported,
     ModelLoadError,
     SimulationDivergedError,
@@ -50,6 +53,7 @@ from nnsmc_pin.plant.integrators import IntegrationStats, IntegratorSpec
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.simulation import generated_dynamics
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
 from nnsmc_pin.simulation.run_log import RunLog, assemble_result
@@ -69,6 +73,7 @@ else:
         )
         _core = None
 _WARNED = False
+_WARNED_DYNAMICS = False
 
 BATCH = 32
 """Runs per kernel call in :func:`run_many`: bounds the memory of the logs in flight."""
@@ -110,7 +115,7 @@ class RunSpec:
     adapt: bool
 
 
-_MODELS: weakref.WeakKeyDictionary[RobotModel, Any] = weakref.WeakKeyDictionary()
+_MODELS: weakref.WeakKeyDictionary[RobotModel, dict[str, Any]] = weakref.WeakKeyDictionary()
 
 
 def available() -> bool:
@@ -185,7 +190,8 @@ def run_many(
     results: list[SimulationResult | SimulationDivergedError] = []
     for first in range(0, len(specs), BATCH):
         chunk = specs[first : first + BATCH]
-        natives = [_native_run(spec) for spec in chunk]
+        dynamics = [run_dynamics(spec) for spec in chunk]
+        natives = [_native_run(spec, used) for spec, used in zip(chunk, dynamics)]
         try:
             outputs = _core.simulate_batch(natives, count)
         except (ValueError, RuntimeError, MemoryError) as e:  # the kernel's checks, or no memory
@@ -195,7 +201,8 @@ def run_many(
             ) from e
         del natives
         while outputs:  # the C++ logs are freed as their copies are made
-            results.append(_finish(chunk[len(results) - first], outputs.pop(0)))
+            index = len(results) - first
+            results.append(_finish(chunk[index], outputs.pop(0), dynamics[index]))
     return results
 
 
@@ -208,30 +215,73 @@ def require_own_controllers(specs: Sequence[SimulationSpec]) -> None:
         )
 
 
-def native_model(robot: RobotModel) -> Any:
-    """The kernel's read-only copy of ``robot.model``, parsed once per :class:`RobotModel`."""
-    model = _MODELS.get(robot)
+def run_dynamics(spec: SimulationSpec) -> str:
+    """``"generated"`` or ``"pinocchio"``: the rigid-body terms the kernel evaluates for ``spec``.
+
+    Its ``dynamics``, or by default generated where the plant's and the controller's models build,
+    else Pinocchio's algorithms with one warning.
+
+    Raises:
+        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
+    """
+    if spec.dynamics == "pinocchio":
+        return "pinocchio"
+    try:
+        for robot in (spec.plant.robot, spec.controller.robot):
+            native_model(robot, "generated")
+    except GeneratedDynamicsError as e:
+        if spec.dynamics == "generated":
+            raise
+        global _WARNED_DYNAMICS
+        if not _WARNED_DYNAMICS:
+            _WARNED_DYNAMICS = True
+            warnings.warn(
+                f"{e} The native engine calls Pinocchio's algorithms instead.",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+        return "pinocchio"
+    return "generated"
+
+
+def native_model(robot: RobotModel, dynamics: str = "pinocchio") -> Any:
+    """The kernel's read-only copy of ``robot.model``, parsed once per :class:`RobotModel`.
+
+    With ``dynamics="generated"`` it evaluates by the model's generated library.
+
+    Raises:
+        ModelLoadError: The kernel cannot read the model.
+        GeneratedDynamicsError: ``dynamics="generated"`` and the library does not build or load.
+    """
+    models = _MODELS.setdefault(robot, {})
+    model = models.get(dynamics)
     if model is None:
         try:
-            model = _MODELS[robot] = _core.Model(robot.model.saveToString())
+            model = _core.Model(robot.model.saveToString())
         except (ValueError, RuntimeError) as e:
             raise ModelLoadError(
                 f"The native engine could not read the model of {robot.name!r} ({e}); use "
                 "engine='python' for it."
             ) from e
+        if dynamics == "generated":
+            generated_dynamics.load(model, robot.model)
+        models[dynamics] = model
     return model
 
 
-def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
+def floor(plant: RobotModel, nominal: RobotModel, evaluations: int, dynamics: str = "pinocchio") -> None:
     """Two ``rnea`` and one ``aba`` per evaluation, nothing else: the kernel's lower bound.
 
     Args:
         plant: Model of the forward dynamics.
         nominal: Model of the two inverse-dynamics calls.
         evaluations: Right-hand-side evaluations to reproduce, >= 0.
+        dynamics: ``"pinocchio"`` (its generic algorithms) or ``"generated"`` (their generated
+            code), as a run evaluates them.
 
     Raises:
         ConfigurationError: ``evaluations`` is not an integer >= 0, or the models differ in size.
+        GeneratedDynamicsError: ``dynamics="generated"`` and a library does not build.
     """
     check_scalar(evaluations, "evaluations", integer=True, minimum=0)
     if plant.nv != nominal.nv:
@@ -240,7 +290,9 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int) -> None:
         )
     rng = np.random.default_rng(0)
     q, v, tau = (rng.uniform(-1.0, 1.0, plant.nv) for _ in range(3))
-    _core.pinocchio_floor(native_model(plant), native_model(nominal), q, v, tau, int(evaluations))
+    _core.pinocchio_floor(
+        native_model(plant, dynamics), native_model(nominal, dynamics), q, v, tau, int(evaluations)
+    )
 
 
 def kernel_run(spec: SimulationSpec) -> RunSpec:
@@ -299,9 +351,12 @@ def native_reference(reference: object) -> Any:
         ) from e
 
 
-def _native_run(spec: SimulationSpec) -> Any:
+def _native_run(spec: SimulationSpec, dynamics: str) -> Any:
+    def kernel_value(value: object) -> Any:
+        return _kernel_value(value, dynamics)
+
     try:
-        return to_kernel(kernel_run(spec), _core, _kernel_value)
+        return to_kernel(kernel_run(spec), _core, kernel_value)
     except KernelUnsupported as e:
         raise KernelUnsupported(
             f"The native engine cannot run this simulation: {e}. Use engine='python' (or 'auto', "
@@ -309,10 +364,10 @@ def _native_run(spec: SimulationSpec) -> Any:
         ) from e
 
 
-def _kernel_value(value: object) -> Any:
+def _kernel_value(value: object, dynamics: str = "pinocchio") -> Any:
     """The kernel's form of a non-record value of a record: a model is parsed once."""
     if isinstance(value, RobotModel):
-        return native_model(value)
+        return native_model(value, dynamics)
     raise KernelUnsupported(f"the kernel cannot take a {type(value).__name__}")
 
 
@@ -341,7 +396,9 @@ def _restore(controller: Controller, state: Any) -> None:
     restore(controller, from_kernel(state, record))
 
 
-def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationDivergedError:
+def _finish(
+    spec: SimulationSpec, output: Any, dynamics: str
+) -> SimulationResult | SimulationDivergedError:
     initial = {name: np.array(value) for name, value in spec.controller.adapted_gains().items()}
     rows = int(output.rows)
     log = RunLog(
@@ -377,4 +434,4 @@ def _finish(spec: SimulationSpec, output: Any) -> SimulationResult | SimulationD
             return integrator.divergence_error(*where)
         assert isinstance(integrator, DormandPrince45)
         return integrator.divergence_error(*where, np.array(f.stages))
-    return record_engine(assemble_result(spec, log), "native", *kernel_build())
+    return record_engine(assemble_result(spec, log), "native", *kernel_build(), dynamics=dynamics)

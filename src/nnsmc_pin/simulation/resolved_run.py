@@ -28,6 +28,7 @@ from nnsmc_pin.plant.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.scenario.file_format import SIMULATION_MODES
 from nnsmc_pin.scenario.scenario import Scenario
+from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
 from nnsmc_pin.simulation.run_metadata import controller_parameters, plant_metadata
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
 from nnsmc_pin.validation import check_scalar, finite_array, positive_time, whole_multiple
@@ -160,6 +161,8 @@ class SimulationSpec:
         q0: Initial joint positions [rad]. Shape (nv,).
         v0: Initial joint velocities [rad/s]. Shape (nv,).
         adapt: Whether :meth:`Controller.update` runs (False freezes the weights).
+        dynamics: The native engine's rigid-body terms: ``"generated"``, ``"pinocchio"``, or None
+            for generated where it builds (:mod:`~nnsmc_pin.simulation.generated_dynamics`).
         metadata: JSON-ready facts of the scenario for the result (model error, payload, limits).
     """
 
@@ -174,6 +177,7 @@ class SimulationSpec:
     q0: Vector
     v0: Vector
     adapt: bool = True
+    dynamics: str | None = None
     metadata: dict[str, object] = field(default_factory=dict)
 
     @property
@@ -202,17 +206,24 @@ def resolve_run(
     q0: ArrayLike | None = None,
     v0: ArrayLike | None = None,
     limits: DivergenceLimits | None = None,
+    dynamics: str | None = None,
 ) -> SimulationSpec:
     """Resolve a scenario and its overrides once into a validated :class:`SimulationSpec`.
 
     Arguments are those of :func:`simulate`; arguments left at None take the scenario's value.
 
     Raises:
-        ConfigurationError: Bad mode, period, duration, integrator, measurement, initial state, or
-            a controller built for another ``dt``; a hydraulic plant in continuous mode or with
-            ``substeps`` other than 1 (it chooses its own).
+        ConfigurationError: Bad mode, period, duration, integrator, measurement, initial state,
+            dynamics, or a controller built for another ``dt``; a hydraulic plant in continuous
+            mode or with ``substeps`` other than 1 (it chooses its own).
     """
     timing = run_timing(scenario, mode, dt, duration, log_period, substeps)
+    dynamics = scenario.dynamics if dynamics is None else dynamics
+    if dynamics not in (None, *DYNAMICS):
+        raise ConfigurationError(
+            f"dynamics must be one of {list(DYNAMICS)} (or None: generated where it builds), got "
+            f"{dynamics!r}."
+        )
     if not math.isclose(controller.dt, timing.dt, rel_tol=1e-9):
         raise ConfigurationError(
             f"Controller {type(controller).__name__} was built with dt={controller.dt} s but the "
@@ -271,6 +282,7 @@ def resolve_run(
         q0=q_start[0] if q0 is None else finite_array(q0, "q0", (nv,)).copy(),
         v0=v_start[0] if v0 is None else finite_array(v0, "v0", (nv,)).copy(),
         adapt=not freeze_adaptation,
+        dynamics=dynamics,
         metadata={**plant_metadata(plant), "controller": controller_parameters(controller)},
     )
 

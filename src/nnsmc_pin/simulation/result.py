@@ -261,7 +261,11 @@ class SimulationResult:
 
 
 def record_engine(
-    result: SimulationResult, engine: str, pinocchio: str, compiler: str | None = None
+    result: SimulationResult,
+    engine: str,
+    pinocchio: str,
+    compiler: str | None = None,
+    dynamics: str = "pinocchio",
 ) -> SimulationResult:
     """``result`` with :attr:`~SimulationResult.engine` and :attr:`~SimulationResult.build` set.
 
@@ -271,9 +275,15 @@ def record_engine(
         pinocchio: The Pinocchio version the engine ran on.
         compiler: The kernel's compiler; None for the Python engine (its compiler is not the
             package's concern).
+        dynamics: How the rigid-body terms were evaluated: ``"generated"`` or ``"pinocchio"``.
     """
     result.engine = engine
-    result.build = {"package": package_version(), "pinocchio": pinocchio, "compiler": compiler}
+    result.build = {
+        "package": package_version(),
+        "pinocchio": pinocchio,
+        "compiler": compiler,
+        "dynamics": dynamics,
+    }
     return result
 
 

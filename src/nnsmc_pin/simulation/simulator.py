@@ -51,6 +51,7 @@ def simulate(
     limits: DivergenceLimits | None = None,
     progress: Callable[[float], None] | None = None,
     engine: str = "auto",
+    dynamics: str | None = None,
 ) -> SimulationResult:
     """Run ``controller`` on the true plant of ``scenario``.
 
@@ -83,6 +84,10 @@ def simulate(
             native engine reports only the end).
         engine: ``"native"`` (the compiled kernel), ``"python"`` (the reference loop) or
             ``"auto"`` (native whenever it supports the controller and scenario, else Python).
+        dynamics: The native engine's rigid-body terms: ``"generated"`` (Pinocchio's algorithms
+            generated as C for the model, :mod:`~nnsmc_pin.simulation.generated_dynamics`) or
+            ``"pinocchio"`` (its generic algorithms); None takes the scenario's ``dynamics``, by
+            default generated where it builds. The Python engine always calls Pinocchio.
 
     Returns:
         The logged run, one row per ``log_period`` at the control instants.
@@ -110,6 +115,7 @@ def simulate(
         q0=q0,
         v0=v0,
         limits=limits,
+        dynamics=dynamics,
     )
     return execute(spec, engine, progress)
 
@@ -165,16 +171,22 @@ def choose_engine(spec: SimulationSpec, engine: str) -> str:
     """``"native"`` or ``"python"``: the engine that runs ``spec`` when ``engine`` is asked for.
 
     Raises:
-        ConfigurationError: Unknown engine, or ``"native"`` for a run the kernel does not support
-            (the message names what is unsupported).
+        ConfigurationError: Unknown engine, ``"native"`` for a run the kernel does not support
+            (the message names what is unsupported), or ``dynamics="generated"`` for a run that
+            the Python engine would run.
     """
     if engine not in ENGINES:
         raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
-    if engine == "python":
-        return "python"
-    reason = native.unsupported(spec)
+    reason = "engine='python' was asked for" if engine == "python" else native.unsupported(spec)
     if reason is None:
         return "native"
+    if spec.dynamics == "generated":
+        raise ConfigurationError(
+            f"dynamics='generated' runs on the native engine only, and {reason}; use "
+            "dynamics='pinocchio' (the Python engine calls Pinocchio's algorithms)."
+        )
+    if engine == "python":
+        return "python"
     if engine == "native":
         raise ConfigurationError(
             f"The native engine cannot run this simulation: {reason}. Use engine='python' (or "

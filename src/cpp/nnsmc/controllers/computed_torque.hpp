@@ -11,42 +11,35 @@ namespace nnsmc {
 class ComputedTorque {
  public:
   explicit ComputedTorque(ModelHandle robot)
-      : robot_(std::move(robot)),
-        data_(robot_->model),
-        data_no_gravity_(robot_->model_no_gravity),
-        half_(robot_->nv()),
-        velocity_(robot_->nv()),
-        zero_(Vector::Zero(robot_->nv())) {}
+      : robot_(std::move(robot)), dynamics_(*robot_), half_(robot_->nv()), velocity_(robot_->nv()) {}
 
   // M(q) a + C(q, v) (v - d) + G(q) [N m], given d = v - w.
   void with_difference(const Vector& q, const Vector& v, const Vector& d, const Vector& a, Vector& tau) {
     half_.noalias() = 0.5 * d;
     velocity_.noalias() = v - half_;
-    tau = pinocchio::rnea(robot_->model, data_, q, velocity_, a);
-    tau -= pinocchio::rnea(robot_->model_no_gravity, data_no_gravity_, q, half_, zero_);
+    dynamics_.computed_torque(q, velocity_, a, half_, tau);
   }
 
   // f_i = dtau_i/dlambda_i = -(C^_ii(q, v) e_i + M^_ii(q) e'_i) [N m s]: the NNSMC's slope
-  // feed-forward (full gradient). crba fills the upper triangle only; the diagonal is all we read.
+  // feed-forward (full gradient). Only the diagonals are read.
   void slope_feedforward(const Vector& q, const Vector& v, const Vector& e, const Vector& edot,
                          Vector& f) {
-    dynamics::crba(robot_->model, data_, q);
-    f = data_.M.diagonal().cwiseProduct(edot);
-    pinocchio::computeCoriolisMatrix(robot_->model, data_, q, v);
-    for (Eigen::Index i = 0; i < f.size(); ++i) f[i] = -(data_.C(i, i) * e[i] + f[i]);
+    f = dynamics_.mass(q).diagonal().cwiseProduct(edot);
+    const Matrix& C = dynamics_.coriolis(q, v);
+    for (Eigen::Index i = 0; i < f.size(); ++i) f[i] = -(C(i, i) * e[i] + f[i]);
   }
 
   // G^(q) [N m].
   void gravity(const Vector& q, Vector& tau) {
-    tau = pinocchio::computeGeneralizedGravity(robot_->model, data_, q);
+    tau = dynamics_.gravity(q);
   }
 
   const RobotModel& robot() const { return *robot_; }
 
  private:
   ModelHandle robot_;
-  Data data_, data_no_gravity_;
-  Vector half_, velocity_, zero_;
+  Dynamics dynamics_;
+  Vector half_, velocity_;
 };
 
 }  // namespace nnsmc

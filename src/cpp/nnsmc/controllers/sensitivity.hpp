@@ -15,13 +15,12 @@ class Sensitivity {
   Sensitivity(const SensitivitySpec& spec, ModelHandle nominal)
       : spec_(spec),
         robot_(std::move(nominal)),
-        data_(robot_->model),
+        dynamics_(*robot_),
         estimate_(spec.estimate),
         q_previous_(spec.q_previous),
         tau_previous_(spec.tau_previous),
         tau_before_(spec.tau_before),
-        observed_(spec.observed),
-        zero_(Vector::Zero(robot_->nv())) {
+        observed_(spec.observed) {
     const int n = robot_->nv();
     if (estimate_.size() != n) estimate_ = Vector::Zero(n);
     if (q_previous_.size() != n) q_previous_ = Vector::Zero(n);
@@ -34,8 +33,7 @@ class Sensitivity {
     if (spec_.finite_difference) {
       out = estimate_;
     } else {
-      dynamics::minverse(robot_->model, data_, q, zero_);
-      out = spec_.scale * data_.Minv.diagonal();
+      out = spec_.scale * dynamics_.minverse(q).diagonal();
     }
   }
 
@@ -75,10 +73,9 @@ class Sensitivity {
  private:
   const SensitivitySpec& spec_;
   ModelHandle robot_;
-  Data data_;
+  Dynamics dynamics_;
   Vector estimate_, q_previous_, tau_previous_, tau_before_;
   int observed_;
-  Vector zero_;  // the velocity and torque of minverse's aba
 };
 
 }  // namespace nnsmc

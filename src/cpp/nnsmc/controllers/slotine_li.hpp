@@ -47,11 +47,10 @@ class SlotineLi final : public Controller {
   SlotineLi(const SlotineLiSpec& spec, ModelHandle nominal)
       : spec_(spec),
         robot_(std::move(nominal)),
-        data_(robot_->model),
-        data_no_gravity_(robot_->model_no_gravity),
+        dynamics_(*robot_),
         theta_(spec.parameters),
         n_(robot_->nv()),
-        s_(n_), edot_(n_), a_(n_), half_(n_), velocity_(n_), zero_(Vector::Zero(n_)),
+        s_(n_), edot_(n_), a_(n_), half_(n_), velocity_(n_),
         Y_(n_, theta_.size()), gradient_(theta_.size()) {}
 
   void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,
@@ -81,16 +80,15 @@ class SlotineLi final : public Controller {
     a_ = ref.a - spec_.slope.cwiseProduct(edot_);  // a_r
     half_.noalias() = 0.5 * s_;
     velocity_.noalias() = v - half_;
-    Y_ = dynamics::joint_torque_regressor(robot_->model, data_, q, velocity_, a_);
-    Y_ -= dynamics::joint_torque_regressor(robot_->model_no_gravity, data_no_gravity_, q, half_, zero_);
+    Y_ = dynamics_.regressor(q, velocity_, a_, half_);
   }
 
   const SlotineLiSpec& spec_;
   ModelHandle robot_;
-  Data data_, data_no_gravity_;
+  Dynamics dynamics_;
   Vector theta_;
   int n_;
-  Vector s_, edot_, a_, half_, velocity_, zero_;
+  Vector s_, edot_, a_, half_, velocity_;
   Matrix Y_;
   Vector gradient_;
 };

@@ -15,7 +15,10 @@
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
+#include <memory>
+
 #include "../model.hpp"
+#include "generated.hpp"
 
 namespace pinocchio {
 
@@ -30,38 +33,55 @@ typename DataTpl<Scalar, Options, JointCollectionTpl>::MatrixXs& computeJointTor
 
 }  // namespace pinocchio
 
-namespace nnsmc::dynamics {
+namespace nnsmc {
 
-using ConstRef = Eigen::Ref<const Vector>;
+// The rigid-body terms of one run's model, by Pinocchio's algorithms or, when the model carries a
+// generated library (RobotModel::generated), by the same algorithms generated for that model
+// (codegen.cpp). The two agree to rounding (tests/test_generated_dynamics.py). Each part of a run
+// owns one (its pinocchio::Data, or its generated workspace); the definitions are in model.cpp.
+class Dynamics {
+ public:
+  // On `robot`'s model, or on `model` if given: a run's own copy whose bodies change (the plant's
+  // payload), announced by body_changed.
+  explicit Dynamics(const RobotModel& robot, const Model* model = nullptr);
+  Dynamics(const Dynamics&) = delete;
+  Dynamics& operator=(const Dynamics&) = delete;
 
-// Forward dynamics qddot [rad/s^2] (the local convention, pinocchio::aba's default).
-inline const Vector& aba(const Model& model, Data& data, const ConstRef& q, const ConstRef& v,
-                         const ConstRef& tau) {
-  return pinocchio::aba(model, data, q, v, tau, pinocchio::Convention::LOCAL);
-}
+  // Body `joint`'s inertia changed in the model: its 10 parameters follow.
+  void body_changed(int joint);
 
-// M(q), upper triangle only (pinocchio::crba's default convention).
-inline const Matrix& crba(const Model& model, Data& data, const ConstRef& q) {
-  return pinocchio::crba(model, data, q, pinocchio::Convention::LOCAL);
-}
+  // Forward dynamics qddot [rad/s^2] (aba, local convention).
+  const Vector& forward(const Vector& q, const Vector& v, const Vector& tau);
 
-// M^-1(q), upper triangle only. The library instantiates computeMinverse(model, data), which reads
-// what aba in the world convention leaves in data (U, Dinv, J), and not computeMinverse(model, data,
-// q); both run the same operations on the same inertias (velocity and torque do not enter them),
-// so the two give the same bits (checked on 20,000 random states of the 3-DOF arm, UR5 and Panda).
-// The full aba costs an NNSMC run 3-10 % more time; computeMinverse(q) compiled inline would cost
-// this header's every includer about 60 s of CPU and 1.6 GB more memory (measured).
-inline const pinocchio::Data::RowMatrixXs& minverse(const Model& model, Data& data, const ConstRef& q,
-                                                    const ConstRef& zero) {
-  pinocchio::aba(model, data, q, zero, zero, pinocchio::Convention::WORLD);
-  return pinocchio::computeMinverse(model, data);
-}
+  // rnea(q, w, a) - rnea_0(q, h, 0) [N m], rnea_0 on the model without gravity
+  // (computed_torque.hpp's polarization).
+  void computed_torque(const Vector& q, const Vector& w, const Vector& a, const Vector& h, Vector& tau);
 
-// The joint torque regressor Y(q, v, a) [N m per dynamic parameter], tau = Y theta.
-inline const Matrix& joint_torque_regressor(const Model& model, Data& data, const Vector& q, const Vector& v,
-                                            const Vector& a) {
-  return pinocchio::computeJointTorqueRegressor<double, 0, pinocchio::JointCollectionDefaultTpl, Vector, Vector,
-                                                Vector>(model, data, q, v, a);
-}
+  // M(q) [kg m^2]: the diagonal and the upper triangle are filled.
+  const Matrix& mass(const Vector& q);
 
-}  // namespace nnsmc::dynamics
+  // C(q, v) [N m s], Pinocchio's Coriolis matrix.
+  const Matrix& coriolis(const Vector& q, const Vector& v);
+
+  // G(q) [N m].
+  const Vector& gravity(const Vector& q);
+
+  // M^-1(q): the diagonal and the upper triangle are filled.
+  const RowMatrix& minverse(const Vector& q);
+
+  // Y(q, w, a) - Y_0(q, h, 0) [N m per dynamic parameter], Y_0 without gravity.
+  const Matrix& regressor(const Vector& q, const Vector& w, const Vector& a, const Vector& h);
+
+  bool generated() const { return generated_ != nullptr; }
+
+ private:
+  const Model& model_;
+  const Model& model_no_gravity_;
+  Data data_, data_no_gravity_;
+  std::unique_ptr<GeneratedCall> generated_;  // null: Pinocchio's algorithms
+  Vector parameters_, zero_, qddot_, g_;
+  Matrix M_, C_, Y_;
+  RowMatrix Minv_;
+};
+
+}  // namespace nnsmc

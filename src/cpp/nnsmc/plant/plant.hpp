@@ -2,6 +2,7 @@
 // by aba. Twin of plant/plant.py; the definitions are in plants.cpp.
 #pragma once
 
+#include "../model/dynamics.hpp"
 #include "../plant.hpp"
 #include "integrators.hpp"
 
@@ -27,7 +28,7 @@ class Plant {
  private:
   const PlantSpec& spec_;
   Model model_;  // this run's copy: its payload body changes during the run
-  Data data_;
+  Dynamics dynamics_;
   Inertia body_;
   Vector tau_;
   double mass_ = 0.0;

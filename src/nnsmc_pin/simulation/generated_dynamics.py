@@ -1,0 +1,192 @@
+"""Generated dynamics: Pinocchio's algorithms written as C for one model, compiled once, cached.
+
+The native engine evaluates the rigid-body terms of a run (the plant's ``aba``, the controllers'
+two-``rnea`` computed torque, ``M``, ``M^-1``, the Coriolis matrix, gravity and the regressor) either
+by Pinocchio's generic algorithms or by code generated from those same algorithms for the loaded
+model: the generator (``src/cpp/codegen.cpp``, module ``nnsmc_pin._codegen``) runs them once on
+``casadi::SX`` and CasADi writes the recorded operations as plain C, which this module compiles with
+the C compiler that built the package. The generated code is Pinocchio's algorithm unrolled for one
+model, equal to it to rounding (``tests/test_generated_dynamics.py``: 1e-12 relative).
+
+The bodies' inertial parameters are inputs of the generated functions (10 per body), so payloads,
+ramps and ``[nominal]`` mass scales share one library; joint types and placements, gravity and
+armature are constants of the code, so a ``[nominal]`` length scale is another structure.
+
+Libraries are cached in :func:`cache_folder` under a key of the model's structure, the generator's
+format, CasADi, Pinocchio and the compiler. A library is written under a temporary name and renamed
+into place, so processes that generate at once do not collide; one that does not load or does not
+carry its key is rebuilt; an unwritable cache folder is bypassed (the library is built in a
+temporary folder for this process) with one warning.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+from typing import Any
+
+import pinocchio as pin
+
+from nnsmc_pin.exceptions import GeneratedDynamicsError
+
+DYNAMICS = ("generated", "pinocchio")
+"""Names of the rigid-body evaluations: generated code, or Pinocchio's generic algorithms."""
+
+FORMAT = 1
+"""Version of the generated functions (codegen.cpp): part of every key, raised when they change."""
+
+_KEY_FUNCTION = 'const char* nnsmc_generated_key(void) {{ return "{key}"; }}\n'
+_WARNED: set[str] = set()
+
+try:
+    from nnsmc_pin import _codegen  # type: ignore[attr-defined]
+except ImportError as e:  # pragma: no cover - a build without the generator
+    _codegen = None
+    _IMPORT_ERROR: str | None = f"the generator nnsmc_pin._codegen does not import ({e})"
+else:
+    _IMPORT_ERROR = None
+
+
+def cache_folder() -> Path:
+    """Where compiled libraries are kept: ``$NNSMC_PIN_CACHE``, else the user's cache folder.
+
+    The user's cache folder is ``$XDG_CACHE_HOME/nnsmc-pin/generated``, by default
+    ``~/.cache/nnsmc-pin/generated``.
+    """
+    explicit = os.environ.get("NNSMC_PIN_CACHE")
+    if explicit:
+        return Path(explicit).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "nnsmc-pin" / "generated"
+
+
+def compiler() -> str:
+    """The C compiler for the generated code: the package's own, else ``cc`` on the PATH.
+
+    Raises:
+        GeneratedDynamicsError: The generator is missing, or no C compiler is found.
+    """
+    _require_generator()
+    recorded = _codegen.c_compiler()
+    if recorded and Path(recorded).is_file():
+        return str(recorded)
+    found = shutil.which("cc") or shutil.which("gcc")
+    if found is None:
+        raise GeneratedDynamicsError(
+            f"No C compiler for the generated dynamics: {recorded!r}, which built the package, "
+            "is gone and there is no cc on the PATH. Install one, or use dynamics='pinocchio'."
+        )
+    return found
+
+
+def structure_key(model: pin.Model) -> str:
+    """The key of everything in ``model`` that the generated code holds as constants.
+
+    That is the model without its bodies' inertias (the code's inputs), with the generator's
+    format and the versions of CasADi, Pinocchio and the compiler.
+    """
+    _require_generator()
+    structure = pin.Model(model)
+    for joint in range(structure.njoints):
+        structure.inertias[joint] = pin.Inertia.Zero()
+    text = "\n".join(
+        [
+            str(FORMAT),
+            _codegen.casadi_version(),
+            pin.__version__,
+            _codegen.c_compiler(),
+            structure.saveToString(),
+        ]
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def load(native: Any, model: pin.Model) -> None:
+    """Make the kernel's model ``native`` (of ``model``) evaluate by its generated library.
+
+    Generates and compiles the library on the first use of a structure, and reuses it after.
+
+    Raises:
+        GeneratedDynamicsError: The library cannot be generated, compiled or loaded.
+    """
+    key = structure_key(model)
+    folder = cache_folder()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.mkdtemp(prefix=".build-", dir=folder)
+    except OSError as e:
+        _warn_once(
+            "cache",
+            f"The cache folder {folder} is not writable ({e.strerror}): the generated dynamics are "
+            "built anew in a temporary folder by each process. Set NNSMC_PIN_CACHE to a writable "
+            "folder.",
+        )
+        with tempfile.TemporaryDirectory(prefix="nnsmc-pin-generated-") as scratch:
+            library = _build(model, key, Path(scratch), Path(scratch))
+            _use(native, library, key)  # the loaded library outlives its file
+        return
+    shutil.rmtree(probe, ignore_errors=True)
+    library = folder / f"{key}.so"
+    if library.is_file():
+        try:
+            _use(native, library, key)
+            return
+        except GeneratedDynamicsError as e:
+            _warn_once("stale", f"Rebuilding the generated dynamics {library}: {e}")
+    _build(model, key, folder, library.parent)
+    _use(native, library, key)
+
+
+def _build(model: pin.Model, key: str, folder: Path, target: Path) -> Path:
+    """Generate and compile the library of ``model`` as ``target/<key>.so``; return its path."""
+    cc = compiler()
+    build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
+    try:
+        try:
+            _codegen.generate(model.saveToString(), str(build), "dynamics.c")
+        except (RuntimeError, ValueError) as e:
+            raise GeneratedDynamicsError(
+                f"Generating the dynamics of model {model.name!r} failed ({e}); use "
+                "dynamics='pinocchio' for it."
+            ) from e
+        source = build / "dynamics.c"
+        with source.open("a", encoding="ascii") as out:
+            out.write(_KEY_FUNCTION.format(key=key))
+        built = build / "dynamics.so"
+        command = [cc, "-O2", "-fPIC", "-shared", "-ffp-contract=off", str(source), "-o", str(built)]
+        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        if done.returncode != 0:
+            raise GeneratedDynamicsError(
+                f"Compiling the generated dynamics of {model.name!r} failed ({' '.join(command)}): "
+                f"{done.stderr.strip()[-400:]}. Use dynamics='pinocchio'."
+            )
+        library = target / f"{key}.so"
+        os.replace(built, library)  # whole or not at all, whoever renames last
+        return library
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+
+
+def _use(native: Any, library: Path, key: str) -> None:
+    try:
+        native.use_generated(str(library), key)
+    except RuntimeError as e:
+        raise GeneratedDynamicsError(str(e)) from e
+
+
+def _require_generator() -> None:
+    if _IMPORT_ERROR is not None:
+        raise GeneratedDynamicsError(
+            f"No generated dynamics: {_IMPORT_ERROR}. Use dynamics='pinocchio'."
+        )
+
+
+def _warn_once(kind: str, message: str) -> None:
+    if kind not in _WARNED:
+        _WARNED.add(kind)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)

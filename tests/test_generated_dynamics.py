@@ -1,0 +1,224 @@
+"""The generated dynamics against Pinocchio's algorithms, and their cache.
+
+Each generated function is Pinocchio's algorithm unrolled for one model (src/cpp/codegen.cpp), so
+it must agree with the library's call to rounding: 1e-12 relative to the size of the result, at
+1,000 random states and inertial parameter sets per robot. The bodies' parameters are inputs of
+the generated code, so the random sets also check that a payload or a mass scale reuses one
+library. The exactness of whole runs (native against Python, 1e-9) is tests/test_native.py's, which
+runs with the generated dynamics by default.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from nnsmc_pin import load_robot, load_scenario
+from nnsmc_pin.controllers.registry import make_controller
+from nnsmc_pin.exceptions import ConfigurationError, GeneratedDynamicsError
+from nnsmc_pin.simulation import generated_dynamics, native
+from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.studies.experiment import controller_options
+
+pytestmark = pytest.mark.skipif(not native.available(), reason="the compiled kernel is missing")
+
+_core = native._core
+STATES = 1000
+RTOL = 1e-12
+
+
+def robots():
+    yield "paper arm", load_robot()
+    try:
+        from nnsmc_pin.model.example_robots import load_example_robot
+    except ImportError:  # pragma: no cover
+        return
+    for name in ("ur5", "panda"):
+        try:
+            yield name, load_example_robot(name)
+        except Exception as e:  # pragma: no cover - the robots extra is missing
+            pytest.skip(f"example-robot-data is not installed ({e})")
+
+
+def randomized(model: pin.Model, rng: np.random.Generator) -> pin.Model:
+    """``model`` with random, physically consistent inertias for every body."""
+    other = pin.Model(model)
+    for joint in range(1, other.njoints):
+        mass = rng.uniform(0.1, 5.0)
+        lever = rng.uniform(-0.2, 0.2, 3)
+        a = rng.normal(size=(3, 3))
+        rotational = a @ a.T * 0.01 + np.eye(3) * 1e-3
+        other.inertias[joint] = pin.Inertia(mass, lever, rotational)
+    return other
+
+
+def pair(model: pin.Model):
+    """The kernel's model evaluated by Pinocchio and by the generated library, and their terms."""
+    reference = _core.Model(model.saveToString())
+    generated = _core.Model(model.saveToString())
+    generated_dynamics.load(generated, model)
+    assert generated.generated and not reference.generated
+    return _core.Dynamics(reference), _core.Dynamics(generated)
+
+
+def close(actual, expected, label):
+    scale = max(1.0, float(np.max(np.abs(expected))))
+    error = float(np.max(np.abs(actual - expected))) / scale
+    assert error <= RTOL, f"{label}: {error:.2e} relative"
+
+
+@pytest.mark.parametrize(
+    "name, robot", list(robots()), ids=lambda value: value if isinstance(value, str) else ""
+)
+def test_every_function_equals_pinocchio(name, robot, rng):
+    sets = 20
+    for _ in range(sets):  # parameter sets, each with STATES / sets states
+        model = randomized(robot.model, rng)
+        pinocchio_terms, generated_terms = pair(model)
+        for _ in range(STATES // sets):
+            q = pin.randomConfiguration(model, -np.pi * np.ones(model.nq), np.pi * np.ones(model.nq))
+            v, a, h, tau = (rng.uniform(-2.0, 2.0, model.nv) for _ in range(4))
+            for label, call, upper in (
+                ("forward", lambda d: d.forward(q, v, tau), False),
+                ("computed_torque", lambda d: d.computed_torque(q, v, a, h), False),
+                ("mass", lambda d: d.mass(q), True),
+                ("coriolis", lambda d: d.coriolis(q, v), False),
+                ("gravity", lambda d: d.gravity(q), False),
+                ("minverse", lambda d: d.minverse(q), True),
+                ("regressor", lambda d: d.regressor(q, v, a, h), False),
+            ):
+                expected, actual = call(pinocchio_terms), call(generated_terms)
+                if upper:  # Pinocchio fills the upper triangle, the generated code both
+                    np.testing.assert_array_equal(actual, actual.T)
+                    expected, actual = np.triu(expected), np.triu(actual)
+                close(actual, expected, f"{name} {label}")
+
+
+def test_pinocchio_terms_are_pinocchios_own(robot, rng):
+    """The kernel's Pinocchio path is the library's call (so the comparison above is to Pinocchio)."""
+    terms = _core.Dynamics(_core.Model(robot.model.saveToString()))
+    data = robot.model.createData()
+    q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
+    np.testing.assert_allclose(
+        terms.forward(q, v, tau), pin.aba(robot.model, data, q, v, tau), rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        terms.gravity(q), pin.computeGeneralizedGravity(robot.model, data, q), atol=1e-12
+    )
+
+
+def test_one_library_serves_every_parameter_set(robot, tmp_path, monkeypatch, rng):
+    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+    for _ in range(3):
+        generated_dynamics.load(_core.Model(robot.model.saveToString()), randomized(robot.model, rng))
+    assert len(list(tmp_path.glob("*.so"))) == 1
+    scaled = pin.Model(robot.model)
+    scaled.jointPlacements[2] = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.3]))  # another structure
+    generated_dynamics.load(_core.Model(scaled.saveToString()), scaled)
+    assert len(list(tmp_path.glob("*.so"))) == 2
+    assert not list(tmp_path.glob(".build-*")), "a build folder was left behind"
+
+
+def test_a_corrupt_library_is_rebuilt(robot, tmp_path, monkeypatch, rng):
+    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+    generated_dynamics.load(_core.Model(robot.model.saveToString()), robot.model)
+    (library,) = tmp_path.glob("*.so")
+    library.write_bytes(b"not a library")
+    model = _core.Model(robot.model.saveToString())
+    with pytest.warns(RuntimeWarning, match="Rebuilding"):
+        generated_dynamics._WARNED.discard("stale")
+        generated_dynamics.load(model, robot.model)
+    assert model.generated
+    q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
+    close(
+        _core.Dynamics(model).forward(q, v, tau),
+        pin.aba(robot.model, robot.model.createData(), q, v, tau),
+        "forward",
+    )
+
+
+def test_a_library_of_another_structure_is_refused(robot, tmp_path, monkeypatch):
+    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+    generated_dynamics.load(_core.Model(robot.model.saveToString()), robot.model)
+    (library,) = tmp_path.glob("*.so")
+    with pytest.raises(RuntimeError, match="generated for the structure"):
+        _core.Model(robot.model.saveToString()).use_generated(str(library), "0" * 32)
+
+
+def test_an_unwritable_cache_is_bypassed_with_one_warning(robot, tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv("NNSMC_PIN_CACHE", str(blocker / "cache"))  # below a file: mkdir fails
+    generated_dynamics._WARNED.discard("cache")
+    model = _core.Model(robot.model.saveToString())
+    with pytest.warns(RuntimeWarning, match="not writable"):
+        generated_dynamics.load(model, robot.model)
+    assert model.generated
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        generated_dynamics.load(_core.Model(robot.model.saveToString()), robot.model)
+
+
+def test_runs_record_their_dynamics_and_agree():
+    scenario = load_scenario("paper-sim")
+    robot = load_robot(scenario.robot)
+    results = {}
+    for dynamics in ("generated", "pinocchio"):
+        controller = make_controller(
+            "nnsmc", robot, scenario.dt, **controller_options(scenario, "nnsmc")
+        )
+        results[dynamics] = simulate(
+            scenario, controller, duration=2.0, engine="native", dynamics=dynamics
+        )
+        assert results[dynamics].build["dynamics"] == dynamics
+    np.testing.assert_allclose(results["generated"].q, results["pinocchio"].q, rtol=0, atol=1e-9)
+    python = simulate(
+        scenario,
+        make_controller("smc", robot, scenario.dt, **controller_options(scenario, "smc")),
+        duration=0.1,
+        engine="python",
+    )
+    assert python.build["dynamics"] == "pinocchio"
+
+
+def test_generated_dynamics_need_the_native_engine():
+    scenario = load_scenario("paper-sim")
+    robot = load_robot(scenario.robot)
+    controller = make_controller("smc", robot, scenario.dt, **controller_options(scenario, "smc"))
+    with pytest.raises(ConfigurationError, match="dynamics='generated' runs on the native engine only"):
+        simulate(scenario, controller, duration=0.1, engine="python", dynamics="generated")
+    with pytest.raises(ConfigurationError, match="dynamics must be one of"):
+        simulate(scenario, controller, duration=0.1, dynamics="casadi")
+
+
+def test_without_a_compiler_the_default_falls_back_and_generated_refuses(monkeypatch, tmp_path):
+    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+    monkeypatch.setattr(generated_dynamics._codegen, "c_compiler", lambda: str(tmp_path / "no-cc"))
+    monkeypatch.setenv("PATH", str(tmp_path))
+    robot = load_robot()  # a fresh RobotModel: no kernel model cached for it
+    scenario = load_scenario("paper-sim")
+    controller = make_controller("smc", robot, scenario.dt, **controller_options(scenario, "smc"))
+    with pytest.raises(GeneratedDynamicsError, match="No C compiler"):
+        simulate(scenario, controller, duration=0.1, engine="native", dynamics="generated")
+    monkeypatch.setattr(native, "_WARNED_DYNAMICS", False)
+    from nnsmc_pin.simulation.resolved_run import build_plant
+
+    with pytest.warns(RuntimeWarning, match="No C compiler"):
+        result = simulate(
+            scenario, controller, plant=build_plant(scenario, robot), duration=0.1, engine="native"
+        )
+    assert result.build["dynamics"] == "pinocchio"
+
+
+def test_the_scenario_key_is_validated(tmp_path: Path):
+    from nnsmc_pin.exceptions import SchemaError
+
+    text = Path(load_scenario("paper-sim").source).read_text() + '\ndynamics = "casadi"\n'
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(SchemaError, match="dynamics"):
+        load_scenario(str(path))
