@@ -54,9 +54,9 @@ def single_run(robot, method: str) -> None:
     spec = with_integrator(controller_run(scenario, "nnsmc", robot), method)
     native_time, _ = timed(execute, spec, "native")
     stats = spec.integrator.stats
-    # The kernel evaluates the closed loop once per control instant (torque, plant) besides the
-    # integrator's stages.
-    evaluations = stats.evaluations + spec.timing.steps
+    # The kernel evaluates the closed loop once per restart (torque, plant) besides the
+    # integrator's stages; NNSMC restarts at every control instant.
+    evaluations = stats.evaluations + stats.restarts
     floor_time, _ = timed(native.floor, robot, robot, evaluations)
     spec = with_integrator(controller_run(scenario, "nnsmc", robot), method)
     python_time, _ = timed(execute, spec, "python")

@@ -5,6 +5,11 @@ Run: python benchmarks/bench_step.py   (the native engine: benchmarks/bench_nati
 The baseline ("floor") is measured in the same process: one crba + computeCoriolisMatrix +
 computeGeneralizedGravity + aba on the 3-DOF model. Every figure is printed in microseconds and as a
 multiple of that floor, so the ratios can be compared across machines.
+
+Then the continuous mode's work, which no clock sets: the closed-loop evaluations per 1 ms control
+period of a 40 s paper-sim run (the integrator's stages plus one per restart) for every controller,
+with Dormand-Prince restarting at every control instant and only where the closed loop jumps
+(``[integrator] restart``), and their ratio.
 """
 
 from __future__ import annotations
@@ -17,9 +22,12 @@ import numpy as np
 import pinocchio as pin
 
 from nnsmc_pin import load_robot, load_scenario
-from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS, make_controller
+from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS, make_controller
+from nnsmc_pin.plant.dormand_prince import RESTARTS, DormandPrince45
+from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.resolved_run import build_plant
-from nnsmc_pin.simulation.simulator import simulate
+from nnsmc_pin.simulation.simulator import execute, simulate
+from nnsmc_pin.studies.experiment import controller_run
 
 REPEAT = 20000
 
@@ -64,6 +72,33 @@ def main() -> None:
             f"{update / floor:3.1f}x {step:9.2f} us {step / floor:5.1f}x"
         )
     print("\nTarget: a full NNSMC closed-loop step <= 3x the floor.")
+    evaluations_per_period(robot)
+
+
+def evaluations_per_period(robot) -> None:
+    """Closed-loop evaluations per control period on paper-sim, by DP45 restart rule."""
+    engine = "native" if native.available() else "python"
+    scenario = load_scenario("paper-sim")
+    duration = scenario.duration if engine == "native" else 2.0
+    print(
+        f"\nEvaluations per 1 ms period, {duration:g} s paper-sim, DP45 ({engine} engine; "
+        "stages + one per restart)"
+    )
+    print(f"{'controller':<15s} {'jumps':>5s} " + " ".join(f"{r:>13s}" for r in RESTARTS) + "  ratio")
+    for name in CONTROLLERS:
+        counts = []
+        for restart in RESTARTS:
+            spec = controller_run(scenario, name, robot, duration=duration)
+            spec = dataclasses.replace(spec, integrator=DormandPrince45(restart=restart))
+            execute(spec, engine)
+            stats = spec.integrator.stats
+            counts.append((stats.evaluations + stats.restarts) / spec.timing.steps)
+        jumps = "yes" if spec.controller.torque_jumps else "no"
+        print(
+            f"{name:<15s} {jumps:>5s} "
+            + " ".join(f"{count:13.3f}" for count in counts)
+            + f"  {counts[0] / counts[1]:5.2f}x"
+        )
 
 
 if __name__ == "__main__":

@@ -271,6 +271,24 @@ def test_torque_does_not_mutate(name, robot, rng):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_torque_jumps_declares_what_update_does(name, robot, rng):
+    """``torque_jumps`` (the continuous-mode integrator restarts on it) tells the truth: after five
+    ``update()`` calls at tracking errors of 0.1-0.3 rad (outside every dead zone), the torque at
+    other seeded states is bitwise unchanged for a law that declares False, and changed for one
+    that declares True."""
+    controller = make_controller(name, robot, DT)
+    probes = [random_state(rng, 3) for _ in range(5)]
+    before = [controller.torque(0.0, *probe) for probe in probes]
+    _, v, ref = random_state(rng, 3)
+    for k in range(5):  # moving samples, so that a finite-difference sensitivity sees data
+        q_far = ref.q + rng.uniform(0.1, 0.3, 3) * rng.choice((-1.0, 1.0), 3)
+        controller.update(k * DT, q_far, v, ref, controller.torque(k * DT, q_far, v, ref))
+    after = [controller.torque(0.0, *probe) for probe in probes]
+    changed = any(np.any(b != a) for b, a in zip(before, after))
+    assert changed == controller.torque_jumps, (name, controller.torque_jumps)
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_torque_shape_and_n_joints(name, six_dof, rng):
     controller = make_controller(name, six_dof, DT, **six_dof_gains(name))
     q, v, ref = random_state(rng, 6)

@@ -10,7 +10,15 @@ from nnsmc_pin.plant.dormand_prince import DormandPrince45
 from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.integrators import FixedStepRK4
 from nnsmc_pin.plant.plant import Plant
-from nnsmc_pin.plant.runge_kutta import DP5_STABILITY_LIMIT, dp45_step, integrate, rk4_state_step
+from nnsmc_pin.plant.runge_kutta import (
+    DP5_STABILITY_LIMIT,
+    dp45_dense_output,
+    dp45_interpolate,
+    dp45_stages,
+    dp45_step,
+    integrate,
+    rk4_state_step,
+)
 
 OMEGA = np.array([1.0, 2.0])
 """Two uncoupled harmonic oscillators, q'' = -omega^2 q [rad/s]: smooth, with an exact solution."""
@@ -181,6 +189,96 @@ def test_dp45_stops_on_a_non_finite_acceleration():
         )
 
 
+def _duffing(t, q, v):
+    """A forced, damped Duffing oscillator [rad/s^2]: smooth and nonlinear in q and in t."""
+    return -q - 0.3 * q**3 - 0.1 * v + np.sin(2.0 * t)
+
+
+def _one_dp45_step(accel, t, y, h):
+    n = y.shape[0] // 2
+    stages = np.empty((7, 2 * n))
+    stages[0] = np.r_[y[n:], accel(t, y[:n], y[n:])]
+    y_new = dp45_stages(accel, t, y, h, stages)
+    return y_new, dp45_dense_output(y, y_new, stages, h)
+
+
+def _fine_rk4(accel, t, y, duration, steps=400):
+    n = y.shape[0] // 2
+    q, v = integrate(accel, y[:n], y[n:], duration / steps, steps, t)
+    return np.r_[q, v]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dp45_dense_output_is_of_order_four_inside_the_step(seed):
+    """The dense output at interior fractions of one step, against a direct integration to there
+    (RK4 with 400 steps, accurate to 1e-13 here): its local error is O(h^5), so halving h divides
+    it by 32 (measured 31-33; Hermite's cubic from the end slopes alone would give 16), and at
+    the ends it is the step's start and its fifth-order end to rounding."""
+    rng = np.random.default_rng(seed)
+    y0, t0 = rng.uniform(-1.0, 1.0, 4), rng.uniform(0.0, 3.0)
+    accel = _duffing
+    errors = []
+    for h in (0.2, 0.1, 0.05):
+        y_new, dense = _one_dp45_step(accel, t0, y0, h)
+        np.testing.assert_allclose(dp45_interpolate(dense, 0.0), y0, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(dp45_interpolate(dense, 1.0), y_new, rtol=0, atol=1e-15)
+        errors.append(
+            max(
+                np.abs(dp45_interpolate(dense, theta) - _fine_rk4(accel, t0, y0, theta * h)).max()
+                for theta in (0.25, 0.5, 0.8)
+            )
+        )
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    np.testing.assert_allclose(orders, 5.0, atol=0.4, err_msg=f"local orders, errors {errors}")
+
+
+@pytest.mark.parametrize("rtol", [1e-6, 1e-8])
+def test_dp45_across_instants_reads_the_instants_from_the_dense_output(rtol):
+    """With ``restart="at_jumps"`` and nothing jumping, steps run across the 1 ms instants (here
+    one step per 20-130 instants) and each instant's state is the dense output's. Against the
+    exact solution of the oscillators over 3 s the error at every instant stays at the size the
+    tolerance sets for the step ends (measured 2.1 rtol at rtol = 1e-6, 1.9 rtol at 1e-8; the
+    amplitudes are 1 and 2), and without restarts no evaluation is spent at the instants."""
+    dt, periods = 1e-3, 3000
+    integrator = DormandPrince45(rtol=rtol, atol=1e-2 * rtol, restart="at_jumps")
+    q, v = _exact(0.0)
+    worst = 0.0
+    for k in range(periods):
+        t = k * dt
+        restart = integrator.restarts(k == 0)
+        a = _oscillator(t, q, v) if restart else None
+        q, v = integrator.advance(_oscillator, t, t + dt, q, v, a, restart=restart, stop_at=periods * dt)
+        q_exact, v_exact = _exact((k + 1) * dt)
+        worst = max(worst, float(np.abs(np.r_[q - q_exact, v - v_exact]).max()))
+    stats = integrator.stats
+    assert stats.restarts == 1 and stats.accepted < periods / 20, stats
+    assert stats.evaluations == 6 * (stats.accepted + stats.rejected)
+    assert worst < 10.0 * rtol, f"dense output error {worst:.3g} at rtol {rtol:g}"
+
+
+def test_dp45_stops_exactly_at_a_jump_and_restarts_there():
+    """A jump announced by ``stop_at`` (here at t = 50 ms of 100) ends a step exactly there and
+    none crosses it, so the restart starts from a step's end; the steps run across the other
+    instants."""
+    dt, jump = 1e-3, 50
+    integrator = DormandPrince45(restart="at_jumps")
+    q, v = _exact(0.0)
+    for k in range(2 * jump):
+        restart = integrator.restarts(k in (0, jump))
+        stop = jump if k < jump else 2 * jump
+        a = _oscillator(k * dt, q, v) if restart else None
+        q, v = integrator.advance(
+            _oscillator, k * dt, (k + 1) * dt, q, v, a, restart=restart, stop_at=stop * dt
+        )
+        if k + 1 == jump:
+            assert integrator._t == jump * dt, "a step ends exactly at the jump"
+            np.testing.assert_allclose(
+                np.r_[q, v], integrator._y, rtol=0, atol=0, err_msg="the step's end, not the dense"
+            )
+    assert integrator.stats.restarts == 2 and integrator.stats.accepted < jump, integrator.stats
+    np.testing.assert_allclose(np.r_[q, v], np.r_[_exact(2 * jump * dt)], rtol=0, atol=1e-8)
+
+
 def test_rk4_advance_matches_integrate():
     integrator = FixedStepRK4(0.01)
     q0, v0 = _exact(0.0)
@@ -201,6 +299,7 @@ def test_rk4_advance_matches_integrate():
         ({"safety": 1.5}, "safety"),
         ({"min_step": 1e-3, "max_step": 1e-4}, "min_step < max_step"),
         ({"max_rejections": 0}, "max_rejections"),
+        ({"restart": "never"}, r"restart must be one of \['each_instant', 'at_jumps'\]"),
     ],
 )
 def test_dp45_rejects_bad_options(kwargs, message):
@@ -215,6 +314,8 @@ def test_dp45_rejects_bad_options(kwargs, message):
         ({"method": "rk4"}, "missing required key 'step'"),
         ({"method": "dp45", "step": 1e-4}, "unknown key 'step'; did you mean 'min_step'"),
         ({"method": "dp45", "rtol": True}, "rtol: must be a number"),
+        ({"method": "dp45", "restart": "never"}, "restart: must be one of"),
+        ({"method": "ros2", "restart": "at_jumps"}, "unknown key 'restart'"),
     ],
 )
 def test_integrator_table_errors(table, message):
@@ -225,6 +326,11 @@ def test_integrator_table_errors(table, message):
 def test_integrator_table_builds_both_methods():
     dp45 = integrator_from_table({"rtol": 1e-6, "atol": [1e-8, 1e-5]})
     assert isinstance(dp45, DormandPrince45) and dp45.atol == (1e-8, 1e-5)
+    assert dp45.restart == "each_instant"
+    for restart in ("each_instant", "at_jumps"):
+        chosen = integrator_from_table({"restart": restart})
+        assert isinstance(chosen, DormandPrince45) and chosen.restart == restart
+        assert chosen.kernel_spec().restart == restart
     rk4 = integrator_from_table({"method": "rk4", "step": 5e-5})
     assert isinstance(rk4, FixedStepRK4) and rk4.step == 5e-5
     rk4.check_period(1e-3)

@@ -27,7 +27,7 @@ from nnsmc_pin.controllers.sensitivity import FiniteDifferenceSensitivity
 from nnsmc_pin.controllers.smc import SlidingModeController
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.model.nominal import NominalModel
-from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.dormand_prince import RESTARTS, DormandPrince45
 from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.integrators import FixedStepRK4
 from nnsmc_pin.plant.measurement import MeasurementModel
@@ -86,7 +86,7 @@ def assert_same_run(native_result, python_result, label):
 def assert_same_stats(native_stats, python_stats):
     """The same steps, accepted and rejected; their sizes (set by error norms, which are
     differences of nearly equal numbers) to 1e-6."""
-    counts = ("accepted", "rejected", "evaluations")
+    counts = ("accepted", "rejected", "evaluations", "restarts")
     assert [getattr(native_stats, c) for c in counts] == [getattr(python_stats, c) for c in counts]
     for bound in ("smallest_step", "largest_step"):
         np.testing.assert_allclose(
@@ -319,6 +319,63 @@ def test_dormand_prince_takes_the_same_steps():
         stats[engine] = integrator.stats
     assert_same_stats(stats["native"], stats["python"])
     assert stats["native"].rejected > 0  # the near-vertical window exercises the error control
+
+
+def both_engines_run(scenario, name, engine, **kwargs):
+    """One run of ``name`` on ``scenario`` with ``engine`` and a fresh controller."""
+    robot = load_robot(scenario.robot)
+    controller = make_controller(name, robot, scenario.dt, **controller_options(scenario, name))
+    return simulate(scenario, controller, plant=build_plant(scenario, robot), engine=engine, **kwargs)
+
+
+@pytest.mark.parametrize("restart", RESTARTS)
+@pytest.mark.parametrize("name", ["pd", "pdg", "smc", "nnsmc", "asmc"])
+def test_native_equals_python_in_either_restart_mode(restart, name):
+    """Both engines, either restart rule, through paper-sim's near-vertical window and a payload
+    step at 0.75 s: the same floats (to 1e-9, as every case here) and the same steps, restarts
+    included, so the kernel's loop restarts where the Python loop does."""
+    scenario = replace(
+        load_scenario("paper-sim"),
+        payload=PayloadSchedule(np.array([0.0, 0.75]), np.array([0.0, 2.0])),
+    )
+    runs = {}
+    for engine in ("native", "python"):
+        integrator = DormandPrince45(restart=restart)
+        runs[engine] = (
+            both_engines_run(scenario, name, engine, duration=1.5, integrator=integrator),
+            integrator.stats,
+        )
+    assert_same_run(runs["native"][0], runs["python"][0], f"{name}, restart={restart}")
+    assert_same_stats(runs["native"][1], runs["python"][1])
+
+
+@pytest.mark.parametrize("name", list(CONTROLLERS))
+def test_restarts_follow_each_controllers_declaration_in_both_engines(name):
+    """With ``restart="at_jumps"`` DP45 restarts at every instant for a controller that declares
+    that its torque jumps there (Python's ``torque_jumps``, the kernel's ``torque_jumps()``), and
+    otherwise only at the start and at the payload step; frozen, no controller jumps. Continuous
+    paper-exp (M_11 >= 0.05 kg m^2, so cheap steps), payload step at 0.1 s, 0.3 s: 300 periods."""
+    scenario = replace(
+        load_scenario("paper-exp"),
+        mode="continuous",
+        payload=PayloadSchedule(np.array([0.0, 0.1]), np.array([0.0, 1.0])),
+    )
+    for freeze in (False, True):
+        restarts = {}
+        for engine in ("native", "python"):
+            integrator = DormandPrince45(restart="at_jumps")
+            both_engines_run(
+                scenario,
+                name,
+                engine,
+                duration=0.3,
+                integrator=integrator,
+                freeze_adaptation=freeze,
+            )
+            restarts[engine] = integrator.stats.restarts
+        jumps = make_controller(name, load_robot(), scenario.dt).torque_jumps
+        expected = 300 if jumps and not freeze else 2
+        assert restarts == {"native": expected, "python": expected}, (name, freeze, jumps)
 
 
 def test_measurement_model_noise_and_filter_match_over_the_run():

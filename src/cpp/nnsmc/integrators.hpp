@@ -20,15 +20,17 @@ struct IntegratorSpec {
   double safety = 0.9, min_factor = 0.2, max_factor = 10.0;
   int max_rejections = 50;
   int jacobian_every = 10;  // ROS2: control periods between Jacobian refreshes
+  std::string restart = "each_instant";  // DP45: "each_instant" or "at_jumps" (dormand_prince.py)
 };
 NNSMC_FIELDS(IntegratorSpec, method, step, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor,
-             max_factor, max_rejections, jacobian_every)
+             max_factor, max_rejections, jacobian_every, restart)
 
 struct IntegrationStats {
   long accepted = 0, rejected = 0, evaluations = 0;
+  long restarts = 0;  // starts from a given state, each after one evaluation by the loop
   double smallest_step = INFINITY, largest_step = 0.0;
 };
-NNSMC_FIELDS(IntegrationStats, accepted, rejected, evaluations, smallest_step, largest_step)
+NNSMC_FIELDS(IntegrationStats, accepted, rejected, evaluations, restarts, smallest_step, largest_step)
 
 // What the Dormand-Prince step-size control knew when it gave up (divergence_error's arguments).
 struct StepFailure {

@@ -90,6 +90,7 @@ class AdaptiveSlidingModeController(Controller):
     """
 
     name = "asmc"
+    torque_jumps = True  # the switching gain steps at each control instant
 
     def __init__(
         self,

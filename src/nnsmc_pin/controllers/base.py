@@ -38,6 +38,13 @@ class Controller(ABC):
     ``pdg``, ``smc``, ``nnsmc``. A class attribute; a registered configuration of a class (e.g.
     ``nnsmc_fd``, :mod:`nnsmc_pin.controllers.registry`) gives its instances its own name."""
 
+    torque_jumps: bool = True
+    """Whether :meth:`update` can change the torque law at a control instant (adapted weights, or
+    an internal state stepped once per period), so that in continuous mode the closed loop's right
+    side jumps there and the integrator must restart. A fixed-gain law declares False: its torque is
+    continuous in time between and across the instants. A class attribute; a controller that does
+    not declare it is taken to jump."""
+
     def __init__(self, robot: RobotModel, dt: float):
         self.robot = robot
         self.dt = positive_time(dt, "dt")

@@ -134,6 +134,7 @@ class NeuralSlidingModeController(Controller):
     """
 
     name = "nnsmc"
+    torque_jumps = True  # the weights step at each control instant
 
     def __init__(
         self,

@@ -39,6 +39,7 @@ class PDController(Controller):
     """
 
     name = "pd"
+    torque_jumps = False  # no state: the torque is continuous across the instants
 
     def __init__(
         self,

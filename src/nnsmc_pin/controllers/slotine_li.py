@@ -193,6 +193,7 @@ class SlotineLiController(Controller):
     """
 
     name = "slotine_li"
+    torque_jumps = True  # the parameter estimate steps at each control instant
 
     def __init__(
         self,

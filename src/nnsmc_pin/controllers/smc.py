@@ -70,6 +70,7 @@ class SlidingModeController(Controller):
     """
 
     name = "smc"
+    torque_jumps = False  # no state: the torque is continuous across the instants
 
     def __init__(
         self,

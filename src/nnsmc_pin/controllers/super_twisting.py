@@ -119,6 +119,7 @@ class SuperTwistingController(Controller):
     """
 
     name = "super_twisting"
+    torque_jumps = True  # the integral z steps by dt z' at each control instant
 
     def __init__(
         self,

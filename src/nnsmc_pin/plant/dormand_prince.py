@@ -3,6 +3,15 @@
 The method of MATLAB's ``ode45`` and Simulink's default variable-step solver, on the stages of
 :func:`~.runge_kutta.dp45_stages` and the step-size rules of
 :class:`~.integrators.ErrorControlledIntegrator`; the kernel's twin is ``integrators.hpp``.
+
+Restarts. The simulator advances the plant one control period at a time. With
+``restart="each_instant"`` (the default) every period starts afresh from the logged state, with a
+step that ends exactly at the next instant. With ``restart="at_jumps"`` it restarts only at the
+instants where the closed loop jumps (:meth:`DormandPrince45.restarts`: an adapting controller's
+update, a payload change, the run's start and end); elsewhere the steps run across the instants
+under the error control alone, first-same-as-last carries on, and the state at an instant comes
+from the dense output (:func:`~.runge_kutta.dp45_interpolate`), so a period costs a fraction of a
+step instead of a full one.
 """
 
 from __future__ import annotations
@@ -12,11 +21,22 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import SimulationDivergedError
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.plant.integrators import ErrorControlledIntegrator, IntegrationStats, IntegratorSpec
-from nnsmc_pin.plant.runge_kutta import DP45_C, DP45_E, Acceleration, dp45_stages
+from nnsmc_pin.plant.runge_kutta import (
+    DP45_C,
+    DP45_E,
+    Acceleration,
+    dp45_dense_output,
+    dp45_interpolate,
+    dp45_stages,
+)
 
 Vector = NDArray[np.float64]
+
+
+RESTARTS = ("each_instant", "at_jumps")
+"""Where :class:`DormandPrince45` restarts: at every control instant, or where the closed loop jumps."""
 
 
 class DormandPrince45(ErrorControlledIntegrator):
@@ -47,27 +67,45 @@ class DormandPrince45(ErrorControlledIntegrator):
         min_factor: float = 0.2,
         max_factor: float = 10.0,
         max_rejections: int = 50,
+        restart: str = "each_instant",
     ):
         super().__init__(
             rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor, max_rejections
         )
+        if restart not in RESTARTS:
+            raise ConfigurationError(
+                f"DormandPrince45 restart must be one of {list(RESTARTS)}, got {restart!r}: "
+                '"each_instant" restarts at every control instant, "at_jumps" only where the '
+                "closed loop jumps."
+            )
+        self.restart = restart
         self.reset()
 
     def kernel_spec(self) -> IntegratorSpec:
         """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return self.error_control_spec()
+        return self.error_control_spec(restart=self.restart)
 
     def __repr__(self) -> str:
         return (
             f"DormandPrince45(rtol={self.rtol}, atol={self.atol}, min_step={self.min_step}, "
-            f"max_step={self.max_step})"
+            f"max_step={self.max_step}, restart={self.restart!r})"
         )
 
     def reset(self) -> None:
-        """Forget the carried step size and zero :attr:`stats`."""
+        """Forget the carried step size and state, and zero :attr:`stats`."""
         self.stats = IntegrationStats()
         self._h = self.first_step
         self._stages: Vector | None = None
+        self._t = 0.0
+        """The time [s] the carried state ``_y`` is at (at or after the last control instant)."""
+        self._y: Vector | None = None
+        self._dense: Vector | None = None
+        """The dense output of the last accepted step, once that step has crossed an instant."""
+        self._dense_start, self._dense_step = 0.0, 0.0
+
+    def restarts(self, jump: bool) -> bool:
+        """Whether to restart at a control instant where the closed loop jumps (``jump``) or not."""
+        return jump or self.restart == "each_instant"
 
     def advance(
         self,
@@ -76,19 +114,28 @@ class DormandPrince45(ErrorControlledIntegrator):
         t_end: float,
         q: Vector,
         v: Vector,
-        a: Vector,
+        a: Vector | None,
         payload: object = None,
+        *,
+        restart: bool = True,
+        stop_at: float | None = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] with as many accepted steps as the tolerance needs.
 
         Args:
-            accel: Joint acceleration, continuous in ``(t, q, v)`` on ``[t, t_end]``.
+            accel: Joint acceleration, continuous in ``(t, q, v)`` on ``[t, stop_at]``.
             t: Start time [s].
             t_end: End time [s], > ``t``.
             q: Joint positions at ``t`` [rad]. Shape (nv,).
             v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
-            a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
+            a: ``accel(t, q, v)`` [rad/s^2], or None when not restarting. Shape (nv,).
             payload: The plant's payload mass (unused by this explicit method).
+            restart: Start from ``(q, v, a)`` at ``t``. Otherwise carry on from the state and the
+                last stage that the previous call left, at or after ``t`` (``q``, ``v`` and ``a``
+                are then not read): ``accel`` is continuous across ``t``.
+            stop_at: The next time [s] where the closed loop may jump, >= ``t_end``: a step ends
+                exactly there and none crosses it. ``t_end`` when None. A state at ``t_end``
+                that no step ends at is the dense output's.
 
         Returns:
             New arrays ``(q, v)`` at ``t_end``.
@@ -98,34 +145,46 @@ class DormandPrince45(ErrorControlledIntegrator):
                 ``max_rejections`` times in a row.
         """
         n = q.shape[0]
+        stop = t_end if stop_at is None else stop_at
         stages = self._stages
-        if stages is None or stages.shape[1] != 2 * n:
-            stages = self._stages = np.empty((7, 2 * n))
-        y = np.concatenate((q, v))
-        stages[0, :n] = v
-        stages[0, n:] = a
-        h = self._first_step(t, t_end)
+        if restart or stages is None or self._y is None:
+            if a is None:
+                raise ValueError("DormandPrince45.advance needs the acceleration a to restart")
+            if stages is None or stages.shape[1] != 2 * n:
+                stages = self._stages = np.empty((7, 2 * n))
+            y = np.concatenate((q, v))
+            stages[0, :n] = v
+            stages[0, n:] = a
+            self.stats.restarts += 1
+        else:
+            t, y = self._t, self._y
+        h = self._first_step(t, stop)
         rejections = 0
-        while True:
+        while t < t_end:
             wanted = h
-            h, last = self._fit(h, t_end - t)
+            h, last = self._fit(h, stop - t)
             y_i = dp45_stages(accel, t, y, h, stages)
             self.stats.evaluations += 6
             norm, ratio = self._scaled_error(h * (DP45_E @ stages), y, y_i)
             if norm <= 1.0:  # NaN is rejected
                 h_next = self._accepted(h, wanted, norm, rejections)
-                t = t_end if last else t + h
-                y = y_i
+                t_new = stop if last else t + h
+                if t_new > t_end:  # the step crosses the instant
+                    self._dense = dp45_dense_output(y, y_i, stages, h)
+                    self._dense_start, self._dense_step = t, h
+                t, y = t_new, y_i
                 stages[0] = stages[6]
                 h, rejections = h_next, 0
-                if last:
-                    self._h = h
-                    return y[:n].copy(), y[n:].copy()
                 continue
             rejections += 1
             tried, h = h, self._rejected(h, norm)
             if self._gives_up(h, rejections):
                 raise self.divergence_error(t, tried, h, norm, rejections, y, ratio, stages)
+        self._h, self._t, self._y = h, t, y
+        if t > t_end:
+            assert self._dense is not None  # set by the step that crossed t_end
+            y = dp45_interpolate(self._dense, (t_end - self._dense_start) / self._dense_step)
+        return y[:n].copy(), y[n:].copy()
 
     def divergence_error(
         self,

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.dormand_prince import RESTARTS, DormandPrince45
 from nnsmc_pin.plant.integrators import FixedStepRK4, Integrator
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.schema import (
@@ -58,7 +58,15 @@ def _tolerances(method: str, rtol: float, atol: tuple[float, float], max_factor:
         + (
             (Key("jacobian_every", integer(1), 10, doc="accepted steps per Jacobian refresh"),)
             if method == "ros2"
-            else ()
+            else (
+                Key(
+                    "restart",
+                    choice(*RESTARTS),
+                    "each_instant",
+                    doc="restart at every control instant, or only where the torque or the "
+                    "payload jumps (steps across the others, dense output there)",
+                ),
+            )
         ),
         f"{method.upper()} with error control.",
     )

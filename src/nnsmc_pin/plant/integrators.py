@@ -9,8 +9,10 @@ Two one-step schemes on the state ``(q, qdot)``, written for fixed-base robots w
   (:func:`~.runge_kutta.dp45_step`, :class:`~.dormand_prince.DormandPrince45`), the method of
   MATLAB's ``ode45`` and Simulink's default variable-step solver.
 
-The simulator advances the plant one control period at a time with :meth:`advance`, so an integrator
-never steps across a control instant, where the adapted weights and the payload may change.
+The simulator advances the plant one control period at a time with :meth:`advance`. An integrator
+restarts at a control instant where the adapted weights or the payload change; only
+:class:`~.dormand_prince.DormandPrince45` with ``restart="at_jumps"`` steps across the others
+(:meth:`Integrator.restarts`).
 
 Linear stability on the real axis: RK4 needs ``h |lambda| < 2.785``, DP5 ``h |lambda| < 3.307``. A
 closed loop evaluated inside the integrator with a damping pole ``lambda = -K / M_ii`` is stiff
@@ -42,7 +44,9 @@ class IntegrationStats:
     Attributes:
         accepted: Accepted steps.
         rejected: Steps rejected by the error control.
-        evaluations: Calls of the acceleration function.
+        evaluations: Calls of the acceleration function, besides one per restart.
+        restarts: Starts from a given state and acceleration, each after one call of the
+            acceleration function by the simulator.
         smallest_step: Shortest accepted step [s] (``inf`` before the first step).
         largest_step: Longest accepted step [s].
     """
@@ -50,6 +54,7 @@ class IntegrationStats:
     accepted: int = 0
     rejected: int = 0
     evaluations: int = 0
+    restarts: int = 0
     smallest_step: float = math.inf
     largest_step: float = 0.0
 
@@ -66,6 +71,9 @@ class Integrator(Protocol):
     def reset(self) -> None:
         """Forget the carried step size and zero :attr:`stats`."""
 
+    def restarts(self, jump: bool) -> bool:
+        """Whether to restart at a control instant, given whether the closed loop jumps there."""
+
     def advance(
         self,
         accel: Acceleration,
@@ -73,13 +81,19 @@ class Integrator(Protocol):
         t_end: float,
         q: Vector,
         v: Vector,
-        a: Vector,
+        a: Vector | None,
         payload: object = None,
+        *,
+        restart: bool = True,
+        stop_at: float | None = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s], given ``a = accel(t, q, v)``; return ``(q, v)``.
 
         ``payload`` is the plant's payload mass over the interval (a method that keeps a Jacobian
-        refreshes it when the mass changes; the explicit methods ignore it).
+        refreshes it when the mass changes; the explicit methods ignore it). ``restart`` is
+        :meth:`restarts` at ``t``, and ``stop_at`` [s] the next instant >= ``t_end`` where it is
+        true (``t_end`` when None): a method that always restarts ignores both, and ``a`` is None
+        only where it does not restart.
         """
 
 
@@ -103,6 +117,7 @@ class IntegratorSpec:
     max_factor: float | None
     max_rejections: int | None
     jacobian_every: int | None
+    restart: str | None
 
 
 class FixedStepRK4:
@@ -134,6 +149,10 @@ class FixedStepRK4:
         """Zero :attr:`stats`."""
         self.stats = IntegrationStats()
 
+    def restarts(self, jump: bool) -> bool:
+        """Always: a fixed step that divides the period starts at every control instant."""
+        return True
+
     def advance(
         self,
         accel: Acceleration,
@@ -141,8 +160,11 @@ class FixedStepRK4:
         t_end: float,
         q: Vector,
         v: Vector,
-        a: Vector,
+        a: Vector | None,
         payload: object = None,
+        *,
+        restart: bool = True,
+        stop_at: float | None = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] in equal steps of about :attr:`step`."""
         count = max(1, round((t_end - t) / self.step))
@@ -150,6 +172,7 @@ class FixedStepRK4:
         for i in range(count):
             q, v = rk4_step(accel, t + i * h, q, v, h, a if i == 0 else None)
         stats = self.stats
+        stats.restarts += 1
         stats.accepted += count
         stats.evaluations += 4 * count - 1
         stats.smallest_step = min(stats.smallest_step, h)
@@ -158,7 +181,7 @@ class FixedStepRK4:
 
     def kernel_spec(self) -> IntegratorSpec:
         """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return IntegratorSpec(self.name, self.step, *(None,) * 11)
+        return IntegratorSpec(self.name, self.step, *(None,) * 12)
 
 
 class ErrorControlledIntegrator:
@@ -193,7 +216,9 @@ class ErrorControlledIntegrator:
     name: str
     """The method's name, a subclass's (``dp45``, ``ros2``)."""
 
-    def error_control_spec(self, jacobian_every: int | None = None) -> IntegratorSpec:
+    def error_control_spec(
+        self, jacobian_every: int | None = None, restart: str | None = None
+    ) -> IntegratorSpec:
         """The kernel record of this method's step-size control (a subclass names its method)."""
         return IntegratorSpec(
             self.name,
@@ -208,6 +233,7 @@ class ErrorControlledIntegrator:
             self.max_factor,
             self.max_rejections,
             jacobian_every,
+            restart,
         )
 
     def __init__(
@@ -263,6 +289,10 @@ class ErrorControlledIntegrator:
 
     def check_period(self, dt: float) -> None:
         """Any control period [s] will do."""
+
+    def restarts(self, jump: bool) -> bool:
+        """Whether to restart at a control instant (``jump``: the closed loop jumps there); always."""
+        return True
 
     def _first_step(self, t: float, t_end: float) -> float:
         """The carried step, or the interval's length before the first step, within max_step."""

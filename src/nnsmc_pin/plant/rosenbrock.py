@@ -154,8 +154,11 @@ class Rosenbrock2(ErrorControlledIntegrator):
         t_end: float,
         q: Vector,
         v: Vector,
-        a: Vector,
+        a: Vector | None,
         payload: object = None,
+        *,
+        restart: bool = True,
+        stop_at: float | None = None,
     ) -> tuple[Vector, Vector]:
         """Integrate from ``t`` to ``t_end`` [s] given ``a = accel(t, q, v)``; return ``(q, v)``.
 
@@ -168,14 +171,19 @@ class Rosenbrock2(ErrorControlledIntegrator):
             v: Joint velocities at ``t`` [rad/s]. Shape (nv,).
             a: ``accel(t, q, v)`` [rad/s^2]. Shape (nv,).
             payload: The plant's payload mass; a change refreshes the Jacobian.
+            restart: Not read: every call restarts (:meth:`restarts`).
+            stop_at: Not read: every call ends a step at ``t_end``.
 
         Raises:
             SimulationDivergedError: The step fell below ``min_step`` or was rejected
                 ``max_rejections`` times in a row.
         """
+        if a is None:
+            raise ValueError("Rosenbrock2.advance restarts at every call and needs the acceleration a")
         n = q.shape[0]
         y = np.concatenate((q, v))
         f0 = np.concatenate((v, a))
+        self.stats.restarts += 1
         if self._jacobian is None or self._age >= self.jacobian_every or payload != self._payload:
             self._refresh(accel, t, q, v, a)
             self._payload = payload

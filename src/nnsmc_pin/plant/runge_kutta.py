@@ -38,6 +38,19 @@ DP45_B = DP45_A[5]
 """Fifth-order weights; stage 7 is evaluated at the new state (FSAL), so ``DP45_A[5]`` is ``DP45_B``."""
 DP45_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
 """Fifth- minus fourth-order weights over the seven stages: the local error estimate."""
+DP45_D = np.array(
+    [
+        -12715105075 / 11282082432,
+        0.0,
+        87487479700 / 32700410799,
+        -10690763975 / 1880347072,
+        701980252875 / 199316789632,
+        -1453857185 / 822651844,
+        69997945 / 29380423,
+    ]
+)
+"""Weights of the dense output's last coefficient over the seven stages (Hairer, Norsett & Wanner,
+Solving ODEs I, II.6, and their code ``DOPRI5``: Dormand & Prince's continuous extension of order 4)."""
 
 
 def rk4_step(
@@ -162,3 +175,40 @@ def dp45_stages(accel: Acceleration, t: float, y: Vector, h: float, stages: Vect
         stages[i, :n] = y_i[n:]
         stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
     return y_i
+
+
+def dp45_dense_output(y: Vector, y_new: Vector, stages: Vector, h: float) -> Vector:
+    """The coefficients of the dense output of one accepted Dormand-Prince step.
+
+    The continuous extension of order 4 (:data:`DP45_D`), in the form of Hairer's ``DOPRI5``, so that
+    :func:`dp45_interpolate` evaluates it in a Horner scheme. The kernel's twin is in
+    ``integrators.hpp``.
+
+    Args:
+        y: ``(q, v)`` at the start of the step. Shape (2 nv,).
+        y_new: The fifth-order solution at the end of the step. Shape (2 nv,).
+        stages: The step's seven stages, rows of ``(qdot, qddot)``; row 7 is the derivative at
+            ``y_new``. Shape (7, 2 nv).
+        h: The step [s].
+
+    Returns:
+        Five rows of coefficients. Shape (5, 2 nv).
+    """
+    change = y_new - y
+    start_slope = h * stages[0] - change
+    return np.stack(
+        (y, change, start_slope, change - h * stages[6] - start_slope, h * (DP45_D @ stages))
+    )
+
+
+def dp45_interpolate(dense: Vector, theta: float) -> Vector:
+    """The state at the fraction ``theta`` in [0, 1] of a step with dense output ``dense``.
+
+    ``theta = 0`` gives the step's start and ``theta = 1`` its fifth-order end, to rounding; in
+    between the error is of order 4 in the step, the order of the embedded error estimate.
+
+    Returns:
+        ``(q, v)``, a new array. Shape (2 nv,).
+    """
+    rest = 1.0 - theta
+    return dense[0] + theta * (dense[1] + rest * (dense[2] + theta * (dense[3] + rest * dense[4])))

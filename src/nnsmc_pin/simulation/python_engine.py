@@ -19,7 +19,12 @@ two modes differ in how the control law meets the plant:
   interval ``[t_k, t_k + dt]``. At each control instant ``t_k`` the simulator logs the state
   and ``tau_k = torque(t_k, ...)``, integrates the interval, then runs one ``update(t_k, ...)``
   with the state and torque at ``t_k``; the new weights act from ``t_{k+1}`` on, as in sampled
-  mode. The measurement model is not available in this mode.
+  mode. The measurement model is not available in this mode. The closed loop jumps at ``t_k``
+  where the payload changes, and at every instant for a controller that adapts
+  (:attr:`~nnsmc_pin.controllers.base.Controller.torque_jumps`, unless frozen); the integrator
+  restarts there (:meth:`~nnsmc_pin.plant.integrators.Integrator.restarts`), and, as
+  Dormand-Prince with ``restart="at_jumps"``, may step across the other instants and read the
+  state there from its dense output.
 
 The near-singular inertia. With the point-mass model, ``M_11 = m2 (l2 s2)^2 + m3 (l2 s2 + l3
 s23)^2`` falls to 5.5e-4 kg m^2 when the arm is vertical, at t = 0, 10, 20 and 30 s on trajectory
@@ -141,10 +146,18 @@ def run_python(
             reference = _stage_reference(spec.reference)
             advance = integrator.advance
             clip = actuators.clip if limited else (lambda tau: tau)
+            restarts = integrator.restarts
+            controller_jumps = adapt and controller.torque_jumps
+            payload_jumps = set(change_steps.tolist())
 
             def closed_loop(t: float, q: Vector, v: Vector, sign: Vector | None = None) -> Vector:
                 return accel_plant(q, v, clip(torque(t, q, v, reference(t))), sign)
 
+            def restart_at(k: int) -> bool:
+                jump = k == 0 or k == steps or controller_jumps or k in payload_jumps
+                return restarts(jump)
+
+            restart, stop = True, 0
             for k in range(steps):
                 t = k * dt
                 ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
@@ -156,16 +169,28 @@ def run_python(
                     log.record(row, q, v, tau, tau_cmd, gains(), q, v)
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
                         check(row)
+                if stop <= k:  # the next instant where the integrator restarts
+                    stop = k + 1
+                    while not restart_at(stop):
+                        stop += 1
                 try:
                     q_next, v_next = advance(
-                        closed_loop, t, (k + 1) * dt, q, v, accel_plant(q, v, tau), plant.mass
+                        closed_loop,
+                        t,
+                        (k + 1) * dt,
+                        q,
+                        v,
+                        accel_plant(q, v, tau) if restart else None,
+                        plant.mass,
+                        restart=restart,
+                        stop_at=stop * dt,
                     )
                 except SimulationDivergedError:
                     check(k // every)  # a logged sample out of bounds is the clearer report
                     raise
                 if adapt:
                     update(t, q, v, ref, tau_cmd)
-                q, v = q_next, v_next
+                q, v, restart = q_next, v_next, stop == k + 1
                 if progress is not None and k % report == 0:
                     progress(k / steps)
     check(rows - 1)

@@ -13,6 +13,7 @@ namespace nnsmc {
 
 class AdaptiveSMC final : public Controller {
  public:
+  bool torque_jumps() const override { return true; }  // the switching gain steps
   AdaptiveSMC(const AdaptiveSMCSpec& spec, ModelHandle nominal)
       : spec_(spec),
         dynamics_(std::move(nominal)),

@@ -22,6 +22,10 @@ class Controller {
   // One adaptation step, given the torque tau applied from t on.
   virtual void update(double t, const Vector& q, const Vector& v, const ReferenceSample& ref,
                       const Vector& tau) {}
+  // Whether update() can change the torque law at a control instant (adapted weights, or a state
+  // stepped once per period), so that the continuous-mode integrator restarts there. Each law
+  // declares it, as its Python class's `torque_jumps`.
+  virtual bool torque_jumps() const = 0;
   // Width of one logged row of adapted gains (0 for fixed-gain laws).
   virtual int gain_width() const { return 0; }
   virtual void log_gains(double* row) const {}

@@ -12,6 +12,7 @@ namespace nnsmc {
 
 class NNSMC final : public Controller {
  public:
+  bool torque_jumps() const override { return true; }  // the weights step
   NNSMC(const NNSMCSpec& spec, ModelHandle nominal)
       : spec_(spec),
         dynamics_(nominal),

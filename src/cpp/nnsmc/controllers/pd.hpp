@@ -9,6 +9,7 @@ namespace nnsmc {
 
 class PD final : public Controller {
  public:
+  bool torque_jumps() const override { return false; }  // no state
   PD(const PDSpec& spec, ModelHandle nominal) : spec_(spec), dynamics_(std::move(nominal)) {}
 
   void torque(double, const Vector& q, const Vector& v, const ReferenceSample& ref,

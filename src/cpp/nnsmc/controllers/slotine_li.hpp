@@ -44,6 +44,7 @@ inline void project_consistent(Vector& p, double min_mass, double min_eigenvalue
 
 class SlotineLi final : public Controller {
  public:
+  bool torque_jumps() const override { return true; }  // the parameter estimate steps
   SlotineLi(const SlotineLiSpec& spec, ModelHandle nominal)
       : spec_(spec),
         robot_(std::move(nominal)),

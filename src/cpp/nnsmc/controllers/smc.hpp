@@ -10,6 +10,7 @@ namespace nnsmc {
 
 class SMC final : public Controller {
  public:
+  bool torque_jumps() const override { return false; }  // no state
   SMC(const SMCSpec& spec, ModelHandle nominal)
       : spec_(spec), dynamics_(std::move(nominal)), s_(spec.slope.size()), edot_(s_.size()), a_(s_.size()), tanh_s_(s_.size()) {}
 

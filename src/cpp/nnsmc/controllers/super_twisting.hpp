@@ -12,6 +12,7 @@ namespace nnsmc {
 
 class SuperTwisting final : public Controller {
  public:
+  bool torque_jumps() const override { return true; }  // the integral z steps
   SuperTwisting(const SuperTwistingSpec& spec, ModelHandle nominal)
       : spec_(spec),
         dynamics_(std::move(nominal)),

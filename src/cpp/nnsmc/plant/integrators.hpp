@@ -1,5 +1,7 @@
 // One-step schemes on (q, qdot) for qddot = accel(t, q, qdot). Twin of plant/integrators.py:
-// classical RK4 (fixed step) and Dormand-Prince 5(4) with FSAL and error-per-step control.
+// classical RK4 (fixed step) and Dormand-Prince 5(4) with FSAL, error-per-step control and, where
+// nothing jumps at a control instant, steps across it and its dense output there
+// (plant/dormand_prince.py).
 #pragma once
 
 #include <algorithm>
@@ -101,6 +103,7 @@ class FixedStepRK4 {
     const long count = std::max(1L, static_cast<long>(std::nearbyint((t_end - t) / spec_.step)));
     const double h = (t_end - t) / count;
     for (long i = 0; i < count; ++i) rk4_.step(accel, t + i * h, q, v, h, i == 0 ? &a : nullptr);
+    ++stats.restarts;
     stats.accepted += count;
     stats.evaluations += 4 * count - 1;
     stats.smallest_step = std::min(stats.smallest_step, h);
@@ -124,13 +127,20 @@ struct DP45Tableau {
       {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
   static constexpr double e[7] = {-71.0 / 57600, 0.0, 71.0 / 16695, -71.0 / 1920,
                                   17253.0 / 339200, -22.0 / 525, 1.0 / 40};
+  // The dense output's last coefficient (Hairer's DOPRI5; runge_kutta.DP45_D).
+  static constexpr double d[7] = {-12715105075.0 / 11282082432, 0.0, 87487479700.0 / 32700410799,
+                                  -10690763975.0 / 1880347072, 701980252875.0 / 199316789632,
+                                  -1453857185.0 / 822651844, 69997945.0 / 29380423};
 };
 
 class DormandPrince45 {
  public:
   DormandPrince45(const IntegratorSpec& spec, int n)
-      : spec_(spec), n_(n), stages_(7, 2 * n), y_(2 * n), y_i_(2 * n), scale_(2 * n), ratio_(2 * n),
-        q_(n), v_(n), a_(n), atol_(2 * n) {
+      : spec_(spec), n_(n), stages_(7, 2 * n), dense_(5, 2 * n), y_(2 * n), y_i_(2 * n), scale_(2 * n),
+        ratio_(2 * n), q_(n), v_(n), a_(n), atol_(2 * n) {
+    if (spec.restart != "each_instant" && spec.restart != "at_jumps")
+      throw std::invalid_argument("unknown DP45 restart " + spec.restart + " (each_instant or at_jumps)");
+    at_jumps_ = spec.restart == "at_jumps";
     atol_.head(n).setConstant(spec.atol_q);
     atol_.tail(n).setConstant(spec.atol_v);
     h_ = spec.first_step;
@@ -138,20 +148,32 @@ class DormandPrince45 {
 
   IntegrationStats stats;
 
-  // Integrate from t to t_end [s] given a = accel(t, q, v); (q, v) updated in place. Returns false
-  // and fills `failure` when the step fell below min_step or was rejected max_rejections times.
-  bool advance(Accel accel, double t, double t_end, Vector& q, Vector& v, const Vector& a,
-               StepFailure& failure) {
+  // Whether to restart at a control instant where the closed loop jumps (`jump`) or not.
+  bool restarts(bool jump) const { return jump || !at_jumps_; }
+
+  // Integrate from t to t_end [s]; (q, v) updated in place. `restart`: start from (q, v) and
+  // a = accel(t, q, v); else carry on from the state and last stage the previous call left, at or after
+  // t (q, v, a not read). No step crosses stop_at >= t_end [s], where one ends exactly; a state at
+  // t_end that no step ends at is the dense output's. Returns false and fills `failure` when the
+  // step fell below min_step or was rejected max_rejections times.
+  bool advance(Accel accel, double t, double t_end, Vector& q, Vector& v, const Vector& a, bool restart,
+               double stop_at, StepFailure& failure) {
     using T = DP45Tableau;
     const int n = n_;
-    y_ << q, v;
-    stages_.row(0).head(n) = v.transpose();
-    stages_.row(0).tail(n) = a.transpose();
-    double h = std::min(h_ > 0.0 ? h_ : t_end - t, spec_.max_step);
+    if (restart || !started_) {
+      y_ << q, v;
+      stages_.row(0).head(n) = v.transpose();
+      stages_.row(0).tail(n) = a.transpose();
+      ++stats.restarts;
+      started_ = true;
+    } else {
+      t = t_;
+    }
+    double h = std::min(h_ > 0.0 ? h_ : stop_at - t, spec_.max_step);
     int rejections = 0;
-    while (true) {
+    while (t < t_end) {
       const double wanted = h;
-      const bool last = StepControl::fit(h, t_end - t);
+      const bool last = StepControl::fit(h, stop_at - t);
       for (int i = 1; i <= 6; ++i) {
         for (int j = 0; j < 2 * n; ++j) {
           double sum = 0.0;
@@ -176,17 +198,13 @@ class DormandPrince45 {
       const double norm = std::sqrt(squares / (2 * n));
       if (norm <= 1.0) {  // NaN is rejected
         const double h_next = control_.accepted(stats, h, wanted, norm, rejections);
-        t = last ? t_end : t + h;
+        const double t_new = last ? stop_at : t + h;
+        if (t_new > t_end) dense_output(t, h);  // the step crosses the instant
+        t = t_new;
         y_ = y_i_;
         stages_.row(0) = stages_.row(6);
         h = h_next;
         rejections = 0;
-        if (last) {
-          h_ = h;
-          q = y_.head(n);
-          v = y_.tail(n);
-          return true;
-        }
         continue;
       }
       ++rejections;
@@ -197,15 +215,54 @@ class DormandPrince45 {
         return false;
       }
     }
+    h_ = h;
+    t_ = t;
+    if (t > t_end) {
+      interpolate((t_end - dense_start_) / dense_step_, y_i_);
+      q = y_i_.head(n);
+      v = y_i_.tail(n);
+    } else {
+      q = y_.head(n);
+      v = y_.tail(n);
+    }
+    return true;
   }
 
  private:
+  // The dense output's coefficients of the accepted step of size h from (t, y_) to y_i_, as
+  // runge_kutta.dp45_dense_output.
+  void dense_output(double t, double h) {
+    using T = DP45Tableau;
+    for (int j = 0; j < 2 * n_; ++j) {
+      const double change = y_i_[j] - y_[j];
+      const double start_slope = h * stages_(0, j) - change;
+      double sum = 0.0;
+      for (int k = 0; k < 7; ++k) sum += T::d[k] * stages_(k, j);
+      dense_(0, j) = y_[j];
+      dense_(1, j) = change;
+      dense_(2, j) = start_slope;
+      dense_(3, j) = change - h * stages_(6, j) - start_slope;
+      dense_(4, j) = h * sum;
+    }
+    dense_start_ = t;
+    dense_step_ = h;
+  }
+
+  // The state at the fraction theta of the step with dense output dense_ (runge_kutta.dp45_interpolate).
+  void interpolate(double theta, Vector& y) const {
+    const double rest = 1.0 - theta;
+    for (int j = 0; j < 2 * n_; ++j)
+      y[j] = dense_(0, j) +
+             theta * (dense_(1, j) + rest * (dense_(2, j) + theta * (dense_(3, j) + rest * dense_(4, j))));
+  }
+
   const IntegratorSpec& spec_;
   StepControl control_{spec_, -0.2};
   int n_;
-  RowMatrix stages_;
+  bool at_jumps_ = false, started_ = false;
+  RowMatrix stages_, dense_;
   Vector y_, y_i_, scale_, ratio_, q_, v_, a_, atol_;
-  double h_ = 0.0;
+  double h_ = 0.0, t_ = 0.0, dense_start_ = 0.0, dense_step_ = 0.0;
 };
 
 }  // namespace nnsmc

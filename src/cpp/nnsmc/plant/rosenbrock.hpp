@@ -65,6 +65,7 @@ class Rosenbrock2 {
     const int n = n_;
     y_ << q, v;
     f0_ << v, a;
+    ++stats.restarts;
     if (!has_jacobian_ || age_ >= spec_.jacobian_every || payload != payload_) {
       refresh(accel, t, a);
       payload_ = payload;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "../controllers/controller.hpp"
 #include "../simulator.hpp"
@@ -181,6 +182,20 @@ class Simulation {
     auto explicit_loop = [&](double t, const Vector& q, const Vector& v, Vector& a) {
       closed_loop(t, q, v, a, nullptr);
     };
+    // Where the integrator restarts: at the run's ends, where the payload changes, and at every
+    // instant for a controller that adapts (its torque_jumps, unless frozen); DP45 with
+    // restart = "at_jumps" steps across the other instants.
+    const bool controller_jumps = spec_.adapt && controller_->torque_jumps();
+    const std::vector<long>& payload_steps = spec_.plant.changes.steps;
+    size_t next_change = 0;
+    auto restart_at = [&](long k) {
+      while (next_change < payload_steps.size() && payload_steps[next_change] < k) ++next_change;
+      const bool jump = k == 0 || k == spec_.steps || controller_jumps ||
+                        (next_change < payload_steps.size() && payload_steps[next_change] == k);
+      return kind != IntegratorSpec::DP45 || dp45.restarts(jump);
+    };
+    bool restart = true;
+    long stop = 0;
     for (long k = 0; k < spec_.steps; ++k) {
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
@@ -188,12 +203,17 @@ class Simulation {
       controller_->torque(t, q_, v_, ref_, tau_cmd_);
       if (actuators.limited) clip_torque(actuators, tau_cmd_, tau_); else tau_ = tau_cmd_;
       if (k % spec_.every == 0 && !record(out, k, q_, v_)) break;
-      plant_.accel(q_, v_, tau_, a0_);
+      if (stop <= k) {  // the next instant where the integrator restarts
+        stop = k + 1;
+        while (!restart_at(stop)) ++stop;
+      }
+      if (restart) plant_.accel(q_, v_, tau_, a0_);
       q_next_ = q_;
       v_next_ = v_;
       const double t_end = static_cast<double>(k + 1) * dt;
       if (kind == IntegratorSpec::DP45) {
-        if (!dp45.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, out.failure)) {
+        if (!dp45.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, restart, static_cast<double>(stop) * dt,
+                          out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
         }
@@ -208,6 +228,7 @@ class Simulation {
       if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_cmd_);
       q_ = q_next_;
       v_ = v_next_;
+      restart = stop == k + 1;
     }
     out.stats = kind == IntegratorSpec::ROS2 ? ros2.stats : kind == IntegratorSpec::RK4 ? rk4.stats : dp45.stats;
   }
