@@ -326,7 +326,7 @@ def test_integrator_table_errors(table, message):
 def test_integrator_table_builds_both_methods():
     dp45 = integrator_from_table({"rtol": 1e-6, "atol": [1e-8, 1e-5]})
     assert isinstance(dp45, DormandPrince45) and dp45.atol == (1e-8, 1e-5)
-    assert dp45.restart == "each_instant"
+    assert dp45.restart == "at_jumps"
     for restart in ("each_instant", "at_jumps"):
         chosen = integrator_from_table({"restart": restart})
         assert isinstance(chosen, DormandPrince45) and chosen.restart == restart

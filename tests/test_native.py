@@ -689,6 +689,20 @@ def test_native_equals_python_on_spline_references(kind, scenario_name, name, ta
     assert np.max(np.abs(native_result.q - q_ref)) < np.deg2rad(5.0), label
 
 
+def test_restarts_at_the_breaks_of_a_spline_reference_in_both_engines():
+    """A spline's third derivative jumps at its breaks; a Dormand-Prince step across one loses its
+    order, and its error control then made the run sensitive to rounding (a 1e-15 rad change of
+    q0 moved it by 6e-9 rad/s): DP45 restarts at the breaks that are control instants, here
+    0.5, 1.0, ..., 2.5 s of the 3 s waypoint motion, besides t = 0."""
+    scenario = replace(load_scenario("paper-sim"), reference=waypoint_reference())
+    restarts = {}
+    for engine in ("native", "python"):
+        integrator = DormandPrince45(restart="at_jumps")
+        both_engines_run(scenario, "smc", engine, duration=SPLINE_DURATION, integrator=integrator)
+        restarts[engine] = integrator.stats.restarts
+    assert restarts == {"native": 6, "python": 6}
+
+
 class UserReference(SplineReference):
     """A user's reference: its sampling may differ, so only the Python engine runs it."""
 

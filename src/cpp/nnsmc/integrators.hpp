@@ -20,7 +20,7 @@ struct IntegratorSpec {
   double safety = 0.9, min_factor = 0.2, max_factor = 10.0;
   int max_rejections = 50;
   int jacobian_every = 10;  // ROS2: control periods between Jacobian refreshes
-  std::string restart = "each_instant";  // DP45: "each_instant" or "at_jumps" (dormand_prince.py)
+  std::string restart = "at_jumps";  // DP45: "at_jumps" or "each_instant" (dormand_prince.py)
 };
 NNSMC_FIELDS(IntegratorSpec, method, step, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor,
              max_factor, max_rejections, jacobian_every, restart)

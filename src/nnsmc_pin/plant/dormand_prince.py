@@ -5,13 +5,16 @@ The method of MATLAB's ``ode45`` and Simulink's default variable-step solver, on
 :class:`~.integrators.ErrorControlledIntegrator`; the kernel's twin is ``integrators.hpp``.
 
 Restarts. The simulator advances the plant one control period at a time. With
-``restart="each_instant"`` (the default) every period starts afresh from the logged state, with a
-step that ends exactly at the next instant. With ``restart="at_jumps"`` it restarts only at the
-instants where the closed loop jumps (:meth:`DormandPrince45.restarts`: an adapting controller's
-update, a payload change, the run's start and end); elsewhere the steps run across the instants
-under the error control alone, first-same-as-last carries on, and the state at an instant comes
-from the dense output (:func:`~.runge_kutta.dp45_interpolate`), so a period costs a fraction of a
-step instead of a full one.
+``restart="at_jumps"`` (the default) it restarts only at the instants where the closed loop jumps
+(:meth:`DormandPrince45.restarts`: an adapting controller's update, a payload change, the run's
+start and end); elsewhere the steps run across the instants under the error control alone,
+first-same-as-last carries on, and the state at an instant comes from the dense output
+(:func:`~.runge_kutta.dp45_interpolate`), so a period costs a fraction of a step instead of a full
+one. With ``restart="each_instant"`` every period starts afresh from the logged state, with a step
+that ends exactly at the next instant. On paper-sim the two give every README RMSE to 8.5e-6
+relative or closer (PD, PD+G and SMC; the adapting laws restart at every instant either way),
+with 0.58, 2.7 and 1.9 closed-loop evaluations per 1 ms period instead of 7.2, 9.0 and 8.1
+(``benchmarks/bench_step.py``).
 """
 
 from __future__ import annotations
@@ -49,7 +52,13 @@ class DormandPrince45(ErrorControlledIntegrator):
     and ``tests/test_simulation.py``): at ``rtol = 1e-7, atol = (1e-9, 1e-6)`` (1e-9 rad on
     positions, 1e-6 rad/s on velocities) the tracking RMSE of every joint differs from a tenfold
     tighter run by well under 1 %, at about the cost of one step per 1 ms control period away
-    from the vertical pose. The arguments are :class:`ErrorControlledIntegrator`'s.
+    from the vertical pose for a controller that restarts there. The other arguments are
+    :class:`ErrorControlledIntegrator`'s.
+
+    Args:
+        restart: ``"at_jumps"`` (default): a restart only where the closed loop jumps, the dense
+            output elsewhere; ``"each_instant"``: a fresh start at every control instant, the step
+            ending there (module docstring).
     """
 
     name = "dp45"
@@ -67,7 +76,7 @@ class DormandPrince45(ErrorControlledIntegrator):
         min_factor: float = 0.2,
         max_factor: float = 10.0,
         max_rejections: int = 50,
-        restart: str = "each_instant",
+        restart: str = "at_jumps",
     ):
         super().__init__(
             rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor, max_rejections

@@ -62,7 +62,7 @@ def _tolerances(method: str, rtol: float, atol: tuple[float, float], max_factor:
                 Key(
                     "restart",
                     choice(*RESTARTS),
-                    "each_instant",
+                    "at_jumps",
                     doc="restart at every control instant, or only where the torque or the "
                     "payload jumps (steps across the others, dense output there)",
                 ),

@@ -20,7 +20,8 @@ two modes differ in how the control law meets the plant:
   and ``tau_k = torque(t_k, ...)``, integrates the interval, then runs one ``update(t_k, ...)``
   with the state and torque at ``t_k``; the new weights act from ``t_{k+1}`` on, as in sampled
   mode. The measurement model is not available in this mode. The closed loop jumps at ``t_k``
-  where the payload changes, and at every instant for a controller that adapts
+  where the payload changes or a spline reference has a break, and at every instant for a
+  controller that adapts
   (:attr:`~nnsmc_pin.controllers.base.Controller.torque_jumps`, unless frozen); the integrator
   restarts there (:meth:`~nnsmc_pin.plant.integrators.Integrator.restarts`), and, as
   Dormand-Prince with ``restart="at_jumps"``, may step across the other instants and read the
@@ -148,6 +149,7 @@ def run_python(
             clip = actuators.clip if limited else (lambda tau: tau)
             restarts = integrator.restarts
             controller_jumps = adapt and controller.torque_jumps
+            reference_jumps = _reference_breaks(spec.reference, dt, steps)
             payload_jumps = set(change_steps.tolist())
 
             def closed_loop(t: float, q: Vector, v: Vector, sign: Vector | None = None) -> Vector:
@@ -155,6 +157,7 @@ def run_python(
 
             def restart_at(k: int) -> bool:
                 jump = k == 0 or k == steps or controller_jumps or k in payload_jumps
+                jump = jump or reference_jumps is None or k in reference_jumps
                 return restarts(jump)
 
             restart, stop = True, 0
@@ -197,6 +200,25 @@ def run_python(
     if progress is not None:
         progress(1.0)
     return record_engine(assemble_result(spec, log), "python", pin.__version__)
+
+
+def _reference_breaks(reference: object, dt: float, steps: int) -> set[int] | None:
+    """The control instants ``k`` (0 < k < steps) at a break of a piecewise reference.
+
+    A spline's higher derivatives jump at its breaks, and a Dormand-Prince step across one loses
+    its order, so that its error control makes the run sensitive to rounding: the integrator
+    restarts at the breaks that are control instants. A sinusoid has none; for a reference of
+    another kind, whose smoothness is unknown, None: every instant is a restart. The kernel's
+    twin is ``reference_breaks`` in ``simulation/simulator.hpp``.
+    """
+    if isinstance(reference, SinusoidalReference):
+        return set()
+    if not isinstance(reference, SplineReference):
+        return None
+    breaks = np.asarray(reference.breaks, dtype=float)
+    instants = np.rint(breaks / dt)
+    at_instant = (np.abs(instants * dt - breaks) <= 1e-9 * dt) & (instants > 0) & (instants < steps)
+    return set(instants[at_instant].astype(int).tolist())
 
 
 def _stage_reference(

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <variant>
 #include <vector>
 
 #include "../controllers/controller.hpp"
@@ -69,6 +70,20 @@ inline void check_spec(const RunSpec& spec) {
       if (block->rows() != 5 || block->cols() != n)
         throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
   }
+}
+
+// The control instants k (0 < k < steps) at a break of a piecewise-polynomial reference, in order: the
+// continuous-mode integrator restarts there (python_engine._reference_breaks).
+inline std::vector<long> reference_breaks(const ReferenceSpec& reference, double dt, long steps) {
+  std::vector<long> instants;
+  if (const PiecewisePolynomialSpec* spline = std::get_if<PiecewisePolynomialSpec>(&reference))
+    for (Eigen::Index i = 0; i < spline->breaks.size(); ++i) {
+      const double b = spline->breaks[i];
+      const double k = std::nearbyint(b / dt);
+      if (std::abs(k * dt - b) <= 1e-9 * dt && k > 0 && k < static_cast<double>(steps))
+        instants.push_back(static_cast<long>(k));
+    }
+  return instants;
 }
 
 class Simulation {
@@ -187,11 +202,14 @@ class Simulation {
     // restart = "at_jumps" steps across the other instants.
     const bool controller_jumps = spec_.adapt && controller_->torque_jumps();
     const std::vector<long>& payload_steps = spec_.plant.changes.steps;
-    size_t next_change = 0;
+    const std::vector<long> break_steps = reference_breaks(spec_.reference, dt, spec_.steps);
+    size_t next_change = 0, next_break = 0;
     auto restart_at = [&](long k) {
       while (next_change < payload_steps.size() && payload_steps[next_change] < k) ++next_change;
+      while (next_break < break_steps.size() && break_steps[next_break] < k) ++next_break;
       const bool jump = k == 0 || k == spec_.steps || controller_jumps ||
-                        (next_change < payload_steps.size() && payload_steps[next_change] == k);
+                        (next_change < payload_steps.size() && payload_steps[next_change] == k) ||
+                        (next_break < break_steps.size() && break_steps[next_break] == k);
       return kind != IntegratorSpec::DP45 || dp45.restarts(jump);
     };
     bool restart = true;
