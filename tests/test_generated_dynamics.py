@@ -44,6 +44,15 @@ def robots():
             pytest.skip(f"example-robot-data is not installed ({e})")
 
 
+@pytest.fixture
+def fresh_cache(tmp_path, monkeypatch):
+    """An empty cache folder, and no library loaded in this process yet."""
+    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+    monkeypatch.setattr(generated_dynamics, "_LOADED", {})
+    monkeypatch.setattr(generated_dynamics, "_WARNED", set())
+    return tmp_path
+
+
 def randomized(model: pin.Model, rng: np.random.Generator) -> pin.Model:
     """``model`` with random, physically consistent inertias for every body."""
     other = pin.Model(model)
@@ -111,9 +120,10 @@ def test_pinocchio_terms_are_pinocchios_own(robot, rng):
     )
 
 
-def test_one_library_serves_every_parameter_set(robot, tmp_path, monkeypatch, rng):
-    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+def test_one_library_serves_every_parameter_set(robot, fresh_cache, monkeypatch, rng):
+    tmp_path = fresh_cache
     for _ in range(3):
+        monkeypatch.setattr(generated_dynamics, "_LOADED", {})  # each as in a new process
         generated_dynamics.load(_core.Model(robot.model.saveToString()), randomized(robot.model, rng))
     assert len(list(tmp_path.glob("*.so"))) == 1
     scaled = pin.Model(robot.model)
@@ -123,14 +133,14 @@ def test_one_library_serves_every_parameter_set(robot, tmp_path, monkeypatch, rn
     assert not list(tmp_path.glob(".build-*")), "a build folder was left behind"
 
 
-def test_a_corrupt_library_is_rebuilt(robot, tmp_path, monkeypatch, rng):
-    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
-    generated_dynamics.load(_core.Model(robot.model.saveToString()), robot.model)
-    (library,) = tmp_path.glob("*.so")
+def test_a_corrupt_library_is_rebuilt(robot, fresh_cache, rng):
+    # built as another process would build it; this one never loaded it (a loaded library's file
+    # is never written in place: a rebuild renames a new file over it)
+    key = generated_dynamics.structure_key(robot.model)
+    library = generated_dynamics._build(robot.model, key, fresh_cache)
     library.write_bytes(b"not a library")
     model = _core.Model(robot.model.saveToString())
     with pytest.warns(RuntimeWarning, match="Rebuilding"):
-        generated_dynamics._WARNED.discard("stale")
         generated_dynamics.load(model, robot.model)
     assert model.generated
     q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
@@ -141,23 +151,22 @@ def test_a_corrupt_library_is_rebuilt(robot, tmp_path, monkeypatch, rng):
     )
 
 
-def test_a_library_of_another_structure_is_refused(robot, tmp_path, monkeypatch):
-    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+def test_a_library_of_another_structure_is_refused(robot, fresh_cache):
     generated_dynamics.load(_core.Model(robot.model.saveToString()), robot.model)
-    (library,) = tmp_path.glob("*.so")
+    (library,) = fresh_cache.glob("*.so")
     with pytest.raises(RuntimeError, match="generated for the structure"):
-        _core.Model(robot.model.saveToString()).use_generated(str(library), "0" * 32)
+        _core.GeneratedLibrary(str(library), "0" * 32)
 
 
-def test_an_unwritable_cache_is_bypassed_with_one_warning(robot, tmp_path, monkeypatch):
-    blocker = tmp_path / "file"
+def test_an_unwritable_cache_is_bypassed_with_one_warning(robot, fresh_cache, monkeypatch):
+    blocker = fresh_cache / "file"
     blocker.write_text("")
     monkeypatch.setenv("NNSMC_PIN_CACHE", str(blocker / "cache"))  # below a file: mkdir fails
-    generated_dynamics._WARNED.discard("cache")
     model = _core.Model(robot.model.saveToString())
     with pytest.warns(RuntimeWarning, match="not writable"):
         generated_dynamics.load(model, robot.model)
     assert model.generated
+    monkeypatch.setattr(generated_dynamics, "_LOADED", {})  # built again, without a second warning
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         generated_dynamics.load(_core.Model(robot.model.saveToString()), robot.model)
@@ -195,8 +204,8 @@ def test_generated_dynamics_need_the_native_engine():
         simulate(scenario, controller, duration=0.1, dynamics="casadi")
 
 
-def test_without_a_compiler_the_default_falls_back_and_generated_refuses(monkeypatch, tmp_path):
-    monkeypatch.setenv("NNSMC_PIN_CACHE", str(tmp_path))
+def test_without_a_compiler_the_default_falls_back_and_generated_refuses(monkeypatch, fresh_cache):
+    tmp_path = fresh_cache
     monkeypatch.setattr(generated_dynamics._codegen, "c_compiler", lambda: str(tmp_path / "no-cc"))
     monkeypatch.setenv("PATH", str(tmp_path))
     robot = load_robot()  # a fresh RobotModel: no kernel model cached for it

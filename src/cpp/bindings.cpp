@@ -75,8 +75,15 @@ NB_MODULE(_core, m) {
       .def(nb::init<const std::string&>(), "serialized"_a)
       .def_prop_ro("nv", &RobotModel::nv)
       .def_prop_ro("generated", [](const RobotModel& model) { return model.generated != nullptr; })
-      .def("use_generated", &RobotModel::use_generated, "path"_a, "key"_a,
-           "Evaluate by the generated library at path, made for the structure key names.");
+      .def(
+          "use_generated",
+          [](RobotModel& model, std::shared_ptr<GeneratedLibrary> library) { model.use_generated(std::move(library)); },
+          "library"_a, "Evaluate by a generated library of this model's structure.");
+
+  nb::class_<GeneratedLibrary>(m, "GeneratedLibrary")
+      .def(nb::init<const std::string&, const std::string&>(), "path"_a, "key"_a,
+           "Load the library at path, generated for the structure key names (RuntimeError if it does "
+           "not load or carries another key).");
 
   // The kernel's rigid-body terms of one model, for the tests of the generated dynamics.
   nb::class_<Dynamics>(m, "Dynamics")

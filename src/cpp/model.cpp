@@ -33,10 +33,6 @@ RobotModel::RobotModel(const std::string& serialized) {
   for (int j = 1; j < model.njoints; ++j) parameters.segment<10>(10 * (j - 1)) = model.inertias[j].toDynamicParameters();
 }
 
-void RobotModel::use_generated(const std::string& path, const std::string& key) {
-  generated = std::make_shared<const GeneratedLibrary>(path, key);
-}
-
 GeneratedLibrary::GeneratedLibrary(const std::string& path, const std::string& key) {
   handle_ = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle_ == nullptr) throw std::runtime_error(std::string("cannot load ") + path + ": " + dlerror());

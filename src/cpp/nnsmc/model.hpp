@@ -36,9 +36,8 @@ struct RobotModel {
   // archive code is the costliest part of the build after the algorithms).
   explicit RobotModel(const std::string& serialized);
 
-  // Evaluate this model by the library at `path`, generated for the structure `key` names
-  // (std::runtime_error if the library does not load or does not match).
-  void use_generated(const std::string& path, const std::string& key);
+  // Evaluate this model by `library` (generated for this model's structure).
+  void use_generated(std::shared_ptr<const GeneratedLibrary> library) { generated = std::move(library); }
   int nv() const { return model.nv; }
 };
 

@@ -42,6 +42,7 @@ FORMAT = 1
 
 _KEY_FUNCTION = 'const char* nnsmc_generated_key(void) {{ return "{key}"; }}\n'
 _WARNED: set[str] = set()
+_LOADED: dict[str, Any] = {}  # structure key -> the library loaded in this process
 
 try:
     from nnsmc_pin import _codegen  # type: ignore[attr-defined]
@@ -109,16 +110,31 @@ def structure_key(model: pin.Model) -> str:
 def load(native: Any, model: pin.Model) -> None:
     """Make the kernel's model ``native`` (of ``model``) evaluate by its generated library.
 
-    Generates and compiles the library on the first use of a structure, and reuses it after.
+    Generates and compiles the library on the first use of a structure, and reuses it after: from
+    the cache folder in a new process, from memory in this one.
 
     Raises:
         GeneratedDynamicsError: The library cannot be generated, compiled or loaded.
     """
     key = structure_key(model)
+    library = _LOADED.get(key)
+    if library is None:
+        library = _LOADED[key] = _library(model, key)
+    native.use_generated(library)
+
+
+def _library(model: pin.Model, key: str) -> Any:
+    """The loaded library of ``model``'s structure: from the cache, else built into it."""
     folder = cache_folder()
+    cached = folder / f"{key}.so"
+    if cached.is_file():
+        try:
+            return _open(cached, key)
+        except GeneratedDynamicsError as e:
+            _warn_once("stale", f"Rebuilding the generated dynamics {cached}: {e}")
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.mkdtemp(prefix=".build-", dir=folder)
+        return _open(_build(model, key, folder), key)
     except OSError as e:
         _warn_once(
             "cache",
@@ -126,24 +142,17 @@ def load(native: Any, model: pin.Model) -> None:
             "built anew in a temporary folder by each process. Set NNSMC_PIN_CACHE to a writable "
             "folder.",
         )
-        with tempfile.TemporaryDirectory(prefix="nnsmc-pin-generated-") as scratch:
-            library = _build(model, key, Path(scratch), Path(scratch))
-            _use(native, library, key)  # the loaded library outlives its file
-        return
-    shutil.rmtree(probe, ignore_errors=True)
-    library = folder / f"{key}.so"
-    if library.is_file():
-        try:
-            _use(native, library, key)
-            return
-        except GeneratedDynamicsError as e:
-            _warn_once("stale", f"Rebuilding the generated dynamics {library}: {e}")
-    _build(model, key, folder, library.parent)
-    _use(native, library, key)
+    with tempfile.TemporaryDirectory(prefix="nnsmc-pin-generated-") as scratch:
+        return _open(_build(model, key, Path(scratch)), key)  # a loaded library outlives its file
 
 
-def _build(model: pin.Model, key: str, folder: Path, target: Path) -> Path:
-    """Generate and compile the library of ``model`` as ``target/<key>.so``; return its path."""
+def _build(model: pin.Model, key: str, folder: Path) -> Path:
+    """Generate and compile the library of ``model`` as ``folder/<key>.so``; return its path.
+
+    Raises:
+        OSError: ``folder`` is not writable.
+        GeneratedDynamicsError: Generation or compilation failed.
+    """
     cc = compiler()
     build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
     try:
@@ -165,16 +174,18 @@ def _build(model: pin.Model, key: str, folder: Path, target: Path) -> Path:
                 f"Compiling the generated dynamics of {model.name!r} failed ({' '.join(command)}): "
                 f"{done.stderr.strip()[-400:]}. Use dynamics='pinocchio'."
             )
-        library = target / f"{key}.so"
+        library = folder / f"{key}.so"
         os.replace(built, library)  # whole or not at all, whoever renames last
         return library
     finally:
         shutil.rmtree(build, ignore_errors=True)
 
 
-def _use(native: Any, library: Path, key: str) -> None:
+def _open(path: Path, key: str) -> Any:
+    from nnsmc_pin import _core  # type: ignore[attr-defined]
+
     try:
-        native.use_generated(str(library), key)
+        return _core.GeneratedLibrary(str(path), key)
     except RuntimeError as e:
         raise GeneratedDynamicsError(str(e)) from e
 
