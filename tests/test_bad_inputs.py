@@ -540,6 +540,28 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
 
 
 @needs_proc
+def test_ctrl_c_on_a_native_compare_is_one_line_and_writes_nothing(tmp_path):
+    """The kernel hears Ctrl-C during a run (it checks every 32 periods), not after it: a 400 s
+    super-twisting run takes tens of seconds, and the command exits 130 at once (0.11-0.15 s
+    measured; not asserted, timings are not tests here)."""
+    args = ["compare", "--controllers", "super_twisting", "--duration", "400", "--out", "out"]
+    process = _cli(args, tmp_path)
+    try:
+        _wait_for_line(process, "Simulating super_twisting")
+        time.sleep(1.0)
+        os.killpg(process.pid, signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err  # not -6: no kernel thread outlives the interpreter
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
+    assert not (tmp_path / "out").exists()
+
+
+@needs_proc
 def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
     spec = _slow_sweep(tmp_path)
     args = ["sweep", str(spec), "--out", "out", "--workers", "2", "--no-progress", "--no-plots"]
@@ -762,3 +784,33 @@ def test_sweep_payload_axes_need_a_profile_to_scale(tmp_path):
     path.write_text(f'scenario = "{scenario}"\n[grid]\npayload_mass = [1.0]\n')
     with pytest.raises(ConfigurationError, match="carries none"):
         load_sweep_spec(path)
+
+
+@needs_proc
+def test_kill_9_of_a_process_with_a_meshcat_viewer_leaves_no_server_behind(tmp_path):
+    pytest.importorskip("meshcat")
+    script = (
+        "import meshcat, os, time\n"
+        "from nnsmc_pin.visualization.meshcat_scene import local_viewer\n"
+        "viewer = local_viewer(meshcat)\n"
+        "print('children', *os.popen(f'pgrep -P {os.getpid()}').read().split(), flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    process = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        line = process.stdout.readline()  # type: ignore[union-attr]
+        assert line.startswith("children"), line
+        servers = {int(pid) for pid in line.split()[1:]}
+        assert servers, "no meshcat server was started"
+        process.kill()
+        process.wait(timeout=10)
+        deadline = time.monotonic() + 5
+        while _alive(servers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = _alive(servers)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert not left, "the meshcat server outlived its parent's kill -9"

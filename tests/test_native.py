@@ -792,3 +792,34 @@ def test_generated_dynamics_agree_within_the_finite_difference_estimators_sensit
     print(f"{name}: generated - Python {difference:.3g} rad, q0 + 1e-15 {sensitivity:.3g}")
     assert sensitivity > 1e-8, "no longer rounding-sensitive: compare at 1e-9 instead"
     assert difference <= 10.0 * sensitivity, (difference, sensitivity)
+
+
+def test_native_progress_moves_during_a_run_and_ends_at_one():
+    scenario = load_scenario("paper-sim")
+    robot = load_robot()
+    seen: list[float] = []
+    spec = controller_run(scenario, "super_twisting", robot, duration=20.0)  # about 1 s of work
+    execute(spec, "native", seen.append)
+    assert seen[-1] == 1.0
+    assert any(0.0 < fraction < 1.0 for fraction in seen), seen
+    assert all(b >= a for a, b in zip(seen, seen[1:])), "progress went back"
+
+
+def test_an_interrupt_during_a_native_batch_cancels_its_runs(monkeypatch):
+    """A KeyboardInterrupt while the kernel runs (here raised by the progress callback, as Ctrl-C
+    raises it in the waiting thread) stops the kernel's runs at their next check and propagates."""
+    trackers = []
+    make = native._core.BatchProgress
+    monkeypatch.setattr(native._core, "BatchProgress", lambda: trackers.append(make()) or trackers[-1])
+    scenario = load_scenario("paper-sim")
+    robot = load_robot()
+    specs = [controller_run(scenario, "super_twisting", robot, duration=40.0) for _ in range(2)]
+
+    def interrupt(fraction: float) -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        execute_many(specs, "native", 2, interrupt)
+    (tracker,) = trackers
+    total = sum(spec.timing.steps for spec in specs)
+    assert 0 < tracker.periods < total / 4, (tracker.periods, total)

@@ -114,15 +114,24 @@ NB_MODULE(_core, m) {
   m.attr("FINISHED") = static_cast<int>(RunOutput::FINISHED);
   m.attr("LEFT_LIMITS") = static_cast<int>(RunOutput::LEFT_LIMITS);
   m.attr("STEP_FAILED") = static_cast<int>(RunOutput::STEP_FAILED);
+  m.attr("CANCELLED") = static_cast<int>(RunOutput::CANCELLED);
+  nb::class_<BatchProgress>(m, "BatchProgress")
+      .def(nb::init<>())
+      .def_prop_ro("periods", [](const BatchProgress& p) { return p.periods.load(std::memory_order_relaxed); },
+                   "Control periods done so far, all runs of the batch (updated every few periods).")
+      .def("cancel", [](BatchProgress& p) { p.cancelled.store(true, std::memory_order_relaxed); },
+           "Stop every run of the batch at its next check (status CANCELLED).");
   m.def(
       "simulate_batch",
-      [](const nb::list& specs, int threads) {
+      [](const nb::list& specs, int threads, BatchProgress* progress) {
         std::vector<const RunSpec*> pointers;
         for (nb::handle item : specs) pointers.push_back(nb::cast<const RunSpec*>(item));
         nb::gil_scoped_release release;
-        return simulate_batch(pointers, threads);
+        return simulate_batch(pointers, threads, progress);
       },
-      "specs"_a, "threads"_a, "Run many specifications on a pool of threads, with the GIL released.");
+      "specs"_a, "threads"_a, "progress"_a = nb::none(),
+      "Run many specifications on a pool of threads, with the GIL released; progress (a "
+      "BatchProgress, optional) counts their periods and cancels them from another thread.");
   m.def(
       "reference_table",
       [](const ReferenceSpec& reference, const Vector& times) {

@@ -26,7 +26,8 @@ void check_reference(const ReferenceSpec& r, Eigen::Index n) {
   std::visit([&](const auto& kind) { check_reference(kind, n); }, r);
 }
 
-std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads) {
+std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads,
+                                      BatchProgress* progress) {
   for (const RunSpec* spec : specs) check_spec(*spec);
   std::vector<RunOutput> outputs(specs.size());
   std::vector<std::exception_ptr> errors(specs.size());
@@ -34,7 +35,7 @@ std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, 
   auto worker = [&]() {
     for (size_t i = next++; i < specs.size(); i = next++) {
       try {
-        outputs[i] = Simulation(*specs[i]).run();
+        outputs[i] = Simulation(*specs[i], progress).run();
       } catch (...) {
         errors[i] = std::current_exception();
       }

@@ -2,6 +2,7 @@
 // by the binding layer and the loop. The implementation is nnsmc/simulation/simulator.hpp.
 #pragma once
 
+#include <atomic>
 #include <optional>
 #include <vector>
 
@@ -34,7 +35,7 @@ NNSMC_FIELDS(RunSpec, plant, hydraulics, controller, reference, q0, v0, sampled,
              measurement, position_limit, velocity_limit, torque_limit, adapt)
 
 struct RunOutput {
-  enum Status { FINISHED = 0, LEFT_LIMITS = 1, STEP_FAILED = 2 };
+  enum Status { FINISHED = 0, LEFT_LIMITS = 1, STEP_FAILED = 2, CANCELLED = 3 };
   int status = FINISHED;
   long rows = 0;  // rows logged (all of them unless the run stopped early)
   RowMatrix q, v, tau, tau_cmd, q_read, v_read, gains;
@@ -49,9 +50,19 @@ struct RunOutput {
 NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
              payload_mass, hydraulics, plant_state, plant_command)
 
+// A batch's progress, read and cancelled from another thread while the batch runs: every run adds
+// its control periods as it goes, and stops (status CANCELLED) at its next check once `cancelled`
+// is set. A run checks every kCheckEvery periods (a few milliseconds of work at most).
+struct BatchProgress {
+  static constexpr long kCheckEvery = 32;
+  std::atomic<long> periods{0};
+  std::atomic<bool> cancelled{false};
+};
+
 // Many runs on a pool of `threads` threads; each run has its own workspace (pinocchio::Data,
 // integrator stages, weights, logs) over its shared, immutable specification and models.
-std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads);
+std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads,
+                                      BatchProgress* progress = nullptr);
 
 // The bare Pinocchio work of one closed-loop evaluation, two rnea and one aba, `evaluations` times.
 void pinocchio_work(const RobotModel& plant, const RobotModel& nominal, const Vector& q, const Vector& v,

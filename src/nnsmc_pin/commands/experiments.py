@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from nnsmc_pin.commands.report import format_metrics, saturation_warnings
+from nnsmc_pin.commands.report import format_metrics, progress_bar, saturation_warnings
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.metrics import metrics_rows, write_metrics_csv
@@ -78,7 +78,8 @@ def run_and_save(
         flush=True,
     )
     start = time.perf_counter()
-    results = run_comparison(scenario, names, args.duration, args.engine)
+    with progress_bar("simulating") as progress:
+        results = run_comparison(scenario, names, args.duration, args.engine, progress=progress)
     print(
         f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
         flush=True,
@@ -168,7 +169,10 @@ def animate_command(args: argparse.Namespace) -> int:
     names = args.controllers or ["pd", "smc", "nnsmc"]
     check_logs(args, scenario, names, None)
     print(f"Simulating {', '.join(names)} on {scenario.name} (engine {args.engine})", flush=True)
-    results = list(run_comparison(scenario, names, args.duration, args.engine).values())
+    with progress_bar("simulating") as progress:
+        results = list(
+            run_comparison(scenario, names, args.duration, args.engine, progress=progress).values()
+        )
     tracks = [ArmTrack.from_result(result) for result in results]
     reference = ArmTrack.reference_of(results[0])
     html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)

@@ -1,9 +1,11 @@
-"""How the commands print results: the metrics as a text table, and saturation warnings."""
+"""How the commands print results: metrics table, saturation warnings, simulation progress."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -42,3 +44,22 @@ def saturation_warnings(results: Iterable[SimulationResult]) -> list[str]:
             )
             lines.append(f"warning: {result.controller} saturated its actuators: {joints}")
     return lines
+
+
+@contextmanager
+def progress_bar(label: str) -> Iterator[Callable[[float], None] | None]:
+    """A tqdm bar on standard error, fed with completed fractions; None when stderr is no terminal.
+
+    The bar is erased when done or interrupted: the summary or the interruption line follows.
+    """
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(total=1000, desc=label, unit="‰", leave=False, dynamic_ncols=True) as bar:
+
+        def advance(fraction: float) -> None:
+            bar.update(max(0, round(1000 * fraction) - bar.n))
+
+        yield advance

@@ -26,9 +26,10 @@ workspace. A run's rigid-body terms are Pinocchio's generic algorithms or their 
 from __future__ import annotations
 
 import os
+import threading
 import warnings
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, get_type_hints
 
@@ -156,31 +157,42 @@ def unsupported(spec: SimulationSpec) -> str | None:
     return None
 
 
-def run(spec: SimulationSpec) -> SimulationResult:
+def run(spec: SimulationSpec, progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Execute ``spec`` on the kernel; the controller keeps its final adapted state.
+
+    ``progress`` is called with the completed fraction as in :func:`run_many`.
 
     Raises:
         ConfigurationError: The kernel does not support ``spec`` (see :func:`unsupported`).
         SimulationDivergedError: As :func:`~nnsmc_pin.simulation.simulator.simulate`.
     """
-    result = run_many([spec], threads=1)[0]
+    result = run_many([spec], threads=1, progress=progress)[0]
     if isinstance(result, SimulationDivergedError):
         raise result
     return result
 
 
 def run_many(
-    specs: Sequence[SimulationSpec], threads: int | None = None
+    specs: Sequence[SimulationSpec],
+    threads: int | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> list[SimulationResult | SimulationDivergedError]:
     """Execute many runs on a pool of threads; a diverged run gives its error, the others go on.
+
+    The kernel runs in a background thread while this one waits in steps of
+    :data:`POLL_PERIOD`, so that a Ctrl-C (KeyboardInterrupt) is heard at once: the kernel's runs
+    stop at their next check, a few milliseconds of work later, and the interrupt propagates.
 
     Args:
         specs: The runs; each controller object must appear in one run only.
         threads: Worker threads; all cores by default.
+        progress: Called with the completed fraction of all the runs' control periods, in
+            [0, 1], every :data:`POLL_PERIOD` while they run.
 
     Raises:
         ConfigurationError: The kernel does not support one of the runs, or a controller is
             shared between runs.
+        KeyboardInterrupt: Interrupted; no run's result is kept.
     """
     if _IMPORT_ERROR is not None:
         raise ConfigurationError(f"The native engine cannot run this simulation: {_IMPORT_ERROR}.")
@@ -188,22 +200,73 @@ def run_many(
     count = (os.cpu_count() or 1) if threads is None else threads
     check_scalar(count, "threads", integer=True, minimum=1, alternative="or None for all cores")
     results: list[SimulationResult | SimulationDivergedError] = []
+    total = max(sum(spec.timing.steps for spec in specs), 1)
+    done = 0
     for first in range(0, len(specs), BATCH):
         chunk = specs[first : first + BATCH]
         dynamics = [run_dynamics(spec) for spec in chunk]
         natives = [_native_run(spec, used) for spec, used in zip(chunk, dynamics)]
+
+        def report(periods: int, done: int = done) -> None:
+            if progress is not None:
+                progress(min(done + periods, total) / total)
+
         try:
-            outputs = _core.simulate_batch(natives, count)
+            outputs = _interruptible_batch(natives, count, report)
         except (ValueError, RuntimeError, MemoryError) as e:  # the kernel's checks, or no memory
             raise ConfigurationError(
                 f"The native engine refused the run specification: {e}. Run it with "
                 "engine='python' to see which value is wrong, and report the case."
             ) from e
+        done += sum(spec.timing.steps for spec in chunk)
+        if progress is not None:
+            progress(done / total)
         del natives
         while outputs:  # the C++ logs are freed as their copies are made
             index = len(results) - first
             results.append(_finish(chunk[index], outputs.pop(0), dynamics[index]))
     return results
+
+
+POLL_PERIOD = 0.05
+"""Seconds between two looks of :func:`run_many` at a running batch (progress, Ctrl-C)."""
+
+
+def _interruptible_batch(natives: list[Any], threads: int, report: Callable[[int], None]) -> list[Any]:
+    """``_core.simulate_batch`` in a background thread; this thread reports and hears Ctrl-C.
+
+    The end of the batch is an Event of our own, not ``Thread.join``: a join that a
+    KeyboardInterrupt interrupts may mark a running thread stopped (CPython gh-90882), and a kernel
+    thread still running at the interpreter's exit aborts it.
+    """
+    tracker = _core.BatchProgress()
+    box: dict[str, Any] = {}
+    finished = threading.Event()
+
+    def work() -> None:
+        try:
+            box["outputs"] = _core.simulate_batch(natives, threads, tracker)
+        except BaseException as e:  # noqa: BLE001 - re-raised in the calling thread
+            box["error"] = e
+        finally:
+            finished.set()
+
+    threading.Thread(target=work, name="nnsmc-kernel", daemon=True).start()
+    try:
+        while not finished.wait(POLL_PERIOD):
+            report(tracker.periods)
+    except BaseException:  # KeyboardInterrupt, or an exception raised by the progress callback
+        tracker.cancel()  # every run stops at its next check, milliseconds away
+        while True:
+            try:
+                finished.wait()
+                break
+            except KeyboardInterrupt:  # a second Ctrl-C: the kernel is stopping already
+                continue
+        raise
+    if "error" in box:
+        raise box["error"]
+    return box["outputs"]
 
 
 def require_own_controllers(specs: Sequence[SimulationSpec]) -> None:
@@ -422,6 +485,8 @@ def _finish(
     if integrator is not None:
         integrator.stats = from_kernel(output.stats, IntegrationStats)
     period = spec.timing.every * spec.timing.dt
+    if output.status == _core.CANCELLED:  # only an interrupted batch cancels its runs
+        raise KeyboardInterrupt
     if output.status == _core.LEFT_LIMITS:
         error = log.divergence(rows - 1, rows, spec.limits, spec.plant, period)
         if error is None:  # the kernel and RunLog.divergence disagree on the limits

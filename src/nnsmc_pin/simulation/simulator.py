@@ -80,8 +80,8 @@ def simulate(
         q0: Initial joint positions [rad]; ``q_d(0)`` by default. Shape (nv,).
         v0: Initial joint velocities [rad/s]; ``qdot_d(0)`` by default. Shape (nv,).
         limits: Divergence bounds; :class:`DivergenceLimits` defaults when None.
-        progress: Called with the completed fraction in [0, 1] about every 1 % of the run (the
-            native engine reports only the end).
+        progress: Called with the completed fraction in [0, 1]: about every 1 % of the run on
+            the Python engine, every 50 ms of wall time on the native engine.
         engine: ``"native"`` (the compiled kernel), ``"python"`` (the reference loop) or
             ``"auto"`` (native whenever it supports the controller and scenario, else Python).
         dynamics: The native engine's rigid-body terms: ``"generated"`` (Pinocchio's algorithms
@@ -131,20 +131,21 @@ def execute(
     """
     if choose_engine(spec, engine) == "python":
         return run_python(spec, progress)
-    result = native.run(spec)
-    if progress is not None:
-        progress(1.0)
-    return result
+    return native.run(spec, progress)
 
 
 def execute_many(
-    specs: Sequence[SimulationSpec], engine: str = "auto", threads: int | None = None
+    specs: Sequence[SimulationSpec],
+    engine: str = "auto",
+    threads: int | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> list[SimulationResult | SimulationDivergedError]:
     """Execute many resolved runs; a diverged run gives its error and the others go on.
 
     The runs the chosen engine puts on the kernel go through one native batch call on ``threads``
     threads (all cores by default), each in its own workspace; the others run one by one on the
     Python engine. Either way each result is the one :func:`execute` gives for that run alone.
+    ``progress`` is called with the completed fraction of all the runs' control periods.
 
     Raises:
         ConfigurationError: As :func:`choose_engine`, or a controller shared between runs.
@@ -153,15 +154,26 @@ def execute_many(
     engines = [choose_engine(spec, engine) for spec in specs]
     outcomes: list[SimulationResult | SimulationDivergedError | None] = [None] * len(specs)
     chosen = [index for index, name in enumerate(engines) if name == "native"]
+    steps = [spec.timing.steps for spec in specs]
+    total = max(sum(steps), 1)
+
+    def share(start: int, periods: int) -> Callable[[float], None] | None:
+        if progress is None:
+            return None
+        return lambda fraction: progress((start + fraction * periods) / total)
+
+    done = sum(steps[i] for i in chosen)
     if chosen:
-        for index, outcome in zip(chosen, native.run_many([specs[i] for i in chosen], threads)):
+        batch = native.run_many([specs[i] for i in chosen], threads, share(0, done))
+        for index, outcome in zip(chosen, batch):
             outcomes[index] = outcome
     for index, name in enumerate(engines):
         if name == "python":
             try:
-                outcomes[index] = run_python(specs[index])
+                outcomes[index] = run_python(specs[index], share(done, steps[index]))
             except SimulationDivergedError as e:
                 outcomes[index] = e
+            done += steps[index]
     if any(outcome is None for outcome in outcomes):  # every run was given an engine above
         raise RuntimeError("execute_many lost a run's outcome")
     return outcomes  # type: ignore[return-value]

@@ -80,11 +80,13 @@ def run_comparison(
     duration: float | None = None,
     engine: str = "auto",
     threads: int | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> dict[str, SimulationResult]:
     """Simulate several controllers on the same scenario, as one batch; results by name.
 
     ``names`` defaults to :data:`~nnsmc_pin.controllers.registry.PAPER_CONTROLLERS`. The runs the
     kernel supports share one native batch call on ``threads`` threads (all cores by default).
+    ``progress`` is called with the completed fraction of the whole batch.
 
     Raises:
         SimulationDivergedError: The first run that diverged, with its controller named.
@@ -92,7 +94,7 @@ def run_comparison(
     robot = load_robot(scenario.robot)
     specs = [controller_run(scenario, name, robot, duration) for name in names]
     results = {}
-    for name, outcome in zip(names, execute_many(specs, engine, threads)):
+    for name, outcome in zip(names, execute_many(specs, engine, threads, progress)):
         if isinstance(outcome, SimulationDivergedError):
             raise SimulationDivergedError(
                 f"Controller {name!r}: {outcome}", outcome.time, outcome.joint, outcome.signal

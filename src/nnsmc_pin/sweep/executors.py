@@ -6,10 +6,10 @@ import concurrent.futures as cf
 import multiprocessing
 import os
 import signal
-import sys
 import threading
 import time
 
+from nnsmc_pin.processes import die_with_parent
 from nnsmc_pin.validation import check_scalar
 
 
@@ -83,14 +83,7 @@ def _init_worker(main: int) -> None:
     """Initializer of each pool worker: Ctrl-C is the parent's to handle, and die with the parent."""
     # The terminal sends SIGINT to the whole process group; the parent stops the workers itself.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG: killed when the forkserver exits
-        except (OSError, AttributeError):
-            pass
+    die_with_parent()  # killed when the forkserver exits
     threading.Thread(
         target=_watch_parent, args=(os.getppid(), main), daemon=True, name="nnsmc-parent-watch"
     ).start()

@@ -6,12 +6,19 @@ ghost on the reference), with end-effector paths and the payload. :func:`animati
 an animation into a self-contained HTML file that plays offline in any browser.
 
 The meshcat server binds to 127.0.0.1 only (meshcat's default, which this module never changes).
+The server this module starts is a child that dies with its parent, even after ``kill -9``
+(:func:`local_viewer`).
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import io
+import signal
+import subprocess
+import sys
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -20,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError
 from nnsmc_pin.model.robot import RobotModel
+from nnsmc_pin.processes import die_with_parent
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.validation import check_scalar
 
@@ -48,6 +56,40 @@ def _import_meshcat():  # type: ignore[no-untyped-def]
             "Visualization needs meshcat: install it with `pip install 'nnsmc-pin[viz]'`."
         ) from e
     return meshcat, MeshcatVisualizer
+
+
+def local_viewer(meshcat):  # type: ignore[no-untyped-def]
+    """A ``meshcat.Visualizer`` on a server process of our own, stopped with this process.
+
+    meshcat's own ``Visualizer()`` starts its server in a new session with nothing tying it to its
+    parent, so a ``kill -9`` of the parent leaves it running. Ours is sent SIGTERM when the parent
+    exits (Linux's parent-death signal) and is stopped at the interpreter's exit.
+    """
+    from meshcat.servers.zmqserver import match_zmq_url
+
+    server = subprocess.Popen(
+        [sys.executable, "-u", "-m", "meshcat.servers.zmqserver"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+        start_new_session=True,  # Ctrl-C is the parent's; it stops the server at exit
+        preexec_fn=lambda: die_with_parent(signal.SIGTERM),
+    )
+    atexit.register(_stop, server)
+    for line in server.stdout:  # type: ignore[union-attr]
+        if "zmq_url" in line:
+            # the rest of its output is drained, so that the server never blocks on a full pipe
+            threading.Thread(target=server.stdout.read, daemon=True).start()  # type: ignore[union-attr]
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
+                return meshcat.Visualizer(zmq_url=match_zmq_url(line.strip()))
+    _stop(server)
+    raise ModelLoadError(f"The meshcat server exited at start (code {server.returncode}).")
+
+
+def _stop(server: subprocess.Popen) -> None:  # type: ignore[type-arg]
+    if server.poll() is None:
+        server.kill()
+        server.wait()
 
 
 @dataclass(frozen=True)
@@ -110,8 +152,7 @@ class MeshcatScene:
         self._visualizer_cls = visualizer_cls
         self.robot = robot
         if viewer is None:
-            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
-                viewer = meshcat.Visualizer()
+            viewer = local_viewer(meshcat)
         self.viewer = viewer
         self._arms: dict[str, object] = {}
         self.viewer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])

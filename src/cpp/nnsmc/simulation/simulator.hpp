@@ -88,8 +88,8 @@ inline std::vector<long> reference_breaks(const ReferenceSpec& reference, double
 
 class Simulation {
  public:
-  explicit Simulation(const RunSpec& spec)
-      : spec_(spec), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
+  explicit Simulation(const RunSpec& spec, BatchProgress* progress = nullptr)
+      : spec_(spec), progress_(progress), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
         controller_(spec.controller), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
         ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
         v_next_(n_), a0_(n_) {}
@@ -147,6 +147,15 @@ class Simulation {
 
   void reference_at(long k) { sample_reference(spec_.reference, static_cast<double>(k) * spec_.dt, ref_); }
 
+  // Before period k: report the periods done since the last check, and whether to go on.
+  bool proceed(RunOutput& out, long k) {
+    if (progress_ == nullptr || k % BatchProgress::kCheckEvery != 0 || k == 0) return true;
+    progress_->periods.fetch_add(BatchProgress::kCheckEvery, std::memory_order_relaxed);
+    if (!progress_->cancelled.load(std::memory_order_relaxed)) return true;
+    out.status = RunOutput::CANCELLED;
+    return false;
+  }
+
   // Zero-order hold: torque and one adaptation step per sample; the plant (torque sources or the
   // hydraulic bench) holds the command and advances over the period.
   template <class Drive>
@@ -157,6 +166,7 @@ class Simulation {
     size_t change = plant_.load_payload_at_step(0, 0);
     drive.start();
     for (long k = 0; k < spec_.steps; ++k) {
+      if (!proceed(out, k)) return;
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
       const Vector* q_read = &q_;
@@ -215,6 +225,7 @@ class Simulation {
     bool restart = true;
     long stop = 0;
     for (long k = 0; k < spec_.steps; ++k) {
+      if (!proceed(out, k)) break;
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
       change = plant_.load_payload_at_step(k, change);
@@ -252,6 +263,7 @@ class Simulation {
   }
 
   const RunSpec& spec_;
+  BatchProgress* progress_;
   int n_;
   Plant plant_;
   AnyController controller_;
