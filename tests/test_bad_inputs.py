@@ -131,7 +131,7 @@ def test_compare_robot_named_like_an_existing_folder_is_the_robot(capsys, work, 
 
     seen = {}
 
-    def fake_run(args, scenario, names, out, figures=()):
+    def fake_run(args, scenario, names, out, figures=(), saved=None):
         seen.update(robot=scenario.robot, out=out)
         raise KeyboardInterrupt  # stop before simulating
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
+import zipfile
 
 import pytest
 
@@ -89,15 +91,34 @@ def test_compare_writes_figures(tmp_path):
         tmp_path,
     )
     assert result.returncode == 0, result.stderr
-    for name in (
-        "pd.npz",
-        "nnsmc.npz",
-        "metrics.csv",
+    figures = [
         "fig05_payload.png",
+        "fig06-08_tracking.png",
+        "fig06-08_errors.png",
         "fig09_gains.png",
         "fig10_slopes.png",
-    ):
-        assert (out / name).is_file(), name
+    ]
+    assert sorted(path.name for path in out.iterdir()) == sorted(
+        ["pd.npz", "nnsmc.npz", "metrics.csv", "nnsmc-pin.json", *figures]
+    )
+    for name in figures:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    manifest = json.loads((out / "nnsmc-pin.json").read_text())
+    assert manifest["files"] == ["pd.npz", "nnsmc.npz", "metrics.csv", *figures]
+    assert f"Wrote figures {', '.join(figures)}" in result.stdout
+    with zipfile.ZipFile(out / "nnsmc.npz") as archive:
+        assert {info.compress_type for info in archive.infolist()} == {zipfile.ZIP_STORED}
+
+
+def test_compare_compress_deflates_the_results(tmp_path):
+    args = ["compare", "--scenario", "paper-exp", "--duration", "0.05", "--controllers", "pd"]
+    result = _run([*args, "--compress", "--out", str(tmp_path / "cmp")], tmp_path)
+    assert result.returncode == 0, result.stderr
+    with zipfile.ZipFile(tmp_path / "cmp" / "pd.npz") as archive:
+        assert {info.compress_type for info in archive.infolist()} == {zipfile.ZIP_DEFLATED}
+    # No NNSMC: Figures 9-10 have no data, and are not drawn.
+    pngs = sorted(path.name for path in (tmp_path / "cmp").glob("*.png"))
+    assert pngs == ["fig05_payload.png", "fig06-08_errors.png", "fig06-08_tracking.png"]
 
 
 def test_unknown_controller_and_bad_scenario_are_clear_errors(tmp_path):

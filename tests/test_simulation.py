@@ -416,6 +416,33 @@ def test_save_and_load_npz(tmp_path, robot, paper_exp):
     assert loaded.dt == result.dt
 
 
+@pytest.mark.parametrize("compress", [False, True])
+def test_npz_is_plain_by_default_and_compressed_on_request_and_both_load(
+    tmp_path, robot, paper_exp, compress
+):
+    import zipfile
+
+    def kinds(path):
+        with zipfile.ZipFile(path) as archive:
+            return {info.compress_type for info in archive.infolist()}
+
+    result = simulate(paper_exp, CountingController(robot, 1e-3), duration=0.05)
+    assert kinds(result.save_npz(tmp_path / "default.npz")) == {zipfile.ZIP_STORED}
+    path = result.save_npz(tmp_path / "run.npz", compress=compress)
+    assert kinds(path) == {zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED}
+    loaded = SimulationResult.load_npz(path)
+    for name in ("t", "q", "v", "q_ref", "v_ref", "tau", "tau_cmd", "payload_mass"):
+        np.testing.assert_array_equal(
+            getattr(loaded, name), getattr(result, name), err_msg=f"{name}, compress={compress}"
+        )
+    np.testing.assert_array_equal(loaded.gains["k1"], result.gains["k1"], err_msg="k1")
+    assert (loaded.controller, loaded.engine, loaded.build) == (
+        result.controller,
+        result.engine,
+        result.build,
+    )
+
+
 @pytest.mark.parametrize("engine", ["python", "native"])
 def test_a_result_records_its_engine_and_build_through_npz(tmp_path, robot, paper_exp, engine):
     """Each engine stamps its result; the npz keeps the stamp; a file without one still loads."""

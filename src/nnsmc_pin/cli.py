@@ -86,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
             action="store_true",
             help="overwrite results in --out that another command wrote (see nnsmc-pin.json)",
         )
+        sub.add_argument(
+            "--compress",
+            action="store_true",
+            help="deflate the NAME.npz files: about half the size, 20x slower to write",
+        )
     simulate.add_argument("--scenario", default="paper-sim", help="bundled name or TOML path")
     simulate.add_argument("--controller", required=True, choices=list(CONTROLLERS))
     simulate.set_defaults(run=simulate_command)

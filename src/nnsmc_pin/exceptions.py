@@ -117,3 +117,7 @@ class LogSizeError(NnsmcError, ValueError):
     def __init__(self, message: str, estimate: int, available: int):
         super().__init__(message)
         self.estimate, self.available = estimate, available
+
+
+class FigureError(NnsmcError, RuntimeError):
+    """A figure process of ``nnsmc-pin compare`` failed; the message names the process's error."""

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
+from nnsmc_pin.commands.figure_workers import FigureWorkers
 from nnsmc_pin.commands.report import format_metrics, saturation_warnings
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError
@@ -60,8 +61,13 @@ def run_and_save(
     names: Sequence[str],
     out: Path,
     figures: Sequence[str] = (),
+    saved: Callable[[Mapping[str, Path]], None] | None = None,
 ) -> dict[str, SimulationResult]:
-    """Check ``out``, simulate, then write the manifest, the results and the metrics."""
+    """Check ``out``, simulate, then write the manifest, the results and the metrics.
+
+    ``saved``, when given, is called with the ``.npz`` file of each run, by controller name, as
+    soon as they are written, before the metrics.
+    """
     files = [f"{name}.npz" for name in names] + ["metrics.csv", *figures]
     check_no_overwrite(out, args.command, files, names, args.force)
     check_logs(args, scenario, names, out)
@@ -94,9 +100,12 @@ def run_and_save(
     # The manifest goes first, with the files the command may write: an interrupted write leaves
     # a folder that the same command may rewrite. It is rewritten with the files written at the end.
     write_manifest(out, args.command, **args.manifest, files=files)
+    npz = {}
     for name, result in results.items():
-        result.save_npz(out / f"{name}.npz")
-        args.written.append(f"{name}.npz")
+        npz[name] = result.save_npz(out / f"{name}.npz", compress=args.compress)
+        args.written.append(npz[name].name)
+    if saved is not None:
+        saved(npz)
     rows = metrics_rows(results.values(), windows=scenario.windows)
     write_metrics_csv(rows, out / "metrics.csv")
     args.written.append("metrics.csv")
@@ -141,10 +150,11 @@ def compare_command(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out)
     scenario = compare_scenario(args)
     names = args.controllers or list(PAPER_CONTROLLERS)
-    results = run_and_save(args, scenario, names, out, PAPER_FIGURES)
-    from nnsmc_pin.plotting import save_paper_figures
-
-    figures = save_paper_figures(results, out)
+    # The figure processes import matplotlib while the controllers run, and draw from the saved
+    # results while the metrics are computed and printed.
+    with FigureWorkers() as workers:
+        run_and_save(args, scenario, names, out, PAPER_FIGURES, saved=lambda npz: workers.draw(npz, out))
+        figures = workers.wait()
     args.written.extend(path.name for path in figures)
     write_manifest(out, args.command, **args.manifest, files=args.written)
     print(f"Wrote figures {', '.join(path.name for path in figures)}")

@@ -127,8 +127,8 @@ class SimulationResult:
         changes = np.flatnonzero(np.diff(self.payload_mass) != 0.0)
         return float(self.t[changes[-1] + 1]) if changes.size else None
 
-    def save_npz(self, path: str | os.PathLike[str]) -> Path:
-        """Write the result to a compressed ``.npz`` file.
+    def save_npz(self, path: str | os.PathLike[str], compress: bool = False) -> Path:
+        """Write the result to an ``.npz`` file, uncompressed unless ``compress``.
 
         Keys: ``t, q, v, q_ref, v_ref, tau, payload_mass``, one key per adapted gain (for NNSMC
         ``lambda1, lambda2, k1, k2, k3``), ``q_measured``/``v_measured`` when present, and the
@@ -139,8 +139,11 @@ class SimulationResult:
 
         Args:
             path: File to write. ``.npz`` is appended when it is not the suffix, as
-                :func:`numpy.savez_compressed` does: ``run`` and ``run.v1`` become ``run.npz`` and
+                :func:`numpy.savez` does: ``run`` and ``run.v1`` become ``run.npz`` and
                 ``run.v1.npz``.
+            compress: Deflate the arrays (:func:`numpy.savez_compressed`): about half the size
+                for about 20x the time (the 40 s NNSMC run of ``paper-sim``: 12.2 MB in 0.01 s,
+                or 5.9 MB in 0.22 s). :meth:`load_npz` reads either.
 
         Returns:
             The path written, with its ``.npz`` suffix.
@@ -177,7 +180,7 @@ class SimulationResult:
                 f"Cannot save the result to {str(path)!r}: it is a folder. Pass a file name."
             )
         try:
-            np.savez_compressed(path, **arrays)
+            (np.savez_compressed if compress else np.savez)(path, **arrays)
         except OSError as e:
             raise OutputPathError(
                 f"Cannot save the result to {str(path)!r}: {e.strerror or e}. Create the folder "
@@ -187,7 +190,7 @@ class SimulationResult:
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike[str]) -> SimulationResult:
-        """Read a result written by :meth:`save_npz`.
+        """Read a result written by :meth:`save_npz`, compressed or not.
 
         Files written before engines were recorded load with ``engine=""`` and an empty ``build``.
 

@@ -6,14 +6,18 @@ from bisect import bisect_right
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline, PPoly
 
 from nnsmc_pin.exceptions import ReferenceDataError
 from nnsmc_pin.trajectory.arrays import finite_samples, joint_samples, sample_times
 from nnsmc_pin.trajectory.sample import ReferenceSample
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,9 @@ class SplineReference:
         """
         t = sample_times(times, "times")
         q = joint_samples(positions, "positions", t.size)
-        return cls._from_ppoly(lambda: CubicSpline(t, q, axis=0, bc_type="clamped"))
+        return cls._from_ppoly(
+            lambda interpolate: interpolate.CubicSpline(t, q, axis=0, bc_type="clamped")
+        )
 
     @classmethod
     def from_waypoints_deg(cls, times: ArrayLike, positions_deg: ArrayLike) -> SplineReference:
@@ -152,21 +158,31 @@ class SplineReference:
                     "Accelerations a were given without velocities v: give v too (the quintic "
                     "Hermite interpolant needs both), or leave a out."
                 )
-            return cls._from_ppoly(lambda: CubicSpline(times, positions, axis=0))
+            return cls._from_ppoly(lambda interpolate: interpolate.CubicSpline(times, positions, axis=0))
         velocities = joint_samples(v, "v", times.size, dof)
         if a is None:
-            return cls._from_ppoly(lambda: CubicHermiteSpline(times, positions, velocities, axis=0))
+            return cls._from_ppoly(
+                lambda interpolate: interpolate.CubicHermiteSpline(times, positions, velocities, axis=0)
+            )
         accelerations = joint_samples(a, "a", times.size, dof)
         derivatives = np.stack([positions, velocities, accelerations], axis=1)  # (T, 3, n)
         return cls._from_ppoly(
-            lambda: PPoly.from_bernstein_basis(BPoly.from_derivatives(times, derivatives))
+            lambda interpolate: interpolate.PPoly.from_bernstein_basis(
+                interpolate.BPoly.from_derivatives(times, derivatives)
+            )
         )
 
     @classmethod
-    def _from_ppoly(cls, build: Callable[[], PPoly]) -> SplineReference:
-        """Our form of the scipy piecewise polynomial ``build()``, its axis 0 along the samples."""
+    def _from_ppoly(cls, build: Callable[[ModuleType], PPoly]) -> SplineReference:
+        """Our form of the piecewise polynomial ``build(scipy.interpolate)``, axis 0 along samples.
+
+        scipy is imported here, when a spline is built, not with the package: its import costs
+        more than a whole sinusoidal run's setup.
+        """
+        from scipy import interpolate
+
         try:
-            poly = build()
+            poly = build(interpolate)
         except ValueError as e:  # the inputs were checked; this is a safety net
             raise ReferenceDataError(f"scipy could not interpolate the reference: {e}") from e
         return cls(np.array(poly.x, dtype=float), np.ascontiguousarray(np.moveaxis(poly.c, 0, 1)))
