@@ -526,6 +526,7 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
     process = _cli(args, tmp_path)
     try:
         _wait_for_line(process, "Simulating nnsmc")
+        figure_processes = _descendants(process.pid)  # started before the simulation
         time.sleep(0.5)
         os.killpg(process.pid, signal.SIGINT)
         _, err = process.communicate(timeout=60)
@@ -537,6 +538,8 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
     assert len(lines) == 1, err
     assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
     assert not (tmp_path / "out").exists()
+    assert figure_processes, "compare starts its figure processes before it simulates"
+    assert not _alive(figure_processes), "figure processes outlived the interrupted compare"
 
 
 @needs_proc

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from nnsmc_pin import load_scenario
@@ -27,6 +28,18 @@ def test_every_figure_goes_to_exactly_one_worker(names, count):
         assert share == [name for name in names if name in share], "each share keeps the order"
     loads = [sum(FIGURE_COST[name] for name in share) for share in shares]
     assert max(loads) - min(loads) <= max(FIGURE_COST[name] for name in names)
+
+
+def test_every_figure_the_plotting_layer_draws_has_a_cost(saved):
+    from dataclasses import replace
+
+    from nnsmc_pin.plotting.figures import paper_figures
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    results = {name: SimulationResult.load_npz(path) for name, path in saved.items()}
+    pressure = np.zeros_like(results["pd"].q)
+    results["pd"] = replace(results["pd"], signals={"p_a": pressure, "p_b": pressure})
+    assert list(paper_figures(results)) == list(FIGURE_COST), "every figure, in the command's order"
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +73,9 @@ def test_a_worker_failure_is_one_line_naming_the_file(tmp_path, saved):
     assert isinstance(info.value, RuntimeError)
 
 
-def test_workers_left_without_results_stop(tmp_path):
+def test_workers_left_without_results_stop_and_draw_nothing(tmp_path):
     with FigureWorkers(2) as workers:
         started = list(workers._workers)
+        assert [worker.poll() for worker in started] == [None, None], "they wait for results"
     assert all(worker.poll() is not None for worker in started)
     assert not list(tmp_path.iterdir())

@@ -33,7 +33,18 @@ FIGURE_COST = {
     "fig10_slopes": 4,
     "hydraulics": 4,
 }
-"""Relative drawing time of each figure (fig05 about 0.07 s), to share them out evenly."""
+"""Relative drawing time of each figure (fig05 about 0.07 s), to share them out evenly; the
+figures are listed in the order the command names them."""
+
+_WORKER = (
+    "import sys\n"
+    "root = {root!r}\n"
+    "if root not in sys.path:\n"
+    "    sys.path.insert(0, root)\n"
+    "from nnsmc_pin.commands.figure_workers import serve\n"
+    "sys.exit(serve())\n"
+)
+"""A worker's program: the package the command runs, wherever the command found it."""
 
 
 def figure_share(names: Sequence[str], index: int, count: int) -> list[str]:
@@ -44,15 +55,19 @@ def figure_share(names: Sequence[str], index: int, count: int) -> list[str]:
     """
     loads = [0] * count
     owner: dict[str, int] = {}
-    for name in sorted(names, key=lambda name: -FIGURE_COST.get(name, 3)):
+    for name in sorted(names, key=lambda name: -FIGURE_COST[name]):
         worker = loads.index(min(loads))
         owner[name] = worker
-        loads[worker] += FIGURE_COST.get(name, 3)
+        loads[worker] += FIGURE_COST[name]
     return [name for name in names if owner[name] == index]
 
 
 def default_processes() -> int:
-    """Figure processes to start: two where there are two cores or more, else one."""
+    """Figure processes to start: two where there are two cores or more, else one.
+
+    Two halve the drawing after the simulation; each costs about 0.9 s of CPU to start (it
+    imports the package and matplotlib), which the simulation's free core absorbs.
+    """
     return min(2, os.cpu_count() or 1)
 
 
@@ -72,21 +87,21 @@ class FigureWorkers:
         self._workers: list[subprocess.Popen[str]] = []
         self._local: tuple[dict[str, Path], Path, str] | None = None
         try:
-            self._workers = [self._start() for _ in range(count)]
+            for _ in range(count):
+                self._workers.append(self._start())
         except OSError:  # no interpreter to start (an embedded Python): draw here instead
             self.close()
+            self._workers = []
 
     @staticmethod
     def _start() -> subprocess.Popen[str]:
-        package_root = str(Path(__file__).resolve().parents[2])
-        path = os.environ.get("PYTHONPATH")
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([package_root, *([path] if path else [])])}
+        root = str(Path(__file__).resolve().parents[2])  # the folder that holds nnsmc_pin/
         return subprocess.Popen(
-            [sys.executable, "-m", __name__],
+            # -P: the working folder does not go on the path, so a file there cannot shadow a module.
+            [sys.executable, "-P", "-c", _WORKER.format(root=root)],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
-            env=env,
             # Its own session: Ctrl-C in the terminal reaches the command alone, which reports it
             # in one line and stops the workers.
             start_new_session=True,
@@ -205,7 +220,3 @@ def serve() -> int:
         reply = {"error": f"{type(e).__name__}: {' '.join(str(e).split())}"}
     print(json.dumps(reply), flush=True)
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(serve())
