@@ -46,3 +46,25 @@ def test_a_spline_reference_imports_scipy_when_it_is_built():
         "nnsmc_pin.SplineReference.from_waypoints([0.0, 1.0, 2.0], [[0.0], [1.0], [0.0]])"
     )
     assert "scipy.interpolate" in _imported_after(code)
+
+
+def test_a_figure_process_draws_without_the_core(tmp_path):
+    """A figure process imports matplotlib and the plotting layer, not Pinocchio or the kernel."""
+    from pathlib import Path
+
+    import nnsmc_pin
+    from nnsmc_pin import load_scenario, run_comparison
+    from nnsmc_pin.commands.figure_workers import BARE_PACKAGES
+
+    results = run_comparison(load_scenario("paper-exp"), ["nnsmc"], duration=0.05)
+    files = {"nnsmc": str(results["nnsmc"].save_npz(tmp_path / "nnsmc.npz"))}
+    root = str(Path(nnsmc_pin.__file__).resolve().parents[1])
+    code = BARE_PACKAGES.format(root=root) + (
+        "from pathlib import Path\n"
+        "from nnsmc_pin.commands.figure_workers import draw_figures\n"
+        f"paths = draw_figures({files!r}, Path({str(tmp_path)!r}), 'nnsmc', (0, 1))\n"
+        "assert [path.name for path in paths][-1] == 'fig10_slopes.png', paths\n"
+    )
+    imported = _imported_after(code)
+    assert "matplotlib" in imported and "nnsmc_pin.plotting.figures" in imported
+    assert [name for name in ("pinocchio", "nnsmc_pin._core", "scipy") if name in imported] == []

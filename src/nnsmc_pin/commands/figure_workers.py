@@ -36,15 +36,21 @@ FIGURE_COST = {
 """Relative drawing time of each figure (fig05 about 0.07 s), to share them out evenly; the
 figures are listed in the order the command names them."""
 
-_WORKER = (
-    "import sys\n"
+BARE_PACKAGES = (
+    "import os, sys, types\n"
     "root = {root!r}\n"
-    "if root not in sys.path:\n"
-    "    sys.path.insert(0, root)\n"
-    "from nnsmc_pin.commands.figure_workers import serve\n"
-    "sys.exit(serve())\n"
+    "for name in ('nnsmc_pin', 'nnsmc_pin.simulation'):\n"
+    "    package = types.ModuleType(name)\n"
+    "    package.__path__ = [os.path.join(root, *name.split('.'))]\n"
+    "    sys.modules[name] = package\n"
 )
-"""A worker's program: the package the command runs, wherever the command found it."""
+"""The start of a worker's program: the package from ``root`` (where the command found it), but
+without the ``__init__`` of ``nnsmc_pin`` and of ``nnsmc_pin.simulation``. Those import the whole
+core (Pinocchio, the kernel, every controller: 0.3 s of CPU, a third of a worker's start), and
+drawing needs only :mod:`nnsmc_pin.plotting` and :mod:`nnsmc_pin.simulation.result`; so both are
+registered as bare packages, whose modules are found in their folders as usual."""
+
+_WORKER = BARE_PACKAGES + "from nnsmc_pin.commands.figure_workers import serve\nsys.exit(serve())\n"
 
 
 def figure_share(names: Sequence[str], index: int, count: int) -> list[str]:
