@@ -131,7 +131,7 @@ def test_compare_robot_named_like_an_existing_folder_is_the_robot(capsys, work, 
 
     seen = {}
 
-    def fake_run(args, scenario, names, out, figures=()):
+    def fake_run(args, scenario, names, out, figures=(), saved=None):
         seen.update(robot=scenario.robot, out=out)
         raise KeyboardInterrupt  # stop before simulating
 
@@ -526,6 +526,7 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
     process = _cli(args, tmp_path)
     try:
         _wait_for_line(process, "Simulating nnsmc")
+        figure_processes = _descendants(process.pid)  # started before the simulation
         time.sleep(0.5)
         os.killpg(process.pid, signal.SIGINT)
         _, err = process.communicate(timeout=60)
@@ -537,6 +538,8 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
     assert len(lines) == 1, err
     assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
     assert not (tmp_path / "out").exists()
+    assert figure_processes, "compare starts its figure processes before it simulates"
+    assert not _alive(figure_processes), "figure processes outlived the interrupted compare"
 
 
 @needs_proc
