@@ -817,3 +817,82 @@ def test_kill_9_of_a_process_with_a_meshcat_viewer_leaves_no_server_behind(tmp_p
         if process.poll() is None:
             process.kill()
     assert not left, "the meshcat server outlived its parent's kill -9"
+
+
+# --- Issue 19 §1: an output folder holds exactly what its manifest says -------------------------
+
+
+def test_a_rerun_with_fewer_controllers_leaves_no_file_of_the_first_run(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["compare", "--duration", "1", "--out", str(out)]) == 0
+    first = json.loads((out / MANIFEST).read_text())["files"]
+    assert {"nnsmc.npz", "pdg.npz", "fig09_gains.png", "fig10_slopes.png"} <= set(first)
+    assert main(["compare", "--duration", "1", "--controllers", "pd", "smc", "--out", str(out)]) == 0
+    second = json.loads((out / MANIFEST).read_text())["files"]
+    on_disk = {path.name for path in out.iterdir()} - {MANIFEST}
+    assert on_disk == set(second), (on_disk, second)
+    assert not {"nnsmc.npz", "pdg.npz", "fig09_gains.png", "fig10_slopes.png"} & on_disk
+
+
+def test_every_npz_records_the_command_that_wrote_it(tmp_path, capsys):
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    out = tmp_path / "out"
+    assert main(["simulate", "--controller", "smc", "--duration", "0.5", "--out", str(out)]) == 0
+    manifest = SimulationResult.load_npz(out / "smc.npz").manifest
+    assert manifest["command"] == "simulate" and manifest["out"] == str(out)
+    assert manifest["argv"][:3] == ["simulate", "--controller", "smc"]
+    assert manifest["scenario"] == "paper-sim"
+
+
+def test_a_failed_write_leaves_neither_a_truncated_file_nor_a_temporary(tmp_path, monkeypatch):
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    result = SimulationResult.load_npz(_small_result(tmp_path))
+    target = tmp_path / "run.npz"
+    target.write_bytes(b"the earlier file")
+
+    def fail(file, **arrays):
+        Path(file).write_bytes(b"half an archive")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", fail)
+    with pytest.raises(OutputPathError, match="No space left"):
+        result.save_npz(target)
+    assert target.read_bytes() == b"the earlier file"
+    assert sorted(path.name for path in tmp_path.iterdir()) == sorted(["run.npz", "small.npz"])
+
+
+def _small_result(folder: Path) -> Path:
+    from nnsmc_pin import load_robot, simulate
+    from nnsmc_pin.controllers.smc import SlidingModeController
+
+    scenario = load_scenario("paper-exp")
+    result = simulate(scenario, SlidingModeController(load_robot(), scenario.dt), duration=0.01)
+    return result.save_npz(folder / "small.npz")
+
+
+def test_animate_screenshot_without_chromium_refuses_before_writing(tmp_path, monkeypatch, capsys):
+    import nnsmc_pin.visualization.browser as browser
+
+    pytest.importorskip("meshcat")
+    monkeypatch.setattr(browser, "find_chromium", lambda: None)
+    html = tmp_path / "a.html"
+    code = main(
+        ["animate", "--duration", "0.5", "--out", str(html), "--screenshot", str(tmp_path / "a.png")]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "needs headless Chromium" in err[0], err
+    assert not html.exists() and not list(tmp_path.iterdir())
+
+
+def test_an_unreachable_dask_scheduler_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("distributed")
+    import nnsmc_pin.sweep.cli as sweep_cli
+
+    monkeypatch.setattr(sweep_cli, "CONNECT_TIMEOUT", 1.0)
+    out = tmp_path / "out"
+    code = main(["sweep", "sweep-paper", "--out", str(out), "--dask-scheduler", "tcp://127.0.0.1:9"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "Cannot reach the Dask scheduler" in err[0], err
+    assert not out.exists()

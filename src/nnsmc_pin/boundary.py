@@ -184,9 +184,7 @@ def _struct_of(kind: type, core: Any) -> Any:
         struct = getattr(core, base.__name__, None)
         if struct is not None and hasattr(struct, "fields"):
             return struct
-    raise KernelUnsupported(
-        f"{kind.__name__} has no struct of that name in the kernel"
-    )
+    raise KernelUnsupported(f"{kind.__name__} has no struct of that name in the kernel")
 
 
 def _value(value: Any, core: Any, convert: Callable[[Any], Any] | None, where: str) -> Any:

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.whole_files import written_whole
 
 Array = NDArray[np.float64]
 
@@ -248,7 +249,7 @@ def write_metrics_csv(rows: Sequence[MetricsRow], path: str | os.PathLike[str]) 
     The header names :data:`METRICS_COLUMNS` with their :data:`METRICS_UNITS` (``rmse [rad]``).
     """
     path = Path(path)
-    with path.open("w", newline="", encoding="utf-8") as stream:
+    with written_whole(path) as temporary, temporary.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
         writer.writerow(
             f"{name} [{METRICS_UNITS[name]}]" if name in METRICS_UNITS else name

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from nnsmc_pin.exceptions import LogSizeError, OutputExistsError, OutputPathError
+from nnsmc_pin.whole_files import write_text_whole
 
 MANIFEST = "nnsmc-pin.json"
 """Name of the manifest a command writes into its output folder."""
@@ -244,16 +245,31 @@ def check_no_overwrite(
         )
 
 
+def remove_previous_outputs(folder: Path, command: str) -> list[str]:
+    """Delete the files that ``folder``'s manifest lists for ``command``'s previous run.
+
+    Called by a re-run once its simulation succeeded, before it writes: the folder then holds
+    one run's files only (a re-run with fewer controllers leaves no earlier ``nnsmc.npz`` or
+    ``fig09``). Only plain file names inside ``folder`` are removed; returns them.
+    """
+    manifest = read_manifest(folder)
+    if not manifest or manifest.get("command") != command:
+        return []
+    removed = []
+    for name in manifest.get("files", []):
+        if isinstance(name, str) and name == Path(name).name and name not in ("", ".", ".."):
+            target = folder / name
+            if target.is_file():
+                target.unlink()
+                removed.append(name)
+    return removed
+
+
 def write_manifest(folder: Path, command: str, **fields: Any) -> Path:
     """Create ``folder`` and write its manifest atomically; returns the manifest's path."""
     from nnsmc_pin import __version__
 
-    folder.mkdir(parents=True, exist_ok=True)
     manifest = {"command": command, **fields, "nnsmc_pin_version": __version__}
     path = folder / MANIFEST
-    handle, temporary = tempfile.mkstemp(prefix=f".{MANIFEST}.", dir=folder)
-    with os.fdopen(handle, "w", encoding="utf-8") as f:
-        json.dump(manifest, f, indent=2, default=str)
-        f.write("\n")
-    os.replace(temporary, path)
+    write_text_whole(path, json.dumps(manifest, indent=2, default=str) + "\n")
     return path

@@ -23,11 +23,13 @@ from nnsmc_pin.outputs import (
     check_output_dir,
     check_output_file,
     estimate_log_bytes,
+    remove_previous_outputs,
     write_manifest,
 )
 from nnsmc_pin.scenario.scenario import Scenario, bundled_scenarios, late_window, load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.studies.experiment import run_comparison
+from nnsmc_pin.whole_files import write_text_whole
 
 PAPER_FIGURES = (
     "fig05_payload.png",
@@ -35,8 +37,10 @@ PAPER_FIGURES = (
     "fig06-08_errors.png",
     "fig09_gains.png",
     "fig10_slopes.png",
+    "hydraulics.png",
 )
-"""Files :func:`nnsmc_pin.plotting.save_paper_figures` may write (Figures 9-10 only for NNSMC)."""
+"""Files :func:`nnsmc_pin.plotting.save_paper_figures` may write (Figures 9-10 only for NNSMC,
+the hydraulics figure only on the bench)."""
 
 
 def check_logs(
@@ -99,11 +103,14 @@ def run_and_save(
         "engine": args.engine,
         "argv": list(args.argv),
     }
-    # The manifest goes first, with the files the command may write: an interrupted write leaves
-    # a folder that the same command may rewrite. It is rewritten with the files written at the end.
+    # The previous run's files go first, then the manifest, with the files the command may write:
+    # an interrupted write leaves a folder that the same command may rewrite. It is rewritten
+    # with the files written at the end.
+    remove_previous_outputs(out, args.command)
     write_manifest(out, args.command, **args.manifest, files=files)
     npz = {}
     for name, result in results.items():
+        result.manifest = {"command": args.command, "out": str(out), **args.manifest}
         npz[name] = result.save_npz(out / f"{name}.npz", compress=args.compress)
         args.written.append(npz[name].name)
     if saved is not None:
@@ -175,6 +182,14 @@ def animate_command(args: argparse.Namespace) -> int:
     out = check_output_file(args.out, (".html", ".htm"))
     if args.screenshot:
         check_output_file(args.screenshot, (".png",), "--screenshot")
+        from nnsmc_pin.visualization.browser import find_chromium
+
+        if find_chromium() is None:  # before anything is simulated or written
+            raise ConfigurationError(
+                "--screenshot needs headless Chromium, and none is installed (chromium, "
+                "chromium-browser or google-chrome on the PATH): install it, e.g. `apt-get install "
+                "chromium`, or drop --screenshot."
+            )
     scenario = with_dynamics(load_scenario(args.scenario), args)
     names = args.controllers or ["pd", "smc", "nnsmc"]
     check_logs(args, scenario, names, None)
@@ -186,8 +201,7 @@ def animate_command(args: argparse.Namespace) -> int:
     tracks = [ArmTrack.from_result(result) for result in results]
     reference = ArmTrack.reference_of(results[0])
     html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(html, encoding="utf-8")
+    write_text_whole(out, html)
     args.written.append(str(out))
     print(f"Wrote {out} ({len(html.encode()) / 1e6:.2f} MB): {', '.join(names)} and the reference")
     if args.screenshot:

@@ -22,6 +22,7 @@ from matplotlib.layout_engine import TightLayoutEngine
 from matplotlib.legend import Legend
 
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.whole_files import written_whole
 
 LINE_STYLES = {
     "pd": "-.",
@@ -222,7 +223,8 @@ def save_paper_figures(
         with plt.rc_context({"figure.dpi": FIGURE_DPI}):  # laid out at the resolution it is saved at
             fig = draw()
         path = out / f"{name}.png"
-        fig.savefig(path, dpi=FIGURE_DPI, pil_kwargs=PNG_OPTIONS)
+        with written_whole(path) as temporary:
+            fig.savefig(temporary, dpi=FIGURE_DPI, pil_kwargs=PNG_OPTIONS)
         plt.close(fig)
         paths.append(path)
     return paths

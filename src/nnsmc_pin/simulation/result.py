@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, OutputPathError, ResultFileError
 from nnsmc_pin.version import __version__
+from nnsmc_pin.whole_files import written_whole
 
 Array = NDArray[np.float64]
 
@@ -62,7 +63,11 @@ class SimulationResult:
             engines were recorded).
         build: What produced the run, JSON-ready: ``package`` (the nnsmc-pin version),
             ``pinocchio`` (the kernel's build of it, or pin's for the Python engine) and
-            ``compiler`` (the kernel's compiler, or None where unknown); empty when unknown.
+            ``compiler`` (the kernel's compiler, or None where unknown) and ``dynamics``
+            (``"generated"`` or ``"pinocchio"``); empty when unknown.
+        manifest: The entry of the command that saved the run (``command``, ``argv``, ``out``
+            and the manifest's fields, see ``nnsmc_pin.outputs``), so that a file found out of
+            its folder can be traced; empty for a run saved from the Python API.
     """
 
     t: Array
@@ -86,6 +91,7 @@ class SimulationResult:
     tau_cmd: Array = None  # type: ignore[assignment]  # ``tau`` when not given (no limits)
     engine: str = ""
     build: dict[str, Any] = field(default_factory=dict)
+    manifest: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.tau_cmd is None:
@@ -135,7 +141,10 @@ class SimulationResult:
         metadata ``controller, scenario, dt, mode, log_period`` and :attr:`engine` as 0-d arrays,
         ``torque_limit``, :attr:`metadata` as a JSON string under ``metadata``, and :attr:`build`
         as a JSON string under ``build``, whose ``package`` is the nnsmc-pin version that writes
-        the file when the result does not carry the one that produced it.
+        the file when the result does not carry the one that produced it, and :attr:`manifest`
+        as a JSON string under ``manifest`` when it is set. The file is written under a
+        temporary name and renamed (:mod:`nnsmc_pin.whole_files`): a failed write leaves no
+        truncated file.
 
         Args:
             path: File to write. ``.npz`` is appended when it is not the suffix, as
@@ -156,7 +165,7 @@ class SimulationResult:
         if path.suffix != ".npz":
             path = path.with_name(path.name + ".npz")
         reserved: tuple[str, ...] = ("q_measured", "v_measured", "gain_names", "torque_limit")
-        reserved += ("metadata", "signal_names", "engine", "build")
+        reserved += ("metadata", "signal_names", "engine", "build", "manifest")
         reserved += tuple(f"signal_{n}" for n in self.signals)
         clash = set(self.gains) & set(_SIGNALS + _META + reserved)
         if clash:
@@ -175,12 +184,15 @@ class SimulationResult:
         arrays["metadata"] = np.asarray(json.dumps(self.metadata))
         arrays["engine"] = np.asarray(self.engine)
         arrays["build"] = np.asarray(json.dumps({"package": package_version(), **self.build}))
+        if self.manifest:
+            arrays["manifest"] = np.asarray(json.dumps(self.manifest, default=str))
         if path.is_dir():
             raise OutputPathError(
                 f"Cannot save the result to {str(path)!r}: it is a folder. Pass a file name."
             )
         try:
-            (np.savez_compressed if compress else np.savez)(path, **arrays)
+            with written_whole(path) as temporary:
+                (np.savez_compressed if compress else np.savez)(temporary, **arrays)
         except OSError as e:
             raise OutputPathError(
                 f"Cannot save the result to {str(path)!r}: {e.strerror or e}. Create the folder "
@@ -237,6 +249,7 @@ class SimulationResult:
                 metadata=json.loads(str(data["metadata"])) if "metadata" in data else {},
                 engine=str(data["engine"]) if "engine" in data else "",
                 build=json.loads(str(data["build"])) if "build" in data else {},
+                manifest=json.loads(str(data["manifest"])) if "manifest" in data else {},
             )
 
     def to_pandas(self) -> Any:

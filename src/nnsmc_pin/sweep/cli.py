@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import shlex
 import sys
 from pathlib import Path
+from typing import Any
 
 from nnsmc_pin.arguments import PROG, positive_int
 from nnsmc_pin.exceptions import ConfigurationError
@@ -99,6 +101,28 @@ def sweep_interrupted(args: argparse.Namespace) -> str:
     )
 
 
+def _client(address: str) -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``, or a one-line error."""
+    try:
+        from distributed import Client
+    except ImportError as e:
+        raise ConfigurationError(
+            "--dask-scheduler needs dask.distributed: pip install 'nnsmc-pin[dask]'."
+        ) from e
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise ConfigurationError(
+            f"Cannot reach the Dask scheduler at {address!r} within {CONNECT_TIMEOUT:g} s "
+            f"({' '.join(str(e).split()) or type(e).__name__}); start it (`dask scheduler`) or "
+            "check the address. Nothing was written."
+        ) from e
+
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds ``sweep --dask-scheduler`` waits for the scheduler."""
+
+
 def sweep_main(args: argparse.Namespace) -> int:
     """Run the sweep of ``args.spec`` into ``args.out`` and print its summary. Returns 0."""
     out = check_output_dir(args.out)
@@ -109,45 +133,34 @@ def sweep_main(args: argparse.Namespace) -> int:
     check_no_overwrite(out, "sweep", (), force=getattr(args, "force", False))
     if args.dask_scheduler is None:
         _check_sweep_memory(spec, args.workers)
-    write_manifest(
-        out,
-        "sweep",
-        spec=spec.name,
-        spec_source=str(args.spec),
-        runs=spec.size,
-        duration=spec.duration,
-        engine=getattr(args, "engine", "auto"),
-        argv=list(getattr(args, "argv", [])),
-    )
-    args.spec_loaded = spec
-    print(
-        f"Sweep {spec.name}: {spec.size} runs of {spec.duration:g} s on scenario "
-        f"{spec.scenario.name!r} ({spec.description})",
-        flush=True,
-    )
     progress = not getattr(args, "no_progress", False)
     retry = getattr(args, "retry_failed", False)
     engine = getattr(args, "engine", "auto")
-    if args.dask_scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError as e:
-            raise ConfigurationError(
-                "--dask-scheduler needs dask.distributed: pip install 'nnsmc-pin[dask]'."
-            ) from e
-        with Client(args.dask_scheduler) as client:
-            outcome = run_sweep(
-                spec,
-                out,
-                client.get_executor(pure=False),
-                progress=progress,
-                retry_failed=retry,
-                engine=engine,
-            )
-    else:
+    with contextlib.ExitStack() as stack:
+        # The scheduler is reached before anything is written: an unreachable one leaves no folder.
+        client = None
+        if args.dask_scheduler is not None:
+            client = stack.enter_context(_client(args.dask_scheduler))
+        write_manifest(
+            out,
+            "sweep",
+            spec=spec.name,
+            spec_source=str(args.spec),
+            runs=spec.size,
+            duration=spec.duration,
+            engine=engine,
+            argv=list(getattr(args, "argv", [])),
+        )
+        args.spec_loaded = spec
+        print(
+            f"Sweep {spec.name}: {spec.size} runs of {spec.duration:g} s on scenario "
+            f"{spec.scenario.name!r} ({spec.description})",
+            flush=True,
+        )
         outcome = run_sweep(
             spec,
             out,
+            None if client is None else client.get_executor(pure=False),
             workers=args.workers,
             progress=progress,
             retry_failed=retry,

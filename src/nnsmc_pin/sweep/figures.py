@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from nnsmc_pin.plotting.figures import COLORS
 from nnsmc_pin.sweep.record import RunRecord
 from nnsmc_pin.sweep.table import AXES, JOINT_COMBINATION, run_scores
+from nnsmc_pin.whole_files import written_whole
 
 
 def _scale(metric: str) -> tuple[float, str]:
@@ -110,7 +111,8 @@ def save_sweep_figures(
         ("sweep_worst_case.png", worst_case_figure(records, metric)),
     ):
         path = out / name
-        fig.savefig(path, dpi=120)
+        with written_whole(path) as temporary:
+            fig.savefig(temporary, dpi=120)
         plt.close(fig)
         paths.append(path)
     return paths

@@ -7,10 +7,7 @@ the runner or the simulator.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 from nnsmc_pin.sweep.sweep_run import SweepRun
 
@@ -65,18 +62,3 @@ class RunRecord:
             metrics=tuple((int(j), str(w), str(m), float(v)) for j, w, m, v in data["metrics"]),
             wall_time=float(data["wall_time"]),
         )
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and :func:`os.replace`."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise

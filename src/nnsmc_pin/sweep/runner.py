@@ -34,9 +34,10 @@ from nnsmc_pin.simulation.simulator import ENGINES
 from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.execution import execute_chunk, plan_chunks
 from nnsmc_pin.sweep.executors import SerialExecutor, check_workers, local_executor, stop_workers
-from nnsmc_pin.sweep.record import RunRecord, write_atomic
+from nnsmc_pin.sweep.record import RunRecord
 from nnsmc_pin.sweep.sweep_run import SweepRun
 from nnsmc_pin.validation import check_scalar
+from nnsmc_pin.whole_files import write_text_whole
 
 
 def run_path(out: Path, run: SweepRun) -> Path:
@@ -148,7 +149,7 @@ def run_sweep(
 
     def save(record: RunRecord) -> None:
         nonlocal executed
-        write_atomic(run_path(out, record.run), record.to_json())
+        write_text_whole(run_path(out, record.run), record.to_json())
         saved[record.run.run_id] = record
         executed += 1
 

@@ -40,7 +40,8 @@ from typing import cast
 import numpy as np
 
 from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES
-from nnsmc_pin.sweep.record import RunRecord, write_atomic
+from nnsmc_pin.sweep.record import RunRecord
+from nnsmc_pin.whole_files import write_text_whole, written_whole
 
 RUN_COLUMNS: tuple[str, ...] = (
     "run_id",
@@ -111,14 +112,15 @@ def write_table(rows: Sequence[Row], out: str | os.PathLike[str], parquet: bool 
     for row in rows:
         writer.writerow([_cell(row[column]) for column in TABLE_COLUMNS])
     paths = [out / "table.csv"]
-    write_atomic(paths[0], buffer.getvalue())
+    write_text_whole(paths[0], buffer.getvalue())
     if parquet:
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
             return paths
-        pq.write_table(pa.Table.from_pylist([dict(row) for row in rows]), out / "table.parquet")
+        with written_whole(out / "table.parquet") as temporary:
+            pq.write_table(pa.Table.from_pylist([dict(row) for row in rows]), temporary)
         paths.append(out / "table.parquet")
     return paths
 

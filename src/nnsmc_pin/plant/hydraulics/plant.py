@@ -435,7 +435,6 @@ class HydraulicPlant(Plant):
         values = np.linalg.eigvals(self.jacobian_matrix(x, tau_ref))
         return complex(values[np.argmax(np.abs(values))])
 
-
     def kernel_spec(self, dt: float, steps: int) -> PlantSpec:
         """The rigid arm's kernel record (:meth:`Plant.kernel_spec`); the bench: :meth:`kernel_bench`."""
         return Plant.kernel_spec(self, dt, steps)
