@@ -1,4 +1,4 @@
-"""The validation vocabulary: its errors, and the README's format reference generated from it."""
+"""The validation vocabulary: its errors, and the site's format reference generated from it."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from nnsmc_pin.exceptions import ConfigurationError, SchemaError
 from nnsmc_pin.schema import REQUIRED, Key, Source, Table, array, choice, integer, number, validate
 from nnsmc_pin.sweep.file_format import format_reference
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+REFERENCE = Path(__file__).resolve().parents[1] / "docs" / "reference" / "file-formats.md"
+"""The site's page of the scenario and sweep-spec keys, generated between its two markers."""
 
 SCHEMA = Table(
     (
@@ -58,22 +59,29 @@ def test_errors_carry_file_and_line():
     assert info.value.line == 5 and str(info.value).startswith("case.toml:5: "), str(info.value)
 
 
-def test_readme_documents_every_key_of_the_formats():
-    text = README.read_text(encoding="utf-8")
+def test_the_site_documents_every_key_of_the_formats():
+    text = REFERENCE.read_text(encoding="utf-8")
     block = re.search(
         r"<!-- scenario-format:start -->\n(.*)<!-- scenario-format:end -->", text, re.DOTALL
     )
-    assert block is not None, "README has no scenario-format block"
+    assert block is not None, f"{REFERENCE} has no scenario-format block"
     assert block.group(1) == format_reference(), (
-        "README's scenario format is out of date; regenerate it with\n"
-        "python -c 'from tests.test_schema import write_readme; write_readme()'"
+        f"{REFERENCE.name} is out of date; regenerate it with\n"
+        "python -c 'from tests.test_schema import write_reference; write_reference()'"
     )
 
 
-def write_readme() -> None:
-    """Rewrite the README's generated block from the schemas."""
-    text = README.read_text(encoding="utf-8")
+def test_the_reference_is_myst_with_one_heading_level_per_table():
+    # The page's title is its only "#": a "####" under a "##" would fail the site's -W build.
+    levels = [len(m[1]) for m in re.finditer(r"^(#+) ", format_reference(), re.MULTILINE)]
+    assert set(levels) == {2, 3} and levels[0] == 2, levels
+    assert ":func:`" not in format_reference() and "{func}`" in format_reference()
+
+
+def write_reference() -> None:
+    """Rewrite the site's generated block from the schemas."""
+    text = REFERENCE.read_text(encoding="utf-8")
     start, end = "<!-- scenario-format:start -->\n", "<!-- scenario-format:end -->"
     head, rest = text.split(start)
     _, tail = rest.split(end)
-    README.write_text(head + start + format_reference() + end + tail, encoding="utf-8")
+    REFERENCE.write_text(head + start + format_reference() + end + tail, encoding="utf-8")

@@ -97,9 +97,11 @@ def lu_solve(factors: tuple[Vector, NDArray[np.intp]], b: Vector) -> Vector:
 class Rosenbrock2(ErrorControlledIntegrator):
     """ROS2 with error control and a finite-difference Jacobian; see the module docstring.
 
+    The arguments ``rtol``, ``atol``, ``first_step``, ``min_step``, ``max_step``, ``safety``,
+    ``min_factor``, ``max_factor`` and ``max_rejections`` are those of
+    :class:`ErrorControlledIntegrator`.
+
     Args:
-        rtol, atol, first_step, min_step, max_step, safety, min_factor, max_factor,
-            max_rejections: As for :class:`ErrorControlledIntegrator`.
         jacobian_every: Control periods between two Jacobian refreshes, >= 1.
     """
 

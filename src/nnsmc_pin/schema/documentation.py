@@ -1,7 +1,8 @@
-"""A schema as Markdown: the README's reference of the file formats (documented keys = accepted keys)."""
+"""A schema as Markdown: the site's reference of the file formats (documented keys = accepted keys)."""
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -11,9 +12,20 @@ from nnsmc_pin.schema.tables import REQUIRED, OpenTable, Table, Variant
 
 
 def markdown(schema: Table, prefix: str = "") -> str:
-    """The reference of a schema as Markdown: a heading and a table of keys per (sub-)table."""
+    """The reference of a schema as MyST Markdown: a heading and a table of keys per (sub-)table.
+
+    The docstring roles of the schema's texts (``:func:`x```) become MyST roles (``{func}`x```), so
+    that the documentation site links them.
+    """
+    return _ROLE.sub(r"{\1}`", _markdown(schema, prefix))
+
+
+_ROLE = re.compile(r":(func|class|data|mod|meth|attr):`")
+
+
+def _markdown(schema: Table, prefix: str) -> str:
     title = f"`[{prefix}]`" if prefix else "Top level"
-    lines = [f"#### {title}", ""]
+    lines = [f"### {title}", ""]
     if schema.doc:
         lines += [schema.doc, ""]
     lines += ["| key | type | unit | default | meaning |", "|---|---|---|---|---|"]
@@ -40,18 +52,18 @@ def markdown(schema: Table, prefix: str = "") -> str:
     text = "\n".join(lines) + "\n"
     for path, sub in nested:
         if isinstance(sub, Table):
-            text += "\n" + markdown(sub, path)
+            text += "\n" + _markdown(sub, path)
         elif isinstance(sub, Variant):
-            text += f"\n#### `[{path}]`\n\n{sub.doc} The keys depend on `{sub.tag}` "
+            text += f"\n### `[{path}]`\n\n{sub.doc} The keys depend on `{sub.tag}` "
             text += f'(default `"{sub.default}"`).\n'
             for tag, table in sub.tables.items():
-                body = markdown(table, path).split("\n", 2)[2]
+                body = _markdown(table, path).split("\n", 2)[2]
                 text += f'\n`{sub.tag} = "{tag}"`:\n\n{body}'
         else:
             names = f" Names: {', '.join(f'`{n}`' for n in sub.names)}." if sub.names else ""
-            text += f"\n#### `[{path}]`\n\n{sub.doc}{names}\n"
+            text += f"\n### `[{path}]`\n\n{sub.doc}{names}\n"
             if isinstance(sub.value, Table):
-                text += "\n" + markdown(sub.value, f"{path}.NAME").split("\n", 2)[2]
+                text += "\n" + _markdown(sub.value, f"{path}.NAME").split("\n", 2)[2]
             elif isinstance(sub.value, Kind):
                 text += f"\nEach entry: `NAME = {sub.value.describe}`.\n"
     return text

@@ -19,7 +19,8 @@ class SerialExecutor(cf.Executor):
     def __init__(self) -> None:
         self._lock = threading.Lock()
 
-    def submit(self, fn, /, *args, **kwargs):  # noqa: D102
+    def submit(self, fn, /, *args, **kwargs):
+        """Run ``fn(*args, **kwargs)`` now, in this thread: a done future of its result or error."""
         future: cf.Future = cf.Future()
         with self._lock:
             future.set_running_or_notify_cancel()

@@ -1,4 +1,4 @@
-"""The sweep-spec file format, :data:`SWEEP_SCHEMA`, and the README's reference of both formats."""
+"""The sweep-spec file format, :data:`SWEEP_SCHEMA`, and the site's reference of both formats."""
 
 from __future__ import annotations
 
@@ -129,10 +129,14 @@ SWEEP_SCHEMA = Table(
 
 
 def format_reference() -> str:
-    """The README's reference of the scenario and sweep formats, Markdown, from the schemas."""
+    """The site's reference of the scenario and sweep formats, MyST Markdown, from the schemas.
+
+    ``docs/reference/file-formats.md`` holds it between its markers (``tests/test_schema.py`` keeps it
+    equal and rewrites it).
+    """
     return (
-        "### Scenario keys\n\n"
-        + markdown(SCENARIO_SCHEMA).replace("#### Top level", "#### Top level of a scenario")
-        + "\n### Sweep-spec keys\n\n"
-        + markdown(SWEEP_SCHEMA).replace("#### Top level", "#### Top level of a sweep spec")
+        "## Scenario keys\n\n"
+        + markdown(SCENARIO_SCHEMA).replace("### Top level", "### Top level of a scenario")
+        + "\n## Sweep-spec keys\n\n"
+        + markdown(SWEEP_SCHEMA).replace("### Top level", "### Top level of a sweep spec")
     )

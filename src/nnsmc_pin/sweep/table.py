@@ -241,7 +241,7 @@ def wins_by(
 def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: str = "whole") -> str:
     """A text summary: per controller distribution and worst case, then who wins per payload mass.
 
-    Scores are printed in [deg] for RMSE and max |e| (the table keeps radians).
+    Scores are printed in [deg] for RMSE and max ``|e|`` (the table keeps radians).
     """
     to_unit = math.degrees if metric in ("rmse", "max_abs") else float
     unit = "deg" if metric in ("rmse", "max_abs") else "SI"
