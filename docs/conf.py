@@ -33,6 +33,8 @@ extensions = [
     "nnsmc_docs",
 ]
 
+# Options and code are typed as they are: "--duration" stays two hyphens, "paper's" a straight quote.
+smartquotes = False
 exclude_patterns = ["_build", "figures", "Thumbs.db", ".DS_Store"]
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 
@@ -70,11 +72,14 @@ always_use_bars_union = True
 nitpicky = True
 nitpick_ignore_regex = [(r"py:.*", r"(?!nnsmc_pin\b).*")]
 
-# MathJax 3 from the docs extra (nnsmc_docs copies it into _static/mathjax).
-mathjax_path = "mathjax/tex-chtml.js"
+# MathJax 3 from the docs extra (nnsmc_docs copies it into _static/mathjax), SVG output: no web
+# fonts to load, so the equations render from file:// too (Chromium refuses fonts across file URLs).
+mathjax_path = "mathjax/tex-svg.js"
 
 html_theme = "furo"
 html_title = f"nnsmc-pin {release}"
 html_static_path: list[str] = []
+# CONTRIBUTING.md shows a class template ("class <Name>Spec"): Pygments highlights it in relaxed mode.
+suppress_warnings = ["misc.highlighting_failure"]
 copybutton_prompt_text = r"\$ "
 copybutton_prompt_is_regexp = True

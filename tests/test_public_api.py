@@ -57,13 +57,13 @@ def test_the_version_is_the_projects():
     assert nnsmc_pin.__version__ == __version__ == pyproject["project"]["version"]
 
 
-def test_the_readme_lists_every_bundled_scenario():
+def test_the_scenario_guide_lists_every_bundled_scenario():
     from pathlib import Path
 
     from nnsmc_pin.scenario import bundled_scenarios
 
-    text = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
-    section = text[text.index("## Scenario files") :]
-    listed = section[: section.index("are in `src/nnsmc_pin/scenarios/`")]
+    guide = Path(__file__).parents[1] / "docs" / "guides" / "scenarios.md"
+    text = guide.read_text(encoding="utf-8")
+    listed = text[: text.index("are in `src/nnsmc_pin/scenarios/`")]
     missing = [name for name in bundled_scenarios() if f"`{name}`" not in listed]
-    assert not missing, f"README's scenario list lacks {missing}"
+    assert not missing, f"{guide.name}'s scenario list lacks {missing}"

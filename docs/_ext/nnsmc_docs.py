@@ -127,9 +127,12 @@ def keep_exported(app: Sphinx, what: str, name: str, obj: object, skip: bool, op
 
 
 def data_docstring(app: Sphinx, what: str, name: str, obj: object, options: Any, lines: list[str]) -> None:
-    """A re-exported constant's docstring, from the module that defines it (autodoc looks for it
-    only in the package that re-exports it)."""
-    if what != "data" or lines:
+    """A re-exported constant's docstring, from the module that defines it.
+
+    autodoc looks for it only in the package that re-exports it, and falls back on the docstring of
+    the value's class.
+    """
+    if what != "data":
         return
     from sphinx.pycode import ModuleAnalyzer
 
@@ -142,7 +145,8 @@ def data_docstring(app: Sphinx, what: str, name: str, obj: object, options: Any,
         except Exception:  # noqa: BLE001 - a module without source: try the next
             continue
         if ("", attribute) in docs:
-            lines.extend(docs["", attribute])
+            # replaces what autodoc found: the docstring of the value's class (dict, tuple)
+            lines[:] = list(docs["", attribute])
             return
 
 
@@ -171,6 +175,36 @@ class PublicNames(SphinxDirective):
         container = nodes.section()
         self.state.nested_parse(StringList(lines, source=self.get_source_info()[0]), 0, container)
         return list(container.children)
+
+
+class ApiModule(PublicNames):
+    """A public module's page: ``automodule`` over its ``__all__``, and ``autodata`` for its constants.
+
+    autodoc finds a re-exported constant only where the package itself documents it, so each
+    constant of ``__all__`` gets its own ``autodata`` (its docstring then comes from the module
+    that defines it, :func:`data_docstring`).
+    """
+
+    required_arguments = 1
+
+    def run(self) -> list[nodes.Node]:
+        import inspect
+
+        name = self.arguments[0]
+        module = importlib.import_module(name)
+        exported = getattr(module, "__all__", None)
+        lines = ["```{eval-rst}", f".. automodule:: {name}"]
+        if exported is not None:
+            lines.append("   :imported-members:")
+        for attribute in exported or ():
+            value = getattr(module, attribute)
+            if inspect.isclass(value) or inspect.isroutine(value):
+                continue
+            lines += ["", f".. autodata:: {name}.{attribute}"]
+            if not isinstance(value, (str, int, float, tuple)) or len(repr(value)) > 100:
+                lines.append("   :no-value:")
+        lines.append("```")
+        return self.parse_markdown(lines)
 
 
 _KEY = re.compile(r"^(?P<key>[A-Za-z_][\w-]*)\s*=\s*(?P<value>[^#]+?)\s*(?:#\s*(?P<comment>.*))?$")
@@ -247,7 +281,7 @@ def _mathjax_files() -> Path:
 
 
 def copy_mathjax(app: Sphinx, exception: Exception | None) -> None:
-    """MathJax's combined TeX/CHTML build, its fonts and its extensions into ``_static/mathjax``."""
+    """MathJax 3 (its combined TeX input builds, outputs and extensions) into ``_static/mathjax``."""
     if exception is not None or app.builder.format != "html":
         return
     source, target = _mathjax_files(), Path(app.outdir) / "_static" / "mathjax"
@@ -262,6 +296,7 @@ def copy_mathjax(app: Sphinx, exception: Exception | None) -> None:
 def setup(app: Sphinx) -> dict[str, Any]:
     app.add_directive("public-names", PublicNames)
     app.add_directive("bench-parameters", BenchParameters)
+    app.add_directive("api-module", ApiModule)
     app.connect("build-finished", copy_mathjax)
     app.connect("builder-inited", _remember_public_paths)
     app.connect("missing-reference", resolve_to_public)

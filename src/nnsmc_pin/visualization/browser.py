@@ -1,4 +1,4 @@
-"""Render an HTML page in headless Chromium and inspect the picture (for tests and the README)."""
+"""Render an HTML page in headless Chromium and inspect the picture (for the tests and the figures)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,6 +67,65 @@ def screenshot(
     if completed.returncode != 0 or not png.is_file():
         raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
     return png
+
+
+class RenderedPage(NamedTuple):
+    """What headless Chromium made of a page: its picture, its DOM after the scripts ran, its console."""
+
+    png: Path
+    dom: str
+    console: list[str]
+    """Every console message and uncaught error, one line each (Chromium logs them all at one level)."""
+
+
+def render_page(
+    page: str | os.PathLike[str],
+    png: str | os.PathLike[str],
+    virtual_time_ms: int = 3000,
+    size: tuple[int, int] = (1280, 1600),
+    timeout: float = 120.0,
+) -> RenderedPage:
+    """Load a local HTML file (or an ``http://`` URL): its screenshot, its DOM and its console.
+
+    Two runs of Chromium, one for the picture and one for the DOM (``--dump-dom``), each logging the
+    page's console to standard error.
+
+    Raises:
+        FileNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
+        RuntimeError: Chromium failed or wrote no picture.
+    """
+    chromium = find_chromium()
+    if chromium is None:
+        raise FileNotFoundError("No Chromium found: install it, e.g. `apt-get install chromium`.")
+    url = str(page) if str(page).startswith("http") else Path(page).resolve().as_uri()
+    png = Path(png).resolve()
+    console: list[str] = []
+    outputs = []
+    for mode in (f"--screenshot={png}", "--dump-dom"):
+        with tempfile.TemporaryDirectory() as profile:
+            command = [
+                chromium,
+                *CHROMIUM_FLAGS,
+                "--enable-logging=stderr",
+                "--v=0",
+                f"--user-data-dir={profile}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--virtual-time-budget={virtual_time_ms}",
+                mode,
+                url,
+            ]
+            completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+        if completed.returncode != 0:
+            raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
+        outputs.append(completed.stdout)
+        console += [
+            line.split("] ", 1)[-1]
+            for line in completed.stderr.splitlines()
+            if ":CONSOLE" in line and line.split("] ", 1)[-1] not in console
+        ]
+    if not png.is_file():
+        raise RuntimeError(f"Chromium wrote no picture of {url}")
+    return RenderedPage(png, outputs[1], console)
 
 
 def read_png(path: str | os.PathLike[str]) -> NDArray[np.uint8]:
