@@ -35,6 +35,8 @@ extensions = [
 
 # Options and code are typed as they are: "--duration" stays two hyphens, "paper's" a straight quote.
 smartquotes = False
+# A fence without a language is output (tables the commands print), not Python.
+highlight_language = "text"
 exclude_patterns = ["_build", "figures", "Thumbs.db", ".DS_Store"]
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 
