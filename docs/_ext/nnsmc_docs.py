@@ -105,7 +105,9 @@ def resolve_to_public(app: Sphinx, env: Any, node: Any, contnode: nodes.Node) ->
     found, value = _find(target)
     if not found:
         return None
-    path = app.env.nnsmc_public_paths.get(id(value)) if not isinstance(value, (int, float, str)) else None
+    path = (
+        app.env.nnsmc_public_paths.get(id(value)) if not isinstance(value, (int, float, str)) else None
+    )
     if path is None or path == target:
         return contnode
     domain = env.get_domain("py")
@@ -117,7 +119,9 @@ def _remember_public_paths(app: Sphinx) -> None:
     app.env.nnsmc_public_paths = public_paths()
 
 
-def keep_exported(app: Sphinx, what: str, name: str, obj: object, skip: bool, options: Any) -> bool | None:
+def keep_exported(
+    app: Sphinx, what: str, name: str, obj: object, skip: bool, options: Any
+) -> bool | None:
     """A constant that ``__all__`` exports is documented, also where autodoc finds no docstring."""
     if what == "module" and skip and isinstance(obj, (dict, tuple, list, str, frozenset)):
         path = app.env.nnsmc_public_paths.get(id(obj), "")
@@ -126,7 +130,9 @@ def keep_exported(app: Sphinx, what: str, name: str, obj: object, skip: bool, op
     return None
 
 
-def data_docstring(app: Sphinx, what: str, name: str, obj: object, options: Any, lines: list[str]) -> None:
+def data_docstring(
+    app: Sphinx, what: str, name: str, obj: object, options: Any, lines: list[str]
+) -> None:
     """A re-exported constant's docstring, from the module that defines it.
 
     autodoc looks for it only in the package that re-exports it, and falls back on the docstring of

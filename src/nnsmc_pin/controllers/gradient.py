@@ -54,7 +54,7 @@ Block = NDArray[np.float64]
 GRADIENT_PATHS = ("network", "full")
 """Paths of the slope gradients: the network output only (eq. 33-34), or it and the feed-forward."""
 DEFAULT_GRADIENT_PATH = "network"
-"""The default path; README "Which gradient" gives the measurements behind the choice."""
+"""The default path; "Which gradient" (docs/paper/choices.md) gives the measurements behind it."""
 
 
 class DeadZones(NamedTuple):

@@ -33,7 +33,7 @@ chatter. The linear term ``K s`` of eq. (14) does the reaching far from the surf
 ``k1`` need not, and ``z`` takes the slow part of the perturbation. A payload *step* has an
 unbounded derivative and is outside every such condition: ``z`` then integrates at ``k2`` until it
 has absorbed the step, which the logged ``z`` shows. The tuner's result on the held-out scenario is
-in the README ("Super-twisting SMC"); it is reported, not made the default, as for the NNSMC's
+in docs/paper/results.md ("Super-twisting SMC"); it is reported, not made the default, as for the NNSMC's
 learning rates.
 
 Discretization: one Euler step per control period, ``z_{k+1} = z_k - dt k2 sign(s_k)``, the

@@ -11,7 +11,7 @@ start and end); elsewhere the steps run across the instants under the error cont
 first-same-as-last carries on, and the state at an instant comes from the dense output
 (:func:`~.runge_kutta.dp45_interpolate`), so a period costs a fraction of a step instead of a full
 one. With ``restart="each_instant"`` every period starts afresh from the logged state, with a step
-that ends exactly at the next instant. On paper-sim the two give every README RMSE to 8.5e-6
+that ends exactly at the next instant. On paper-sim the two give every published RMSE to 8.5e-6
 relative or closer (PD, PD+G and SMC; the adapting laws restart at every instant either way),
 with 0.58, 2.7 and 1.9 closed-loop evaluations per 1 ms period instead of 7.2, 9.0 and 8.1
 (``benchmarks/bench_step.py``).

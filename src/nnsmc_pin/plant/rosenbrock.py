@@ -30,7 +30,7 @@ exponent of a first-order error estimate, ``h_new = h min(max_factor, max(min_fa
 norm^(-1/2)))``, and the step never crosses a control instant. The default tolerances,
 ``rtol = 1e-4`` and ``atol = (1e-6 rad, 1e-3 rad/s)``, let paper-sim take one step per 1 ms control
 period throughout (the estimate is of the first-order solution, so it is pessimistic); the
-benchmark and the README compare the result with Dormand-Prince's.
+benchmark and docs/guides/engines.md compare the result with Dormand-Prince's.
 """
 
 from __future__ import annotations

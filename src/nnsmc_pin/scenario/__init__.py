@@ -3,7 +3,7 @@
 The layer between the parts (model, plant, controllers) and the engines that run them
 (:mod:`nnsmc_pin.simulation`): :func:`load_scenario` reads a bundled scenario by name or a file
 of your own into a validated :class:`Scenario`, against the one format of
-:mod:`.file_format` (:data:`~.file_format.SCENARIO_SCHEMA`, which the README's reference is
+:mod:`.file_format` (:data:`~.file_format.SCENARIO_SCHEMA`, which the site's file-format reference is
 generated from); :mod:`.gain_tables` holds the controllers' gain tables that scenario and sweep
 files share, :mod:`.files` where the files are.
 """

@@ -1,7 +1,7 @@
 """The scenario file format, :data:`SCENARIO_SCHEMA`: every key, its kind, unit and default.
 
-The README's "Scenario format" is generated from it. Angles are in degrees in the files (keys ending
-in ``_deg``).
+The site's file-format reference (docs/reference/file-formats.md) is generated from it. Angles are
+in degrees in the files (keys ending in ``_deg``).
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ A schema is data: a :class:`Table` of :class:`Key` entries, each with a :class:`
 converts a value, a unit, a default and a line of documentation. :func:`validate` applies a schema
 to a parsed TOML table and fails on the first problem with a :class:`~nnsmc_pin.exceptions.SchemaError`
 that names the key, its file and line, and for an unknown key the closest valid name. The same
-schema writes the README's reference of the scenario format (:func:`markdown`), so the documented
-keys are the accepted keys.
+schema writes the site's reference of the scenario format (:func:`markdown`,
+docs/reference/file-formats.md), so the documented keys are the accepted keys.
 
 Why not msgspec or pydantic: the checks users need here are few (numbers that are not booleans,
 per-joint vectors, choices, nested and open tables), the messages must carry TOML line numbers and

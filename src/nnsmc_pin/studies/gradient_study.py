@@ -1,7 +1,7 @@
 """How the NNSMC's adaptation behaved along a run: the slope gradient's two paths, and the box.
 
-Two measurements behind the README's "Which gradient" section, both pure functions of a finished
-run and the controller that produced it:
+Two measurements behind the "Which gradient" section of docs/paper/choices.md, both pure functions
+of a finished run and the controller that produced it:
 
 - :func:`descent_agreement`: on the samples where a joint's slopes adapt, how often the step of
   ``lambda2`` that the network-only law (eq. 39) takes has the sign of the full gradient's descent
@@ -9,7 +9,7 @@ run and the controller that produced it:
   run used does not matter: the weights, errors and states are replayed from the log.
 - :func:`bound_occupancy`: which weights end the run on a face of their box.
 
-Rerun the README tables with ``python benchmarks/gradient_paths.py``.
+Rerun its tables with ``python benchmarks/gradient_paths.py``.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 :func:`tuning_run` builds NNSMC with the knobs' learning-rate scales and dead zones, sets the
 scenario's payload, and runs it on the compiled kernel. It integrates with ROS2 by default (0.4 s
 per 40 s paper-sim run instead of Dormand-Prince's 1.0 s; its post-payload RMSEs differ from
-Dormand-Prince's by at most 2e-3 relative on paper-sim, see the README's "Integrators");
+Dormand-Prince's by at most 2e-3 relative on paper-sim, see "Integrators" in docs/guides/engines.md);
 ``method="dp45"`` gives the scenario's own integrator. The figure is
 :class:`nnsmc_pin.plotting.tuning.TuningDashboard`.
 """

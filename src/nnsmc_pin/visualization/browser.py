@@ -116,7 +116,9 @@ def render_page(
             ]
             completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
         if completed.returncode != 0:
-            raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
+            raise RuntimeError(
+                f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}"
+            )
         outputs.append(completed.stdout)
         console += [
             line.split("] ", 1)[-1]
