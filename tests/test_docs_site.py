@@ -64,7 +64,9 @@ def test_the_readme_is_a_front_page():
     size = len(README.read_bytes())
     assert size <= 12 * 1024, f"README.md is {size} bytes, more than 12 KB: move a section to docs/"
     text = README.read_text(encoding="utf-8")
-    command = re.search(r"^\.venv/bin/pip install \"nnsmc-pin\[docs\]\" && (.*sphinx-build.*)$", text, re.M)
+    command = re.search(
+        r"^\.venv/bin/pip install \"nnsmc-pin\[docs\]\" && (.*sphinx-build.*)$", text, re.M
+    )
     assert command, "the README gives no command that builds the site"
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert command[1] in ci, f".ci/run does not build the site as the README says: {command[1]}"
@@ -83,7 +85,9 @@ def site(tmp_path_factory) -> Path:
         assert (path / "index.html").is_file(), f"NNSMC_PIN_DOCS_HTML={built} holds no built site"
         return path
     for module in ("sphinx", "myst_nb", "furo", "sphinxarg", "sphinx_autodoc_typehints", "mathjax"):
-        pytest.importorskip(module, reason='the docs extra is not installed: pip install "nnsmc-pin[docs]"')
+        pytest.importorskip(
+            module, reason='the docs extra is not installed: pip install "nnsmc-pin[docs]"'
+        )
     out = tmp_path_factory.mktemp("site") / "html"
     command = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
     completed = subprocess.run(
@@ -164,7 +168,9 @@ PUBLIC_PACKAGES = (
 @pytest.mark.parametrize("page, package", PUBLIC_PACKAGES, ids=[p for p, _ in PUBLIC_PACKAGES])
 def test_every_public_name_has_its_entry(site, page, package):
     ids = parse(site / "reference" / "api" / f"{page}.html").ids
-    missing = [name for name in importlib.import_module(package).__all__ if f"{package}.{name}" not in ids]
+    missing = [
+        name for name in importlib.import_module(package).__all__ if f"{package}.{name}" not in ids
+    ]
     assert not missing, f"{package}: not documented on reference/api/{page}.html: {missing}"
 
 
@@ -234,5 +240,7 @@ def test_the_page_renders_in_chromium(site, chromium, tmp_path, page, title):
         assert 'id="nnsmc_pin.simulation.simulate"' in rendered.dom
     if page in ("index.html", "paper/choices.html"):
         # MathJax replaced each equation's TeX by its SVG, and reported no error
-        assert "<mjx-container" in rendered.dom and "<svg" in rendered.dom, f"{page}: no equation rendered"
+        assert "<mjx-container" in rendered.dom and "<svg" in rendered.dom, (
+            f"{page}: no equation rendered"
+        )
         assert not re.search(r'<g [^>]*data-mml-node="merror"', rendered.dom), f"{page}: a TeX error"

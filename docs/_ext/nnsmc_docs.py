@@ -167,6 +167,7 @@ class PublicNames(SphinxDirective):
     """``nnsmc_pin.__all__`` as a table of links to where each name is documented."""
 
     def run(self) -> list[nodes.Node]:
+        """The directive's nodes."""
         package = importlib.import_module("nnsmc_pin")
         lines = ["| name | what |", "|---|---|"]
         for name in package.__all__:
@@ -178,6 +179,7 @@ class PublicNames(SphinxDirective):
         return self.parse_markdown(lines)
 
     def parse_markdown(self, lines: list[str]) -> list[nodes.Node]:
+        """``lines`` of MyST Markdown parsed into nodes, in this document."""
         container = nodes.section()
         self.state.nested_parse(StringList(lines, source=self.get_source_info()[0]), 0, container)
         return list(container.children)
@@ -194,6 +196,7 @@ class ApiModule(PublicNames):
     required_arguments = 1
 
     def run(self) -> list[nodes.Node]:
+        """The directive's nodes."""
         import inspect
 
         name = self.arguments[0]
@@ -274,6 +277,7 @@ class BenchParameters(PublicNames):
     """The bundled hydraulic parameters, ``nnsmc_pin/plant/hydraulics/bench.toml``, as tables."""
 
     def run(self) -> list[nodes.Node]:
+        """The directive's nodes."""
         from nnsmc_pin.plant.hydraulics.parameter_file import BUNDLED_PARAMETERS
 
         self.env.note_dependency(str(BUNDLED_PARAMETERS))
@@ -300,6 +304,7 @@ def copy_mathjax(app: Sphinx, exception: Exception | None) -> None:
 
 
 def setup(app: Sphinx) -> dict[str, Any]:
+    """Register the directives and hooks of this extension with Sphinx."""
     app.add_directive("public-names", PublicNames)
     app.add_directive("bench-parameters", BenchParameters)
     app.add_directive("api-module", ApiModule)
