@@ -11,7 +11,7 @@ import pytest
 from test_native import assert_same_run
 
 from nnsmc_pin.controllers.registry import make_controller
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, SchemaError, StepTooStiffError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import load_robot
@@ -418,3 +418,101 @@ def test_stiff_fast_limit_approaches_the_torque_source():
         errors.append(float(np.abs(result.q - reference.q).max()))
     assert errors[0] > errors[1] > errors[2], errors
     assert errors[2] < 0.25 * errors[0], errors
+
+
+def _bench_file(tmp_path, name, lines):
+    """paper-bench with ``lines`` added to its ``[hydraulics]`` table, as a scenario file."""
+    text = (scenario_dir() / "paper-bench.toml").read_text()
+    path = tmp_path / name
+    path.write_text(text.replace('parameters = "bench"', 'parameters = "bench"\n' + lines, 1))
+    return path
+
+
+def _halved_step_difference(scenario, name, substeps, duration=1.0):
+    """Largest ``|q|`` difference [rad] of a native run at ``substeps`` and at twice as many."""
+    runs = []
+    for count in (substeps, 2 * substeps):
+        hydraulics = dataclasses.replace(scenario.hydraulics, substeps=count)
+        case = dataclasses.replace(scenario, hydraulics=hydraulics, measurement=None)
+        runs.append(execute(controller_run(case, name, duration=duration), "native"))
+    return float(np.abs(runs[0].q - runs[1].q).max())
+
+
+HALVED_STEP_TOLERANCE = 1e-6
+"""[rad]: a run at the chosen substeps is accurate when doubling them moves ``q`` by less.
+
+RK4 at ``h |lambda| <= 0.5`` on the smooth flows (no valve saturated, no pressure at a clamp)
+has a global error of order ``h^4``, so the doubled run differs from the chosen one by 15/16 of
+the chosen one's error. 1e-6 rad is 1/300 of an encoder count (2 pi / 20000 = 3.1e-4 rad) and 1/17
+of the 0.001 deg to which the metrics are printed.
+"""
+
+
+@pytest.mark.parametrize("name", ["smc", "nnsmc"])
+def test_a_1_khz_valve_chooses_its_substeps_and_runs_accurately(tmp_path, name):
+    """``[hydraulics] valve_frequency = 1000`` chooses its substeps again (issue 17).
+
+    The file's 2 substeps give ``h omega_v = 3.14`` for the spool's 6283 1/s, past RK4's stability
+    bound 2.83 on the imaginary axis: that run went NaN.
+    """
+    scenario = load_scenario(_bench_file(tmp_path, "valve.toml", "valve_frequency = 1000.0"))
+    assert scenario.hydraulics.substeps is None
+    spec = controller_run(scenario, name, duration=1.0)
+    spec.plant.start(spec.q0, spec.v0)
+    substeps = spec.plant.substeps_for(scenario.dt, 1)
+    assert substeps >= math.ceil(scenario.dt * 2 * math.pi * 1000.0 / 0.5), substeps
+    difference = _halved_step_difference(scenario, name, substeps)
+    assert difference < HALVED_STEP_TOLERANCE, (substeps, difference)
+
+
+def test_a_1_khz_valve_runs_the_same_in_both_engines(tmp_path):
+    scenario = load_scenario(_bench_file(tmp_path, "valve.toml", "valve_frequency = 1000.0"))
+    results, plants = {}, {}
+    for engine in ("native", "python"):
+        spec = controller_run(scenario, "nnsmc", duration=1.0)
+        results[engine], plants[engine] = execute(spec, engine), spec.plant
+    assert_same_run(results["native"], results["python"], "1 kHz valve")
+    np.testing.assert_allclose(
+        plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
+    )
+
+
+def test_a_thousandfold_bulk_modulus_refuses_by_name(tmp_path):
+    """``beta`` x1000 needs about 1090 substeps once a spool opens: the loader refuses, naming it.
+
+    Chosen from the centred spools of the start alone it took 21, and its pressures went unstable
+    as the spools opened.
+    """
+    path = _bench_file(tmp_path, "stiff.toml", "bulk_modulus = 6.9e11")
+    with pytest.raises(
+        SchemaError,
+        match=r"stiff.toml:\d+: hydraulics.bulk_modulus: bulk_modulus = 6.9e\+11 makes the bench "
+        r"need 10\d\d RK4 substeps per 0.001 s control period \(its fastest mode, \|lambda\| = "
+        r"5.\d+e\+05 1/s, at h \|lambda\| <= 0.5\), more than the 512",
+    ):
+        load_scenario(path)
+    # the sweep's axis (HydraulicParameters.scaled) refuses when the run starts, naming all four
+    bench = load_scenario("paper-bench")
+    scenario = dataclasses.replace(bench, hydraulics=bench.hydraulics.scaled(bulk_modulus=1000.0))
+    with pytest.raises(StepTooStiffError, match=r"bulk_modulus = 6.9e\+11 Pa, valve_frequency") as e:
+        execute(controller_run(scenario, "smc", duration=0.01), "native")
+    assert e.value.substeps > e.value.maximum == 512
+
+
+def test_a_thousandfold_bulk_modulus_runs_accurately_at_the_count_it_names(tmp_path):
+    """The refusal's fix, ``[hydraulics] substeps`` at the count it names, is accurate."""
+    scenario = load_scenario(
+        _bench_file(tmp_path, "stiff.toml", "bulk_modulus = 6.9e11\nsubsteps = 1087")
+    )
+    difference = _halved_step_difference(scenario, "smc", 1087, duration=0.2)
+    assert difference < HALVED_STEP_TOLERANCE, difference
+
+
+def test_a_hundredfold_bulk_modulus_chooses_its_substeps_and_runs_accurately(tmp_path):
+    scenario = load_scenario(_bench_file(tmp_path, "stiff.toml", "bulk_modulus = 6.9e10"))
+    spec = controller_run(scenario, "smc", duration=0.3)
+    spec.plant.start(spec.q0, spec.v0)
+    substeps = spec.plant.substeps_for(scenario.dt, 1)
+    assert 50 < substeps <= 512, substeps
+    difference = _halved_step_difference(scenario, "smc", substeps, duration=0.3)
+    assert difference < HALVED_STEP_TOLERANCE, (substeps, difference)

@@ -14,6 +14,7 @@ from nnsmc_pin.exceptions import (
     ResultFileError,
     SimulationDivergedError,
     StateError,
+    StepTooStiffError,
     UrdfNotFoundError,
 )
 from nnsmc_pin.metrics import metrics_rows
@@ -63,6 +64,7 @@ __all__ = [
     "SinusoidalReference",
     "SplineReference",
     "StateError",
+    "StepTooStiffError",
     "UrdfNotFoundError",
     "__version__",
     "load_reference_table",

@@ -52,6 +52,21 @@ class GeneratedDynamicsError(ConfigurationError):
     """
 
 
+class StepTooStiffError(ConfigurationError):
+    """The hydraulic bench's fastest mode needs more RK4 substeps than the plant may choose.
+
+    Attributes:
+        substeps: The substeps per control period the mode needs.
+        maximum: The most the plant may choose.
+        fastest: The fastest mode's ``|lambda|`` [1/s].
+        dt: The control period [s].
+    """
+
+    def __init__(self, message: str, substeps: int, maximum: int, fastest: float, dt: float):
+        super().__init__(message)
+        self.substeps, self.maximum, self.fastest, self.dt = substeps, maximum, fastest, dt
+
+
 class SimulationDivergedError(NnsmcError, RuntimeError):
     """A closed-loop simulation produced a non-finite or exploding state or torque.
 

@@ -22,18 +22,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.controllers.registry import make_controller
-from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError, StepTooStiffError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
-from nnsmc_pin.plant.hydraulics.parameter_file import scenario_parameters
+from nnsmc_pin.plant.hydraulics.parameter_file import overridden, scenario_parameters
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
+from nnsmc_pin.plant.hydraulics.plant import SUBSTEPS_FIX, HydraulicPlant, substeps_reason
 from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.scenario.file_format import SCENARIO_SCHEMA, SIMULATION_MODES
 from nnsmc_pin.scenario.files import bundled_scenarios, read_toml, scenario_path
 from nnsmc_pin.scenario.gain_tables import constructor_options, gain_options
 from nnsmc_pin.schema import Source, validate
-from nnsmc_pin.trajectory import SinusoidalReference, SplineReference, load_reference_table
+from nnsmc_pin.trajectory import (
+    SinusoidalReference,
+    SplineReference,
+    load_reference_table,
+    reference_table,
+)
 
 __all__ = [
     "SCENARIO_SCHEMA",
@@ -251,6 +257,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
                 "parameters",
                 f"gives {len(hydraulics.actuators)} actuators for the {n} joints of {robot.name!r}.",
             )
+        _check_substeps(hydraulics, robot, reference, dt, values["hydraulics"], source)
     controllers = {}
     nominal_robot = _nominal_robot(nominal, payload, robot)
     for name, gains in values["controllers"].items():
@@ -284,6 +291,43 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         hydraulics=hydraulics,
         dynamics=values["dynamics"],
     )
+
+
+def _check_substeps(
+    hydraulics: HydraulicParameters,
+    robot: RobotModel,
+    reference: Reference,
+    dt: float,
+    values: dict[str, Any],
+    source: Source,
+) -> None:
+    """Refuse a bench whose substeps, chosen at the reference's start, exceed the maximum.
+
+    The run chooses them again from its own start (:meth:`HydraulicPlant.substeps_for`); this
+    check names the ``[hydraulics]`` key that was set, with the file's line, before anything runs.
+    """
+    if hydraulics.substeps is not None:
+        return
+    overrides = overridden(values)
+    plant = HydraulicPlant(robot, hydraulics)
+    q_start, v_start, _ = reference_table(reference, np.zeros(1))
+    plant.start(q_start[0], v_start[0])
+    try:
+        plant.substeps_for(dt, 1)
+    except StepTooStiffError as e:
+        set_here = ", ".join(f"{key} = {_number_or_text(values[key])}" for key in overrides)
+        what = f"{set_here} makes the bench" if overrides else "the parameter file's bench"
+        raise source.error(
+            ("hydraulics",),
+            overrides[0] if overrides else "parameters",
+            f"{what} need {e.substeps} RK4 substeps per {dt:g} s control period "
+            f"({substeps_reason(e.fastest)}), more than the {e.maximum} it may choose. "
+            f"{SUBSTEPS_FIX}",
+        ) from e
+
+
+def _number_or_text(value: Any) -> str:
+    return repr(value) if isinstance(value, str) else f"{value:g}"
 
 
 def late_window(

@@ -138,7 +138,13 @@ SCENARIO_HYDRAULICS_SCHEMA = Table(
         Key("valve_frequency", number(positive=True), None, "Hz", "override the spool frequency"),
         Key("force_bandwidth", number(positive=True), None, "Hz", "override the force loop's"),
         Key("inner_loop", choice(*INNER_LOOP_MODES), None, doc="override the inner loop's mode"),
-        Key("substeps", integer(1), None, doc="override the RK4 steps per control period"),
+        Key(
+            "substeps",
+            integer(1),
+            None,
+            doc="fix the RK4 steps per control period",
+            default_doc="the file's; chosen again when a key above is set",
+        ),
     ),
     "The hydraulic plant: valves, chambers and actuators in place of torque sources.",
 )
@@ -215,8 +221,22 @@ def parameters_from_values(values: dict[str, Any], source: str = "") -> Hydrauli
     )
 
 
+OVERRIDES = ("supply_pressure", "bulk_modulus", "valve_frequency", "force_bandwidth", "inner_loop")
+"""The ``[hydraulics]`` keys that change the parameter file's bench."""
+
+
+def overridden(values: dict[str, Any]) -> tuple[str, ...]:
+    """The :data:`OVERRIDES` a validated ``[hydraulics]`` table sets."""
+    return tuple(key for key in OVERRIDES if values[key] is not None)
+
+
 def scenario_parameters(values: dict[str, Any], scenario_file: Path) -> HydraulicParameters:
-    """The parameters of a scenario's validated ``[hydraulics]`` table, overrides applied."""
+    """The parameters of a scenario's validated ``[hydraulics]`` table, overrides applied.
+
+    An override moves the bench's fastest mode, so the parameter file's ``substeps`` (chosen for
+    its own bench) is dropped and the run chooses them again, as a sweep's hydraulic axes do
+    (:meth:`HydraulicParameters.scaled`); the table's own ``substeps`` still fixes them.
+    """
     name = values["parameters"]
     path: str | Path = name
     if name != "bench" and not Path(name).is_absolute():
@@ -233,5 +253,7 @@ def scenario_parameters(values: dict[str, Any], scenario_file: Path) -> Hydrauli
         loop = replace(loop, force_bandwidth=values["force_bandwidth"])
     if values["inner_loop"] is not None:
         loop = replace(loop, mode=values["inner_loop"])
-    substeps = parameters.substeps if values["substeps"] is None else values["substeps"]
+    substeps = None if overridden(values) else parameters.substeps
+    if values["substeps"] is not None:
+        substeps = values["substeps"]
     return replace(parameters, fluid=fluid, valve=valve, inner_loop=loop, substeps=substeps)

@@ -30,6 +30,15 @@ relative error per step is below ``(0.5)^5 / 120 = 2.6e-4`` for every mode: well
 stability region, so the step is set by accuracy, not stability. An implicit method would allow
 longer steps, but the fast modes are not much faster than what the loop must resolve (the spool
 and the force loop matter to the result), so RK4 at that step is both simple and accurate.
+
+The states are the start and the start with every spool fully open either way
+(:func:`probe_states`): at the start the spools are centred, so the valves' flow-pressure slope
+``k_v x_e dg/dp`` is zero there and the pressure modes it makes (``beta / V`` times it, the fastest
+mode once a spool opens, and proportional to ``beta``) would be missed; a choice from the start
+alone let a run with ``beta`` x1000 go unstable as soon as its spools opened (issue 17). The probe
+does not cover a chamber pressure within the laminar region of a rail (``|p_s - p| < 10 dp_tr``),
+where the slope is largest; there the clamps of :mod:`.chamber` hold the pressure. Where the
+choice exceeds :data:`MAX_SUBSTEPS`, :meth:`HydraulicPlant.substeps_for` refuses the run.
 """
 
 from __future__ import annotations
@@ -43,7 +52,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from nnsmc_pin.boundary import kernel_spec_of
-from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported
+from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported, StepTooStiffError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
@@ -67,6 +76,23 @@ Actuator = RotaryActuator | CylinderActuator
 
 STEP_ACCURACY = 0.5
 """Largest ``h |lambda|`` of the RK4 substeps, see the module docstring."""
+
+MAX_SUBSTEPS = 512
+"""The most RK4 substeps per control period :func:`choose_substeps` may ask for.
+
+At 512 substeps the native kernel simulates the bench at about 1 s of wall time per simulated
+second (1.1 s measured for an SMC run at 1 ms periods), and the Python engine about a hundred times
+slower; a bench stiffer than that needs an implicit integrator, not more RK4 steps. The bench's own
+parameters need 2, a 1 kHz valve 13, ``beta`` x100 about 110 and ``beta`` x1000 about 1090.
+"""
+
+STIFFNESS_PARAMETERS = (
+    ("bulk_modulus", "Pa"),
+    ("valve_frequency", "Hz"),
+    ("force_bandwidth", "Hz"),
+    ("supply_pressure", "Pa"),
+)
+"""The ``[hydraulics]`` keys that move the bench's fastest mode, with their units."""
 
 
 SIGNALS = ("p_a", "p_b", "spool", "valve_command", "stop_torque", "valve_saturated")
@@ -316,11 +342,42 @@ class HydraulicPlant(Plant):
         """RK4 steps per control period: the parameters' ``substeps``, else :func:`choose_substeps`.
 
         ``requested`` (the torque-source plant's setting) does not apply to the bench, whose step
-        is set by its stiff pressure dynamics.
+        is set by its stiff pressure dynamics. The choice is made from the current state (the
+        run's start) and its :func:`probe_states`.
+
+        Raises:
+            ConfigurationError: The choice exceeds :data:`MAX_SUBSTEPS`; the message names the
+                bench's stiffness parameters, their values and the substeps they need.
         """
         if self.parameters.substeps is not None:
             return self.parameters.substeps
-        return choose_substeps(self, [self.state], dt)
+        fastest = fastest_mode(self, [self.state])
+        substeps = substeps_of(fastest, dt)
+        if substeps > MAX_SUBSTEPS:
+            raise StepTooStiffError(
+                f"The hydraulic bench at {self.stiffness_settings()} needs {substeps} RK4 substeps "
+                f"per {dt:g} s control period ({substeps_reason(fastest)}), more than the "
+                f"{MAX_SUBSTEPS} it may choose. {SUBSTEPS_FIX}",
+                substeps,
+                MAX_SUBSTEPS,
+                fastest,
+                dt,
+            )
+        return substeps
+
+    def stiffness_settings(self) -> str:
+        """The :data:`STIFFNESS_PARAMETERS` of the bench as ``"name = value unit"``, joined."""
+        p = self.parameters
+        values = (
+            p.fluid.bulk_modulus,
+            p.valve.natural_frequency,
+            p.inner_loop.force_bandwidth,
+            p.fluid.supply_pressure,
+        )
+        return ", ".join(
+            f"{name} = {value:g} {unit}"
+            for (name, unit), value in zip(STIFFNESS_PARAMETERS, values, strict=True)
+        )
 
     def hold(self, tau_cmd: Vector, dt: float) -> Vector:
         """Hold ``tau_cmd`` [N m] as the inner loops' command; the torque delivered now [N m]."""
@@ -484,14 +541,48 @@ class HydraulicPlant(Plant):
         )
 
 
-def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> int:
-    """RK4 substeps per control period ``dt`` [s] with ``h |lambda|_max <= 0.5`` over ``states``.
+SUBSTEPS_FIX = (
+    "Lower the setting that was raised, or set [hydraulics] substeps to that count to run it "
+    "anyway (slowly: the step is RK4's, and the bench's stiffest modes want an implicit method)."
+)
+"""How to fix a refusal of :meth:`HydraulicPlant.substeps_for`."""
+
+
+def probe_states(plant: HydraulicPlant, x: Vector) -> list[Vector]:
+    """``x`` and ``x`` with every spool at full opening, +1 and -1; see the module docstring."""
+    n = plant.nv
+    states = [x]
+    for opening in (1.0, -1.0):
+        opened = x.copy()
+        opened[4 * n : 5 * n] = opening
+        states.append(opened)
+    return states
+
+
+def fastest_mode(plant: HydraulicPlant, states: list[Vector]) -> float:
+    """``|lambda|_max`` [1/s] over ``states`` and their :func:`probe_states`.
 
     Each state is linearized with the command that holds it (its own delivered torque), so the
     inner loop's poles are included.
     """
     fastest = 0.0
-    for x in states:
-        torque = plant.terms(x, np.zeros(plant.nv)).torque
-        fastest = max(fastest, abs(plant.fastest_eigenvalue(x, torque)))
+    for state in states:
+        for x in probe_states(plant, state):
+            torque = plant.terms(x, np.zeros(plant.nv)).torque
+            fastest = max(fastest, abs(plant.fastest_eigenvalue(x, torque)))
+    return fastest
+
+
+def substeps_of(fastest: float, dt: float) -> int:
+    """RK4 substeps per period ``dt`` [s] with ``h |lambda| <= 0.5`` for ``|lambda| = fastest`` [1/s]."""
     return max(1, math.ceil(dt * fastest / STEP_ACCURACY))
+
+
+def substeps_reason(fastest: float) -> str:
+    """Why a refusal's count: the fastest mode and the accuracy bound, in words."""
+    return f"its fastest mode, |lambda| = {fastest:.3g} 1/s, at h |lambda| <= {STEP_ACCURACY}"
+
+
+def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> int:
+    """RK4 substeps per period ``dt`` [s] with ``h |lambda|_max <= 0.5`` (:func:`fastest_mode`)."""
+    return substeps_of(fastest_mode(plant, states), dt)
