@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -516,3 +517,46 @@ def test_a_hundredfold_bulk_modulus_chooses_its_substeps_and_runs_accurately(tmp
     assert 50 < substeps <= 512, substeps
     difference = _halved_step_difference(scenario, "smc", substeps, duration=0.3)
     assert difference < HALVED_STEP_TOLERANCE, (substeps, difference)
+
+
+def test_torque_capacity_is_eq_5_with_the_chambers_at_the_rails(parameters, robot, rng):
+    """The capacity is the torque the plant's own eq. (5) delivers with a at p_s, b at p_t and back."""
+    plant = HydraulicPlant(robot, parameters)
+    capacity = plant.torque_capacity()
+    fluid, n = parameters.fluid, robot.nv
+    ps, pt = fluid.supply_pressure, fluid.tank_pressure
+    low, high = np.deg2rad([-60.0, -30.0, 1.0]), np.deg2rad([60.0, 60.0, 80.0])
+    for q in rng.uniform(low, high, (10, n)):
+        delivered = []
+        for p_a, p_b in ((ps, pt), (pt, ps)):
+            x = np.concatenate((q, np.zeros(n), np.full(n, p_a), np.full(n, p_b), np.zeros(2 * n)))
+            terms = plant.terms(x, np.zeros(n))
+            delivered.append(terms.torque - terms.stop_torque)  # the structure's, not the actuator's
+        lowest, highest = capacity.bounds(q)
+        np.testing.assert_allclose(lowest[0], np.minimum(*delivered), rtol=1e-12, err_msg=str(q))
+        np.testing.assert_allclose(highest[0], np.maximum(*delivered), rtol=1e-12, err_msg=str(q))
+
+
+def test_a_bench_run_reports_its_commands_beyond_capacity(tmp_path):
+    """NNSMC on paper-bench commands beyond what the actuators can give; saved runs say so too."""
+    from nnsmc_pin.commands.report import saturation_warnings
+    from nnsmc_pin.metrics import torque_capacity, tracking_metrics
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    result = execute(controller_run(load_scenario("paper-bench"), "nnsmc"), "native")
+    lowest, highest = torque_capacity(result)
+    # what the pressures, held in [p_t, p_s], deliver can never leave the capacity
+    hydraulic = result.tau - result.signals["stop_torque"]
+    slack = 1e-9 * np.abs(highest).max()
+    assert np.all((hydraulic >= lowest - slack) & (hydraulic <= highest + slack))
+    share = tracking_metrics(result).over_capacity
+    assert np.all(share > result.saturation), (share, result.saturation)  # beyond the valves' share
+    loaded = SimulationResult.load_npz(result.save_npz(tmp_path / "nnsmc.npz"))
+    np.testing.assert_array_equal(tracking_metrics(loaded).over_capacity, share)
+    (line,) = saturation_warnings([loaded])
+    assert line.startswith("warning: nnsmc saturated its valves: joint 1 in"), line
+    assert "it commanded more than its actuators' capacity: joint 1 in" in line, line
+    assert "(capacity -20 to +20 N m)" in line and "(capacity -120 to +120 N m)" in line, line
+    joint3 = r"joint 3 in [\d.]+ % of the samples \(capacity -[\d.]+ to \+[\d.]+ N m at \d+ deg, "
+    assert re.search(joint3, line), line
+    assert "inf" not in line, line

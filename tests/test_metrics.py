@@ -14,6 +14,7 @@ from nnsmc_pin.metrics import (
     max_abs_error,
     metric_windows,
     metrics_rows,
+    over_capacity,
     rmse,
     total_variation,
     tracking_metrics,
@@ -140,6 +141,7 @@ def test_metrics_csv_has_exactly_the_columns(tmp_path):
         "tv",
         "chattering",
         "saturation",
+        "over_capacity",
     )
     assert tuple(table[0]) == (
         "controller",
@@ -152,9 +154,33 @@ def test_metrics_csv_has_exactly_the_columns(tmp_path):
         "tv [N m]",
         "chattering [N m]",
         "saturation [fraction of samples]",
+        "over_capacity [fraction of samples]",
     )
     assert {row["window"] for row in table} == {"whole", "before", "after"}
     assert {row["joint"] for row in table} == {"1", "2", "3"}
     np.testing.assert_allclose(
         [float(row["rmse [rad]"]) for row in table], 0.01, rtol=1e-12, err_msg="rmse column"
     )
+
+
+def test_over_capacity_counts_the_commands_outside_the_capacity():
+    command = np.array([[0.0, 0.0], [10.0, -20.0], [10.5, -20.5], [-11.0, 50.0]])
+    lowest = np.array([[-10.0, -20.0]] * 4)
+    highest = np.array([[10.0, 40.0]] * 4)
+    np.testing.assert_array_equal(over_capacity(command, lowest, highest), [0.5, 0.5])
+    unknown = lowest.copy()
+    unknown[2, 1] = np.nan
+    np.testing.assert_array_equal(over_capacity(command, unknown, highest), [0.5, np.nan])
+
+
+def test_over_capacity_of_torque_sources_is_the_share_beyond_the_torque_limit():
+    samples = 100
+    tau_cmd = np.zeros((samples, 3))
+    tau_cmd[:10, 1] = 50.0  # beyond joint 2's 43.5 N m in 10 % of the samples
+    tau_cmd[:30, 2] = 1e6  # no limit on joint 3
+    result = _result(np.zeros((samples, 3)), np.clip(tau_cmd, -43.5, 43.5))
+    result.tau_cmd = tau_cmd
+    result.torque_limit = np.array([np.inf, 43.5, np.inf])
+    np.testing.assert_array_equal(tracking_metrics(result).over_capacity, [0.0, 0.1, 0.0])
+    result.torque_limit = None
+    np.testing.assert_array_equal(tracking_metrics(result).over_capacity, [0.0, 0.0, 0.0])

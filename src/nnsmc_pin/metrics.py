@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.plant.hydraulics.capacity import TorqueCapacity
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.whole_files import written_whole
 
@@ -117,6 +118,37 @@ def chattering_index(t: ArrayLike, tau: ArrayLike, window: float = CHATTERING_WI
     return np.sqrt(np.mean(high_pass**2, axis=0))
 
 
+def torque_capacity(result: SimulationResult) -> tuple[Array, Array]:
+    """``(lowest, highest)`` torque [N m] the actuators could deliver at each sample. (T, n) each.
+
+    On the hydraulic bench the stall torques at the logged ``q``
+    (:class:`~nnsmc_pin.plant.hydraulics.capacity.TorqueCapacity`, from the run's metadata; NaN
+    for a saved bench run that predates it); with torque sources ``-+ torque_limit`` (infinite
+    without limits).
+    """
+    shape = result.tau_cmd.shape
+    fields = result.metadata.get("torque_capacity")
+    if fields is not None:
+        return TorqueCapacity.from_metadata(fields).bounds(result.q)
+    if "valve_saturated" in result.signals:
+        return np.full(shape, np.nan), np.full(shape, np.nan)
+    limit = np.inf if result.torque_limit is None else np.asarray(result.torque_limit, dtype=float)
+    high = np.broadcast_to(limit, shape).astype(float)
+    return -high, high
+
+
+def over_capacity(tau_cmd: ArrayLike, lowest: ArrayLike, highest: ArrayLike) -> Array:
+    """Fraction of the samples whose command lies outside ``[lowest, highest]`` [N m]. Shape (n,).
+
+    NaN where the capacity is unknown (NaN). The commanded torque, not the delivered one: what the
+    controller asked for that no actuator state could give.
+    """
+    command = _columns(tau_cmd)
+    low, high = _columns(lowest), _columns(highest)
+    outside = np.mean((command < low) | (command > high), axis=0)
+    return np.where(np.isnan(low).any(axis=0), np.nan, outside)
+
+
 class JointMetrics(NamedTuple):
     """Metrics of one window, each per joint. Shape (n,) each; units in the functions above."""
 
@@ -127,6 +159,7 @@ class JointMetrics(NamedTuple):
     tv: Array
     chattering: Array
     saturation: Array
+    over_capacity: Array
 
 
 def tracking_metrics(
@@ -151,8 +184,10 @@ def tracking_metrics(
         saturated = result.signals["valve_saturated"][mask] > 0.0
     else:
         saturated = tau != result.tau_cmd[mask]
+    lowest, highest = torque_capacity(result)
     return JointMetrics(
         saturation=np.mean(saturated, axis=0),
+        over_capacity=over_capacity(result.tau_cmd[mask], lowest[mask], highest[mask]),
         rmse=rmse(e),
         max_abs=max_abs_error(e),
         itae=itae(t, e, start if np.isfinite(start) else None),
@@ -198,6 +233,7 @@ class MetricsRow(NamedTuple):
     tv: float
     chattering: float
     saturation: float
+    over_capacity: float
 
 
 METRICS_COLUMNS: tuple[str, ...] = MetricsRow._fields
@@ -211,6 +247,7 @@ METRICS_UNITS: dict[str, str] = {
     "tv": "N m",
     "chattering": "N m",
     "saturation": "fraction of samples",
+    "over_capacity": "fraction of samples",
 }
 """SI unit of each metric; ``metrics.csv`` writes them in its header, ``rmse [rad]``."""
 

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.layout_engine import TightLayoutEngine
 from matplotlib.legend import Legend
 
+from nnsmc_pin.metrics import torque_capacity
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.whole_files import written_whole
 
@@ -234,12 +235,20 @@ def hydraulics_figure(results: Mapping[str, SimulationResult]) -> Figure:
     """The hydraulic bench: chamber pressures, spool positions, torque commanded vs delivered.
 
     One column per joint; rows: ``p_a`` and ``p_b`` [bar], spool position [-], and ``tau_cmd``
-    (dashed) against the delivered ``tau`` (solid) [N m], for every run that logged them.
+    (dashed) against the delivered ``tau`` (solid) [N m], for every run that logged them. The
+    torque row shades the actuators' capacity (:func:`~nnsmc_pin.metrics.torque_capacity`) along
+    the first run's angles (the runs track one reference, so theirs differ by the tracking error).
     """
     runs = {name: r for name, r in results.items() if "p_a" in r.signals}
     first = next(iter(runs.values()))
     n = first.nv
     fig, axes = plt.subplots(3, n, figsize=(4.2 * n, 8.0), sharex=True, squeeze=False)
+    lowest, highest = torque_capacity(first)
+    if np.isfinite(lowest).all() and np.isfinite(highest).all():
+        for j in range(n):
+            axes[2, j].fill_between(
+                first.t, lowest[:, j], highest[:, j], color="0.85", linewidth=0, label="capacity"
+            )
     for name, result in runs.items():
         style = _style(name)
         for j in range(n):
@@ -259,5 +268,8 @@ def hydraulics_figure(results: Mapping[str, SimulationResult]) -> Figure:
         for ax in axes[:, j]:
             ax.grid(True, alpha=0.3)
     legend = _legend(fig, axes[0, 0], len(runs))
-    title = "Hydraulic bench: chamber pressures, spools, torque commanded vs delivered"
+    title = (
+        "Hydraulic bench: chamber pressures, spools, torque commanded vs delivered "
+        "(grey: the actuators' capacity)"
+    )
     return _lay_out(fig, legend, title)

@@ -49,11 +49,16 @@ def _finite(values: object) -> object:
 
 
 def plant_metadata(plant: Plant) -> dict[str, object]:
-    """The plant's facts: its payload schedule, its actuator limits and, on the bench, the bench."""
+    """The plant's facts: its payload schedule, its actuator limits and, on the bench, the bench.
+
+    The bench's are its ``repr`` and its actuators' ``torque_capacity``
+    (:meth:`~nnsmc_pin.plant.hydraulics.capacity.TorqueCapacity.as_metadata`).
+    """
     payload = plant.payload
     extra: dict[str, object] = {}
     if isinstance(plant, HydraulicPlant):
         extra["hydraulics"] = repr(plant)
+        extra["torque_capacity"] = plant.torque_capacity().as_metadata()
     return {
         **extra,
         "payload": {

@@ -59,6 +59,7 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
+from nnsmc_pin.plant.hydraulics.capacity import TorqueCapacity
 from nnsmc_pin.plant.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
 from nnsmc_pin.plant.hydraulics.end_stop import end_stop_force
@@ -427,6 +428,23 @@ class HydraulicPlant(Plant):
             (np.abs(terms.command) >= 1.0).astype(float),
         )
         return dict(zip(SIGNALS, values, strict=True))
+
+    def torque_capacity(self) -> TorqueCapacity:
+        """The stall torques of the actuators (:mod:`.capacity`), from this plant's parts."""
+        fluid, arrays = self.parameters.fluid, self.arrays
+        cylinders = arrays.cylinders
+        hinges = None
+        if cylinders:
+            c = self.drives[cylinders[0]].cylinder  # type: ignore[union-attr]
+            hinges = (c.d0, c.d1, c.d2, c.q3_max)
+        return TorqueCapacity(
+            fluid.supply_pressure,
+            fluid.tank_pressure,
+            arrays.area_a.copy(),
+            arrays.area_b.copy(),
+            cylinders[0] if cylinders else None,
+            hinges,
+        )
 
     def delivered_torque(self) -> Vector:
         """The joint torques [N m] the actuators deliver at the current state. Shape (n,)."""
