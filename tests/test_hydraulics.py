@@ -403,8 +403,12 @@ def test_substeps_meant_for_torque_sources_are_refused_on_the_bench(tmp_path):
         load_scenario(path)
 
 
-def test_stiff_fast_limit_approaches_the_torque_source():
-    """Scaling beta, the valve and force-loop bandwidths by s, the bench tends to paper-exp."""
+def test_scaling_beta_and_the_valve_and_loop_bandwidths_together_approaches_the_torque_source():
+    """Scaling beta, the valve and force-loop bandwidths together by s, the bench tends to paper-exp.
+
+    beta alone does not: SMC's largest joint-3 deviation from paper-exp grows from 0.20 deg at x1 to
+    8.3 deg at x100 over 20 s (issue 17).
+    """
     bench, source = load_scenario("paper-bench"), load_scenario("paper-exp")
     reference = execute(
         dataclasses.replace(controller_run(source, "smc", duration=0.3), measurement=None),
@@ -560,3 +564,30 @@ def test_a_bench_run_reports_its_commands_beyond_capacity(tmp_path):
     joint3 = r"joint 3 in [\d.]+ % of the samples \(capacity -[\d.]+ to \+[\d.]+ N m at \d+ deg, "
     assert re.search(joint3, line), line
     assert "inf" not in line, line
+
+
+def test_the_free_arms_coupled_modes_are_those_of_the_linearized_bench(parameters, robot):
+    """The README's modes at ``q = (0, 20, 40) deg``, 2 kg: single-joint and coupled.
+
+    Each joint alone (the others held): ``sqrt(K_ii / M_ii)``. The free arm: the generalized
+    eigenvalues of the closed chambers' springs plus gravity's, ``(K + dG/dq) phi = omega^2 M phi``,
+    which must be the oscillatory modes of the whole bench's linearized right-hand side with the
+    spools held centred (the 80 Hz spool modes aside; leakage damps them, so compare ``|lambda|``).
+    """
+    plant = HydraulicPlant(robot, parameters, PayloadSchedule([0.0], [2.0]))
+    plant.load_payload(2.0)
+    single = plant.natural_frequencies(Q_MID) / (2 * math.pi)
+    np.testing.assert_allclose(single, [2.335, 5.488, 23.645], rtol=1e-3, err_msg="single-joint")
+    inertia = pin.crba(plant.model, plant._data, Q_MID)
+    inertia = np.triu(inertia) + np.triu(inertia, 1).T
+    stiffness = np.diag(plant.chamber_stiffness(Q_MID))
+    stiffness += pin.computeGeneralizedGravityDerivatives(plant.model, plant._data, Q_MID)
+    coupled = np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(inertia, stiffness)).real))
+    coupled /= 2 * math.pi
+    np.testing.assert_allclose(coupled, [2.335, 5.374, 35.63], rtol=1e-3, err_msg="coupled")
+    plant.inner_loop = _CentredValve()
+    plant.reset(Q_MID, np.zeros(3))
+    values = np.linalg.eigvals(plant.jacobian_matrix(plant.state.copy(), plant.tau_ref))
+    oscillating = np.sort(np.abs(values[values.imag > 1e-6])) / (2 * math.pi)
+    np.testing.assert_allclose(oscillating[:3], coupled, rtol=2e-3, err_msg="linearized bench")
+    np.testing.assert_allclose(oscillating[3:], 80.0, rtol=1e-6, err_msg="the spools")
