@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -11,7 +12,7 @@ import pytest
 from test_native import assert_same_run
 
 from nnsmc_pin.controllers.registry import make_controller
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, SchemaError, StepTooStiffError
 from nnsmc_pin.model.cylinder import HydraulicCylinder
 from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import load_robot
@@ -402,8 +403,12 @@ def test_substeps_meant_for_torque_sources_are_refused_on_the_bench(tmp_path):
         load_scenario(path)
 
 
-def test_stiff_fast_limit_approaches_the_torque_source():
-    """Scaling beta, the valve and force-loop bandwidths by s, the bench tends to paper-exp."""
+def test_scaling_beta_and_the_valve_and_loop_bandwidths_together_approaches_the_torque_source():
+    """Scaling beta, the valve and force-loop bandwidths together by s, the bench tends to paper-exp.
+
+    beta alone does not: SMC's largest joint-3 deviation from paper-exp grows from 0.20 deg at x1 to
+    8.3 deg at x100 over 20 s (issue 17).
+    """
     bench, source = load_scenario("paper-bench"), load_scenario("paper-exp")
     reference = execute(
         dataclasses.replace(controller_run(source, "smc", duration=0.3), measurement=None),
@@ -418,3 +423,171 @@ def test_stiff_fast_limit_approaches_the_torque_source():
         errors.append(float(np.abs(result.q - reference.q).max()))
     assert errors[0] > errors[1] > errors[2], errors
     assert errors[2] < 0.25 * errors[0], errors
+
+
+def _bench_file(tmp_path, name, lines):
+    """paper-bench with ``lines`` added to its ``[hydraulics]`` table, as a scenario file."""
+    text = (scenario_dir() / "paper-bench.toml").read_text()
+    path = tmp_path / name
+    path.write_text(text.replace('parameters = "bench"', 'parameters = "bench"\n' + lines, 1))
+    return path
+
+
+def _halved_step_difference(scenario, name, substeps, duration=1.0):
+    """Largest ``|q|`` difference [rad] of a native run at ``substeps`` and at twice as many."""
+    runs = []
+    for count in (substeps, 2 * substeps):
+        hydraulics = dataclasses.replace(scenario.hydraulics, substeps=count)
+        case = dataclasses.replace(scenario, hydraulics=hydraulics, measurement=None)
+        runs.append(execute(controller_run(case, name, duration=duration), "native"))
+    return float(np.abs(runs[0].q - runs[1].q).max())
+
+
+HALVED_STEP_TOLERANCE = 1e-6
+"""[rad]: a run at the chosen substeps is accurate when doubling them moves ``q`` by less.
+
+RK4 at ``h |lambda| <= 0.5`` on the smooth flows (no valve saturated, no pressure at a clamp)
+has a global error of order ``h^4``, so the doubled run differs from the chosen one by 15/16 of
+the chosen one's error. 1e-6 rad is 1/300 of an encoder count (2 pi / 20000 = 3.1e-4 rad) and 1/17
+of the 0.001 deg to which the metrics are printed.
+"""
+
+
+@pytest.mark.parametrize("name", ["smc", "nnsmc"])
+def test_a_1_khz_valve_chooses_its_substeps_and_runs_accurately(tmp_path, name):
+    """``[hydraulics] valve_frequency = 1000`` chooses its substeps again (issue 17).
+
+    The file's 2 substeps give ``h omega_v = 3.14`` for the spool's 6283 1/s, past RK4's stability
+    bound 2.83 on the imaginary axis: that run went NaN.
+    """
+    scenario = load_scenario(_bench_file(tmp_path, "valve.toml", "valve_frequency = 1000.0"))
+    assert scenario.hydraulics.substeps is None
+    spec = controller_run(scenario, name, duration=1.0)
+    spec.plant.start(spec.q0, spec.v0)
+    substeps = spec.plant.substeps_for(scenario.dt, 1)
+    assert substeps >= math.ceil(scenario.dt * 2 * math.pi * 1000.0 / 0.5), substeps
+    difference = _halved_step_difference(scenario, name, substeps)
+    assert difference < HALVED_STEP_TOLERANCE, (substeps, difference)
+
+
+def test_a_1_khz_valve_runs_the_same_in_both_engines(tmp_path):
+    scenario = load_scenario(_bench_file(tmp_path, "valve.toml", "valve_frequency = 1000.0"))
+    results, plants = {}, {}
+    for engine in ("native", "python"):
+        spec = controller_run(scenario, "nnsmc", duration=1.0)
+        results[engine], plants[engine] = execute(spec, engine), spec.plant
+    assert_same_run(results["native"], results["python"], "1 kHz valve")
+    np.testing.assert_allclose(
+        plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
+    )
+
+
+def test_a_thousandfold_bulk_modulus_refuses_by_name(tmp_path):
+    """``beta`` x1000 needs about 1090 substeps once a spool opens: the loader refuses, naming it.
+
+    Chosen from the centred spools of the start alone it took 21, and its pressures went unstable
+    as the spools opened.
+    """
+    path = _bench_file(tmp_path, "stiff.toml", "bulk_modulus = 6.9e11")
+    with pytest.raises(
+        SchemaError,
+        match=r"stiff.toml:\d+: hydraulics.bulk_modulus: bulk_modulus = 6.9e\+11 makes the bench "
+        r"need 10\d\d RK4 substeps per 0.001 s control period \(its fastest mode, \|lambda\| = "
+        r"5.\d+e\+05 1/s, at h \|lambda\| <= 0.5\), more than the 512",
+    ):
+        load_scenario(path)
+    # the sweep's axis (HydraulicParameters.scaled) refuses when the run starts, naming all four
+    bench = load_scenario("paper-bench")
+    scenario = dataclasses.replace(bench, hydraulics=bench.hydraulics.scaled(bulk_modulus=1000.0))
+    with pytest.raises(StepTooStiffError, match=r"bulk_modulus = 6.9e\+11 Pa, valve_frequency") as e:
+        execute(controller_run(scenario, "smc", duration=0.01), "native")
+    assert e.value.substeps > e.value.maximum == 512
+
+
+def test_a_thousandfold_bulk_modulus_runs_accurately_at_the_count_it_names(tmp_path):
+    """The refusal's fix, ``[hydraulics] substeps`` at the count it names, is accurate."""
+    scenario = load_scenario(
+        _bench_file(tmp_path, "stiff.toml", "bulk_modulus = 6.9e11\nsubsteps = 1087")
+    )
+    difference = _halved_step_difference(scenario, "smc", 1087, duration=0.2)
+    assert difference < HALVED_STEP_TOLERANCE, difference
+
+
+def test_a_hundredfold_bulk_modulus_chooses_its_substeps_and_runs_accurately(tmp_path):
+    scenario = load_scenario(_bench_file(tmp_path, "stiff.toml", "bulk_modulus = 6.9e10"))
+    spec = controller_run(scenario, "smc", duration=0.3)
+    spec.plant.start(spec.q0, spec.v0)
+    substeps = spec.plant.substeps_for(scenario.dt, 1)
+    assert 50 < substeps <= 512, substeps
+    difference = _halved_step_difference(scenario, "smc", substeps, duration=0.3)
+    assert difference < HALVED_STEP_TOLERANCE, (substeps, difference)
+
+
+def test_torque_capacity_is_eq_5_with_the_chambers_at_the_rails(parameters, robot, rng):
+    """The capacity is the torque the plant's own eq. (5) delivers with a at p_s, b at p_t and back."""
+    plant = HydraulicPlant(robot, parameters)
+    capacity = plant.torque_capacity()
+    fluid, n = parameters.fluid, robot.nv
+    ps, pt = fluid.supply_pressure, fluid.tank_pressure
+    low, high = np.deg2rad([-60.0, -30.0, 1.0]), np.deg2rad([60.0, 60.0, 80.0])
+    for q in rng.uniform(low, high, (10, n)):
+        delivered = []
+        for p_a, p_b in ((ps, pt), (pt, ps)):
+            x = np.concatenate((q, np.zeros(n), np.full(n, p_a), np.full(n, p_b), np.zeros(2 * n)))
+            terms = plant.terms(x, np.zeros(n))
+            delivered.append(terms.torque - terms.stop_torque)  # the structure's, not the actuator's
+        lowest, highest = capacity.bounds(q)
+        np.testing.assert_allclose(lowest[0], np.minimum(*delivered), rtol=1e-12, err_msg=str(q))
+        np.testing.assert_allclose(highest[0], np.maximum(*delivered), rtol=1e-12, err_msg=str(q))
+
+
+def test_a_bench_run_reports_its_commands_beyond_capacity(tmp_path):
+    """NNSMC on paper-bench commands beyond what the actuators can give; saved runs say so too."""
+    from nnsmc_pin.commands.report import saturation_warnings
+    from nnsmc_pin.metrics import torque_capacity, tracking_metrics
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    result = execute(controller_run(load_scenario("paper-bench"), "nnsmc"), "native")
+    lowest, highest = torque_capacity(result)
+    # what the pressures, held in [p_t, p_s], deliver can never leave the capacity
+    hydraulic = result.tau - result.signals["stop_torque"]
+    slack = 1e-9 * np.abs(highest).max()
+    assert np.all((hydraulic >= lowest - slack) & (hydraulic <= highest + slack))
+    share = tracking_metrics(result).over_capacity
+    assert np.all(share > result.saturation), (share, result.saturation)  # beyond the valves' share
+    loaded = SimulationResult.load_npz(result.save_npz(tmp_path / "nnsmc.npz"))
+    np.testing.assert_array_equal(tracking_metrics(loaded).over_capacity, share)
+    (line,) = saturation_warnings([loaded])
+    assert line.startswith("warning: nnsmc saturated its valves: joint 1 in"), line
+    assert "it commanded more than its actuators' capacity: joint 1 in" in line, line
+    assert "(capacity -20 to +20 N m)" in line and "(capacity -120 to +120 N m)" in line, line
+    joint3 = r"joint 3 in [\d.]+ % of the samples \(capacity -[\d.]+ to \+[\d.]+ N m at \d+ deg, "
+    assert re.search(joint3, line), line
+    assert "inf" not in line, line
+
+
+def test_the_free_arms_coupled_modes_are_those_of_the_linearized_bench(parameters, robot):
+    """The README's modes at ``q = (0, 20, 40) deg``, 2 kg: single-joint and coupled.
+
+    Each joint alone (the others held): ``sqrt(K_ii / M_ii)``. The free arm: the generalized
+    eigenvalues of the closed chambers' springs plus gravity's, ``(K + dG/dq) phi = omega^2 M phi``,
+    which must be the oscillatory modes of the whole bench's linearized right-hand side with the
+    spools held centred (the 80 Hz spool modes aside; leakage damps them, so compare ``|lambda|``).
+    """
+    plant = HydraulicPlant(robot, parameters, PayloadSchedule([0.0], [2.0]))
+    plant.load_payload(2.0)
+    single = plant.natural_frequencies(Q_MID) / (2 * math.pi)
+    np.testing.assert_allclose(single, [2.335, 5.488, 23.645], rtol=1e-3, err_msg="single-joint")
+    inertia = pin.crba(plant.model, plant._data, Q_MID)
+    inertia = np.triu(inertia) + np.triu(inertia, 1).T
+    stiffness = np.diag(plant.chamber_stiffness(Q_MID))
+    stiffness += pin.computeGeneralizedGravityDerivatives(plant.model, plant._data, Q_MID)
+    coupled = np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(inertia, stiffness)).real))
+    coupled /= 2 * math.pi
+    np.testing.assert_allclose(coupled, [2.335, 5.374, 35.63], rtol=1e-3, err_msg="coupled")
+    plant.inner_loop = _CentredValve()
+    plant.reset(Q_MID, np.zeros(3))
+    values = np.linalg.eigvals(plant.jacobian_matrix(plant.state.copy(), plant.tau_ref))
+    oscillating = np.sort(np.abs(values[values.imag > 1e-6])) / (2 * math.pi)
+    np.testing.assert_allclose(oscillating[:3], coupled, rtol=2e-3, err_msg="linearized bench")
+    np.testing.assert_allclose(oscillating[3:], 80.0, rtol=1e-6, err_msg="the spools")
