@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -762,3 +763,485 @@ def test_sweep_payload_axes_need_a_profile_to_scale(tmp_path):
     path.write_text(f'scenario = "{scenario}"\n[grid]\npayload_mass = [1.0]\n')
     with pytest.raises(ConfigurationError, match="carries none"):
         load_sweep_spec(path)
+
+
+# --- 7. metrics that refuse to lie, and readers that fail in one line (issue 19) ----------------
+# A metric window needs nnsmc_pin.windows.minimum_window_samples(period) logged samples: 100 at the
+# paper's 1 ms (0.1 s). A window the user names is refused when it holds fewer (the scenario
+# loader, --duration, a sweep's duration); a window the program derives (whole, before, after)
+# is reported with NaN metrics and a warning; never a number from a few samples.
+
+LONG_SCENARIO = BASE_SCENARIO.replace("duration = 0.05", "duration = 1.0").replace(
+    "times = [0.0, 0.02]", "times = [0.0, 0.5]"
+)
+
+
+def _scenario_text(tmp_path: Path, text: str, name: str = "case.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("window", "fragments"),
+    [
+        ("[0.0, 0.05]", ["[0, 0.05] s holds 50 logged sample(s)", "fewer than the 100 (0.1 s)"]),
+        ("[0.999, inf]", ["holds 1 logged sample(s)", "[0.999, 1) s"]),
+        ("[0.2, 0.2005]", ["holds 1 logged sample(s)", "fewer than the 100"]),  # < one period
+        ("[0.2001, 0.2009]", ["holds 0 logged sample(s)"]),  # inside one period: no sample
+    ],
+    ids=["50-samples", "ends-with-the-run", "shorter-than-a-period", "between-two-samples"],
+)
+def test_a_window_shorter_than_the_minimum_is_refused_by_the_loader(tmp_path, window, fragments):
+    path = _scenario_text(tmp_path, LONG_SCENARIO + f"\n[metrics.windows]\nshort = {window}\n")
+    with pytest.raises(SchemaError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert info.value.key == "metrics.windows.short", info.value.key
+    assert f"{path}:{info.value.line}:" in message and "\n" not in message, message
+    for fragment in ["metrics.windows.short", *fragments, "widen it"]:
+        assert fragment in message, message
+
+
+def test_a_window_of_zero_length_is_refused_by_the_loader(tmp_path):
+    path = _scenario_text(tmp_path, LONG_SCENARIO + "\n[metrics.windows]\nnone = [0.3, 0.3]\n")
+    with pytest.raises(SchemaError, match="start < stop"):
+        load_scenario(path)
+
+
+def test_the_minimum_counts_logged_samples_not_control_periods(tmp_path):
+    # 0.5 s is 500 control periods but 50 samples of a 10 ms log: too few.
+    text = LONG_SCENARIO.replace("dt = 0.001", "dt = 0.001\nlog_period = 0.01")
+    path = _scenario_text(tmp_path, text + "\n[metrics.windows]\nlate = [0.5, inf]\n")
+    with pytest.raises(SchemaError, match=r"holds 50 logged sample\(s\).*one every 0.01 s"):
+        load_scenario(path)
+    fine = _scenario_text(tmp_path, text + "\n[metrics.windows]\nlate = [0.5, inf]\n", "ok.toml")
+    fine.write_text(
+        text.replace("duration = 1.0", "duration = 2.0") + "\n[metrics.windows]\nlate = [0.5, inf]\n"
+    )
+    assert load_scenario(fine).windows == {"late": (0.5, math.inf)}
+
+
+def test_minimum_window_rule():
+    from nnsmc_pin.windows import minimum_window_samples, window_samples
+
+    assert minimum_window_samples(1e-3) == 100, "the paper's 1 ms: 100 samples (0.1 s)"
+    # A 0.1 ms log: two spans of the 20 ms chattering average (2 x 201 samples) decide.
+    assert minimum_window_samples(1e-4) == 402
+    assert window_samples(0.0, math.inf, 1.0, 1e-3) == 1000, "samples k dt < duration"
+    assert window_samples(0.999, math.inf, 1.0, 1e-3) == 1
+    assert window_samples(0.9995, math.inf, 1.0, 1e-3) == 0, "after the last sample"
+    assert window_samples(2.0, 3.0, 1.0, 1e-3) == 0
+
+
+def test_duration_that_cuts_a_scenario_window_short_is_refused(capsys, work):
+    path = _scenario_text(work, LONG_SCENARIO + "\n[metrics.windows]\nlate = [0.5, inf]\n")
+    line = refused(
+        capsys,
+        ["simulate", "--scenario", path, "--controller", "pd", "--duration", "0.55", "--out", "o"],
+        work,
+        "Metric window 'late'",
+        "holds 50 logged sample(s)",
+        "fewer than the 100",
+        "lengthen --duration",
+    )
+    assert "[0.5, 0.55) s" in line
+
+
+def test_duration_that_ends_before_a_scenario_window_is_refused(capsys, work):
+    path = _scenario_text(work, LONG_SCENARIO + "\n[metrics.windows]\nlate = [0.5, inf]\n")
+    refused(
+        capsys,
+        ["compare", "--scenario", path, "--controllers", "pd", "--duration", "0.3", "--out", "o"],
+        work,
+        "Metric window 'late'",
+        "at or after the end of the run (0.3 s)",
+    )
+
+
+def _metrics_csv(path: Path) -> list[dict[str, str]]:
+    import csv
+
+    with path.open() as stream:
+        return list(csv.DictReader(stream))
+
+
+def test_a_payload_ramp_that_ends_after_the_run_reports_an_empty_window(capsys, work):
+    # ramp-waypoints' payload ramps over 8-12 s: with --duration 10 the `after` window holds one
+    # sample (9.999 s). Before: itae 0, effort 0, chatter nan. Now: NaN and a warning.
+    args = ["compare", "--scenario", "ramp-waypoints", "--controllers", "pd", "--duration", "10"]
+    assert main([*args, "--out", "res", "--engine", "auto"]) == 0
+    out = capsys.readouterr().out
+    warning = [line for line in out.splitlines() if line.startswith("warning: pd: window 'after'")]
+    assert len(warning) == 1, out
+    assert "holds 1 logged sample(s)" in warning[0] and "its metrics are NaN" in warning[0]
+    rows = _metrics_csv(work / "res" / "metrics.csv")
+    metrics = [name for name in rows[0] if "[" in name]
+    by_window = {
+        window: [r for r in rows if r["window"] == window] for window in ("whole", "before", "after")
+    }
+    assert all(math.isnan(float(r[m])) for r in by_window["after"] for m in metrics), by_window["after"]
+    assert all(
+        math.isfinite(float(r[m])) for w in ("whole", "before") for r in by_window[w] for m in metrics
+    )
+
+
+def _hand_made(samples: int, step: float | None = None):
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    t = np.arange(samples) * 1e-3
+    error = np.full((samples, 3), 0.01)
+    mass = np.zeros(samples) if step is None else np.where(t < step, 0.0, 2.0)
+    zeros = np.zeros((samples, 3))
+    return SimulationResult(
+        t,
+        error,
+        zeros,
+        zeros,
+        zeros,
+        np.ones((samples, 3)),
+        mass,
+        controller="pd",
+        dt=1e-3,
+        log_period=1e-3,
+    )
+
+
+def test_metrics_rows_report_an_empty_window_as_nan_with_a_warning():
+    from nnsmc_pin import EmptyWindowWarning
+    from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
+
+    result = _hand_made(1000, step=0.95)  # after: 50 samples
+    with pytest.warns(
+        EmptyWindowWarning, match=r"pd: window 'after' \[0.95, inf\] s holds 50"
+    ) as caught:
+        rows = metrics_rows([result])
+    assert len(caught) == 1 and caught[0].message.window == "after"
+    for row in rows:
+        values = [getattr(row, name) for name in METRICS_COLUMNS[3:]]
+        if row.window == "after":
+            assert all(math.isnan(v) for v in values), row
+        else:
+            assert all(math.isfinite(v) for v in values), row
+
+
+def test_a_run_shorter_than_the_minimum_has_no_whole_window_metrics():
+    from nnsmc_pin import EmptyWindowWarning
+    from nnsmc_pin.metrics import metrics_rows, tracking_metrics
+
+    result = _hand_made(50)
+    with pytest.warns(EmptyWindowWarning, match="'whole'.*holds 50 logged sample"):
+        rows = metrics_rows([result])
+    assert all(math.isnan(row.itae) and math.isnan(row.rmse) for row in rows)
+    with pytest.raises(ConfigurationError, match=r"holds 50 logged sample\(s\).*fewer than the 100"):
+        tracking_metrics(result)
+
+
+def test_a_sweep_point_with_an_empty_window_is_reported_and_not_ranked(tmp_path):
+    from nnsmc_pin.sweep import make_sweep, run_sweep
+    from nnsmc_pin.sweep.executors import SerialExecutor
+    from nnsmc_pin.sweep.table import controller_summary, read_table, tidy_rows, write_table
+
+    # paper-exp's step at 10 s, moved to 0.15 s of a 0.2 s run: `after` holds 49 samples (the
+    # shifted step time is 0.15 + 4e-16 s); at 0.05 s, `before` holds 51.
+    spec = make_sweep(
+        "paper-exp",
+        ["pd"],
+        duration=0.2,
+        grid={"payload_mass": [1.0], "payload_step_time": [0.05, 0.15]},
+    )
+    records = run_sweep(spec, tmp_path / "sweep", SerialExecutor()).records
+    rows = read_table(write_table(tidy_rows(records), tmp_path / "sweep", parquet=False)[0])
+    late = [r for r in rows if r["payload_step_time"] == 0.15]
+    early = [r for r in rows if r["payload_step_time"] == 0.05]
+    empty_after = [r for r in late if r["window"] == "after"]
+    assert empty_after and all(math.isnan(r["value"]) for r in empty_after)
+    assert all(
+        r["note"].startswith("empty window: [0.15, inf] s holds 49 logged sample(s)")  # t < 0.2 s
+        and "fewer than the 100 (0.1 s)" in r["note"]
+        for r in empty_after
+    ), empty_after[0]["note"]
+    empty_before = [r for r in early if r["window"] == "before"]
+    assert empty_before and all(r["note"].startswith("empty window:") for r in empty_before)
+    defined = [r for r in rows if r["note"] == ""]
+    assert defined and all(math.isfinite(r["value"]) for r in defined), "the other windows have values"
+    (after,) = controller_summary(records, "rmse", "after")
+    assert (after["runs"], after["undefined"]) == (2, 1), after
+    assert after["worst_run"].payload_step_time == 0.05, "the empty run is not the worst case"
+
+
+def test_a_sweep_duration_that_cuts_a_scenario_window_is_refused(tmp_path):
+    from nnsmc_pin.sweep import make_sweep
+
+    scenario = _scenario_text(tmp_path, LONG_SCENARIO + "\n[metrics.windows]\nlate = [0.5, inf]\n")
+    with pytest.raises(ConfigurationError, match=r"duration: metric window 'late'.*holds 20 logged"):
+        make_sweep(
+            scenario, ["pd"], duration=0.52, grid={"payload_mass": [1.0], "payload_step_time": [0.5]}
+        )
+    assert not any(p.name != "case.toml" for p in tmp_path.iterdir()), "nothing written"
+
+
+# A reference table's file: each message says what is true.
+
+
+def _table_scenario(folder: Path, file: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    text = BASE_SCENARIO.split("[reference]")[0] + f'[reference]\nkind = "table"\nfile = "{file}"\n'
+    return _scenario_text(folder, text, "table.toml")
+
+
+def test_a_missing_table_is_looked_for_in_the_scenario_folder(capsys, work):
+    scenario = _table_scenario(work / "cases", "nope.npz")
+    line = refused(
+        capsys,
+        ["simulate", "--scenario", "cases/table.toml", "--controller", "pd", "--out", "o"],
+        work,
+        "reference.file: 'nope.npz'",
+        f"{work / 'cases' / 'nope.npz'} does not exist",
+        f"a relative path is taken from the scenario's folder, {work / 'cases'}",
+    )
+    assert "working directory" not in line
+    with pytest.raises(SchemaError) as info:
+        load_scenario(scenario)
+    assert info.value.key == "reference.file"
+
+
+def test_a_table_path_that_is_a_folder_says_so(work):
+    (work / "cases" / "tables").mkdir(parents=True)
+    with pytest.raises(SchemaError, match="tables is a folder, not a table file") as info:
+        load_scenario(_table_scenario(work / "cases", "tables"))
+    assert "does not exist" not in str(info.value)
+    from nnsmc_pin import ReferenceDataError, load_reference_table
+
+    (work / "dir.csv").mkdir()
+    with pytest.raises(ReferenceDataError, match="is a folder, not a .csv or .npz file"):
+        load_reference_table(work / "dir.csv")
+
+
+@pytest.mark.parametrize("case", ["random-bytes", "pickle", "object-array", "cut-short"])
+def test_a_corrupt_table_npz_never_suggests_allow_pickle(tmp_path, case):
+    import pickle
+
+    folder = tmp_path / "cases"
+    folder.mkdir()
+    table = folder / "table.npz"
+    if case == "random-bytes":
+        table.write_bytes(np.random.default_rng(1).bytes(2048))
+    elif case == "pickle":
+        table.write_bytes(pickle.dumps({"t": [0.0, 1.0]}))
+    elif case == "object-array":
+        np.savez(table, t=np.array([0.0, None], dtype=object), q_d=np.zeros((2, 3)))
+    else:
+        np.savez(table, t=np.linspace(0.0, 1.0, 50), q_d=np.zeros((50, 3)))
+        table.write_bytes(table.read_bytes()[:300])
+    with pytest.raises(SchemaError) as info:
+        load_scenario(_table_scenario(folder, "table.npz"))
+    message = str(info.value)
+    assert "allow_pickle" not in message and "pickle.load" not in message, message
+    assert "table.npz" in message and "\n" not in message, message
+    expected = {
+        "random-bytes": "as a .npz archive: it starts with neither a zip archive's",
+        "pickle": "as a .npz archive: it starts with neither a zip archive's",
+        "object-array": "holds Python objects",
+        "cut-short": "as a .npz archive (BadZipFile",
+    }[case]
+    assert expected in message, message
+
+
+def test_a_scenario_path_that_is_a_folder_is_not_said_to_be_missing(capsys, work):
+    (work / "mine.toml").mkdir()
+    (work / "mine.toml" / "real.toml").write_text(BASE_SCENARIO)
+    line = refused(
+        capsys,
+        ["simulate", "--scenario", "mine.toml", "--controller", "pd", "--out", "o"],
+        work,
+        "'mine.toml' is a folder, not a scenario file",
+        "real.toml",
+    )
+    assert "does not exist" not in line
+
+
+def test_a_sweep_spec_path_that_is_a_folder_is_not_said_to_be_missing(work):
+    (work / "specs").mkdir()
+    with pytest.raises(ConfigurationError, match="specs' is a folder, not a sweep spec"):
+        load_sweep_spec(work / "specs")
+
+
+ENCODINGS = {
+    "utf-16": (lambda text: text.encode("utf-16"), "is UTF-16 text", "save it as UTF-8"),
+    "utf-32": (lambda text: text.encode("utf-32"), "is UTF-32 text", "save it as UTF-8"),
+    "latin-1": (
+        lambda text: text.replace('"base"', '"caf\u00e9"').encode("latin-1"),
+        "byte 0xe9 at line 1, column 12 is not UTF-8",
+        "save it as UTF-8",
+    ),
+    "binary": (
+        lambda text: bytes(range(256)) * 4,
+        "is not a text file (a NUL byte at line 1, column 1)",
+        "",
+    ),
+    "nul-inside": (lambda text: text.encode() + b"\0\0", "a NUL byte at line 14, column 1", ""),
+}
+
+
+@pytest.mark.parametrize("encoding", list(ENCODINGS))
+def test_a_scenario_file_in_another_encoding_is_one_line(capsys, work, encoding):
+    encode, first, second = ENCODINGS[encoding]
+    (work / "enc.toml").write_bytes(encode(BASE_SCENARIO))
+    refused(
+        capsys,
+        ["simulate", "--scenario", "enc.toml", "--controller", "pd", "--out", "o"],
+        work,
+        first,
+        second,
+    )
+
+
+def test_a_scenario_file_with_a_utf8_byte_order_mark_loads(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_text(BASE_SCENARIO, encoding="utf-8-sig")
+    assert load_scenario(path).duration == 0.05
+
+
+def test_a_sweep_spec_in_utf16_is_one_line(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_bytes(BASE_SWEEP.encode("utf-16"))
+    with pytest.raises(ConfigurationError, match="is UTF-16 text.*a sweep spec is UTF-8"):
+        load_sweep_spec(path)
+
+
+# The Python API's log-size check, the controllers' shape check, and animate's frame cap.
+
+
+@pytest.mark.parametrize("engine", ["python", "native", "auto"])
+def test_simulate_refuses_logs_that_do_not_fit_in_memory(engine):
+    from nnsmc_pin import simulate
+    from nnsmc_pin.controllers.registry import make_controller
+    from nnsmc_pin.model.robot import load_robot
+    from nnsmc_pin.simulation import native
+
+    if engine == "native" and not native.available():
+        pytest.skip("the compiled kernel is not built")
+    scenario = load_scenario("paper-exp")
+    controller = make_controller("nnsmc", load_robot(), scenario.dt)
+    start = time.perf_counter()
+    with pytest.raises(
+        LogSizeError, match=r"1e\+07 s run of 3 joints.*GiB, more than this machine"
+    ) as info:
+        simulate(scenario, controller, duration=1e7, engine=engine)
+    assert time.perf_counter() - start < 5.0, "refused before allocating or simulating"
+    assert info.value.estimate > info.value.available
+    assert "std::bad_alloc" not in str(info.value) and "report the case" not in str(info.value)
+
+
+WRONG_STATES = {
+    "q too short": ("q", np.zeros(2), "q must have shape (3,)", "got shape (2,)"),
+    "q a column": ("q", np.zeros((3, 1)), "q must have shape (3,)", "got shape (3, 1)"),
+    "v too long": ("v", np.zeros(4), "v must have shape (3,)", "got shape (4,)"),
+    "ref.a too short": ("ref", None, "ref.a must have shape (3,)", "got shape (2,)"),
+    "q complex": ("q", np.array([0.0, 1j, 0.0]), "q must be a real number", "complex"),
+}
+
+
+@pytest.mark.parametrize("case", list(WRONG_STATES))
+@pytest.mark.parametrize("name", sorted(__import__("nnsmc_pin").CONTROLLERS))
+def test_every_controller_refuses_a_wrongly_shaped_state(robot, name, case):
+    from nnsmc_pin import ReferenceSample
+    from nnsmc_pin.controllers.registry import make_controller
+
+    controller = make_controller(name, robot, 1e-3)
+    q = np.array([0.1, 0.3, 0.6])
+    args = {"q": q, "v": np.zeros(3), "ref": ReferenceSample(q, np.zeros(3), np.zeros(3))}
+    which, value, first, second = WRONG_STATES[case]
+    args[which] = value if which != "ref" else ReferenceSample(q, np.zeros(3), np.zeros(2))
+    with pytest.raises(StateError) as info:
+        controller.torque(0.0, args["q"], args["v"], args["ref"])
+    assert first in str(info.value) and second in str(info.value), str(info.value)
+    # A list of the right length is a state like any other; update checks tau too.
+    tau = controller.torque(
+        0.0, [0.1, 0.3, 0.6], np.zeros(3), ReferenceSample(q, np.zeros(3), np.zeros(3))
+    )
+    assert tau.shape == (3,)
+    with pytest.raises(StateError, match=r"tau must have shape \(3,\), .*got shape \(4,\)"):
+        controller.update(0.0, q, np.zeros(3), ReferenceSample(q, np.zeros(3), np.zeros(3)), np.zeros(4))
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragments"),
+    [
+        (
+            ["--fps", "1e6"],
+            [
+                "--fps 1e+06 over 40 s makes 39,999,001 frames",
+                "more than the 10,000",
+                "use --fps 249.98 or less",
+            ],
+        ),
+        (["--fps", "1e308"], ["makes 1e+300 frames"]),
+        (["--fps", "300", "--duration", "40"], ["makes 12,001 frames", "about 36 s to build"]),
+    ],
+    ids=["1e6", "1e308", "300"],
+)
+def test_animate_frame_count_is_bounded_before_simulating(capsys, work, extra, fragments):
+    refused(capsys, ["animate", *extra, "--out", "a.html"], work, *fragments)
+
+
+def test_animate_html_larger_than_the_free_disk(capsys, work, monkeypatch):
+    import shutil
+
+    from nnsmc_pin.commands import experiments
+
+    monkeypatch.setattr(experiments.shutil, "disk_usage", lambda path: shutil._ntuple_diskusage(1, 1, 1))
+    refused(
+        capsys,
+        ["animate", "--out", "a.html"],
+        work,
+        "The animation (401 frames of 3 arm(s)",
+        "free on the disk",
+    )
+
+
+@needs_proc
+def test_animate_fps_1e6_is_refused_at_once_in_a_subprocess(tmp_path):
+    process = _cli(["animate", "--fps", "1e6", "--out", "a.html"], tmp_path)
+    try:
+        out, err = process.communicate(timeout=60)  # before the fix: minutes of building
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 2, err
+    assert err.strip().splitlines() == [err.strip()] and "39,999,001 frames" in err, err
+    assert "Simulating" not in out and list(tmp_path.iterdir()) == []
+
+
+def test_animation_size_estimate_matches_a_written_file(tmp_path):
+    pytest.importorskip("meshcat")
+    from nnsmc_pin.model.robot import load_robot
+    from nnsmc_pin.visualization.animation_size import animation_frames, estimate_animation_bytes
+
+    out = tmp_path / "a.html"
+    assert (
+        main(
+            [
+                "animate",
+                "--duration",
+                "2",
+                "--fps",
+                "50",
+                "--controllers",
+                "pd",
+                "smc",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    frames = animation_frames(2.0 - 1e-3, 50.0)
+    size, _ = estimate_animation_bytes(load_robot(), frames, 2)
+    np.testing.assert_allclose(
+        size,
+        out.stat().st_size,
+        rtol=0.25,
+        err_msg="estimate of the HTML size (meshcat-version dependent)",
+    )

@@ -529,7 +529,8 @@ def test_summary_ignores_nan_scores_whatever_the_order():
         assert wins[2.0]["nnsmc"][1] == 1.0
         assert math.isnan(wins[0.0]["nnsmc"][0]), "no defined score at that mass: no median"
         text = format_summary(order, "chattering")
-        assert "NaN scores, left out of median, p90 and worst: nnsmc 1." in text
+        assert "NaN scores, left out of median, p90, worst and wins (an empty window" in text
+        assert "table.csv says why): nnsmc 1." in text
 
 
 def test_sweep_figures(tmp_path, close_figures):

@@ -4,6 +4,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS, make_
 from nnsmc_pin.exceptions import (
     ActuatorRangeError,
     ConfigurationError,
+    EmptyWindowWarning,
     GeneratedDynamicsError,
     KernelUnsupported,
     ModelLoadError,
@@ -42,6 +43,7 @@ __all__ = [
     "ActuatorRangeError",
     "CONTROLLERS",
     "ConfigurationError",
+    "EmptyWindowWarning",
     "GeneratedDynamicsError",
     "HydraulicCylinder",
     "KernelUnsupported",

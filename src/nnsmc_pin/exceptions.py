@@ -125,3 +125,23 @@ class LogSizeError(NnsmcError, ValueError):
     def __init__(self, message: str, estimate: int, available: int):
         super().__init__(message)
         self.estimate, self.available = estimate, available
+
+
+class EmptyWindowWarning(UserWarning):
+    """A metric window holds too few samples for metrics, which are reported as NaN.
+
+    The rule is :func:`nnsmc_pin.windows.minimum_window_samples`. The message names the run's
+    controller, the window, its span and the samples it holds.
+
+    Attributes:
+        controller: The run's controller.
+        window: The window's name (``whole``, ``before``, ``after`` or a scenario's own).
+        reason: The span, the samples it holds and the minimum, in words.
+    """
+
+    def __init__(self, controller: str, window: str, reason: str):
+        super().__init__(controller, window, reason)  # args that pickle back
+        self.controller, self.window, self.reason = controller, window, reason
+
+    def __str__(self) -> str:
+        return f"{self.controller}: window {self.window!r} {self.reason}."

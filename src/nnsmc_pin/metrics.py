@@ -9,12 +9,19 @@ Every metric is computed per joint, over a window ``[start, stop)`` of the run: 
 before the first payload change and after the last one (:func:`metric_windows`), or the windows a
 scenario names. TV and chattering depend on the
 sampling of the log: they are measured on the logged torque.
+
+A window that holds fewer samples than :func:`~nnsmc_pin.windows.minimum_window_samples` (100 at
+the paper's 1 ms; the rule and its reasons are in :mod:`nnsmc_pin.windows`) has no metrics:
+:func:`tracking_metrics` refuses it, and :func:`metrics_rows` reports it as NaN with an
+:class:`~nnsmc_pin.exceptions.EmptyWindowWarning`, never as a number computed from a few samples.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import os
+import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -22,13 +29,16 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, EmptyWindowWarning
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.windows import (
+    CHATTERING_WINDOW,
+    MIN_WINDOW_SAMPLES,
+    chattering_span,
+    minimum_window_samples,
+)
 
 Array = NDArray[np.float64]
-
-CHATTERING_WINDOW = 0.02
-"""Span of the moving average that separates chattering from the torque's trend [s]."""
 
 
 def _columns(values: ArrayLike) -> Array:
@@ -106,8 +116,8 @@ def chattering_index(t: ArrayLike, tau: ArrayLike, window: float = CHATTERING_WI
     t = np.asarray(t, dtype=float)
     if t.size < 2:
         return np.full(tau.shape[1], np.nan)
-    half = max(1, int(round(window / (2.0 * (t[1] - t[0])))))
-    span = 2 * half + 1
+    span = chattering_span(t[1] - t[0], window)
+    half = span // 2
     if tau.shape[0] < span:
         return np.full(tau.shape[1], np.nan)
     cumulative = np.vstack([np.zeros((1, tau.shape[1])), np.cumsum(tau, axis=0)])
@@ -137,7 +147,8 @@ def tracking_metrics(
     """All metrics of ``result`` over the samples with ``start <= t < stop`` [s].
 
     Raises:
-        ConfigurationError: The window holds no sample.
+        ConfigurationError: The window holds no sample, or fewer than
+            :func:`~nnsmc_pin.windows.minimum_window_samples` (100 at 1 ms).
     """
     mask = (result.t >= start) & (result.t < stop)
     if not mask.any():
@@ -145,6 +156,9 @@ def tracking_metrics(
             f"Metric window [{start}, {stop}) s holds no sample; the run covers "
             f"[{result.t[0]}, {result.t[-1]}] s."
         )
+    shortfall = window_shortfall(result, start, stop)
+    if shortfall is not None:
+        raise ConfigurationError(f"Metric window {shortfall}; widen it or lengthen the run.")
     t, e, tau = result.t[mask], result.error[mask], result.tau[mask]
     if "valve_saturated" in result.signals:  # hydraulic: tau always differs from the command
         saturated = result.signals["valve_saturated"][mask] > 0.0
@@ -158,6 +172,39 @@ def tracking_metrics(
         effort=effort(t, tau),
         tv=total_variation(tau),
         chattering=chattering_index(t, tau, chattering_window),
+    )
+
+
+def _log_period(result: SimulationResult) -> float | None:
+    if result.log_period > 0.0:
+        return float(result.log_period)
+    return float(result.t[1] - result.t[0]) if result.t.size > 1 else None
+
+
+def window_shortfall(result: SimulationResult, start: float = 0.0, stop: float = np.inf) -> str | None:
+    """Why the window ``[start, stop)`` [s] of ``result`` is too short for metrics, or None.
+
+    Returns:
+        ``"[start, stop] s holds N logged sample(s) ..."``: the span, the samples it holds of the
+        run and the minimum (:func:`~nnsmc_pin.windows.minimum_window_samples`), without a final
+        period; None when the window holds at least the minimum.
+    """
+    mask = (result.t >= start) & (result.t < stop)
+    samples = int(np.count_nonzero(mask))
+    period = _log_period(result)
+    needed = MIN_WINDOW_SAMPLES if period is None else minimum_window_samples(period)
+    if samples >= needed:
+        return None
+    spacing = "" if period is None else f", one every {period:g} s"
+    held = (
+        f"[{result.t[mask][0]:g}, {result.t[mask][-1]:g}] s{spacing}"
+        if samples
+        else f"none of the run's [{result.t[0]:g}, {result.t[-1]:g}] s"
+    )
+    minimum = f"{needed}" if period is None else f"{needed} ({needed * period:g} s)"
+    return (
+        f"[{start:g}, {stop:g}] s holds {samples} logged sample(s) ({held}), fewer than the "
+        f"{minimum} a metric window needs"
     )
 
 
@@ -214,21 +261,53 @@ METRICS_UNITS: dict[str, str] = {
 """SI unit of each metric; ``metrics.csv`` writes them in its header, ``rmse [rad]``."""
 
 
+def empty_windows(
+    result: SimulationResult,
+    step_time: float | None = None,
+    windows: dict[str, tuple[float, float]] | None = None,
+) -> dict[str, str]:
+    """The windows of ``result`` too short for metrics, ``name -> reason`` (:func:`window_shortfall`).
+
+    Arguments as :func:`metric_windows`. The reason ends in ``": its metrics are NaN"``.
+    """
+    found = {}
+    for window, (start, stop) in metric_windows(result, step_time, windows).items():
+        shortfall = window_shortfall(result, start, stop)
+        if shortfall is not None:
+            found[window] = f"{shortfall}: its metrics are NaN"
+    return found
+
+
 def metrics_rows(
     results: Iterable[SimulationResult],
     step_time: float | None = None,
     windows: dict[str, tuple[float, float]] | None = None,
+    warn: bool = True,
 ) -> list[MetricsRow]:
     """Tidy metric rows for several runs: by controller, then window, then joint.
+
+    A window too short for metrics (:func:`window_shortfall`) gets NaN in every metric, and an
+    :class:`~nnsmc_pin.exceptions.EmptyWindowWarning` that names it, its span and the minimum.
 
     Args:
         results: The runs; each one's ``controller`` names its rows.
         step_time: Payload change time [s] splitting the windows; each run's own by default.
         windows: Named windows replacing ``before`` and ``after``, see :func:`metric_windows`.
+        warn: Whether to warn of each empty window; a caller that reports them itself (from
+            :func:`empty_windows`) passes False.
     """
     rows: list[MetricsRow] = []
     for result in results:
+        empty = empty_windows(result, step_time, windows)
         for window, (start, stop) in metric_windows(result, step_time, windows).items():
+            if window in empty:
+                if warn:
+                    warnings.warn(
+                        EmptyWindowWarning(result.controller, window, empty[window]), stacklevel=2
+                    )
+                nan = [math.nan] * (len(METRICS_COLUMNS) - 3)
+                rows += [MetricsRow(result.controller, j + 1, window, *nan) for j in range(result.nv)]
+                continue
             values = tracking_metrics(result, start, stop)
             for joint in range(result.nv):
                 rows.append(

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import math
+import shutil
 import time
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from nnsmc_pin.commands.report import format_metrics, saturation_warnings
+from nnsmc_pin.commands.report import format_metrics, rows_and_empty_windows, saturation_warnings
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
-from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.metrics import metrics_rows, write_metrics_csv
+from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
+from nnsmc_pin.metrics import write_metrics_csv
 from nnsmc_pin.model import load_robot
 from nnsmc_pin.outputs import (
     MAX_GAINS_PER_JOINT,
@@ -22,9 +24,16 @@ from nnsmc_pin.outputs import (
     check_output_dir,
     check_output_file,
     estimate_log_bytes,
+    nearest_existing,
+    physical_memory,
     write_manifest,
 )
-from nnsmc_pin.scenario.scenario import Scenario, bundled_scenarios, late_window, load_scenario
+from nnsmc_pin.scenario.scenario import (
+    Scenario,
+    bundled_scenarios,
+    load_scenario,
+    short_metric_window,
+)
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.studies.experiment import run_comparison
 
@@ -55,6 +64,71 @@ def check_logs(
     check_log_size(estimate, what, disk)
 
 
+def _count(n: int) -> str:
+    return f"{n:,}" if n < 10**12 else f"{n:.3g}"
+
+
+def _megabytes(size: float) -> str:
+    return f"{size / 1e6:,.0f} MB" if size < 1e12 else f"{size / 1e12:.3g} TB"
+
+
+def _span(seconds: float) -> str:
+    for unit, length in (("years", 3.15e7), ("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= length:
+            return f"{seconds / length:.3g} {unit}"
+    return f"{seconds:.2g} s"
+
+
+def check_animation(
+    args: argparse.Namespace, scenario: Scenario, names: Sequence[str], out: Path
+) -> None:
+    """Refuse, before simulating, an animation with too many frames or an HTML file that won't fit.
+
+    The frame cap and the size estimate are :mod:`nnsmc_pin.visualization.animation_size`'s; the
+    file must fit on the disk of ``out`` and its building in memory.
+    """
+    from nnsmc_pin.visualization.animation_size import (
+        MAX_ANIMATION_FRAMES,
+        SECONDS_PER_ARM_FRAME,
+        animation_frames,
+        estimate_animation_bytes,
+    )
+
+    duration = args.duration or scenario.duration
+    log_period = scenario.log_period or scenario.dt
+    end = max(duration - log_period, 0.0)  # the last logged sample
+    frames = animation_frames(end, args.fps)
+    arms = len(names) * (2 if args.ghosts else 1)
+    size, memory = estimate_animation_bytes(load_robot(scenario.robot), frames, arms)
+    what = f"{frames:,} frames of {arms} arm(s) at --fps {args.fps:g}"
+    if frames > MAX_ANIMATION_FRAMES:
+        build = frames * arms * SECONDS_PER_ARM_FRAME
+        highest = math.floor((MAX_ANIMATION_FRAMES - 1) / end * 100) / 100 if end > 0 else args.fps
+        raise ConfigurationError(
+            f"--fps {args.fps:g} over {duration:g} s makes {_count(frames)} frames, more than the "
+            f"{MAX_ANIMATION_FRAMES:,} an animation may have (about {_span(build)} to build and "
+            f"{_megabytes(size)} of HTML); use --fps {highest:g} or less, or a shorter --duration."
+        )
+    available = physical_memory()
+    if available is not None and memory > available:
+        raise LogSizeError(
+            f"Building the animation ({what}) would take about {memory / 2**30:.3g} GiB, more than "
+            f"this machine's {available / 2**30:.3g} GiB of memory; lower --fps or --duration.",
+            memory,
+            available,
+        )
+    where = nearest_existing(out.parent)
+    free = shutil.disk_usage(where).free
+    if size > free:
+        raise LogSizeError(
+            f"The animation ({what}) would take about {size / 1e6:,.0f} MB, but only "
+            f"{free / 1e6:,.0f} MB are free on the disk of {str(where)!r}; lower --fps or "
+            "--duration, or pass an --out on a larger disk.",
+            size,
+            free,
+        )
+
+
 def run_and_save(
     args: argparse.Namespace,
     scenario: Scenario,
@@ -67,11 +141,10 @@ def run_and_save(
     check_no_overwrite(out, args.command, files, names, args.force)
     check_logs(args, scenario, names, out)
     duration = args.duration or scenario.duration
-    late = late_window(scenario.windows, duration)
-    if late is not None:
+    short = short_metric_window(scenario.windows, duration, scenario.log_period or scenario.dt)
+    if short is not None:
         raise ConfigurationError(
-            f"Metric window {late[0]!r} of scenario {scenario.name!r} {late[1][:-1]}; lengthen "
-            "--duration."
+            f"Metric window {short[0]!r} of scenario {scenario.name!r} {short[1]}; lengthen --duration."
         )
     print(
         f"Simulating {', '.join(names)} on {scenario.name} ({duration:g} s, engine {args.engine})",
@@ -98,12 +171,12 @@ def run_and_save(
     for name, result in results.items():
         result.save_npz(out / f"{name}.npz")
         args.written.append(f"{name}.npz")
-    rows = metrics_rows(results.values(), windows=scenario.windows)
+    rows, empty = rows_and_empty_windows(results.values(), scenario.windows)
     write_metrics_csv(rows, out / "metrics.csv")
     args.written.append("metrics.csv")
     print(f"Scenario {scenario.name}: {scenario.description}")
     print(format_metrics(rows))
-    for line in saturation_warnings(results.values()):
+    for line in [*empty, *saturation_warnings(results.values())]:
         print(line)
     print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
     return results
@@ -167,6 +240,7 @@ def animate_command(args: argparse.Namespace) -> int:
     scenario = with_dynamics(load_scenario(args.scenario), args)
     names = args.controllers or ["pd", "smc", "nnsmc"]
     check_logs(args, scenario, names, None)
+    check_animation(args, scenario, names, out)
     print(f"Simulating {', '.join(names)} on {scenario.name} (engine {args.engine})", flush=True)
     results = list(run_comparison(scenario, names, args.duration, args.engine).values())
     tracks = [ArmTrack.from_result(result) for result in results]

@@ -7,7 +7,8 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from nnsmc_pin.metrics import MetricsRow
+from nnsmc_pin.exceptions import EmptyWindowWarning
+from nnsmc_pin.metrics import MetricsRow, empty_windows, metrics_rows
 from nnsmc_pin.simulation.result import SimulationResult
 
 
@@ -42,3 +43,19 @@ def saturation_warnings(results: Iterable[SimulationResult]) -> list[str]:
             )
             lines.append(f"warning: {result.controller} saturated its actuators: {joints}")
     return lines
+
+
+def rows_and_empty_windows(
+    results: Iterable[SimulationResult], windows: dict[str, tuple[float, float]] | None = None
+) -> tuple[list[MetricsRow], list[str]]:
+    """The metric rows of ``results``, and one warning line per window too short for metrics.
+
+    Such a window's rows are NaN (:func:`~nnsmc_pin.metrics.metrics_rows`); the lines say why.
+    """
+    results = list(results)
+    lines = [
+        f"warning: {EmptyWindowWarning(result.controller, window, reason)}"
+        for result in results
+        for window, reason in empty_windows(result, windows=windows).items()
+    ]
+    return metrics_rows(results, windows=windows, warn=False), lines

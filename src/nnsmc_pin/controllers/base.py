@@ -9,19 +9,71 @@ controllers). The simulator calls, at every sample ``k``::
     controller.update(t_k, q_k, v_k, ref_k, tau_k)   # skipped when the weights are frozen
 
 so it can log :meth:`Controller.adapted_gains` at each step and tests can freeze the adaptation.
+
+Every subclass's ``torque`` and ``update`` check the shapes of their arguments in one place, here
+(:meth:`Controller.__init_subclass__`): a ``q`` of the wrong shape raises
+:class:`~nnsmc_pin.exceptions.StateError` naming the expected and the actual shape, for every
+controller, instead of a broadcasting error deep in its law or in Pinocchio.
 """
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.exceptions import ConfigurationError, StateError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.trajectory import ReferenceSample
-from nnsmc_pin.validation import check_scalar, positive_time
+from nnsmc_pin.validation import check_scalar, finite_array, positive_time
+
+Method = TypeVar("Method", bound=Callable[..., Any])
+
+
+def _joint_vector(value: Any, name: str, nv: int, scalar: bool = False) -> Any:
+    """``value`` itself when it is a float array of shape (nv,), else checked and converted.
+
+    With ``scalar``, a number stands for every joint (a reference's ``v`` or ``a`` of 0).
+    """
+    if isinstance(value, np.ndarray) and value.shape == (nv,) and value.dtype == np.float64:
+        return value  # the simulator's case, at every step: no copy, no finiteness scan
+    array = np.asarray(value)
+    if scalar and array.ndim == 0 and array.dtype.kind in "biuf":
+        return np.full(nv, float(array))
+    if array.dtype.kind in "biuf" and array.shape != (nv,):
+        raise StateError(
+            f"{name} must have shape ({nv},), one value per joint of the controller's model, got "
+            f"shape {array.shape}: {array}."
+        )
+    return finite_array(value, name, (nv,)) if array.dtype.kind not in "biuf" else array.astype(float)
+
+
+def _checked_state(method: Method) -> Method:
+    """Wrap ``torque`` or ``update`` so that ``q``, ``v``, the reference (and ``tau``) are checked."""
+
+    @functools.wraps(method)
+    def checked(self: Controller, t: float, q: Any, v: Any, ref: Any, *rest: Any, **named: Any) -> Any:
+        nv = self.robot.nv
+        q, v = _joint_vector(q, "q", nv), _joint_vector(v, "v", nv)
+        if not isinstance(ref, tuple) or len(ref) != 3:
+            raise StateError(
+                f"ref must be a ReferenceSample(q, v, a), each of shape ({nv},) or a number for "
+                f"every joint, got {type(ref).__name__}."
+            )
+        fields = tuple(_joint_vector(x, f"ref.{n}", nv, scalar=True) for x, n in zip(ref, "qva"))
+        if any(checked is not given for checked, given in zip(fields, ref)):
+            ref = ReferenceSample(*fields)
+        rest = tuple(_joint_vector(x, "tau", nv) for x in rest)
+        if "tau" in named:
+            named["tau"] = _joint_vector(named["tau"], "tau", nv)
+        return method(self, t, q, v, ref, *rest, **named)
+
+    checked.__wrapped_checked__ = True  # type: ignore[attr-defined]
+    return checked  # type: ignore[return-value]
 
 
 class Controller(ABC):
@@ -44,6 +96,14 @@ class Controller(ABC):
     side jumps there and the integrator must restart. A fixed-gain law declares False: its torque is
     continuous in time between and across the instants. A class attribute; a controller that does
     not declare it is taken to jump."""
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Check the shapes of the state given to the subclass's own ``torque`` and ``update``."""
+        super().__init_subclass__(**kwargs)
+        for name in ("torque", "update"):
+            method = cls.__dict__.get(name)
+            if callable(method) and not getattr(method, "__wrapped_checked__", False):
+                setattr(cls, name, _checked_state(method))
 
     def __init__(self, robot: RobotModel, dt: float):
         self.robot = robot
@@ -71,6 +131,10 @@ class Controller(ABC):
     def adapted_gains(self) -> dict[str, NDArray[np.float64]]:
         """Current online-adapted weights, by name, each of shape (nv,); empty if none."""
         return {}
+
+
+# The base's no-op update too: a fixed-gain law's update is called with the same arguments.
+Controller.update = _checked_state(Controller.update)  # type: ignore[method-assign]
 
 
 def gain_vector(value: ArrayLike, name: str, n: int, allow_zero: bool = False) -> NDArray[np.float64]:

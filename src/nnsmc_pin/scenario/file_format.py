@@ -264,7 +264,8 @@ SCENARIO_SCHEMA = Table(
                         OpenTable(
                             Kind("[start, stop]", _window),
                             describe="window",
-                            doc="Named windows `name = [start, stop]` [s]; `stop` may be `inf`.",
+                            doc="Named windows `name = [start, stop]` [s]; `stop` may be `inf`. "
+                            "Each must hold at least 100 logged samples of the run (0.1 s at 1 ms).",
                         ),
                         None,
                         "s",

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import os
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.resources import scenario_dir
-from nnsmc_pin.schema import Source
+from nnsmc_pin.schema import Source, read_toml_file
 
 
 def bundled_scenarios() -> list[str]:
@@ -41,19 +40,27 @@ def scenario_path(name_or_path: str | os.PathLike[str]) -> Path:
             "is a path ending in .toml."
         )
     path = Path(name_or_path)
+    if path.is_dir():
+        inside = sorted(p.name for p in path.glob("*.toml"))
+        files = f"one of the .toml files in it ({', '.join(inside[:5])})" if inside else "a .toml file"
+        raise ConfigurationError(
+            f"{str(path)!r} is a folder, not a scenario file: pass the path of {files}, or a "
+            f"bundled name {bundled_scenarios()}."
+        )
     if not path.is_file():
         raise ConfigurationError(f"No scenario file {str(path)!r}: it does not exist.")
     return path
 
 
-def read_toml(path: Path) -> tuple[dict[str, Any], Source]:
+def read_toml(path: Path, what: str = "scenario file") -> tuple[dict[str, Any], Source]:
     """Parse a TOML file; its tables and the :class:`Source` that locates errors in it.
 
+    Args:
+        path: The file.
+        what: What it is, for the messages: ``"scenario file"``, ``"sweep spec"``.
+
     Raises:
-        ConfigurationError: Unreadable or invalid TOML.
+        ConfigurationError: A folder, an unreadable file, not UTF-8 text (UTF-16, Latin-1, binary),
+            or invalid TOML; see :func:`nnsmc_pin.schema.toml_text`.
     """
-    try:
-        text_ = path.read_text(encoding="utf-8")
-        return tomllib.loads(text_), Source(path, text_)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as e:
-        raise ConfigurationError(f"{path}: not a readable TOML file: {e}.") from e
+    return read_toml_file(path, what)

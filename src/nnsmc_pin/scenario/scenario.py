@@ -34,6 +34,7 @@ from nnsmc_pin.scenario.files import bundled_scenarios, read_toml, scenario_path
 from nnsmc_pin.scenario.gain_tables import constructor_options, gain_options
 from nnsmc_pin.schema import Source, validate
 from nnsmc_pin.trajectory import SinusoidalReference, SplineReference, load_reference_table
+from nnsmc_pin.windows import short_window
 
 __all__ = [
     "SCENARIO_SCHEMA",
@@ -41,11 +42,11 @@ __all__ = [
     "Reference",
     "Scenario",
     "bundled_scenarios",
-    "late_window",
     "load_scenario",
     "parse_scenario",
     "read_toml",
     "scenario_path",
+    "short_metric_window",
 ]
 
 Reference = SinusoidalReference | SplineReference
@@ -216,9 +217,9 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
             "whole",
             "is the built-in window of the whole run; name yours otherwise.",
         )
-    late = late_window(windows, duration)
-    if late is not None:
-        raise source.error(("metrics", "windows"), *late)
+    short = short_metric_window(windows, duration, values["log_period"] or dt)
+    if short is not None:
+        raise source.error(("metrics", "windows"), short[0], f"{short[1]}; widen it.")
     if values["integrator"] is not None:
         try:
             integrator_from_table(data["integrator"], source).check_period(dt)
@@ -286,16 +287,22 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     )
 
 
-def late_window(
-    windows: dict[str, tuple[float, float]] | None, duration: float
+def short_metric_window(
+    windows: dict[str, tuple[float, float]] | None, duration: float, period: float
 ) -> tuple[str, str] | None:
-    """The first metric window that starts at or after the end of a ``duration`` [s] run.
+    """The first metric window too short for metrics in a ``duration`` [s] run logged every ``period``.
 
-    Returns ``(name, reason)``, or None when every window starts inside the run.
+    A window that starts at or after the end of the run, or holds fewer samples than
+    :func:`nnsmc_pin.windows.minimum_window_samples` (100 at the paper's 1 ms), is too short.
+
+    Returns:
+        ``(name, reason)``, the reason a sentence without its final period; None when every window
+        holds enough samples.
     """
-    for name, (start, _) in (windows or {}).items():
-        if start >= duration:
-            return name, f"starts at {start} s, at or after the end of the run ({duration} s)."
+    for name, (start, stop) in (windows or {}).items():
+        reason = short_window(start, stop, duration, period)
+        if reason is not None:
+            return name, reason
     return None
 
 
@@ -319,7 +326,22 @@ def _reference(values: dict[str, Any], n: int, path: Path, source: Source, joint
                 )
             return SplineReference.from_waypoints(values["times"], np.deg2rad(positions))
         file = Path(values["file"])
-        return load_reference_table(file if file.is_absolute() else path.parent / file, n)
+        resolved = file if file.is_absolute() else path.parent / file
+        if not resolved.is_file():
+            what = "is a folder, not a table file" if resolved.is_dir() else "does not exist"
+            relative = (
+                ""
+                if file.is_absolute()
+                else "; a relative path is taken from the scenario's folder, "
+                + (str(path.parent.resolve()) if source.path else "the working directory")
+            )
+            raise source.error(
+                ("reference",),
+                "file",
+                f"{values['file']!r}: {resolved.resolve()} {what}{relative}; write a .csv "
+                "(columns t, q1..qn) or a .npz (arrays t, q_d) there, or fix the path.",
+            )
+        return load_reference_table(resolved, n)
     except NnsmcError as e:
         if getattr(e, "key", None):
             raise

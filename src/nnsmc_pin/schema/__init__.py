@@ -16,7 +16,7 @@ dependency.
 from nnsmc_pin.schema.checking import check_value, validate
 from nnsmc_pin.schema.documentation import markdown
 from nnsmc_pin.schema.kinds import Invalid, Kind, array, choice, flag, integer, number, text
-from nnsmc_pin.schema.source import Source, closest
+from nnsmc_pin.schema.source import Source, closest, read_toml_file, toml_text
 from nnsmc_pin.schema.tables import REQUIRED, Key, OpenTable, Table, Variant
 
 __all__ = [
@@ -36,6 +36,8 @@ __all__ = [
     "integer",
     "markdown",
     "number",
+    "read_toml_file",
     "text",
+    "toml_text",
     "validate",
 ]

@@ -19,7 +19,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.measurement import MeasurementModel
-from nnsmc_pin.scenario.scenario import Scenario
+from nnsmc_pin.scenario.scenario import Scenario, short_metric_window
 from nnsmc_pin.schema import validate
 from nnsmc_pin.sweep.axes import AXES, HYDRAULIC_AXES, check_axis
 from nnsmc_pin.sweep.controller_entry import ControllerEntry
@@ -222,6 +222,13 @@ def _validate(spec: SweepSpec) -> None:
         raise ConfigurationError(
             f"grid.payload_step_time: steps {late} s are not before the end of the run "
             f"(duration = {spec.duration} s)."
+        )
+    scenario = spec.scenario
+    short = short_metric_window(scenario.windows, spec.duration, scenario.log_period or scenario.dt)
+    if short is not None:
+        raise ConfigurationError(
+            f"duration: metric window {short[0]!r} of scenario {scenario.name!r} {short[1]} "
+            f"(duration = {spec.duration} s); lengthen duration or change the window."
         )
     payload = spec.scenario.payload
     if float(payload.masses.max()) == 0.0 and any(m != 0.0 for m in spec.grid["payload_mass"]):

@@ -16,7 +16,7 @@ from typing import NamedTuple
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import SimulationDivergedError
-from nnsmc_pin.metrics import METRICS_COLUMNS, metrics_rows
+from nnsmc_pin.metrics import METRICS_COLUMNS, empty_windows, metrics_rows
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.plant import Plant
@@ -168,12 +168,16 @@ def _finished_record(
     extra: float,
     windows: dict[str, tuple[float, float]] | None = None,
 ) -> RunRecord:
-    # The windows of compare: from the logged payload (a ramp's end) or the scenario's own.
-    rows = metrics_rows([result], windows=windows)
+    # The windows of compare: from the logged payload (a ramp's end) or the scenario's own. A
+    # window too short for metrics has NaN values; the record says why, for table.csv.
+    rows = metrics_rows([result], windows=windows, warn=False)
+    empty = tuple(empty_windows(result, windows=windows).items())
     metrics = tuple(
         (row.joint, row.window, name, float(getattr(row, name))) for row in rows for name in METRIC_NAMES
     )
-    return RunRecord(run, "ok", metrics=metrics, wall_time=extra + time.perf_counter() - start)
+    return RunRecord(
+        run, "ok", metrics=metrics, wall_time=extra + time.perf_counter() - start, empty_windows=empty
+    )
 
 
 def _failed_record(run: SweepRun, error: Exception, wall_time: float) -> RunRecord:

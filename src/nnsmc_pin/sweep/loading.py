@@ -29,6 +29,8 @@ def resolve_spec_path(name_or_path: str | os.PathLike[str]) -> Path:
     path = Path(name_or_path)
     if path.is_file():
         return path
+    if path.is_dir():
+        raise ConfigurationError(f"{str(path)!r} is a folder, not a sweep spec: pass a .toml file.")
     bundled = scenario_dir() / f"{name_or_path}.toml"
     if bundled.is_file():
         return bundled
@@ -46,7 +48,7 @@ def load_sweep_spec(name_or_path: str | os.PathLike[str]) -> SweepSpec:
             the offending key.
     """
     path = resolve_spec_path(name_or_path)
-    data, source = read_toml(path)
+    data, source = read_toml(path, "sweep spec")
     return parse_sweep_spec(data, path, source)
 
 

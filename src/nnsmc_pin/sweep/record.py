@@ -29,6 +29,8 @@ class RunRecord:
         diverged_time: Simulated time of the first bad sample [s], for a diverged run.
         metrics: ``(joint, window, metric, value)`` rows, joint 1-based; empty unless ``ok``.
         wall_time: Seconds of computation (not part of the table, which must be reproducible).
+        empty_windows: ``(window, reason)`` of each window too short for metrics
+            (:func:`nnsmc_pin.windows.minimum_window_samples`), whose values are NaN.
     """
 
     run: SweepRun
@@ -37,6 +39,7 @@ class RunRecord:
     diverged_time: float | None = None
     metrics: tuple[tuple[int, str, str, float], ...] = field(default=())
     wall_time: float = 0.0
+    empty_windows: tuple[tuple[str, str], ...] = field(default=())
 
     def to_json(self) -> str:
         """Serialize; floats round-trip exactly (``repr``), NaN as ``NaN``."""
@@ -49,6 +52,7 @@ class RunRecord:
                 "diverged_time": self.diverged_time,
                 "metrics": [list(row) for row in self.metrics],
                 "wall_time": self.wall_time,
+                "empty_windows": [list(pair) for pair in self.empty_windows],
             },
             indent=1,
         )
@@ -64,6 +68,8 @@ class RunRecord:
             diverged_time=data["diverged_time"],
             metrics=tuple((int(j), str(w), str(m), float(v)) for j, w, m, v in data["metrics"]),
             wall_time=float(data["wall_time"]),
+            # Records written before empty windows were reported have none.
+            empty_windows=tuple((str(w), str(r)) for w, r in data.get("empty_windows", [])),
         )
 
 

@@ -2,7 +2,9 @@
 
 One row per run x joint x window x metric (:data:`TABLE_COLUMNS`), the run's parameters as
 columns; a run that diverged or failed has a single row with an empty metric and a NaN value.
-Units are SI, as in :mod:`nnsmc_pin.metrics`.
+A window too short for metrics (:func:`nnsmc_pin.windows.minimum_window_samples`) has NaN values
+and, in ``note``, ``empty window:`` and why; it scores NaN, so it is never ranked. Units are SI, as
+in :mod:`nnsmc_pin.metrics`.
 
 Summaries rank runs by one *score* per run: a metric of one window combined over the joints
 (:data:`JOINT_COMBINATION`): for RMSE the root-sum-square, i.e. the RMS of the error vector's norm.
@@ -53,8 +55,8 @@ RUN_COLUMNS: tuple[str, ...] = (
     "diverged_time",
 )
 """The run's columns, repeated on each of its rows."""
-TABLE_COLUMNS: tuple[str, ...] = (*RUN_COLUMNS, "joint", "window", "metric", "value")
-"""Columns of ``table.csv``, in order."""
+TABLE_COLUMNS: tuple[str, ...] = (*RUN_COLUMNS, "joint", "window", "metric", "value", "note")
+"""Columns of ``table.csv``, in order. ``note`` is empty, or says why a value is NaN."""
 
 JOINT_COMBINATION = {
     "rmse": "rss",
@@ -81,10 +83,21 @@ def tidy_rows(records: Sequence[RunRecord]) -> list[Row]:
             "diverged_time": record.diverged_time,
         }
         if record.status != "ok":
-            rows.append({**run, "joint": None, "window": "", "metric": "", "value": math.nan})
+            failed = {"joint": None, "window": "", "metric": "", "value": math.nan, "note": ""}
+            rows.append({**run, **failed})
             continue
+        notes = {window: f"empty window: {reason}" for window, reason in record.empty_windows}
         for joint, window, metric, value in record.metrics:
-            rows.append({**run, "joint": joint, "window": window, "metric": metric, "value": value})
+            rows.append(
+                {
+                    **run,
+                    "joint": joint,
+                    "window": window,
+                    "metric": metric,
+                    "value": value,
+                    "note": notes.get(window, ""),
+                }
+            )
     return rows
 
 
@@ -271,7 +284,10 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
         )
     undefined = [f"{row['controller']} {row['undefined']}" for row in summary if row["undefined"]]
     if undefined:
-        lines.append(f"NaN scores, left out of median, p90 and worst: {', '.join(undefined)}.")
+        lines.append(
+            "NaN scores, left out of median, p90, worst and wins (an empty window; the note "
+            f"column of table.csv says why): {', '.join(undefined)}."
+        )
     for axis in ("payload_mass", "mass_scale", "friction_scale", "position_noise", *HYDRAULIC_AXES):
         table = wins_by(records, axis, metric, window)
         if len(table) < 2 and axis != "payload_mass":

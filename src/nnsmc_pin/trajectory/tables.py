@@ -6,6 +6,7 @@ import csv
 import math
 import re
 import zipfile
+import zlib
 from collections.abc import Callable
 from os import PathLike
 from pathlib import Path
@@ -65,10 +66,18 @@ def load_reference_table(path: str | PathLike[str], dof: int | None = None) -> S
             f"Reference table {str(file)!r} has the extension {suffix or '(none)'!r}: write it as "
             "a .csv (columns t, q1..qn) or a .npz (arrays t, q_d)."
         )
+    if file.is_dir():
+        raise ReferenceDataError(
+            f"Reference table {str(file)!r} is a folder, not a .csv or .npz file; pass the file's path."
+        )
     if not file.is_file():
+        relative = (
+            ""
+            if file.is_absolute()
+            else f" (a relative path is taken from the working directory, {Path.cwd()})"
+        )
         raise ReferenceFileNotFoundError(
-            f"Reference table {str(file)!r} does not exist; check the path (a relative path is "
-            f"taken from the working directory, {Path.cwd()})."
+            f"Reference table {str(file)!r} does not exist; check the path{relative}."
         )
     samples = _read_npz(file) if suffix == ".npz" else _read_csv(file)
     joints = samples.q.shape[-1] if samples.q.ndim == 2 else None
@@ -83,12 +92,32 @@ def load_reference_table(path: str | PathLike[str], dof: int | None = None) -> S
         raise ReferenceDataError(f"Reference table {str(file)!r}: {e}") from e
 
 
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+"""The first bytes of a zip archive (an .npz), or of an empty one."""
+_NPY_MAGIC = b"\x93NUMPY"
+"""The first bytes of an .npy file (one array)."""
+
+
 def _read_npz(file: Path) -> _TableSamples:
     how = "write it with numpy.savez(path, t=..., q_d=...)"
     try:
+        with file.open("rb") as stream:
+            head = stream.read(6)
+    except OSError as e:
+        raise ReferenceDataError(f"Could not read {str(file)!r} ({e.strerror or e}); {how}.") from e
+    if not head.startswith(_ZIP_MAGIC) and head != _NPY_MAGIC:
+        # numpy would take such bytes for a pickle and suggest allow_pickle=True: never that.
+        raise ReferenceDataError(
+            f"Could not read reference table {str(file)!r} as a .npz archive: it starts with neither "
+            f"a zip archive's nor an .npy file's header (another kind of file, or corrupt); {how}."
+        )
+    try:
         archive = np.load(file, allow_pickle=False)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
-        raise ReferenceDataError(f"Could not read {str(file)!r} as a .npz archive ({e}); {how}.") from e
+        raise ReferenceDataError(
+            f"Could not read reference table {str(file)!r} as a .npz archive ({_numpy_reason(e)}); "
+            f"it may be cut short or corrupt; {how}."
+        ) from e
     if not isinstance(archive, np.lib.npyio.NpzFile):
         raise ReferenceDataError(f"{str(file)!r} holds a single array, not a .npz archive; {how}.")
     with archive:
@@ -104,11 +133,19 @@ def _read_npz(file: Path) -> _TableSamples:
         for key in archive.files:
             try:
                 arrays[key] = archive[key]
-            except (OSError, ValueError, zipfile.BadZipFile) as e:
+            except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as e:
                 raise ReferenceDataError(
-                    f"Could not read array {key!r} of {str(file)!r} ({e}); {how}."
+                    f"Could not read array {key!r} of reference table {str(file)!r} "
+                    f"({_numpy_reason(e)}); {how}."
                 ) from e
     return _TableSamples(arrays["t"], arrays["q_d"], arrays["v_d"], arrays["a_d"])  # type: ignore[arg-type]
+
+
+def _numpy_reason(error: BaseException) -> str:
+    """The reason numpy gives, without its advice to load pickles (which could run code)."""
+    if "pickle" in str(error):
+        return "it holds Python objects (pickled or dtype object), not numbers"
+    return f"{type(error).__name__}: {error}"
 
 
 def _read_csv(file: Path) -> _TableSamples:

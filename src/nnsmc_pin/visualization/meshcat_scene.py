@@ -22,6 +22,7 @@ from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.validation import check_scalar
+from nnsmc_pin.visualization.animation_size import MAX_ANIMATION_FRAMES, animation_frames
 
 Color = tuple[float, float, float, float]
 
@@ -192,12 +193,23 @@ class MeshcatScene:
 
         Returns:
             The number of animation frames.
+
+        Raises:
+            ConfigurationError: No track, or more than
+                :data:`~nnsmc_pin.visualization.animation_size.MAX_ANIMATION_FRAMES` frames.
         """
         fps = check_scalar(fps, "fps", positive=True, unit="1/s", what="positive")
         if not tracks:
             raise ConfigurationError("animate needs at least one ArmTrack.")
-        end = min(track.t[-1] for track in tracks)
-        times = np.arange(0.0, end + 0.5 / fps, 1.0 / fps)
+        end = float(min(track.t[-1] for track in tracks))
+        frames = animation_frames(end, fps)
+        if frames > MAX_ANIMATION_FRAMES:
+            raise ConfigurationError(
+                f"fps = {fps:g} over {end:g} s makes {frames:,} frames, more than the "
+                f"{MAX_ANIMATION_FRAMES:,} an animation may have; use fps <= "
+                f"{(MAX_ANIMATION_FRAMES - 1) / end:.4g} or animate a shorter run."
+            )
+        times = np.arange(frames) / fps
         geometry = self._meshcat.geometry
         animated: list[tuple[str, ArmTrack, NDArray[np.float64]]] = []
         ref_q = None if reference is None else reference.sampled(times)

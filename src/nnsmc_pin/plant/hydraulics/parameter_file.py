@@ -12,7 +12,6 @@ A scenario points to a parameter file and may override single values in its ``[h
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -30,12 +29,12 @@ from nnsmc_pin.schema import (
     REQUIRED,
     Key,
     OpenTable,
-    Source,
     Table,
     Variant,
     choice,
     integer,
     number,
+    read_toml_file,
     text,
     validate,
 )
@@ -155,14 +154,12 @@ def load_hydraulic_parameters(path: str | os.PathLike[str] | None = None) -> Hyd
     """
     file = BUNDLED_PARAMETERS if path is None or str(path) == "bench" else Path(path)
     try:
-        body = file.read_text(encoding="utf-8")
-        data = tomllib.loads(body)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as e:
+        data, source = read_toml_file(file, "hydraulic parameter file")
+    except ConfigurationError as e:
         raise ConfigurationError(
-            f"{file}: not a readable hydraulic parameter TOML: {e}. Pass 'bench' for the bundled "
-            "parameters or the path of a file in that format."
+            f"{e} Pass 'bench' for the bundled parameters or the path of a file in that format."
         ) from e
-    values = validate(data, HYDRAULICS_SCHEMA, Source(file, body))
+    values = validate(data, HYDRAULICS_SCHEMA, source)
     return parameters_from_values(values, str(file))
 
 
