@@ -11,6 +11,8 @@ Sections:
     4. Python API.
     5. Ctrl-C and ``kill -9`` (subprocesses).
     6. Scenario files and sweep specs (added with the schema validation).
+    7. Metric windows too short for metrics, table files, encodings, log sizes of the Python API,
+       controllers' state shapes, and animate's frame cap (issue 19).
 
 The command line runs in-process (``nnsmc_pin.cli.main``), except in section 5.
 """
@@ -1245,3 +1247,21 @@ def test_animation_size_estimate_matches_a_written_file(tmp_path):
         rtol=0.25,
         err_msg="estimate of the HTML size (meshcat-version dependent)",
     )
+
+
+def test_a_run_shorter_than_the_minimum_prints_nan_and_a_warning(capsys, work):
+    assert main(["simulate", "--scenario", "paper-exp", "--controller", "pd", "--duration", "0.05"]) == 0
+    out = capsys.readouterr().out
+    assert "warning: pd: window 'whole' [0, inf] s holds 50 logged sample(s)" in out, out
+    rows = _metrics_csv(work / "results" / "simulate-pd" / "metrics.csv")
+    assert rows and all(math.isnan(float(value)) for r in rows for k, value in r.items() if "[" in k)
+
+
+def test_a_hydraulic_parameter_file_in_utf16_is_one_line(tmp_path):
+    from nnsmc_pin.plant.hydraulics.parameter_file import BUNDLED_PARAMETERS, load_hydraulic_parameters
+
+    path = tmp_path / "bench.toml"
+    path.write_bytes(BUNDLED_PARAMETERS.read_text(encoding="utf-8").encode("utf-16"))
+    with pytest.raises(ConfigurationError, match="is UTF-16 text.*Pass 'bench'") as info:
+        load_hydraulic_parameters(path)
+    assert "\n" not in str(info.value)
