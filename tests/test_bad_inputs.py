@@ -134,7 +134,7 @@ def test_compare_robot_named_like_an_existing_folder_is_the_robot(capsys, work, 
 
     seen = {}
 
-    def fake_run(args, scenario, names, out, figures=()):
+    def fake_run(args, scenario, names, out, figures=(), saved=None):
         seen.update(robot=scenario.robot, out=out)
         raise KeyboardInterrupt  # stop before simulating
 
@@ -529,6 +529,7 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
     process = _cli(args, tmp_path)
     try:
         _wait_for_line(process, "Simulating nnsmc")
+        figure_processes = _descendants(process.pid)  # started before the simulation
         time.sleep(0.5)
         os.killpg(process.pid, signal.SIGINT)
         _, err = process.communicate(timeout=60)
@@ -536,6 +537,30 @@ def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
         if process.poll() is None:
             process.kill()
     assert process.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
+    assert not (tmp_path / "out").exists()
+    assert figure_processes, "compare starts its figure processes before it simulates"
+    assert not _alive(figure_processes), "figure processes outlived the interrupted compare"
+
+
+@needs_proc
+def test_ctrl_c_on_a_native_compare_is_one_line_and_writes_nothing(tmp_path):
+    """The kernel hears Ctrl-C during a run (it checks every 32 periods), not after it: a 400 s
+    super-twisting run takes tens of seconds, and the command exits 130 at once (0.11-0.15 s
+    measured; not asserted, timings are not tests here)."""
+    args = ["compare", "--controllers", "super_twisting", "--duration", "400", "--out", "out"]
+    process = _cli(args, tmp_path)
+    try:
+        _wait_for_line(process, "Simulating super_twisting")
+        time.sleep(1.0)
+        os.killpg(process.pid, signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err  # not -6: no kernel thread outlives the interpreter
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
@@ -765,6 +790,115 @@ def test_sweep_payload_axes_need_a_profile_to_scale(tmp_path):
     path.write_text(f'scenario = "{scenario}"\n[grid]\npayload_mass = [1.0]\n')
     with pytest.raises(ConfigurationError, match="carries none"):
         load_sweep_spec(path)
+
+
+@needs_proc
+def test_kill_9_of_a_process_with_a_meshcat_viewer_leaves_no_server_behind(tmp_path):
+    pytest.importorskip("meshcat")
+    script = (
+        "import meshcat, os, time\n"
+        "from nnsmc_pin.visualization.meshcat_scene import local_viewer\n"
+        "viewer = local_viewer(meshcat)\n"
+        "print('children', *os.popen(f'pgrep -P {os.getpid()}').read().split(), flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    process = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, start_new_session=True
+    )
+    try:
+        line = process.stdout.readline()  # type: ignore[union-attr]
+        assert line.startswith("children"), line
+        servers = {int(pid) for pid in line.split()[1:]}
+        assert servers, "no meshcat server was started"
+        process.kill()
+        process.wait(timeout=10)
+        deadline = time.monotonic() + 5
+        while _alive(servers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        left = _alive(servers)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert not left, "the meshcat server outlived its parent's kill -9"
+
+
+# --- Issue 19 §1: an output folder holds exactly what its manifest says -------------------------
+
+
+def test_a_rerun_with_fewer_controllers_leaves_no_file_of_the_first_run(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["compare", "--duration", "1", "--out", str(out)]) == 0
+    first = json.loads((out / MANIFEST).read_text())["files"]
+    assert {"nnsmc.npz", "pdg.npz", "fig09_gains.png", "fig10_slopes.png"} <= set(first)
+    assert main(["compare", "--duration", "1", "--controllers", "pd", "smc", "--out", str(out)]) == 0
+    second = json.loads((out / MANIFEST).read_text())["files"]
+    on_disk = {path.name for path in out.iterdir()} - {MANIFEST}
+    assert on_disk == set(second), (on_disk, second)
+    assert not {"nnsmc.npz", "pdg.npz", "fig09_gains.png", "fig10_slopes.png"} & on_disk
+
+
+def test_every_npz_records_the_command_that_wrote_it(tmp_path, capsys):
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    out = tmp_path / "out"
+    assert main(["simulate", "--controller", "smc", "--duration", "0.5", "--out", str(out)]) == 0
+    manifest = SimulationResult.load_npz(out / "smc.npz").manifest
+    assert manifest["command"] == "simulate" and manifest["out"] == str(out)
+    assert manifest["argv"][:3] == ["simulate", "--controller", "smc"]
+    assert manifest["scenario"] == "paper-sim"
+
+
+def test_a_failed_write_leaves_neither_a_truncated_file_nor_a_temporary(tmp_path, monkeypatch):
+    from nnsmc_pin.simulation.result import SimulationResult
+
+    result = SimulationResult.load_npz(_small_result(tmp_path))
+    target = tmp_path / "run.npz"
+    target.write_bytes(b"the earlier file")
+
+    def fail(file, **arrays):
+        Path(file).write_bytes(b"half an archive")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", fail)
+    with pytest.raises(OutputPathError, match="No space left"):
+        result.save_npz(target)
+    assert target.read_bytes() == b"the earlier file"
+    assert sorted(path.name for path in tmp_path.iterdir()) == sorted(["run.npz", "small.npz"])
+
+
+def _small_result(folder: Path) -> Path:
+    from nnsmc_pin import load_robot, simulate
+    from nnsmc_pin.controllers.smc import SlidingModeController
+
+    scenario = load_scenario("paper-exp")
+    result = simulate(scenario, SlidingModeController(load_robot(), scenario.dt), duration=0.01)
+    return result.save_npz(folder / "small.npz")
+
+
+def test_animate_screenshot_without_chromium_refuses_before_writing(tmp_path, monkeypatch, capsys):
+    import nnsmc_pin.visualization.browser as browser
+
+    pytest.importorskip("meshcat")
+    monkeypatch.setattr(browser, "find_chromium", lambda: None)
+    html = tmp_path / "a.html"
+    code = main(
+        ["animate", "--duration", "0.5", "--out", str(html), "--screenshot", str(tmp_path / "a.png")]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "needs headless Chromium" in err[0], err
+    assert not html.exists() and not list(tmp_path.iterdir())
+
+
+def test_an_unreachable_dask_scheduler_leaves_no_folder(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("distributed")
+    import nnsmc_pin.sweep.cli as sweep_cli
+
+    monkeypatch.setattr(sweep_cli, "CONNECT_TIMEOUT", 1.0)
+    out = tmp_path / "out"
+    code = main(["sweep", "sweep-paper", "--out", str(out), "--dask-scheduler", "tcp://127.0.0.1:9"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "Cannot reach the Dask scheduler" in err[0], err
+    assert not out.exists()
 
 
 # --- 7. metrics that refuse to lie, and readers that fail in one line (issue 19) ----------------

@@ -145,3 +145,7 @@ class EmptyWindowWarning(UserWarning):
 
     def __str__(self) -> str:
         return f"{self.controller}: window {self.window!r} {self.reason}."
+
+
+class FigureError(NnsmcError, RuntimeError):
+    """A figure process of ``nnsmc-pin compare`` failed; the message names the process's error."""

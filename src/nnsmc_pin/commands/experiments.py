@@ -6,11 +6,17 @@ import argparse
 import math
 import shutil
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 
-from nnsmc_pin.commands.report import format_metrics, rows_and_empty_windows, saturation_warnings
+from nnsmc_pin.commands.figure_workers import FigureWorkers
+from nnsmc_pin.commands.report import (
+    format_metrics,
+    progress_bar,
+    rows_and_empty_windows,
+    saturation_warnings,
+)
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
 from nnsmc_pin.metrics import write_metrics_csv
@@ -26,6 +32,7 @@ from nnsmc_pin.outputs import (
     estimate_log_bytes,
     nearest_existing,
     physical_memory,
+    remove_previous_outputs,
     write_manifest,
 )
 from nnsmc_pin.scenario.scenario import (
@@ -36,6 +43,7 @@ from nnsmc_pin.scenario.scenario import (
 )
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.studies.experiment import run_comparison
+from nnsmc_pin.whole_files import write_text_whole
 
 PAPER_FIGURES = (
     "fig05_payload.png",
@@ -43,8 +51,10 @@ PAPER_FIGURES = (
     "fig06-08_errors.png",
     "fig09_gains.png",
     "fig10_slopes.png",
+    "hydraulics.png",
 )
-"""Files :func:`nnsmc_pin.plotting.save_paper_figures` may write (Figures 9-10 only for NNSMC)."""
+"""Files :func:`nnsmc_pin.plotting.save_paper_figures` may write (Figures 9-10 only for NNSMC,
+the hydraulics figure only on the bench)."""
 
 
 def check_logs(
@@ -135,8 +145,13 @@ def run_and_save(
     names: Sequence[str],
     out: Path,
     figures: Sequence[str] = (),
+    saved: Callable[[Mapping[str, Path]], None] | None = None,
 ) -> dict[str, SimulationResult]:
-    """Check ``out``, simulate, then write the manifest, the results and the metrics."""
+    """Check ``out``, simulate, then write the manifest, the results and the metrics.
+
+    ``saved``, when given, is called with the ``.npz`` file of each run, by controller name, as
+    soon as they are written, before the metrics.
+    """
     files = [f"{name}.npz" for name in names] + ["metrics.csv", *figures]
     check_no_overwrite(out, args.command, files, names, args.force)
     check_logs(args, scenario, names, out)
@@ -151,7 +166,8 @@ def run_and_save(
         flush=True,
     )
     start = time.perf_counter()
-    results = run_comparison(scenario, names, args.duration, args.engine)
+    with progress_bar("simulating") as progress:
+        results = run_comparison(scenario, names, args.duration, args.engine, progress=progress)
     print(
         f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
         flush=True,
@@ -165,12 +181,18 @@ def run_and_save(
         "engine": args.engine,
         "argv": list(args.argv),
     }
-    # The manifest goes first, with the files the command may write: an interrupted write leaves
-    # a folder that the same command may rewrite. It is rewritten with the files written at the end.
+    # The previous run's files go first, then the manifest, with the files the command may write:
+    # an interrupted write leaves a folder that the same command may rewrite. It is rewritten
+    # with the files written at the end.
+    remove_previous_outputs(out, args.command)
     write_manifest(out, args.command, **args.manifest, files=files)
+    npz = {}
     for name, result in results.items():
-        result.save_npz(out / f"{name}.npz")
-        args.written.append(f"{name}.npz")
+        result.manifest = {"command": args.command, "out": str(out), **args.manifest}
+        npz[name] = result.save_npz(out / f"{name}.npz", compress=args.compress)
+        args.written.append(npz[name].name)
+    if saved is not None:
+        saved(npz)
     rows, empty = rows_and_empty_windows(results.values(), scenario.windows)
     write_metrics_csv(rows, out / "metrics.csv")
     args.written.append("metrics.csv")
@@ -220,10 +242,11 @@ def compare_command(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out)
     scenario = with_dynamics(compare_scenario(args), args)
     names = args.controllers or list(PAPER_CONTROLLERS)
-    results = run_and_save(args, scenario, names, out, PAPER_FIGURES)
-    from nnsmc_pin.plotting import save_paper_figures
-
-    figures = save_paper_figures(results, out)
+    # The figure processes import matplotlib while the controllers run, and draw from the saved
+    # results while the metrics are computed and printed.
+    with FigureWorkers() as workers:
+        run_and_save(args, scenario, names, out, PAPER_FIGURES, saved=lambda npz: workers.draw(npz, out))
+        figures = workers.wait()
     args.written.extend(path.name for path in figures)
     write_manifest(out, args.command, **args.manifest, files=args.written)
     print(f"Wrote figures {', '.join(path.name for path in figures)}")
@@ -237,17 +260,27 @@ def animate_command(args: argparse.Namespace) -> int:
     out = check_output_file(args.out, (".html", ".htm"))
     if args.screenshot:
         check_output_file(args.screenshot, (".png",), "--screenshot")
+        from nnsmc_pin.visualization.browser import find_chromium
+
+        if find_chromium() is None:  # before anything is simulated or written
+            raise ConfigurationError(
+                "--screenshot needs headless Chromium, and none is installed (chromium, "
+                "chromium-browser or google-chrome on the PATH): install it, e.g. `apt-get install "
+                "chromium`, or drop --screenshot."
+            )
     scenario = with_dynamics(load_scenario(args.scenario), args)
     names = args.controllers or ["pd", "smc", "nnsmc"]
     check_logs(args, scenario, names, None)
     check_animation(args, scenario, names, out)
     print(f"Simulating {', '.join(names)} on {scenario.name} (engine {args.engine})", flush=True)
-    results = list(run_comparison(scenario, names, args.duration, args.engine).values())
+    with progress_bar("simulating") as progress:
+        results = list(
+            run_comparison(scenario, names, args.duration, args.engine, progress=progress).values()
+        )
     tracks = [ArmTrack.from_result(result) for result in results]
     reference = ArmTrack.reference_of(results[0])
     html = animation_html(load_robot(scenario.robot), tracks, args.fps, reference, args.ghosts)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(html, encoding="utf-8")
+    write_text_whole(out, html)
     args.written.append(str(out))
     print(f"Wrote {out} ({len(html.encode()) / 1e6:.2f} MB): {', '.join(names)} and the reference")
     if args.screenshot:
