@@ -9,7 +9,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from nnsmc_pin.metrics import MetricsRow, over_capacity, torque_capacity
+from nnsmc_pin.exceptions import EmptyWindowWarning
+from nnsmc_pin.metrics import MetricsRow, empty_windows, metrics_rows, over_capacity, torque_capacity
 from nnsmc_pin.simulation.result import SimulationResult
 
 
@@ -105,6 +106,22 @@ def _capacity_text(q: np.ndarray, lowest: np.ndarray, highest: np.ndarray) -> st
     return "capacity " + ", ".join(
         f"{lowest[k]:+.3g} to {highest[k]:+.3g} N m at {math.degrees(q[k]):.0f} deg" for k in ends
     )
+
+
+def rows_and_empty_windows(
+    results: Iterable[SimulationResult], windows: dict[str, tuple[float, float]] | None = None
+) -> tuple[list[MetricsRow], list[str]]:
+    """The metric rows of ``results``, and one warning line per window too short for metrics.
+
+    Such a window's rows are NaN (:func:`~nnsmc_pin.metrics.metrics_rows`); the lines say why.
+    """
+    results = list(results)
+    lines = [
+        f"warning: {EmptyWindowWarning(result.controller, window, reason)}"
+        for result in results
+        for window, reason in empty_windows(result, windows=windows).items()
+    ]
+    return metrics_rows(results, windows=windows, warn=False), lines
 
 
 @contextmanager
