@@ -219,4 +219,5 @@ def test_a_file_that_is_not_a_result_fails_in_one_line(tmp_path):
             SimulationResult.load_npz(tmp_path / name)
         message = str(info.value)
         assert reason in message and str(tmp_path) in message and "\n" not in message, message
+        assert "allow_pickle" not in message, f"numpy's advice to load pickles: {message}"
     assert SimulationResult.load_npz(good).controller == result.controller

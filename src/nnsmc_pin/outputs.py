@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from nnsmc_pin.exceptions import LogSizeError, OutputExistsError, OutputPathError
+from nnsmc_pin.machine import physical_memory
 from nnsmc_pin.whole_files import write_text_whole
 
 MANIFEST = "nnsmc-pin.json"
@@ -139,14 +140,6 @@ def estimate_log_bytes(
     """
     samples = int(duration / log_period) + 1
     return samples * (arrays_per_joint * joints + SCALARS_PER_SAMPLE) * BYTES_PER_VALUE * runs
-
-
-def physical_memory() -> int | None:
-    """Bytes of physical memory, or None where the platform does not tell."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (AttributeError, ValueError, OSError):
-        return None
 
 
 def check_log_size(estimate: int, what: str, disk: str | os.PathLike[str] | None = None) -> None:

@@ -269,3 +269,10 @@ def whole_multiple(value: float, step: float, name: str, step_name: str) -> int:
             f"{value / step:.6g} steps."
         )
     return int(count)
+
+
+def numpy_read_reason(error: BaseException) -> str:
+    """Why numpy could not read a file, without its advice to load pickles (which could run code)."""
+    if "pickle" in str(error):
+        return "it holds Python objects (pickled or dtype object), not numbers"
+    return f"{type(error).__name__}: {error}"

@@ -19,6 +19,7 @@ from nnsmc_pin.commands.report import (
 )
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
+from nnsmc_pin.machine import physical_memory
 from nnsmc_pin.metrics import write_metrics_csv
 from nnsmc_pin.model import load_robot
 from nnsmc_pin.outputs import (
@@ -31,7 +32,6 @@ from nnsmc_pin.outputs import (
     check_output_file,
     estimate_log_bytes,
     nearest_existing,
-    physical_memory,
     remove_previous_outputs,
     write_manifest,
 )

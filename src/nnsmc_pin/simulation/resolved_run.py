@@ -9,7 +9,6 @@ engines (:func:`~nnsmc_pin.simulation.simulator.run_python` and :mod:`.native`) 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -19,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
 from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
+from nnsmc_pin.machine import physical_memory
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
@@ -308,13 +308,6 @@ def log_bytes(
     return rows * (per_joint * nv + weights + 2) * BYTES_PER_VALUE
 
 
-def _physical_memory() -> int | None:
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
 def check_log_memory(
     timing: RunTiming, nv: int, controller: Controller, measured: bool, hydraulic: bool
 ) -> None:
@@ -328,7 +321,7 @@ def check_log_memory(
         LogSizeError: The estimate (:func:`log_bytes`) exceeds the physical memory.
     """
     estimate = log_bytes(timing, nv, controller, measured, hydraulic)
-    memory = _physical_memory()
+    memory = physical_memory()
     if memory is None or estimate <= memory:
         return
     rows = (timing.steps + timing.every - 1) // timing.every

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, OutputPathError, ResultFileError
+from nnsmc_pin.validation import numpy_read_reason
 from nnsmc_pin.version import __version__
 from nnsmc_pin.whole_files import written_whole
 
@@ -225,7 +226,7 @@ class SimulationResult:
             ) from None
         except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as e:
             raise ResultFileError(
-                f"{path} is not a readable npz archive ({type(e).__name__}: {e}); it may be cut "
+                f"{path} is not a readable npz archive ({numpy_read_reason(e)}); it may be cut "
                 f"short or another kind of file; {hint}."
             ) from None
 

@@ -19,6 +19,7 @@ from nnsmc_pin.exceptions import ReferenceDataError, ReferenceFileNotFoundError
 from nnsmc_pin.trajectory.sample import ReferenceSample
 from nnsmc_pin.trajectory.sinusoid import SinusoidalReference
 from nnsmc_pin.trajectory.spline import SplineReference
+from nnsmc_pin.validation import numpy_read_reason
 
 TABLE_KEYS = ("t", "q_d", "v_d", "a_d")
 """The arrays of a ``.npz`` reference table: times, then positions, velocities, accelerations."""
@@ -115,7 +116,7 @@ def _read_npz(file: Path) -> _TableSamples:
         archive = np.load(file, allow_pickle=False)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise ReferenceDataError(
-            f"Could not read reference table {str(file)!r} as a .npz archive ({_numpy_reason(e)}); "
+            f"Could not read reference table {str(file)!r} as a .npz archive ({numpy_read_reason(e)}); "
             f"it may be cut short or corrupt; {how}."
         ) from e
     if not isinstance(archive, np.lib.npyio.NpzFile):
@@ -136,16 +137,9 @@ def _read_npz(file: Path) -> _TableSamples:
             except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as e:
                 raise ReferenceDataError(
                     f"Could not read array {key!r} of reference table {str(file)!r} "
-                    f"({_numpy_reason(e)}); {how}."
+                    f"({numpy_read_reason(e)}); {how}."
                 ) from e
     return _TableSamples(arrays["t"], arrays["q_d"], arrays["v_d"], arrays["a_d"])  # type: ignore[arg-type]
-
-
-def _numpy_reason(error: BaseException) -> str:
-    """The reason numpy gives, without its advice to load pickles (which could run code)."""
-    if "pickle" in str(error):
-        return "it holds Python objects (pickled or dtype object), not numbers"
-    return f"{type(error).__name__}: {error}"
 
 
 def _read_csv(file: Path) -> _TableSamples:
