@@ -171,14 +171,19 @@ def run_sweep(
                         on_run(record, len(saved) - len(records) + index + 1, len(runs))
             _fill(pending, queue, window, executor, spec, engine)
     except BaseException:
-        for future in pending:
-            future.cancel()
+        if not own:  # another's executor (Dask): the chunks not started are dropped
+            for future in pending:
+                future.cancel()
         for future in pending:
             if future.done() and not future.cancelled() and future.exception() is None:
                 for record in future.result():
                     save(record)
         if own and executor is not None:
-            stop_workers(executor)  # an interrupted sweep stops now, not after the running chunks
+            # An interrupted sweep stops now, not after the running chunks. Its own pool's futures
+            # are not cancelled first: the pool marks every pending future broken when its
+            # workers die, and in Python 3.11 that raises InvalidStateError in the pool's thread
+            # (a traceback on the terminal) for a future already cancelled.
+            stop_workers(executor)
         raise
     finally:
         if bar is not None:
