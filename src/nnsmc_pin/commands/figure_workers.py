@@ -39,16 +39,19 @@ figures are listed in the order the command names them."""
 BARE_PACKAGES = (
     "import os, sys, types\n"
     "root = {root!r}\n"
-    "for name in ('nnsmc_pin', 'nnsmc_pin.simulation'):\n"
+    "bare = ('nnsmc_pin', 'nnsmc_pin.simulation', 'nnsmc_pin.plant', 'nnsmc_pin.plant.hydraulics')\n"
+    "for name in bare:\n"
     "    package = types.ModuleType(name)\n"
     "    package.__path__ = [os.path.join(root, *name.split('.'))]\n"
     "    sys.modules[name] = package\n"
 )
 """The start of a worker's program: the package from ``root`` (where the command found it), but
-without the ``__init__`` of ``nnsmc_pin`` and of ``nnsmc_pin.simulation``. Those import the whole
-core (Pinocchio, the kernel, every controller: 0.3 s of CPU, a third of a worker's start), and
-drawing needs only :mod:`nnsmc_pin.plotting` and :mod:`nnsmc_pin.simulation.result`; so both are
-registered as bare packages, whose modules are found in their folders as usual."""
+without the ``__init__`` of ``nnsmc_pin``, ``nnsmc_pin.simulation``, ``nnsmc_pin.plant`` and
+``nnsmc_pin.plant.hydraulics``. Those import the whole core (Pinocchio, the kernel, every
+controller: 0.3 s of CPU, a third of a worker's start), and drawing needs only
+:mod:`nnsmc_pin.plotting`, :mod:`nnsmc_pin.simulation.result` and the bench's capacity
+(:mod:`nnsmc_pin.plant.hydraulics.capacity`, numpy only); so they are registered as bare
+packages, whose modules are found in their folders as usual."""
 
 _WORKER = BARE_PACKAGES + "from nnsmc_pin.commands.figure_workers import serve\nsys.exit(serve())\n"
 
