@@ -49,23 +49,10 @@ def screenshot(
         FileNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
         RuntimeError: Chromium failed or wrote no picture.
     """
-    chromium = find_chromium()
-    if chromium is None:
-        raise FileNotFoundError("No Chromium found: install it, e.g. `apt-get install chromium`.")
     png = Path(png).resolve()
-    with tempfile.TemporaryDirectory() as profile:
-        command = [
-            chromium,
-            *CHROMIUM_FLAGS,
-            f"--user-data-dir={profile}",
-            f"--window-size={size[0]},{size[1]}",
-            f"--virtual-time-budget={virtual_time_ms}",
-            f"--screenshot={png}",
-            Path(html).resolve().as_uri(),
-        ]
-        completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-    if completed.returncode != 0 or not png.is_file():
-        raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
+    _run_chromium(Path(html).resolve().as_uri(), f"--screenshot={png}", virtual_time_ms, size, timeout)
+    if not png.is_file():
+        raise RuntimeError(f"Chromium wrote no picture of {html}")
     return png
 
 
@@ -94,31 +81,14 @@ def render_page(
         FileNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
         RuntimeError: Chromium failed or wrote no picture.
     """
-    chromium = find_chromium()
-    if chromium is None:
-        raise FileNotFoundError("No Chromium found: install it, e.g. `apt-get install chromium`.")
     url = str(page) if str(page).startswith("http") else Path(page).resolve().as_uri()
     png = Path(png).resolve()
     console: list[str] = []
     outputs = []
     for mode in (f"--screenshot={png}", "--dump-dom"):
-        with tempfile.TemporaryDirectory() as profile:
-            command = [
-                chromium,
-                *CHROMIUM_FLAGS,
-                "--enable-logging=stderr",
-                "--v=0",
-                f"--user-data-dir={profile}",
-                f"--window-size={size[0]},{size[1]}",
-                f"--virtual-time-budget={virtual_time_ms}",
-                mode,
-                url,
-            ]
-            completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-        if completed.returncode != 0:
-            raise RuntimeError(
-                f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}"
-            )
+        completed = _run_chromium(
+            url, mode, virtual_time_ms, size, timeout, "--enable-logging=stderr", "--v=0"
+        )
         outputs.append(completed.stdout)
         console += [
             line.split("] ", 1)[-1]
@@ -128,6 +98,40 @@ def render_page(
     if not png.is_file():
         raise RuntimeError(f"Chromium wrote no picture of {url}")
     return RenderedPage(png, outputs[1], console)
+
+
+def _run_chromium(
+    url: str,
+    mode: str,
+    virtual_time_ms: int,
+    size: tuple[int, int],
+    timeout: float,
+    *flags: str,
+) -> subprocess.CompletedProcess[str]:
+    """One headless Chromium on ``url`` in a fresh profile, doing ``mode`` (``--screenshot=...``).
+
+    Raises:
+        FileNotFoundError: No Chromium is installed.
+        RuntimeError: Chromium exited with an error.
+    """
+    chromium = find_chromium()
+    if chromium is None:
+        raise FileNotFoundError("No Chromium found: install it, e.g. `apt-get install chromium`.")
+    with tempfile.TemporaryDirectory() as profile:
+        command = [
+            chromium,
+            *CHROMIUM_FLAGS,
+            *flags,
+            f"--user-data-dir={profile}",
+            f"--window-size={size[0]},{size[1]}",
+            f"--virtual-time-budget={virtual_time_ms}",
+            mode,
+            url,
+        ]
+        completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    if completed.returncode != 0:
+        raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
+    return completed
 
 
 def read_png(path: str | os.PathLike[str]) -> NDArray[np.uint8]:
