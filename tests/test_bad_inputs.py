@@ -486,6 +486,14 @@ def _alive(pids: set[int]) -> set[int]:
     return {pid for pid in pids if pid in table and table[pid][1] != "Z"}
 
 
+def _alive_after(pids: set[int], seconds: float = 5.0) -> set[int]:
+    """The processes of ``pids`` still alive once they are gone, or ``seconds`` have passed."""
+    deadline = time.monotonic() + seconds
+    while _alive(pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return _alive(pids)
+
+
 def _slow_sweep(folder: Path) -> Path:
     spec = folder / "slow-sweep.toml"
     spec.write_text(
@@ -517,10 +525,7 @@ def test_ctrl_c_on_a_sweep_is_one_line_with_the_resume_command(tmp_path):
     assert len(lines) == 1, err
     assert lines[0].startswith("nnsmc-pin: interrupted:") and "runs are saved in" in lines[0]
     assert f"nnsmc-pin {' '.join(args)}" in lines[0] and "skips the saved runs" in lines[0]
-    deadline = time.monotonic() + 5
-    while _alive(children) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not _alive(children), "worker processes outlived the interrupted sweep"
+    assert not _alive_after(children), "worker processes outlived the interrupted sweep"
 
 
 @needs_proc
@@ -578,10 +583,7 @@ def test_kill_9_of_a_sweep_leaves_no_worker_behind(tmp_path):
         children = _wait_for_workers(process)
         process.kill()  # SIGKILL: no handler, no cleanup in the parent
         process.wait(timeout=10)
-        deadline = time.monotonic() + 5
-        while _alive(children) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        left = _alive(children)
+        left = _alive_after(children)
     finally:
         if process.poll() is None:
             process.kill()
@@ -805,6 +807,7 @@ def test_kill_9_of_a_process_with_a_meshcat_viewer_leaves_no_server_behind(tmp_p
     process = subprocess.Popen(
         [sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, start_new_session=True
     )
+    servers: set[int] = set()
     try:
         line = process.stdout.readline()  # type: ignore[union-attr]
         assert line.startswith("children"), line
@@ -812,13 +815,12 @@ def test_kill_9_of_a_process_with_a_meshcat_viewer_leaves_no_server_behind(tmp_p
         assert servers, "no meshcat server was started"
         process.kill()
         process.wait(timeout=10)
-        deadline = time.monotonic() + 5
-        while _alive(servers) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        left = _alive(servers)
+        left = _alive_after(servers)
     finally:
         if process.poll() is None:
             process.kill()
+        for pid in _alive(servers):  # do not leak them into the rest of the test session
+            os.kill(pid, signal.SIGKILL)
     assert not left, "the meshcat server outlived its parent's kill -9"
 
 
