@@ -3,6 +3,7 @@
 // plant/hydraulics/plant.hpp declare them).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "nnsmc/model/dynamics.hpp"
 #include "nnsmc/plant/actuators.hpp"
@@ -11,7 +12,10 @@
 #include "nnsmc/plant/hydraulics/end_stop.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
 #include "nnsmc/plant/hydraulics/plant.hpp"
+#include "nnsmc/plant/hydraulics/port_valves.hpp"
 #include "nnsmc/plant/hydraulics/servo_valve.hpp"
+#include "nnsmc/plant/hydraulics/supply.hpp"
+#include "nnsmc/plant/integrators.hpp"
 #include "nnsmc/plant/plant.hpp"
 
 namespace nnsmc {
@@ -54,18 +58,27 @@ const Vector& TorqueSources::hold(const Vector& tau_cmd, double dt) {
   return tau_;
 }
 
-void TorqueSources::advance(double t, Vector& q, Vector& v, double dt, int substeps) {
+bool TorqueSources::advance(double t, Vector& q, Vector& v, double dt, int substeps, StepFailure&) {
   const double h = dt / substeps;
   auto held = [&](double, const Vector& q_stage, const Vector& v_stage, Vector& a) {
     plant_.accel(q_stage, v_stage, tau_, a);
   };
   for (int i = 0; i < substeps; ++i) rk4_.step(held, t + i * h, q, v, h, nullptr);
+  return true;
 }
 
 HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
-    : spec_(spec), arm_(arm), n_(n), x_(6 * n), tau_ref_(n), q_(n), v_(n), a_(n), y_(n), jacobian_(n), stop_(n),
-      torque_(n), command_(n), rate_a_(n), rate_b_(n), k1_(6 * n),
-      k2_(6 * n), k3_(6 * n), k4_(6 * n), stage_(6 * n) {}
+    : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
+      a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
+      ledger_rate_(13 * n + 4), z_(19 * n + 5), stage_(19 * n + 5), next_(19 * n + 5), error_(19 * n + 5) {
+  for (Vector& k : k_) k.resize(19 * n + 5);
+}
+
+void HydraulicPlant::start() {
+  x_ = spec_.initial_state;
+  ledger_.setZero();
+  step_ = std::numeric_limits<double>::infinity();
+}
 
 const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
   tau_ref_ = tau_cmd;
@@ -74,75 +87,198 @@ const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
 }
 
 void HydraulicPlant::record(HydraulicLog& log, long row) const {
-  log.p_a.row(row) = x_.segment(2 * n_, n_).transpose();
-  log.p_b.row(row) = x_.segment(3 * n_, n_).transpose();
+  log.p_a.row(row) = p_a_.transpose();
+  log.p_b.row(row) = p_b_.transpose();
   log.spool.row(row) = x_.segment(4 * n_, n_).transpose();
   log.valve_command.row(row) = command_.transpose();
   log.stop_torque.row(row) = (jacobian_.array() * stop_.array()).transpose();
   for (int i = 0; i < n_; ++i) log.valve_saturated(row, i) = std::abs(command_[i]) >= 1.0 ? 1.0 : 0.0;
+  log.content_a.row(row) = x_.segment(2 * n_, n_).transpose();
+  log.content_b.row(row) = x_.segment(3 * n_, n_).transpose();
+  HydraulicLog& out = const_cast<HydraulicLog&>(log);
+  for (int b = 0; b < HydraulicLog::kLedgerBlocks; ++b) out.ledger(b)->row(row) = ledger_.segment(b * n_, n_).transpose();
+  log.supply(row, 0) = x_[6 * n_];
+  for (int j = 0; j < 4; ++j) log.supply(row, 1 + j) = ledger_[13 * n_ + j];
 }
 
-void HydraulicPlant::advance(double, Vector& q, Vector& v, double dt, int substeps) {
-  x_.head(n_) = q;
-  x_.segment(n_, n_) = v;
-  const double h = dt / substeps;
-  for (int s = 0; s < substeps; ++s) {
-    rhs(x_, k1_);
-    stage_ = x_ + (0.5 * h) * k1_;
-    rhs(stage_, k2_);
-    stage_ = x_ + (0.5 * h) * k2_;
-    rhs(stage_, k3_);
-    stage_ = x_ + h * k3_;
-    rhs(stage_, k4_);
-    x_ = x_ + (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
-    const double low = spec_.fluid.tank_pressure, high = spec_.fluid.supply_pressure;
-    for (int i = 2 * n_; i < 4 * n_; ++i) x_[i] = std::min(std::max(x_[i], low), high);
+bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int substeps, StepFailure& failure) {
+  z_.head(m_) = x_;
+  z_.tail(13 * n_ + 4) = ledger_;
+  z_.head(n_) = q;
+  z_.segment(n_, n_) = v;
+  if (spec_.stepping.substeps > 0) {
+    const double h = dt / substeps;
+    for (int s = 0; s < substeps; ++s) {
+      rates(z_, k_[0]);
+      stage_ = z_ + (0.5 * h) * k_[0];
+      rates(stage_, k_[1]);
+      stage_ = z_ + (0.5 * h) * k_[1];
+      rates(stage_, k_[2]);
+      stage_ = z_ + h * k_[2];
+      rates(stage_, k_[3]);
+      z_ = z_ + (h / 6.0) * (k_[0] + 2.0 * k_[1] + 2.0 * k_[2] + k_[3]);
+    }
+  } else if (!error_controlled(t, dt, failure)) {
+    return false;
   }
+  x_ = z_.head(m_);
+  ledger_ = z_.tail(13 * n_ + 4);
   q = x_.head(n_);
   v = x_.segment(n_, n_);
+  return true;
+}
+
+namespace {
+
+// plant._weighted: sum_j w_j k_j in stage order, zero weights skipped, into out (per entry).
+template <int Count>
+void weighted(const double (&w)[Count], const std::array<Vector, 7>& k, int stages, Vector& out) {
+  for (Eigen::Index i = 0; i < out.size(); ++i) {
+    double total = w[0] * k[0][i];
+    for (int j = 1; j < stages; ++j)
+      if (w[j] != 0.0) total = total + w[j] * k[j][i];
+    out[i] = total;
+  }
+}
+
+}  // namespace
+
+bool HydraulicPlant::error_controlled(double t0, double dt, StepFailure& failure) {
+  using T = DP45Tableau;
+  const StepSpec& control = spec_.stepping;
+  double t = 0.0, h = std::min(step_, dt);
+  rates(z_, k_[0]);
+  int steps = 0, rejections = 0;
+  while (t < dt) {
+    const bool last = t + h >= dt * (1.0 - 1e-12);
+    if (last) h = dt - t;
+    for (int s = 0; s < 5; ++s) {
+      weighted(T::a[s], k_, s + 1, stage_);
+      stage_ = z_ + h * stage_;
+      rates(stage_, k_[s + 1]);
+    }
+    weighted(T::a[5], k_, 6, next_);
+    next_ = z_ + h * next_;
+    rates(next_, k_[6]);
+    weighted(T::e, k_, 7, error_);
+    double squares = 0.0;
+    for (int i = 0; i < m_; ++i) {
+      const double scale = control.atol[i] + control.rtol * std::max(std::abs(z_[i]), std::abs(next_[i]));
+      const double ratio = h * error_[i] / scale;
+      squares += ratio * ratio;
+    }
+    const double norm = std::sqrt(squares / m_);
+    if (++steps > control.max_steps) {
+      failure = StepFailure{t0 + t, t0 + t + h, h, norm, rejections, x_, Vector(), RowMatrix()};
+      return false;
+    }
+    if (norm <= 1.0) {  // NaN is rejected
+      double factor = norm == 0.0 ? 5.0 : std::min(5.0, std::max(0.2, 0.9 * std::pow(norm, -0.2)));
+      if (rejections) factor = std::min(factor, 1.0);
+      t = last ? dt : t + h;
+      z_ = next_;
+      std::swap(k_[0], k_[6]);
+      step_ = std::min(h * factor, dt);
+      h = step_;
+      rejections = 0;
+    } else {
+      h *= std::isfinite(norm) ? std::max(0.2, 0.9 * std::pow(norm, -0.2)) : 0.2;
+      ++rejections;
+    }
+  }
+  return true;
 }
 
 void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
   const ActuatorArrays& s = spec_.arrays;
-  const double ps = spec_.fluid.supply_pressure, pt = spec_.fluid.tank_pressure, beta = spec_.fluid.bulk_modulus;
+  const FluidSpec& fluid = spec_.fluid;
+  const double ps = x[6 * n_], pt = fluid.tank_pressure;
   for (int i = 0; i < n_; ++i) {
     y_[i] = x[i];
     jacobian_[i] = 1.0;
   }
   for (int joint : s.cylinders) cylinder_kinematics(spec_.cylinder, x[joint], y_[joint], jacobian_[joint]);
+  const double h_s = oil_enthalpy(fluid, ps), h_t = oil_enthalpy(fluid, pt);
+  double draws = 0.0;
   for (int i = 0; i < n_; ++i) {
-    const double p_a = x[2 * n_ + i], p_b = x[3 * n_ + i], a_a = s.area_a[i], a_b = s.area_b[i];
-    const double dead = s.dead_volume[i];
-    ActuatorPoint point{a_a, a_b, s.leakage[i], jacobian_[i], jacobian_[i] * x[n_ + i], p_a, p_b, 0.0, 0.0};
+    const double a_a = s.area_a[i], a_b = s.area_b[i], dead = s.dead_volume[i];
+    ActuatorPoint point{a_a, a_b, s.leakage[i], jacobian_[i], jacobian_[i] * x[n_ + i], 0.0, 0.0, 0.0, 0.0};
     // floor at half the dead volume: only a run deep inside a stop gets there
     point.volume_a = std::max(dead + a_a * (y_[i] - s.travel_low[i]), 0.5 * dead);
     point.volume_b = std::max(dead + a_b * (s.travel_high[i] - y_[i]), 0.5 * dead);
+    const double p_a = oil_pressure(fluid, point.volume_a / x[2 * n_ + i]);
+    const double p_b = oil_pressure(fluid, point.volume_b / x[3 * n_ + i]);
+    point.p_a = p_a;
+    point.p_b = p_b;
+    p_a_[i] = p_a;
+    p_b_[i] = p_b;
     stop_[i] = end_stop_force(y_[i], point.ydot, s.stop_low[i], s.stop_high[i], s.stop_stiffness[i],
                               s.stop_damping[i]);
     torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b + stop_[i]);  // eq. (5)
-    command_[i] = inner_loop_command(spec_.inner_loop, spec_.fluid, spec_.valve, point, tau_ref[i]);
+    command_[i] = inner_loop_command(spec_.inner_loop, fluid, spec_.valve, point, tau_ref[i]);
     double flow_a, flow_b;
     valve_flows(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, flow_a, flow_b);
     const double leakage = s.leakage[i] * (p_a - p_b);
-    const double rate_a = pressure_rate(beta, point.volume_a, flow_a, a_a * point.ydot, leakage);
-    const double rate_b = pressure_rate(beta, point.volume_b, flow_b, -a_b * point.ydot, -leakage);
-    rate_a_[i] = clamped_rate(p_a, rate_a, pt, ps);
-    rate_b_[i] = clamped_rate(p_b, rate_b, pt, ps);
+    const double relief_a = relief_flow(spec_.ports, p_a), relief_b = relief_flow(spec_.ports, p_b);
+    const double check_a = check_flow(spec_.ports, p_a, pt), check_b = check_flow(spec_.ports, p_b, pt);
+    rate_a_[i] = flow_a - leakage - relief_a + check_a;
+    rate_b_[i] = flow_b + leakage - relief_b + check_b;
+    const bool forward = valve_opening(spec_.valve, x[4 * n_ + i]) >= 0.0;
+    const double draw = forward ? flow_a : flow_b;
+    draws += draw;
+    // the ledger (balances.py), block by block
+    const double h_a = oil_enthalpy(fluid, p_a), h_b = oil_enthalpy(fluid, p_b);
+    const double volume_rate_a = point.volume_a > 0.5 * dead ? a_a * point.ydot : 0.0;
+    const double volume_rate_b = point.volume_b > 0.5 * dead ? -a_b * point.ydot : 0.0;
+    const double valve_loss = forward ? flow_a * (h_s - h_a) - flow_b * (h_b - h_t)
+                                      : flow_b * (h_s - h_b) - flow_a * (h_a - h_t);
+    const double entries[13] = {flow_a,
+                                flow_b,
+                                leakage,
+                                relief_a,
+                                relief_b,
+                                check_a,
+                                check_b,
+                                draw,
+                                valve_loss,
+                                leakage * (h_a - h_b),
+                                relief_a * (h_a - h_t) + relief_b * (h_b - h_t),
+                                check_a * (h_t - h_a) + check_b * (h_t - h_b),
+                                p_a * volume_rate_a + p_b * volume_rate_b};
+    for (int b = 0; b < 13; ++b) ledger_rate_[b * n_ + i] = entries[b];
   }
+  const SupplySpec& supply = spec_.supply;
+  double pump, vented;
+  if (supply.pump) {
+    pump = supply.pump_flow;
+    vented = supply_relief_flow(supply, ps);
+    supply_rate_ = (pump - vented - draws) / supply_capacitance(supply, fluid, ps);
+  } else {
+    pump = draws;
+    vented = 0.0;
+    supply_rate_ = 0.0;
+  }
+  ledger_rate_[13 * n_] = pump;
+  ledger_rate_[13 * n_ + 1] = vented;
+  ledger_rate_[13 * n_ + 2] = pump * (h_s - h_t);
+  ledger_rate_[13 * n_ + 3] = vented * (h_s - h_t);
 }
 
-void HydraulicPlant::rhs(const Vector& x, Vector& xdot) {
-  terms(x, tau_ref_);
-  q_ = x.head(n_);
-  v_ = x.segment(n_, n_);
+void HydraulicPlant::rates(const Vector& z, Vector& zdot) {
+  terms(z, tau_ref_);
+  q_ = z.head(n_);
+  v_ = z.segment(n_, n_);
   arm_.accel(q_, v_, torque_, a_);
-  xdot.head(n_) = v_;
-  xdot.segment(n_, n_) = a_;
-  xdot.segment(2 * n_, n_) = rate_a_;
-  xdot.segment(3 * n_, n_) = rate_b_;
-  xdot.segment(4 * n_, n_) = x.segment(5 * n_, n_);
+  zdot.head(n_) = v_;
+  zdot.segment(n_, n_) = a_;
+  zdot.segment(2 * n_, n_) = rate_a_;
+  zdot.segment(3 * n_, n_) = rate_b_;
+  zdot.segment(4 * n_, n_) = z.segment(5 * n_, n_);
   for (int i = 0; i < n_; ++i)
-    xdot[5 * n_ + i] = spool_acceleration(spec_.valve, command_[i], x[4 * n_ + i], x[5 * n_ + i]);
+    zdot[5 * n_ + i] = spool_acceleration(spec_.valve, command_[i], z[4 * n_ + i], z[5 * n_ + i]);
+  zdot[6 * n_] = supply_rate_;
+  zdot.tail(13 * n_ + 4) = ledger_rate_;
 }
+
 
 }  // namespace nnsmc

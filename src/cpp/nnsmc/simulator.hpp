@@ -45,10 +45,11 @@ struct RunOutput {
   double payload_mass = 0.0;  // the payload loaded at the end
   HydraulicLog hydraulics;    // the hydraulic signals, with a hydraulic plant
   Vector plant_state;         // the hydraulic plant's final state
+  Vector plant_ledger;        // and its final ledger (balances.py)
   Vector plant_command;       // and the torque command it holds
 };
 NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
-             payload_mass, hydraulics, plant_state, plant_command)
+             payload_mass, hydraulics, plant_state, plant_ledger, plant_command)
 
 // A batch's progress, read and cancelled from another thread while the batch runs: every run adds
 // its control periods as it goes, and stops (status CANCELLED) at its next check once `cancelled`

@@ -302,9 +302,9 @@ def _check_substeps(
     values: dict[str, Any],
     source: Source,
 ) -> None:
-    """Refuse a bench whose substeps, chosen at the reference's start, exceed the maximum.
+    """Refuse a bench whose steps, probed at the reference's start, exceed the maximum.
 
-    The run chooses them again from its own start (:meth:`HydraulicPlant.substeps_for`); this
+    The run probes again from its own start (:meth:`HydraulicPlant.substeps_for`); this
     check names the ``[hydraulics]`` key that was set, with the file's line, before anything runs.
     """
     if hydraulics.substeps is not None:
@@ -321,8 +321,8 @@ def _check_substeps(
         raise source.error(
             ("hydraulics",),
             overrides[0] if overrides else "parameters",
-            f"{what} need {e.substeps} RK4 substeps per {dt:g} s control period "
-            f"({substeps_reason(e.fastest)}), more than the {e.maximum} it may choose. "
+            f"{what} need {e.substeps} steps per {dt:g} s control period "
+            f"({substeps_reason(e.fastest)}), more than the {e.maximum} it may take. "
             f"{SUBSTEPS_FIX}",
         ) from e
 

@@ -481,6 +481,10 @@ def _finish(
         hydraulics = output.hydraulics
         log.signals = {name: np.array(getattr(hydraulics, name)) for name in SIGNALS}
         plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
+        plant.ledger = np.array(output.plant_ledger)
+        if output.status == _core.STEP_FAILED:
+            f = output.failure
+            raise plant.too_many_steps(f.h, f.norm, spec.timing.dt)
     integrator = spec.integrator
     if integrator is not None:
         integrator.stats = from_kernel(output.stats, IntegrationStats)

@@ -4,10 +4,12 @@
 
 namespace nnsmc {
 
-// FluidParameters: supply and return [Pa] gauge, and the constant effective bulk modulus [Pa].
+// FluidSpec (plant/hydraulics/chamber.py): supply and return [Pa] gauge, the liquid's bulk modulus
+// [Pa], the free-air fraction at atmospheric pressure [-] and the vapour pressure [Pa] gauge.
 struct FluidSpec {
-  double supply_pressure = 0.0, tank_pressure = 0.0, bulk_modulus = 0.0;
+  double supply_pressure = 0.0, tank_pressure = 0.0, bulk_modulus = 0.0, air_fraction = 0.0,
+         vapour_pressure = 0.0;
 };
-NNSMC_FIELDS(FluidSpec, supply_pressure, tank_pressure, bulk_modulus)
+NNSMC_FIELDS(FluidSpec, supply_pressure, tank_pressure, bulk_modulus, air_fraction, vapour_pressure)
 
 }  // namespace nnsmc

@@ -8,7 +8,9 @@
 #include "chamber.hpp"
 #include "cylinder_actuator.hpp"
 #include "inner_loop.hpp"
+#include "port_valves.hpp"
 #include "servo_valve.hpp"
+#include "supply.hpp"
 
 namespace nnsmc {
 
@@ -23,24 +25,59 @@ struct ActuatorArrays {
 NNSMC_FIELDS(ActuatorArrays, area_a, area_b, dead_volume, leakage, travel_low, travel_high, stop_low, stop_high,
              stop_stiffness, stop_damping, cylinders)
 
+// StepSpec (plant/hydraulics/plant.py): fixed RK4 substeps per period (0: error-controlled
+// Dormand-Prince steps), their relative tolerance, the absolute tolerance per state entry, and the
+// most steps one period may take.
+struct StepSpec {
+  int substeps = 0;
+  double rtol = 0.0;
+  Vector atol;
+  int max_steps = 0;
+};
+NNSMC_FIELDS(StepSpec, substeps, rtol, atol, max_steps)
+
 struct HydraulicSpec {
   FluidSpec fluid;
   ValveSpec valve;
   InnerLoopSpec inner_loop;
   CylinderSpec cylinder;
   ActuatorArrays arrays;
-  Vector initial_state;  // the state HydraulicPlant.start gives, computed in Python (6 n)
+  PortValveSpec ports;
+  SupplySpec supply;
+  StepSpec stepping;
+  Vector initial_state;  // the state HydraulicPlant.start gives, computed in Python (6 n + 1)
 };
-NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, initial_state)
+NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, ports, supply, stepping, initial_state)
 
-// The run's log of the hydraulic signals (HydraulicPlant.signals), one row per logged sample.
+// The run's log of the hydraulic signals (HydraulicPlant.signals), one row per logged sample: n
+// columns each, the ledger's (balances.py) in its order, and the supply's five.
 struct HydraulicLog {
-  RowMatrix p_a, p_b, spool, valve_command, stop_torque, valve_saturated;
+  RowMatrix p_a, p_b, spool, valve_command, stop_torque, valve_saturated, content_a, content_b;
+  RowMatrix oil_valve_a, oil_valve_b, oil_leakage, oil_relief_a, oil_relief_b, oil_check_a, oil_check_b,
+      oil_supply_draw;
+  RowMatrix energy_valve_loss, energy_leakage_loss, energy_relief_loss, energy_check_loss, energy_work;
+  RowMatrix supply;
+
+  // The per-joint blocks of the ledger, in the ledger's order.
+  RowMatrix* ledger(int block) {
+    RowMatrix* blocks[] = {&oil_valve_a,       &oil_valve_b,         &oil_leakage,        &oil_relief_a,
+                           &oil_relief_b,      &oil_check_a,         &oil_check_b,        &oil_supply_draw,
+                           &energy_valve_loss, &energy_leakage_loss, &energy_relief_loss, &energy_check_loss,
+                           &energy_work};
+    return blocks[block];
+  }
+  static constexpr int kLedgerBlocks = 13;
 
   void resize(long rows, int n) {
-    for (RowMatrix* m : {&p_a, &p_b, &spool, &valve_command, &stop_torque, &valve_saturated}) m->resize(rows, n);
+    for (RowMatrix* m : {&p_a, &p_b, &spool, &valve_command, &stop_torque, &valve_saturated, &content_a, &content_b})
+      m->resize(rows, n);
+    for (int b = 0; b < kLedgerBlocks; ++b) ledger(b)->resize(rows, n);
+    supply.resize(rows, 5);
   }
 };
-NNSMC_FIELDS(HydraulicLog, p_a, p_b, spool, valve_command, stop_torque, valve_saturated)
+NNSMC_FIELDS(HydraulicLog, p_a, p_b, spool, valve_command, stop_torque, valve_saturated, content_a, content_b,
+             oil_valve_a, oil_valve_b, oil_leakage, oil_relief_a, oil_relief_b, oil_check_a, oil_check_b,
+             oil_supply_draw, energy_valve_loss, energy_leakage_loss, energy_relief_loss, energy_check_loss,
+             energy_work, supply)
 
 }  // namespace nnsmc

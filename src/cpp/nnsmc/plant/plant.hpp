@@ -50,7 +50,7 @@ class TorqueSources {
 
   void record(HydraulicLog&, long) const {}  // no extra signals
 
-  void advance(double t, Vector& q, Vector& v, double dt, int substeps);
+  bool advance(double t, Vector& q, Vector& v, double dt, int substeps, StepFailure&);
 
  private:
   Plant& plant_;

@@ -49,7 +49,10 @@ inline void check_spec(const RunSpec& spec) {
     const HydraulicSpec& h = *spec.hydraulics;
     const ActuatorArrays& arrays = h.arrays;
     if (!spec.sampled) throw std::invalid_argument("the hydraulic plant runs in the sampled mode only");
-    if (h.initial_state.size() != 6 * n) throw std::invalid_argument("hydraulic initial state: 6 nv numbers");
+    if (h.initial_state.size() != 6 * n + 1)
+      throw std::invalid_argument("hydraulic initial state: 6 nv + 1 numbers");
+    if (h.stepping.atol.size() != 6 * n + 1 || h.stepping.substeps < 0 || h.stepping.max_steps < 1)
+      throw std::invalid_argument("hydraulic steps: 6 nv + 1 absolute tolerances, substeps >= 0, max_steps >= 1");
     for (const Vector* x : {&arrays.area_a, &arrays.area_b, &arrays.dead_volume, &arrays.leakage, &arrays.travel_low,
                             &arrays.travel_high, &arrays.stop_low, &arrays.stop_high, &arrays.stop_stiffness,
                             &arrays.stop_damping})
@@ -111,6 +114,7 @@ class Simulation {
       out.hydraulics.resize(rows, n_);
       sampled(out, bench);
       out.plant_state = bench.state();
+      out.plant_ledger = bench.ledger();
       out.plant_command = bench.command();
     } else if (spec_.sampled) {
       TorqueSources sources(plant_, spec_.plant.actuators, n_);
@@ -184,7 +188,10 @@ class Simulation {
       }
       if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_cmd_);
       change = plant_.load_payload_at_step(k, change);
-      drive.advance(t, q_, v_, dt, spec_.substeps);
+      if (!drive.advance(t, q_, v_, dt, spec_.substeps, out.failure)) {
+        out.status = RunOutput::STEP_FAILED;
+        return;
+      }
     }
   }
 

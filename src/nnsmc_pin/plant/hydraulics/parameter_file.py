@@ -19,10 +19,13 @@ from typing import Any
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plant.hydraulics.parameters import (
     INNER_LOOP_MODES,
+    SUPPLY_MODELS,
     ActuatorParameters,
     FluidParameters,
     HydraulicParameters,
     InnerLoopParameters,
+    PortValveParameters,
+    SupplyParameters,
     ValveParameters,
 )
 from nnsmc_pin.schema import (
@@ -76,8 +79,10 @@ HYDRAULICS_SCHEMA = Table(
                 (
                     Key("supply_pressure", number(positive=True), REQUIRED, "Pa", "p_s, gauge"),
                     Key("tank_pressure", number(minimum=0.0), 0.0, "Pa", "p_t, gauge"),
-                    Key("bulk_modulus", number(positive=True), REQUIRED, "Pa", "effective, constant"),
+                    Key("bulk_modulus", number(positive=True), REQUIRED, "Pa", "liquid and hoses"),
                     Key("density", number(positive=True), 870.0, "kg/m^3", "oil density"),
+                    Key("air_fraction", number(minimum=0.0), 0.0, doc="free air at 1 atm, < 1"),
+                    Key("vapour_pressure", number(positive=True), 1.0e3, "Pa", "absolute"),
                 ),
                 "Supply, return and oil.",
             ),
@@ -110,6 +115,37 @@ HYDRAULICS_SCHEMA = Table(
             {},
         ),
         Key(
+            "supply",
+            Table(
+                (
+                    Key("model", choice(*SUPPLY_MODELS), "ideal", doc="pump or constant pressure"),
+                    Key("pump_flow", number(minimum=0.0), 0.0, "m^3/s", "fixed displacement"),
+                    Key("relief_override", number(positive=True), 5.0e5, "Pa", "to full flow"),
+                    Key("line_volume", number(positive=True), 2.0e-4, "m^3", "pressure line"),
+                    Key("accumulator_volume", number(minimum=0.0), 0.0, "m^3", "gas; 0: none"),
+                    Key("accumulator_precharge", number(minimum=0.0), 0.0, "Pa", "gauge"),
+                    Key("accumulator_exponent", number(minimum=1.0), 1.4, doc="polytropic"),
+                ),
+                "The pump, its relief valve and the accumulator.",
+            ),
+            {},
+        ),
+        Key(
+            "port_valves",
+            Table(
+                (
+                    Key("relief_pressure", number(positive=True), 1.2e7, "Pa", "cracking, gauge"),
+                    Key("relief_override", number(positive=True), 1.0e6, "Pa", "to rated flow"),
+                    Key("relief_flow", number(minimum=0.0), 0.0, "m^3/s", "rated; 0: none"),
+                    Key("check_cracking", number(minimum=0.0), 3.0e4, "Pa", "below tank"),
+                    Key("check_override", number(positive=True), 1.0e5, "Pa", "to rated flow"),
+                    Key("check_flow", number(minimum=0.0), 0.0, "m^3/s", "rated; 0: none"),
+                ),
+                "Each chamber's relief valve to tank and check valve from tank.",
+            ),
+            {},
+        ),
+        Key(
             "actuators",
             OpenTable(
                 Variant("kind", {"rotary": _ROTARY, "cylinder": _CYLINDER}, "rotary"),  # type: ignore[arg-type]
@@ -118,7 +154,13 @@ HYDRAULICS_SCHEMA = Table(
             ),
             REQUIRED,
         ),
-        Key("substeps", integer(1), None, doc="RK4 steps per control period", default_doc="auto"),
+        Key(
+            "substeps",
+            integer(1),
+            None,
+            doc="fixed RK4 steps per control period",
+            default_doc="error-controlled steps",
+        ),
     ),
     "The hydraulic bench's parameters.",
 )
@@ -213,6 +255,8 @@ def parameters_from_values(values: dict[str, Any], source: str = "") -> Hydrauli
         valve=valve,
         inner_loop=InnerLoopParameters(**values["inner_loop"]),
         actuators=tuple(actuators),
+        supply=SupplyParameters(**values["supply"]),
+        port_valves=PortValveParameters(**values["port_valves"]),
         substeps=values["substeps"],
         source=source,
     )

@@ -1,25 +1,39 @@
 """The hydraulic plant: the rigid arm of :class:`~nnsmc_pin.plant.plant.Plant` driven by valves.
 
-State vector, shape (6 n,) for n joints, in this order::
+State vector, shape (6 n + 1,) for n joints, in this order::
 
-    x = (q [rad], v [rad/s], p_a [Pa], p_b [Pa], x_v [-], x_v' [1/s])
+    x = (q [rad], v [rad/s], c_a [m^3], c_b [m^3], x_v [-], x_v' [1/s], p_s [Pa])
 
-joint positions and velocities, the two chamber pressures of each actuator, and each valve's spool
-position (fraction of full opening) and velocity.
+joint positions and velocities, the oil contents of each actuator's two chambers (:mod:`.chamber`:
+the pressures are functions of contents and volumes), each valve's spool position (fraction of
+full opening) and velocity, and the supply pressure (:mod:`.supply`).
 
 Right-hand side (:meth:`HydraulicPlant.rhs`), with the torque command ``tau*`` held by the 1 kHz
 controller:
 
 1. actuator kinematics, eq. (3)-(6): ``y, J`` per joint (``y = q``, ``J = 1`` for a rotary drive;
    ``d3`` and the signed ``J_a3`` for the cylinder), ``y' = J v``;
-2. chamber volumes ``V_a = V_0 + A_a (y - y_lo)``, ``V_b = V_0 + A_b (y_hi - y)``;
+2. chamber volumes ``V_a = V_0 + A_a (y - y_lo)``, ``V_b = V_0 + A_b (y_hi - y)``, and the
+   pressures ``p = p(V / c)`` of the oil with its air (:mod:`.chamber`);
 3. actuator torque ``tau = J (p_a A_a - p_b A_b + F_stop)``, eq. (5), with the end stops' contact;
 4. arm: ``v' = M(q)^-1 (tau - tau_f - C v - G)``, eq. (1), by the rigid plant (payload, friction);
 5. inner loop (:mod:`.inner_loop`): valve command ``u`` from ``tau*``, pressures and ``y'``;
-6. valve flows and chambers (:mod:`.servo_valve`, :mod:`.chamber`): ``p_a', p_b'``, clamped;
-7. spool: ``x_v'' = omega_v^2 (sat(u) - x_v) - 2 zeta omega_v x_v'``.
+6. valve flows (:mod:`.servo_valve`), leakage and port valves (:mod:`.port_valves`): the
+   contents' rates ``c_a' = Q_a - Q_l - Q_relief,a + Q_check,a`` (and b's);
+7. spool: ``x_v'' = omega_v^2 (sat(u) - x_v) - 2 zeta omega_v x_v'``;
+8. supply (:mod:`.supply`): ``p_s'`` from the pump, its relief valve and the valves' draw;
+9. the ledger's rates (:mod:`.balances`): every element's oil and energy.
 
-Integrator. Fixed-step RK4 inside each control period, with ``substeps`` steps. The pressure and
+Integrator. By default, Dormand-Prince 5(4) steps under error control inside each control period
+(:data:`STEP_RTOL`, :data:`STEP_ATOL`), so the step follows the bench's stiffness as it changes
+along the run: long where the valves are nearly closed, short where a relief or check valve opens
+or a chamber's air makes its pressure soft, and a run is accurate wherever it runs. The explicit
+method's cost grows with the stiffest mode (its real-axis stability bound is ``h |lambda| <=
+3.3``); a run that would need more than :data:`MAX_STEPS` steps in one control period refuses with
+:class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe below sees it.
+
+``[hydraulics] substeps`` fixes the integration instead to that many RK4 steps per period (the
+former method, without error control). The pressure and
 spool dynamics are stiff next to the arm's: the hydraulic natural frequencies
 (:func:`natural_frequencies`, ``omega_h^2 = beta (A_a^2 / V_a + A_b^2 / V_b) J^2 / m_eff``) are a few
 to a few tens of Hz, the spool's 80 Hz, and the fastest eigenvalue of the linearized right-hand
@@ -36,16 +50,17 @@ The states are the start and the start with every spool fully open either way
 ``k_v x_e dg/dp`` is zero there and the pressure modes it makes (``beta / V`` times it, the fastest
 mode once a spool opens, and proportional to ``beta``) would be missed; a choice from the start
 alone let a run with ``beta`` x1000 go unstable as soon as its spools opened (issue 17). The probe
-does not cover a chamber pressure within the laminar region of a rail (``|p_s - p| < 10 dp_tr``),
-where the slope is largest; there the clamps of :mod:`.chamber` hold the pressure. Where the
-choice exceeds :data:`MAX_SUBSTEPS`, :meth:`HydraulicPlant.substeps_for` refuses the run.
+does not cover a chamber pressure within the laminar region of a rail (``|p_s - p| < 10 dp_tr``)
+or an open relief or check valve, where the slopes are larger: the error-controlled steps meet
+those as they come. Where the probe's count exceeds :data:`MAX_SUBSTEPS`,
+:meth:`HydraulicPlant.substeps_for` refuses the run before it starts.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -58,22 +73,45 @@ from nnsmc_pin.model.params import ManipulatorParams
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
+from nnsmc_pin.plant.hydraulics import supply
 from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
+from nnsmc_pin.plant.hydraulics.balances import (
+    ENERGIES,
+    OIL_FLOWS,
+    ledger_signals,
+    ledger_size,
+)
 from nnsmc_pin.plant.hydraulics.capacity import TorqueCapacity
-from nnsmc_pin.plant.hydraulics.chamber import FluidSpec, clamped_rate, pressure_rate, stored_mass
+from nnsmc_pin.plant.hydraulics.chamber import FluidSpec, Oil
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
 from nnsmc_pin.plant.hydraulics.end_stop import end_stop_force
 from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actuator_force
 from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
+from nnsmc_pin.plant.hydraulics.port_valves import (
+    PortValveSpec,
+    check_flow,
+    port_valve_spec,
+    relief_flow,
+)
 from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
+from nnsmc_pin.plant.hydraulics.supply import SupplySpec
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant, PlantSpec
-from nnsmc_pin.plant.runge_kutta import rk4_state_step
+from nnsmc_pin.plant.runge_kutta import DP5_STABILITY_LIMIT, DP45_A, DP45_B, DP45_E
 
 Vector = NDArray[np.float64]
 
 Actuator = RotaryActuator | CylinderActuator
+
+
+class SimulationLog(Protocol):
+    """What :meth:`HydraulicPlant.logged_state` reads of a run's result."""
+
+    q: Vector
+    v: Vector
+    signals: dict[str, Vector]
+
 
 STEP_ACCURACY = 0.5
 """Largest ``h |lambda|`` of the RK4 substeps, see the module docstring."""
@@ -85,7 +123,22 @@ At 512 substeps the native kernel simulates the bench at about 1 s of wall time 
 second (1.1 s measured for an SMC run at 1 ms periods), and the Python engine about a hundred times
 slower; a bench stiffer than that needs an implicit integrator, not more RK4 steps. The bench's own
 parameters need 2, a 1 kHz valve 13, ``beta`` x100 about 110 and ``beta`` x1000 about 1090.
+The error-controlled steps refuse above :data:`MAX_STEPS` instead.
 """
+
+STEP_RTOL = 1e-7
+"""Relative tolerance of the bench's error-controlled steps."""
+
+STEP_ATOL = (1e-9, 1e-6, 1e-14, 1e-8, 1e-5, 1.0)
+"""Absolute tolerances of the error-controlled steps per block of the state: positions [rad],
+velocities [rad/s], oil contents [m^3] (a pressure error of about 1 Pa in the smallest chamber),
+spool positions [-] and velocities [1/s], and the supply pressure [Pa]."""
+
+MAX_STEPS = 4096
+"""The most error-controlled steps one control period may take; more refuses the run."""
+
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 5.0
+"""The step-size rule of the error-controlled steps: ``h min(5, max(0.2, 0.9 norm^(-1/5)))``."""
 
 STIFFNESS_PARAMETERS = (
     ("bulk_modulus", "Pa"),
@@ -96,8 +149,36 @@ STIFFNESS_PARAMETERS = (
 """The ``[hydraulics]`` keys that move the bench's fastest mode, with their units."""
 
 
-SIGNALS = ("p_a", "p_b", "spool", "valve_command", "stop_torque", "valve_saturated")
-"""The names of :meth:`HydraulicPlant.signals`, the extra signals of a run's log."""
+SIGNALS = (
+    "p_a",
+    "p_b",
+    "spool",
+    "valve_command",
+    "stop_torque",
+    "valve_saturated",
+    "content_a",
+    "content_b",
+    *(f"oil_{name}" for name in OIL_FLOWS),
+    *(f"energy_{name}" for name in ENERGIES),
+    "supply",
+)
+"""The names of :meth:`HydraulicPlant.signals`, the extra signals of a run's log; ``supply`` has
+the columns of :data:`~nnsmc_pin.plant.hydraulics.balances.SUPPLY_SIGNAL`, the others one per
+joint."""
+
+
+@dataclass(frozen=True)
+class StepSpec:
+    """The kernel record of the bench's integration (``hydraulics/plant.hpp``).
+
+    Fixed RK4 substeps per period (0: error-controlled Dormand-Prince steps), the relative
+    tolerance, the absolute tolerance per state entry, and the most steps per period.
+    """
+
+    substeps: int
+    rtol: float
+    atol: Vector
+    max_steps: int
 
 
 @dataclass(frozen=True)
@@ -112,6 +193,9 @@ class HydraulicSpec:
     inner_loop: InnerLoopSpec
     cylinder: CylinderSpec | None
     arrays: ActuatorArrays
+    ports: PortValveSpec
+    supply: SupplySpec
+    stepping: StepSpec
     initial_state: Vector
 
 
@@ -124,14 +208,18 @@ class HydraulicTerms(NamedTuple):
         jacobian: ``dy/dq`` [- or m/rad].
         volume_a: Chamber volumes a [m^3].
         volume_b: Chamber volumes b [m^3].
+        p_a: Chamber pressures a [Pa] gauge.
+        p_b: Chamber pressures b [Pa] gauge.
         torque: Delivered joint torques [N m], hydraulic plus end stops.
         stop_torque: The end stops' share [N m].
         command: Valve commands ``u`` before saturation [-].
         flow_a: Valve flows into chambers a [m^3/s].
         flow_b: Valve flows into chambers b [m^3/s].
         leakage: Cross-port leakage flows, a to b [m^3/s].
-        p_a_rate: ``p_a'`` [Pa/s], after the clamps.
-        p_b_rate: ``p_b'`` [Pa/s], after the clamps.
+        content_a_rate: ``c_a'`` [m^3/s], the net inflow of chamber a.
+        content_b_rate: ``c_b'`` [m^3/s].
+        supply_rate: ``p_s'`` [Pa/s], shape (1,).
+        ledger_rate: The ledger's rates (:mod:`.balances`), shape (13 n + 4,).
     """
 
     y: Vector
@@ -139,14 +227,18 @@ class HydraulicTerms(NamedTuple):
     jacobian: Vector
     volume_a: Vector
     volume_b: Vector
+    p_a: Vector
+    p_b: Vector
     torque: Vector
     stop_torque: Vector
     command: Vector
     flow_a: Vector
     flow_b: Vector
     leakage: Vector
-    p_a_rate: Vector
-    p_b_rate: Vector
+    content_a_rate: Vector
+    content_b_rate: Vector
+    supply_rate: Vector
+    ledger_rate: Vector
 
 
 class HydraulicPlant(Plant):
@@ -228,8 +320,13 @@ class HydraulicPlant(Plant):
             parameters.fluid,
             self.arrays,
         )
+        self.oil = Oil.of(parameters.fluid)
+        self.ports = port_valve_spec(parameters.port_valves)
+        self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
         self.tau_ref = np.zeros(robot.nv)
-        self.state = np.zeros(6 * robot.nv)
+        self.state = np.zeros(6 * robot.nv + 1)
+        self.ledger = np.zeros(ledger_size(robot.nv))
+        self._step = math.inf  # the error-controlled step carried from one period to the next
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:
@@ -239,15 +336,59 @@ class HydraulicPlant(Plant):
             f"supply_pressure={p.fluid.supply_pressure:g}, bulk_modulus={p.fluid.bulk_modulus:g}, "
             f"valve_frequency={p.valve.natural_frequency:g}, inner_loop={p.inner_loop.mode!r}, "
             f"force_bandwidth={p.inner_loop.force_bandwidth:g}, "
+            f"air_fraction={p.fluid.air_fraction:g}, supply={p.supply.model!r}, "
+            f"port_relief={p.port_valves.relief_flow > 0.0}, "
+            f"check_valves={p.port_valves.check_flow > 0.0}, "
             f"kinds={[a.kind for a in p.actuators]}, payload_masses={self.payload.masses.tolist()})"
         )
 
     # -- state -----------------------------------------------------------------------------------
 
-    def split(self, x: Vector) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector]:
-        """``(q, v, p_a, p_b, x_v, x_v')`` views of a state vector."""
+    def split(self, x: Vector) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector, Vector]:
+        """``(q, v, c_a, c_b, x_v, x_v', p_s)`` views of a state vector (``p_s`` shape (1,))."""
         n = self.nv
-        return x[:n], x[n : 2 * n], x[2 * n : 3 * n], x[3 * n : 4 * n], x[4 * n : 5 * n], x[5 * n :]
+        return (
+            x[:n],
+            x[n : 2 * n],
+            x[2 * n : 3 * n],
+            x[3 * n : 4 * n],
+            x[4 * n : 5 * n],
+            x[5 * n : 6 * n],
+            x[6 * n :],
+        )
+
+    def volumes(self, y: Vector) -> tuple[Vector, Vector]:
+        """Chamber volumes ``(V_a, V_b)`` [m^3] at actuator positions ``y``.
+
+        Floored at half the dead volume: only a run deep inside a stop gets there.
+        """
+        arrays = self.arrays
+        dead = arrays.dead_volume
+        volume_a = np.maximum(dead + arrays.area_a * (y - arrays.travel_low), 0.5 * dead)
+        volume_b = np.maximum(dead + arrays.area_b * (arrays.travel_high - y), 0.5 * dead)
+        return volume_a, volume_b
+
+    def with_pressures(self, x: Vector, p_a: Vector, p_b: Vector) -> Vector:
+        """A copy of state ``x`` whose chambers hold gauge pressures ``p_a, p_b`` [Pa] (contents set)."""
+        x = np.array(x, dtype=float)
+        n = self.nv
+        y, _ = self.kinematics(x[:n])
+        volume_a, volume_b = self.volumes(y)
+        oil = self.oil
+        x[2 * n : 3 * n] = volume_a / oil.specific_volume(np.asarray(p_a, dtype=float))
+        x[3 * n : 4 * n] = volume_b / oil.specific_volume(np.asarray(p_b, dtype=float))
+        return x
+
+    def pressures(self, x: Vector | None = None) -> tuple[Vector, Vector]:
+        """Chamber pressures ``(p_a, p_b)`` [Pa] gauge at state ``x`` (the current one by default)."""
+        x = self.state if x is None else x
+        n = self.nv
+        y, _ = self.kinematics(x[:n])
+        volume_a, volume_b = self.volumes(y)
+        return (
+            self.oil.pressure(volume_a / x[2 * n : 3 * n]),
+            self.oil.pressure(volume_b / x[3 * n : 4 * n]),
+        )
 
     def holding_pressures(self, q: Vector, torque: Vector) -> tuple[Vector, Vector]:
         """Chamber pressures [Pa] that deliver ``torque`` [N m] at ``q``, around mid pressure."""
@@ -264,15 +405,27 @@ class HydraulicPlant(Plant):
         """Start from joint state ``(q, v)`` with the chambers holding ``torque`` [N m].
 
         ``torque`` defaults to the plant's gravity torque ``G(q)`` with the loaded payload: the arm
-        at rest on the bench, the valves centred. The torque command starts at the same value.
+        at rest on the bench, the valves centred. The torque command starts at the same value, the
+        supply at :func:`~nnsmc_pin.plant.hydraulics.supply.start_pressure`, the ledger at zero.
         """
         q = np.asarray(q, dtype=float)
         if torque is None:
             torque = pin.computeGeneralizedGravity(self.model, self._data, q).copy()
         p_a, p_b = self.holding_pressures(q, torque)
         n = self.nv
-        self.state = np.concatenate((q, np.asarray(v, dtype=float), p_a, p_b, np.zeros(2 * n)))
+        start = np.concatenate(
+            (
+                q,
+                np.asarray(v, dtype=float),
+                np.ones(2 * n),
+                np.zeros(2 * n),
+                [supply.start_pressure(self.supply)],
+            )
+        )
+        self.state = self.with_pressures(start, p_a, p_b)
         self.tau_ref = np.array(torque, dtype=float)
+        self.ledger = np.zeros(ledger_size(n))
+        self._step = math.inf
 
     # -- right-hand side -------------------------------------------------------------------------
 
@@ -286,52 +439,122 @@ class HydraulicPlant(Plant):
 
     def terms(self, x: Vector, tau_ref: Vector) -> HydraulicTerms:
         """Everything but the accelerations at state ``x`` under command ``tau_ref`` [N m]."""
-        q, v, p_a, p_b, x_v, _ = self.split(x)
-        fluid = self.parameters.fluid
+        q, v, c_a, c_b, x_v, _, p_supply = self.split(x)
+        fluid, arrays, oil = self.parameters.fluid, self.arrays, self.oil
         y, jacobian = self.kinematics(q)
         ydot = jacobian * v
-        arrays = self.arrays
-        a_a, a_b, dead = arrays.area_a, arrays.area_b, arrays.dead_volume
-        # floor at half the dead volume: only a run deep inside a stop gets there
-        volume_a = np.maximum(dead + a_a * (y - arrays.travel_low), 0.5 * dead)
-        volume_b = np.maximum(dead + a_b * (arrays.travel_high - y), 0.5 * dead)
+        a_a, a_b = arrays.area_a, arrays.area_b
+        volume_a, volume_b = self.volumes(y)
+        p_a, p_b = oil.pressure(volume_a / c_a), oil.pressure(volume_b / c_b)
         stop = end_stop_force(
             y, ydot, arrays.stop_low, arrays.stop_high, arrays.stop_stiffness, arrays.stop_damping
         )
         torque = jacobian * (a_a * p_a - a_b * p_b + stop)  # eq. (5)
         command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
-        ps, pt = fluid.supply_pressure, fluid.tank_pressure
+        ps, pt = float(p_supply[0]), fluid.tank_pressure
         flow_a, flow_b = self.valve.flows(x_v, p_a, p_b, ps, pt)
         leakage = arrays.leakage * (p_a - p_b)
-        beta = fluid.bulk_modulus
-        rate_a = pressure_rate(beta, volume_a, flow_a, a_a * ydot, leakage)
-        rate_b = pressure_rate(beta, volume_b, flow_b, -a_b * ydot, -leakage)
+        relief_a, relief_b = relief_flow(self.ports, p_a), relief_flow(self.ports, p_b)
+        check_a, check_b = check_flow(self.ports, p_a, pt), check_flow(self.ports, p_b, pt)
+        rate_a = flow_a - leakage - relief_a + check_a
+        rate_b = flow_b + leakage - relief_b + check_b
+        forward = self.valve.opening(x_v) >= 0.0  # the pressure edge feeds a, else b
+        draw = np.where(forward, flow_a, flow_b)
+        spec = self.supply
+        if spec.pump:
+            pump = spec.pump_flow
+            vented = supply.relief_flow(spec, ps)
+            supply_rate = (pump - vented - float(draw.sum())) / supply.capacitance(spec, oil, ps)
+        else:
+            pump, vented, supply_rate = float(draw.sum()), 0.0, 0.0
+        # the ledger (balances.py): every element's oil, and the energy it dissipates or carries
+        h_a, h_b = oil.enthalpy(p_a), oil.enthalpy(p_b)
+        h_s, h_t = float(oil.enthalpy(np.array(ps))), float(oil.enthalpy(np.array(pt)))
+        dead = arrays.dead_volume
+        volume_rate_a = np.where(volume_a > 0.5 * dead, a_a * ydot, 0.0)
+        volume_rate_b = np.where(volume_b > 0.5 * dead, -a_b * ydot, 0.0)
+        valve_loss = np.where(
+            forward,
+            flow_a * (h_s - h_a) - flow_b * (h_b - h_t),
+            flow_b * (h_s - h_b) - flow_a * (h_a - h_t),
+        )
+        ledger_rate = np.concatenate(
+            (
+                flow_a,
+                flow_b,
+                leakage,
+                relief_a,
+                relief_b,
+                check_a,
+                check_b,
+                draw,
+                valve_loss,
+                leakage * (h_a - h_b),
+                relief_a * (h_a - h_t) + relief_b * (h_b - h_t),
+                check_a * (h_t - h_a) + check_b * (h_t - h_b),
+                p_a * volume_rate_a + p_b * volume_rate_b,
+                [pump, vented, pump * (h_s - h_t), vented * (h_s - h_t)],
+            )
+        )
         return HydraulicTerms(
             y,
             ydot,
             jacobian,
             volume_a,
             volume_b,
+            p_a,
+            p_b,
             torque,
             jacobian * stop,
             command,
             flow_a,
             flow_b,
             leakage,
-            clamped_rate(p_a, rate_a, pt, ps),
-            clamped_rate(p_b, rate_b, pt, ps),
+            rate_a,
+            rate_b,
+            np.array([supply_rate]),
+            ledger_rate,
         )
 
     def rhs(self, x: Vector, tau_ref: Vector, sign: Vector | None = None) -> Vector:
-        """``x'`` of the state ``x`` under the held torque command ``tau_ref`` [N m]. Shape (6 n,).
+        """``x'`` at state ``x`` under the held torque command ``tau_ref`` [N m]. Shape (6 n + 1,).
 
         ``sign`` holds the sign of the Coulomb friction (:meth:`Plant.accel`), for linearizations.
         """
-        q, v, _, _, x_v, x_v_rate = self.split(x)
+        return self._rates(x, tau_ref, sign)[0]
+
+    def _rates(self, x: Vector, tau_ref: Vector, sign: Vector | None = None) -> tuple[Vector, Vector]:
+        """``(x', ledger')`` at state ``x``."""
+        q, v, _, _, x_v, x_v_rate, _ = self.split(x)
         terms = self.terms(x, tau_ref)
         acceleration = self.accel(q, v, terms.torque, sign)
         spool = self.valve.spool_acceleration(terms.command, x_v, x_v_rate)
-        return np.concatenate((v, acceleration, terms.p_a_rate, terms.p_b_rate, x_v_rate, spool))
+        rate = np.concatenate(
+            (
+                v,
+                acceleration,
+                terms.content_a_rate,
+                terms.content_b_rate,
+                x_v_rate,
+                spool,
+                terms.supply_rate,
+            )
+        )
+        return rate, terms.ledger_rate
+
+    def pressure_rates(self, x: Vector, tau_ref: Vector) -> tuple[Vector, Vector]:
+        """``(p_a', p_b')`` [Pa/s] at state ``x``: ``beta_e / V (c' sigma - V')`` (0 in vapour)."""
+        terms = self.terms(x, tau_ref)
+        oil, arrays = self.oil, self.arrays
+        rates = []
+        for p, volume, content_rate, volume_rate in (
+            (terms.p_a, terms.volume_a, terms.content_a_rate, arrays.area_a * terms.ydot),
+            (terms.p_b, terms.volume_b, terms.content_b_rate, -arrays.area_b * terms.ydot),
+        ):
+            sigma = oil.specific_volume(p)
+            rate = oil.bulk_modulus_at(p) / volume * (content_rate * sigma - volume_rate)
+            rates.append(np.where(p > oil.vapour_pressure, rate, 0.0))
+        return rates[0], rates[1]
 
     # -- the sampled loop's control period (the interface of Plant) --------------------------------
 
@@ -340,31 +563,32 @@ class HydraulicPlant(Plant):
         self.reset(q, v)
 
     def substeps_for(self, dt: float, requested: int) -> int:
-        """RK4 steps per control period: the parameters' ``substeps``, else :func:`choose_substeps`.
+        """The parameters' fixed RK4 ``substeps``, else 1 (the error-controlled steps choose).
 
-        ``requested`` (the torque-source plant's setting) does not apply to the bench, whose step
-        is set by its stiff pressure dynamics. The choice is made from the current state (the
-        run's start) and its :func:`probe_states`.
+        ``requested`` (the torque-source plant's setting) does not apply to the bench. Without
+        fixed substeps, the bench is probed at the current state (the run's start) and its
+        :func:`probe_states`: a fastest mode that needs more than :data:`MAX_STEPS` steps per
+        period for the explicit method's stability alone refuses the run before it starts.
 
         Raises:
-            ConfigurationError: The choice exceeds :data:`MAX_SUBSTEPS`; the message names the
-                bench's stiffness parameters, their values and the substeps they need.
+            StepTooStiffError: That refusal; the message names the bench's stiffness parameters,
+                their values and the steps they need.
         """
         if self.parameters.substeps is not None:
             return self.parameters.substeps
         fastest = fastest_mode(self, [self.state])
-        substeps = substeps_of(fastest, dt)
-        if substeps > MAX_SUBSTEPS:
+        steps = math.ceil(dt * fastest / DP5_STABILITY_LIMIT)
+        if steps > MAX_STEPS:
             raise StepTooStiffError(
-                f"The hydraulic bench at {self.stiffness_settings()} needs {substeps} RK4 substeps "
-                f"per {dt:g} s control period ({substeps_reason(fastest)}), more than the "
-                f"{MAX_SUBSTEPS} it may choose. {SUBSTEPS_FIX}",
-                substeps,
-                MAX_SUBSTEPS,
+                f"The hydraulic bench at {self.stiffness_settings()} needs {steps} steps per "
+                f"{dt:g} s control period ({substeps_reason(fastest)}), more than the "
+                f"{MAX_STEPS} it may take. {SUBSTEPS_FIX}",
+                steps,
+                MAX_STEPS,
                 fastest,
                 dt,
             )
-        return substeps
+        return 1
 
     def stiffness_settings(self) -> str:
         """The :data:`STIFFNESS_PARAMETERS` of the bench as ``"name = value unit"``, joined."""
@@ -386,48 +610,121 @@ class HydraulicPlant(Plant):
         return self.delivered_torque()
 
     def advance(self, t: float, q: Vector, v: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
-        """Advance ``dt`` [s] under the held command in ``substeps`` RK4 steps; the new ``(q, v)``.
+        """Advance ``dt`` [s] under the held command; the new ``(q, v)``.
 
         ``(q, v)`` are the joint part of the state (the ones the last period returned); the
-        pressures and spools are the plant's own.
+        contents, spools and supply are the plant's own, and the ledger integrates with them. With
+        fixed ``[hydraulics] substeps``, ``substeps`` RK4 steps; otherwise error-controlled
+        Dormand-Prince steps (the module docstring), ``substeps`` unused.
+
+        Raises:
+            StepTooStiffError: A period needs more than :data:`MAX_STEPS` steps.
         """
+        n, m = self.nv, self.state.size
+        z = np.concatenate((self.state, self.ledger))
+        z[:n], z[n : 2 * n] = q, v
         tau_ref = self.tau_ref
+
+        def rate(z: Vector) -> Vector:  # the command is held over the period
+            return np.concatenate(self._rates(z[:m], tau_ref))
+
+        if self.parameters.substeps is not None:
+            h = dt / substeps
+            for _ in range(substeps):
+                k1 = rate(z)
+                k2 = rate(z + 0.5 * h * k1)
+                k3 = rate(z + 0.5 * h * k2)
+                k4 = rate(z + h * k3)
+                z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        else:
+            z = self._error_controlled(rate, z, m, dt)
+        self.state, self.ledger = z[:m].copy(), z[m:].copy()
+        return z[:n].copy(), z[n : 2 * n].copy()
+
+    def _error_controlled(self, rate, z: Vector, m: int, dt: float) -> Vector:  # type: ignore[no-untyped-def]
+        """Dormand-Prince 5(4) steps over ``dt``; the error norm over the state's ``m`` entries."""
+        atol = self._atol()
+        t, h = 0.0, min(self._step, dt)
+        k = [rate(z)]
+        steps = rejections = 0
+        while t < dt:
+            last = t + h >= dt * (1.0 - 1e-12)
+            if last:
+                h = dt - t
+            del k[1:]
+            for row in DP45_A[:5]:
+                k.append(rate(z + h * _weighted(row, k)))
+            new = z + h * _weighted(DP45_B, k)
+            k.append(rate(new))
+            error = h * _weighted(DP45_E, k)
+            scale = atol + STEP_RTOL * np.maximum(np.abs(z[:m]), np.abs(new[:m]))
+            squares = 0.0
+            for ratio in (error[:m] / scale).tolist():  # summed in order, as the kernel does
+                squares += ratio * ratio
+            norm = math.sqrt(squares / m)
+            steps += 1
+            if steps > MAX_STEPS:
+                raise self.too_many_steps(h, norm, dt)
+            if norm <= 1.0:  # NaN is rejected
+                factor = (
+                    _MAX_FACTOR
+                    if norm == 0.0
+                    else min(_MAX_FACTOR, max(_MIN_FACTOR, _SAFETY * norm**-0.2))
+                )
+                if rejections:
+                    factor = min(factor, 1.0)
+                t = dt if last else t + h
+                z = new
+                k = [k[6]]
+                self._step = min(h * factor, dt)
+                h, rejections = self._step, 0
+            else:
+                h *= max(_MIN_FACTOR, _SAFETY * norm**-0.2) if math.isfinite(norm) else _MIN_FACTOR
+                rejections += 1
+        return z
+
+    def too_many_steps(self, h: float, norm: float, dt: float) -> StepTooStiffError:
+        """The refusal of a control period that took more than :data:`MAX_STEPS` steps."""
+        return StepTooStiffError(
+            f"The hydraulic bench at {self.stiffness_settings()} took more than {MAX_STEPS} "
+            f"steps in one {dt:g} s control period (the last {h:.3g} s long, error norm "
+            f"{norm:.3g}). {SUBSTEPS_FIX}",
+            MAX_STEPS + 1,
+            MAX_STEPS,
+            math.nan,
+            dt,
+        )
+
+    def _atol(self) -> Vector:
+        """:data:`STEP_ATOL` per state entry, shape (6 n + 1,)."""
         n = self.nv
-        x = self.state
-        x[:n], x[n : 2 * n] = q, v
-        h = dt / substeps
-
-        def rate(_: float, x: Vector) -> Vector:  # the command is held over the period
-            return self.rhs(x, tau_ref)
-
-        for j in range(substeps):
-            x = rk4_state_step(rate, t + j * h, x, h)
-            self._clamp(x)
-        self.state = x
-        return x[:n].copy(), x[n : 2 * n].copy()
-
-    def _clamp(self, x: Vector) -> None:
-        """Keep the pressures in ``[p_t, p_s]`` after a step (the clamps of :mod:`.chamber`)."""
-        n, fluid = self.nv, self.parameters.fluid
-        np.clip(x[2 * n : 4 * n], fluid.tank_pressure, fluid.supply_pressure, out=x[2 * n : 4 * n])
+        return np.repeat(np.array(STEP_ATOL), [n, n, 2 * n, n, n, 1])
 
     def signals(self) -> dict[str, Vector]:
-        """The hydraulic signals of the current state, for the run's log; each shape (n,).
+        """The hydraulic signals of the current state, for the run's log (:data:`SIGNALS`).
 
-        ``p_a, p_b`` [Pa], ``spool`` [-] (``x_v``), ``valve_command`` [-] (``u``, unsaturated),
-        ``stop_torque`` [N m] and ``valve_saturated`` (1 where ``|u| >= 1``).
+        Each shape (n,): ``p_a, p_b`` [Pa], ``spool`` [-] (``x_v``), ``valve_command`` [-] (``u``,
+        unsaturated), ``stop_torque`` [N m], ``valve_saturated`` (1 where ``|u| >= 1``), the
+        contents ``content_a, content_b`` [m^3] and the ledger's ``oil_*`` [m^3] and ``energy_*``
+        [J] (:mod:`.balances`); ``supply`` shape (5,).
         """
-        _, _, p_a, p_b, x_v, _ = self.split(self.state)
-        terms = self.terms(self.state, self.tau_ref)
+        x, n = self.state, self.nv
+        _, _, c_a, c_b, x_v, _, p_supply = self.split(x)
+        terms = self.terms(x, self.tau_ref)
         values = (
-            p_a.copy(),
-            p_b.copy(),
+            terms.p_a,
+            terms.p_b,
             x_v.copy(),
             terms.command,
             terms.stop_torque,
             (np.abs(terms.command) >= 1.0).astype(float),
+            c_a.copy(),
+            c_b.copy(),
         )
-        return dict(zip(SIGNALS, values, strict=True))
+        signals = dict(zip(SIGNALS[:8], values, strict=True))
+        signals.update(ledger_signals(self.ledger, n))
+        signals["supply"] = np.concatenate((p_supply, self.ledger[-4:]))
+        return signals
 
     def torque_capacity(self) -> TorqueCapacity:
         """The stall torques of the actuators (:mod:`.capacity`), from this plant's parts."""
@@ -450,26 +747,52 @@ class HydraulicPlant(Plant):
         """The joint torques [N m] the actuators deliver at the current state. Shape (n,)."""
         return self.terms(self.state, self.tau_ref).torque
 
-    def stored_oil(self, x: Vector | None = None) -> float:
-        """Oil mass in all chambers [kg] at state ``x`` (the current one by default)."""
-        x = self.state if x is None else x
-        terms = self.terms(x, self.tau_ref)
-        _, _, p_a, p_b, _, _ = self.split(x)
-        fluid = self.parameters.fluid
-        rho, beta = fluid.density, fluid.bulk_modulus
-        return float(
-            stored_mass(rho, beta, terms.volume_a, p_a).sum()
-            + stored_mass(rho, beta, terms.volume_b, p_b).sum()
+    def logged_state(self, result: SimulationLog, row: int) -> Vector:
+        """The state of a run's logged sample ``row``, as far as its log holds it.
+
+        The spools' velocities, which nothing logged needs, are zero.
+        """
+        signals = result.signals
+        return np.concatenate(
+            (
+                result.q[row],
+                result.v[row],
+                signals["content_a"][row],
+                signals["content_b"][row],
+                signals["spool"][row],
+                np.zeros(self.nv),
+                signals["supply"][row, :1],
+            )
         )
+
+    def stored_energy(self, x: Vector | None = None) -> float:
+        """Energy [J] stored in the oil and the accumulator's gas at state ``x`` (the current one).
+
+        The chambers', the supply's oil and the gas, gauge and relative to the tank (:mod:`.chamber`).
+        """
+        x = self.state if x is None else x
+        n, oil, pt = self.nv, self.oil, self.parameters.fluid.tank_pressure
+        y, _ = self.kinematics(x[:n])
+        volume_a, volume_b = self.volumes(y)
+        chambers = oil.stored_energy(x[2 * n : 3 * n], volume_a, pt).sum()
+        chambers += oil.stored_energy(x[3 * n : 4 * n], volume_b, pt).sum()
+        p_s, spec = float(x[6 * n]), self.supply
+        if not spec.pump:
+            return float(chambers)
+        node = supply.content(spec, oil, p_s) * (
+            float(oil.energy(np.array(p_s))) - float(oil.enthalpy(np.array(pt)))
+        )
+        return float(chambers + node + supply.gas_energy(spec, p_s))
 
     # -- frequencies and step --------------------------------------------------------------------
 
     def natural_frequencies(self, q: Vector) -> Vector:
         """Hydraulic natural frequency of each actuator at ``q`` [rad/s], the others held.
 
-        ``omega_h = sqrt(beta (A_a^2 / V_a + A_b^2 / V_b) J^2 / M_ii(q))`` (Merritt 1967: the
-        chambers' oil springs on the joint's own inertia; ``4 beta A^2 / V_t`` for a symmetric
-        actuator at mid stroke). Shape (n,).
+        ``omega_h = sqrt((beta_a A_a^2 / V_a + beta_b A_b^2 / V_b) J^2 / M_ii(q))`` (Merritt 1967:
+        the chambers' oil springs on the joint's own inertia; ``4 beta A^2 / V_t`` for a symmetric
+        actuator at mid stroke), with the chambers holding ``G(q)`` (:meth:`chamber_stiffness`).
+        Shape (n,).
         """
         q = np.asarray(q, dtype=float)
         stiffness = self.chamber_stiffness(q)
@@ -477,25 +800,31 @@ class HydraulicPlant(Plant):
         return np.sqrt(stiffness / inertia)
 
     def chamber_stiffness(self, q: Vector) -> Vector:
-        """Joint stiffness of the closed chambers [N m/rad]: ``beta (A_a^2/V_a + A_b^2/V_b) J^2``."""
-        y, jacobian = self.kinematics(np.asarray(q, dtype=float))
-        arrays = self.arrays
-        a_a, a_b = arrays.area_a, arrays.area_b
-        volume_a = arrays.dead_volume + a_a * (y - arrays.travel_low)
-        volume_b = arrays.dead_volume + a_b * (arrays.travel_high - y)
-        beta = self.parameters.fluid.bulk_modulus
-        linear = beta * (a_a**2 / volume_a + a_b**2 / volume_b)
+        """Joint stiffness of the closed chambers [N m/rad], ``(b_a A_a^2/V_a + b_b A_b^2/V_b) J^2``.
+
+        ``b_a, b_b`` are the effective bulk moduli (:mod:`.chamber`) at the pressures that
+        hold the gravity torque ``G(q)`` (:meth:`holding_pressures`).
+        """
+        q = np.asarray(q, dtype=float)
+        y, jacobian = self.kinematics(q)
+        volume_a, volume_b = self.volumes(y)
+        gravity = pin.computeGeneralizedGravity(self.model, self._data, q).copy()
+        p_a, p_b = self.holding_pressures(q, gravity)
+        a_a, a_b, oil = self.arrays.area_a, self.arrays.area_b, self.oil
+        linear = (
+            oil.bulk_modulus_at(p_a) * a_a**2 / volume_a + oil.bulk_modulus_at(p_b) * a_b**2 / volume_b
+        )
         return linear * jacobian**2
 
     def jacobian_matrix(self, x: Vector, tau_ref: Vector) -> Vector:
-        """``d rhs / d x`` by central differences, scaled per state. Shape (6 n, 6 n).
+        """``d rhs / d x`` by central differences, scaled per state. Shape (6 n + 1, 6 n + 1).
 
         The Coulomb friction's sign is held at ``sign(v)``: its jump at ``v = 0`` has no slope.
         """
         n = x.size
         sign = np.sign(x[self.nv : 2 * self.nv])
         scale = np.concatenate(
-            (np.full(2 * self.nv, 1e-6), np.full(2 * self.nv, 1e2), np.full(2 * self.nv, 1e-6))
+            (np.full(2 * self.nv, 1e-6), np.full(2 * self.nv, 1e-13), np.full(2 * self.nv, 1e-6), [1e2])
         )
         matrix = np.empty((n, n))
         for i in range(n):
@@ -549,19 +878,31 @@ class HydraulicPlant(Plant):
                 "the hydraulic plant's inner loop, valve or cylinders were changed apart from the "
                 "plant; build a HydraulicPlant from changed HydraulicParameters instead"
             )
+        oil = self.oil
+        substeps = self.parameters.substeps
         return HydraulicSpec(
-            FluidSpec(fluid.supply_pressure, fluid.tank_pressure, fluid.bulk_modulus),
+            FluidSpec(
+                fluid.supply_pressure,
+                fluid.tank_pressure,
+                oil.bulk_modulus,
+                oil.air_fraction,
+                oil.vapour_pressure,
+            ),
             kernel_spec_of(self.valve, "the hydraulic plant's"),
             kernel_spec_of(loop, "the hydraulic plant's"),
             kernel_spec_of(cylinders[0], "the hydraulic plant's") if cylinders else None,
             arrays,
+            self.ports,
+            self.supply,
+            StepSpec(0 if substeps is None else substeps, STEP_RTOL, self._atol(), MAX_STEPS),
             self.state,
         )
 
 
 SUBSTEPS_FIX = (
-    "Lower the setting that was raised, or set [hydraulics] substeps to that count to run it "
-    "anyway (slowly: the step is RK4's, and the bench's stiffest modes want an implicit method)."
+    "Lower the setting that was raised, or set [hydraulics] substeps to a fixed RK4 step count to "
+    "run it anyway (slowly, and without error control: the bench's stiffest modes want an "
+    "implicit method)."
 )
 """How to fix a refusal of :meth:`HydraulicPlant.substeps_for`."""
 
@@ -597,10 +938,22 @@ def substeps_of(fastest: float, dt: float) -> int:
 
 
 def substeps_reason(fastest: float) -> str:
-    """Why a refusal's count: the fastest mode and the accuracy bound, in words."""
-    return f"its fastest mode, |lambda| = {fastest:.3g} 1/s, at h |lambda| <= {STEP_ACCURACY}"
+    """Why a refusal's count: the fastest mode and the stability bound, in words."""
+    return (
+        f"its fastest mode, |lambda| = {fastest:.3g} 1/s, at the Dormand-Prince stability bound "
+        f"h |lambda| <= {DP5_STABILITY_LIMIT}"
+    )
 
 
 def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> int:
     """RK4 substeps per period ``dt`` [s] with ``h |lambda|_max <= 0.5`` (:func:`fastest_mode`)."""
     return substeps_of(fastest_mode(plant, states), dt)
+
+
+def _weighted(weights: Vector, stages: list[Vector]) -> Vector:
+    """``sum_j w_j k_j`` over the stages, in stage order (the kernel's order), zero weights skipped."""
+    total = weights[0] * stages[0]
+    for w, stage in zip(weights[1:], stages[1:]):
+        if w != 0.0:
+            total = total + w * stage
+    return total

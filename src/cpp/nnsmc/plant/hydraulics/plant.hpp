@@ -1,10 +1,14 @@
 // The hydraulic plant: the rigid arm of plant.hpp driven by valve-controlled actuators, integrated
-// by RK4 inside each control period. Twin of plant/hydraulics/plant.py (HydraulicPlant.terms,
-// rhs, hold, advance, signals), in the same order of operations; the state vector is
-// x = (q, v, p_a, p_b, x_v, x_v'), each block n long. The definitions are in plants.cpp.
+// inside each control period by error-controlled Dormand-Prince steps (or fixed RK4 substeps). Twin
+// of plant/hydraulics/plant.py (HydraulicPlant.terms, _rates, hold, advance, signals), in the same
+// order of operations; the state is x = (q, v, c_a, c_b, x_v, x_v', p_s), each block n long but
+// p_s, and the ledger (balances.py) integrates beside it. The definitions are in plants.cpp.
 #pragma once
 
+#include <array>
+
 #include "../../hydraulics/plant.hpp"
+#include "../../integrators.hpp"
 #include "../plant.hpp"
 
 namespace nnsmc {
@@ -14,7 +18,7 @@ class HydraulicPlant {
   HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n);
 
   // HydraulicPlant.start: the state the Python side computed (chambers holding G(q0)).
-  void start() { x_ = spec_.initial_state; }
+  void start();
 
   // HydraulicPlant.hold: the command of the inner loops; the torque delivered now [N m].
   const Vector& hold(const Vector& tau_cmd, double);
@@ -22,25 +26,32 @@ class HydraulicPlant {
   // HydraulicPlant.signals at the state and command of the last hold.
   void record(HydraulicLog& log, long row) const;
 
-  // HydraulicPlant.advance: `substeps` RK4 steps over dt under the held command, the pressures
-  // clamped to [p_t, p_s] after each; (q, v) in and out.
-  void advance(double, Vector& q, Vector& v, double dt, int substeps);
+  // HydraulicPlant.advance: over dt under the held command, (q, v) in and out. False, with
+  // `failure` filled, where a period needs more than the spec's max_steps.
+  bool advance(double t, Vector& q, Vector& v, double dt, int substeps, StepFailure& failure);
 
   const Vector& state() const { return x_; }
   const Vector& command() const { return tau_ref_; }
+  const Vector& ledger() const { return ledger_; }
 
  private:
   // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.
   void terms(const Vector& x, const Vector& tau_ref);
 
-  // HydraulicPlant.rhs: x' of the state x under the held command.
-  void rhs(const Vector& x, Vector& xdot);
+  // HydraulicPlant._rates: (x', ledger') of the combined vector z = (x, ledger).
+  void rates(const Vector& z, Vector& zdot);
+
+  // HydraulicPlant._error_controlled over dt.
+  bool error_controlled(double t0, double dt, StepFailure& failure);
 
   const HydraulicSpec& spec_;
   Plant& arm_;
-  int n_;
-  Vector x_, tau_ref_, q_, v_, a_, y_, jacobian_, stop_, torque_, command_, rate_a_, rate_b_;
-  Vector k1_, k2_, k3_, k4_, stage_;
+  int n_, m_;  // joints, state entries (6 n + 1)
+  Vector x_, ledger_, tau_ref_, q_, v_, a_, y_, jacobian_, stop_, torque_, command_, p_a_, p_b_;
+  Vector rate_a_, rate_b_, ledger_rate_;
+  double supply_rate_ = 0.0, step_ = 0.0;
+  Vector z_, stage_, next_, error_;
+  std::array<Vector, 7> k_;
 };
 
 }  // namespace nnsmc
