@@ -256,38 +256,74 @@ def test_direct_mode_settles_at_the_commanded_torque_on_the_rotary_joints(parame
     assert 0.2 * 5.0 < torque[-1] - torque[0] < 0.9 * 5.0
 
 
-def _bench_case(mode, payload_time=0.4):
-    """paper-bench with the payload step at ``payload_time`` and the inner loop in ``mode``."""
+def every_element_on(hydraulics):
+    """``hydraulics`` with every optional element of issue 17 switched on, the substeps chosen.
+
+    Valve underlap, slew limit and hysteresis, the valve mode's flow feed-forward, and seal
+    friction on every actuator (joint 3's in N and m/s, the vanes' in N m and rad/s).
+    """
+    valve = dataclasses.replace(hydraulics.valve, underlap=0.01, slew_limit=100.0, hysteresis=0.03)
+    loop = dataclasses.replace(hydraulics.inner_loop, flow_feedforward=True)
+    seals = (
+        {"seal_coulomb": 0.3, "seal_breakaway": 0.5, "seal_pressure_coefficient": 1e-8},
+        {"seal_coulomb": 1.0, "seal_breakaway": 1.5, "seal_pressure_coefficient": 1e-8},
+        {"seal_coulomb": 50.0, "seal_breakaway": 80.0, "seal_pressure_coefficient": 2e-6},
+    )
+    actuators = tuple(
+        dataclasses.replace(
+            actuator, **seal, seal_viscous=0.1 if joint < 2 else 200.0, seal_smoothing_velocity=0.01
+        )
+        for joint, (actuator, seal) in enumerate(zip(hydraulics.actuators, seals, strict=True))
+    )
+    return dataclasses.replace(
+        hydraulics, valve=valve, inner_loop=loop, actuators=actuators, substeps=None
+    )
+
+
+def _bench_case(mode, payload_time=0.4, elements=False):
+    """paper-bench with the payload step at ``payload_time`` and the inner loop in ``mode``.
+
+    ``elements``: with :func:`every_element_on`.
+    """
     scenario = load_scenario("paper-bench")
     hydraulics = scenario.hydraulics
     loop = dataclasses.replace(hydraulics.inner_loop, mode=mode)
+    hydraulics = dataclasses.replace(hydraulics, inner_loop=loop)
     return dataclasses.replace(
         scenario,
         payload=PayloadSchedule([0.0, payload_time], [0.0, 2.0]),
-        hydraulics=dataclasses.replace(hydraulics, inner_loop=loop),
+        hydraulics=every_element_on(hydraulics) if elements else hydraulics,
     )
 
 
 @pytest.mark.parametrize(
-    "name, mode, q3",
+    "name, mode, q3, elements",
     [
-        ("pd", "torque", None),
-        ("smc", "torque", None),
-        ("nnsmc", "torque", None),
-        ("nnsmc_auto", "torque", None),
-        ("smc", "direct", None),
-        ("pd", "torque", 0.06),  # starts inside joint 3's end stop
+        ("pd", "torque", None, False),
+        ("smc", "torque", None, False),
+        ("nnsmc", "torque", None, False),
+        ("nnsmc_auto", "torque", None, False),
+        ("smc", "direct", None, False),
+        ("pd", "torque", 0.06, False),  # starts inside joint 3's end stop
+        ("pd", "valve", None, False),
+        ("smc", "valve", None, False),
+        ("nnsmc", "valve", None, False),
+        ("nnsmc", "torque", None, True),
+        ("smc", "direct", None, True),
+        ("nnsmc", "valve", None, True),
     ],
 )
-def test_native_equals_python_on_the_bench(name, mode, q3):
+def test_native_equals_python_on_the_bench(name, mode, q3, elements):
     """The kernel's bench is the Python one: runs, hydraulic signals and final state to 1e-9.
+
+    In every inner-loop mode, and with every optional element on (:func:`every_element_on`).
 
     Over 1 s: the NNSMC's chattering loop on the bench amplifies the engines' last-bit
     differences of its adaptation (1e-15 at first) tenfold about every 0.7 s (they pass 1e-9 at
     4 s and are macroscopic after 12 s; the bench's torque sources and the other controllers stay
     bit-identical over 20 s).
     """
-    scenario = _bench_case(mode)
+    scenario = _bench_case(mode, elements=elements)
     results, plants = {}, {}
     for engine in ("native", "python"):
         spec = controller_run(scenario, name, duration=1.0)
@@ -306,11 +342,14 @@ def test_native_equals_python_on_the_bench(name, mode, q3):
         plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
     )
     np.testing.assert_allclose(plants["native"].tau_ref, plants["python"].tau_ref, rtol=1e-9)
+    np.testing.assert_allclose(
+        plants["native"].spool_memory, plants["python"].spool_memory, rtol=0.0, atol=1e-9
+    )
     assert plants["native"].mass == plants["python"].mass == 2.0
     if q3 is not None:
         assert np.abs(python.signals["stop_torque"][:, 2]).max() > 10.0  # the stop acts
-    if mode == "direct":
-        assert python.metadata["hydraulics"].count("inner_loop='direct'") == 1
+    if mode != "torque":
+        assert python.metadata["hydraulics"].count(f"inner_loop='{mode}'") == 1
 
 
 def test_bench_batch_on_two_threads_equals_runs_alone():
@@ -379,9 +418,8 @@ def test_bandwidth_measures_refuse_bad_arguments(parameters, robot, call, messag
 
 
 def test_hydraulic_parameters_refuse_bad_values_built_in_python(parameters):
-    with pytest.raises(
-        ConfigurationError, match=r"inner_loop mode must be one of \['torque', 'direct'\], got 'Direct'"
-    ):
+    modes = r"\['torque', 'direct', 'valve'\]"
+    with pytest.raises(ConfigurationError, match=rf"mode must be one of {modes}, got 'Direct'"):
         dataclasses.replace(parameters.inner_loop, mode="Direct")
     with pytest.raises(ConfigurationError, match="substeps must be an integer >= 1, or None"):
         dataclasses.replace(parameters, substeps=0)

@@ -105,7 +105,8 @@ NB_MODULE(_core, m) {
       });
 
   bind_structs<ActuatorSpec, PayloadAttachment, PayloadChanges, JointFriction, PlantSpec>(m);
-  bind_structs<FluidSpec, ValveSpec, InnerLoopSpec, CylinderSpec, ActuatorArrays, HydraulicSpec, HydraulicLog>(m);
+  bind_structs<FluidSpec, ValveSpec, InnerLoopSpec, CylinderSpec, ActuatorArrays, SealFrictionArrays, HydraulicSpec,
+               HydraulicLog>(m);
   bind_structs<AdaptationSpec, SensitivitySpec, ControllerSpec>(m);
   Alternatives<ControllerLaw>::bind(m);
   Alternatives<ControllerState>::bind(m);

@@ -11,6 +11,7 @@
 #include "nnsmc/plant/hydraulics/end_stop.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
 #include "nnsmc/plant/hydraulics/plant.hpp"
+#include "nnsmc/plant/hydraulics/seal_friction.hpp"
 #include "nnsmc/plant/hydraulics/servo_valve.hpp"
 #include "nnsmc/plant/plant.hpp"
 
@@ -65,11 +66,12 @@ void TorqueSources::advance(double t, Vector& q, Vector& v, double dt, int subst
 HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), x_(6 * n), tau_ref_(n), q_(n), v_(n), a_(n), y_(n), jacobian_(n), stop_(n),
       torque_(n), command_(n), rate_a_(n), rate_b_(n), k1_(6 * n),
-      k2_(6 * n), k3_(6 * n), k4_(6 * n), stage_(6 * n) {}
+      k2_(6 * n), k3_(6 * n), k4_(6 * n), stage_(6 * n), memory_(Vector::Zero(n)) {}
 
 const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
   tau_ref_ = tau_cmd;
   terms(x_, tau_ref_);
+  for (int i = 0; i < n_; ++i) memory_[i] = valve_played(spec_.valve, command_[i], memory_[i]);
   return torque_;
 }
 
@@ -119,7 +121,8 @@ void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
     point.volume_b = std::max(dead + a_b * (s.travel_high[i] - y_[i]), 0.5 * dead);
     stop_[i] = end_stop_force(y_[i], point.ydot, s.stop_low[i], s.stop_high[i], s.stop_stiffness[i],
                               s.stop_damping[i]);
-    torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b + stop_[i]);  // eq. (5)
+    const double seal = seal_friction_force(spec_.seal_friction, i, point.ydot, p_a, p_b);
+    torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b - seal + stop_[i]);  // eq. (5)
     command_[i] = inner_loop_command(spec_.inner_loop, spec_.fluid, spec_.valve, point, tau_ref[i]);
     double flow_a, flow_b;
     valve_flows(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, flow_a, flow_b);
@@ -142,7 +145,8 @@ void HydraulicPlant::rhs(const Vector& x, Vector& xdot) {
   xdot.segment(3 * n_, n_) = rate_b_;
   xdot.segment(4 * n_, n_) = x.segment(5 * n_, n_);
   for (int i = 0; i < n_; ++i)
-    xdot[5 * n_ + i] = spool_acceleration(spec_.valve, command_[i], x[4 * n_ + i], x[5 * n_ + i]);
+    xdot[5 * n_ + i] = spool_acceleration(spec_.valve, valve_played(spec_.valve, command_[i], memory_[i]),
+                                          x[4 * n_ + i], x[5 * n_ + i]);
 }
 
 }  // namespace nnsmc

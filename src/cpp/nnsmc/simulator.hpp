@@ -46,9 +46,10 @@ struct RunOutput {
   HydraulicLog hydraulics;    // the hydraulic signals, with a hydraulic plant
   Vector plant_state;         // the hydraulic plant's final state
   Vector plant_command;       // and the torque command it holds
+  Vector plant_memory;        // and its valves' play memory (HydraulicPlant.spool_memory)
 };
 NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
-             payload_mass, hydraulics, plant_state, plant_command)
+             payload_mass, hydraulics, plant_state, plant_command, plant_memory)
 
 // A batch's progress, read and cancelled from another thread while the batch runs: every run adds
 // its control periods as it goes, and stops (status CANCELLED) at its next check once `cancelled`

@@ -481,6 +481,7 @@ def _finish(
         hydraulics = output.hydraulics
         log.signals = {name: np.array(getattr(hydraulics, name)) for name in SIGNALS}
         plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
+        plant.spool_memory = np.array(output.plant_memory)
     integrator = spec.integrator
     if integrator is not None:
         integrator.stats = from_kernel(output.stats, IntegrationStats)

@@ -8,6 +8,7 @@
 #include "chamber.hpp"
 #include "cylinder_actuator.hpp"
 #include "inner_loop.hpp"
+#include "seal_friction.hpp"
 #include "servo_valve.hpp"
 
 namespace nnsmc {
@@ -29,9 +30,10 @@ struct HydraulicSpec {
   InnerLoopSpec inner_loop;
   CylinderSpec cylinder;
   ActuatorArrays arrays;
+  SealFrictionArrays seal_friction;
   Vector initial_state;  // the state HydraulicPlant.start gives, computed in Python (6 n)
 };
-NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, initial_state)
+NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, seal_friction, initial_state)
 
 // The run's log of the hydraulic signals (HydraulicPlant.signals), one row per logged sample.
 struct HydraulicLog {

@@ -12,7 +12,11 @@ struct ValveSpec {
   double overlap = 0.0;              // dead band, fraction of the full opening [-]
   double transition_pressure = 0.0;  // laminar-turbulent transition [Pa]
   double flow_coefficient = 0.0;     // k_v = Q_n / sqrt(dp_n) [m^3/(s sqrt(Pa))]
+  double underlap = 0.0;             // each edge's opening at centre, null leakage [-]
+  double slew_limit = 0.0;           // largest spool velocity [1/s], 0: none
+  double hysteresis = 0.0;           // play width of the command [-]
 };
-NNSMC_FIELDS(ValveSpec, omega, damping, overlap, transition_pressure, flow_coefficient)
+NNSMC_FIELDS(ValveSpec, omega, damping, overlap, transition_pressure, flow_coefficient, underlap, slew_limit,
+             hysteresis)
 
 }  // namespace nnsmc

@@ -54,6 +54,12 @@ inline void check_spec(const RunSpec& spec) {
                             &arrays.travel_high, &arrays.stop_low, &arrays.stop_high, &arrays.stop_stiffness,
                             &arrays.stop_damping})
       if (x->size() != n) throw std::invalid_argument("hydraulic actuators: one value per joint");
+    const SealFrictionArrays& seals = h.seal_friction;
+    for (const Vector* x : {&seals.coulomb, &seals.breakaway, &seals.pressure_coefficient, &seals.viscous,
+                            &seals.stribeck_velocity, &seals.smoothing_velocity})
+      if (x->size() != n) throw std::invalid_argument("hydraulic seal friction: one value per joint");
+    if (h.inner_loop.mode < kTorqueLoop || h.inner_loop.mode > kValve)
+      throw std::invalid_argument("hydraulic inner loop: mode 0 (torque), 1 (direct) or 2 (valve)");
     for (int joint : arrays.cylinders)
       if (joint < 0 || joint >= n) throw std::invalid_argument("hydraulic cylinder joint out of range");
   }
@@ -112,6 +118,7 @@ class Simulation {
       sampled(out, bench);
       out.plant_state = bench.state();
       out.plant_command = bench.command();
+      out.plant_memory = bench.memory();
     } else if (spec_.sampled) {
       TorqueSources sources(plant_, spec_.plant.actuators, n_);
       sampled(out, sources);

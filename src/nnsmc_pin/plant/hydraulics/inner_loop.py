@@ -1,4 +1,4 @@
-"""From a joint-torque command to a valve command: the torque loop and the direct mode.
+"""From a joint-torque command to a valve command: the torque loop, the direct and the valve mode.
 
 The paper's controllers compute joint torques; on the hydraulic arm they run over an inner loop per
 actuator. Both loops work in actuator space, with the force ``F = tau / J`` (``J = 1`` for a rotary
@@ -26,6 +26,32 @@ feedback. The command gives the chamber pressures ``p_a*, p_b*`` that produce ``
 mid pressure ``(p_s + p_t) / 2``; the valve opening is the one that, at those pressures, passes the
 steady flow ``A_a y' + Q_leak``. The force then follows from the leakage's pressure gain and the
 integral action of the chambers, not from a loop: expect a slow, load-dependent torque response.
+
+Valve mode (``mode = "valve"``): the paper's Section 5 hardware. The computer's command goes
+through the servo-valve amplifier (an SVA-R-1) to the spool, and nothing measures pressure. The
+torque command becomes a valve command by a static gain, the inverse of the actuator's stall
+force in the command's direction (Merritt 1967; the stall forces of :mod:`.capacity`)::
+
+    u = F* / F_max  (F* >= 0),   u = F* / |F_min|  (F* < 0)
+    F_max = A_a p_s - A_b p_t,   |F_min| = A_b p_s - A_a p_t
+
+so full opening is commanded exactly at the largest force the actuator can hold against a
+blocked load, and the valve saturates where the command leaves the actuator's capacity. The
+choice: a static gain has to come from something the bench's designer knows without a pressure
+sensor; the stall force is that, and it makes the controllers' torque units mean "the fraction
+of the actuator's strength" on every joint. What it does not do is make the valve a torque
+source: an opening sets a flow, i.e. a velocity, so the torque-designed controllers act on the
+valve as a velocity command, and the hydraulic stiffness, not a loop, turns it into force.
+
+The optional flow-linearizing feed-forward (``flow_feedforward = true``) adds the opening that
+passes the flow ``A_a y'`` the actuator's motion takes at the nominal mid pressure ``p_a = p_b =
+(p_s + p_t) / 2`` (:meth:`ServoValve.opening_for`, the inverse the direct mode uses): it uses
+only the valve's and the actuator's nominal parameters (the bench's own; it has no separate
+nominal hydraulic model) and the encoder velocity, never a pressure. With it the motion no
+longer builds pressure by itself and the command sets the force's rate instead. It is off by
+default: the paper describes no such term, only the amplifier, and the default should be the
+paper's hardware. As the other loops, this runs inside the continuous right-hand side, with the
+true velocity standing for the encoder's.
 """
 
 from __future__ import annotations
@@ -36,7 +62,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
-from nnsmc_pin.plant.hydraulics.parameters import FluidParameters
+from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, FluidParameters
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, signed_sqrt
 
 Vector = NDArray[np.float64]
@@ -55,11 +81,13 @@ def actuator_force(tau: Vector, jacobian: Vector) -> Vector:
 class InnerLoopSpec:
     """The kernel record of the inner loops (``inner_loop.hpp``).
 
-    The direct mode or the torque loop, and the torque loop's bandwidth omega_f [rad/s].
+    The mode (its index in :data:`INNER_LOOP_MODES`: 0 torque, 1 direct, 2 valve), the torque
+    loop's bandwidth omega_f [rad/s], and the valve mode's flow feed-forward on or off.
     """
 
-    direct: bool
+    mode: int
     force_bandwidth: float
+    flow_feedforward: bool
 
 
 @dataclass(frozen=True)
@@ -72,10 +100,11 @@ class InnerLoop:
 
     Attributes:
         valve: The valves (flow coefficient, laminar transition).
-        mode: ``"torque"`` or ``"direct"``.
+        mode: ``"torque"``, ``"direct"`` or ``"valve"``.
         force_bandwidth: ``omega_f`` [rad/s] of the torque loop.
         fluid: The plant's fluid: ``p_s``, ``p_t``, ``beta``.
         arrays: The plant's actuator arrays: ``A_a``, ``A_b``, ``C_l``.
+        flow_feedforward: The valve mode's flow-linearizing feed-forward.
     """
 
     valve: ServoValve
@@ -83,6 +112,7 @@ class InnerLoop:
     force_bandwidth: float
     fluid: FluidParameters
     arrays: ActuatorArrays
+    flow_feedforward: bool = False
 
     @property
     def bulk_modulus(self) -> float:
@@ -116,7 +146,8 @@ class InnerLoop:
 
     def kernel_spec(self) -> InnerLoopSpec:
         """What the kernel's ``inner_loop.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
-        return InnerLoopSpec(self.mode == "direct", self.force_bandwidth)
+        mode = INNER_LOOP_MODES.index(self.mode)
+        return InnerLoopSpec(mode, self.force_bandwidth, self.flow_feedforward)
 
     def command(
         self,
@@ -128,10 +159,15 @@ class InnerLoop:
         volume_a: Vector,
         volume_b: Vector,
     ) -> Vector:
-        """The valve command ``u`` (fraction of full opening, unsaturated) per actuator. Shape (n,)."""
+        """The valve command ``u`` (fraction of full opening, unsaturated) per actuator. Shape (n,).
+
+        The valve mode reads neither the pressures nor the volumes.
+        """
         force_ref = actuator_force(tau_ref, jacobian)
         if self.mode == "direct":
             return self._direct(force_ref, ydot)
+        if self.mode == "valve":
+            return self._valve(force_ref, ydot)
         a_a, a_b, beta = self.area_a, self.area_b, self.bulk_modulus
         force = a_a * p_a - a_b * p_b
         wanted = self.force_bandwidth * (force_ref - force) / beta
@@ -155,3 +191,13 @@ class InnerLoop:
         p_b = np.clip(mid - shift, pt, ps)
         flow = a_a * ydot + self.leakage * (p_a - p_b)
         return self.valve.opening_for(flow, p_a, p_b, ps, pt, a_b / a_a)
+
+    def _valve(self, force_ref: Vector, ydot: Vector) -> Vector:
+        ps, pt = self.supply_pressure, self.tank_pressure
+        a_a, a_b = self.area_a, self.area_b
+        stall = np.where(force_ref >= 0.0, a_a * ps - a_b * pt, a_b * ps - a_a * pt)
+        command = force_ref / stall
+        if not self.flow_feedforward:
+            return command
+        mid = np.full_like(ydot, 0.5 * (ps + pt))
+        return command + self.valve.opening_for(a_a * ydot, mid, mid, ps, pt, a_b / a_a)

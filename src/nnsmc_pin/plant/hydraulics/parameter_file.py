@@ -32,6 +32,7 @@ from nnsmc_pin.schema import (
     Table,
     Variant,
     choice,
+    flag,
     integer,
     number,
     read_toml_file,
@@ -48,6 +49,18 @@ _ACTUATOR_COMMON = (
     Key("leakage", number(minimum=0.0), 0.0, "m^3/(s Pa)", "cross-port leakage coefficient"),
     Key("stop_stiffness", number(positive=True), REQUIRED, "N m/rad or N/m", "end-stop stiffness"),
     Key("stop_damping", number(minimum=0.0), 0.0, "N m s/rad or N s/m", "end-stop damping"),
+    Key("seal_coulomb", number(minimum=0.0), 0.0, "N or N m", "seal Coulomb friction F_c"),
+    Key("seal_breakaway", number(minimum=0.0), 0.0, "N or N m", "seal breakaway F_s >= F_c"),
+    Key(
+        "seal_pressure_coefficient",
+        number(minimum=0.0),
+        0.0,
+        "N/Pa or N m/Pa",
+        "seal friction per chamber pressure k_p",
+    ),
+    Key("seal_viscous", number(minimum=0.0), 0.0, "N s/m or N m s/rad", "seal viscous b"),
+    Key("seal_stribeck_velocity", number(positive=True), 0.01, "m/s or rad/s", "Stribeck v_s"),
+    Key("seal_smoothing_velocity", number(positive=True), 0.001, "m/s or rad/s", "sign's tanh"),
 )
 _ROTARY = Table(
     (
@@ -93,6 +106,9 @@ HYDRAULICS_SCHEMA = Table(
                     Key("damping", number(positive=True), REQUIRED, doc="spool damping ratio"),
                     Key("overlap", number(minimum=0.0), 0.0, doc="dead band, fraction of opening"),
                     Key("transition_pressure", number(positive=True), 1.0e5, "Pa", "laminar below"),
+                    Key("underlap", number(minimum=0.0), 0.0, doc="null leakage, each edge, < 1"),
+                    Key("slew_limit", number(minimum=0.0), 0.0, "1/s", "largest spool speed, 0: none"),
+                    Key("hysteresis", number(minimum=0.0), 0.0, doc="play width of the command, < 1"),
                 ),
                 "The servo valve of every joint.",
             ),
@@ -102,8 +118,9 @@ HYDRAULICS_SCHEMA = Table(
             "inner_loop",
             Table(
                 (
-                    Key("mode", choice(*INNER_LOOP_MODES), "torque", doc="torque loop or direct"),
+                    Key("mode", choice(*INNER_LOOP_MODES), "torque", doc="torque loop, direct or valve"),
                     Key("force_bandwidth", number(positive=True), 20.0, "Hz", "closed force loop"),
+                    Key("flow_feedforward", flag(), False, doc="valve mode's flow feed-forward"),
                 ),
                 "From the torque command to the valve command.",
             ),
@@ -186,8 +203,8 @@ def parameters_from_values(values: dict[str, Any], source: str = "") -> Hydrauli
                 f"{source}: [actuators.{name}] rod_diameter = {table['rod_diameter']} m must be "
                 f"smaller than bore_diameter = {table['bore_diameter']} m."
             )
-        actuators.append(
-            ActuatorParameters(
+        try:
+            actuator = ActuatorParameters(
                 kind=table["kind"],
                 displacement=table.get("displacement", 0.0),
                 bore_diameter=table.get("bore_diameter", 0.0),
@@ -197,15 +214,21 @@ def parameters_from_values(values: dict[str, Any], source: str = "") -> Hydrauli
                 stop_stiffness=table["stop_stiffness"],
                 stop_damping=table["stop_damping"],
                 stop_margin=table.get("stop_margin", 0.0),
+                **{key: value for key, value in table.items() if key.startswith("seal_")},
             )
-        )
+        except ConfigurationError as e:
+            raise ConfigurationError(f"{source}: [actuators.{name}] {e}") from e
+        actuators.append(actuator)
     fluid = FluidParameters(**values["fluid"])
     if not fluid.tank_pressure < fluid.supply_pressure:
         raise ConfigurationError(
             f"{source}: tank_pressure = {fluid.tank_pressure} Pa must be below supply_pressure = "
             f"{fluid.supply_pressure} Pa."
         )
-    valve = ValveParameters(**values["valve"])
+    try:
+        valve = ValveParameters(**values["valve"])
+    except ConfigurationError as e:
+        raise ConfigurationError(f"{source}: [valve] {e}") from e
     if not valve.overlap < 1.0:
         raise ConfigurationError(f"{source}: valve overlap {valve.overlap} must be below 1.")
     return HydraulicParameters(

@@ -12,8 +12,9 @@ from dataclasses import dataclass, replace
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.validation import check_scalar
 
-INNER_LOOP_MODES = ("torque", "direct")
-"""Inner loops: the force loop with load-velocity compensation, or the static flow inverse."""
+INNER_LOOP_MODES = ("torque", "direct", "valve")
+"""Inner loops: the force loop with load-velocity compensation, the static flow inverse, or the
+valve amplifier of the paper's Section 5 (a static gain, no pressure feedback)."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,13 @@ class ValveParameters:
         damping: Spool damping ratio [-].
         overlap: Spool overlap (dead band) as a fraction of the full opening, in [0, 1).
         transition_pressure: Pressure drop of the laminar-turbulent transition [Pa], > 0.
+        underlap: Each metering edge's opening at the centred spool, as a fraction of the full
+            opening, in [0, 1); the valve's null leakage (:mod:`.servo_valve`). 0: critically
+            centred. Not together with ``overlap``.
+        slew_limit: Largest spool velocity [1/s] (fractions of the full opening per second);
+            0: no limit.
+        hysteresis: Width of the play (backlash) between the command and the spool's target,
+            as a fraction of the full opening, in [0, 1); 0: none.
     """
 
     rated_flow: float
@@ -52,6 +60,28 @@ class ValveParameters:
     damping: float
     overlap: float
     transition_pressure: float
+    underlap: float = 0.0
+    slew_limit: float = 0.0
+    hysteresis: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, fix in (
+            ("underlap", "a few percent at most (0 for a critically centred spool)"),
+            ("hysteresis", "a few percent of the rated command (0 for none)"),
+        ):
+            check_scalar(getattr(self, name), f"valve {name}", minimum=0.0, below=1.0, hint=fix)
+        check_scalar(
+            self.slew_limit,
+            "valve slew_limit",
+            minimum=0.0,
+            unit="1/s",
+            hint="Give the spool's largest velocity, full openings per second, or 0 for no limit.",
+        )
+        if self.underlap > 0.0 and self.overlap > 0.0:
+            raise ConfigurationError(
+                f"A valve has either overlap ({self.overlap}) or underlap ({self.underlap}), not "
+                "both; set one of them to 0."
+            )
 
     @property
     def flow_coefficient(self) -> float:
@@ -78,6 +108,12 @@ class ActuatorParameters:
         stop_stiffness: End-stop stiffness [N m/rad] (rotary) or [N/m] (cylinder).
         stop_damping: End-stop damping [N m s/rad] or [N s/m].
         stop_margin: Cylinder stops this far inside the geometric stroke [m]; 0 for rotary.
+        seal_coulomb: Coulomb force of the seals ``F_c`` [N or N m] (:mod:`.seal_friction`).
+        seal_breakaway: Static (breakaway) force ``F_s`` [N or N m], >= ``seal_coulomb``.
+        seal_pressure_coefficient: ``k_p`` [N/Pa or N m/Pa], the seals' force per chamber pressure.
+        seal_viscous: Viscous coefficient ``b`` [N s/m or N m s/rad].
+        seal_stribeck_velocity: ``v_s`` [m/s or rad/s] of the Stribeck decay, > 0.
+        seal_smoothing_velocity: ``v_eps`` [m/s or rad/s] of the sign's tanh, > 0.
     """
 
     kind: str
@@ -89,6 +125,24 @@ class ActuatorParameters:
     stop_stiffness: float
     stop_damping: float
     stop_margin: float = 0.0
+    seal_coulomb: float = 0.0
+    seal_breakaway: float = 0.0
+    seal_pressure_coefficient: float = 0.0
+    seal_viscous: float = 0.0
+    seal_stribeck_velocity: float = 0.01
+    seal_smoothing_velocity: float = 0.001
+
+    def __post_init__(self) -> None:
+        for name in ("seal_coulomb", "seal_breakaway", "seal_pressure_coefficient", "seal_viscous"):
+            check_scalar(getattr(self, name), name, minimum=0.0, hint="Friction only dissipates.")
+        for name in ("seal_stribeck_velocity", "seal_smoothing_velocity"):
+            check_scalar(getattr(self, name), name, positive=True, unit="m/s or rad/s")
+        if self.seal_breakaway < self.seal_coulomb:
+            raise ConfigurationError(
+                f"seal_breakaway = {self.seal_breakaway} must be at least seal_coulomb = "
+                f"{self.seal_coulomb} (the Stribeck force falls from breakaway to Coulomb); set "
+                "them equal for no Stribeck effect."
+            )
 
     @property
     def areas(self) -> tuple[float, float]:
@@ -104,12 +158,14 @@ class InnerLoopParameters:
     """The loop from a joint-torque command to a valve command.
 
     Attributes:
-        mode: ``"torque"`` or ``"direct"``, see :mod:`.inner_loop`.
+        mode: ``"torque"``, ``"direct"`` or ``"valve"``, see :mod:`.inner_loop`.
         force_bandwidth: First-order bandwidth of the closed force loop [Hz].
+        flow_feedforward: The valve mode's flow-linearizing feed-forward, on or off.
     """
 
     mode: str
     force_bandwidth: float
+    flow_feedforward: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in INNER_LOOP_MODES:

@@ -13,11 +13,14 @@ controller:
 1. actuator kinematics, eq. (3)-(6): ``y, J`` per joint (``y = q``, ``J = 1`` for a rotary drive;
    ``d3`` and the signed ``J_a3`` for the cylinder), ``y' = J v``;
 2. chamber volumes ``V_a = V_0 + A_a (y - y_lo)``, ``V_b = V_0 + A_b (y_hi - y)``;
-3. actuator torque ``tau = J (p_a A_a - p_b A_b + F_stop)``, eq. (5), with the end stops' contact;
+3. actuator torque ``tau = J (p_a A_a - p_b A_b - F_seal + F_stop)``, eq. (5), with the seals'
+   friction (:mod:`.seal_friction`) and the end stops' contact;
 4. arm: ``v' = M(q)^-1 (tau - tau_f - C v - G)``, eq. (1), by the rigid plant (payload, friction);
 5. inner loop (:mod:`.inner_loop`): valve command ``u`` from ``tau*``, pressures and ``y'``;
 6. valve flows and chambers (:mod:`.servo_valve`, :mod:`.chamber`): ``p_a', p_b'``, clamped;
-7. spool: ``x_v'' = omega_v^2 (sat(u) - x_v) - 2 zeta omega_v x_v'``.
+7. spool: ``x_v'' = omega_v^2 (sat(w) - x_v) - 2 zeta omega_v x_v'``, slew-limited, with ``w`` the
+   command through the valve's hysteresis (:mod:`.servo_valve`), whose memory the plant keeps
+   outside the state (:attr:`HydraulicPlant.spool_memory`, updated once per period at ``hold``).
 
 Integrator. Fixed-step RK4 inside each control period, with ``substeps`` steps. The pressure and
 spool dynamics are stiff next to the arm's: the hydraulic natural frequencies
@@ -66,6 +69,7 @@ from nnsmc_pin.plant.hydraulics.end_stop import end_stop_force
 from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoop, InnerLoopSpec, actuator_force
 from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, HydraulicParameters
 from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
+from nnsmc_pin.plant.hydraulics.seal_friction import SealFrictionArrays, seal_friction_force
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant, PlantSpec
@@ -112,6 +116,7 @@ class HydraulicSpec:
     inner_loop: InnerLoopSpec
     cylinder: CylinderSpec | None
     arrays: ActuatorArrays
+    seal_friction: SealFrictionArrays
     initial_state: Vector
 
 
@@ -124,7 +129,7 @@ class HydraulicTerms(NamedTuple):
         jacobian: ``dy/dq`` [- or m/rad].
         volume_a: Chamber volumes a [m^3].
         volume_b: Chamber volumes b [m^3].
-        torque: Delivered joint torques [N m], hydraulic plus end stops.
+        torque: Delivered joint torques [N m], hydraulic less seal friction plus end stops.
         stop_torque: The end stops' share [N m].
         command: Valve commands ``u`` before saturation [-].
         flow_a: Valve flows into chambers a [m^3/s].
@@ -164,7 +169,10 @@ class HydraulicPlant(Plant):
         arrays: The actuators' constants as arrays over the joints.
         valve: The valves.
         inner_loop: The torque-to-valve loop.
+        seal_friction: The seals' friction coefficients over the joints.
         state: The full state vector, see the module docstring. Shape (6 n,).
+        spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
+            sampled once per control period and kept outside the state. Shape (n,).
     """
 
     def __init__(
@@ -227,8 +235,16 @@ class HydraulicPlant(Plant):
             2.0 * math.pi * parameters.inner_loop.force_bandwidth,
             parameters.fluid,
             self.arrays,
+            parameters.inner_loop.flow_feedforward,
+        )
+        self.seal_friction = SealFrictionArrays(
+            *(
+                np.array([getattr(a, f"seal_{name}") for a in actuators])
+                for name in SealFrictionArrays._fields
+            )
         )
         self.tau_ref = np.zeros(robot.nv)
+        self.spool_memory = np.zeros(robot.nv)
         self.state = np.zeros(6 * robot.nv)
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
@@ -273,6 +289,7 @@ class HydraulicPlant(Plant):
         n = self.nv
         self.state = np.concatenate((q, np.asarray(v, dtype=float), p_a, p_b, np.zeros(2 * n)))
         self.tau_ref = np.array(torque, dtype=float)
+        self.spool_memory = np.zeros(n)
 
     # -- right-hand side -------------------------------------------------------------------------
 
@@ -298,7 +315,8 @@ class HydraulicPlant(Plant):
         stop = end_stop_force(
             y, ydot, arrays.stop_low, arrays.stop_high, arrays.stop_stiffness, arrays.stop_damping
         )
-        torque = jacobian * (a_a * p_a - a_b * p_b + stop)  # eq. (5)
+        seal = seal_friction_force(self.seal_friction, ydot, p_a, p_b)
+        torque = jacobian * (a_a * p_a - a_b * p_b - seal + stop)  # eq. (5)
         command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
         ps, pt = fluid.supply_pressure, fluid.tank_pressure
         flow_a, flow_b = self.valve.flows(x_v, p_a, p_b, ps, pt)
@@ -330,7 +348,8 @@ class HydraulicPlant(Plant):
         q, v, _, _, x_v, x_v_rate = self.split(x)
         terms = self.terms(x, tau_ref)
         acceleration = self.accel(q, v, terms.torque, sign)
-        spool = self.valve.spool_acceleration(terms.command, x_v, x_v_rate)
+        target = self.valve.played(terms.command, self.spool_memory)
+        spool = self.valve.spool_acceleration(target, x_v, x_v_rate)
         return np.concatenate((v, acceleration, terms.p_a_rate, terms.p_b_rate, x_v_rate, spool))
 
     # -- the sampled loop's control period (the interface of Plant) --------------------------------
@@ -381,9 +400,14 @@ class HydraulicPlant(Plant):
         )
 
     def hold(self, tau_cmd: Vector, dt: float) -> Vector:
-        """Hold ``tau_cmd`` [N m] as the inner loops' command; the torque delivered now [N m]."""
+        """Hold ``tau_cmd`` [N m] as the inner loops' command; the torque delivered now [N m].
+
+        The valves' play operator samples its memory here (:attr:`spool_memory`).
+        """
         self.tau_ref = np.array(tau_cmd, dtype=float)
-        return self.delivered_torque()
+        terms = self.terms(self.state, self.tau_ref)
+        self.spool_memory = self.valve.played(terms.command, self.spool_memory)
+        return terms.torque
 
     def advance(self, t: float, q: Vector, v: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
         """Advance ``dt`` [s] under the held command in ``substeps`` RK4 steps; the new ``(q, v)``.
@@ -555,6 +579,7 @@ class HydraulicPlant(Plant):
             kernel_spec_of(loop, "the hydraulic plant's"),
             kernel_spec_of(cylinders[0], "the hydraulic plant's") if cylinders else None,
             arrays,
+            self.seal_friction,
             self.state,
         )
 

@@ -24,9 +24,40 @@ chamber::
 ``g`` is the sign-safe square root ``sqrt(|dp|) sign(dp)``, with a laminar region: ``g(dp) = dp /
 (dp^2 + dp_tr^2)^(1/4)``. It equals ``sqrt(|dp|) sign(dp)`` to within 0.5 % for ``|dp| > 10 dp_tr``
 and has the finite slope ``1 / sqrt(dp_tr)`` at ``dp = 0``, where the turbulent law's slope is
-infinite. Assumptions: no flow forces on the spool, no valve null leakage (a critically centred
-spool with zero radial clearance; the actuator's cross-port leakage is in :mod:`.chamber`), matched
-edges, and a constant discharge coefficient.
+infinite. Assumptions: no flow forces on the spool, matched edges, and a constant discharge
+coefficient; the actuator's cross-port leakage is in :mod:`.chamber`.
+
+Imperfections, each off (0) by default, since the paper gives no valve data:
+
+* Null leakage as underlap ``u_0`` (Merritt 1967, the underlapped four-way valve; Eryilmaz and
+  Wilson 2000 use the same underlapped-orifice picture for a servo valve's leakage around null):
+  every metering edge is open by ``u_0`` at the centred spool, so all four edges pass oil while
+  ``|x_v| < u_0``. With ``x = clip(x_v)`` and the edge openings normalized so that full opening
+  still passes the rated flow::
+
+      e_+ = max(x + u_0, 0) / (1 + u_0)     (P -> A and B -> T)
+      e_- = max(u_0 - x, 0) / (1 + u_0)     (P -> B and A -> T)
+      Q_a = k_v (e_+ g(p_s - p_a) - e_- g(p_a - p_t))
+      Q_b = k_v (e_- g(p_s - p_b) - e_+ g(p_b - p_t))
+
+  At ``u_0 = 0`` these are the critically centred flows above. The centred valve's leakage from
+  supply to tank at ``p_a = p_b = p_s / 2`` (``p_t = 0``) is ``2 k_v u_0 / (1 + u_0) sqrt(p_s / 2)``,
+  which is how a datasheet's null leakage gives ``u_0``; inside the null region the flow gain is
+  twice the outer one, as for any underlapped valve. The inner loops do not know the underlap:
+  their flow inverses stay those of the critically centred valve (a nominal model).
+* Slew limit ``r`` [1/s]: the spool's velocity is bounded, ``|x_v'| <= r``. The second-order
+  spool is written as a velocity loop, ``x_v'' = 2 zeta omega_v (c - x_v')`` with the velocity
+  demand ``c = omega_v / (2 zeta) (sat(u) - x_v)``, which is the spool equation above exactly; the
+  limit clips ``c`` to ``[-r, r]``, so ``x_v'`` (a first-order lag towards ``c``) never leaves
+  ``[-r, r]`` once inside it, and the spool keeps its natural frequency and damping for small
+  signals. The state layout is unchanged.
+* Hysteresis ``h``: a play (backlash) operator of width ``h`` between the command and the spool's
+  target (servo-valve datasheets state hysteresis as a few percent of the rated current; the
+  play operator, a backlash, is the simplest rate-independent model of it). Its output is
+  ``w = clip(w_0, u - h / 2, u + h / 2)``, with the memory ``w_0`` the output at the last control
+  sample: the plant keeps ``w_0`` as a value updated once per control period, at its ``hold``,
+  not as a state of the integrator, so within a period the target follows ``u`` continuously
+  (the RK4 stages see a continuous right-hand side) and the play's memory is sampled at 1 kHz.
 """
 
 from __future__ import annotations
@@ -51,7 +82,7 @@ class ValveSpec:
     """The kernel record of the servo valve (``servo_valve.hpp``).
 
     Spool natural frequency [rad/s], damping [-], overlap [-], laminar transition [Pa], flow coefficient
-    [m^3/(s sqrt(Pa))].
+    [m^3/(s sqrt(Pa))], underlap [-], slew limit [1/s] (0: none) and hysteresis width [-].
     """
 
     omega: float
@@ -59,6 +90,9 @@ class ValveSpec:
     overlap: float
     transition_pressure: float
     flow_coefficient: float
+    underlap: float
+    slew_limit: float
+    hysteresis: float
 
 
 @dataclass(frozen=True)
@@ -74,7 +108,16 @@ class ServoValve:
     def kernel_spec(self) -> ValveSpec:
         """What the kernel's ``servo_valve.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
         p = self.parameters
-        return ValveSpec(p.omega, p.damping, p.overlap, p.transition_pressure, p.flow_coefficient)
+        return ValveSpec(
+            p.omega,
+            p.damping,
+            p.overlap,
+            p.transition_pressure,
+            p.flow_coefficient,
+            p.underlap,
+            p.slew_limit,
+            p.hysteresis,
+        )
 
     @property
     def flow_coefficient(self) -> float:
@@ -82,10 +125,23 @@ class ServoValve:
         return self.parameters.flow_coefficient
 
     def spool_acceleration(self, u: Vector, x: Vector, xdot: Vector) -> Vector:
-        """``x_v''`` [1/s^2] of the spool for command ``u``. Shape (n,)."""
-        w = self.parameters.omega
+        """``x_v''`` [1/s^2] of the spool for command ``u``, its slew limit applied. Shape (n,)."""
+        w, zeta, limit = self.parameters.omega, self.parameters.damping, self.parameters.slew_limit
         target = np.minimum(np.maximum(u, -1.0), 1.0)
-        return w * w * (target - x) - 2.0 * self.parameters.damping * w * xdot
+        if limit == 0.0:
+            return w * w * (target - x) - 2.0 * zeta * w * xdot
+        demand = np.minimum(np.maximum(w / (2.0 * zeta) * (target - x), -limit), limit)
+        return 2.0 * zeta * w * (demand - xdot)
+
+    def played(self, u: Vector, memory: Vector) -> Vector:
+        """The play operator's output for command ``u`` and the last sample's output ``memory``.
+
+        ``clip(memory, u - h / 2, u + h / 2)``, ``u`` itself without hysteresis. Shape (n,).
+        """
+        half = 0.5 * self.parameters.hysteresis
+        if half == 0.0:
+            return u
+        return np.minimum(np.maximum(memory, u - half), u + half)
 
     def opening(self, x: Vector) -> Vector:
         """The effective orifice opening ``x_e`` in [-1, 1] for spool position ``x``. Shape (n,)."""
@@ -99,8 +155,16 @@ class ServoValve:
         self, x: Vector, p_a: Vector, p_b: Vector, p_s: float, p_t: float
     ) -> tuple[Vector, Vector]:
         """The flows into chambers a and b [m^3/s] at spool position ``x``. Each shape (n,)."""
-        x_e = self.opening(x)
         k, tr = self.parameters.flow_coefficient, self.parameters.transition_pressure
+        underlap = self.parameters.underlap
+        if underlap > 0.0:  # all four edges, the null leakage's
+            x = np.minimum(np.maximum(x, -1.0), 1.0)
+            e_plus = np.maximum(x + underlap, 0.0) / (1.0 + underlap)
+            e_minus = np.maximum(underlap - x, 0.0) / (1.0 + underlap)
+            q_a = k * (e_plus * signed_sqrt(p_s - p_a, tr) - e_minus * signed_sqrt(p_a - p_t, tr))
+            q_b = k * (e_minus * signed_sqrt(p_s - p_b, tr) - e_plus * signed_sqrt(p_b - p_t, tr))
+            return q_a, q_b
+        x_e = self.opening(x)
         forward = x_e >= 0.0
         g_a = signed_sqrt(np.where(forward, p_s - p_a, p_a - p_t), tr)
         g_b = signed_sqrt(np.where(forward, p_b - p_t, p_s - p_b), tr)

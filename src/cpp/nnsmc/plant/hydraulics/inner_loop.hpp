@@ -1,5 +1,5 @@
-// From a joint-torque command to a valve command: the torque loop with load-velocity compensation
-// and the direct mode (static flow inverse). Twin of plant/hydraulics/inner_loop.py, where the
+// From a joint-torque command to a valve command: the torque loop with load-velocity compensation,
+// the direct mode (static flow inverse) and the valve mode (amplifier gain, no pressure feedback). Twin of plant/hydraulics/inner_loop.py, where the
 // derivation is.
 #pragma once
 
@@ -36,11 +36,24 @@ inline double direct_command(const FluidSpec& fluid, const ValveSpec& valve, con
   return valve_opening_for(valve, flow, p_a, p_b, ps, pt, a.area_b / a.area_a);
 }
 
+// InnerLoop._valve: u = F* / F_stall in the command's direction, plus the optional flow feed-forward at
+// mid pressure. Reads no pressure.
+inline double valve_command(const InnerLoopSpec& loop, const FluidSpec& fluid, const ValveSpec& valve,
+                            const ActuatorPoint& a, double force_ref) {
+  const double ps = fluid.supply_pressure, pt = fluid.tank_pressure;
+  const double stall = force_ref >= 0.0 ? a.area_a * ps - a.area_b * pt : a.area_b * ps - a.area_a * pt;
+  const double command = force_ref / stall;
+  if (!loop.flow_feedforward) return command;
+  const double mid = 0.5 * (ps + pt);
+  return command + valve_opening_for(valve, a.area_a * a.ydot, mid, mid, ps, pt, a.area_b / a.area_a);
+}
+
 // InnerLoop.command: the valve command u (fraction of full opening, unsaturated).
 inline double inner_loop_command(const InnerLoopSpec& loop, const FluidSpec& fluid, const ValveSpec& valve,
                                  const ActuatorPoint& a, double tau_ref) {
   const double force_ref = actuator_force(tau_ref, a.jacobian);
-  if (loop.direct) return direct_command(fluid, valve, a, force_ref);
+  if (loop.mode == kDirect) return direct_command(fluid, valve, a, force_ref);
+  if (loop.mode == kValve) return valve_command(loop, fluid, valve, a, force_ref);
   const double a_a = a.area_a, a_b = a.area_b, beta = fluid.bulk_modulus;
   const double force = a_a * a.p_a - a_b * a.p_b;
   double wanted = loop.force_bandwidth * (force_ref - force) / beta;

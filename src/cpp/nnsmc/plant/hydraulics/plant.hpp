@@ -13,10 +13,15 @@ class HydraulicPlant {
  public:
   HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n);
 
-  // HydraulicPlant.start: the state the Python side computed (chambers holding G(q0)).
-  void start() { x_ = spec_.initial_state; }
+  // HydraulicPlant.start: the state the Python side computed (chambers holding G(q0)), the play's
+  // memory at the centre.
+  void start() {
+    x_ = spec_.initial_state;
+    memory_.setZero();
+  }
 
-  // HydraulicPlant.hold: the command of the inner loops; the torque delivered now [N m].
+  // HydraulicPlant.hold: the command of the inner loops; the torque delivered now [N m]. The valves'
+  // play operator samples its memory here.
   const Vector& hold(const Vector& tau_cmd, double);
 
   // HydraulicPlant.signals at the state and command of the last hold.
@@ -28,6 +33,7 @@ class HydraulicPlant {
 
   const Vector& state() const { return x_; }
   const Vector& command() const { return tau_ref_; }
+  const Vector& memory() const { return memory_; }
 
  private:
   // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.
@@ -41,6 +47,7 @@ class HydraulicPlant {
   int n_;
   Vector x_, tau_ref_, q_, v_, a_, y_, jacobian_, stop_, torque_, command_, rate_a_, rate_b_;
   Vector k1_, k2_, k3_, k4_, stage_;
+  Vector memory_;  // HydraulicPlant.spool_memory: the play's output at the last hold, outside the state
 };
 
 }  // namespace nnsmc

@@ -1,4 +1,5 @@
-// The servo valve: second-order spool and turbulent orifice flows. Twin of
+// The servo valve: second-order spool (slew-limited), hysteresis, turbulent orifice flows (underlapped).
+// Twin of
 // plant/hydraulics/servo_valve.py (the equations and their assumptions are documented there).
 #pragma once
 
@@ -15,11 +16,20 @@ inline double signed_sqrt(double dp, double transition) {
   return dp / std::sqrt(std::sqrt(dp * dp + transition * transition));
 }
 
-// ServoValve.spool_acceleration: x_v'' [1/s^2] for command u.
+// ServoValve.spool_acceleration: x_v'' [1/s^2] for command u, the slew limit applied.
 inline double spool_acceleration(const ValveSpec& valve, double u, double x, double xdot) {
-  const double w = valve.omega;
+  const double w = valve.omega, zeta = valve.damping, limit = valve.slew_limit;
   const double target = std::min(std::max(u, -1.0), 1.0);
-  return w * w * (target - x) - 2.0 * valve.damping * w * xdot;
+  if (limit == 0.0) return w * w * (target - x) - 2.0 * zeta * w * xdot;
+  const double demand = std::min(std::max(w / (2.0 * zeta) * (target - x), -limit), limit);
+  return 2.0 * zeta * w * (demand - xdot);
+}
+
+// ServoValve.played: the play operator's output for command u and the last sample's output memory.
+inline double valve_played(const ValveSpec& valve, double u, double memory) {
+  const double half = 0.5 * valve.hysteresis;
+  if (half == 0.0) return u;
+  return std::min(std::max(memory, u - half), u + half);
 }
 
 // ServoValve.opening: the effective orifice opening x_e in [-1, 1].
@@ -33,8 +43,16 @@ inline double valve_opening(const ValveSpec& valve, double x) {
 // ServoValve.flows: the flows into chambers a and b [m^3/s] at spool position x.
 inline void valve_flows(const ValveSpec& valve, double x, double p_a, double p_b, double p_s, double p_t,
                         double& q_a, double& q_b) {
+  const double k = valve.flow_coefficient, tr = valve.transition_pressure, underlap = valve.underlap;
+  if (underlap > 0.0) {  // all four edges, the null leakage's
+    x = std::min(std::max(x, -1.0), 1.0);
+    const double e_plus = std::max(x + underlap, 0.0) / (1.0 + underlap);
+    const double e_minus = std::max(underlap - x, 0.0) / (1.0 + underlap);
+    q_a = k * (e_plus * signed_sqrt(p_s - p_a, tr) - e_minus * signed_sqrt(p_a - p_t, tr));
+    q_b = k * (e_minus * signed_sqrt(p_s - p_b, tr) - e_plus * signed_sqrt(p_b - p_t, tr));
+    return;
+  }
   const double x_e = valve_opening(valve, x);
-  const double k = valve.flow_coefficient, tr = valve.transition_pressure;
   const bool forward = x_e >= 0.0;
   const double g_a = signed_sqrt(forward ? p_s - p_a : p_a - p_t, tr);
   const double g_b = signed_sqrt(forward ? p_b - p_t : p_s - p_b, tr);
