@@ -3,8 +3,9 @@
 One module per concept: :mod:`.parameters` (the bench's parameters), :mod:`.parameter_file` (their
 TOML and its schema), :mod:`.servo_valve` (spool and orifice flows), :mod:`.chamber` (pressure
 build-up), :mod:`.rotary_actuator` (joints 1-2), :mod:`.cylinder_actuator` (joint 3, eq. 3-6),
-:mod:`.end_stop`, :mod:`.inner_loop` (torque command to valve command) and :mod:`.plant` (the
-:class:`HydraulicPlant` and its integrator).
+:mod:`.end_stop`, :mod:`.seal_friction` (the seals' Stribeck friction), :mod:`.inner_loop`
+(torque command to valve command) and :mod:`.plant` (the :class:`HydraulicPlant` and its
+integrator).
 
 These modules are the reference. The compiled kernel has a header for each, in
 ``src/cpp/nnsmc/hydraulics/``, with the same operations in the same order; ``tests/test_hydraulics.py``
