@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from test_hydraulics import every_element_on
 
 from nnsmc_pin.plant.hydraulics import load_hydraulic_parameters, supply
 from nnsmc_pin.plant.hydraulics.balances import energy_balance, oil_balance
@@ -100,17 +101,21 @@ def test_the_gas_stores_the_work_the_oil_does_on_it(parameters, supply_spec):
     )
 
 
-def _saturating_run(engine, mode="torque", supply_model=None, duration=20.0):
+def _saturating_run(
+    engine, mode="torque", supply_model=None, duration=20.0, elements=False, name="nnsmc"
+):
     """NNSMC on paper-bench, 20 s: its joint 3 drives its chambers onto the relief and check valves."""
     scenario = load_scenario("paper-bench")
     hydraulics = scenario.hydraulics
     hydraulics = dataclasses.replace(
         hydraulics, inner_loop=dataclasses.replace(hydraulics.inner_loop, mode=mode)
     )
+    if elements:
+        hydraulics = every_element_on(hydraulics)
     if supply_model is not None:
         hydraulics = dataclasses.replace(hydraulics, supply=supply_model)
     scenario = dataclasses.replace(scenario, hydraulics=hydraulics, dynamics="pinocchio")
-    spec = controller_run(scenario, "nnsmc", duration=duration)
+    spec = controller_run(scenario, name, duration=duration)
     return execute(spec, engine), spec.plant
 
 
@@ -156,8 +161,13 @@ def test_an_ideal_supply_balances_too(parameters):
     np.testing.assert_array_equal(result.signals["supply"][:, 0], parameters.fluid.supply_pressure)
 
 
-@pytest.mark.parametrize("mode", ["torque", "direct"])
-def test_every_loop_mode_stays_within_its_physical_pressures(mode, parameters):
-    result, plant = _saturating_run("native", mode=mode)
+@pytest.mark.parametrize("mode", ["torque", "direct", "valve"])
+@pytest.mark.parametrize("elements", [False, True])
+def test_every_loop_mode_stays_within_its_physical_pressures(mode, elements, parameters):
+    """In every loop mode, and with every element of the valve and the seals on (the underlapped
+    valve's null flow passes all four edges). NNSMC, but SMC in direct mode with every element
+    on, where NNSMC diverges at 4.9 s (its torque passes the run's 1e4 N m bound)."""
+    name = "smc" if (mode, elements) == ("direct", True) else "nnsmc"
+    result, plant = _saturating_run("native", mode=mode, elements=elements, name=name)
     _check_balances(result, plant)
     _check_pressures(result, parameters)

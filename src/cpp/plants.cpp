@@ -13,6 +13,7 @@
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
 #include "nnsmc/plant/hydraulics/plant.hpp"
 #include "nnsmc/plant/hydraulics/port_valves.hpp"
+#include "nnsmc/plant/hydraulics/seal_friction.hpp"
 #include "nnsmc/plant/hydraulics/servo_valve.hpp"
 #include "nnsmc/plant/hydraulics/supply.hpp"
 #include "nnsmc/plant/integrators.hpp"
@@ -70,7 +71,8 @@ bool TorqueSources::advance(double t, Vector& q, Vector& v, double dt, int subst
 HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
       a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
-      ledger_rate_(13 * n + 4), z_(19 * n + 5), stage_(19 * n + 5), next_(19 * n + 5), error_(19 * n + 5) {
+      ledger_rate_(13 * n + 4), z_(19 * n + 5), stage_(19 * n + 5), next_(19 * n + 5), error_(19 * n + 5),
+      memory_(Vector::Zero(n)) {
   for (Vector& k : k_) k.resize(19 * n + 5);
 }
 
@@ -78,11 +80,13 @@ void HydraulicPlant::start() {
   x_ = spec_.initial_state;
   ledger_.setZero();
   step_ = std::numeric_limits<double>::infinity();
+  memory_.setZero();
 }
 
 const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
   tau_ref_ = tau_cmd;
   terms(x_, tau_ref_);
+  for (int i = 0; i < n_; ++i) memory_[i] = valve_played(spec_.valve, command_[i], memory_[i]);
   return torque_;
 }
 
@@ -214,24 +218,25 @@ void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
     p_b_[i] = p_b;
     stop_[i] = end_stop_force(y_[i], point.ydot, s.stop_low[i], s.stop_high[i], s.stop_stiffness[i],
                               s.stop_damping[i]);
-    torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b + stop_[i]);  // eq. (5)
+    const double seal = seal_friction_force(spec_.seal_friction, i, point.ydot, p_a, p_b);
+    torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b - seal + stop_[i]);  // eq. (5)
     command_[i] = inner_loop_command(spec_.inner_loop, fluid, spec_.valve, point, tau_ref[i]);
-    double flow_a, flow_b;
-    valve_flows(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, flow_a, flow_b);
+    double edges[4];
+    valve_edges(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, edges);
+    const double flow_a = edges[0] - edges[1], flow_b = edges[2] - edges[3];
     const double leakage = s.leakage[i] * (p_a - p_b);
     const double relief_a = relief_flow(spec_.ports, p_a), relief_b = relief_flow(spec_.ports, p_b);
     const double check_a = check_flow(spec_.ports, p_a, pt), check_b = check_flow(spec_.ports, p_b, pt);
     rate_a_[i] = flow_a - leakage - relief_a + check_a;
     rate_b_[i] = flow_b + leakage - relief_b + check_b;
-    const bool forward = valve_opening(spec_.valve, x[4 * n_ + i]) >= 0.0;
-    const double draw = forward ? flow_a : flow_b;
+    const double draw = edges[0] + edges[2];
     draws += draw;
     // the ledger (balances.py), block by block
     const double h_a = oil_enthalpy(fluid, p_a), h_b = oil_enthalpy(fluid, p_b);
     const double volume_rate_a = point.volume_a > 0.5 * dead ? a_a * point.ydot : 0.0;
     const double volume_rate_b = point.volume_b > 0.5 * dead ? -a_b * point.ydot : 0.0;
-    const double valve_loss = forward ? flow_a * (h_s - h_a) - flow_b * (h_b - h_t)
-                                      : flow_b * (h_s - h_b) - flow_a * (h_a - h_t);
+    const double valve_loss = edges[0] * (h_s - h_a) + edges[1] * (h_a - h_t) + edges[2] * (h_s - h_b) +
+                              edges[3] * (h_b - h_t);
     const double entries[13] = {flow_a,
                                 flow_b,
                                 leakage,
@@ -275,7 +280,8 @@ void HydraulicPlant::rates(const Vector& z, Vector& zdot) {
   zdot.segment(3 * n_, n_) = rate_b_;
   zdot.segment(4 * n_, n_) = z.segment(5 * n_, n_);
   for (int i = 0; i < n_; ++i)
-    zdot[5 * n_ + i] = spool_acceleration(spec_.valve, command_[i], z[4 * n_ + i], z[5 * n_ + i]);
+    zdot[5 * n_ + i] = spool_acceleration(spec_.valve, valve_played(spec_.valve, command_[i], memory_[i]),
+                                          z[4 * n_ + i], z[5 * n_ + i]);
   zdot[6 * n_] = supply_rate_;
   zdot.tail(13 * n_ + 4) = ledger_rate_;
 }

@@ -9,6 +9,7 @@
 #include "cylinder_actuator.hpp"
 #include "inner_loop.hpp"
 #include "port_valves.hpp"
+#include "seal_friction.hpp"
 #include "servo_valve.hpp"
 #include "supply.hpp"
 
@@ -42,12 +43,14 @@ struct HydraulicSpec {
   InnerLoopSpec inner_loop;
   CylinderSpec cylinder;
   ActuatorArrays arrays;
+  SealFrictionArrays seal_friction;
   PortValveSpec ports;
   SupplySpec supply;
   StepSpec stepping;
   Vector initial_state;  // the state HydraulicPlant.start gives, computed in Python (6 n + 1)
 };
-NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, ports, supply, stepping, initial_state)
+NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, seal_friction, ports, supply, stepping,
+             initial_state)
 
 // The run's log of the hydraulic signals (HydraulicPlant.signals), one row per logged sample: n
 // columns each, the ledger's (balances.py) in its order, and the supply's five.

@@ -15,12 +15,15 @@ controller:
    ``d3`` and the signed ``J_a3`` for the cylinder), ``y' = J v``;
 2. chamber volumes ``V_a = V_0 + A_a (y - y_lo)``, ``V_b = V_0 + A_b (y_hi - y)``, and the
    pressures ``p = p(V / c)`` of the oil with its air (:mod:`.chamber`);
-3. actuator torque ``tau = J (p_a A_a - p_b A_b + F_stop)``, eq. (5), with the end stops' contact;
+3. actuator torque ``tau = J (p_a A_a - p_b A_b - F_seal + F_stop)``, eq. (5), with the seals'
+   friction (:mod:`.seal_friction`) and the end stops' contact;
 4. arm: ``v' = M(q)^-1 (tau - tau_f - C v - G)``, eq. (1), by the rigid plant (payload, friction);
 5. inner loop (:mod:`.inner_loop`): valve command ``u`` from ``tau*``, pressures and ``y'``;
 6. valve flows (:mod:`.servo_valve`), leakage and port valves (:mod:`.port_valves`): the
    contents' rates ``c_a' = Q_a - Q_l - Q_relief,a + Q_check,a`` (and b's);
-7. spool: ``x_v'' = omega_v^2 (sat(u) - x_v) - 2 zeta omega_v x_v'``;
+7. spool: ``x_v'' = omega_v^2 (sat(w) - x_v) - 2 zeta omega_v x_v'``, slew-limited, with ``w`` the
+   command through the valve's hysteresis (:mod:`.servo_valve`), whose memory the plant keeps
+   outside the state (:attr:`HydraulicPlant.spool_memory`, updated once per period at ``hold``);
 8. supply (:mod:`.supply`): ``p_s'`` from the pump, its relief valve and the valves' draw;
 9. the ledger's rates (:mod:`.balances`): every element's oil and energy.
 
@@ -94,6 +97,7 @@ from nnsmc_pin.plant.hydraulics.port_valves import (
     relief_flow,
 )
 from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
+from nnsmc_pin.plant.hydraulics.seal_friction import SealFrictionArrays, seal_friction_force
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
 from nnsmc_pin.plant.hydraulics.supply import SupplySpec
 from nnsmc_pin.plant.payload import PayloadSchedule
@@ -193,6 +197,7 @@ class HydraulicSpec:
     inner_loop: InnerLoopSpec
     cylinder: CylinderSpec | None
     arrays: ActuatorArrays
+    seal_friction: SealFrictionArrays
     ports: PortValveSpec
     supply: SupplySpec
     stepping: StepSpec
@@ -210,7 +215,7 @@ class HydraulicTerms(NamedTuple):
         volume_b: Chamber volumes b [m^3].
         p_a: Chamber pressures a [Pa] gauge.
         p_b: Chamber pressures b [Pa] gauge.
-        torque: Delivered joint torques [N m], hydraulic plus end stops.
+        torque: Delivered joint torques [N m], hydraulic less seal friction plus end stops.
         stop_torque: The end stops' share [N m].
         command: Valve commands ``u`` before saturation [-].
         flow_a: Valve flows into chambers a [m^3/s].
@@ -256,7 +261,10 @@ class HydraulicPlant(Plant):
         arrays: The actuators' constants as arrays over the joints.
         valve: The valves.
         inner_loop: The torque-to-valve loop.
+        seal_friction: The seals' friction coefficients over the joints.
         state: The full state vector, see the module docstring. Shape (6 n,).
+        spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
+            sampled once per control period and kept outside the state. Shape (n,).
     """
 
     def __init__(
@@ -319,11 +327,19 @@ class HydraulicPlant(Plant):
             2.0 * math.pi * parameters.inner_loop.force_bandwidth,
             parameters.fluid,
             self.arrays,
+            parameters.inner_loop.flow_feedforward,
+        )
+        self.seal_friction = SealFrictionArrays(
+            *(
+                np.array([getattr(a, f"seal_{name}") for a in actuators])
+                for name in SealFrictionArrays._fields
+            )
         )
         self.oil = Oil.of(parameters.fluid)
         self.ports = port_valve_spec(parameters.port_valves)
         self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
         self.tau_ref = np.zeros(robot.nv)
+        self.spool_memory = np.zeros(robot.nv)
         self.state = np.zeros(6 * robot.nv + 1)
         self.ledger = np.zeros(ledger_size(robot.nv))
         self._step = math.inf  # the error-controlled step carried from one period to the next
@@ -426,6 +442,7 @@ class HydraulicPlant(Plant):
         self.tau_ref = np.array(torque, dtype=float)
         self.ledger = np.zeros(ledger_size(n))
         self._step = math.inf
+        self.spool_memory = np.zeros(n)
 
     # -- right-hand side -------------------------------------------------------------------------
 
@@ -449,17 +466,18 @@ class HydraulicPlant(Plant):
         stop = end_stop_force(
             y, ydot, arrays.stop_low, arrays.stop_high, arrays.stop_stiffness, arrays.stop_damping
         )
-        torque = jacobian * (a_a * p_a - a_b * p_b + stop)  # eq. (5)
+        seal = seal_friction_force(self.seal_friction, ydot, p_a, p_b)
+        torque = jacobian * (a_a * p_a - a_b * p_b - seal + stop)  # eq. (5)
         command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
         ps, pt = float(p_supply[0]), fluid.tank_pressure
-        flow_a, flow_b = self.valve.flows(x_v, p_a, p_b, ps, pt)
+        supply_a, a_tank, supply_b, b_tank = self.valve.edges(x_v, p_a, p_b, ps, pt)
+        flow_a, flow_b = supply_a - a_tank, supply_b - b_tank
         leakage = arrays.leakage * (p_a - p_b)
         relief_a, relief_b = relief_flow(self.ports, p_a), relief_flow(self.ports, p_b)
         check_a, check_b = check_flow(self.ports, p_a, pt), check_flow(self.ports, p_b, pt)
         rate_a = flow_a - leakage - relief_a + check_a
         rate_b = flow_b + leakage - relief_b + check_b
-        forward = self.valve.opening(x_v) >= 0.0  # the pressure edge feeds a, else b
-        draw = np.where(forward, flow_a, flow_b)
+        draw = supply_a + supply_b
         spec = self.supply
         if spec.pump:
             pump = spec.pump_flow
@@ -473,10 +491,8 @@ class HydraulicPlant(Plant):
         dead = arrays.dead_volume
         volume_rate_a = np.where(volume_a > 0.5 * dead, a_a * ydot, 0.0)
         volume_rate_b = np.where(volume_b > 0.5 * dead, -a_b * ydot, 0.0)
-        valve_loss = np.where(
-            forward,
-            flow_a * (h_s - h_a) - flow_b * (h_b - h_t),
-            flow_b * (h_s - h_b) - flow_a * (h_a - h_t),
+        valve_loss = (
+            supply_a * (h_s - h_a) + a_tank * (h_a - h_t) + supply_b * (h_s - h_b) + b_tank * (h_b - h_t)
         )
         ledger_rate = np.concatenate(
             (
@@ -528,7 +544,8 @@ class HydraulicPlant(Plant):
         q, v, _, _, x_v, x_v_rate, _ = self.split(x)
         terms = self.terms(x, tau_ref)
         acceleration = self.accel(q, v, terms.torque, sign)
-        spool = self.valve.spool_acceleration(terms.command, x_v, x_v_rate)
+        target = self.valve.played(terms.command, self.spool_memory)
+        spool = self.valve.spool_acceleration(target, x_v, x_v_rate)
         rate = np.concatenate(
             (
                 v,
@@ -605,9 +622,14 @@ class HydraulicPlant(Plant):
         )
 
     def hold(self, tau_cmd: Vector, dt: float) -> Vector:
-        """Hold ``tau_cmd`` [N m] as the inner loops' command; the torque delivered now [N m]."""
+        """Hold ``tau_cmd`` [N m] as the inner loops' command; the torque delivered now [N m].
+
+        The valves' play operator samples its memory here (:attr:`spool_memory`).
+        """
         self.tau_ref = np.array(tau_cmd, dtype=float)
-        return self.delivered_torque()
+        terms = self.terms(self.state, self.tau_ref)
+        self.spool_memory = self.valve.played(terms.command, self.spool_memory)
+        return terms.torque
 
     def advance(self, t: float, q: Vector, v: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
         """Advance ``dt`` [s] under the held command; the new ``(q, v)``.
@@ -892,6 +914,7 @@ class HydraulicPlant(Plant):
             kernel_spec_of(loop, "the hydraulic plant's"),
             kernel_spec_of(cylinders[0], "the hydraulic plant's") if cylinders else None,
             arrays,
+            self.seal_friction,
             self.ports,
             self.supply,
             StepSpec(0 if substeps is None else substeps, STEP_RTOL, self._atol(), MAX_STEPS),

@@ -17,10 +17,12 @@ class HydraulicPlant {
  public:
   HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n);
 
-  // HydraulicPlant.start: the state the Python side computed (chambers holding G(q0)).
+  // HydraulicPlant.start: the state the Python side computed (chambers holding G(q0)), the ledger
+  // at zero, the play's memory at the centre.
   void start();
 
-  // HydraulicPlant.hold: the command of the inner loops; the torque delivered now [N m].
+  // HydraulicPlant.hold: the command of the inner loops; the torque delivered now [N m]. The valves'
+  // play operator samples its memory here.
   const Vector& hold(const Vector& tau_cmd, double);
 
   // HydraulicPlant.signals at the state and command of the last hold.
@@ -33,6 +35,7 @@ class HydraulicPlant {
   const Vector& state() const { return x_; }
   const Vector& command() const { return tau_ref_; }
   const Vector& ledger() const { return ledger_; }
+  const Vector& memory() const { return memory_; }
 
  private:
   // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.
@@ -52,6 +55,7 @@ class HydraulicPlant {
   double supply_rate_ = 0.0, step_ = 0.0;
   Vector z_, stage_, next_, error_;
   std::array<Vector, 7> k_;
+  Vector memory_;  // HydraulicPlant.spool_memory: the play's output at the last hold, outside the state
 };
 
 }  // namespace nnsmc
