@@ -191,7 +191,7 @@ SCENARIO_HYDRAULICS_SCHEMA = Table(
             "bench",
             doc="`bench` (bundled) or a parameter TOML path, relative to the scenario file",
         ),
-        Key("supply_pressure", number(positive=True), None, "Pa", "override p_s"),
+        Key("supply_pressure", number(positive=True), None, "Pa", "override p_s; pre-charge, reliefs follow"),
         Key("bulk_modulus", number(positive=True), None, "Pa", "override beta"),
         Key("valve_frequency", number(positive=True), None, "Hz", "override the spool frequency"),
         Key("force_bandwidth", number(positive=True), None, "Hz", "override the force loop's"),
@@ -306,9 +306,9 @@ def scenario_parameters(values: dict[str, Any], scenario_file: Path) -> Hydrauli
     if name != "bench" and not Path(name).is_absolute():
         path = scenario_file.parent / name
     parameters = load_hydraulic_parameters(path)
+    if values["supply_pressure"] is not None:  # the pre-charge and the reliefs follow it
+        parameters = parameters.with_supply_pressure(values["supply_pressure"])
     fluid, valve, loop = parameters.fluid, parameters.valve, parameters.inner_loop
-    if values["supply_pressure"] is not None:
-        fluid = replace(fluid, supply_pressure=values["supply_pressure"])
     if values["bulk_modulus"] is not None:
         fluid = replace(fluid, bulk_modulus=values["bulk_modulus"])
     if values["valve_frequency"] is not None:

@@ -337,6 +337,21 @@ class HydraulicParameters:
                 alternative="or None to choose them",
             )
 
+    def with_supply_pressure(self, pressure: float) -> HydraulicParameters:
+        """The same bench at supply pressure ``pressure`` [Pa]: the accumulator's pre-charge and
+        the port reliefs' setting keep their ratios to it (they are chosen from it)."""
+        ratio = pressure / self.fluid.supply_pressure
+        return replace(
+            self,
+            fluid=replace(self.fluid, supply_pressure=pressure),
+            supply=replace(
+                self.supply, accumulator_precharge=self.supply.accumulator_precharge * ratio
+            ),
+            port_valves=replace(
+                self.port_valves, relief_pressure=self.port_valves.relief_pressure * ratio
+            ),
+        )
+
     def scaled(
         self,
         bulk_modulus: float = 1.0,
@@ -346,15 +361,14 @@ class HydraulicParameters:
     ) -> HydraulicParameters:
         """The same bench with its supply, bulk modulus, valve and force-loop bandwidths scaled.
 
-        The substeps are chosen again (None), since the scales move the fastest eigenvalue.
+        A supply scale moves the accumulator's pre-charge and the port reliefs' setting with it
+        (:meth:`with_supply_pressure`). The fixed substeps are dropped (None: the error-controlled
+        steps), since the scales move the fastest eigenvalue.
         """
+        bench = self.with_supply_pressure(self.fluid.supply_pressure * supply_pressure)
         return replace(
-            self,
-            fluid=replace(
-                self.fluid,
-                bulk_modulus=self.fluid.bulk_modulus * bulk_modulus,
-                supply_pressure=self.fluid.supply_pressure * supply_pressure,
-            ),
+            bench,
+            fluid=replace(bench.fluid, bulk_modulus=self.fluid.bulk_modulus * bulk_modulus),
             valve=replace(self.valve, natural_frequency=self.valve.natural_frequency * valve_bandwidth),
             inner_loop=replace(
                 self.inner_loop, force_bandwidth=self.inner_loop.force_bandwidth * force_bandwidth
