@@ -142,7 +142,8 @@ def test_torque_loop_bandwidth_near_its_design(parameters, robot):
 def test_torque_loop_frequency_response(parameters, robot):
     """Small sinusoids: the loop is linear there, passes the design 20 Hz above -3 dB (with more
     phase lag than the first-order design's -45 deg: the spool), and crosses -3 dB near 33 Hz.
-    Measured (README): -3 dB at 32.8, 33.3, 34.7 Hz; at 20 Hz gains 0.86-0.875, phase -56 deg."""
+    Measured (the bench's guide): -3 dB at 31.3, 33.5, 33.5 Hz; at 20 Hz gains 0.857-0.872, phase -56
+    to -57 deg."""
     plant = HydraulicPlant(robot, parameters)
     design = parameters.inner_loop.force_bandwidth
     small = sine_response(plant, Q_MID, 1, design, amplitude=0.02)

@@ -53,11 +53,11 @@ class GeneratedDynamicsError(ConfigurationError):
 
 
 class StepTooStiffError(ConfigurationError):
-    """The hydraulic bench's fastest mode needs more RK4 substeps than the plant may choose.
+    """The hydraulic bench needs more integration steps per control period than it may take.
 
     Attributes:
-        substeps: The substeps per control period the mode needs.
-        maximum: The most the plant may choose.
+        substeps: The steps per control period the bench needs (at least).
+        maximum: The most it may take.
         fastest: The fastest mode's ``|lambda|`` [1/s].
         dt: The control period [s].
     """

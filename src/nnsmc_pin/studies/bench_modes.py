@@ -77,7 +77,9 @@ def bench_modes(
                 moved.append(dataclasses.replace(spec, q0=spec.q0 + k * shift))
         outcomes = execute_many(specs + moved, "native", threads)
         window = scenario.windows["after"] if scenario.windows else (10.0, math.inf)
-        metrics = [tracking_metrics(r, *window) if not isinstance(r, Exception) else None for r in outcomes]
+        metrics = [
+            None if isinstance(r, Exception) else tracking_metrics(r, *window) for r in outcomes
+        ]
         spread_rmse = [m.rmse for m in metrics[len(specs) :] if m is not None]
         for name, m in zip(controllers, metrics[: len(specs)], strict=True):
             if m is None:
@@ -95,7 +97,8 @@ def bench_modes(
 def markdown(rows: Sequence[ModeRow]) -> str:
     """The rows as the results page's markdown table [deg, %]."""
     lines = [
-        "| loop | controller | j1 | j2 | j3 | NNSMC's spread j1 / j2 / j3 | valve saturated [%] | beyond capacity [%] |",
+        "| loop | controller | j1 | j2 | j3 | NNSMC's spread j1 / j2 / j3 "
+        "| valve saturated [%] | beyond capacity [%] |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
@@ -106,8 +109,12 @@ def markdown(rows: Sequence[ModeRow]) -> str:
                 f"{math.degrees(lo):.3f}-{math.degrees(hi):.3f}"
                 for lo, hi in zip(*row.spread, strict=True)
             )
-        shares = [" / ".join(f"{100 * v:.1f}" for v in values) for values in (row.saturation, row.over_capacity)]
-        lines.append(f"| {row.mode} | {row.controller} | " + " | ".join(rmse) + f" | {spread} | " + " | ".join(shares) + " |")
+        shares = [
+            " / ".join(f"{100 * v:.1f}" for v in values)
+            for values in (row.saturation, row.over_capacity)
+        ]
+        cells = [row.mode, row.controller, *rmse, spread, *shares]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

@@ -21,7 +21,7 @@ A sweep is the Cartesian product of its axes, one run per point
 * ``supply_pressure_scale``, ``bulk_modulus_scale`` and ``valve_bandwidth_scale`` multiply the
   supply pressure ``p_s``, the bulk modulus ``beta`` and the servo valves' natural frequency of the
   scenario's ``[hydraulics]`` bench (issue 10). A scenario without one takes only 1. A run with a
-  factor other than 1 chooses its RK4 substeps from its own fastest eigenvalue.
+  factor other than 1 drops fixed RK4 substeps: the bench's error-controlled steps follow it.
 """
 
 from __future__ import annotations

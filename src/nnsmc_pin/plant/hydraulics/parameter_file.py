@@ -191,7 +191,7 @@ SCENARIO_HYDRAULICS_SCHEMA = Table(
             "bench",
             doc="`bench` (bundled) or a parameter TOML path, relative to the scenario file",
         ),
-        Key("supply_pressure", number(positive=True), None, "Pa", "override p_s; pre-charge, reliefs follow"),
+        Key("supply_pressure", number(positive=True), None, "Pa", "override p_s, reliefs follow"),
         Key("bulk_modulus", number(positive=True), None, "Pa", "override beta"),
         Key("valve_frequency", number(positive=True), None, "Hz", "override the spool frequency"),
         Key("force_bandwidth", number(positive=True), None, "Hz", "override the force loop's"),

@@ -338,8 +338,11 @@ class HydraulicParameters:
             )
 
     def with_supply_pressure(self, pressure: float) -> HydraulicParameters:
-        """The same bench at supply pressure ``pressure`` [Pa]: the accumulator's pre-charge and
-        the port reliefs' setting keep their ratios to it (they are chosen from it)."""
+        """The same bench at supply pressure ``pressure`` [Pa].
+
+        The accumulator's pre-charge and the port reliefs' setting keep their ratios to it: they are
+        chosen from it.
+        """
         ratio = pressure / self.fluid.supply_pressure
         return replace(
             self,

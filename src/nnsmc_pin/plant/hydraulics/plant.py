@@ -36,7 +36,7 @@ method's cost grows with the stiffest mode (its real-axis stability bound is ``h
 :class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe below sees it.
 
 ``[hydraulics] substeps`` fixes the integration instead to that many RK4 steps per period (the
-former method, without error control). The pressure and
+former method, without error control); :func:`choose_substeps` proposes a count. The pressure and
 spool dynamics are stiff next to the arm's: the hydraulic natural frequencies
 (:func:`natural_frequencies`, ``omega_h^2 = beta (A_a^2 / V_a + A_b^2 / V_b) J^2 / m_eff``) are a few
 to a few tens of Hz, the spool's 80 Hz, and the fastest eigenvalue of the linearized right-hand
@@ -44,18 +44,16 @@ side (:func:`fastest_eigenvalue`) comes from the inner force loop closing throug
 RK4's stability region reaches ``|h lambda| = 2.78`` on the real axis and 2.83 on the imaginary
 axis; :func:`choose_substeps` takes ``h |lambda|_max <= 0.5`` over a set of states, where RK4's
 relative error per step is below ``(0.5)^5 / 120 = 2.6e-4`` for every mode: well inside the
-stability region, so the step is set by accuracy, not stability. An implicit method would allow
-longer steps, but the fast modes are not much faster than what the loop must resolve (the spool
-and the force loop matter to the result), so RK4 at that step is both simple and accurate.
+stability region, so the step is set by accuracy, not stability.
 
-The states are the start and the start with every spool fully open either way
+The probe's states are the start and the start with every spool fully open either way
 (:func:`probe_states`): at the start the spools are centred, so the valves' flow-pressure slope
 ``k_v x_e dg/dp`` is zero there and the pressure modes it makes (``beta / V`` times it, the fastest
 mode once a spool opens, and proportional to ``beta``) would be missed; a choice from the start
 alone let a run with ``beta`` x1000 go unstable as soon as its spools opened (issue 17). The probe
 does not cover a chamber pressure within the laminar region of a rail (``|p_s - p| < 10 dp_tr``)
 or an open relief or check valve, where the slopes are larger: the error-controlled steps meet
-those as they come. Where the probe's count exceeds :data:`MAX_SUBSTEPS`,
+those as they come. Where the probe's stability-bound count exceeds :data:`MAX_STEPS`,
 :meth:`HydraulicPlant.substeps_for` refuses the run before it starts.
 """
 
@@ -119,16 +117,6 @@ class SimulationLog(Protocol):
 
 STEP_ACCURACY = 0.5
 """Largest ``h |lambda|`` of the RK4 substeps, see the module docstring."""
-
-MAX_SUBSTEPS = 512
-"""The most RK4 substeps per control period :func:`choose_substeps` may ask for.
-
-At 512 substeps the native kernel simulates the bench at about 1 s of wall time per simulated
-second (1.1 s measured for an SMC run at 1 ms periods), and the Python engine about a hundred times
-slower; a bench stiffer than that needs an implicit integrator, not more RK4 steps. The bench's own
-parameters need 2, a 1 kHz valve 13, ``beta`` x100 about 110 and ``beta`` x1000 about 1090.
-The error-controlled steps refuse above :data:`MAX_STEPS` instead.
-"""
 
 STEP_RTOL = 1e-7
 """Relative tolerance of the bench's error-controlled steps."""
@@ -955,11 +943,6 @@ def fastest_mode(plant: HydraulicPlant, states: list[Vector]) -> float:
     return fastest
 
 
-def substeps_of(fastest: float, dt: float) -> int:
-    """RK4 substeps per period ``dt`` [s] with ``h |lambda| <= 0.5`` for ``|lambda| = fastest`` [1/s]."""
-    return max(1, math.ceil(dt * fastest / STEP_ACCURACY))
-
-
 def substeps_reason(fastest: float) -> str:
     """Why a refusal's count: the fastest mode and the stability bound, in words."""
     return (
@@ -969,8 +952,11 @@ def substeps_reason(fastest: float) -> str:
 
 
 def choose_substeps(plant: HydraulicPlant, states: list[Vector], dt: float) -> int:
-    """RK4 substeps per period ``dt`` [s] with ``h |lambda|_max <= 0.5`` (:func:`fastest_mode`)."""
-    return substeps_of(fastest_mode(plant, states), dt)
+    """Fixed RK4 substeps per period ``dt`` [s] with ``h |lambda|_max <= 0.5`` (:func:`fastest_mode`).
+
+    A count for ``[hydraulics] substeps``, from the probe's modes only (the module docstring).
+    """
+    return max(1, math.ceil(dt * fastest_mode(plant, states) / STEP_ACCURACY))
 
 
 def _weighted(weights: Vector, stages: list[Vector]) -> Vector:

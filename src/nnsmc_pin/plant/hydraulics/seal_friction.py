@@ -63,7 +63,9 @@ def seal_friction_force(seals: SealFrictionArrays, ydot: Vector, p_a: Vector, p_
 
 
 def _libm(function: Callable[[float], float], values: Vector) -> Vector:
-    """``function`` of each value by the C library, as the kernel's ``std::`` call: numpy's own
-    vectorized ``exp`` and ``tanh`` may differ from it in the last bit, which the closed loop
-    amplifies."""
+    """``function`` of each value by the C library, as the kernel's ``std::`` call.
+
+    numpy's own vectorized ``exp`` and ``tanh`` may differ from it in the last bit, which the closed
+    loop amplifies.
+    """
     return np.array([function(value) for value in np.asarray(values, dtype=float).tolist()])

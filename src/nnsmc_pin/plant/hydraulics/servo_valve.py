@@ -154,8 +154,9 @@ class ServoValve:
     def edges(
         self, x: Vector, p_a: Vector, p_b: Vector, p_s: float, p_t: float
     ) -> tuple[Vector, Vector, Vector, Vector]:
-        """The four metering edges' flows [m^3/s] at spool position ``x``: supply to a, a to tank,
-        supply to b and b to tank, each positive in that direction. Each shape (n,).
+        """The four metering edges' flows [m^3/s] at spool position ``x``. Each shape (n,).
+
+        Supply to a, a to tank, supply to b and b to tank, each positive in that direction.
 
         A critically centred spool opens one pair at a time (the other two pass nothing); an
         underlapped one passes through all four around its centre (the null leakage).
