@@ -605,3 +605,16 @@ def test_the_free_arms_coupled_modes_are_those_of_the_linearized_bench(parameter
     oscillating = np.sort(np.abs(values[values.imag > 1e-6])) / (2 * math.pi)
     np.testing.assert_allclose(oscillating[:3], coupled, rtol=2e-3, err_msg="linearized bench")
     np.testing.assert_allclose(oscillating[3:], 80.0, rtol=1e-6, err_msg="the spools")
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_a_period_that_needs_more_steps_than_allowed_refuses_in_the_run(monkeypatch, engine):
+    """The in-run refusal, which the start's probe usually pre-empts: with the probe blinded and
+    4 steps allowed per period, the bench's first opening spool needs more."""
+    import nnsmc_pin.plant.hydraulics.plant as bench_plant
+
+    monkeypatch.setattr(bench_plant, "MAX_STEPS", 4)
+    monkeypatch.setattr(bench_plant, "fastest_mode", lambda plant, states: 0.0)
+    scenario = _bench_case("torque")
+    with pytest.raises(StepTooStiffError, match=r"took more than 4 steps in one 0.001 s control period"):
+        execute(controller_run(scenario, "smc", duration=0.5), engine)

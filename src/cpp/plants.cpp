@@ -99,8 +99,7 @@ void HydraulicPlant::record(HydraulicLog& log, long row) const {
   for (int i = 0; i < n_; ++i) log.valve_saturated(row, i) = std::abs(command_[i]) >= 1.0 ? 1.0 : 0.0;
   log.content_a.row(row) = x_.segment(2 * n_, n_).transpose();
   log.content_b.row(row) = x_.segment(3 * n_, n_).transpose();
-  HydraulicLog& out = const_cast<HydraulicLog&>(log);
-  for (int b = 0; b < HydraulicLog::kLedgerBlocks; ++b) out.ledger(b)->row(row) = ledger_.segment(b * n_, n_).transpose();
+  for (int b = 0; b < HydraulicLog::kLedgerBlocks; ++b) log.ledger(b)->row(row) = ledger_.segment(b * n_, n_).transpose();
   log.supply(row, 0) = x_[6 * n_];
   for (int j = 0; j < 4; ++j) log.supply(row, 1 + j) = ledger_[13 * n_ + j];
 }

@@ -239,8 +239,9 @@ class HydraulicPlant(Plant):
 
     A :class:`Plant` whose torques are not ideal: :meth:`hold` takes the controller's torque command
     as the inner loops' reference, and :meth:`advance` integrates one control period under it and
-    returns the joint state after it, with the hydraulic state (pressures, spools) kept in
-    :attr:`state`. The torque-source limits of :class:`Plant` do not
+    returns the joint state after it, with the hydraulic state (oil contents, spools, supply) kept
+    in :attr:`state` and the oil and energy each element passed in :attr:`ledger`. The torque-source
+    limits of :class:`Plant` do not
     apply (``actuators`` is unlimited); the valves' saturation limits the torque instead.
 
     Attributes:
@@ -250,7 +251,12 @@ class HydraulicPlant(Plant):
         valve: The valves.
         inner_loop: The torque-to-valve loop.
         seal_friction: The seals' friction coefficients over the joints.
-        state: The full state vector, see the module docstring. Shape (6 n,).
+        oil: The equation of state of the chambers' oil (:mod:`.chamber`).
+        ports: The chambers' relief and check valves (:mod:`.port_valves`).
+        supply: The supply's kernel record (:mod:`.supply`).
+        state: The full state vector, see the module docstring. Shape (6 n + 1,).
+        ledger: The cumulative oil [m^3] and energy [J] of every element since :meth:`reset`
+            (:mod:`.balances`). Shape (13 n + 4,).
         spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
             sampled once per control period and kept outside the state. Shape (n,).
     """
