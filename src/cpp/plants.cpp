@@ -14,6 +14,7 @@
 #include "nnsmc/plant/hydraulics/plant.hpp"
 #include "nnsmc/plant/hydraulics/port_valves.hpp"
 #include "nnsmc/plant/hydraulics/seal_friction.hpp"
+#include "nnsmc/plant/hydraulics/sensor_noise.hpp"
 #include "nnsmc/plant/hydraulics/servo_valve.hpp"
 #include "nnsmc/plant/hydraulics/supply.hpp"
 #include "nnsmc/plant/integrators.hpp"
@@ -72,7 +73,7 @@ HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
       a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
       ledger_rate_(13 * n + 4), z_(19 * n + 5), stage_(19 * n + 5), next_(19 * n + 5), error_(19 * n + 5),
-      memory_(Vector::Zero(n)) {
+      memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)), loop_integral_(Vector::Zero(n)) {
   for (Vector& k : k_) k.resize(19 * n + 5);
 }
 
@@ -81,13 +82,55 @@ void HydraulicPlant::start() {
   ledger_.setZero();
   step_ = std::numeric_limits<double>::infinity();
   memory_.setZero();
+  loop_command_.setZero();
+  loop_integral_.setZero();
+  sample_ = 0;
 }
 
 const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
   tau_ref_ = tau_cmd;
+  if (spec_.inner_loop.rate > 0.0) {
+    sample_loop(x_);
+    terms(x_, tau_ref_);
+    return torque_;
+  }
   terms(x_, tau_ref_);
   for (int i = 0; i < n_; ++i) memory_[i] = valve_played(spec_.valve, command_[i], memory_[i]);
   return torque_;
+}
+
+int HydraulicPlant::loop_samples(double dt) const {
+  return spec_.inner_loop.rate > 0.0 ? static_cast<int>(std::lround(spec_.inner_loop.rate * dt)) : 1;
+}
+
+void HydraulicPlant::sample_loop(const Vector& z) {
+  const ActuatorArrays& s = spec_.arrays;
+  const InnerLoopSpec& loop = spec_.inner_loop;
+  for (int i = 0; i < n_; ++i) {
+    y_[i] = z[i];
+    jacobian_[i] = 1.0;
+  }
+  for (int joint : s.cylinders) cylinder_kinematics(spec_.cylinder, z[joint], y_[joint], jacobian_[joint]);
+  const auto sensors = static_cast<std::uint64_t>(2 * n_);
+  for (int i = 0; i < n_; ++i) {
+    const double a_a = s.area_a[i], a_b = s.area_b[i], dead = s.dead_volume[i];
+    ActuatorPoint point{a_a, a_b, s.leakage[i], jacobian_[i], jacobian_[i] * z[n_ + i], 0.0, 0.0, 0.0, 0.0};
+    point.volume_a = std::max(dead + a_a * (y_[i] - s.travel_low[i]), 0.5 * dead);
+    point.volume_b = std::max(dead + a_b * (s.travel_high[i] - y_[i]), 0.5 * dead);
+    point.p_a = oil_pressure(spec_.fluid, point.volume_a / z[2 * n_ + i]);
+    point.p_b = oil_pressure(spec_.fluid, point.volume_b / z[3 * n_ + i]);
+    if (loop.pressure_noise > 0.0) {
+      const auto seed = static_cast<std::uint64_t>(loop.noise_seed);
+      const std::uint64_t first = static_cast<std::uint64_t>(sample_) * sensors;
+      point.p_a = point.p_a + loop.pressure_noise * noise_normal(seed, first + i);
+      point.p_b = point.p_b + loop.pressure_noise * noise_normal(seed, first + n_ + i);
+    }
+    loop_command_[i] = inner_loop_command(loop, spec_.fluid, spec_.valve, point, tau_ref_[i], loop_integral_[i]);
+    if (loop.integral_time > 0.0)
+      loop_integral_[i] = loop_integral_[i] + (1.0 / loop.rate / loop.integral_time) * force_error(point, tau_ref_[i]);
+    memory_[i] = valve_played(spec_.valve, loop_command_[i], memory_[i]);
+  }
+  ++sample_;
 }
 
 void HydraulicPlant::record(HydraulicLog& log, long row) const {
@@ -109,20 +152,25 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
   z_.tail(13 * n_ + 4) = ledger_;
   z_.head(n_) = q;
   z_.segment(n_, n_) = v;
-  if (spec_.stepping.substeps > 0) {
-    const double h = dt / substeps;
-    for (int s = 0; s < substeps; ++s) {
-      rates(z_, k_[0]);
-      stage_ = z_ + (0.5 * h) * k_[0];
-      rates(stage_, k_[1]);
-      stage_ = z_ + (0.5 * h) * k_[1];
-      rates(stage_, k_[2]);
-      stage_ = z_ + h * k_[2];
-      rates(stage_, k_[3]);
-      z_ = z_ + (h / 6.0) * (k_[0] + 2.0 * k_[1] + 2.0 * k_[2] + k_[3]);
+  const int samples = loop_samples(dt);
+  const double interval = dt / samples;
+  for (int sample = 0; sample < samples; ++sample) {
+    if (sample > 0) sample_loop(z_);  // the first sample was the hold's
+    if (spec_.stepping.substeps > 0) {
+      const double h = interval / substeps;
+      for (int s = 0; s < substeps; ++s) {
+        rates(z_, k_[0]);
+        stage_ = z_ + (0.5 * h) * k_[0];
+        rates(stage_, k_[1]);
+        stage_ = z_ + (0.5 * h) * k_[1];
+        rates(stage_, k_[2]);
+        stage_ = z_ + h * k_[2];
+        rates(stage_, k_[3]);
+        z_ = z_ + (h / 6.0) * (k_[0] + 2.0 * k_[1] + 2.0 * k_[2] + k_[3]);
+      }
+    } else if (!error_controlled(t + sample * interval, interval, failure)) {
+      return false;
     }
-  } else if (!error_controlled(t, dt, failure)) {
-    return false;
   }
   x_ = z_.head(m_);
   ledger_ = z_.tail(13 * n_ + 4);
@@ -219,7 +267,8 @@ void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
                               s.stop_damping[i]);
     const double seal = seal_friction_force(spec_.seal_friction, i, point.ydot, p_a, p_b);
     torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b - seal + stop_[i]);  // eq. (5)
-    command_[i] = inner_loop_command(spec_.inner_loop, fluid, spec_.valve, point, tau_ref[i]);
+    command_[i] = spec_.inner_loop.rate > 0.0 ? loop_command_[i]  // held between the loop's samples
+                                              : inner_loop_command(spec_.inner_loop, fluid, spec_.valve, point, tau_ref[i]);
     double edges[4];
     valve_edges(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, edges);
     const double flow_a = edges[0] - edges[1], flow_b = edges[2] - edges[3];

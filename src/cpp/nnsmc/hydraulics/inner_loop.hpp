@@ -13,7 +13,11 @@ struct InnerLoopSpec {
   int mode = kTorqueLoop;         // an InnerLoopMode
   double force_bandwidth = 0.0;   // omega_f [rad/s] of the torque loop
   bool flow_feedforward = false;  // the valve mode's flow-linearizing feed-forward
+  double rate = 0.0;              // the torque loop's sampling rate [Hz]; 0: continuous
+  double pressure_noise = 0.0;    // the sampled loop's sensors' noise, std [Pa]
+  double integral_time = 0.0;     // its PI's T_i [s]; 0: none
+  int noise_seed = 0;             // sensor_noise's seed
 };
-NNSMC_FIELDS(InnerLoopSpec, mode, force_bandwidth, flow_feedforward)
+NNSMC_FIELDS(InnerLoopSpec, mode, force_bandwidth, flow_feedforward, rate, pressure_noise, integral_time, noise_seed)
 
 }  // namespace nnsmc

@@ -21,6 +21,14 @@ leakage term is added likewise. With an ideal valve the closed force loop is fir
 bandwidth ``omega_f``; the spool's lag (``2 zeta / omega_v``) and the valve's saturation make the
 real one slower, which :func:`~nnsmc_pin.plant.hydraulics.bandwidth.torque_bandwidth` measures.
 
+Sampled torque loop (``rate > 0``): the same law run by a digital controller at ``rate``, its
+command held between samples (the spool follows the held command), from pressure sensors with
+white noise (``pressure_noise``, :mod:`.sensor_noise`) and with its nominal model: the liquid's
+bulk modulus without the air, and the supply's nominal pressure, not the supply node's. A PI
+(``integral_time = T_i > 0``) adds the integral of the measured force error,
+``I_{k+1} = I_k + (T_s / T_i) (F* - F~_h)``, to the error the law asks the loop to close, as
+Boaventura et al. do; it removes the steady error the model mismatch and the leakage leave.
+
 Direct mode (``mode = "direct"``): the static inverse of the flow equation, without pressure
 feedback. The command gives the chamber pressures ``p_a*, p_b*`` that produce ``F*`` around the
 mid pressure ``(p_s + p_t) / 2``; the valve opening is the one that, at those pressures, passes the
@@ -82,12 +90,17 @@ class InnerLoopSpec:
     """The kernel record of the inner loops (``inner_loop.hpp``).
 
     The mode (its index in :data:`INNER_LOOP_MODES`: 0 torque, 1 direct, 2 valve), the torque
-    loop's bandwidth omega_f [rad/s], and the valve mode's flow feed-forward on or off.
+    loop's bandwidth omega_f [rad/s], the valve mode's flow feed-forward on or off, and the sampled
+    torque loop's rate [Hz] (0: continuous), sensor noise [Pa], integral time [s] and noise seed.
     """
 
     mode: int
     force_bandwidth: float
     flow_feedforward: bool
+    rate: float
+    pressure_noise: float
+    integral_time: float
+    noise_seed: int
 
 
 @dataclass(frozen=True)
@@ -105,6 +118,10 @@ class InnerLoop:
         fluid: The plant's fluid: ``p_s``, ``p_t``, ``beta``.
         arrays: The plant's actuator arrays: ``A_a``, ``A_b``, ``C_l``.
         flow_feedforward: The valve mode's flow-linearizing feed-forward.
+        rate: The torque loop's sampling rate [Hz]; 0: continuous (module docstring).
+        pressure_noise: The sampled loop's sensors' noise, standard deviation [Pa].
+        integral_time: The sampled loop's integral time [s]; 0: none.
+        noise_seed: The seed of the sensors' noise.
     """
 
     valve: ServoValve
@@ -113,6 +130,10 @@ class InnerLoop:
     fluid: FluidParameters
     arrays: ActuatorArrays
     flow_feedforward: bool = False
+    rate: float = 0.0
+    pressure_noise: float = 0.0
+    integral_time: float = 0.0
+    noise_seed: int = 0
 
     @property
     def bulk_modulus(self) -> float:
@@ -147,7 +168,19 @@ class InnerLoop:
     def kernel_spec(self) -> InnerLoopSpec:
         """What the kernel's ``inner_loop.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
         mode = INNER_LOOP_MODES.index(self.mode)
-        return InnerLoopSpec(mode, self.force_bandwidth, self.flow_feedforward)
+        return InnerLoopSpec(
+            mode,
+            self.force_bandwidth,
+            self.flow_feedforward,
+            self.rate,
+            self.pressure_noise,
+            self.integral_time,
+            self.noise_seed,
+        )
+
+    def force_error(self, tau_ref: Vector, jacobian: Vector, p_a: Vector, p_b: Vector) -> Vector:
+        """``F* - F_h`` [N or N m] at chamber pressures ``p_a, p_b``. Shape (n,)."""
+        return actuator_force(tau_ref, jacobian) - (self.area_a * p_a - self.area_b * p_b)
 
     def command(
         self,
@@ -158,10 +191,12 @@ class InnerLoop:
         p_b: Vector,
         volume_a: Vector,
         volume_b: Vector,
+        integral: Vector | float = 0.0,
     ) -> Vector:
         """The valve command ``u`` (fraction of full opening, unsaturated) per actuator. Shape (n,).
 
-        The valve mode reads neither the pressures nor the volumes.
+        The valve mode reads neither the pressures nor the volumes. ``integral`` [N or N m] is the
+        sampled torque loop's integral term, added to the force error.
         """
         force_ref = actuator_force(tau_ref, jacobian)
         if self.mode == "direct":
@@ -170,7 +205,7 @@ class InnerLoop:
             return self._valve(force_ref, ydot)
         a_a, a_b, beta = self.area_a, self.area_b, self.bulk_modulus
         force = a_a * p_a - a_b * p_b
-        wanted = self.force_bandwidth * (force_ref - force) / beta
+        wanted = self.force_bandwidth * (force_ref - force + integral) / beta
         wanted = wanted + ydot * (a_a * a_a / volume_a + a_b * a_b / volume_b)
         leakage = self.leakage * (p_a - p_b)
         wanted = wanted + leakage * (a_a / volume_a + a_b / volume_b)

@@ -272,11 +272,20 @@ class InnerLoopParameters:
         mode: ``"torque"``, ``"direct"`` or ``"valve"``, see :mod:`.inner_loop`.
         force_bandwidth: First-order bandwidth of the closed force loop [Hz].
         flow_feedforward: The valve mode's flow-linearizing feed-forward, on or off.
+        rate: The torque loop's sampling rate [Hz]; 0 (the default) runs it continuously, the
+            analog amplifier with ideal sensors. A whole multiple of the control rate.
+        pressure_noise: The sampled loop's pressure sensors' noise, standard deviation [Pa].
+        integral_time: The sampled loop's integral time ``T_i`` [s] (a PI); 0: none.
+        noise_seed: The seed of the sensors' noise (:mod:`.sensor_noise`).
     """
 
     mode: str
     force_bandwidth: float
     flow_feedforward: bool = False
+    rate: float = 0.0
+    pressure_noise: float = 0.0
+    integral_time: float = 0.0
+    noise_seed: int = 0
 
     def __post_init__(self) -> None:
         if self.mode not in INNER_LOOP_MODES:
@@ -290,6 +299,25 @@ class InnerLoopParameters:
             unit="Hz",
             what="a finite number > 0",
         )
+        check_scalar(self.rate, "rate", minimum=0.0, unit="Hz", alternative="or 0 for continuous")
+        check_scalar(self.pressure_noise, "pressure_noise", minimum=0.0, unit="Pa")
+        check_scalar(self.integral_time, "integral_time", minimum=0.0, unit="s")
+        check_scalar(self.noise_seed, "noise_seed", integer=True, minimum=0)
+        sampled_only = [
+            f"{name} = {getattr(self, name)!r}"
+            for name in ("pressure_noise", "integral_time")
+            if getattr(self, name) > 0.0
+        ]
+        if sampled_only and (self.rate == 0.0 or self.mode != "torque"):
+            raise ConfigurationError(
+                f"[inner_loop] {', '.join(sampled_only)} needs the sampled torque loop: set mode = "
+                f"\"torque\" and rate > 0 (got mode = {self.mode!r}, rate = {self.rate!r})."
+            )
+        if self.rate > 0.0 and self.mode != "torque":
+            raise ConfigurationError(
+                f"[inner_loop] rate = {self.rate!r} samples the torque loop; mode = {self.mode!r} "
+                "has none. Set rate = 0 or mode = \"torque\"."
+            )
 
 
 @dataclass(frozen=True)

@@ -96,6 +96,7 @@ from nnsmc_pin.plant.hydraulics.port_valves import (
 )
 from nnsmc_pin.plant.hydraulics.rotary_actuator import RotaryActuator
 from nnsmc_pin.plant.hydraulics.seal_friction import SealFrictionArrays, seal_friction_force
+from nnsmc_pin.plant.hydraulics.sensor_noise import pressure_noise
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, ValveSpec
 from nnsmc_pin.plant.hydraulics.supply import SupplySpec
 from nnsmc_pin.plant.payload import PayloadSchedule
@@ -322,6 +323,10 @@ class HydraulicPlant(Plant):
             parameters.fluid,
             self.arrays,
             parameters.inner_loop.flow_feedforward,
+            parameters.inner_loop.rate,
+            parameters.inner_loop.pressure_noise,
+            parameters.inner_loop.integral_time,
+            parameters.inner_loop.noise_seed,
         )
         self.seal_friction = SealFrictionArrays(
             *(
@@ -437,6 +442,9 @@ class HydraulicPlant(Plant):
         self.ledger = np.zeros(ledger_size(n))
         self._step = math.inf
         self.spool_memory = np.zeros(n)
+        self.loop_command = np.zeros(n)
+        self.loop_integral = np.zeros(n)
+        self._sample = 0
 
     # -- right-hand side -------------------------------------------------------------------------
 
@@ -462,7 +470,10 @@ class HydraulicPlant(Plant):
         )
         seal = seal_friction_force(self.seal_friction, ydot, p_a, p_b)
         torque = jacobian * (a_a * p_a - a_b * p_b - seal + stop)  # eq. (5)
-        command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
+        if self.loop_rate > 0.0:  # the sampled loop's command, held between its samples
+            command = self.loop_command.copy()
+        else:
+            command = self.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
         ps, pt = float(p_supply[0]), fluid.tank_pressure
         supply_a, a_tank, supply_b, b_tank = self.valve.edges(x_v, p_a, p_b, ps, pt)
         flow_a, flow_b = supply_a - a_tank, supply_b - b_tank
@@ -585,6 +596,7 @@ class HydraulicPlant(Plant):
             StepTooStiffError: That refusal; the message names the bench's stiffness parameters,
                 their values and the steps they need.
         """
+        self.loop_samples(dt)
         if self.parameters.substeps is not None:
             return self.parameters.substeps
         fastest = fastest_mode(self, [self.state])
@@ -621,9 +633,62 @@ class HydraulicPlant(Plant):
         The valves' play operator samples its memory here (:attr:`spool_memory`).
         """
         self.tau_ref = np.array(tau_cmd, dtype=float)
+        if self.loop_rate > 0.0:
+            self._sample_loop(self.state)
+            return self.terms(self.state, self.tau_ref).torque
         terms = self.terms(self.state, self.tau_ref)
         self.spool_memory = self.valve.played(terms.command, self.spool_memory)
         return terms.torque
+
+    @property
+    def loop_rate(self) -> float:
+        """The torque loop's sampling rate [Hz]; 0 for a continuous one.
+
+        Also 0 for a loop a user replaced with one that has no ``rate``.
+        """
+        return float(getattr(self.inner_loop, "rate", 0.0))
+
+    def loop_samples(self, dt: float) -> int:
+        """The sampled torque loop's samples per control period ``dt`` [s] (1 when continuous).
+
+        Raises:
+            ConfigurationError: Its rate is not a whole multiple of the control rate.
+        """
+        rate = self.loop_rate
+        if rate == 0.0:
+            return 1
+        samples = round(rate * dt)
+        if samples < 1 or abs(samples - rate * dt) > 1e-9 * samples:
+            raise ConfigurationError(
+                f"[inner_loop] rate = {rate:g} Hz must be a whole multiple of the control rate "
+                f"{1.0 / dt:g} Hz (dt = {dt:g} s); use e.g. rate = {max(1, samples) / dt:g}."
+            )
+        return samples
+
+    def _sample_loop(self, x: Vector) -> None:
+        """One sample of the digital torque loop at state ``x`` (:mod:`.inner_loop`).
+
+        Noisy pressures in, a held command out; the PI's integral and the valves' play memory move.
+        """
+        n, loop = self.nv, self.inner_loop
+        q, v = x[:n], x[n : 2 * n]
+        y, jacobian = self.kinematics(q)
+        volume_a, volume_b = self.volumes(y)
+        p_a, p_b = self.pressures(x)
+        if loop.pressure_noise > 0.0:
+            noise_a, noise_b = pressure_noise(loop.noise_seed, self._sample, n, loop.pressure_noise)
+            p_a, p_b = p_a + noise_a, p_b + noise_b
+        tau = self.tau_ref
+        ydot = jacobian * v
+        self.loop_command = loop.command(
+            tau, jacobian, ydot, p_a, p_b, volume_a, volume_b, self.loop_integral
+        )
+        if loop.integral_time > 0.0:
+            period = 1.0 / loop.rate
+            error = loop.force_error(tau, jacobian, p_a, p_b)
+            self.loop_integral = self.loop_integral + (period / loop.integral_time) * error
+        self.spool_memory = self.valve.played(self.loop_command, self.spool_memory)
+        self._sample += 1
 
     def advance(self, t: float, q: Vector, v: Vector, dt: float, substeps: int) -> tuple[Vector, Vector]:
         """Advance ``dt`` [s] under the held command; the new ``(q, v)``.
@@ -631,7 +696,9 @@ class HydraulicPlant(Plant):
         ``(q, v)`` are the joint part of the state (the ones the last period returned); the
         contents, spools and supply are the plant's own, and the ledger integrates with them. With
         fixed ``[hydraulics] substeps``, ``substeps`` RK4 steps; otherwise error-controlled
-        Dormand-Prince steps (the module docstring), ``substeps`` unused.
+        Dormand-Prince steps (the module docstring), ``substeps`` unused. A sampled torque loop
+        splits the period at its samples and holds its command over each (per sample, then,
+        ``substeps`` RK4 steps).
 
         Raises:
             StepTooStiffError: A period needs more than :data:`MAX_STEPS` steps.
@@ -644,21 +711,29 @@ class HydraulicPlant(Plant):
         def rate(z: Vector) -> Vector:  # the command is held over the period
             return np.concatenate(self._rates(z[:m], tau_ref))
 
-        if self.parameters.substeps is not None:
-            h = dt / substeps
-            for _ in range(substeps):
-                k1 = rate(z)
-                k2 = rate(z + 0.5 * h * k1)
-                k3 = rate(z + 0.5 * h * k2)
-                k4 = rate(z + h * k3)
-                z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        else:
-            z = self._error_controlled(rate, z, m, dt)
+        samples = self.loop_samples(dt)
+        interval = dt / samples
+        for sample in range(samples):
+            if sample > 0:  # the first sample was the hold's
+                self._sample_loop(z[:m])
+            if self.parameters.substeps is not None:
+                h = interval / substeps
+                for _ in range(substeps):
+                    k1 = rate(z)
+                    k2 = rate(z + 0.5 * h * k1)
+                    k3 = rate(z + 0.5 * h * k2)
+                    k4 = rate(z + h * k3)
+                    z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            else:
+                z = self._error_controlled(rate, z, m, interval, dt)
         self.state, self.ledger = z[:m].copy(), z[m:].copy()
         return z[:n].copy(), z[n : 2 * n].copy()
 
-    def _error_controlled(self, rate, z: Vector, m: int, dt: float) -> Vector:  # type: ignore[no-untyped-def]
-        """Dormand-Prince 5(4) steps over ``dt``; the error norm over the state's ``m`` entries."""
+    def _error_controlled(self, rate, z: Vector, m: int, dt: float, period: float) -> Vector:  # type: ignore[no-untyped-def]
+        """Dormand-Prince 5(4) steps over ``dt``; the error norm over the state's ``m`` entries.
+
+        ``period`` is the control period, for a refusal's message.
+        """
         atol = self._atol()
         t, h = 0.0, min(self._step, dt)
         k = [rate(z)]
@@ -680,7 +755,7 @@ class HydraulicPlant(Plant):
             norm = math.sqrt(squares / m)
             steps += 1
             if steps > MAX_STEPS:
-                raise self.too_many_steps(h, norm, dt)
+                raise self.too_many_steps(h, norm, period)
             if norm <= 1.0:  # NaN is rejected
                 factor = (
                     _MAX_FACTOR

@@ -48,15 +48,21 @@ inline double valve_command(const InnerLoopSpec& loop, const FluidSpec& fluid, c
   return command + valve_opening_for(valve, a.area_a * a.ydot, mid, mid, ps, pt, a.area_b / a.area_a);
 }
 
-// InnerLoop.command: the valve command u (fraction of full opening, unsaturated).
+// InnerLoop.force_error: F* - F_h at the point's pressures.
+inline double force_error(const ActuatorPoint& a, double tau_ref) {
+  return actuator_force(tau_ref, a.jacobian) - (a.area_a * a.p_a - a.area_b * a.p_b);
+}
+
+// InnerLoop.command: the valve command u (fraction of full opening, unsaturated); `integral` is the
+// sampled loop's integral term [N or N m].
 inline double inner_loop_command(const InnerLoopSpec& loop, const FluidSpec& fluid, const ValveSpec& valve,
-                                 const ActuatorPoint& a, double tau_ref) {
+                                 const ActuatorPoint& a, double tau_ref, double integral = 0.0) {
   const double force_ref = actuator_force(tau_ref, a.jacobian);
   if (loop.mode == kDirect) return direct_command(fluid, valve, a, force_ref);
   if (loop.mode == kValve) return valve_command(loop, fluid, valve, a, force_ref);
   const double a_a = a.area_a, a_b = a.area_b, beta = fluid.bulk_modulus;
   const double force = a_a * a.p_a - a_b * a.p_b;
-  double wanted = loop.force_bandwidth * (force_ref - force) / beta;
+  double wanted = loop.force_bandwidth * (force_ref - force + integral) / beta;
   wanted = wanted + a.ydot * (a_a * a_a / a.volume_a + a_b * a_b / a.volume_b);
   const double leakage = a.leakage * (a.p_a - a.p_b);
   wanted = wanted + leakage * (a_a / a.volume_a + a_b / a.volume_b);

@@ -44,8 +44,14 @@ class HydraulicPlant {
   // HydraulicPlant._rates: (x', ledger') of the combined vector z = (x, ledger).
   void rates(const Vector& z, Vector& zdot);
 
-  // HydraulicPlant._error_controlled over dt.
-  bool error_controlled(double t0, double dt, StepFailure& failure);
+  // HydraulicPlant._error_controlled over an interval.
+  bool error_controlled(double t0, double interval, StepFailure& failure);
+
+  // HydraulicPlant._sample_loop: one sample of the digital torque loop at the state z.
+  void sample_loop(const Vector& z);
+
+  // HydraulicPlant.loop_samples: the sampled loop's samples per control period (1 when continuous).
+  int loop_samples(double dt) const;
 
   const HydraulicSpec& spec_;
   Plant& arm_;
@@ -56,6 +62,8 @@ class HydraulicPlant {
   Vector z_, stage_, next_, error_;
   std::array<Vector, 7> k_;
   Vector memory_;  // HydraulicPlant.spool_memory: the play's output at the last hold, outside the state
+  Vector loop_command_, loop_integral_;  // the sampled loop's held command and PI integral
+  long sample_ = 0;                      // the sampled loop's sample counter (sensor_noise)
 };
 
 }  // namespace nnsmc
