@@ -509,6 +509,14 @@ def test_a_stiffer_bench_than_the_steps_allow_refuses_by_name(tmp_path):
     assert e.value.substeps > e.value.maximum == 4096
 
 
+def test_a_1_khz_force_loop_runs_within_a_third_of_an_encoder_count(tmp_path):
+    """``force_bandwidth = 1000`` Hz (issue 17: the 200-1000 Hz loops were not checked): 2.0e-5 rad
+    from RK4 at 1024 substeps over 0.3 s of SMC, which itself moves by 5.5e-8 rad from 256."""
+    scenario = load_scenario(_bench_file(tmp_path, "loop.toml", "force_bandwidth = 1000.0"))
+    difference = _reference_difference(scenario, "smc", 1024, duration=0.3)
+    assert difference < 1e-4, difference
+
+
 @pytest.mark.parametrize("scale, reference, duration", [(100.0, 1024, 0.3), (1000.0, 1024, 0.05)])
 def test_a_stiffer_oil_runs_accurately(tmp_path, scale, reference, duration):
     """``beta`` x100 and x1000 (issue 17: x1000 went unstable with RK4 substeps chosen at the
