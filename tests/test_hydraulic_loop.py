@@ -79,6 +79,11 @@ def test_native_equals_python_with_the_sampled_noisy_pi_loop(name):
             atol=1e-9 * max(1.0, float(np.abs(results["python"].signals[signal]).max())),
         )
     np.testing.assert_allclose(plants["native"].state, plants["python"].state, rtol=1e-9)
+    for name_ in ("loop_command", "loop_integral"):  # the kernel hands its loop back
+        np.testing.assert_allclose(
+            getattr(plants["native"], name_), getattr(plants["python"], name_), rtol=1e-9, atol=1e-12
+        )
+    assert plants["native"]._sample == plants["python"]._sample == 5000
     # the noise reaches the command: it differs from the noiseless loop's
     quiet = dataclasses.replace(scenario, hydraulics=_sampled(hydraulics, pressure_noise=0.0))
     quiet_run = execute(controller_run(quiet, name, duration=1.0), "native")
@@ -86,3 +91,23 @@ def test_native_equals_python_with_the_sampled_noisy_pi_loop(name):
         np.abs(quiet_run.signals["valve_command"] - results["native"].signals["valve_command"]).max()
         > 1e-4
     )
+
+
+@pytest.mark.parametrize("engine", ["native", "python"])
+def test_the_step_limit_counts_the_whole_period_over_the_loops_samples(monkeypatch, engine):
+    """5 loop samples per period each take a step at least: 4 allowed per period refuses."""
+    import nnsmc_pin.plant.hydraulics.plant as bench_plant
+
+    monkeypatch.setattr(bench_plant, "MAX_STEPS", 4)
+    monkeypatch.setattr(bench_plant, "fastest_mode", lambda plant, states: 0.0)
+    scenario = _bench_case("torque")
+    scenario = dataclasses.replace(scenario, hydraulics=_sampled(scenario.hydraulics, rate=5000.0))
+    with pytest.raises(ConfigurationError, match=r"took more than 4 steps in one 0.001 s control"):
+        execute(controller_run(scenario, "smc", duration=0.01), engine)
+
+
+def test_an_actuator_that_cannot_push_both_ways_is_refused():
+    parameters = load_hydraulic_parameters()
+    fluid = dataclasses.replace(parameters.fluid, tank_pressure=9e6)
+    with pytest.raises(ConfigurationError, match=r"joint 3's actuator cannot push both ways"):
+        HydraulicPlant(load_robot("manipulator_3dof"), dataclasses.replace(parameters, fluid=fluid))

@@ -104,21 +104,11 @@ int HydraulicPlant::loop_samples(double dt) const {
 }
 
 void HydraulicPlant::sample_loop(const Vector& z) {
-  const ActuatorArrays& s = spec_.arrays;
   const InnerLoopSpec& loop = spec_.inner_loop;
-  for (int i = 0; i < n_; ++i) {
-    y_[i] = z[i];
-    jacobian_[i] = 1.0;
-  }
-  for (int joint : s.cylinders) cylinder_kinematics(spec_.cylinder, z[joint], y_[joint], jacobian_[joint]);
+  kinematics(z);
   const auto sensors = static_cast<std::uint64_t>(2 * n_);
   for (int i = 0; i < n_; ++i) {
-    const double a_a = s.area_a[i], a_b = s.area_b[i], dead = s.dead_volume[i];
-    ActuatorPoint point{a_a, a_b, s.leakage[i], jacobian_[i], jacobian_[i] * z[n_ + i], 0.0, 0.0, 0.0, 0.0};
-    point.volume_a = std::max(dead + a_a * (y_[i] - s.travel_low[i]), 0.5 * dead);
-    point.volume_b = std::max(dead + a_b * (s.travel_high[i] - y_[i]), 0.5 * dead);
-    point.p_a = oil_pressure(spec_.fluid, point.volume_a / z[2 * n_ + i]);
-    point.p_b = oil_pressure(spec_.fluid, point.volume_b / z[3 * n_ + i]);
+    ActuatorPoint point = point_of(z, i);
     if (loop.pressure_noise > 0.0) {
       const auto seed = static_cast<std::uint64_t>(loop.noise_seed);
       const std::uint64_t first = static_cast<std::uint64_t>(sample_) * sensors;
@@ -154,6 +144,7 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
   z_.segment(n_, n_) = v;
   const int samples = loop_samples(dt);
   const double interval = dt / samples;
+  int steps = 0;  // over the whole period, its loop samples included
   for (int sample = 0; sample < samples; ++sample) {
     if (sample > 0) sample_loop(z_);  // the first sample was the hold's
     if (spec_.stepping.substeps > 0) {
@@ -168,7 +159,7 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
         rates(stage_, k_[3]);
         z_ = z_ + (h / 6.0) * (k_[0] + 2.0 * k_[1] + 2.0 * k_[2] + k_[3]);
       }
-    } else if (!error_controlled(t + sample * interval, interval, failure)) {
+    } else if (!error_controlled(t + sample * interval, interval, steps, failure)) {
       return false;
     }
   }
@@ -194,12 +185,12 @@ void weighted(const double (&w)[Count], const std::array<Vector, 7>& k, int stag
 
 }  // namespace
 
-bool HydraulicPlant::error_controlled(double t0, double dt, StepFailure& failure) {
+bool HydraulicPlant::error_controlled(double t0, double dt, int& steps, StepFailure& failure) {
   using T = DP45Tableau;
   const StepSpec& control = spec_.stepping;
   double t = 0.0, h = std::min(step_, dt);
   rates(z_, k_[0]);
-  int steps = 0, rejections = 0;
+  int rejections = 0;
   while (t < dt) {
     const bool last = t + h >= dt * (1.0 - 1e-12);
     if (last) h = dt - t;
@@ -240,27 +231,37 @@ bool HydraulicPlant::error_controlled(double t0, double dt, StepFailure& failure
   return true;
 }
 
-void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
-  const ActuatorArrays& s = spec_.arrays;
-  const FluidSpec& fluid = spec_.fluid;
-  const double ps = x[6 * n_], pt = fluid.tank_pressure;
+void HydraulicPlant::kinematics(const Vector& x) {
   for (int i = 0; i < n_; ++i) {
     y_[i] = x[i];
     jacobian_[i] = 1.0;
   }
-  for (int joint : s.cylinders) cylinder_kinematics(spec_.cylinder, x[joint], y_[joint], jacobian_[joint]);
+  for (int joint : spec_.arrays.cylinders) cylinder_kinematics(spec_.cylinder, x[joint], y_[joint], jacobian_[joint]);
+}
+
+ActuatorPoint HydraulicPlant::point_of(const Vector& x, int i) const {
+  const ActuatorArrays& s = spec_.arrays;
+  const double a_a = s.area_a[i], a_b = s.area_b[i], dead = s.dead_volume[i];
+  ActuatorPoint point{a_a, a_b, s.leakage[i], jacobian_[i], jacobian_[i] * x[n_ + i], 0.0, 0.0, 0.0, 0.0};
+  // floor at half the dead volume: only a run deep inside a stop gets there
+  point.volume_a = std::max(dead + a_a * (y_[i] - s.travel_low[i]), 0.5 * dead);
+  point.volume_b = std::max(dead + a_b * (s.travel_high[i] - y_[i]), 0.5 * dead);
+  point.p_a = oil_pressure(spec_.fluid, point.volume_a / x[2 * n_ + i]);
+  point.p_b = oil_pressure(spec_.fluid, point.volume_b / x[3 * n_ + i]);
+  return point;
+}
+
+void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
+  const ActuatorArrays& s = spec_.arrays;
+  const FluidSpec& fluid = spec_.fluid;
+  const double ps = x[6 * n_], pt = fluid.tank_pressure;
+  kinematics(x);
   const double h_s = oil_enthalpy(fluid, ps), h_t = oil_enthalpy(fluid, pt);
   double draws = 0.0;
   for (int i = 0; i < n_; ++i) {
     const double a_a = s.area_a[i], a_b = s.area_b[i], dead = s.dead_volume[i];
-    ActuatorPoint point{a_a, a_b, s.leakage[i], jacobian_[i], jacobian_[i] * x[n_ + i], 0.0, 0.0, 0.0, 0.0};
-    // floor at half the dead volume: only a run deep inside a stop gets there
-    point.volume_a = std::max(dead + a_a * (y_[i] - s.travel_low[i]), 0.5 * dead);
-    point.volume_b = std::max(dead + a_b * (s.travel_high[i] - y_[i]), 0.5 * dead);
-    const double p_a = oil_pressure(fluid, point.volume_a / x[2 * n_ + i]);
-    const double p_b = oil_pressure(fluid, point.volume_b / x[3 * n_ + i]);
-    point.p_a = p_a;
-    point.p_b = p_b;
+    const ActuatorPoint point = point_of(x, i);
+    const double p_a = point.p_a, p_b = point.p_b;
     p_a_[i] = p_a;
     p_b_[i] = p_b;
     stop_[i] = end_stop_force(y_[i], point.ydot, s.stop_low[i], s.stop_high[i], s.stop_stiffness[i],

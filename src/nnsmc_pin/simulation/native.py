@@ -483,6 +483,7 @@ def _finish(
         plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
         plant.ledger = np.array(output.plant_ledger)
         plant.spool_memory = np.array(output.plant_memory)
+        plant.restore_loop(np.array(output.plant_loop))
         if output.status == _core.STEP_FAILED:
             f = output.failure
             raise plant.too_many_steps(f.h, f.norm, spec.timing.dt)

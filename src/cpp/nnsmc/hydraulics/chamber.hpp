@@ -2,6 +2,8 @@
 // by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/chamber.hpp.
 #pragma once
 
+#include "../fields.hpp"
+
 namespace nnsmc {
 
 // FluidSpec (plant/hydraulics/chamber.py): supply and return [Pa] gauge, the liquid's bulk modulus

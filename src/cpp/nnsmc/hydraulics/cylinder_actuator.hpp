@@ -3,6 +3,8 @@
 // nnsmc/plant/hydraulics/cylinder_actuator.hpp.
 #pragma once
 
+#include "../fields.hpp"
+
 namespace nnsmc {
 
 struct CylinderSpec {

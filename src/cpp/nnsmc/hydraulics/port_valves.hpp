@@ -2,6 +2,8 @@
 // declarations only. The implementation is nnsmc/plant/hydraulics/port_valves.hpp.
 #pragma once
 
+#include "../fields.hpp"
+
 namespace nnsmc {
 
 // PortValveSpec (plant/hydraulics/port_valves.py): relief cracking [Pa] and slope [m^3/(s Pa)],

@@ -2,6 +2,8 @@
 // The implementation is nnsmc/plant/hydraulics/supply.hpp.
 #pragma once
 
+#include "../fields.hpp"
+
 namespace nnsmc {
 
 // SupplySpec (plant/hydraulics/supply.py): the pump model or an ideal supply, the pump's flow

@@ -123,6 +123,7 @@ class Simulation {
       out.plant_ledger = bench.ledger();
       out.plant_command = bench.command();
       out.plant_memory = bench.memory();
+      out.plant_loop = bench.loop_state();
     } else if (spec_.sampled) {
       TorqueSources sources(plant_, spec_.plant.actuators, n_);
       sampled(out, sources);

@@ -14,9 +14,9 @@ atmospheric pressure, the air isothermal), per unit content, with ``p`` gauge an
     sigma(p) = V / c = (1 - alpha) (1 - p / beta) + alpha p_atm / P
 
 The liquid's compressibility is linearized (``p / beta`` stays below 3 % on the bench). The
-effective bulk modulus ``beta_e = -sigma / (dsigma/dp)`` is ``beta (1 - p / beta)`` without air, and
-with ``alpha = 0.5 %`` is 2 % below it at 50 bar and 1/35 of it at atmospheric pressure. The inverse is
-explicit, the positive root of ``b P^2 - (a - r) P - alpha p_atm = 0`` with ``r = V / c``,
+effective bulk modulus ``beta_e = -sigma / (dsigma/dp)`` is ``beta (1 - p / beta)`` without air,
+and with ``alpha = 0.5 %`` is 2 % below ``beta`` at 50 bar and 1/35 of it at atmospheric pressure.
+The inverse is explicit, the positive root of ``b P^2 - (a - r) P - alpha p_atm = 0`` with ``r = V / c``,
 ``a = (1 - alpha)(1 + p_atm / beta)`` and ``b = (1 - alpha) / beta`` (:func:`pressure`).
 
 Cavitation. The pressure does not fall below the oil's vapour pressure ``P_v``: where ``r``

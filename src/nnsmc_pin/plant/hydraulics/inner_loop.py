@@ -23,8 +23,9 @@ real one slower, which :func:`~nnsmc_pin.plant.hydraulics.bandwidth.torque_bandw
 
 Sampled torque loop (``rate > 0``): the same law run by a digital controller at ``rate``, its
 command held between samples (the spool follows the held command), from pressure sensors with
-white noise (``pressure_noise``, :mod:`.sensor_noise`) and with its nominal model: the liquid's
-bulk modulus without the air, and the supply's nominal pressure, not the supply node's. A PI
+white noise (``pressure_noise``, :mod:`.sensor_noise`), with the nominal model every mode uses:
+the liquid's bulk modulus without the air, and the supply's nominal pressure, not the supply
+node's (so the continuous loop's inverse is no longer exact either). A PI
 (``integral_time = T_i > 0``) adds the integral of the measured force error,
 ``I_{k+1} = I_k + (T_s / T_i) (F* - F~_h)``, to the error the law asks the loop to close, as
 Boaventura et al. do; it removes the steady error the model mismatch and the leakage leave.

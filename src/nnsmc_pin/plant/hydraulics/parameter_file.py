@@ -129,7 +129,7 @@ HYDRAULICS_SCHEMA = Table(
                     Key("rate", number(minimum=0.0), 0.0, "Hz", "torque loop's sampling; 0: analog"),
                     Key("pressure_noise", number(minimum=0.0), 0.0, "Pa", "sensors' noise, std"),
                     Key("integral_time", number(minimum=0.0), 0.0, "s", "PI's T_i; 0: P only"),
-                    Key("noise_seed", integer(0), 0, doc="the sensors' noise seed"),
+                    Key("noise_seed", integer(0, 2**31 - 1), 0, doc="the sensors' noise seed"),
                 ),
                 "From the torque command to the valve command.",
             ),
@@ -205,7 +205,7 @@ SCENARIO_HYDRAULICS_SCHEMA = Table(
             integer(1),
             None,
             doc="fix the RK4 steps per control period",
-            default_doc="the file's; chosen again when a key above is set",
+            default_doc="the file's; dropped when a key above is set",
         ),
     ),
     "The hydraulic plant: valves, chambers and actuators in place of torque sources.",
@@ -301,9 +301,9 @@ def overridden(values: dict[str, Any]) -> tuple[str, ...]:
 def scenario_parameters(values: dict[str, Any], scenario_file: Path) -> HydraulicParameters:
     """The parameters of a scenario's validated ``[hydraulics]`` table, overrides applied.
 
-    An override moves the bench's fastest mode, so the parameter file's ``substeps`` (chosen for
-    its own bench) is dropped and the run chooses them again, as a sweep's hydraulic axes do
-    (:meth:`HydraulicParameters.scaled`); the table's own ``substeps`` still fixes them.
+    An override moves the bench's fastest mode, so the parameter file's fixed ``substeps`` (chosen
+    for its own bench) are dropped and the error-controlled steps run, as a sweep's hydraulic axes
+    do (:meth:`HydraulicParameters.scaled`); the table's own ``substeps`` still fixes them.
     """
     name = values["parameters"]
     path: str | Path = name

@@ -302,7 +302,7 @@ class InnerLoopParameters:
         check_scalar(self.rate, "rate", minimum=0.0, unit="Hz", alternative="or 0 for continuous")
         check_scalar(self.pressure_noise, "pressure_noise", minimum=0.0, unit="Pa")
         check_scalar(self.integral_time, "integral_time", minimum=0.0, unit="s")
-        check_scalar(self.noise_seed, "noise_seed", integer=True, minimum=0)
+        check_scalar(self.noise_seed, "noise_seed", integer=True, minimum=0, below=2**31)
         sampled_only = [
             f"{name} = {getattr(self, name)!r}"
             for name in ("pressure_noise", "integral_time")

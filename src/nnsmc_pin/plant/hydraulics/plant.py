@@ -178,7 +178,7 @@ class StepSpec:
 class HydraulicSpec:
     """The kernel record of the bench (``hydraulics/plant.hpp``).
 
-    What the right-hand side reads, and the state :meth:`HydraulicPlant.start` gave, shape (6 nv,).
+    What the right-hand side reads, and the state :meth:`HydraulicPlant.start` gave, shape (6 nv + 1,).
     """
 
     fluid: FluidSpec
@@ -315,6 +315,18 @@ class HydraulicPlant(Plant):
             stop_damping=np.array([a.stop_damping for a in actuators]),
             cylinders=tuple(j for j, d in enumerate(drives) if isinstance(d, CylinderActuator)),
         )
+        fluid = parameters.fluid
+        for joint, (a_a, a_b) in enumerate(zip(self.arrays.area_a, self.arrays.area_b, strict=True)):
+            extend = a_a * fluid.supply_pressure - a_b * fluid.tank_pressure
+            retract = a_b * fluid.supply_pressure - a_a * fluid.tank_pressure
+            if not (extend > 0.0 and retract > 0.0):
+                raise ConfigurationError(
+                    f"{parameters.source or 'The hydraulic parameters'}: joint {joint + 1}'s "
+                    f"actuator cannot push both ways at tank_pressure = {fluid.tank_pressure:g} Pa "
+                    f"and supply_pressure = {fluid.supply_pressure:g} Pa (stall forces {extend:g} "
+                    f"and {-retract:g}); lower the tank pressure below A_b / A_a = "
+                    f"{a_b / a_a:.3g} of the supply's."
+                )
         self.valve = ServoValve(parameters.valve)
         self.inner_loop = InnerLoop(
             self.valve,
@@ -397,9 +409,12 @@ class HydraulicPlant(Plant):
     def pressures(self, x: Vector | None = None) -> tuple[Vector, Vector]:
         """Chamber pressures ``(p_a, p_b)`` [Pa] gauge at state ``x`` (the current one by default)."""
         x = self.state if x is None else x
+        y, _ = self.kinematics(x[: self.nv])
+        return self._pressures_in(x, *self.volumes(y))
+
+    def _pressures_in(self, x: Vector, volume_a: Vector, volume_b: Vector) -> tuple[Vector, Vector]:
+        """``(p_a, p_b)`` [Pa] of the contents of ``x`` in the chambers' volumes (:mod:`.chamber`)."""
         n = self.nv
-        y, _ = self.kinematics(x[:n])
-        volume_a, volume_b = self.volumes(y)
         return (
             self.oil.pressure(volume_a / x[2 * n : 3 * n]),
             self.oil.pressure(volume_b / x[3 * n : 4 * n]),
@@ -458,13 +473,13 @@ class HydraulicPlant(Plant):
 
     def terms(self, x: Vector, tau_ref: Vector) -> HydraulicTerms:
         """Everything but the accelerations at state ``x`` under command ``tau_ref`` [N m]."""
-        q, v, c_a, c_b, x_v, _, p_supply = self.split(x)
+        q, v, _, _, x_v, _, p_supply = self.split(x)
         fluid, arrays, oil = self.parameters.fluid, self.arrays, self.oil
         y, jacobian = self.kinematics(q)
         ydot = jacobian * v
         a_a, a_b = arrays.area_a, arrays.area_b
         volume_a, volume_b = self.volumes(y)
-        p_a, p_b = oil.pressure(volume_a / c_a), oil.pressure(volume_b / c_b)
+        p_a, p_b = self._pressures_in(x, volume_a, volume_b)
         stop = end_stop_force(
             y, ydot, arrays.stop_low, arrays.stop_high, arrays.stop_stiffness, arrays.stop_damping
         )
@@ -665,6 +680,15 @@ class HydraulicPlant(Plant):
             )
         return samples
 
+    def restore_loop(self, values: Vector) -> None:
+        """Take a kernel run's final sampled-loop state, as a Python run leaves it.
+
+        Its ``plant_loop``: the loop's command and integral, its sample count and the carried step.
+        """
+        n = self.nv
+        self.loop_command, self.loop_integral = values[:n].copy(), values[n : 2 * n].copy()
+        self._sample, self._step = int(values[2 * n]), float(values[2 * n + 1])
+
     def _sample_loop(self, x: Vector) -> None:
         """One sample of the digital torque loop at state ``x`` (:mod:`.inner_loop`).
 
@@ -674,7 +698,7 @@ class HydraulicPlant(Plant):
         q, v = x[:n], x[n : 2 * n]
         y, jacobian = self.kinematics(q)
         volume_a, volume_b = self.volumes(y)
-        p_a, p_b = self.pressures(x)
+        p_a, p_b = self._pressures_in(x, volume_a, volume_b)
         if loop.pressure_noise > 0.0:
             noise_a, noise_b = pressure_noise(loop.noise_seed, self._sample, n, loop.pressure_noise)
             p_a, p_b = p_a + noise_a, p_b + noise_b
@@ -713,6 +737,7 @@ class HydraulicPlant(Plant):
 
         samples = self.loop_samples(dt)
         interval = dt / samples
+        steps = 0  # over the whole period, its loop samples included
         for sample in range(samples):
             if sample > 0:  # the first sample was the hold's
                 self._sample_loop(z[:m])
@@ -725,19 +750,22 @@ class HydraulicPlant(Plant):
                     k4 = rate(z + h * k3)
                     z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             else:
-                z = self._error_controlled(rate, z, m, interval, dt)
+                z, steps = self._error_controlled(rate, z, m, interval, dt, steps)
         self.state, self.ledger = z[:m].copy(), z[m:].copy()
         return z[:n].copy(), z[n : 2 * n].copy()
 
-    def _error_controlled(self, rate, z: Vector, m: int, dt: float, period: float) -> Vector:  # type: ignore[no-untyped-def]
+    def _error_controlled(  # type: ignore[no-untyped-def]
+        self, rate, z: Vector, m: int, dt: float, period: float, steps: int
+    ) -> tuple[Vector, int]:
         """Dormand-Prince 5(4) steps over ``dt``; the error norm over the state's ``m`` entries.
 
-        ``period`` is the control period, for a refusal's message.
+        ``period`` is the control period, ``steps`` those its earlier loop samples took; returns
+        the new ``z`` and the period's steps so far.
         """
         atol = self._atol()
         t, h = 0.0, min(self._step, dt)
         k = [rate(z)]
-        steps = rejections = 0
+        rejections = 0
         while t < dt:
             last = t + h >= dt * (1.0 - 1e-12)
             if last:
@@ -772,7 +800,7 @@ class HydraulicPlant(Plant):
             else:
                 h *= max(_MIN_FACTOR, _SAFETY * norm**-0.2) if math.isfinite(norm) else _MIN_FACTOR
                 rejections += 1
-        return z
+        return z, steps
 
     def too_many_steps(self, h: float, norm: float, dt: float) -> StepTooStiffError:
         """The refusal of a control period that took more than :data:`MAX_STEPS` steps."""
@@ -833,10 +861,6 @@ class HydraulicPlant(Plant):
             cylinders[0] if cylinders else None,
             hinges,
         )
-
-    def delivered_torque(self) -> Vector:
-        """The joint torques [N m] the actuators deliver at the current state. Shape (n,)."""
-        return self.terms(self.state, self.tau_ref).torque
 
     def logged_state(self, result: SimulationLog, row: int) -> Vector:
         """The state of a run's logged sample ``row``, as far as its log holds it.

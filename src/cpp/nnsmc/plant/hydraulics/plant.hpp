@@ -9,6 +9,7 @@
 
 #include "../../hydraulics/plant.hpp"
 #include "../../integrators.hpp"
+#include "inner_loop.hpp"
 #include "../plant.hpp"
 
 namespace nnsmc {
@@ -37,6 +38,14 @@ class HydraulicPlant {
   const Vector& ledger() const { return ledger_; }
   const Vector& memory() const { return memory_; }
 
+  // The sampled loop's command and integral (n each), its sample count and the carried step, for
+  // HydraulicPlant.restore_loop.
+  Vector loop_state() const {
+    Vector out(2 * n_ + 2);
+    out << loop_command_, loop_integral_, static_cast<double>(sample_), step_;
+    return out;
+  }
+
  private:
   // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.
   void terms(const Vector& x, const Vector& tau_ref);
@@ -44,8 +53,15 @@ class HydraulicPlant {
   // HydraulicPlant._rates: (x', ledger') of the combined vector z = (x, ledger).
   void rates(const Vector& z, Vector& zdot);
 
-  // HydraulicPlant._error_controlled over an interval.
-  bool error_controlled(double t0, double interval, StepFailure& failure);
+  // HydraulicPlant._error_controlled over an interval; `steps` counts the period's steps.
+  bool error_controlled(double t0, double interval, int& steps, StepFailure& failure);
+
+  // HydraulicPlant.kinematics into y_ and jacobian_, at the joint positions of x.
+  void kinematics(const Vector& x);
+
+  // Actuator i at x (after kinematics): its constants, velocity, volumes and pressures (volumes,
+  // _pressures_in).
+  ActuatorPoint point_of(const Vector& x, int i) const;
 
   // HydraulicPlant._sample_loop: one sample of the digital torque loop at the state z.
   void sample_loop(const Vector& z);
