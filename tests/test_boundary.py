@@ -155,8 +155,14 @@ def test_records_cross_and_come_back_unchanged():
     controller = make_controller("nnsmc_auto", robot, 1e-3)
     record = controller.kernel_spec()
     struct = to_kernel(record, core)
-    np.testing.assert_array_equal(struct.weights, record.weights)
-    np.testing.assert_array_equal(struct.adaptation.mean_square, record.adaptation.mean_square)
+    np.testing.assert_array_equal(
+        struct.weights, record.weights, err_msg="NNSMC weights after the crossing"
+    )
+    np.testing.assert_array_equal(
+        struct.adaptation.mean_square,
+        record.adaptation.mean_square,
+        err_msg="adaptation mean_square after the crossing",
+    )
     assert struct.adaptation.normalized and struct.offset_input == record.offset_input
     stats = from_kernel(core.IntegrationStats(), IntegrationStats)
     assert stats == IntegrationStats()

@@ -102,7 +102,9 @@ def test_every_function_equals_pinocchio(name, robot, rng):
             ):
                 expected, actual = call(pinocchio_terms), call(generated_terms)
                 if upper:  # Pinocchio fills the upper triangle, the generated code both
-                    np.testing.assert_array_equal(actual, actual.T)
+                    np.testing.assert_array_equal(
+                        actual, actual.T, err_msg=f"{name} {label}: the generated matrix is symmetric"
+                    )
                     expected, actual = np.triu(expected), np.triu(actual)
                 close(actual, expected, f"{name} {label}")
 
@@ -113,10 +115,17 @@ def test_pinocchio_terms_are_pinocchios_own(robot, rng):
     data = robot.model.createData()
     q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
     np.testing.assert_allclose(
-        terms.forward(q, v, tau), pin.aba(robot.model, data, q, v, tau), rtol=0, atol=1e-12
+        terms.forward(q, v, tau),
+        pin.aba(robot.model, data, q, v, tau),
+        rtol=0,
+        atol=1e-12,
+        err_msg="kernel forward(q, v, tau) against pin.aba",
     )
     np.testing.assert_allclose(
-        terms.gravity(q), pin.computeGeneralizedGravity(robot.model, data, q), atol=1e-12
+        terms.gravity(q),
+        pin.computeGeneralizedGravity(robot.model, data, q),
+        atol=1e-12,
+        err_msg="kernel gravity(q) against pin.computeGeneralizedGravity",
     )
 
 
@@ -184,7 +193,13 @@ def test_runs_record_their_dynamics_and_agree():
             scenario, controller, duration=2.0, engine="native", dynamics=dynamics
         )
         assert results[dynamics].build["dynamics"] == dynamics
-    np.testing.assert_allclose(results["generated"].q, results["pinocchio"].q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        results["generated"].q,
+        results["pinocchio"].q,
+        rtol=0,
+        atol=1e-9,
+        err_msg="q of the generated-dynamics run against the Pinocchio run",
+    )
     python = simulate(
         scenario,
         make_controller("smc", robot, scenario.dt, **controller_options(scenario, "smc")),

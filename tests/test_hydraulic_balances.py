@@ -32,7 +32,13 @@ def oil(request, parameters):
 
 def test_the_pressure_inverts_the_specific_volume(oil):
     ratio = oil.specific_volume(PRESSURES)
-    np.testing.assert_allclose(oil.pressure(ratio), PRESSURES, rtol=1e-9, atol=1e-3)
+    np.testing.assert_allclose(
+        oil.pressure(ratio),
+        PRESSURES,
+        rtol=1e-9,
+        atol=1e-3,
+        err_msg=f"pressure(specific_volume(p)), air fraction {oil.air_fraction}",
+    )
     assert np.all(np.diff(ratio) < 0.0)  # the oil is compressed by pressure, never expanded
 
 
@@ -40,7 +46,13 @@ def test_the_pressure_stops_at_the_vapour_pressure(oil):
     """A chamber stretched beyond its oil holds vapour at ``p_v``: continuous, never below."""
     at_vapour = oil.specific_volume(np.array(oil.vapour_pressure))
     stretched = oil.pressure(at_vapour * np.array([1.0 + 1e-12, 1.1, 3.0, 100.0]))
-    np.testing.assert_allclose(stretched, oil.vapour_pressure, rtol=0, atol=1e-3)
+    np.testing.assert_allclose(
+        stretched,
+        oil.vapour_pressure,
+        rtol=0,
+        atol=1e-3,
+        err_msg=f"stretched chamber pressure, air fraction {oil.air_fraction}",
+    )
     just_inside = oil.pressure(at_vapour * (1.0 - 1e-9))
     assert oil.vapour_pressure < just_inside < oil.vapour_pressure + 1e3
 
@@ -49,7 +61,12 @@ def test_the_bulk_modulus_is_the_specific_volumes_slope(oil):
     step = 1e-5 * (PRESSURES + ATMOSPHERIC_PRESSURE)  # the air's curvature grows at low pressure
     slope = (oil.specific_volume(PRESSURES + step) - oil.specific_volume(PRESSURES - step)) / (2 * step)
     expected = -oil.specific_volume(PRESSURES) / slope
-    np.testing.assert_allclose(oil.bulk_modulus_at(PRESSURES), expected, rtol=1e-6)
+    np.testing.assert_allclose(
+        oil.bulk_modulus_at(PRESSURES),
+        expected,
+        rtol=1e-6,
+        err_msg=f"bulk modulus against -sigma / (dsigma/dp), air fraction {oil.air_fraction}",
+    )
     # air softens the oil most at low pressure: with 0.5 % air 1/35 of the liquid's at 1 atm,
     # 2 % below it at 50 bar
     if oil.air_fraction == 0.005:
@@ -62,7 +79,13 @@ def test_the_stored_energy_is_the_pressure_volume_work(oil):
     step = 1e-5 * (PRESSURES + ATMOSPHERIC_PRESSURE)
     de = (oil.energy(PRESSURES + step) - oil.energy(PRESSURES - step)) / (2 * step)
     dsigma = (oil.specific_volume(PRESSURES + step) - oil.specific_volume(PRESSURES - step)) / (2 * step)
-    np.testing.assert_allclose(de, -PRESSURES * dsigma, rtol=1e-5, atol=1e-12)
+    np.testing.assert_allclose(
+        de,
+        -PRESSURES * dsigma,
+        rtol=1e-5,
+        atol=1e-12,
+        err_msg=f"de/dp against -p dsigma/dp, air fraction {oil.air_fraction}",
+    )
     assert oil.energy(np.array(0.0)) == 0.0
 
 
@@ -158,7 +181,11 @@ def test_a_saturating_nnsmc_run_conserves_oil_and_energy(engine, parameters):
 def test_an_ideal_supply_balances_too(parameters):
     result, plant = _saturating_run("native", supply_model=SupplyParameters(), duration=5.0)
     _check_balances(result, plant)
-    np.testing.assert_array_equal(result.signals["supply"][:, 0], parameters.fluid.supply_pressure)
+    np.testing.assert_array_equal(
+        result.signals["supply"][:, 0],
+        parameters.fluid.supply_pressure,
+        err_msg="an ideal supply holds the supply pressure",
+    )
 
 
 @pytest.mark.parametrize("mode", ["torque", "direct", "valve"])

@@ -27,8 +27,16 @@ def test_the_sensor_noise_is_a_reproducible_standard_normal():
     assert abs(np.corrcoef(values[:-1], values[1:])[0, 1]) < 0.03  # white
     assert standard_normal(7, 123) == standard_normal(7, 123) != standard_normal(8, 123)
     noise_a, noise_b = pressure_noise(7, 5, 3, 2.0)
-    np.testing.assert_array_equal(noise_a, [2.0 * standard_normal(7, 30 + i) for i in range(3)])
-    np.testing.assert_array_equal(noise_b, [2.0 * standard_normal(7, 33 + i) for i in range(3)])
+    np.testing.assert_array_equal(
+        noise_a,
+        [2.0 * standard_normal(7, 30 + i) for i in range(3)],
+        err_msg="chamber A noise: counters 30-32 of seed 7",
+    )
+    np.testing.assert_array_equal(
+        noise_b,
+        [2.0 * standard_normal(7, 33 + i) for i in range(3)],
+        err_msg="chamber B noise: counters 33-35 of seed 7",
+    )
 
 
 def test_the_sampled_loop_holds_its_command_and_integrates_its_error():
@@ -43,9 +51,16 @@ def test_the_sampled_loop_holds_its_command_and_integrates_its_error():
     y, jacobian = plant.kinematics(Q_MID)
     p_a, p_b = plant.pressures()
     error = plant.inner_loop.force_error(tau, jacobian, p_a, p_b)
-    np.testing.assert_allclose(plant.loop_integral, (2e-4 / 0.02) * error, rtol=1e-12)
+    np.testing.assert_allclose(
+        plant.loop_integral,
+        (2e-4 / 0.02) * error,
+        rtol=1e-12,
+        err_msg="PI integral after one sample: T_s / T_i times the force error",
+    )
     moved = plant.with_pressures(plant.state, p_a + 1e6, p_b - 1e6)
-    np.testing.assert_array_equal(plant.terms(moved, tau).command, held)  # held, not recomputed
+    np.testing.assert_array_equal(
+        plant.terms(moved, tau).command, held, err_msg="the command is held between samples"
+    )  # held, not recomputed
     plant.advance(0.0, Q_MID, np.zeros(3), 1e-3, 1)
     assert plant._sample == 5
 
@@ -77,11 +92,21 @@ def test_native_equals_python_with_the_sampled_noisy_pi_loop(name):
             results["python"].signals[signal],
             rtol=0.0,
             atol=1e-9 * max(1.0, float(np.abs(results["python"].signals[signal]).max())),
+            err_msg=f"{name}: signal {signal}, native against python",
         )
-    np.testing.assert_allclose(plants["native"].state, plants["python"].state, rtol=1e-9)
+    np.testing.assert_allclose(
+        plants["native"].state,
+        plants["python"].state,
+        rtol=1e-9,
+        err_msg=f"{name}: final plant state, native against python",
+    )
     for name_ in ("loop_command", "loop_integral"):  # the kernel hands its loop back
         np.testing.assert_allclose(
-            getattr(plants["native"], name_), getattr(plants["python"], name_), rtol=1e-9, atol=1e-12
+            getattr(plants["native"], name_),
+            getattr(plants["python"], name_),
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=f"{name}: {name_}, native against python",
         )
     assert plants["native"]._sample == plants["python"]._sample == 5000
     # the noise reaches the command: it differs from the noiseless loop's

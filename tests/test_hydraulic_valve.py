@@ -84,7 +84,11 @@ def test_valve_mode_never_reads_the_pressures(parameters, robot, rng):
         x = _state(plant, rng)
         other = x.copy()
         other[6:12] = rng.uniform(0.0, plant.parameters.fluid.supply_pressure, 6)
-        np.testing.assert_array_equal(plant.terms(other, tau).command, plant.terms(x, tau).command)
+        np.testing.assert_array_equal(
+            plant.terms(other, tau).command,
+            plant.terms(x, tau).command,
+            err_msg="valve-mode command with other pressures",
+        )
         moved = torque_loop.terms(other, tau).command - torque_loop.terms(x, tau).command
         assert np.all(np.abs(moved) > 1e-6), moved
 
@@ -98,8 +102,17 @@ def test_valve_mode_feedforward_passes_the_motion_flow_at_mid_pressure(parameter
     fluid = plant.parameters.fluid
     mid = np.full(3, 0.5 * (fluid.supply_pressure + fluid.tank_pressure))
     flow_a, _ = plant.valve.flows(terms.command, mid, mid, fluid.supply_pressure, 0.0)
-    np.testing.assert_allclose(flow_a, plant.arrays.area_a * terms.ydot, rtol=1e-12)
-    np.testing.assert_array_equal(off.terms(x, np.zeros(3)).command, 0.0)
+    np.testing.assert_allclose(
+        flow_a,
+        plant.arrays.area_a * terms.ydot,
+        rtol=1e-12,
+        err_msg="feed-forward flow of chamber A against A_a y'",
+    )
+    np.testing.assert_array_equal(
+        off.terms(x, np.zeros(3)).command,
+        0.0,
+        err_msg="valve-mode command without feed-forward at zero torque",
+    )
 
 
 def test_the_scenario_key_selects_the_valve_mode_and_it_runs(tmp_path):
@@ -124,21 +137,46 @@ def test_null_leakage_is_the_underlapped_valves_centred_flow(parameters):
     p_a, p_b = np.array([3.0e6, 5.0e6, 7.5e6]), np.array([6.0e6, 5.0e6, 2.0e6])
     q_a, q_b = valve.flows(np.zeros(3), p_a, p_b, ps, 0.0)
     edge = k * underlap / (1.0 + underlap)
-    np.testing.assert_allclose(q_a, edge * (np.sqrt(ps - p_a) - np.sqrt(p_a)), rtol=5e-3)
-    np.testing.assert_allclose(q_b, edge * (np.sqrt(ps - p_b) - np.sqrt(p_b)), rtol=5e-3)
+    np.testing.assert_allclose(
+        q_a,
+        edge * (np.sqrt(ps - p_a) - np.sqrt(p_a)),
+        rtol=5e-3,
+        err_msg="centred underlapped valve: flow of chamber A",
+    )
+    np.testing.assert_allclose(
+        q_b,
+        edge * (np.sqrt(ps - p_b) - np.sqrt(p_b)),
+        rtol=5e-3,
+        err_msg="centred underlapped valve: flow of chamber B",
+    )
     assert q_a[1] == q_b[1] == 0.0  # at mid pressure the centred valve only leaks to tank
     # beyond the underlap only the forward edges pass oil, with the gain 1 / (1 + u0)
     x = np.array([0.5, 1.0, 0.03])
     q_a, q_b = valve.flows(x, p_a, p_b, ps, 0.0)
     gain = k * (x + underlap) / (1 + underlap)
-    np.testing.assert_allclose(q_a, gain * np.sqrt(ps - p_a), rtol=5e-3)
-    np.testing.assert_allclose(q_b, -gain * np.sqrt(p_b), rtol=5e-3)
+    np.testing.assert_allclose(
+        q_a,
+        gain * np.sqrt(ps - p_a),
+        rtol=5e-3,
+        err_msg="beyond the underlap: flow of chamber A, gain 1 / (1 + u0)",
+    )
+    np.testing.assert_allclose(
+        q_b,
+        -gain * np.sqrt(p_b),
+        rtol=5e-3,
+        err_msg="beyond the underlap: flow of chamber B, gain 1 / (1 + u0)",
+    )
     critical = ServoValve(parameters.valve)
-    np.testing.assert_array_equal(critical.flows(np.zeros(3), p_a, p_b, ps, 0.0)[0], 0.0)
+    np.testing.assert_array_equal(
+        critical.flows(np.zeros(3), p_a, p_b, ps, 0.0)[0],
+        0.0,
+        err_msg="critically centred valve at zero opening",
+    )
     np.testing.assert_allclose(  # the rated flow at full opening is kept
         valve.flows(np.ones(3), p_a, p_b, ps, 0.0)[0],
         critical.flows(np.ones(3), p_a, p_b, ps, 0.0)[0],
         rtol=1e-15,
+        err_msg="rated flow at full opening, underlapped against critical",
     )
 
 
@@ -196,13 +234,28 @@ def test_hysteresis_width_shows_in_a_slow_triangle(parameters, robot):
     rising = (np.gradient(command) > 0) & (t > 1.25)  # one falling, then one rising sweep
     falling = (np.gradient(command) < 0) & (t > 1.25)
     at = np.abs(command) < 0.2
-    np.testing.assert_allclose(command[rising & at] - outputs[rising & at], width / 2, atol=1e-12)
-    np.testing.assert_allclose(outputs[falling & at] - command[falling & at], width / 2, atol=1e-12)
+    np.testing.assert_allclose(
+        command[rising & at] - outputs[rising & at],
+        width / 2,
+        atol=1e-12,
+        err_msg="rising sweep: the spool lags the command by half the width",
+    )
+    np.testing.assert_allclose(
+        outputs[falling & at] - command[falling & at],
+        width / 2,
+        atol=1e-12,
+        err_msg="falling sweep: the spool leads the command by half the width",
+    )
     spool = _spool_run(plant.valve, command, h=1e-4)[:, 0]
     lag = (2.0 * parameters.valve.damping / parameters.valve.omega - 0.5e-3) * 2.0
     up = np.interp(0.0, command[rising], spool[rising])
     down = np.interp(0.0, command[falling][::-1], spool[falling][::-1])
-    np.testing.assert_allclose(down - up, width + 2.0 * lag, rtol=0.01)
+    np.testing.assert_allclose(
+        down - up,
+        width + 2.0 * lag,
+        rtol=0.01,
+        err_msg="hysteresis loop width at zero command: width + 2 lags",
+    )
 
 
 # -- seal friction ---------------------------------------------------------------------------------
@@ -238,7 +291,9 @@ def test_seal_friction_is_its_formula_and_only_dissipates(rng):
         )
         np.testing.assert_allclose(force[i], expected, rtol=1e-13, err_msg=f"sample {i}")
     assert np.all(force * ydot >= 0.0), (force * ydot).min()
-    np.testing.assert_array_equal(seal_friction_force(seals, np.zeros(50), p_a, p_b), 0.0)
+    np.testing.assert_array_equal(
+        seal_friction_force(seals, np.zeros(50), p_a, p_b), 0.0, err_msg="seal friction at rest"
+    )
     # the Stribeck dip: at v_s the force is below breakaway, far beyond it near Coulomb + viscous
     slow = seal_friction_force(seals, 10 * seals.smoothing_velocity, np.zeros(50), np.zeros(50))
     assert np.all(slow <= seals.breakaway + seals.viscous * 10 * seals.smoothing_velocity + 1e-9)
@@ -258,7 +313,12 @@ def test_seal_friction_enters_the_actuator_torque_as_eq_5(parameters, robot, rng
     terms, bare = with_seals.terms(x, np.zeros(3)), without.terms(x, np.zeros(3))
     seal = seal_friction_force(with_seals.seal_friction, terms.ydot, terms.p_a, terms.p_b)
     assert np.all(np.abs(seal) > 1.0)
-    np.testing.assert_allclose(bare.torque - terms.torque, terms.jacobian * seal, rtol=1e-9)
+    np.testing.assert_allclose(
+        bare.torque - terms.torque,
+        terms.jacobian * seal,
+        rtol=1e-9,
+        err_msg="torque difference without and with seals against J F_seal",
+    )
     # the power the seals take from the arm, -tau_seal . v, is never negative
     assert np.all(terms.jacobian * seal * x[3:6] >= 0.0)
 
@@ -277,7 +337,9 @@ def test_every_element_off_is_the_model_without_it(parameters, robot, rng):
     u, x, xdot = rng.uniform(-2, 2, 3), rng.uniform(-1, 1, 3), rng.standard_normal(3)
     w, zeta = parameters.valve.omega, parameters.valve.damping
     np.testing.assert_array_equal(
-        valve.spool_acceleration(u, x, xdot), w * w * (np.clip(u, -1, 1) - x) - 2 * zeta * w * xdot
+        valve.spool_acceleration(u, x, xdot),
+        w * w * (np.clip(u, -1, 1) - x) - 2 * zeta * w * xdot,
+        err_msg="spool acceleration without limits or play",
     )
     assert valve.played(u, np.zeros(3)) is u
     plant = HydraulicPlant(robot, parameters)
@@ -289,7 +351,9 @@ def test_every_element_off_is_the_model_without_it(parameters, robot, rng):
     stop = end_stop_force(terms.y, terms.ydot, a.stop_low, a.stop_high, a.stop_stiffness, a.stop_damping)
     assert stop[2] != 0.0
     np.testing.assert_array_equal(
-        terms.torque, terms.jacobian * (a.area_a * p_a - a.area_b * p_b + stop)
+        terms.torque,
+        terms.jacobian * (a.area_a * p_a - a.area_b * p_b + stop),
+        err_msg="torque without seals or play: J (A_a p_a - A_b p_b + F_stop)",
     )
 
 

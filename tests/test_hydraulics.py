@@ -74,7 +74,9 @@ def test_blocked_piston_pressure_rises_at_beta_over_v_times_flow(parameters, rob
     _, _, _, _, x_v, _, p_s = plant.split(x)
     x_v[:] = 0.4
     terms = plant.terms(x, np.zeros(3))
-    np.testing.assert_allclose(terms.p_a, 3.0e6, rtol=1e-12)  # the contents hold the pressures
+    np.testing.assert_allclose(
+        terms.p_a, 3.0e6, rtol=1e-12, err_msg="p_a of the state just set"
+    )  # the contents hold the pressures
     valve = parameters.valve
     k_v = valve.rated_flow / math.sqrt(valve.rated_pressure_drop)
     flow = k_v * 0.4 * math.sqrt(p_s[0] - 3.0e6)
@@ -168,12 +170,21 @@ def test_direct_mode_opening_passes_the_demanded_flow_on_its_limiting_edge(param
     opening = valve.opening_for(demand, p_a, p_b, ps, pt, ratio)
     assert np.all(np.abs(opening) <= 1.0)  # 30 % of the rated flow fits at these drops
     q_a, q_b = valve.flows(opening, p_a, p_b, ps, pt)
-    np.testing.assert_array_equal(np.sign(q_a), np.sign(demand))
-    np.testing.assert_array_equal(np.sign(q_b), -np.sign(demand))
+    np.testing.assert_array_equal(
+        np.sign(q_a), np.sign(demand), err_msg="direction of chamber A's flow against the demand"
+    )
+    np.testing.assert_array_equal(
+        np.sign(q_b), -np.sign(demand), err_msg="direction of chamber B's flow against the demand"
+    )
     excess_a = np.abs(q_a) / np.abs(demand) - 1.0
     excess_b = np.abs(q_b) / (ratio * np.abs(demand)) - 1.0
     assert np.all(excess_a > -1e-12) and np.all(excess_b > -1e-12)
-    np.testing.assert_allclose(np.minimum(excess_a, excess_b), 0.0, atol=1e-12)
+    np.testing.assert_allclose(
+        np.minimum(excess_a, excess_b),
+        0.0,
+        atol=1e-12,
+        err_msg="the limiting edge passes the demand exactly",
+    )
 
 
 def test_direct_mode_settles_at_the_commanded_torque_on_the_rotary_joints(parameters, robot):
@@ -293,9 +304,18 @@ def test_native_equals_python_on_the_bench(name, mode, q3, elements):
     np.testing.assert_allclose(
         plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
     )
-    np.testing.assert_allclose(plants["native"].tau_ref, plants["python"].tau_ref, rtol=1e-9)
     np.testing.assert_allclose(
-        plants["native"].spool_memory, plants["python"].spool_memory, rtol=0.0, atol=1e-9
+        plants["native"].tau_ref,
+        plants["python"].tau_ref,
+        rtol=1e-9,
+        err_msg=f"{name} {mode}: final tau_ref, native against python",
+    )
+    np.testing.assert_allclose(
+        plants["native"].spool_memory,
+        plants["python"].spool_memory,
+        rtol=0.0,
+        atol=1e-9,
+        err_msg=f"{name} {mode}: final spool memory, native against python",
     )
     assert plants["native"].mass == plants["python"].mass == 2.0
     if q3 is not None:
@@ -330,8 +350,14 @@ def test_bench_batch_on_two_threads_equals_runs_alone():
     ]
     for batch, single in zip(execute_many(specs, "native", threads=2), alone, strict=True):
         assert not isinstance(batch, Exception)
-        np.testing.assert_array_equal(batch.q, single.q)
-        np.testing.assert_array_equal(batch.signals["p_a"], single.signals["p_a"])
+        np.testing.assert_array_equal(
+            batch.q, single.q, err_msg="q of a batch run against the run alone"
+        )
+        np.testing.assert_array_equal(
+            batch.signals["p_a"],
+            single.signals["p_a"],
+            err_msg="p_a of a batch run against the run alone",
+        )
 
 
 def test_inner_loop_reads_the_plants_fluid_and_arrays(parameters, robot):
@@ -351,7 +377,11 @@ def test_native_refuses_a_replaced_inner_loop_and_auto_falls_back():
     with pytest.raises(ConfigurationError, match="_CentredValve is not the built-in InnerLoop"):
         execute(spec, "native")
     result = execute(spec, "auto")
-    np.testing.assert_array_equal(result.signals["valve_command"], 0.0)
+    np.testing.assert_array_equal(
+        result.signals["valve_command"],
+        0.0,
+        err_msg="auto ran the replaced inner loop, whose valve stays centred",
+    )
 
 
 def test_native_refuses_a_plant_whose_parts_disagree():
@@ -578,7 +608,11 @@ def test_a_bench_run_reports_its_commands_beyond_capacity(tmp_path):
     share = tracking_metrics(result).over_capacity
     assert np.all(share > result.saturation), (share, result.saturation)  # beyond the valves' share
     loaded = SimulationResult.load_npz(result.save_npz(tmp_path / "nnsmc.npz"))
-    np.testing.assert_array_equal(tracking_metrics(loaded).over_capacity, share)
+    np.testing.assert_array_equal(
+        tracking_metrics(loaded).over_capacity,
+        share,
+        err_msg="over_capacity after save_npz and load_npz",
+    )
     (line,) = saturation_warnings([loaded])
     assert line.startswith("warning: nnsmc saturated its valves: joint 1 in"), line
     assert "it commanded more than its actuators' capacity: joint 1 in" in line, line

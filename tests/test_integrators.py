@@ -220,8 +220,20 @@ def test_dp45_dense_output_is_of_order_four_inside_the_step(seed):
     errors = []
     for h in (0.2, 0.1, 0.05):
         y_new, dense = _one_dp45_step(accel, t0, y0, h)
-        np.testing.assert_allclose(dp45_interpolate(dense, 0.0), y0, rtol=0, atol=1e-15)
-        np.testing.assert_allclose(dp45_interpolate(dense, 1.0), y_new, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            dp45_interpolate(dense, 0.0),
+            y0,
+            rtol=0,
+            atol=1e-15,
+            err_msg=f"dense output at the step's start, h = {h}",
+        )
+        np.testing.assert_allclose(
+            dp45_interpolate(dense, 1.0),
+            y_new,
+            rtol=0,
+            atol=1e-15,
+            err_msg=f"dense output at the step's end, h = {h}",
+        )
         errors.append(
             max(
                 np.abs(dp45_interpolate(dense, theta) - _fine_rk4(accel, t0, y0, theta * h)).max()
@@ -276,7 +288,13 @@ def test_dp45_stops_exactly_at_a_jump_and_restarts_there():
                 np.r_[q, v], integrator._y, rtol=0, atol=0, err_msg="the step's end, not the dense"
             )
     assert integrator.stats.restarts == 2 and integrator.stats.accepted < jump, integrator.stats
-    np.testing.assert_allclose(np.r_[q, v], np.r_[_exact(2 * jump * dt)], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(
+        np.r_[q, v],
+        np.r_[_exact(2 * jump * dt)],
+        rtol=0,
+        atol=1e-8,
+        err_msg="state after the jump against the exact solution",
+    )
 
 
 def test_rk4_advance_matches_integrate():

@@ -32,7 +32,9 @@ def test_detector_finds_frequency_amplitude_and_onset_of_a_synthetic_cycle(rng):
     first, second = sustained(oscillation, threshold=0.1)
     # The first window above threshold overlaps 6 s by more than a hop of 0.25 s.
     assert 5.0 < first.onset <= 6.0, first
-    np.testing.assert_allclose(first.frequency, 17.3, atol=0.1)
+    np.testing.assert_allclose(
+        first.frequency, 17.3, atol=0.1, err_msg="frequency of the first sustained cycle"
+    )
     assert math.isnan(second.onset), "a burst that dies out is no limit cycle"
 
 
@@ -51,7 +53,9 @@ def test_box_from_limits_bounds_the_loop_gain_and_only_lowers_bounds():
     assert np.all(box.upper <= before.upper) and np.all(box.lower <= box.upper)
     naive = limited_box(bench, limits, margin=0.9, on_loop_gain=False)
     np.testing.assert_allclose(naive.upper[2, [0, 2]], 0.9 * limits[[0, 2]], err_msg="k1 only")
-    np.testing.assert_array_equal(naive.upper[3], before.upper[3])
+    np.testing.assert_array_equal(
+        naive.upper[3], before.upper[3], err_msg="without the loop gain, k2's upper bound is kept"
+    )
 
 
 def test_k_limit_rises_with_valve_bandwidth_and_table2_k_is_stable():

@@ -167,10 +167,18 @@ def test_over_capacity_counts_the_commands_outside_the_capacity():
     command = np.array([[0.0, 0.0], [10.0, -20.0], [10.5, -20.5], [-11.0, 50.0]])
     lowest = np.array([[-10.0, -20.0]] * 4)
     highest = np.array([[10.0, 40.0]] * 4)
-    np.testing.assert_array_equal(over_capacity(command, lowest, highest), [0.5, 0.5])
+    np.testing.assert_array_equal(
+        over_capacity(command, lowest, highest),
+        [0.5, 0.5],
+        err_msg="share of each joint's commands outside the capacity",
+    )
     unknown = lowest.copy()
     unknown[2, 1] = np.nan
-    np.testing.assert_array_equal(over_capacity(command, unknown, highest), [0.5, np.nan])
+    np.testing.assert_array_equal(
+        over_capacity(command, unknown, highest),
+        [0.5, np.nan],
+        err_msg="an unknown bound makes the joint's share NaN",
+    )
 
 
 def test_over_capacity_of_torque_sources_is_the_share_beyond_the_torque_limit():
@@ -181,6 +189,14 @@ def test_over_capacity_of_torque_sources_is_the_share_beyond_the_torque_limit():
     result = _result(np.zeros((samples, 3)), np.clip(tau_cmd, -43.5, 43.5))
     result.tau_cmd = tau_cmd
     result.torque_limit = np.array([np.inf, 43.5, np.inf])
-    np.testing.assert_array_equal(tracking_metrics(result).over_capacity, [0.0, 0.1, 0.0])
+    np.testing.assert_array_equal(
+        tracking_metrics(result).over_capacity,
+        [0.0, 0.1, 0.0],
+        err_msg="share beyond each joint's torque limit",
+    )
     result.torque_limit = None
-    np.testing.assert_array_equal(tracking_metrics(result).over_capacity, [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(
+        tracking_metrics(result).over_capacity,
+        [0.0, 0.0, 0.0],
+        err_msg="no torque limit, no share beyond it",
+    )

@@ -115,7 +115,9 @@ def test_default_torque_limits_are_the_urdf_effort_limits():
     robot.model.effortLimit = np.array([0.0, np.inf, 30.0])  # no limit in the URDF: unlimited
     limits = ActuatorLimits.of(robot)
     np.testing.assert_array_equal(limits.torque, [np.inf, np.inf, 30.0], err_msg="0 and inf")
-    np.testing.assert_array_equal(limits.clip(np.array([-1e6, 1e6, 31.0])), [-1e6, 1e6, 30.0])
+    np.testing.assert_array_equal(
+        limits.clip(np.array([-1e6, 1e6, 31.0])), [-1e6, 1e6, 30.0], err_msg="clipped to the URDF limits"
+    )
 
 
 @pytest.fixture(scope="module")

@@ -123,7 +123,12 @@ def test_any_controllers_gains_tune_by_the_same_procedure(scenarios):
     direct = run_controller(tuned_train, "super_twisting", duration=DURATION)
     np.testing.assert_allclose(result.best_train, rss_rmse(direct), rtol=1e-12, err_msg=best.label)
     default = run_controller(holdout, "super_twisting")
-    np.testing.assert_allclose(result.default_holdout, rss_rmse(default), rtol=1e-12)
+    np.testing.assert_allclose(
+        result.default_holdout,
+        rss_rmse(default),
+        rtol=1e-12,
+        err_msg="default held-out score against a direct run",
+    )
     assert "super_twisting" in result.report() and best.label in result.report()
     with pytest.raises(ValueError, match="one controller at a time"):
         tune_gains(train, holdout, [*grid, Candidate()], executor=SerialExecutor())
