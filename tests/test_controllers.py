@@ -11,63 +11,25 @@ import pytest
 from nnsmc_pin import ConfigurationError, ReferenceSample, RobotModel, load_robot
 from nnsmc_pin.controllers import (
     CONTROLLERS,
-    AdaptiveSlidingModeController,
     ComputedTorque,
     NeuralSlidingModeController,
     PDController,
     PDGravityController,
     SlidingModeController,
-    SlotineLiController,
     controller_parameters,
     make_controller,
 )
-from nnsmc_pin.controllers.super_twisting import SuperTwistingController
 
 DT = 1e-3
 NAMES = list(CONTROLLERS)
 
-# Each controller class's gain parameters and whether zero is allowed (a sign check must accept it).
-# A registered name takes its class's table (nnsmc, nnsmc_fd and nnsmc_auto are one class), so the
-# lists below follow the registry; a new class without an entry fails test_every_class_has_tables.
-CLASS_GAINS = {
-    PDController: {"kp": False, "kd": True},
-    SlidingModeController: {"slope": False, "robust_gain": False, "switching_gain": True},
-    NeuralSlidingModeController: {
-        "lambda1": False,
-        "lambda2": False,
-        "k1": True,
-        "k2": True,
-        "k3": True,
-    },
-    SlotineLiController: {"slope": False, "damping": False, "adaptation_gain": True},
-    AdaptiveSlidingModeController: {
-        "slope": False,
-        "robust_gain": False,
-        "switching_gain": True,
-        "adaptation_rate": True,
-        "dead_zone": True,
-        "boundary_layer": False,
-    },
-    SuperTwistingController: {"slope": False, "robust_gain": True, "k1": False, "k2": False},
+# Each registered controller's per-joint gains and whether zero is allowed, from the registry
+# (ControllerConfig.gain_bounds: each class declares them beside the constructor that checks them),
+# so a new controller needs no entry here.
+GAINS = {
+    name: {gain: bound == ">= 0" for gain, bound in CONTROLLERS[name].gain_bounds.items()}
+    for name in NAMES
 }
-# Gains that keep each class's law stable on the 6-joint sample arm.
-CLASS_SIX_DOF_GAINS = {
-    PDController: {"kp": 50.0, "kd": 5.0},
-    SlidingModeController: {"slope": 5.0, "robust_gain": 10.0},
-    AdaptiveSlidingModeController: {"slope": 5.0, "robust_gain": 10.0},
-    SuperTwistingController: {"slope": 5.0, "robust_gain": 10.0},
-    SlotineLiController: {"slope": 5.0, "damping": 10.0},
-    NeuralSlidingModeController: {"lambda1": 5.0, "k1": 10.0, "k3": 0.0},
-}
-KINDS = {name: type(make_controller(name, load_robot(), DT)) for name in NAMES}
-
-
-def class_table(table: dict, name: str) -> dict | None:
-    """The entry of ``table`` for registered controller ``name``'s class (or a base class)."""
-    return next((table[kind] for kind in KINDS[name].__mro__ if kind in table), None)
-
-
-GAINS = {name: class_table(CLASS_GAINS, name) for name in NAMES}
 
 
 @pytest.fixture(scope="module")
@@ -76,13 +38,24 @@ def six_dof() -> RobotModel:
 
 
 def six_dof_gains(name: str) -> dict:
-    return class_table(CLASS_SIX_DOF_GAINS, name)
+    """One number for all joints of each declared gain, a different one per gain (2, 3, 4, ...).
+
+    The per-joint Table 2 defaults are the 3-joint arm's (refused on 6 joints, see
+    test_per_joint_table2_default_needs_three_joints); the properties checked on the 6-joint arm
+    hold for any gains, and distinct values keep a law that swaps two gains from passing.
+    """
+    return {gain: 2.0 + i for i, gain in enumerate(CONTROLLERS[name].gain_bounds)}
 
 
-def test_every_class_has_tables():
-    for name in NAMES:
-        assert GAINS[name] is not None, f"add {KINDS[name].__name__} to CLASS_GAINS"
-        assert six_dof_gains(name) is not None, f"add {KINDS[name].__name__} to CLASS_SIX_DOF_GAINS"
+def test_every_registered_controller_declares_its_gains():
+    """The tables above come from the registry: every configuration declares gains it takes."""
+    for name, config in CONTROLLERS.items():
+        bounds = config.gain_bounds
+        assert bounds, f"{config.controller_class.__name__} declares no gain_bounds"
+        assert set(bounds.values()) <= {"> 0", ">= 0"}, (name, bounds)
+        unknown = set(bounds) - set(config.parameters)
+        assert not unknown, f"{name}: gain_bounds names {unknown}, which its builder does not take"
+        assert isinstance(make_controller(name, load_robot(), DT), config.controller_class), name
 
 
 def random_state(rng, n):

@@ -40,6 +40,18 @@ def test_subpackage_star_imports(package):
     assert list(module.__all__) == sorted(module.__all__)
 
 
+def test_every_registered_controller_is_exported_by_the_controllers_package():
+    """Its class and its builder: the API reference documents the package's ``__all__``."""
+    from nnsmc_pin import controllers
+
+    for name, config in controllers.CONTROLLERS.items():
+        for built in {config.controller_class, config.build}:
+            assert built.__name__ in controllers.__all__, (
+                f"{name}: add {built.__name__} to nnsmc_pin/controllers/__init__.py's __all__"
+            )
+            assert getattr(controllers, built.__name__) is built, name
+
+
 def test_py_typed_ships():
     root = importlib.resources.files("nnsmc_pin")
     assert (root / "py.typed").is_file()

@@ -31,6 +31,7 @@ from nnsmc_pin.controllers.sensitivity import (
 from nnsmc_pin.controllers.sliding_surface import sliding_surface, sliding_surface_gradient
 from nnsmc_pin.controllers.slotine_li import SlotineLiController
 from nnsmc_pin.controllers.smc import SlidingModeController
+from nnsmc_pin.controllers.super_twisting import SuperTwistingController
 from nnsmc_pin.controllers.weights import NNSMCWeights, WeightBox
 
 __all__ = [
@@ -55,6 +56,7 @@ __all__ = [
     "PlantSensitivity",
     "SlidingModeController",
     "SlotineLiController",
+    "SuperTwistingController",
     "WeightBox",
     "controller_parameters",
     "default_learning_rates",

@@ -91,6 +91,14 @@ class AdaptiveSlidingModeController(Controller):
 
     name = "asmc"
     torque_jumps = True  # the switching gain steps at each control instant
+    gain_bounds = {
+        "slope": "> 0",
+        "robust_gain": "> 0",
+        "switching_gain": ">= 0",
+        "adaptation_rate": ">= 0",
+        "dead_zone": ">= 0",
+        "boundary_layer": "> 0",
+    }
 
     def __init__(
         self,

@@ -21,7 +21,7 @@ from __future__ import annotations
 import functools
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -96,6 +96,14 @@ class Controller(ABC):
     side jumps there and the integrator must restart. A fixed-gain law declares False: its torque is
     continuous in time between and across the instants. A class attribute; a controller that does
     not declare it is taken to jump."""
+
+    gain_bounds: ClassVar[dict[str, str]] = {}
+    """The per-joint gains the constructor validates with :func:`gain_vector`, by keyword, each with
+    its bound: ``"> 0"``, or ``">= 0"`` where zero is allowed. A class attribute, declared beside the
+    constructor that checks it; the registry hands it on
+    (:attr:`~nnsmc_pin.controllers.registry.ControllerConfig.gain_bounds`), and the tests of every
+    registered controller read it from there: each gain is refused when not finite, of the wrong
+    shape, negative or, for ``"> 0"``, zero, and ``__repr__`` shows it."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Check the shapes of the state given to the subclass's own ``torque`` and ``update``."""

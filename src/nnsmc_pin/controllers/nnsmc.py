@@ -135,6 +135,7 @@ class NeuralSlidingModeController(Controller):
 
     name = "nnsmc"
     torque_jumps = True  # the weights step at each control instant
+    gain_bounds = {"lambda1": "> 0", "lambda2": "> 0", "k1": ">= 0", "k2": ">= 0", "k3": ">= 0"}
 
     def __init__(
         self,

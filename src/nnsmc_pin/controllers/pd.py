@@ -40,6 +40,7 @@ class PDController(Controller):
 
     name = "pd"
     torque_jumps = False  # no state: the torque is continuous across the instants
+    gain_bounds = {"kp": "> 0", "kd": ">= 0"}
 
     def __init__(
         self,

@@ -11,6 +11,7 @@ are the command line's, the scenario files' ``[controllers.NAME]`` tables' and t
 from __future__ import annotations
 
 import inspect
+import typing
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -61,6 +62,32 @@ class ControllerConfig:
     def __signature__(self) -> inspect.Signature:
         """The builder's signature, for :func:`inspect.signature` of the configuration."""
         return inspect.signature(self.build)
+
+    @property
+    def controller_class(self) -> type[Controller]:
+        """The class the configuration builds.
+
+        :attr:`build` itself, or the class its return annotation names
+        (``FiniteDifferenceNNSMC(...) -> NeuralSlidingModeController``).
+
+        Raises:
+            ConfigurationError: A builder that is neither a Controller class nor annotated to
+                return one.
+        """
+        if isinstance(self.build, type):
+            return self.build
+        built = typing.get_type_hints(self.build).get("return")
+        if not (isinstance(built, type) and issubclass(built, Controller)):
+            raise ConfigurationError(
+                f"Controller {self.name!r}: its builder {self.build.__qualname__} must be a "
+                f"Controller class or a function annotated to return one, got {built!r}."
+            )
+        return built
+
+    @property
+    def gain_bounds(self) -> dict[str, str]:
+        """The built class's per-joint gains and their bounds (:attr:`Controller.gain_bounds`)."""
+        return dict(self.controller_class.gain_bounds)
 
     @property
     def parameters(self) -> tuple[str, ...]:

@@ -194,6 +194,7 @@ class SlotineLiController(Controller):
 
     name = "slotine_li"
     torque_jumps = True  # the parameter estimate steps at each control instant
+    gain_bounds = {"slope": "> 0", "damping": "> 0", "adaptation_gain": ">= 0"}
 
     def __init__(
         self,

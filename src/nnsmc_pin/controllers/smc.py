@@ -71,6 +71,7 @@ class SlidingModeController(Controller):
 
     name = "smc"
     torque_jumps = False  # no state: the torque is continuous across the instants
+    gain_bounds = {"slope": "> 0", "robust_gain": "> 0", "switching_gain": ">= 0"}
 
     def __init__(
         self,

@@ -120,6 +120,7 @@ class SuperTwistingController(Controller):
 
     name = "super_twisting"
     torque_jumps = True  # the integral z steps by dt z' at each control instant
+    gain_bounds = {"slope": "> 0", "robust_gain": ">= 0", "k1": "> 0", "k2": "> 0"}
 
     def __init__(
         self,
