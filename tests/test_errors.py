@@ -221,3 +221,89 @@ def test_a_file_that_is_not_a_result_fails_in_one_line(tmp_path):
         assert reason in message and str(tmp_path) in message and "\n" not in message, message
         assert "allow_pickle" not in message, f"numpy's advice to load pickles: {message}"
     assert SimulationResult.load_npz(good).controller == result.controller
+
+
+# Errors of the figures, the tuner and the integrators (issue 24): the library's own, never a bare
+# RuntimeError or ValueError, and one line from the command line. ---------------------------------
+
+
+def _fake_chromium(folder, script: str):
+    """An executable that stands in for Chromium: ``script`` is its shell body."""
+    path = folder / "chromium"
+    path.write_text(f"#!/bin/sh\n{script}\n", encoding="utf-8")
+    path.chmod(0o755)
+    return str(path)
+
+
+def test_animate_screenshot_that_chromium_fails_is_one_line(tmp_path, monkeypatch, capsys):
+    """The animation is written; the failing screenshot ends in one line and exit code 2."""
+    pytest.importorskip("meshcat")
+    import nnsmc_pin.visualization.browser as browser
+    from nnsmc_pin.cli import main
+
+    chromium = _fake_chromium(tmp_path, "echo 'GPU process exited' >&2\necho 'giving up' >&2\nexit 3")
+    monkeypatch.setattr(browser, "find_chromium", lambda: chromium)
+    html, png = tmp_path / "a.html", tmp_path / "a.png"
+    args = ["animate", "--controllers", "pd", "--duration", "0.2", "--out", str(html)]
+    code = main([*args, "--screenshot", str(png), "--screenshot-time", "0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert err[0].startswith("nnsmc-pin: error: Chromium") and "exit code 3" in err[0], err
+    assert "GPU process exited | giving up" in err[0] and "Traceback" not in err[0], err
+    assert html.is_file() and not png.exists()
+
+
+def test_chromium_that_writes_no_picture_or_hangs_is_a_figure_error(tmp_path, monkeypatch):
+    from nnsmc_pin.exceptions import FigureError
+    from nnsmc_pin.visualization import browser
+
+    page = tmp_path / "page.html"
+    page.write_text("<html></html>", encoding="utf-8")
+    monkeypatch.setattr(browser, "find_chromium", lambda: _fake_chromium(tmp_path, "exit 0"))
+    with pytest.raises(FigureError, match=r"wrote no picture of .*page\.html to .*shot\.png") as info:
+        browser.screenshot(page, tmp_path / "shot.png")
+    assert isinstance(info.value, RuntimeError) and isinstance(info.value, NnsmcError)
+    monkeypatch.setattr(browser, "find_chromium", lambda: _fake_chromium(tmp_path, "sleep 5"))
+    with pytest.raises(FigureError, match=r"did not render .*page\.html within 0\.5 s"):
+        browser.screenshot(page, tmp_path / "shot.png", timeout=0.5)
+
+
+def test_no_chromium_is_a_figure_error_and_a_file_not_found_error(tmp_path, monkeypatch):
+    from nnsmc_pin.exceptions import ChromiumNotFoundError, FigureError
+    from nnsmc_pin.visualization import browser
+
+    monkeypatch.setattr(browser, "find_chromium", lambda: None)
+    with pytest.raises(ChromiumNotFoundError, match="apt-get install chromium") as info:
+        browser.render_page(tmp_path / "page.html", tmp_path / "shot.png")
+    assert isinstance(info.value, FigureError) and isinstance(info.value, FileNotFoundError)
+
+
+def test_the_tuner_refuses_no_candidate_and_two_controllers():
+    from nnsmc_pin.sweep.tuner import gain_grid, tune_gains
+
+    scenario = load_scenario("paper-exp")
+    with pytest.raises(ConfigurationError, match=r"at least one candidate, got \[\].*gain_grid"):
+        tune_gains(scenario, scenario, [])
+    mixed = gain_grid("smc", slope=(5.0,)) + gain_grid("pd", kp=(100.0,))
+    with pytest.raises(ConfigurationError, match=r"one controller at a time.*\['pd', 'smc'\]"):
+        tune_gains(scenario, scenario, mixed)
+
+
+def test_the_worst_case_figure_refuses_an_unknown_axis_with_the_closest():
+    pytest.importorskip("matplotlib")
+    from nnsmc_pin.sweep.figures import worst_case_figure
+
+    with pytest.raises(ConfigurationError, match=r"got 'payload_mas'; did you mean 'payload_mass'\?"):
+        worst_case_figure([], axis="payload_mas")
+
+
+def test_an_integrator_restarted_without_the_acceleration_says_to_pass_it():
+    from nnsmc_pin.plant.dormand_prince import DormandPrince45
+    from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+
+    def accel(t, q, v):
+        return -q
+
+    for integrator in (DormandPrince45(), Rosenbrock2()):
+        with pytest.raises(StateError, match=r"pass a = accel\(t, q, v\)"):
+            integrator.advance(accel, 0.0, 1e-3, np.ones(1), np.zeros(1), None, restart=True)

@@ -163,4 +163,12 @@ class EmptyWindowWarning(UserWarning):
 
 
 class FigureError(NnsmcError, RuntimeError):
-    """A figure process of ``nnsmc-pin compare`` failed; the message names the process's error."""
+    """A figure could not be drawn or rendered; the message names the cause.
+
+    A figure process of ``nnsmc-pin compare`` failed, or headless Chromium (``animate
+    --screenshot``, :mod:`nnsmc_pin.visualization.browser`) failed, timed out or wrote no picture.
+    """
+
+
+class ChromiumNotFoundError(FigureError, FileNotFoundError):
+    """No headless Chromium is installed (``chromium``, ``chromium-browser`` or ``google-chrome``)."""

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError, StateError
 from nnsmc_pin.plant.integrators import ErrorControlledIntegrator, IntegrationStats, IntegratorSpec
 from nnsmc_pin.plant.runge_kutta import (
     DP45_C,
@@ -158,7 +158,7 @@ class DormandPrince45(ErrorControlledIntegrator):
         stages = self._stages
         if restart or stages is None or self._y is None:
             if a is None:
-                raise ValueError("DormandPrince45.advance needs the acceleration a to restart")
+                raise StateError("DormandPrince45.advance restarts here: pass a = accel(t, q, v).")
             if stages is None or stages.shape[1] != 2 * n:
                 stages = self._stages = np.empty((7, 2 * n))
             y = np.concatenate((q, v))

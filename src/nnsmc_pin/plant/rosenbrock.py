@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from nnsmc_pin.exceptions import SimulationDivergedError
+from nnsmc_pin.exceptions import SimulationDivergedError, StateError
 from nnsmc_pin.plant.integrators import (
     ErrorControlledIntegrator,
     IntegrationStats,
@@ -181,7 +181,7 @@ class Rosenbrock2(ErrorControlledIntegrator):
                 ``max_rejections`` times in a row.
         """
         if a is None:
-            raise ValueError("Rosenbrock2.advance restarts at every call and needs the acceleration a")
+            raise StateError("Rosenbrock2.advance restarts at every call: pass a = accel(t, q, v).")
         n = q.shape[0]
         y = np.concatenate((q, v))
         f0 = np.concatenate((v, a))

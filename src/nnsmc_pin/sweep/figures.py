@@ -16,7 +16,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plotting.figures import COLORS
+from nnsmc_pin.schema import closest
 from nnsmc_pin.sweep.record import RunRecord
 from nnsmc_pin.sweep.table import AXES, JOINT_COMBINATION, run_scores
 from nnsmc_pin.whole_files import written_whole
@@ -68,9 +70,16 @@ def worst_case_figure(
     window: str = "whole",
     axis: str = "payload_mass",
 ) -> Figure:
-    """Worst (largest finite) score of each controller per value of ``axis``, as grouped bars."""
+    """Worst (largest finite) score of each controller per value of ``axis``, as grouped bars.
+
+    Raises:
+        ConfigurationError: ``axis`` is not a grid axis (``nnsmc_pin.sweep.axes.AXES``).
+    """
     if axis not in AXES:
-        raise ValueError(f"axis must be one of {AXES}, got {axis!r}.")
+        raise ConfigurationError(
+            f"worst_case_figure: axis must be a grid axis, one of {', '.join(AXES)}; got "
+            f"{axis!r}{closest(str(axis), AXES)}"
+        )
     factor, unit = _scale(metric)
     scores = run_scores(records, metric, window)
     controllers = list(dict.fromkeys(record.run.controller for record in records))

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from nnsmc_pin.controllers.adaptation import GAIN_DEAD_ZONE, SLOPE_DEAD_ZONE
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.sweep.builder import make_sweep
@@ -241,15 +242,21 @@ def tune_gains(
         window: Metric window.
 
     Raises:
-        ValueError: No candidate, or candidates of different controllers.
+        ConfigurationError: No candidate, or candidates of different controllers.
     """
     train = load_scenario(train) if isinstance(train, str) else train
     holdout = load_scenario(holdout) if isinstance(holdout, str) else holdout
     if not candidates:
-        raise ValueError("candidates: give at least one candidate, e.g. gain_grid(...).")
+        raise ConfigurationError(
+            f"tune_gains needs at least one candidate, got {candidates!r}: build them with "
+            "gain_grid(name, gain=(...), ...) or, for the NNSMC, candidate_grid(...)."
+        )
     controllers = {c.controller for c in candidates}
     if len(controllers) != 1:
-        raise ValueError(f"candidates: tune one controller at a time, got {sorted(controllers)}.")
+        raise ConfigurationError(
+            f"tune_gains tunes one controller at a time, got candidates of {sorted(controllers)}: "
+            "call it once per controller, each with that controller's candidates."
+        )
     (controller,) = controllers
     default_label = f"{controller}-default"
 

@@ -12,6 +12,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from nnsmc_pin.exceptions import ChromiumNotFoundError, FigureError
+
 CHROMIUM_FLAGS = (
     "--headless",
     "--no-sandbox",
@@ -46,13 +48,13 @@ def screenshot(
     """Take a screenshot of a local HTML file after ``virtual_time_ms`` of page time.
 
     Raises:
-        FileNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
-        RuntimeError: Chromium failed or wrote no picture.
+        ChromiumNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
+        FigureError: Chromium failed, timed out or wrote no picture.
     """
     png = Path(png).resolve()
     _run_chromium(Path(html).resolve().as_uri(), f"--screenshot={png}", virtual_time_ms, size, timeout)
     if not png.is_file():
-        raise RuntimeError(f"Chromium wrote no picture of {html}")
+        raise _no_picture(html, png)
     return png
 
 
@@ -78,8 +80,8 @@ def render_page(
     page's console to standard error.
 
     Raises:
-        FileNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
-        RuntimeError: Chromium failed or wrote no picture.
+        ChromiumNotFoundError: No Chromium is installed (Debian: ``apt-get install chromium``).
+        FigureError: Chromium failed, timed out or wrote no picture.
     """
     url = str(page) if str(page).startswith("http") else Path(page).resolve().as_uri()
     png = Path(png).resolve()
@@ -96,7 +98,7 @@ def render_page(
             if ":CONSOLE" in line and line.split("] ", 1)[-1] not in console
         ]
     if not png.is_file():
-        raise RuntimeError(f"Chromium wrote no picture of {url}")
+        raise _no_picture(url, png)
     return RenderedPage(png, outputs[1], console)
 
 
@@ -111,12 +113,15 @@ def _run_chromium(
     """One headless Chromium on ``url`` in a fresh profile, doing ``mode`` (``--screenshot=...``).
 
     Raises:
-        FileNotFoundError: No Chromium is installed.
-        RuntimeError: Chromium exited with an error.
+        ChromiumNotFoundError: No Chromium is installed.
+        FigureError: Chromium exited with an error, or did not finish within ``timeout``.
     """
     chromium = find_chromium()
     if chromium is None:
-        raise FileNotFoundError("No Chromium found: install it, e.g. `apt-get install chromium`.")
+        raise ChromiumNotFoundError(
+            "No Chromium found (chromium, chromium-browser or google-chrome on the PATH): install "
+            "it, e.g. `apt-get install chromium`."
+        )
     with tempfile.TemporaryDirectory() as profile:
         command = [
             chromium,
@@ -128,10 +133,32 @@ def _run_chromium(
             mode,
             url,
         ]
-        completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+        try:
+            completed = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired as e:
+            raise FigureError(
+                f"Chromium ({chromium}) did not render {url} within {timeout:g} s: a page that "
+                "loads slowly needs a larger timeout, a machine under load fewer other jobs."
+            ) from e
     if completed.returncode != 0:
-        raise RuntimeError(f"Chromium failed (exit {completed.returncode}): {completed.stderr[-2000:]}")
+        raise FigureError(
+            f"Chromium ({chromium}) failed with exit code {completed.returncode} on {url}: "
+            f"{_last_lines(completed.stderr)} Its whole output: `{chromium} --headless {mode} {url}`."
+        )
     return completed
+
+
+def _last_lines(text: str, count: int = 3) -> str:
+    """The last ``count`` non-empty lines of Chromium's standard error, joined on one line."""
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return " | ".join(lines[-count:]) or "(nothing on standard error)."
+
+
+def _no_picture(page: object, png: Path) -> FigureError:
+    return FigureError(
+        f"Chromium exited without error but wrote no picture of {page} to {png}: check that the "
+        "folder is writable and that the page loads in a browser."
+    )
 
 
 def read_png(path: str | os.PathLike[str]) -> NDArray[np.uint8]:
