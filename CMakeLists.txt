@@ -47,18 +47,52 @@ set(CMAKE_FIND_PACKAGE_PREFER_CONFIG ON)
 find_package(pinocchio CONFIG REQUIRED)
 message(STATUS "Pinocchio ${pinocchio_VERSION} from ${pinocchio_DIR}")
 
-# One unit per family, compiled in parallel: the binding layer, the robot model's text (Boost
-# serialization), the control laws, the plants, the closed loop with its integrators.
-nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/model.cpp src/cpp/controllers.cpp
+# The build's memory (targets: one compiler at most 2 GB, the whole build 3 GB, on 2 cores). The
+# three heaviest units, the model's text (Boost serialization, 1.7 GB) and the generator's two
+# symbolic units (1.7-1.8 GB), take turns in a pool of depth 1. The others (at most 1.1 GB each,
+# bindings.cpp's 1.25 GB brought to 1.05 by a smaller garbage-collection step of GCC's, below) run
+# in a pool of one job per core but one, and no more than the free memory holds at 1.2 GB a job
+# beside a heavy one: 2 compilers on 2 cores, where Ninja's default would run 4 (5 GB). Figures:
+# benchmarks/bench_install.py. Pools need the Ninja generator, which scikit-build-core uses.
+cmake_host_system_information(RESULT _cores QUERY NUMBER_OF_LOGICAL_CORES)
+cmake_host_system_information(RESULT _free_mib QUERY AVAILABLE_PHYSICAL_MEMORY)
+math(EXPR _light_jobs "${_cores} - 1")
+math(EXPR _memory_jobs "(${_free_mib} - 1900) / 1200")
+if(_memory_jobs LESS _light_jobs)
+  set(_light_jobs ${_memory_jobs})
+endif()
+if(_light_jobs LESS 1)
+  set(_light_jobs 1)
+endif()
+message(STATUS "Compile pools: 1 heavy job beside ${_light_jobs} light (${_cores} cores, ${_free_mib} MiB free)")
+set_property(GLOBAL APPEND PROPERTY JOB_POOLS nnsmc_heavy=1 nnsmc_light=${_light_jobs})
+set(CMAKE_JOB_POOL_COMPILE nnsmc_light)  # every target below, nanobind's own library included
+function(nnsmc_heavy_units target)
+  add_library(${target} OBJECT ${ARGN})
+  target_include_directories(${target} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
+  target_link_libraries(${target} PRIVATE pinocchio::pinocchio_default)
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+                                             VISIBILITY_INLINES_HIDDEN ON JOB_POOL_COMPILE nnsmc_heavy)
+endfunction()
+
+# One unit per family: the binding layer, the robot model's text (Boost serialization), its
+# rigid-body terms, the control laws, the plants, the closed loop with its integrators.
+nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
+nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/dynamics.cpp src/cpp/controllers.cpp
                     src/cpp/plants.cpp src/cpp/simulation.cpp)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
-target_link_libraries(_core PRIVATE pinocchio::pinocchio_default ${CMAKE_DL_LIBS})
+target_link_libraries(_core PRIVATE nnsmc_model_text pinocchio::pinocchio_default ${CMAKE_DL_LIBS})
 target_compile_features(_core PRIVATE cxx_std_17)
 # The kernel repeats the Python engine's floating-point operations in order: no fused multiply-add
 # contraction (GCC contracts by default where the target has FMA, e.g. aarch64).
 target_compile_options(_core PRIVATE -ffp-contract=off)
 # The kernel's build, recorded in every log it writes (SimulationResult.build).
 target_compile_definitions(_core PRIVATE "NNSMC_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\"")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC collects its garbage when its heap has grown by ggc-min-expand percent (30-100 by the
+  # machine's memory): 20 keeps this unit at 1.05 GB instead of 1.25, for 4 s more of CPU.
+  set_source_files_properties(src/cpp/bindings.cpp PROPERTIES COMPILE_OPTIONS "--param=ggc-min-expand=20")
+endif()
 
 # Run-time lookup of libpinocchio_default.so / libboost_serialization.so without LD_LIBRARY_PATH.
 # The module is installed as <site-packages>/nnsmc_pin/_core*.so and the libraries live in
@@ -103,11 +137,16 @@ execute_process(
   COMMAND_ERROR_IS_FATAL ANY)
 find_library(_casadi_lib casadi PATHS "${_casadi_dir}" NO_DEFAULT_PATH REQUIRED)
 message(STATUS "casadi from ${_casadi_dir}")
-nanobind_add_module(_codegen NOMINSIZE src/cpp/codegen.cpp src/cpp/codegen/functions_motion.cpp
-                    src/cpp/codegen/functions_terms.cpp)
-target_include_directories(_codegen PRIVATE "${_casadi_dir}/include" "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
-target_link_libraries(_codegen PRIVATE pinocchio::pinocchio_default "${_casadi_lib}")
-target_compile_options(_codegen PRIVATE -O0)
+# The arm joint collection (src/cpp/codegen/joint_collection.hpp) needs Boost's relaxed variant get
+# and the algorithms' asserts off, in every build type.
+nnsmc_heavy_units(nnsmc_symbolic src/cpp/codegen/functions_motion.cpp src/cpp/codegen/functions_terms.cpp)
+nanobind_add_module(_codegen NOMINSIZE src/cpp/codegen.cpp)
+foreach(_target nnsmc_symbolic _codegen)
+  target_include_directories(${_target} PRIVATE "${_casadi_dir}/include" "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
+  target_compile_options(${_target} PRIVATE -O0)
+  target_compile_definitions(${_target} PRIVATE BOOST_VARIANT_USE_RELAXED_GET_BY_DEFAULT NDEBUG)
+endforeach()
+target_link_libraries(_codegen PRIVATE nnsmc_symbolic pinocchio::pinocchio_default "${_casadi_lib}")
 target_compile_definitions(_codegen PRIVATE "NNSMC_C_COMPILER=\"${CMAKE_C_COMPILER}\"")
 get_filename_component(_casadi_parent "${_casadi_dir}" DIRECTORY)
 if(_cmeel_prefix_name STREQUAL "cmeel.prefix" AND _casadi_parent STREQUAL _site_packages)

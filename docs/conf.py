@@ -46,7 +46,9 @@ myst_heading_anchors = 4
 
 # The notebooks: executed at every build, on the installed package (43 s of the build on 2 cores).
 nb_execution_mode = "force"
-nb_execution_timeout = 600
+# A cell's limit [s]: the slowest cell takes seconds. It bounds a lost reply too (nbclient may miss a
+# cell's reply until its timeout, jupyter/nbclient#312; notebook 05 no longer gives it the cause).
+nb_execution_timeout = 180
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_execution_in_temp = True

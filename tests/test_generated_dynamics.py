@@ -80,13 +80,70 @@ def close(actual, expected, label):
     assert error <= RTOL, f"{label}: {error:.2e} relative"
 
 
+def every_kind_model(rng: np.random.Generator, extra: pin.JointModel | None = None) -> pin.Model:
+    """A branching tree with one joint of every type the generator covers, at random placements.
+
+    The unaligned axes are not unit vectors of the frame, the armature is not zero, and the
+    gravity points off the axes; ``extra``, if given, is appended last.
+    """
+    kinds = [
+        pin.JointModelRX(),
+        pin.JointModelRY(),
+        pin.JointModelRZ(),
+        pin.JointModelRevoluteUnaligned(0.0, 0.6, 0.8),
+        pin.JointModelPX(),
+        pin.JointModelPY(),
+        pin.JointModelPZ(),
+        pin.JointModelPrismaticUnaligned(0.48, 0.6, 0.64),
+    ] + ([extra] if extra is not None else [])
+    model = pin.Model()
+    model.name = "every kind"
+    for index, joint in enumerate(kinds):
+        parent = 0 if index in (0, 4) else index  # two branches from the base
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-0.3, 0.3, 3))
+        added = model.addJoint(parent, joint, placement, f"joint{index + 1}")
+        model.appendBodyToJoint(added, pin.Inertia.Random(), pin.SE3.Identity())
+    model.armature[:] = rng.uniform(0.0, 0.1, model.nv)
+    model.gravity = pin.Motion(np.array([1.0, -2.0, -9.0]), np.zeros(3))
+    return model
+
+
+def test_the_generator_covers_the_revolute_and_prismatic_joints():
+    assert generated_dynamics.joint_kinds() == (
+        "JointModelRX",
+        "JointModelRY",
+        "JointModelRZ",
+        "JointModelRevoluteUnaligned",
+        "JointModelPX",
+        "JointModelPY",
+        "JointModelPZ",
+        "JointModelPrismaticUnaligned",
+    )
+
+
+def test_a_joint_the_generator_does_not_cover_is_refused_by_name(fresh_cache, rng):
+    model = every_kind_model(rng, extra=pin.JointModelHelicalUnaligned(np.array([0.0, 0.6, 0.8]), 0.01))
+    native_model = _core.Model(model.saveToString())
+    with pytest.raises(GeneratedDynamicsError, match="'joint9' is of type JointModelHelicalUnaligned"):
+        generated_dynamics.load(native_model, model)
+    assert not native_model.generated and not list(fresh_cache.iterdir()), "nothing generated"
+
+
+def robots_and_every_kind():
+    yield from robots()
+    yield "every joint kind", every_kind_model(np.random.default_rng(7))
+
+
 @pytest.mark.parametrize(
-    "name, robot", list(robots()), ids=lambda value: value if isinstance(value, str) else ""
+    "name, robot",
+    list(robots_and_every_kind()),
+    ids=lambda value: value if isinstance(value, str) else "",
 )
 def test_every_function_equals_pinocchio(name, robot, rng):
     sets = 20
+    base = robot if isinstance(robot, pin.Model) else robot.model
     for _ in range(sets):  # parameter sets, each with STATES / sets states
-        model = randomized(robot.model, rng)
+        model = randomized(base, rng)
         pinocchio_terms, generated_terms = pair(model)
         for _ in range(STATES // sets):
             q = pin.randomConfiguration(model, -np.pi * np.ones(model.nq), np.pi * np.ones(model.nq))

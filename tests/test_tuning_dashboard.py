@@ -31,5 +31,7 @@ def test_a_run_takes_the_payload_and_the_rates_of_the_knobs(close_figures):
     dashboard = TuningDashboard(scenario)
     dashboard.update(TuningKnobs())
     assert dashboard.runs == 1 and "RMSE after the payload" in dashboard.axes[0].get_title()
+    png = dashboard.png()  # what the notebook's Image widget shows
+    assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 10_000
     with pytest.raises(ConfigurationError, match="method"):
         tuning_run(TuningKnobs(), scenario, method="euler")

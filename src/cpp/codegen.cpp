@@ -1,6 +1,7 @@
 // The generator of the kernel's generated dynamics (module nnsmc_pin._codegen, Python side in
 // simulation/generated_dynamics.py): Pinocchio's own algorithms run once on casadi::SX for one
-// model, and CasADi's code generator writes the recorded operations as plain C. The bodies'
+// model, given by its structure (codegen/joint_collection.hpp), and CasADi's code generator writes
+// the recorded operations as plain C. The bodies'
 // inertial parameters are inputs (10 per body, pinocchio::Inertia::toDynamicParameters order), so
 // payloads and [nominal] mass scales reuse one compiled library; everything else in the model
 // (joint types and placements, gravity, armature) is a constant of the code.
@@ -18,8 +19,8 @@
 
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
-#include <pinocchio/serialization.hpp>  // Model::loadFromString
 #include <stdexcept>
 #include <string>
 
@@ -30,11 +31,9 @@ namespace {
 
 using namespace nnsmc::codegen;
 
-// Write the seven functions of `serialized` (pin.Model.saveToString()) as C into folder/name.
-void generate(const std::string& serialized, const std::string& folder, const std::string& name) {
-  pinocchio::Model model;
-  model.loadFromString(serialized);
-  const Symbols symbols(model);
+// Write the seven functions of the model of `structure` as C into folder/name.
+void generate(const ModelStructure& structure, const std::string& folder, const std::string& name) {
+  const Symbols symbols(arm_model(structure));
   std::vector<casadi::Function> functions;
   add_motion_functions(symbols, functions);
   add_term_functions(symbols, functions);
@@ -58,11 +57,20 @@ NB_MODULE(_codegen, m) {
   m.def("casadi_version", []() { return std::string(casadi::CasadiMeta::version()); });
   m.def("c_compiler", []() { return std::string(NNSMC_C_COMPILER); },
         "The C compiler that built the package, which compiles the generated code.");
+  m.def("joint_kinds", &joint_kinds, "The joint types the generator covers, by Pinocchio's short names.");
   m.def(
       "generate",
-      [](const std::string& serialized, const std::string& folder, const std::string& name) {
+      [](std::vector<long> parents, std::vector<std::string> kinds, std::vector<double> axes,
+         std::vector<double> rotations, std::vector<double> translations, std::vector<double> armature,
+         std::vector<double> gravity, const std::string& folder, const std::string& name) {
+        const ModelStructure structure{std::move(parents),      std::move(kinds),    std::move(axes),
+                                       std::move(rotations),    std::move(translations),
+                                       std::move(armature),     std::move(gravity)};
         nb::gil_scoped_release release;
-        generate(serialized, folder, name);
+        generate(structure, folder, name);
       },
-      "serialized"_a, "folder"_a, "name"_a, "Write the model's generated dynamics as C source into folder/name.");
+      "parents"_a, "kinds"_a, "axes"_a, "rotations"_a, "translations"_a, "armature"_a, "gravity"_a, "folder"_a,
+      "name"_a,
+      "Write the generated dynamics of the model of this structure (joint_collection.hpp's ModelStructure) as C "
+      "source into folder/name; ValueError for a joint type outside joint_kinds().");
 }

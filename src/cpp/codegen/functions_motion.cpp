@@ -7,7 +7,7 @@
 
 namespace nnsmc::codegen {
 
-Symbols::Symbols(const pinocchio::Model& model)
+Symbols::Symbols(const ArmModel& model)
     : q(SX::sym("q", model.nq)), v(SX::sym("v", model.nv)), a(SX::sym("a", model.nv)), h(SX::sym("h", model.nv)),
       pi(SX::sym("pi", 10 * (model.njoints - 1))), with_gravity(model.cast<SX>()), qs(entries(q)), vs(entries(v)),
       as(entries(a)), hs(entries(h)), zero(SymbolicVector::Zero(model.nv)) {

@@ -1,7 +1,7 @@
 // The symbolic model of the generator (codegen.cpp): one model on casadi::SX with its bodies'
-// inertial parameters as symbols, and the helpers between Eigen and CasADi. The algorithms are
-// split over two units (functions_*.cpp), which compile in parallel: their templates on
-// casadi::SX cost minutes of CPU and gigabytes of memory.
+// inertial parameters as symbols, in the arm joint collection (joint_collection.hpp), and the
+// helpers between Eigen and CasADi. The algorithms are split over units (functions_*.cpp), which
+// compile in parallel: their templates on casadi::SX cost the most of the package's build.
 #pragma once
 
 #include <pinocchio/autodiff/casadi.hpp>  // first: Pinocchio's traits for casadi::SX
@@ -11,11 +11,13 @@
 #include <pinocchio/multibody/model.hpp>
 #include <vector>
 
+#include "codegen/joint_collection.hpp"
+
 namespace nnsmc::codegen {
 
 using SX = casadi::SX;
-using SymbolicModel = pinocchio::ModelTpl<SX>;
-using SymbolicData = pinocchio::DataTpl<SX>;
+using SymbolicModel = pinocchio::ModelTpl<SX, 0, ArmJointCollectionTpl>;
+using SymbolicData = pinocchio::DataTpl<SX, 0, ArmJointCollectionTpl>;
 using SymbolicVector = Eigen::Matrix<SX, Eigen::Dynamic, 1>;
 using SymbolicMatrix = Eigen::Matrix<SX, Eigen::Dynamic, Eigen::Dynamic>;
 
@@ -45,7 +47,7 @@ struct Symbols {
   SX q, v, a, h, pi;
   SymbolicModel with_gravity, without_gravity;
   SymbolicVector qs, vs, as, hs, zero;
-  explicit Symbols(const pinocchio::Model& model);
+  explicit Symbols(const ArmModel& model);
 };
 
 // forward, computed_torque, mass, gravity (functions_motion.cpp).

@@ -7,6 +7,7 @@ calls :meth:`TuningDashboard.update` on every change; each update is a full nati
 
 from __future__ import annotations
 
+import io
 import time
 
 import matplotlib.pyplot as plt
@@ -64,6 +65,12 @@ class TuningDashboard:
         )
         self.figure.canvas.draw_idle()
         return result
+
+    def png(self, dpi: int = 80) -> bytes:
+        """The figure as PNG (for the notebook's Image widget)."""
+        buffer = io.BytesIO()
+        self.figure.savefig(buffer, format="png", dpi=dpi)
+        return buffer.getvalue()
 
     def _step_time(self) -> float:
         step = self.scenario.payload.step_time

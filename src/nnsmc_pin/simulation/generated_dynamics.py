@@ -12,6 +12,12 @@ The bodies' inertial parameters are inputs of the generated functions (10 per bo
 ramps and ``[nominal]`` mass scales share one library; joint types and placements, gravity and
 armature are constants of the code, so a ``[nominal]`` length scale is another structure.
 
+The generator instantiates Pinocchio's algorithms for the 1-DoF revolute and prismatic joints only
+(:func:`joint_kinds`; ``src/cpp/codegen/joint_collection.hpp``), which keeps the package's build
+within a laptop's memory; a model with another joint (a helical one, say) gets a
+:class:`~nnsmc_pin.exceptions.GeneratedDynamicsError` that names it, and its runs call Pinocchio's
+generic algorithms.
+
 Libraries are cached in :func:`cache_folder` under a key of the model's structure, the generator's
 format, CasADi, Pinocchio and the compiler. A library is written under a temporary name and renamed
 into place, so processes that generate at once do not collide; one that does not load or does not
@@ -85,6 +91,49 @@ def compiler() -> str:
     return found
 
 
+def joint_kinds() -> tuple[str, ...]:
+    """The joint types the generator covers, by Pinocchio's short names (``JointModelRZ``, ...).
+
+    Raises:
+        GeneratedDynamicsError: The generator is missing.
+    """
+    _require_generator()
+    return tuple(_codegen.joint_kinds())
+
+
+def structure(model: pin.Model) -> dict[str, list[Any]]:
+    """What the generated code holds of ``model`` as constants, as the generator takes it.
+
+    Per joint its parent, type, axis (read by the unaligned types only) and placement in its
+    parent (rotation row by row, translation); the armature; the gravity, linear then angular.
+
+    Raises:
+        GeneratedDynamicsError: A joint's type is not one of :func:`joint_kinds`.
+    """
+    covered = joint_kinds()
+    out: dict[str, list[Any]] = {
+        key: [] for key in ("parents", "kinds", "axes", "rotations", "translations")
+    }
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kind = joint.shortname()
+        if kind not in covered:
+            raise GeneratedDynamicsError(
+                f"Model {model.name!r}: joint {model.names[j]!r} is of type {kind}, which the generated "
+                f"dynamics do not cover (only {', '.join(covered)}); use dynamics='pinocchio' for it."
+            )
+        axis = getattr(joint.extract(), "axis", None)
+        placement = model.jointPlacements[j]
+        out["parents"].append(int(model.parents[j]))
+        out["kinds"].append(kind)
+        out["axes"].extend([0.0, 0.0, 0.0] if axis is None else [float(x) for x in axis])
+        out["rotations"].extend(float(x) for x in placement.rotation.reshape(-1))
+        out["translations"].extend(float(x) for x in placement.translation)
+    out["armature"] = [float(x) for x in model.armature]
+    out["gravity"] = [float(x) for x in (*model.gravity.linear, *model.gravity.angular)]
+    return out
+
+
 def structure_key(model: pin.Model) -> str:
     """The key of everything in ``model`` that the generated code holds as constants.
 
@@ -117,6 +166,7 @@ def load(native: Any, model: pin.Model) -> None:
         GeneratedDynamicsError: The library cannot be generated, compiled or loaded.
     """
     key = structure_key(model)
+    structure(model)  # a joint the generator does not cover is refused before the cache is read
     library = _LOADED.get(key)
     if library is None:
         library = _LOADED[key] = _library(model, key)
@@ -157,7 +207,7 @@ def _build(model: pin.Model, key: str, folder: Path) -> Path:
     build = Path(tempfile.mkdtemp(prefix=".build-", dir=folder))
     try:
         try:
-            _codegen.generate(model.saveToString(), str(build), "dynamics.c")
+            _codegen.generate(**structure(model), folder=str(build), name="dynamics.c")
         except (RuntimeError, ValueError) as e:
             raise GeneratedDynamicsError(
                 f"Generating the dynamics of model {model.name!r} failed ({e}); use "
