@@ -12,7 +12,9 @@ read the files and the code, so a list that drifts from the code fails here:
   to extend it);
 * the documentation names only files of the repository (no ``../shared``);
 * the development guide's layer order is the order of the imports, lazy ones included;
-* every ``np.testing.assert_*`` call of the tests says what it compares (``err_msg=``).
+* every ``np.testing.assert_*`` call of the tests says what it compares (``err_msg=``);
+* the C++ headers' names are unique, each spec header sits beside its twin, and every include
+  is written from ``src/cpp``.
 """
 
 from __future__ import annotations
@@ -380,3 +382,33 @@ def test_the_assertion_scan_finds_a_missing_err_msg(tmp_path):
         encoding="utf-8",
     )
     assert assertions_without_err_msg(sample) == [2]
+
+
+CPP = ROOT / "src" / "cpp"
+
+
+def test_no_two_headers_share_a_name():
+    headers = sorted(CPP.rglob("*.hpp"))
+    names = [path.name for path in headers]
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    assert not repeated, f"header names used twice in src/cpp: {repeated}"
+
+
+def test_every_spec_header_sits_beside_its_twin():
+    orphans = [
+        str(path.relative_to(CPP))
+        for path in CPP.rglob("*_spec.hpp")
+        if not path.with_name(path.name.replace("_spec.hpp", ".hpp")).is_file()
+    ]
+    assert not orphans, f"spec headers without their implementation beside them: {orphans}"
+
+
+def test_every_include_of_the_kernel_is_written_from_src_cpp():
+    include = re.compile(r'^\s*#include\s+"([^"]+)"', re.MULTILINE)
+    relative = [
+        f"{path.relative_to(CPP)}: {target}"
+        for path in CPP.rglob("*.[ch]pp")
+        for target in include.findall(path.read_text())
+        if not (CPP / target).is_file()
+    ]
+    assert not relative, f"includes not written from src/cpp: {relative}"

@@ -15,7 +15,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "nnsmc/model/dynamics.hpp"
-#include "nnsmc/simulator.hpp"
+#include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;

@@ -1,11 +1,11 @@
 // The controllers' translation unit: the control laws (nnsmc/controllers/) and the run's
-// controller over them (AnyController, declared in nnsmc/controllers.hpp). A change to one law's
+// controller over them (AnyController, declared in nnsmc/controllers/registry.hpp). A change to one law's
 // header rebuilds this unit only.
 #include <type_traits>
 #include <utility>
 
-#define NNSMC_CONTROLLER_CLASSES  // the laws' classes of nnsmc/controllers.hpp
-#include "nnsmc/controllers.hpp"
+#define NNSMC_CONTROLLER_CLASSES  // the laws' classes of nnsmc/controllers/registry.hpp
+#include "nnsmc/controllers/registry.hpp"
 
 namespace nnsmc {
 

@@ -6,7 +6,7 @@
 #include <pinocchio/serialization.hpp>  // Model::loadFromString (Boost text archive)
 #include <stdexcept>
 
-#include "nnsmc/model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 #include "nnsmc/model/generated.hpp"
 
 namespace nnsmc {

@@ -1,6 +1,6 @@
 // The plants' translation unit: the rigid plant's dynamics (aba through the library, friction,
 // payload), the torque sources and the hydraulic plant (plant/plant.hpp,
-// plant/hydraulics/plant.hpp declare them).
+// plant/hydraulics/hydraulic_plant.hpp declare them).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,7 +11,7 @@
 #include "nnsmc/plant/hydraulics/cylinder_actuator.hpp"
 #include "nnsmc/plant/hydraulics/end_stop.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
-#include "nnsmc/plant/hydraulics/plant.hpp"
+#include "nnsmc/plant/hydraulics/hydraulic_plant.hpp"
 #include "nnsmc/plant/hydraulics/port_valves.hpp"
 #include "nnsmc/plant/hydraulics/seal_friction.hpp"
 #include "nnsmc/plant/hydraulics/sensor_noise.hpp"

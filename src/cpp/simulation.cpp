@@ -10,7 +10,7 @@
 
 #include "nnsmc/model/dynamics.hpp"
 #include "nnsmc/simulation/simulator.hpp"
-#include "nnsmc/simulation/trajectory.hpp"
+#include "nnsmc/trajectory/trajectory.hpp"
 
 namespace nnsmc {
 

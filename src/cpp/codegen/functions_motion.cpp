@@ -1,5 +1,5 @@
 // The generator's forward dynamics, computed torque, mass matrix and gravity (see codegen.cpp).
-#include "symbolic.hpp"
+#include "codegen/symbolic.hpp"
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>

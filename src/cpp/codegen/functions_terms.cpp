@@ -1,5 +1,5 @@
 // The generator's Coriolis matrix, inverse mass matrix and regressor (see codegen.cpp).
-#include "symbolic.hpp"
+#include "codegen/symbolic.hpp"
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/regressor.hpp>

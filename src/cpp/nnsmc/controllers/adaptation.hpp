@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../adaptation.hpp"
-#include "learning_rate.hpp"
+#include "nnsmc/controllers/adaptation_spec.hpp"
+#include "nnsmc/controllers/learning_rate.hpp"
 
 namespace nnsmc {
 

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../adaptive_smc.hpp"
-#include "computed_torque.hpp"
-#include "controller.hpp"
+#include "nnsmc/controllers/adaptive_smc_spec.hpp"
+#include "nnsmc/controllers/computed_torque.hpp"
+#include "nnsmc/controllers/controller.hpp"
 
 namespace nnsmc {
 

@@ -3,8 +3,8 @@
 // with rnea_0 on the model without gravity (polarization of the quadratic form C(q, x) x).
 #pragma once
 
-#include "../model.hpp"
-#include "../model/dynamics.hpp"
+#include "nnsmc/model/robot_model.hpp"
+#include "nnsmc/model/dynamics.hpp"
 
 namespace nnsmc {
 

@@ -8,8 +8,8 @@
 
 #include <memory>
 
-#include "../model.hpp"
-#include "sliding_surface.hpp"
+#include "nnsmc/model/robot_model.hpp"
+#include "nnsmc/controllers/sliding_surface.hpp"
 
 namespace nnsmc {
 

@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

@@ -2,11 +2,11 @@
 // in ../nnsmc.hpp.
 #pragma once
 
-#include "../nnsmc.hpp"
-#include "adaptation.hpp"
-#include "computed_torque.hpp"
-#include "controller.hpp"
-#include "sensitivity.hpp"
+#include "nnsmc/controllers/nnsmc_spec.hpp"
+#include "nnsmc/controllers/adaptation.hpp"
+#include "nnsmc/controllers/computed_torque.hpp"
+#include "nnsmc/controllers/controller.hpp"
+#include "nnsmc/controllers/sensitivity.hpp"
 
 namespace nnsmc {
 

@@ -1,9 +1,9 @@
 // Joint-space PD, eq. (7), with and without gravity compensation. Twin of controllers/pd.py.
 #pragma once
 
-#include "../pd.hpp"
-#include "computed_torque.hpp"
-#include "controller.hpp"
+#include "nnsmc/controllers/pd_spec.hpp"
+#include "nnsmc/controllers/computed_torque.hpp"
+#include "nnsmc/controllers/controller.hpp"
 
 namespace nnsmc {
 

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../model/dynamics.hpp"
-#include "../sensitivity.hpp"
+#include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/controllers/sensitivity_spec.hpp"
 
 namespace nnsmc {
 

@@ -1,7 +1,7 @@
 // The sliding surface s = e' + lambda e, eq. (7)-(8). Twin of controllers/sliding_surface.py.
 #pragma once
 
-#include "../model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

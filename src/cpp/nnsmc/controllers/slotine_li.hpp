@@ -6,9 +6,9 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "../model/dynamics.hpp"
-#include "../slotine_li.hpp"
-#include "controller.hpp"
+#include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/controllers/slotine_li_spec.hpp"
+#include "nnsmc/controllers/controller.hpp"
 
 namespace nnsmc {
 

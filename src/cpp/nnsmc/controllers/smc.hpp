@@ -2,9 +2,9 @@
 // Twin of controllers/smc.py.
 #pragma once
 
-#include "../smc.hpp"
-#include "computed_torque.hpp"
-#include "controller.hpp"
+#include "nnsmc/controllers/smc_spec.hpp"
+#include "nnsmc/controllers/computed_torque.hpp"
+#include "nnsmc/controllers/controller.hpp"
 
 namespace nnsmc {
 

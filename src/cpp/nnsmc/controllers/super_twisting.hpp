@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "../super_twisting.hpp"
-#include "computed_torque.hpp"
-#include "controller.hpp"
+#include "nnsmc/controllers/super_twisting_spec.hpp"
+#include "nnsmc/controllers/computed_torque.hpp"
+#include "nnsmc/controllers/controller.hpp"
 
 namespace nnsmc {
 

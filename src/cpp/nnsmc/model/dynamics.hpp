@@ -17,8 +17,8 @@
 
 #include <memory>
 
-#include "../model.hpp"
-#include "generated.hpp"
+#include "nnsmc/model/robot_model.hpp"
+#include "nnsmc/model/generated.hpp"
 
 namespace pinocchio {
 

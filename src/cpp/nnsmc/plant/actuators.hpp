@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "../actuators.hpp"
+#include "nnsmc/plant/actuators_spec.hpp"
 
 namespace nnsmc {
 

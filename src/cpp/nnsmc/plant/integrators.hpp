@@ -9,8 +9,8 @@
 #include <limits>
 #include <stdexcept>
 
-#include "../integrators.hpp"
-#include "function_ref.hpp"
+#include "nnsmc/plant/integrators_spec.hpp"
+#include "nnsmc/plant/function_ref.hpp"
 
 namespace nnsmc {
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "../measurement.hpp"
+#include "nnsmc/plant/measurement_spec.hpp"
 
 namespace nnsmc {
 

@@ -2,9 +2,9 @@
 // by aba. Twin of plant/plant.py; the definitions are in plants.cpp.
 #pragma once
 
-#include "../model/dynamics.hpp"
-#include "../plant.hpp"
-#include "integrators.hpp"
+#include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/plant/plant_spec.hpp"
+#include "nnsmc/plant/integrators.hpp"
 
 namespace nnsmc {
 
@@ -39,7 +39,7 @@ struct HydraulicLog;
 
 // Plant.start, hold and advance of plant.py for torque sources: the actuator limits, the torque
 // held over the control period, `substeps` RK4 steps. The sampled loop's other drive is the
-// HydraulicPlant of hydraulics/plant.hpp.
+// HydraulicPlant of plant/hydraulics/hydraulic_plant.hpp.
 class TorqueSources {
  public:
   TorqueSources(Plant& plant, const ActuatorSpec& actuators, int n);

@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "function_ref.hpp"
-#include "integrators.hpp"
+#include "nnsmc/plant/function_ref.hpp"
+#include "nnsmc/plant/integrators.hpp"
 
 namespace nnsmc {
 

@@ -7,14 +7,14 @@
 #include <variant>
 #include <vector>
 
-#include "../controllers/controller.hpp"
-#include "../simulator.hpp"
-#include "../plant/actuators.hpp"
-#include "../plant/hydraulics/plant.hpp"
-#include "../plant/integrators.hpp"
-#include "../plant/measurement.hpp"
-#include "../plant/plant.hpp"
-#include "../plant/rosenbrock.hpp"
+#include "nnsmc/controllers/controller.hpp"
+#include "nnsmc/simulation/simulator_spec.hpp"
+#include "nnsmc/plant/actuators.hpp"
+#include "nnsmc/plant/hydraulics/hydraulic_plant.hpp"
+#include "nnsmc/plant/integrators.hpp"
+#include "nnsmc/plant/measurement.hpp"
+#include "nnsmc/plant/plant.hpp"
+#include "nnsmc/plant/rosenbrock.hpp"
 
 namespace nnsmc {
 

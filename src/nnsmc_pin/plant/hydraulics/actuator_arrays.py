@@ -2,7 +2,7 @@
 
 :class:`~nnsmc_pin.plant.hydraulics.plant.HydraulicPlant` builds them once from its actuators'
 parameters; the inner loop reads the same object, and so does the kernel (``ActuatorArrays`` of
-``hydraulics/plant.hpp``, a kernel record).
+``plant/hydraulics/hydraulic_plant_spec.hpp``, a kernel record).
 """
 
 from __future__ import annotations

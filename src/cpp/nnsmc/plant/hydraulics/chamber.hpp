@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../hydraulics/chamber.hpp"
+#include "nnsmc/plant/hydraulics/chamber_spec.hpp"
 
 namespace nnsmc {
 

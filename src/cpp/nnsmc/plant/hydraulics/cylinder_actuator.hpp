@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../hydraulics/cylinder_actuator.hpp"
+#include "nnsmc/plant/hydraulics/cylinder_actuator_spec.hpp"
 
 namespace nnsmc {
 

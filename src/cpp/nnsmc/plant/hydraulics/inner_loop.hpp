@@ -6,9 +6,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../hydraulics/inner_loop.hpp"
-#include "chamber.hpp"
-#include "servo_valve.hpp"
+#include "nnsmc/plant/hydraulics/inner_loop_spec.hpp"
+#include "nnsmc/plant/hydraulics/chamber.hpp"
+#include "nnsmc/plant/hydraulics/servo_valve.hpp"
 
 namespace nnsmc {
 

@@ -4,7 +4,7 @@
 
 #include <algorithm>
 
-#include "../../hydraulics/port_valves.hpp"
+#include "nnsmc/plant/hydraulics/port_valves_spec.hpp"
 
 namespace nnsmc {
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../hydraulics/seal_friction.hpp"
+#include "nnsmc/plant/hydraulics/seal_friction_spec.hpp"
 
 namespace nnsmc {
 

@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../hydraulics/servo_valve.hpp"
-#include "../../model.hpp"
+#include "nnsmc/plant/hydraulics/servo_valve_spec.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

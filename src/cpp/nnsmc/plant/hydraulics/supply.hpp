@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../hydraulics/supply.hpp"
-#include "chamber.hpp"
+#include "nnsmc/plant/hydraulics/supply_spec.hpp"
+#include "nnsmc/plant/hydraulics/chamber.hpp"
 
 namespace nnsmc {
 

@@ -2,7 +2,7 @@
 // by the binding layer and the loop. The implementation is nnsmc/plant/actuators.hpp.
 #pragma once
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

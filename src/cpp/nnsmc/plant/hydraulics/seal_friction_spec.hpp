@@ -2,8 +2,8 @@
 // read by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/seal_friction.hpp.
 #pragma once
 
-#include "../fields.hpp"
-#include "../model.hpp"
+#include "nnsmc/fields.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

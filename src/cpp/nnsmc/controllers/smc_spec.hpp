@@ -3,7 +3,7 @@
 // nnsmc/controllers/smc.hpp.
 #pragma once
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

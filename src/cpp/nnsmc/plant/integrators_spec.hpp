@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

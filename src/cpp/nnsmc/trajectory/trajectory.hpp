@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "../trajectory.hpp"
+#include "nnsmc/trajectory/trajectory_spec.hpp"
 
 namespace nnsmc {
 

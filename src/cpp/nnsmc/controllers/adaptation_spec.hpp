@@ -9,7 +9,7 @@
 // controller's (NNSMCSpec::offset_input), passed to every step.
 #pragma once
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

@@ -1,11 +1,11 @@
 // The run specification's structs of the joint references (sinusoid, piecewise polynomial), with their
 // field lists: declarations only, read by the binding layer and the loop. The implementation is
-// nnsmc/simulation/trajectory.hpp.
+// nnsmc/trajectory/trajectory.hpp.
 #pragma once
 
 #include <variant>
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

@@ -8,7 +8,7 @@
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 
-#include "fields.hpp"
+#include "nnsmc/fields.hpp"
 
 namespace nnsmc {
 

@@ -3,7 +3,7 @@
 // nnsmc/plant/hydraulics/cylinder_actuator.hpp.
 #pragma once
 
-#include "../fields.hpp"
+#include "nnsmc/fields.hpp"
 
 namespace nnsmc {
 

@@ -5,9 +5,9 @@
 // sensitivity (sensitivity.hpp).
 #pragma once
 
-#include "adaptation.hpp"
-#include "model.hpp"
-#include "sensitivity.hpp"
+#include "nnsmc/controllers/adaptation_spec.hpp"
+#include "nnsmc/model/robot_model.hpp"
+#include "nnsmc/controllers/sensitivity_spec.hpp"
 
 namespace nnsmc {
 

@@ -3,7 +3,7 @@
 // Twin of controllers/super_twisting.py: the same operations in the same order.
 #pragma once
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

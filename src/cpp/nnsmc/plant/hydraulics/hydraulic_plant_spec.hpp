@@ -1,17 +1,17 @@
 // The run specification's structs of the hydraulic bench, with their field lists: declarations only, read
-// by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/plant.hpp.
+// by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/hydraulic_plant.hpp.
 #pragma once
 
 #include <vector>
 
-#include "../model.hpp"
-#include "chamber.hpp"
-#include "cylinder_actuator.hpp"
-#include "inner_loop.hpp"
-#include "port_valves.hpp"
-#include "seal_friction.hpp"
-#include "servo_valve.hpp"
-#include "supply.hpp"
+#include "nnsmc/model/robot_model.hpp"
+#include "nnsmc/plant/hydraulics/chamber_spec.hpp"
+#include "nnsmc/plant/hydraulics/cylinder_actuator_spec.hpp"
+#include "nnsmc/plant/hydraulics/inner_loop_spec.hpp"
+#include "nnsmc/plant/hydraulics/port_valves_spec.hpp"
+#include "nnsmc/plant/hydraulics/seal_friction_spec.hpp"
+#include "nnsmc/plant/hydraulics/servo_valve_spec.hpp"
+#include "nnsmc/plant/hydraulics/supply_spec.hpp"
 
 namespace nnsmc {
 

@@ -2,7 +2,7 @@
 // the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/servo_valve.hpp.
 #pragma once
 
-#include "../model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

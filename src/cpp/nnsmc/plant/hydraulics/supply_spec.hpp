@@ -2,7 +2,7 @@
 // The implementation is nnsmc/plant/hydraulics/supply.hpp.
 #pragma once
 
-#include "../fields.hpp"
+#include "nnsmc/fields.hpp"
 
 namespace nnsmc {
 

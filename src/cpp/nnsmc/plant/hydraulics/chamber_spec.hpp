@@ -2,7 +2,7 @@
 // by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/chamber.hpp.
 #pragma once
 
-#include "../fields.hpp"
+#include "nnsmc/fields.hpp"
 
 namespace nnsmc {
 

@@ -4,7 +4,7 @@
 // Twin of controllers/adaptive_smc.py.
 #pragma once
 
-#include "model.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

@@ -7,10 +7,10 @@
 
 #include <array>
 
-#include "../../hydraulics/plant.hpp"
-#include "../../integrators.hpp"
-#include "inner_loop.hpp"
-#include "../plant.hpp"
+#include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
+#include "nnsmc/plant/integrators_spec.hpp"
+#include "nnsmc/plant/hydraulics/inner_loop.hpp"
+#include "nnsmc/plant/plant.hpp"
 
 namespace nnsmc {
 

@@ -9,22 +9,22 @@
 #include <memory>
 #include <variant>
 
-#include "adaptive_smc.hpp"
-#include "nnsmc.hpp"
-#include "pd.hpp"
-#include "slotine_li.hpp"
-#include "smc.hpp"
-#include "super_twisting.hpp"
+#include "nnsmc/controllers/adaptive_smc_spec.hpp"
+#include "nnsmc/controllers/nnsmc_spec.hpp"
+#include "nnsmc/controllers/pd_spec.hpp"
+#include "nnsmc/controllers/slotine_li_spec.hpp"
+#include "nnsmc/controllers/smc_spec.hpp"
+#include "nnsmc/controllers/super_twisting_spec.hpp"
 
 // The laws' classes, for controllers.cpp alone (it defines NNSMC_CONTROLLER_CLASSES): no other
 // unit reads them, so editing a law rebuilds that unit only.
 #ifdef NNSMC_CONTROLLER_CLASSES
-#include "controllers/adaptive_smc.hpp"
-#include "controllers/nnsmc.hpp"
-#include "controllers/pd.hpp"
-#include "controllers/slotine_li.hpp"
-#include "controllers/smc.hpp"
-#include "controllers/super_twisting.hpp"
+#include "nnsmc/controllers/adaptive_smc.hpp"
+#include "nnsmc/controllers/nnsmc.hpp"
+#include "nnsmc/controllers/pd.hpp"
+#include "nnsmc/controllers/slotine_li.hpp"
+#include "nnsmc/controllers/smc.hpp"
+#include "nnsmc/controllers/super_twisting.hpp"
 #endif
 
 namespace nnsmc {

@@ -6,12 +6,12 @@
 #include <optional>
 #include <vector>
 
-#include "controllers.hpp"
-#include "hydraulics/plant.hpp"
-#include "integrators.hpp"
-#include "measurement.hpp"
-#include "plant.hpp"
-#include "trajectory.hpp"
+#include "nnsmc/controllers/registry.hpp"
+#include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
+#include "nnsmc/plant/integrators_spec.hpp"
+#include "nnsmc/plant/measurement_spec.hpp"
+#include "nnsmc/plant/plant_spec.hpp"
+#include "nnsmc/trajectory/trajectory_spec.hpp"
 
 namespace nnsmc {
 

@@ -5,8 +5,8 @@
 
 #include <vector>
 
-#include "actuators.hpp"
-#include "model.hpp"
+#include "nnsmc/plant/actuators_spec.hpp"
+#include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
 

@@ -2,7 +2,7 @@
 // declarations only. The implementation is nnsmc/plant/hydraulics/port_valves.hpp.
 #pragma once
 
-#include "../fields.hpp"
+#include "nnsmc/fields.hpp"
 
 namespace nnsmc {
 
