@@ -156,8 +156,11 @@ def test_records_cross_and_come_back_unchanged():
     record = controller.kernel_spec()
     struct = to_kernel(record, core)
     np.testing.assert_array_equal(struct.weights, record.weights)
-    np.testing.assert_array_equal(struct.adaptation.mean_square, record.adaptation.mean_square)
-    assert struct.adaptation.normalized and struct.offset_input == record.offset_input
+    np.testing.assert_array_equal(
+        struct.adaptation.step.mean_square, record.adaptation.step.mean_square, err_msg="mean square"
+    )
+    assert isinstance(struct.adaptation.step, core.NormalizedStepSpec)
+    assert struct.offset_input == record.offset_input
     stats = from_kernel(core.IntegrationStats(), IntegrationStats)
     assert stats == IntegrationStats()
 
@@ -166,8 +169,8 @@ def test_a_missing_value_is_refused_unless_the_record_declares_it_optional():
     record = make_controller("smc", load_robot(), 1e-3).kernel_spec()
     with pytest.raises(KernelUnsupported, match="SMCSpec.robust_gain is None"):
         to_kernel(dataclasses.replace(record, robust_gain=None), core)
-    rk4 = FixedStepRK4(1e-3).kernel_spec()  # fields RK4 does not read are optional and None
-    assert rk4.rtol is None and to_kernel(rk4, core).method == "rk4"
+    rk4 = FixedStepRK4(1e-3).kernel_spec()  # a record of its own: nothing RK4 does not read
+    assert record_fields(rk4) == ("step",) and isinstance(to_kernel(rk4, core), core.RK4Spec)
 
 
 def test_from_kernel_refuses_a_record_of_other_fields():
@@ -177,9 +180,73 @@ def test_from_kernel_refuses_a_record_of_other_fields():
 
     with pytest.raises(KernelUnsupported, match="rebuild the kernel"):
         from_kernel(core.IntegrationStats(), IntegrationStats)
-    arrays = from_kernel(core.ActuatorArrays(), type(native.kernel_run(_bench_spec()).hydraulics.arrays))
+    arrays = from_kernel(
+        core.ActuatorArrays(), type(native.kernel_run(_bench_spec()).drive.bench.arrays)
+    )
     assert arrays.cylinders == []
 
 
 def _bench_spec():
     return controller_run(load_scenario("paper-bench"), "pd", load_robot(), duration=0.01)
+
+
+def _padded(kind, **extra):
+    """A record class named as ``kind`` with ``kind``'s fields and the fields ``extra``."""
+    return dataclasses.make_dataclass(
+        kind.__name__,
+        [(f.name, f.type) for f in dataclasses.fields(kind)] + [(name, float) for name in extra],
+        frozen=True,
+    )
+
+
+def test_each_closed_set_crosses_as_the_alternative_it_holds():
+    robot = load_robot()
+    for integrator, struct in (
+        (FixedStepRK4(1e-3), core.RK4Spec),
+        (DormandPrince45(), core.DormandPrinceSpec),
+        (Rosenbrock2(), core.Rosenbrock2Spec),
+    ):
+        record = native.ContinuousDrive(integrator=integrator.kernel_spec())
+        assert isinstance(to_kernel(record, core).integrator, struct), integrator.name
+    nnsmc_fd = make_controller("nnsmc_fd", robot, 1e-3).kernel_spec()
+    nnsmc = make_controller("nnsmc", robot, 1e-3).kernel_spec()
+    assert isinstance(to_kernel(nnsmc_fd, core).sensitivity, core.FiniteDifferenceSensitivitySpec)
+    assert isinstance(to_kernel(nnsmc, core).sensitivity, core.ModelSensitivitySpec)
+    assert isinstance(to_kernel(nnsmc, core).adaptation.step, core.GradientStepSpec)
+    bench = native.kernel_run(_bench_spec())
+    assert isinstance(bench.drive, native.HydraulicDrive)
+    loop = to_kernel(bench.drive.bench.inner_loop, core)
+    assert loop.mode == core.InnerLoopMode.TORQUE
+    sampled = native.kernel_run(controller_run(load_scenario("paper-exp"), "pd", robot, duration=0.01))
+    assert isinstance(sampled.drive, native.SampledTorqueDrive)
+    assert sampled.dynamics in ("generated", "pinocchio")
+
+
+def test_a_padded_field_of_an_alternative_is_refused_by_name():
+    """The old flag-plus-padding shape: an RK4 record that still carries the DP45's fields."""
+    from nnsmc_pin.plant.integrators import RK4Spec
+
+    padded = _padded(RK4Spec, rtol=None, max_step=None)(step=1e-3, rtol=1e-7, max_step=1.0)
+    with pytest.raises(
+        KernelUnsupported, match="field rtol, max_step of RK4Spec is not in the kernel's RK4Spec"
+    ):
+        to_kernel(padded, core)
+    from nnsmc_pin.controllers.sensitivity import ModelSensitivitySpec
+
+    flagged = _padded(ModelSensitivitySpec, finite_difference=None)(scale=1.0, finite_difference=0.0)
+    with pytest.raises(KernelUnsupported, match="field finite_difference of ModelSensitivitySpec"):
+        to_kernel(flagged, core)
+
+
+def test_an_unknown_member_of_a_closed_set_of_names_is_refused_by_name():
+    import enum
+
+    from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoopSpec
+
+    class InnerLoopMode(enum.Enum):  # the kernel's enum by name, with a mode it does not have
+        SLIDING = "sliding"
+
+    record = native.kernel_run(_bench_spec()).drive.bench.inner_loop
+    assert isinstance(record, InnerLoopSpec)
+    with pytest.raises(KernelUnsupported, match="InnerLoopSpec.mode is InnerLoopMode.SLIDING"):
+        to_kernel(replace(record, mode=InnerLoopMode.SLIDING), core)

@@ -105,13 +105,22 @@ NB_MODULE(_core, m) {
       });
 
   bind_structs<ActuatorSpec, PayloadAttachment, PayloadChanges, JointFriction, PlantSpec>(m);
+  nb::enum_<InnerLoopMode>(m, "InnerLoopMode")
+      .value("TORQUE", InnerLoopMode::TORQUE)
+      .value("DIRECT", InnerLoopMode::DIRECT)
+      .value("VALVE", InnerLoopMode::VALVE);
   bind_structs<FluidSpec, ValveSpec, InnerLoopSpec, CylinderSpec, ActuatorArrays, SealFrictionArrays, PortValveSpec,
                SupplySpec, StepSpec, HydraulicSpec, HydraulicLog>(m);
-  bind_structs<AdaptationSpec, SensitivitySpec, ControllerSpec>(m);
+  Alternatives<AdaptationStep>::bind(m);
+  Alternatives<SensitivitySpec>::bind(m);
+  bind_structs<AdaptationSpec, ControllerSpec>(m);
   Alternatives<ControllerLaw>::bind(m);
   Alternatives<ControllerState>::bind(m);
   Alternatives<ReferenceSpec>::bind(m);
-  bind_structs<IntegratorSpec, MeasurementSpec, RunSpec, StepFailure, IntegrationStats, RunOutput>(m);
+  bind_struct<ErrorControlSpec>(m);
+  Alternatives<IntegratorSpec>::bind(m);
+  Alternatives<DriveSpec>::bind(m);
+  bind_structs<MeasurementSpec, RunSpec, StepFailure, IntegrationStats, RunOutput>(m);
   m.attr("FINISHED") = static_cast<int>(RunOutput::FINISHED);
   m.attr("LEFT_LIMITS") = static_cast<int>(RunOutput::LEFT_LIMITS);
   m.attr("STEP_FAILED") = static_cast<int>(RunOutput::STEP_FAILED);

@@ -17,12 +17,18 @@ once on each side of the physics:
   silently ignored.
 * :func:`from_kernel` reads a kernel struct back into its record (the adapted states after a run).
 
+A closed set of kinds is a ``std::variant`` in the kernel and, in a record, a field annotated as
+the union of the alternatives' records (one small record class per alternative, named as its
+struct): the copier moves whichever alternative the field holds. A closed set of plain names is an
+:class:`enum.Enum` named as the kernel's enum, whose members cross by name.
+
 This module knows no part and no field; it imports nothing from the engines.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import enum
 import types
 from collections.abc import Callable
 from typing import Any, TypeVar, Union, get_args, get_origin, get_type_hints
@@ -179,6 +185,21 @@ def _matching_struct(record: Any, core: Any) -> Any:
     return struct
 
 
+def _enum_member(value: enum.Enum, core: Any, where: str) -> Any:
+    """The member of the kernel's enum of ``value``'s class name that has ``value``'s name."""
+    kind = type(value).__name__
+    native = getattr(core, kind, None)
+    members = getattr(native, "__members__", None)
+    if members is None:
+        raise KernelUnsupported(f"{where} is a {kind}, which has no enum of that name in the kernel")
+    if value.name not in members:
+        raise KernelUnsupported(
+            f"{where} is {kind}.{value.name}, which the kernel's {kind} does not have "
+            f"(it has {', '.join(members)})"
+        )
+    return members[value.name]
+
+
 def _struct_of(kind: type, core: Any) -> Any:
     for base in kind.__mro__:
         struct = getattr(core, base.__name__, None)
@@ -190,6 +211,8 @@ def _struct_of(kind: type, core: Any) -> Any:
 def _value(value: Any, core: Any, convert: Callable[[Any], Any] | None, where: str) -> Any:
     if is_record(value):
         return to_kernel(value, core, convert)
+    if isinstance(value, enum.Enum):
+        return _enum_member(value, core, where)
     if isinstance(value, (bool, int, float, str, np.ndarray, np.generic)):
         return value
     if isinstance(value, (list, tuple)):

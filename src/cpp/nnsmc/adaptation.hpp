@@ -9,23 +9,36 @@
 // controller's (NNSMCSpec::offset_input), passed to every step.
 #pragma once
 
+#include <variant>
+
 #include "model.hpp"
 
 namespace nnsmc {
 
+// The gradient law's step: eta (5, n), eq. (35)-(39) (adaptation.GradientAdaptation).
+struct GradientStepSpec {
+  RowMatrix learning_rates;
+};
+NNSMC_FIELDS(GradientStepSpec, learning_rates)
+
+// The RMS-normalized step (learning_rate.NormalizedGradientAdaptation): max_step (5, n), beta,
+// epsilon, and the mean square at the start of the run (5, n).
+struct NormalizedStepSpec {
+  double beta = 0.0, epsilon = 0.0;
+  RowMatrix max_step, mean_square;
+};
+NNSMC_FIELDS(NormalizedStepSpec, beta, epsilon, max_step, mean_square)
+
+// The closed set of the built-in laws' steps.
+using AdaptationStep = std::variant<GradientStepSpec, NormalizedStepSpec>;
+
 struct AdaptationSpec {
-  bool normalized = false;
   RowMatrix lower, upper;  // the weight box, (5, n)
   bool full_gradient = false;  // gradient_path == "full": slopes also through the feed-forward
   // Both laws: the dead zones as thresholds on e^2 (2 epsilon) [rad^2].
   double gain_threshold = 0.0, slope_threshold = 0.0;
-  // Gradient law: eta (5, n).
-  RowMatrix learning_rates;
-  // Normalized law: max_step (5, n), beta, epsilon, and the mean square at the start of the run (5, n).
-  double beta = 0.0, epsilon = 0.0;
-  RowMatrix max_step, mean_square;
+  AdaptationStep step;
 };
-NNSMC_FIELDS(AdaptationSpec, normalized, lower, upper, full_gradient, gain_threshold, slope_threshold, learning_rates,
-             beta, epsilon, max_step, mean_square)
+NNSMC_FIELDS(AdaptationSpec, lower, upper, full_gradient, gain_threshold, slope_threshold, step)
 
 }  // namespace nnsmc

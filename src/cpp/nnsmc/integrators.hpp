@@ -5,25 +5,45 @@
 
 #include <cmath>
 #include <string>
+#include <variant>
 
 #include "model.hpp"
 
 namespace nnsmc {
 
-struct IntegratorSpec {
-  enum Method { DP45 = 0, RK4 = 1, ROS2 = 2 };
-  std::string method = "dp45";  // the Python integrator's name: "dp45", "rk4" or "ros2"
-  double step = 0.0;  // RK4 step [s]
+// Fixed-step RK4 (integrators.FixedStepRK4).
+struct RK4Spec {
+  double step = 0.0;  // [s], divides the control period
+};
+NNSMC_FIELDS(RK4Spec, step)
+
+// The error-per-step control of the adaptive methods (integrators.ErrorControlledIntegrator).
+struct ErrorControlSpec {
   double rtol = 1e-7, atol_q = 1e-9, atol_v = 1e-6;
   double first_step = 0.0;  // 0: the first interval's length
   double min_step = 1e-9, max_step = INFINITY;
   double safety = 0.9, min_factor = 0.2, max_factor = 10.0;
   int max_rejections = 50;
-  int jacobian_every = 10;  // ROS2: control periods between Jacobian refreshes
-  std::string restart = "at_jumps";  // DP45: "at_jumps" or "each_instant" (dormand_prince.py)
 };
-NNSMC_FIELDS(IntegratorSpec, method, step, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor,
-             max_factor, max_rejections, jacobian_every, restart)
+NNSMC_FIELDS(ErrorControlSpec, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor, max_factor,
+             max_rejections)
+
+// Dormand-Prince 5(4) (dormand_prince.DormandPrince45).
+struct DormandPrinceSpec {
+  ErrorControlSpec control;
+  std::string restart = "at_jumps";  // "at_jumps" or "each_instant" (dormand_prince.py)
+};
+NNSMC_FIELDS(DormandPrinceSpec, control, restart)
+
+// The linearly implicit ROS2 (rosenbrock.Rosenbrock2).
+struct Rosenbrock2Spec {
+  ErrorControlSpec control;
+  int jacobian_every = 10;  // control periods between Jacobian refreshes
+};
+NNSMC_FIELDS(Rosenbrock2Spec, control, jacobian_every)
+
+// The continuous mode's integrator: a closed set, one alternative per method.
+using IntegratorSpec = std::variant<DormandPrinceSpec, RK4Spec, Rosenbrock2Spec>;
 
 struct IntegrationStats {
   long accepted = 0, rejected = 0, evaluations = 0;

@@ -3,21 +3,31 @@
 // nnsmc/controllers/sensitivity.hpp.
 #pragma once
 
+#include <variant>
+
 #include "model.hpp"
 
 namespace nnsmc {
 
-struct SensitivitySpec {
-  bool finite_difference = false;
-  double scale = 0.0;  // model: 0.5 dt^2 [s^2]
-  // finite difference: epsilon^2 [N^2 m^2] (regularization**2 as Python computes it), epsilon
-  // [N m], bound [rad/(N m)], beta, sign_only; and the estimator's state at the start of the run.
+// The nominal model's one-step response (sensitivity.ModelSensitivity).
+struct ModelSensitivitySpec {
+  double scale = 0.0;  // 0.5 dt^2 [s^2]
+};
+NNSMC_FIELDS(ModelSensitivitySpec, scale)
+
+// The paper's finite-difference ratio (sensitivity.FiniteDifferenceSensitivity): epsilon^2 [N^2 m^2]
+// (regularization**2 as Python computes it), epsilon [N m], bound [rad/(N m)], beta, sign_only; and the
+// estimator's state at the start of the run.
+struct FiniteDifferenceSensitivitySpec {
   double regularization_squared = 0.0, regularization = 0.0, bound = 0.0, smoothing = 1.0;
   bool sign_only = false;
   Vector estimate, q_previous, tau_previous, tau_before;
   int observed = 0;  // samples seen so far (0, 1 or 2 = "at least two")
 };
-NNSMC_FIELDS(SensitivitySpec, finite_difference, scale, regularization_squared, regularization, bound, smoothing,
-             sign_only, estimate, q_previous, tau_previous, tau_before, observed)
+NNSMC_FIELDS(FiniteDifferenceSensitivitySpec, regularization_squared, regularization, bound, smoothing, sign_only,
+             estimate, q_previous, tau_previous, tau_before, observed)
+
+// The closed set of the built-in sensitivities.
+using SensitivitySpec = std::variant<ModelSensitivitySpec, FiniteDifferenceSensitivitySpec>;
 
 }  // namespace nnsmc

@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <optional>
+#include <string>
+#include <variant>
 #include <vector>
 
 #include "controllers.hpp"
@@ -15,24 +17,43 @@
 
 namespace nnsmc {
 
+// The run's drive, a closed set: the control law inside the integrator (continuous mode), or a
+// zero-order hold on torque sources or on the hydraulic bench (sampled mode).
+struct ContinuousDrive {
+  IntegratorSpec integrator;
+};
+NNSMC_FIELDS(ContinuousDrive, integrator)
+
+struct SampledTorqueDrive {
+  int substeps = 1;  // RK4 steps per period (Plant.substeps_for, chosen in Python)
+};
+NNSMC_FIELDS(SampledTorqueDrive, substeps)
+
+struct HydraulicDrive {
+  HydraulicSpec bench;
+  int substeps = 1;  // the bench's fixed RK4 substeps, else 1 (HydraulicPlant.substeps_for)
+};
+NNSMC_FIELDS(HydraulicDrive, bench, substeps)
+
+using DriveSpec = std::variant<ContinuousDrive, SampledTorqueDrive, HydraulicDrive>;
+
 struct RunSpec {
   PlantSpec plant;
-  std::optional<HydraulicSpec> hydraulics;  // the hydraulic bench drives the joints (sampled mode)
   ControllerSpec controller;
   ReferenceSpec reference;
   Vector q0, v0;
-  bool sampled = true;
+  DriveSpec drive;
   double dt = 1e-3;  // control period [s]
   long steps = 0;    // control periods
   long every = 1;    // control periods per logged row
-  int substeps = 1;  // RK4 steps per period, sampled mode (Plant.substeps_for, chosen in Python)
-  IntegratorSpec integrator;
   std::optional<MeasurementSpec> measurement;  // the encoder model; none: the exact state
   double position_limit = 100.0, velocity_limit = 100.0, torque_limit = 1e4;
   bool adapt = true;
+  // The rigid-body terms: "generated" (every model carries its generated library) or "pinocchio".
+  std::string dynamics = "pinocchio";
 };
-NNSMC_FIELDS(RunSpec, plant, hydraulics, controller, reference, q0, v0, sampled, dt, steps, every, substeps, integrator,
-             measurement, position_limit, velocity_limit, torque_limit, adapt)
+NNSMC_FIELDS(RunSpec, plant, controller, reference, q0, v0, drive, dt, steps, every, measurement, position_limit,
+             velocity_limit, torque_limit, adapt, dynamics)
 
 struct RunOutput {
   enum Status { FINISHED = 0, LEFT_LIMITS = 1, STEP_FAILED = 2, CANCELLED = 3 };

@@ -65,25 +65,40 @@ def default_learning_rates(dt: float, n: int) -> Block:
 
 
 @dataclass(frozen=True)
+class GradientStepSpec:
+    """The step of :class:`GradientAdaptation` (``adaptation.hpp``): eta, shape (5, nv)."""
+
+    learning_rates: Vector
+
+
+@dataclass(frozen=True)
+class NormalizedStepSpec:
+    """The step of :class:`~.learning_rate.NormalizedGradientAdaptation` (``learning_rate.hpp``).
+
+    ``max_step`` and the mean square at the start of the run have shape (5, nv).
+    """
+
+    beta: float
+    epsilon: float
+    max_step: Vector
+    mean_square: Vector
+
+
+@dataclass(frozen=True)
 class AdaptationSpec:
     """The kernel record of an NNSMC adaptation law (``adaptation.hpp``, ``learning_rate.hpp``).
 
-    ``normalized`` tells the two built-in laws apart; the fields of the other law are None. The
-    dead zones cross as thresholds on ``e^2`` (``2 epsilon`` [rad^2]); the weight box ``lower``,
-    ``upper`` and the rates have shape (5, nv).
+    What the built-in laws share, and ``step``, the record of the law's own step (the closed set
+    ``AdaptationStep``). The dead zones cross as thresholds on ``e^2`` (``2 epsilon`` [rad^2]);
+    the weight box ``lower``, ``upper`` has shape (5, nv).
     """
 
-    normalized: bool
     lower: Vector
     upper: Vector
     full_gradient: bool
     gain_threshold: float
     slope_threshold: float
-    learning_rates: Vector | None
-    beta: float | None
-    epsilon: float | None
-    max_step: Vector | None
-    mean_square: Vector | None
+    step: GradientStepSpec | NormalizedStepSpec
 
 
 class AdaptationLaw(ABC):
@@ -268,17 +283,12 @@ class GradientAdaptation(AdaptationLaw):
     def kernel_spec(self) -> AdaptationSpec:
         """What the kernel's ``adaptation.hpp`` runs: the gradient law (:mod:`nnsmc_pin.boundary`)."""
         return AdaptationSpec(
-            normalized=False,
             lower=self.box.lower,
             upper=self.box.upper,
             full_gradient=self.full_gradient,
             gain_threshold=self.gain_threshold,
             slope_threshold=self.slope_threshold,
-            learning_rates=self.learning_rates,
-            beta=None,
-            epsilon=None,
-            max_step=None,
-            mean_square=None,
+            step=GradientStepSpec(learning_rates=self.learning_rates),
         )
 
     def __repr__(self) -> str:

@@ -32,6 +32,7 @@ from nnsmc_pin.controllers.adaptation import (
     SLOPE_DEAD_ZONE,
     AdaptationLaw,
     AdaptationSpec,
+    NormalizedStepSpec,
 )
 from nnsmc_pin.controllers.base import scalar_parameter
 from nnsmc_pin.controllers.gradient import DEFAULT_GRADIENT_PATH, descent_step, require_feedforward
@@ -110,17 +111,17 @@ class NormalizedGradientAdaptation(AdaptationLaw):
     def kernel_spec(self) -> AdaptationSpec:
         """What the kernel's ``learning_rate.hpp`` runs: the normalized law, its mean square included."""
         return AdaptationSpec(
-            normalized=True,
             lower=self.box.lower,
             upper=self.box.upper,
             full_gradient=self.full_gradient,
             gain_threshold=self.gain_threshold,
             slope_threshold=self.slope_threshold,
-            learning_rates=None,
-            beta=self.beta,
-            epsilon=self.epsilon,
-            max_step=self.max_step,
-            mean_square=self.mean_square,
+            step=NormalizedStepSpec(
+                beta=self.beta,
+                epsilon=self.epsilon,
+                max_step=self.max_step,
+                mean_square=self.mean_square,
+            ),
         )
 
     def __repr__(self) -> str:

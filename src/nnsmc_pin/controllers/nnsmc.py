@@ -79,8 +79,8 @@ class NNSMCState:
     """The adapted state after a kernel run.
 
     The weights (5, nv), the normalized law's mean square (5, nv; empty for the gradient law) and the
-    finite-difference sensitivity's estimate and history (:class:`SensitivitySpec`'s fields of the same
-    names).
+    finite-difference sensitivity's estimate and history (the fields of the same names of
+    :class:`~.sensitivity.FiniteDifferenceSensitivitySpec`).
     """
 
     weights: Vector
@@ -280,10 +280,10 @@ class NeuralSlidingModeController(Controller):
                 "the ModelSensitivity is built on another model than the controller's"
             )
         return NNSMCSpec(
-            self.weights.values,
-            self.offset_input,
-            kernel_spec_of(self.adaptation, "adaptation law", builtin="built in"),
-            kernel_spec_of(sensitivity, "sensitivity", builtin="built in"),
+            weights=self.weights.values,
+            offset_input=self.offset_input,
+            adaptation=kernel_spec_of(self.adaptation, "adaptation law", builtin="built in"),
+            sensitivity=kernel_spec_of(sensitivity, "sensitivity", builtin="built in"),
         )
 
     def restore_state(self, state: NNSMCState) -> None:

@@ -63,7 +63,7 @@ class PDController(Controller):
 
     def kernel_spec(self) -> PDSpec:
         """What the kernel's ``pd.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return PDSpec(self.kp, self.kd, gravity=False)
+        return PDSpec(kp=self.kp, kd=self.kd, gravity=False)
 
 
 class PDGravityController(PDController):
@@ -93,4 +93,4 @@ class PDGravityController(PDController):
 
     def kernel_spec(self) -> PDSpec:
         """What the kernel's ``pd.hpp`` runs, gravity compensation on."""
-        return PDSpec(self.kp, self.kd, gravity=True)
+        return PDSpec(kp=self.kp, kd=self.kd, gravity=True)

@@ -40,27 +40,36 @@ Vector = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class SensitivitySpec:
-    """The kernel record of a plant sensitivity (``sensitivity.hpp``).
+class ModelSensitivitySpec:
+    """The kernel record of :class:`ModelSensitivity` (``sensitivity.hpp``): ``dt^2 / 2`` [s^2]."""
 
-    ``finite_difference`` tells the two built-in estimators apart; the other's fields are None.
-    The finite-difference estimator's state (``estimate`` and the history ``q_previous``,
-    ``tau_previous``, ``tau_before``, each shape (nv,), of which ``observed`` = 0, 1 or 2 samples
-    are known) crosses with it, so a run continues where the last one ended.
+    scale: float
+
+
+@dataclass(frozen=True)
+class FiniteDifferenceSensitivitySpec:
+    """The kernel record of :class:`FiniteDifferenceSensitivity` (``sensitivity.hpp``).
+
+    Its parameters (``regularization_squared`` is ``regularization**2`` as Python computes it),
+    and its state (``estimate`` and the history ``q_previous``, ``tau_previous``, ``tau_before``,
+    each shape (nv,), of which ``observed`` = 0, 1 or 2 samples are known; a sample not yet seen
+    is None), so a run continues where the last one ended.
     """
 
-    finite_difference: bool
-    scale: float | None
-    regularization_squared: float | None
-    regularization: float | None
-    bound: float | None
-    smoothing: float | None
-    sign_only: bool | None
-    estimate: Vector | None
+    regularization_squared: float
+    regularization: float
+    bound: float
+    smoothing: float
+    sign_only: bool
+    estimate: Vector
     q_previous: Vector | None
     tau_previous: Vector | None
     tau_before: Vector | None
-    observed: int | None
+    observed: int
+
+
+SensitivitySpec = ModelSensitivitySpec | FiniteDifferenceSensitivitySpec
+"""The closed set of the built-in sensitivities' records (``sensitivity.hpp``'s variant)."""
 
 
 class PlantSensitivity(ABC):
@@ -109,9 +118,9 @@ class ModelSensitivity(PlantSensitivity):
     def __repr__(self) -> str:
         return f"ModelSensitivity(dt={self.dt})"
 
-    def kernel_spec(self) -> SensitivitySpec:
+    def kernel_spec(self) -> ModelSensitivitySpec:
         """What the kernel's ``sensitivity.hpp`` runs: the model's (:mod:`nnsmc_pin.boundary`)."""
-        return SensitivitySpec(False, self.scale, *(None,) * 10)
+        return ModelSensitivitySpec(scale=self.scale)
 
     def sensitivity(self, q: Vector) -> Vector:
         """``dt^2 / 2 diag(M^-1(q))`` [rad/(N m)]. Shape (nv,)."""
@@ -195,12 +204,10 @@ class FiniteDifferenceSensitivity(PlantSensitivity):
         """``(q_{k-1}, tau_{k-1}, tau_{k-2})`` of the last observed samples, None before them."""
         return self._q_previous, self._tau_previous, self._tau_before
 
-    def kernel_spec(self) -> SensitivitySpec:
+    def kernel_spec(self) -> FiniteDifferenceSensitivitySpec:
         """What the kernel's ``sensitivity.hpp`` runs: the estimator and its state."""
         q_previous, tau_previous, tau_before = self.history
-        return SensitivitySpec(
-            finite_difference=True,
-            scale=None,
+        return FiniteDifferenceSensitivitySpec(
             regularization_squared=self.regularization**2,
             regularization=self.regularization,
             bound=self.bound,

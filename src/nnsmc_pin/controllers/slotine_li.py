@@ -302,13 +302,13 @@ class SlotineLiController(Controller):
     def kernel_spec(self) -> SlotineLiSpec:
         """What the kernel's ``slotine_li.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
         return SlotineLiSpec(
-            self.slope,
-            self.damping,
-            self.adaptation_gain,
-            self.parameters,
-            self.min_mass,
-            self.min_eigenvalue,
-            self.dt,
+            slope=self.slope,
+            damping=self.damping,
+            adaptation_gain=self.adaptation_gain,
+            parameters=self.parameters,
+            min_mass=self.min_mass,
+            min_eigenvalue=self.min_eigenvalue,
+            dt=self.dt,
             log_masses=self.bodies == self.robot.nv,
         )
 

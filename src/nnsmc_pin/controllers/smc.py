@@ -109,4 +109,6 @@ class SlidingModeController(Controller):
 
     def kernel_spec(self) -> SMCSpec:
         """What the kernel's ``smc.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return SMCSpec(self.slope, self.robust_gain, self.switching_gain)
+        return SMCSpec(
+            slope=self.slope, robust_gain=self.robust_gain, switching_gain=self.switching_gain
+        )

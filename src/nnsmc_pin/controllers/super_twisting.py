@@ -188,7 +188,12 @@ class SuperTwistingController(Controller):
     def kernel_spec(self) -> SuperTwistingSpec:
         """What the kernel's ``super_twisting.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
         return SuperTwistingSpec(
-            self.slope, self.robust_gain, self.k1, self.k2, self.integral_term, self.dt
+            slope=self.slope,
+            robust_gain=self.robust_gain,
+            k1=self.k1,
+            k2=self.k2,
+            integral_term=self.integral_term,
+            dt=self.dt,
         )
 
     def restore_state(self, state: SuperTwistingState) -> None:

@@ -78,7 +78,7 @@ class ActuatorLimits:
 
     def kernel_spec(self) -> ActuatorSpec:
         """What the kernel's ``actuators.hpp`` applies (:mod:`nnsmc_pin.boundary`)."""
-        return ActuatorSpec(self.torque, self.rate, self.limited)
+        return ActuatorSpec(torque=self.torque, rate=self.rate, limited=self.limited)
 
     def clip(self, tau_cmd: Vector) -> Vector:
         """The deliverable torque [N m] for the command ``tau_cmd`` [N m]. Shape (nv,)."""

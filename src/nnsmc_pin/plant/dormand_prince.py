@@ -20,12 +20,13 @@ with 0.58, 2.7 and 1.9 closed-loop evaluations per 1 ms period instead of 7.2, 9
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
-from nnsmc_pin.plant.integrators import ErrorControlledIntegrator, IntegrationStats, IntegratorSpec
+from nnsmc_pin.plant.integrators import ErrorControlledIntegrator, ErrorControlSpec, IntegrationStats
 from nnsmc_pin.plant.runge_kutta import (
     DP45_C,
     DP45_E,
@@ -40,6 +41,17 @@ Vector = NDArray[np.float64]
 
 RESTARTS = ("each_instant", "at_jumps")
 """Where :class:`DormandPrince45` restarts: at every control instant, or where the closed loop jumps."""
+
+
+@dataclass(frozen=True)
+class DormandPrinceSpec:
+    """The kernel record of :class:`DormandPrince45` (``integrators.hpp``).
+
+    Its step-size control, and where it restarts (one of :data:`RESTARTS`).
+    """
+
+    control: ErrorControlSpec
+    restart: str
 
 
 class DormandPrince45(ErrorControlledIntegrator):
@@ -90,9 +102,9 @@ class DormandPrince45(ErrorControlledIntegrator):
         self.restart = restart
         self.reset()
 
-    def kernel_spec(self) -> IntegratorSpec:
+    def kernel_spec(self) -> DormandPrinceSpec:
         """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return self.error_control_spec(restart=self.restart)
+        return DormandPrinceSpec(control=self.error_control_spec(), restart=self.restart)
 
     def __repr__(self) -> str:
         return (

@@ -98,26 +98,30 @@ class Integrator(Protocol):
 
 
 @dataclass(frozen=True)
-class IntegratorSpec:
-    """The kernel record of an integrator (``integrators.hpp``, ``rosenbrock.hpp``), named by ``method``.
+class RK4Spec:
+    """The kernel record of :class:`FixedStepRK4` (``integrators.hpp``): its step [s]."""
 
-    The fields another method does not read are None.
+    step: float
+
+
+@dataclass(frozen=True)
+class ErrorControlSpec:
+    """The kernel record of the adaptive methods' step-size control (``integrators.hpp``).
+
+    The fields of :class:`ErrorControlledIntegrator`, ``atol`` as its pair ``atol_q`` [rad],
+    ``atol_v`` [rad/s], and ``first_step`` 0 for the first interval's length.
     """
 
-    method: str
-    step: float | None
-    rtol: float | None
-    atol_q: float | None
-    atol_v: float | None
-    first_step: float | None
-    min_step: float | None
-    max_step: float | None
-    safety: float | None
-    min_factor: float | None
-    max_factor: float | None
-    max_rejections: int | None
-    jacobian_every: int | None
-    restart: str | None
+    rtol: float
+    atol_q: float
+    atol_v: float
+    first_step: float
+    min_step: float
+    max_step: float
+    safety: float
+    min_factor: float
+    max_factor: float
+    max_rejections: int
 
 
 class FixedStepRK4:
@@ -179,9 +183,9 @@ class FixedStepRK4:
         stats.largest_step = max(stats.largest_step, h)
         return q, v
 
-    def kernel_spec(self) -> IntegratorSpec:
+    def kernel_spec(self) -> RK4Spec:
         """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return IntegratorSpec(self.name, self.step, *(None,) * 12)
+        return RK4Spec(step=self.step)
 
 
 class ErrorControlledIntegrator:
@@ -216,24 +220,20 @@ class ErrorControlledIntegrator:
     name: str
     """The method's name, a subclass's (``dp45``, ``ros2``)."""
 
-    def error_control_spec(
-        self, jacobian_every: int | None = None, restart: str | None = None
-    ) -> IntegratorSpec:
-        """The kernel record of this method's step-size control (a subclass names its method)."""
-        return IntegratorSpec(
-            self.name,
-            None,
-            self.rtol,
-            *self.atol,
-            self.first_step or 0.0,
-            self.min_step,
-            self.max_step,
-            self.safety,
-            self.min_factor,
-            self.max_factor,
-            self.max_rejections,
-            jacobian_every,
-            restart,
+    def error_control_spec(self) -> ErrorControlSpec:
+        """The kernel record of this method's step-size control (a subclass's record holds it)."""
+        atol_q, atol_v = self.atol
+        return ErrorControlSpec(
+            rtol=self.rtol,
+            atol_q=atol_q,
+            atol_v=atol_v,
+            first_step=self.first_step or 0.0,
+            min_step=self.min_step,
+            max_step=self.max_step,
+            safety=self.safety,
+            min_factor=self.min_factor,
+            max_factor=self.max_factor,
+            max_rejections=self.max_rejections,
         )
 
     def __init__(

@@ -128,7 +128,13 @@ class MeasurementModel:
 
     def kernel_spec(self, dt: float, steps: int, nv: int) -> MeasurementSpec:
         """What the kernel's ``measurement.hpp`` reads over ``steps`` samples of ``dt`` [s]."""
-        return MeasurementSpec(self.resolution, self.filter_factor(dt), *self.noise_tables(steps, nv))
+        position_noise, velocity_noise = self.noise_tables(steps, nv)
+        return MeasurementSpec(
+            resolution=self.resolution,
+            beta=self.filter_factor(dt),
+            position_noise=position_noise,
+            velocity_noise=velocity_noise,
+        )
 
 
 class Sensor:

@@ -170,4 +170,5 @@ class PayloadSchedule:
 
     def kernel_spec(self, dt: float, steps: int) -> PayloadChanges:
         """What the kernel's ``plant.hpp`` loads over ``steps`` periods of ``dt`` [s]."""
-        return PayloadChanges(*self.changes(dt, steps))
+        steps_changed, masses = self.changes(dt, steps)
+        return PayloadChanges(steps=steps_changed, masses=masses)

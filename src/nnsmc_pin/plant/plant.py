@@ -227,9 +227,9 @@ class Plant:
         Each part's own record (:mod:`nnsmc_pin.boundary`).
         """
         return PlantSpec(
-            self.robot,
-            self.attachment,
-            kernel_spec_of(self.payload, "the plant's", dt, steps),
-            kernel_spec_of(self.friction, "the plant's"),
-            kernel_spec_of(self.actuators, "the plant's"),
+            robot=self.robot,
+            attachment=self.attachment,
+            changes=kernel_spec_of(self.payload, "the plant's", dt, steps),
+            friction=kernel_spec_of(self.friction, "the plant's"),
+            actuators=kernel_spec_of(self.actuators, "the plant's"),
         )

@@ -36,6 +36,7 @@ benchmark and docs/guides/engines.md compare the result with Dormand-Prince's.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,8 +44,8 @@ from numpy.typing import NDArray
 from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.plant.integrators import (
     ErrorControlledIntegrator,
+    ErrorControlSpec,
     IntegrationStats,
-    IntegratorSpec,
     Vector,
 )
 from nnsmc_pin.plant.runge_kutta import Acceleration
@@ -94,6 +95,17 @@ def lu_solve(factors: tuple[Vector, NDArray[np.intp]], b: Vector) -> Vector:
     return x
 
 
+@dataclass(frozen=True)
+class Rosenbrock2Spec:
+    """The kernel record of :class:`Rosenbrock2` (``rosenbrock.hpp``).
+
+    Its step-size control, and the control periods between two Jacobian refreshes.
+    """
+
+    control: ErrorControlSpec
+    jacobian_every: int
+
+
 class Rosenbrock2(ErrorControlledIntegrator):
     """ROS2 with error control and a finite-difference Jacobian; see the module docstring.
 
@@ -130,9 +142,9 @@ class Rosenbrock2(ErrorControlledIntegrator):
         )
         self.reset()
 
-    def kernel_spec(self) -> IntegratorSpec:
+    def kernel_spec(self) -> Rosenbrock2Spec:
         """What the kernel's ``rosenbrock.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return self.error_control_spec(self.jacobian_every)
+        return Rosenbrock2Spec(control=self.error_control_spec(), jacobian_every=self.jacobian_every)
 
     def __repr__(self) -> str:
         return (

@@ -48,12 +48,12 @@ from nnsmc_pin.exceptions import (
     SimulationDivergedError,
 )
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.dormand_prince import DormandPrince45, DormandPrinceSpec
 from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
-from nnsmc_pin.plant.integrators import IntegrationStats, IntegratorSpec
+from nnsmc_pin.plant.integrators import IntegrationStats, RK4Spec
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
-from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2, Rosenbrock2Spec
 from nnsmc_pin.simulation import generated_dynamics
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
@@ -94,26 +94,63 @@ class ControllerSpec:
 
 
 @dataclass(frozen=True)
+class ContinuousDrive:
+    """The continuous mode's drive (``simulator.hpp``): the law inside the integrator."""
+
+    integrator: DormandPrinceSpec | RK4Spec | Rosenbrock2Spec
+
+
+@dataclass(frozen=True)
+class SampledTorqueDrive:
+    """The sampled mode on torque sources (``simulator.hpp``): RK4 steps per control period."""
+
+    substeps: int
+
+
+@dataclass(frozen=True)
+class HydraulicDrive:
+    """The sampled mode on the hydraulic bench (``simulator.hpp``), its fixed RK4 substeps or 1."""
+
+    bench: HydraulicSpec
+    substeps: int
+
+
+@dataclass(frozen=True)
 class RunSpec:
-    """The kernel record of one run (``simulator.hpp``): every part's record, and the timing."""
+    """The kernel record of one run (``simulator.hpp``): every part's record, and the timing.
+
+    ``drive`` is one of the closed set of drives; ``dynamics`` (``"generated"`` or
+    ``"pinocchio"``) the rigid-body terms every model of the run evaluates by.
+    """
 
     plant: PlantSpec
-    hydraulics: HydraulicSpec | None
     controller: ControllerSpec
     reference: Any
     q0: Vector
     v0: Vector
-    sampled: bool
+    drive: ContinuousDrive | SampledTorqueDrive | HydraulicDrive
     dt: float
     steps: int
     every: int
-    substeps: int
-    integrator: IntegratorSpec | None
     measurement: MeasurementSpec | None
     position_limit: float
     velocity_limit: float
     torque_limit: float
     adapt: bool
+    dynamics: str
+
+
+@dataclass(frozen=True)
+class PreparedRun:
+    """A run the kernel can execute: its record built once (:func:`prepare`), and its struct.
+
+    Not a kernel record: what the engine choice hands to :func:`run_many`, so that no part is
+    asked for its record twice.
+    """
+
+    spec: SimulationSpec
+    record: RunSpec
+    native: Any
 
 
 _MODELS: weakref.WeakKeyDictionary[RobotModel, dict[str, Any]] = weakref.WeakKeyDictionary()
@@ -147,14 +184,30 @@ def unsupported(spec: SimulationSpec) -> str | None:
 
     Decided from what the run contains: every part must have a kernel twin declared by its own
     class, and every record field a struct field of the same name (:mod:`nnsmc_pin.boundary`).
+    This builds the run's record to find out; an engine choice uses :func:`prepare` instead, which
+    keeps it for the run.
     """
     if _IMPORT_ERROR is not None:
         return _IMPORT_ERROR
     try:
-        to_kernel(kernel_run(spec), _core, _kernel_value)
+        prepare(spec)
     except KernelUnsupported as e:
         return str(e)
     return None
+
+
+def prepare(spec: SimulationSpec) -> PreparedRun:
+    """The kernel's record of ``spec`` and its struct, each built once, for :func:`run_many`.
+
+    Raises:
+        KernelUnsupported: A part without a kernel twin or a field the kernel lacks (named), or
+            the kernel does not import.
+        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
+    """
+    if _IMPORT_ERROR is not None:
+        raise KernelUnsupported(_IMPORT_ERROR)
+    record = kernel_run(spec)
+    return PreparedRun(spec, record, to_kernel(record, _core, _ModelParser(record.dynamics)))
 
 
 def run(spec: SimulationSpec, progress: Callable[[float], None] | None = None) -> SimulationResult:
@@ -173,7 +226,7 @@ def run(spec: SimulationSpec, progress: Callable[[float], None] | None = None) -
 
 
 def run_many(
-    specs: Sequence[SimulationSpec],
+    specs: Sequence[SimulationSpec | PreparedRun],
     threads: int | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> list[SimulationResult | SimulationDivergedError]:
@@ -184,7 +237,8 @@ def run_many(
     stop at their next check, a few milliseconds of work later, and the interrupt propagates.
 
     Args:
-        specs: The runs; each controller object must appear in one run only.
+        specs: The runs, each resolved or prepared (:func:`prepare`, whose record is then not
+            built again); each controller object must appear in one run only.
         threads: Worker threads; all cores by default.
         progress: Called with the completed fraction of all the runs' control periods, in
             [0, 1], every :data:`POLL_PERIOD` while they run.
@@ -196,16 +250,19 @@ def run_many(
     """
     if _IMPORT_ERROR is not None:
         raise ConfigurationError(f"The native engine cannot run this simulation: {_IMPORT_ERROR}.")
-    require_own_controllers(specs)
+    runs = [item.spec if isinstance(item, PreparedRun) else item for item in specs]
+    require_own_controllers(runs)
     count = (os.cpu_count() or 1) if threads is None else threads
     check_scalar(count, "threads", integer=True, minimum=1, alternative="or None for all cores")
     results: list[SimulationResult | SimulationDivergedError] = []
-    total = max(sum(spec.timing.steps for spec in specs), 1)
+    total = max(sum(spec.timing.steps for spec in runs), 1)
     done = 0
     for first in range(0, len(specs), BATCH):
-        chunk = specs[first : first + BATCH]
-        dynamics = [run_dynamics(spec) for spec in chunk]
-        natives = [_native_run(spec, used) for spec, used in zip(chunk, dynamics)]
+        chunk = [
+            item if isinstance(item, PreparedRun) else _prepared(item)
+            for item in specs[first : first + BATCH]
+        ]
+        natives = [prepared.native for prepared in chunk]
 
         def report(periods: int, done: int = done) -> None:
             if progress is not None:
@@ -218,13 +275,14 @@ def run_many(
                 f"The native engine refused the run specification: {e}. Run it with "
                 "engine='python' to see which value is wrong, and report the case."
             ) from e
-        done += sum(spec.timing.steps for spec in chunk)
+        done += sum(prepared.spec.timing.steps for prepared in chunk)
         if progress is not None:
             progress(done / total)
         del natives
         while outputs:  # the C++ logs are freed as their copies are made
-            index = len(results) - first
-            results.append(_finish(chunk[index], outputs.pop(0), dynamics[index]))
+            prepared = chunk[len(results) - first]
+            results.append(_finish(prepared.spec, outputs.pop(0), prepared.record.dynamics))
+        del chunk
     return results
 
 
@@ -359,44 +417,54 @@ def floor(plant: RobotModel, nominal: RobotModel, evaluations: int, dynamics: st
 
 
 def kernel_run(spec: SimulationSpec) -> RunSpec:
-    """The kernel record of ``spec``: each part's own record, and the timing.
+    """The kernel record of ``spec``: each part's own record, the drive, the timing and the dynamics.
 
     In the sampled mode the plant is started here, as :func:`~.python_engine.run_python` starts it,
     so the kernel gets the start state and the substeps the Python side computes (the one rule).
+    The dynamics (:func:`run_dynamics`) are decided last, once every part has its record.
 
     Raises:
         KernelUnsupported: A part without a kernel twin (:func:`~nnsmc_pin.boundary.kernel_spec_of`).
+        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
     """
     timing, plant, controller = spec.timing, spec.plant, spec.controller
-    sampled = timing.mode == "sampled"
-    substeps = 1
     plant_spec = kernel_spec_of(plant, "the plant's", timing.dt, timing.steps)
-    if sampled:
+    drive: ContinuousDrive | SampledTorqueDrive | HydraulicDrive
+    if timing.mode == "sampled":
         plant.load_payload(float(plant_spec.changes.masses[0]))
         plant.start(spec.q0, spec.v0)
         substeps = plant.substeps_for(timing.dt, timing.substeps)
+        if isinstance(plant, HydraulicPlant):
+            drive = HydraulicDrive(bench=plant.kernel_bench(), substeps=substeps)
+        else:
+            drive = SampledTorqueDrive(substeps=substeps)
+    else:
+        if spec.integrator is None:
+            raise KernelUnsupported("a continuous run without an integrator")
+        drive = ContinuousDrive(integrator=kernel_spec_of(spec.integrator, "integrator"))
+    law = kernel_spec_of(controller, "controller", builtin="a built-in controller")
+    reference = kernel_spec_of(spec.reference, "reference", builtin="built in")
+    measurement = (
+        None
+        if spec.measurement is None
+        else kernel_spec_of(spec.measurement, "measurement model", timing.dt, timing.steps, plant.nv)
+    )
     return RunSpec(
         plant=plant_spec,
-        hydraulics=plant.kernel_bench() if isinstance(plant, HydraulicPlant) else None,
-        controller=ControllerSpec(
-            controller.robot, kernel_spec_of(controller, "controller", builtin="a built-in controller")
-        ),
-        reference=kernel_spec_of(spec.reference, "reference", builtin="built in"),
+        controller=ControllerSpec(nominal=controller.robot, law=law),
+        reference=reference,
         q0=spec.q0,
         v0=spec.v0,
-        sampled=sampled,
+        drive=drive,
         dt=timing.dt,
         steps=timing.steps,
         every=timing.every,
-        substeps=substeps,
-        integrator=None if spec.integrator is None else kernel_spec_of(spec.integrator, "integrator"),
-        measurement=None
-        if spec.measurement is None
-        else kernel_spec_of(spec.measurement, "measurement model", timing.dt, timing.steps, plant.nv),
+        measurement=measurement,
         position_limit=spec.limits.position,
         velocity_limit=spec.limits.velocity,
         torque_limit=spec.limits.torque,
         adapt=spec.adapt,
+        dynamics=run_dynamics(spec),
     )
 
 
@@ -414,12 +482,10 @@ def native_reference(reference: object) -> Any:
         ) from e
 
 
-def _native_run(spec: SimulationSpec, dynamics: str) -> Any:
-    def kernel_value(value: object) -> Any:
-        return _kernel_value(value, dynamics)
-
+def _prepared(spec: SimulationSpec) -> PreparedRun:
+    """:func:`prepare`, its refusal in the words of an engine asked for by name."""
     try:
-        return to_kernel(kernel_run(spec), _core, kernel_value)
+        return prepare(spec)
     except KernelUnsupported as e:
         raise KernelUnsupported(
             f"The native engine cannot run this simulation: {e}. Use engine='python' (or 'auto', "
@@ -427,11 +493,16 @@ def _native_run(spec: SimulationSpec, dynamics: str) -> Any:
         ) from e
 
 
-def _kernel_value(value: object, dynamics: str = "pinocchio") -> Any:
-    """The kernel's form of a non-record value of a record: a model is parsed once."""
-    if isinstance(value, RobotModel):
-        return native_model(value, dynamics)
-    raise KernelUnsupported(f"the kernel cannot take a {type(value).__name__}")
+class _ModelParser:
+    """The kernel's form of a record's non-record values: a model parsed once per dynamics."""
+
+    def __init__(self, dynamics: str):
+        self.dynamics = dynamics
+
+    def __call__(self, value: object) -> Any:
+        if isinstance(value, RobotModel):
+            return native_model(value, self.dynamics)
+        raise KernelUnsupported(f"the kernel cannot take a {type(value).__name__}")
 
 
 def _gains(names: list[str], table: Vector) -> dict[str, Vector]:

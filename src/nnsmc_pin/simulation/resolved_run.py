@@ -88,7 +88,7 @@ def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
             f"Scenario {scenario.name!r} gives friction for {scenario.viscous_friction.shape[0]} "
             f"joints, but robot {robot.name!r} has {robot.nv}."
         )
-    friction = JointFriction(scenario.viscous_friction, scenario.coulomb_friction)
+    friction = JointFriction(viscous=scenario.viscous_friction, coulomb=scenario.coulomb_friction)
     if scenario.hydraulics is not None:
         return HydraulicPlant(robot, scenario.hydraulics, scenario.payload, friction)
     actuators = ActuatorLimits.of(robot, scenario.torque_limit, scenario.rate_limit)

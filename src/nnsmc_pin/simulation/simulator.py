@@ -1,21 +1,25 @@
 """Running a controller on a scenario: the entry points, and the choice of engine.
 
 :func:`simulate` resolves a scenario and its overrides into a :class:`~.resolved_run.SimulationSpec` and
-:func:`execute` runs it on the engine :func:`choose_engine` picks: the compiled kernel
+:func:`execute` runs it on the engine :func:`plan` picks: the compiled kernel
 (:mod:`.native`) when it implements every part of the run, else the Python loop
 (:func:`~.python_engine.run_python`, the specification; its module describes the two modes and
-the divergence checks). :func:`execute_many` runs a batch.
+the divergence checks). :func:`execute_many` runs a batch. The choice builds the kernel's record
+of the run once and hands it to the run; ``engine="auto"`` says in one warning line when and why
+it runs Python.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
+from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported, SimulationDivergedError
 from nnsmc_pin.plant.integrators import Integrator
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.plant import Plant
@@ -129,13 +133,17 @@ def execute(
         ConfigurationError: Unknown engine, or ``"native"`` for a run the kernel does not support.
         SimulationDivergedError: As :func:`simulate`.
     """
-    if choose_engine(spec, engine) == "python":
+    choice = plan(spec, engine)
+    if choice.prepared is None:
         return run_python(spec, progress)
-    return native.run(spec, progress)
+    result = native.run_many([choice.prepared], threads=1, progress=progress)[0]
+    if isinstance(result, SimulationDivergedError):
+        raise result
+    return result
 
 
 def execute_many(
-    specs: Sequence[SimulationSpec],
+    specs: Sequence[SimulationSpec | EngineChoice],
     engine: str = "auto",
     threads: int | None = None,
     progress: Callable[[float], None] | None = None,
@@ -145,16 +153,19 @@ def execute_many(
     The runs the chosen engine puts on the kernel go through one native batch call on ``threads``
     threads (all cores by default), each in its own workspace; the others run one by one on the
     Python engine. Either way each result is the one :func:`execute` gives for that run alone.
-    ``progress`` is called with the completed fraction of all the runs' control periods.
+    ``progress`` is called with the completed fraction of all the runs' control periods. A run
+    may come as the :class:`EngineChoice` that :func:`plan` made for it (``engine`` then does not
+    apply to it), so that its record is not built again.
 
     Raises:
         ConfigurationError: As :func:`choose_engine`, or a controller shared between runs.
     """
-    native.require_own_controllers(specs)
-    engines = [choose_engine(spec, engine) for spec in specs]
+    runs = [item.spec if isinstance(item, EngineChoice) else item for item in specs]
+    native.require_own_controllers(runs)
+    choices = [item if isinstance(item, EngineChoice) else plan(item, engine) for item in specs]
     outcomes: list[SimulationResult | SimulationDivergedError | None] = [None] * len(specs)
-    chosen = [index for index, name in enumerate(engines) if name == "native"]
-    steps = [spec.timing.steps for spec in specs]
+    chosen = [index for index, choice in enumerate(choices) if choice.prepared is not None]
+    steps = [spec.timing.steps for spec in runs]
     total = max(sum(steps), 1)
 
     def share(start: int, periods: int) -> Callable[[float], None] | None:
@@ -164,13 +175,15 @@ def execute_many(
 
     done = sum(steps[i] for i in chosen)
     if chosen:
-        batch = native.run_many([specs[i] for i in chosen], threads, share(0, done))
+        prepared = [choices[i].prepared for i in chosen]
+        batch = native.run_many([p for p in prepared if p is not None], threads, share(0, done))
         for index, outcome in zip(chosen, batch):
             outcomes[index] = outcome
-    for index, name in enumerate(engines):
-        if name == "python":
+            choices[index] = EngineChoice(runs[index], "native", None)  # its struct is freed
+    for index, choice in enumerate(choices):
+        if choice.engine == "python":
             try:
-                outcomes[index] = run_python(specs[index], share(done, steps[index]))
+                outcomes[index] = run_python(runs[index], share(done, steps[index]))
             except SimulationDivergedError as e:
                 outcomes[index] = e
             done += steps[index]
@@ -179,30 +192,74 @@ def execute_many(
     return outcomes  # type: ignore[return-value]
 
 
-def choose_engine(spec: SimulationSpec, engine: str) -> str:
-    """``"native"`` or ``"python"``: the engine that runs ``spec`` when ``engine`` is asked for.
+@dataclass(frozen=True)
+class EngineChoice:
+    """The engine :func:`plan` chose for a run, with the kernel's record when it is the kernel.
+
+    Attributes:
+        spec: The run.
+        engine: ``"native"`` or ``"python"``.
+        prepared: The run's kernel record and struct, built once (:func:`.native.prepare`), when
+            the kernel runs it; None for the Python engine.
+    """
+
+    spec: SimulationSpec
+    engine: str
+    prepared: native.PreparedRun | None
+
+
+_FALLBACKS: set[str] = set()
+"""The reasons ``engine="auto"`` ran the Python engine for, each warned once."""
+
+
+def plan(spec: SimulationSpec, engine: str) -> EngineChoice:
+    """The engine that runs ``spec`` when ``engine`` is asked for, and the kernel's record for it.
+
+    The record is built here once and handed to the run. ``"auto"`` runs the Python engine where
+    the kernel does not support a part, and says so in one line, a :class:`RuntimeWarning` once per
+    reason.
 
     Raises:
         ConfigurationError: Unknown engine, ``"native"`` for a run the kernel does not support
             (the message names what is unsupported), or ``dynamics="generated"`` for a run that
             the Python engine would run.
+        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
     """
     if engine not in ENGINES:
         raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
-    reason = "engine='python' was asked for" if engine == "python" else native.unsupported(spec)
-    if reason is None:
-        return "native"
+    reason = "engine='python' was asked for"
+    if engine != "python":
+        try:
+            return EngineChoice(spec, "native", native.prepare(spec))
+        except KernelUnsupported as e:
+            reason = str(e)
     if spec.dynamics == "generated":
         raise ConfigurationError(
             f"dynamics='generated' runs on the native engine only, and {reason}; use "
             "dynamics='pinocchio' (the Python engine calls Pinocchio's algorithms)."
         )
-    if engine == "python":
-        return "python"
     if engine == "native":
         raise ConfigurationError(
             f"The native engine cannot run this simulation: {reason}. Use engine='python' (or "
             "'auto', which falls back to it)."
         )
-    native.warn_unavailable()
-    return "python"
+    if engine == "auto":
+        if not native.available():
+            native.warn_unavailable()
+        elif reason not in _FALLBACKS:
+            _FALLBACKS.add(reason)
+            warnings.warn(
+                f"engine='auto' runs the Python engine: {reason}.", RuntimeWarning, stacklevel=3
+            )
+    return EngineChoice(spec, "python", None)
+
+
+def choose_engine(spec: SimulationSpec, engine: str) -> str:
+    """``"native"`` or ``"python"``: the engine that runs ``spec`` when ``engine`` is asked for.
+
+    A query: the record it builds is not kept (:func:`plan` keeps it for the run).
+
+    Raises:
+        ConfigurationError: As :func:`plan`.
+    """
+    return plan(spec, engine).engine

@@ -136,8 +136,8 @@ def compare_sensitivities(
     noise_std = check_scalar(noise_std, "noise_std", minimum=0.0, unit="rad")
     probe = check_scalar(probe, "probe", positive=True, unit="N m")
     friction = JointFriction(
-        gain_vector(viscous_friction, "viscous_friction", n, allow_zero=True),
-        gain_vector(coulomb_friction, "coulomb_friction", n, allow_zero=True),
+        viscous=gain_vector(viscous_friction, "viscous_friction", n, allow_zero=True),
+        coulomb=gain_vector(coulomb_friction, "coulomb_friction", n, allow_zero=True),
     )
     true_plant = Plant(plant or robot, friction=friction)
     if estimators is None:

@@ -23,7 +23,7 @@ from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation.resolved_run import SimulationSpec, build_plant, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
-from nnsmc_pin.simulation.simulator import choose_engine, execute, execute_many
+from nnsmc_pin.simulation.simulator import EngineChoice, execute, execute_many, plan
 from nnsmc_pin.studies.experiment import with_nominal
 from nnsmc_pin.sweep.definition import SweepSpec
 from nnsmc_pin.sweep.record import RunRecord
@@ -118,13 +118,11 @@ def execute_chunk(
     """
     start = time.perf_counter()
     records: dict[int, RunRecord] = {}
-    resolved: dict[int, SimulationSpec] = {}
+    resolved: dict[int, EngineChoice] = {}
     for index, run in enumerate(runs):
         try:
-            resolved[index] = build_run(spec, run).resolve()
-            choose_engine(resolved[index], engine)
+            resolved[index] = plan(build_run(spec, run).resolve(), engine)  # the record, once
         except Exception as e:  # noqa: BLE001 - as in execute_run
-            resolved.pop(index, None)
             records[index] = _failed_record(run, e, time.perf_counter() - start)
     try:
         outcomes = execute_many(list(resolved.values()), engine, threads)

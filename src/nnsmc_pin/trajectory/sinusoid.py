@@ -112,7 +112,12 @@ class SinusoidalReference:
     def kernel_spec(self) -> SinusoidSpec:
         """What the kernel samples (:mod:`nnsmc_pin.boundary`), with this side's floats."""
         return SinusoidSpec(
-            self.offset, self.amplitude, self.omega, self.phase, self.speed, self.curvature
+            offset=self.offset,
+            amplitude=self.amplitude,
+            omega=self.omega,
+            phase=self.phase,
+            speed=self.speed,
+            curvature=self.curvature,
         )
 
 

@@ -273,11 +273,11 @@ class SplineReference:
     def kernel_spec(self) -> PiecewisePolynomialSpec:
         """What the kernel samples: the tables (k, count, n) as (k count, n)."""
         return PiecewisePolynomialSpec(
-            self.breaks,
-            self.coefficients.reshape(-1, self.dof),
-            self.velocity_coefficients.reshape(-1, self.dof),
-            self.acceleration_coefficients.reshape(-1, self.dof),
-            self.degree,
+            breaks=self.breaks,
+            coefficients=self.coefficients.reshape(-1, self.dof),
+            velocity=self.velocity_coefficients.reshape(-1, self.dof),
+            acceleration=self.acceleration_coefficients.reshape(-1, self.dof),
+            degree=self.degree,
         )
 
 

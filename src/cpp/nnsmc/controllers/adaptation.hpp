@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <variant>
 
 #include "../adaptation.hpp"
 #include "learning_rate.hpp"
@@ -54,9 +55,11 @@ class Adaptation {
  public:
   explicit Adaptation(const AdaptationSpec& spec, int n)
       : spec_(spec),
+        gradient_(std::get_if<GradientStepSpec>(&spec.step)),
+        normalized_(std::get_if<NormalizedStepSpec>(&spec.step)),
         gain_threshold_(spec.gain_threshold),
-        slope_threshold_(spec.slope_threshold),
-        mean_square_(spec.mean_square) {
+        slope_threshold_(spec.slope_threshold) {
+    if (normalized_) mean_square_ = normalized_->mean_square;
     if (mean_square_.rows() != 5 || mean_square_.cols() != n) mean_square_ = RowMatrix::Zero(5, n);
   }
 
@@ -77,11 +80,11 @@ class Adaptation {
       double direction[5];
       descent_direction(W, i, e[i], edot[i], sensitivity[i], offset_input, spec_.full_gradient,
                         spec_.full_gradient ? f[i] : 0.0, slope_active, gain_active, direction);
-      if (spec_.normalized) {
-        normalized_step(W, mean_square_, i, direction, slope_active, gain_active, spec_.beta,
-                        spec_.epsilon, spec_.max_step);
+      if (normalized_) {
+        normalized_step(W, mean_square_, i, direction, slope_active, gain_active, normalized_->beta,
+                        normalized_->epsilon, normalized_->max_step);
       } else {
-        for (int r = 0; r < 5; ++r) W(r, i) += direction[r] * spec_.learning_rates(r, i);
+        for (int r = 0; r < 5; ++r) W(r, i) += direction[r] * gradient_->learning_rates(r, i);
       }
     }
     W = W.cwiseMax(spec_.lower).cwiseMin(spec_.upper);  // WeightBox.project
@@ -92,6 +95,8 @@ class Adaptation {
 
  private:
   const AdaptationSpec& spec_;
+  const GradientStepSpec* gradient_;  // one of the two is set: the law's step
+  const NormalizedStepSpec* normalized_;
   double gain_threshold_, slope_threshold_;  // [rad^2], on e^2
   RowMatrix mean_square_;
 };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <variant>
 
 #include "../model/dynamics.hpp"
 #include "../sensitivity.hpp"
@@ -13,15 +14,18 @@ namespace nnsmc {
 class Sensitivity {
  public:
   Sensitivity(const SensitivitySpec& spec, ModelHandle nominal)
-      : spec_(spec),
+      : model_(std::get_if<ModelSensitivitySpec>(&spec)),
+        fd_(std::get_if<FiniteDifferenceSensitivitySpec>(&spec)),
         robot_(std::move(nominal)),
         dynamics_(*robot_),
-        estimate_(spec.estimate),
-        q_previous_(spec.q_previous),
-        tau_previous_(spec.tau_previous),
-        tau_before_(spec.tau_before),
-        observed_(spec.observed) {
+        observed_(fd_ ? fd_->observed : 0) {
     const int n = robot_->nv();
+    if (fd_) {
+      estimate_ = fd_->estimate;
+      q_previous_ = fd_->q_previous;
+      tau_previous_ = fd_->tau_previous;
+      tau_before_ = fd_->tau_before;
+    }
     if (estimate_.size() != n) estimate_ = Vector::Zero(n);
     if (q_previous_.size() != n) q_previous_ = Vector::Zero(n);
     if (tau_previous_.size() != n) tau_previous_ = Vector::Zero(n);
@@ -30,28 +34,29 @@ class Sensitivity {
 
   // dq_{k+1,i}/dtau_{k,i} [rad/(N m)] at measured q.
   void sensitivity(const Vector& q, Vector& out) {
-    if (spec_.finite_difference) {
+    if (fd_) {
       out = estimate_;
     } else {
-      out = spec_.scale * dynamics_.minverse(q).diagonal();
+      out = model_->scale * dynamics_.minverse(q).diagonal();
     }
   }
 
   // Record the measured q [rad] and the torque tau [N m] applied from now on.
   void observe(const Vector& q, const Vector& tau) {
-    if (!spec_.finite_difference) return;
+    if (!fd_) return;
+    const FiniteDifferenceSensitivitySpec& spec = *fd_;
     if (observed_ >= 2) {
       for (Eigen::Index i = 0; i < q.size(); ++i) {
         const double dq = q[i] - q_previous_[i];
         const double dtau = tau_previous_[i] - tau_before_[i];
         double ratio;
-        if (spec_.sign_only)
-          ratio = std::abs(dtau) > spec_.regularization ? spec_.bound * sign(dq * dtau) : 0.0;
+        if (spec.sign_only)
+          ratio = std::abs(dtau) > spec.regularization ? spec.bound * sign(dq * dtau) : 0.0;
         else
-          ratio = dq * dtau / (dtau * dtau + spec_.regularization_squared);
+          ratio = dq * dtau / (dtau * dtau + spec.regularization_squared);
         if (!std::isfinite(ratio)) ratio = 0.0;
-        ratio = std::min(std::max(ratio, 0.0), spec_.bound);
-        estimate_[i] += spec_.smoothing * (ratio - estimate_[i]);
+        ratio = std::min(std::max(ratio, 0.0), spec.bound);
+        estimate_[i] += spec.smoothing * (ratio - estimate_[i]);
       }
     }
     q_previous_ = q;
@@ -71,7 +76,8 @@ class Sensitivity {
   }
 
  private:
-  const SensitivitySpec& spec_;
+  const ModelSensitivitySpec* model_;  // one of the two is set: the run's alternative
+  const FiniteDifferenceSensitivitySpec* fd_;
   ModelHandle robot_;
   Dynamics dynamics_;
   Vector estimate_, q_previous_, tau_previous_, tau_before_;

@@ -6,11 +6,12 @@
 
 namespace nnsmc {
 
-// The modes, as their index in INNER_LOOP_MODES of plant/hydraulics/parameters.py.
-enum InnerLoopMode : int { kTorqueLoop = 0, kDirect = 1, kValve = 2 };
+// The closed set of the modes, named as inner_loop.InnerLoopMode's members (the copier matches them
+// by name): the torque loop, the direct mode, the valve mode.
+enum class InnerLoopMode : int { TORQUE = 0, DIRECT = 1, VALVE = 2 };
 
 struct InnerLoopSpec {
-  int mode = kTorqueLoop;         // an InnerLoopMode
+  InnerLoopMode mode = InnerLoopMode::TORQUE;
   double force_bandwidth = 0.0;   // omega_f [rad/s] of the torque loop
   bool flow_feedforward = false;  // the valve mode's flow-linearizing feed-forward
   double rate = 0.0;              // the torque loop's sampling rate [Hz]; 0: continuous

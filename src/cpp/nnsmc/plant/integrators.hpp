@@ -17,17 +17,10 @@ namespace nnsmc {
 // accel(t, q, v, a): a = qddot [rad/s^2] at time t [s] and state (q, v).
 using Accel = function_ref<void(double, const Vector&, const Vector&, Vector&)>;
 
-inline IntegratorSpec::Method integration_method(const IntegratorSpec& spec) {
-  if (spec.method == "dp45") return IntegratorSpec::DP45;
-  if (spec.method == "rk4") return IntegratorSpec::RK4;
-  if (spec.method == "ros2") return IntegratorSpec::ROS2;
-  throw std::invalid_argument("unknown integration method " + spec.method + " (dp45, rk4 or ros2)");
-}
-
 // The error-per-step control of the adaptive methods (DP45 and ROS2), twin of
 // integrators.ErrorControlledIntegrator: `exponent` is -1 / (order of the error estimate + 1).
 struct StepControl {
-  const IntegratorSpec& spec;
+  const ErrorControlSpec& spec;
   double exponent;
 
   // The step to try with `remaining` [s] left to the control instant; true if it ends there.
@@ -94,7 +87,7 @@ struct RK4 {
 // RK4 with a fixed step that divides the control period (integrators.FixedStepRK4).
 class FixedStepRK4 {
  public:
-  FixedStepRK4(const IntegratorSpec& spec, int n) : spec_(spec), rk4_(n) {}
+  FixedStepRK4(const RK4Spec& spec, int n) : spec_(spec), rk4_(n) {}
 
   IntegrationStats stats;
 
@@ -111,7 +104,7 @@ class FixedStepRK4 {
   }
 
  private:
-  const IntegratorSpec& spec_;
+  const RK4Spec& spec_;
   RK4 rk4_;
 };
 
@@ -135,15 +128,15 @@ struct DP45Tableau {
 
 class DormandPrince45 {
  public:
-  DormandPrince45(const IntegratorSpec& spec, int n)
-      : spec_(spec), n_(n), stages_(7, 2 * n), dense_(5, 2 * n), y_(2 * n), y_i_(2 * n), scale_(2 * n),
+  DormandPrince45(const DormandPrinceSpec& spec, int n)
+      : spec_(spec.control), n_(n), stages_(7, 2 * n), dense_(5, 2 * n), y_(2 * n), y_i_(2 * n), scale_(2 * n),
         ratio_(2 * n), q_(n), v_(n), a_(n), atol_(2 * n) {
     if (spec.restart != "each_instant" && spec.restart != "at_jumps")
       throw std::invalid_argument("unknown DP45 restart " + spec.restart + " (each_instant or at_jumps)");
     at_jumps_ = spec.restart == "at_jumps";
-    atol_.head(n).setConstant(spec.atol_q);
-    atol_.tail(n).setConstant(spec.atol_v);
-    h_ = spec.first_step;
+    atol_.head(n).setConstant(spec_.atol_q);
+    atol_.tail(n).setConstant(spec_.atol_v);
+    h_ = spec_.first_step;
   }
 
   IntegrationStats stats;
@@ -256,7 +249,7 @@ class DormandPrince45 {
              theta * (dense_(1, j) + rest * (dense_(2, j) + theta * (dense_(3, j) + rest * dense_(4, j))));
   }
 
-  const IntegratorSpec& spec_;
+  const ErrorControlSpec& spec_;
   StepControl control_{spec_, -0.2};
   int n_;
   bool at_jumps_ = false, started_ = false;

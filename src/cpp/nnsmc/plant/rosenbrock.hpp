@@ -49,13 +49,13 @@ class Rosenbrock2 {
  public:
   static inline const double gamma = 1.0 + 1.0 / std::sqrt(2.0);  // as Python's ROS2_GAMMA
 
-  Rosenbrock2(const IntegratorSpec& spec, int n)
-      : spec_(spec), n_(n), jacobian_(Matrix::Zero(2 * n, 2 * n)), lu_(2 * n, 2 * n), pivots_(2 * n), y_(2 * n), f0_(2 * n), k1_(2 * n),
+  Rosenbrock2(const Rosenbrock2Spec& spec, int n)
+      : spec_(spec.control), jacobian_every_(spec.jacobian_every), n_(n), jacobian_(Matrix::Zero(2 * n, 2 * n)), lu_(2 * n, 2 * n), pivots_(2 * n), y_(2 * n), f0_(2 * n), k1_(2 * n),
         k2_(2 * n), y1_(2 * n), f1_(2 * n), y_new_(2 * n), ratio_(2 * n), atol_(2 * n), y_j_(2 * n),
         sign_(n), a_(n), q_(n), v_(n), base_(n) {
-    atol_.head(n).setConstant(spec.atol_q);
-    atol_.tail(n).setConstant(spec.atol_v);
-    h_ = spec.first_step;
+    atol_.head(n).setConstant(spec_.atol_q);
+    atol_.tail(n).setConstant(spec_.atol_v);
+    h_ = spec_.first_step;
   }
 
   IntegrationStats stats;
@@ -66,7 +66,7 @@ class Rosenbrock2 {
     y_ << q, v;
     f0_ << v, a;
     ++stats.restarts;
-    if (!has_jacobian_ || age_ >= spec_.jacobian_every || payload != payload_) {
+    if (!has_jacobian_ || age_ >= jacobian_every_ || payload != payload_) {
       refresh(accel, t, a);
       payload_ = payload;
     }
@@ -160,7 +160,8 @@ class Rosenbrock2 {
     factored_ = true;
   }
 
-  const IntegratorSpec& spec_;
+  const ErrorControlSpec& spec_;
+  int jacobian_every_;
   StepControl control_{spec_, -0.5};
   int n_;
   Matrix jacobian_;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -43,12 +45,21 @@ inline void check_spec(const RunSpec& spec) {
     throw std::invalid_argument("joint friction: one viscous and one Coulomb coefficient per joint");
   if (plant.actuators.torque.size() != n || (plant.actuators.rate.size() && plant.actuators.rate.size() != n))
     throw std::invalid_argument("actuator limits: one per joint");
-  if (spec.steps < 1 || spec.every < 1 || spec.substeps < 1 || !(spec.dt > 0.0))
-    throw std::invalid_argument("run specification: steps, every, substeps and dt must be positive");
-  if (spec.hydraulics) {
-    const HydraulicSpec& h = *spec.hydraulics;
+  if (spec.steps < 1 || spec.every < 1 || !(spec.dt > 0.0))
+    throw std::invalid_argument("run specification: steps, every and dt must be positive");
+  if (spec.dynamics != "generated" && spec.dynamics != "pinocchio")
+    throw std::invalid_argument("run specification: dynamics must be \"generated\" or \"pinocchio\", not \"" +
+                                spec.dynamics + "\"");
+  const bool generated = spec.dynamics == "generated";
+  if ((spec.controller.nominal->generated != nullptr) != generated || (plant.robot->generated != nullptr) != generated)
+    throw std::invalid_argument("run specification: dynamics is \"" + spec.dynamics +
+                                "\", but a model evaluates by the other dynamics");
+  if (const SampledTorqueDrive* torque = std::get_if<SampledTorqueDrive>(&spec.drive))
+    if (torque->substeps < 1) throw std::invalid_argument("run specification: substeps must be positive");
+  if (const HydraulicDrive* drive = std::get_if<HydraulicDrive>(&spec.drive)) {
+    const HydraulicSpec& h = drive->bench;
     const ActuatorArrays& arrays = h.arrays;
-    if (!spec.sampled) throw std::invalid_argument("the hydraulic plant runs in the sampled mode only");
+    if (drive->substeps < 1) throw std::invalid_argument("run specification: substeps must be positive");
     if (h.initial_state.size() != 6 * n + 1)
       throw std::invalid_argument("hydraulic initial state: 6 nv + 1 numbers");
     if (h.stepping.atol.size() != 6 * n + 1 || h.stepping.substeps < 0 || h.stepping.max_steps < 1)
@@ -61,8 +72,6 @@ inline void check_spec(const RunSpec& spec) {
     for (const Vector* x : {&seals.coulomb, &seals.breakaway, &seals.pressure_coefficient, &seals.viscous,
                             &seals.stribeck_velocity, &seals.smoothing_velocity})
       if (x->size() != n) throw std::invalid_argument("hydraulic seal friction: one value per joint");
-    if (h.inner_loop.mode < kTorqueLoop || h.inner_loop.mode > kValve)
-      throw std::invalid_argument("hydraulic inner loop: mode 0 (torque), 1 (direct) or 2 (valve)");
     for (int joint : arrays.cylinders)
       if (joint < 0 || joint >= n) throw std::invalid_argument("hydraulic cylinder joint out of range");
   }
@@ -70,11 +79,16 @@ inline void check_spec(const RunSpec& spec) {
     for (const RowMatrix* noise : {&spec.measurement->position_noise, &spec.measurement->velocity_noise})
       if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
         throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
-  integration_method(spec.integrator);
+  if (const ContinuousDrive* drive = std::get_if<ContinuousDrive>(&spec.drive))
+    if (const DormandPrinceSpec* dp45 = std::get_if<DormandPrinceSpec>(&drive->integrator))
+      if (dp45->restart != "each_instant" && dp45->restart != "at_jumps")
+        throw std::invalid_argument("unknown DP45 restart " + dp45->restart + " (each_instant or at_jumps)");
   if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&spec.controller.law)) {
     const NNSMCSpec& w = *nnsmc;
+    const AdaptationStep& step = w.adaptation.step;
+    const NormalizedStepSpec* normalized = std::get_if<NormalizedStepSpec>(&step);
     const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
-                                 w.adaptation.normalized ? &w.adaptation.max_step : &w.adaptation.learning_rates};
+                                 normalized ? &normalized->max_step : &std::get<GradientStepSpec>(step).learning_rates};
     for (const RowMatrix* block : blocks)
       if (block->rows() != 5 || block->cols() != n)
         throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
@@ -115,21 +129,7 @@ class Simulation {
       out.q_read.resize(rows, n_);
       out.v_read.resize(rows, n_);
     }
-    if (spec_.hydraulics) {
-      HydraulicPlant bench(*spec_.hydraulics, plant_, n_);
-      out.hydraulics.resize(rows, n_);
-      sampled(out, bench);
-      out.plant_state = bench.state();
-      out.plant_ledger = bench.ledger();
-      out.plant_command = bench.command();
-      out.plant_memory = bench.memory();
-      out.plant_loop = bench.loop_state();
-    } else if (spec_.sampled) {
-      TorqueSources sources(plant_, spec_.plant.actuators, n_);
-      sampled(out, sources);
-    } else {
-      continuous(out);
-    }
+    std::visit([&](const auto& drive) { run_drive(out, rows, drive); }, spec_.drive);
     out.final_state = controller_.final_state();
     out.payload_mass = plant_.mass();
     return out;
@@ -157,6 +157,41 @@ class Simulation {
     return false;
   }
 
+  void run_drive(RunOutput& out, long rows, const HydraulicDrive& drive) {
+    HydraulicPlant bench(drive.bench, plant_, n_);
+    out.hydraulics.resize(rows, n_);
+    sampled(out, bench, drive.substeps);
+    out.plant_state = bench.state();
+    out.plant_ledger = bench.ledger();
+    out.plant_command = bench.command();
+    out.plant_memory = bench.memory();
+    out.plant_loop = bench.loop_state();
+  }
+
+  void run_drive(RunOutput& out, long, const SampledTorqueDrive& drive) {
+    TorqueSources sources(plant_, spec_.plant.actuators, n_);
+    sampled(out, sources, drive.substeps);
+  }
+
+  // Only the integrator the run uses is built.
+  void run_drive(RunOutput& out, long, const ContinuousDrive& drive) {
+    std::visit(
+        [&](const auto& method) {
+          using Method = std::decay_t<decltype(method)>;
+          if constexpr (std::is_same_v<Method, DormandPrinceSpec>) {
+            DormandPrince45 integrator(method, n_);
+            continuous(out, integrator);
+          } else if constexpr (std::is_same_v<Method, Rosenbrock2Spec>) {
+            Rosenbrock2 integrator(method, n_);
+            continuous(out, integrator);
+          } else {
+            FixedStepRK4 integrator(method, n_);
+            continuous(out, integrator);
+          }
+        },
+        drive.integrator);
+  }
+
   void reference_at(long k) { sample_reference(spec_.reference, static_cast<double>(k) * spec_.dt, ref_); }
 
   // Before period k: report the periods done since the last check, and whether to go on.
@@ -171,7 +206,7 @@ class Simulation {
   // Zero-order hold: torque and one adaptation step per sample; the plant (torque sources or the
   // hydraulic bench) holds the command and advances over the period.
   template <class Drive>
-  void sampled(RunOutput& out, Drive& drive) {
+  void sampled(RunOutput& out, Drive& drive, int substeps) {
     const double dt = spec_.dt;
     static const MeasurementSpec exact;
     Sensor sensor(spec_.measurement ? *spec_.measurement : exact, dt, n_);
@@ -196,7 +231,7 @@ class Simulation {
       }
       if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_cmd_);
       change = plant_.load_payload_at_step(k, change);
-      if (!drive.advance(t, q_, v_, dt, spec_.substeps, out.failure)) {
+      if (!drive.advance(t, q_, v_, dt, substeps, out.failure)) {
         out.status = RunOutput::STEP_FAILED;
         return;
       }
@@ -204,13 +239,10 @@ class Simulation {
   }
 
   // The control law inside the integrator, the weights held over each control interval.
-  void continuous(RunOutput& out) {
+  template <class Integrator>
+  void continuous(RunOutput& out, Integrator& integrator) {
+    constexpr bool dp45 = std::is_same_v<Integrator, DormandPrince45>;
     const double dt = spec_.dt;
-    const IntegratorSpec& method = spec_.integrator;
-    const IntegratorSpec::Method kind = integration_method(method);
-    DormandPrince45 dp45(method, n_);
-    Rosenbrock2 ros2(method, n_);
-    FixedStepRK4 rk4(method, n_);
     const ActuatorSpec& actuators = spec_.plant.actuators;
     size_t change = 0;
     auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
@@ -235,7 +267,8 @@ class Simulation {
       const bool jump = k == 0 || k == spec_.steps || controller_jumps ||
                         (next_change < payload_steps.size() && payload_steps[next_change] == k) ||
                         (next_break < break_steps.size() && break_steps[next_break] == k);
-      return kind != IntegratorSpec::DP45 || dp45.restarts(jump);
+      if constexpr (dp45) return integrator.restarts(jump);
+      return true;
     };
     bool restart = true;
     long stop = 0;
@@ -255,26 +288,26 @@ class Simulation {
       q_next_ = q_;
       v_next_ = v_;
       const double t_end = static_cast<double>(k + 1) * dt;
-      if (kind == IntegratorSpec::DP45) {
-        if (!dp45.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, restart, static_cast<double>(stop) * dt,
-                          out.failure)) {
+      if constexpr (dp45) {
+        if (!integrator.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_, restart,
+                                static_cast<double>(stop) * dt, out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
         }
-      } else if (kind == IntegratorSpec::ROS2) {
-        if (!ros2.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, plant_.mass(), out.failure)) {
+      } else if constexpr (std::is_same_v<Integrator, Rosenbrock2>) {
+        if (!integrator.advance(closed_loop, t, t_end, q_next_, v_next_, a0_, plant_.mass(), out.failure)) {
           out.status = RunOutput::STEP_FAILED;
           break;
         }
       } else {
-        rk4.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
+        integrator.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
       }
       if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_cmd_);
       q_ = q_next_;
       v_ = v_next_;
       restart = stop == k + 1;
     }
-    out.stats = kind == IntegratorSpec::ROS2 ? ros2.stats : kind == IntegratorSpec::RK4 ? rk4.stats : dp45.stats;
+    out.stats = integrator.stats;
   }
 
   const RunSpec& spec_;

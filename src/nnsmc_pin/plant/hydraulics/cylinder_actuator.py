@@ -51,7 +51,7 @@ class CylinderActuator:
     def kernel_spec(self) -> CylinderSpec:
         """What the kernel's ``cylinder_actuator.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
         c = self.cylinder
-        return CylinderSpec(c.d0, c.d1, c.d2, c.q3_max)
+        return CylinderSpec(d0=c.d0, d1=c.d1, d2=c.d2, q3_max=c.q3_max)
 
     def __post_init__(self) -> None:
         margin = self.parameters.stop_margin

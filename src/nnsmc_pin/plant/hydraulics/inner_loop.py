@@ -66,6 +66,7 @@ true velocity standing for the encoder's.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,16 +87,32 @@ def actuator_force(tau: Vector, jacobian: Vector) -> Vector:
     return tau / safe
 
 
+class InnerLoopMode(Enum):
+    """The closed set of the inner loop's modes, named as the kernel's ``InnerLoopMode``.
+
+    Each member's value is its name in the parameter files (:data:`INNER_LOOP_MODES`); the copier
+    (:mod:`nnsmc_pin.boundary`) moves a member into the kernel's enum by its name.
+    """
+
+    TORQUE = "torque"
+    DIRECT = "direct"
+    VALVE = "valve"
+
+
+if tuple(mode.value for mode in InnerLoopMode) != INNER_LOOP_MODES:  # pragma: no cover
+    raise ImportError("InnerLoopMode and INNER_LOOP_MODES name other modes")
+
+
 @dataclass(frozen=True)
 class InnerLoopSpec:
     """The kernel record of the inner loops (``inner_loop.hpp``).
 
-    The mode (its index in :data:`INNER_LOOP_MODES`: 0 torque, 1 direct, 2 valve), the torque
-    loop's bandwidth omega_f [rad/s], the valve mode's flow feed-forward on or off, and the sampled
-    torque loop's rate [Hz] (0: continuous), sensor noise [Pa], integral time [s] and noise seed.
+    The mode, the torque loop's bandwidth omega_f [rad/s], the valve mode's flow feed-forward on or
+    off, and the sampled torque loop's rate [Hz] (0: continuous), sensor noise [Pa], integral time
+    [s] and noise seed.
     """
 
-    mode: int
+    mode: InnerLoopMode
     force_bandwidth: float
     flow_feedforward: bool
     rate: float
@@ -168,15 +185,14 @@ class InnerLoop:
 
     def kernel_spec(self) -> InnerLoopSpec:
         """What the kernel's ``inner_loop.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
-        mode = INNER_LOOP_MODES.index(self.mode)
         return InnerLoopSpec(
-            mode,
-            self.force_bandwidth,
-            self.flow_feedforward,
-            self.rate,
-            self.pressure_noise,
-            self.integral_time,
-            self.noise_seed,
+            mode=InnerLoopMode(self.mode),
+            force_bandwidth=self.force_bandwidth,
+            flow_feedforward=self.flow_feedforward,
+            rate=self.rate,
+            pressure_noise=self.pressure_noise,
+            integral_time=self.integral_time,
+            noise_seed=self.noise_seed,
         )
 
     def force_error(self, tau_ref: Vector, jacobian: Vector, p_a: Vector, p_b: Vector) -> Vector:

@@ -341,10 +341,10 @@ class HydraulicPlant(Plant):
             parameters.inner_loop.noise_seed,
         )
         self.seal_friction = SealFrictionArrays(
-            *(
-                np.array([getattr(a, f"seal_{name}") for a in actuators])
+            **{
+                name: np.array([getattr(a, f"seal_{name}") for a in actuators])
                 for name in SealFrictionArrays._fields
-            )
+            }
         )
         self.oil = Oil.of(parameters.fluid)
         self.ports = port_valve_spec(parameters.port_valves)
@@ -996,22 +996,27 @@ class HydraulicPlant(Plant):
         oil = self.oil
         substeps = self.parameters.substeps
         return HydraulicSpec(
-            FluidSpec(
-                fluid.supply_pressure,
-                fluid.tank_pressure,
-                oil.bulk_modulus,
-                oil.air_fraction,
-                oil.vapour_pressure,
+            fluid=FluidSpec(
+                supply_pressure=fluid.supply_pressure,
+                tank_pressure=fluid.tank_pressure,
+                bulk_modulus=oil.bulk_modulus,
+                air_fraction=oil.air_fraction,
+                vapour_pressure=oil.vapour_pressure,
             ),
-            kernel_spec_of(self.valve, "the hydraulic plant's"),
-            kernel_spec_of(loop, "the hydraulic plant's"),
-            kernel_spec_of(cylinders[0], "the hydraulic plant's") if cylinders else None,
-            arrays,
-            self.seal_friction,
-            self.ports,
-            self.supply,
-            StepSpec(0 if substeps is None else substeps, STEP_RTOL, self._atol(), MAX_STEPS),
-            self.state,
+            valve=kernel_spec_of(self.valve, "the hydraulic plant's"),
+            inner_loop=kernel_spec_of(loop, "the hydraulic plant's"),
+            cylinder=kernel_spec_of(cylinders[0], "the hydraulic plant's") if cylinders else None,
+            arrays=arrays,
+            seal_friction=self.seal_friction,
+            ports=self.ports,
+            supply=self.supply,
+            stepping=StepSpec(
+                substeps=0 if substeps is None else substeps,
+                rtol=STEP_RTOL,
+                atol=self._atol(),
+                max_steps=MAX_STEPS,
+            ),
+            initial_state=self.state,
         )
 
 

@@ -43,10 +43,10 @@ def port_valve_spec(parameters: PortValveParameters) -> PortValveSpec:
     """The slopes ``Q / dp`` of the parameters' rated points."""
     p = parameters
     return PortValveSpec(
-        p.relief_pressure,
-        p.relief_flow / p.relief_override,
-        p.check_cracking,
-        p.check_flow / p.check_override,
+        relief_pressure=p.relief_pressure,
+        relief_slope=p.relief_flow / p.relief_override,
+        check_cracking=p.check_cracking,
+        check_slope=p.check_flow / p.check_override,
     )
 
 

@@ -109,14 +109,14 @@ class ServoValve:
         """What the kernel's ``servo_valve.hpp`` reads (:mod:`nnsmc_pin.boundary`)."""
         p = self.parameters
         return ValveSpec(
-            p.omega,
-            p.damping,
-            p.overlap,
-            p.transition_pressure,
-            p.flow_coefficient,
-            p.underlap,
-            p.slew_limit,
-            p.hysteresis,
+            omega=p.omega,
+            damping=p.damping,
+            overlap=p.overlap,
+            transition_pressure=p.transition_pressure,
+            flow_coefficient=p.flow_coefficient,
+            underlap=p.underlap,
+            slew_limit=p.slew_limit,
+            hysteresis=p.hysteresis,
         )
 
     @property

@@ -55,14 +55,14 @@ class SupplySpec:
 def supply_spec(supply: SupplyParameters, fluid: FluidParameters) -> SupplySpec:
     """The record of a bench's supply; the relief cracks at the fluid's supply pressure."""
     return SupplySpec(
-        supply.model == "pump",
-        supply.pump_flow,
-        fluid.supply_pressure,
-        supply.pump_flow / supply.relief_override,
-        supply.line_volume,
-        supply.accumulator_volume,
-        supply.accumulator_precharge + ATMOSPHERIC_PRESSURE,
-        supply.accumulator_exponent,
+        pump=supply.model == "pump",
+        pump_flow=supply.pump_flow,
+        relief_pressure=fluid.supply_pressure,
+        relief_slope=supply.pump_flow / supply.relief_override,
+        line_volume=supply.line_volume,
+        accumulator_volume=supply.accumulator_volume,
+        accumulator_precharge=supply.accumulator_precharge + ATMOSPHERIC_PRESSURE,
+        accumulator_exponent=supply.accumulator_exponent,
     )
 
 

@@ -58,8 +58,8 @@ inline double force_error(const ActuatorPoint& a, double tau_ref) {
 inline double inner_loop_command(const InnerLoopSpec& loop, const FluidSpec& fluid, const ValveSpec& valve,
                                  const ActuatorPoint& a, double tau_ref, double integral = 0.0) {
   const double force_ref = actuator_force(tau_ref, a.jacobian);
-  if (loop.mode == kDirect) return direct_command(fluid, valve, a, force_ref);
-  if (loop.mode == kValve) return valve_command(loop, fluid, valve, a, force_ref);
+  if (loop.mode == InnerLoopMode::DIRECT) return direct_command(fluid, valve, a, force_ref);
+  if (loop.mode == InnerLoopMode::VALVE) return valve_command(loop, fluid, valve, a, force_ref);
   const double a_a = a.area_a, a_b = a.area_b, beta = fluid.bulk_modulus;
   const double force = a_a * a.p_a - a_b * a.p_b;
   double wanted = loop.force_bandwidth * (force_ref - force + integral) / beta;
