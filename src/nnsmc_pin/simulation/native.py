@@ -142,14 +142,20 @@ class RunSpec:
 
 @dataclass(frozen=True)
 class PreparedRun:
-    """A run the kernel can execute: its record built once (:func:`prepare`), and its struct.
+    """A run the kernel can execute: its kernel struct, from its record built once (:func:`prepare`).
 
     Not a kernel record: what the engine choice hands to :func:`run_many`, so that no part is
-    asked for its record twice.
+    asked for its record twice. The Python record is not kept (the struct holds a copy of its
+    arrays, the measurement noise tables included).
+
+    Attributes:
+        spec: The run.
+        dynamics: The record's ``dynamics``, which the run's result records.
+        native: The kernel's ``RunSpec``.
     """
 
     spec: SimulationSpec
-    record: RunSpec
+    dynamics: str
     native: Any
 
 
@@ -207,7 +213,7 @@ def prepare(spec: SimulationSpec) -> PreparedRun:
     if _IMPORT_ERROR is not None:
         raise KernelUnsupported(_IMPORT_ERROR)
     record = kernel_run(spec)
-    return PreparedRun(spec, record, to_kernel(record, _core, _ModelParser(record.dynamics)))
+    return PreparedRun(spec, record.dynamics, to_kernel(record, _core, _ModelParser(record.dynamics)))
 
 
 def run(spec: SimulationSpec, progress: Callable[[float], None] | None = None) -> SimulationResult:
@@ -281,7 +287,7 @@ def run_many(
         del natives
         while outputs:  # the C++ logs are freed as their copies are made
             prepared = chunk[len(results) - first]
-            results.append(_finish(prepared.spec, outputs.pop(0), prepared.record.dynamics))
+            results.append(_finish(prepared.spec, outputs.pop(0), prepared.dynamics))
         del chunk
     return results
 

@@ -150,21 +150,22 @@ def execute_many(
 ) -> list[SimulationResult | SimulationDivergedError]:
     """Execute many resolved runs; a diverged run gives its error and the others go on.
 
-    The runs the chosen engine puts on the kernel go through one native batch call on ``threads``
-    threads (all cores by default), each in its own workspace; the others run one by one on the
-    Python engine. Either way each result is the one :func:`execute` gives for that run alone.
-    ``progress`` is called with the completed fraction of all the runs' control periods. A run
-    may come as the :class:`EngineChoice` that :func:`plan` made for it (``engine`` then does not
-    apply to it), so that its record is not built again.
+    The runs the chosen engine puts on the kernel go through native batch calls on ``threads``
+    threads (all cores by default), each in its own workspace, :data:`~.native.BATCH` runs at a
+    time; the others run one by one on the Python engine. Either way each result is the one
+    :func:`execute` gives for that run alone. ``progress`` is called with the completed fraction
+    of all the runs' control periods. A run may come as the :class:`EngineChoice` that
+    :func:`plan` made for it (``engine`` then does not apply to it), so that its record is not
+    built again.
 
     Raises:
         ConfigurationError: As :func:`choose_engine`, or a controller shared between runs.
     """
     runs = [item.spec if isinstance(item, EngineChoice) else item for item in specs]
     native.require_own_controllers(runs)
-    choices = [item if isinstance(item, EngineChoice) else plan(item, engine) for item in specs]
+    if engine not in ENGINES:
+        raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
     outcomes: list[SimulationResult | SimulationDivergedError | None] = [None] * len(specs)
-    chosen = [index for index, choice in enumerate(choices) if choice.prepared is not None]
     steps = [spec.timing.steps for spec in runs]
     total = max(sum(steps), 1)
 
@@ -173,20 +174,29 @@ def execute_many(
             return None
         return lambda fraction: progress((start + fraction * periods) / total)
 
-    done = sum(steps[i] for i in chosen)
-    if chosen:
-        prepared = [choices[i].prepared for i in chosen]
-        batch = native.run_many([p for p in prepared if p is not None], threads, share(0, done))
-        for index, outcome in zip(chosen, batch):
-            outcomes[index] = outcome
-            choices[index] = EngineChoice(runs[index], "native", None)  # its struct is freed
-    for index, choice in enumerate(choices):
-        if choice.engine == "python":
-            try:
-                outcomes[index] = run_python(runs[index], share(done, steps[index]))
-            except SimulationDivergedError as e:
-                outcomes[index] = e
-            done += steps[index]
+    done = 0
+    # The runs are planned a batch at a time, so that only one batch's kernel structs are held.
+    for first in range(0, len(specs), native.BATCH):
+        indices = range(first, min(first + native.BATCH, len(specs)))
+        choices = {
+            i: item if isinstance(item, EngineChoice) else plan(item, engine)
+            for i, item in ((i, specs[i]) for i in indices)
+        }
+        prepared = {i: c.prepared for i, c in choices.items() if c.prepared is not None}
+        periods = sum(steps[i] for i in prepared)
+        if prepared:
+            batch = native.run_many(list(prepared.values()), threads, share(done, periods))
+            for index, outcome in zip(prepared, batch):
+                outcomes[index] = outcome
+        done += periods
+        del prepared
+        for index, choice in choices.items():
+            if choice.engine == "python":
+                try:
+                    outcomes[index] = run_python(runs[index], share(done, steps[index]))
+                except SimulationDivergedError as e:
+                    outcomes[index] = e
+                done += steps[index]
     if any(outcome is None for outcome in outcomes):  # every run was given an engine above
         raise RuntimeError("execute_many lost a run's outcome")
     return outcomes  # type: ignore[return-value]
