@@ -219,7 +219,9 @@ def test_each_closed_set_crosses_as_the_alternative_it_holds():
     assert loop.mode == core.InnerLoopMode.TORQUE
     sampled = native.kernel_run(controller_run(load_scenario("paper-exp"), "pd", robot, duration=0.01))
     assert isinstance(sampled.drive, native.SampledTorqueDrive)
-    assert sampled.dynamics in ("generated", "pinocchio")
+    run = controller_run(load_scenario("paper-exp"), "pd", robot, duration=0.01)
+    struct = native.prepare(run).native
+    assert struct.dynamics.name == sampled.dynamics.name, "the run's dynamics, a field of its record"
 
 
 def test_a_padded_field_of_an_alternative_is_refused_by_name():

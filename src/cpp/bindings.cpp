@@ -120,6 +120,9 @@ NB_MODULE(_core, m) {
   bind_struct<ErrorControlSpec>(m);
   Alternatives<IntegratorSpec>::bind(m);
   Alternatives<DriveSpec>::bind(m);
+  nb::enum_<RigidBodyTerms>(m, "RigidBodyTerms")
+      .value("PINOCCHIO", RigidBodyTerms::PINOCCHIO)
+      .value("GENERATED", RigidBodyTerms::GENERATED);
   bind_structs<MeasurementSpec, RunSpec, StepFailure, IntegrationStats, RunOutput>(m);
   m.attr("FINISHED") = static_cast<int>(RunOutput::FINISHED);
   m.attr("LEFT_LIMITS") = static_cast<int>(RunOutput::LEFT_LIMITS);

@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <optional>
-#include <string>
 #include <variant>
 #include <vector>
 
@@ -37,6 +36,10 @@ NNSMC_FIELDS(HydraulicDrive, bench, substeps)
 
 using DriveSpec = std::variant<ContinuousDrive, SampledTorqueDrive, HydraulicDrive>;
 
+// The closed set of a run's rigid-body terms, named as native.RigidBodyTerms's members: Pinocchio's
+// algorithms generated for the model (every model carries its library), or its generic algorithms.
+enum class RigidBodyTerms : int { PINOCCHIO = 0, GENERATED = 1 };
+
 struct RunSpec {
   PlantSpec plant;
   ControllerSpec controller;
@@ -49,8 +52,7 @@ struct RunSpec {
   std::optional<MeasurementSpec> measurement;  // the encoder model; none: the exact state
   double position_limit = 100.0, velocity_limit = 100.0, torque_limit = 1e4;
   bool adapt = true;
-  // The rigid-body terms: "generated" (every model carries its generated library) or "pinocchio".
-  std::string dynamics = "pinocchio";
+  RigidBodyTerms dynamics = RigidBodyTerms::PINOCCHIO;
 };
 NNSMC_FIELDS(RunSpec, plant, controller, reference, q0, v0, drive, dt, steps, every, measurement, position_limit,
              velocity_limit, torque_limit, adapt, dynamics)

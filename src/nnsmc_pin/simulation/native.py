@@ -31,6 +31,7 @@ import warnings
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any, get_type_hints
 
 import numpy as np
@@ -115,12 +116,23 @@ class HydraulicDrive:
     substeps: int
 
 
+class RigidBodyTerms(Enum):
+    """The closed set of a run's rigid-body terms, named as the kernel's ``RigidBodyTerms``.
+
+    Each member's value is its name in :func:`simulate`'s ``dynamics``: Pinocchio's algorithms
+    generated for the model, or its generic algorithms.
+    """
+
+    GENERATED = "generated"
+    PINOCCHIO = "pinocchio"
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """The kernel record of one run (``simulator.hpp``): every part's record, and the timing.
 
-    ``drive`` is one of the closed set of drives; ``dynamics`` (``"generated"`` or
-    ``"pinocchio"``) the rigid-body terms every model of the run evaluates by.
+    ``drive`` is one of the closed set of drives; ``dynamics`` the rigid-body terms every model of
+    the run evaluates by (the kernel checks that its models do).
     """
 
     plant: PlantSpec
@@ -137,7 +149,7 @@ class RunSpec:
     velocity_limit: float
     torque_limit: float
     adapt: bool
-    dynamics: str
+    dynamics: RigidBodyTerms
 
 
 @dataclass(frozen=True)
@@ -213,7 +225,8 @@ def prepare(spec: SimulationSpec) -> PreparedRun:
     if _IMPORT_ERROR is not None:
         raise KernelUnsupported(_IMPORT_ERROR)
     record = kernel_run(spec)
-    return PreparedRun(spec, record.dynamics, to_kernel(record, _core, _ModelParser(record.dynamics)))
+    dynamics = record.dynamics.value
+    return PreparedRun(spec, dynamics, to_kernel(record, _core, _ModelParser(dynamics)))
 
 
 def run(spec: SimulationSpec, progress: Callable[[float], None] | None = None) -> SimulationResult:
@@ -470,7 +483,7 @@ def kernel_run(spec: SimulationSpec) -> RunSpec:
         velocity_limit=spec.limits.velocity,
         torque_limit=spec.limits.torque,
         adapt=spec.adapt,
-        dynamics=run_dynamics(spec),
+        dynamics=RigidBodyTerms(run_dynamics(spec)),
     )
 
 

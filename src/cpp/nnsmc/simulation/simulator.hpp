@@ -47,13 +47,11 @@ inline void check_spec(const RunSpec& spec) {
     throw std::invalid_argument("actuator limits: one per joint");
   if (spec.steps < 1 || spec.every < 1 || !(spec.dt > 0.0))
     throw std::invalid_argument("run specification: steps, every and dt must be positive");
-  if (spec.dynamics != "generated" && spec.dynamics != "pinocchio")
-    throw std::invalid_argument("run specification: dynamics must be \"generated\" or \"pinocchio\", not \"" +
-                                spec.dynamics + "\"");
-  const bool generated = spec.dynamics == "generated";
+  const bool generated = spec.dynamics == RigidBodyTerms::GENERATED;
   if ((spec.controller.nominal->generated != nullptr) != generated || (plant.robot->generated != nullptr) != generated)
-    throw std::invalid_argument("run specification: dynamics is \"" + spec.dynamics +
-                                "\", but a model evaluates by the other dynamics");
+    throw std::invalid_argument(std::string("run specification: dynamics is ") +
+                                (generated ? "generated" : "pinocchio") +
+                                ", but a model evaluates by the other dynamics");
   if (const SampledTorqueDrive* torque = std::get_if<SampledTorqueDrive>(&spec.drive))
     if (torque->substeps < 1) throw std::invalid_argument("run specification: substeps must be positive");
   if (const HydraulicDrive* drive = std::get_if<HydraulicDrive>(&spec.drive)) {
