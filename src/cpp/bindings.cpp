@@ -118,6 +118,9 @@ NB_MODULE(_core, m) {
   Alternatives<ControllerState>::bind(m);
   Alternatives<ReferenceSpec>::bind(m);
   bind_struct<ErrorControlSpec>(m);
+  nb::enum_<DormandPrinceRestart>(m, "DormandPrinceRestart")
+      .value("EACH_INSTANT", DormandPrinceRestart::EACH_INSTANT)
+      .value("AT_JUMPS", DormandPrinceRestart::AT_JUMPS);
   Alternatives<IntegratorSpec>::bind(m);
   Alternatives<DriveSpec>::bind(m);
   nb::enum_<RigidBodyTerms>(m, "RigidBodyTerms")

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <cmath>
-#include <string>
 #include <variant>
 
 #include "model.hpp"
@@ -28,10 +27,14 @@ struct ErrorControlSpec {
 NNSMC_FIELDS(ErrorControlSpec, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor, max_factor,
              max_rejections)
 
+// Where Dormand-Prince restarts, named as dormand_prince.DormandPrinceRestart's members: at every
+// control instant, or only where the closed loop jumps (stepping across the other instants).
+enum class DormandPrinceRestart : int { EACH_INSTANT = 0, AT_JUMPS = 1 };
+
 // Dormand-Prince 5(4) (dormand_prince.DormandPrince45).
 struct DormandPrinceSpec {
   ErrorControlSpec control;
-  std::string restart = "at_jumps";  // "at_jumps" or "each_instant" (dormand_prince.py)
+  DormandPrinceRestart restart = DormandPrinceRestart::AT_JUMPS;
 };
 NNSMC_FIELDS(DormandPrinceSpec, control, restart)
 

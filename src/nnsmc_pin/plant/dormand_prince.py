@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,15 +44,22 @@ RESTARTS = ("each_instant", "at_jumps")
 """Where :class:`DormandPrince45` restarts: at every control instant, or where the closed loop jumps."""
 
 
+class DormandPrinceRestart(StrEnum):
+    """The closed set :data:`RESTARTS`, named as the kernel's ``DormandPrinceRestart``."""
+
+    EACH_INSTANT = "each_instant"
+    AT_JUMPS = "at_jumps"
+
+
 @dataclass(frozen=True)
 class DormandPrinceSpec:
     """The kernel record of :class:`DormandPrince45` (``integrators.hpp``).
 
-    Its step-size control, and where it restarts (one of :data:`RESTARTS`).
+    Its step-size control, and where it restarts.
     """
 
     control: ErrorControlSpec
-    restart: str
+    restart: DormandPrinceRestart
 
 
 class DormandPrince45(ErrorControlledIntegrator):
@@ -104,7 +112,9 @@ class DormandPrince45(ErrorControlledIntegrator):
 
     def kernel_spec(self) -> DormandPrinceSpec:
         """What the kernel's ``integrators.hpp`` runs (:mod:`nnsmc_pin.boundary`)."""
-        return DormandPrinceSpec(control=self.error_control_spec(), restart=self.restart)
+        return DormandPrinceSpec(
+            control=self.error_control_spec(), restart=DormandPrinceRestart(self.restart)
+        )
 
     def __repr__(self) -> str:
         return (

@@ -131,9 +131,7 @@ class DormandPrince45 {
   DormandPrince45(const DormandPrinceSpec& spec, int n)
       : spec_(spec.control), n_(n), stages_(7, 2 * n), dense_(5, 2 * n), y_(2 * n), y_i_(2 * n), scale_(2 * n),
         ratio_(2 * n), q_(n), v_(n), a_(n), atol_(2 * n) {
-    if (spec.restart != "each_instant" && spec.restart != "at_jumps")
-      throw std::invalid_argument("unknown DP45 restart " + spec.restart + " (each_instant or at_jumps)");
-    at_jumps_ = spec.restart == "at_jumps";
+    at_jumps_ = spec.restart == DormandPrinceRestart::AT_JUMPS;
     atol_.head(n).setConstant(spec_.atol_q);
     atol_.tail(n).setConstant(spec_.atol_v);
     h_ = spec_.first_step;

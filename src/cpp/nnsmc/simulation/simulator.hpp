@@ -77,10 +77,6 @@ inline void check_spec(const RunSpec& spec) {
     for (const RowMatrix* noise : {&spec.measurement->position_noise, &spec.measurement->velocity_noise})
       if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
         throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
-  if (const ContinuousDrive* drive = std::get_if<ContinuousDrive>(&spec.drive))
-    if (const DormandPrinceSpec* dp45 = std::get_if<DormandPrinceSpec>(&drive->integrator))
-      if (dp45->restart != "each_instant" && dp45->restart != "at_jumps")
-        throw std::invalid_argument("unknown DP45 restart " + dp45->restart + " (each_instant or at_jumps)");
   if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&spec.controller.law)) {
     const NNSMCSpec& w = *nnsmc;
     const AdaptationStep& step = w.adaptation.step;
