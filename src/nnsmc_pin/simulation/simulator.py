@@ -209,8 +209,8 @@ class EngineChoice:
     Attributes:
         spec: The run.
         engine: ``"native"`` or ``"python"``.
-        prepared: The run's kernel record and struct, built once (:func:`.native.prepare`), when
-            the kernel runs it; None for the Python engine.
+        prepared: The run's kernel struct, from its record built once (:func:`.native.prepare`),
+            when the kernel runs it; None for the Python engine.
     """
 
     spec: SimulationSpec
@@ -258,9 +258,8 @@ def plan(spec: SimulationSpec, engine: str) -> EngineChoice:
             native.warn_unavailable()
         elif reason not in _FALLBACKS:
             _FALLBACKS.add(reason)
-            warnings.warn(
-                f"engine='auto' runs the Python engine: {reason}.", RuntimeWarning, stacklevel=3
-            )
+            line = " ".join(reason.split())  # one line, whatever the reason's message holds
+            warnings.warn(f"engine='auto' runs the Python engine: {line}.", RuntimeWarning, stacklevel=3)
     return EngineChoice(spec, "python", None)
 
 
