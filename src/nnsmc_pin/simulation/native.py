@@ -457,9 +457,9 @@ def kernel_run(spec: SimulationSpec) -> RunSpec:
             drive = HydraulicDrive(bench=plant.kernel_bench(), substeps=substeps)
         else:
             drive = SampledTorqueDrive(substeps=substeps)
-    else:
-        if spec.integrator is None:
-            raise KernelUnsupported("a continuous run without an integrator")
+    else:  # the drives are a closed set: no kernel run holds the bench and an integrator
+        if isinstance(plant, HydraulicPlant) or spec.integrator is None:
+            raise KernelUnsupported("a continuous run needs an integrator and torque sources")
         drive = ContinuousDrive(integrator=kernel_spec_of(spec.integrator, "integrator"))
     law = kernel_spec_of(controller, "controller", builtin="a built-in controller")
     reference = kernel_spec_of(spec.reference, "reference", builtin="built in")
