@@ -93,6 +93,7 @@ def test_auto_says_in_one_line_once_per_reason_why_it_runs_python(monkeypatch):
     assert "\n" not in message, message
     assert message.startswith("engine='auto' runs the Python engine: ")
     assert "_UserSMC is not a built-in controller" in message, message
+    assert warning.filename == __file__, f"the warning points at {warning.filename}, not the caller"
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the same reason again: no second warning
         assert execute(user_run(), "auto").engine == "python"

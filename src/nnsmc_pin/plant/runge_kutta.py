@@ -90,7 +90,8 @@ def rk4_state_step(rate: Callable[[float, Vector], Vector], t: float, x: Vector,
 
     The hydraulic bench's method (:class:`~nnsmc_pin.plant.hydraulics.plant.HydraulicPlant`
     and :mod:`~nnsmc_pin.plant.hydraulics.bandwidth`; the kernel's twin is in
-    ``plant/hydraulics/hydraulic_plant.hpp``), whose pressures and spools are states without a second-order form.
+    ``plant/hydraulics/hydraulic_plant.hpp``), whose pressures and spools are states without a
+    second-order form.
     It is RK4 as :func:`rk4_step`, but not bit for bit on the joints: :func:`rk4_step` integrates
     ``(q, qdot)`` with ``q' = qdot`` from the velocity stages and sums ``2 (k2 + k3)``, this one
     sums ``2 k2 + 2 k3``.

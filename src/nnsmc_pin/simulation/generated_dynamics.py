@@ -32,13 +32,13 @@ import os
 import shutil
 import subprocess
 import tempfile
-import warnings
 from pathlib import Path
 from typing import Any
 
 import pinocchio as pin
 
 from nnsmc_pin.exceptions import GeneratedDynamicsError
+from nnsmc_pin.user_warnings import warn_user
 
 DYNAMICS = ("generated", "pinocchio")
 """Names of the rigid-body evaluations: generated code, or Pinocchio's generic algorithms."""
@@ -250,4 +250,4 @@ def _require_generator() -> None:
 def _warn_once(kind: str, message: str) -> None:
     if kind not in _WARNED:
         _WARNED.add(kind)
-        warnings.warn(message, RuntimeWarning, stacklevel=3)
+        warn_user(message)

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import os
 import threading
-import warnings
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -59,6 +58,7 @@ from nnsmc_pin.simulation import generated_dynamics
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
 from nnsmc_pin.simulation.run_log import RunLog, assemble_result
+from nnsmc_pin.user_warnings import warn_user
 from nnsmc_pin.validation import check_scalar
 
 _IMPORT_ERROR: str | None = None
@@ -189,11 +189,9 @@ def warn_unavailable() -> None:
     global _WARNED
     if _IMPORT_ERROR is not None and not _WARNED:
         _WARNED = True
-        warnings.warn(
+        warn_user(
             f"nnsmc-pin runs on the Python engine, about 25x slower: {_IMPORT_ERROR}. Reinstall "
-            "with a C++ compiler present (pip install .).",
-            RuntimeWarning,
-            stacklevel=3,
+            "with a C++ compiler present (pip install .)."
         )
 
 
@@ -375,11 +373,7 @@ def run_dynamics(spec: SimulationSpec) -> str:
         global _WARNED_DYNAMICS
         if not _WARNED_DYNAMICS:
             _WARNED_DYNAMICS = True
-            warnings.warn(
-                f"{e} The native engine calls Pinocchio's algorithms instead.",
-                RuntimeWarning,
-                stacklevel=3,
-            )
+            warn_user(f"{e} The native engine calls Pinocchio's algorithms instead.")
         return "pinocchio"
     return "generated"
 

@@ -11,7 +11,6 @@ it runs Python.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -28,6 +27,7 @@ from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.python_engine import run_python
 from nnsmc_pin.simulation.resolved_run import DivergenceLimits, SimulationSpec, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
+from nnsmc_pin.user_warnings import warn_user
 
 Vector = NDArray[np.float64]
 
@@ -259,7 +259,7 @@ def plan(spec: SimulationSpec, engine: str) -> EngineChoice:
         elif reason not in _FALLBACKS:
             _FALLBACKS.add(reason)
             line = " ".join(reason.split())  # one line, whatever the reason's message holds
-            warnings.warn(f"engine='auto' runs the Python engine: {line}.", RuntimeWarning, stacklevel=3)
+            warn_user(f"engine='auto' runs the Python engine: {line}.")
     return EngineChoice(spec, "python", None)
 
 
