@@ -48,12 +48,12 @@ find_package(pinocchio CONFIG REQUIRED)
 message(STATUS "Pinocchio ${pinocchio_VERSION} from ${pinocchio_DIR}")
 
 # The build's memory (targets: one compiler at most 2 GB, the whole build 3 GB, on 2 cores). The
-# three heaviest units, the model's text (Boost serialization, 1.7 GB) and the generator's two
-# symbolic units (1.7-1.8 GB), take turns in a pool of depth 1. The others (at most 1.1 GB each,
-# bindings.cpp's 1.25 GB brought to 1.05 by a smaller garbage-collection step of GCC's, below) run
-# in a pool of one job per core but one, and no more than the free memory holds at 1.2 GB a job
-# beside a heavy one: 2 compilers on 2 cores, where Ninja's default would run 4 (5 GB). Figures:
-# benchmarks/bench_install.py. Pools need the Ninja generator, which scikit-build-core uses.
+# three heaviest units, the model's text (Boost serialization) and the generator's two symbolic
+# units (1.4-1.7 GB with GCC's smaller garbage-collection step, below), take turns in a pool of
+# depth 1. The others (at most 1.1 GB each) run in a pool of one job per core but one, and no more
+# than the free memory holds at 1.2 GB a job beside a heavy one: 2 compilers on 2 cores, where
+# Ninja's default would run 4 (5 GB). Figures: benchmarks/bench_install.py. Pools need the Ninja
+# generator, which scikit-build-core uses.
 cmake_host_system_information(RESULT _cores QUERY NUMBER_OF_LOGICAL_CORES)
 cmake_host_system_information(RESULT _free_mib QUERY AVAILABLE_PHYSICAL_MEMORY)
 math(EXPR _light_jobs "${_cores} - 1")
@@ -90,8 +90,11 @@ target_compile_options(_core PRIVATE -ffp-contract=off)
 target_compile_definitions(_core PRIVATE "NNSMC_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\"")
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC collects its garbage when its heap has grown by ggc-min-expand percent (30-100 by the
-  # machine's memory): 20 keeps this unit at 1.05 GB instead of 1.25, for 4 s more of CPU.
-  set_source_files_properties(src/cpp/bindings.cpp PROPERTIES COMPILE_OPTIONS "--param=ggc-min-expand=20")
+  # machine's memory); 20 trades CPU for memory in three units: bindings.cpp 1.25 -> 1.05 GB (+4 s),
+  # model.cpp 1.71 -> 1.44 GB (+8 s), codegen/functions_terms.cpp 1.84 -> 1.61 GB (+4.5 s). The
+  # heavy pool's turns stay shorter than the light pool's work beside them.
+  set_source_files_properties(src/cpp/bindings.cpp src/cpp/model.cpp src/cpp/codegen/functions_terms.cpp
+                              PROPERTIES COMPILE_OPTIONS "--param=ggc-min-expand=20")
 endif()
 
 # Run-time lookup of libpinocchio_default.so / libboost_serialization.so without LD_LIBRARY_PATH.

@@ -76,8 +76,8 @@ def install(source: Path, workdir: Path) -> tuple[float, int, int]:
     """
     env_dir = workdir / "venv"
     venv.create(env_dir, with_pip=True)
+    # The user's environment, less settings that would change the build (pip's download cache stays).
     environment = {k: v for k, v in os.environ.items() if not k.startswith(("PIP_", "CMAKE_"))}
-    environment["PIP_NO_CACHE_DIR"] = "0"  # the wheels' download cache is kept, as on a user's machine
     start = time.perf_counter()
     process = subprocess.Popen(
         [str(env_dir / "bin" / "pip"), "install", "--quiet", str(source)],
