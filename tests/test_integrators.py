@@ -17,6 +17,7 @@ from nnsmc_pin.plant.runge_kutta import (
     dp45_stages,
     dp45_step,
     integrate,
+    joint_rate,
     rk4_state_step,
 )
 
@@ -57,10 +58,10 @@ def test_dp45_is_fifth_order():
     np.testing.assert_allclose(orders, 5.0, atol=0.25, err_msg=f"observed orders, errors {errors}")
 
 
-def test_first_order_rk4_is_fourth_order_and_rk4_to_rounding():
+def test_first_order_rk4_is_fourth_order_and_the_arms_rk4_bit_for_bit():
     """``rk4_state_step`` on the oscillators as ``x = (q, v)``: halving h divides the error over
     3 s by 2^4 = 16 (h omega <= 0.1, so the next term moves the order by < 0.1); each step equals
-    :func:`rk4_step`'s, the same method with other sums, to rounding (1e-15 of |x| ~ 2)."""
+    :func:`rk4_step`'s bit for bit: the arm steps through the one RK4."""
 
     def rate(t, x):
         return np.r_[x[2:], _oscillator(t, x[:2], x[2:])]
@@ -72,7 +73,7 @@ def test_first_order_rk4_is_fourth_order_and_rk4_to_rounding():
         for k in range(steps):
             q, v = integrate(_oscillator, x[:2], x[2:], h, 1, k * h)
             x = rk4_state_step(rate, k * h, x, h)
-            np.testing.assert_allclose(x, np.r_[q, v], rtol=0, atol=1e-15, err_msg="vs rk4_step")
+            np.testing.assert_array_equal(x, np.r_[q, v], err_msg="vs rk4_step")
         errors.append(np.abs(x - np.r_[_exact(horizon)]).max())
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     np.testing.assert_allclose(orders, 4.0, atol=0.1, err_msg=f"observed orders, errors {errors}")
@@ -198,7 +199,7 @@ def _one_dp45_step(accel, t, y, h):
     n = y.shape[0] // 2
     stages = np.empty((7, 2 * n))
     stages[0] = np.r_[y[n:], accel(t, y[:n], y[n:])]
-    y_new = dp45_stages(accel, t, y, h, stages)
+    y_new = dp45_stages(joint_rate(accel, n), t, y, h, stages)
     return y_new, dp45_dense_output(y, y_new, stages, h)
 
 

@@ -10,6 +10,13 @@
 
 namespace nnsmc {
 
+// StepControlSpec (plant/step_control.py): the factors of the one step-size rule, which the arm's
+// DP45 and ROS2 (from IntegratorSpec's safety, min_factor, max_factor) and the bench (StepSpec) use.
+struct StepControlSpec {
+  double safety = 0.9, min_factor = 0.2, max_factor = 10.0;
+};
+NNSMC_FIELDS(StepControlSpec, safety, min_factor, max_factor)
+
 struct IntegratorSpec {
   enum Method { DP45 = 0, RK4 = 1, ROS2 = 2 };
   std::string method = "dp45";  // the Python integrator's name: "dp45", "rk4" or "ros2"
@@ -24,6 +31,10 @@ struct IntegratorSpec {
 };
 NNSMC_FIELDS(IntegratorSpec, method, step, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor,
              max_factor, max_rejections, jacobian_every, restart)
+
+inline StepControlSpec step_control_of(const IntegratorSpec& spec) {
+  return StepControlSpec{spec.safety, spec.min_factor, spec.max_factor};
+}
 
 struct IntegrationStats {
   long accepted = 0, rejected = 0, evaluations = 0;

@@ -28,11 +28,12 @@ from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.plant.integrators import ErrorControlledIntegrator, IntegrationStats, IntegratorSpec
 from nnsmc_pin.plant.runge_kutta import (
     DP45_C,
-    DP45_E,
     Acceleration,
     dp45_dense_output,
+    dp45_error,
     dp45_interpolate,
     dp45_stages,
+    joint_rate,
 )
 
 Vector = NDArray[np.float64]
@@ -168,13 +169,14 @@ class DormandPrince45(ErrorControlledIntegrator):
         else:
             t, y = self._t, self._y
         h = self._first_step(t, stop)
+        rate = joint_rate(accel, n)
         rejections = 0
         while t < t_end:
             wanted = h
             h, last = self._fit(h, stop - t)
-            y_i = dp45_stages(accel, t, y, h, stages)
+            y_i = dp45_stages(rate, t, y, h, stages)
             self.stats.evaluations += 6
-            norm, ratio = self._scaled_error(h * (DP45_E @ stages), y, y_i)
+            norm, ratio = self._scaled_error(dp45_error(h, stages), y, y_i)
             if norm <= 1.0:  # NaN is rejected
                 h_next = self._accepted(h, wanted, norm, rejections)
                 t_new = stop if last else t + h

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plant.runge_kutta import Acceleration, rk4_step
+from nnsmc_pin.plant.step_control import StepControl, StepControlSpec, error_norm
 from nnsmc_pin.validation import check_scalar
 
 Vector = NDArray[np.float64]
@@ -187,13 +188,10 @@ class FixedStepRK4:
 class ErrorControlledIntegrator:
     """Error-per-step control shared by the adaptive methods, Dormand-Prince 5(4) and ROS2.
 
-    A step of size ``h`` is accepted when the RMS over the ``2 nv`` components of ``(q, qdot)`` of
-    ``error_i / (atol + rtol max(|y_i|, |y_new_i|))`` is at most 1, Hairer-Norsett-Wanner II.4.
-    The next step is ``h min(max_factor, max(min_factor, safety norm^exponent))``, with the
-    exponent ``-1 / (order of the error estimate + 1)``, and at most ``h`` right after a rejection.
-    The step size carries over from one ``advance`` to the next; a step is shortened to end
-    exactly at the control instant, and split into two equal halves when it would otherwise leave
-    a sliver shorter than itself. The kernel's ``integrators.hpp`` has the same rules.
+    The rule is :mod:`.step_control`'s (the bench's error-controlled steps use it too), with the
+    error norm over the ``2 nv`` components of ``(q, qdot)`` and the exponent ``-1 / (order of
+    the error estimate + 1)``. The step size carries over from one ``advance`` to the next. The
+    kernel's ``integrators.hpp`` has the same rules.
 
     Args:
         rtol: Relative tolerance, > 0.
@@ -285,6 +283,11 @@ class ErrorControlledIntegrator:
         self.safety, self.min_factor = float(safety), float(min_factor)
         self.max_factor = float(max_factor)
         self.max_rejections = max_rejections
+        self.control = StepControl(
+            StepControlSpec(self.safety, self.min_factor, self.max_factor),
+            self.error_exponent,
+            self.max_step,
+        )
         self.stats = IntegrationStats()
 
     def check_period(self, dt: float) -> None:
@@ -296,21 +299,17 @@ class ErrorControlledIntegrator:
 
     def _first_step(self, t: float, t_end: float) -> float:
         """The carried step, or the interval's length before the first step, within max_step."""
-        return min(self._h or (t_end - t), self.max_step)
+        return self.control.first(self._h, t_end - t)
 
     @staticmethod
     def _fit(h: float, remaining: float) -> tuple[float, bool]:
         """The step to try with ``remaining`` [s] left to the control instant; whether it ends there."""
-        if h >= remaining * (1.0 - 1e-12):
-            return remaining, True
-        return (0.5 * remaining if h > 0.5 * remaining else h), False
+        return StepControl.fit(h, remaining)
 
     def _scaled_error(self, error: Vector, y: Vector, y_new: Vector) -> tuple[float, Vector]:
         """The RMS norm of the scaled error (NaN for a non-finite step) and the scaled error."""
         n = y.shape[0] // 2
-        scale = np.repeat(self.atol, n) + self.rtol * np.maximum(np.abs(y), np.abs(y_new))
-        ratio = error / scale
-        return math.sqrt(float(ratio @ ratio) / y.shape[0]), ratio
+        return error_norm(error, y, y_new, np.repeat(self.atol, n), self.rtol)
 
     def _accepted(self, h: float, wanted: float, norm: float, rejections: int) -> float:
         """Record an accepted step ``h`` (``wanted`` before fitting it); return the next step."""
@@ -318,27 +317,12 @@ class ErrorControlledIntegrator:
         stats.accepted += 1
         stats.smallest_step = min(stats.smallest_step, h)
         stats.largest_step = max(stats.largest_step, h)
-        factor = (
-            self.max_factor
-            if norm == 0.0
-            else min(self.max_factor, max(self.min_factor, self.safety * norm**self.error_exponent))
-        )
-        if rejections:
-            factor = min(factor, 1.0)
-        # A step shortened to reach the control instant says little about the step allowed.
-        h_next = h * factor
-        if h < wanted and factor >= 1.0:
-            h_next = max(h_next, wanted)
-        return min(h_next, self.max_step)
+        return self.control.accepted(h, wanted, norm, rejections)
 
     def _rejected(self, h: float, norm: float) -> float:
         """Record a rejected step ``h``; return the step to try instead."""
         self.stats.rejected += 1
-        return h * (
-            self.min_factor
-            if not math.isfinite(norm)
-            else max(self.min_factor, self.safety * norm**self.error_exponent)
-        )
+        return self.control.rejected(h, norm)
 
     def _gives_up(self, h: float, rejections: int) -> bool:
         """Whether the step ``h`` to try next is too short, or too many tries were rejected."""

@@ -1,6 +1,8 @@
 """The explicit one-step schemes: classical RK4 and the Dormand-Prince 5(4) pair, as pure functions.
 
-The integrator objects (:mod:`.integrators`) and the plants' substeps call them; their linear
+Written once, for a first-order system ``y' = rate(t, y)``; the arm steps ``y = (q, qdot)``
+through :func:`joint_rate`. The integrator objects (:mod:`.integrators`), the plants' substeps and
+the hydraulic bench call them, with the step-size rule of :mod:`.step_control`; their linear
 stability limits on the real axis are :data:`RK4_STABILITY_LIMIT` and :data:`DP5_STABILITY_LIMIT`.
 """
 
@@ -53,10 +55,52 @@ DP45_D = np.array(
 Solving ODEs I, II.6, and their code ``DOPRI5``: Dormand & Prince's continuous extension of order 4)."""
 
 
+def rk4_state_step(
+    rate: Callable[[float, Vector], Vector],
+    t: float,
+    x: Vector,
+    h: float,
+    k1: Vector | None = None,
+) -> Vector:
+    """One classical RK4 step of a first-order system ``x' = rate(t, x)``: the one RK4.
+
+    The arm's :func:`rk4_step`, the hydraulic bench's fixed substeps
+    (:mod:`~nnsmc_pin.plant.hydraulics.stepping`) and :mod:`~nnsmc_pin.plant.hydraulics.bandwidth`
+    step through it; the kernel's twin is ``RK4`` in ``nnsmc/plant/integrators.hpp``.
+
+    Args:
+        rate: ``x'`` at ``(t, x)``, called at ``t`` (unless ``k1`` is given), ``t + h/2`` (twice)
+            and ``t + h``.
+        t: Time at the start of the step [s].
+        x: State at ``t``. Not modified.
+        h: Step [s].
+        k1: ``rate(t, x)`` if the caller already has it.
+
+    Returns:
+        The state at ``t + h``, a new array.
+    """
+    half = 0.5 * h
+    if k1 is None:
+        k1 = rate(t, x)
+    k2 = rate(t + half, x + half * k1)
+    k3 = rate(t + half, x + half * k2)
+    k4 = rate(t + h, x + h * k3)
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def joint_rate(accel: Acceleration, n: int) -> Callable[[float, Vector], Vector]:
+    """``y' = (qdot, accel(t, q, qdot))`` of ``y = (q, qdot)``, the first-order form of the arm."""
+
+    def rate(t: float, y: Vector) -> Vector:
+        return np.concatenate((y[n:], accel(t, y[:n], y[n:])))
+
+    return rate
+
+
 def rk4_step(
     accel: Acceleration, t: float, q: Vector, v: Vector, h: float, a1: Vector | None = None
 ) -> tuple[Vector, Vector]:
-    """One RK4 step of ``qdot = v, vdot = accel(t, q, v)``.
+    """One RK4 step (:func:`rk4_state_step`) of ``qdot = v, vdot = accel(t, q, v)``.
 
     Args:
         accel: Joint acceleration function, called four times, at ``t``, ``t + h/2`` (twice) and
@@ -70,45 +114,10 @@ def rk4_step(
     Returns:
         New arrays ``(q, v)`` at ``t + h``. The inputs are not modified.
     """
-    half = 0.5 * h
-    if a1 is None:
-        a1 = accel(t, q, v)
-    v2 = v + half * a1
-    a2 = accel(t + half, q + half * v, v2)
-    v3 = v + half * a2
-    a3 = accel(t + half, q + half * v2, v3)
-    v4 = v + h * a3
-    a4 = accel(t + h, q + h * v3, v4)
-    sixth = h / 6.0
-    q_next = q + sixth * (v + 2.0 * (v2 + v3) + v4)
-    v_next = v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
-    return q_next, v_next
-
-
-def rk4_state_step(rate: Callable[[float, Vector], Vector], t: float, x: Vector, h: float) -> Vector:
-    """One classical RK4 step of a first-order system ``x' = rate(t, x)``.
-
-    The hydraulic bench's method (:class:`~nnsmc_pin.plant.hydraulics.plant.HydraulicPlant`
-    and :mod:`~nnsmc_pin.plant.hydraulics.bandwidth`; the kernel's twin is in
-    ``hydraulics/plant.hpp``), whose pressures and spools are states without a second-order form.
-    It is RK4 as :func:`rk4_step`, but not bit for bit on the joints: :func:`rk4_step` integrates
-    ``(q, qdot)`` with ``q' = qdot`` from the velocity stages and sums ``2 (k2 + k3)``, this one
-    sums ``2 k2 + 2 k3``.
-
-    Args:
-        rate: ``x'`` at ``(t, x)``, called at ``t``, ``t + h/2`` (twice) and ``t + h``.
-        t: Time at the start of the step [s].
-        x: State at ``t``. Not modified.
-        h: Step [s].
-
-    Returns:
-        The state at ``t + h``, a new array.
-    """
-    k1 = rate(t, x)
-    k2 = rate(t + 0.5 * h, x + 0.5 * h * k1)
-    k3 = rate(t + 0.5 * h, x + 0.5 * h * k2)
-    k4 = rate(t + h, x + h * k3)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    n = q.shape[0]
+    k1 = None if a1 is None else np.concatenate((v, a1))
+    y = rk4_state_step(joint_rate(accel, n), t, np.concatenate((q, v)), h, k1)
+    return y[:n], y[n:]
 
 
 def integrate(
@@ -148,33 +157,52 @@ def dp45_step(
     stages = np.empty((7, 2 * n))
     stages[0, :n] = v
     stages[0, n:] = accel(t, q, v) if a1 is None else a1
-    y_new = dp45_stages(accel, t, y, h, stages)
-    return y_new[:n], y_new[n:], stages[6, n:], h * (DP45_E @ stages)
+    y_new = dp45_stages(joint_rate(accel, n), t, y, h, stages)
+    return y_new[:n], y_new[n:], stages[6, n:], dp45_error(h, stages)
 
 
-def dp45_stages(accel: Acceleration, t: float, y: Vector, h: float, stages: Vector) -> Vector:
-    """Stages 2-7 of a Dormand-Prince step: the one stage loop of the Python engine.
+def dp45_stages(
+    rate: Callable[[float, Vector], Vector], t: float, y: Vector, h: float, stages: Vector
+) -> Vector:
+    """Stages 2-7 of a Dormand-Prince step of ``y' = rate(t, y)``: the one stage loop.
 
-    :func:`dp45_step` and :class:`DormandPrince45` call it; the kernel's twin is in
-    ``integrators.hpp``.
+    The arm's :class:`~.dormand_prince.DormandPrince45` (on ``y = (q, qdot)``, by
+    :func:`joint_rate`) and the bench's error-controlled steps
+    (:mod:`~nnsmc_pin.plant.hydraulics.stepping`) call it; the kernel's twin is ``DP45Stages`` in
+    ``integrators.hpp``. The sums run in stage order, zero weights skipped, as the kernel's.
 
     Args:
-        accel: Joint acceleration function, called six times.
+        rate: ``y'`` at ``(t, y)``, called six times.
         t: Time at the start of the step [s].
-        y: ``(q, v)`` at ``t``. Shape (2 nv,).
+        y: The state at ``t``. Shape (m,).
         h: Step [s].
-        stages: Rows of ``(qdot, qddot)`` per stage, the first one filled; rows 2-7 are written.
-            Shape (7, 2 nv).
+        stages: Rows of ``y'`` per stage, the first one filled; rows 2-7 are written. Shape (7, m).
 
     Returns:
-        The fifth-order solution at ``t + h``, stacked as ``(q, v)``. Shape (2 nv,).
+        The fifth-order solution at ``t + h``. Shape (m,).
     """
-    n = y.shape[0] // 2
     for i, row in enumerate(DP45_A, start=1):
-        y_i = y + h * (row @ stages[:i])
-        stages[i, :n] = y_i[n:]
-        stages[i, n:] = accel(t + DP45_C[i] * h, y_i[:n], y_i[n:])
+        y_i = y + h * weighted(row, stages)
+        stages[i] = rate(t + DP45_C[i] * h, y_i)
     return y_i
+
+
+def dp45_error(h: float, stages: Vector) -> Vector:
+    """The embedded estimate of the local error of a step ``h`` [s] from its seven stages."""
+    return h * weighted(DP45_E, stages)
+
+
+def weighted(weights: Vector, stages: Vector) -> Vector:
+    """``sum_j w_j k_j`` over the first ``len(weights)`` stages in stage order, zero weights skipped.
+
+    The kernel's ``weighted`` (``integrators.hpp``) sums alike, so the two engines agree bit for bit.
+    """
+    total = weights[0] * stages[0]
+    for j in range(1, weights.shape[0]):
+        w = weights[j]
+        if w != 0.0:
+            total = total + w * stages[j]
+    return total
 
 
 def dp45_dense_output(y: Vector, y_new: Vector, stages: Vector, h: float) -> Vector:

@@ -1,10 +1,13 @@
-// One-step schemes on (q, qdot) for qddot = accel(t, q, qdot). Twin of plant/integrators.py:
-// classical RK4 (fixed step) and Dormand-Prince 5(4) with FSAL, error-per-step control and, where
-// nothing jumps at a control instant, steps across it and its dense output there
-// (plant/dormand_prince.py).
+// The one stepper of the kernel: RK4, the Dormand-Prince 5(4) stages with their error norm, and the
+// step-size rule, written once on a first-order system y' = rate(t, y) (runge_kutta.py,
+// step_control.py); the arm's integrators step y = (q, qdot) through them (JointRate), and so does
+// the hydraulic bench (plants.cpp). Twin of plant/integrators.py: classical RK4 (fixed step) and
+// Dormand-Prince 5(4) with FSAL, error-per-step control and, where nothing jumps at a control
+// instant, steps across it and its dense output there (plant/dormand_prince.py).
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -24,13 +27,22 @@ inline IntegratorSpec::Method integration_method(const IntegratorSpec& spec) {
   throw std::invalid_argument("unknown integration method " + spec.method + " (dp45, rk4 or ros2)");
 }
 
-// The error-per-step control of the adaptive methods (DP45 and ROS2), twin of
-// integrators.ErrorControlledIntegrator: `exponent` is -1 / (order of the error estimate + 1).
-struct StepControl {
-  const IntegratorSpec& spec;
-  double exponent;
+// rate(t, y, ydot): y' of a first-order system at time t [s]; the one form every stepper takes.
+using Rate = function_ref<void(double, const Vector&, Vector&)>;
 
-  // The step to try with `remaining` [s] left to the control instant; true if it ends there.
+// The one step-size rule (plant/step_control.py: StepControl), of the arm's DP45 and ROS2 and of
+// the bench: `exponent` is -1 / (order of the error estimate + 1).
+struct StepControl {
+  StepControlSpec spec;
+  double exponent;
+  double max_step = INFINITY;
+
+  // The first step to try: the carried one (> 0), else the interval's length, within max_step.
+  double first(double carried, double interval) const {
+    return std::min(carried > 0.0 ? carried : interval, max_step);
+  }
+
+  // The step to try with `remaining` [s] left to the next instant; true if it ends there.
   static bool fit(double& h, double remaining) {
     if (h >= remaining * (1.0 - 1e-12)) {
       h = remaining;
@@ -40,54 +52,103 @@ struct StepControl {
     return false;
   }
 
-  // Record an accepted step h (`wanted` before fitting it); the next step.
-  double accepted(IntegrationStats& stats, double h, double wanted, double norm, int rejections) const {
-    ++stats.accepted;
-    stats.smallest_step = std::min(stats.smallest_step, h);
-    stats.largest_step = std::max(stats.largest_step, h);
+  // The step after an accepted step h (`wanted` before fitting it) of error `norm`.
+  double accepted(double h, double wanted, double norm, int rejections) const {
     double factor = norm == 0.0 ? spec.max_factor
                                 : std::min(spec.max_factor,
                                            std::max(spec.min_factor, spec.safety * std::pow(norm, exponent)));
     if (rejections) factor = std::min(factor, 1.0);
-    // A step shortened to reach the control instant says little about the step allowed.
+    // A step shortened to reach the instant says little about the step allowed.
     double h_next = h * factor;
     if (h < wanted && factor >= 1.0) h_next = std::max(h_next, wanted);
-    return std::min(h_next, spec.max_step);
+    return std::min(h_next, max_step);
   }
 
-  // Record a rejected step h; the step to try instead.
-  double rejected(IntegrationStats& stats, double h, double norm) const {
-    ++stats.rejected;
+  // The step to try after rejecting h at error `norm` (not finite: the smallest ratio).
+  double rejected(double h, double norm) const {
     return h * (std::isfinite(norm) ? std::max(spec.min_factor, spec.safety * std::pow(norm, exponent))
                                     : spec.min_factor);
   }
+};
 
-  bool gives_up(double h, int rejections) const {
-    return h < spec.min_step || rejections >= spec.max_rejections;
+// The arm's record of a step the control accepted or rejected (integrators.ErrorControlledIntegrator).
+inline void record_accepted(IntegrationStats& stats, double h) {
+  ++stats.accepted;
+  stats.smallest_step = std::min(stats.smallest_step, h);
+  stats.largest_step = std::max(stats.largest_step, h);
+}
+
+// The arm's limits of the error control: the step fell below min_step, or too many rejections.
+inline bool gives_up(const IntegratorSpec& spec, double h, int rejections) {
+  return h < spec.min_step || rejections >= spec.max_rejections;
+}
+
+// step_control.error_norm: the RMS of error_j / (atol_j + rtol max(|y_j|, |y_new_j|)) over the first
+// m entries, summed in entry order, and the scaled errors in `ratio`. NaN for a non-finite step.
+inline double error_norm(const Vector& error, const Vector& y, const Vector& y_new, const Vector& atol, double rtol,
+                         Eigen::Index m, Vector& ratio) {
+  double squares = 0.0;
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const double scale = atol[j] + rtol * std::max(std::abs(y[j]), std::abs(y_new[j]));
+    ratio[j] = error[j] / scale;
+    squares += ratio[j] * ratio[j];
+  }
+  return std::sqrt(squares / m);
+}
+
+// The one RK4 (runge_kutta.rk4_state_step), on a first-order system: y in place.
+struct RK4 {
+  Vector k1, k2, k3, k4, stage;
+  explicit RK4(Eigen::Index size) : k1(size), k2(size), k3(size), k4(size), stage(size) {}
+
+  // One step of size h from y at t; k1 = rate(t, y) already filled when have_k1.
+  void step(Rate rate, double t, Vector& y, double h, bool have_k1) {
+    const double half = 0.5 * h;
+    if (!have_k1) rate(t, y, k1);
+    stage = y + half * k1;
+    rate(t + half, stage, k2);
+    stage = y + half * k2;
+    rate(t + half, stage, k3);
+    stage = y + h * k3;
+    rate(t + h, stage, k4);
+    y = y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4);
   }
 };
 
-// Workspace of the RK4 step: q, v at t are read; q_next, v_next written.
-struct RK4 {
-  Vector a1, a2, a3, a4, v2, v3, v4, q_stage;
-  explicit RK4(int n) : a1(n), a2(n), a3(n), a4(n), v2(n), v3(n), v4(n), q_stage(n) {}
+// The arm's form of a first-order system, y = (q, v), y' = (v, accel(t, q, v)) (runge_kutta.joint_rate).
+struct JointRate {
+  Accel accel;
+  int n;
+  Vector& q;
+  Vector& v;
+  Vector& a;
+  void operator()(double t, const Vector& y, Vector& ydot) const {
+    q = y.head(n);
+    v = y.tail(n);
+    accel(t, q, v, a);
+    ydot.head(n) = v;
+    ydot.tail(n) = a;
+  }
+};
 
-  // One step of size h from (q, v) at t into (q, v); a1 = accel(t, q, v) given when have_a1.
-  void step(Accel accel, double t, Vector& q, Vector& v, double h, const Vector* a1_given) {
-    const double half = 0.5 * h;
-    if (a1_given) a1 = *a1_given; else accel(t, q, v, a1);
-    v2 = v + half * a1;
-    q_stage = q + half * v;
-    accel(t + half, q_stage, v2, a2);
-    v3 = v + half * a2;
-    q_stage = q + half * v2;
-    accel(t + half, q_stage, v3, a3);
-    v4 = v + h * a3;
-    q_stage = q + h * v3;
-    accel(t + h, q_stage, v4, a4);
-    const double sixth = h / 6.0;
-    q += sixth * (v + 2.0 * (v2 + v3) + v4);
-    v += sixth * (a1 + 2.0 * (a2 + a3) + a4);
+// RK4 steps of the arm: (q, v) in and out, through the one RK4 (runge_kutta.rk4_step).
+struct JointRK4 {
+  int n;
+  RK4 rk4;
+  Vector y, q, v, a;
+  explicit JointRK4(int n) : n(n), rk4(2 * n), y(2 * n), q(n), v(n), a(n) {}
+
+  // One step of size h from (q, v) at t into (q, v); a1 = accel(t, q, v) when given.
+  void step(Accel accel, double t, Vector& q_io, Vector& v_io, double h, const Vector* a1_given) {
+    y << q_io, v_io;
+    if (a1_given) {
+      rk4.k1.head(n) = v_io;
+      rk4.k1.tail(n) = *a1_given;
+    }
+    JointRate rate{accel, n, q, v, a};
+    rk4.step(rate, t, y, h, a1_given != nullptr);
+    q_io = y.head(n);
+    v_io = y.tail(n);
   }
 };
 
@@ -112,7 +173,7 @@ class FixedStepRK4 {
 
  private:
   const IntegratorSpec& spec_;
-  RK4 rk4_;
+  JointRK4 rk4_;
 };
 
 // Dormand & Prince (1980), Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2.
@@ -133,11 +194,55 @@ struct DP45Tableau {
                                   -1453857185.0 / 822651844, 69997945.0 / 29380423};
 };
 
+// The one Dormand-Prince stage set (runge_kutta.dp45_stages, dp45_error): the seven stages k of a
+// step, its fifth-order solution and its error estimate, on a first-order system of `size` entries.
+struct DP45Stages {
+  std::array<Vector, 7> k;
+  Vector stage, y_new, error;
+  explicit DP45Stages(Eigen::Index size) : stage(size), y_new(size), error(size) {
+    for (Vector& row : k) row.resize(size);
+  }
+
+  // runge_kutta.weighted: sum_j w_j k_j over `count` stages in stage order, zero weights skipped.
+  template <int Count>
+  void weighted(const double (&w)[Count], int count, Vector& out) const {
+    for (Eigen::Index i = 0; i < out.size(); ++i) {
+      double total = w[0] * k[0][i];
+      for (int j = 1; j < count; ++j)
+        if (w[j] != 0.0) total = total + w[j] * k[j][i];
+      out[i] = total;
+    }
+  }
+
+  // Stages 2-7 of a step of size h from y at t, k[0] = rate(t, y) filled: y_new and error.
+  void step(Rate rate, double t, const Vector& y, double h) {
+    using T = DP45Tableau;
+    for (int s = 0; s < 6; ++s) {
+      Vector& out = s < 5 ? stage : y_new;
+      weighted(T::a[s], s + 1, out);
+      out = y + h * out;
+      rate(t + T::c[s + 1] * h, out, k[s + 1]);
+    }
+    weighted(T::e, 7, error);
+    error = h * error;
+  }
+
+  // First same as last: the accepted step's last stage is the next step's first.
+  void carry_last() { std::swap(k[0], k[6]); }
+
+  // The stages as the rows of one matrix (StepFailure.stages).
+  RowMatrix rows() const {
+    RowMatrix out(7, k[0].size());
+    for (int s = 0; s < 7; ++s) out.row(s) = k[s].transpose();
+    return out;
+  }
+};
+
 class DormandPrince45 {
  public:
   DormandPrince45(const IntegratorSpec& spec, int n)
-      : spec_(spec), n_(n), stages_(7, 2 * n), dense_(5, 2 * n), y_(2 * n), y_i_(2 * n), scale_(2 * n),
-        ratio_(2 * n), q_(n), v_(n), a_(n), atol_(2 * n) {
+      : spec_(spec), n_(n), stages_(2 * n), dense_(5, 2 * n), y_(2 * n), ratio_(2 * n), q_(n), v_(n), a_(n),
+        atol_(2 * n) {
     if (spec.restart != "each_instant" && spec.restart != "at_jumps")
       throw std::invalid_argument("unknown DP45 restart " + spec.restart + " (each_instant or at_jumps)");
     at_jumps_ = spec.restart == "at_jumps";
@@ -158,69 +263,53 @@ class DormandPrince45 {
   // step fell below min_step or was rejected max_rejections times.
   bool advance(Accel accel, double t, double t_end, Vector& q, Vector& v, const Vector& a, bool restart,
                double stop_at, StepFailure& failure) {
-    using T = DP45Tableau;
     const int n = n_;
+    Vector& k0 = stages_.k[0];
     if (restart || !started_) {
       y_ << q, v;
-      stages_.row(0).head(n) = v.transpose();
-      stages_.row(0).tail(n) = a.transpose();
+      k0.head(n) = v;
+      k0.tail(n) = a;
       ++stats.restarts;
       started_ = true;
     } else {
       t = t_;
     }
-    double h = std::min(h_ > 0.0 ? h_ : stop_at - t, spec_.max_step);
+    JointRate rate{accel, n, q_, v_, a_};
+    double h = control_.first(h_, stop_at - t);
     int rejections = 0;
     while (t < t_end) {
       const double wanted = h;
       const bool last = StepControl::fit(h, stop_at - t);
-      for (int i = 1; i <= 6; ++i) {
-        for (int j = 0; j < 2 * n; ++j) {
-          double sum = 0.0;
-          for (int k = 0; k < i; ++k) sum += T::a[i - 1][k] * stages_(k, j);
-          y_i_[j] = y_[j] + h * sum;
-        }
-        q_ = y_i_.head(n);
-        v_ = y_i_.tail(n);
-        stages_.row(i).head(n) = v_.transpose();
-        accel(t + T::c[i] * h, q_, v_, a_);
-        stages_.row(i).tail(n) = a_.transpose();
-      }
+      stages_.step(rate, t, y_, h);
       stats.evaluations += 6;
-      double squares = 0.0;
-      for (int j = 0; j < 2 * n; ++j) {
-        double error = 0.0;
-        for (int k = 0; k < 7; ++k) error += T::e[k] * stages_(k, j);
-        scale_[j] = atol_[j] + spec_.rtol * std::max(std::abs(y_[j]), std::abs(y_i_[j]));
-        ratio_[j] = (h * error) / scale_[j];
-        squares += ratio_[j] * ratio_[j];
-      }
-      const double norm = std::sqrt(squares / (2 * n));
+      const double norm = error_norm(stages_.error, y_, stages_.y_new, atol_, spec_.rtol, 2 * n, ratio_);
       if (norm <= 1.0) {  // NaN is rejected
-        const double h_next = control_.accepted(stats, h, wanted, norm, rejections);
+        record_accepted(stats, h);
+        const double h_next = control_.accepted(h, wanted, norm, rejections);
         const double t_new = last ? stop_at : t + h;
         if (t_new > t_end) dense_output(t, h);  // the step crosses the instant
         t = t_new;
-        y_ = y_i_;
-        stages_.row(0) = stages_.row(6);
+        y_ = stages_.y_new;
+        stages_.carry_last();
         h = h_next;
         rejections = 0;
         continue;
       }
       ++rejections;
       const double tried = h;
-      h = control_.rejected(stats, h, norm);
-      if (control_.gives_up(h, rejections)) {
-        failure = StepFailure{t, tried, h, norm, rejections, y_, ratio_, stages_};
+      ++stats.rejected;
+      h = control_.rejected(h, norm);
+      if (gives_up(spec_, h, rejections)) {
+        failure = StepFailure{t, tried, h, norm, rejections, y_, ratio_, stages_.rows()};
         return false;
       }
     }
     h_ = h;
     t_ = t;
     if (t > t_end) {
-      interpolate((t_end - dense_start_) / dense_step_, y_i_);
-      q = y_i_.head(n);
-      v = y_i_.tail(n);
+      interpolate((t_end - dense_start_) / dense_step_, stages_.stage);
+      q = stages_.stage.head(n);
+      v = stages_.stage.tail(n);
     } else {
       q = y_.head(n);
       v = y_.tail(n);
@@ -229,19 +318,20 @@ class DormandPrince45 {
   }
 
  private:
-  // The dense output's coefficients of the accepted step of size h from (t, y_) to y_i_, as
-  // runge_kutta.dp45_dense_output.
+  // The dense output's coefficients of the accepted step of size h from (t, y_) to the stages'
+  // y_new, as runge_kutta.dp45_dense_output.
   void dense_output(double t, double h) {
     using T = DP45Tableau;
+    const auto& k = stages_.k;
     for (int j = 0; j < 2 * n_; ++j) {
-      const double change = y_i_[j] - y_[j];
-      const double start_slope = h * stages_(0, j) - change;
+      const double change = stages_.y_new[j] - y_[j];
+      const double start_slope = h * k[0][j] - change;
       double sum = 0.0;
-      for (int k = 0; k < 7; ++k) sum += T::d[k] * stages_(k, j);
+      for (int s = 0; s < 7; ++s) sum += T::d[s] * k[s][j];
       dense_(0, j) = y_[j];
       dense_(1, j) = change;
       dense_(2, j) = start_slope;
-      dense_(3, j) = change - h * stages_(6, j) - start_slope;
+      dense_(3, j) = change - h * k[6][j] - start_slope;
       dense_(4, j) = h * sum;
     }
     dense_start_ = t;
@@ -257,11 +347,12 @@ class DormandPrince45 {
   }
 
   const IntegratorSpec& spec_;
-  StepControl control_{spec_, -0.2};
+  StepControl control_{step_control_of(spec_), -0.2, spec_.max_step};
   int n_;
   bool at_jumps_ = false, started_ = false;
-  RowMatrix stages_, dense_;
-  Vector y_, y_i_, scale_, ratio_, q_, v_, a_, atol_;
+  DP45Stages stages_;
+  RowMatrix dense_;
+  Vector y_, ratio_, q_, v_, a_, atol_;
   double h_ = 0.0, t_ = 0.0, dense_start_ = 0.0, dense_step_ = 0.0;
 };
 

@@ -56,7 +56,7 @@ class TorqueSources {
   Plant& plant_;
   const ActuatorSpec& actuators_;
   Vector tau_;
-  RK4 rk4_;
+  JointRK4 rk4_;
 };
 
 }  // namespace nnsmc

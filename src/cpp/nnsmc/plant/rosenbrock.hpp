@@ -71,7 +71,7 @@ class Rosenbrock2 {
       payload_ = payload;
     }
     ++age_;
-    double h = std::min(h_ > 0.0 ? h_ : t_end - t, spec_.max_step);
+    double h = control_.first(h_, t_end - t);
     int rejections = 0;
     while (true) {
       const double wanted = h;
@@ -88,15 +88,11 @@ class Rosenbrock2 {
       lu_solve(lu_, pivots_, k2_);
       ++stats.evaluations;
       y_new_ = y_ + (1.5 * h) * k1_ + (0.5 * h) * k2_;
-      double squares = 0.0;
-      for (int j = 0; j < 2 * n; ++j) {
-        const double scale = atol_[j] + spec_.rtol * std::max(std::abs(y_[j]), std::abs(y_new_[j]));
-        ratio_[j] = ((0.5 * h) * (k1_[j] + k2_[j])) / scale;
-        squares += ratio_[j] * ratio_[j];
-      }
-      const double norm = std::sqrt(squares / (2 * n));
+      y1_ = (0.5 * h) * (k1_ + k2_);  // the error estimate (y1_ is free again)
+      const double norm = error_norm(y1_, y_, y_new_, atol_, spec_.rtol, 2 * n, ratio_);
       if (norm <= 1.0) {  // NaN is rejected
-        const double h_next = control_.accepted(stats, h, wanted, norm, rejections);
+        record_accepted(stats, h);
+        const double h_next = control_.accepted(h, wanted, norm, rejections);
         t = last ? t_end : t + h;
         y_ = y_new_;
         h = h_next;
@@ -116,8 +112,9 @@ class Rosenbrock2 {
       }
       ++rejections;
       const double tried = h;
-      h = control_.rejected(stats, h, norm);
-      if (control_.gives_up(h, rejections)) {
+      ++stats.rejected;
+      h = control_.rejected(h, norm);
+      if (gives_up(spec_, h, rejections)) {
         failure = StepFailure{t, tried, h, norm, rejections, y_, ratio_, RowMatrix()};
         return false;
       }
@@ -161,7 +158,7 @@ class Rosenbrock2 {
   }
 
   const IntegratorSpec& spec_;
-  StepControl control_{spec_, -0.5};
+  StepControl control_{step_control_of(spec_), -0.5, spec_.max_step};
   int n_;
   Matrix jacobian_;
   Matrix lu_;
