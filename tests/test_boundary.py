@@ -29,6 +29,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, make_controller
 from nnsmc_pin.controllers.smc import SlidingModeController, SMCSpec
 from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported
 from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.hydraulics import HydraulicPlant
 from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
@@ -88,6 +89,11 @@ def test_every_part_and_field_has_its_twin_in_the_kernel():
             struct = getattr(core, state.__name__)
             assert tuple(f.name for f in dataclasses.fields(state)) == tuple(struct.fields), name
             seen.add(state.__name__)
+    # and the bench's final state by the record its restore_state takes
+    record = get_type_hints(HydraulicPlant.restore_state)["state"]
+    fields = tuple(f.name for f in dataclasses.fields(record))
+    assert fields == tuple(getattr(core, record.__name__).fields), record.__name__
+    seen.add(record.__name__)
     stats = tuple(f.name for f in dataclasses.fields(IntegrationStats))
     assert stats == tuple(core.IntegrationStats.fields)
     # and every struct the kernel binds for a part has a record on the Python side

@@ -96,10 +96,10 @@ def test_native_equals_python_with_the_sampled_noisy_pi_loop(name):
 @pytest.mark.parametrize("engine", ["native", "python"])
 def test_the_step_limit_counts_the_whole_period_over_the_loops_samples(monkeypatch, engine):
     """5 loop samples per period each take a step at least: 4 allowed per period refuses."""
-    import nnsmc_pin.plant.hydraulics.plant as bench_plant
+    from nnsmc_pin.plant.hydraulics import linear_analysis, stepping
 
-    monkeypatch.setattr(bench_plant, "MAX_STEPS", 4)
-    monkeypatch.setattr(bench_plant, "fastest_mode", lambda plant, states: 0.0)
+    monkeypatch.setattr(stepping, "MAX_STEPS", 4)
+    monkeypatch.setattr(linear_analysis, "fastest_mode", lambda plant, states: 0.0)
     scenario = _bench_case("torque")
     scenario = dataclasses.replace(scenario, hydraulics=_sampled(scenario.hydraulics, rate=5000.0))
     with pytest.raises(ConfigurationError, match=r"took more than 4 steps in one 0.001 s control"):

@@ -618,11 +618,12 @@ def test_the_free_arms_coupled_modes_are_those_of_the_linearized_bench(parameter
 @pytest.mark.parametrize("engine", ["native", "python"])
 def test_a_period_that_needs_more_steps_than_allowed_refuses_in_the_run(monkeypatch, engine):
     """The in-run refusal, which the start's probe usually pre-empts: with the probe blinded and
-    4 steps allowed per period, the bench's first opening spool needs more."""
-    import nnsmc_pin.plant.hydraulics.plant as bench_plant
+    2 steps allowed per period, the bench's first opening spool needs more (3 or 4 in 46 of the
+    first 500 periods under the step-size rule of step_control.py; 5 under the bench's former one)."""
+    from nnsmc_pin.plant.hydraulics import linear_analysis, stepping
 
-    monkeypatch.setattr(bench_plant, "MAX_STEPS", 4)
-    monkeypatch.setattr(bench_plant, "fastest_mode", lambda plant, states: 0.0)
+    monkeypatch.setattr(stepping, "MAX_STEPS", 2)
+    monkeypatch.setattr(linear_analysis, "fastest_mode", lambda plant, states: 0.0)
     scenario = _bench_case("torque")
-    with pytest.raises(StepTooStiffError, match=r"took more than 4 steps in one 0.001 s control period"):
+    with pytest.raises(StepTooStiffError, match=r"took more than 2 steps in one 0.001 s control period"):
         execute(controller_run(scenario, "smc", duration=0.5), engine)

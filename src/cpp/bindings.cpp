@@ -106,7 +106,7 @@ NB_MODULE(_core, m) {
 
   bind_structs<ActuatorSpec, PayloadAttachment, PayloadChanges, JointFriction, PlantSpec>(m);
   bind_structs<FluidSpec, ValveSpec, InnerLoopSpec, CylinderSpec, ActuatorArrays, SealFrictionArrays, PortValveSpec,
-               SupplySpec, StepSpec, HydraulicSpec, HydraulicLog>(m);
+               SupplySpec, StepControlSpec, StepSpec, HydraulicSpec, HydraulicLog, HydraulicState>(m);
   bind_structs<AdaptationSpec, SensitivitySpec, ControllerSpec>(m);
   Alternatives<ControllerLaw>::bind(m);
   Alternatives<ControllerState>::bind(m);

@@ -72,10 +72,9 @@ bool TorqueSources::advance(double t, Vector& q, Vector& v, double dt, int subst
 HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
       a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
-      ledger_rate_(13 * n + 4), z_(19 * n + 5), stage_(19 * n + 5), next_(19 * n + 5), error_(19 * n + 5),
-      memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)), loop_integral_(Vector::Zero(n)) {
-  for (Vector& k : k_) k.resize(19 * n + 5);
-}
+      ledger_rate_(13 * n + 4), z_(19 * n + 5), rk4_(19 * n + 5), dp45_(19 * n + 5), ratio_(6 * n + 1),
+      control_{spec.stepping.control, -0.2}, memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
+      loop_integral_(Vector::Zero(n)) {}
 
 void HydraulicPlant::start() {
   x_ = spec_.initial_state;
@@ -144,22 +143,14 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
   z_.segment(n_, n_) = v;
   const int samples = loop_samples(dt);
   const double interval = dt / samples;
+  auto held = [this](double, const Vector& z, Vector& zdot) { rates(z, zdot); };  // the command is held
   int steps = 0;  // over the whole period, its loop samples included
   for (int sample = 0; sample < samples; ++sample) {
     if (sample > 0) sample_loop(z_);  // the first sample was the hold's
     if (spec_.stepping.substeps > 0) {
       const double h = interval / substeps;
-      for (int s = 0; s < substeps; ++s) {
-        rates(z_, k_[0]);
-        stage_ = z_ + (0.5 * h) * k_[0];
-        rates(stage_, k_[1]);
-        stage_ = z_ + (0.5 * h) * k_[1];
-        rates(stage_, k_[2]);
-        stage_ = z_ + h * k_[2];
-        rates(stage_, k_[3]);
-        z_ = z_ + (h / 6.0) * (k_[0] + 2.0 * k_[1] + 2.0 * k_[2] + k_[3]);
-      }
-    } else if (!error_controlled(t + sample * interval, interval, steps, failure)) {
+      for (int s = 0; s < substeps; ++s) rk4_.step(held, t + s * h, z_, h, false);
+    } else if (!error_controlled(held, t + sample * interval, interval, steps, failure)) {
       return false;
     }
   }
@@ -170,61 +161,29 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
   return true;
 }
 
-namespace {
-
-// plant._weighted: sum_j w_j k_j in stage order, zero weights skipped, into out (per entry).
-template <int Count>
-void weighted(const double (&w)[Count], const std::array<Vector, 7>& k, int stages, Vector& out) {
-  for (Eigen::Index i = 0; i < out.size(); ++i) {
-    double total = w[0] * k[0][i];
-    for (int j = 1; j < stages; ++j)
-      if (w[j] != 0.0) total = total + w[j] * k[j][i];
-    out[i] = total;
-  }
-}
-
-}  // namespace
-
-bool HydraulicPlant::error_controlled(double t0, double dt, int& steps, StepFailure& failure) {
-  using T = DP45Tableau;
-  const StepSpec& control = spec_.stepping;
-  double t = 0.0, h = std::min(step_, dt);
-  rates(z_, k_[0]);
+bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& steps, StepFailure& failure) {
+  const StepSpec& stepping = spec_.stepping;
+  double t = 0.0, h = control_.first(step_, dt);
+  rate(t0, z_, dp45_.k[0]);
   int rejections = 0;
   while (t < dt) {
-    const bool last = t + h >= dt * (1.0 - 1e-12);
-    if (last) h = dt - t;
-    for (int s = 0; s < 5; ++s) {
-      weighted(T::a[s], k_, s + 1, stage_);
-      stage_ = z_ + h * stage_;
-      rates(stage_, k_[s + 1]);
-    }
-    weighted(T::a[5], k_, 6, next_);
-    next_ = z_ + h * next_;
-    rates(next_, k_[6]);
-    weighted(T::e, k_, 7, error_);
-    double squares = 0.0;
-    for (int i = 0; i < m_; ++i) {
-      const double scale = control.atol[i] + control.rtol * std::max(std::abs(z_[i]), std::abs(next_[i]));
-      const double ratio = h * error_[i] / scale;
-      squares += ratio * ratio;
-    }
-    const double norm = std::sqrt(squares / m_);
-    if (++steps > control.max_steps) {
+    const double wanted = h;
+    const bool last = StepControl::fit(h, dt - t);
+    dp45_.step(rate, t0 + t, z_, h);
+    const double norm = error_norm(dp45_.error, z_, dp45_.y_new, stepping.atol, stepping.rtol, m_, ratio_);
+    if (++steps > stepping.max_steps) {
       failure = StepFailure{t0 + t, t0 + t + h, h, norm, rejections, x_, Vector(), RowMatrix()};
       return false;
     }
     if (norm <= 1.0) {  // NaN is rejected
-      double factor = norm == 0.0 ? 5.0 : std::min(5.0, std::max(0.2, 0.9 * std::pow(norm, -0.2)));
-      if (rejections) factor = std::min(factor, 1.0);
+      step_ = control_.accepted(h, wanted, norm, rejections);
       t = last ? dt : t + h;
-      z_ = next_;
-      std::swap(k_[0], k_[6]);
-      step_ = std::min(h * factor, dt);
+      z_ = dp45_.y_new;
+      dp45_.carry_last();
       h = step_;
       rejections = 0;
     } else {
-      h *= std::isfinite(norm) ? std::max(0.2, 0.9 * std::pow(norm, -0.2)) : 0.2;
+      h = control_.rejected(h, norm);
       ++rejections;
     }
   }

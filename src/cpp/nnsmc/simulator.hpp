@@ -44,14 +44,10 @@ struct RunOutput {
   ControllerState final_state;  // the adapted state after the run
   double payload_mass = 0.0;  // the payload loaded at the end
   HydraulicLog hydraulics;    // the hydraulic signals, with a hydraulic plant
-  Vector plant_state;         // the hydraulic plant's final state
-  Vector plant_ledger;        // and its final ledger (balances.py)
-  Vector plant_command;       // and the torque command it holds
-  Vector plant_memory;        // and its valves' play memory (HydraulicPlant.spool_memory)
-  Vector plant_loop;          // its sampled loop's command and integral, its sample count and carried step
+  HydraulicState hydraulic_state;  // the hydraulic plant's state at the end, with a hydraulic plant
 };
 NNSMC_FIELDS(RunOutput, status, rows, q, v, tau, tau_cmd, q_read, v_read, gains, failure, stats, final_state,
-             payload_mass, hydraulics, plant_state, plant_ledger, plant_command, plant_memory, plant_loop)
+             payload_mass, hydraulics, hydraulic_state)
 
 // A batch's progress, read and cancelled from another thread while the batch runs: every run adds
 // its control periods as it goes, and stops (status CANCELLED) at its next check once `cancelled`

@@ -25,9 +25,11 @@ from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError, StepTooStiffError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
+from nnsmc_pin.plant.hydraulics.linear_analysis import substeps_reason
 from nnsmc_pin.plant.hydraulics.parameter_file import overridden, scenario_parameters
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
-from nnsmc_pin.plant.hydraulics.plant import SUBSTEPS_FIX, HydraulicPlant, substeps_reason
+from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
+from nnsmc_pin.plant.hydraulics.stepping import SUBSTEPS_FIX
 from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.scenario.file_format import SCENARIO_SCHEMA, SIMULATION_MODES

@@ -49,7 +49,7 @@ from nnsmc_pin.exceptions import (
 )
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.dormand_prince import DormandPrince45
-from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
+from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec, HydraulicState
 from nnsmc_pin.plant.integrators import IntegrationStats, IntegratorSpec
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
@@ -480,10 +480,7 @@ def _finish(
     if isinstance(plant, HydraulicPlant):
         hydraulics = output.hydraulics
         log.signals = {name: np.array(getattr(hydraulics, name)) for name in SIGNALS}
-        plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
-        plant.ledger = np.array(output.plant_ledger)
-        plant.spool_memory = np.array(output.plant_memory)
-        plant.restore_loop(np.array(output.plant_loop))
+        plant.restore_state(from_kernel(output.hydraulic_state, HydraulicState))
         if output.status == _core.STEP_FAILED:
             f = output.failure
             raise plant.too_many_steps(f.h, f.norm, spec.timing.dt)

@@ -2,8 +2,10 @@
 // by the binding layer and the loop. The implementation is nnsmc/plant/hydraulics/plant.hpp.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
+#include "../integrators.hpp"
 #include "../model.hpp"
 #include "chamber.hpp"
 #include "cylinder_actuator.hpp"
@@ -26,16 +28,17 @@ struct ActuatorArrays {
 NNSMC_FIELDS(ActuatorArrays, area_a, area_b, dead_volume, leakage, travel_low, travel_high, stop_low, stop_high,
              stop_stiffness, stop_damping, cylinders)
 
-// StepSpec (plant/hydraulics/plant.py): fixed RK4 substeps per period (0: error-controlled
-// Dormand-Prince steps), their relative tolerance, the absolute tolerance per state entry, and the
-// most steps one period may take.
+// StepSpec (plant/hydraulics/stepping.py): fixed RK4 substeps per period (0: error-controlled
+// Dormand-Prince steps), their relative tolerance, the absolute tolerance per state entry, the
+// most steps one period may take, and the factors of the step-size rule (the arm's StepControl).
 struct StepSpec {
   int substeps = 0;
   double rtol = 0.0;
   Vector atol;
   int max_steps = 0;
+  StepControlSpec control;
 };
-NNSMC_FIELDS(StepSpec, substeps, rtol, atol, max_steps)
+NNSMC_FIELDS(StepSpec, substeps, rtol, atol, max_steps, control)
 
 struct HydraulicSpec {
   FluidSpec fluid;
@@ -51,6 +54,17 @@ struct HydraulicSpec {
 };
 NNSMC_FIELDS(HydraulicSpec, fluid, valve, inner_loop, cylinder, arrays, seal_friction, ports, supply, stepping,
              initial_state)
+
+// HydraulicState (plant/hydraulics/bench_spec.py): the bench's state at the end of a run, which
+// HydraulicPlant.restore_state takes by name: the state (6 n + 1) and the ledger (13 n + 4), the
+// torque command held, the valves' play memory, the sampled loop's command, integral and sample
+// count, and the error-controlled step carried to the next period [s].
+struct HydraulicState {
+  Vector state, ledger, command, memory, loop_command, loop_integral;
+  long sample = 0;
+  double step = INFINITY;
+};
+NNSMC_FIELDS(HydraulicState, state, ledger, command, memory, loop_command, loop_integral, sample, step)
 
 // The run's log of the hydraulic signals (HydraulicPlant.signals), one row per logged sample: n
 // columns each, the ledger's (balances.py) in its order, and the supply's five.

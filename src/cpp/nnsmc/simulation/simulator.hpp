@@ -119,11 +119,7 @@ class Simulation {
       HydraulicPlant bench(*spec_.hydraulics, plant_, n_);
       out.hydraulics.resize(rows, n_);
       sampled(out, bench);
-      out.plant_state = bench.state();
-      out.plant_ledger = bench.ledger();
-      out.plant_command = bench.command();
-      out.plant_memory = bench.memory();
-      out.plant_loop = bench.loop_state();
+      out.hydraulic_state = bench.final_state();
     } else if (spec_.sampled) {
       TorqueSources sources(plant_, spec_.plant.actuators, n_);
       sampled(out, sources);

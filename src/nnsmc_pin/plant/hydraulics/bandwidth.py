@@ -14,7 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
-from nnsmc_pin.plant.hydraulics.plant import STEP_ACCURACY, HydraulicPlant
+from nnsmc_pin.plant.hydraulics.linear_analysis import STEP_ACCURACY
+from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
 from nnsmc_pin.plant.runge_kutta import rk4_state_step
 from nnsmc_pin.validation import check_scalar
 
@@ -34,14 +35,15 @@ def blocked_response(
     The arm is blocked at ``q`` (``v = 0`` held: the joints do not move) and starts holding its
     gravity torque; from ``t = 0`` the command of ``joint`` is that torque plus ``command(t)``,
     evaluated at every RK4 stage. RK4 with step ``h`` [s]
-    (:func:`~nnsmc_pin.plant.integrators.rk4_state_step`, the plant's).
+    (:func:`~nnsmc_pin.plant.runge_kutta.rk4_state_step`, the one RK4).
 
     Returns:
         ``(t [s], tau_joint [N m])``, shape (steps + 1,) each.
 
     Raises:
         ConfigurationError: A joint out of range, a bad ``duration`` or ``h``, or an ``h`` too
-            long for the bench's fastest mode (``h |lambda| > 0.5``, as :func:`.plant.choose_substeps`).
+            long for the bench's fastest mode (``h |lambda| > 0.5``, as
+            :func:`.linear_analysis.choose_substeps`).
     """
     n = plant.nv
     joint = check_scalar(joint, "joint", integer=True, minimum=0, below=n)

@@ -1,6 +1,7 @@
 // The hydraulic plant: the rigid arm of plant.hpp driven by valve-controlled actuators, integrated
-// inside each control period by error-controlled Dormand-Prince steps (or fixed RK4 substeps). Twin
-// of plant/hydraulics/plant.py (HydraulicPlant.terms, _rates, hold, advance, signals), in the same
+// inside each control period by error-controlled Dormand-Prince steps (or fixed RK4 substeps)
+// through the one stepper of ../integrators.hpp. Twin of plant/hydraulics/plant.py and its concepts
+// (rates.py: terms, rates; stepping.py: advance_period; sampled_loop.py; signals.py), in the same
 // order of operations; the state is x = (q, v, c_a, c_b, x_v, x_v', p_s), each block n long but
 // p_s, and the ledger (balances.py) integrates beside it. The definitions are in plants.cpp.
 #pragma once
@@ -9,6 +10,7 @@
 
 #include "../../hydraulics/plant.hpp"
 #include "../../integrators.hpp"
+#include "../integrators.hpp"
 #include "inner_loop.hpp"
 #include "../plant.hpp"
 
@@ -29,44 +31,36 @@ class HydraulicPlant {
   // HydraulicPlant.signals at the state and command of the last hold.
   void record(HydraulicLog& log, long row) const;
 
-  // HydraulicPlant.advance: over dt under the held command, (q, v) in and out. False, with
+  // HydraulicPlant.advance (stepping.advance_period): over dt under the held command, (q, v) in and out. False, with
   // `failure` filled, where a period needs more than the spec's max_steps.
   bool advance(double t, Vector& q, Vector& v, double dt, int substeps, StepFailure& failure);
 
-  const Vector& state() const { return x_; }
-  const Vector& command() const { return tau_ref_; }
-  const Vector& ledger() const { return ledger_; }
-  const Vector& memory() const { return memory_; }
-
-  // The sampled loop's command and integral (n each), its sample count and the carried step, for
-  // HydraulicPlant.restore_loop.
-  Vector loop_state() const {
-    Vector out(2 * n_ + 2);
-    out << loop_command_, loop_integral_, static_cast<double>(sample_), step_;
-    return out;
+  // HydraulicPlant.final_state: what restore_state takes back in Python, by name.
+  HydraulicState final_state() const {
+    return HydraulicState{x_, ledger_, tau_ref_, memory_, loop_command_, loop_integral_, sample_, step_};
   }
 
  private:
-  // HydraulicPlant.terms: everything but the accelerations at state x under command tau_ref.
+  // rates.terms: everything but the accelerations at state x under command tau_ref.
   void terms(const Vector& x, const Vector& tau_ref);
 
-  // HydraulicPlant._rates: (x', ledger') of the combined vector z = (x, ledger).
+  // rates.rates: (x', ledger') of the combined vector z = (x, ledger).
   void rates(const Vector& z, Vector& zdot);
 
-  // HydraulicPlant._error_controlled over an interval; `steps` counts the period's steps.
-  bool error_controlled(double t0, double interval, int& steps, StepFailure& failure);
+  // stepping.error_controlled over an interval of the held rates; `steps` counts the period's steps.
+  bool error_controlled(Rate rate, double t0, double interval, int& steps, StepFailure& failure);
 
-  // HydraulicPlant.kinematics into y_ and jacobian_, at the joint positions of x.
+  // parts.kinematics into y_ and jacobian_, at the joint positions of x.
   void kinematics(const Vector& x);
 
-  // Actuator i at x (after kinematics): its constants, velocity, volumes and pressures (volumes,
-  // _pressures_in).
+  // Actuator i at x (after kinematics): its constants, velocity, volumes and pressures (parts.volumes,
+  // parts.pressures_in).
   ActuatorPoint point_of(const Vector& x, int i) const;
 
-  // HydraulicPlant._sample_loop: one sample of the digital torque loop at the state z.
+  // sampled_loop.sample_loop: one sample of the digital torque loop at the state z.
   void sample_loop(const Vector& z);
 
-  // HydraulicPlant.loop_samples: the sampled loop's samples per control period (1 when continuous).
+  // sampled_loop.loop_samples: the sampled loop's samples per control period (1 when continuous).
   int loop_samples(double dt) const;
 
   const HydraulicSpec& spec_;
@@ -75,8 +69,11 @@ class HydraulicPlant {
   Vector x_, ledger_, tau_ref_, q_, v_, a_, y_, jacobian_, stop_, torque_, command_, p_a_, p_b_;
   Vector rate_a_, rate_b_, ledger_rate_;
   double supply_rate_ = 0.0, step_ = 0.0;
-  Vector z_, stage_, next_, error_;
-  std::array<Vector, 7> k_;
+  Vector z_;          // (x, ledger), what the steps integrate
+  RK4 rk4_;           // the fixed substeps
+  DP45Stages dp45_;   // the error-controlled steps, under the one step-size rule
+  Vector ratio_;
+  StepControl control_;
   Vector memory_;  // HydraulicPlant.spool_memory: the play's output at the last hold, outside the state
   Vector loop_command_, loop_integral_;  // the sampled loop's held command and PI integral
   long sample_ = 0;                      // the sampled loop's sample counter (sensor_noise)

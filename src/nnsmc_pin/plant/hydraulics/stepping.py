@@ -1,0 +1,187 @@
+"""The bench's integration over a control period, through the one stepper of :mod:`nnsmc_pin.plant`.
+
+By default, Dormand-Prince 5(4) steps under error control inside each control period
+(:data:`STEP_RTOL`, :data:`STEP_ATOL`): the stages and the error estimate of
+:func:`~nnsmc_pin.plant.runge_kutta.dp45_stages`, the error norm and the step-size rule of
+:mod:`~nnsmc_pin.plant.step_control`, the arm's own, with its factors :data:`STEP_CONTROL`. So the
+step follows the bench's stiffness as it changes along the run: long where the valves are nearly
+closed, short where a relief or check valve opens or a chamber's air makes its pressure soft, and a
+run is accurate wherever it runs. The explicit method's cost grows with the stiffest mode (its
+real-axis stability bound is ``h |lambda| <= 3.3``); a run that would need more than
+:data:`MAX_STEPS` steps in one control period refuses with
+:class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe of
+:mod:`.linear_analysis` sees it.
+
+``[hydraulics] substeps`` fixes the integration instead to that many steps of the one RK4
+(:func:`~nnsmc_pin.plant.runge_kutta.rk4_state_step`) per period, without error control;
+:func:`~.linear_analysis.choose_substeps` proposes a count. A sampled torque loop
+(:mod:`.sampled_loop`) splits the period at its samples and holds its command over each.
+
+The state integrates with the ledger beside it, ``z = (x, ledger)``; the error norm is over ``x``
+alone. The kernel's twin is ``HydraulicPlant::advance`` in ``src/cpp/plants.cpp``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from nnsmc_pin.exceptions import StepTooStiffError
+from nnsmc_pin.plant.hydraulics.parts import BenchParts
+from nnsmc_pin.plant.hydraulics.rates import rates
+from nnsmc_pin.plant.hydraulics.sampled_loop import loop_samples, sample_loop
+from nnsmc_pin.plant.runge_kutta import dp45_error, dp45_stages, rk4_state_step
+from nnsmc_pin.plant.step_control import StepControl, StepControlSpec, error_norm
+
+Vector = NDArray[np.float64]
+
+STEP_RTOL = 1e-7
+"""Relative tolerance of the bench's error-controlled steps."""
+
+STEP_ATOL = (1e-9, 1e-6, 1e-14, 1e-8, 1e-5, 1.0)
+"""Absolute tolerances of the error-controlled steps per block of the state: positions [rad],
+velocities [rad/s], oil contents [m^3] (a pressure error of about 1 Pa in the smallest chamber),
+spool positions [-] and velocities [1/s], and the supply pressure [Pa]."""
+
+MAX_STEPS = 4096
+"""The most error-controlled steps one control period may take; more refuses the run."""
+
+STEP_CONTROL = StepControlSpec()
+"""The factors of the step-size rule, the arm's DP45 defaults:
+``h min(10, max(0.2, 0.9 norm^(-1/5)))``."""
+
+DP45_EXPONENT = -0.2
+"""``-1 / (4 + 1)``: the exponent of the rule for the fourth-order error estimate."""
+
+STIFFNESS_PARAMETERS = (
+    ("bulk_modulus", "Pa"),
+    ("valve_frequency", "Hz"),
+    ("force_bandwidth", "Hz"),
+    ("supply_pressure", "Pa"),
+)
+"""The ``[hydraulics]`` keys that move the bench's fastest mode, with their units."""
+
+SUBSTEPS_FIX = (
+    "Lower the setting that was raised, or set [hydraulics] substeps to a fixed RK4 step count to "
+    "run it anyway (slowly, and without error control: the bench's stiffest modes want an "
+    "implicit method)."
+)
+"""How to fix a refusal of the bench's step limit."""
+
+
+@dataclass(frozen=True)
+class StepSpec:
+    """The kernel record of the bench's integration (``hydraulics/plant.hpp``).
+
+    Fixed RK4 substeps per period (0: error-controlled Dormand-Prince steps), the relative
+    tolerance, the absolute tolerance per state entry, the most steps per period, and the factors
+    of the step-size rule.
+    """
+
+    substeps: int
+    rtol: float
+    atol: Vector
+    max_steps: int
+    control: StepControlSpec
+
+
+def step_atol(n: int) -> Vector:
+    """:data:`STEP_ATOL` per state entry of n joints, shape (6 n + 1,)."""
+    return np.repeat(np.array(STEP_ATOL), [n, n, 2 * n, n, n, 1])
+
+
+def step_spec(parts: BenchParts) -> StepSpec:
+    """The bench's :class:`StepSpec`, from its parameters' ``substeps``."""
+    substeps = parts.parameters.substeps
+    return StepSpec(
+        0 if substeps is None else substeps, STEP_RTOL, step_atol(parts.nv), MAX_STEPS, STEP_CONTROL
+    )
+
+
+def stiffness_settings(parts: BenchParts) -> str:
+    """The :data:`STIFFNESS_PARAMETERS` of the bench as ``"name = value unit"``, joined."""
+    p = parts.parameters
+    values = (
+        p.fluid.bulk_modulus,
+        p.valve.natural_frequency,
+        p.inner_loop.force_bandwidth,
+        p.fluid.supply_pressure,
+    )
+    return ", ".join(
+        f"{name} = {value:g} {unit}"
+        for (name, unit), value in zip(STIFFNESS_PARAMETERS, values, strict=True)
+    )
+
+
+def too_many_steps(parts: BenchParts, h: float, norm: float, dt: float) -> StepTooStiffError:
+    """The refusal of a control period that took more than :data:`MAX_STEPS` steps."""
+    return StepTooStiffError(
+        f"The hydraulic bench at {stiffness_settings(parts)} took more than {MAX_STEPS} "
+        f"steps in one {dt:g} s control period (the last {h:.3g} s long, error norm "
+        f"{norm:.3g}). {SUBSTEPS_FIX}",
+        MAX_STEPS + 1,
+        MAX_STEPS,
+        math.nan,
+        dt,
+    )
+
+
+def advance_period(
+    parts: BenchParts, q: Vector, v: Vector, dt: float, substeps: int, carried: float
+) -> tuple[Vector, float]:
+    """One control period ``dt`` [s] from the plant's state with joints ``(q, v)``.
+
+    ``substeps`` RK4 steps per loop sample with fixed ``[hydraulics] substeps``, else
+    error-controlled steps starting from the ``carried`` step [s]. Returns the new ``(x, ledger)``
+    and the step to carry on.
+
+    Raises:
+        StepTooStiffError: A period needs more than :data:`MAX_STEPS` steps.
+    """
+    n, m = parts.nv, parts.state.size
+    z = np.concatenate((parts.state, parts.ledger))
+    z[:n], z[n : 2 * n] = q, v
+    tau_ref = parts.tau_ref
+
+    def rate(t: float, z: Vector) -> Vector:  # the command is held over the period
+        return np.concatenate(rates(parts, z[:m], tau_ref))
+
+    samples = loop_samples(parts.loop_rate, dt)
+    interval = dt / samples
+    fixed = parts.parameters.substeps is not None
+    control = StepControl(STEP_CONTROL, DP45_EXPONENT)
+    atol = step_atol(n)
+    steps = 0  # over the whole period, its loop samples included
+    for sample in range(samples):
+        if sample > 0:  # the first sample was the hold's
+            sample_loop(parts, z[:m])
+        if fixed:
+            h = interval / substeps
+            for _ in range(substeps):
+                z = rk4_state_step(rate, 0.0, z, h)
+            continue
+        t, h = 0.0, control.first(carried, interval)
+        stages = np.empty((7, z.size))
+        stages[0] = rate(0.0, z)
+        rejections = 0
+        while t < interval:
+            wanted = h
+            h, last = control.fit(h, interval - t)
+            new = dp45_stages(rate, t, z, h, stages)
+            norm, _ = error_norm(dp45_error(h, stages)[:m], z[:m], new[:m], atol, STEP_RTOL)
+            steps += 1
+            if steps > MAX_STEPS:
+                raise too_many_steps(parts, h, norm, dt)
+            if norm <= 1.0:  # NaN is rejected
+                carried = control.accepted(h, wanted, norm, rejections)
+                t = interval if last else t + h
+                z = new
+                stages[0] = stages[6]
+                h, rejections = carried, 0
+            else:
+                h = control.rejected(h, norm)
+                rejections += 1
+    return z, carried
