@@ -73,7 +73,7 @@ HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
       a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
       ledger_rate_(13 * n + 4), z_(19 * n + 5), rk4_(19 * n + 5), dp45_(19 * n + 5), ratio_(6 * n + 1),
-      control_{spec.stepping.control, -0.2}, memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
+      control_{spec.stepping.control, DP45Tableau::exponent}, memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
       loop_integral_(Vector::Zero(n)) {}
 
 void HydraulicPlant::start() {

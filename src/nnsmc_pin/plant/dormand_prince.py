@@ -28,6 +28,7 @@ from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
 from nnsmc_pin.plant.integrators import ErrorControlledIntegrator, IntegrationStats, IntegratorSpec
 from nnsmc_pin.plant.runge_kutta import (
     DP45_C,
+    DP45_EXPONENT,
     Acceleration,
     dp45_dense_output,
     dp45_error,
@@ -63,7 +64,7 @@ class DormandPrince45(ErrorControlledIntegrator):
     """
 
     name = "dp45"
-    error_exponent = -0.2
+    error_exponent = DP45_EXPONENT
 
     def __init__(
         self,

@@ -38,6 +38,8 @@ DP45_A = (
 )
 DP45_B = DP45_A[5]
 """Fifth-order weights; stage 7 is evaluated at the new state (FSAL), so ``DP45_A[5]`` is ``DP45_B``."""
+DP45_EXPONENT = -0.2
+"""``-1 / (4 + 1)``: the step-size rule's exponent for the embedded fourth-order error estimate."""
 DP45_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
 """Fifth- minus fourth-order weights over the seven stages: the local error estimate."""
 DP45_D = np.array(

@@ -186,6 +186,8 @@ struct DP45Tableau {
       {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
       {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
       {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84}};
+  // -1 / (4 + 1): the step-size rule's exponent for the fourth-order error estimate.
+  static constexpr double exponent = -0.2;
   static constexpr double e[7] = {-71.0 / 57600, 0.0, 71.0 / 16695, -71.0 / 1920,
                                   17253.0 / 339200, -22.0 / 525, 1.0 / 40};
   // The dense output's last coefficient (Hairer's DOPRI5; runge_kutta.DP45_D).
@@ -347,7 +349,7 @@ class DormandPrince45 {
   }
 
   const IntegratorSpec& spec_;
-  StepControl control_{step_control_of(spec_), -0.2, spec_.max_step};
+  StepControl control_{step_control_of(spec_), DP45Tableau::exponent, spec_.max_step};
   int n_;
   bool at_jumps_ = false, started_ = false;
   DP45Stages stages_;

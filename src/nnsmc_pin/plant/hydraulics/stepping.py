@@ -33,7 +33,7 @@ from nnsmc_pin.exceptions import StepTooStiffError
 from nnsmc_pin.plant.hydraulics.parts import BenchParts
 from nnsmc_pin.plant.hydraulics.rates import rates
 from nnsmc_pin.plant.hydraulics.sampled_loop import loop_samples, sample_loop
-from nnsmc_pin.plant.runge_kutta import dp45_error, dp45_stages, rk4_state_step
+from nnsmc_pin.plant.runge_kutta import DP45_EXPONENT, dp45_error, dp45_stages, rk4_state_step
 from nnsmc_pin.plant.step_control import StepControl, StepControlSpec, error_norm
 
 Vector = NDArray[np.float64]
@@ -52,9 +52,6 @@ MAX_STEPS = 4096
 STEP_CONTROL = StepControlSpec()
 """The factors of the step-size rule, the arm's DP45 defaults:
 ``h min(10, max(0.2, 0.9 norm^(-1/5)))``."""
-
-DP45_EXPONENT = -0.2
-"""``-1 / (4 + 1)``: the exponent of the rule for the fourth-order error estimate."""
 
 STIFFNESS_PARAMETERS = (
     ("bulk_modulus", "Pa"),
