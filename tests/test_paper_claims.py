@@ -136,7 +136,7 @@ def test_remark_4_the_bench_wants_smaller_learning_rates_than_the_torque_sources
     simulation". On the bench, rates x 0.3 track joints 2-3 better than the unscaled ones (their
     gains then stay below the box's bounds and chatter less than the 20 Hz inner loop can pass); on
     paper-exp's torque sources the unscaled rates are better on every joint. Measured [deg] after
-    the payload, x (0.3, 1): bench 0.31/0.85/0.75 and 0.25/1.67/3.28; paper-exp 0.46/1.15/0.24 and
+    the payload, x (0.3, 1): bench 0.31/0.85/0.75 and 0.24/1.67/3.28; paper-exp 0.46/1.15/0.24 and
     0.29/0.63/0.14. The factor was read off a scan (0.01 to 3), not fitted to the plant.
     """
     bench_scaled, bench = _nnsmc_with_scaled_learning_rates("paper-bench", (0.3, 1.0))
