@@ -110,7 +110,7 @@ NB_MODULE(_core, m) {
       .value("DIRECT", InnerLoopMode::DIRECT)
       .value("VALVE", InnerLoopMode::VALVE);
   bind_structs<FluidSpec, ValveSpec, InnerLoopSpec, CylinderSpec, ActuatorArrays, SealFrictionArrays, PortValveSpec,
-               SupplySpec, StepSpec, HydraulicSpec, HydraulicLog>(m);
+               SupplySpec, StepControlSpec, StepSpec, HydraulicSpec, HydraulicLog, HydraulicState>(m);
   Alternatives<AdaptationStep>::bind(m);
   Alternatives<SensitivitySpec>::bind(m);
   bind_structs<AdaptationSpec, ControllerSpec>(m);

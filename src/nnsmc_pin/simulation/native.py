@@ -14,7 +14,7 @@ a :class:`RunSpec` record, and the copier moves it into the kernel's structs by 
 engine choice follows from what a run contains: a part without a kernel twin (a user's class, a
 subclass of a built-in) or a field the kernel does not declare makes :func:`unsupported` give the
 reason, ``auto`` run the Python loop and ``native`` refuse. The adapted states come back as named
-structs (``controllers.hpp``'s ``ControllerState``) into the controller's ``restore_state``.
+structs (``controllers/registry.hpp``'s ``ControllerState``) into the controller's ``restore_state``.
 
 Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
 :class:`~nnsmc_pin.model.robot.RobotModel` and choice of dynamics and cached beside it; a batch
@@ -49,7 +49,7 @@ from nnsmc_pin.exceptions import (
 )
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.dormand_prince import DormandPrince45, DormandPrinceSpec
-from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec
+from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec, HydraulicState
 from nnsmc_pin.plant.integrators import IntegrationStats, RK4Spec
 from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
@@ -564,10 +564,7 @@ def _finish(
     if isinstance(plant, HydraulicPlant):
         hydraulics = output.hydraulics
         log.signals = {name: np.array(getattr(hydraulics, name)) for name in SIGNALS}
-        plant.state, plant.tau_ref = np.array(output.plant_state), np.array(output.plant_command)
-        plant.ledger = np.array(output.plant_ledger)
-        plant.spool_memory = np.array(output.plant_memory)
-        plant.restore_loop(np.array(output.plant_loop))
+        plant.restore_state(from_kernel(output.hydraulic_state, HydraulicState))
         if output.status == _core.STEP_FAILED:
             f = output.failure
             raise plant.too_many_steps(f.h, f.norm, spec.timing.dt)

@@ -16,6 +16,13 @@ struct RK4Spec {
 };
 NNSMC_FIELDS(RK4Spec, step)
 
+// The factors of the one step-size rule (plant/step_control.py's StepControlSpec), which the arm's
+// DP45 and ROS2 (from their ErrorControlSpec) and the bench (StepSpec) use.
+struct StepControlSpec {
+  double safety = 0.9, min_factor = 0.2, max_factor = 10.0;
+};
+NNSMC_FIELDS(StepControlSpec, safety, min_factor, max_factor)
+
 // The error-per-step control of the adaptive methods (integrators.ErrorControlledIntegrator).
 struct ErrorControlSpec {
   double rtol = 1e-7, atol_q = 1e-9, atol_v = 1e-6;
@@ -26,6 +33,10 @@ struct ErrorControlSpec {
 };
 NNSMC_FIELDS(ErrorControlSpec, rtol, atol_q, atol_v, first_step, min_step, max_step, safety, min_factor, max_factor,
              max_rejections)
+
+inline StepControlSpec step_control_of(const ErrorControlSpec& spec) {
+  return StepControlSpec{spec.safety, spec.min_factor, spec.max_factor};
+}
 
 // Where Dormand-Prince restarts, named as dormand_prince.DormandPrinceRestart's members: at every
 // control instant, or only where the closed loop jumps (stepping across the other instants).

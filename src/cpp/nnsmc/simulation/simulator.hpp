@@ -155,11 +155,7 @@ class Simulation {
     HydraulicPlant bench(drive.bench, plant_, n_);
     out.hydraulics.resize(rows, n_);
     sampled(out, bench, drive.substeps);
-    out.plant_state = bench.state();
-    out.plant_ledger = bench.ledger();
-    out.plant_command = bench.command();
-    out.plant_memory = bench.memory();
-    out.plant_loop = bench.loop_state();
+    out.hydraulic_state = bench.final_state();
   }
 
   void run_drive(RunOutput& out, long, const SampledTorqueDrive& drive) {
