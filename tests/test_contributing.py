@@ -339,7 +339,7 @@ def test_the_development_guides_layer_order_is_the_imports():
 def test_the_layer_check_can_fail():
     """The graph holds the imports the order rests on, so the check above sees them."""
     graph = imports_by_module()
-    assert "nnsmc_pin.metrics" in graph["nnsmc_pin.studies.limit_cycle"]
+    assert "nnsmc_pin.metrics" in graph["nnsmc_pin.studies.gain_box"]
     layers = guide_layers()
     rank = {name: i for i, peers in enumerate(layers) for name in peers}
     assert rank["metrics"] < rank["studies"] < rank["plotting"] < rank["sweep"] < rank["cli"]

@@ -7,13 +7,9 @@ import math
 import numpy as np
 
 from nnsmc_pin.scenario.scenario import load_scenario
-from nnsmc_pin.studies.limit_cycle import (
-    limited_box,
-    nnsmc_box,
-    sliding_oscillation,
-    stability_limit,
-    sustained,
-)
+from nnsmc_pin.studies.gain_box import limited_box, nnsmc_box
+from nnsmc_pin.studies.oscillation import sliding_oscillation, sustained
+from nnsmc_pin.studies.stability_limit import stability_limit
 
 DT = 1e-3
 

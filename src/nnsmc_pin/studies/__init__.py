@@ -4,7 +4,8 @@ The layer above the simulation, which it uses and never extends: :mod:`.experime
 controllers run and compared, :func:`run_comparison`), :mod:`.sensitivity_study` (the model and the
 finite-difference plant sensitivity scored against the true one), :mod:`.gradient_study` (the
 NNSMC's gradient paths), :mod:`.tuning` (the learning-rate knobs of the interactive notebook) and
-:mod:`.limit_cycle` (NNSMC's limit cycle on the bench and the stability limit of K).
+:mod:`.limit_cycle` (NNSMC's limit cycle on the bench and the stability limit of K: its detector
+:mod:`.oscillation`, :mod:`.stability_limit` and the NNSMC's box :mod:`.gain_box`).
 """
 
 from nnsmc_pin.studies.experiment import controller_options, run_comparison, run_controller
