@@ -5,7 +5,8 @@ The layer between the parts (model, plant, controllers) and the engines that run
 of your own into a validated :class:`Scenario`, against the one format of
 :mod:`.file_format` (:data:`~.file_format.SCENARIO_SCHEMA`, which the site's file-format reference is
 generated from); :mod:`.gain_tables` holds the controllers' gain tables that scenario and sweep
-files share, :mod:`.files` where the files are.
+files share, :mod:`.files` where the files are, :mod:`.reference` and :mod:`.bench_table` the
+readers of the ``[reference]`` and ``[hydraulics]`` tables.
 """
 
 from nnsmc_pin.scenario.file_format import SCENARIO_SCHEMA, SIMULATION_MODES

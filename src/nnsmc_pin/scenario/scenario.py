@@ -4,11 +4,12 @@ A scenario gives a robot, a reference, a payload, friction, actuator limits, the
 model error and the controllers' gains.
 
 The bundled scenarios live in ``nnsmc_pin/scenarios``; :func:`load_scenario` takes their name or the
-path of a file of your own (:mod:`.scenario_files`). Every key is checked when the file loads,
+path of a file of your own (:mod:`.files`). Every key is checked when the file loads,
 against :data:`~nnsmc_pin.scenario.file_format.SCENARIO_SCHEMA`: an unknown key or table is an
 error that names its line and the closest valid name, and the controllers' gain tables
 (:mod:`.gain_tables`) are built once to check them. Angles are in degrees in the files (keys ending
-in ``_deg``) and in radians everywhere after loading.
+in ``_deg``) and in radians everywhere after loading. The ``[reference]`` table is read by
+:mod:`.reference`, the ``[hydraulics]`` table by :mod:`.bench_table`.
 """
 
 from __future__ import annotations
@@ -22,24 +23,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.controllers.registry import make_controller
-from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError, StepTooStiffError
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
-from nnsmc_pin.plant.hydraulics.parameter_file import overridden, scenario_parameters
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
-from nnsmc_pin.plant.hydraulics.plant import SUBSTEPS_FIX, HydraulicPlant, substeps_reason
 from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.payload import PayloadSchedule
+from nnsmc_pin.scenario.bench_table import bench_parameters
 from nnsmc_pin.scenario.file_format import SCENARIO_SCHEMA, SIMULATION_MODES
 from nnsmc_pin.scenario.files import bundled_scenarios, read_toml, scenario_path
 from nnsmc_pin.scenario.gain_tables import constructor_options, gain_options
+from nnsmc_pin.scenario.reference import Reference, parse_reference
 from nnsmc_pin.schema import Source, validate
-from nnsmc_pin.trajectory import (
-    SinusoidalReference,
-    SplineReference,
-    load_reference_table,
-    reference_table,
-)
+from nnsmc_pin.trajectory import SplineReference
 from nnsmc_pin.windows import short_window
 
 __all__ = [
@@ -54,8 +50,6 @@ __all__ = [
     "scenario_path",
     "short_metric_window",
 ]
-
-Reference = SinusoidalReference | SplineReference
 
 
 @dataclass(frozen=True)
@@ -175,7 +169,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     duration, dt = values["duration"], values["dt"]
     if dt > duration:
         raise source.error((), "dt", f"dt = {dt} s is longer than duration = {duration} s.")
-    reference = _reference(values["reference"], n, path, source, joints)
+    reference = parse_reference(values["reference"], n, path, source, joints)
     if isinstance(reference, SplineReference) and reference.end < duration - 1e-9 * reference.end:
         end = reference.end
         raise source.error(
@@ -233,32 +227,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
             raise
         except NnsmcError as e:
             raise source.error(("integrator",), None, str(e)) from e
-    hydraulics = None
-    if values["hydraulics"] is not None:
-        if values["mode"] != "sampled":
-            raise source.error(
-                ("hydraulics",), None, "the hydraulic plant runs in mode = 'sampled' only."
-            )
-        if "substeps" in data:
-            raise source.error(
-                (),
-                "substeps",
-                "sets the torque sources' RK4 steps; the hydraulic bench sets its own "
-                "(use substeps in [hydraulics]).",
-            )
-        try:
-            hydraulics = scenario_parameters(values["hydraulics"], path)
-        except SchemaError:
-            raise
-        except NnsmcError as e:
-            raise source.error(("hydraulics",), "parameters", str(e)) from e
-        if len(hydraulics.actuators) != n:
-            raise source.error(
-                ("hydraulics",),
-                "parameters",
-                f"gives {len(hydraulics.actuators)} actuators for the {n} joints of {robot.name!r}.",
-            )
-        _check_substeps(hydraulics, robot, reference, dt, values["hydraulics"], source)
+    hydraulics = bench_parameters(values, data, robot, reference, dt, path, source)
     controllers = {}
     nominal_robot = _nominal_robot(nominal, payload, robot)
     for name, gains in values["controllers"].items():
@@ -294,43 +263,6 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     )
 
 
-def _check_substeps(
-    hydraulics: HydraulicParameters,
-    robot: RobotModel,
-    reference: Reference,
-    dt: float,
-    values: dict[str, Any],
-    source: Source,
-) -> None:
-    """Refuse a bench whose steps, probed at the reference's start, exceed the maximum.
-
-    The run probes again from its own start (:meth:`HydraulicPlant.substeps_for`); this
-    check names the ``[hydraulics]`` key that was set, with the file's line, before anything runs.
-    """
-    if hydraulics.substeps is not None:
-        return
-    overrides = overridden(values)
-    plant = HydraulicPlant(robot, hydraulics)
-    q_start, v_start, _ = reference_table(reference, np.zeros(1))
-    plant.start(q_start[0], v_start[0])
-    try:
-        plant.substeps_for(dt, 1)
-    except StepTooStiffError as e:
-        set_here = ", ".join(f"{key} = {_number_or_text(values[key])}" for key in overrides)
-        what = f"{set_here} makes the bench" if overrides else "the parameter file's bench"
-        raise source.error(
-            ("hydraulics",),
-            overrides[0] if overrides else "parameters",
-            f"{what} need {e.substeps} steps per {dt:g} s control period "
-            f"({substeps_reason(e.fastest)}), more than the {e.maximum} it may take. "
-            f"{SUBSTEPS_FIX}",
-        ) from e
-
-
-def _number_or_text(value: Any) -> str:
-    return repr(value) if isinstance(value, str) else f"{value:g}"
-
-
 def short_metric_window(
     windows: dict[str, tuple[float, float]] | None, duration: float, period: float
 ) -> tuple[str, str] | None:
@@ -348,45 +280,3 @@ def short_metric_window(
         if reason is not None:
             return name, reason
     return None
-
-
-def _reference(values: dict[str, Any], n: int, path: Path, source: Source, joints: Any) -> Reference:
-    kind = values["kind"]
-    try:
-        if kind == "sinusoid":
-            return SinusoidalReference.from_degrees(
-                *(
-                    joints("reference", key, values[key])
-                    for key in ("offset_deg", "amplitude_deg", "period", "phase_deg")
-                )
-            )
-        if kind == "waypoints":
-            positions = values["positions_deg"]
-            if positions.shape[1:] != (n,):
-                raise source.error(
-                    ("reference",),
-                    "positions_deg",
-                    f"needs rows of {n} joint positions, got shape {positions.shape}.",
-                )
-            return SplineReference.from_waypoints(values["times"], np.deg2rad(positions))
-        file = Path(values["file"])
-        resolved = file if file.is_absolute() else path.parent / file
-        if not resolved.is_file():
-            what = "is a folder, not a table file" if resolved.is_dir() else "does not exist"
-            relative = (
-                ""
-                if file.is_absolute()
-                else "; a relative path is taken from the scenario's folder, "
-                + (str(path.parent.resolve()) if source.path else "the working directory")
-            )
-            raise source.error(
-                ("reference",),
-                "file",
-                f"{values['file']!r}: {resolved.resolve()} {what}{relative}; write a .csv "
-                "(columns t, q1..qn) or a .npz (arrays t, q_d) there, or fix the path.",
-            )
-        return load_reference_table(resolved, n)
-    except NnsmcError as e:
-        if getattr(e, "key", None):
-            raise
-        raise source.error(("reference",), None, str(e)) from e
