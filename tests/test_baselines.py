@@ -19,7 +19,7 @@ from nnsmc_pin.controllers import (
     SlotineLiController,
     make_controller,
 )
-from nnsmc_pin.controllers.slotine_li import (
+from nnsmc_pin.controllers.pseudo_inertia import (
     PARAMETERS_PER_BODY,
     is_consistent,
     parameters_from_pseudo_inertia,

@@ -24,22 +24,11 @@ with ``Y_rnea,0`` the regressor of the model without gravity (the same identity 
 ``Y_rnea(q, v - s/2, a_r) - Y_rnea,0(q, s/2, 0)``. Exact; ``tests/test_baselines.py`` checks it
 against ``M a_r + C(q, v) v_r + G`` from the explicit matrices.
 
-Parameters and projection. ``theta`` stacks, body by body, Pinocchio's
-``Inertia.toDynamicParameters()``: ``(m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz)``
-with the rotational inertia about the joint frame's origin. It starts from the nominal model, which
-knows no payload. After every step each body's estimate is projected onto the physically consistent
-set of Wensing, Kim and Slotine (2017), "Linear matrix inequalities for physically consistent
-inertial parameter identification: a statistical perspective on the mass distribution", IEEE
-Robotics and Automation Letters 3(1), 60-67: the pseudo-inertia matrix (``pin.PseudoInertia``)
-
-    J = [[Sigma, h], [h^T, m]],   Sigma = 1/2 tr(I) 1 - I,   h = m c,
-
-must be positive semi-definite. ``J >= 0`` is equivalent to a non-negative mass density: mass
-``m >= 0``, the inertia about the COM positive semi-definite *and* the triangle inequalities on its
-principal moments. The projection clips the eigenvalues of ``J`` at ``min_eigenvalue`` (the
-Frobenius-nearest such matrix) and then raises ``m`` to ``min_mass`` by adding to ``J_44``, which
-keeps ``J`` positive semi-definite. It is applied only when a body violates the constraints, so a
-consistent estimate is never altered.
+Parameters and projection. ``theta`` stacks Pinocchio's dynamic parameters, 10 per body
+(:data:`~.pseudo_inertia.PARAMETERS_PER_BODY`). It starts from the nominal model, which knows no
+payload. After every step each body's estimate is projected onto the physically consistent set of
+Wensing, Kim and Slotine (2017), ``J >= 0`` for its pseudo-inertia matrix ``J``
+(:func:`~.pseudo_inertia.project_consistent`, which the module :mod:`.pseudo_inertia` explains).
 
 Discretization: one explicit Euler step per control period, ``theta_{k+1} = P(theta_k - dt Gamma
 Y_k^T s_k)``, with ``Y_k`` and ``s_k`` the regressor and surface at sample ``k``.
@@ -55,6 +44,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller, gain_vector, scalar_parameter
 from nnsmc_pin.controllers.computed_torque import require_vector_space
+from nnsmc_pin.controllers.pseudo_inertia import (
+    DEFAULT_MIN_MASS,
+    PARAMETERS_PER_BODY,
+    project_consistent,
+)
 from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.controllers.table2 import TABLE2_ROBUST_GAIN, TABLE2_SLOPE, table2_gain
 from nnsmc_pin.exceptions import ConfigurationError
@@ -64,9 +58,6 @@ from nnsmc_pin.trajectory import ReferenceSample
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
-PARAMETERS_PER_BODY = 10
-"""Dynamic parameters of one rigid body: mass, first moment (3), rotational inertia (6)."""
-
 DEFAULT_MASS_RATE = 2.0
 """Default Gamma of the masses [kg^2 / (N m s)]: ``m' = -Gamma_m Y_m^T s``, so a surface error of
 1 rad/s against a regressor column of 1 N m/kg moves a mass by 2 kg/s. Our choice, from
@@ -74,73 +65,6 @@ DEFAULT_MASS_RATE = 2.0
 joint 2 is about 10 times below SMC's without a stiff adaptation loop."""
 DEFAULT_LENGTH_SCALE = 0.5
 """Default length L [m] that scales Gamma: ``Gamma_h = Gamma_m L^2``, ``Gamma_I = Gamma_m L^4``."""
-DEFAULT_MIN_MASS = 1e-3
-"""Default lower bound of every body's estimated mass [kg]."""
-
-
-def pseudo_inertia(parameters: ArrayLike) -> Matrix:
-    """Pseudo-inertia matrices ``J`` of bodies from their dynamic parameters (``pin.PseudoInertia``).
-
-    Args:
-        parameters: Pinocchio's dynamic parameters, body by body. Shape (10 nb,) or (nb, 10).
-
-    Returns:
-        ``[[1/2 tr(I) 1 - I, h], [h^T, m]]`` per body [kg m^2, kg m, kg]. Shape (nb, 4, 4).
-    """
-    p = np.asarray(parameters, dtype=float).reshape(-1, PARAMETERS_PER_BODY)
-    return np.stack([pin.PseudoInertia.FromDynamicParameters(body).toMatrix() for body in p])
-
-
-def parameters_from_pseudo_inertia(J: ArrayLike) -> Vector:
-    """Inverse of :func:`pseudo_inertia`: ``I = tr(Sigma) 1 - Sigma``. Shape (10 nb,).
-
-    ``pin.PseudoInertia.FromMatrix`` reads the upper-right ``h`` and the upper-left block as it is,
-    so ``J`` is symmetrized first: an eigen-reconstruction ``V diag(l) V^T`` is symmetric only up
-    to rounding, and the kernel's twin (``slotine_li.hpp``) averages the two halves in the same way.
-
-    Args:
-        J: Pseudo-inertia matrices, body by body. Shape (nb, 4, 4).
-    """
-    J = np.asarray(J, dtype=float)
-    symmetric = 0.5 * (J + np.swapaxes(J, 1, 2))
-    return np.concatenate(
-        [pin.PseudoInertia.FromMatrix(body).toDynamicParameters() for body in symmetric]
-    )
-
-
-def project_consistent(
-    parameters: Vector, min_mass: float = DEFAULT_MIN_MASS, min_eigenvalue: float = 0.0
-) -> Vector:
-    """Project dynamic parameters onto ``J >= min_eigenvalue`` and ``m >= min_mass``, in place.
-
-    Bodies that already satisfy both are left bit-for-bit unchanged.
-
-    Args:
-        parameters: Dynamic parameters, body by body; modified in place. Shape (10 nb,).
-        min_mass: Smallest admissible mass [kg], >= 0.
-        min_eigenvalue: Smallest admissible eigenvalue of each pseudo-inertia matrix, >= 0.
-
-    Returns:
-        ``parameters``.
-    """
-    p = parameters.reshape(-1, PARAMETERS_PER_BODY)
-    J = pseudo_inertia(p)
-    eigenvalues, eigenvectors = np.linalg.eigh(J)
-    bad = (eigenvalues[:, 0] < min_eigenvalue) | (p[:, 0] < min_mass)
-    if not bad.any():
-        return parameters
-    clipped = np.maximum(eigenvalues[bad], min_eigenvalue)
-    vectors = eigenvectors[bad]
-    J_bad = np.einsum("bij,bj,bkj->bik", vectors, clipped, vectors)
-    # Adding (min_mass - m) e4 e4^T >= 0 keeps J positive semi-definite.
-    J_bad[:, 3, 3] = np.maximum(J_bad[:, 3, 3], min_mass)
-    p[bad] = parameters_from_pseudo_inertia(J_bad).reshape(-1, PARAMETERS_PER_BODY)
-    return parameters
-
-
-def is_consistent(parameters: ArrayLike, tolerance: float = 1e-9) -> bool:
-    """Whether every body's pseudo-inertia matrix is positive semi-definite, up to ``tolerance``."""
-    return bool(np.all(np.linalg.eigvalsh(pseudo_inertia(parameters))[:, 0] >= -tolerance))
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
 // Slotine-Li adaptive computed torque with the pseudo-inertia projection of Wensing, Kim and
-// Slotine (2017). Twin of controllers/slotine_li.py; the law is in ../slotine_li.hpp.
+// Slotine (2017). Twin of controllers/slotine_li.py and controllers/pseudo_inertia.py (the projection).
 #pragma once
 
 #include <algorithm>
@@ -13,7 +13,7 @@
 namespace nnsmc {
 
 // Project each body's dynamic parameters onto J >= min_eigenvalue, m >= min_mass, in place
-// (slotine_li.project_consistent); consistent bodies are left bit-for-bit unchanged.
+// (pseudo_inertia.project_consistent); consistent bodies are left bit-for-bit unchanged.
 inline void project_consistent(Vector& p, double min_mass, double min_eigenvalue) {
   using Matrix4 = Eigen::Matrix4d;
   for (Eigen::Index b = 0; b < p.size() / 10; ++b) {
