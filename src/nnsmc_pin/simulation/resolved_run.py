@@ -3,7 +3,9 @@
 :func:`resolve_run` turns a scenario and its overrides into a :class:`SimulationSpec` (plant,
 controller, reference, timing, integrator, encoder model, divergence bounds, initial state). The
 engines (:func:`~nnsmc_pin.simulation.simulator.run_python` and :mod:`.native`) execute it into a
-:class:`RunLog`, and :func:`assemble_result` makes the :class:`SimulationResult` of either.
+:class:`RunLog`, and :func:`assemble_result` makes the :class:`SimulationResult` of either. The
+run's mode and clock are resolved by :mod:`.run_timing`, and :mod:`.log_memory` refuses a run whose
+logs would not fit in memory.
 """
 
 from __future__ import annotations
@@ -11,28 +13,27 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
-from nnsmc_pin.machine import physical_memory
+from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
-from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant
+from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
 from nnsmc_pin.plant.integrator_table import integrator_from_table
 from nnsmc_pin.plant.integrators import Integrator
 from nnsmc_pin.plant.measurement import MeasurementModel, measurement_from_table
 from nnsmc_pin.plant.plant import Plant
-from nnsmc_pin.scenario.file_format import SIMULATION_MODES
 from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
+from nnsmc_pin.simulation.log_memory import check_log_memory
 from nnsmc_pin.simulation.run_metadata import controller_parameters, plant_metadata
+from nnsmc_pin.simulation.run_timing import RunTiming, run_timing
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
-from nnsmc_pin.validation import check_scalar, finite_array, positive_time, whole_multiple
+from nnsmc_pin.validation import check_scalar, finite_array
 
 Vector = NDArray[np.float64]
 
@@ -93,53 +94,6 @@ def build_plant(scenario: Scenario, robot: RobotModel) -> Plant:
         return HydraulicPlant(robot, scenario.hydraulics, scenario.payload, friction)
     actuators = ActuatorLimits.of(robot, scenario.torque_limit, scenario.rate_limit)
     return Plant(robot, scenario.payload, friction, actuators)
-
-
-class RunTiming(NamedTuple):
-    """The resolved mode and clock of a run; arguments left at None take the scenario's value."""
-
-    mode: str
-    dt: float
-    """Control period [s]."""
-    duration: float
-    """Simulated time [s]."""
-    steps: int
-    """Control periods in the run."""
-    log_period: float
-    """Spacing of the logged samples [s]."""
-    every: int
-    """Control periods per logged sample."""
-    substeps: int
-    """RK4 steps per control period in sampled mode."""
-
-
-def run_timing(
-    scenario: Scenario,
-    mode: str | None = None,
-    dt: float | None = None,
-    duration: float | None = None,
-    log_period: float | None = None,
-    substeps: int | None = None,
-) -> RunTiming:
-    """Resolve and check a run's mode, periods and counts against its scenario.
-
-    Raises:
-        ConfigurationError: An unknown mode, a non-positive time, a duration or log period that is
-            not a whole multiple of ``dt``, or ``substeps`` not an integer >= 1.
-    """
-    mode = scenario.mode if mode is None else mode
-    if mode not in SIMULATION_MODES:
-        raise ConfigurationError(f"mode must be one of {list(SIMULATION_MODES)}, got {mode!r}.")
-    dt = positive_time(scenario.dt if dt is None else dt, "dt")
-    duration = positive_time(scenario.duration if duration is None else duration, "duration")
-    steps = whole_multiple(duration, dt, "duration", "dt")
-    if log_period is None:
-        log_period = dt if scenario.log_period is None else scenario.log_period
-    period = positive_time(log_period, "log_period")
-    every = whole_multiple(period, dt, "log_period", "dt")
-    substeps = scenario.substeps if substeps is None else substeps
-    substeps = check_scalar(substeps, "substeps", integer=True, minimum=1)
-    return RunTiming(mode, dt, duration, steps, period, every, substeps)
 
 
 @dataclass(frozen=True)
@@ -286,52 +240,6 @@ def resolve_run(
         adapt=not freeze_adaptation,
         dynamics=dynamics,
         metadata={**plant_metadata(plant), "controller": controller_parameters(controller)},
-    )
-
-
-BYTES_PER_VALUE = 8
-"""Logged values are float64."""
-
-
-def log_bytes(
-    timing: RunTiming, nv: int, controller: Controller, measured: bool, hydraulic: bool
-) -> int:
-    """Estimated size of a run's logs and of its result [bytes], before it runs.
-
-    Per logged sample: ``q, v, tau, tau_cmd, q_ref, v_ref`` (and ``q_measured, v_measured``) of
-    ``nv`` joints, the controller's adapted weights, the hydraulic plant's signals, and ``t`` and
-    the payload mass, each a float64.
-    """
-    rows = (timing.steps + timing.every - 1) // timing.every
-    per_joint = 6 + (2 if measured else 0) + (len(SIGNALS) if hydraulic else 0)
-    weights = sum(int(np.size(value)) for value in controller.adapted_gains().values())
-    return rows * (per_joint * nv + weights + 2) * BYTES_PER_VALUE
-
-
-def check_log_memory(
-    timing: RunTiming, nv: int, controller: Controller, measured: bool, hydraulic: bool
-) -> None:
-    """Refuse a run whose logs would not fit in this machine's memory, for either engine.
-
-    The command line checks the same before it simulates (``nnsmc_pin.outputs``), with the disk;
-    this check is the Python API's, so that ``simulate(duration=1e7)`` is refused at once instead
-    of ending in a failed allocation (the kernel) or hours of swapping (the Python loop).
-
-    Raises:
-        LogSizeError: The estimate (:func:`log_bytes`) exceeds the physical memory.
-    """
-    estimate = log_bytes(timing, nv, controller, measured, hydraulic)
-    memory = physical_memory()
-    if memory is None or estimate <= memory:
-        return
-    rows = (timing.steps + timing.every - 1) // timing.every
-    raise LogSizeError(
-        f"The logs of a {timing.duration:g} s run of {nv} joints, logged every "
-        f"{timing.every * timing.dt:g} s ({rows:,} samples), would take about "
-        f"{estimate / 2**30:,.0f} GiB, more than this machine's {memory / 2**30:,.1f} GiB of "
-        "memory: shorten duration, or log less often (log_period, a multiple of dt).",
-        estimate,
-        memory,
     )
 
 
