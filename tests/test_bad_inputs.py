@@ -799,7 +799,7 @@ def test_kill_9_of_a_process_with_a_meshcat_viewer_leaves_no_server_behind(tmp_p
     pytest.importorskip("meshcat")
     script = (
         "import meshcat, os, time\n"
-        "from nnsmc_pin.visualization.meshcat_scene import local_viewer\n"
+        "from nnsmc_pin.visualization.meshcat_server import local_viewer\n"
         "viewer = local_viewer(meshcat)\n"
         "print('children', *os.popen(f'pgrep -P {os.getpid()}').read().split(), flush=True)\n"
         "time.sleep(60)\n"

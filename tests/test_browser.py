@@ -7,12 +7,9 @@ import pytest
 
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.studies.experiment import run_controller
+from nnsmc_pin.visualization.arm_track import CONTROLLER_COLORS, ArmTrack
 from nnsmc_pin.visualization.browser import color_fraction, find_chromium, read_png, screenshot
-from nnsmc_pin.visualization.meshcat_scene import (
-    CONTROLLER_COLORS,
-    ArmTrack,
-    animation_html,
-)
+from nnsmc_pin.visualization.meshcat_scene import animation_html
 
 pytest.importorskip("meshcat")
 pytestmark = pytest.mark.browser

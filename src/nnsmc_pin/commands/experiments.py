@@ -255,7 +255,8 @@ def compare_command(args: argparse.Namespace) -> int:
 
 def animate_command(args: argparse.Namespace) -> int:
     """``animate``: a meshcat HTML animation of the controllers (and a screenshot). Returns 0."""
-    from nnsmc_pin.visualization.meshcat_scene import ArmTrack, animation_html
+    from nnsmc_pin.visualization.arm_track import ArmTrack
+    from nnsmc_pin.visualization.meshcat_scene import animation_html
 
     out = check_output_file(args.out, (".html", ".htm"))
     if args.screenshot:

@@ -5,133 +5,31 @@ a simulated run, or several runs side by side (one colored arm per controller, w
 ghost on the reference), with end-effector paths and the payload. :func:`animation_html` packs such
 an animation into a self-contained HTML file that plays offline in any browser.
 
-The meshcat server binds to 127.0.0.1 only (meshcat's default, which this module never changes).
-The server this module starts is a child that dies with its parent, even after ``kill -9``
-(:func:`local_viewer`).
+An arm's motion and its color are an :class:`~.arm_track.ArmTrack` (:mod:`.arm_track`). The meshcat
+server binds to 127.0.0.1 only (meshcat's default, which this package never changes); the one a
+scene starts is a child that dies with its parent, even after ``kill -9``
+(:func:`~.meshcat_server.local_viewer`).
 """
 
 from __future__ import annotations
 
-import atexit
-import contextlib
-import io
-import signal
-import subprocess
-import sys
-import threading
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, ModelLoadError
 from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.processes import die_with_parent
-from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.validation import check_scalar
 from nnsmc_pin.visualization.animation_size import MAX_ANIMATION_FRAMES, animation_frames
-
-Color = tuple[float, float, float, float]
-
-CONTROLLER_COLORS: dict[str, Color] = {
-    "pd": (0.17, 0.63, 0.17, 1.0),
-    "pdg": (0.58, 0.40, 0.74, 1.0),
-    "smc": (1.0, 0.5, 0.05, 1.0),
-    "nnsmc": (0.84, 0.15, 0.16, 1.0),
-}
-"""Arm color of each controller in side-by-side animations (RGBA in [0, 1])."""
-
-REFERENCE_COLOR: Color = (0.6, 0.6, 0.6, 0.35)
-PAYLOAD_COLOR: Color = (0.95, 0.75, 0.1, 1.0)
-
-
-def _import_meshcat():  # type: ignore[no-untyped-def]
-    try:
-        import meshcat
-        import meshcat.animation
-        import meshcat.geometry
-        from pinocchio.visualize import MeshcatVisualizer
-    except ImportError as e:
-        raise ModelLoadError(
-            "Visualization needs meshcat: install it with `pip install 'nnsmc-pin[viz]'`."
-        ) from e
-    return meshcat, MeshcatVisualizer
-
-
-def local_viewer(meshcat):  # type: ignore[no-untyped-def]
-    """A ``meshcat.Visualizer`` on a server process of our own, stopped with this process.
-
-    meshcat's own ``Visualizer()`` starts its server in a new session with nothing tying it to its
-    parent, so a ``kill -9`` of the parent leaves it running. Ours is sent SIGTERM when the parent
-    exits (Linux's parent-death signal) and is stopped at the interpreter's exit.
-    """
-    from meshcat.servers.zmqserver import match_zmq_url
-
-    server = subprocess.Popen(
-        [sys.executable, "-u", "-m", "meshcat.servers.zmqserver"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-        start_new_session=True,  # Ctrl-C is the parent's; it stops the server at exit
-        preexec_fn=lambda: die_with_parent(signal.SIGTERM),
-    )
-    atexit.register(_stop, server)
-    for line in server.stdout:  # type: ignore[union-attr]
-        if "zmq_url" in line:
-            # the rest of its output is drained, so that the server never blocks on a full pipe
-            threading.Thread(target=server.stdout.read, daemon=True).start()  # type: ignore[union-attr]
-            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
-                return meshcat.Visualizer(zmq_url=match_zmq_url(line.strip()))
-    _stop(server)
-    raise ModelLoadError(f"The meshcat server exited at start (code {server.returncode}).")
-
-
-def _stop(server: subprocess.Popen) -> None:  # type: ignore[type-arg]
-    if server.poll() is None:
-        server.kill()
-        server.wait()
-
-
-@dataclass(frozen=True)
-class ArmTrack:
-    """One arm's motion to show.
-
-    Attributes:
-        name: Name of the arm in the scene, e.g. the controller name.
-        t: Sample times [s]. Shape (T,).
-        q: Joint configurations [rad]. Shape (T, nq).
-        color: RGBA color of the whole arm, or None for the URDF's own colors.
-        payload_mass: Payload mass [kg] at each sample, or None for no payload. Shape (T,).
-    """
-
-    name: str
-    t: NDArray[np.float64]
-    q: NDArray[np.float64]
-    color: Color | None = None
-    payload_mass: NDArray[np.float64] | None = None
-
-    @classmethod
-    def from_result(cls, result: SimulationResult, color: Color | None = None) -> ArmTrack:
-        """The actual motion of a run, in the controller's color by default."""
-        color = color or CONTROLLER_COLORS.get(result.controller)
-        return cls(result.controller, result.t, result.q, color, result.payload_mass)
-
-    @classmethod
-    def reference_of(cls, result: SimulationResult) -> ArmTrack:
-        """The reference motion of a run, as a translucent ghost."""
-        return cls("reference", result.t, result.q_ref, REFERENCE_COLOR)
-
-    def sampled(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Configurations linearly interpolated at ``times`` [s]. Shape (len(times), nq)."""
-        return np.column_stack([np.interp(times, self.t, joint) for joint in self.q.T])
-
-    def payload_at(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Payload mass at ``times`` (zero-order hold) [kg]. Shape (len(times),)."""
-        if self.payload_mass is None:
-            return np.zeros(len(times))
-        index = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, len(self.t) - 1)
-        return self.payload_mass[index]
+from nnsmc_pin.visualization.arm_track import (
+    CONTROLLER_COLORS,
+    PAYLOAD_COLOR,
+    REFERENCE_COLOR,
+    ArmTrack,
+    Color,
+)
+from nnsmc_pin.visualization.meshcat_server import import_meshcat, local_viewer
 
 
 class MeshcatScene:
@@ -143,7 +41,7 @@ class MeshcatScene:
     """
 
     def __init__(self, robot: RobotModel, viewer=None):  # type: ignore[no-untyped-def]
-        meshcat, visualizer_cls = _import_meshcat()
+        meshcat, visualizer_cls = import_meshcat()
         if robot.visual_model is None:
             raise ModelLoadError(
                 f"Robot {robot.name!r} has no visual geometry. Load it with load_robot(), which "
