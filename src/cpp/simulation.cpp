@@ -1,5 +1,6 @@
 // The simulation's translation unit: the closed loop (simulation/simulator.hpp) with its integrators
-// and references, the checks of a run specification, and the thread pool of a batch.
+// and references, the checks of a run specification (simulation/run_checks.hpp), and the thread pool
+// of a batch.
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/simulation/run_checks.hpp"
 #include "nnsmc/simulation/simulator.hpp"
 #include "nnsmc/trajectory/trajectory.hpp"
 
