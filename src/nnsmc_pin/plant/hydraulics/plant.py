@@ -305,7 +305,7 @@ class HydraulicPlant(Plant):
         return Plant.kernel_spec(self, dt, steps)
 
     def kernel_bench(self) -> HydraulicSpec:
-        """What the kernel's ``hydraulics/plant.hpp`` reads (:func:`.bench_spec.kernel_bench`).
+        """What the kernel's ``hydraulic_plant.hpp`` reads (:func:`.bench_spec.kernel_bench`).
 
         Raises:
             KernelUnsupported: A part replaced or rebuilt apart from the plant.
