@@ -14,7 +14,8 @@ read the files and the code, so a list that drifts from the code fails here:
 * the development guide's layer order is the order of the imports, lazy ones included;
 * every ``np.testing.assert_*`` call of the tests says what it compares (``err_msg=``);
 * the C++ headers' names are unique, each spec header sits beside its twin, and every include
-  is written from ``src/cpp``.
+  is written from ``src/cpp``;
+* no module of the package or the kernel is over 15,000 bytes.
 """
 
 from __future__ import annotations
@@ -412,3 +413,16 @@ def test_every_include_of_the_kernel_is_written_from_src_cpp():
         if not (CPP / target).is_file()
     ]
     assert not relative, f"includes not written from src/cpp: {relative}"
+
+
+MODULE_LIMIT = 15_000  # bytes (issue 24): a module past it holds more than one concept
+
+
+def test_no_module_of_the_package_or_the_kernel_is_over_15_kb():
+    sources = [*PACKAGE.rglob("*.py"), *CPP.rglob("*.[ch]pp")]
+    large = {
+        str(path.relative_to(ROOT)): path.stat().st_size
+        for path in sources
+        if path.stat().st_size > MODULE_LIMIT
+    }
+    assert not large, f"modules over {MODULE_LIMIT} bytes (split them by concept): {large}"

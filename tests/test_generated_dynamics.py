@@ -20,7 +20,7 @@ import pytest
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, GeneratedDynamicsError
-from nnsmc_pin.simulation import generated_dynamics, native
+from nnsmc_pin.simulation import generated_dynamics, kernel_models, native
 from nnsmc_pin.simulation.simulator import simulate
 from nnsmc_pin.studies.experiment import controller_options
 
@@ -285,7 +285,7 @@ def test_without_a_compiler_the_default_falls_back_and_generated_refuses(monkeyp
     controller = make_controller("smc", robot, scenario.dt, **controller_options(scenario, "smc"))
     with pytest.raises(GeneratedDynamicsError, match="No C compiler"):
         simulate(scenario, controller, duration=0.1, engine="native", dynamics="generated")
-    monkeypatch.setattr(native, "_WARNED_DYNAMICS", False)
+    monkeypatch.setattr(kernel_models, "_WARNED_DYNAMICS", False)
     from nnsmc_pin.simulation.resolved_run import build_plant
 
     with pytest.warns(RuntimeWarning, match="No C compiler"):

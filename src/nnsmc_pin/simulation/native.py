@@ -9,147 +9,64 @@ the specification: ``tests/test_native.py`` holds the two equal to 1e-9 for ever
 controller and both modes.
 
 What crosses the boundary is declared once per part: each built-in part returns its kernel record
-from its own ``kernel_spec()`` (:mod:`nnsmc_pin.boundary`), :func:`kernel_run` gathers them into
-a :class:`RunSpec` record, and the copier moves it into the kernel's structs by name. So the
+from its own ``kernel_spec()`` (:mod:`nnsmc_pin.boundary`), :func:`~.run_record.kernel_run`
+gathers them into a :class:`~.run_record.RunSpec` record, and the copier moves it into the kernel's structs by name. So the
 engine choice follows from what a run contains: a part without a kernel twin (a user's class, a
 subclass of a built-in) or a field the kernel does not declare makes :func:`unsupported` give the
 reason, ``auto`` run the Python loop and ``native`` refuse. The adapted states come back as named
 structs (``controllers/registry.hpp``'s ``ControllerState``) into the controller's ``restore_state``.
 
-Models cross into C++ as the text of ``pin.Model.saveToString()``, parsed once per
-:class:`~nnsmc_pin.model.robot.RobotModel` and choice of dynamics and cached beside it; a batch
-shares them read-only between threads, each run with its own ``pinocchio::Data`` or generated
-workspace. A run's rigid-body terms are Pinocchio's generic algorithms or their generated code
-(:mod:`~nnsmc_pin.simulation.generated_dynamics`), as :func:`run_dynamics` decides.
+The models the runs share read-only are :mod:`~.kernel_models`'s, each run with its own
+``pinocchio::Data`` or generated workspace; whether the kernel imports is
+:mod:`~.compiled_kernel`'s. This module runs the prepared records, on a pool of threads, and
+hands each result and adapted state back.
 """
 
 from __future__ import annotations
 
 import os
 import threading
-import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from enum import Enum
 from typing import Any, get_type_hints
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
-from packaging.version import Version
 
-from nnsmc_pin.boundary import from_kernel, kernel_spec_of, to_kernel
+from nnsmc_pin.boundary import from_kernel, to_kernel
 from nnsmc_pin.controllers.base import Controller
-from nnsmc_pin.exceptions import (
-    ConfigurationError,
-    GeneratedDynamicsError,
-    KernelUnsupported,
-    ModelLoadError,
-    SimulationDivergedError,
+from nnsmc_pin.exceptions import ConfigurationError, KernelUnsupported, SimulationDivergedError
+from nnsmc_pin.plant.dormand_prince import DormandPrince45
+from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicState
+from nnsmc_pin.plant.integrators import IntegrationStats
+from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.simulation.compiled_kernel import (  # noqa: F401 - the engine's public face
+    _IMPORT_ERROR,
+    _core,
+    available,
+    kernel_build,
+    warn_unavailable,
 )
-from nnsmc_pin.model.robot import RobotModel
-from nnsmc_pin.plant.dormand_prince import DormandPrince45, DormandPrinceSpec
-from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicSpec, HydraulicState
-from nnsmc_pin.plant.integrators import IntegrationStats, RK4Spec
-from nnsmc_pin.plant.measurement import MeasurementSpec
-from nnsmc_pin.plant.plant import PlantSpec
-from nnsmc_pin.plant.rosenbrock import Rosenbrock2, Rosenbrock2Spec
-from nnsmc_pin.simulation import generated_dynamics
+from nnsmc_pin.simulation.kernel_models import ModelParser, floor, native_model, run_dynamics  # noqa: F401
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
 from nnsmc_pin.simulation.run_log import RunLog, assemble_result
-from nnsmc_pin.user_warnings import warn_user
+from nnsmc_pin.simulation.run_record import (  # noqa: F401
+    ContinuousDrive,
+    ControllerSpec,
+    HydraulicDrive,
+    RigidBodyTerms,
+    RunSpec,
+    SampledTorqueDrive,
+    kernel_run,
+    native_reference,
+)
 from nnsmc_pin.validation import check_scalar
-
-_IMPORT_ERROR: str | None = None
-try:
-    from nnsmc_pin import _core  # type: ignore[attr-defined]
-except ImportError as e:  # pragma: no cover - a broken build
-    _core = None
-    _IMPORT_ERROR = f"the compiled kernel nnsmc_pin._core does not import ({e})"
-else:
-    if Version(_core.pinocchio_version()) != Version(pin.__version__):  # pragma: no cover
-        _IMPORT_ERROR = (
-            f"the kernel was built against Pinocchio {_core.pinocchio_version()} but pin "
-            f"{pin.__version__} is installed; reinstall nnsmc-pin (pip install --force-reinstall .)"
-        )
-        _core = None
-_WARNED = False
-_WARNED_DYNAMICS = False
 
 BATCH = 32
 """Runs per kernel call in :func:`run_many`: bounds the memory of the logs in flight."""
 
 Vector = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """The kernel record of the controller (``controllers.hpp``).
-
-    The nominal model and the record of the law, one of the closed set ``ControllerLaw``.
-    """
-
-    nominal: RobotModel
-    law: Any
-
-
-@dataclass(frozen=True)
-class ContinuousDrive:
-    """The continuous mode's drive (``simulator.hpp``): the law inside the integrator."""
-
-    integrator: DormandPrinceSpec | RK4Spec | Rosenbrock2Spec
-
-
-@dataclass(frozen=True)
-class SampledTorqueDrive:
-    """The sampled mode on torque sources (``simulator.hpp``): RK4 steps per control period."""
-
-    substeps: int
-
-
-@dataclass(frozen=True)
-class HydraulicDrive:
-    """The sampled mode on the hydraulic bench (``simulator.hpp``), its fixed RK4 substeps or 1."""
-
-    bench: HydraulicSpec
-    substeps: int
-
-
-class RigidBodyTerms(Enum):
-    """The closed set of a run's rigid-body terms, named as the kernel's ``RigidBodyTerms``.
-
-    Each member's value is its name in :func:`simulate`'s ``dynamics``: Pinocchio's algorithms
-    generated for the model, or its generic algorithms.
-    """
-
-    GENERATED = "generated"
-    PINOCCHIO = "pinocchio"
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """The kernel record of one run (``simulator.hpp``): every part's record, and the timing.
-
-    ``drive`` is one of the closed set of drives; ``dynamics`` the rigid-body terms every model of
-    the run evaluates by (the kernel checks that its models do).
-    """
-
-    plant: PlantSpec
-    controller: ControllerSpec
-    reference: Any
-    q0: Vector
-    v0: Vector
-    drive: ContinuousDrive | SampledTorqueDrive | HydraulicDrive
-    dt: float
-    steps: int
-    every: int
-    measurement: MeasurementSpec | None
-    position_limit: float
-    velocity_limit: float
-    torque_limit: float
-    adapt: bool
-    dynamics: RigidBodyTerms
 
 
 @dataclass(frozen=True)
@@ -169,30 +86,6 @@ class PreparedRun:
     spec: SimulationSpec
     dynamics: str
     native: Any
-
-
-_MODELS: weakref.WeakKeyDictionary[RobotModel, dict[str, Any]] = weakref.WeakKeyDictionary()
-
-
-def available() -> bool:
-    """Whether the compiled kernel imports and matches the installed Pinocchio."""
-    return _IMPORT_ERROR is None
-
-
-def kernel_build() -> tuple[str, str]:
-    """The Pinocchio version and the compiler the kernel was built with."""
-    return _core.pinocchio_version(), _core.compiler()
-
-
-def warn_unavailable() -> None:
-    """Warn once that ``engine="auto"`` falls back to Python because the kernel is missing."""
-    global _WARNED
-    if _IMPORT_ERROR is not None and not _WARNED:
-        _WARNED = True
-        warn_user(
-            f"nnsmc-pin runs on the Python engine, about 25x slower: {_IMPORT_ERROR}. Reinstall "
-            "with a C++ compiler present (pip install .)."
-        )
 
 
 def unsupported(spec: SimulationSpec) -> str | None:
@@ -224,7 +117,7 @@ def prepare(spec: SimulationSpec) -> PreparedRun:
         raise KernelUnsupported(_IMPORT_ERROR)
     record = kernel_run(spec)
     dynamics = record.dynamics.value
-    return PreparedRun(spec, dynamics, to_kernel(record, _core, _ModelParser(dynamics)))
+    return PreparedRun(spec, dynamics, to_kernel(record, _core, ModelParser(dynamics)))
 
 
 def run(spec: SimulationSpec, progress: Callable[[float], None] | None = None) -> SimulationResult:
@@ -353,148 +246,6 @@ def require_own_controllers(specs: Sequence[SimulationSpec]) -> None:
         )
 
 
-def run_dynamics(spec: SimulationSpec) -> str:
-    """``"generated"`` or ``"pinocchio"``: the rigid-body terms the kernel evaluates for ``spec``.
-
-    Its ``dynamics``, or by default generated where the plant's and the controller's models build,
-    else Pinocchio's algorithms with one warning.
-
-    Raises:
-        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
-    """
-    if spec.dynamics == "pinocchio":
-        return "pinocchio"
-    try:
-        for robot in (spec.plant.robot, spec.controller.robot):
-            native_model(robot, "generated")
-    except GeneratedDynamicsError as e:
-        if spec.dynamics == "generated":
-            raise
-        global _WARNED_DYNAMICS
-        if not _WARNED_DYNAMICS:
-            _WARNED_DYNAMICS = True
-            warn_user(f"{e} The native engine calls Pinocchio's algorithms instead.")
-        return "pinocchio"
-    return "generated"
-
-
-def native_model(robot: RobotModel, dynamics: str = "pinocchio") -> Any:
-    """The kernel's read-only copy of ``robot.model``, parsed once per :class:`RobotModel`.
-
-    With ``dynamics="generated"`` it evaluates by the model's generated library.
-
-    Raises:
-        ModelLoadError: The kernel cannot read the model.
-        GeneratedDynamicsError: ``dynamics="generated"`` and the library does not build or load.
-    """
-    models = _MODELS.setdefault(robot, {})
-    model = models.get(dynamics)
-    if model is None:
-        try:
-            model = _core.Model(robot.model.saveToString())
-        except (ValueError, RuntimeError) as e:
-            raise ModelLoadError(
-                f"The native engine could not read the model of {robot.name!r} ({e}); use "
-                "engine='python' for it."
-            ) from e
-        if dynamics == "generated":
-            generated_dynamics.load(model, robot.model)
-        models[dynamics] = model
-    return model
-
-
-def floor(plant: RobotModel, nominal: RobotModel, evaluations: int, dynamics: str = "pinocchio") -> None:
-    """Two ``rnea`` and one ``aba`` per evaluation, nothing else: the kernel's lower bound.
-
-    Args:
-        plant: Model of the forward dynamics.
-        nominal: Model of the two inverse-dynamics calls.
-        evaluations: Right-hand-side evaluations to reproduce, >= 0.
-        dynamics: ``"pinocchio"`` (its generic algorithms) or ``"generated"`` (their generated
-            code), as a run evaluates them.
-
-    Raises:
-        ConfigurationError: ``evaluations`` is not an integer >= 0, or the models differ in size.
-        GeneratedDynamicsError: ``dynamics="generated"`` and a library does not build.
-    """
-    check_scalar(evaluations, "evaluations", integer=True, minimum=0)
-    if plant.nv != nominal.nv:
-        raise ConfigurationError(
-            f"The floor needs two models of one size, got {plant.nv} and {nominal.nv} joints."
-        )
-    rng = np.random.default_rng(0)
-    q, v, tau = (rng.uniform(-1.0, 1.0, plant.nv) for _ in range(3))
-    _core.pinocchio_floor(
-        native_model(plant, dynamics), native_model(nominal, dynamics), q, v, tau, int(evaluations)
-    )
-
-
-def kernel_run(spec: SimulationSpec) -> RunSpec:
-    """The kernel record of ``spec``: each part's own record, the drive, the timing and the dynamics.
-
-    In the sampled mode the plant is started here, as :func:`~.python_engine.run_python` starts it,
-    so the kernel gets the start state and the substeps the Python side computes (the one rule).
-    The dynamics (:func:`run_dynamics`) are decided last, once every part has its record.
-
-    Raises:
-        KernelUnsupported: A part without a kernel twin (:func:`~nnsmc_pin.boundary.kernel_spec_of`).
-        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
-    """
-    timing, plant, controller = spec.timing, spec.plant, spec.controller
-    plant_spec = kernel_spec_of(plant, "the plant's", timing.dt, timing.steps)
-    drive: ContinuousDrive | SampledTorqueDrive | HydraulicDrive
-    if timing.mode == "sampled":
-        plant.load_payload(float(plant_spec.changes.masses[0]))
-        plant.start(spec.q0, spec.v0)
-        substeps = plant.substeps_for(timing.dt, timing.substeps)
-        if isinstance(plant, HydraulicPlant):
-            drive = HydraulicDrive(bench=plant.kernel_bench(), substeps=substeps)
-        else:
-            drive = SampledTorqueDrive(substeps=substeps)
-    else:  # the drives are a closed set: no kernel run holds the bench and an integrator
-        if isinstance(plant, HydraulicPlant) or spec.integrator is None:
-            raise KernelUnsupported("a continuous run needs an integrator and torque sources")
-        drive = ContinuousDrive(integrator=kernel_spec_of(spec.integrator, "integrator"))
-    law = kernel_spec_of(controller, "controller", builtin="a built-in controller")
-    reference = kernel_spec_of(spec.reference, "reference", builtin="built in")
-    measurement = (
-        None
-        if spec.measurement is None
-        else kernel_spec_of(spec.measurement, "measurement model", timing.dt, timing.steps, plant.nv)
-    )
-    return RunSpec(
-        plant=plant_spec,
-        controller=ControllerSpec(nominal=controller.robot, law=law),
-        reference=reference,
-        q0=spec.q0,
-        v0=spec.v0,
-        drive=drive,
-        dt=timing.dt,
-        steps=timing.steps,
-        every=timing.every,
-        measurement=measurement,
-        position_limit=spec.limits.position,
-        velocity_limit=spec.limits.velocity,
-        torque_limit=spec.limits.torque,
-        adapt=spec.adapt,
-        dynamics=RigidBodyTerms(run_dynamics(spec)),
-    )
-
-
-def native_reference(reference: object) -> Any:
-    """The kernel's struct of a built-in reference, with the Python side's floats.
-
-    Raises:
-        ConfigurationError: ``reference`` has no kernel twin.
-    """
-    try:
-        return to_kernel(kernel_spec_of(reference, "reference", builtin="built in"), _core)
-    except KernelUnsupported as e:
-        raise ConfigurationError(
-            f"The native engine cannot sample a {type(reference).__name__}: {e}."
-        ) from e
-
-
 def _prepared(spec: SimulationSpec) -> PreparedRun:
     """:func:`prepare`, its refusal in the words of an engine asked for by name."""
     try:
@@ -504,18 +255,6 @@ def _prepared(spec: SimulationSpec) -> PreparedRun:
             f"The native engine cannot run this simulation: {e}. Use engine='python' (or 'auto', "
             "which falls back to it)."
         ) from e
-
-
-class _ModelParser:
-    """The kernel's form of a record's non-record values: a model parsed once per dynamics."""
-
-    def __init__(self, dynamics: str):
-        self.dynamics = dynamics
-
-    def __call__(self, value: object) -> Any:
-        if isinstance(value, RobotModel):
-            return native_model(value, self.dynamics)
-        raise KernelUnsupported(f"the kernel cannot take a {type(value).__name__}")
 
 
 def _gains(names: list[str], table: Vector) -> dict[str, Vector]:
