@@ -73,6 +73,7 @@ function(nnsmc_heavy_units target)
   target_link_libraries(${target} PRIVATE pinocchio::pinocchio_default)
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
                                              VISIBILITY_INLINES_HIDDEN ON JOB_POOL_COMPILE nnsmc_heavy)
+  target_compile_options(${target} PRIVATE -ffp-contract=off)  # as _core's (below)
 endfunction()
 
 # One unit per family: the binding layer, the robot model's text (Boost serialization), its

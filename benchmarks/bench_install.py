@@ -20,7 +20,6 @@ import argparse
 import os
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 import venv
@@ -74,15 +73,16 @@ def install(source: Path, workdir: Path) -> tuple[float, int, int]:
 
     Returns the wall time [s], the largest process and the largest tree [bytes].
     """
+    start = time.perf_counter()  # the venv's creation is the user's too, as it is the CPU's
     env_dir = workdir / "venv"
     venv.create(env_dir, with_pip=True)
     # The user's environment, less settings that would change the build (pip's download cache stays).
     environment = {k: v for k, v in os.environ.items() if not k.startswith(("PIP_", "CMAKE_"))}
-    start = time.perf_counter()
+    log = (workdir / "pip.log").open("w+b")  # a file, not a pipe: a failed build's log fills a pipe
     process = subprocess.Popen(
         [str(env_dir / "bin" / "pip"), "install", "--quiet", str(source)],
         env=environment,
-        stdout=subprocess.PIPE,
+        stdout=log,
         stderr=subprocess.STDOUT,
     )
     largest_process = largest_tree = 0
@@ -92,7 +92,9 @@ def install(source: Path, workdir: Path) -> tuple[float, int, int]:
         largest_tree = max(largest_tree, sum(sizes))
         time.sleep(0.05)
     wall = time.perf_counter() - start
-    output = process.stdout.read().decode(errors="replace") if process.stdout else ""
+    log.seek(0)
+    output = log.read().decode(errors="replace")
+    log.close()
     if process.returncode != 0:
         raise SystemExit(f"pip install {source} failed ({process.returncode}):\n{output[-3000:]}")
     return wall, largest_process, largest_tree
@@ -102,8 +104,8 @@ def _revision_tree(revision: str, workdir: Path) -> Path:
     archive = workdir / "tree.tar"
     subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive), revision], check=True)
     tree = workdir / "tree"
-    with tarfile.open(archive) as tar:
-        tar.extractall(tree, filter="data")
+    tree.mkdir()
+    subprocess.run(["tar", "-x", "-f", str(archive), "-C", str(tree)], check=True)
     return tree
 
 

@@ -301,22 +301,21 @@ def test_native_equals_python_on_the_bench(name, mode, q3, elements):
         np.testing.assert_allclose(
             native.signals[signal], expected, rtol=0.0, atol=1e-9 * scale, err_msg=signal
         )
-    np.testing.assert_allclose(
-        plants["native"].state, plants["python"].state, rtol=1e-9, err_msg="final plant state"
-    )
-    np.testing.assert_allclose(
-        plants["native"].tau_ref,
-        plants["python"].tau_ref,
-        rtol=1e-9,
-        err_msg=f"{name} {mode}: final tau_ref, native against python",
-    )
-    np.testing.assert_allclose(
-        plants["native"].spool_memory,
-        plants["python"].spool_memory,
-        rtol=0.0,
-        atol=1e-9,
-        err_msg=f"{name} {mode}: final spool memory, native against python",
-    )
+    # The whole final state, field by field: what the kernel handed back (restore_state) against
+    # what the Python run left.
+    final = {engine: plant.final_state() for engine, plant in plants.items()}
+    for field in dataclasses.fields(final["python"]):
+        expected = np.asarray(getattr(final["python"], field.name), dtype=float)
+        actual = np.asarray(getattr(final["native"], field.name), dtype=float)
+        finite = expected[np.isfinite(expected)]
+        scale = max(1.0, float(np.max(np.abs(finite)))) if finite.size else 1.0
+        np.testing.assert_allclose(
+            actual,
+            expected,
+            rtol=1e-9,
+            atol=1e-9 * scale,
+            err_msg=f"{name} {mode}: final {field.name}, native against python",
+        )
     assert plants["native"].mass == plants["python"].mass == 2.0
     if q3 is not None:
         assert np.abs(python.signals["stop_torque"][:, 2]).max() > 10.0  # the stop acts

@@ -3,7 +3,7 @@
 // one. Pinocchio's default collection has 25 joint types (composite and mimic among them); each
 // algorithm on casadi::SX is instantiated for every alternative of the collection's variant, which
 // set the package's build cost (3.5 GB and 47 s for aba, rnea and crba in one unit, against 1.35 GB
-// and 10 s with these 8; PINOCCHIO_FACTS.md). A model with another joint (helical, say) is refused
+// and 10 s with these 8; docs/guides/development.md). A model with another joint (helical, say) is refused
 // by name before any generation (generated_dynamics.py), and its runs call Pinocchio's generic
 // algorithms instead. The model crosses from Python as plain arrays (ModelStructure): no Boost
 // serialization, whose templates cost this unit 0.9 GB and 9 s.

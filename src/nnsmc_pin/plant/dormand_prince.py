@@ -53,9 +53,13 @@ class DormandPrinceRestart(StrEnum):
     AT_JUMPS = "at_jumps"
 
 
+if tuple(member.value for member in DormandPrinceRestart) != RESTARTS:  # pragma: no cover
+    raise ImportError("DormandPrinceRestart and RESTARTS name other restarts")
+
+
 @dataclass(frozen=True)
 class DormandPrinceSpec:
-    """The kernel record of :class:`DormandPrince45` (``integrators.hpp``).
+    """The kernel record of :class:`DormandPrince45` (``integrators_spec.hpp``).
 
     Its step-size control, and where it restarts.
     """

@@ -97,7 +97,7 @@ def lu_solve(factors: tuple[Vector, NDArray[np.intp]], b: Vector) -> Vector:
 
 @dataclass(frozen=True)
 class Rosenbrock2Spec:
-    """The kernel record of :class:`Rosenbrock2` (``rosenbrock.hpp``).
+    """The kernel record of :class:`Rosenbrock2` (``integrators_spec.hpp``).
 
     Its step-size control, and the control periods between two Jacobian refreshes.
     """

@@ -8,7 +8,7 @@ right after a rejection (:meth:`StepControl.accepted`). A step is shortened to e
 next instant, and split into two equal halves when it would otherwise leave a sliver shorter than
 itself (:meth:`StepControl.fit`); a step so shortened does not shorten the one carried on. The
 kernel's twin is ``StepControl`` in ``nnsmc/plant/integrators.hpp``, with its record
-``StepControlSpec`` in ``nnsmc/integrators.hpp``.
+``StepControlSpec`` in ``nnsmc/plant/integrators_spec.hpp``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ Vector = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class StepControlSpec:
-    """The kernel record of the step-size rule's factors (``integrators.hpp``).
+    """The kernel record of the step-size rule's factors (``integrators_spec.hpp``).
 
     Attributes:
         safety: Safety factor of the step-size update, in (0, 1).

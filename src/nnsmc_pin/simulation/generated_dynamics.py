@@ -141,16 +141,16 @@ def structure_key(model: pin.Model) -> str:
     format and the versions of CasADi, Pinocchio and the compiler.
     """
     _require_generator()
-    structure = pin.Model(model)
-    for joint in range(structure.njoints):
-        structure.inertias[joint] = pin.Inertia.Zero()
+    bare = pin.Model(model)
+    for joint in range(bare.njoints):
+        bare.inertias[joint] = pin.Inertia.Zero()
     text = "\n".join(
         [
             str(FORMAT),
             _codegen.casadi_version(),
             pin.__version__,
             _codegen.c_compiler(),
-            structure.saveToString(),
+            bare.saveToString(),
         ]
     )
     return hashlib.sha256(text.encode()).hexdigest()[:32]

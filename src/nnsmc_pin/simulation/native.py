@@ -10,11 +10,12 @@ controller and both modes.
 
 What crosses the boundary is declared once per part: each built-in part returns its kernel record
 from its own ``kernel_spec()`` (:mod:`nnsmc_pin.boundary`), :func:`~.run_record.kernel_run`
-gathers them into a :class:`~.run_record.RunSpec` record, and the copier moves it into the kernel's structs by name. So the
-engine choice follows from what a run contains: a part without a kernel twin (a user's class, a
-subclass of a built-in) or a field the kernel does not declare makes :func:`unsupported` give the
-reason, ``auto`` run the Python loop and ``native`` refuse. The adapted states come back as named
-structs (``controllers/registry.hpp``'s ``ControllerState``) into the controller's ``restore_state``.
+gathers them into a :class:`~.run_record.RunSpec` record, and the copier moves it into the
+kernel's structs by name. So the engine choice follows from what a run contains: a part without
+a kernel twin (a user's class, a subclass of a built-in) or a field the kernel does not declare
+makes :func:`unsupported` give the reason, ``auto`` run the Python loop and ``native`` refuse.
+The adapted states come back as named structs (``controllers/registry.hpp``'s
+``ControllerState``) into the controller's ``restore_state``.
 
 The models the runs share read-only are :mod:`~.kernel_models`'s, each run with its own
 ``pinocchio::Data`` or generated workspace; whether the kernel imports is
@@ -93,8 +94,12 @@ def unsupported(spec: SimulationSpec) -> str | None:
 
     Decided from what the run contains: every part must have a kernel twin declared by its own
     class, and every record field a struct field of the same name (:mod:`nnsmc_pin.boundary`).
-    This builds the run's record to find out; an engine choice uses :func:`prepare` instead, which
-    keeps it for the run.
+    This prepares the run to find out, as :func:`prepare` does (an engine choice calls that
+    instead, and keeps what it built for the run): it may generate and compile the models'
+    generated dynamics, and warns once if it falls back to Pinocchio's algorithms.
+
+    Raises:
+        GeneratedDynamicsError: ``dynamics="generated"`` and a model's library does not build.
     """
     if _IMPORT_ERROR is not None:
         return _IMPORT_ERROR

@@ -24,6 +24,7 @@ from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2Spec
 from nnsmc_pin.simulation.compiled_kernel import _core
+from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
 from nnsmc_pin.simulation.kernel_models import run_dynamics
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 
@@ -32,7 +33,7 @@ Vector = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """The kernel record of the controller (``controllers.hpp``).
+    """The kernel record of the controller (``controllers/registry.hpp``).
 
     The nominal model and the record of the law, one of the closed set ``ControllerLaw``.
     """
@@ -43,21 +44,21 @@ class ControllerSpec:
 
 @dataclass(frozen=True)
 class ContinuousDrive:
-    """The continuous mode's drive (``simulator.hpp``): the law inside the integrator."""
+    """The continuous mode's drive (``simulator_spec.hpp``): the law inside the integrator."""
 
     integrator: DormandPrinceSpec | RK4Spec | Rosenbrock2Spec
 
 
 @dataclass(frozen=True)
 class SampledTorqueDrive:
-    """The sampled mode on torque sources (``simulator.hpp``): RK4 steps per control period."""
+    """The sampled mode on torque sources (``simulator_spec.hpp``): RK4 steps per control period."""
 
     substeps: int
 
 
 @dataclass(frozen=True)
 class HydraulicDrive:
-    """The sampled mode on the hydraulic bench (``simulator.hpp``), its fixed RK4 substeps or 1."""
+    """The sampled mode on the hydraulic bench (``simulator_spec.hpp``), its fixed RK4 substeps or 1."""
 
     bench: HydraulicSpec
     substeps: int
@@ -74,9 +75,13 @@ class RigidBodyTerms(Enum):
     PINOCCHIO = "pinocchio"
 
 
+if tuple(member.value for member in RigidBodyTerms) != DYNAMICS:  # pragma: no cover
+    raise ImportError("RigidBodyTerms and generated_dynamics.DYNAMICS name other dynamics")
+
+
 @dataclass(frozen=True)
 class RunSpec:
-    """The kernel record of one run (``simulator.hpp``): every part's record, and the timing.
+    """The kernel record of one run (``simulator_spec.hpp``): every part's record, and the timing.
 
     ``drive`` is one of the closed set of drives; ``dynamics`` the rigid-body terms every model of
     the run evaluates by (the kernel checks that its models do).

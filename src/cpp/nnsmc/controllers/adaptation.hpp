@@ -1,6 +1,6 @@
 // The NNSMC adaptation laws on a (5, n) weight block: the dead zones, the descent direction of
-// eq. (35)-(39) and the weight box. Twin of controllers/adaptation.py; the law's derivation is in
-// ../adaptation.hpp.
+// eq. (35)-(39) and the weight box. Twin of controllers/adaptation.py; its spec, with the law's derivation,
+// is adaptation_spec.hpp.
 #pragma once
 
 #include <algorithm>

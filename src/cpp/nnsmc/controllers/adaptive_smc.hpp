@@ -1,5 +1,5 @@
 // SMC with an adaptive switching gain (Huang, Kuo & Chang 2008; band of Plestan et al. 2010).
-// Twin of controllers/adaptive_smc.py; the law is in ../adaptive_smc.hpp.
+// Twin of controllers/adaptive_smc.py; its spec is adaptive_smc_spec.hpp.
 #pragma once
 
 #include <algorithm>

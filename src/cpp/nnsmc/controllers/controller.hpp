@@ -30,7 +30,7 @@ class Controller {
   virtual int gain_width() const { return 0; }
   virtual void log_gains(double* row) const {}
   // An adapting law also has `State final_state() const`, its adapted state after the run as a
-  // named struct (controllers.hpp collects them), for the Python object to take back.
+  // named struct (controllers/registry.hpp collects them), for the Python object to take back.
 };
 
 

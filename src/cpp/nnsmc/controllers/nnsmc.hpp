@@ -1,5 +1,5 @@
-// Neural-network sliding mode control, Sections 3.2-3.3. Twin of controllers/nnsmc.py; the law is
-// in ../nnsmc.hpp.
+// Neural-network sliding mode control, Sections 3.2-3.3. Twin of controllers/nnsmc.py; its spec is
+// nnsmc_spec.hpp.
 #pragma once
 
 #include "nnsmc/controllers/nnsmc_spec.hpp"

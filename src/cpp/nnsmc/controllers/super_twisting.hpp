@@ -1,5 +1,5 @@
 // Super-twisting sliding mode control (Levant 1993; Moreno & Osorio 2012) on eq. (14)'s structure.
-// Twin of controllers/super_twisting.py; the law is in ../super_twisting.hpp.
+// Twin of controllers/super_twisting.py; its spec is super_twisting_spec.hpp.
 #pragma once
 
 #include <cmath>

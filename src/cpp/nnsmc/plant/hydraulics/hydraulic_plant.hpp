@@ -47,7 +47,7 @@ class HydraulicPlant {
   // rates.rates: (x', ledger') of the combined vector z = (x, ledger).
   void rates(const Vector& z, Vector& zdot);
 
-  // stepping.error_controlled over an interval of the held rates; `steps` counts the period's steps.
+  // stepping.advance_period's error-controlled steps over an interval of the held rates; `steps` counts the period's steps.
   bool error_controlled(Rate rate, double t0, double interval, int& steps, StepFailure& failure);
 
   // parts.kinematics into y_ and jacobian_, at the joint positions of x.
