@@ -7,6 +7,7 @@ plant (:func:`kernel_bench`); :class:`HydraulicState` is the state a kernel run 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +16,7 @@ from numpy.typing import NDArray
 from nnsmc_pin.boundary import kernel_spec_of
 from nnsmc_pin.exceptions import KernelUnsupported
 from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
+from nnsmc_pin.plant.hydraulics.balances import ledger_size
 from nnsmc_pin.plant.hydraulics.chamber import FluidSpec
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator, CylinderSpec
 from nnsmc_pin.plant.hydraulics.inner_loop import InnerLoop, InnerLoopSpec
@@ -73,6 +75,25 @@ class HydraulicState:
     loop_integral: Vector
     sample: int
     step: float
+
+
+def starting_state(state: Vector, command: Vector) -> HydraulicState:
+    """The state a run starts from: ``state`` and the held ``command``, all else at zero.
+
+    The ledger, the valves' play memory and the sampled loop at zero, no step carried.
+    """
+    command = np.asarray(command, dtype=float)
+    zero = np.zeros(command.shape[0])
+    return HydraulicState(
+        state=state,
+        ledger=np.zeros(ledger_size(command.shape[0])),
+        command=command,
+        memory=zero,
+        loop_command=zero,
+        loop_integral=zero,
+        sample=0,
+        step=math.inf,
+    )
 
 
 def kernel_bench(parts: BenchParts) -> HydraulicSpec:

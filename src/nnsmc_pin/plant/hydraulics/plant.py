@@ -16,8 +16,6 @@ right-hand side and the ledger), :mod:`.stepping` (a period's integration), :mod
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -28,8 +26,12 @@ from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.hydraulics import assembly, linear_analysis, rates, signals, stepping, supply
-from nnsmc_pin.plant.hydraulics.balances import ledger_size
-from nnsmc_pin.plant.hydraulics.bench_spec import HydraulicSpec, HydraulicState, kernel_bench
+from nnsmc_pin.plant.hydraulics.bench_spec import (
+    HydraulicSpec,
+    HydraulicState,
+    kernel_bench,
+    starting_state,
+)
 from nnsmc_pin.plant.hydraulics.capacity import TorqueCapacity
 from nnsmc_pin.plant.hydraulics.chamber import Oil
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
@@ -162,22 +164,20 @@ class HydraulicPlant(Plant):
         q = np.asarray(q, dtype=float)
         if torque is None:
             torque = pin.computeGeneralizedGravity(self.model, self._data, q).copy()
-        n, start = self.nv, start_state(self, q, np.asarray(v, dtype=float), torque)
-        zero = np.zeros(n)
-        ledger = np.zeros(ledger_size(n))
-        self.restore_state(HydraulicState(start, ledger, torque, zero, zero, zero, 0, math.inf))
+        start = start_state(self, q, np.asarray(v, dtype=float), torque)
+        self.restore_state(starting_state(start, torque))
 
     def final_state(self) -> HydraulicState:
         """The state a run leaves, as the kernel hands it back (:class:`.bench_spec.HydraulicState`)."""
         return HydraulicState(
-            self.state.copy(),
-            self.ledger.copy(),
-            self.tau_ref.copy(),
-            self.spool_memory.copy(),
-            self.loop_command.copy(),
-            self.loop_integral.copy(),
-            self._sample,
-            self._step,
+            state=self.state.copy(),
+            ledger=self.ledger.copy(),
+            command=self.tau_ref.copy(),
+            memory=self.spool_memory.copy(),
+            loop_command=self.loop_command.copy(),
+            loop_integral=self.loop_integral.copy(),
+            sample=self._sample,
+            step=self._step,
         )
 
     def restore_state(self, state: HydraulicState) -> None:
