@@ -42,19 +42,15 @@ from nnsmc_pin.plant.runge_kutta import (
 Vector = NDArray[np.float64]
 
 
-RESTARTS = ("each_instant", "at_jumps")
-"""Where :class:`DormandPrince45` restarts: at every control instant, or where the closed loop jumps."""
-
-
 class DormandPrinceRestart(StrEnum):
-    """The closed set :data:`RESTARTS`, named as the kernel's ``DormandPrinceRestart``."""
+    """Where :class:`DormandPrince45` restarts, named as the kernel's ``DormandPrinceRestart``."""
 
     EACH_INSTANT = "each_instant"
     AT_JUMPS = "at_jumps"
 
 
-if tuple(member.value for member in DormandPrinceRestart) != RESTARTS:  # pragma: no cover
-    raise ImportError("DormandPrinceRestart and RESTARTS name other restarts")
+RESTARTS = tuple(member.value for member in DormandPrinceRestart)
+"""Where :class:`DormandPrince45` restarts: at every control instant, or where the closed loop jumps."""
 
 
 @dataclass(frozen=True)

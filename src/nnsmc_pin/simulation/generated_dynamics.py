@@ -32,6 +32,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,19 @@ import pinocchio as pin
 from nnsmc_pin.exceptions import GeneratedDynamicsError
 from nnsmc_pin.user_warnings import warn_user
 
-DYNAMICS = ("generated", "pinocchio")
+
+class RigidBodyTerms(Enum):
+    """The closed set of a run's rigid-body terms, named as the kernel's ``RigidBodyTerms``.
+
+    Each member's value is its name in :func:`simulate`'s ``dynamics``: Pinocchio's algorithms
+    generated for the model, or its generic algorithms.
+    """
+
+    GENERATED = "generated"
+    PINOCCHIO = "pinocchio"
+
+
+DYNAMICS = tuple(member.value for member in RigidBodyTerms)
 """Names of the rigid-body evaluations: generated code, or Pinocchio's generic algorithms."""
 
 FORMAT = 1

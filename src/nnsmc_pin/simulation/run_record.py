@@ -8,7 +8,6 @@ sources, or the hydraulic bench), the timing and the rigid-body terms into a :cl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -24,7 +23,7 @@ from nnsmc_pin.plant.measurement import MeasurementSpec
 from nnsmc_pin.plant.plant import PlantSpec
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2Spec
 from nnsmc_pin.simulation.compiled_kernel import _core
-from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
+from nnsmc_pin.simulation.generated_dynamics import RigidBodyTerms
 from nnsmc_pin.simulation.kernel_models import run_dynamics
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 
@@ -62,21 +61,6 @@ class HydraulicDrive:
 
     bench: HydraulicSpec
     substeps: int
-
-
-class RigidBodyTerms(Enum):
-    """The closed set of a run's rigid-body terms, named as the kernel's ``RigidBodyTerms``.
-
-    Each member's value is its name in :func:`simulate`'s ``dynamics``: Pinocchio's algorithms
-    generated for the model, or its generic algorithms.
-    """
-
-    GENERATED = "generated"
-    PINOCCHIO = "pinocchio"
-
-
-if tuple(member.value for member in RigidBodyTerms) != DYNAMICS:  # pragma: no cover
-    raise ImportError("RigidBodyTerms and generated_dynamics.DYNAMICS name other dynamics")
 
 
 @dataclass(frozen=True)

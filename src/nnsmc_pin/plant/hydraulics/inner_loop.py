@@ -66,13 +66,12 @@ true velocity standing for the encoder's.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
-from nnsmc_pin.plant.hydraulics.parameters import INNER_LOOP_MODES, FluidParameters
+from nnsmc_pin.plant.hydraulics.parameters import FluidParameters, InnerLoopMode
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve, signed_sqrt
 
 Vector = NDArray[np.float64]
@@ -85,22 +84,6 @@ def actuator_force(tau: Vector, jacobian: Vector) -> Vector:
     """``F = tau / J`` [N or N m], with ``|J|`` kept above 1e-4 and its sign. Shape (n,)."""
     safe = np.where(jacobian >= 0.0, 1.0, -1.0) * np.maximum(np.abs(jacobian), _MIN_JACOBIAN)
     return tau / safe
-
-
-class InnerLoopMode(Enum):
-    """The closed set of the inner loop's modes, named as the kernel's ``InnerLoopMode``.
-
-    Each member's value is its name in the parameter files (:data:`INNER_LOOP_MODES`); the copier
-    (:mod:`nnsmc_pin.boundary`) moves a member into the kernel's enum by its name.
-    """
-
-    TORQUE = "torque"
-    DIRECT = "direct"
-    VALVE = "valve"
-
-
-if tuple(mode.value for mode in InnerLoopMode) != INNER_LOOP_MODES:  # pragma: no cover
-    raise ImportError("InnerLoopMode and INNER_LOOP_MODES name other modes")
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from enum import Enum
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.plant.hydraulics.fluid_parameters import (
@@ -27,13 +28,26 @@ __all__ = [
     "ActuatorParameters",
     "FluidParameters",
     "HydraulicParameters",
+    "InnerLoopMode",
     "InnerLoopParameters",
     "PortValveParameters",
     "SupplyParameters",
     "ValveParameters",
 ]
 
-INNER_LOOP_MODES = ("torque", "direct", "valve")
+class InnerLoopMode(Enum):
+    """The closed set of the inner loop's modes, named as the kernel's ``InnerLoopMode``.
+
+    Each member's value is its name in the parameter files (:data:`INNER_LOOP_MODES`); the copier
+    (:mod:`nnsmc_pin.boundary`) moves a member into the kernel's enum by its name.
+    """
+
+    TORQUE = "torque"
+    DIRECT = "direct"
+    VALVE = "valve"
+
+
+INNER_LOOP_MODES = tuple(mode.value for mode in InnerLoopMode)
 """Inner loops: the force loop with load-velocity compensation, the static flow inverse, or the
 valve amplifier of the paper's Section 5 (a static gain, no pressure feedback)."""
 
