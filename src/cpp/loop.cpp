@@ -1,0 +1,461 @@
+// The realtime loop's translation unit: the loop's log (realtime/loop_log.hpp) and the loop runner
+// (realtime/loop_runner.hpp), with the operating system's real-time requests.
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <chrono>
+#include <cstring>
+#include <stdexcept>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <pthread.h>
+#include <sched.h>
+#include <time.h>
+
+#include "nnsmc/realtime/loop_log.hpp"
+#include "nnsmc/realtime/loop_runner.hpp"
+
+namespace nnsmc {
+
+namespace {
+
+std::runtime_error system_error(const std::string& what, const std::string& path) {
+  return std::runtime_error(what + " " + path + ": " + std::strerror(errno));
+}
+
+LoopLogHeader header_of(const char* magic, std::uint32_t width, std::uint32_t joints, std::uint32_t gains,
+                        double period, std::uint64_t capacity) {
+  LoopLogHeader h{};
+  std::memcpy(h.magic, magic, 8);
+  h.version = kLoopLogVersion;
+  h.width = width;
+  h.joints = joints;
+  h.gains = gains;
+  h.period = period;
+  h.capacity = capacity;
+  return h;
+}
+
+bool write_all(int fd, const void* data, size_t bytes) {
+  const char* p = static_cast<const char*>(data);
+  while (bytes > 0) {
+    const ssize_t done = ::write(fd, p, bytes);
+    if (done < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += done;
+    bytes -= static_cast<size_t>(done);
+  }
+  return true;
+}
+
+}  // namespace
+
+LoopLog::LoopLog(const std::string& path, std::uint32_t joints, std::uint32_t gains, double period,
+                 std::uint64_t capacity)
+    : path_(path), ring_path_(path + ".ring"), width_(loop_log_width(joints, gains)), capacity_(capacity) {
+  if (capacity_ == 0) throw std::invalid_argument("the loop log's ring needs a capacity of at least one row");
+  log_fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (log_fd_ < 0) throw system_error("cannot create the loop log", path_);
+  const LoopLogHeader log_header = header_of("NNSMCLOG", width_, joints, gains, period, 0);
+  if (!write_all(log_fd_, &log_header, sizeof log_header)) {
+    ::close(log_fd_);
+    throw system_error("cannot write the loop log", path_);
+  }
+  ring_fd_ = ::open(ring_path_.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (ring_fd_ < 0) {
+    ::close(log_fd_);
+    throw system_error("cannot create the loop log's ring", ring_path_);
+  }
+  map_bytes_ = sizeof(LoopLogHeader) + 64 + capacity_ * width_ * sizeof(double);
+  if (::ftruncate(ring_fd_, static_cast<off_t>(map_bytes_)) != 0) {
+    ::close(log_fd_);
+    ::close(ring_fd_);
+    throw system_error("cannot size the loop log's ring", ring_path_);
+  }
+  map_ = ::mmap(nullptr, map_bytes_, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, ring_fd_, 0);
+  if (map_ == MAP_FAILED) {
+    ::close(log_fd_);
+    ::close(ring_fd_);
+    throw system_error("cannot map the loop log's ring", ring_path_);
+  }
+  char* base = static_cast<char*>(map_);
+  const LoopLogHeader ring_header = header_of("NNSMCRNG", width_, joints, gains, period, capacity_);
+  std::memcpy(base, &ring_header, sizeof ring_header);
+  counters_ = new (base + sizeof(LoopLogHeader)) Counters{};
+  counters_->written.store(0, std::memory_order_relaxed);
+  counters_->drained.store(0, std::memory_order_relaxed);
+  rows_ = reinterpret_cast<double*>(base + sizeof(LoopLogHeader) + 64);
+  writer_ = std::thread([this] { drain_loop(); });
+}
+
+LoopLog::~LoopLog() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+double* LoopLog::row() noexcept {
+  if (next_ - counters_->drained.load(std::memory_order_acquire) >= capacity_) return nullptr;
+  return rows_ + (next_ % capacity_) * width_;
+}
+
+void LoopLog::publish() noexcept {
+  if (next_ - counters_->drained.load(std::memory_order_acquire) >= capacity_) {
+    ++dropped_;
+    return;
+  }
+  ++next_;
+  counters_->written.store(next_, std::memory_order_release);
+}
+
+bool LoopLog::drain_once() {
+  const std::uint64_t written = counters_->written.load(std::memory_order_acquire);
+  std::uint64_t drained = counters_->drained.load(std::memory_order_relaxed);
+  if (drained == written) return false;
+  while (drained < written) {  // at most two contiguous pieces of the ring
+    const std::uint64_t start = drained % capacity_;
+    const std::uint64_t count = std::min(written - drained, capacity_ - start);
+    if (!write_all(log_fd_, rows_ + start * width_, count * width_ * sizeof(double))) {
+      write_errors_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    drained += count;
+    counters_->drained.store(drained, std::memory_order_release);
+  }
+  return true;
+}
+
+void LoopLog::drain_loop() {
+  while (!stop_.load(std::memory_order_acquire)) {
+    if (!drain_once()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  while (drain_once()) {
+  }
+}
+
+void LoopLog::close() {
+  if (closed_) return;
+  closed_ = true;
+  stop_.store(true, std::memory_order_release);
+  if (writer_.joinable()) writer_.join();
+  final_drained_ = static_cast<long>(counters_->drained.load());
+  const bool complete = final_drained_ == static_cast<long>(counters_->written.load());
+  ::fdatasync(log_fd_);
+  ::close(log_fd_);
+  ::munmap(map_, map_bytes_);
+  ::close(ring_fd_);
+  if (complete) ::unlink(ring_path_.c_str());  // else the reader recovers the ring's rows
+}
+
+LoopLogStats LoopLog::stats() const noexcept {
+  LoopLogStats s;
+  s.written = static_cast<long>(next_);
+  s.dropped = dropped_;
+  s.drained = closed_ ? final_drained_ : static_cast<long>(counters_->drained.load(std::memory_order_acquire));
+  s.write_errors = write_errors_.load(std::memory_order_relaxed);
+  return s;
+}
+
+// ---- The loop runner. ----
+
+namespace {
+
+std::int64_t now_ns() noexcept {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+}
+
+void sleep_until(std::int64_t deadline_ns) noexcept {
+  timespec ts{static_cast<time_t>(deadline_ns / 1000000000LL), static_cast<long>(deadline_ns % 1000000000LL)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+std::int64_t to_ns(double seconds) { return static_cast<std::int64_t>(std::llround(seconds * 1e9)); }
+
+bool finite(const Vector& x) noexcept {
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i])) return false;
+  return true;
+}
+
+// The stack the loop will use, touched once, so that its pages are there (and locked) before it runs.
+void prefault_stack() {
+  volatile unsigned char stack[256 * 1024];
+  for (size_t i = 0; i < sizeof stack; i += 4096) stack[i] = 0;
+}
+
+}  // namespace
+
+RealtimeSession::RealtimeSession(const LoopSpec& spec) {
+  if (spec.priority > 0) {
+    sched_param old{};
+    pthread_getschedparam(pthread_self(), &old_policy_, &old);
+    old_priority_ = old.sched_priority;
+    sched_param wanted{};
+    wanted.sched_priority = spec.priority;
+    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &wanted);
+    scheduled_ = rc == 0;
+    grants_.scheduler = scheduled_ ? "granted: SCHED_FIFO priority " + std::to_string(spec.priority)
+                                   : "not granted: SCHED_FIFO priority " + std::to_string(spec.priority) + ": " +
+                                         std::strerror(rc) +
+                                         " (needs CAP_SYS_NICE, or an rtprio limit: ulimit -r)";
+  } else {
+    grants_.scheduler = "not asked (priority 0): the default scheduler";
+  }
+  if (spec.lock_memory) {
+    locked_ = ::mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    grants_.memory = locked_ ? "granted: mlockall(MCL_CURRENT | MCL_FUTURE)"
+                             : std::string("not granted: mlockall: ") + std::strerror(errno) +
+                                   " (needs CAP_IPC_LOCK, or a memlock limit: ulimit -l)";
+  } else {
+    grants_.memory = "not asked: pages may be swapped out";
+  }
+  if (spec.cpu >= 0) {
+    cpu_set_t old, wanted;
+    CPU_ZERO(&wanted);
+    CPU_SET(spec.cpu, &wanted);
+    pthread_getaffinity_np(pthread_self(), sizeof old, &old);
+    std::memcpy(old_affinity_, &old, std::min(sizeof old, sizeof old_affinity_));
+    const int rc = pthread_setaffinity_np(pthread_self(), sizeof wanted, &wanted);
+    pinned_ = rc == 0;
+    grants_.affinity = pinned_ ? "granted: CPU " + std::to_string(spec.cpu)
+                               : "not granted: CPU " + std::to_string(spec.cpu) + ": " + std::strerror(rc);
+  } else {
+    grants_.affinity = "not asked (cpu -1): any CPU";
+  }
+  prefault_stack();
+}
+
+RealtimeSession::~RealtimeSession() {
+  if (scheduled_) {
+    sched_param old{};
+    old.sched_priority = old_priority_;
+    pthread_setschedparam(pthread_self(), old_policy_, &old);
+  }
+  if (locked_) ::munlockall();
+  if (pinned_) {
+    cpu_set_t old;
+    std::memcpy(&old, old_affinity_, std::min(sizeof old, sizeof old_affinity_));
+    pthread_setaffinity_np(pthread_self(), sizeof old, &old);
+  }
+}
+
+LoopRunner::LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd& link)
+    : spec_(spec), step_(step), link_(link), n_(step.nv()), q_(n_), v_(n_), tau_(Vector::Zero(n_)) {
+  auto positive = [](const char* name, double value) {
+    if (!(value > 0.0 && std::isfinite(value)))
+      throw std::invalid_argument(std::string("LoopSpec.") + name + " must be finite and > 0, got " +
+                                  std::to_string(value));
+  };
+  positive("period", spec.period);
+  positive("frame_timeout", spec.frame_timeout);
+  positive("first_frame_timeout", spec.first_frame_timeout);
+  auto count = [](const char* name, long value, long least) {
+    if (value < least)
+      throw std::invalid_argument(std::string("LoopSpec.") + name + " must be >= " + std::to_string(least) +
+                                  ", got " + std::to_string(value));
+  };
+  count("periods", spec.periods, 0);
+  count("missed_frames", spec.missed_frames, 1);
+  count("faults_to_safe", spec.faults_to_safe, 1);
+  count("max_sequence_gap", spec.max_sequence_gap, 0);
+  count("safe_periods", spec.safe_periods, 1);
+  count("log_capacity", spec.log_capacity, 1);
+  if (std::abs(spec.period - step.spec().dt) > 1e-12 * step.spec().dt)
+    throw std::invalid_argument("LoopSpec.period " + std::to_string(spec.period) +
+                                " s differs from the controller step's dt " + std::to_string(step.spec().dt) +
+                                " s: run the loop at the period the law was built for");
+  if (n_ > kMaxLinkJoints)
+    throw std::invalid_argument("the controller has " + std::to_string(n_) + " joints; a frame carries at most " +
+                                std::to_string(kMaxLinkJoints));
+  if (!spec.log.empty())
+    log_ = std::make_unique<LoopLog>(spec.log, static_cast<std::uint32_t>(n_),
+                                     static_cast<std::uint32_t>(step.gain_width()), spec.period,
+                                     static_cast<std::uint64_t>(spec.log_capacity));
+  command_.n = static_cast<std::uint8_t>(n_);
+}
+
+LoopRunner::~LoopRunner() = default;
+
+bool LoopRunner::wait_frame(std::int64_t deadline_ns) {
+  for (;;) {
+    const std::int64_t remaining = std::max<std::int64_t>(deadline_ns - now_ns(), 0);
+    const LinkRead read = link_.read_sensor(scratch_, remaining);
+    if (read == LinkRead::TIMEOUT) return false;
+    if (read == LinkRead::REFUSED) continue;  // counted by the link
+    if (have_frame_ && scratch_.sequence <= last_sequence_) continue;  // a stale or repeated frame
+    frame_ = scratch_;
+    arrival_ns_ = now_ns();
+    while (link_.read_sensor(scratch_, 0) == LinkRead::FRAME)  // the newest wins; the skipped are a gap
+      if (scratch_.sequence > frame_.sequence) frame_ = scratch_;
+    return true;
+  }
+}
+
+void LoopRunner::send(std::uint8_t flags, std::int32_t status) {
+  command_.flags = flags;
+  command_.sequence = frame_.sequence;
+  command_.status = status;
+  for (int i = 0; i < n_; ++i) command_.tau[static_cast<size_t>(i)] = tau_[i];
+  link_.write_command(command_);
+  if (flags & COMMAND_SAFE) ++report_.safe_commands;
+}
+
+void LoopRunner::latch(LoopEnd why, long k) {
+  if (safe_) return;
+  safe_ = true;
+  report_.end = static_cast<int>(why);
+  report_.first_safe_period = k;
+  step_.safe_command(tau_);
+}
+
+void LoopRunner::log_row(long k, std::int32_t status, std::uint8_t flags, double wake, double compute) {
+  if (!log_) return;
+  double* row = log_->row();
+  if (row != nullptr) {
+    row[0] = static_cast<double>(k);
+    row[1] = static_cast<double>(frame_.sequence);
+    row[2] = frame_.t;
+    row[3] = status;
+    row[4] = flags;
+    row[5] = wake;
+    row[6] = compute;
+    double* p = row + kLoopLogScalars;
+    const ReferenceSample& ref = step_.reference();
+    for (const Vector* x : {&q_, &v_, &ref.q, &ref.v, &step_.law_torque(), &tau_}) {
+      Eigen::Map<Vector>(p, n_) = *x;
+      p += n_;
+    }
+    step_.log_gains(p);
+  }
+  log_->publish();
+}
+
+void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) {
+  std::int32_t status = -1;  // no frame this period
+  const double wake = deadline_ns > 0 ? static_cast<double>(wake_ns - deadline_ns) * 1e-9 : 0.0;
+  double compute = 0.0;
+  if (fresh_) {
+    if (frame_.flags & SENSOR_END) {
+      if (!safe_) report_.end = static_cast<int>(LoopEnd::PLANT_ENDED);
+      done_ = true;
+      return;
+    }
+    if (have_frame_ && frame_.sequence > last_sequence_ + 1) {
+      const long gap = static_cast<long>(frame_.sequence - last_sequence_ - 1);
+      report_.lost_frames += gap;
+      ++report_.sequence_gaps;
+      if (report_.fault_period < 0 && gap > spec_.max_sequence_gap) report_.fault_period = k;
+      if (gap > spec_.max_sequence_gap) latch(LoopEnd::SAFE_SEQUENCE_GAP, k);
+    }
+    have_frame_ = true;
+    last_sequence_ = frame_.sequence;
+    ++report_.frames;
+    consecutive_missed_ = 0;
+    for (int i = 0; i < n_; ++i) {
+      q_[i] = frame_.q[static_cast<size_t>(i)];
+      v_[i] = frame_.v[static_cast<size_t>(i)];
+    }
+    if (!finite(q_) || !finite(v_)) ++report_.nan_frames;
+    if ((frame_.flags & (SENSOR_SAFE | SENSOR_FAULT)) && !safe_) {
+      if (report_.fault_period < 0) report_.fault_period = k;
+      latch(LoopEnd::SAFE_PLANT, k);
+    }
+    if (!safe_) {
+      const std::int64_t start = now_ns();
+      const StepStatus s = step_.step(frame_.t, q_, v_, tau_);
+      const std::int64_t end = now_ns();
+      compute_.add(end - start);
+      compute = static_cast<double>(end - start) * 1e-9;
+      status = static_cast<std::int32_t>(s);
+      if (faulted(s)) {
+        ++report_.faulted_steps;
+        if (report_.fault_period < 0) report_.fault_period = k;
+        if (++consecutive_faults_ >= spec_.faults_to_safe) latch(LoopEnd::SAFE_FAULT, k);
+      } else {
+        consecutive_faults_ = 0;
+      }
+    }
+    if (safe_) status = status < 0 ? static_cast<std::int32_t>(StepStatus::OK) : status;
+    send(safe_ ? COMMAND_SAFE : 0, status);
+    cycle_.add(now_ns() - arrival_ns_);
+  } else {
+    ++report_.late_frames;
+    if (report_.fault_period < 0 && consecutive_missed_ + 1 >= spec_.missed_frames) report_.fault_period = k;
+    if (++consecutive_missed_ >= spec_.missed_frames) latch(LoopEnd::SAFE_MISSED_FRAMES, k);
+    if (safe_ && have_frame_) send(COMMAND_SAFE, status);
+  }
+  log_row(k, status, safe_ ? COMMAND_SAFE : 0, wake, compute);
+  if (safe_ && ++safe_sent_ >= spec_.safe_periods) {
+    send(COMMAND_SAFE | COMMAND_STOP, status);
+    done_ = true;
+  }
+}
+
+LoopReport LoopRunner::run(LoopControl* control) {
+  RealtimeSession session(spec_);
+  report_ = LoopReport{};
+  report_.realtime = session.grants();
+  const std::int64_t period_ns = to_ns(spec_.period);
+  fresh_ = wait_frame(now_ns() + to_ns(spec_.first_frame_timeout));
+  if (!fresh_) {
+    report_.end = static_cast<int>(LoopEnd::NO_FIRST_FRAME);
+  } else {
+    // The first frame is period 0; the loop then wakes a quarter period before each frame is due.
+    std::int64_t deadline = arrival_ns_ + period_ns - period_ns / 4;
+    for (long k = 0;; ++k) {
+      if (k > 0 || !fresh_) {
+        if (spec_.lockstep) {
+          fresh_ = wait_frame(now_ns() + to_ns(spec_.frame_timeout));
+          period(k, 0, 0);
+        } else {
+          sleep_until(deadline);
+          const std::int64_t wake = now_ns();
+          wake_.add(wake - deadline);
+          fresh_ = wait_frame(deadline + period_ns / 2);
+          period(k, wake, deadline);
+        }
+      } else {
+        period(k, 0, 0);
+      }
+      report_.periods = k + 1;
+      if (control != nullptr) control->periods.store(k + 1, std::memory_order_relaxed);
+      if (done_) break;
+      if (!spec_.lockstep && k > 0) {
+        deadline += period_ns;
+        const std::int64_t now = now_ns();
+        if (now > deadline) {
+          ++report_.deadline_misses;
+          while (deadline < now) deadline += period_ns;  // the missed deadlines are skipped, not chased
+        }
+      }
+      const bool stop = control != nullptr && control->stop.load(std::memory_order_relaxed);
+      if (stop || (spec_.periods > 0 && k + 1 >= spec_.periods)) {
+        report_.end = static_cast<int>(stop ? LoopEnd::STOPPED : LoopEnd::PERIODS);
+        send(COMMAND_STOP | (safe_ ? COMMAND_SAFE : 0), static_cast<std::int32_t>(step_.status()));
+        break;
+      }
+    }
+  }
+  if (log_) {
+    log_->close();
+    report_.log = log_->stats();
+  }
+  report_.wake = wake_.summary();
+  report_.compute = compute_.summary();
+  report_.cycle = cycle_.summary();
+  report_.step = step_.counters();
+  report_.link = link_.counters();
+  return report_;
+}
+
+}  // namespace nnsmc

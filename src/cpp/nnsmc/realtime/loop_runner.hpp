@@ -1,0 +1,80 @@
+// The loop runner: a controller step driven by a plant's sensor frames at a fixed period, with the
+// controller side's watchdog, the loop's timing statistics and its log. Twin of
+// nnsmc_pin/realtime/loop_runner.py (the records and the Python call); the definitions are in
+// src/cpp/loop.cpp.
+//
+// One period: (real time) sleep to the absolute deadline, then wait for the newest sensor frame
+// (lockstep: wait for it); a frame whose sequence skips ahead is a gap (its frames lost); step the
+// controller at the frame's t, send the command answering the frame's sequence, log the row. The
+// watchdog latches the safe state (LoopSpec): from then on every period sends the SAFE command (the
+// step's safe torque, flagged), and after spec.safe_periods of them STOP ends the run.
+#pragma once
+
+#include <atomic>
+#include <memory>
+
+#include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/realtime/latency.hpp"
+#include "nnsmc/realtime/loop_log.hpp"
+#include "nnsmc/realtime/loop_runner_spec.hpp"
+#include "nnsmc/realtime/plant_link.hpp"
+
+namespace nnsmc {
+
+// What another thread reads and asks of a running loop (the Python call's progress and Ctrl-C).
+struct LoopControl {
+  std::atomic<long> periods{0};
+  std::atomic<bool> stop{false};
+};
+
+// The process's real-time requests of `spec` for the calling thread, and their undoing.
+class RealtimeSession {
+ public:
+  explicit RealtimeSession(const LoopSpec& spec);
+  ~RealtimeSession();  // the previous scheduler and affinity back; munlockall if it locked
+  RealtimeSession(const RealtimeSession&) = delete;
+  RealtimeSession& operator=(const RealtimeSession&) = delete;
+  const RealtimeGrants& grants() const { return grants_; }
+
+ private:
+  RealtimeGrants grants_;
+  bool scheduled_ = false, locked_ = false, pinned_ = false;
+  int old_policy_ = 0, old_priority_ = 0;
+  unsigned char old_affinity_[128] = {};  // a cpu_set_t
+};
+
+class LoopRunner {
+ public:
+  // std::invalid_argument for a bad spec (period, counts) or a step with more joints than a frame.
+  LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd& link);
+  ~LoopRunner();
+  LoopRunner(const LoopRunner&) = delete;
+  LoopRunner& operator=(const LoopRunner&) = delete;
+
+  // Run to the end (LoopEnd); `control` (optional) is read for stop and counts the periods.
+  LoopReport run(LoopControl* control = nullptr);
+
+ private:
+  bool wait_frame(std::int64_t deadline_ns);   // the newest frame into frame_, by deadline
+  void period(long k, std::int64_t wake_ns, std::int64_t deadline_ns);
+  void send(std::uint8_t flags, std::int32_t status);
+  void log_row(long k, std::int32_t status, std::uint8_t flags, double wake, double compute);
+  void latch(LoopEnd why, long k);
+
+  LoopSpec spec_;
+  ControllerStep& step_;
+  ControllerEnd& link_;
+  int n_;
+  std::unique_ptr<LoopLog> log_;
+  LatencyHistogram wake_, compute_, cycle_;
+  SensorFrame frame_, scratch_;
+  CommandFrame command_;
+  Vector q_, v_, tau_;
+  LoopReport report_;
+  std::uint64_t last_sequence_ = 0;
+  bool have_frame_ = false, fresh_ = false, safe_ = false, done_ = false;
+  long consecutive_missed_ = 0, consecutive_faults_ = 0, safe_sent_ = 0;
+  std::int64_t arrival_ns_ = 0;
+};
+
+}  // namespace nnsmc
