@@ -15,11 +15,14 @@
 #include <nanobind/stl/vector.h>
 
 #include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/realtime/controller_step_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
 using namespace nnsmc;
+
+void bind_realtime_step(nb::module_& m);  // bindings_realtime.cpp
 
 namespace {
 
@@ -164,6 +167,19 @@ NB_MODULE(_core, m) {
         return std::make_tuple(q, v, a);
       },
       "reference"_a, "times"_a, "q_d, q_d', q_d'' at each time, as the kernel samples them (for tests).");
+  nb::enum_<SafeCommand>(m, "SafeCommand")
+      .value("GRAVITY_HOLD", SafeCommand::GRAVITY_HOLD)
+      .value("ZERO", SafeCommand::ZERO);
+  nb::enum_<StepStatus>(m, "StepStatus")
+      .value("OK", StepStatus::OK)
+      .value("LATE", StepStatus::LATE)
+      .value("NON_FINITE_STATE", StepStatus::NON_FINITE_STATE)
+      .value("OUT_OF_RANGE", StepStatus::OUT_OF_RANGE)
+      .value("NON_FINITE_REFERENCE", StepStatus::NON_FINITE_REFERENCE)
+      .value("TIME_JUMP", StepStatus::TIME_JUMP)
+      .value("NON_FINITE_TORQUE", StepStatus::NON_FINITE_TORQUE);
+  bind_structs<ControllerStepSpec, StepCounters>(m);
+  bind_realtime_step(m);
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");
 }

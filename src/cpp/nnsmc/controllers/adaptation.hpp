@@ -92,6 +92,7 @@ class Adaptation {
   }
 
   const RowMatrix& mean_square() const { return mean_square_; }
+  void restore(const RowMatrix& mean_square) { mean_square_ = mean_square; }  // shape checked by the law
 
  private:
   const AdaptationSpec& spec_;

@@ -48,6 +48,10 @@ class AdaptiveSMC final : public Controller {
   int gain_width() const override { return static_cast<int>(alpha_.size()); }
   void log_gains(double* row) const override { Eigen::Map<Vector>(row, alpha_.size()) = alpha_; }
   AdaptiveSMCState final_state() const { return {alpha_}; }
+  void restore(const AdaptiveSMCState& state) {
+    check_restored("AdaptiveSMCState.switching_gain", state.switching_gain, alpha_.size(), 1);
+    alpha_ = state.switching_gain;
+  }
 
  private:
   const AdaptiveSMCSpec& spec_;

@@ -3,10 +3,10 @@
 #pragma once
 
 #include <cmath>
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <memory>
 
 #include "nnsmc/model/robot_model.hpp"
 #include "nnsmc/controllers/sliding_surface.hpp"
@@ -30,9 +30,22 @@ class Controller {
   virtual int gain_width() const { return 0; }
   virtual void log_gains(double* row) const {}
   // An adapting law also has `State final_state() const`, its adapted state after the run as a
-  // named struct (controllers/registry.hpp collects them), for the Python object to take back.
+  // named struct (controllers/registry.hpp collects them), for the Python object to take back, and
+  // `void restore(const State&)`, its inverse (a warm start; std::invalid_argument on wrong sizes).
 };
 
+
+// A restored state's block (restore() of an adapting law): refused unless of shape (rows, cols)
+// and finite, with std::invalid_argument naming the record's field.
+template <class Block>
+void check_restored(const char* field, const Block& x, Eigen::Index rows, Eigen::Index cols) {
+  if (x.rows() != rows || x.cols() != cols)
+    throw std::invalid_argument(std::string(field) + " has shape (" + std::to_string(x.rows()) + ", " +
+                                std::to_string(x.cols()) + "), expected (" + std::to_string(rows) + ", " +
+                                std::to_string(cols) + "): restore a state of this law on this model");
+  if (!x.allFinite())
+    throw std::invalid_argument(std::string(field) + " is not finite: restore a state saved before a fault");
+}
 
 // y = tanh(x) elementwise by std::tanh (Eigen's packet tanh may be an approximation; numpy's is
 // libm's), into a preallocated y.

@@ -59,6 +59,14 @@ class NNSMC final : public Controller {
     sensitivity_.save(state);
     return state;
   }
+  void restore(const NNSMCState& state) {
+    check_restored("NNSMCState.weights", state.weights, 5, n_);
+    check_restored("NNSMCState.mean_square", state.mean_square, 5, n_);
+    sensitivity_.check(state);
+    W_ = state.weights;
+    adaptation_.restore(state.mean_square);
+    sensitivity_.restore(state);
+  }
 
  private:
   const NNSMCSpec& spec_;

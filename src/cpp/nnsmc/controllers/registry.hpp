@@ -56,6 +56,9 @@ class AnyController {
 
   // The adapted state after the run, or monostate for a law that does not adapt.
   ControllerState final_state() const;
+  // Its inverse, a warm start: std::invalid_argument for another law's state (naming both) or wrong
+  // sizes (naming the field). A law that does not adapt takes monostate only.
+  void restore(const ControllerState& state);
 
  private:
   struct Laws;  // the variant of the law objects

@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/controllers/controller.hpp"
 #include "nnsmc/controllers/sensitivity_spec.hpp"
 
 namespace nnsmc {
@@ -73,6 +74,27 @@ class Sensitivity {
     state.tau_previous = tau_previous_;
     state.tau_before = tau_before_;
     state.observed = observed_;
+  }
+
+  // The inverse of save(), once check() accepted `state` (std::invalid_argument naming the field).
+  template <class State>
+  void check(const State& state) const {
+    const Eigen::Index n = estimate_.size();
+    check_restored("NNSMCState.estimate", state.estimate, n, 1);
+    check_restored("NNSMCState.q_previous", state.q_previous, n, 1);
+    check_restored("NNSMCState.tau_previous", state.tau_previous, n, 1);
+    check_restored("NNSMCState.tau_before", state.tau_before, n, 1);
+    if (state.observed < 0 || state.observed > 2)
+      throw std::invalid_argument("NNSMCState.observed is " + std::to_string(state.observed) +
+                                  ", expected 0, 1 or 2 (samples seen)");
+  }
+  template <class State>
+  void restore(const State& state) {
+    estimate_ = state.estimate;
+    q_previous_ = state.q_previous;
+    tau_previous_ = state.tau_previous;
+    tau_before_ = state.tau_before;
+    observed_ = state.observed;
   }
 
  private:

@@ -74,6 +74,10 @@ class SlotineLi final : public Controller {
     for (int j = 0; j < n_; ++j) row[j] = theta_[10 * j];
   }
   SlotineLiState final_state() const { return {theta_}; }
+  void restore(const SlotineLiState& state) {
+    check_restored("SlotineLiState.parameters", state.parameters, theta_.size(), 1);
+    theta_ = state.parameters;
+  }
 
  private:
   void regressor(const Vector& q, const Vector& v, const ReferenceSample& ref) {

@@ -41,6 +41,10 @@ class SuperTwisting final : public Controller {
   int gain_width() const override { return static_cast<int>(z_.size()); }
   void log_gains(double* row) const override { Eigen::Map<Vector>(row, z_.size()) = z_; }
   SuperTwistingState final_state() const { return {z_}; }
+  void restore(const SuperTwistingState& state) {
+    check_restored("SuperTwistingState.integral_term", state.integral_term, z_.size(), 1);
+    z_ = state.integral_term;
+  }
 
  private:
   const SuperTwistingSpec& spec_;

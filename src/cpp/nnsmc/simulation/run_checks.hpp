@@ -11,6 +11,21 @@
 
 namespace nnsmc {
 
+// The controller's parts that the loop and a real-time step index without checks (also
+// realtime.cpp's ControllerStep).
+inline void check_controller(const ControllerSpec& controller, Eigen::Index n) {
+  if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&controller.law)) {
+    const NNSMCSpec& w = *nnsmc;
+    const AdaptationStep& step = w.adaptation.step;
+    const NormalizedStepSpec* normalized = std::get_if<NormalizedStepSpec>(&step);
+    const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
+                                 normalized ? &normalized->max_step : &std::get<GradientStepSpec>(step).learning_rates};
+    for (const RowMatrix* block : blocks)
+      if (block->rows() != 5 || block->cols() != n)
+        throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
+  }
+}
+
 inline void check_spec(const RunSpec& spec) {
   const Eigen::Index n = spec.q0.size();
   if (!spec.controller.nominal || !spec.plant.robot)
@@ -61,16 +76,7 @@ inline void check_spec(const RunSpec& spec) {
     for (const RowMatrix* noise : {&spec.measurement->position_noise, &spec.measurement->velocity_noise})
       if (noise->size() && (noise->rows() < spec.steps || noise->cols() != n))
         throw std::invalid_argument("measurement noise table: one row of nv samples per control period");
-  if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&spec.controller.law)) {
-    const NNSMCSpec& w = *nnsmc;
-    const AdaptationStep& step = w.adaptation.step;
-    const NormalizedStepSpec* normalized = std::get_if<NormalizedStepSpec>(&step);
-    const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
-                                 normalized ? &normalized->max_step : &std::get<GradientStepSpec>(step).learning_rates};
-    for (const RowMatrix* block : blocks)
-      if (block->rows() != 5 || block->cols() != n)
-        throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
-  }
+  check_controller(spec.controller, n);
 }
 
 }  // namespace nnsmc
