@@ -16,6 +16,7 @@
 
 #include "nnsmc/model/dynamics.hpp"
 #include "nnsmc/realtime/controller_step_spec.hpp"
+#include "nnsmc/realtime/loop_runner_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
@@ -23,6 +24,7 @@ using namespace nb::literals;
 using namespace nnsmc;
 
 void bind_realtime_step(nb::module_& m);  // bindings_realtime.cpp
+void bind_loop_runner(nb::module_& m);    // bindings_realtime.cpp
 
 namespace {
 
@@ -180,6 +182,8 @@ NB_MODULE(_core, m) {
       .value("NON_FINITE_TORQUE", StepStatus::NON_FINITE_TORQUE);
   bind_structs<ControllerStepSpec, StepCounters>(m);
   bind_realtime_step(m);
+  bind_structs<LinkCounters, LatencySummary, RealtimeGrants, LoopLogStats, LoopSpec, LoopReport>(m);
+  bind_loop_runner(m);
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");
 }

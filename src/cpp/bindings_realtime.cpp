@@ -12,6 +12,7 @@
 #include <nanobind/stl/variant.h>
 
 #include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/realtime/loop_runner.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -81,4 +82,21 @@ void bind_realtime_step(nb::module_& m) {
       .def("state", &ControllerStep::state, "The adapted state (None for a law that does not adapt).")
       .def("restore", &ControllerStep::restore, "state"_a,
            "Take an adapted state (a warm start); ValueError for another law's state or wrong sizes.");
+}
+
+void bind_loop_runner(nb::module_& m) {
+  nb::class_<ControllerEnd>(m, "ControllerEnd");
+  nb::class_<LoopControl>(m, "LoopControl")
+      .def(nb::init<>())
+      .def_prop_ro("periods", [](const LoopControl& c) { return c.periods.load(std::memory_order_relaxed); },
+                   "Periods the loop has run so far.")
+      .def("stop", [](LoopControl& c) { c.stop.store(true, std::memory_order_relaxed); },
+           "End the loop at its next period (it sends STOP and drains its log).");
+  nb::class_<LoopRunner>(m, "LoopRunner")
+      .def(nb::init<const LoopSpec&, ControllerStep&, ControllerEnd&>(), "spec"_a, "step"_a, "link"_a,
+           nb::keep_alive<1, 3>(), nb::keep_alive<1, 4>(),
+           "The loop of spec over step and the link's controller end (ValueError for a bad spec; "
+           "RuntimeError if the log cannot be created).")
+      .def("run", &LoopRunner::run, "control"_a = nb::none(), nb::call_guard<nb::gil_scoped_release>(),
+           "Run the loop to its end, the GIL released; control (a LoopControl) stops it from another thread.");
 }

@@ -315,7 +315,7 @@ void LoopRunner::latch(LoopEnd why, long k) {
   safe_ = true;
   report_.end = static_cast<int>(why);
   report_.first_safe_period = k;
-  step_.safe_command(tau_);
+  step_.send_safe(tau_);
 }
 
 void LoopRunner::log_row(long k, std::int32_t status, std::uint8_t flags, double wake, double compute) {
@@ -331,7 +331,8 @@ void LoopRunner::log_row(long k, std::int32_t status, std::uint8_t flags, double
     row[6] = compute;
     double* p = row + kLoopLogScalars;
     const ReferenceSample& ref = step_.reference();
-    for (const Vector* x : {&q_, &v_, &ref.q, &ref.v, &step_.law_torque(), &tau_}) {
+    const Vector* blocks[] = {&q_, &v_, &ref.q, &ref.v, &step_.law_torque(), &tau_};
+    for (const Vector* x : blocks) {
       Eigen::Map<Vector>(p, n_) = *x;
       p += n_;
     }

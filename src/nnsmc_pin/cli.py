@@ -22,6 +22,7 @@ from nnsmc_pin.arguments import (
 )
 from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
+from nnsmc_pin.commands.run_loop import add_run_loop_parser
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
@@ -161,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
         )
     for sub in (check, simulate, compare, animate):
         sub.set_defaults(interrupted=_interrupted)
+
+    add_run_loop_parser(commands)
 
     from nnsmc_pin.sweep.cli import add_sweep_parser
 

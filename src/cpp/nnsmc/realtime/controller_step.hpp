@@ -58,6 +58,10 @@ class ControllerStep {
   ControllerState state() const;
   void restore(const ControllerState& state);
 
+  // Write the safe command into tau (and command_sent): what a faulted step sends, and what a loop
+  // that latched its safe state sends every period after.
+  void send_safe(Eigen::Ref<Vector> tau) noexcept;
+
   int nv() const { return n_; }
   int gain_width() const;              // the width of one row of adapted gains
   void log_gains(double* row) const;   // that row (the simulator's log)
@@ -65,7 +69,6 @@ class ControllerStep {
  private:
   bool clock_ok(double t) noexcept;       // sets gap_ or the TIME_JUMP latch
   StepStatus guard() const noexcept;      // q_, v_ and ref_
-  void send_safe(Eigen::Ref<Vector> tau) noexcept;
 
   const ControllerStepSpec spec_;
   int n_;
