@@ -87,6 +87,7 @@ void HydraulicPlant::start() {
 }
 
 const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
+  safe_ = false;
   tau_ref_ = tau_cmd;
   if (spec_.inner_loop.rate > 0.0) {
     sample_loop(x_);
@@ -98,6 +99,23 @@ const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
   return torque_;
 }
 
+const Vector& HydraulicPlant::hold_safe() {
+  safe_ = true;
+  memory_.setZero();
+  loop_command_.setZero();
+  terms(x_, tau_ref_);
+  return torque_;
+}
+
+void HydraulicPlant::pressures(Vector& p_a, Vector& p_b) {
+  kinematics(x_);
+  for (int i = 0; i < n_; ++i) {
+    const ActuatorPoint point = point_of(x_, i);
+    p_a[i] = point.p_a;
+    p_b[i] = point.p_b;
+  }
+}
+
 int HydraulicPlant::loop_samples(double dt) const {
   return spec_.inner_loop.rate > 0.0 ? static_cast<int>(std::lround(spec_.inner_loop.rate * dt)) : 1;
 }
@@ -106,6 +124,10 @@ void HydraulicPlant::sample_loop(const Vector& z) {
   const InnerLoopSpec& loop = spec_.inner_loop;
   kinematics(z);
   const auto sensors = static_cast<std::uint64_t>(2 * n_);
+  if (safe_) {  // the safe command holds: the loop's command and memory stay centred, its integral frozen
+    ++sample_;
+    return;
+  }
   for (int i = 0; i < n_; ++i) {
     ActuatorPoint point = point_of(z, i);
     if (loop.pressure_noise > 0.0) {
@@ -227,7 +249,8 @@ void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
                               s.stop_damping[i]);
     const double seal = seal_friction_force(spec_.seal_friction, i, point.ydot, p_a, p_b);
     torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b - seal + stop_[i]);  // eq. (5)
-    command_[i] = spec_.inner_loop.rate > 0.0 ? loop_command_[i]  // held between the loop's samples
+    command_[i] = safe_ ? 0.0
+                  : spec_.inner_loop.rate > 0.0 ? loop_command_[i]  // held between the loop's samples
                                               : inner_loop_command(spec_.inner_loop, fluid, spec_.valve, point, tau_ref[i]);
     double edges[4];
     valve_edges(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, edges);

@@ -28,6 +28,15 @@ class HydraulicPlant {
   // play operator samples its memory here.
   const Vector& hold(const Vector& tau_cmd, double);
 
+  // HydraulicPlant.hold_safe: the safe command for one period in place of hold, in every inner-loop mode:
+  // the valve commands zero and the play's memory centred, so the spools settle at the centre and only
+  // leakage flows; the torque delivered now [N m]. The next hold ends it.
+  const Vector& hold_safe();
+  bool safe() const { return safe_; }
+
+  // The chambers' pressures at the current state [Pa] gauge (HydraulicPlant.pressures).
+  void pressures(Vector& p_a, Vector& p_b);
+
   // HydraulicPlant.signals at the state and command of the last hold.
   void record(HydraulicLog& log, long row) const;
 
@@ -77,6 +86,7 @@ class HydraulicPlant {
   Vector memory_;  // HydraulicPlant.spool_memory: the play's output at the last hold, outside the state
   Vector loop_command_, loop_integral_;  // the sampled loop's held command and PI integral
   long sample_ = 0;                      // the sampled loop's sample counter (sensor_noise)
+  bool safe_ = false;                    // the safe command held (hold_safe) instead of the inner loop's
 };
 
 }  // namespace nnsmc
