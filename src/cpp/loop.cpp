@@ -318,33 +318,35 @@ void LoopRunner::latch(LoopEnd why, long k) {
   step_.send_safe(tau_);
 }
 
-void LoopRunner::log_row(long k, std::int32_t status, std::uint8_t flags, double wake, double compute) {
-  if (!log_) return;
-  double* row = log_->row();
-  if (row != nullptr) {
-    row[0] = static_cast<double>(k);
-    row[1] = static_cast<double>(frame_.sequence);
-    row[2] = frame_.t;
-    row[3] = status;
-    row[4] = flags;
-    row[5] = wake;
-    row[6] = compute;
-    double* p = row + kLoopLogScalars;
-    const ReferenceSample& ref = step_.reference();
-    const Vector* blocks[] = {&q_, &v_, &ref.q, &ref.v, &step_.law_torque(), &tau_};
-    for (const Vector* x : blocks) {
-      Eigen::Map<Vector>(p, n_) = *x;
-      p += n_;
-    }
-    step_.log_gains(p);
+void LoopRunner::begin_row(long k, std::int32_t status, std::uint8_t flags, double wake) {
+  row_ = log_ ? log_->row() : nullptr;
+  if (row_ == nullptr) return;
+  row_[0] = static_cast<double>(k);
+  row_[1] = static_cast<double>(frame_.sequence);
+  row_[2] = frame_.t;
+  row_[3] = status;
+  row_[4] = flags;
+  row_[5] = wake;
+  row_[6] = 0.0;
+  double* p = row_ + kLoopLogScalars;
+  const ReferenceSample& ref = step_.reference();
+  const Vector* blocks[] = {&q_, &v_, &ref.q, &ref.v, &step_.law_torque(), &tau_};
+  for (const Vector* x : blocks) {
+    Eigen::Map<Vector>(p, n_) = *x;
+    p += n_;
   }
-  log_->publish();
+  step_.log_gains(p);  // before the update: the gains that made this command, as the simulator logs
+}
+
+void LoopRunner::end_row(double compute) {
+  if (!log_) return;
+  if (row_ != nullptr) row_[6] = compute;
+  log_->publish();  // a full ring counts the row as dropped
 }
 
 void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) {
   std::int32_t status = -1;  // no frame this period
   const double wake = deadline_ns > 0 ? static_cast<double>(wake_ns - deadline_ns) * 1e-9 : 0.0;
-  double compute = 0.0;
   if (fresh_) {
     if (frame_.flags & SENSOR_END) {
       if (!safe_) report_.end = static_cast<int>(LoopEnd::PLANT_ENDED);
@@ -371,12 +373,10 @@ void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) 
       if (report_.fault_period < 0) report_.fault_period = k;
       latch(LoopEnd::SAFE_PLANT, k);
     }
+    bool adapt = false;
+    std::int64_t start = now_ns();
     if (!safe_) {
-      const std::int64_t start = now_ns();
-      const StepStatus s = step_.step(frame_.t, q_, v_, tau_);
-      const std::int64_t end = now_ns();
-      compute_.add(end - start);
-      compute = static_cast<double>(end - start) * 1e-9;
+      const StepStatus s = step_.command(frame_.t, q_, v_, tau_);
       status = static_cast<std::int32_t>(s);
       if (faulted(s)) {
         ++report_.faulted_steps;
@@ -384,18 +384,31 @@ void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) 
         if (++consecutive_faults_ >= spec_.faults_to_safe) latch(LoopEnd::SAFE_FAULT, k);
       } else {
         consecutive_faults_ = 0;
+        adapt = true;
       }
     }
-    if (safe_) status = status < 0 ? static_cast<std::int32_t>(StepStatus::OK) : status;
-    send(safe_ ? COMMAND_SAFE : 0, status);
+    std::int64_t spent = now_ns() - start;
+    // The command goes out before the update: the update changes the next period's law only.
+    send(safe_ ? COMMAND_SAFE : 0, status < 0 ? static_cast<std::int32_t>(StepStatus::OK) : status);
     cycle_.add(now_ns() - arrival_ns_);
+    begin_row(k, status, safe_ ? COMMAND_SAFE : 0, wake);
+    if (adapt) {
+      start = now_ns();
+      step_.adapt();
+      spent += now_ns() - start;
+    }
+    compute_.add(spent);
+    end_row(static_cast<double>(spent) * 1e-9);
   } else {
     ++report_.late_frames;
-    if (report_.fault_period < 0 && consecutive_missed_ + 1 >= spec_.missed_frames) report_.fault_period = k;
-    if (++consecutive_missed_ >= spec_.missed_frames) latch(LoopEnd::SAFE_MISSED_FRAMES, k);
+    if (++consecutive_missed_ >= spec_.missed_frames && !safe_) {
+      if (report_.fault_period < 0) report_.fault_period = k - spec_.missed_frames + 1;  // the first missed
+      latch(LoopEnd::SAFE_MISSED_FRAMES, k);
+    }
     if (safe_ && have_frame_) send(COMMAND_SAFE, status);
+    begin_row(k, status, safe_ ? COMMAND_SAFE : 0, wake);
+    end_row(0.0);
   }
-  log_row(k, status, safe_ ? COMMAND_SAFE : 0, wake, compute);
   if (safe_ && ++safe_sent_ >= spec_.safe_periods) {
     send(COMMAND_SAFE | COMMAND_STOP, status);
     done_ = true;

@@ -58,7 +58,10 @@ class LoopRunner {
   bool wait_frame(std::int64_t deadline_ns);   // the newest frame into frame_, by deadline
   void period(long k, std::int64_t wake_ns, std::int64_t deadline_ns);
   void send(std::uint8_t flags, std::int32_t status);
-  void log_row(long k, std::int32_t status, std::uint8_t flags, double wake, double compute);
+  // The period's log row: filled after the command is sent, published after the update (with its
+  // compute time).
+  void begin_row(long k, std::int32_t status, std::uint8_t flags, double wake);
+  void end_row(double compute);
   void latch(LoopEnd why, long k);
 
   LoopSpec spec_;
@@ -75,6 +78,7 @@ class LoopRunner {
   bool have_frame_ = false, fresh_ = false, safe_ = false, done_ = false;
   long consecutive_missed_ = 0, consecutive_faults_ = 0, safe_sent_ = 0;
   std::int64_t arrival_ns_ = 0;
+  double* row_ = nullptr;
 };
 
 }  // namespace nnsmc

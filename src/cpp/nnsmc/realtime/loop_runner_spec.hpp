@@ -69,7 +69,7 @@ struct LoopReport {
   long deadline_misses = 0;  // periods whose work ended after the next deadline (real time)
   long safe_commands = 0;    // SAFE commands sent
   long first_safe_period = -1;  // the period where the loop latched safe (-1: never)
-  long fault_period = -1;       // the period of the first fault, miss or gap that led to it
+  long fault_period = -1;  // the period of the first fault, of the first of the missed frames, or of the gap
   LatencySummary wake;     // wake-up latency: the wake after each deadline (real time) [s]
   LatencySummary compute;  // the controller step's compute time [s]
   LatencySummary cycle;    // the frame's arrival to the command's send [s]
