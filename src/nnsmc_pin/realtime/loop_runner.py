@@ -23,6 +23,7 @@ from typing import Any
 from nnsmc_pin.boundary import from_kernel, to_kernel
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.realtime.latency import LatencySummary
+from nnsmc_pin.realtime.plant_link import controller_link
 from nnsmc_pin.simulation.compiled_kernel import _core
 
 
@@ -180,15 +181,18 @@ POLL_PERIOD = 0.05
 
 def run_loop(
     step: Any,
-    link: str,
+    link: Any,
     spec: LoopSpec,
     progress: Callable[[int], None] | None = None,
 ) -> LoopReport:
     """Run ``step`` (a compiled controller step) against the plant at ``link`` until the loop ends.
 
     Args:
-        step: The compiled step (:class:`~nnsmc_pin.realtime.CompiledStep`).
-        link: The plant's address: ``shm:NAME``, ``udp:PORT`` or ``udp:PLANT_PORT:CONTROLLER_PORT``.
+        step: The compiled step (:class:`~nnsmc_pin.realtime.CompiledStep`); the loop holds it
+            while it runs, so its state after the run is the loop's.
+        link: The controller's end of a link (:func:`~.plant_link.controller_link`, or an
+            :class:`~.plant_link.InProcessLink`'s ``controller``), or the plant's address: ``shm:NAME``,
+            ``udp:PORT`` or ``udp:PLANT_PORT:CONTROLLER_PORT``.
         spec: The loop.
         progress: Called with the periods done, every :data:`POLL_PERIOD` s.
 
@@ -199,11 +203,10 @@ def run_loop(
         ConfigurationError: The kernel refused the loop (its message says which value).
         LinkError: The link cannot be opened (no plant at that address).
     """
-    from nnsmc_pin.realtime.plant_link import open_controller_end  # the link's Python face
-
-    end = open_controller_end(link)
+    if isinstance(link, str):
+        link = controller_link(link)
     try:
-        runner = _core.LoopRunner(to_kernel(spec, _core), _native_step(step), end)
+        runner = _core.LoopRunner(to_kernel(spec, _core), step._native, link.end)
     except ValueError as e:
         raise ConfigurationError(f"The loop runner refused its specification: {e}.") from e
     control = _core.LoopControl()
@@ -230,8 +233,3 @@ def run_loop(
     if "error" in box:
         raise box["error"]
     return LoopReport.from_kernel(box["report"])
-
-
-def _native_step(step: Any) -> Any:
-    """The kernel object of a compiled step (the step itself, or what it wraps)."""
-    return getattr(step, "native", step)

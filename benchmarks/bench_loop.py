@@ -1,0 +1,102 @@
+"""A free-running loop at 1 kHz against the plant server, with and without garbage beside it.
+
+Run: python benchmarks/bench_loop.py [--duration 60] [--transport shm|udp] [--law nnsmc]
+     python benchmarks/bench_loop.py --soak 600    (the logger: 10 minutes at 1 kHz, 0 dropped rows)
+
+The plant server (paper-exp's plant, real time, watchdog 20 periods) and the loop runner (the law's
+compiled step, real time, with its log) run in this process, each in its own kernel thread with the
+GIL released. The run is made twice: alone, then with a Python thread churning garbage beside it
+(lists and dicts made and dropped in a loop, the collector running), and the loop's figures are
+printed for both with their difference: the step's compute p99 is the one the issue bounds (< 1 us
+of change). Every late frame and deadline miss is counted by the loop itself. The machine's load is
+printed: figures compare only at a similar load. With --soak the run is one long run with its log,
+checked to have dropped 0 rows and read back by SimulationResult.load_npz.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import threading
+from dataclasses import replace
+from pathlib import Path
+
+from nnsmc_pin.realtime import CompiledStep, scenario_step
+from nnsmc_pin.realtime.compiled_step import step_spec
+from nnsmc_pin.realtime.loop_log import read_loop_log
+from nnsmc_pin.realtime.loop_runner import LoopReport, LoopSpec, run_loop
+from nnsmc_pin.realtime.plant_link import controller_link, plant_link
+from nnsmc_pin.realtime.plant_server import ServeMode, plant_run, serve_plant
+from nnsmc_pin.scenario import load_scenario
+from nnsmc_pin.simulation.result import SimulationResult
+
+
+def churn(stop: threading.Event) -> None:
+    """Make and drop garbage until ``stop``: cycles the collector must find."""
+    while not stop.is_set():
+        junk = [{"a": [i, str(i)], "b": (i, i + 1.0)} for i in range(2000)]
+        for a, b in zip(junk, junk[1:]):
+            a["next"] = b  # reference cycles
+        del junk
+
+
+def one_run(law: str, address: str, duration: float, log: Path | None, garbage: bool) -> LoopReport:
+    scenario = replace(load_scenario("paper-exp"), dynamics="generated")
+    served = plant_run(scenario, duration=duration + 1.0)
+    plant = plant_link(address)
+    box: dict = {}
+    server = threading.Thread(
+        target=lambda: box.update(out=serve_plant(served, plant, ServeMode.REAL_TIME, command_timeout=5.0)),
+        daemon=True,
+    )
+    server.start()
+    parts = scenario_step(scenario, law)
+    step = CompiledStep(step_spec(parts.controller, parts.reference, parts.limits, dynamics="generated"))
+    periods = int(round(duration / scenario.dt))
+    spec = LoopSpec(period=scenario.dt, periods=periods, log=str(log) if log else "", log_capacity=1 << 15)
+    stop = threading.Event()
+    churner = threading.Thread(target=churn, args=(stop,), daemon=True)
+    if garbage:
+        churner.start()
+    try:
+        report = run_loop(step, controller_link(address), spec)
+    finally:
+        stop.set()
+    server.join(10.0)
+    return report
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--duration", type=float, default=60.0, help="seconds per run (default 60)")
+    parser.add_argument("--transport", choices=("shm", "udp"), default="shm")
+    parser.add_argument("--law", default="nnsmc")
+    parser.add_argument("--soak", type=float, default=0.0, help="one logged run of this many seconds")
+    args = parser.parse_args()
+    address = "shm:nnsmc-bench-loop" if args.transport == "shm" else "udp:47400"
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}; {os.cpu_count()} CPUs")
+    if args.soak:
+        with tempfile.TemporaryDirectory() as folder:
+            log = Path(folder) / "soak.log"
+            report = one_run(args.law, address, args.soak, log, garbage=False)
+            print("\n".join(report.lines()))
+            result = read_loop_log(log, args.law, "paper-exp")
+            back = SimulationResult.load_npz(result.save_npz(Path(folder) / "soak.npz"))
+            print(f"soak: {report.log.written} rows published, {report.log.dropped} dropped, "
+                  f"{len(back.t)} read back by load_npz")
+        return
+    reports = {}
+    for garbage in (False, True):
+        name = "with garbage" if garbage else "alone"
+        reports[name] = one_run(args.law, address, args.duration, None, garbage)
+        print(f"--- {args.law} over {args.transport}, {args.duration:.0f} s at 1 kHz, {name}")
+        print("\n".join(reports[name].lines()))
+    alone, busy = reports["alone"].compute, reports["with garbage"].compute
+    print(f"step compute p99: {1e6 * alone.p99:.2f} us alone, {1e6 * busy.p99:.2f} us with garbage: "
+          f"{1e6 * (busy.p99 - alone.p99):+.2f} us")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
