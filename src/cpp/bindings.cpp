@@ -16,6 +16,7 @@
 
 #include "nnsmc/model/dynamics.hpp"
 #include "nnsmc/realtime/controller_step_spec.hpp"
+#include "nnsmc/realtime/plant_server_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
@@ -23,6 +24,7 @@ using namespace nb::literals;
 using namespace nnsmc;
 
 void bind_realtime_step(nb::module_& m);  // bindings_realtime.cpp
+void bind_plant_link(nb::module_& m);     // bindings_realtime.cpp
 
 namespace {
 
@@ -180,6 +182,15 @@ NB_MODULE(_core, m) {
       .value("NON_FINITE_TORQUE", StepStatus::NON_FINITE_TORQUE);
   bind_structs<ControllerStepSpec, StepCounters>(m);
   bind_realtime_step(m);
+  nb::enum_<ServeMode>(m, "ServeMode").value("LOCKSTEP", ServeMode::LOCKSTEP).value("REAL_TIME", ServeMode::REAL_TIME);
+  nb::enum_<ServeEnd>(m, "ServeEnd")
+      .value("FINISHED", ServeEnd::FINISHED)
+      .value("STOPPED", ServeEnd::STOPPED)
+      .value("NO_COMMAND", ServeEnd::NO_COMMAND)
+      .value("FAULT", ServeEnd::FAULT)
+      .value("CANCELLED", ServeEnd::CANCELLED);
+  bind_structs<LinkCounters, PlantServerSpec, PlantServerOutput>(m);
+  bind_plant_link(m);
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");
 }

@@ -1,5 +1,6 @@
 // The binding of the real-time controller step (nnsmc/realtime/controller_step.hpp): the compiled
-// class that nnsmc_pin.realtime.CompiledStep drives. Its records (ControllerStepSpec, StepCounters)
+// class that nnsmc_pin.realtime.CompiledStep drives; then the plant link's ends, its codec (for the
+// tests of nnsmc_pin.realtime.frames) and the plant server (bind_plant_link). Its records (ControllerStepSpec, StepCounters)
 // and enums are bound with the others' in bindings.cpp. Every call that steps releases the GIL; the
 // vectors cross without copies (q, v as read-only references to float64 arrays, tau written into
 // the caller's array), so a step from Python allocates nothing in C++.
@@ -9,9 +10,13 @@
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/variant.h>
 
 #include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/realtime/plant_link.hpp"
+#include "nnsmc/realtime/plant_server.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -81,4 +86,160 @@ void bind_realtime_step(nb::module_& m) {
       .def("state", &ControllerStep::state, "The adapted state (None for a law that does not adapt).")
       .def("restore", &ControllerStep::restore, "state"_a,
            "Take an adapted state (a warm start); ValueError for another law's state or wrong sizes.");
+}
+
+namespace {
+
+// A timeout in seconds (< 0: without bound) in nanoseconds.
+std::int64_t timeout_ns(double seconds) { return seconds < 0.0 ? -1 : static_cast<std::int64_t>(seconds * 1e9); }
+
+// The frame's bytes, or None (a timeout, or only refused bytes: the counters say which).
+template <class Frame>
+nb::object frame_bytes(LinkRead read, const Frame& frame) {
+  if (read != LinkRead::FRAME) return nb::none();
+  std::uint8_t bytes[kSensorFrameBytes];
+  encode(frame, bytes);
+  const std::size_t size = std::is_same_v<Frame, SensorFrame> ? kSensorFrameBytes : kCommandFrameBytes;
+  return nb::bytes(reinterpret_cast<const char*>(bytes), size);
+}
+
+// Bytes a Python codec made into a frame; ValueError (the project's FrameError in Python) if refused.
+template <class Frame>
+Frame from_bytes(const nb::bytes& data) {
+  Frame frame;
+  const FrameCheck check = decode(reinterpret_cast<const std::uint8_t*>(data.c_str()), data.size(), frame);
+  if (check != FrameCheck::OK)
+    throw std::invalid_argument("the frame's bytes are refused (" + std::to_string(static_cast<int>(check)) +
+                                ", a FrameCheck); encode it with nnsmc_pin.realtime.frames");
+  return frame;
+}
+
+void fill(LinkArray& out, const Vector& x) {
+  out.fill(0.0);
+  for (Eigen::Index i = 0; i < x.size() && i < kMaxLinkJoints; ++i) out[i] = x[i];
+}
+
+}  // namespace
+
+void bind_plant_link(nb::module_& m) {
+  nb::register_exception_translator([](const std::exception_ptr& p, void*) {
+    try {
+      std::rethrow_exception(p);
+    } catch (const LinkError& e) {
+      PyErr_SetString(PyExc_ConnectionError, e.what());  // the Python face raises the project's LinkError
+    }
+  });
+  nb::enum_<FrameCheck>(m, "FrameCheck")
+      .value("OK", FrameCheck::OK)
+      .value("SIZE", FrameCheck::SIZE)
+      .value("MAGIC", FrameCheck::MAGIC)
+      .value("VERSION", FrameCheck::VERSION)
+      .value("JOINTS", FrameCheck::JOINTS)
+      .value("FLAGS", FrameCheck::FLAGS)
+      .value("RESERVED", FrameCheck::RESERVED);
+  m.attr("SENSOR_FRAME_BYTES") = kSensorFrameBytes;
+  m.attr("COMMAND_FRAME_BYTES") = kCommandFrameBytes;
+  m.def(
+      "encode_sensor_frame",
+      [](int n, int flags, std::uint64_t sequence, double t, const Vector& q, const Vector& v, const Vector& p_a,
+         const Vector& p_b) {
+        SensorFrame f;
+        f.n = static_cast<std::uint8_t>(n);
+        f.flags = static_cast<std::uint8_t>(flags);
+        f.sequence = sequence;
+        f.t = t;
+        fill(f.q, q);
+        fill(f.v, v);
+        fill(f.p_a, p_a);
+        fill(f.p_b, p_b);
+        std::uint8_t bytes[kSensorFrameBytes];
+        encode(f, bytes);
+        return nb::bytes(reinterpret_cast<const char*>(bytes), sizeof(bytes));
+      },
+      "n"_a, "flags"_a, "sequence"_a, "t"_a, "q"_a, "v"_a, "p_a"_a, "p_b"_a, "The C++ codec's sensor frame (tests).");
+  m.def(
+      "encode_command_frame",
+      [](int n, int flags, std::uint64_t sequence, int status, const Vector& tau) {
+        CommandFrame f;
+        f.n = static_cast<std::uint8_t>(n);
+        f.flags = static_cast<std::uint8_t>(flags);
+        f.sequence = sequence;
+        f.status = status;
+        fill(f.tau, tau);
+        std::uint8_t bytes[kCommandFrameBytes];
+        encode(f, bytes);
+        return nb::bytes(reinterpret_cast<const char*>(bytes), sizeof(bytes));
+      },
+      "n"_a, "flags"_a, "sequence"_a, "status"_a, "tau"_a, "The C++ codec's command frame (tests).");
+  m.def(
+      "check_frame",
+      [](const nb::bytes& data, bool sensor) {
+        const auto* bytes = reinterpret_cast<const std::uint8_t*>(data.c_str());
+        SensorFrame s;
+        CommandFrame c;
+        return sensor ? decode(bytes, data.size(), s) : decode(bytes, data.size(), c);
+      },
+      "data"_a, "sensor"_a, "What the C++ decoder says of the bytes (a FrameCheck).");
+
+  nb::class_<ControllerEnd>(m, "ControllerEnd")
+      .def(
+          "read_sensor",
+          [](ControllerEnd& end, double timeout) {
+            SensorFrame frame;
+            LinkRead read;
+            {
+              nb::gil_scoped_release release;
+              read = end.read_sensor(frame, timeout_ns(timeout));
+            }
+            return frame_bytes(read, frame);
+          },
+          "timeout"_a, "The newest sensor frame's bytes within timeout [s] (0: poll, < 0: no bound), or None.")
+      .def(
+          "write_command",
+          [](ControllerEnd& end, const nb::bytes& data) {
+            const CommandFrame frame = from_bytes<CommandFrame>(data);
+            nb::gil_scoped_release release;
+            return end.write_command(frame);
+          },
+          "data"_a, "Send a command frame's bytes; False if not sent (counted).")
+      .def_prop_ro("counters", [](const ControllerEnd& end) { return end.counters(); });
+  nb::class_<PlantEnd>(m, "PlantEnd")
+      .def(
+          "read_command",
+          [](PlantEnd& end, double timeout) {
+            CommandFrame frame;
+            LinkRead read;
+            {
+              nb::gil_scoped_release release;
+              read = end.read_command(frame, timeout_ns(timeout));
+            }
+            return frame_bytes(read, frame);
+          },
+          "timeout"_a, "The newest command frame's bytes within timeout [s] (0: poll, < 0: no bound), or None.")
+      .def(
+          "write_sensor",
+          [](PlantEnd& end, const nb::bytes& data) {
+            const SensorFrame frame = from_bytes<SensorFrame>(data);
+            nb::gil_scoped_release release;
+            return end.write_sensor(frame);
+          },
+          "data"_a, "Send a sensor frame's bytes; False if not sent (counted).")
+      .def_prop_ro("counters", [](const PlantEnd& end) { return end.counters(); });
+  nb::class_<InProcessLink>(m, "InProcessLink")
+      .def(nb::init<>())
+      .def_prop_ro("controller", &InProcessLink::controller, nb::rv_policy::reference_internal)
+      .def_prop_ro("plant", &InProcessLink::plant, nb::rv_policy::reference_internal);
+  m.def("open_plant_end", &open_plant_end, "address"_a,
+        "The plant's end of shm:NAME or udp:PORT[:PORT] (ConnectionError naming the problem).");
+  m.def("open_controller_end", &open_controller_end, "address"_a,
+        "The controller's end of shm:NAME or udp:PORT[:PORT] (ConnectionError naming the problem).");
+  m.def(
+      "serve_plant",
+      [](const PlantServerSpec& spec, PlantEnd& link, BatchProgress* progress) {
+        nb::gil_scoped_release release;
+        return serve_plant(spec, link, progress);
+      },
+      "spec"_a, "link"_a, "progress"_a = nb::none(),
+      "Serve spec's plant over link until the run ends, the GIL released; progress (a BatchProgress) counts "
+      "the periods served and cancels the run from another thread.");
 }

@@ -84,6 +84,7 @@ void HydraulicPlant::start() {
   loop_command_.setZero();
   loop_integral_.setZero();
   sample_ = 0;
+  safe_ = false;
 }
 
 const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {

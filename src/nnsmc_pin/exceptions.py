@@ -67,6 +67,22 @@ class StepTooStiffError(ConfigurationError):
         self.substeps, self.maximum, self.fastest, self.dt = substeps, maximum, fastest, dt
 
 
+class LinkError(NnsmcError, ConnectionError):
+    """A plant link cannot be set up: a bad address, a name or port in use, no plant server there."""
+
+
+class FrameError(NnsmcError, ValueError):
+    """Bytes that are not a plant link's frame (size, magic, version, joint count, flags).
+
+    Attributes:
+        check: Why the frame was refused, a :class:`~nnsmc_pin.realtime.frames.FrameCheck` name.
+    """
+
+    def __init__(self, message: str, check: str):
+        super().__init__(message)
+        self.check = check
+
+
 class SimulationDivergedError(NnsmcError, RuntimeError):
     """A closed-loop simulation produced a non-finite or exploding state or torque.
 
