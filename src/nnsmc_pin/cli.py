@@ -22,6 +22,7 @@ from nnsmc_pin.arguments import (
 )
 from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
+from nnsmc_pin.commands.serve_plant import add_serve_plant_parser
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
@@ -165,6 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     from nnsmc_pin.sweep.cli import add_sweep_parser
 
     add_sweep_parser(commands)
+    add_serve_plant_parser(commands)
     return parser
 
 

@@ -185,12 +185,12 @@ def serve_plant(
     """Serve ``spec``'s plant over ``link`` until the run ends (see the module docstring).
 
     The kernel serves in a background thread with the GIL released; this thread calls ``progress``
-    with the periods served every :data:`POLL_PERIOD` and hears Ctrl-C, which cancels the run (the
-    plant sends its END frame) and propagates.
+    with the periods served every :data:`POLL_PERIOD` and hears Ctrl-C (a KeyboardInterrupt), which
+    ends the run as :attr:`ServeEnd.CANCELLED` within 50 ms: the plant sends its END frame, and the
+    result holds the periods served.
 
     Raises:
         ConfigurationError: As :func:`server_spec`, or a run the kernel cannot serve.
-        KeyboardInterrupt: Interrupted; the served periods are lost.
     """
     record = server_spec(spec, mode, watchdog_periods, brake, command_timeout)
     native = to_kernel(record, link_kernel(), ModelParser(record.run.dynamics.value))
@@ -211,9 +211,12 @@ def serve_plant(
         while not finished.wait(POLL_PERIOD):
             if progress is not None:
                 progress(int(tracker.periods))
-    except BaseException:
+    except KeyboardInterrupt:  # the run ends CANCELLED, with the periods served
         tracker.cancel()  # the server ends at its next look, within 50 ms
-        finished.wait()
+        _wait(finished)
+    except BaseException:  # an exception raised by the progress callback
+        tracker.cancel()
+        _wait(finished)
         raise
     if "error" in box:
         error = box["error"]
@@ -221,6 +224,16 @@ def serve_plant(
             raise ConfigurationError(f"The plant server refused the run: {error}.") from error
         raise error
     return plant_result(spec, box["output"], record.run.dynamics.value)
+
+
+def _wait(finished: threading.Event) -> None:
+    """Wait for the server's thread, a second Ctrl-C notwithstanding (it is stopping already)."""
+    while True:
+        try:
+            finished.wait()
+            return
+        except KeyboardInterrupt:
+            continue
 
 
 def link_kernel() -> Any:

@@ -7,6 +7,7 @@ validates what it builds with the offending values and a fix.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -146,4 +147,19 @@ def torque_capacity(parts: BenchParts) -> TorqueCapacity:
         arrays.area_b.copy(),
         cylinders[0] if cylinders else None,
         hinges,
+    )
+
+
+def describe(plant: Any) -> str:
+    """A :class:`~.plant.HydraulicPlant`'s ``repr``: its robot, parameters' source and settings."""
+    p = plant.parameters
+    return (
+        f"HydraulicPlant(robot={plant.robot.name!r}, parameters={p.source!r}, "
+        f"supply_pressure={p.fluid.supply_pressure:g}, bulk_modulus={p.fluid.bulk_modulus:g}, "
+        f"valve_frequency={p.valve.natural_frequency:g}, inner_loop={p.inner_loop.mode!r}, "
+        f"force_bandwidth={p.inner_loop.force_bandwidth:g}, "
+        f"air_fraction={p.fluid.air_fraction:g}, supply={p.supply.model!r}, "
+        f"port_relief={p.port_valves.relief_flow > 0.0}, "
+        f"check_valves={p.port_valves.check_flow > 0.0}, "
+        f"kinds={[a.kind for a in p.actuators]}, payload_masses={plant.payload.masses.tolist()})"
     )

@@ -55,6 +55,7 @@ class BenchParts(Protocol):
     loop_command: Vector
     loop_integral: Vector
     _sample: int
+    safe: bool
 
     @property
     def nv(self) -> int:

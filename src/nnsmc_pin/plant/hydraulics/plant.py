@@ -84,6 +84,7 @@ class HydraulicPlant(Plant):
             (:mod:`.balances`). Shape (13 n + 4,).
         spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
             sampled once per control period and kept outside the state. Shape (n,).
+        safe: Whether the period's command is the safe one (:meth:`hold_safe`).
     """
 
     def __init__(
@@ -122,17 +123,7 @@ class HydraulicPlant(Plant):
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:
-        p = self.parameters
-        return (
-            f"HydraulicPlant(robot={self.robot.name!r}, parameters={p.source!r}, "
-            f"supply_pressure={p.fluid.supply_pressure:g}, bulk_modulus={p.fluid.bulk_modulus:g}, "
-            f"valve_frequency={p.valve.natural_frequency:g}, inner_loop={p.inner_loop.mode!r}, "
-            f"force_bandwidth={p.inner_loop.force_bandwidth:g}, "
-            f"air_fraction={p.fluid.air_fraction:g}, supply={p.supply.model!r}, "
-            f"port_relief={p.port_valves.relief_flow > 0.0}, "
-            f"check_valves={p.port_valves.check_flow > 0.0}, "
-            f"kinds={[a.kind for a in p.actuators]}, payload_masses={self.payload.masses.tolist()})"
-        )
+        return assembly.describe(self)
 
     # -- state
 
@@ -164,6 +155,7 @@ class HydraulicPlant(Plant):
         q = np.asarray(q, dtype=float)
         if torque is None:
             torque = pin.computeGeneralizedGravity(self.model, self._data, q).copy()
+        self.safe = False
         start = start_state(self, q, np.asarray(v, dtype=float), torque)
         self.restore_state(starting_state(start, torque))
 
@@ -227,13 +219,24 @@ class HydraulicPlant(Plant):
 
         The valves' play operator samples its memory here (:attr:`spool_memory`).
         """
-        self.tau_ref = np.array(tau_cmd, dtype=float)
+        self.safe, self.tau_ref = False, np.array(tau_cmd, dtype=float)
         if self.loop_rate > 0.0:
             sample_loop(self, self.state)
             return self.terms(self.state, self.tau_ref).torque
         terms = self.terms(self.state, self.tau_ref)
         self.spool_memory = self.valve.played(terms.command, self.spool_memory)
         return terms.torque
+
+    def hold_safe(self) -> Vector:
+        """Hold the safe command for the period, in place of :meth:`hold`; the torque now [N m].
+
+        In every inner-loop mode the valve commands are zero and the play's memory is centred (as a
+        valve's centring spring does), so the spools settle at the centre: only leakage flows and the
+        oil holds the arm. The next :meth:`hold` ends it.
+        """
+        self.safe = True
+        self.spool_memory, self.loop_command = np.zeros(self.nv), np.zeros(self.nv)
+        return self.terms(self.state, self.tau_ref).torque
 
     @property
     def loop_rate(self) -> float:

@@ -94,7 +94,9 @@ def terms(parts: BenchParts, x: Vector, tau_ref: Vector) -> HydraulicTerms:
     )
     seal = seal_friction_force(parts.seal_friction, ydot, p_a, p_b)
     torque = jacobian * (a_a * p_a - a_b * p_b - seal + stop)  # eq. (5)
-    if parts.loop_rate > 0.0:  # the sampled loop's command, held between its samples
+    if parts.safe:  # the safe command (HydraulicPlant.hold_safe): the valves closed, in every mode
+        command = np.zeros(parts.nv)
+    elif parts.loop_rate > 0.0:  # the sampled loop's command, held between its samples
         command = parts.loop_command.copy()
     else:
         command = parts.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)

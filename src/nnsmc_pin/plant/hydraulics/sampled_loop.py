@@ -47,6 +47,9 @@ def sample_loop(parts: BenchParts, x: Vector) -> None:
     """
     n, loop = parts.nv, parts.inner_loop
     q, v = x[:n], x[n : 2 * n]
+    if parts.safe:  # the safe command holds (HydraulicPlant.hold_safe): centred, the integral frozen
+        parts._sample += 1
+        return
     y, jacobian = kinematics(parts, q)
     volume_a, volume_b = volumes(parts.arrays, y)
     p_a, p_b = pressures_in(parts.oil, n, x, volume_a, volume_b)
