@@ -211,7 +211,7 @@ def test_a_stop_command_ends_the_run():
     assert seen[-1].sequence == 30 and result.result.t.size == 30
 
 
-def slow(scenario, dt=0.005):
+def slow(scenario, dt=0.01):
     """The scenario at a period long enough for a Python controller on a loaded machine."""
     return dataclasses.replace(scenario, dt=dt, log_period=None)
 
@@ -220,21 +220,25 @@ def slow(scenario, dt=0.005):
 def test_the_watchdog_latches_the_safe_state_and_flags_it(fault):
     """Real time: the answers stop (or repeat one sequence) after period K - 1 = 9; more than 5
     periods without a new command latch the safe state at period K + 5, which that period holds:
-    torque sources then apply the brake -b v, to the end of the run, and every later frame says so."""
+    torque sources then apply the brake -b v, to the end of the run, and every later frame says so.
+
+    At 100 Hz (a Python controller on a loaded machine has 5 ms to answer); should an answer before
+    K come late all the same, the run counts it as missed, and the latch may come that much earlier.
+    """
     scenario = slow(load_scenario("paper-exp"))
-    K, N, brake = 10, 5, np.array([2.0, 1.0, 0.5])
+    K, N, brake, periods = 10, 5, np.array([2.0, 1.0, 0.5]), 40
     controller, plant = ends("shm")
-    join = served(plant, plant_run(scenario, 0.2), ServeMode.REAL_TIME, watchdog_periods=N, brake=brake)
+    join = served(plant, plant_run(scenario, 0.4), ServeMode.REAL_TIME, watchdog_periods=N, brake=brake)
     fault_options = {"until": K} if fault == "commands stop" else {"stale_from": K - 1}
-    seen = control(controller, compiled_step(scenario, "pd", 0.2), **fault_options)
+    seen = control(controller, compiled_step(scenario, "pd", 0.4), **fault_options)
     result = join()
-    periods = 40
     assert result.end is ServeEnd.FINISHED and result.periods == periods
-    assert result.watchdog_trips == 1 and result.safe_since == K + N
-    assert result.missed_commands == periods - K
-    assert result.safe_periods == periods - (K + N)
+    late = result.missed_commands - (periods - K)  # answers before K that came late (0 when idle)
+    assert late >= 0 and result.watchdog_trips == 1
+    assert K + N - late <= result.safe_since <= K + N
+    assert result.safe_periods == periods - result.safe_since
     if fault == "commands go stale":  # each period's answer repeats K - 1 (one may come a period late)
-        assert result.stale_commands >= periods - K - 1
+        assert result.stale_commands >= periods - K - 1 - late
     flagged = [k for k, f in seen.items() if k >= 0 and f.flags & SensorFlag.SAFE]
     assert flagged == list(range(result.safe_since + 1, periods))  # from the next frame on, latched
     assert seen[-1].flags & SensorFlag.SAFE

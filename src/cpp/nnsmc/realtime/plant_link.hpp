@@ -7,7 +7,11 @@
 // gap), waiting at most `timeout_ns` for one: 0 polls, < 0 waits without bound. Reads and writes are
 // noexcept and allocate nothing; what can fail at run time is counted (LinkCounters) and returned, never
 // thrown. Construction allocates and may throw LinkError (a name taken, a port busy, a bad address).
+// The definitions are in plant_link.cpp (the slots, in-process, shared memory, the addresses) and
+// udp_link.cpp.
 #pragma once
+
+#include <time.h>
 
 #include <atomic>
 #include <cstdint>
@@ -19,6 +23,13 @@
 #include "nnsmc/realtime/plant_link_spec.hpp"
 
 namespace nnsmc {
+
+// The monotonic clock [ns], the links' and the plant server's time base.
+inline std::int64_t monotonic_ns() noexcept {
+  timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<std::int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+}
 
 // ---- The codec: explicit little-endian bytes, whatever the host's order. ----
 

@@ -9,7 +9,9 @@
 // in real time the newest received by k's deadline. A command flagged SAFE holds the safe state for the
 // period; a command flagged STOP ends the run. In real time, more than watchdog_periods periods without
 // a new command latch the safe state to the end of the run (flagged in every later frame). The last
-// frame, flagged END, carries the true state after the last period served.
+// frame, flagged END, carries the true state after the last period served. While the plant waits for a
+// command it sends its frame again every 50 ms (a controller that connects late, a datagram lost): a
+// controller answers each sequence once. The definitions are in plant_server.cpp.
 #pragma once
 
 #include "nnsmc/realtime/plant_link.hpp"
