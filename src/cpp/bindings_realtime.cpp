@@ -243,6 +243,8 @@ void bind_plant_link(nb::module_& m) {
       "spec"_a, "link"_a, "progress"_a = nb::none(),
       "Serve spec's plant over link until the run ends, the GIL released; progress (a BatchProgress) counts "
       "the periods served and cancels the run from another thread.");
+}
+
 void bind_loop_runner(nb::module_& m) {
   nb::class_<LoopControl>(m, "LoopControl")
       .def(nb::init<>())
