@@ -44,17 +44,17 @@ void bind_realtime_step(nb::module_& m) {
           [](ControllerStep& s, double t, In q, In v, Out out) {
             check_sizes(s, q, v, out);
             nb::gil_scoped_release release;
-            return s.step(t, q, v, out);
+            return static_cast<int>(s.step(t, q, v, out));
           },
           "t"_a, "q"_a, "v"_a, "out"_a.noconvert(),
           "One period at t [s] for the measured q, v: writes the command [N m] into out (float64, "
-          "contiguous, nv) and returns the StepStatus.")
+          "contiguous, nv) and returns the StepStatus value (an int).")
       .def(
           "command",
           [](ControllerStep& s, double t, In q, In v, Out out) {
             check_sizes(s, q, v, out);
             nb::gil_scoped_release release;
-            return s.command(t, q, v, out);
+            return static_cast<int>(s.command(t, q, v, out));
           },
           "t"_a, "q"_a, "v"_a, "out"_a.noconvert(), "The first half of step(): the command, no update.")
       .def("adapt", &ControllerStep::adapt, nb::call_guard<nb::gil_scoped_release>(),
@@ -65,7 +65,7 @@ void bind_realtime_step(nb::module_& m) {
       .def_prop_ro("command_sent", [](const ControllerStep& s) { return Vector(s.command_sent()); },
                    "The last command written [N m] (a copy).")
       .def_prop_ro("reference_q", [](const ControllerStep& s) { return Vector(s.reference().q); })
-      .def_prop_ro("status", &ControllerStep::status)
+      .def_prop_ro("status", [](const ControllerStep& s) { return static_cast<int>(s.status()); })
       .def_prop_ro("latched", &ControllerStep::latched)
       .def_prop_ro("counters", [](const ControllerStep& s) { return s.counters(); })
       .def("reset_counters", &ControllerStep::reset_counters)
