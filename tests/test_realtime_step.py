@@ -31,7 +31,9 @@ from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import simulate
 
 NAMES = list(CONTROLLERS)
-ADAPTING = [name for name in NAMES if controller_state(scenario_step("paper-exp", name).controller) is not None]
+ADAPTING = [
+    name for name in NAMES if controller_state(scenario_step("paper-exp", name).controller) is not None
+]
 DT = 1e-3
 ATOL = 1e-9  # the engines' agreement (tests/test_native.py), scaled by the torque
 GUARDS = InputGuards(position_min=-3.0, position_max=3.0, velocity_limit=20.0, max_missed=5)
@@ -46,7 +48,12 @@ def pair(scenario, name, limits=None, guards=GUARDS, **options):
     """The compiled step and its Python twin, each over its own controller built alike."""
     compiled_parts, python_parts = scenario_step(scenario, name), scenario_step(scenario, name)
     spec = step_spec(
-        compiled_parts.controller, compiled_parts.reference, limits, guards, dynamics="pinocchio", **options
+        compiled_parts.controller,
+        compiled_parts.reference,
+        limits,
+        guards,
+        dynamics="pinocchio",
+        **options,
     )
     twin = ControllerStep(python_parts.controller, python_parts.reference, limits, guards, **options)
     return CompiledStep(spec), twin
@@ -55,7 +62,9 @@ def pair(scenario, name, limits=None, guards=GUARDS, **options):
 def measured(reference, t):
     """A state near the reference at t: a tracking error of a few mrad, and its rate."""
     ref = reference(t)
-    return ref.q + 0.02 * np.sin(3.0 * t + np.arange(3.0)), ref.v + 0.05 * np.cos(2.0 * t + np.arange(3.0))
+    return ref.q + 0.02 * np.sin(3.0 * t + np.arange(3.0)), ref.v + 0.05 * np.cos(
+        2.0 * t + np.arange(3.0)
+    )
 
 
 def assert_states_equal(one, other, label, exact=True):
@@ -80,15 +89,20 @@ def faulty_schedule(reference, steps=300):
         n = len(frames)
         action = None
         if n == 40:
-            q = q.copy(); q[0] = np.nan  # noqa: E702
+            q = q.copy()
+            q[0] = np.nan
         elif n == 50:
-            v = v.copy(); v[2] = np.nan  # noqa: E702
+            v = v.copy()
+            v[2] = np.nan
         elif n == 60:
-            q = q.copy(); q[1] = np.inf  # noqa: E702
+            q = q.copy()
+            q[1] = np.inf
         elif n == 70:
-            q = q.copy(); q[1] = 3.5  # noqa: E702 (above position_max)
+            q = q.copy()
+            q[1] = 3.5  # above position_max
         elif n == 80:
-            v = v.copy(); v[0] = -25.0  # noqa: E702 (beyond velocity_limit)
+            v = v.copy()
+            v[0] = -25.0  # beyond velocity_limit
         elif n == 100:
             t = (k - 2) * DT  # back in time: TIME_JUMP, latched for the next frames too
         elif n == 104:
@@ -128,7 +142,21 @@ def test_compiled_step_equals_its_python_twin_through_faults(scenario, name):
     c_status, c_tau, c_law = drive(compiled, frames)
     p_status, p_tau, p_law = drive(twin, frames)
     assert c_status == p_status, f"{name}: statuses differ"
-    expected = {40: 2, 50: 2, 60: 2, 70: 3, 80: 3, 100: 5, 101: 5, 103: 5, 104: 0, 150: 1, 200: 5, 201: 5, 202: 0}
+    expected = {
+        40: 2,
+        50: 2,
+        60: 2,
+        70: 3,
+        80: 3,
+        100: 5,
+        101: 5,
+        103: 5,
+        104: 0,
+        150: 1,
+        200: 5,
+        201: 5,
+        202: 0,
+    }
     assert {k: c_status[k] for k in expected} == expected, f"{name}: the injected faults' statuses"
     scale = max(1.0, float(np.abs(p_tau).max()))
     np.testing.assert_allclose(c_tau, p_tau, rtol=0.0, atol=ATOL * scale, err_msg=f"{name}: commands")
@@ -217,7 +245,9 @@ def test_a_late_step_takes_one_update_with_the_laws_dt(scenario, name):
     out = np.zeros(3)
     times = [k * DT for k in range(30)] + [33 * DT, 34 * DT]
     for t in times:
-        statuses = {int(step.step(t, *measured(scenario.reference, t), out)) for step in (compiled, twin)}
+        statuses = {
+            int(step.step(t, *measured(scenario.reference, t), out)) for step in (compiled, twin)
+        }
         assert len(statuses) == 1, f"{name}: statuses differ at t={t}"
     assert calls == times, f"{name}: one update per step taken, at its own t"
     assert compiled.counters.late == 1 and compiled.counters.missed_periods == 3, compiled.counters
@@ -251,7 +281,11 @@ def test_state_round_trip_and_warm_start_from_a_simulated_run(scenario, name):
         scenario, run_parts.controller, duration=periods * DT, engine="native", dynamics="pinocchio"
     )
     longer = simulate(
-        scenario, continued_parts.controller, duration=(periods + 1) * DT, engine="native", dynamics="pinocchio"
+        scenario,
+        continued_parts.controller,
+        duration=(periods + 1) * DT,
+        engine="native",
+        dynamics="pinocchio",
     )
     assert shorter.tau_cmd.shape[0] == periods
     fresh = scenario_step(scenario, name)
@@ -273,8 +307,12 @@ def test_a_step_against_the_plant_in_a_python_loop_equals_the_native_sampled_run
     steps = 300
     parts = scenario_step(scenario, name)
     reference_run = simulate(
-        scenario, scenario_step(scenario, name).controller, mode="sampled", duration=steps * DT,
-        engine="native", dynamics="pinocchio",
+        scenario,
+        scenario_step(scenario, name).controller,
+        mode="sampled",
+        duration=steps * DT,
+        engine="native",
+        dynamics="pinocchio",
     )
     plant = build_plant(scenario, load_robot(scenario.robot))
     step = CompiledStep(step_spec(parts.controller, parts.reference, dynamics="pinocchio"))
@@ -292,7 +330,9 @@ def test_a_step_against_the_plant_in_a_python_loop_equals_the_native_sampled_run
         plant.hold(tau_cmd[k], DT)
         step.adapt()
         q, v = plant.advance(t, q, v, DT, substeps)
-    np.testing.assert_array_equal(tau_cmd, reference_run.tau_cmd, err_msg=f"{name}: tau_cmd, bit for bit")
+    np.testing.assert_array_equal(
+        tau_cmd, reference_run.tau_cmd, err_msg=f"{name}: tau_cmd, bit for bit"
+    )
     np.testing.assert_array_equal(qs, reference_run.q, err_msg=f"{name}: q, bit for bit")
 
 

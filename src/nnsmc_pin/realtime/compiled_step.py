@@ -101,7 +101,9 @@ class ScenarioStep:
     limits: ActuatorLimits
 
 
-def scenario_step(scenario: str | Scenario, controller: str, robot: RobotModel | None = None) -> ScenarioStep:
+def scenario_step(
+    scenario: str | Scenario, controller: str, robot: RobotModel | None = None
+) -> ScenarioStep:
     """The parts of a step of registered ``controller`` on ``scenario`` (a name or a loaded one).
 
     Raises:
@@ -157,7 +159,9 @@ class CompiledStep:
             native = to_kernel(spec, _core, ModelParser(spec.dynamics.value))
             self._native = _core.ControllerStep(native)
         except ValueError as e:  # KernelUnsupported is a ConfigurationError, a ValueError
-            raise ConfigurationError(f"The compiled step refused its record: {e}. Fix that field.") from e
+            raise ConfigurationError(
+                f"The compiled step refused its record: {e}. Fix that field."
+            ) from e
         self.step = self._native.step
         self.command = self._native.command
         self.adapt = self._native.adapt
@@ -208,7 +212,9 @@ class CompiledStep:
             raise ConfigurationError(f"{e}.") from e
 
     def __repr__(self) -> str:
-        return f"CompiledStep({type(self.spec.controller.law).__name__}, dt={self.spec.dt}, nv={self.nv})"
+        return (
+            f"CompiledStep({type(self.spec.controller.law).__name__}, dt={self.spec.dt}, nv={self.nv})"
+        )
 
 
 def _dynamics(robot: RobotModel, dynamics: str | None) -> str:

@@ -152,6 +152,10 @@ class ControllerStep:
         self.dt = float(controller.dt)
         self.limits = limits if limits is not None else ActuatorLimits.none(nv)
         self.guards = (guards if guards is not None else InputGuards()).checked(nv)
+        self._bounds: tuple[Vector | None, ...] = tuple(
+            None if x is None else np.asarray(x, dtype=float)
+            for x in (self.guards.position_min, self.guards.position_max, self.guards.velocity_limit)
+        )
         if self.limits.torque.shape != (nv,):
             raise ConfigurationError(
                 f"The step's torque limits have shape {self.limits.torque.shape}, the controller's "
@@ -282,14 +286,14 @@ class ControllerStep:
         return True
 
     def _guard(self, q: Vector, v: Vector, ref: ReferenceSample) -> StepStatus:
-        guards = self.guards
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
             return StepStatus.NON_FINITE_STATE
-        if guards.position_min is not None and (q < guards.position_min).any():
+        low, high, speed = self._bounds
+        if low is not None and (q < low).any():
             return StepStatus.OUT_OF_RANGE
-        if guards.position_max is not None and (q > guards.position_max).any():
+        if high is not None and (q > high).any():
             return StepStatus.OUT_OF_RANGE
-        if guards.velocity_limit is not None and (np.abs(v) > guards.velocity_limit).any():
+        if speed is not None and (np.abs(v) > speed).any():
             return StepStatus.OUT_OF_RANGE
         if not all(np.isfinite(np.asarray(x, dtype=float)).all() for x in ref):
             return StepStatus.NON_FINITE_REFERENCE

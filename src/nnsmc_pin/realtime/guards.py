@@ -56,7 +56,11 @@ class InputGuards:
                 f"velocity_limit must be > 0 [rad/s] per joint (inf for none), got {speed.tolist()}."
             )
         return replace(
-            self, position_min=low, position_max=high, velocity_limit=speed, max_missed=int(self.max_missed)
+            self,
+            position_min=low,
+            position_max=high,
+            velocity_limit=speed,
+            max_missed=int(self.max_missed),
         )
 
     @classmethod

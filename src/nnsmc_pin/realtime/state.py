@@ -20,8 +20,7 @@ from nnsmc_pin.exceptions import ConfigurationError
 
 
 def state_record(controller: Controller | type) -> type | None:
-    """The state record type of ``controller``'s law (an object or its class), or None for a law
-    that does not adapt."""
+    """The state record type of a law (an object or its class); None for one that does not adapt."""
     kind = controller if isinstance(controller, type) else type(controller)
     restore = getattr(kind, "restore_state", None)
     return None if restore is None else get_type_hints(restore).get("state")
@@ -33,9 +32,9 @@ def controller_state(controller: Controller) -> Any:
     if record is None:
         return None
     found: dict[str, Any] = {}
-    _collect(controller.kernel_spec(), found)
+    _collect(controller.kernel_spec(), found)  # type: ignore[attr-defined]
     nv = controller.robot.nv
-    values = {}
+    values: dict[str, Any] = {}
     for field in dataclasses.fields(record):
         value = found.get(field.name)
         if field.name == "observed":
@@ -69,7 +68,7 @@ def restore_controller(controller: Controller, state: Any) -> None:
             "state of the same law (ControllerStep.state() or a run's final state)."
         )
     check_restorable(controller_state(controller), state)
-    controller.restore_state(state)
+    controller.restore_state(state)  # type: ignore[attr-defined]
 
 
 def check_restorable(current: Any, state: Any) -> None:
