@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <type_traits>
 #include <variant>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "nnsmc/plant/measurement.hpp"
 #include "nnsmc/plant/plant.hpp"
 #include "nnsmc/plant/rosenbrock.hpp"
+#include "nnsmc/realtime/controller_step.hpp"
 
 namespace nnsmc {
 
@@ -39,6 +42,25 @@ inline std::vector<long> reference_breaks(const ReferenceSpec& reference, double
   return instants;
 }
 
+// The controller step of a sampled run: the run's law and reference, and guards that never fire
+// inside a run (no limits: the drive applies the plant's; no bounds; any gap), so the sampled loop
+// takes the real-time step's order from nnsmc/realtime/ and the run's own divergence check (record
+// below) stays the judge. A non-finite state only makes the step send a safe command that the loop
+// does not use: it holds the law's torque, which the step computes on every state.
+inline ControllerStepSpec sampled_step_spec(const RunSpec& spec) {
+  ControllerStepSpec step;
+  step.controller = spec.controller;
+  step.reference = spec.reference;
+  step.dt = spec.dt;
+  step.limits.torque = Vector::Constant(spec.q0.size(), std::numeric_limits<double>::infinity());
+  step.limits.limited = false;
+  step.max_missed = std::numeric_limits<long>::max();
+  step.adapt = spec.adapt;
+  step.safe = SafeCommand::ZERO;
+  step.dynamics = spec.dynamics;
+  return step;
+}
+
 class Simulation {
  public:
   explicit Simulation(const RunSpec& spec, BatchProgress* progress = nullptr)
@@ -60,7 +82,7 @@ class Simulation {
       out.v_read.resize(rows, n_);
     }
     std::visit([&](const auto& drive) { run_drive(out, rows, drive); }, spec_.drive);
-    out.final_state = controller_.final_state();
+    out.final_state = step_ ? step_->state() : controller_.final_state();
     out.payload_mass = plant_.mass();
     return out;
   }
@@ -78,7 +100,10 @@ class Simulation {
       out.q_read.row(row) = q_read.transpose();
       out.v_read.row(row) = v_read.transpose();
     }
-    if (out.gains.cols()) controller_->log_gains(out.gains.row(row).data());
+    if (out.gains.cols()) {
+      if (step_) step_->log_gains(out.gains.row(row).data());
+      else controller_->log_gains(out.gains.row(row).data());
+    }
     out.rows = row + 1;
     if (within(q_, spec_.position_limit) && within(v_, spec_.velocity_limit) &&
         within(tau_cmd_, spec_.torque_limit))
@@ -129,10 +154,13 @@ class Simulation {
     return false;
   }
 
-  // Zero-order hold: torque and one adaptation step per sample; the plant (torque sources or the
-  // hydraulic bench) holds the command and advances over the period.
+  // Zero-order hold: torque and one adaptation step per sample, by the controller step's command()
+  // and adapt(); the plant (torque sources or the hydraulic bench) holds the law's command and
+  // advances over the period.
   template <class Drive>
   void sampled(RunOutput& out, Drive& drive, int substeps) {
+    step_ = std::make_unique<ControllerStep>(sampled_step_spec(spec_));
+    ControllerStep& step = *step_;
     const double dt = spec_.dt;
     static const MeasurementSpec exact;
     Sensor sensor(spec_.measurement ? *spec_.measurement : exact, dt, n_);
@@ -141,7 +169,6 @@ class Simulation {
     for (long k = 0; k < spec_.steps; ++k) {
       if (!proceed(out, k)) return;
       const double t = static_cast<double>(k) * dt;
-      reference_at(k);
       const Vector* q_read = &q_;
       const Vector* v_read = &v_;
       if (spec_.measurement) {
@@ -149,13 +176,14 @@ class Simulation {
         q_read = &q_read_;
         v_read = &v_read_;
       }
-      controller_->torque(t, *q_read, *v_read, ref_, tau_cmd_);
+      step.command(t, *q_read, *v_read, stage_tau_);  // reference, torque; its command: unused scratch
+      tau_cmd_ = step.law_torque();
       tau_ = drive.hold(tau_cmd_, dt);
       if (k % spec_.every == 0) {
         drive.record(out.hydraulics, k / spec_.every);
         if (!record(out, k, *q_read, *v_read)) return;
       }
-      if (spec_.adapt) controller_->update(t, *q_read, *v_read, ref_, tau_cmd_);
+      step.adapt();  // the law's update unless the run is frozen (spec.adapt)
       change = plant_.load_payload_at_step(k, change);
       if (!drive.advance(t, q_, v_, dt, substeps, out.failure)) {
         out.status = RunOutput::STEP_FAILED;
@@ -240,7 +268,8 @@ class Simulation {
   BatchProgress* progress_;
   int n_;
   Plant plant_;
-  AnyController controller_;
+  AnyController controller_;              // the continuous mode's law
+  std::unique_ptr<ControllerStep> step_;  // the sampled mode's (its own copy of the law)
   Vector q_, v_, tau_, tau_cmd_;
   ReferenceSample ref_, stage_ref_;
   Vector stage_tau_, q_read_, v_read_, q_next_, v_next_, a0_;
