@@ -33,6 +33,7 @@ from nnsmc_pin.plant.hydraulics import HydraulicPlant
 from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.realtime import StepCounters, scenario_step, step_spec
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.simulator import choose_engine, execute
 from nnsmc_pin.studies.experiment import controller_run
@@ -96,6 +97,12 @@ def test_every_part_and_field_has_its_twin_in_the_kernel():
     seen.add(record.__name__)
     stats = tuple(f.name for f in dataclasses.fields(IntegrationStats))
     assert stats == tuple(core.IntegrationStats.fields)
+    # the real-time controller step's record, and the counters it reports
+    parts = scenario_step("paper-exp", "nnsmc", robot)
+    walk(step_spec(parts.controller, parts.reference, parts.limits, dynamics="pinocchio"), "step", seen)
+    counters = tuple(f.name for f in dataclasses.fields(StepCounters))
+    assert counters == tuple(core.StepCounters.fields)
+    seen.add("StepCounters")
     # and every struct the kernel binds for a part has a record on the Python side
     kernel_parts = {
         name
