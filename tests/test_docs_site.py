@@ -158,6 +158,7 @@ PUBLIC_PACKAGES = (
     ("trajectory", "nnsmc_pin.trajectory"),
     ("scenario", "nnsmc_pin.scenario"),
     ("simulation", "nnsmc_pin.simulation"),
+    ("realtime", "nnsmc_pin.realtime"),
     ("studies", "nnsmc_pin.studies"),
     ("plotting", "nnsmc_pin.plotting"),
     ("sweep", "nnsmc_pin.sweep"),

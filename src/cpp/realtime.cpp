@@ -2,6 +2,7 @@
 // twin of nnsmc_pin/realtime/controller_step.py. Everything after the constructor is noexcept and
 // allocates nothing: the vectors are sized here, and every assignment below is between vectors of
 // size nv (Eigen resizes, and so allocates, only on a size change).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
