@@ -80,7 +80,7 @@ endfunction()
 # rigid-body terms, the control laws, the plants, the closed loop with its integrators.
 nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
 nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/dynamics.cpp src/cpp/controllers.cpp
-                    src/cpp/plants.cpp src/cpp/simulation.cpp src/cpp/realtime.cpp src/cpp/bindings_realtime.cpp)
+                    src/cpp/plants.cpp src/cpp/simulation.cpp src/cpp/bindings_realtime.cpp)
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
 target_link_libraries(_core PRIVATE nnsmc_model_text pinocchio::pinocchio_default ${CMAKE_DL_LIBS})
 target_compile_features(_core PRIVATE cxx_std_17)

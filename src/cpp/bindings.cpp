@@ -15,7 +15,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "nnsmc/model/dynamics.hpp"
-#include "nnsmc/realtime/controller_step_spec.hpp"
+#include "nnsmc/controllers/controller_step_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;

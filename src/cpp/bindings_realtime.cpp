@@ -1,4 +1,4 @@
-// The binding of the real-time controller step (nnsmc/realtime/controller_step.hpp): the compiled
+// The binding of the real-time controller step (nnsmc/controllers/controller_step.hpp): the compiled
 // class that nnsmc_pin.realtime.CompiledStep drives. Its records (ControllerStepSpec, StepCounters)
 // and enums are bound with the others' in bindings.cpp. Every call that steps releases the GIL; the
 // vectors cross without copies (q, v as read-only references to float64 arrays, tau written into
@@ -11,7 +11,7 @@
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/variant.h>
 
-#include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -22,15 +22,19 @@ namespace {
 using In = Eigen::Ref<const Vector>;
 using Out = Eigen::Ref<Vector>;
 
-// Sizes are checked with the GIL held (a ValueError naming the array); the step itself then cannot
-// fail.
+// Sizes are checked with the GIL held: a ConfigurationError (nnsmc_pin.exceptions) naming the array,
+// its size and the expected one; the step itself then cannot fail.
 void check_sizes(const ControllerStep& step, const In& q, const In& v, const Out& tau) {
   const Eigen::Index n = step.nv();
   for (const auto& [name, size] : {std::pair<const char*, Eigen::Index>{"q", q.size()}, {"v", v.size()},
                                    {"out", tau.size()}})
-    if (size != n)
-      throw std::invalid_argument(std::string(name) + " has " + std::to_string(size) + " entries, expected " +
-                                  std::to_string(n) + " (one per joint)");
+    if (size != n) {
+      const std::string message = std::string(name) + " has " + std::to_string(size) + " entries, expected " +
+                                  std::to_string(n) + " (one per joint): give float64 arrays of the model's nv";
+      nb::object error = nb::module_::import_("nnsmc_pin.exceptions").attr("ConfigurationError");
+      PyErr_SetString(error.ptr(), message.c_str());
+      throw nb::python_error();
+    }
 }
 
 }  // namespace
@@ -80,5 +84,6 @@ void bind_realtime_step(nb::module_& m) {
            "The adapted gains as one row of the simulator's log.")
       .def("state", &ControllerStep::state, "The adapted state (None for a law that does not adapt).")
       .def("restore", &ControllerStep::restore, "state"_a,
-           "Take an adapted state (a warm start); ValueError for another law's state or wrong sizes.");
+           "Take an adapted state (a warm start); ValueError for another law's state, wrong sizes or values outside "
+           "the law's bounds.");
 }

@@ -1,30 +1,32 @@
 """Taking a controller out of the simulator: a real-time controller step.
 
-:class:`ControllerStep` is the Python engine's step over a Python controller, the specification;
-:class:`CompiledStep` is the kernel's (``src/cpp/nnsmc/realtime/controller_step.hpp``), which
-allocates nothing and throws nothing once built, for a 1 kHz loop. Both take one control period
+:class:`ControllerStep` is the Python engine's step over a Python controller, the specification
+(:mod:`nnsmc_pin.controllers.controller_step`, with its guards and state: a controller-level
+concept, re-exported here); :class:`CompiledStep` is the kernel's
+(``src/cpp/nnsmc/controllers/controller_step.hpp``), which allocates nothing and throws nothing in
+``step``, ``command`` and ``adapt``, for a 1 kHz loop. Both take one control period
 at a time in the simulator's sampled-loop order, guard their inputs, limit their torque and send
 a safe command on a fault without touching the adapted state. The guide is
 ``docs/guides/realtime_step.md``.
 """
 
-from nnsmc_pin.realtime.compiled_step import (
-    CompiledStep,
-    ScenarioStep,
-    scenario_step,
-    scenario_step_spec,
-    step_spec,
-)
-from nnsmc_pin.realtime.controller_step import (
+from nnsmc_pin.controllers.controller_step import (
     ControllerStep,
-    ControllerStepSpec,
     SafeCommand,
     StepCounters,
     StepStatus,
     faulted,
 )
-from nnsmc_pin.realtime.guards import InputGuards
-from nnsmc_pin.realtime.state import controller_state, restore_controller
+from nnsmc_pin.controllers.step_guards import InputGuards
+from nnsmc_pin.controllers.step_state import controller_state, restore_controller
+from nnsmc_pin.realtime.compiled_step import (
+    CompiledStep,
+    ControllerStepSpec,
+    ScenarioStep,
+    scenario_step,
+    scenario_step_spec,
+    step_spec,
+)
 
 __all__ = [
     "CompiledStep",

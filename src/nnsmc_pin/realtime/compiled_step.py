@@ -1,11 +1,14 @@
 """The compiled controller step (the kernel's ``ControllerStep``) and the records it is built from.
 
-:func:`step_spec` gathers a controller's kernel record, a reference, the limits and the guards
-into a :class:`~nnsmc_pin.realtime.controller_step.ControllerStepSpec`; :func:`scenario_step_spec`
+What of the step needs the kernel: the Python twin, the specification, is
+:mod:`nnsmc_pin.controllers.controller_step`. :func:`step_spec` gathers a controller's kernel
+record, a reference, the limits and the guards into a :class:`ControllerStepSpec` (here, not
+beside the twin, because its ``controller`` is the simulation's :class:`ControllerSpec` record and
+its ``dynamics`` the simulation's :class:`RigidBodyTerms`); :func:`scenario_step_spec`
 does it from a scenario name and a controller name, as ``nnsmc-pin simulate`` builds them.
 :class:`CompiledStep` runs it: ``step(t, q, v, out)`` releases the GIL, reads ``q`` and ``v``
 without a copy, writes the command into ``out`` (a float64 array of nv) and returns the
-:class:`~nnsmc_pin.realtime.controller_step.StepStatus` value as an int.
+:class:`~nnsmc_pin.controllers.controller_step.StepStatus` value as an int.
 """
 
 from __future__ import annotations
@@ -14,26 +17,49 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nnsmc_pin.boundary import from_kernel, kernel_spec_of, to_kernel
 from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.controllers.controller_step import SafeCommand, StepCounters, step_limits
 from nnsmc_pin.controllers.registry import make_controller
+from nnsmc_pin.controllers.step_guards import InputGuards
+from nnsmc_pin.controllers.step_state import state_record
 from nnsmc_pin.exceptions import ConfigurationError, GeneratedDynamicsError
 from nnsmc_pin.model.robot import RobotModel, load_robot
-from nnsmc_pin.plant.actuators import ActuatorLimits
-from nnsmc_pin.realtime.controller_step import (
-    ControllerStepSpec,
-    SafeCommand,
-    StepCounters,
-)
-from nnsmc_pin.realtime.guards import InputGuards
-from nnsmc_pin.realtime.state import check_restorable, state_record
+from nnsmc_pin.plant.actuators import ActuatorLimits, ActuatorSpec
 from nnsmc_pin.scenario.gain_tables import constructor_options
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.compiled_kernel import _core
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS, RigidBodyTerms
 from nnsmc_pin.simulation.kernel_models import ModelParser, native_model
 from nnsmc_pin.simulation.run_record import ControllerSpec
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ControllerStepSpec:
+    """The kernel record of a controller step (``controller_step_spec.hpp``), field by field.
+
+    Built by :func:`step_spec`, which checks it. ``limits`` are applied in the step; the guards
+    (None: finiteness only) bound ``q`` [rad] and ``|v|`` [rad/s]; ``max_missed`` and
+    ``time_tolerance`` (a fraction of a period) bound the clock; ``dynamics`` is the nominal
+    model's rigid-body terms.
+    """
+
+    controller: ControllerSpec
+    reference: Any
+    dt: float
+    limits: ActuatorSpec
+    position_min: Vector | None
+    position_max: Vector | None
+    velocity_limit: Vector | None
+    max_missed: int
+    time_tolerance: float
+    adapt: bool
+    safe: SafeCommand
+    dynamics: RigidBodyTerms
 
 
 def step_spec(
@@ -63,12 +89,7 @@ def step_spec(
         GeneratedDynamicsError: ``dynamics="generated"`` and the library does not build.
     """
     nv = controller.robot.nv
-    limits = limits if limits is not None else ActuatorLimits.none(nv)
-    if limits.torque.shape != (nv,):
-        raise ConfigurationError(
-            f"The step's torque limits have shape {limits.torque.shape}, the controller's model has "
-            f"{nv} joints: give ActuatorLimits.of(controller.robot, ...)."
-        )
+    limits = step_limits(limits, nv)
     guards = (guards if guards is not None else InputGuards()).checked(nv)
     law = kernel_spec_of(controller, "controller", builtin="a built-in controller")
     return ControllerStepSpec(
@@ -80,6 +101,7 @@ def step_spec(
         position_max=guards.position_max,  # type: ignore[arg-type]
         velocity_limit=guards.velocity_limit,  # type: ignore[arg-type]
         max_missed=int(guards.max_missed),
+        time_tolerance=float(guards.time_tolerance),
         adapt=bool(adapt),
         safe=SafeCommand(safe),
         dynamics=RigidBodyTerms(_dynamics(controller.robot, dynamics)),
@@ -169,6 +191,11 @@ class CompiledStep:
         self.nv = int(self._native.nv)
 
     @property
+    def native(self) -> Any:
+        """The kernel's ``ControllerStep`` object itself (``nnsmc_pin._core.ControllerStep``)."""
+        return self._native
+
+    @property
     def law_torque(self) -> np.ndarray:
         """The law's torque of the last command, before the limits [N m]."""
         return np.array(self._native.law_torque)
@@ -201,15 +228,13 @@ class CompiledStep:
         """Take an adapted state (a warm start).
 
         Raises:
-            ConfigurationError: Another law's state or wrong sizes (the field is named).
+            ConfigurationError: Another law's state, wrong sizes or a value outside the law's
+                bounds, as the kernel refuses it (the field, the value and the bound are named).
         """
-        current = self.state()
-        if current is not None and type(state) is type(current):
-            check_restorable(current, state)  # the shapes, before they reach the kernel's arrays
         try:
             self._native.restore(None if state is None else to_kernel(state, _core))
-        except ValueError as e:
-            raise ConfigurationError(f"{e}.") from e
+        except (TypeError, ValueError) as e:
+            raise ConfigurationError(f"The compiled step refused the state: {e}.") from e
 
     def __repr__(self) -> str:
         return (

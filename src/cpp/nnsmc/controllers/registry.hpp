@@ -41,6 +41,17 @@ struct ControllerSpec {
 };
 NNSMC_FIELDS(ControllerSpec, nominal, law)
 
+// The law's parts that its class indexes without checks (the loop's, the run's and the step's law):
+// every vector of size n, every block (5, n), Slotine-Li's theta and Gamma 10 per body; a
+// std::invalid_argument naming the record's field, its size and the expected one. Shared by the run's
+// check_spec (simulation/run_checks.hpp) and the controller step (controller_step.hpp).
+void check_controller(const ControllerSpec& controller, Eigen::Index n);
+
+// The law's own period [s]: AdaptiveSMCSpec.dt, SuperTwistingSpec.dt, SlotineLiSpec.dt, or the NNSMC's
+// model sensitivity's sqrt(2 scale) (its scale is dt^2 / 2); NaN for a law without one (PD, SMC, the
+// finite-difference NNSMC). `field` receives the record's field it was read from.
+double law_period(const ControllerLaw& law, const char** field);
+
 // The run's controller: the law that ControllerSpec names, built in place and visited (a closed set,
 // as Pinocchio's joint variant); the hot calls go through its Controller interface. Only
 // controllers.cpp sees the laws' classes (nnsmc/controllers/): it defines these members.

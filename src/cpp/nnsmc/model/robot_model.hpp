@@ -22,6 +22,12 @@ using Inertia = pinocchio::Inertia;
 // An immutable robot model: the Pinocchio model, and a copy of it without gravity for the
 // polarization identity of computed_torque.hpp. Shared read-only by every run and thread of a
 // batch; each run owns its pinocchio::Data.
+// The closed set of the rigid-body terms a model evaluates by, named as
+// generated_dynamics.RigidBodyTerms's members: Pinocchio's algorithms generated for the model (every
+// model carries its library), or its generic algorithms. Here, with the model, so that a run
+// (simulation/) and a controller step (controllers/) both name it.
+enum class RigidBodyTerms : int { PINOCCHIO = 0, GENERATED = 1 };
+
 class GeneratedLibrary;
 
 struct RobotModel {

@@ -11,21 +11,6 @@
 
 namespace nnsmc {
 
-// The controller's parts that the loop and a real-time step index without checks (also
-// realtime.cpp's ControllerStep).
-inline void check_controller(const ControllerSpec& controller, Eigen::Index n) {
-  if (const NNSMCSpec* nnsmc = std::get_if<NNSMCSpec>(&controller.law)) {
-    const NNSMCSpec& w = *nnsmc;
-    const AdaptationStep& step = w.adaptation.step;
-    const NormalizedStepSpec* normalized = std::get_if<NormalizedStepSpec>(&step);
-    const RowMatrix* blocks[] = {&w.weights, &w.adaptation.lower, &w.adaptation.upper,
-                                 normalized ? &normalized->max_step : &std::get<GradientStepSpec>(step).learning_rates};
-    for (const RowMatrix* block : blocks)
-      if (block->rows() != 5 || block->cols() != n)
-        throw std::invalid_argument("NNSMC weights, box and rates must have shape (5, nv)");
-  }
-}
-
 inline void check_spec(const RunSpec& spec) {
   const Eigen::Index n = spec.q0.size();
   if (!spec.controller.nominal || !spec.plant.robot)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "nnsmc/controllers/controller.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 #include "nnsmc/plant/actuators.hpp"
 #include "nnsmc/plant/hydraulics/hydraulic_plant.hpp"
@@ -17,7 +18,6 @@
 #include "nnsmc/plant/measurement.hpp"
 #include "nnsmc/plant/plant.hpp"
 #include "nnsmc/plant/rosenbrock.hpp"
-#include "nnsmc/realtime/controller_step.hpp"
 
 namespace nnsmc {
 
@@ -44,8 +44,8 @@ inline std::vector<long> reference_breaks(const ReferenceSpec& reference, double
 
 // The controller step of a sampled run: the run's law and reference, and guards that never fire
 // inside a run (no limits: the drive applies the plant's; no bounds; any gap), so the sampled loop
-// takes the real-time step's order from nnsmc/realtime/ and the run's own divergence check (record
-// below) stays the judge. A non-finite state only makes the step send a safe command that the loop
+// takes the real-time step's order from nnsmc/controllers/controller_step.hpp and the run's own
+// divergence check (record below) stays the judge. A non-finite state only makes the step send a safe command that the loop
 // does not use: it holds the law's torque, which the step computes on every state.
 inline ControllerStepSpec sampled_step_spec(const RunSpec& spec) {
   ControllerStepSpec step;
@@ -65,7 +65,7 @@ class Simulation {
  public:
   explicit Simulation(const RunSpec& spec, BatchProgress* progress = nullptr)
       : spec_(spec), progress_(progress), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
-        controller_(spec.controller), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
+        q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
         ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
         v_next_(n_), a0_(n_) {}
 
@@ -76,13 +76,16 @@ class Simulation {
     out.v.resize(rows, n_);
     out.tau.resize(rows, n_);
     out.tau_cmd.resize(rows, n_);
-    out.gains.resize(rows, controller_->gain_width());
+    // The law, built once for the mode that runs it: the sampled mode's inside its controller step.
+    if (std::holds_alternative<ContinuousDrive>(spec_.drive)) controller_ = std::make_unique<AnyController>(spec_.controller);
+    else step_ = std::make_unique<ControllerStep>(sampled_step_spec(spec_));
+    out.gains.resize(rows, step_ ? step_->gain_width() : (*controller_)->gain_width());
     if (spec_.measurement) {
       out.q_read.resize(rows, n_);
       out.v_read.resize(rows, n_);
     }
     std::visit([&](const auto& drive) { run_drive(out, rows, drive); }, spec_.drive);
-    out.final_state = step_ ? step_->state() : controller_.final_state();
+    out.final_state = step_ ? step_->state() : controller_->final_state();
     out.payload_mass = plant_.mass();
     return out;
   }
@@ -102,7 +105,7 @@ class Simulation {
     }
     if (out.gains.cols()) {
       if (step_) step_->log_gains(out.gains.row(row).data());
-      else controller_->log_gains(out.gains.row(row).data());
+      else (*controller_)->log_gains(out.gains.row(row).data());
     }
     out.rows = row + 1;
     if (within(q_, spec_.position_limit) && within(v_, spec_.velocity_limit) &&
@@ -159,7 +162,6 @@ class Simulation {
   // advances over the period.
   template <class Drive>
   void sampled(RunOutput& out, Drive& drive, int substeps) {
-    step_ = std::make_unique<ControllerStep>(sampled_step_spec(spec_));
     ControllerStep& step = *step_;
     const double dt = spec_.dt;
     static const MeasurementSpec exact;
@@ -201,7 +203,7 @@ class Simulation {
     size_t change = 0;
     auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
       sample_reference(spec_.reference, t, stage_ref_);
-      controller_->torque(t, q, v, stage_ref_, stage_tau_);
+      (*controller_)->torque(t, q, v, stage_ref_, stage_tau_);
       if (actuators.limited) clip_torque(actuators, stage_tau_, stage_tau_);
       plant_.accel(q, v, stage_tau_, a, held);
     };
@@ -211,7 +213,7 @@ class Simulation {
     // Where the integrator restarts: at the run's ends, where the payload changes, and at every
     // instant for a controller that adapts (its torque_jumps, unless frozen); DP45 with
     // restart = "at_jumps" steps across the other instants.
-    const bool controller_jumps = spec_.adapt && controller_->torque_jumps();
+    const bool controller_jumps = spec_.adapt && (*controller_)->torque_jumps();
     const std::vector<long>& payload_steps = spec_.plant.changes.steps;
     const std::vector<long> break_steps = reference_breaks(spec_.reference, dt, spec_.steps);
     size_t next_change = 0, next_break = 0;
@@ -231,7 +233,7 @@ class Simulation {
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
       change = plant_.load_payload_at_step(k, change);
-      controller_->torque(t, q_, v_, ref_, tau_cmd_);
+      (*controller_)->torque(t, q_, v_, ref_, tau_cmd_);
       if (actuators.limited) clip_torque(actuators, tau_cmd_, tau_); else tau_ = tau_cmd_;
       if (k % spec_.every == 0 && !record(out, k, q_, v_)) break;
       if (stop <= k) {  // the next instant where the integrator restarts
@@ -256,7 +258,7 @@ class Simulation {
       } else {
         integrator.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
       }
-      if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_cmd_);
+      if (spec_.adapt) (*controller_)->update(t, q_, v_, ref_, tau_cmd_);
       q_ = q_next_;
       v_ = v_next_;
       restart = stop == k + 1;
@@ -268,7 +270,7 @@ class Simulation {
   BatchProgress* progress_;
   int n_;
   Plant plant_;
-  AnyController controller_;              // the continuous mode's law
+  std::unique_ptr<AnyController> controller_;  // the continuous mode's law
   std::unique_ptr<ControllerStep> step_;  // the sampled mode's (its own copy of the law)
   Vector q_, v_, tau_, tau_cmd_;
   ReferenceSample ref_, stage_ref_;

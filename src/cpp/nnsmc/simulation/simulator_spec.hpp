@@ -36,10 +36,6 @@ NNSMC_FIELDS(HydraulicDrive, bench, substeps)
 
 using DriveSpec = std::variant<ContinuousDrive, SampledTorqueDrive, HydraulicDrive>;
 
-// The closed set of a run's rigid-body terms, named as run_record.RigidBodyTerms's members: Pinocchio's
-// algorithms generated for the model (every model carries its library), or its generic algorithms.
-enum class RigidBodyTerms : int { PINOCCHIO = 0, GENERATED = 1 };
-
 struct RunSpec {
   PlantSpec plant;
   ControllerSpec controller;

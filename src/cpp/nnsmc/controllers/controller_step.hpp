@@ -1,19 +1,21 @@
 // The real-time controller step: one control law with its own copy of the specification, its
 // reference, its limits and its input guards, stepped once per control period from a user's loop
 // (a ros2_control plugin, a vendor's 1 kHz callback, nnsmc-pin's loop runner). Twin of
-// nnsmc_pin/realtime/controller_step.py, which is its specification. The definitions are in
-// src/cpp/realtime.cpp.
+// nnsmc_pin/controllers/controller_step.py, which is its specification. A controller-level
+// concept, below the simulation (whose sampled loop steps its law through it): the definitions are
+// in src/cpp/controllers.cpp, the laws' unit.
 //
 // The order of one period is the simulator's sampled loop's (simulation/simulator.hpp): the clock
 // check, the reference at t, the guards on q, v and the reference, the law's torque, the guard on
 // the torque, the limits (the rate limit from the last command sent, then the torque limit), and in
-// adapt() the law's update with the law's own torque. After construction nothing allocates or
-// throws: step(), command() and adapt() are noexcept.
+// adapt() the law's update with the law's own torque. step(), command(), adapt(), resume() and
+// send_safe() are noexcept and allocate nothing (the vectors are sized in the constructor); the
+// constructor, state() and restore() allocate, and the constructor and restore() may throw.
 #pragma once
 
 #include <memory>
 
-#include "nnsmc/realtime/controller_step_spec.hpp"
+#include "nnsmc/controllers/controller_step_spec.hpp"
 
 namespace nnsmc {
 
@@ -43,6 +45,10 @@ class ControllerStep {
   void adapt() noexcept;
   // Clear a latched TIME_JUMP: the next step at t is taken as on time (one period after the last).
   void resume(double t) noexcept;
+  // Write the safe command into tau (size nv; a tau of another size is left alone) and make it the
+  // last command sent: for a loop that latched its own safe state. Public: a loop outside the step
+  // calls it.
+  void send_safe(Eigen::Ref<Vector> tau) noexcept;
 
   const Vector& law_torque() const { return tau_law_; }  // the law's torque before the limits (tau_cmd)
   const Vector& command_sent() const { return tau_sent_; }  // the last command written to tau
@@ -54,7 +60,8 @@ class ControllerStep {
   const ControllerStepSpec& spec() const { return spec_; }
 
   // The adapted state (monostate for a fixed-gain law), as RunOutput.final_state, and its warm
-  // start: restore() throws std::invalid_argument for another law's state or wrong sizes.
+  // start: restore() throws std::invalid_argument for another law's state, wrong sizes, or values
+  // the law cannot hold (outside its bounds), naming the value and the bound. Not real-time.
   ControllerState state() const;
   void restore(const ControllerState& state);
 
@@ -65,7 +72,6 @@ class ControllerStep {
  private:
   bool clock_ok(double t) noexcept;       // sets gap_ or the TIME_JUMP latch
   StepStatus guard() const noexcept;      // q_, v_ and ref_
-  void send_safe(Eigen::Ref<Vector> tau) noexcept;
 
   const ControllerStepSpec spec_;
   int n_;

@@ -1,15 +1,21 @@
 """The real-time controller step: one law stepped once per control period from a user's loop.
 
-The specification of the kernel's ``nnsmc/realtime/controller_step.hpp`` (the compiled twin,
-:class:`~nnsmc_pin.realtime.compiled_step.CompiledStep`), written to be read. One period, in the
-order of the simulator's sampled loop (:func:`~nnsmc_pin.simulation.python_engine.run_python`):
+The specification of the kernel's ``nnsmc/controllers/controller_step.hpp`` (the compiled twin,
+:class:`~nnsmc_pin.realtime.compiled_step.CompiledStep`), written to be read; a controller-level
+concept, below the simulation, whose sampled loop
+(:func:`~nnsmc_pin.simulation.python_engine.run_python`) steps its law through it, so that the
+order of one period is written here alone:
 
 1. the clock: the first step's ``t`` starts it; after it, ``t - t_good`` must be a whole number
-   ``m >= 1`` of periods (within ``1e-6`` of one), where ``t_good`` is the last good step's time.
-   ``m >= 2`` is :attr:`StepStatus.LATE`: ``m - 1`` missed periods are counted and one step is
-   taken (one update, with the law's own ``dt``: never two at once). Off the grid, not after
-   ``t_good``, or more than ``max_missed`` missed periods is :attr:`StepStatus.TIME_JUMP`, which
-   latches until :meth:`ControllerStep.resume`;
+   ``m >= 1`` of periods (within ``time_tolerance`` of a period, 0.25 by default), where
+   ``t_good`` is the last good step's time. ``t`` is the period grid's time ``k dt`` (a frame's
+   ``t``), not a jittery sensor stamp. ``m >= 2`` is :attr:`StepStatus.LATE`: ``m - 1`` missed
+   periods are counted and one step is taken (one update, with the law's own ``dt``: never two at
+   once). Off the grid, not after ``t_good``, or more than ``max_missed`` periods since it is
+   :attr:`StepStatus.TIME_JUMP`, which latches until :meth:`ControllerStep.resume`. Faulted
+   frames do not advance ``t_good``, so a burst of more than ``max_missed`` of them latches too:
+   the law has then gone as long without a good step as after that many missed periods, and its
+   state (the finite-difference history, the integral terms) is as stale;
 2. the reference at ``t``;
 3. the guards: ``q`` and ``v`` finite and within the guards' bounds, the reference finite;
 4. the law's torque, and its guard (finite);
@@ -34,19 +40,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.controllers.base import Controller
+from nnsmc_pin.controllers.step_guards import InputGuards
+from nnsmc_pin.controllers.step_state import controller_state, restore_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError
-from nnsmc_pin.plant.actuators import ActuatorLimits, ActuatorSpec
-from nnsmc_pin.realtime.guards import InputGuards
-from nnsmc_pin.realtime.state import controller_state, restore_controller
-from nnsmc_pin.simulation.generated_dynamics import RigidBodyTerms
-from nnsmc_pin.simulation.run_record import ControllerSpec
+from nnsmc_pin.plant.actuators import ActuatorLimits
 from nnsmc_pin.trajectory import ReferenceSample
 
 Vector = NDArray[np.float64]
-
-GRID_TOLERANCE = 1e-6
-"""How far from a whole number of periods a step's gap may be [periods] (the kernel's
-``kGridTolerance``)."""
 
 
 class SafeCommand(IntEnum):
@@ -100,26 +100,19 @@ _COUNTED = {
 }
 
 
-@dataclass(frozen=True)
-class ControllerStepSpec:
-    """The kernel record of a controller step (``controller_step_spec.hpp``), field by field.
+def step_limits(limits: ActuatorLimits | None, nv: int) -> ActuatorLimits:
+    """The torque and rate limits of a step of an ``nv``-joint law: ``limits``, or none.
 
-    Built by :func:`~nnsmc_pin.realtime.compiled_step.step_spec`, which checks it. ``limits`` are
-    applied in the step; the guards (None: finiteness only) bound ``q`` [rad] and ``|v|``
-    [rad/s]; ``dynamics`` the nominal model's rigid-body terms.
+    Raises:
+        ConfigurationError: Limits of another size than the law's model.
     """
-
-    controller: ControllerSpec
-    reference: Any
-    dt: float
-    limits: ActuatorSpec
-    position_min: Vector | None
-    position_max: Vector | None
-    velocity_limit: Vector | None
-    max_missed: int
-    adapt: bool
-    safe: SafeCommand
-    dynamics: RigidBodyTerms
+    limits = limits if limits is not None else ActuatorLimits.none(nv)
+    if limits.torque.shape != (nv,):
+        raise ConfigurationError(
+            f"The step's torque limits have shape {limits.torque.shape}, the controller's model has "
+            f"{nv} joints: give ActuatorLimits.of(controller.robot, ...)."
+        )
+    return limits
 
 
 class ControllerStep:
@@ -129,12 +122,15 @@ class ControllerStep:
         controller: The law; its nominal model (``controller.robot``) gives the safe command.
         reference: Callable ``t -> ReferenceSample`` (a scenario's reference).
         limits: Torque and rate limits applied in the step; none by default.
-        guards: Input guards and the missed-period bound; finiteness only by default.
+        guards: Input guards and the clock's bounds; finiteness only by default.
         adapt: Run the law's update in :meth:`adapt`.
         safe: The command a fault sends.
+        dt: The control period [s]; the law's own ``dt`` by default, and refused if it differs
+            from it (the law integrates with its own).
 
     Raises:
-        ConfigurationError: Limits or guards of another size than the controller's model.
+        ConfigurationError: Limits or guards of another size than the controller's model, or a
+            ``dt`` other than the law's.
     """
 
     def __init__(
@@ -145,22 +141,23 @@ class ControllerStep:
         guards: InputGuards | None = None,
         adapt: bool = True,
         safe: SafeCommand = SafeCommand.GRAVITY_HOLD,
+        dt: float | None = None,
     ):
         nv = controller.robot.nv
         self.controller = controller
         self.reference = reference
         self.dt = float(controller.dt)
-        self.limits = limits if limits is not None else ActuatorLimits.none(nv)
+        if dt is not None and not abs(float(dt) - self.dt) <= 1e-9 * self.dt:
+            raise ConfigurationError(
+                f"The step's period dt = {dt} s differs from the law's own dt = {self.dt} s: build "
+                "the law with the step's period."
+            )
+        self.limits = step_limits(limits, nv)
         self.guards = (guards if guards is not None else InputGuards()).checked(nv)
         self._bounds: tuple[Vector | None, ...] = tuple(
             None if x is None else np.asarray(x, dtype=float)
             for x in (self.guards.position_min, self.guards.position_max, self.guards.velocity_limit)
         )
-        if self.limits.torque.shape != (nv,):
-            raise ConfigurationError(
-                f"The step's torque limits have shape {self.limits.torque.shape}, the controller's "
-                f"model has {nv} joints: give ActuatorLimits.of(controller.robot, ...)."
-            )
         self.adapt_enabled = bool(adapt)
         self.safe = SafeCommand(safe)
         self.nv = nv
@@ -264,7 +261,8 @@ class ControllerStep:
         """Take an adapted state (a warm start), refused if of another law or of wrong shapes.
 
         Raises:
-            ConfigurationError: ``state`` is not this law's state record, or a field's shape differs.
+            ConfigurationError: ``state`` is not this law's state record, a field's shape differs,
+                or a value is outside the law's bounds (named with the bound).
         """
         restore_controller(self.controller, state)
 
@@ -279,7 +277,8 @@ class ControllerStep:
             return True
         gap = (t - self._t_good) / self.dt
         m = float(np.rint(gap))
-        if not abs(gap - m) <= GRID_TOLERANCE or not m >= 1.0 or m - 1.0 > self.guards.max_missed:
+        tolerance, most = self.guards.time_tolerance, self.guards.max_missed
+        if not abs(gap - m) <= tolerance or not m >= 1.0 or m - 1.0 > most:
             self._latched = True
             return False
         self._gap = int(m)

@@ -53,8 +53,8 @@ def restore_controller(controller: Controller, state: Any) -> None:
 
     Raises:
         ConfigurationError: ``state`` is not the law's state record (or not None for a law that
-            does not adapt), or one of its fields has another shape than the law's, or is not
-            finite.
+            does not adapt), or one of its fields has another shape than the law's, is not
+            finite, or is outside the law's bounds (:func:`check_within_bounds`).
     """
     record = state_record(controller)
     name = type(controller).__name__
@@ -68,6 +68,7 @@ def restore_controller(controller: Controller, state: Any) -> None:
             "state of the same law (ControllerStep.state() or a run's final state)."
         )
     check_restorable(controller_state(controller), state)
+    check_within_bounds(controller, state)
     controller.restore_state(state)  # type: ignore[attr-defined]
 
 
@@ -96,6 +97,53 @@ def check_restorable(current: Any, state: Any) -> None:
             raise ConfigurationError(
                 f"{record.__name__}.{field.name} is not finite: restore a state saved before a fault."
             )
+
+
+def check_within_bounds(controller: Controller, state: Any) -> None:
+    """Refuse a well-shaped ``state`` whose values ``controller`` cannot hold, as the kernel does.
+
+    The NNSMC's weights within the weight box with ``lambda2 > 0`` (``lambda_eqv = lambda1 /
+    lambda2``) and a mean square >= 0 (its square root divides the step); the finite-difference
+    estimate in ``[0, bound]``; the adaptive SMC's ``alpha`` in ``[min, max]``; each Slotine-Li
+    body's mass (every tenth parameter) >= ``min_mass``. The bounds are the law's kernel record's.
+
+    Raises:
+        ConfigurationError: The field, the entry, its value and the bound.
+    """
+    found: dict[str, Any] = {}
+    _collect(controller.kernel_spec(), found)  # type: ignore[attr-defined]
+    names = {f.name for f in dataclasses.fields(state)}
+    rules: list[tuple[str, Any, Any, bool, slice]] = []  # field, low, high, open at low, entries
+    every = slice(None)
+    if "weights" in names and "lower" in found:
+        rules.append(("weights", found["lower"], found["upper"], False, every))
+        rules.append(("weights", 0.0, np.inf, True, slice(1, 2)))  # lambda2 > 0
+        rules.append(("mean_square", 0.0, np.inf, False, every))
+    if "estimate" in names and "bound" in found:
+        rules.append(("estimate", 0.0, found["bound"], False, every))
+    if "switching_gain" in names and "min_switching_gain" in found:
+        alpha = (found["min_switching_gain"], found["max_switching_gain"])
+        rules.append(("switching_gain", *alpha, False, every))
+    if "parameters" in names and "min_mass" in found:
+        rules.append(("parameters", found["min_mass"], np.inf, False, slice(None, None, 10)))
+    for field, low, high, open_low, entries in rules:
+        whole = np.asarray(getattr(state, field), dtype=float)
+        value = whole[entries]
+        low, high = (
+            np.broadcast_to(np.asarray(b, dtype=float)[entries] if np.ndim(b) else b, value.shape)
+            for b in (low, high)
+        )
+        inside = (value > low if open_low else value >= low) & (value <= high)
+        if inside.all():
+            continue
+        at = tuple(np.argwhere(~inside)[0])
+        flat = np.arange(whole.size).reshape(whole.shape)[entries][at]  # the entry in the whole field
+        index = tuple(np.unravel_index(int(flat), whole.shape)) + (0,) * (2 - whole.ndim)  # (row, col)
+        raise ConfigurationError(
+            f"{type(state).__name__}.{field} is {float(value[at])} at {tuple(int(i) for i in index)}, "
+            f"outside the law's bounds {'(' if open_low else '['}{float(low[at])}, {float(high[at])}]: "
+            "restore a state of this law with these bounds."
+        )
 
 
 def _collect(record: Any, found: dict[str, Any]) -> None:

@@ -1,8 +1,10 @@
 """The input guards of a controller step: the bounds a measured state must keep to be used.
 
-A state outside them is a fault (:attr:`~nnsmc_pin.realtime.controller_step.StepStatus.OUT_OF_RANGE`)
+A state outside them is a fault (:attr:`~nnsmc_pin.controllers.controller_step.StepStatus.OUT_OF_RANGE`)
 that never reaches the adapted state; a non-finite one always is
-(:attr:`~nnsmc_pin.realtime.controller_step.StepStatus.NON_FINITE_STATE`), whatever the guards.
+(:attr:`~nnsmc_pin.controllers.controller_step.StepStatus.NON_FINITE_STATE`), whatever the guards.
+The clock's bounds are here too: the periods a step may skip and how far from the period grid its
+``t`` may be.
 """
 
 from __future__ import annotations
@@ -26,23 +28,36 @@ class InputGuards:
         position_min: Lowest admissible ``q`` [rad], a number or one per joint; None for none.
         position_max: Highest admissible ``q`` [rad]; None for none.
         velocity_limit: Largest admissible ``|v|`` [rad/s], > 0; None for none.
-        max_missed: More missed periods than this in one gap is a TIME_JUMP fault (libfranka
-            stops after about 20 lost packets).
+        max_missed: More periods than this since the last good step, missed or faulted alike, is a
+            TIME_JUMP fault (libfranka stops after about 20 lost packets).
+        time_tolerance: How far ``t - t_good`` may be from a whole number of periods, as a fraction
+            of a period in ``[0, 0.5)``. ``t`` is the period grid's time ``k dt`` (a frame's ``t``),
+            not a jittery sensor stamp: the tolerance absorbs rounding, not jitter.
     """
 
     position_min: ArrayLike | None = None
     position_max: ArrayLike | None = None
     velocity_limit: ArrayLike | None = None
     max_missed: int = 20
+    time_tolerance: float = 0.25
 
     def checked(self, nv: int) -> InputGuards:
         """These guards with one float per joint of an ``nv``-joint arm.
 
         Raises:
             ConfigurationError: A bound that is not numbers, of another size, NaN, a minimum not
-                below its maximum, a velocity limit <= 0, or ``max_missed`` not an integer >= 0.
+                below its maximum, a velocity limit <= 0, ``max_missed`` not an integer >= 0, or
+                ``time_tolerance`` outside ``[0, 0.5)``.
         """
         check_scalar(self.max_missed, "max_missed", integer=True, minimum=0)
+        tolerance = check_scalar(
+            self.time_tolerance,
+            "time_tolerance",
+            minimum=0.0,
+            below=0.5,
+            unit="periods",
+            hint="0.25 by default; from 0.5 on a step could be taken for the period beside it.",
+        )
         low = _bound(self.position_min, "position_min", "rad", nv)
         high = _bound(self.position_max, "position_max", "rad", nv)
         speed = _bound(self.velocity_limit, "velocity_limit", "rad/s", nv)
@@ -61,6 +76,7 @@ class InputGuards:
             position_max=high,
             velocity_limit=speed,
             max_missed=int(self.max_missed),
+            time_tolerance=float(tolerance),
         )
 
     @classmethod

@@ -1,11 +1,11 @@
 // The real-time controller step's records, with their field lists: declarations only, read by the
-// binding layer and by a user's loop. The implementation is nnsmc/realtime/controller_step.hpp;
-// the Python twin is nnsmc_pin/realtime/controller_step.py.
+// binding layer and by a user's loop. The implementation is nnsmc/controllers/controller_step.hpp;
+// the Python twin is nnsmc_pin/controllers/controller_step.py (the record ControllerStepSpec itself is
+// nnsmc_pin/realtime/compiled_step.py's, since its ControllerSpec is the simulation's record).
 #pragma once
 
 #include "nnsmc/controllers/registry.hpp"
 #include "nnsmc/plant/actuators_spec.hpp"
-#include "nnsmc/simulation/simulator_spec.hpp"
 #include "nnsmc/trajectory/trajectory_spec.hpp"
 
 namespace nnsmc {
@@ -21,13 +21,17 @@ struct ControllerStepSpec {
   ActuatorSpec limits;        // torque and rate limits applied in the step (plant/actuators.hpp apply_limits)
   // Input guards [rad, rad, rad/s], each empty or of size nv: empty checks finiteness only.
   Vector position_min, position_max, velocity_limit;
-  long max_missed = 20;  // more missed periods than this in one gap: a TIME_JUMP fault
+  // More periods than this since the last good step (missed or faulted ones alike): a TIME_JUMP fault.
+  long max_missed = 20;
+  // How far t - t_good may be from a whole number of periods, as a fraction of a period, in [0, 0.5).
+  // t is the period grid's time k dt (the loop's, e.g. a frame's t), not a jittery sensor stamp.
+  double time_tolerance = 0.25;
   bool adapt = true;     // run the law's update in adapt()
   SafeCommand safe = SafeCommand::GRAVITY_HOLD;
   RigidBodyTerms dynamics = RigidBodyTerms::PINOCCHIO;  // the nominal model's terms (checked against it)
 };
 NNSMC_FIELDS(ControllerStepSpec, controller, reference, dt, limits, position_min, position_max, velocity_limit,
-             max_missed, adapt, safe, dynamics)
+             max_missed, time_tolerance, adapt, safe, dynamics)
 
 // What one step did. OK and LATE sent the law's (limited) torque; the others are faults: the safe
 // command was sent and the adapted state was not touched.
@@ -37,8 +41,8 @@ enum class StepStatus : int {
   NON_FINITE_STATE = 2,      // q or v not finite
   OUT_OF_RANGE = 3,          // q outside [position_min, position_max] or |v| > velocity_limit
   NON_FINITE_REFERENCE = 4,  // the reference's sample at t not finite
-  TIME_JUMP = 5,             // t off the grid, not after the last good step, or too many missed periods;
-                             // latched until resume(t)
+  TIME_JUMP = 5,             // t off the grid, not after the last good step, or more than max_missed
+                             // periods since it (a burst of faulted frames too); latched until resume(t)
   NON_FINITE_TORQUE = 6,     // the law's torque not finite
 };
 inline bool faulted(StepStatus s) { return s >= StepStatus::NON_FINITE_STATE; }
