@@ -6,8 +6,10 @@ two modes differ in how the control law meets the plant:
 
 * ``"sampled"``: a digital controller. At each sample ``k`` the simulator reads the state
   (through the measurement model, if any), computes ``tau_k = torque(...)``, runs one adaptation
-  step ``update(...)`` (unless frozen), and holds ``tau_k`` (zero-order hold) while ``substeps``
-  RK4 steps of ``dt / substeps`` advance the plant. The plant's :meth:`~nnsmc_pin.plant.Plant.hold` and
+  step ``update(...)`` (unless frozen, or the state read or ``tau_k`` is not finite), both through
+  the controller step (:mod:`nnsmc_pin.controllers.controller_step`, the period's order), and
+  holds ``tau_k`` (zero-order hold) while ``substeps`` RK4 steps of ``dt / substeps`` advance
+  the plant. The plant's :meth:`~nnsmc_pin.plant.Plant.hold` and
   :meth:`~nnsmc_pin.plant.Plant.advance` make one loop serve both plants: the torque sources apply the
   actuator limits and hold the torque, the hydraulic bench holds the torque as its inner loops'
   command and integrates its pressures and spools as well.
@@ -51,12 +53,15 @@ adaptive integrator also raises it when its step would fall below ``min_step``.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from nnsmc_pin.controllers.controller_step import ControllerStep, SafeCommand
+from nnsmc_pin.controllers.step_guards import InputGuards
 from nnsmc_pin.exceptions import SimulationDivergedError
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
@@ -119,14 +124,27 @@ def run_python(
             load_payload(0)
             plant.start(q, v)
             substeps = plant.substeps_for(dt, substeps)
+            # The period's order is the controller step's (controllers/controller_step.py), with the
+            # kernel's sampled_step_spec: no limits (the plant applies its own), no bounds, any gap,
+            # so its guards only keep a non-finite state's update out, as the kernel's do; the run's
+            # divergence check stays the judge. The reference is this period's row of the table.
+            k = 0
+            step = ControllerStep(
+                controller,
+                lambda t: ReferenceSample(q_table[k], v_table[k], a_table[k]),
+                guards=InputGuards(max_missed=sys.maxsize),
+                adapt=adapt,
+                safe=SafeCommand.ZERO,
+                dt=dt,
+            )
             for k in range(steps):
                 t = k * dt
-                ref = ReferenceSample(q_table[k], v_table[k], a_table[k])
                 if sensor is None:
                     q_read, v_read = q, v
                 else:
                     q_read, v_read = sensor.measure(q)
-                tau_cmd = torque(t, q_read, v_read, ref)
+                step.command(t, q_read, v_read)
+                tau_cmd = step.law_torque
                 tau = plant.hold(tau_cmd, dt)
                 if k % every == 0:
                     row = k // every
@@ -134,8 +152,7 @@ def run_python(
                     log.record_signals(row, plant.signals())
                     if row % _CHECK_BLOCK == _CHECK_BLOCK - 1:
                         check(row)
-                if adapt:
-                    update(t, q_read, v_read, ref, tau_cmd)
+                step.adapt()  # the law's update of a non-faulted command, unless frozen
                 load_payload(k)
                 q, v = plant.advance(t, q, v, dt, substeps)
                 if progress is not None and k % report == 0:

@@ -50,6 +50,9 @@ class AdaptiveSMC final : public Controller {
   AdaptiveSMCState final_state() const { return {alpha_}; }
   void restore(const AdaptiveSMCState& state) {
     check_restored("AdaptiveSMCState.switching_gain", state.switching_gain, alpha_.size(), 1);
+    for (Eigen::Index i = 0; i < alpha_.size(); ++i)
+      check_restored_within("AdaptiveSMCState.switching_gain", i, 0, state.switching_gain[i],
+                            spec_.min_switching_gain[i], spec_.max_switching_gain[i]);
     alpha_ = state.switching_gain;
   }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -37,6 +38,19 @@ class Controller {
 
 // A restored state's block (restore() of an adapting law): refused unless of shape (rows, cols)
 // and finite, with std::invalid_argument naming the record's field.
+// A restored state's entry outside the law's bounds (restore() of an adapting law): x(row, col) must
+// be within [low, high] (open at a bound given as `open`: > low rather than >=); std::invalid_argument
+// naming the field, the entry, its value and the bound.
+inline void check_restored_within(const char* field, Eigen::Index row, Eigen::Index col, double x, double low,
+                                  double high, bool open_low = false) {
+  const bool below = open_low ? !(x > low) : !(x >= low);
+  if (!below && x <= high) return;
+  auto text = [](double value) { return std::to_string(value); };
+  throw std::invalid_argument(std::string(field) + " is " + text(x) + " at (" + std::to_string(row) + ", " +
+                              std::to_string(col) + "), outside the law's bounds " + (open_low ? "(" : "[") +
+                              text(low) + ", " + text(high) + "]: restore a state of this law with these bounds");
+}
+
 template <class Block>
 void check_restored(const char* field, const Block& x, Eigen::Index rows, Eigen::Index cols) {
   if (x.rows() != rows || x.cols() != cols)

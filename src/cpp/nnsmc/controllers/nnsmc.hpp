@@ -63,6 +63,15 @@ class NNSMC final : public Controller {
     check_restored("NNSMCState.weights", state.weights, 5, n_);
     check_restored("NNSMCState.mean_square", state.mean_square, 5, n_);
     sensitivity_.check(state);
+    const AdaptationSpec& box = spec_.adaptation;
+    for (Eigen::Index r = 0; r < 5; ++r)
+      for (Eigen::Index i = 0; i < n_; ++i) {
+        // Within the weight box, lambda2 > 0 (lambda_eqv = lambda1 / lambda2), a mean square >= 0.
+        check_restored_within("NNSMCState.weights", r, i, state.weights(r, i), box.lower(r, i), box.upper(r, i));
+        if (r == 1) check_restored_within("NNSMCState.weights", r, i, state.weights(r, i), 0.0, box.upper(r, i), true);
+        check_restored_within("NNSMCState.mean_square", r, i, state.mean_square(r, i), 0.0,
+                              std::numeric_limits<double>::infinity());
+      }
     W_ = state.weights;
     adaptation_.restore(state.mean_square);
     sensitivity_.restore(state);

@@ -84,6 +84,9 @@ class Sensitivity {
     check_restored("NNSMCState.q_previous", state.q_previous, n, 1);
     check_restored("NNSMCState.tau_previous", state.tau_previous, n, 1);
     check_restored("NNSMCState.tau_before", state.tau_before, n, 1);
+    if (fd_)
+      for (Eigen::Index i = 0; i < n; ++i)
+        check_restored_within("NNSMCState.estimate", i, 0, state.estimate[i], 0.0, fd_->bound);
     if (state.observed < 0 || state.observed > 2)
       throw std::invalid_argument("NNSMCState.observed is " + std::to_string(state.observed) +
                                   ", expected 0, 1 or 2 (samples seen)");

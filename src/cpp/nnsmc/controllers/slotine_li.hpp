@@ -76,6 +76,9 @@ class SlotineLi final : public Controller {
   SlotineLiState final_state() const { return {theta_}; }
   void restore(const SlotineLiState& state) {
     check_restored("SlotineLiState.parameters", state.parameters, theta_.size(), 1);
+    for (Eigen::Index b = 0; b < theta_.size() / 10; ++b)  // each body's mass >= min_mass
+      check_restored_within("SlotineLiState.parameters", 10 * b, 0, state.parameters[10 * b], spec_.min_mass,
+                            std::numeric_limits<double>::infinity());
     theta_ = state.parameters;
   }
 
