@@ -1,8 +1,9 @@
-"""The real-time controller step: the compiled step against its Python twin, faults, limits, state.
+"""The real-time controller step: the compiled step against its Python twin, faults, limits, a plant.
 
-Every registered law, on paper-exp's nominal model and reference (sampled, dt = 1 ms). The
-states the steps are fed are the reference's plus a tracking error (no plant) unless a test drives
-the plant; faults are injected by hand at fixed periods.
+Every registered law, on paper-exp's nominal model and reference (sampled, dt = 1 ms; the parts in
+``tests/realtime_step_parts.py``); faults are injected by hand at fixed periods. The clock's
+boundaries and the refused records are ``tests/test_realtime_step_checks.py``'s, the adapted
+state's round trips and refused restores ``tests/test_realtime_step_state.py``'s.
 """
 
 from __future__ import annotations
@@ -11,72 +12,28 @@ import dataclasses
 
 import numpy as np
 import pytest
+from realtime_step_parts import (
+    ADAPTING,
+    ATOL,
+    DT,
+    NAMES,
+    assert_states_equal,
+    measured,
+    pair,
+    states_equal,
+)
 
-from nnsmc_pin.controllers.registry import CONTROLLERS
-from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.actuators import ActuatorLimits
-from nnsmc_pin.realtime import (
-    CompiledStep,
-    ControllerStep,
-    InputGuards,
-    SafeCommand,
-    StepStatus,
-    controller_state,
-    scenario_step,
-    step_spec,
-)
+from nnsmc_pin.realtime import CompiledStep, SafeCommand, StepStatus, scenario_step, step_spec
 from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.simulator import simulate
-
-NAMES = list(CONTROLLERS)
-ADAPTING = [
-    name for name in NAMES if controller_state(scenario_step("paper-exp", name).controller) is not None
-]
-DT = 1e-3
-ATOL = 1e-9  # the engines' agreement (tests/test_native.py), scaled by the torque
-GUARDS = InputGuards(position_min=-3.0, position_max=3.0, velocity_limit=20.0, max_missed=5)
 
 
 @pytest.fixture(scope="module")
 def scenario():
     return load_scenario("paper-exp")
-
-
-def pair(scenario, name, limits=None, guards=GUARDS, **options):
-    """The compiled step and its Python twin, each over its own controller built alike."""
-    compiled_parts, python_parts = scenario_step(scenario, name), scenario_step(scenario, name)
-    spec = step_spec(
-        compiled_parts.controller,
-        compiled_parts.reference,
-        limits,
-        guards,
-        dynamics="pinocchio",
-        **options,
-    )
-    twin = ControllerStep(python_parts.controller, python_parts.reference, limits, guards, **options)
-    return CompiledStep(spec), twin
-
-
-def measured(reference, t):
-    """A state near the reference at t: a tracking error of a few mrad, and its rate."""
-    ref = reference(t)
-    return ref.q + 0.02 * np.sin(3.0 * t + np.arange(3.0)), ref.v + 0.05 * np.cos(
-        2.0 * t + np.arange(3.0)
-    )
-
-
-def assert_states_equal(one, other, label, exact=True):
-    assert type(one) is type(other), f"{label}: {type(one).__name__} vs {type(other).__name__}"
-    if one is None:
-        return
-    for field in dataclasses.fields(one):
-        a, b = np.asarray(getattr(one, field.name)), np.asarray(getattr(other, field.name))
-        if exact:
-            np.testing.assert_array_equal(a, b, err_msg=f"{label}: {field.name}")
-        else:
-            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=f"{label}: {field.name}")
 
 
 def faulty_schedule(reference, steps=300):
@@ -194,6 +151,10 @@ def test_one_nan_frame_leaves_the_adapted_state_finite_and_unchanged(scenario, n
     if gains is not None:
         np.testing.assert_array_equal(step.gains(), gains, err_msg=f"{name}: logged gains")
     assert step.step(61 * DT, *measured(scenario.reference, 61 * DT), out) == StepStatus.LATE, name
+    # The test means something only if a good step does change the state at these states: the
+    # late step's update must have moved it (a gain change that froze the law would show here).
+    if name in ADAPTING:
+        assert not states_equal(step.state(), before), f"{name} ({engine}): a good step adapts"
 
 
 @pytest.mark.parametrize("engine", ["compiled", "python"])
@@ -220,20 +181,33 @@ def test_the_safe_command_is_the_clipped_nominal_gravity_unslowed(scenario, engi
 
 @pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_the_rate_and_torque_limits_act_on_the_command_not_on_the_update(scenario, engine):
+    """nnsmc_fd's update reads the torque (its finite-difference history): it must be the law's."""
     limits = ActuatorLimits(np.array([3.0, 3.0, 3.0]), np.array([500.0, 500.0, 500.0]))
-    compiled, twin = pair(scenario, "pdg", limits)
-    step = compiled if engine == "compiled" else twin
-    out, previous = np.zeros(3), np.zeros(3)
-    rate_acted = torque_acted = False
+    compiled, twin = pair(scenario, "nnsmc_fd", limits)
+    received = []
+    update = twin.controller.update
+    twin.controller.update = lambda *args: (received.append(np.array(args[4])), update(*args))  # type: ignore[method-assign]
+    out, previous, twin_out = np.zeros(3), np.zeros(3), np.zeros(3)
+    rate_acted = torque_acted = differs = False
     for k in range(40):
-        step.step(k * DT, *measured(scenario.reference, k * DT), out)
+        state = measured(scenario.reference, k * DT)
+        step = compiled if engine == "compiled" else twin
+        step.step(k * DT, *state, out)
+        if engine == "compiled":
+            twin.step(k * DT, *state, twin_out)
         law = np.array(step.law_torque)
         np.testing.assert_array_equal(out, limits.apply(law, previous, DT), err_msg=f"period {k}")
         assert (np.abs(out - previous) <= 500.0 * DT + 1e-12).all() and (np.abs(out) <= 3.0).all()
+        np.testing.assert_array_equal(
+            received[-1], twin.law_torque, err_msg=f"period {k}: update receives the law's torque"
+        )
+        differs |= not np.array_equal(received[-1], out)
         rate_acted |= bool((np.abs(law - previous) > 500.0 * DT).any())
         torque_acted |= bool((np.abs(law) > 3.0).any())
         previous = out.copy()
-    assert rate_acted and torque_acted, "both limits must have acted for the test to mean anything"
+    assert rate_acted and torque_acted and differs, "both limits must have acted, and the update seen"
+    if engine == "compiled":  # the kernel's update was given what the twin's was: the law's torque
+        assert_states_equal(compiled.state(), twin.state(), "the compiled update's", exact=False)
 
 
 @pytest.mark.parametrize("name", ADAPTING)
@@ -254,70 +228,13 @@ def test_a_late_step_takes_one_update_with_the_laws_dt(scenario, name):
     assert_states_equal(compiled.state(), twin.state(), f"{name}: after the late step", exact=False)
 
 
-@pytest.mark.parametrize("engine", ["compiled", "python"])
-def test_a_time_jump_latches_until_resume(scenario, engine):
-    compiled, twin = pair(scenario, "asmc")
-    step = compiled if engine == "compiled" else twin
-    out = np.zeros(3)
-    for k in range(10):
-        step.step(k * DT, *measured(scenario.reference, k * DT), out)
-    held = step.state()
-    assert step.step(9.5 * DT, *measured(scenario.reference, 9.5 * DT), out) == StepStatus.TIME_JUMP
-    for k in range(10, 15):  # on the grid again, but latched
-        assert step.step(k * DT, *measured(scenario.reference, k * DT), out) == StepStatus.TIME_JUMP
-        assert step.latched
-    assert_states_equal(step.state(), held, f"{engine}: no update while latched")
-    step.resume(15 * DT)
-    assert not step.latched
-    assert step.step(15 * DT, *measured(scenario.reference, 15 * DT), out) == StepStatus.OK
-    assert step.counters.time_jump == 6 and step.counters.steps == 17, step.counters
-
-
-@pytest.mark.parametrize("name", ADAPTING)
-def test_state_round_trip_and_warm_start_from_a_simulated_run(scenario, name):
-    periods = 150
-    run_parts, continued_parts = scenario_step(scenario, name), scenario_step(scenario, name)
-    shorter = simulate(
-        scenario, run_parts.controller, duration=periods * DT, engine="native", dynamics="pinocchio"
-    )
-    longer = simulate(
-        scenario,
-        continued_parts.controller,
-        duration=(periods + 1) * DT,
-        engine="native",
-        dynamics="pinocchio",
-    )
-    assert shorter.tau_cmd.shape[0] == periods
-    fresh = scenario_step(scenario, name)
-    step = CompiledStep(step_spec(fresh.controller, fresh.reference, dynamics="pinocchio"))
-    final = controller_state(run_parts.controller)
-    step.restore(final)
-    assert_states_equal(step.state(), final, f"{name}: restore then state")
-    out = np.zeros(3)
-    assert step.step(periods * DT, longer.q[periods], longer.v[periods], out) == StepStatus.OK
-    np.testing.assert_array_equal(
-        step.law_torque, longer.tau_cmd[periods], err_msg=f"{name}: warm start vs the run continued"
-    )
-    again = CompiledStep(step_spec(run_parts.controller, run_parts.reference, dynamics="pinocchio"))
-    assert_states_equal(again.state(), final, f"{name}: a record of the controller after the run")
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_a_step_against_the_plant_in_a_python_loop_equals_the_native_sampled_run(scenario, name):
-    steps = 300
+def drive_plant(scenario, name, steps, start):
+    """The compiled step of ``name`` against the true plant in a Python loop from (q0, v0)."""
     parts = scenario_step(scenario, name)
-    reference_run = simulate(
-        scenario,
-        scenario_step(scenario, name).controller,
-        mode="sampled",
-        duration=steps * DT,
-        engine="native",
-        dynamics="pinocchio",
-    )
     plant = build_plant(scenario, load_robot(scenario.robot))
     step = CompiledStep(step_spec(parts.controller, parts.reference, dynamics="pinocchio"))
     plant.load_payload(0.0)
-    q, v = reference_run.q[0].copy(), reference_run.v[0].copy()
+    q, v = start[0].copy(), start[1].copy()
     plant.start(q, v)
     substeps = plant.substeps_for(DT, scenario.substeps)
     tau_cmd, qs = np.zeros((steps, 3)), np.zeros((steps, 3))
@@ -330,31 +247,34 @@ def test_a_step_against_the_plant_in_a_python_loop_equals_the_native_sampled_run
         plant.hold(tau_cmd[k], DT)
         step.adapt()
         q, v = plant.advance(t, q, v, DT, substeps)
-    np.testing.assert_array_equal(
-        tau_cmd, reference_run.tau_cmd, err_msg=f"{name}: tau_cmd, bit for bit"
-    )
-    np.testing.assert_array_equal(qs, reference_run.q, err_msg=f"{name}: q, bit for bit")
+    return tau_cmd, qs
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_restore_refuses_another_laws_state_or_wrong_sizes(scenario, name):
-    compiled, twin = pair(scenario, name)
-    own = compiled.state()
-    other_name = "asmc" if name != "asmc" else "super_twisting"
-    other = scenario_step(scenario, other_name)
-    foreign = controller_state(other.controller)
-    for step in (compiled, twin):
-        with pytest.raises(ConfigurationError, match="restore"):
-            step.restore(foreign)
-        if own is not None:
-            first = dataclasses.fields(own)[0].name
-            wrong = dataclasses.replace(own, **{first: np.zeros(7)})
-            with pytest.raises(ConfigurationError, match=first):
-                step.restore(wrong)
-            nan = dataclasses.replace(own, **{first: np.full_like(getattr(own, first), np.nan)})
-            with pytest.raises(ConfigurationError, match="not finite"):
-                step.restore(nan)
-            assert_states_equal(step.state(), own, f"{name}: a refused restore changes nothing")
+def test_a_step_against_the_plant_in_a_python_loop_equals_the_python_engines_run(scenario, name):
+    """Against the Python engine (the specification, another implementation) within the engines'
+    tolerance, and against the native sampled run (the same ControllerStep) bit for bit."""
+    steps = 300
+    runs = {
+        engine: simulate(
+            scenario,
+            scenario_step(scenario, name).controller,
+            mode="sampled",
+            duration=steps * DT,
+            engine=engine,
+            dynamics="pinocchio",
+        )
+        for engine in ("python", "native")
+    }
+    tau_cmd, qs = drive_plant(scenario, name, steps, (runs["python"].q[0], runs["python"].v[0]))
+    python = runs["python"]
+    scale = max(1.0, float(np.abs(python.tau_cmd).max()))
+    np.testing.assert_allclose(
+        tau_cmd, python.tau_cmd, rtol=0.0, atol=ATOL * scale, err_msg=f"{name}: tau_cmd vs python"
+    )
+    np.testing.assert_allclose(qs, python.q, rtol=0.0, atol=ATOL, err_msg=f"{name}: q vs python")
+    np.testing.assert_array_equal(tau_cmd, runs["native"].tau_cmd, err_msg=f"{name}: tau_cmd vs native")
+    np.testing.assert_array_equal(qs, runs["native"].q, err_msg=f"{name}: q vs native")
 
 
 def test_a_non_finite_reference_is_a_fault_in_both_engines(scenario):
@@ -374,30 +294,3 @@ def test_a_non_finite_reference_is_a_fault_in_both_engines(scenario):
         assert step.step(0.0, q, v, out) == StepStatus.NON_FINITE_REFERENCE
         np.testing.assert_array_equal(out, 0.0, err_msg="no good step yet: zero")
         assert step.counters.non_finite_reference == 1
-
-
-@pytest.mark.parametrize(
-    "guards, match",
-    [
-        (InputGuards(position_min=[0.0, 0.0]), "position_min"),
-        (InputGuards(position_min=1.0, position_max=0.0), "position_min"),
-        (InputGuards(velocity_limit=-1.0), "velocity_limit"),
-        (InputGuards(position_max=np.nan), "position_max"),
-        (InputGuards(max_missed=-1), "max_missed"),
-    ],
-)
-def test_bad_guards_are_refused_by_name(scenario, guards, match):
-    parts = scenario_step(scenario, "pd")
-    with pytest.raises(ConfigurationError, match=match):
-        step_spec(parts.controller, parts.reference, guards=guards, dynamics="pinocchio")
-    with pytest.raises(ConfigurationError, match=match):
-        ControllerStep(parts.controller, parts.reference, guards=guards)
-
-
-def test_the_kernel_refuses_a_record_the_python_side_did_not_check(scenario):
-    parts = scenario_step(scenario, "pd")
-    spec = step_spec(parts.controller, parts.reference, dynamics="pinocchio")
-    with pytest.raises(ConfigurationError, match="dt"):
-        CompiledStep(dataclasses.replace(spec, dt=-1e-3))
-    with pytest.raises(ConfigurationError, match="max_missed"):
-        CompiledStep(dataclasses.replace(spec, max_missed=-2))
