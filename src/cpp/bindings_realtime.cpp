@@ -1,4 +1,4 @@
-// The binding of the real-time controller step (nnsmc/realtime/controller_step.hpp): the compiled
+// The binding of the real-time controller step (nnsmc/controllers/controller_step.hpp): the compiled
 // class that nnsmc_pin.realtime.CompiledStep drives; then the plant link's ends, its codec (for the
 // tests of nnsmc_pin.realtime.frames) and the plant server (bind_plant_link). Its records (ControllerStepSpec, StepCounters)
 // and enums are bound with the others' in bindings.cpp. Every call that steps releases the GIL; the
@@ -14,7 +14,7 @@
 #include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/variant.h>
 
-#include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 #include "nnsmc/realtime/plant_link.hpp"
 #include "nnsmc/realtime/plant_server.hpp"
 #include "nnsmc/realtime/loop_runner.hpp"
@@ -28,15 +28,19 @@ namespace {
 using In = Eigen::Ref<const Vector>;
 using Out = Eigen::Ref<Vector>;
 
-// Sizes are checked with the GIL held (a ValueError naming the array); the step itself then cannot
-// fail.
+// Sizes are checked with the GIL held: a ConfigurationError (nnsmc_pin.exceptions) naming the array,
+// its size and the expected one; the step itself then cannot fail.
 void check_sizes(const ControllerStep& step, const In& q, const In& v, const Out& tau) {
   const Eigen::Index n = step.nv();
   for (const auto& [name, size] : {std::pair<const char*, Eigen::Index>{"q", q.size()}, {"v", v.size()},
                                    {"out", tau.size()}})
-    if (size != n)
-      throw std::invalid_argument(std::string(name) + " has " + std::to_string(size) + " entries, expected " +
-                                  std::to_string(n) + " (one per joint)");
+    if (size != n) {
+      const std::string message = std::string(name) + " has " + std::to_string(size) + " entries, expected " +
+                                  std::to_string(n) + " (one per joint): give float64 arrays of the model's nv";
+      nb::object error = nb::module_::import_("nnsmc_pin.exceptions").attr("ConfigurationError");
+      PyErr_SetString(error.ptr(), message.c_str());
+      throw nb::python_error();
+    }
 }
 
 }  // namespace
@@ -50,17 +54,17 @@ void bind_realtime_step(nb::module_& m) {
           [](ControllerStep& s, double t, In q, In v, Out out) {
             check_sizes(s, q, v, out);
             nb::gil_scoped_release release;
-            return s.step(t, q, v, out);
+            return static_cast<int>(s.step(t, q, v, out));
           },
           "t"_a, "q"_a, "v"_a, "out"_a.noconvert(),
           "One period at t [s] for the measured q, v: writes the command [N m] into out (float64, "
-          "contiguous, nv) and returns the StepStatus.")
+          "contiguous, nv) and returns the StepStatus value (an int).")
       .def(
           "command",
           [](ControllerStep& s, double t, In q, In v, Out out) {
             check_sizes(s, q, v, out);
             nb::gil_scoped_release release;
-            return s.command(t, q, v, out);
+            return static_cast<int>(s.command(t, q, v, out));
           },
           "t"_a, "q"_a, "v"_a, "out"_a.noconvert(), "The first half of step(): the command, no update.")
       .def("adapt", &ControllerStep::adapt, nb::call_guard<nb::gil_scoped_release>(),
@@ -71,7 +75,7 @@ void bind_realtime_step(nb::module_& m) {
       .def_prop_ro("command_sent", [](const ControllerStep& s) { return Vector(s.command_sent()); },
                    "The last command written [N m] (a copy).")
       .def_prop_ro("reference_q", [](const ControllerStep& s) { return Vector(s.reference().q); })
-      .def_prop_ro("status", &ControllerStep::status)
+      .def_prop_ro("status", [](const ControllerStep& s) { return static_cast<int>(s.status()); })
       .def_prop_ro("latched", &ControllerStep::latched)
       .def_prop_ro("counters", [](const ControllerStep& s) { return s.counters(); })
       .def("reset_counters", &ControllerStep::reset_counters)
@@ -86,7 +90,8 @@ void bind_realtime_step(nb::module_& m) {
            "The adapted gains as one row of the simulator's log.")
       .def("state", &ControllerStep::state, "The adapted state (None for a law that does not adapt).")
       .def("restore", &ControllerStep::restore, "state"_a,
-           "Take an adapted state (a warm start); ValueError for another law's state or wrong sizes.");
+           "Take an adapted state (a warm start); ValueError for another law's state, wrong sizes or values outside "
+           "the law's bounds.");
 }
 
 namespace {

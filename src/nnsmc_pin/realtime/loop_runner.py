@@ -206,7 +206,7 @@ def run_loop(
     if isinstance(link, str):
         link = controller_link(link)
     try:
-        runner = _core.LoopRunner(to_kernel(spec, _core), step._native, link.end)
+        runner = _core.LoopRunner(to_kernel(spec, _core), step.native, link.end)
     except ValueError as e:
         raise ConfigurationError(f"The loop runner refused its specification: {e}.") from e
     control = _core.LoopControl()

@@ -13,7 +13,7 @@
 #include <atomic>
 #include <memory>
 
-#include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 #include "nnsmc/realtime/latency.hpp"
 #include "nnsmc/realtime/loop_log.hpp"
 #include "nnsmc/realtime/loop_runner_spec.hpp"

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "nnsmc/realtime/controller_step_spec.hpp"
+#include "nnsmc/controllers/controller_step_spec.hpp"
 #include "nnsmc/realtime/latency_spec.hpp"
 #include "nnsmc/realtime/loop_log_spec.hpp"
 #include "nnsmc/realtime/plant_link_spec.hpp"

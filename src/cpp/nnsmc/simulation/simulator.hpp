@@ -3,11 +3,14 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <type_traits>
 #include <variant>
 #include <vector>
 
 #include "nnsmc/controllers/controller.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 #include "nnsmc/plant/actuators.hpp"
 #include "nnsmc/plant/hydraulics/hydraulic_plant.hpp"
@@ -150,19 +153,41 @@ inline RunOutput sized_output(const RunSpec& spec, long rows, int gain_width) {
   return out;
 }
 
+// The controller step of a sampled run: the run's law and reference, and guards that never fire
+// inside a run (no limits: the drive applies the plant's; no bounds; any gap), so the sampled loop
+// takes the real-time step's order from nnsmc/controllers/controller_step.hpp and the run's own
+// divergence check (record below) stays the judge. A non-finite state only makes the step send a safe command that the loop
+// does not use: it holds the law's torque, which the step computes on every state.
+inline ControllerStepSpec sampled_step_spec(const RunSpec& spec) {
+  ControllerStepSpec step;
+  step.controller = spec.controller;
+  step.reference = spec.reference;
+  step.dt = spec.dt;
+  step.limits.torque = Vector::Constant(spec.q0.size(), std::numeric_limits<double>::infinity());
+  step.limits.limited = false;
+  step.max_missed = std::numeric_limits<long>::max();
+  step.adapt = spec.adapt;
+  step.safe = SafeCommand::ZERO;
+  step.dynamics = spec.dynamics;
+  return step;
+}
+
 class Simulation {
  public:
   explicit Simulation(const RunSpec& spec, BatchProgress* progress = nullptr)
       : spec_(spec), progress_(progress), n_(static_cast<int>(spec.q0.size())), plant_(spec.plant),
-        controller_(spec.controller), q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
+        q_(spec.q0), v_(spec.v0), tau_(Vector::Zero(n_)), tau_cmd_(n_),
         ref_(n_), stage_ref_(n_), stage_tau_(n_), q_read_(n_), v_read_(n_), q_next_(n_),
         v_next_(n_), a0_(n_) {}
 
   RunOutput run() {
     const long rows = (spec_.steps + spec_.every - 1) / spec_.every;
-    RunOutput out = sized_output(spec_, rows, controller_->gain_width());
+    // The law, built once for the mode that runs it: the sampled mode's inside its controller step.
+    if (std::holds_alternative<ContinuousDrive>(spec_.drive)) controller_ = std::make_unique<AnyController>(spec_.controller);
+    else step_ = std::make_unique<ControllerStep>(sampled_step_spec(spec_));
+    RunOutput out = sized_output(spec_, rows, step_ ? step_->gain_width() : (*controller_)->gain_width());
     std::visit([&](const auto& drive) { run_drive(out, rows, drive); }, spec_.drive);
-    out.final_state = controller_.final_state();
+    out.final_state = step_ ? step_->state() : controller_->final_state();
     out.payload_mass = plant_.mass();
     return out;
   }
@@ -180,7 +205,10 @@ class Simulation {
       out.q_read.row(row) = q_read.transpose();
       out.v_read.row(row) = v_read.transpose();
     }
-    if (out.gains.cols()) controller_->log_gains(out.gains.row(row).data());
+    if (out.gains.cols()) {
+      if (step_) step_->log_gains(out.gains.row(row).data());
+      else (*controller_)->log_gains(out.gains.row(row).data());
+    }
     out.rows = row + 1;
     if (within(q_, spec_.position_limit) && within(v_, spec_.velocity_limit) &&
         within(tau_cmd_, spec_.torque_limit))
@@ -230,25 +258,27 @@ class Simulation {
     return false;
   }
 
-  // Zero-order hold: torque and one adaptation step per sample; the plant (torque sources or the
-  // hydraulic bench) holds the command and advances over the period, in SampledPlant's order.
+  // Zero-order hold: torque and one adaptation step per sample, by the controller step's command()
+  // and adapt(); the plant (torque sources or the hydraulic bench) holds the law's command and
+  // advances over the period, in SampledPlant's order.
   template <class Drive>
   void sampled(RunOutput& out, Drive& drive, int substeps) {
+    ControllerStep& step = *step_;
     const double dt = spec_.dt;
     SampledPlant<Drive> plant(spec_, plant_, drive, substeps, q_, v_);
     plant.start();
     for (long k = 0; k < spec_.steps; ++k) {
       if (!proceed(out, k)) return;
       const double t = static_cast<double>(k) * dt;
-      reference_at(k);
       plant.measure(k);
-      controller_->torque(t, plant.q_read(), plant.v_read(), ref_, tau_cmd_);
+      step.command(t, plant.q_read(), plant.v_read(), stage_tau_);  // reference, torque; its command: unused scratch
+      tau_cmd_ = step.law_torque();
       tau_ = plant.hold(tau_cmd_);
       if (k % spec_.every == 0) {
-        if (out.gains.cols()) controller_->log_gains(out.gains.row(k / spec_.every).data());
+        if (out.gains.cols()) step.log_gains(out.gains.row(k / spec_.every).data());
         if (!plant.record(out, k, tau_cmd_)) return;
       }
-      if (spec_.adapt) controller_->update(t, plant.q_read(), plant.v_read(), ref_, tau_cmd_);
+      step.adapt();  // the law's update unless the run is frozen (spec.adapt)
       if (!plant.advance(out, k)) return;
     }
   }
@@ -262,7 +292,7 @@ class Simulation {
     size_t change = 0;
     auto closed_loop = [&](double t, const Vector& q, const Vector& v, Vector& a, const Vector* held) {
       sample_reference(spec_.reference, t, stage_ref_);
-      controller_->torque(t, q, v, stage_ref_, stage_tau_);
+      (*controller_)->torque(t, q, v, stage_ref_, stage_tau_);
       if (actuators.limited) clip_torque(actuators, stage_tau_, stage_tau_);
       plant_.accel(q, v, stage_tau_, a, held);
     };
@@ -272,7 +302,7 @@ class Simulation {
     // Where the integrator restarts: at the run's ends, where the payload changes, and at every
     // instant for a controller that adapts (its torque_jumps, unless frozen); DP45 with
     // restart = "at_jumps" steps across the other instants.
-    const bool controller_jumps = spec_.adapt && controller_->torque_jumps();
+    const bool controller_jumps = spec_.adapt && (*controller_)->torque_jumps();
     const std::vector<long>& payload_steps = spec_.plant.changes.steps;
     const std::vector<long> break_steps = reference_breaks(spec_.reference, dt, spec_.steps);
     size_t next_change = 0, next_break = 0;
@@ -292,7 +322,7 @@ class Simulation {
       const double t = static_cast<double>(k) * dt;
       reference_at(k);
       change = plant_.load_payload_at_step(k, change);
-      controller_->torque(t, q_, v_, ref_, tau_cmd_);
+      (*controller_)->torque(t, q_, v_, ref_, tau_cmd_);
       if (actuators.limited) clip_torque(actuators, tau_cmd_, tau_); else tau_ = tau_cmd_;
       if (k % spec_.every == 0 && !record(out, k, q_, v_)) break;
       if (stop <= k) {  // the next instant where the integrator restarts
@@ -317,7 +347,7 @@ class Simulation {
       } else {
         integrator.advance(explicit_loop, t, t_end, q_next_, v_next_, a0_);
       }
-      if (spec_.adapt) controller_->update(t, q_, v_, ref_, tau_cmd_);
+      if (spec_.adapt) (*controller_)->update(t, q_, v_, ref_, tau_cmd_);
       q_ = q_next_;
       v_ = v_next_;
       restart = stop == k + 1;
@@ -329,7 +359,8 @@ class Simulation {
   BatchProgress* progress_;
   int n_;
   Plant plant_;
-  AnyController controller_;
+  std::unique_ptr<AnyController> controller_;  // the continuous mode's law
+  std::unique_ptr<ControllerStep> step_;  // the sampled mode's (its own copy of the law)
   Vector q_, v_, tau_, tau_cmd_;
   ReferenceSample ref_, stage_ref_;
   Vector stage_tau_, q_read_, v_read_, q_next_, v_next_, a0_;
