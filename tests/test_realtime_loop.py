@@ -124,7 +124,8 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     assert np.all(np.isfinite(safe.tau)), f"{name}: the safe torque is finite"
     for k in range(bad + 1, bad + 8):  # the loop sends SAFE for safe_periods, then STOP
         driver.send(k)
-        driver.answer(1.0)
+        if driver.answer(1.0).flags & CommandFlag.STOP:
+            break
     thread.join(10.0)
     report = box["report"]
     assert report.end is LoopEnd.SAFE_FAULT and report.first_safe_period == report.fault_period == bad

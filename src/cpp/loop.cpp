@@ -286,18 +286,26 @@ LoopRunner::LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd
 
 LoopRunner::~LoopRunner() = default;
 
-bool LoopRunner::wait_frame(std::int64_t deadline_ns) {
+bool LoopRunner::wait_frame(std::int64_t deadline_ns, std::uint64_t want) {
+  bool older = false;  // a frame newer than the last one taken, but older than `want`
   for (;;) {
     const std::int64_t remaining = std::max<std::int64_t>(deadline_ns - now_ns(), 0);
     const LinkRead read = link_.read_sensor(scratch_, remaining);
-    if (read == LinkRead::TIMEOUT) return false;
+    if (read == LinkRead::TIMEOUT) {
+      on_time_ = false;
+      return older;  // the window closed: an older frame is taken late, else none came
+    }
     if (read == LinkRead::REFUSED) continue;  // counted by the link
     if (have_frame_ && scratch_.sequence <= last_sequence_) continue;  // a stale or repeated frame
-    frame_ = scratch_;
+    if (!older || scratch_.sequence > frame_.sequence) frame_ = scratch_;
     arrival_ns_ = now_ns();
     while (link_.read_sensor(scratch_, 0) == LinkRead::FRAME)  // the newest wins; the skipped are a gap
       if (scratch_.sequence > frame_.sequence) frame_ = scratch_;
-    return true;
+    if (frame_.sequence >= want || !have_frame_) {
+      on_time_ = true;
+      return true;
+    }
+    older = true;  // the previous period's frame, come late: wait on for this period's
   }
 }
 
@@ -360,6 +368,7 @@ void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) 
       if (report_.fault_period < 0 && gap > spec_.max_sequence_gap) report_.fault_period = k;
       if (gap > spec_.max_sequence_gap) latch(LoopEnd::SAFE_SEQUENCE_GAP, k);
     }
+    if (!on_time_) ++report_.late_frames;  // the previous period's frame, taken at the window's close
     have_frame_ = true;
     last_sequence_ = frame_.sequence;
     ++report_.frames;
@@ -420,38 +429,42 @@ LoopReport LoopRunner::run(LoopControl* control) {
   report_ = LoopReport{};
   report_.realtime = session.grants();
   const std::int64_t period_ns = to_ns(spec_.period);
-  fresh_ = wait_frame(now_ns() + to_ns(spec_.first_frame_timeout));
+  fresh_ = wait_frame(now_ns() + to_ns(spec_.first_frame_timeout), 0);
   if (!fresh_) {
     report_.end = static_cast<int>(LoopEnd::NO_FIRST_FRAME);
   } else {
-    // The first frame is period 0; the loop then wakes a quarter period before each frame is due.
-    std::int64_t deadline = arrival_ns_ + period_ns - period_ns / 4;
+    // The first frame is period 0. In real time the loop then wakes a quarter period before each
+    // frame is due and waits for it until half a period after; the frame's arrival moves the time it
+    // is due by a quarter of its error (at most an eighth of a period a period), so the loop stays in
+    // phase with a plant that keeps its own clock.
+    std::int64_t due = arrival_ns_ + period_ns;
     for (long k = 0;; ++k) {
-      if (k > 0 || !fresh_) {
-        if (spec_.lockstep) {
-          fresh_ = wait_frame(now_ns() + to_ns(spec_.frame_timeout));
-          period(k, 0, 0);
-        } else {
-          sleep_until(deadline);
-          const std::int64_t wake = now_ns();
-          wake_.add(wake - deadline);
-          fresh_ = wait_frame(deadline + period_ns / 2);
-          period(k, wake, deadline);
-        }
-      } else {
+      if (k == 0) {
+        period(0, 0, 0);
+      } else if (spec_.lockstep) {
+        fresh_ = wait_frame(now_ns() + to_ns(spec_.frame_timeout), last_sequence_ + 1);
         period(k, 0, 0);
+      } else {
+        const std::int64_t wake_at = due - period_ns / 4;
+        sleep_until(wake_at);
+        const std::int64_t wake = now_ns();
+        wake_.add(wake - wake_at);
+        fresh_ = wait_frame(due + period_ns / 2, last_sequence_ + 1);
+        const bool in_window = fresh_ && on_time_ && arrival_ns_ > wake + 2000;
+        period(k, wake, wake_at);
+        std::int64_t error = 0;
+        if (in_window) error = arrival_ns_ - due;
+        else if (fresh_ && on_time_) error = -period_ns / 4;  // it was there before the loop woke
+        due += period_ns + std::clamp<std::int64_t>(error / 4, -period_ns / 8, period_ns / 8);
+        const std::int64_t now = now_ns();
+        if (now > wake_at + period_ns) {
+          ++report_.deadline_misses;  // the period's work ended after the next wake-up
+          while (due - period_ns / 4 < now) due += period_ns;  // the missed wake-ups are skipped, not chased
+        }
       }
       report_.periods = k + 1;
       if (control != nullptr) control->periods.store(k + 1, std::memory_order_relaxed);
       if (done_) break;
-      if (!spec_.lockstep && k > 0) {
-        deadline += period_ns;
-        const std::int64_t now = now_ns();
-        if (now > deadline) {
-          ++report_.deadline_misses;
-          while (deadline < now) deadline += period_ns;  // the missed deadlines are skipped, not chased
-        }
-      }
       const bool stop = control != nullptr && control->stop.load(std::memory_order_relaxed);
       if (stop || (spec_.periods > 0 && k + 1 >= spec_.periods)) {
         report_.end = static_cast<int>(stop ? LoopEnd::STOPPED : LoopEnd::PERIODS);

@@ -55,7 +55,9 @@ class LoopRunner {
   LoopReport run(LoopControl* control = nullptr);
 
  private:
-  bool wait_frame(std::int64_t deadline_ns);   // the newest frame into frame_, by deadline
+  // The newest frame into frame_ by deadline_ns: as soon as its sequence reaches `want` (on_time_),
+  // else at the deadline the newest older one that came (not on time), else false.
+  bool wait_frame(std::int64_t deadline_ns, std::uint64_t want);
   void period(long k, std::int64_t wake_ns, std::int64_t deadline_ns);
   void send(std::uint8_t flags, std::int32_t status);
   // The period's log row: filled after the command is sent, published after the update (with its
@@ -75,7 +77,7 @@ class LoopRunner {
   Vector q_, v_, tau_;
   LoopReport report_;
   std::uint64_t last_sequence_ = 0;
-  bool have_frame_ = false, fresh_ = false, safe_ = false, done_ = false;
+  bool have_frame_ = false, fresh_ = false, on_time_ = false, safe_ = false, done_ = false;
   long consecutive_missed_ = 0, consecutive_faults_ = 0, safe_sent_ = 0;
   std::int64_t arrival_ns_ = 0;
   double* row_ = nullptr;
