@@ -7,21 +7,28 @@ written here that speaks the frame format (``nnsmc_pin.realtime.frames``) to inj
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
+import sys
 import threading
+import time
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from nnsmc_pin.controllers.registry import CONTROLLERS
+from nnsmc_pin.exceptions import LinkError
 from nnsmc_pin.realtime import CompiledStep, StepStatus, scenario_step
 from nnsmc_pin.realtime.compiled_step import step_spec
 from nnsmc_pin.realtime.frames import CommandFlag, SensorFrame
-from nnsmc_pin.realtime.loop_log import read_loop_log
+from nnsmc_pin.realtime.loop_log import read_loop_log, read_loop_rows
 from nnsmc_pin.realtime.loop_runner import LoopEnd, LoopSpec, run_loop
 from nnsmc_pin.realtime.plant_link import InProcessLink, controller_link, plant_link
 from nnsmc_pin.realtime.plant_server import ServeMode, plant_run, serve_plant
 from nnsmc_pin.scenario import load_scenario
+from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import simulate
 
 NAMES = list(CONTROLLERS)
@@ -164,3 +171,110 @@ def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
     assert report.late_frames == 20 + 2
     log = read_loop_log(tmp_path / "m.log")
     assert len(log.t) == report.periods
+
+
+def _cli(*args: str) -> subprocess.Popen:
+    """``nnsmc-pin ARGS`` in its own process."""
+    return subprocess.Popen([sys.executable, "-m", "nnsmc_pin.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def _gone(process: subprocess.Popen) -> bool:
+    process.wait(10.0)
+    try:
+        os.kill(process.pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_path):
+    address = "shm:nnsmc-test-kill-plant"
+    plant = _cli("serve-plant", "--scenario", "paper-exp", "--link", address, "--duration", "30",
+                 "--watchdog", "100000", "--out", str(tmp_path / "plant.npz"))
+    scenario = _scenario("paper-exp")
+    step, _ = _step(scenario, "pd")
+    spec = LoopSpec(period=scenario.dt, missed_frames=50, safe_periods=5, first_frame_timeout=60.0,
+                    log=str(tmp_path / "loop.log"), **QUIET)
+    box: dict = {}
+    deadline = time.monotonic() + 60.0
+    while True:  # the server's segment appears once it has loaded its scenario
+        try:
+            link = controller_link(address)
+            break
+        except LinkError:
+            assert time.monotonic() < deadline, "the plant server did not start"
+            time.sleep(0.1)
+    thread = threading.Thread(target=lambda: box.update(report=run_loop(step, link, spec)), daemon=True)
+    thread.start()
+    time.sleep(1.5)
+    plant.send_signal(signal.SIGKILL)
+    thread.join(20.0)
+    report = box["report"]
+    assert _gone(plant) and plant.returncode == -signal.SIGKILL
+    assert report.end is LoopEnd.SAFE_MISSED_FRAMES, report.lines()
+    assert report.first_safe_period == report.fault_period + spec.missed_frames - 1, "safe when detected"
+    assert report.periods == report.first_safe_period + spec.safe_periods
+    index = read_loop_rows(tmp_path / "loop.log").column("index")
+    np.testing.assert_array_equal(index, np.arange(report.periods), err_msg="every period's row, once, in order")
+    assert report.frames > 500, report.lines()
+    plant_link(address)  # the dead server's segment is taken over
+
+
+def test_a_controller_killed_with_kill_9_leaves_the_plant_safe_and_its_log_readable(tmp_path):
+    address = "shm:nnsmc-test-kill-controller"
+    scenario = _scenario("paper-exp")
+    served = plant_run(scenario, duration=4.0)
+    plant = plant_link(address)
+    box: dict = {}
+    server = threading.Thread(
+        target=lambda: box.update(out=serve_plant(served, plant, ServeMode.REAL_TIME, watchdog_periods=200)),
+        daemon=True,
+    )
+    server.start()
+    out = tmp_path / "loop.npz"
+    controller = _cli("run-loop", "--scenario", "paper-exp", "--controller", "nnsmc", "--link", address,
+                      "--priority", "0", "--no-lock-memory", "--dynamics", "pinocchio", "--out", str(out))
+    log = tmp_path / "loop.npz.log"
+    deadline = time.monotonic() + 60.0
+    while not (log.is_file() and log.stat().st_size > 64 + 8 * 500 * 100):  # some 500 rows written
+        assert time.monotonic() < deadline and controller.poll() is None, "the loop did not run"
+        time.sleep(0.05)
+    controller.send_signal(signal.SIGKILL)
+    assert _gone(controller) and controller.returncode == -signal.SIGKILL
+    server.join(30.0)
+    result = box["out"]
+    rows = read_loop_log(log)
+    answered = int(rows.signals["sequence"][-1])
+    assert result.watchdog_trips == 1 and answered < result.safe_since <= answered + 200 + 2, (
+        f"the plant went safe at {result.safe_since}, the last command answered {answered}"
+    )
+    assert result.safe_periods == result.periods - result.safe_since
+    index = read_loop_rows(log).column("index")
+    np.testing.assert_array_equal(index, np.arange(len(index)), err_msg="the killed loop's rows, whole and in order")
+    assert len(index) > 400
+
+
+def test_sigterm_ends_both_processes_cleanly_with_one_line(tmp_path):
+    address = "shm:nnsmc-test-sigterm"
+    plant = _cli("serve-plant", "--scenario", "paper-exp", "--link", address, "--duration", "30", "--lockstep",
+                 "--out", str(tmp_path / "plant.npz"))
+    deadline = time.monotonic() + 60.0
+    while not os.path.exists(f"/dev/shm/{address[4:]}"):
+        assert time.monotonic() < deadline and plant.poll() is None, "the plant server did not start"
+        time.sleep(0.1)
+    out = tmp_path / "loop.npz"
+    controller = _cli("run-loop", "--controller", "pd", "--link", address, "--lockstep", "--priority", "0",
+                      "--no-lock-memory", "--dynamics", "pinocchio", "--out", str(out))
+    log = tmp_path / "loop.npz.log"
+    while not (log.is_file() and log.stat().st_size > 64 + 8 * 200 * 30):
+        assert time.monotonic() < deadline and controller.poll() is None, "the loop did not run"
+        time.sleep(0.05)
+    controller.send_signal(signal.SIGTERM)
+    said, _ = controller.communicate(timeout=20.0)
+    lines = [line for line in said.splitlines() if "stopped by" in line]
+    assert controller.returncode == 0 and len(lines) == 1 and "SIGTERM" in lines[0], said
+    plant_said, _ = plant.communicate(timeout=20.0)
+    assert plant.returncode == 0 and "stopped" in plant_said.lower(), plant_said
+    assert SimulationResult.load_npz(out).mode == "realtime"
+    assert SimulationResult.load_npz(tmp_path / "plant.npz").q.shape[0] > 100
