@@ -90,7 +90,7 @@ def main() -> None:
         f"p99.9 {bare[2]:.3f}, max {bare[3]:.1f}"
     )
     header = f"{'terms':9} {'law':14} {'p50':>7} {'p99':>7} {'p99.9':>7} {'max':>7}"
-    print(f"{header}   net p50  net p99 [us]")
+    print(f"{header}   net p50  net p99 [us] (net: less the overhead's p50)")
     for dynamics in ("generated", "pinocchio"):
         for name in CONTROLLERS:
             parts = scenario_step("paper-exp", name)
