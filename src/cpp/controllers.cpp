@@ -154,10 +154,11 @@ void check_controller(const ControllerSpec& controller, Eigen::Index n) {
           check_shape("AdaptationSpec", "upper", law.adaptation.upper, 5, n);
           if (const auto* normalized = std::get_if<NormalizedStepSpec>(&law.adaptation.step)) {
             check_shape("NormalizedStepSpec", "max_step", normalized->max_step, 5, n);
-            if (normalized->mean_square.size()) check_shape("NormalizedStepSpec", "mean_square", normalized->mean_square, 5, n);
+            if (normalized->mean_square.size())
+              check_shape("NormalizedStepSpec", "mean_square", normalized->mean_square, 5, n);
           } else {
-            check_shape("GradientStepSpec", "learning_rates", std::get<GradientStepSpec>(law.adaptation.step).learning_rates,
-                        5, n);
+            const GradientStepSpec& gradient = std::get<GradientStepSpec>(law.adaptation.step);
+            check_shape("GradientStepSpec", "learning_rates", gradient.learning_rates, 5, n);
           }
           if (const auto* fd = std::get_if<FiniteDifferenceSensitivitySpec>(&law.sensitivity))
             for (const auto& [field, x] : {std::pair<const char*, const Vector*>{"estimate", &fd->estimate},
@@ -169,21 +170,21 @@ void check_controller(const ControllerSpec& controller, Eigen::Index n) {
       controller.law);
 }
 
-double law_period(const ControllerLaw& law, const char** field) {
+double law_period(const ControllerLaw& law, std::string& field) {
   return std::visit(
       [&](const auto& spec) -> double {
         using Spec = std::decay_t<decltype(spec)>;
         if constexpr (std::is_same_v<Spec, AdaptiveSMCSpec> || std::is_same_v<Spec, SuperTwistingSpec> ||
                       std::is_same_v<Spec, SlotineLiSpec>) {
-          *field = Fields<Spec>::name;
+          field = std::string(Fields<Spec>::name) + ".dt";
           return spec.dt;
         } else if constexpr (std::is_same_v<Spec, NNSMCSpec>) {
           if (const auto* model = std::get_if<ModelSensitivitySpec>(&spec.sensitivity)) {
-            *field = "ModelSensitivitySpec";
+            field = "ModelSensitivitySpec.scale";
             return std::sqrt(2.0 * model->scale);
           }
         }
-        *field = "";
+        field.clear();
         return std::numeric_limits<double>::quiet_NaN();
       },
       law);

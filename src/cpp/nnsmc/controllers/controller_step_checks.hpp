@@ -31,7 +31,8 @@ inline std::string field(const char* name) { return std::string("ControllerStepS
 // A guard vector: empty, or one finite-or-infinite number per joint.
 inline void check_guard(const Vector& x, Eigen::Index n, const char* name) {
   if (x.size() != 0 && x.size() != n)
-    throw std::invalid_argument(field(name) + " has " + std::to_string(x.size()) + " entries, expected 0 (no bound) or " +
+    throw std::invalid_argument(field(name) + " has " + std::to_string(x.size()) +
+                                " entries, expected 0 (no bound) or " +
                                 std::to_string(n) + " (one per joint)");
   for (Eigen::Index i = 0; i < x.size(); ++i)
     if (std::isnan(x[i]))
@@ -51,9 +52,9 @@ inline const ControllerStepSpec& checked(const ControllerStepSpec& spec) {
   check_controller(spec.controller, n);
   if (!(spec.dt > 0.0) || !std::isfinite(spec.dt))
     throw std::invalid_argument(field("dt") + " is " + number(spec.dt) + ", expected a finite period > 0 [s]");
-  const char* own = "";
-  const double period = law_period(spec.controller.law, &own);
-  if (std::isfinite(period) || *own) {
+  std::string own;
+  const double period = law_period(spec.controller.law, own);
+  if (!own.empty()) {
     if (!(std::abs(period - spec.dt) <= 1e-9 * spec.dt))
       throw std::invalid_argument(field("dt") + " is " + number(spec.dt) + " s, but the law's own period (" + own +
                                   ") is " + number(period) + " s: build the law with the step's period");

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <variant>
 
 #include "nnsmc/controllers/adaptive_smc_spec.hpp"
@@ -49,8 +50,8 @@ void check_controller(const ControllerSpec& controller, Eigen::Index n);
 
 // The law's own period [s]: AdaptiveSMCSpec.dt, SuperTwistingSpec.dt, SlotineLiSpec.dt, or the NNSMC's
 // model sensitivity's sqrt(2 scale) (its scale is dt^2 / 2); NaN for a law without one (PD, SMC, the
-// finite-difference NNSMC). `field` receives the record's field it was read from.
-double law_period(const ControllerLaw& law, const char** field);
+// finite-difference NNSMC). `field` receives the record's field it was read from (empty for none).
+double law_period(const ControllerLaw& law, std::string& field);
 
 // The run's controller: the law that ControllerSpec names, built in place and visited (a closed set,
 // as Pinocchio's joint variant); the hot calls go through its Controller interface. Only

@@ -45,8 +45,9 @@ inline std::vector<long> reference_breaks(const ReferenceSpec& reference, double
 // The controller step of a sampled run: the run's law and reference, and guards that never fire
 // inside a run (no limits: the drive applies the plant's; no bounds; any gap), so the sampled loop
 // takes the real-time step's order from nnsmc/controllers/controller_step.hpp and the run's own
-// divergence check (record below) stays the judge. A non-finite state only makes the step send a safe command that the loop
-// does not use: it holds the law's torque, which the step computes on every state.
+// divergence check (record below) stays the judge. A non-finite state only makes the step send a
+// safe command that the loop does not use (it holds the law's torque, which the step computes on
+// every state) and skip the update, as the Python engine's loop does through its ControllerStep.
 inline ControllerStepSpec sampled_step_spec(const RunSpec& spec) {
   ControllerStepSpec step;
   step.controller = spec.controller;
@@ -77,8 +78,10 @@ class Simulation {
     out.tau.resize(rows, n_);
     out.tau_cmd.resize(rows, n_);
     // The law, built once for the mode that runs it: the sampled mode's inside its controller step.
-    if (std::holds_alternative<ContinuousDrive>(spec_.drive)) controller_ = std::make_unique<AnyController>(spec_.controller);
-    else step_ = std::make_unique<ControllerStep>(sampled_step_spec(spec_));
+    if (std::holds_alternative<ContinuousDrive>(spec_.drive))
+      controller_ = std::make_unique<AnyController>(spec_.controller);
+    else
+      step_ = std::make_unique<ControllerStep>(sampled_step_spec(spec_));
     out.gains.resize(rows, step_ ? step_->gain_width() : (*controller_)->gain_width());
     if (spec_.measurement) {
       out.q_read.resize(rows, n_);
