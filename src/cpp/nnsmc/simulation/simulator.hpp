@@ -156,8 +156,9 @@ inline RunOutput sized_output(const RunSpec& spec, long rows, int gain_width) {
 // The controller step of a sampled run: the run's law and reference, and guards that never fire
 // inside a run (no limits: the drive applies the plant's; no bounds; any gap), so the sampled loop
 // takes the real-time step's order from nnsmc/controllers/controller_step.hpp and the run's own
-// divergence check (record below) stays the judge. A non-finite state only makes the step send a safe command that the loop
-// does not use: it holds the law's torque, which the step computes on every state.
+// divergence check (record below) stays the judge. A non-finite state only makes the step send a
+// safe command that the loop does not use (it holds the law's torque, which the step computes on
+// every state) and skip the update, as the Python engine's loop does through its ControllerStep.
 inline ControllerStepSpec sampled_step_spec(const RunSpec& spec) {
   ControllerStepSpec step;
   step.controller = spec.controller;
