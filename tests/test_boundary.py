@@ -33,6 +33,7 @@ from nnsmc_pin.plant.hydraulics import HydraulicPlant
 from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
+from nnsmc_pin.realtime import plant_run, server_spec
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.simulator import choose_engine, execute
 from nnsmc_pin.studies.experiment import controller_run
@@ -96,12 +97,22 @@ def test_every_part_and_field_has_its_twin_in_the_kernel():
     seen.add(record.__name__)
     stats = tuple(f.name for f in dataclasses.fields(IntegrationStats))
     assert stats == tuple(core.IntegrationStats.fields)
+    # the plant server's record, around a run's
+    walk(server_spec(plant_run(load_scenario("paper-bench"), 0.01)), "plant server", seen)
     # and every struct the kernel binds for a part has a record on the Python side
     kernel_parts = {
         name
         for name in dir(core)
         if hasattr(getattr(core, name), "fields")
-        and name not in ("RunOutput", "StepFailure", "IntegrationStats", "HydraulicLog")
+        and name
+        not in (
+            "RunOutput",
+            "StepFailure",
+            "IntegrationStats",
+            "HydraulicLog",
+            "PlantServerOutput",
+            "LinkCounters",
+        )
     }
     assert kernel_parts <= seen, f"kernel structs no record fills: {sorted(kernel_parts - seen)}"
 

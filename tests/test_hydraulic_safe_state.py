@@ -26,7 +26,9 @@ def bench(mode="torque", sampled_loop=False):
     loop = dataclasses.replace(scenario.hydraulics.inner_loop, mode=mode)
     if sampled_loop:
         loop = dataclasses.replace(loop, rate=5000.0, integral_time=0.01, pressure_noise=1e4)
-    return dataclasses.replace(scenario, hydraulics=dataclasses.replace(scenario.hydraulics, inner_loop=loop))
+    return dataclasses.replace(
+        scenario, hydraulics=dataclasses.replace(scenario.hydraulics, inner_loop=loop)
+    )
 
 
 def hold_torque(scenario):
@@ -88,7 +90,11 @@ def test_the_safe_command_is_the_same_in_both_engines(mode, sampled_loop):
         kernel = log.signals["spool"] if name == "spool" else getattr(log, name)
         scale = max(1.0, float(np.max(np.abs(twin[name]))))
         np.testing.assert_allclose(
-            kernel, twin[name], rtol=0.0, atol=1e-9 * scale, err_msg=f"{mode}: {name}, kernel against Python"
+            kernel,
+            twin[name],
+            rtol=0.0,
+            atol=1e-9 * scale,
+            err_msg=f"{mode}: {name}, kernel against Python",
         )
     spool = log.signals["spool"]
     assert np.max(np.abs(spool[99])) > 1e-4  # the valves were working before
@@ -138,7 +144,9 @@ def test_held_safe_the_oil_holds_the_arm_and_the_balances_close():
     assert np.all(leaked <= plant.arrays.leakage * dp * (last - first) * dt * (1 + 1e-9))
     # not vacuous: under a zero-torque command the torque loop empties the chambers' difference and
     # the same arm leaves the bound on every joint (measured: 27x, 6x and 650x it)
-    falling = actuator_positions(plant, serve_bench(scenario, 2.0, safe_from=10**9, command=np.zeros(3)).result.q)
+    falling = actuator_positions(
+        plant, serve_bench(scenario, 2.0, safe_from=10**9, command=np.zeros(3)).result.q
+    )
     moved = np.abs(falling[last] - falling[first])
     assert np.all(moved > bound), (moved, bound)
     oil = oil_balance(s)

@@ -80,7 +80,9 @@ def test_random_frames_encode_to_the_kernels_bytes_and_back(rng):
     for _ in range(200):
         s = random_sensor(rng)
         data = encode_sensor(s)
-        kernel = _core.encode_sensor_frame(len(s.q), int(s.flags), s.sequence, s.t, s.q, s.v, s.p_a, s.p_b)
+        kernel = _core.encode_sensor_frame(
+            len(s.q), int(s.flags), s.sequence, s.t, s.q, s.v, s.p_a, s.p_b
+        )
         assert data == kernel and len(data) == 536
         back = decode_sensor(data)
         for name in ("q", "v", "p_a", "p_b"):
@@ -205,7 +207,9 @@ def test_udp_bytes_that_are_not_a_frame_are_refused_and_counted(rng):
     plant, controller = plant_link(address), controller_link(address)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as raw:
         raw.sendto(b"not a frame", ("127.0.0.1", int(plant_port)))
-        raw.sendto(_corrupt(encode_command(random_command(rng, 3)), 6, 0), ("127.0.0.1", int(plant_port)))
+        raw.sendto(
+            _corrupt(encode_command(random_command(rng, 3)), 6, 0), ("127.0.0.1", int(plant_port))
+        )
     time.sleep(0.01)
     assert plant.read_command(0.5) is None
     assert plant.counters.refused == 2 and plant.counters.received == 0

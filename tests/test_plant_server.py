@@ -23,8 +23,6 @@ from test_plant_link import free_udp_ports, shm_name
 
 from nnsmc_pin import _core
 from nnsmc_pin.boundary import to_kernel
-from nnsmc_pin.plant.hydraulics.balances import energy_balance, oil_balance
-from nnsmc_pin.plant.hydraulics.parts import kinematics
 from nnsmc_pin.realtime import (
     CommandFlag,
     CommandFrame,
@@ -103,7 +101,9 @@ def control(link, step=None, *, command=None, until=None, safe_from=None, stop_a
 def served(plant, spec, mode=ServeMode.LOCKSTEP, **options):
     """serve_plant in a thread; join() gives its PlantServerResult."""
     box = {}
-    thread = threading.Thread(target=lambda: box.setdefault("r", serve_plant(spec, plant, mode, **options)))
+    thread = threading.Thread(
+        target=lambda: box.setdefault("r", serve_plant(spec, plant, mode, **options))
+    )
     thread.start()
 
     def join():
@@ -160,9 +160,24 @@ def test_a_plant_server_process_serves_the_simulated_run(tmp_path):
     scenario, address, out = load_scenario("paper-bench"), shm_name(), tmp_path / "plant.npz"
     reference = execute(controller_run(scenario, "nnsmc", duration=0.3), "native")
     server = subprocess.Popen(
-        [sys.executable, "-m", "nnsmc_pin.cli", "serve-plant", "--scenario", "paper-bench", "--link",
-         address, "--lockstep", "--duration", "0.3", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [
+            sys.executable,
+            "-m",
+            "nnsmc_pin.cli",
+            "serve-plant",
+            "--scenario",
+            "paper-bench",
+            "--link",
+            address,
+            "--lockstep",
+            "--duration",
+            "0.3",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
         link = None
@@ -187,9 +202,21 @@ def test_a_plant_server_process_serves_the_simulated_run(tmp_path):
 def test_sigterm_ends_serve_plant_with_one_line_and_its_log(tmp_path):
     address, out = free_udp_ports(), tmp_path / "plant.npz"
     server = subprocess.Popen(
-        [sys.executable, "-m", "nnsmc_pin.cli", "serve-plant", "--scenario", "paper-exp", "--link",
-         address, "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [
+            sys.executable,
+            "-m",
+            "nnsmc_pin.cli",
+            "serve-plant",
+            "--scenario",
+            "paper-exp",
+            "--link",
+            address,
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     assert server.stdout.readline().startswith("Serving the plant of paper-exp")
     frame = controller_link(address).read_sensor(60.0)  # the plant serves: it sent frame 0
@@ -197,8 +224,45 @@ def test_sigterm_ends_serve_plant_with_one_line_and_its_log(tmp_path):
     server.send_signal(signal.SIGTERM)
     stdout, stderr = server.communicate(timeout=60)
     assert server.returncode == 130
-    assert stderr.count("\n") == 1 and stderr.startswith("nnsmc-pin: interrupted: served 0 of 20000"), stderr
+    assert stderr.count("\n") == 1 and stderr.startswith("nnsmc-pin: interrupted: served 0 of 20000"), (
+        stderr
+    )
     assert SimulationResult.load_npz(out).t.size == 0  # what was served, here nothing
+
+
+def test_a_plant_server_killed_with_9_leaves_no_process_and_its_name_is_reused(tmp_path):
+    address = shm_name()
+    command = [
+        sys.executable,
+        "-m",
+        "nnsmc_pin.cli",
+        "serve-plant",
+        "--scenario",
+        "paper-exp",
+        "--link",
+        address,
+        "--out",
+        str(tmp_path / "plant.npz"),
+    ]
+    server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert server.stdout.readline().startswith("Serving")
+    frame = controller_link(address).read_sensor(60.0)
+    assert frame is not None and frame.sequence == 0  # it serves
+    server.kill()
+    assert server.wait(30) == -signal.SIGKILL
+    with pytest.raises(ProcessLookupError):
+        os.kill(server.pid, 0)  # reaped: no process is left
+    again = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert again.stdout.readline().startswith("Serving")  # the dead one's name is taken over
+        frame = controller_link(address).read_sensor(60.0)
+        assert frame is not None and frame.sequence == 0
+        again.send_signal(signal.SIGTERM)
+        _, stderr = again.communicate(timeout=60)
+        assert again.returncode == 130, stderr
+    finally:
+        again.kill()
+    assert not os.path.exists(f"/dev/shm/{address[4:]}")
 
 
 def test_a_stop_command_ends_the_run():
@@ -223,7 +287,7 @@ def test_the_watchdog_latches_the_safe_state_and_flags_it(fault):
     torque sources then apply the brake -b v, to the end of the run, and every later frame says so.
 
     At 100 Hz (a Python controller on a loaded machine has 5 ms to answer); should an answer before
-    K come late all the same, the run counts it as missed, and the latch may come that much earlier.
+    K come late all the same, the run counts its period as missed, and the latch moves accordingly.
     """
     scenario = slow(load_scenario("paper-exp"))
     K, N, brake, periods = 10, 5, np.array([2.0, 1.0, 0.5]), 40
@@ -235,7 +299,8 @@ def test_the_watchdog_latches_the_safe_state_and_flags_it(fault):
     assert result.end is ServeEnd.FINISHED and result.periods == periods
     late = result.missed_commands - (periods - K)  # answers before K that came late (0 when idle)
     assert late >= 0 and result.watchdog_trips == 1
-    assert K + N - late <= result.safe_since <= K + N
+    # a late answer is held when it comes (a new command): the latch may come a period later
+    assert K + N - late <= result.safe_since <= K + N + (late > 0)
     assert result.safe_periods == periods - result.safe_since
     if fault == "commands go stale":  # each period's answer repeats K - 1 (one may come a period late)
         assert result.stale_commands >= periods - K - 1 - late

@@ -139,8 +139,9 @@ class Server {
     finish(ServeEnd::FINISHED);
   }
 
-  // Frame k at k's deadline; its answer awaited until half a period later; then hold, advance, and
-  // sleep to the next deadline. The first answer is awaited without the clock (command_timeout).
+  // Frame k at k's deadline; its answer awaited until half a period later (meanwhile a late answer to
+  // an earlier frame, newer than the one held, is held); then hold, advance, and sleep to the next
+  // deadline. The first answer is awaited without the clock (command_timeout).
   void real_time() {
     const std::int64_t period_ns = seconds_ns(run_.dt);
     const std::int64_t timeout = seconds_ns(spec_.command_timeout);
@@ -149,32 +150,35 @@ class Server {
     if (!await(0, timeout > 0 ? monotonic_ns() + timeout : 0, true)) return finish(static_cast<ServeEnd>(result_.end));
     held_ = command_;
     std::int64_t deadline = monotonic_ns();
-    long missed = 0;
+    long silent = 0;  // periods without a new command
     for (long k = 0; k < run_.steps; ++k) {
       if (cancelled()) return finish(ServeEnd::CANCELLED);
       if (k > 0) {
         plant_.measure(k);
         send(k, plant_.q_read(), plant_.v_read(), 0);
         const std::int64_t until = deadline + period_ns / 2;
-        bool fresh = false;
+        bool fresh = false, newer = false;  // k's answer; a newer one than held (a late answer)
         for (std::int64_t remaining = until - monotonic_ns(); remaining > 0; remaining = until - monotonic_ns()) {
-          if (link_.read_command(command_, remaining) != LinkRead::FRAME) continue;
-          if (command_.sequence == static_cast<std::uint64_t>(k) && command_.n == n_) {
+          if (link_.read_command(command_, remaining) != LinkRead::FRAME || command_.n != n_) continue;
+          if (command_.sequence == static_cast<std::uint64_t>(k)) {
             fresh = true;
             break;
           }
-          ++result_.stale_commands;  // an old sequence: the controller's clock is not advancing
-        }
-        if (fresh) {
-          held_ = command_;
-          missed = 0;
-        } else {
-          ++result_.missed_commands;
-          if (++missed > spec_.watchdog_periods && !latched_) {
-            latched_ = true;
-            result_.safe_since = k;
-            result_.watchdog_trips = 1;
+          if (command_.sequence > held_.sequence && command_.sequence < static_cast<std::uint64_t>(k)) {
+            held_ = command_;  // the newest received, until k's comes
+            newer = true;
+          } else {
+            ++result_.stale_commands;  // the sequence did not advance: the controller's clock stands
           }
+        }
+        if (fresh) held_ = command_;
+        if (!fresh) ++result_.missed_commands;
+        if (fresh || newer) {
+          silent = 0;
+        } else if (++silent > spec_.watchdog_periods && !latched_) {
+          latched_ = true;
+          result_.safe_since = k;
+          result_.watchdog_trips = 1;
         }
       }
       if (held_.flags & COMMAND_STOP) return finish(ServeEnd::STOPPED);

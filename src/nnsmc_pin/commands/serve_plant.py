@@ -80,7 +80,11 @@ def serve_plant_command(args: argparse.Namespace) -> int:
         print(f"Served {counts} ({served.end.name.lower()}); wrote {out}", flush=True)
         return 0
     why = served.fault if served.end is ServeEnd.FAULT else "no command came within --command-timeout"
-    print(f"{PROG}: error: the plant stopped after {counts}: {why}; wrote {out}", file=sys.stderr, flush=True)
+    print(
+        f"{PROG}: error: the plant stopped after {counts}: {why}; wrote {out}",
+        file=sys.stderr,
+        flush=True,
+    )
     return 1
 
 
@@ -119,5 +123,8 @@ def add_serve_plant_parser(commands: argparse._SubParsersAction) -> argparse.Arg
         default=0.0,
         help="end the run when no command comes for this long [s] (default 0: wait without bound)",
     )
-    serve.set_defaults(run=serve_plant_command, interrupted=lambda args: "the plant was not served; nothing was written.")
+    serve.set_defaults(
+        run=serve_plant_command,
+        interrupted=lambda args: "the plant was not served; nothing was written.",
+    )
     return serve

@@ -154,13 +154,19 @@ def encode_command(frame: CommandFrame) -> bytes:
     if int(frame.flags) & ~int(CommandFlag(3)):
         raise FrameError(f"unknown command flags {int(frame.flags):#x}; use CommandFlag", "FLAGS")
     return COMMAND_LAYOUT.pack(
-        COMMAND_MAGIC, VERSION, n, int(frame.flags), frame.sequence, frame.status, 0,
+        COMMAND_MAGIC,
+        VERSION,
+        n,
+        int(frame.flags),
+        frame.sequence,
+        frame.status,
+        0,
         *_padded(frame.tau, n, "tau"),
     )
 
 
 def check_frame(data: bytes, sensor: bool) -> FrameCheck:
-    """Why ``data`` is not a sensor (or command) frame, or :attr:`FrameCheck.OK`; as the kernel decides."""
+    """Why ``data`` is not a sensor (or command) frame, or :attr:`FrameCheck.OK`, as the kernel says."""
     layout, magic, known = (
         (SENSOR_LAYOUT, SENSOR_MAGIC, 15) if sensor else (COMMAND_LAYOUT, COMMAND_MAGIC, 3)
     )
@@ -200,8 +206,8 @@ def decode_sensor(data: bytes) -> SensorFrame:
     """
     _refuse(data, True)
     _, _, n, flags, sequence, t, *values = SENSOR_LAYOUT.unpack(data)
-    arrays = np.array(values).reshape(4, MAX_JOINTS)[:, :n]
-    return SensorFrame(sequence, t, *(a.copy() for a in arrays), flags=SensorFlag(flags))
+    q, v, p_a, p_b = (row.copy() for row in np.array(values).reshape(4, MAX_JOINTS)[:, :n])
+    return SensorFrame(sequence, t, q, v, p_a, p_b, SensorFlag(flags))
 
 
 def decode_command(data: bytes) -> CommandFrame:

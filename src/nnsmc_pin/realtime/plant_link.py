@@ -35,7 +35,9 @@ from nnsmc_pin.simulation.compiled_kernel import _IMPORT_ERROR, _core
 
 def _kernel() -> Any:
     if _core is None:
-        raise LinkError(f"The plant link needs the compiled kernel, which does not import: {_IMPORT_ERROR}.")
+        raise LinkError(
+            f"The plant link needs the compiled kernel, which does not import: {_IMPORT_ERROR}."
+        )
     return _core
 
 

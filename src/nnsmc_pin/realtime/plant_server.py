@@ -10,8 +10,9 @@ holds a command and advances ``dt``:
   another process then reproduces ``simulate(..., mode="sampled", engine="native")`` bit for bit;
 * **real time** (:attr:`ServeMode.REAL_TIME`): a fixed period on absolute deadlines
   (``clock_nanosleep`` on ``CLOCK_MONOTONIC``); the answer to k is awaited until half a period after
-  k's deadline, else the last command is held. More than ``watchdog_periods`` periods without a new
-  command latch the safe state to the run's end, flagged in every later frame.
+  k's deadline, else the newest command received is held. More than ``watchdog_periods`` periods
+  without a new command (none, or one whose sequence does not advance) latch the safe state to the
+  run's end, flagged in every later frame.
 
 A command flagged SAFE holds the safe state for its period; one flagged STOP ends the run. The safe
 state is the hydraulic plant's spools centred (:meth:`HydraulicPlant.hold_safe
@@ -109,8 +110,9 @@ class PlantServerResult:
         safe_periods: Periods held in the safe state.
         safe_since: The period the watchdog latched the safe state at, or -1.
         watchdog_trips: 1 if the watchdog latched, else 0.
-        stale_commands: Commands read that did not answer their period.
-        missed_commands: Real time: periods without a new command.
+        stale_commands: Commands skipped: in lockstep another period's, in real time one not newer than
+            the command held (the controller's sequence did not advance).
+        missed_commands: Real time: periods whose own answer did not come in time.
         late_periods: Real time: periods whose work overran their deadline.
         max_lateness: Real time: the largest wake-up after a deadline [s].
         link: The plant end's counts (sent, send_failures, received, refused, timeouts).
@@ -168,7 +170,9 @@ def server_spec(
     n = spec.plant.nv
     b = np.broadcast_to(np.asarray(brake, dtype=float), (n,)).copy()
     if not (np.all(np.isfinite(b)) and np.all(b >= 0.0)):
-        raise ConfigurationError(f"brake = {b} [N m s/rad] must be finite and >= 0 per joint (0: torque off).")
+        raise ConfigurationError(
+            f"brake = {b} [N m s/rad] must be finite and >= 0 per joint (0: torque off)."
+        )
     return PlantServerSpec(kernel_run(spec), mode, int(watchdog_periods), b, float(command_timeout))
 
 
@@ -271,7 +275,9 @@ def plant_result(spec: SimulationSpec, output: Any, dynamics: str) -> PlantServe
             fault = str(error) if error is not None else "the plant left its limits"
         else:
             f = log_out.failure
-            fault = f"the plant's step failed at t = {f.t:.6g} s (step {f.h:.3g} s, error norm {f.norm:.3g})"
+            fault = (
+                f"the plant's step failed at t = {f.t:.6g} s (step {f.h:.3g} s, error norm {f.norm:.3g})"
+            )
     steps = rows * spec.timing.every
     timing = spec.timing._replace(steps=steps, duration=steps * spec.timing.dt)
     result = assemble_result(replace(spec, timing=timing), log)

@@ -19,7 +19,7 @@ struct PlantServerSpec {
   RunSpec run;  // the run as the simulator gets it (run_record.kernel_run); its plant half is served
   ServeMode mode = ServeMode::LOCKSTEP;
   // Real time: more periods than this without a new command (none arrived, or its sequence did not
-  // advance) put the plant in its safe state, latched to the run's end.
+  // advance past the held one's) put the plant in its safe state, latched to the run's end.
   long watchdog_periods = 20;
   // The safe torque of torque sources, a damping brake tau = -brake v [N m s/rad] per joint, clipped to
   // the actuator limits: what a servo drive's dynamic braking gives when its controller is gone. The
@@ -47,8 +47,8 @@ struct PlantServerOutput {
   long safe_periods = 0;      // periods held in the safe state (asked by the controller or latched)
   long safe_since = -1;       // the period the watchdog latched the safe state at, or -1
   long watchdog_trips = 0;    // 0 or 1: the watchdog latches once
-  long stale_commands = 0;    // commands read whose sequence did not answer the period (lockstep: skipped)
-  long missed_commands = 0;   // real time: periods without a new command
+  long stale_commands = 0;    // commands skipped: lockstep, another period's; real time, not newer than held
+  long missed_commands = 0;   // real time: periods whose own answer did not come in time
   long late_periods = 0;      // real time: periods that started after their deadline
   double max_lateness = 0.0;  // real time: the largest wake-up after a deadline [s]
   LinkCounters link;          // the plant end's counts
