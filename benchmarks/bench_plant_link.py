@@ -2,9 +2,10 @@
 
 Run:  python benchmarks/bench_plant_link.py [--periods 20000]
 
-1. Round trip per transport (in-process, shared memory, UDP on localhost), both ends in this process,
-   the far end echoing in a thread: a sensor frame out, a command frame back, through the Python
-   face (frames encoded with :mod:`nnsmc_pin.realtime.frames`). p50 / p99 / p99.9 / max in us.
+1. Round trip per transport: a sensor frame out, a command frame back, through the Python face
+   (frames encoded with :mod:`nnsmc_pin.realtime.frames`), p50 / p99 / p99.9 / max in us. Over shared
+   memory and UDP the far end echoes in another process; in-process, in a thread of this one, so that
+   the two ends share the GIL and its 5 ms switch interval shows in the tail.
 2. A lockstep run served by the kernel (``serve_plant``) with the kernel's ControllerStep driven
    from a Python loop on the other end, per transport, on paper-exp and paper-bench: wall time per
    period, beside ``simulate(..., mode="sampled", engine="native")`` of the same run (the ratio is the
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import threading
 import time
@@ -32,6 +34,7 @@ from test_plant_server import assert_same_run, compiled_step, control, served  #
 from nnsmc_pin.realtime import (  # noqa: E402
     CommandFrame,
     InProcessLink,
+    SensorFlag,
     SensorFrame,
     controller_link,
     plant_link,
@@ -51,7 +54,24 @@ def ends(kind):
     return controller_link(address), plant
 
 
+ECHO = """
+import sys
+from nnsmc_pin.realtime import CommandFrame, SensorFlag, controller_link
+link = controller_link(sys.argv[1])
+print("ready", flush=True)
+while True:
+    frame = link.read_sensor(1.0)
+    if frame is None:
+        continue
+    if frame.flags & SensorFlag.END:
+        break
+    link.write_command(CommandFrame(frame.sequence, frame.q))
+"""
+
+
 def round_trips(kind: str, count: int) -> np.ndarray:
+    if kind != "in-process":
+        return round_trips_across(kind, count)
     controller, plant = ends(kind)
     stop = threading.Event()
 
@@ -73,6 +93,26 @@ def round_trips(kind: str, count: int) -> np.ndarray:
         times[k] = time.perf_counter_ns() - start
     stop.set()
     thread.join()
+    return times / 1e3
+
+
+def round_trips_across(kind: str, count: int) -> np.ndarray:
+    """The far end in another process (no shared GIL)."""
+    address = shm_name() if kind == "shm" else free_udp_ports()
+    plant = plant_link(address)
+    echo = subprocess.Popen([sys.executable, "-c", ECHO, address], stdout=subprocess.PIPE, text=True)
+    assert echo.stdout is not None and echo.stdout.readline().strip() == "ready"
+    times = np.empty(count)
+    zeros = np.zeros(3)
+    for k in range(-100, count):  # 100 to warm up
+        start = time.perf_counter_ns()
+        plant.write_sensor(SensorFrame(k + 100, 0.0, zeros, zeros, zeros, zeros))
+        while (answer := plant.read_command(1.0)) is None or answer.sequence != k + 100:
+            pass
+        if k >= 0:
+            times[k] = time.perf_counter_ns() - start
+    plant.write_sensor(SensorFrame(0, 0.0, zeros, zeros, zeros, zeros, SensorFlag.END))
+    echo.wait(30)
     return times / 1e3
 
 

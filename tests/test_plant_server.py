@@ -312,3 +312,26 @@ def test_the_watchdog_latches_the_safe_state_and_flags_it(fault):
     np.testing.assert_array_equal(
         log.tau[since:], np.clip(-brake * log.v[since:], -limit, limit), err_msg="the brake's torque"
     )
+
+
+def test_torque_sources_apply_the_controllers_own_safe_torque():
+    """A command flagged SAFE holds the safe state for its period; for torque sources that is the
+    command's torque (the controller's own safe torque): the run is the simulated one, counted safe."""
+    scenario = load_scenario("paper-exp")
+    reference = execute(controller_run(scenario, "pd", duration=0.1), "native")
+    controller, plant = ends("inprocess")
+    join = served(plant, plant_run(scenario, 0.1))
+    control(controller, compiled_step(scenario, "pd", 0.1), safe_from=20)
+    result = join()
+    assert result.end is ServeEnd.FINISHED and result.safe_periods == 80 and result.watchdog_trips == 0
+    assert_same_run(result.result, reference, "SAFE from period 20")
+
+
+def test_no_command_within_the_timeout_ends_the_run():
+    controller, plant = ends("inprocess")
+    start = time.monotonic()
+    result = serve_plant(plant_run(load_scenario("paper-exp"), 0.1), plant, command_timeout=0.2)
+    assert result.end is ServeEnd.NO_COMMAND and result.periods == 0 and result.result.t.size == 0
+    assert time.monotonic() - start >= 0.2
+    last = controller.read_sensor(0.0)
+    assert last is not None and last.flags & SensorFlag.END and last.sequence == 0
