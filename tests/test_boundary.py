@@ -34,6 +34,9 @@ from nnsmc_pin.plant.integrators import FixedStepRK4, IntegrationStats
 from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.rosenbrock import Rosenbrock2
 from nnsmc_pin.realtime import StepCounters, plant_run, scenario_step, server_spec, step_spec
+from nnsmc_pin.realtime.latency import LatencySummary
+from nnsmc_pin.realtime.loop_runner import LoopLogStats, LoopReport, LoopSpec
+from nnsmc_pin.realtime.realtime_session import RealtimeGrants
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.simulator import choose_engine, execute
 from nnsmc_pin.studies.experiment import controller_run
@@ -105,6 +108,12 @@ def test_every_part_and_field_has_its_twin_in_the_kernel():
     seen.add("StepCounters")
     # the plant server's record, around a run's
     walk(server_spec(plant_run(load_scenario("paper-bench"), 0.01)), "plant server", seen)
+    # the loop runner's record, and the report it fills (read back by name, nested records included)
+    walk(LoopSpec(log="loop.log"), "loop", seen)
+    for record in (LoopReport, LatencySummary, RealtimeGrants, LoopLogStats):
+        names = tuple(f.name for f in dataclasses.fields(record))
+        assert names == tuple(getattr(core, record.__name__).fields), record.__name__
+        seen.add(record.__name__)
     # and every struct the kernel binds for a part has a record on the Python side
     kernel_parts = {
         name

@@ -87,7 +87,7 @@ def control(link, step=None, *, command=None, until=None, safe_from=None, stop_a
             continue
         flags, status = CommandFlag(0), 0
         if step is not None:
-            status = step.step(frame.t, frame.q, frame.v, tau).value
+            status = int(step.step(frame.t, frame.q, frame.v, tau))
         else:
             tau = command(frame)
         if safe_from is not None and k >= safe_from:

@@ -25,6 +25,7 @@ from nnsmc_pin.realtime.compiled_step import step_spec
 from nnsmc_pin.realtime.frames import CommandFlag, SensorFrame
 from nnsmc_pin.realtime.loop_log import read_loop_log, read_loop_rows
 from nnsmc_pin.realtime.loop_runner import LoopEnd, LoopSpec, run_loop
+from nnsmc_pin.realtime.realtime_session import QUIET as NO_REQUESTS
 from nnsmc_pin.realtime.plant_link import InProcessLink, controller_link, plant_link
 from nnsmc_pin.realtime.plant_server import ServeMode, plant_run, serve_plant
 from nnsmc_pin.scenario import load_scenario
@@ -32,7 +33,7 @@ from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import simulate
 
 NAMES = list(CONTROLLERS)
-QUIET = {"priority": 0, "lock_memory": False}  # no real-time requests in the tests
+QUIET = {"realtime": NO_REQUESTS}  # no real-time requests in the tests
 
 
 def _scenario(name: str):

@@ -191,9 +191,9 @@ NB_MODULE(_core, m) {
       .value("NO_COMMAND", ServeEnd::NO_COMMAND)
       .value("FAULT", ServeEnd::FAULT)
       .value("CANCELLED", ServeEnd::CANCELLED);
-  bind_structs<LinkCounters, PlantServerSpec, PlantServerOutput>(m);
+  bind_structs<LinkCounters, RealtimeRequest, RealtimeGrants, PlantServerSpec, PlantServerOutput>(m);
   bind_plant_link(m);
-  bind_structs<LatencySummary, RealtimeGrants, LoopLogStats, LoopSpec, LoopReport>(m);
+  bind_structs<LatencySummary, LoopLogStats, LoopSpec, LoopReport>(m);
   bind_loop_runner(m);
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");

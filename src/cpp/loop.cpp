@@ -1,5 +1,5 @@
 // The realtime loop's translation unit: the loop's log (realtime/loop_log.hpp) and the loop runner
-// (realtime/loop_runner.hpp), with the operating system's real-time requests.
+// (realtime/loop_runner.hpp), and the operating system's real-time requests (realtime/realtime_session.hpp).
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -18,6 +18,7 @@
 
 #include "nnsmc/realtime/loop_log.hpp"
 #include "nnsmc/realtime/loop_runner.hpp"
+#include "nnsmc/realtime/realtime_session.hpp"
 
 namespace nnsmc {
 
@@ -195,7 +196,7 @@ void prefault_stack() {
 
 }  // namespace
 
-RealtimeSession::RealtimeSession(const LoopSpec& spec) {
+RealtimeSession::RealtimeSession(const RealtimeRequest& spec) {
   if (spec.priority > 0) {
     sched_param old{};
     pthread_getschedparam(pthread_self(), &old_policy_, &old);
@@ -425,7 +426,7 @@ void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) 
 }
 
 LoopReport LoopRunner::run(LoopControl* control) {
-  RealtimeSession session(spec_);
+  RealtimeSession session(spec_.realtime);
   report_ = LoopReport{};
   report_.realtime = session.grants();
   const std::int64_t period_ns = to_ns(spec_.period);

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "nnsmc/realtime/plant_server.hpp"
+#include "nnsmc/realtime/realtime_session.hpp"
 #include "nnsmc/simulation/simulator.hpp"
 
 namespace nnsmc {
@@ -143,6 +144,8 @@ class Server {
   // an earlier frame, newer than the one held, is held); then hold, advance, and sleep to the next
   // deadline. The first answer is awaited without the clock (command_timeout).
   void real_time() {
+    RealtimeSession session(spec_.realtime);
+    result_.realtime = session.grants();
     const std::int64_t period_ns = seconds_ns(run_.dt);
     const std::int64_t timeout = seconds_ns(spec_.command_timeout);
     plant_.measure(0);

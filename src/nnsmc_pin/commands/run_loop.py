@@ -52,6 +52,7 @@ def run_loop_command(args: argparse.Namespace) -> int:
     from nnsmc_pin.realtime.compiled_step import step_spec
     from nnsmc_pin.realtime.loop_log import read_loop_log
     from nnsmc_pin.realtime.loop_runner import LoopEnd, LoopSpec, run_loop
+    from nnsmc_pin.realtime.realtime_session import RealtimeRequest
 
     out = Path(args.out)
     if out.suffix != ".npz":
@@ -66,9 +67,7 @@ def run_loop_command(args: argparse.Namespace) -> int:
         periods=args.periods,
         lockstep=args.lockstep,
         missed_frames=args.missed_frames,
-        priority=args.priority,
-        lock_memory=not args.no_lock_memory,
-        cpu=args.cpu,
+        realtime=RealtimeRequest(args.priority, not args.no_lock_memory, args.cpu),
         log=str(log),
     )
     signals = {signal.SIGTERM: "SIGTERM"}

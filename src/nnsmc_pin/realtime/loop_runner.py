@@ -17,13 +17,14 @@ from __future__ import annotations
 import enum
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 from nnsmc_pin.boundary import from_kernel, to_kernel
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.realtime.latency import LatencySummary
 from nnsmc_pin.realtime.plant_link import controller_link
+from nnsmc_pin.realtime.realtime_session import RealtimeGrants, RealtimeRequest
 from nnsmc_pin.simulation.compiled_kernel import _core
 
 
@@ -57,9 +58,7 @@ class LoopSpec:
         first_frame_timeout: The wait for the plant's first frame [s].
         missed_frames, faults_to_safe, max_sequence_gap: The watchdog's limits.
         safe_periods: SAFE commands sent after latching, before STOP.
-        priority: SCHED_FIFO priority asked for (0: none).
-        lock_memory: Ask for mlockall.
-        cpu: Pin the loop's thread to this CPU (-1: none).
+        realtime: The real-time requests for the loop's thread (:data:`~.realtime_session.QUIET`: none).
         log: The loop's log file ("": none), read by :func:`~.loop_log.read_loop_log`.
         log_capacity: Rows in the log's ring.
     """
@@ -73,9 +72,7 @@ class LoopSpec:
     faults_to_safe: int = 1
     max_sequence_gap: int = 20
     safe_periods: int = 20
-    priority: int = 80
-    lock_memory: bool = True
-    cpu: int = -1
+    realtime: RealtimeRequest = RealtimeRequest()
     log: str = ""
     log_capacity: int = 1 << 14
 
@@ -85,20 +82,11 @@ class LoopSpec:
             if not (isinstance(value, (int, float)) and 0 < value < float("inf")):
                 raise ConfigurationError(f"LoopSpec.{name} must be a finite time > 0 [s], got {value!r}.")
         least = {"periods": 0, "missed_frames": 1, "faults_to_safe": 1, "max_sequence_gap": 0}
-        least.update({"safe_periods": 1, "log_capacity": 1, "priority": 0, "cpu": -1})
+        least.update({"safe_periods": 1, "log_capacity": 1})
         for name, bound in least.items():
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < bound:
                 raise ConfigurationError(f"LoopSpec.{name} must be an integer >= {bound}, got {value!r}.")
-
-
-@dataclass(frozen=True)
-class RealtimeGrants:
-    """What the operating system granted of the real-time requests, or why not, one line each."""
-
-    scheduler: str = ""
-    memory: str = ""
-    affinity: str = ""
 
 
 @dataclass(frozen=True)
@@ -133,10 +121,10 @@ class LoopReport:
     wake: LatencySummary
     compute: LatencySummary
     cycle: LatencySummary
-    realtime: RealtimeGrants
+    step: dict[str, int]
+    link: dict[str, int]
     log: LoopLogStats
-    step: dict[str, int] = field(default_factory=dict)
-    link: dict[str, int] = field(default_factory=dict)
+    realtime: RealtimeGrants
 
     @classmethod
     def from_kernel(cls, native: Any) -> LoopReport:

@@ -42,6 +42,7 @@ from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.model.robot import load_robot
 from nnsmc_pin.plant.hydraulics.plant import SIGNALS, HydraulicPlant, HydraulicState
 from nnsmc_pin.realtime.plant_link import PlantLink
+from nnsmc_pin.realtime.realtime_session import QUIET, RealtimeGrants, RealtimeRequest
 from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation.kernel_models import ModelParser
 from nnsmc_pin.simulation.native import kernel_build
@@ -88,6 +89,8 @@ class PlantServerSpec:
         brake: Torque sources' damping brake when latched [N m s/rad]. Shape (n,).
         command_timeout: How long to wait for a command (lockstep: each; real time: the first) before
             the run ends [s]; 0 waits without bound.
+        realtime: Real time: the requests for the serving thread (SCHED_FIFO, mlockall, CPU);
+            :data:`~.realtime_session.QUIET` asks for none.
     """
 
     run: RunSpec
@@ -95,6 +98,7 @@ class PlantServerSpec:
     watchdog_periods: int
     brake: Vector
     command_timeout: float
+    realtime: RealtimeRequest = QUIET
 
 
 @dataclass(frozen=True)
@@ -117,6 +121,7 @@ class PlantServerResult:
         max_lateness: Real time: the largest wake-up after a deadline [s].
         link: The plant end's counts (sent, send_failures, received, refused, timeouts).
         fault: The plant's failure in words, when ``end`` is FAULT, else "".
+        realtime: Real time: what the operating system granted of the requests.
     """
 
     result: SimulationResult
@@ -131,6 +136,7 @@ class PlantServerResult:
     max_lateness: float
     link: dict[str, int]
     fault: str = ""
+    realtime: RealtimeGrants = RealtimeGrants()
 
 
 def plant_run(scenario: Scenario, duration: float | None = None) -> SimulationSpec:
@@ -153,6 +159,7 @@ def server_spec(
     watchdog_periods: int = 20,
     brake: ArrayLike | float = 0.0,
     command_timeout: float = 0.0,
+    realtime: RealtimeRequest = QUIET,
 ) -> PlantServerSpec:
     """The kernel record that serves ``spec``'s plant (see :class:`PlantServerSpec`).
 
@@ -173,7 +180,7 @@ def server_spec(
         raise ConfigurationError(
             f"brake = {b} [N m s/rad] must be finite and >= 0 per joint (0: torque off)."
         )
-    return PlantServerSpec(kernel_run(spec), mode, int(watchdog_periods), b, float(command_timeout))
+    return PlantServerSpec(kernel_run(spec), mode, int(watchdog_periods), b, float(command_timeout), realtime)
 
 
 def serve_plant(
@@ -184,6 +191,7 @@ def serve_plant(
     watchdog_periods: int = 20,
     brake: ArrayLike | float = 0.0,
     command_timeout: float = 0.0,
+    realtime: RealtimeRequest = QUIET,
     progress: Callable[[int], None] | None = None,
 ) -> PlantServerResult:
     """Serve ``spec``'s plant over ``link`` until the run ends (see the module docstring).
@@ -196,7 +204,7 @@ def serve_plant(
     Raises:
         ConfigurationError: As :func:`server_spec`, or a run the kernel cannot serve.
     """
-    record = server_spec(spec, mode, watchdog_periods, brake, command_timeout)
+    record = server_spec(spec, mode, watchdog_periods, brake, command_timeout, realtime)
     native = to_kernel(record, link_kernel(), ModelParser(record.run.dynamics.value))
     tracker = link_kernel().BatchProgress()
     box: dict[str, Any] = {}
@@ -292,6 +300,7 @@ def plant_result(spec: SimulationSpec, output: Any, dynamics: str) -> PlantServe
         max_lateness=float(output.max_lateness),
         link=link_counts,
         fault=fault,
+        realtime=from_kernel(output.realtime, RealtimeGrants),
         **counts,
     )
 

@@ -18,6 +18,7 @@
 #include "nnsmc/realtime/loop_log.hpp"
 #include "nnsmc/realtime/loop_runner_spec.hpp"
 #include "nnsmc/realtime/plant_link.hpp"
+#include "nnsmc/realtime/realtime_session.hpp"
 
 namespace nnsmc {
 
@@ -25,22 +26,6 @@ namespace nnsmc {
 struct LoopControl {
   std::atomic<long> periods{0};
   std::atomic<bool> stop{false};
-};
-
-// The process's real-time requests of `spec` for the calling thread, and their undoing.
-class RealtimeSession {
- public:
-  explicit RealtimeSession(const LoopSpec& spec);
-  ~RealtimeSession();  // the previous scheduler and affinity back; munlockall if it locked
-  RealtimeSession(const RealtimeSession&) = delete;
-  RealtimeSession& operator=(const RealtimeSession&) = delete;
-  const RealtimeGrants& grants() const { return grants_; }
-
- private:
-  RealtimeGrants grants_;
-  bool scheduled_ = false, locked_ = false, pinned_ = false;
-  int old_policy_ = 0, old_priority_ = 0;
-  unsigned char old_affinity_[128] = {};  // a cpu_set_t
 };
 
 class LoopRunner {

@@ -8,6 +8,7 @@
 #include "nnsmc/realtime/latency_spec.hpp"
 #include "nnsmc/realtime/loop_log_spec.hpp"
 #include "nnsmc/realtime/plant_link_spec.hpp"
+#include "nnsmc/realtime/realtime_session_spec.hpp"
 
 namespace nnsmc {
 
@@ -28,16 +29,12 @@ struct LoopSpec {
   long faults_to_safe = 1;
   long max_sequence_gap = 20;
   long safe_periods = 20;
-  // Real-time requests, each reported as granted or why not: SCHED_FIFO at `priority` (0: do not
-  // ask), mlockall (current and future pages), the loop's thread on CPU `cpu` (-1: do not pin).
-  int priority = 80;
-  bool lock_memory = true;
-  int cpu = -1;
+  RealtimeRequest realtime;     // SCHED_FIFO, mlockall, CPU affinity for the loop's thread
   std::string log;              // the loop's log file (loop_log_spec.hpp); empty: none
   long log_capacity = 1 << 14;  // rows in the log's ring
 };
 NNSMC_FIELDS(LoopSpec, period, periods, lockstep, frame_timeout, first_frame_timeout, missed_frames, faults_to_safe,
-             max_sequence_gap, safe_periods, priority, lock_memory, cpu, log, log_capacity)
+             max_sequence_gap, safe_periods, realtime, log, log_capacity)
 
 // Why a loop ended. The SAFE_ ends latched the safe state first.
 enum class LoopEnd : int {
@@ -50,12 +47,6 @@ enum class LoopEnd : int {
   SAFE_SEQUENCE_GAP = 6,
   SAFE_PLANT = 7,         // the plant flagged its own safe state or a fault
 };
-
-// The operating system's answers to the real-time requests: "granted ..." or why not.
-struct RealtimeGrants {
-  std::string scheduler, memory, affinity;
-};
-NNSMC_FIELDS(RealtimeGrants, scheduler, memory, affinity)
 
 struct LoopReport {
   int end = 0;             // LoopEnd

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "nnsmc/realtime/plant_link_spec.hpp"
+#include "nnsmc/realtime/realtime_session_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nnsmc {
@@ -28,8 +29,9 @@ struct PlantServerSpec {
   // How long the plant waits for a command before it ends the run (lockstep: for each command; real
   // time: for the first one, after which the watchdog takes over) [s]; 0: without bound.
   double command_timeout = 0.0;
+  RealtimeRequest realtime;  // real time: SCHED_FIFO, mlockall, CPU affinity for the serving thread
 };
-NNSMC_FIELDS(PlantServerSpec, run, mode, watchdog_periods, brake, command_timeout)
+NNSMC_FIELDS(PlantServerSpec, run, mode, watchdog_periods, brake, command_timeout, realtime)
 
 // Why a served run ended.
 enum class ServeEnd : int {
@@ -52,8 +54,9 @@ struct PlantServerOutput {
   long late_periods = 0;      // real time: periods that started after their deadline
   double max_lateness = 0.0;  // real time: the largest wake-up after a deadline [s]
   LinkCounters link;          // the plant end's counts
+  RealtimeGrants realtime;    // real time: what the operating system granted
 };
 NNSMC_FIELDS(PlantServerOutput, log, end, periods, safe_periods, safe_since, watchdog_trips, stale_commands,
-             missed_commands, late_periods, max_lateness, link)
+             missed_commands, late_periods, max_lateness, link, realtime)
 
 }  // namespace nnsmc
