@@ -76,16 +76,36 @@ function(nnsmc_heavy_units target)
   target_compile_options(${target} PRIVATE -ffp-contract=off)  # as _core's (below)
 endfunction()
 
-# One unit per family: the binding layer, the robot model's text (Boost serialization), its
-# rigid-body terms, the control laws, the plants, the closed loop with its integrators.
+# The kernel: one unit per family (the robot model's text (Boost serialization), its rigid-body
+# terms, the control laws, the plants, the closed loop with its integrators, the real-time step and
+# its record files) in one shared library, nnsmc_kernel, which a user's C++ links through the
+# installed package config (nnsmc_pin::kernel, below) and the binding layer _core links too.
 nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
-nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/dynamics.cpp src/cpp/controllers.cpp
-                    src/cpp/plants.cpp src/cpp/simulation.cpp)
-target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp")
-target_link_libraries(_core PRIVATE nnsmc_model_text pinocchio::pinocchio_default ${CMAKE_DL_LIBS})
-target_compile_features(_core PRIVATE cxx_std_17)
+set(NNSMC_KERNEL_UNITS src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp src/cpp/simulation.cpp
+                       src/cpp/record_file.cpp)
+foreach(_unit src/cpp/realtime.cpp src/cpp/plant_link.cpp src/cpp/loop.cpp)  # the real-time family's units
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_unit}")
+    list(APPEND NNSMC_KERNEL_UNITS ${_unit})
+  endif()
+endforeach()
+add_library(nnsmc_kernel SHARED ${NNSMC_KERNEL_UNITS})
+add_library(nnsmc_pin::kernel ALIAS nnsmc_kernel)
+target_include_directories(nnsmc_kernel PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src/cpp>"
+                                               "$<INSTALL_INTERFACE:nnsmc_pin/include>")
+target_link_libraries(nnsmc_kernel PUBLIC pinocchio::pinocchio_default PRIVATE nnsmc_model_text ${CMAKE_DL_LIBS})
+target_compile_features(nnsmc_kernel PUBLIC cxx_std_17)
+# Only what the headers declare NNSMC_API (nnsmc/api.hpp) is exported: the library's interface, not
+# the Pinocchio and Eigen code the units compile inline.
+set_target_properties(nnsmc_kernel PROPERTIES EXPORT_NAME kernel CXX_VISIBILITY_PRESET hidden
+                                              VISIBILITY_INLINES_HIDDEN ON)
 # The kernel repeats the Python engine's floating-point operations in order: no fused multiply-add
 # contraction (GCC contracts by default where the target has FMA, e.g. aarch64).
+target_compile_options(nnsmc_kernel PRIVATE -ffp-contract=off)
+
+# The binding layer: the Python module, nothing but bindings*.cpp over the kernel.
+file(GLOB NNSMC_BINDING_UNITS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp/bindings*.cpp")
+nanobind_add_module(_core NOMINSIZE ${NNSMC_BINDING_UNITS})
+target_link_libraries(_core PRIVATE nnsmc_kernel)
 target_compile_options(_core PRIVATE -ffp-contract=off)
 # The kernel's build, recorded in every log it writes (SimulationResult.build).
 target_compile_definitions(_core PRIVATE "NNSMC_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\"")
@@ -99,8 +119,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 
 # Run-time lookup of libpinocchio_default.so / libboost_serialization.so without LD_LIBRARY_PATH.
-# The module is installed as <site-packages>/nnsmc_pin/_core*.so and the libraries live in
-# <site-packages>/cmeel.prefix/lib, so the RPATH is $ORIGIN/<relative path between the two>.
+# The module is installed as <site-packages>/nnsmc_pin/_core*.so, the kernel as
+# <site-packages>/nnsmc_pin/lib/libnnsmc_kernel.so, and Pinocchio's libraries live in
+# <site-packages>/cmeel.prefix/lib, so each RPATH is $ORIGIN/<relative path between the two>.
 # Derive it from where the library that we actually link sits, rather than hard-coding it.
 get_target_property(_pin_lib pinocchio::pinocchio_default LOCATION)
 get_filename_component(_pin_libdir "${_pin_lib}" DIRECTORY)
@@ -110,12 +131,15 @@ get_filename_component(_cmeel_prefix_name "${_cmeel_prefix}" NAME)
 if(_cmeel_prefix_name STREQUAL "cmeel.prefix")
   get_filename_component(_site_packages "${_cmeel_prefix}" DIRECTORY)
   file(RELATIVE_PATH _rel_libdir "${_site_packages}/nnsmc_pin" "${_pin_libdir}")
+  file(RELATIVE_PATH _kernel_rel_libdir "${_site_packages}/nnsmc_pin/lib" "${_pin_libdir}")
   set(_core_rpath "$ORIGIN/${_rel_libdir}")
+  set(_kernel_rpath "$ORIGIN/${_kernel_rel_libdir}")
 else()
   # Not a cmeel layout (e.g. a system or conda Pinocchio): fall back to the absolute directory.
   message(WARNING "Pinocchio library ${_pin_lib} is not inside a cmeel.prefix; "
                   "using an absolute RPATH ${_pin_libdir}")
   set(_core_rpath "${_pin_libdir}")
+  set(_kernel_rpath "${_pin_libdir}")
 endif()
 if(SKBUILD_STATE STREQUAL "editable" AND NOT _core_rpath STREQUAL _pin_libdir)
   # An editable install (with editable.rebuild) loads the module from <build-dir>/install/platlib,
@@ -123,11 +147,35 @@ if(SKBUILD_STATE STREQUAL "editable" AND NOT _core_rpath STREQUAL _pin_libdir)
   # this absolute directory of the environment's cmeel prefix stays valid (with isolation it
   # dangles harmlessly).
   list(APPEND _core_rpath "${_pin_libdir}")
+  list(APPEND _kernel_rpath "${_pin_libdir}")
 endif()
-message(STATUS "_core INSTALL_RPATH: ${_core_rpath}")
+list(PREPEND _core_rpath "$ORIGIN/lib")  # the kernel, installed beside the module
+message(STATUS "_core INSTALL_RPATH: ${_core_rpath}; nnsmc_kernel INSTALL_RPATH: ${_kernel_rpath}")
 set_target_properties(_core PROPERTIES INSTALL_RPATH "${_core_rpath}" BUILD_WITH_INSTALL_RPATH OFF)
+set_target_properties(nnsmc_kernel PROPERTIES INSTALL_RPATH "${_kernel_rpath}" BUILD_WITH_INSTALL_RPATH OFF)
 
 install(TARGETS _core LIBRARY DESTINATION nnsmc_pin)
+
+# The C++ library as a package: the kernel in nnsmc_pin/lib, its headers in nnsmc_pin/include, and
+# the config that find_package(nnsmc_pin) reads in nnsmc_pin/lib/cmake/nnsmc_pin (imported target
+# nnsmc_pin::kernel; it finds Pinocchio in the cmeel prefix beside the package, see
+# cmake/nnsmc_pinConfig.cmake.in). nnsmc_pin.cmake_dir() and `python -m nnsmc_pin --cmake-dir` give
+# the folder.
+include(CMakePackageConfigHelpers)
+set(NNSMC_CMAKE_DIR nnsmc_pin/lib/cmake/nnsmc_pin)
+install(TARGETS nnsmc_kernel EXPORT nnsmc_pinTargets LIBRARY DESTINATION nnsmc_pin/lib)
+install(DIRECTORY src/cpp/nnsmc/ DESTINATION nnsmc_pin/include/nnsmc FILES_MATCHING PATTERN "*.hpp")
+install(EXPORT nnsmc_pinTargets NAMESPACE nnsmc_pin:: DESTINATION ${NNSMC_CMAKE_DIR})
+configure_package_config_file(cmake/nnsmc_pinConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/nnsmc_pinConfig.cmake"
+                              INSTALL_DESTINATION ${NNSMC_CMAKE_DIR})
+# The version of the Python distribution (pyproject.toml), which scikit-build-core passes.
+if(NOT SKBUILD_PROJECT_VERSION)
+  set(SKBUILD_PROJECT_VERSION 0.0.0)
+endif()
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/nnsmc_pinConfigVersion.cmake"
+                                 VERSION ${SKBUILD_PROJECT_VERSION} COMPATIBILITY ExactVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/nnsmc_pinConfig.cmake"
+              "${CMAKE_CURRENT_BINARY_DIR}/nnsmc_pinConfigVersion.cmake" DESTINATION ${NNSMC_CMAKE_DIR})
 
 # The generator of the generated dynamics (src/cpp/codegen.cpp): Pinocchio's algorithms on
 # casadi::SX and CasADi's C code generator, from the casadi wheel (its headers and libcasadi.so

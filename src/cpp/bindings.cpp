@@ -15,6 +15,7 @@
 #include <nanobind/stl/vector.h>
 
 #include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/realtime/record_file.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
@@ -43,6 +44,33 @@ void bind_struct(nb::module_& m) {
     names.append(name);
   });
   cls.attr("fields") = nb::tuple(names);
+}
+
+// A record file's writer and reader of one kind (realtime/record_file.hpp): save_record(record,
+// path) and load_NAME(path) -> (record, notes), the GIL released while the file is read or written.
+template <class Record>
+void bind_record_file(nb::module_& m, const char* load) {
+  m.def(
+      "save_record",
+      [](const Record& record, const std::string& path) {
+        nb::gil_scoped_release release;
+        save_record(record, path);
+      },
+      "record"_a, "path"_a, "Write a record file (ValueError for a value it cannot hold, RuntimeError for the file).");
+  m.def(
+      load,
+      [](const std::string& path) {
+        std::vector<std::string> notes;
+        Record record;
+        {
+          nb::gil_scoped_release release;
+          record = load_record<Record>(path, &notes);
+        }
+        return std::make_tuple(std::move(record), std::move(notes));
+      },
+      "path"_a,
+      "Read a record file: (record, notes); ValueError naming what is wrong with the file, notes saying "
+      "which model lost its generated library.");
 }
 
 template <class... T>
@@ -75,6 +103,7 @@ NB_MODULE(_core, m) {
       .def(nb::init<const std::string&>(), "serialized"_a)
       .def_prop_ro("nv", &RobotModel::nv)
       .def_prop_ro("generated", [](const RobotModel& model) { return model.generated != nullptr; })
+      .def_prop_ro("text", [](const RobotModel& model) { return model.text; }, "The Pinocchio text it was read from.")
       .def(
           "use_generated",
           [](RobotModel& model, std::shared_ptr<GeneratedLibrary> library) { model.use_generated(std::move(library)); },
@@ -148,6 +177,8 @@ NB_MODULE(_core, m) {
       "specs"_a, "threads"_a, "progress"_a = nb::none(),
       "Run many specifications on a pool of threads, with the GIL released; progress (a "
       "BatchProgress, optional) counts their periods and cancels them from another thread.");
+  bind_record_file<RunSpec>(m, "load_run_spec");
+  m.def("record_kind", &record_kind, "path"_a, "The kind of the record in a record file (its root struct's name).");
   m.def(
       "reference_table",
       [](const ReferenceSpec& reference, const Vector& times) {

@@ -22,7 +22,7 @@ using Key = const char* (*)();
 
 }  // namespace
 
-RobotModel::RobotModel(const std::string& serialized) {
+RobotModel::RobotModel(const std::string& serialized) : text(serialized) {
   model.loadFromString(serialized);
   model_no_gravity = model;
   model_no_gravity.gravity.setZero();
@@ -30,7 +30,7 @@ RobotModel::RobotModel(const std::string& serialized) {
   for (int j = 1; j < model.njoints; ++j) parameters.segment<10>(10 * (j - 1)) = model.inertias[j].toDynamicParameters();
 }
 
-GeneratedLibrary::GeneratedLibrary(const std::string& path, const std::string& key) {
+GeneratedLibrary::GeneratedLibrary(const std::string& path, const std::string& key) : path_(path), key_(key) {
   handle_ = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle_ == nullptr) throw std::runtime_error(std::string("cannot load ") + path + ": " + dlerror());
   const auto symbol = [&](const std::string& name) {

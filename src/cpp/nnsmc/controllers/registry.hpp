@@ -9,6 +9,7 @@
 #include <memory>
 #include <variant>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/controllers/adaptive_smc_spec.hpp"
 #include "nnsmc/controllers/nnsmc_spec.hpp"
 #include "nnsmc/controllers/pd_spec.hpp"
@@ -44,7 +45,7 @@ NNSMC_FIELDS(ControllerSpec, nominal, law)
 // The run's controller: the law that ControllerSpec names, built in place and visited (a closed set,
 // as Pinocchio's joint variant); the hot calls go through its Controller interface. Only
 // controllers.cpp sees the laws' classes (nnsmc/controllers/): it defines these members.
-class AnyController {
+class NNSMC_API AnyController {
  public:
   explicit AnyController(const ControllerSpec& spec);
   ~AnyController();

@@ -17,6 +17,7 @@
 
 #include <memory>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/model/robot_model.hpp"
 #include "nnsmc/model/generated.hpp"
 
@@ -39,7 +40,7 @@ namespace nnsmc {
 // generated library (RobotModel::generated), by the same algorithms generated for that model
 // (codegen.cpp). The two agree to rounding (tests/test_generated_dynamics.py). Each part of a run
 // owns one (its pinocchio::Data, or its generated workspace); the definitions are in model.cpp.
-class Dynamics {
+class NNSMC_API Dynamics {
  public:
   // On `robot`'s model, or on `model` if given: a run's own copy whose bodies change (the plant's
   // payload), announced by body_changed.

@@ -9,9 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "nnsmc/api.hpp"
+
 namespace nnsmc {
 
-class GeneratedLibrary {
+class NNSMC_API GeneratedLibrary {
  public:
   // The functions of codegen.cpp, in its order.
   enum Function { FORWARD, COMPUTED_TORQUE, MASS, CORIOLIS, GRAVITY, MINVERSE, REGRESSOR, COUNT };
@@ -32,14 +34,20 @@ class GeneratedLibrary {
 
   const Entry& operator[](Function f) const { return entries_[f]; }
 
+  // Where it was loaded from, and the structure key it carries (a record file names them:
+  // realtime/record_file.hpp).
+  const std::string& path() const { return path_; }
+  const std::string& key() const { return key_; }
+
  private:
+  std::string path_, key_;
   void* handle_ = nullptr;
   std::array<Entry, COUNT> entries_;
 };
 
 // One run's scratch space for the library's functions (the functions themselves keep no state,
 // so runs on many threads share one library).
-class GeneratedCall {
+class NNSMC_API GeneratedCall {
  public:
   explicit GeneratedCall(std::shared_ptr<const GeneratedLibrary> library);
 

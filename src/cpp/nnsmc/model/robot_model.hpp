@@ -8,6 +8,7 @@
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/fields.hpp"
 
 namespace nnsmc {
@@ -24,13 +25,14 @@ using Inertia = pinocchio::Inertia;
 // batch; each run owns its pinocchio::Data.
 class GeneratedLibrary;
 
-struct RobotModel {
+struct NNSMC_API RobotModel {
   Model model;
   Model model_no_gravity;
   // The model's generated dynamics (model/generated.hpp), or null: Pinocchio's algorithms. Set
   // once by use_generated, before any run reads the model.
   std::shared_ptr<const GeneratedLibrary> generated;
   Vector parameters;  // the bodies' inertial parameters, 10 per joint (the generated code's input)
+  std::string text;   // the text it was read from, which a record file writes (realtime/record_file.hpp)
 
   // From the text of Python's pin.Model.saveToString() (Boost serialization, in model.cpp: the
   // archive code is the costliest part of the build after the algorithms).

@@ -2,13 +2,14 @@
 // by aba. Twin of plant/plant.py; the definitions are in plants.cpp.
 #pragma once
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/model/dynamics.hpp"
 #include "nnsmc/plant/plant_spec.hpp"
 #include "nnsmc/plant/integrators.hpp"
 
 namespace nnsmc {
 
-class Plant {
+class NNSMC_API Plant {
  public:
   explicit Plant(const PlantSpec& spec);
 
@@ -40,7 +41,7 @@ struct HydraulicLog;
 // Plant.start, hold and advance of plant.py for torque sources: the actuator limits, the torque
 // held over the control period, `substeps` RK4 steps. The sampled loop's other drive is the
 // HydraulicPlant of plant/hydraulics/hydraulic_plant.hpp.
-class TorqueSources {
+class NNSMC_API TorqueSources {
  public:
   TorqueSources(Plant& plant, const ActuatorSpec& actuators, int n);
 

@@ -7,6 +7,7 @@
 #include <variant>
 #include <vector>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/controllers/registry.hpp"
 #include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
 #include "nnsmc/plant/integrators_spec.hpp"
@@ -83,11 +84,11 @@ struct BatchProgress {
 
 // Many runs on a pool of `threads` threads; each run has its own workspace (pinocchio::Data,
 // integrator stages, weights, logs) over its shared, immutable specification and models.
-std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads,
+NNSMC_API std::vector<RunOutput> simulate_batch(const std::vector<const RunSpec*>& specs, int threads,
                                       BatchProgress* progress = nullptr);
 
 // The bare Pinocchio work of one closed-loop evaluation, two rnea and one aba, `evaluations` times.
-void pinocchio_work(const RobotModel& plant, const RobotModel& nominal, const Vector& q, const Vector& v,
+NNSMC_API void pinocchio_work(const RobotModel& plant, const RobotModel& nominal, const Vector& q, const Vector& v,
                     const Vector& tau, long evaluations);
 
 }  // namespace nnsmc

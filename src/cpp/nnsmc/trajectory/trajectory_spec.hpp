@@ -5,6 +5,7 @@
 
 #include <variant>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/model/robot_model.hpp"
 
 namespace nnsmc {
@@ -35,12 +36,12 @@ NNSMC_FIELDS(PiecewisePolynomialSpec, breaks, coefficients, velocity, accelerati
 using ReferenceSpec = std::variant<SinusoidSpec, PiecewisePolynomialSpec>;
 
 // The number of joints the reference drives (simulation.cpp, as the two functions below).
-Eigen::Index reference_dof(const ReferenceSpec& r);
+NNSMC_API Eigen::Index reference_dof(const ReferenceSpec& r);
 
 // q_d, q_d', q_d'' at time t [s] into `out`.
-void sample_reference(const ReferenceSpec& r, double t, ReferenceSample& out);
+NNSMC_API void sample_reference(const ReferenceSpec& r, double t, ReferenceSample& out);
 
 // Sizes and order checked once per run, so that sampling needs no checks (std::invalid_argument).
-void check_reference(const ReferenceSpec& r, Eigen::Index n);
+NNSMC_API void check_reference(const ReferenceSpec& r, Eigen::Index n);
 
 }  // namespace nnsmc

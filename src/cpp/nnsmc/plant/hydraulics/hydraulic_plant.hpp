@@ -8,6 +8,7 @@
 
 #include <array>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
 #include "nnsmc/plant/integrators.hpp"
@@ -16,7 +17,7 @@
 
 namespace nnsmc {
 
-class HydraulicPlant {
+class NNSMC_API HydraulicPlant {
  public:
   HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n);
 
