@@ -81,14 +81,8 @@ endfunction()
 # its record files) in one shared library, nnsmc_kernel, which a user's C++ links through the
 # installed package config (nnsmc_pin::kernel, below) and the binding layer _core links too.
 nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
-set(NNSMC_KERNEL_UNITS src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp src/cpp/simulation.cpp
-                       src/cpp/record_file.cpp)
-foreach(_unit src/cpp/realtime.cpp src/cpp/plant_link.cpp src/cpp/loop.cpp)  # the real-time family's units
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_unit}")
-    list(APPEND NNSMC_KERNEL_UNITS ${_unit})
-  endif()
-endforeach()
-add_library(nnsmc_kernel SHARED ${NNSMC_KERNEL_UNITS})
+add_library(nnsmc_kernel SHARED src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp
+                               src/cpp/simulation.cpp src/cpp/realtime.cpp src/cpp/record_file.cpp)
 add_library(nnsmc_pin::kernel ALIAS nnsmc_kernel)
 target_include_directories(nnsmc_kernel PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src/cpp>"
                                                "$<INSTALL_INTERFACE:nnsmc_pin/include>")
@@ -103,8 +97,7 @@ set_target_properties(nnsmc_kernel PROPERTIES EXPORT_NAME kernel CXX_VISIBILITY_
 target_compile_options(nnsmc_kernel PRIVATE -ffp-contract=off)
 
 # The binding layer: the Python module, nothing but bindings*.cpp over the kernel.
-file(GLOB NNSMC_BINDING_UNITS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/cpp/bindings*.cpp")
-nanobind_add_module(_core NOMINSIZE ${NNSMC_BINDING_UNITS})
+nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/bindings_realtime.cpp)
 target_link_libraries(_core PRIVATE nnsmc_kernel)
 target_compile_options(_core PRIVATE -ffp-contract=off)
 # The kernel's build, recorded in every log it writes (SimulationResult.build).

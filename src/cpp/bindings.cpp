@@ -15,12 +15,15 @@
 #include <nanobind/stl/vector.h>
 
 #include "nnsmc/model/dynamics.hpp"
+#include "nnsmc/realtime/controller_step_spec.hpp"
 #include "nnsmc/realtime/record_file.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
 using namespace nnsmc;
+
+void bind_realtime_step(nb::module_& m);  // bindings_realtime.cpp
 
 namespace {
 
@@ -177,8 +180,6 @@ NB_MODULE(_core, m) {
       "specs"_a, "threads"_a, "progress"_a = nb::none(),
       "Run many specifications on a pool of threads, with the GIL released; progress (a "
       "BatchProgress, optional) counts their periods and cancels them from another thread.");
-  bind_record_file<RunSpec>(m, "load_run_spec");
-  m.def("record_kind", &record_kind, "path"_a, "The kind of the record in a record file (its root struct's name).");
   m.def(
       "reference_table",
       [](const ReferenceSpec& reference, const Vector& times) {
@@ -195,6 +196,22 @@ NB_MODULE(_core, m) {
         return std::make_tuple(q, v, a);
       },
       "reference"_a, "times"_a, "q_d, q_d', q_d'' at each time, as the kernel samples them (for tests).");
+  nb::enum_<SafeCommand>(m, "SafeCommand")
+      .value("GRAVITY_HOLD", SafeCommand::GRAVITY_HOLD)
+      .value("ZERO", SafeCommand::ZERO);
+  nb::enum_<StepStatus>(m, "StepStatus")
+      .value("OK", StepStatus::OK)
+      .value("LATE", StepStatus::LATE)
+      .value("NON_FINITE_STATE", StepStatus::NON_FINITE_STATE)
+      .value("OUT_OF_RANGE", StepStatus::OUT_OF_RANGE)
+      .value("NON_FINITE_REFERENCE", StepStatus::NON_FINITE_REFERENCE)
+      .value("TIME_JUMP", StepStatus::TIME_JUMP)
+      .value("NON_FINITE_TORQUE", StepStatus::NON_FINITE_TORQUE);
+  bind_structs<ControllerStepSpec, StepCounters>(m);
+  bind_realtime_step(m);
+  bind_record_file<RunSpec>(m, "load_run_spec");
+  bind_record_file<ControllerStepSpec>(m, "load_step_spec");
+  m.def("record_kind", &record_kind, "path"_a, "The kind of the record in a record file (its root struct's name).");
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");
 }

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
 #include <iterator>
 #include <map>
 #include <memory>
@@ -447,22 +448,25 @@ class Reader {
   bool lost_library_ = false;
 };
 
-// A run whose generated library did not load evaluates every model by Pinocchio's algorithms (the
-// kernel checks that a run's models agree with its dynamics).
-void adjust_dynamics(RunSpec& spec, Reader& reader) {
-  if (!reader.lost_a_library() || spec.dynamics != RigidBodyTerms::GENERATED) return;
-  for (const ModelHandle& m : {spec.plant.robot, spec.controller.nominal})  // the reader's own models
+// A record whose generated library did not load evaluates every model by Pinocchio's algorithms
+// (the kernel checks that a run's or a step's models agree with its dynamics field).
+void to_pinocchio(RigidBodyTerms& dynamics, std::initializer_list<ModelHandle> models, Reader& reader,
+                  const char* kind) {
+  if (!reader.lost_a_library() || dynamics != RigidBodyTerms::GENERATED) return;
+  for (const ModelHandle& m : models)  // the reader's own models
     if (m) m->generated = nullptr;
-  spec.dynamics = RigidBodyTerms::PINOCCHIO;
-  reader.note("RunSpec.dynamics: PINOCCHIO, as its models now evaluate");
+  dynamics = RigidBodyTerms::PINOCCHIO;
+  reader.note(std::string(kind) + ".dynamics: PINOCCHIO, as its models now evaluate");
 }
 
-template <class Record>
-void adjust(Record&, Reader&) {}
-template <>
-void adjust<RunSpec>(RunSpec& spec, Reader& reader) {
-  adjust_dynamics(spec, reader);
+void adjust(RunSpec& spec, Reader& reader) {
+  to_pinocchio(spec.dynamics, {spec.plant.robot, spec.controller.nominal}, reader, "RunSpec");
 }
+
+void adjust(ControllerStepSpec& spec, Reader& reader) {
+  to_pinocchio(spec.dynamics, {spec.controller.nominal}, reader, "ControllerStepSpec");
+}
+
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -527,5 +531,7 @@ std::string record_kind(const std::string& path) {
 
 template NNSMC_API void save_record<RunSpec>(const RunSpec&, const std::string&);
 template NNSMC_API RunSpec load_record<RunSpec>(const std::string&, std::vector<std::string>*);
+template NNSMC_API void save_record<ControllerStepSpec>(const ControllerStepSpec&, const std::string&);
+template NNSMC_API ControllerStepSpec load_record<ControllerStepSpec>(const std::string&, std::vector<std::string>*);
 
 }  // namespace nnsmc

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "nnsmc/api.hpp"
+#include "nnsmc/realtime/controller_step_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nnsmc {
@@ -55,5 +56,8 @@ NNSMC_API std::string record_kind(const std::string& path);
 
 extern template NNSMC_API void save_record<RunSpec>(const RunSpec&, const std::string&);
 extern template NNSMC_API RunSpec load_record<RunSpec>(const std::string&, std::vector<std::string>*);
+extern template NNSMC_API void save_record<ControllerStepSpec>(const ControllerStepSpec&, const std::string&);
+extern template NNSMC_API ControllerStepSpec load_record<ControllerStepSpec>(const std::string&,
+                                                                           std::vector<std::string>*);
 
 }  // namespace nnsmc
