@@ -22,6 +22,7 @@ from nnsmc_pin.arguments import (
 )
 from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
+from nnsmc_pin.commands.records import export_run_command, export_step_command
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
@@ -159,7 +160,36 @@ def build_parser() -> argparse.ArgumentParser:
             "generated as C for the model, cached) or pinocchio (its generic algorithms); default: "
             "the scenario's dynamics key, else generated where it builds",
         )
-    for sub in (check, simulate, compare, animate):
+    exports = []
+    for name, what, run in (
+        ("export-step", "a controller's real-time step", export_step_command),
+        ("export-run", "a run (plant, drive, start state, periods)", export_run_command),
+    ):
+        sub = commands.add_parser(
+            name,
+            help=f"write {what} as a record file for C++ (nnsmc/realtime/record_file.hpp)",
+            description=f"Write {what} of a scenario as a record file, which the installed C++ "
+            "library reads without Python (nnsmc::load_record); see examples/controller_loop.",
+        )
+        sub.add_argument("--scenario", default="paper-exp", help="bundled name or TOML path")
+        sub.add_argument("--controller", required=True, choices=list(CONTROLLERS))
+        sub.add_argument("--out", required=True, help="the record file to write")
+        sub.add_argument(
+            "--dynamics",
+            choices=DYNAMICS,
+            default=None,
+            help="the models' rigid-body terms (default: the scenario's, else generated where it "
+            "builds); a generated library is named by its path in the cache",
+        )
+        sub.set_defaults(run=run)
+        exports.append(sub)
+    exports[0].add_argument(
+        "--no-limits", action="store_true", help="no torque or rate limits in the step"
+    )
+    exports[1].add_argument(
+        "--duration", type=positive_seconds, default=None, help="simulated time [s] (default: scenario)"
+    )
+    for sub in (check, simulate, compare, animate, *exports):
         sub.set_defaults(interrupted=_interrupted)
 
     from nnsmc_pin.sweep.cli import add_sweep_parser

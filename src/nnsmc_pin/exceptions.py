@@ -129,6 +129,15 @@ class ResultFileError(NnsmcError, ValueError):
     """
 
 
+class RecordFileError(NnsmcError, ValueError):
+    """A file is not a record file that this build reads (``nnsmc_pin.realtime.record_file``).
+
+    The message names the file and what is wrong: missing or unreadable, not a record file, another
+    format version or kind, or a struct's field missing or extra (named, with its path in the
+    record: a file of another build, to export again).
+    """
+
+
 class LogSizeError(NnsmcError, ValueError):
     """The logs of a requested run would not fit on the disk or in memory.
 

@@ -27,3 +27,25 @@ def bundled_urdf(name: str = "manipulator_3dof") -> Path:
 def scenario_dir() -> Path:
     """Folder of the bundled scenario TOML files."""
     return _PACKAGE_ROOT / "scenarios"
+
+
+def cmake_dir() -> Path:
+    """Folder of the C++ library's CMake package config (``nnsmc_pinConfig.cmake``).
+
+    ``find_package(nnsmc_pin CONFIG REQUIRED)`` reads it when CMake is given
+    ``-Dnnsmc_pin_DIR=<this folder>``; the config defines the imported target ``nnsmc_pin::kernel``
+    (the installed ``lib/libnnsmc_kernel.so``, the headers of :func:`include_dir`, C++17 and the
+    Pinocchio of the ``pin`` wheel beside this package). ``python -m nnsmc_pin --cmake-dir``
+    prints it. The wheel installs it; a source checkout run without installing has none.
+    """
+    return _PACKAGE_ROOT / "lib" / "cmake" / "nnsmc_pin"
+
+
+def cmake_prefix() -> Path:
+    """The package's folder as a CMake prefix: ``CMAKE_PREFIX_PATH`` entry that finds :func:`cmake_dir`."""
+    return _PACKAGE_ROOT
+
+
+def include_dir() -> Path:
+    """Folder of the kernel's C++ headers (``nnsmc/...``, as ``src/cpp/nnsmc`` in the repository)."""
+    return _PACKAGE_ROOT / "include"

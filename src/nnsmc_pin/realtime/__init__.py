@@ -6,6 +6,11 @@ allocates nothing and throws nothing once built, for a 1 kHz loop. Both take one
 at a time in the simulator's sampled-loop order, guard their inputs, limit their torque and send
 a safe command on a fault without touching the adapted state. The guide is
 ``docs/guides/realtime_step.md``.
+
+The same step runs without Python in a user's C++: :func:`export_step` writes its record to a
+file that ``nnsmc::load_record`` of the installed C++ library reads (:func:`export_run` a run's,
+for the kernel's plant), and :func:`cmake_dir` is the folder that ``find_package(nnsmc_pin)``
+reads (``python -m nnsmc_pin --cmake-dir``).
 """
 
 from nnsmc_pin.realtime.compiled_step import (
@@ -24,7 +29,15 @@ from nnsmc_pin.realtime.controller_step import (
     faulted,
 )
 from nnsmc_pin.realtime.guards import InputGuards
+from nnsmc_pin.realtime.record_file import (
+    export_run,
+    export_step,
+    load_run_spec,
+    load_step_spec,
+    record_kind,
+)
 from nnsmc_pin.realtime.state import controller_state, restore_controller
+from nnsmc_pin.resources import cmake_dir, include_dir
 
 __all__ = [
     "CompiledStep",
@@ -35,8 +48,15 @@ __all__ = [
     "ScenarioStep",
     "StepCounters",
     "StepStatus",
+    "cmake_dir",
     "controller_state",
+    "export_run",
+    "export_step",
     "faulted",
+    "include_dir",
+    "load_run_spec",
+    "load_step_spec",
+    "record_kind",
     "restore_controller",
     "scenario_step",
     "scenario_step_spec",
