@@ -118,6 +118,6 @@ def _load(path: str | os.PathLike[str], reader: str) -> Any:
         record, notes = getattr(_core, reader)(os.fspath(path))
     except (ValueError, RuntimeError) as e:
         raise RecordFileError(f"{e}.") from e
-    for note in notes:
-        warn_user(f"{path}: {note}.")
+    if notes:
+        warn_user(f"{path}: {'; '.join(notes)}.")
     return record
