@@ -67,7 +67,8 @@ needs_a_build = pytest.mark.skipif(
 def _run(command: list[str], **kwargs) -> subprocess.CompletedProcess:
     done = subprocess.run(command, capture_output=True, text=True, check=False, **kwargs)
     assert done.returncode == 0, (
-        f"{' '.join(map(str, command))} exited {done.returncode}:\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+        f"{' '.join(map(str, command))} exited {done.returncode}:\n"
+        f"{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
     )
     return done
 
@@ -79,8 +80,17 @@ def programs(tmp_path_factory) -> dict[str, Path]:
     build = tmp_path_factory.mktemp("installed-cpp")
     generator = ["-G", "Ninja", f"-DCMAKE_MAKE_PROGRAM={NINJA}"] if NINJA else []
     _run(
-        [CMAKE, "-S", str(PROGRAMS), "-B", str(build), *generator, "-DCMAKE_BUILD_TYPE=Release",
-         f"-DCMAKE_CXX_COMPILER={COMPILER}", f"-Dnnsmc_pin_DIR={folder}"]
+        [
+            CMAKE,
+            "-S",
+            str(PROGRAMS),
+            "-B",
+            str(build),
+            *generator,
+            "-DCMAKE_BUILD_TYPE=Release",
+            f"-DCMAKE_CXX_COMPILER={COMPILER}",
+            f"-Dnnsmc_pin_DIR={folder}",
+        ]
     )
     _run([CMAKE, "--build", str(build), "--parallel", "2"])
     return {
@@ -117,7 +127,9 @@ def test_the_example_runs_1000_periods_as_the_native_engine(programs, tmp_path):
     assert "periods: 1000 of 0.001 s" in output, output
     counters = dict(re.findall(r"(\w+) (\d+)", lines["counters"].split(":", 1)[1]))
     assert counters.pop("steps") == "1000", counters
-    assert set(counters.values()) == {"0"}, f"the example's step counted faults or late frames: {counters}"
+    assert set(counters.values()) == {"0"}, (
+        f"the example's step counted faults or late frames: {counters}"
+    )
     error = _numbers(lines["final tracking error q_d - q [rad]"])
     assert error.shape == (3,) and np.abs(error).max() < 0.01, f"the arm does not track: {error} rad"
     result = execute(controller_run(load_scenario("paper-exp"), "nnsmc", duration=1.0), "native")
@@ -125,7 +137,9 @@ def test_the_example_runs_1000_periods_as_the_native_engine(programs, tmp_path):
         _numbers(lines["last q [rad]"]), result.q[-1], err_msg="the example's last q against simulate"
     )
     np.testing.assert_array_equal(
-        _numbers(lines["last tau [N m]"]), result.tau[-1], err_msg="the example's last torque against simulate"
+        _numbers(lines["last tau [N m]"]),
+        result.tau[-1],
+        err_msg="the example's last torque against simulate",
     )
 
 
@@ -133,10 +147,14 @@ def test_the_example_runs_1000_periods_as_the_native_engine(programs, tmp_path):
 def test_the_example_exits_nonzero_when_its_step_faults(programs, tmp_path):
     parts = scenario_step("paper-exp", "smc")
     below_the_start = InputGuards(position_min=-np.pi, position_max=-3.0)  # the arm starts above
-    step = export_step(step_spec(parts.controller, parts.reference, guards=below_the_start), tmp_path / "s.step")
+    step = export_step(
+        step_spec(parts.controller, parts.reference, guards=below_the_start), tmp_path / "s.step"
+    )
     run = tmp_path / "r.run"
     assert cli.main(["export-run", "--controller", "smc", "--duration", "0.1", "--out", str(run)]) == 0
-    done = subprocess.run([str(programs["example"]), str(step), str(run)], capture_output=True, text=True)
+    done = subprocess.run(
+        [str(programs["example"]), str(step), str(run)], capture_output=True, text=True
+    )
     assert done.returncode == 3, (done.returncode, done.stdout, done.stderr)
     assert "period 0 (t = 0 s): the step faulted with status 3" in done.stderr, done.stderr
 
@@ -157,7 +175,9 @@ def step_files(tmp_path_factory) -> tuple[list[Path], str]:
     files, skipped = [], ""
     for dynamics in ("pinocchio", "generated"):
         try:
-            specs = {name: scenario_step_spec("paper-exp", name, dynamics=dynamics) for name in CONTROLLERS}
+            specs = {
+                name: scenario_step_spec("paper-exp", name, dynamics=dynamics) for name in CONTROLLERS
+            }
         except GeneratedDynamicsError as e:  # no C compiler for the generated code
             skipped = f"generated dynamics not checked: {e}"
             continue

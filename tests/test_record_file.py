@@ -140,7 +140,9 @@ def test_an_extra_field_is_refused_by_its_name(step_bytes, tmp_path):
     field = name_bytes("max_missed") + b"l" + struct.pack("<q", 20)
     extra = field + name_bytes("watchdog") + b"d" + struct.pack("<d", 0.1)
     path = rewritten(step_bytes, tmp_path, field, extra, count_change=1)
-    with pytest.raises(RecordFileError, match=r"has a field 'watchdog', which ControllerStepSpec does not"):
+    with pytest.raises(
+        RecordFileError, match=r"has a field 'watchdog', which ControllerStepSpec does not"
+    ):
         load_step_spec(path)
 
 
@@ -151,7 +153,9 @@ def test_a_renamed_nested_field_is_refused_with_its_path(step_bytes, tmp_path):
 
 
 def test_a_value_of_another_type_is_refused(step_bytes, tmp_path):
-    path = rewritten(step_bytes, tmp_path, name_bytes("max_missed") + b"l", name_bytes("max_missed") + b"d")
+    path = rewritten(
+        step_bytes, tmp_path, name_bytes("max_missed") + b"l", name_bytes("max_missed") + b"d"
+    )
     with pytest.raises(RecordFileError, match=r"max_missed: expected a long, found the tag 'd'"):
         load_step_spec(path)
 

@@ -42,7 +42,7 @@ def cmake_dir() -> Path:
 
 
 def cmake_prefix() -> Path:
-    """The package's folder as a CMake prefix: ``CMAKE_PREFIX_PATH`` entry that finds :func:`cmake_dir`."""
+    """The package's folder as a CMake prefix: a ``CMAKE_PREFIX_PATH`` entry that finds the config."""
     return _PACKAGE_ROOT
 
 

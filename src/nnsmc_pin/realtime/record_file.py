@@ -66,7 +66,10 @@ def export_run(spec: SimulationSpec, path: str | os.PathLike[str]) -> Path:
 
 
 def load_step_spec(path: str | os.PathLike[str]) -> Any:
-    """The kernel's ``ControllerStepSpec`` in the step record file ``path`` (``_core.ControllerStep`` takes it).
+    """The kernel's ``ControllerStepSpec`` in the step record file ``path``.
+
+    ``_core.ControllerStep`` takes it, as C++'s ``nnsmc::ControllerStep`` takes what
+    ``nnsmc::load_record`` reads.
 
     Raises:
         RecordFileError: Not a step record file of this build (the message names the field).
