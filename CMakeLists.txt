@@ -95,6 +95,10 @@ set_target_properties(nnsmc_kernel PROPERTIES EXPORT_NAME kernel CXX_VISIBILITY_
 # The kernel repeats the Python engine's floating-point operations in order: no fused multiply-add
 # contraction (GCC contracts by default where the target has FMA, e.g. aarch64).
 target_compile_options(nnsmc_kernel PRIVATE -ffp-contract=off)
+# The record files are read once, before a loop starts: their unit's templates (a reader and a
+# writer instantiated over every struct of a run) at -O1 cost half the CPU of -O3 (12 s against
+# 24 s, 0.86 GB against 1.0 GB, measured at a load of 4 on 2 cores).
+set_source_files_properties(src/cpp/record_file.cpp PROPERTIES COMPILE_OPTIONS -O1)
 
 # The binding layer: the Python module, nothing but bindings*.cpp over the kernel.
 nanobind_add_module(_core NOMINSIZE src/cpp/bindings.cpp src/cpp/bindings_realtime.cpp)
