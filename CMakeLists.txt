@@ -77,12 +77,12 @@ function(nnsmc_heavy_units target)
 endfunction()
 
 # The kernel: one unit per family (the robot model's text (Boost serialization), its rigid-body
-# terms, the control laws, the plants, the closed loop with its integrators, the real-time step and
-# its record files) in one shared library, nnsmc_kernel, which a user's C++ links through the
+# terms, the control laws with their real-time step, the plants, the closed loop with its
+# integrators, the record files) in one shared library, nnsmc_kernel, which a user's C++ links through the
 # installed package config (nnsmc_pin::kernel, below) and the binding layer _core links too.
 nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
 add_library(nnsmc_kernel SHARED src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp
-                               src/cpp/simulation.cpp src/cpp/realtime.cpp src/cpp/record_file.cpp)
+                               src/cpp/simulation.cpp src/cpp/record_file.cpp)
 add_library(nnsmc_pin::kernel ALIAS nnsmc_kernel)
 target_include_directories(nnsmc_kernel PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src/cpp>"
                                                "$<INSTALL_INTERFACE:nnsmc_pin/include>")

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "nnsmc/plant/plant.hpp"
-#include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 #include "nnsmc/realtime/record_file.hpp"
 
 namespace {

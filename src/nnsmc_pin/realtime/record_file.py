@@ -21,7 +21,7 @@ from typing import Any
 
 from nnsmc_pin.boundary import to_kernel
 from nnsmc_pin.exceptions import ConfigurationError, OutputPathError, RecordFileError
-from nnsmc_pin.realtime.controller_step import ControllerStepSpec
+from nnsmc_pin.realtime.compiled_step import ControllerStepSpec
 from nnsmc_pin.simulation import native
 from nnsmc_pin.simulation.compiled_kernel import _IMPORT_ERROR, _core
 from nnsmc_pin.simulation.kernel_models import ModelParser

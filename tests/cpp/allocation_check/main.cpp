@@ -35,7 +35,7 @@
 #include <variant>
 #include <vector>
 
-#include "nnsmc/realtime/controller_step.hpp"
+#include "nnsmc/controllers/controller_step.hpp"
 #include "nnsmc/realtime/record_file.hpp"
 
 extern "C" {

@@ -31,7 +31,7 @@
 #include <vector>
 
 #include "nnsmc/api.hpp"
-#include "nnsmc/realtime/controller_step_spec.hpp"
+#include "nnsmc/controllers/controller_step_spec.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nnsmc {
