@@ -18,6 +18,7 @@
 #include "nnsmc/controllers/controller_step_spec.hpp"
 #include "nnsmc/realtime/plant_server_spec.hpp"
 #include "nnsmc/realtime/loop_runner_spec.hpp"
+#include "nnsmc/realtime/record_file.hpp"
 #include "nnsmc/simulation/simulator_spec.hpp"
 
 namespace nb = nanobind;
@@ -52,6 +53,33 @@ void bind_struct(nb::module_& m) {
   cls.attr("fields") = nb::tuple(names);
 }
 
+// A record file's writer and reader of one kind (realtime/record_file.hpp): save_record(record,
+// path) and load_NAME(path) -> (record, notes), the GIL released while the file is read or written.
+template <class Record>
+void bind_record_file(nb::module_& m, const char* load) {
+  m.def(
+      "save_record",
+      [](const Record& record, const std::string& path) {
+        nb::gil_scoped_release release;
+        save_record(record, path);
+      },
+      "record"_a, "path"_a, "Write a record file (ValueError for a value it cannot hold, RuntimeError for the file).");
+  m.def(
+      load,
+      [](const std::string& path) {
+        std::vector<std::string> notes;
+        Record record;
+        {
+          nb::gil_scoped_release release;
+          record = load_record<Record>(path, &notes);
+        }
+        return std::make_tuple(std::move(record), std::move(notes));
+      },
+      "path"_a,
+      "Read a record file: (record, notes); ValueError naming what is wrong with the file, notes saying "
+      "which model lost its generated library.");
+}
+
 template <class... T>
 void bind_structs(nb::module_& m) {
   (bind_struct<T>(m), ...);
@@ -82,6 +110,7 @@ NB_MODULE(_core, m) {
       .def(nb::init<const std::string&>(), "serialized"_a)
       .def_prop_ro("nv", &RobotModel::nv)
       .def_prop_ro("generated", [](const RobotModel& model) { return model.generated != nullptr; })
+      .def_prop_ro("text", [](const RobotModel& model) { return model.text; }, "The Pinocchio text it was read from.")
       .def(
           "use_generated",
           [](RobotModel& model, std::shared_ptr<GeneratedLibrary> library) { model.use_generated(std::move(library)); },
@@ -195,6 +224,9 @@ NB_MODULE(_core, m) {
   bind_plant_link(m);
   bind_structs<LatencySummary, LoopLogStats, LoopSpec, LoopReport>(m);
   bind_loop_runner(m);
+  bind_record_file<RunSpec>(m, "load_run_spec");
+  bind_record_file<ControllerStepSpec>(m, "load_step_spec");
+  m.def("record_kind", &record_kind, "path"_a, "The kind of the record in a record file (its root struct's name).");
   m.def("pinocchio_floor", &pinocchio_floor, "plant"_a, "nominal"_a, "q"_a, "v"_a, "tau"_a,
         "evaluations"_a, "Two rnea and one aba per evaluation and nothing else: the kernel's floor.");
 }

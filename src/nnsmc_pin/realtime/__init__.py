@@ -64,6 +64,15 @@ from nnsmc_pin.realtime.plant_server import (
     serve_plant,
     server_spec,
 )
+from nnsmc_pin.realtime.realtime_session import RealtimeGrants, RealtimeRequest
+from nnsmc_pin.realtime.record_file import (
+    export_run,
+    export_step,
+    load_run_spec,
+    load_step_spec,
+    record_kind,
+)
+from nnsmc_pin.resources import cmake_dir, include_dir
 
 __all__ = [
     "CommandFlag",
@@ -82,6 +91,8 @@ __all__ = [
     "PlantLink",
     "PlantServerResult",
     "PlantServerSpec",
+    "RealtimeGrants",
+    "RealtimeRequest",
     "SafeCommand",
     "ScenarioStep",
     "SensorFlag",
@@ -90,17 +101,24 @@ __all__ = [
     "ServeMode",
     "StepCounters",
     "StepStatus",
+    "cmake_dir",
     "controller_link",
     "controller_state",
     "decode_command",
     "decode_sensor",
     "encode_command",
     "encode_sensor",
+    "export_run",
+    "export_step",
     "faulted",
+    "include_dir",
+    "load_run_spec",
+    "load_step_spec",
     "plant_link",
     "plant_run",
     "read_loop_log",
     "read_loop_rows",
+    "record_kind",
     "restore_controller",
     "run_loop",
     "scenario_step",

@@ -15,13 +15,14 @@
 
 #include <memory>
 
+#include "nnsmc/api.hpp"
 #include "nnsmc/controllers/controller_step_spec.hpp"
 
 namespace nnsmc {
 
 class Dynamics;  // nnsmc/model/dynamics.hpp: the nominal model's gravity for the safe command
 
-class ControllerStep {
+class NNSMC_API ControllerStep {
  public:
   // Copies `spec` (the law refers to the copy) and checks it: std::invalid_argument naming the
   // field and the value. Not real-time (it allocates).

@@ -4,6 +4,8 @@
 // page fault. Twin of realtime/loop_log.py (the reader).
 #pragma once
 
+#include "nnsmc/api.hpp"
+
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -13,7 +15,7 @@
 
 namespace nnsmc {
 
-class LoopLog {
+class NNSMC_API LoopLog {
  public:
   // Create (truncate) `path` and `path`.ring for rows of loop_log_width(joints, gains) doubles;
   // std::runtime_error naming the path if either cannot be created or mapped.

@@ -10,6 +10,8 @@
 // step's safe torque, flagged), and after spec.safe_periods of them STOP ends the run.
 #pragma once
 
+#include "nnsmc/api.hpp"
+
 #include <atomic>
 #include <memory>
 
@@ -28,7 +30,7 @@ struct LoopControl {
   std::atomic<bool> stop{false};
 };
 
-class LoopRunner {
+class NNSMC_API LoopRunner {
  public:
   // std::invalid_argument for a bad spec (period, counts) or a step with more joints than a frame.
   LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd& link);

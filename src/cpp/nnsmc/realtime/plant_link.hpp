@@ -11,6 +11,8 @@
 // udp_link.cpp.
 #pragma once
 
+#include "nnsmc/api.hpp"
+
 #include <time.h>
 
 #include <atomic>
@@ -143,7 +145,7 @@ inline FrameCheck decode(const std::uint8_t* bytes, std::size_t size, CommandFra
 // ---- The two ends of every transport. ----
 
 // What a controller holds: sensor frames in, command frames out.
-class ControllerEnd {
+class NNSMC_API ControllerEnd {
  public:
   virtual ~ControllerEnd() = default;
   virtual LinkRead read_sensor(SensorFrame& frame, std::int64_t timeout_ns) noexcept = 0;
@@ -152,7 +154,7 @@ class ControllerEnd {
 };
 
 // What a plant holds: command frames in, sensor frames out.
-class PlantEnd {
+class NNSMC_API PlantEnd {
  public:
   virtual ~PlantEnd() = default;
   virtual LinkRead read_command(CommandFrame& frame, std::int64_t timeout_ns) noexcept = 0;
@@ -162,7 +164,7 @@ class PlantEnd {
 
 // A transport that cannot be set up: the address, what went wrong and how to fix it (the Python face
 // raises the project's LinkError with this message).
-class LinkError : public std::runtime_error {
+class NNSMC_API LinkError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
@@ -170,7 +172,7 @@ class LinkError : public std::runtime_error {
 // One direction of a link: the newest frame's bytes under a sequence lock (odd while the one writer
 // writes), whose counter is also the futex word readers sleep on. Standard layout and lock-free, so it
 // lives in process memory (InProcessLink) or in a shared segment (the shared-memory transport) alike.
-struct FrameSlot {
+struct NNSMC_API FrameSlot {
   static constexpr std::size_t kWords = (kSensorFrameBytes + 7) / 8;
   std::atomic<std::uint32_t> sequence{0};
   std::atomic<std::uint32_t> size{0};
@@ -189,7 +191,7 @@ static_assert(std::atomic<std::uint32_t>::is_always_lock_free && std::atomic<std
               "the frame slot must be lock-free to live in shared memory");
 
 // Both ends in one process (tests, a single-process loop): two slots; the ends refer to the link.
-class InProcessLink {
+class NNSMC_API InProcessLink {
  public:
   InProcessLink();
   ~InProcessLink();
@@ -206,19 +208,19 @@ class InProcessLink {
 // The plant's end over POSIX shared memory: creates the segment /NAME (shm_open, mode 0600) holding the
 // two slots and the owner's pid, and removes the name at destruction. A name held by a live process is
 // refused (LinkError); one left by a process that died (kill -9) is taken over.
-std::unique_ptr<PlantEnd> shared_memory_plant(const std::string& name);
+NNSMC_API std::unique_ptr<PlantEnd> shared_memory_plant(const std::string& name);
 // The controller's end: opens the segment a plant created (LinkError if there is none).
-std::unique_ptr<ControllerEnd> shared_memory_controller(const std::string& name);
+NNSMC_API std::unique_ptr<ControllerEnd> shared_memory_controller(const std::string& name);
 
 // UDP on 127.0.0.1: the plant receives commands on plant_port and sends sensor frames to controller_port,
 // the controller the other way round. Non-blocking sockets, poll for the timeouts; a port in use is a
 // LinkError.
-std::unique_ptr<PlantEnd> udp_plant(int plant_port, int controller_port);
-std::unique_ptr<ControllerEnd> udp_controller(int plant_port, int controller_port);
+NNSMC_API std::unique_ptr<PlantEnd> udp_plant(int plant_port, int controller_port);
+NNSMC_API std::unique_ptr<ControllerEnd> udp_controller(int plant_port, int controller_port);
 
 // From an address: "shm:NAME" or "udp:PORT" (the plant on PORT, the controller on PORT + 1) or
 // "udp:PLANT_PORT:CONTROLLER_PORT". LinkError for any other.
-std::unique_ptr<PlantEnd> open_plant_end(const std::string& address);
-std::unique_ptr<ControllerEnd> open_controller_end(const std::string& address);
+NNSMC_API std::unique_ptr<PlantEnd> open_plant_end(const std::string& address);
+NNSMC_API std::unique_ptr<ControllerEnd> open_controller_end(const std::string& address);
 
 }  // namespace nnsmc

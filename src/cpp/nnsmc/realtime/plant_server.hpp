@@ -14,6 +14,8 @@
 // controller answers each sequence once. The definitions are in plant_server.cpp.
 #pragma once
 
+#include "nnsmc/api.hpp"
+
 #include "nnsmc/realtime/plant_link.hpp"
 #include "nnsmc/realtime/plant_server_spec.hpp"
 
@@ -23,6 +25,6 @@ namespace nnsmc {
 // is how another thread cancels the run (within 50 ms while waiting for a command). Throws
 // std::invalid_argument for a spec the server cannot serve (a continuous drive, more joints than a
 // frame holds, a brake of the wrong size) before it sends anything.
-PlantServerOutput serve_plant(const PlantServerSpec& spec, PlantEnd& link, BatchProgress* progress = nullptr);
+NNSMC_API PlantServerOutput serve_plant(const PlantServerSpec& spec, PlantEnd& link, BatchProgress* progress = nullptr);
 
 }  // namespace nnsmc

@@ -4,11 +4,13 @@
 // run. Twin of nnsmc_pin/realtime/realtime_session.py (the records).
 #pragma once
 
+#include "nnsmc/api.hpp"
+
 #include "nnsmc/realtime/realtime_session_spec.hpp"
 
 namespace nnsmc {
 
-class RealtimeSession {
+class NNSMC_API RealtimeSession {
  public:
   explicit RealtimeSession(const RealtimeRequest& request);
   ~RealtimeSession();  // the previous scheduler and affinity back; munlockall if it locked
