@@ -279,6 +279,8 @@ def test_shared_memory_crosses_processes_and_a_live_name_is_refused():
     finally:
         holder.terminate()
         holder.wait(10)
+    plant_link(address)  # the terminated holder's segment: taken over, and removed as it is dropped
+    assert not os.path.exists(f"/dev/shm/{address[4:]}")
 
 
 def test_a_name_left_by_a_plant_killed_with_9_is_taken_over():

@@ -91,7 +91,9 @@ class Server {
       }
       const LinkRead read = link_.read_command(command_, wait);
       if (read == LinkRead::FRAME) {
-        if (command_.sequence == static_cast<std::uint64_t>(k) && command_.n == n_) return true;
+        // A STOP ends the run whichever frame it answers: a controller that stops may answer an older one.
+        const bool answers = command_.sequence == static_cast<std::uint64_t>(k) || (command_.flags & COMMAND_STOP);
+        if (answers && command_.n == n_) return true;
         ++result_.stale_commands;  // another period's answer, or another joint count
       } else if (read == LinkRead::TIMEOUT && resend) {
         send(k, plant_.q_read(), plant_.v_read(), 0);
@@ -163,7 +165,7 @@ class Server {
         bool fresh = false, newer = false;  // k's answer; a newer one than held (a late answer)
         for (std::int64_t remaining = until - monotonic_ns(); remaining > 0; remaining = until - monotonic_ns()) {
           if (link_.read_command(command_, remaining) != LinkRead::FRAME || command_.n != n_) continue;
-          if (command_.sequence == static_cast<std::uint64_t>(k)) {
+          if (command_.sequence == static_cast<std::uint64_t>(k) || (command_.flags & COMMAND_STOP)) {
             fresh = true;
             break;
           }
