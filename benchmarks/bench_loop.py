@@ -10,7 +10,8 @@ GIL released. The run is made twice: alone, then with a Python thread churning g
 printed for both with their difference: the step's compute p99 is the one the issue bounds (< 1 us
 of change). Every late frame and deadline miss is counted by the loop itself. The machine's load is
 printed: figures compare only at a similar load. With --soak the run is one long run with its log,
-checked to have dropped 0 rows and read back by SimulationResult.load_npz.
+checked to have dropped 0 rows and read back by SimulationResult.load_npz; its watchdogs are off (it
+measures the logger, and a stall of the machine must not end it early), its late frames counted.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from nnsmc_pin.realtime.loop_log import read_loop_log
 from nnsmc_pin.realtime.loop_runner import LoopReport, LoopSpec, run_loop
 from nnsmc_pin.realtime.plant_link import controller_link, plant_link
 from nnsmc_pin.realtime.plant_server import ServeMode, plant_run, serve_plant
+from nnsmc_pin.realtime.realtime_session import RealtimeRequest
 from nnsmc_pin.scenario import load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
 
@@ -41,20 +43,38 @@ def churn(stop: threading.Event) -> None:
         del junk
 
 
-def one_run(law: str, address: str, duration: float, log: Path | None, garbage: bool) -> LoopReport:
+def one_run(
+    law: str, address: str, duration: float, log: Path | None, garbage: bool, lenient: bool = False
+) -> LoopReport:
     scenario = replace(load_scenario("paper-exp"), dynamics="generated")
     served = plant_run(scenario, duration=duration + 1.0)
     plant = plant_link(address)
     box: dict = {}
     server = threading.Thread(
-        target=lambda: box.update(out=serve_plant(served, plant, ServeMode.REAL_TIME, command_timeout=5.0)),
+        target=lambda: box.update(
+            out=serve_plant(
+                served,
+                plant,
+                ServeMode.REAL_TIME,
+                command_timeout=5.0,
+                watchdog_periods=10**9 if lenient else 20,
+                realtime=RealtimeRequest(),
+            )
+        ),
         daemon=True,
     )
     server.start()
     parts = scenario_step(scenario, law)
     step = CompiledStep(step_spec(parts.controller, parts.reference, parts.limits, dynamics="generated"))
     periods = int(round(duration / scenario.dt))
-    spec = LoopSpec(period=scenario.dt, periods=periods, log=str(log) if log else "", log_capacity=1 << 15)
+    watchdog = {"missed_frames": 10**9, "max_sequence_gap": 10**9} if lenient else {}
+    spec = LoopSpec(
+        period=scenario.dt,
+        periods=periods,
+        log=str(log) if log else "",
+        log_capacity=1 << 15,
+        **watchdog,
+    )
     stop = threading.Event()
     churner = threading.Thread(target=churn, args=(stop,), daemon=True)
     if garbage:
@@ -79,12 +99,14 @@ def main() -> None:
     if args.soak:
         with tempfile.TemporaryDirectory() as folder:
             log = Path(folder) / "soak.log"
-            report = one_run(args.law, address, args.soak, log, garbage=False)
+            report = one_run(args.law, address, args.soak, log, garbage=False, lenient=True)
             print("\n".join(report.lines()))
             result = read_loop_log(log, args.law, "paper-exp")
             back = SimulationResult.load_npz(result.save_npz(Path(folder) / "soak.npz"))
-            print(f"soak: {report.log.written} rows published, {report.log.dropped} dropped, "
-                  f"{len(back.t)} read back by load_npz")
+            print(
+                f"soak: {report.log.written} rows published, {report.log.dropped} dropped, "
+                f"{len(back.t)} read back by load_npz"
+            )
         return
     reports = {}
     for garbage in (False, True):
@@ -93,8 +115,10 @@ def main() -> None:
         print(f"--- {args.law} over {args.transport}, {args.duration:.0f} s at 1 kHz, {name}")
         print("\n".join(reports[name].lines()))
     alone, busy = reports["alone"].compute, reports["with garbage"].compute
-    print(f"step compute p99: {1e6 * alone.p99:.2f} us alone, {1e6 * busy.p99:.2f} us with garbage: "
-          f"{1e6 * (busy.p99 - alone.p99):+.2f} us")
+    print(
+        f"step compute p99: {1e6 * alone.p99:.2f} us alone, {1e6 * busy.p99:.2f} us with garbage: "
+        f"{1e6 * (busy.p99 - alone.p99):+.2f} us"
+    )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 

@@ -25,9 +25,9 @@ from nnsmc_pin.realtime.compiled_step import step_spec
 from nnsmc_pin.realtime.frames import CommandFlag, SensorFrame
 from nnsmc_pin.realtime.loop_log import read_loop_log, read_loop_rows
 from nnsmc_pin.realtime.loop_runner import LoopEnd, LoopSpec, run_loop
-from nnsmc_pin.realtime.realtime_session import QUIET as NO_REQUESTS
 from nnsmc_pin.realtime.plant_link import InProcessLink, controller_link, plant_link
 from nnsmc_pin.realtime.plant_server import ServeMode, plant_run, serve_plant
+from nnsmc_pin.realtime.realtime_session import QUIET as NO_REQUESTS
 from nnsmc_pin.scenario import load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import simulate
@@ -42,7 +42,9 @@ def _scenario(name: str):
 
 def _step(scenario, name: str) -> tuple[CompiledStep, object]:
     parts = scenario_step(scenario, name)
-    return CompiledStep(step_spec(parts.controller, parts.reference, parts.limits, dynamics="pinocchio")), parts
+    return CompiledStep(
+        step_spec(parts.controller, parts.reference, parts.limits, dynamics="pinocchio")
+    ), parts
 
 
 def _served(scenario, address: str, periods: int, **options):
@@ -50,7 +52,9 @@ def _served(scenario, address: str, periods: int, **options):
     spec = plant_run(scenario, duration=periods * scenario.dt)
     plant = plant_link(address)
     box: dict = {}
-    thread = threading.Thread(target=lambda: box.update(out=serve_plant(spec, plant, **options)), daemon=True)
+    thread = threading.Thread(
+        target=lambda: box.update(out=serve_plant(spec, plant, **options)), daemon=True
+    )
     thread.start()
     return thread, box
 
@@ -58,7 +62,9 @@ def _served(scenario, address: str, periods: int, **options):
 @pytest.mark.parametrize("scenario_name, periods", [("paper-exp", 300), ("paper-bench", 200)])
 @pytest.mark.parametrize("transport", ["shm", "udp"])
 @pytest.mark.parametrize("name", NAMES)
-def test_lockstep_over_a_link_equals_the_sampled_native_run(tmp_path, scenario_name, periods, transport, name):
+def test_lockstep_over_a_link_equals_the_sampled_native_run(
+    tmp_path, scenario_name, periods, transport, name
+):
     scenario = _scenario(scenario_name)
     address = f"shm:nnsmc-test-{name}" if transport == "shm" else f"udp:{47100 + 2 * NAMES.index(name)}"
     thread, box = _served(scenario, address, periods, mode=ServeMode.LOCKSTEP, command_timeout=20.0)
@@ -69,12 +75,22 @@ def test_lockstep_over_a_link_equals_the_sampled_native_run(tmp_path, scenario_n
     assert report.end is LoopEnd.PLANT_ENDED, report.lines()
     assert report.frames == periods and report.faulted_steps == 0 and report.late_frames == 0
     served = box["out"].result
-    ref = simulate(scenario, scenario_step(scenario, name).controller, mode="sampled", engine="native",
-                   duration=periods * scenario.dt, dynamics="pinocchio")
-    loop = read_loop_log(tmp_path / "loop.log", name, scenario.name, tuple(parts.controller.adapted_gains()))
+    ref = simulate(
+        scenario,
+        scenario_step(scenario, name).controller,
+        mode="sampled",
+        engine="native",
+        duration=periods * scenario.dt,
+        dynamics="pinocchio",
+    )
+    loop = read_loop_log(
+        tmp_path / "loop.log", name, scenario.name, tuple(parts.controller.adapted_gains())
+    )
     where = f"{name} on {scenario_name} over {transport}"
-    for signal in ("q", "v", "tau"):
-        np.testing.assert_array_equal(getattr(served, signal), getattr(ref, signal), err_msg=f"{where}: plant {signal}")
+    for name_ in ("q", "v", "tau"):
+        np.testing.assert_array_equal(
+            getattr(served, name_), getattr(ref, name_), err_msg=f"{where}: plant {name_}"
+        )
     np.testing.assert_array_equal(loop.tau_cmd, ref.tau_cmd, err_msg=f"{where}: the law's torque")
     read = ref.q_measured if ref.q_measured is not None else ref.q
     np.testing.assert_array_equal(loop.q, read, err_msg=f"{where}: the q the controller read")
@@ -102,8 +118,14 @@ class Driver:
 
 
 def _recorded(scenario, name: str, periods: int):
-    return simulate(scenario, scenario_step(scenario, name).controller, mode="sampled", engine="native",
-                    duration=periods * scenario.dt, dynamics="pinocchio")
+    return simulate(
+        scenario,
+        scenario_step(scenario, name).controller,
+        mode="sampled",
+        engine="native",
+        duration=periods * scenario.dt,
+        dynamics="pinocchio",
+    )
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -112,11 +134,17 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     run = _recorded(scenario, name, 60)
     link = InProcessLink()
     step, _ = _step(scenario, name)
-    spec = LoopSpec(period=scenario.dt, lockstep=True, safe_periods=5, log=str(tmp_path / "l.log"), **QUIET)
+    spec = LoopSpec(
+        period=scenario.dt, lockstep=True, safe_periods=5, log=str(tmp_path / "l.log"), **QUIET
+    )
     box: dict = {}
-    thread = threading.Thread(target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True)
+    thread = threading.Thread(
+        target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True
+    )
     thread.start()
-    driver = Driver(link.plant, run.q_measured if run.q_measured is not None else run.q, run.v, scenario.dt)
+    driver = Driver(
+        link.plant, run.q_measured if run.q_measured is not None else run.q, run.v, scenario.dt
+    )
     bad = 40
     for k in range(bad):
         driver.send(k)
@@ -127,7 +155,9 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     q[0] = np.nan
     driver.send(bad, q)
     safe = driver.answer()
-    assert safe.sequence == bad and safe.flags & CommandFlag.SAFE, f"{name}: the NaN frame's answer is SAFE"
+    assert safe.sequence == bad and safe.flags & CommandFlag.SAFE, (
+        f"{name}: the NaN frame's answer is SAFE"
+    )
     assert safe.status == StepStatus.NON_FINITE_STATE
     assert np.all(np.isfinite(safe.tau)), f"{name}: the safe torque is finite"
     for k in range(bad + 1, bad + 8):  # the loop sends SAFE for safe_periods, then STOP
@@ -144,9 +174,13 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     if before is not None:
         for field, value in vars(before).items():
             np.testing.assert_array_equal(getattr(after, field), value, err_msg=f"{name}: state {field}")
-            assert np.all(np.isfinite(np.asarray(getattr(after, field), dtype=float))), f"{name}: {field} finite"
+            assert np.all(np.isfinite(np.asarray(getattr(after, field), dtype=float))), (
+                f"{name}: {field} finite"
+            )
     log = read_loop_log(tmp_path / "l.log")
-    np.testing.assert_array_equal(log.signals["sequence"][: bad + 1], np.arange(bad + 1), err_msg="every row logged")
+    np.testing.assert_array_equal(
+        log.signals["sequence"][: bad + 1], np.arange(bad + 1), err_msg="every row logged"
+    )
 
 
 def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
@@ -154,10 +188,19 @@ def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
     run = _recorded(scenario, "nnsmc", 30)
     link = InProcessLink()
     step, _ = _step(scenario, "nnsmc")
-    spec = LoopSpec(period=scenario.dt, lockstep=True, frame_timeout=0.01, missed_frames=20, safe_periods=3,
-                    log=str(tmp_path / "m.log"), **QUIET)
+    spec = LoopSpec(
+        period=scenario.dt,
+        lockstep=True,
+        frame_timeout=0.01,
+        missed_frames=20,
+        safe_periods=3,
+        log=str(tmp_path / "m.log"),
+        **QUIET,
+    )
     box: dict = {}
-    thread = threading.Thread(target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True)
+    thread = threading.Thread(
+        target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True
+    )
     thread.start()
     driver = Driver(link.plant, run.q, run.v, scenario.dt)
     for k in range(10):
@@ -176,8 +219,12 @@ def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
 
 def _cli(*args: str) -> subprocess.Popen:
     """``nnsmc-pin ARGS`` in its own process."""
-    return subprocess.Popen([sys.executable, "-m", "nnsmc_pin.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "nnsmc_pin.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def _gone(process: subprocess.Popen) -> bool:
@@ -191,12 +238,29 @@ def _gone(process: subprocess.Popen) -> bool:
 
 def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_path):
     address = "shm:nnsmc-test-kill-plant"
-    plant = _cli("serve-plant", "--scenario", "paper-exp", "--link", address, "--duration", "30",
-                 "--watchdog", "100000", "--out", str(tmp_path / "plant.npz"))
+    plant = _cli(
+        "serve-plant",
+        "--scenario",
+        "paper-exp",
+        "--link",
+        address,
+        "--duration",
+        "30",
+        "--watchdog",
+        "100000",
+        "--out",
+        str(tmp_path / "plant.npz"),
+    )
     scenario = _scenario("paper-exp")
     step, _ = _step(scenario, "pd")
-    spec = LoopSpec(period=scenario.dt, missed_frames=50, safe_periods=5, first_frame_timeout=60.0,
-                    log=str(tmp_path / "loop.log"), **QUIET)
+    spec = LoopSpec(
+        period=scenario.dt,
+        missed_frames=50,
+        safe_periods=5,
+        first_frame_timeout=60.0,
+        log=str(tmp_path / "loop.log"),
+        **QUIET,
+    )
     box: dict = {}
     deadline = time.monotonic() + 60.0
     while True:  # the server's segment appears once it has loaded its scenario
@@ -217,7 +281,9 @@ def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_pa
     assert report.first_safe_period == report.fault_period + spec.missed_frames - 1, "safe when detected"
     assert report.periods == report.first_safe_period + spec.safe_periods
     index = read_loop_rows(tmp_path / "loop.log").column("index")
-    np.testing.assert_array_equal(index, np.arange(report.periods), err_msg="every period's row, once, in order")
+    np.testing.assert_array_equal(
+        index, np.arange(report.periods), err_msg="every period's row, once, in order"
+    )
     assert report.frames > 500, report.lines()
     plant_link(address)  # the dead server's segment is taken over
 
@@ -229,13 +295,29 @@ def test_a_controller_killed_with_kill_9_leaves_the_plant_safe_and_its_log_reada
     plant = plant_link(address)
     box: dict = {}
     server = threading.Thread(
-        target=lambda: box.update(out=serve_plant(served, plant, ServeMode.REAL_TIME, watchdog_periods=200)),
+        target=lambda: box.update(
+            out=serve_plant(served, plant, ServeMode.REAL_TIME, watchdog_periods=200)
+        ),
         daemon=True,
     )
     server.start()
     out = tmp_path / "loop.npz"
-    controller = _cli("run-loop", "--scenario", "paper-exp", "--controller", "nnsmc", "--link", address,
-                      "--priority", "0", "--no-lock-memory", "--dynamics", "pinocchio", "--out", str(out))
+    controller = _cli(
+        "run-loop",
+        "--scenario",
+        "paper-exp",
+        "--controller",
+        "nnsmc",
+        "--link",
+        address,
+        "--priority",
+        "0",
+        "--no-lock-memory",
+        "--dynamics",
+        "pinocchio",
+        "--out",
+        str(out),
+    )
     log = tmp_path / "loop.npz.log"
     deadline = time.monotonic() + 60.0
     while not (log.is_file() and log.stat().st_size > 64 + 8 * 500 * 100):  # some 500 rows written
@@ -252,21 +334,46 @@ def test_a_controller_killed_with_kill_9_leaves_the_plant_safe_and_its_log_reada
     )
     assert result.safe_periods == result.periods - result.safe_since
     index = read_loop_rows(log).column("index")
-    np.testing.assert_array_equal(index, np.arange(len(index)), err_msg="the killed loop's rows, whole and in order")
+    np.testing.assert_array_equal(
+        index, np.arange(len(index)), err_msg="the killed loop's rows, whole and in order"
+    )
     assert len(index) > 400
 
 
 def test_sigterm_ends_both_processes_cleanly_with_one_line(tmp_path):
     address = "shm:nnsmc-test-sigterm"
-    plant = _cli("serve-plant", "--scenario", "paper-exp", "--link", address, "--duration", "30", "--lockstep",
-                 "--out", str(tmp_path / "plant.npz"))
+    plant = _cli(
+        "serve-plant",
+        "--scenario",
+        "paper-exp",
+        "--link",
+        address,
+        "--duration",
+        "30",
+        "--lockstep",
+        "--out",
+        str(tmp_path / "plant.npz"),
+    )
     deadline = time.monotonic() + 60.0
     while not os.path.exists(f"/dev/shm/{address[4:]}"):
         assert time.monotonic() < deadline and plant.poll() is None, "the plant server did not start"
         time.sleep(0.1)
     out = tmp_path / "loop.npz"
-    controller = _cli("run-loop", "--controller", "pd", "--link", address, "--lockstep", "--priority", "0",
-                      "--no-lock-memory", "--dynamics", "pinocchio", "--out", str(out))
+    controller = _cli(
+        "run-loop",
+        "--controller",
+        "pd",
+        "--link",
+        address,
+        "--lockstep",
+        "--priority",
+        "0",
+        "--no-lock-memory",
+        "--dynamics",
+        "pinocchio",
+        "--out",
+        str(out),
+    )
     log = tmp_path / "loop.npz.log"
     while not (log.is_file() and log.stat().st_size > 64 + 8 * 200 * 30):
         assert time.monotonic() < deadline and controller.poll() is None, "the loop did not run"

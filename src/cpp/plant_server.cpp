@@ -1,5 +1,5 @@
 // The plant server (nnsmc/realtime/plant_server.hpp): the plant's half of the sampled loop
-// (SampledPlant, nnsmc/simulation/simulator.hpp) served over a plant link, in lockstep or in real time.
+// (SampledPlant, nnsmc/simulation/sampled_plant.hpp) served over a plant link, in lockstep or in real time.
 #include <time.h>
 
 #include <algorithm>
@@ -11,7 +11,7 @@
 
 #include "nnsmc/realtime/plant_server.hpp"
 #include "nnsmc/realtime/realtime_session.hpp"
-#include "nnsmc/simulation/simulator.hpp"
+#include "nnsmc/simulation/sampled_plant.hpp"
 
 namespace nnsmc {
 

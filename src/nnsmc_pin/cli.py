@@ -22,9 +22,9 @@ from nnsmc_pin.arguments import (
 )
 from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
+from nnsmc_pin.commands.records import export_run_command, export_step_command
 from nnsmc_pin.commands.run_loop import add_run_loop_parser
 from nnsmc_pin.commands.serve_plant import add_serve_plant_parser
-from nnsmc_pin.commands.records import export_run_command, export_step_command
 from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS

@@ -28,17 +28,32 @@ def add_run_loop_parser(commands: Any) -> None:
         "`nnsmc-pin serve-plant`, or a driver that speaks the frame format); print the loop's "
         "report and save its log as a result.",
     )
-    loop.add_argument("--scenario", default="paper-exp", help="bundled name or TOML path (default: paper-exp)")
+    loop.add_argument(
+        "--scenario", default="paper-exp", help="bundled name or TOML path (default: paper-exp)"
+    )
     loop.add_argument("--controller", required=True, choices=list(CONTROLLERS))
-    loop.add_argument("--link", required=True, help="the plant's address: shm:NAME, udp:PORT or udp:PORT:PORT")
-    loop.add_argument("--lockstep", action="store_true", help="wait for each frame (the plant must be lockstep)")
-    loop.add_argument("--periods", type=non_negative_int, default=0, help="periods to run (0: until the plant ends)")
+    loop.add_argument(
+        "--link", required=True, help="the plant's address: shm:NAME, udp:PORT or udp:PORT:PORT"
+    )
+    loop.add_argument(
+        "--lockstep", action="store_true", help="wait for each frame (the plant must be lockstep)"
+    )
+    loop.add_argument(
+        "--periods", type=non_negative_int, default=0, help="periods to run (0: until the plant ends)"
+    )
     loop.add_argument("--out", default="loop.npz", help="the result to write (default: loop.npz)")
-    loop.add_argument("--priority", type=non_negative_int, default=80, help="SCHED_FIFO priority (0: do not ask)")
-    loop.add_argument("--cpu", type=int, default=-1, help="pin the loop to this CPU (default -1: do not)")
+    loop.add_argument(
+        "--priority", type=non_negative_int, default=80, help="SCHED_FIFO priority (0: do not ask)"
+    )
+    loop.add_argument(
+        "--cpu", type=int, default=-1, help="pin the loop to this CPU (default -1: do not)"
+    )
     loop.add_argument("--no-lock-memory", action="store_true", help="do not ask for mlockall")
     loop.add_argument(
-        "--missed-frames", type=positive_int, default=20, help="consecutive missed frames that end safe (20)"
+        "--missed-frames",
+        type=positive_int,
+        default=20,
+        help="consecutive missed frames that end safe (20)",
     )
     loop.add_argument(
         "--dynamics", choices=("generated", "pinocchio"), default=None, help="the nominal model's terms"
@@ -60,7 +75,12 @@ def run_loop_command(args: argparse.Namespace) -> int:
     log = out.with_name(out.name + ".log")
     parts = scenario_step(args.scenario, args.controller)
     step = CompiledStep(
-        step_spec(parts.controller, parts.reference, parts.limits, dynamics=args.dynamics or parts.scenario.dynamics)
+        step_spec(
+            parts.controller,
+            parts.reference,
+            parts.limits,
+            dynamics=args.dynamics or parts.scenario.dynamics,
+        )
     )
     spec = LoopSpec(
         period=parts.scenario.dt,
@@ -99,7 +119,10 @@ def run_loop_command(args: argparse.Namespace) -> int:
         print(line)
     if report.end is LoopEnd.STOPPED:
         why = heard[0] if heard else "Ctrl-C"
-        print(f"{PROG}: stopped by {why} after {report.periods} periods; the plant was sent STOP; saved {out}")
+        print(
+            f"{PROG}: stopped by {why} after {report.periods} periods; the plant was sent STOP; "
+            f"saved {out}"
+        )
     else:
         print(f"saved {out}")
     return 3 if report.end.safe else 0

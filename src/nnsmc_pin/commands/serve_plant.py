@@ -17,7 +17,13 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
-from nnsmc_pin.arguments import PROG, non_negative_int, non_negative_seconds, positive_int, positive_seconds
+from nnsmc_pin.arguments import (
+    PROG,
+    non_negative_int,
+    non_negative_seconds,
+    positive_int,
+    positive_seconds,
+)
 from nnsmc_pin.commands.report import progress_bar
 from nnsmc_pin.outputs import check_output_file
 from nnsmc_pin.realtime.plant_link import plant_link
@@ -126,10 +132,17 @@ def add_serve_plant_parser(commands: argparse._SubParsersAction) -> argparse.Arg
         help="end the run when no command comes for this long [s] (default 0: wait without bound)",
     )
     serve.add_argument(
-        "--priority", type=non_negative_int, default=80, help="real time: SCHED_FIFO priority (0: do not ask)"
+        "--priority",
+        type=non_negative_int,
+        default=80,
+        help="real time: SCHED_FIFO priority (0: do not ask)",
     )
-    serve.add_argument("--cpu", type=int, default=-1, help="real time: pin the plant to this CPU (-1: do not)")
-    serve.add_argument("--no-lock-memory", action="store_true", help="real time: do not ask for mlockall")
+    serve.add_argument(
+        "--cpu", type=int, default=-1, help="real time: pin the plant to this CPU (-1: do not)"
+    )
+    serve.add_argument(
+        "--no-lock-memory", action="store_true", help="real time: do not ask for mlockall"
+    )
     serve.set_defaults(
         run=serve_plant_command,
         interrupted=lambda args: "the plant was not served; nothing was written.",

@@ -34,4 +34,5 @@ class LatencySummary:
         if not self.count:
             return f"{name}: no samples"
         us = [f"{1e6 * x:.1f}" for x in (self.p50, self.p99, self.p999, self.max)]
-        return f"{name}: p50 {us[0]} us, p99 {us[1]} us, p99.9 {us[2]} us, max {us[3]} us ({self.count} samples)"
+        quantiles = f"p50 {us[0]} us, p99 {us[1]} us, p99.9 {us[2]} us, max {us[3]} us"
+        return f"{name}: {quantiles} ({self.count} samples)"

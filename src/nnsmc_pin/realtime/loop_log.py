@@ -74,7 +74,9 @@ def _header(path: Path, raw: bytes, magic: bytes) -> tuple[int, int, int, float,
             "read a file that `nnsmc-pin run-loop --log` or LoopSpec.log wrote."
         )
     if width != len(SCALARS) + 6 * joints + gains:
-        raise ResultFileError(f"{path}: a row of {width} doubles does not fit {joints} joints and {gains} gains.")
+        raise ResultFileError(
+            f"{path}: a row of {width} doubles does not fit {joints} joints and {gains} gains."
+        )
     return width, joints, gains, period, capacity
 
 
@@ -90,7 +92,9 @@ def read_loop_rows(path: str | os.PathLike[str]) -> LoopLogRows:
     raw = path.read_bytes()
     width, joints, gains, period, _ = _header(path, raw, b"NNSMCLOG")
     whole = (len(raw) - HEADER_BYTES) // (8 * width)  # a row cut short by a kill is dropped
-    rows = np.frombuffer(raw, dtype="<f8", count=whole * width, offset=HEADER_BYTES).reshape(whole, width)
+    rows = np.frombuffer(raw, dtype="<f8", count=whole * width, offset=HEADER_BYTES).reshape(
+        whole, width
+    )
     recovered = 0
     ring = path.with_name(path.name + ".ring")
     if ring.is_file():
@@ -132,7 +136,10 @@ def read_loop_log(
         raise ResultFileError(f"{path}: {log.gains} gain columns do not divide into {names}.")
     width = log.gains // len(names) if names else 0
     start = len(SCALARS) + 6 * n
-    gains = {name: log.rows[:, start + i * width : start + (i + 1) * width].copy() for i, name in enumerate(names)}
+    gains = {
+        name: log.rows[:, start + i * width : start + (i + 1) * width].copy()
+        for i, name in enumerate(names)
+    }
     index = log.column("index")
     frame_t = log.column("t")
     t0 = float(frame_t[0]) if len(frame_t) else 0.0
@@ -157,6 +164,10 @@ def read_loop_log(
         q_measured=q.copy(),
         v_measured=v.copy(),
         signals={name: np.array(value) for name, value in signals.items()},
-        metadata={"loop_log": str(path), "recovered_rows": log.recovered, "payload_mass": "unknown (zeros)"},
+        metadata={
+            "loop_log": str(path),
+            "recovered_rows": log.recovered,
+            "payload_mass": "unknown (zeros)",
+        },
         engine="native",
     )

@@ -80,13 +80,17 @@ class LoopSpec:
         for name in ("period", "frame_timeout", "first_frame_timeout"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 < value < float("inf")):
-                raise ConfigurationError(f"LoopSpec.{name} must be a finite time > 0 [s], got {value!r}.")
+                raise ConfigurationError(
+                    f"LoopSpec.{name} must be a finite time > 0 [s], got {value!r}."
+                )
         least = {"periods": 0, "missed_frames": 1, "faults_to_safe": 1, "max_sequence_gap": 0}
         least.update({"safe_periods": 1, "log_capacity": 1})
         for name, bound in least.items():
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < bound:
-                raise ConfigurationError(f"LoopSpec.{name} must be an integer >= {bound}, got {value!r}.")
+                raise ConfigurationError(
+                    f"LoopSpec.{name} must be an integer >= {bound}, got {value!r}."
+                )
 
 
 @dataclass(frozen=True)
@@ -159,7 +163,9 @@ class LoopReport:
             f"affinity {self.realtime.affinity}",
         ]
         if self.log.written:
-            out.append(f"log: {self.log.drained} of {self.log.written} rows written, {self.log.dropped} dropped")
+            out.append(
+                f"log: {self.log.drained} of {self.log.written} rows written, {self.log.dropped} dropped"
+            )
         return out
 
 

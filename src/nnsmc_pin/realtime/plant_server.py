@@ -3,7 +3,7 @@
 The kernel serves the plant half of a sampled run (``src/cpp/nnsmc/realtime/plant_server.hpp``): the
 true plant (torque sources, or the hydraulic bench of ``paper-bench``) with the run's measurement model
 and payload schedule, in the simulator's own order for the plant's side of a period
-(``SampledPlant``, ``src/cpp/nnsmc/simulation/simulator.hpp``). Per period k it sends sensor frame k,
+(``SampledPlant``, ``src/cpp/nnsmc/simulation/sampled_plant.hpp``). Per period k it sends sensor frame k,
 holds a command and advances ``dt``:
 
 * **lockstep** (:attr:`ServeMode.LOCKSTEP`): it waits for the command answering k. A controller in
@@ -180,7 +180,8 @@ def server_spec(
         raise ConfigurationError(
             f"brake = {b} [N m s/rad] must be finite and >= 0 per joint (0: torque off)."
         )
-    return PlantServerSpec(kernel_run(spec), mode, int(watchdog_periods), b, float(command_timeout), realtime)
+    timeout = float(command_timeout)
+    return PlantServerSpec(kernel_run(spec), mode, int(watchdog_periods), b, timeout, realtime)
 
 
 def serve_plant(

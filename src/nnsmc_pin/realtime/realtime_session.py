@@ -30,8 +30,14 @@ class RealtimeRequest:
     cpu: int = -1
 
     def __post_init__(self) -> None:
-        if not isinstance(self.priority, int) or isinstance(self.priority, bool) or not 0 <= self.priority <= 99:
-            raise ConfigurationError(f"priority = {self.priority!r} must be an integer in 0..99 (0: do not ask).")
+        if (
+            not isinstance(self.priority, int)
+            or isinstance(self.priority, bool)
+            or not 0 <= self.priority <= 99
+        ):
+            raise ConfigurationError(
+                f"priority = {self.priority!r} must be an integer in 0..99 (0: do not ask)."
+            )
         if not isinstance(self.cpu, int) or isinstance(self.cpu, bool) or self.cpu < -1:
             raise ConfigurationError(f"cpu = {self.cpu!r} must be a CPU number >= 0, or -1 not to pin.")
 

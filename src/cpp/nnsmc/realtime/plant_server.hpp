@@ -1,7 +1,7 @@
 // The plant server: a run's plant (torque sources, or the hydraulic bench) with its measurement model
 // and payload schedule, served over a plant link (plant_link.hpp) in lockstep or in real time. Twin of
 // nnsmc_pin/realtime/plant_server.py. The plant's side of each period is the simulator's
-// (SampledPlant, simulation/simulator.hpp), so a controller in another process reproduces
+// (SampledPlant, simulation/sampled_plant.hpp), so a controller in another process reproduces
 // simulate(..., mode="sampled", engine="native") exactly.
 //
 // Per period k the plant sends sensor frame k (sequence k, t = k dt, the measured q and v, the chambers'
