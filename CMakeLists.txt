@@ -84,7 +84,7 @@ nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
 add_library(nnsmc_kernel SHARED src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp
                                src/cpp/simulation.cpp src/cpp/record_file.cpp
                                src/cpp/plant_link.cpp src/cpp/udp_link.cpp src/cpp/plant_server.cpp src/cpp/loop.cpp
-                               src/cpp/loop_log.cpp)
+                               src/cpp/loop_log.cpp src/cpp/realtime_session.cpp)
 add_library(nnsmc_pin::kernel ALIAS nnsmc_kernel)
 target_include_directories(nnsmc_kernel PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src/cpp>"
                                                "$<INSTALL_INTERFACE:nnsmc_pin/include>")

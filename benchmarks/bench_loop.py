@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import tempfile
 import threading
 from dataclasses import replace
@@ -88,6 +89,7 @@ def one_run(
 
 
 def main() -> None:
+    """Run the benchmark; with --soak, exit 1 unless the log is whole (0 dropped, every row read)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per run (default 60)")
     parser.add_argument("--transport", choices=("shm", "udp"), default="shm")
@@ -107,7 +109,8 @@ def main() -> None:
                 f"soak: {report.log.written} rows published, {report.log.dropped} dropped, "
                 f"{len(back.t)} read back by load_npz"
             )
-        return
+            whole = report.log.dropped == 0 and len(back.t) == report.log.written
+        sys.exit(0 if whole else 1)
     reports = {}
     for garbage in (False, True):
         name = "with garbage" if garbage else "alone"

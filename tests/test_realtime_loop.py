@@ -22,7 +22,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS
 from nnsmc_pin.exceptions import LinkError
 from nnsmc_pin.realtime import CompiledStep, StepStatus, scenario_step
 from nnsmc_pin.realtime.compiled_step import step_spec
-from nnsmc_pin.realtime.frames import CommandFlag, SensorFrame
+from nnsmc_pin.realtime.frames import CommandFlag, SensorFlag, SensorFrame
 from nnsmc_pin.realtime.loop_log import read_loop_log, read_loop_rows
 from nnsmc_pin.realtime.loop_runner import LoopEnd, LoopSpec, run_loop
 from nnsmc_pin.realtime.plant_link import InProcessLink, controller_link, plant_link
@@ -162,7 +162,9 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     assert np.all(np.isfinite(safe.tau)), f"{name}: the safe torque is finite"
     for k in range(bad + 1, bad + 8):  # the loop sends SAFE for safe_periods, then STOP
         driver.send(k)
-        if driver.answer(1.0).flags & CommandFlag.STOP:
+        answer = driver.answer(1.0)
+        assert answer is not None, f"{name}: no answer to frame {k}"
+        if answer.flags & CommandFlag.STOP:
             break
     thread.join(10.0)
     report = box["report"]
@@ -191,7 +193,7 @@ def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
     spec = LoopSpec(
         period=scenario.dt,
         lockstep=True,
-        frame_timeout=0.01,
+        frame_timeout=0.1,
         missed_frames=20,
         safe_periods=3,
         log=str(tmp_path / "m.log"),
@@ -206,7 +208,9 @@ def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
     for k in range(10):
         driver.send(k)
         driver.answer()
-    first = driver.answer(2.0)  # the plant says nothing more: the loop misses 20 frames, then goes safe
+    first = driver.answer(
+        10.0
+    )  # the plant says nothing more: the loop misses 20 frames (2 s), then goes safe
     assert first is not None and first.flags & CommandFlag.SAFE and first.sequence == 9
     thread.join(10.0)
     report = box["report"]
@@ -256,6 +260,7 @@ def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_pa
     spec = LoopSpec(
         period=scenario.dt,
         missed_frames=50,
+        max_sequence_gap=10**6,  # a stall of the machine before the kill must not end the run
         safe_periods=5,
         first_frame_timeout=60.0,
         log=str(tmp_path / "loop.log"),
@@ -315,6 +320,10 @@ def test_a_controller_killed_with_kill_9_leaves_the_plant_safe_and_its_log_reada
         "--no-lock-memory",
         "--dynamics",
         "pinocchio",
+        "--missed-frames",
+        "1000000",
+        "--max-sequence-gap",
+        "1000000",
         "--out",
         str(out),
     )
@@ -386,3 +395,52 @@ def test_sigterm_ends_both_processes_cleanly_with_one_line(tmp_path):
     assert plant.returncode == 0 and "stopped" in plant_said.lower(), plant_said
     assert SimulationResult.load_npz(out).mode == "realtime"
     assert SimulationResult.load_npz(tmp_path / "plant.npz").q.shape[0] > 100
+
+
+@pytest.mark.parametrize(
+    "fault, end, status",
+    [
+        ("gap", LoopEnd.SAFE_SEQUENCE_GAP, None),
+        ("joints", LoopEnd.SAFE_FAULT, StepStatus.NON_FINITE_STATE),
+        ("plant safe", LoopEnd.SAFE_PLANT, None),
+    ],
+)
+def test_each_watchdog_rule_latches_safe_in_the_period_it_detects(tmp_path, fault, end, status):
+    """A gap of 30 frames (> max_sequence_gap 20), a frame of 2 joints for a 3-joint law, a frame
+    flagged SAFE by the plant: each answered SAFE at once, the run ended after safe_periods."""
+    scenario = _scenario("paper-exp")
+    run = _recorded(scenario, "nnsmc", 60)
+    link = InProcessLink()
+    step, _ = _step(scenario, "nnsmc")
+    spec = LoopSpec(
+        period=scenario.dt, lockstep=True, safe_periods=2, log=str(tmp_path / "w.log"), **QUIET
+    )
+    box: dict = {}
+    thread = threading.Thread(
+        target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True
+    )
+    thread.start()
+    driver = Driver(link.plant, run.q, run.v, scenario.dt)
+    for k in range(10):
+        driver.send(k)
+        assert driver.answer() is not None
+    zeros = np.zeros(3)
+    if fault == "gap":
+        driver.send(40)
+    elif fault == "joints":
+        link.plant.write_sensor(
+            SensorFrame(10, 10 * scenario.dt, run.q[10][:2], run.v[10][:2], zeros[:2], zeros[:2])
+        )
+    else:
+        frame = SensorFrame(10, 10 * scenario.dt, run.q[10], run.v[10], zeros, zeros, SensorFlag.SAFE)
+        link.plant.write_sensor(frame)
+    answer = driver.answer()
+    assert answer is not None and answer.flags & CommandFlag.SAFE, f"{fault}: answered SAFE at once"
+    if status is not None:
+        assert answer.status == status, fault
+    driver.send(41 if fault == "gap" else 11)
+    driver.answer()
+    thread.join(10.0)
+    report = box["report"]
+    assert report.end is end and report.first_safe_period == 10 == report.fault_period, report.lines()
+    assert driver.commands[-1].flags & CommandFlag.STOP

@@ -1,21 +1,19 @@
-// The loop runner's translation unit (realtime/loop_runner.hpp) and the operating system's real-time
-// requests (realtime/realtime_session.hpp); the loop's log is loop_log.cpp's.
+// The loop runner's translation unit (realtime/loop_runner.hpp); the loop's log is loop_log.cpp's, its
+// real-time session realtime_session.cpp's.
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include <sys/mman.h>
 #include <unistd.h>
 
-#include <pthread.h>
-#include <sched.h>
 #include <time.h>
 
 #include "nnsmc/realtime/loop_log.hpp"
 #include "nnsmc/realtime/loop_runner.hpp"
-#include "nnsmc/realtime/realtime_session.hpp"
 
 namespace nnsmc {
 
@@ -41,67 +39,8 @@ bool finite(const Vector& x) noexcept {
   return true;
 }
 
-// The stack the loop will use, touched once, so that its pages are there (and locked) before it runs.
-void prefault_stack() {
-  volatile unsigned char stack[256 * 1024];
-  for (size_t i = 0; i < sizeof stack; i += 4096) stack[i] = 0;
-}
 
 }  // namespace
-
-RealtimeSession::RealtimeSession(const RealtimeRequest& spec) {
-  if (spec.priority > 0) {
-    sched_param old{};
-    pthread_getschedparam(pthread_self(), &old_policy_, &old);
-    old_priority_ = old.sched_priority;
-    sched_param wanted{};
-    wanted.sched_priority = spec.priority;
-    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &wanted);
-    scheduled_ = rc == 0;
-    grants_.scheduler = scheduled_ ? "granted: SCHED_FIFO priority " + std::to_string(spec.priority)
-                                   : "not granted: SCHED_FIFO priority " + std::to_string(spec.priority) + ": " +
-                                         std::strerror(rc) +
-                                         " (needs CAP_SYS_NICE, or an rtprio limit: ulimit -r)";
-  } else {
-    grants_.scheduler = "not asked (priority 0): the default scheduler";
-  }
-  if (spec.lock_memory) {
-    locked_ = ::mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-    grants_.memory = locked_ ? "granted: mlockall(MCL_CURRENT | MCL_FUTURE)"
-                             : std::string("not granted: mlockall: ") + std::strerror(errno) +
-                                   " (needs CAP_IPC_LOCK, or a memlock limit: ulimit -l)";
-  } else {
-    grants_.memory = "not asked: pages may be swapped out";
-  }
-  if (spec.cpu >= 0) {
-    cpu_set_t old, wanted;
-    CPU_ZERO(&wanted);
-    CPU_SET(spec.cpu, &wanted);
-    pthread_getaffinity_np(pthread_self(), sizeof old, &old);
-    std::memcpy(old_affinity_, &old, std::min(sizeof old, sizeof old_affinity_));
-    const int rc = pthread_setaffinity_np(pthread_self(), sizeof wanted, &wanted);
-    pinned_ = rc == 0;
-    grants_.affinity = pinned_ ? "granted: CPU " + std::to_string(spec.cpu)
-                               : "not granted: CPU " + std::to_string(spec.cpu) + ": " + std::strerror(rc);
-  } else {
-    grants_.affinity = "not asked (cpu -1): any CPU";
-  }
-  prefault_stack();
-}
-
-RealtimeSession::~RealtimeSession() {
-  if (scheduled_) {
-    sched_param old{};
-    old.sched_priority = old_priority_;
-    pthread_setschedparam(pthread_self(), old_policy_, &old);
-  }
-  if (locked_) ::munlockall();
-  if (pinned_) {
-    cpu_set_t old;
-    std::memcpy(&old, old_affinity_, std::min(sizeof old, sizeof old_affinity_));
-    pthread_setaffinity_np(pthread_self(), sizeof old, &old);
-  }
-}
 
 LoopRunner::LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd& link)
     : spec_(spec), step_(step), link_(link), n_(step.nv()), q_(n_), v_(n_), tau_(Vector::Zero(n_)) {
@@ -113,6 +52,12 @@ LoopRunner::LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd
   positive("period", spec.period);
   positive("frame_timeout", spec.frame_timeout);
   positive("first_frame_timeout", spec.first_frame_timeout);
+  for (const auto& [name, seconds] : {std::pair<const char*, double>{"period", spec.period},
+                                      {"frame_timeout", spec.frame_timeout},
+                                      {"first_frame_timeout", spec.first_frame_timeout}})
+    if (seconds > 1e6)
+      throw std::invalid_argument(std::string("LoopSpec.") + name + " is " + std::to_string(seconds) +
+                                  " s; give at most 1e6 s (about 11 days)");
   auto count = [](const char* name, long value, long least) {
     if (value < least)
       throw std::invalid_argument(std::string("LoopSpec.") + name + " must be >= " + std::to_string(least) +
@@ -124,6 +69,9 @@ LoopRunner::LoopRunner(const LoopSpec& spec, ControllerStep& step, ControllerEnd
   count("max_sequence_gap", spec.max_sequence_gap, 0);
   count("safe_periods", spec.safe_periods, 1);
   count("log_capacity", spec.log_capacity, 1);
+  if (spec.log_capacity > (1L << 24))
+    throw std::invalid_argument("LoopSpec.log_capacity " + std::to_string(spec.log_capacity) +
+                                " rows is more than 2^24 (16.8 million): a ring of a few seconds is enough");
   if (std::abs(spec.period - step.spec().dt) > 1e-12 * step.spec().dt)
     throw std::invalid_argument("LoopSpec.period " + std::to_string(spec.period) +
                                 " s differs from the controller step's dt " + std::to_string(step.spec().dt) +
@@ -144,7 +92,7 @@ bool LoopRunner::wait_frame(std::int64_t deadline_ns, std::uint64_t want) {
   bool older = false;  // a frame newer than the last one taken, but older than `want`
   for (;;) {
     const std::int64_t remaining = std::max<std::int64_t>(deadline_ns - now_ns(), 0);
-    const LinkRead read = link_.read_sensor(scratch_, remaining);
+    const LinkRead read = link_.read_sensor(scratch_, remaining);  // 0 polls (the window has closed)
     if (read == LinkRead::TIMEOUT) {
       on_time_ = false;
       return older;  // the window closed: an older frame is taken late, else none came
@@ -201,9 +149,9 @@ void LoopRunner::begin_row(long k, std::int32_t status, std::uint8_t flags, doub
 }
 
 void LoopRunner::end_row(double compute) {
-  if (!log_) return;
-  if (row_ != nullptr) row_[6] = compute;
-  log_->publish();  // a full ring counts the row as dropped
+  if (row_ == nullptr) return;  // no log, or a full ring (the row was counted as dropped)
+  row_[6] = compute;
+  log_->publish();
 }
 
 void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) {
@@ -216,20 +164,27 @@ void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) 
       return;
     }
     if (have_frame_ && frame_.sequence > last_sequence_ + 1) {
-      const long gap = static_cast<long>(frame_.sequence - last_sequence_ - 1);
-      report_.lost_frames += gap;
+      const std::uint64_t gap = frame_.sequence - last_sequence_ - 1;  // > 0, in the frames' own type
+      const std::uint64_t limit = static_cast<std::uint64_t>(spec_.max_sequence_gap);
+      report_.lost_frames += static_cast<long>(std::min<std::uint64_t>(gap, 1u << 30));
       ++report_.sequence_gaps;
-      if (report_.fault_period < 0 && gap > spec_.max_sequence_gap) report_.fault_period = k;
-      if (gap > spec_.max_sequence_gap) latch(LoopEnd::SAFE_SEQUENCE_GAP, k);
+      if (gap > limit) {
+        if (report_.fault_period < 0) report_.fault_period = k;
+        latch(LoopEnd::SAFE_SEQUENCE_GAP, k);
+      }
     }
     if (!on_time_) ++report_.late_frames;  // the previous period's frame, taken at the window's close
     have_frame_ = true;
     last_sequence_ = frame_.sequence;
     ++report_.frames;
     consecutive_missed_ = 0;
+    // A frame of another joint count reads as not finite on the joints it lacks: the step's guard
+    // makes it a fault (NON_FINITE_STATE), never a zero silently taken for a measurement.
+    const double missing = std::numeric_limits<double>::quiet_NaN();
     for (int i = 0; i < n_; ++i) {
-      q_[i] = frame_.q[static_cast<size_t>(i)];
-      v_[i] = frame_.v[static_cast<size_t>(i)];
+      const bool has = i < frame_.n && frame_.n == n_;
+      q_[i] = has ? frame_.q[static_cast<size_t>(i)] : missing;
+      v_[i] = has ? frame_.v[static_cast<size_t>(i)] : missing;
     }
     if (!finite(q_) || !finite(v_)) ++report_.nan_frames;
     if ((frame_.flags & (SENSOR_SAFE | SENSOR_FAULT)) && !safe_) {
@@ -279,19 +234,29 @@ void LoopRunner::period(long k, std::int64_t wake_ns, std::int64_t deadline_ns) 
 }
 
 LoopReport LoopRunner::run(LoopControl* control) {
+  if (ran_) throw std::logic_error("a LoopRunner runs once (its log is closed): build another for the next run");
+  ran_ = true;
   RealtimeSession session(spec_.realtime);
   report_ = LoopReport{};
   report_.realtime = session.grants();
   const std::int64_t period_ns = to_ns(spec_.period);
-  fresh_ = wait_frame(now_ns() + to_ns(spec_.first_frame_timeout), 0);
+  // The first frame, in slices of 50 ms that hear a stop.
+  const std::int64_t first_deadline = now_ns() + to_ns(spec_.first_frame_timeout);
+  fresh_ = false;
+  bool stopped = false;
+  while (!fresh_ && !stopped && now_ns() < first_deadline) {
+    fresh_ = wait_frame(std::min(first_deadline, now_ns() + 50000000), 0);
+    stopped = control != nullptr && control->stop.load(std::memory_order_relaxed);
+  }
   if (!fresh_) {
-    report_.end = static_cast<int>(LoopEnd::NO_FIRST_FRAME);
+    report_.end = static_cast<int>(stopped ? LoopEnd::STOPPED : LoopEnd::NO_FIRST_FRAME);
   } else {
     // The first frame is period 0. In real time the loop then wakes a quarter period before each
     // frame is due and waits for it until half a period after; the frame's arrival moves the time it
     // is due by a quarter of its error (at most an eighth of a period a period), so the loop stays in
     // phase with a plant that keeps its own clock.
     std::int64_t due = arrival_ns_ + period_ns;
+    std::uint64_t want = frame_.sequence + 1;  // the frame due next period, on the plant's count
     for (long k = 0;; ++k) {
       if (k == 0) {
         period(0, 0, 0);
@@ -303,17 +268,21 @@ LoopReport LoopRunner::run(LoopControl* control) {
         sleep_until(wake_at);
         const std::int64_t wake = now_ns();
         wake_.add(wake - wake_at);
-        fresh_ = wait_frame(due + period_ns / 2, last_sequence_ + 1);
+        fresh_ = wait_frame(due + period_ns / 2, want);
         const bool in_window = fresh_ && on_time_ && arrival_ns_ > wake + 2000;
         period(k, wake, wake_at);
         std::int64_t error = 0;
         if (in_window) error = arrival_ns_ - due;
         else if (fresh_ && on_time_) error = -period_ns / 4;  // it was there before the loop woke
         due += period_ns + std::clamp<std::int64_t>(error / 4, -period_ns / 8, period_ns / 8);
+        want = std::max(want, fresh_ ? frame_.sequence : 0) + 1;
         const std::int64_t now = now_ns();
-        if (now > wake_at + period_ns) {
+        if (now > due - period_ns / 4) {
           ++report_.deadline_misses;  // the period's work ended after the next wake-up
-          while (due - period_ns / 4 < now) due += period_ns;  // the missed wake-ups are skipped, not chased
+          while (due - period_ns / 4 < now) {  // the missed wake-ups are skipped, not chased
+            due += period_ns;
+            ++want;
+          }
         }
       }
       report_.periods = k + 1;
@@ -321,7 +290,7 @@ LoopReport LoopRunner::run(LoopControl* control) {
       if (done_) break;
       const bool stop = control != nullptr && control->stop.load(std::memory_order_relaxed);
       if (stop || (spec_.periods > 0 && k + 1 >= spec_.periods)) {
-        report_.end = static_cast<int>(stop ? LoopEnd::STOPPED : LoopEnd::PERIODS);
+        if (!safe_) report_.end = static_cast<int>(stop ? LoopEnd::STOPPED : LoopEnd::PERIODS);
         send(COMMAND_STOP | (safe_ ? COMMAND_SAFE : 0), static_cast<std::int32_t>(step_.status()));
         break;
       }

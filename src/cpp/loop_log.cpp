@@ -34,6 +34,23 @@ LoopLogHeader header_of(const char* magic, std::uint32_t width, std::uint32_t jo
   return h;
 }
 
+// `bytes` at `offset` (pwrite, resumed after a partial write); a retry after a failure writes the
+// same rows at the same place, so the file never holds a row twice or out of place.
+bool write_at(int fd, const void* data, size_t bytes, off_t offset) {
+  const char* p = static_cast<const char*>(data);
+  while (bytes > 0) {
+    const ssize_t done = ::pwrite(fd, p, bytes, offset);
+    if (done < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    p += done;
+    bytes -= static_cast<size_t>(done);
+    offset += done;
+  }
+  return true;
+}
+
 bool write_all(int fd, const void* data, size_t bytes) {
   const char* p = static_cast<const char*>(data);
   while (bytes > 0) {
@@ -96,15 +113,14 @@ LoopLog::~LoopLog() {
 }
 
 double* LoopLog::row() noexcept {
-  if (next_ - counters_->drained.load(std::memory_order_acquire) >= capacity_) return nullptr;
+  if (next_ - counters_->drained.load(std::memory_order_acquire) >= capacity_) {
+    ++dropped_;  // the writer fell behind: this row is lost, and counted
+    return nullptr;
+  }
   return rows_ + (next_ % capacity_) * width_;
 }
 
 void LoopLog::publish() noexcept {
-  if (next_ - counters_->drained.load(std::memory_order_acquire) >= capacity_) {
-    ++dropped_;
-    return;
-  }
   ++next_;
   counters_->written.store(next_, std::memory_order_release);
 }
@@ -116,7 +132,8 @@ bool LoopLog::drain_once() {
   while (drained < written) {  // at most two contiguous pieces of the ring
     const std::uint64_t start = drained % capacity_;
     const std::uint64_t count = std::min(written - drained, capacity_ - start);
-    if (!write_all(log_fd_, rows_ + start * width_, count * width_ * sizeof(double))) {
+    const off_t offset = static_cast<off_t>(sizeof(LoopLogHeader) + drained * width_ * sizeof(double));
+    if (!write_at(log_fd_, rows_ + start * width_, count * width_ * sizeof(double), offset)) {
       write_errors_.fetch_add(1, std::memory_order_relaxed);
       return false;
     }

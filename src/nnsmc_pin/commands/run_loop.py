@@ -56,6 +56,12 @@ def add_run_loop_parser(commands: Any) -> None:
         help="consecutive missed frames that end safe (20)",
     )
     loop.add_argument(
+        "--max-sequence-gap",
+        type=non_negative_int,
+        default=20,
+        help="frames lost in one gap that end safe (20)",
+    )
+    loop.add_argument(
         "--dynamics", choices=("generated", "pinocchio"), default=None, help="the nominal model's terms"
     )
     loop.set_defaults(run=run_loop_command, interrupted=lambda args: "the loop was not started.")
@@ -87,6 +93,7 @@ def run_loop_command(args: argparse.Namespace) -> int:
         periods=args.periods,
         lockstep=args.lockstep,
         missed_frames=args.missed_frames,
+        max_sequence_gap=args.max_sequence_gap,
         realtime=RealtimeRequest(args.priority, not args.no_lock_memory, args.cpu),
         log=str(log),
     )
@@ -115,6 +122,7 @@ def run_loop_command(args: argparse.Namespace) -> int:
     result.metadata["loop"] = {line.split(":")[0]: line for line in report.lines()}
     result.save_npz(out)
     log.unlink()
+    log.with_name(log.name + ".ring").unlink(missing_ok=True)  # left by a drain that did not finish
     for line in report.lines():
         print(line)
     if report.end is LoopEnd.STOPPED:

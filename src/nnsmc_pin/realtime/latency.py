@@ -1,7 +1,7 @@
 """The latency distribution a real-time loop reports (twin of ``nnsmc/realtime/latency_spec.hpp``).
 
-The kernel fills it from a histogram of 20 ns bins up to 1 ms (``latency.hpp``): quantiles are the
-upper edge of their bin, exact beyond 1 ms, where the maximum is.
+The kernel fills it from a histogram of 20 ns bins up to 1 ms (``latency.hpp``): a quantile is the
+upper edge of its bin; one beyond 1 ms is reported as the maximum, which is exact.
 """
 
 from __future__ import annotations

@@ -100,6 +100,11 @@ def read_loop_rows(path: str | os.PathLike[str]) -> LoopLogRows:
     if ring.is_file():
         ring_raw = ring.read_bytes()
         ring_width, _, _, _, capacity = _header(ring, ring_raw, b"NNSMCRNG")
+        if ring_width != width or len(ring_raw) != HEADER_BYTES + 64 + 8 * capacity * width:
+            raise ResultFileError(
+                f"{ring} does not belong to {path}: its rows are {ring_width} wide, or it is cut short; "
+                "read the log without it (move the .ring file away)."
+            )
         written, _ = _COUNTERS.unpack_from(ring_raw, HEADER_BYTES)
         body = np.frombuffer(ring_raw, dtype="<f8", offset=HEADER_BYTES + 64).reshape(-1, ring_width)
         missing = [i for i in range(whole, written) if written - i <= capacity]
@@ -107,6 +112,10 @@ def read_loop_rows(path: str | os.PathLike[str]) -> LoopLogRows:
             extra = body[[i % capacity for i in missing]]
             rows = np.vstack([rows, extra])
             recovered = len(missing)
+    index = rows[:, 0]
+    if not np.array_equal(index, np.arange(len(index))):
+        bad = int(np.flatnonzero(index != np.arange(len(index)))[0])
+        raise ResultFileError(f"{path}: row {bad} has the index {index[bad]:g}: the log is damaged.")
     return LoopLogRows(np.array(rows), joints, gains, period, recovered)
 
 

@@ -1,7 +1,7 @@
 // Latency statistics of a real-time loop without allocation after construction: a histogram of
-// fixed 20 ns bins up to 1 ms and the exact maximum beyond, so that p50, p99 and p99.9 over any run
-// length cost 50,000 counters (400 kB), filled at construction. Twin of realtime/loop.py's
-// LatencySummary (the record this fills: latency_spec.hpp).
+// fixed 20 ns bins up to 1 ms and the exact maximum, so that p50, p99 and p99.9 over any run length
+// cost 50,000 counters (400 kB), filled at construction; a quantile beyond 1 ms is reported as the
+// maximum. Twin of realtime/latency.py (the record this fills: latency_spec.hpp).
 #pragma once
 
 #include <algorithm>

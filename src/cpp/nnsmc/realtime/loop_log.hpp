@@ -1,7 +1,7 @@
 // The loop's log: a single-producer ring in a memory-mapped file, drained by a writer thread into the
-// log file (the layout: loop_log_spec.hpp). push() allocates nothing and makes no system call; the
-// mapping is populated (and locked, with the process's mlockall) at construction, so a push causes no
-// page fault. Twin of realtime/loop_log.py (the reader).
+// log file (the layout: loop_log_spec.hpp). row() and publish() allocate nothing and make no system
+// call; the mapping is populated at construction (MAP_POPULATE) and, when the loop's mlockall is
+// granted, locked, so that they cause no page fault. Twin of realtime/loop_log.py (the reader).
 #pragma once
 
 #include "nnsmc/api.hpp"
@@ -27,8 +27,8 @@ class NNSMC_API LoopLog {
 
   std::uint32_t width() const { return width_; }
 
-  // The next row to fill in place (width() doubles), or null when the ring is full (counted as a
-  // drop when the row would have been published). Then publish() it.
+  // The next row to fill in place (width() doubles), then publish() it; or null when the ring is
+  // full (the writer fell behind): that row is dropped and counted, and is not published.
   double* row() noexcept;
   void publish() noexcept;
 

@@ -42,7 +42,7 @@ struct LoopLogStats {
   long written = 0;  // rows the loop published
   long dropped = 0;  // rows refused because the ring was full (the writer fell behind)
   long drained = 0;  // rows the writer appended to the log
-  long write_errors = 0;
+  long write_errors = 0;  // failed write calls (each retried, at the same place, 2 ms later)
 };
 NNSMC_FIELDS(LoopLogStats, written, dropped, drained, write_errors)
 

@@ -38,7 +38,8 @@ class NNSMC_API LoopRunner {
   LoopRunner(const LoopRunner&) = delete;
   LoopRunner& operator=(const LoopRunner&) = delete;
 
-  // Run to the end (LoopEnd); `control` (optional) is read for stop and counts the periods.
+  // Run to the end (LoopEnd); `control` (optional) is read for stop and counts the periods. Once:
+  // std::logic_error for a second run.
   LoopReport run(LoopControl* control = nullptr);
 
  private:
@@ -64,7 +65,7 @@ class NNSMC_API LoopRunner {
   Vector q_, v_, tau_;
   LoopReport report_;
   std::uint64_t last_sequence_ = 0;
-  bool have_frame_ = false, fresh_ = false, on_time_ = false, safe_ = false, done_ = false;
+  bool have_frame_ = false, fresh_ = false, on_time_ = false, safe_ = false, done_ = false, ran_ = false;
   long consecutive_missed_ = 0, consecutive_faults_ = 0, safe_sent_ = 0;
   std::int64_t arrival_ns_ = 0;
   double* row_ = nullptr;

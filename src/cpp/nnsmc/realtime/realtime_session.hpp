@@ -1,5 +1,5 @@
 // A loop's real-time session: the requests of a RealtimeRequest made for the calling thread on
-// construction, and undone on destruction; the definitions are in src/cpp/loop.cpp. The loop runner
+// construction, and undone on destruction; the definitions are in src/cpp/realtime_session.cpp. The loop runner
 // (loop_runner.hpp) and the plant server's real-time mode (plant_server.hpp) each hold one while they
 // run. Twin of nnsmc_pin/realtime/realtime_session.py (the records).
 #pragma once
