@@ -439,7 +439,9 @@ def test_each_watchdog_rule_latches_safe_in_the_period_it_detects(tmp_path, faul
     if status is not None:
         assert answer.status == status, fault
     driver.send(41 if fault == "gap" else 11)
-    driver.answer()
+    while not driver.commands[-1].flags & CommandFlag.STOP:  # SAFE, then STOP (the newest may be either)
+        if driver.answer(1.0) is None:
+            break
     thread.join(10.0)
     report = box["report"]
     assert report.end is end and report.first_safe_period == 10 == report.fault_period, report.lines()
