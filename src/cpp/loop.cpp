@@ -273,7 +273,8 @@ LoopReport LoopRunner::run(LoopControl* control) {
         period(k, wake, wake_at);
         std::int64_t error = 0;
         if (in_window) error = arrival_ns_ - due;
-        else if (fresh_ && on_time_) error = -period_ns / 4;  // it was there before the loop woke
+        else if (fresh_ && on_time_) error = -period_ns / 4;  // it was there before the loop woke: early
+        else error = period_ns / 2;  // it came after the wait, or not at all: the loop wakes too early
         due += period_ns + std::clamp<std::int64_t>(error / 4, -period_ns / 8, period_ns / 8);
         want = std::max(want, fresh_ ? frame_.sequence : 0) + 1;
         const std::int64_t now = now_ns();
