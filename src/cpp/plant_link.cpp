@@ -92,29 +92,42 @@ struct SlotPair {
   FrameSlot sensor, command;
 };
 
+// One end's read of a slot: the newest frame after `last`, decoded, counted (both ends' reads).
+template <class Frame>
+LinkRead read_slot(FrameSlot& slot, std::uint32_t& last, std::int64_t timeout_ns, Frame& frame,
+                   LinkCounters& counters) noexcept {
+  std::uint8_t bytes[FrameSlot::kWords * 8];
+  const std::size_t size = slot.read(bytes, last, timeout_ns);
+  if (size == 0) {
+    ++counters.timeouts;
+    return LinkRead::TIMEOUT;
+  }
+  if (decode(bytes, size, frame) != FrameCheck::OK) {
+    ++counters.refused;
+    return LinkRead::REFUSED;
+  }
+  ++counters.received;
+  return LinkRead::FRAME;
+}
+
+// One end's write of a frame of `Bytes` bytes into a slot, counted.
+template <std::size_t Bytes, class Frame>
+bool write_slot(FrameSlot& slot, const Frame& frame, LinkCounters& counters) noexcept {
+  std::uint8_t bytes[Bytes];
+  encode(frame, bytes);
+  slot.write(bytes, sizeof(bytes));
+  ++counters.sent;
+  return true;
+}
+
 class SlotControllerEnd final : public ControllerEnd {
  public:
   explicit SlotControllerEnd(SlotPair* slots) : slots_(slots) {}
   LinkRead read_sensor(SensorFrame& frame, std::int64_t timeout_ns) noexcept override {
-    std::uint8_t bytes[FrameSlot::kWords * 8];
-    const std::size_t size = slots_->sensor.read(bytes, last_, timeout_ns);
-    if (size == 0) {
-      ++counters_.timeouts;
-      return LinkRead::TIMEOUT;
-    }
-    if (decode(bytes, size, frame) != FrameCheck::OK) {
-      ++counters_.refused;
-      return LinkRead::REFUSED;
-    }
-    ++counters_.received;
-    return LinkRead::FRAME;
+    return read_slot(slots_->sensor, last_, timeout_ns, frame, counters_);
   }
   bool write_command(const CommandFrame& frame) noexcept override {
-    std::uint8_t bytes[kCommandFrameBytes];
-    encode(frame, bytes);
-    slots_->command.write(bytes, sizeof(bytes));
-    ++counters_.sent;
-    return true;
+    return write_slot<kCommandFrameBytes>(slots_->command, frame, counters_);
   }
   const LinkCounters& counters() const noexcept override { return counters_; }
 
@@ -128,25 +141,10 @@ class SlotPlantEnd final : public PlantEnd {
  public:
   explicit SlotPlantEnd(SlotPair* slots) : slots_(slots) {}
   LinkRead read_command(CommandFrame& frame, std::int64_t timeout_ns) noexcept override {
-    std::uint8_t bytes[FrameSlot::kWords * 8];
-    const std::size_t size = slots_->command.read(bytes, last_, timeout_ns);
-    if (size == 0) {
-      ++counters_.timeouts;
-      return LinkRead::TIMEOUT;
-    }
-    if (decode(bytes, size, frame) != FrameCheck::OK) {
-      ++counters_.refused;
-      return LinkRead::REFUSED;
-    }
-    ++counters_.received;
-    return LinkRead::FRAME;
+    return read_slot(slots_->command, last_, timeout_ns, frame, counters_);
   }
   bool write_sensor(const SensorFrame& frame) noexcept override {
-    std::uint8_t bytes[kSensorFrameBytes];
-    encode(frame, bytes);
-    slots_->sensor.write(bytes, sizeof(bytes));
-    ++counters_.sent;
-    return true;
+    return write_slot<kSensorFrameBytes>(slots_->sensor, frame, counters_);
   }
   const LinkCounters& counters() const noexcept override { return counters_; }
 
