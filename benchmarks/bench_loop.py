@@ -1,15 +1,20 @@
 """A free-running loop at 1 kHz against the plant server, with and without garbage beside it.
 
-Run: python benchmarks/bench_loop.py [--duration 60] [--transport shm|udp] [--law nnsmc]
+Run: python benchmarks/bench_loop.py [--duration 60] [--rounds 1] [--cpu -1]
+                                     [--transport shm|udp] [--law nnsmc]
      python benchmarks/bench_loop.py --soak 600    (the logger: 10 minutes at 1 kHz, 0 dropped rows)
 
 The plant server (paper-exp's plant, real time, watchdog 20 periods) and the loop runner (the law's
 compiled step, real time, with its log) run in this process, each in its own kernel thread with the
-GIL released. The run is made twice: alone, then with a Python thread churning garbage beside it
-(lists and dicts made and dropped in a loop, the collector running), and the loop's figures are
-printed for both with their difference: the step's compute p99 is the one the issue bounds (< 1 us
-of change). Every late frame and deadline miss is counted by the loop itself. The machine's load is
-printed: figures compare only at a similar load. With --soak the run is one long run with its log,
+GIL released. The runs alternate: alone, then with a Python thread churning garbage beside it
+(lists and dicts made and dropped in a loop, the collector running), ``--rounds`` times each, so
+that a drift of the machine (its load, its clock frequency) falls on both conditions alike. The
+loop's figures are printed for every run, and the step's compute p99 (the one the issue bounds,
+< 1 us of change) as the median over the rounds of each condition, with the spread of the paired
+differences. ``--cpu N`` pins the loop's thread to CPU N and the plant server's to the other one:
+unpinned, the scheduler moves the loop between cores and the step pays a cold cache each time.
+Every late frame and deadline miss is counted by the loop itself. The machine's load is printed:
+figures compare only at a similar load. With --soak the run is one long run with its log,
 checked to have dropped 0 rows and read back by SimulationResult.load_npz; its watchdogs are off (it
 measures the logger, and a stall of the machine must not end it early), its late frames counted.
 """
@@ -23,6 +28,8 @@ import tempfile
 import threading
 from dataclasses import replace
 from pathlib import Path
+
+import numpy as np
 
 from nnsmc_pin.realtime import CompiledStep, scenario_step
 from nnsmc_pin.realtime.compiled_step import step_spec
@@ -45,7 +52,13 @@ def churn(stop: threading.Event) -> None:
 
 
 def one_run(
-    law: str, address: str, duration: float, log: Path | None, garbage: bool, lenient: bool = False
+    law: str,
+    address: str,
+    duration: float,
+    log: Path | None,
+    garbage: bool,
+    lenient: bool = False,
+    cpu: int = -1,
 ) -> LoopReport:
     scenario = replace(load_scenario("paper-exp"), dynamics="generated")
     served = plant_run(scenario, duration=duration + 1.0)
@@ -59,7 +72,7 @@ def one_run(
                 ServeMode.REAL_TIME,
                 command_timeout=5.0,
                 watchdog_periods=10**9 if lenient else 20,
-                realtime=RealtimeRequest(),
+                realtime=RealtimeRequest(cpu=-1 if cpu < 0 else 1 - cpu % 2),
             )
         ),
         daemon=True,
@@ -74,6 +87,7 @@ def one_run(
         periods=periods,
         log=str(log) if log else "",
         log_capacity=1 << 15,
+        realtime=RealtimeRequest(cpu=cpu),
         **watchdog,
     )
     stop = threading.Event()
@@ -94,6 +108,8 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per run (default 60)")
     parser.add_argument("--transport", choices=("shm", "udp"), default="shm")
     parser.add_argument("--law", default="nnsmc")
+    parser.add_argument("--rounds", type=int, default=1, help="alone/garbage pairs (default 1)")
+    parser.add_argument("--cpu", type=int, default=-1, help="pin the loop to this CPU (0 or 1)")
     parser.add_argument("--soak", type=float, default=0.0, help="one logged run of this many seconds")
     args = parser.parse_args()
     address = "shm:nnsmc-bench-loop" if args.transport == "shm" else "udp:47400"
@@ -111,16 +127,20 @@ def main() -> None:
             )
             whole = report.log.dropped == 0 and len(back.t) == report.log.written
         sys.exit(0 if whole else 1)
-    reports = {}
-    for garbage in (False, True):
-        name = "with garbage" if garbage else "alone"
-        reports[name] = one_run(args.law, address, args.duration, None, garbage)
-        print(f"--- {args.law} over {args.transport}, {args.duration:.0f} s at 1 kHz, {name}")
-        print("\n".join(reports[name].lines()))
-    alone, busy = reports["alone"].compute, reports["with garbage"].compute
+    p99: dict[str, list[float]] = {"alone": [], "with garbage": []}
+    for round_ in range(1, args.rounds + 1):
+        for garbage in (False, True):
+            name = "with garbage" if garbage else "alone"
+            report = one_run(args.law, address, args.duration, None, garbage, cpu=args.cpu)
+            p99[name].append(report.compute.p99)
+            print(f"--- round {round_}: {args.law} over {args.transport}, {args.duration:.0f} s, {name}")
+            print("\n".join(report.lines()))
+    alone, busy = np.median(p99["alone"]), np.median(p99["with garbage"])
+    change = 1e6 * (np.array(p99["with garbage"]) - np.array(p99["alone"]))
     print(
-        f"step compute p99: {1e6 * alone.p99:.2f} us alone, {1e6 * busy.p99:.2f} us with garbage: "
-        f"{1e6 * (busy.p99 - alone.p99):+.2f} us"
+        f"step compute p99, median of {args.rounds}: {1e6 * alone:.2f} us alone, "
+        f"{1e6 * busy:.2f} us with garbage: {1e6 * (busy - alone):+.2f} us "
+        f"(paired differences {change.min():+.2f} .. {change.max():+.2f} us)"
     )
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
