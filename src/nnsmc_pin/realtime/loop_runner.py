@@ -133,8 +133,13 @@ class LoopReport:
     @classmethod
     def from_kernel(cls, native: Any) -> LoopReport:
         """The report of the kernel's struct."""
-        nested = {"wake": LatencySummary, "compute": LatencySummary, "cycle": LatencySummary}
-        nested.update({"realtime": RealtimeGrants, "log": LoopLogStats})
+        nested: dict[str, type] = {
+            "wake": LatencySummary,
+            "compute": LatencySummary,
+            "cycle": LatencySummary,
+            "realtime": RealtimeGrants,
+            "log": LoopLogStats,
+        }
         values: dict[str, Any] = {}
         for f in fields(cls):
             value = getattr(native, f.name)
