@@ -21,7 +21,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.base import Controller, gain_vector, libm_tanh
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.controllers.smc import sliding_mode_gains
@@ -166,7 +166,7 @@ class AdaptiveSlidingModeController(Controller):
         """Eq. (14) with the current switching gain [N m]. Shape (nv,)."""
         s, edot = slope_surface(self.slope, q, v, ref)
         tau = self._dynamics.with_difference(q, v, s, ref.a - self.slope * edot)
-        tau -= self.switching_gain * np.tanh(s / self.boundary_layer)
+        tau -= self.switching_gain * libm_tanh(s / self.boundary_layer)
         tau -= self.robust_gain * s
         return tau
 

@@ -19,6 +19,7 @@ controller, instead of a broadcasting error deep in its law or in Pinocchio.
 from __future__ import annotations
 
 import functools
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any, ClassVar, TypeVar
@@ -143,6 +144,18 @@ class Controller(ABC):
 
 # The base's no-op update too: a fixed-gain law's update is called with the same arguments.
 Controller.update = _checked_state(Controller.update)  # type: ignore[method-assign]
+
+
+def libm_tanh(x: ArrayLike) -> NDArray[np.float64]:
+    """``tanh`` of each entry by the C library's ``tanh``, as the kernel's ``tanh_into``; ``x``'s shape.
+
+    numpy's vectorized ``tanh`` (its own SIMD code in numpy 2) differs from the C library's by an
+    ulp for about a quarter of the arguments. On paper-sim one such ulp in the SMC's torque parts
+    the two engines' Dormand-Prince step sizes near the vertical pose and the runs by 3.8e-6 rad
+    over 40 s (``benchmarks/bench_engine_agreement.py``), so the laws call this one.
+    """
+    array = np.asarray(x, dtype=float)
+    return np.array([math.tanh(value) for value in array.ravel().tolist()]).reshape(array.shape)
 
 
 def gain_vector(value: ArrayLike, name: str, n: int, allow_zero: bool = False) -> NDArray[np.float64]:

@@ -44,6 +44,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from nnsmc_pin.controllers.base import libm_tanh
 from nnsmc_pin.controllers.sliding_surface import sliding_surface, sliding_surface_gradient
 from nnsmc_pin.exceptions import ConfigurationError
 
@@ -119,7 +120,7 @@ def descent_step(
     """
     s = sliding_surface(values[0], values[1], e, edot)  # Eq. (19)
     ds_dlambda1, ds_dlambda2 = sliding_surface_gradient(e, edot)
-    tanh_s = np.tanh(s)
+    tanh_s = libm_tanh(s)
     g = e * sensitivity
     c = 1.0 - tanh_s * tanh_s
     c *= values[3]

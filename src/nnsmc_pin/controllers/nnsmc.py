@@ -39,7 +39,7 @@ from nnsmc_pin.controllers.adaptation import (
     GradientAdaptation,
     default_learning_rates,
 )
-from nnsmc_pin.controllers.base import Controller, scalar_parameter
+from nnsmc_pin.controllers.base import Controller, libm_tanh, scalar_parameter
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.gradient import DEFAULT_GRADIENT_PATH
 from nnsmc_pin.controllers.sensitivity import (
@@ -225,7 +225,7 @@ class NeuralSlidingModeController(Controller):
         """``u = -k1 s - k2 tanh(s) - k3 K_o`` [N m], eq. (19)-(23), for given weights. Shape (nv,)."""
         s = sliding_surface(weights.lambda1, weights.lambda2, e, edot)
         u = weights.k1 * s
-        u += weights.k2 * np.tanh(s)
+        u += weights.k2 * libm_tanh(s)
         u += weights.k3 * self.offset_input  # Eq. (21): the hidden layer's bias input
         return -u
 
@@ -244,7 +244,7 @@ class NeuralSlidingModeController(Controller):
         s = w[1] * difference
         tau = self._dynamics.with_difference(q, v, difference, ref.a - lambda_eqv * edot)
         tau -= w[2] * s  # Eq. (22)-(23)
-        tau -= w[3] * np.tanh(s)
+        tau -= w[3] * libm_tanh(s)
         tau -= w[4] * self.offset_input
         return tau
 

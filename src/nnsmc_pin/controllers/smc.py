@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from nnsmc_pin.controllers.base import Controller, gain_vector
+from nnsmc_pin.controllers.base import Controller, gain_vector, libm_tanh
 from nnsmc_pin.controllers.computed_torque import ComputedTorque, require_vector_space
 from nnsmc_pin.controllers.sliding_surface import slope_surface
 from nnsmc_pin.controllers.table2 import (
@@ -104,7 +104,7 @@ class SlidingModeController(Controller):
         s, edot = slope_surface(self.slope, q, v, ref)
         # v - q_s' = s, so the model term needs only s and q_s''.
         tau = self._dynamics.with_difference(q, v, s, ref.a - self.slope * edot)
-        tau -= self.switching_gain * np.tanh(s)
+        tau -= self.switching_gain * libm_tanh(s)
         tau -= self.robust_gain * s
         return tau
 

@@ -61,8 +61,8 @@ void check_restored(const char* field, const Block& x, Eigen::Index rows, Eigen:
     throw std::invalid_argument(std::string(field) + " is not finite: restore a state saved before a fault");
 }
 
-// y = tanh(x) elementwise by std::tanh (Eigen's packet tanh may be an approximation; numpy's is
-// libm's), into a preallocated y.
+// y = tanh(x) elementwise by std::tanh (Eigen's packet tanh may be an approximation), into a
+// preallocated y: the C library's tanh, as controllers/base.py's libm_tanh (numpy's own differs by an ulp).
 inline void tanh_into(const Vector& x, Vector& y) {
   for (Eigen::Index i = 0; i < x.size(); ++i) y[i] = std::tanh(x[i]);
 }
