@@ -1,15 +1,18 @@
 """Native vs Python over the whole 40 s of paper-sim (``nnsmc_pin.studies.engine_agreement``).
 
 With Dormand-Prince's default ``restart = "at_jumps"`` the steps of PD, PD+G and SMC run across the
-control instants, so the step grid of the whole run depends on every step-size decision before it:
-two runs whose arithmetic differs by an ulp part there by up to 1e-5 rad after the near-vertical
-passes (the study's docstring). With the same arithmetic in both engines (Pinocchio's calls) they take
-the same steps and agree to rounding over all 40 s; that is what is held here. The adapting laws
-restart at every instant, whose steps never cross one; their 40 s agreement (``dynamics`` either way,
-below 1e-13 rad) is measured by ``benchmarks/bench_engine_agreement.py`` and not repeated here: their
-Python runs take 80-160 s each. ``tests/test_native.py`` compares every law over 2 s.
+control instants, so each step size follows from every one before it: two runs whose arithmetic
+differs by an ulp part by up to 1e-5 rad after the near-vertical passes (the study's docstring;
+``docs/guides/engines.md``, "Over the whole 40 s of paper-sim"). With the same arithmetic in both
+engines (Pinocchio's calls) every law takes the same steps and the runs agree to rounding over all
+40 s; that is what is held here, for every registered law but ``super_twisting``, whose Python run
+alone takes minutes (its ``|s|^(1/2)`` at ``s = 0`` needs tiny steps; the benchmark
+``benchmarks/bench_engine_agreement.py`` measures it, ``tests/test_native.py`` compares it over
+0.2 s). The generated dynamics' gap is the run's own sensitivity to rounding and is measured by the
+benchmark, not asserted.
 
-The three Python runs take about 25 s of CPU here (pd 4 s, pdg 9 s, smc 12 s, idle machine).
+CPU per case here (one Python run and one native run, load 11-15): pd 1.5 s, pdg 5 s, smc 5.5 s, the
+adapting laws 12-18 s; about 90 s in all.
 """
 
 from __future__ import annotations
@@ -28,14 +31,18 @@ CROSSING = ("pd", "pdg", "smc")
 """The laws whose Dormand-Prince steps run across the instants on paper-sim (no ``torque_jumps``)."""
 
 
-def test_the_whole_run_laws_are_those_whose_steps_cross_the_instants():
+def test_the_laws_whose_steps_cross_the_instants_are_pd_pdg_and_smc():
     robot = load_robot()
     crossing = [name for name in CONTROLLERS if not make_controller(name, robot, 1e-3).torque_jumps]
     assert tuple(crossing) == CROSSING
 
 
+WHOLE_RUN = tuple(name for name in CONTROLLERS if name != "super_twisting")
+"""The laws compared over the whole run (module docstring)."""
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", CROSSING)
+@pytest.mark.parametrize("name", WHOLE_RUN)
 def test_native_equals_python_over_the_whole_paper_sim_run(name):
     row = engine_agreement(load_scenario("paper-sim"), name, dynamics=("pinocchio",))
     (gap,) = row.gaps

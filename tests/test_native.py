@@ -4,13 +4,15 @@ Tolerances. Both engines do the same floating-point operations in the same order
 rigid-body terms, which the native engine takes by default from the model's generated dynamics
 (Pinocchio's algorithms generated as C, equal to the library's calls to about 1e-16 relative,
 tests/test_generated_dynamics.py) and the Python engine from the Pinocchio library, and a few
-reductions (the Dormand-Prince stage sums, ``Y theta``) whose summation order differs, and numpy's
-vectorized ``tanh`` may differ from libm's by an ulp; runs then
-agree to about 1e-12 after 40 s of paper-sim with Dormand-Prince, to about 1e-9 with ROS2, whose
-linear solves near the vertical pose amplify such differences. We assert 1e-9 on positions [rad]
-and velocities [rad/s], 1e-9 of the run's peak torque on torques (1e-10 relative: peaks reach
-60 N m), and 1e-9 relative on the logged weights. With
-encoder quantization a 1e-16 difference can move a reading across a count boundary, after which
+reductions (the Dormand-Prince stage sums, ``Y theta``) whose summation order differs (the laws
+take ``tanh`` from the C library, as the kernel: ``controllers.base.libm_tanh``); runs then agree
+to about 1e-12 over the windows compared here with Dormand-Prince, to about 1e-9 with ROS2, whose
+linear solves near the vertical pose amplify such differences. Over the whole 40 s of paper-sim the
+generated dynamics part PD+G and SMC by up to 1e-5 rad, their runs' own sensitivity to rounding;
+``tests/test_engine_agreement.py`` holds every law but super-twisting there with Pinocchio's calls.
+We assert 1e-9 on positions [rad] and velocities [rad/s], 1e-9 of the run's peak torque on torques
+(1e-10 relative: peaks reach 60 N m), and 1e-9 relative on the logged weights. With encoder
+quantization a 1e-16 difference can move a reading across a count boundary, after which
 the runs differ by one count (3e-4 rad), so the quantized case is compared over a short window
 (and the unquantized noise and filter over a long one).
 

@@ -3,7 +3,8 @@
 The layer above the simulation, which it uses and never extends: :mod:`.experiment` (a scenario's
 controllers run and compared, :func:`run_comparison`), :mod:`.sensitivity_study` (the model and the
 finite-difference plant sensitivity scored against the true one), :mod:`.gradient_study` (the
-NNSMC's gradient paths), :mod:`.tuning` (the learning-rate knobs of the interactive notebook) and
+NNSMC's gradient paths), :mod:`.engine_agreement` (the native engine against the Python loop over a
+whole run), :mod:`.tuning` (the learning-rate knobs of the interactive notebook) and
 :mod:`.limit_cycle` (NNSMC's limit cycle on the bench and the stability limit of K: its detector
 :mod:`.oscillation`, :mod:`.stability_limit` and the NNSMC's box :mod:`.gain_box`).
 """

@@ -3,12 +3,13 @@
 Both engines do the same floating-point operations in the same order (``docs/guides/engines.md``)
 but for the rigid-body terms, which the native engine takes by default from the generated dynamics
 (equal to Pinocchio's calls to about 1e-16 relative, rounded differently). With Dormand-Prince's
-``restart = "at_jumps"`` (the default) such a 1e-16 difference does not stay 1e-16 on paper-sim:
-near the vertical pose the error estimate ``h sum_j e_j k_j`` is a difference of stage
-accelerations of order 1e4 rad/s^2, so it changes by up to 1e-10 relative and the next step size by
-1e-9; with no restart at the instants the step grid carries the change on, the integration error
-(up to the tolerance) follows the grid, and over the near-vertical passes at 10, 20 and 30 s the runs
-part by up to 1e-5 rad. A 1e-15 rad change of the start moves a Python run as much
+``restart = "at_jumps"`` (the default) the steps of a law whose torque does not jump at the control
+instants run across them, so each step size follows from every one before it, and a 1e-16
+difference does not stay 1e-16 on paper-sim: near the vertical pose, where joint 1's inertia falls
+to 5.5e-4 kg m^2, the error estimate ``h sum_j e_j k_j`` is a small difference of large stage
+derivatives, which changes by up to 4e-10 relative and the next step size by 1e-9; the integration
+error (up to the tolerance) follows the step grid, and over 40 s the runs part by up to 1.1e-5 rad.
+A 1e-15 rad change of the start moves a Python run by the same order
 (:attr:`EngineAgreement.sensitivity`): the gap is the run's own sensitivity to rounding. With the
 same arithmetic in both engines (``dynamics = "pinocchio"``) every decision of the step control is
 the same, and the runs agree to rounding over the whole run.
