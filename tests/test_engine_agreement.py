@@ -11,8 +11,8 @@ alone takes minutes (its ``|s|^(1/2)`` at ``s = 0`` needs tiny steps; the benchm
 0.2 s). The generated dynamics' gap is the run's own sensitivity to rounding and is measured by the
 benchmark, not asserted.
 
-CPU per case here (one Python run and one native run, load 11-15): pd 1.5 s, pdg 5 s, smc 5.5 s, the
-adapting laws 12-18 s; about 90 s in all.
+Cost: one Python run and one native run per law; this file took 109 s of CPU on this 2-core
+machine at a load of 13 (pd, pdg and smc together about 12 s, each adapting law about 19 s).
 """
 
 from __future__ import annotations
