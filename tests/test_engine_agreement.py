@@ -57,5 +57,5 @@ def test_libm_tanh_is_the_c_librarys():
     # numpy's own tanh differs from the C library's in the last bit for about a quarter of these
     x = np.random.default_rng(0).uniform(-3.0, 3.0, size=(40, 3))
     expected = np.array([[math.tanh(value) for value in row] for row in x.tolist()])
-    np.testing.assert_array_equal(libm_tanh(x), expected)
+    np.testing.assert_array_equal(libm_tanh(x), expected, err_msg="libm_tanh vs math.tanh")
     assert libm_tanh(x).shape == x.shape and libm_tanh(np.float64(0.5)).shape == ()

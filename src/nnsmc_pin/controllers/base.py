@@ -150,9 +150,9 @@ def libm_tanh(x: ArrayLike) -> NDArray[np.float64]:
     """``tanh`` of each entry by the C library's ``tanh``, as the kernel's ``tanh_into``; ``x``'s shape.
 
     numpy's vectorized ``tanh`` (its own SIMD code in numpy 2) differs from the C library's by an
-    ulp for about a quarter of the arguments. On paper-sim one such ulp in the SMC's torque parts
-    the two engines' Dormand-Prince step sizes near the vertical pose and the runs by 3.8e-6 rad
-    over 40 s (``benchmarks/bench_engine_agreement.py``), so the laws call this one.
+    ulp for about a quarter of the arguments. On paper-sim such ulps in the SMC's torque parted the
+    two engines' Dormand-Prince step sizes near the vertical pose and the runs by 3.8e-6 rad over
+    40 s, even with Pinocchio's calls in both (``docs/guides/engines.md``), so the laws call this one.
     """
     array = np.asarray(x, dtype=float)
     return np.array([math.tanh(value) for value in array.ravel().tolist()]).reshape(array.shape)
