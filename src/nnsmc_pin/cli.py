@@ -22,6 +22,7 @@ from nnsmc_pin.arguments import (
 )
 from nnsmc_pin.commands.check_model import check_model
 from nnsmc_pin.commands.experiments import animate_command, compare_command, simulate_command
+from nnsmc_pin.commands.identification import add_identification_parsers
 from nnsmc_pin.commands.records import export_run_command, export_step_command
 from nnsmc_pin.commands.run_loop import add_run_loop_parser
 from nnsmc_pin.commands.serve_plant import add_serve_plant_parser
@@ -195,6 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
         sub.set_defaults(interrupted=_interrupted)
 
     add_run_loop_parser(commands)
+    add_identification_parsers(commands)
 
     from nnsmc_pin.sweep.cli import add_sweep_parser
 

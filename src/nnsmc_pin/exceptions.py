@@ -36,6 +36,13 @@ class ConfigurationError(NnsmcError, ValueError):
     """A parameter (gain, time step, mass, scale factor, scenario entry) is invalid."""
 
 
+class IdentificationError(ConfigurationError):
+    """Data that cannot identify a model: too few samples, a rank-deficient regressor, a bad log.
+
+    The message names the file or the quantity, the offending value and what to change.
+    """
+
+
 class KernelUnsupported(ConfigurationError):
     """The compiled kernel does not implement a part of a run, or a field of one.
 

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
+from nnsmc_pin.model.nominal_file import NominalFile
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.validation import check_scalar, finite_array
 
@@ -22,11 +23,14 @@ class NominalModel:
         length_scale: Factor on each link length, one or per joint. Shape () or (nv,).
         payload: Payload mass the controller knows about [kg], >= 0, carried where the plant's
             payload sits.
+        model: Identified parameters (a ``[nominal] model`` file) whose inertias replace the
+            robot's before the scales apply; None: the robot's own.
     """
 
     mass_scale: NDArray[np.float64] = field(default_factory=lambda: np.ones(()))
     length_scale: NDArray[np.float64] = field(default_factory=lambda: np.ones(()))
     payload: float = 0.0
+    model: NominalFile | None = None
 
     def __post_init__(self) -> None:
         for name in ("mass_scale", "length_scale"):
@@ -45,7 +49,7 @@ class NominalModel:
     def exact(self) -> bool:
         """Whether the controller's model is the true robot without payload."""
         return bool(np.all(self.mass_scale == 1.0) and np.all(self.length_scale == 1.0)) and (
-            self.payload == 0.0
+            self.payload == 0.0 and self.model is None
         )
 
     def of(
@@ -55,7 +59,7 @@ class NominalModel:
         frame: str | None = None,
         inertia_per_kg: ArrayLike | None = None,
     ) -> RobotModel:
-        """The nominal model of ``robot``: scaled, then carrying the known payload.
+        """The nominal model of ``robot``: with the identified inertias, scaled, then carrying the payload.
 
         Args:
             robot: The true robot, without payload.
@@ -65,6 +69,8 @@ class NominalModel:
         """
         if self.exact:
             return robot
+        if self.model is not None:
+            robot = self.model.parameters.apply(robot)
         model = robot.perturbed(self.mass_scale, self.length_scale)
         if self.payload == 0.0:
             return model
@@ -72,8 +78,12 @@ class NominalModel:
 
     def metadata(self) -> dict[str, object]:
         """The model error as JSON-ready values, for a result's metadata."""
-        return {
+        fields: dict[str, object] = {
             "mass_scale": self.mass_scale.tolist(),
             "length_scale": self.length_scale.tolist(),
             "payload": self.payload,
         }
+        if self.model is not None:  # only then, so that the runs of other scenarios keep their identity
+            fields["model"] = str(self.model.path or "")
+            fields["model_method"] = self.model.method
+        return fields

@@ -225,6 +225,15 @@ SCENARIO_SCHEMA = Table(
                         "kg",
                         "payload mass the controller's model carries, placed as the true payload",
                     ),
+                    Key(
+                        "model",
+                        text(),
+                        None,
+                        doc="a nominal model file (`nnsmc-pin identify`'s `nominal.toml`), relative "
+                        "to the scenario file: its identified inertias replace the robot's before "
+                        "the scales apply",
+                        default_doc="the robot's own inertias",
+                    ),
                 ),
                 "The controller's model error relative to the plant (eq. 2).",
             ),

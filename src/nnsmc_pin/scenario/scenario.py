@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
 from nnsmc_pin.model.nominal import NominalModel
+from nnsmc_pin.model.nominal_file import NominalFile, read_nominal_file
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.plant.integrator_table import integrator_from_table
@@ -196,6 +197,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         joints("nominal", "mass_scale", nominal_values["mass_scale"]),
         joints("nominal", "length_scale", nominal_values["length_scale"]),
         nominal_values["payload"],
+        _nominal_file(nominal_values["model"], path, source, robot),
     )
     actuators = values["actuators"]
     torque_limit, rate_limit = actuators["torque_limit"], actuators["rate_limit"]
@@ -261,6 +263,22 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
         hydraulics=hydraulics,
         dynamics=values["dynamics"],
     )
+
+
+def _nominal_file(
+    value: str | None, path: Path, source: Source, robot: RobotModel
+) -> NominalFile | None:
+    """The ``[nominal] model`` file, relative to the scenario's folder, checked against ``robot``."""
+    if value is None:
+        return None
+    file = Path(value)
+    resolved = file if file.is_absolute() else path.parent / file
+    try:
+        nominal = read_nominal_file(resolved)
+        nominal.parameters.apply(robot)
+    except NnsmcError as e:
+        raise source.error(("nominal",), "model", str(e)) from e
+    return nominal
 
 
 def short_metric_window(
