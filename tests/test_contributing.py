@@ -344,6 +344,7 @@ def test_the_layer_check_can_fail():
     layers = guide_layers()
     rank = {name: i for i, peers in enumerate(layers) for name in peers}
     assert rank["metrics"] < rank["studies"] < rank["plotting"] < rank["sweep"] < rank["cli"]
+    assert rank["simulation"] < rank["identification"] < rank["studies"]
 
 
 # np.testing assertions say what they compare -----------------------------------------------------

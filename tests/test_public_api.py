@@ -29,6 +29,7 @@ def test_star_import_names_exist():
         "nnsmc_pin.simulation",
         "nnsmc_pin.studies",
         "nnsmc_pin.metrics",
+        "nnsmc_pin.identification",
         "nnsmc_pin.plotting",
         "nnsmc_pin.sweep",
     ],

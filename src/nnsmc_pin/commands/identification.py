@@ -64,16 +64,24 @@ def add_identification_parsers(commands: Any) -> None:
     )
     excite.add_argument("scenario", help="bundled name or TOML path of the loop that runs it")
     excite.add_argument("--out", required=True, help="the scenario file to write (.toml)")
-    excite.add_argument("--harmonics", type=positive_int, default=5, help="harmonics per joint (>= 2; 5)")
+    excite.add_argument(
+        "--harmonics", type=positive_int, default=5, help="harmonics per joint (>= 2; 5)"
+    )
     excite.add_argument("--period", type=positive_number, default=10.0, help="base period [s] (10)")
     excite.add_argument("--periods", type=positive_int, default=2, help="periods the scenario runs (2)")
     excite.add_argument("--criterion", choices=CRITERIA, default="condition", help="design criterion")
     excite.add_argument("--seed", type=non_negative_int, default=0, help="seed of the random start (0)")
     excite.add_argument(
-        "--margin", type=float, default=0.1, help="fraction of each joint range kept free at both ends (0.1)"
+        "--margin",
+        type=float,
+        default=0.1,
+        help="fraction of each joint range kept free at both ends (0.1)",
     )
     excite.add_argument(
-        "--velocity-fraction", type=positive_number, default=0.5, help="of the URDF velocity limits (0.5)"
+        "--velocity-fraction",
+        type=positive_number,
+        default=0.5,
+        help="of the URDF velocity limits (0.5)",
     )
     excite.add_argument(
         "--acceleration", type=positive_number, default=5.0, help="largest |a| [rad/s^2] (5)"
@@ -142,9 +150,7 @@ def excite_command(args: argparse.Namespace) -> int:
         raise ConfigurationError(f"--margin must be in [0, 0.5), got {args.margin!r}.")
     scenario = load_scenario(args.scenario)
     robot = load_robot(scenario.robot)
-    limits = ExcitationLimits.of_robot(
-        robot, args.margin, args.velocity_fraction, args.acceleration
-    )
+    limits = ExcitationLimits.of_robot(robot, args.margin, args.velocity_fraction, args.acceleration)
     check = None
     if not args.no_check:
 

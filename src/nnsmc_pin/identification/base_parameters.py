@@ -143,7 +143,7 @@ class BaseParameters:
 
     @property
     def names(self) -> list[str]:
-        """Each base parameter as its combination of full parameters, e.g. ``joint2.Ixx + 0.25 joint3.m``."""
+        """Each base parameter as its combination, e.g. ``joint2.mcz + 0.5 joint3.m``."""
         k = self.mapping
         names = []
         for row in k:
@@ -174,7 +174,7 @@ class BaseParameters:
         return len(members) == 1 and members[0].rsplit(".", 1)[1] in ("viscous", "coulomb")
 
     def reduce(self, w: Matrix) -> Matrix:
-        """The base regressor ``W1``: the independent columns of a full regressor ``w``. Shape (N nv, r)."""
+        """The base regressor ``W1``, the independent columns of a full regressor. Shape (N nv, r)."""
         w = np.asarray(w, dtype=float)
         if w.ndim != 2 or w.shape[1] != self.size:
             raise ConfigurationError(

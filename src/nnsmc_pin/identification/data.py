@@ -17,8 +17,8 @@ viscous parts add to the identified joint friction and the rest (Stribeck, press
 residual. In a sampled run logged every period, each row's torque is held over the next period,
 so the torque at ``t_k`` is taken as the mean of rows ``k - 1`` and ``k`` (half a period of each):
 without it, a law whose torque chatters from one period to the next looks delayed by half a
-period against its motion. Samples where an end stop pushes (``stop_torque`` nonzero) are dropped: that torque is
-the structure's, and no regressor column models it.
+period against its motion. Samples where an end stop pushes (``stop_torque`` nonzero) are
+dropped: that torque is the structure's, and no regressor column models it.
 
 :func:`prepare` filters with a zero-phase Butterworth low-pass (``scipy.signal.filtfilt``, forward
 and backward: no lag, the order doubled) and differentiates by second-order central differences
@@ -99,29 +99,29 @@ class IdentificationData:
             raise IdentificationError(
                 f"{where}: tau has {tau.shape[1]} joints and q {q.shape[1]}; give one torque per joint."
             )
-        for name, array in (("t", t[:, None]), *checked.items()):
-            if array is None:
+        for name, values in (("t", t[:, None]), *checked.items()):
+            if values is None:
                 continue
-            bad = ~np.all(np.isfinite(array), axis=1)
+            bad = ~np.all(np.isfinite(values), axis=1)
             if np.any(bad):
                 row = int(np.flatnonzero(bad)[0])
                 raise IdentificationError(
-                    f"{where}: {name} is not finite at sample {row} (t = {t[row]!r}): "
-                    f"{array[row].tolist()}; remove or repair that row."
+                    f"{where}: {name} is not finite at sample {row} (t = {float(t[row])!r}): "
+                    f"{values[row].tolist()}; remove or repair that row."
                 )
         steps = np.diff(t)
         if np.any(steps <= 0.0):
             row = int(np.flatnonzero(steps <= 0.0)[0]) + 1
             raise IdentificationError(
-                f"{where}: t must increase, but t[{row}] = {t[row]!r} follows t[{row - 1}] = "
-                f"{t[row - 1]!r}; sort the samples or remove the repeated time."
+                f"{where}: t must increase, but t[{row}] = {float(t[row])!r} follows t[{row - 1}] "
+                f"= {float(t[row - 1])!r}; sort the samples or remove the repeated time."
             )
         names = tuple(self.joint_names) or tuple(f"q{j + 1}" for j in range(q.shape[1]))
         if len(names) != q.shape[1]:
             raise IdentificationError(f"{where}: {len(names)} joint names for {q.shape[1]} joints.")
         object.__setattr__(self, "t", t)
-        for name, array in checked.items():
-            object.__setattr__(self, name, array)
+        for name, values in checked.items():
+            object.__setattr__(self, name, values)
         object.__setattr__(self, "joint_names", names)
 
     @property
@@ -334,8 +334,8 @@ def prepare(
     if np.max(np.abs(steps - dt)) > 1e-6 * dt:
         worst = int(np.argmax(np.abs(steps - dt)))
         raise IdentificationError(
-            f"{where}: samples are not uniformly spaced (step {steps[worst]!r} s at sample {worst} "
-            f"against {dt!r} s); resample the data on a uniform time grid first."
+            f"{where}: samples are not uniformly spaced (step {float(steps[worst])!r} s at sample {worst} "
+            f"against {dt:g} s); resample the data on a uniform time grid first."
         )
     if order < 1 or stride < 1:
         raise IdentificationError(f"order and stride must be >= 1, got order {order}, stride {stride}.")

@@ -151,7 +151,7 @@ def _solve(columns: Matrix, torques: Matrix, row_weights: Vector) -> tuple[Vecto
     residual = target - weighted @ solution
     variance = float(residual @ residual) / (rows - count)
     covariance = variance * np.linalg.inv(weighted.T @ weighted)
-    return solution, covariance
+    return np.asarray(solution, dtype=float), covariance
 
 
 def _residual_rms(prediction: Vector, torques: Matrix) -> Vector:
@@ -437,7 +437,7 @@ def log_cholesky(
         x0,
         jac=jacobian,
         method="lm",
-        x_scale="jac",
+        x_scale=1.0,  # "jac" scaling stalled on the point-mass links' vanishing columns
         xtol=1e-12,
         ftol=1e-12,
         max_nfev=max_evaluations,
@@ -476,7 +476,7 @@ def pseudo_inertia_lmi(
     except ImportError as e:
         raise ConfigurationError(
             "The pseudo-inertia LMI estimator needs clarabel: `pip install clarabel` (or "
-            "`pip install \"nnsmc-pin[identification]\"`), or use --estimator log_cholesky, which "
+            '`pip install "nnsmc-pin[identification]"`), or use --estimator log_cholesky, which '
             "needs no solver."
         ) from e
     import scipy.sparse

@@ -25,7 +25,7 @@ velocity gain times the period over the joint's inertia, ``K_j dt (M^-1(q))_jj``
 :data:`SAMPLED_MARGIN` all along the trajectory. That is what failed on the paper's arm: near
 the pose where both links are vertical ``M_11`` falls toward zero, the 1 kHz SMC's joint 1 chatters
 between its 500 N m limits, and its log no longer holds the torque of the motion (a first
-unconstrained design here went there, with 2 N m RMS of joint 2 residual from the true model).
+design without the margin went there).
 """
 
 from __future__ import annotations
@@ -147,11 +147,15 @@ class ExcitationLimits:
     acceleration: Vector
 
     def __post_init__(self) -> None:
-        arrays = [np.asarray(getattr(self, k), dtype=float).reshape(-1) for k in ("lower", "upper", "velocity", "acceleration")]
+        arrays = [
+            np.asarray(getattr(self, k), dtype=float).reshape(-1)
+            for k in ("lower", "upper", "velocity", "acceleration")
+        ]
         lower, upper, velocity, acceleration = arrays
         if not lower.shape == upper.shape == velocity.shape == acceleration.shape:
             raise ConfigurationError(
-                f"Excitation limits need one entry per joint each, got shapes {[x.shape for x in arrays]}."
+                "Excitation limits need one entry per joint each, got shapes "
+                f"{[x.shape for x in arrays]}."
             )
         if not all(np.all(np.isfinite(x)) for x in arrays) or np.any(upper <= lower):
             raise ConfigurationError(
@@ -175,15 +179,22 @@ class ExcitationLimits:
         acceleration: ArrayLike = 5.0,
         velocity: ArrayLike | None = None,
     ) -> ExcitationLimits:
-        """Limits inside ``robot``'s: ``margin`` of each position range off both ends (an infinite
-        limit read as +-pi), ``velocity_fraction`` of its velocity limit (1 rad/s where it has none,
-        or ``velocity``), and ``acceleration`` [rad/s^2]."""
+        """Limits inside ``robot``'s.
+
+        ``margin`` of each position range off both ends (an infinite limit read as +-pi),
+        ``velocity_fraction`` of its velocity limit (1 rad/s where it has none, or ``velocity``),
+        and ``acceleration`` [rad/s^2].
+        """
         lower = np.maximum(robot.model.lowerPositionLimit, -np.pi)
         upper = np.minimum(robot.model.upperPositionLimit, np.pi)
         span = upper - lower
         model_velocity = np.asarray(robot.model.velocityLimit, dtype=float)
         speed = (
-            np.where(np.isfinite(model_velocity) & (model_velocity > 0), velocity_fraction * model_velocity, 1.0)
+            np.where(
+                np.isfinite(model_velocity) & (model_velocity > 0),
+                velocity_fraction * model_velocity,
+                1.0,
+            )
             if velocity is None
             else np.broadcast_to(np.asarray(velocity, dtype=float), (robot.nv,))
         )
@@ -235,8 +246,10 @@ class ExcitationDesign:
     check_notes: tuple[str, ...] = field(default_factory=tuple)
 
 
-def _design_matrices(n: int, harmonics: int, period: float, times: Vector) -> tuple[Matrix, Matrix, Matrix]:
-    """Linear maps from the free coefficients ``x = [sine, cosine]`` (flattened) to q - q0, v, a at ``times``."""
+def _design_matrices(
+    n: int, harmonics: int, period: float, times: Vector
+) -> tuple[Matrix, Matrix, Matrix]:
+    """Linear maps from the free coefficients ``[sine, cosine]`` to ``q - q0``, ``v``, ``a``."""
     size = 2 * n * (harmonics - 1)
     columns = []
     for k in range(size):
@@ -254,7 +267,9 @@ def _from_vector(x: Vector, n: int, harmonics: int, period: float) -> FourierExc
     )
 
 
-def _scores(robot: RobotModel, base: BaseParameters, excitation: FourierExcitation, times: Vector) -> tuple[float, float]:
+def _scores(
+    robot: RobotModel, base: BaseParameters, excitation: FourierExcitation, times: Vector
+) -> tuple[float, float]:
     q, v, a = excitation.table(times)
     columns = base.reduce(regressor(robot, q, v, a, base.friction, base.coulomb_smoothing))
     singular = np.linalg.svd(columns, compute_uv=False)
@@ -392,7 +407,9 @@ def design_excitation(
     excitation = _pull_inside(_from_vector(x, n, harmonics, period), limits, limit_times)
     if sampled_gain is not None:
         for _ in range(200):  # SLSQP keeps it to a tolerance: make it hold on the grid
-            vector = np.concatenate((excitation.sine.ravel(), excitation.cosine.ravel(), excitation.offsets))
+            vector = np.concatenate(
+                (excitation.sine.ravel(), excitation.cosine.ravel(), excitation.offsets)
+            )
             if np.all(sampled_loop(vector) >= 0.0):
                 break
             excitation = _scaled(excitation, 0.99)
@@ -412,7 +429,7 @@ def design_excitation(
             if shrinks == attempts:
                 raise IdentificationError(
                     f"Every excitation candidate failed the closed-loop check ({attempts + 1} tried, "
-                    f"the last scaled by {shrink ** attempts:.3g}): {note}. Lower the limits "
+                    f"the last scaled by {shrink**attempts:.3g}): {note}. Lower the limits "
                     "(velocity, acceleration) or the gains."
                 )
             excitation = _scaled(excitation, shrink)
@@ -423,13 +440,15 @@ def design_excitation(
 
 
 def _scaled(excitation: FourierExcitation, factor: float) -> FourierExcitation:
-    """The excitation with its motion about the offsets scaled by ``factor`` (velocity, acceleration too)."""
+    """The excitation with its motion about the offsets (and so v and a) scaled by ``factor``."""
     return FourierExcitation(
         excitation.period, excitation.sine * factor, excitation.cosine * factor, excitation.offsets
     )
 
 
-def _pull_inside(excitation: FourierExcitation, limits: ExcitationLimits, times: Vector) -> FourierExcitation:
+def _pull_inside(
+    excitation: FourierExcitation, limits: ExcitationLimits, times: Vector
+) -> FourierExcitation:
     """SLSQP keeps its constraints to a tolerance: scale the motion until it is inside exactly.
 
     Raises:

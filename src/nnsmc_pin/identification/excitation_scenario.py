@@ -1,4 +1,4 @@
-"""An excitation run as a scenario: the closed-loop check, and the scenario file ``nnsmc-pin excite`` writes.
+"""An excitation as a scenario: the closed-loop check, and the scenario ``nnsmc-pin excite`` writes.
 
 The excitation scenario is the base scenario with its ``[reference]`` replaced by the excitation's
 table (``kind = "table"``, an npz of ``t, q_d, v_d, a_d`` beside the file), its duration set to
@@ -42,7 +42,7 @@ def closed_loop_check(
     bound: float = TRACKING_BOUND,
     engine: str = "auto",
 ) -> tuple[bool, str]:
-    """Run ``controller`` of ``scenario`` on the excitation; ok when bounded, unsaturated, within ``bound``.
+    """Run ``controller`` of ``scenario`` on the excitation: ok if bounded, unsaturated, in ``bound``.
 
     Args:
         scenario: The scenario whose loop (plant, sampling, encoders, gains) runs the excitation.
@@ -85,7 +85,7 @@ def closed_loop_check(
 
 
 def sampled_gain(scenario: Scenario, controller: str = CHECK_CONTROLLER) -> NDArray[np.float64] | None:
-    """``K_j dt`` [kg m^2] of the scenario's ``controller`` (its ``robust_gain``), None when not sampled."""
+    """``K_j dt`` [kg m^2] of the scenario's ``controller`` (its ``robust_gain``); None unsampled."""
     if scenario.mode != "sampled":
         return None
     robot = load_robot(scenario.robot)
@@ -95,7 +95,7 @@ def sampled_gain(scenario: Scenario, controller: str = CHECK_CONTROLLER) -> NDAr
         scenario.dt,
         **constructor_options(scenario.controllers.get(controller, {})),
     )
-    gain = getattr(law.kernel_spec(), "robust_gain", None)
+    gain = getattr(getattr(law, "kernel_spec", lambda: None)(), "robust_gain", None)
     return None if gain is None else np.asarray(gain, dtype=float) * scenario.dt
 
 

@@ -71,7 +71,9 @@ class IdentifiabilityReport:
         """
         base = estimate.base
         if base is None:
-            raise ConfigurationError("The identifiability report needs an estimate with its base parameters.")
+            raise ConfigurationError(
+                "The identifiability report needs an estimate with its base parameters."
+            )
         if not threshold > 0.0:
             raise ConfigurationError(f"The threshold must be > 0, got {threshold!r}.")
         entries = []
@@ -110,12 +112,15 @@ class IdentifiabilityReport:
             f"{self.method}: {identified} of {len(self.parameters)} base parameters identified "
             f"(relative standard error < {self.threshold:g})",
             "residual RMS [N m]: "
-            + ", ".join(f"{j} {r:.4g}" for j, r in zip(self.joint_names, self.residual_rms, strict=True)),
+            + ", ".join(
+                f"{j} {r:.4g}" for j, r in zip(self.joint_names, self.residual_rms, strict=True)
+            ),
         ]
         for p in self.parameters:
             if p.identifiable:
                 lines.append(
-                    f"  {p.estimate:+.6g} +- {p.standard_error:.2g} ({100 * p.relative_std:.2g} %)  {p.name}"
+                    f"  {p.estimate:+.6g} +- {p.standard_error:.2g} "
+                    f"({100 * p.relative_std:.2g} %)  {p.name}"
                 )
             else:
                 lines.append(

@@ -59,10 +59,14 @@ class Identification:
     holdout_rms: NDArray[np.float64] | None
 
 
-def _stacked(robot: RobotModel, parts: Sequence[IdentificationData], base: BaseParameters) -> tuple[Matrix, Matrix]:
-    rows = [
-        regressor(robot, d.q, d.v, d.a, base.friction, base.coulomb_smoothing) for d in parts
-    ]
+def _stacked(
+    robot: RobotModel, parts: Sequence[IdentificationData], base: BaseParameters
+) -> tuple[Matrix, Matrix]:
+    rows = []
+    for d in parts:
+        if d.v is None or d.a is None:
+            raise ConfigurationError("The regressor needs prepared data (velocities, accelerations).")
+        rows.append(regressor(robot, d.q, d.v, d.a, base.friction, base.coulomb_smoothing))
     return np.vstack(rows), np.vstack([d.tau for d in parts])
 
 

@@ -89,8 +89,8 @@ def write_urdf(
             if parent is not None and child is not None:
                 fixed_children.setdefault(str(parent.get("link")), []).append(str(child.get("link")))
     for index, name in enumerate(params.joint_names):
-        joint = joints.get(name)
-        child = None if joint is None else joint.find("child")
+        element = joints.get(name)
+        child = None if element is None else element.find("child")
         if child is None or child.get("link") not in links:
             raise ModelLoadError(
                 f"The URDF {str(file)!r} has no joint {name!r} with a child link; the parameters "

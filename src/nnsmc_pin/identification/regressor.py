@@ -32,8 +32,7 @@ def _samples(robot: RobotModel, name: str, values: ArrayLike) -> Matrix:
     array = np.atleast_2d(np.asarray(values, dtype=float))
     if array.ndim != 2 or array.shape[1] != robot.nv:
         raise StateError(
-            f"{name} needs one row of {robot.nv} joint values per sample, got shape "
-            f"{np.shape(values)}."
+            f"{name} needs one row of {robot.nv} joint values per sample, got shape {np.shape(values)}."
         )
     if not np.all(np.isfinite(array)):
         row = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])

@@ -151,7 +151,9 @@ class InertialParameters:
         """Each entry of :meth:`vector` as ``JOINT.NAME``, e.g. ``joint2.mcx``, ``joint1.coulomb``."""
         names = [f"{joint}.{name}" for joint in self.joint_names for name in BODY_PARAMETER_NAMES]
         if self.friction is not None:
-            names += [f"{joint}.{name}" for joint in self.joint_names for name in FRICTION_PARAMETER_NAMES]
+            names += [
+                f"{joint}.{name}" for joint in self.joint_names for name in FRICTION_PARAMETER_NAMES
+            ]
         return names
 
     def inertia(self, body: int) -> pin.Inertia:

@@ -59,7 +59,7 @@ class NominalModel:
         frame: str | None = None,
         inertia_per_kg: ArrayLike | None = None,
     ) -> RobotModel:
-        """The nominal model of ``robot``: with the identified inertias, scaled, then carrying the payload.
+        """The nominal model of ``robot``: identified inertias, scaled, then carrying the payload.
 
         Args:
             robot: The true robot, without payload.

@@ -1,4 +1,4 @@
-"""The nominal model file: identified inertial (and friction) parameters that a scenario's ``[nominal]`` names.
+"""The nominal model file: identified parameters that a scenario's ``[nominal] model`` names.
 
 A TOML file, written by ``nnsmc-pin identify`` (:func:`nnsmc_pin.identification.write_nominal`) and
 read by the scenario loader (``[nominal] model = "ident/nominal.toml"``, relative to the scenario
@@ -96,7 +96,10 @@ def nominal_text(nominal: NominalFile) -> str:
         "order = [" + ", ".join(_string(n) for n in BODY_PARAMETER_NAMES) + "]",
         "",
         "[bodies]",
-        *(f"{_string(j)} = {_numbers(row)}" for j, row in zip(params.joint_names, params.bodies, strict=True)),
+        *(
+            f"{_string(j)} = {_numbers(row)}"
+            for j, row in zip(params.joint_names, params.bodies, strict=True)
+        ),
     ]
     if params.friction is not None:
         lines += [
@@ -157,7 +160,9 @@ def read_nominal_file(path: str | os.PathLike[str]) -> NominalFile:
         friction = None
         if "friction" in data:
             table = data["friction"]
-            friction = FrictionParameters(np.array(table["viscous"], float), np.array(table["coulomb"], float))
+            friction = FrictionParameters(
+                np.array(table["viscous"], float), np.array(table["coulomb"], float)
+            )
         parameters = InertialParameters(rows, tuple(joints), friction)
     except (ValueError, TypeError, KeyError) as e:
         raise ConfigurationError(f"{where}: {e}") from e

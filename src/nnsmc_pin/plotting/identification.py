@@ -1,5 +1,4 @@
-"""Figures of an identification: predicted against measured torque on held-out data, and the
-base parameters' confidence."""
+"""Figures of an identification: held-out torques, predicted and measured, and the confidence."""
 
 from __future__ import annotations
 
@@ -19,7 +18,9 @@ from nnsmc_pin.whole_files import written_whole
 def holdout_torque_figure(run: Identification) -> Figure:
     """Measured and predicted joint torques on the held-out samples, one panel per joint."""
     if not run.holdout:
-        raise ConfigurationError("The identification has no held-out data (holdout = 0): nothing to plot.")
+        raise ConfigurationError(
+            "The identification has no held-out data (holdout = 0): nothing to plot."
+        )
     data, predicted = run.holdout[0], run.predicted[0]
     nv = data.nv
     fig, axes = plt.subplots(nv, 1, figsize=(7.0, 1.9 * nv + 0.6), sharex=True, squeeze=False)
@@ -44,7 +45,9 @@ def parameter_confidence_figure(run: Identification) -> Figure:
     colors = ["tab:blue" if p.identifiable else "tab:gray" for p in report.parameters]
     ax.barh(np.arange(len(values)), np.maximum(shown, 1e-6), color=colors)
     ax.set_xscale("log")
-    ax.axvline(report.threshold, color="tab:red", lw=1.0, ls="--", label=f"threshold {report.threshold:g}")
+    ax.axvline(
+        report.threshold, color="tab:red", lw=1.0, ls="--", label=f"threshold {report.threshold:g}"
+    )
     ax.set_yticks(np.arange(len(values)), [p.name[:48] for p in report.parameters], fontsize="x-small")
     ax.invert_yaxis()
     ax.set_xlabel("relative standard error (gray: not identified)")
