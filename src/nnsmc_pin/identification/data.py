@@ -334,8 +334,8 @@ def prepare(
     if np.max(np.abs(steps - dt)) > 1e-6 * dt:
         worst = int(np.argmax(np.abs(steps - dt)))
         raise IdentificationError(
-            f"{where}: samples are not uniformly spaced (step {float(steps[worst])!r} s at sample {worst} "
-            f"against {dt:g} s); resample the data on a uniform time grid first."
+            f"{where}: samples are not uniformly spaced (step {float(steps[worst])!r} s at sample "
+            f"{worst} against {dt:g} s); resample the data on a uniform time grid first."
         )
     if order < 1 or stride < 1:
         raise IdentificationError(f"order and stride must be >= 1, got order {order}, stride {stride}.")
