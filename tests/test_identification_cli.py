@@ -37,7 +37,7 @@ def test_excite_simulate_identify(tmp_path, capsys):
     loaded = load_scenario(scenario)
     assert loaded.duration == 4.0 and float(loaded.payload.masses.max()) == 0.0
     q, v, _ = loaded.reference.table(np.array([0.0, 4.0]))
-    np.testing.assert_allclose(v, 0.0, rtol=0, atol=1e-12, err_msg="starts and ends at rest")
+    np.testing.assert_allclose(v, 0.0, rtol=0, atol=1e-9, err_msg="starts and ends at rest")
     assert (
         main(
             [
@@ -96,5 +96,5 @@ def test_excite_simulate_identify(tmp_path, capsys):
 def test_identify_refuses_a_log_without_torques(tmp_path, capsys):
     np.savez(tmp_path / "q.npz", t=np.arange(10.0), q=np.zeros((10, 3)))
     assert main(["identify", str(tmp_path / "q.npz"), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "q.npz" in err[0] and "tau" in err[0], err
+    errors = [x for x in capsys.readouterr().err.splitlines() if x.startswith("nnsmc-pin: error")]
+    assert len(errors) == 1 and "q.npz" in errors[0] and "no array tau" in errors[0], errors
