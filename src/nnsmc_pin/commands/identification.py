@@ -33,7 +33,7 @@ from nnsmc_pin.identification import (
     write_nominal,
     write_urdf,
 )
-from nnsmc_pin.identification.excitation import CRITERIA
+from nnsmc_pin.identification.excitation_design import CRITERIA
 from nnsmc_pin.identification.model_out import urdf_source
 from nnsmc_pin.model.robot import PAPER_ROBOT, load_robot
 from nnsmc_pin.outputs import check_output_dir, check_output_file, write_manifest

@@ -15,7 +15,6 @@ from nnsmc_pin.identification.data import (
     from_result,
     load_csv,
     load_log,
-    prepare,
 )
 from nnsmc_pin.identification.estimators import (
     Estimate,
@@ -24,17 +23,14 @@ from nnsmc_pin.identification.estimators import (
     pseudo_inertia_lmi,
     weighted_least_squares,
 )
-from nnsmc_pin.identification.excitation import (
-    ExcitationDesign,
-    ExcitationLimits,
-    FourierExcitation,
-    design_excitation,
-)
+from nnsmc_pin.identification.excitation import ExcitationLimits, FourierExcitation
+from nnsmc_pin.identification.excitation_design import ExcitationDesign, design_excitation
 from nnsmc_pin.identification.excitation_scenario import (
     closed_loop_check,
     sampled_gain,
     write_excitation_scenario,
 )
+from nnsmc_pin.identification.filtering import prepare
 from nnsmc_pin.identification.identifiability import IdentifiabilityReport
 from nnsmc_pin.identification.identify import ESTIMATORS, Identification, identify, predict
 from nnsmc_pin.identification.model_out import read_nominal, write_nominal, write_urdf

@@ -16,13 +16,14 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, IdentificationError
 from nnsmc_pin.identification.base_parameters import BaseParameters
-from nnsmc_pin.identification.data import IdentificationData, prepare
+from nnsmc_pin.identification.data import IdentificationData
 from nnsmc_pin.identification.estimators import (
     Estimate,
     log_cholesky,
     pseudo_inertia_lmi,
     weighted_least_squares,
 )
+from nnsmc_pin.identification.filtering import prepare
 from nnsmc_pin.identification.identifiability import IdentifiabilityReport
 from nnsmc_pin.identification.regressor import COULOMB_SMOOTHING, regressor
 from nnsmc_pin.model.inertial_parameters import FrictionParameters, InertialParameters
