@@ -4,7 +4,9 @@ A base parameter counts as identified when its relative standard error ``se / |e
 below :data:`RELATIVE_STD_THRESHOLD` (10 %). One that is not is reported as "not identified at
 this noise" with its standard error, never as a bare number: a friction coefficient of
 0.002 N m under 2 % torque noise (joint 1 of the paper's arm) comes out with a standard error
-larger than itself.
+larger than itself. The test is relative: a parameter whose true value is zero (a product of
+inertia of a symmetric link) reads as not identified even with a small absolute standard error,
+which the report prints beside it.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ def holdout_torque_figure(run: Identification) -> Figure:
     for j, ax in enumerate(axes[:, 0]):
         ax.plot(data.t, data.tau[:, j], color="0.3", lw=1.0, label="measured")
         ax.plot(data.t, predicted[:, j], color="tab:red", lw=0.9, ls="--", label="predicted")
-        ax.set_ylabel(f"{data.joint_names[j]} [N m]")
+        ax.set_ylabel(f"tau{j + 1} [N m]")
     axes[0, 0].legend(loc="upper right", fontsize="small")
     axes[-1, 0].set_xlabel("t [s]")
     rms = "" if run.holdout_rms is None else ", RMS " + ", ".join(f"{x:.3g}" for x in run.holdout_rms)
