@@ -234,3 +234,32 @@ def test_lmi_without_clarabel_says_how_to_install(monkeypatch, base, noisy):
     w, tau, prior = noisy
     with pytest.raises(Exception, match=r"pip install clarabel.*log_cholesky"):
         pseudo_inertia_lmi(w, tau, base, prior)
+
+
+def test_an_excitation_outside_the_joint_limits_is_refused(robot):
+    from nnsmc_pin.identification import ExcitationLimits, design_excitation
+
+    limits = ExcitationLimits.of_robot(robot)
+    wide = ExcitationLimits(limits.lower - 1.0, limits.upper, limits.velocity, limits.acceleration)
+    with pytest.raises(Exception, match=r"joint1 \[.*\] rad leave the joint's"):
+        design_excitation(robot, wide, harmonics=2, max_iterations=1)
+
+
+def test_an_excitation_starts_and_ends_at_rest_with_analytic_derivatives(rng):
+    from nnsmc_pin.identification import FourierExcitation
+
+    excitation = FourierExcitation(4.0, rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), np.zeros(3))
+    q, v, a = excitation.table([0.0, 4.0, 8.0])
+    np.testing.assert_allclose(v, 0.0, rtol=0, atol=1e-12, err_msg="at rest every period")
+    np.testing.assert_allclose(a, 0.0, rtol=0, atol=1e-12, err_msg="at rest every period")
+    t = np.linspace(0.3, 3.7, 9)
+    step = 1e-5
+    q_plus, v_plus, _ = excitation.table(t + step)
+    q_minus, v_minus, _ = excitation.table(t - step)
+    _, v_mid, a_mid = excitation.table(t)
+    np.testing.assert_allclose(
+        (q_plus - q_minus) / (2 * step), v_mid, rtol=0, atol=1e-8, err_msg="v = dq/dt"
+    )
+    np.testing.assert_allclose(
+        (v_plus - v_minus) / (2 * step), a_mid, rtol=0, atol=1e-7, err_msg="a = dv/dt"
+    )

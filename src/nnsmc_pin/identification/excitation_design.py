@@ -160,6 +160,16 @@ def design_excitation(
     n = robot.nv
     if limits.lower.shape != (n,):
         raise ConfigurationError(f"The limits are for {limits.lower.size} joints; the robot has {n}.")
+    outside = np.flatnonzero(
+        (limits.lower < robot.model.lowerPositionLimit) | (limits.upper > robot.model.upperPositionLimit)
+    )
+    if outside.size:
+        j = int(outside[0])
+        raise ConfigurationError(
+            f"The excitation's position limits of {robot.joint_names[j]} [{limits.lower[j]:g}, "
+            f"{limits.upper[j]:g}] rad leave the joint's [{robot.model.lowerPositionLimit[j]:g}, "
+            f"{robot.model.upperPositionLimit[j]:g}] rad; keep them inside (ExcitationLimits.of_robot)."
+        )
     base = BaseParameters.of_robot(robot, friction)
     design_times = np.linspace(0.0, period, design_samples, endpoint=False)
     limit_times = np.linspace(0.0, period, limit_samples, endpoint=False)

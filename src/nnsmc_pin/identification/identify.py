@@ -136,12 +136,12 @@ def identify(
         robot, FrictionParameters(np.zeros(robot.nv), np.zeros(robot.nv)) if friction else None
     )
     say(f"{estimator} fit of {base.rank} base parameters")
-    if estimator == "wls":
-        estimate = weighted_least_squares(w, tau, base, start)
-    elif estimator == "log_cholesky":
-        estimate = log_cholesky(w, tau, base, start)
-    else:
-        estimate = pseudo_inertia_lmi(w, tau, base, start)
+    fit = {"wls": weighted_least_squares, "log_cholesky": log_cholesky, "lmi": pseudo_inertia_lmi}
+    try:
+        estimate = fit[estimator](w, tau, base, start)
+    except IdentificationError as e:  # say which logs
+        sources = "; ".join(log.source or "a log" for log in logs)
+        raise IdentificationError(f"{sources}: {e}") from e
     predicted = tuple(predict(estimate, robot, d) for d in held)
     holdout_rms = None
     if held:
