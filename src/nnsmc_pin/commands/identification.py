@@ -84,7 +84,7 @@ def add_identification_parsers(commands: Any) -> None:
         help="of the URDF velocity limits (0.5)",
     )
     excite.add_argument(
-        "--acceleration", type=positive_number, default=5.0, help="largest |a| [rad/s^2] (5)"
+        "--acceleration", type=positive_number, default=5.0, help="largest acceleration [rad/s^2] (5)"
     )
     excite.add_argument(
         "--iterations", type=positive_int, default=100, help="optimizer iterations at most (100)"

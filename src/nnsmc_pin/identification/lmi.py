@@ -96,25 +96,29 @@ def pseudo_inertia_lmi(
     # Solve for the step d from the unconstrained optimum pi_0 (the weighted least squares' least
     # change of the prior): the objective is then small at the solution, so the solver's relative
     # gap tolerance bounds the fit's own error, not that of the torques' squared norm.
+    # The step is scaled, d = D y with D = diag(H)^-1/2, so that the Hessian has a unit diagonal:
+    # masses [kg], first moments [kg m], inertias [kg m^2] and friction differ by decades.
     constraints = np.vstack(blocks)
     beta, _ = _solve(columns, torques, row_weights)
     unconstrained = base.full(beta, prior_vector)
+    scale = 1.0 / np.sqrt(np.maximum(np.diag(hessian), 1e-300))
+    scaled = hessian * np.outer(scale, scale)
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     solver = clarabel.DefaultSolver(
-        scipy.sparse.csc_matrix(np.triu(0.5 * (hessian + hessian.T))),
-        hessian @ unconstrained + linear,
-        scipy.sparse.csc_matrix(constraints),
+        scipy.sparse.csc_matrix(np.triu(0.5 * (scaled + scaled.T))),
+        scale * (hessian @ unconstrained + linear),
+        scipy.sparse.csc_matrix(constraints * scale),
         np.concatenate(offsets) - constraints @ unconstrained,
         cones,
         settings,
     )
     solution = solver.solve()
     status = str(solution.status)
-    if "Solved" not in status:
+    if status not in ("Solved", "AlmostSolved"):
         raise IdentificationError(
             f"clarabel did not solve the pseudo-inertia LMI fit (status {status}); check the data's "
             "torques and units, or use --estimator log_cholesky."
         )
-    pi = unconstrained + np.asarray(solution.x, dtype=float)
+    pi = unconstrained + scale * np.asarray(solution.x, dtype=float)
     return _consistent_estimate("lmi", pi, matrix, torques, base, row_weights, noise)
