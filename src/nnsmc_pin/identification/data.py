@@ -19,6 +19,7 @@ so the torque at ``t_k`` is taken as the mean of rows ``k - 1`` and ``k`` (half 
 without it, a law whose torque chatters from one period to the next looks delayed by half a
 period against its motion. Samples where an end stop pushes (``stop_torque`` nonzero) are
 dropped: that torque is the structure's, and no regressor column models it.
+
 Raw data go through :func:`~.filtering.prepare` (filter and differentiate) before the regressor.
 """
 
@@ -53,12 +54,12 @@ class IdentificationData:
     Attributes:
         t: Time [s], increasing. Shape (T,).
         q: Joint positions [rad]. Shape (T, n).
-        v: Joint velocities [rad/s], or None until :func:`prepare` differentiates. Shape (T, n).
-        a: Joint accelerations [rad/s^2], or None until :func:`prepare`. Shape (T, n).
+        v: Joint velocities [rad/s], or None until :func:`~.filtering.prepare`. Shape (T, n).
+        a: Joint accelerations [rad/s^2], or None until :func:`~.filtering.prepare`. Shape (T, n).
         tau: Joint torques [N m]. Shape (T, n).
         joint_names: The joints' names, or ``q1 .. qn`` when the file has none.
         source: Where the data came from (file, log, signals used).
-        filtering: :func:`prepare`'s settings; empty for raw data.
+        filtering: :func:`~.filtering.prepare`'s settings; empty for raw data.
     """
 
     t: Vector

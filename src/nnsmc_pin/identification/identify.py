@@ -1,7 +1,7 @@
 """The whole fit: logs in, an estimate, its identifiability and its held-out torque error out.
 
 ``nnsmc-pin identify`` runs :func:`identify`; so can a study. Each log is prepared
-(:func:`~.data.prepare`), its last ``holdout`` fraction kept apart, and the rest stacked into
+(:func:`~.filtering.prepare`), its last ``holdout`` fraction kept apart, and the rest stacked into
 one regressor; the estimate's prior (what the null space of the base parameters keeps, and the
 consistent fits' start) is the robot's own parameters with zero friction.
 """
@@ -99,9 +99,9 @@ def identify(
         robot: The robot (its kinematics, and the prior's inertias).
         estimator: One of :data:`ESTIMATORS`.
         friction: Whether to identify viscous and Coulomb friction per joint.
-        cutoff_hz: :func:`~.data.prepare`'s cut-off [Hz]; None: no filter.
+        cutoff_hz: :func:`~.filtering.prepare`'s cut-off [Hz]; None: no filter.
         holdout: Fraction of each log, at its end, kept apart for the held-out error, in [0, 0.9].
-        stride: :func:`~.data.prepare`'s thinning.
+        stride: :func:`~.filtering.prepare`'s thinning.
         prior: The prior; the robot's parameters with zero friction by default.
         coulomb_smoothing: ``v_s`` [rad/s] of the Coulomb columns.
         progress: Called with each step's name.
@@ -136,9 +136,13 @@ def identify(
         robot, FrictionParameters(np.zeros(robot.nv), np.zeros(robot.nv)) if friction else None
     )
     say(f"{estimator} fit of {base.rank} base parameters")
-    fit = {"wls": weighted_least_squares, "log_cholesky": log_cholesky, "lmi": pseudo_inertia_lmi}
     try:
-        estimate = fit[estimator](w, tau, base, start)
+        if estimator == "log_cholesky":
+            estimate = log_cholesky(w, tau, base, start, progress=progress)
+        elif estimator == "lmi":
+            estimate = pseudo_inertia_lmi(w, tau, base, start)
+        else:
+            estimate = weighted_least_squares(w, tau, base, start)
     except IdentificationError as e:  # say which logs
         sources = "; ".join(log.source or "a log" for log in logs)
         raise IdentificationError(f"{sources}: {e}") from e

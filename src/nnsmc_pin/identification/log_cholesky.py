@@ -11,6 +11,8 @@ free.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 import scipy.optimize
@@ -108,6 +110,7 @@ def log_cholesky(
     prior: InertialParameters,
     weights: ArrayLike | None = None,
     max_evaluations: int = 2000,
+    progress: Callable[[str], None] | None = None,
 ) -> Estimate:
     """The weighted fit over consistent parameters, through each body's log-Cholesky parameters.
 
@@ -125,6 +128,7 @@ def log_cholesky(
         prior: The full parameters that the unobservable part stays near.
         weights: Per-joint or per-row weights; None: from a first ordinary fit's residual.
         max_evaluations: Bound on the solver's function evaluations.
+        progress: Called every 250 evaluations with a line (evaluations, weighted cost).
 
     Raises:
         IdentificationError: Too few samples or a rank-deficient regressor.
@@ -151,10 +155,19 @@ def log_cholesky(
             jacobian[rows, rows] = np.asarray(chol.calculateJacobian())
         return pi, jacobian
 
+    evaluations = [0]
+
     def residual(x: Vector) -> Vector:
         with np.errstate(all="ignore"):  # a trial step may overflow exp(); the solver rejects it
             pi, _ = parameters(x)
-            return np.concatenate((weighted @ pi - target, scale * (projector @ pi - anchor)))
+            values = np.concatenate((weighted @ pi - target, scale * (projector @ pi - anchor)))
+        evaluations[0] += 1
+        if progress is not None and evaluations[0] % 250 == 0:
+            progress(
+                f"log-Cholesky fit: {evaluations[0]} of at most {max_evaluations} evaluations, "
+                f"cost {0.5 * float(values @ values):.6g}"
+            )
+        return values
 
     def jacobian(x: Vector) -> Matrix:
         _, d_pi = parameters(x)
