@@ -506,8 +506,21 @@ def _slow_sweep(folder: Path) -> Path:
 needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 
 
+# How each signal reaches a command: Ctrl-C and a closed terminal (SIGHUP) signal the terminal's
+# whole process group; a scheduler's SIGTERM (kill PID, systemd, a batch system) the process alone.
+STOP_SIGNALS = {
+    "Ctrl-C": (signal.SIGINT, os.killpg),
+    "SIGTERM": (signal.SIGTERM, os.kill),
+    "SIGHUP": (signal.SIGHUP, os.killpg),
+}
+
+
 @needs_proc
-def test_ctrl_c_on_a_sweep_is_one_line_with_the_resume_command(tmp_path):
+@pytest.mark.parametrize("stop", list(STOP_SIGNALS))
+def test_a_signal_to_a_sweep_is_one_line_with_the_resume_command(tmp_path, stop):
+    # A SIGTERM ended it at once, with multiprocessing's "resource_tracker: There appear to be 5
+    # leaked semaphore objects" warning and no line of ours; now every signal takes Ctrl-C's path.
+    number, send = STOP_SIGNALS[stop]
     spec = _slow_sweep(tmp_path)
     args = ["sweep", str(spec), "--out", "out", "--workers", "2", "--no-progress", "--no-plots"]
     args += ["--engine", "python"]
@@ -515,12 +528,12 @@ def test_ctrl_c_on_a_sweep_is_one_line_with_the_resume_command(tmp_path):
     try:
         _wait_for_line(process, "Sweep slow")
         children = _wait_for_workers(process)
-        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+        send(process.pid, number)
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130, err
+    assert process.returncode == 128 + number, err
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith("nnsmc-pin: interrupted:") and "runs are saved in" in lines[0]
@@ -529,19 +542,21 @@ def test_ctrl_c_on_a_sweep_is_one_line_with_the_resume_command(tmp_path):
 
 
 @needs_proc
-def test_ctrl_c_on_compare_is_one_line_and_writes_nothing(tmp_path):
+@pytest.mark.parametrize("stop", list(STOP_SIGNALS))
+def test_a_signal_to_compare_is_one_line_and_writes_nothing(tmp_path, stop):
+    number, send = STOP_SIGNALS[stop]
     args = ["compare", "--engine", "python", "--controllers", "nnsmc", "--out", "out"]
     process = _cli(args, tmp_path)
     try:
         _wait_for_line(process, "Simulating nnsmc")
         figure_processes = _descendants(process.pid)  # started before the simulation
         time.sleep(0.5)
-        os.killpg(process.pid, signal.SIGINT)
+        send(process.pid, number)
         _, err = process.communicate(timeout=60)
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130, err
+    assert process.returncode == 128 + number, err  # SIGTERM and SIGHUP: killed, no line, before
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith("nnsmc-pin: interrupted: nothing was written to out")
@@ -658,6 +673,23 @@ SCENARIO_CASES = {
     "absurd substeps": ("substeps = 10000000000\n", "<= 100000"),
     "integrator in sampled mode": ('[integrator]\nmethod = "rk4"\nstep = 1e-4\n', "continuous"),
     "substeps in continuous mode": ('mode = "continuous"\nsubsteps = 2\n', "sampled"),
+    # issue 26: keys the chosen plant does not read, and keys that ask for unbounded work
+    "torque limit on the bench": (
+        '[hydraulics]\nparameters = "bench"\n[actuators]\ntorque_limit = 100.0\n',
+        "actuators.torque_limit: is read by the torque sources only",
+    ),
+    "rate limit on the bench": (
+        '[hydraulics]\nparameters = "bench"\n[actuators]\nrate_limit = 1000.0\n',
+        "hydraulic bench",
+    ),
+    "measurement in continuous mode": (
+        'mode = "continuous"\n[measurement]\ncounts_per_rev = 20000\n',
+        "applies to mode = 'sampled' only",
+    ),
+    "bench substeps without end": (
+        "[hydraulics]\nsubsteps = 10000000\n",
+        "hydraulics.substeps: substeps = 10000000 RK4 steps per 0.001 s control period: 5e+08 steps",
+    ),
 }
 
 
@@ -1401,3 +1433,197 @@ def test_a_hydraulic_parameter_file_in_utf16_is_one_line(tmp_path):
     with pytest.raises(ConfigurationError, match="is UTF-16 text.*Pass 'bench'") as info:
         load_hydraulic_parameters(path)
     assert "\n" not in str(info.value)
+
+
+# --- 8. issue 26: the small faults ---------------------------------------------------------------
+
+SLIDER_URDF = """\
+<robot name="slider">
+  <link name="base"/>
+  <link name="arm"><inertial><mass value="1.0"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="carriage"><inertial><mass value="0.5"/><origin xyz="0 0 0"/>
+    <inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="swing" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <joint name="slide" type="prismatic"><parent link="arm"/><child link="carriage"/>
+    <origin xyz="0.2 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="100" velocity="1"/></joint>
+</robot>
+"""
+
+
+def _slider_scenario(tmp_path, reference: str) -> Path:
+    (tmp_path / "slider.urdf").write_text(SLIDER_URDF)
+    path = tmp_path / "slider.toml"
+    path.write_text(f'robot = "slider.urdf"\nduration = 0.2\ndt = 0.001\n[reference]\n{reference}')
+    return path
+
+
+def test_a_prismatic_joints_reference_is_in_metres(tmp_path):
+    # Before: offset_deg = [10, 0.1] gave the slide 0.1 * pi / 180 = 1.7e-3 m, undocumented.
+    scenario = load_scenario(
+        _slider_scenario(tmp_path, "offset = [0.5, 0.1]\namplitude = [0.2, 0.05]\nperiod = 2.0\n")
+    )
+    np.testing.assert_array_equal(scenario.reference.offset, [0.5, 0.1], err_msg="rad, then m")
+    np.testing.assert_array_equal(scenario.reference.amplitude, [0.2, 0.05])
+    revolute = load_scenario(_scenario_file(tmp_path, None))  # an arm of revolute joints: degrees
+    np.testing.assert_allclose(revolute.reference.offset, np.deg2rad([0.0, 20.0, 40.0]), rtol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("reference", "fragments"),
+    [
+        (
+            "offset_deg = [10.0, 0.1]\namplitude = 0.0\nperiod = 2.0\n",
+            ("reference.offset_deg", "prismatic joint(s) ['slide']", "write `offset` instead"),
+        ),
+        (
+            "offset_deg = 0.0\noffset = 0.0\namplitude = 0.0\nperiod = 2.0\n",
+            ("gives both of `offset_deg` and `offset`",),
+        ),
+        ("amplitude = 0.0\nperiod = 2.0\n", ("gives neither of `offset_deg` and `offset`",)),
+        (
+            'kind = "waypoints"\ntimes = [0.0, 1.0]\npositions_deg = [[0.0, 0.0], [10.0, 0.1]]\n',
+            ("reference.positions_deg", "'slide'"),
+        ),
+    ],
+    ids=["degrees for a slide", "both", "neither", "waypoints in degrees"],
+)
+def test_a_position_in_degrees_for_a_prismatic_joint_is_refused(tmp_path, reference, fragments):
+    with pytest.raises(SchemaError) as info:
+        load_scenario(_slider_scenario(tmp_path, reference))
+    for fragment in fragments:
+        assert fragment in str(info.value), str(info.value)
+
+
+def test_waypoints_of_a_prismatic_joint_are_in_metres(tmp_path):
+    path = _slider_scenario(
+        tmp_path, 'kind = "waypoints"\ntimes = [0.0, 1.0]\npositions = [[0.0, 0.0], [0.3, 0.1]]\n'
+    )
+    scenario = load_scenario(path)
+    np.testing.assert_allclose(scenario.reference.sampler()(1.0).q, [0.3, 0.1], atol=1e-15)
+
+
+def test_a_robot_error_names_the_robot_option(capsys, work, tmp_path):
+    # Before: "paper-sim.toml:5: robot: URDF file ... has no movable joint", the bundled file's line.
+    empty = tmp_path / "empty.urdf"
+    empty.write_text('<robot name="empty"><link name="a"/></robot>')
+    line = refused(capsys, ["compare", "--robot", empty, "--out", "out"], work, f"--robot {empty}:")
+    assert "paper-sim.toml" not in line and "no movable joint" in line, line
+
+
+def test_a_robot_that_does_not_fit_the_scenario_names_the_option(capsys, work, tmp_path):
+    (tmp_path / "slider.urdf").write_text(SLIDER_URDF)
+    line = refused(
+        capsys,
+        ["compare", "--robot", tmp_path / "slider.urdf", "--scenario", "paper-exp", "--out", "out"],
+        work,
+        "does not fit scenario 'paper-exp'",
+        "one entry per joint of 'slider' (2)",
+    )
+    assert line.startswith(f"{PREFIX} --robot {tmp_path / 'slider.urdf'}"), line
+
+
+def test_finger_edu_keeps_its_joints_and_the_panda_its_arm():
+    pytest.importorskip("example_robot_data")
+    from nnsmc_pin import load_robot
+
+    finger = load_robot("finger_edu")  # every joint's name contains "finger": nv was 0
+    assert finger.nv == 3, finger.joint_names
+    panda = load_robot("panda")
+    assert panda.nv == 7 and not any("finger" in name for name in panda.joint_names)
+
+
+def test_simulate_refuses_a_controller_name_in_one_line():
+    from nnsmc_pin.simulation import simulate
+
+    with pytest.raises(ConfigurationError, match="simulate takes a controller object, got 'pd'"):
+        simulate(load_scenario("paper-exp"), "pd", duration=0.01)  # was AttributeError: 'str' ...
+
+
+@pytest.mark.parametrize(
+    ("call", "fragments"),
+    [
+        (lambda s: {"duration": 1e6}, ("duration = 1e+06 s at dt = 0.001 s", "1e+09 control periods")),
+        (lambda s: {"substeps": 10**6}, ("substeps", "<= 100000")),
+    ],
+    ids=["duration", "substeps"],
+)
+def test_the_api_refuses_unbounded_work(call, fragments):
+    from nnsmc_pin.controllers.registry import make_controller
+    from nnsmc_pin.simulation import simulate
+
+    scenario = load_scenario("paper-exp")
+    controller = make_controller("pd", scenario.nominal_robot(), scenario.dt)
+    with pytest.raises(ConfigurationError) as info:
+        simulate(scenario, controller, engine="python", **call(scenario))
+    for fragment in fragments:
+        assert fragment in str(info.value), str(info.value)
+
+
+def test_a_scenario_duration_of_unbounded_work_is_refused_at_its_line(tmp_path):
+    path = _scenario_file(tmp_path, None, ("duration = 0.05", "duration = 1e6"))
+    with pytest.raises(SchemaError, match=r"case.toml:2: duration: duration = 1e\+06 s .*1e\+09"):
+        load_scenario(path)
+
+
+def test_a_sweep_of_unbounded_size_is_refused_with_its_estimate():
+    from nnsmc_pin.exceptions import WorkTooLargeError
+    from nnsmc_pin.sweep import make_sweep
+
+    grid = {
+        "payload_mass": list(np.linspace(0.0, 2.0, 1000)),
+        "mass_scale": list(np.linspace(0.5, 1.5, 1001)),
+    }
+    with pytest.raises(WorkTooLargeError, match=r"1 controllers x 1 repeats x grid .* asks for 1e\+06"):
+        make_sweep("paper-exp", ["pd"], duration=0.2, grid=grid)
+
+
+SWEEP_OF_FAILURES = """\
+name = "failing"
+scenario = "failing.toml"
+duration = 0.2
+controllers = ["pd", "smc"]
+[grid]
+payload_mass = [0.0, 1.0]
+"""
+
+
+def test_a_sweep_whose_runs_all_failed_exits_non_zero_and_ranks_nothing(capsys, work):
+    # dynamics = "generated" with --engine python: every run fails. Before: exit 0, "-> pd".
+    text = load_scenario("paper-exp").source.read_text(encoding="utf-8")
+    (work / "failing.toml").write_text(
+        text.replace('name = "paper-exp"', 'name = "failing"\ndynamics = "generated"'), encoding="utf-8"
+    )
+    (work / "sweep.toml").write_text(SWEEP_OF_FAILURES)
+    args = ["sweep", "sweep.toml", "--out", "out", "--engine", "python", "--workers", "1"]
+    code = main([*args, "--no-progress", "--no-plots"])
+    out, err = capsys.readouterr()
+    assert code == 1, (out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"{PREFIX} all 4 runs failed, so nothing is ranked")
+    assert "->" not in out and "Score:" not in out, out
+    assert (work / "out" / "table.csv").is_file(), "the table says why each run failed"
+
+
+def test_a_resumed_sweep_recomputes_the_runs_of_another_version(tmp_path):
+    from nnsmc_pin.sweep import make_sweep, run_sweep
+    from nnsmc_pin.sweep.executors import SerialExecutor
+    from nnsmc_pin.sweep.runner import run_path
+    from nnsmc_pin.version import code_fingerprint
+
+    spec = make_sweep("paper-exp", ["pd"], duration=0.2, grid={"payload_mass": [0.0, 1.0]})
+    out = tmp_path / "sweep"
+    first = run_sweep(spec, out, SerialExecutor(), announce=None)
+    assert first.executed == 2 and {r.code for r in first.records} == {code_fingerprint()}
+    old = run_path(out, spec.runs()[0])
+    old.write_text(old.read_text().replace(code_fingerprint(), "0.0.9+0123456789abcdef"))
+    said: list[str] = []
+    again = run_sweep(spec, out, SerialExecutor(), announce=said.append)
+    assert again.executed == 1, "the run of the other version is computed again, the other loaded"
+    assert said == [
+        f"1 saved runs were computed by another version of the code (1 by 0.0.9+0123456789abcdef; "
+        f"this is {code_fingerprint()}) and are computed again."
+    ]
+    assert code_fingerprint() in old.read_text()

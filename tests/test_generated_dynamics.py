@@ -20,7 +20,8 @@ import pytest
 from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.controllers.registry import make_controller
 from nnsmc_pin.exceptions import ConfigurationError, GeneratedDynamicsError
-from nnsmc_pin.simulation import generated_dynamics, kernel_models, native
+from nnsmc_pin.model.robot_model import RobotModel
+from nnsmc_pin.simulation import dynamics_terms, generated_dynamics, kernel_models, native
 from nnsmc_pin.simulation.simulator import simulate
 from nnsmc_pin.studies.experiment import controller_options
 
@@ -168,22 +169,43 @@ def test_every_function_equals_pinocchio(name, robot, rng):
 
 def test_pinocchio_terms_are_pinocchios_own(robot, rng):
     """The kernel's Pinocchio path is the library's call (so the comparison above is to Pinocchio)."""
-    terms = _core.Dynamics(_core.Model(robot.model.saveToString()))
-    data = robot.model.createData()
     q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
+    terms = dynamics_terms(robot, q, v, tau, dynamics="pinocchio")
+    data = robot.model.createData()
+    assert terms.dynamics == "pinocchio"
+    for label, actual, expected in (
+        ("acceleration", terms.acceleration, pin.aba(robot.model, data, q, v, tau)),
+        ("gravity", terms.gravity, pin.computeGeneralizedGravity(robot.model, data, q)),
+        ("mass", terms.mass, pin.crba(robot.model, data, q)),
+        ("coriolis", terms.coriolis, pin.computeCoriolisMatrix(robot.model, data, q, v)),
+        ("mass_inverse", terms.mass_inverse, pin.computeMinverse(robot.model, data, q)),
+    ):
+        np.testing.assert_allclose(
+            actual, expected, rtol=0, atol=1e-12, err_msg=f"dynamics_terms {label} against Pinocchio"
+        )
+
+
+@pytest.mark.parametrize("dynamics", [None, "generated", "pinocchio"])
+def test_the_public_terms_are_a_runs(robot, rng, dynamics):
+    # the default is a run's: generated where it builds; both evaluations give full symmetric
+    # matrices (the kernel's Pinocchio path fills the upper triangle only) and M M^-1 = I
+    q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
+    terms = dynamics_terms(robot, q, v, tau, dynamics=dynamics)
+    assert terms.dynamics == (dynamics or "generated")
+    np.testing.assert_array_equal(terms.mass, terms.mass.T, err_msg="M is symmetric")
+    np.testing.assert_array_equal(terms.mass_inverse, terms.mass_inverse.T, err_msg="M^-1 symmetric")
+    np.testing.assert_allclose(terms.mass @ terms.mass_inverse, np.eye(robot.nv), atol=1e-10)
     np.testing.assert_allclose(
-        terms.forward(q, v, tau),
-        pin.aba(robot.model, data, q, v, tau),
-        rtol=0,
-        atol=1e-12,
-        err_msg="kernel forward(q, v, tau) against pin.aba",
+        terms.mass @ terms.acceleration + terms.coriolis @ v + terms.gravity,
+        tau,
+        atol=1e-10,
+        err_msg="M aba + C v + G = tau",
     )
-    np.testing.assert_allclose(
-        terms.gravity(q),
-        pin.computeGeneralizedGravity(robot.model, data, q),
-        atol=1e-12,
-        err_msg="kernel gravity(q) against pin.computeGeneralizedGravity",
-    )
+
+
+def test_the_public_terms_refuse_an_unknown_dynamics(robot):
+    with pytest.raises(ConfigurationError, match="'casadi'"):
+        dynamics_terms(robot, np.zeros(robot.nv), dynamics="casadi")
 
 
 def test_one_library_serves_every_parameter_set(robot, fresh_cache, monkeypatch, rng):
@@ -210,11 +232,50 @@ def test_a_corrupt_library_is_rebuilt(robot, fresh_cache, rng):
         generated_dynamics.load(model, robot.model)
     assert model.generated
     q, v, tau = (rng.uniform(-1.0, 1.0, robot.nv) for _ in range(3))
+    fresh = RobotModel(robot.model.copy(), robot.ee_frame)  # no kernel model cached beside it yet
     close(
-        _core.Dynamics(model).forward(q, v, tau),
+        dynamics_terms(fresh, q, v, tau, dynamics="generated").acceleration,
         pin.aba(robot.model, robot.model.createData(), q, v, tau),
         "forward",
     )
+
+
+@pytest.mark.parametrize(
+    "damage",
+    ["truncated", "record missing", "record of another file"],
+)
+def test_a_damaged_library_is_rebuilt_with_one_warning_never_loaded(robot, fresh_cache, damage):
+    # A truncated library was loaded: every later run died with "Bus error" (exit 135) at its
+    # first call, until the file was deleted. Now it is checked against its record first.
+    key = generated_dynamics.structure_key(robot.model)
+    library = generated_dynamics._build(robot.model, key, fresh_cache)
+    record = library.with_suffix(".json")
+    generated_dynamics.check_library(library, key)  # a whole one passes
+    if damage == "truncated":
+        library.write_bytes(library.read_bytes()[: library.stat().st_size // 2])
+    elif damage == "record missing":
+        record.unlink()
+    else:
+        record.write_text(record.read_text().replace('"sha256": "', '"sha256": "0'))
+    with pytest.raises(GeneratedDynamicsError):
+        generated_dynamics.check_library(library, key)
+    opened = []
+    original = generated_dynamics._open
+
+    def counted_open(path, key):
+        opened.append(path.stat().st_size)
+        return original(path, key)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(generated_dynamics, "_open", counted_open)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            model = _core.Model(robot.model.saveToString())
+            generated_dynamics.load(model, robot.model)
+    said = [str(w.message).split(": ")[0] for w in caught]
+    assert said == [f"Rebuilding the generated dynamics {library}"], said
+    assert model.generated and opened == [library.stat().st_size], "only the rebuilt file is opened"
+    generated_dynamics.check_library(library, key)  # and it carries a record that matches
 
 
 def test_a_library_of_another_structure_is_refused(robot, fresh_cache):
@@ -270,7 +331,7 @@ def test_generated_dynamics_need_the_native_engine():
     scenario = load_scenario("paper-sim")
     robot = load_robot(scenario.robot)
     controller = make_controller("smc", robot, scenario.dt, **controller_options(scenario, "smc"))
-    with pytest.raises(ConfigurationError, match="dynamics='generated' runs on the native engine only"):
+    with pytest.raises(ConfigurationError, match='dynamics "generated" run on the native engine only'):
         simulate(scenario, controller, duration=0.1, engine="python", dynamics="generated")
     with pytest.raises(ConfigurationError, match="dynamics must be one of"):
         simulate(scenario, controller, duration=0.1, dynamics="casadi")

@@ -199,7 +199,8 @@ def test_a_plant_server_process_serves_the_simulated_run(tmp_path):
     assert_same_run(result, reference, "serve-plant")
 
 
-def test_sigterm_ends_serve_plant_with_one_line_and_its_log(tmp_path):
+@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_a_signal_ends_serve_plant_with_one_line_and_its_log(tmp_path, number):
     address, out = free_udp_ports(), tmp_path / "plant.npz"
     server = subprocess.Popen(
         [
@@ -221,9 +222,9 @@ def test_sigterm_ends_serve_plant_with_one_line_and_its_log(tmp_path):
     assert server.stdout.readline().startswith("Serving the plant of paper-exp")
     frame = controller_link(address).read_sensor(60.0)  # the plant serves: it sent frame 0
     assert frame is not None and frame.sequence == 0
-    server.send_signal(signal.SIGTERM)
+    server.send_signal(number)
     stdout, stderr = server.communicate(timeout=60)
-    assert server.returncode == 130
+    assert server.returncode == 128 + number, stderr  # 130 for either before
     assert stderr.count("\n") == 1 and stderr.startswith("nnsmc-pin: interrupted: served 0 of 20000"), (
         stderr
     )
@@ -259,7 +260,7 @@ def test_a_plant_server_killed_with_9_leaves_no_process_and_its_name_is_reused(t
         assert frame is not None and frame.sequence == 0
         again.send_signal(signal.SIGTERM)
         _, stderr = again.communicate(timeout=60)
-        assert again.returncode == 130, stderr
+        assert again.returncode == 128 + signal.SIGTERM, stderr
     finally:
         again.kill()
     assert not os.path.exists(f"/dev/shm/{address[4:]}")

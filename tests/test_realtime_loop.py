@@ -349,8 +349,9 @@ def test_a_controller_killed_with_kill_9_leaves_the_plant_safe_and_its_log_reada
     assert len(index) > 400
 
 
-def test_sigterm_ends_both_processes_cleanly_with_one_line(tmp_path):
-    address = "shm:nnsmc-test-sigterm"
+@pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_a_signal_ends_both_processes_cleanly_with_one_line(tmp_path, number):
+    address = f"shm:nnsmc-test-{signal.Signals(number).name.lower()}"
     plant = _cli(
         "serve-plant",
         "--scenario",
@@ -387,10 +388,11 @@ def test_sigterm_ends_both_processes_cleanly_with_one_line(tmp_path):
     while not (log.is_file() and log.stat().st_size > 64 + 8 * 200 * 30):
         assert time.monotonic() < deadline and controller.poll() is None, "the loop did not run"
         time.sleep(0.05)
-    controller.send_signal(signal.SIGTERM)
+    controller.send_signal(number)
     said, _ = controller.communicate(timeout=20.0)
     lines = [line for line in said.splitlines() if "stopped by" in line]
-    assert controller.returncode == 0 and len(lines) == 1 and "SIGTERM" in lines[0], said
+    name = signal.Signals(number).name
+    assert controller.returncode == 0 and len(lines) == 1 and name in lines[0], said
     plant_said, _ = plant.communicate(timeout=20.0)
     assert plant.returncode == 0 and "stopped" in plant_said.lower(), plant_said
     assert SimulationResult.load_npz(out).mode == "realtime"

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+import warnings
 from collections.abc import Sequence
 
 from nnsmc_pin.arguments import (
@@ -29,6 +30,7 @@ from nnsmc_pin.controllers.registry import CONTROLLERS, PAPER_CONTROLLERS
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.simulation.generated_dynamics import DYNAMICS
 from nnsmc_pin.simulation.simulator import ENGINES
+from nnsmc_pin.stop_signals import exit_code, heard, stopping_on_signals
 
 
 def _interrupted(args: argparse.Namespace) -> str:
@@ -207,11 +209,21 @@ def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # type: ignore[no-untyped-def]
+    """A warning as the project's one line; another library's says whose it is and where."""
+    where = "" if issubclass(category, (RuntimeWarning, UserWarning)) else (
+        f" ({category.__name__} at {filename}:{lineno})"
+    )
+    print(f"{PROG}: warning: {_one_line(message)}{where}", file=file or sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code.
 
     Exit codes: 0 on success, 1 when ``check-model`` finds a failing check, 2 for any error (one
-    line on standard error, ``nnsmc-pin: error: ...``), 130 when interrupted (Ctrl-C).
+    line on standard error, ``nnsmc-pin: error: ...``), 128 + the signal's number when a signal
+    stopped it (one line, ``nnsmc-pin: interrupted: ...``): 130 for Ctrl-C (SIGINT), 143 for
+    SIGTERM, 129 for SIGHUP.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -219,14 +231,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as e:  # --help, or a usage error already printed as one line
         return e.code if isinstance(e.code, int) else int(e.code is not None)
     args.argv, args.written = argv, []
+    shown, warnings.showwarning = warnings.showwarning, _show_warning
     try:
-        return int(args.run(args))
+        with stopping_on_signals():
+            return int(args.run(args))
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted: {args.interrupted(args)}", file=sys.stderr, flush=True)
-        return 130
+        return exit_code(heard())
     except (NnsmcError, OSError) as e:
         print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr, flush=True)
         return 2
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

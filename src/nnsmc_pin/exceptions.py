@@ -167,6 +167,20 @@ class LogSizeError(NnsmcError, ValueError):
         self.estimate, self.available = estimate, available
 
 
+class WorkTooLargeError(ConfigurationError):
+    """A run or a sweep that asks for more work than the project takes on, refused before it starts.
+
+    Attributes:
+        estimate: The work asked for, in ``unit``.
+        maximum: The most that is taken, in ``unit``.
+        unit: What is counted (``"control periods"``, ``"RK4 steps"``, ``"runs"``).
+    """
+
+    def __init__(self, message: str, estimate: float, maximum: float, unit: str):
+        super().__init__(message)
+        self.estimate, self.maximum, self.unit = estimate, maximum, unit
+
+
 class EmptyWindowWarning(UserWarning):
     """A metric window holds too few samples for metrics, which are reported as NaN.
 

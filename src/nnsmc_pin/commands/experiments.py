@@ -18,7 +18,7 @@ from nnsmc_pin.commands.report import (
     saturation_warnings,
 )
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
-from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
+from nnsmc_pin.exceptions import ConfigurationError, LogSizeError, NnsmcError, SchemaError
 from nnsmc_pin.machine import physical_memory
 from nnsmc_pin.metrics import write_metrics_csv
 from nnsmc_pin.model import load_robot
@@ -231,10 +231,22 @@ def compare_scenario(args: argparse.Namespace) -> Scenario:
                 "ur5-sim.toml) and pass it with --scenario."
             )
         return load_scenario(f"{robot}-sim")
-    scenario = load_scenario(args.scenario or "paper-sim")
-    if robot is not None:
-        scenario = load_scenario(args.scenario or "paper-sim", robot=str(robot))
-    return scenario
+    name = args.scenario or "paper-sim"
+    if robot is None:
+        return load_scenario(name)
+    # The robot's own faults and a scenario that does not fit it are the option's, not the line of
+    # the scenario file whose robot it replaces.
+    try:
+        load_robot(str(robot))
+    except NnsmcError as e:
+        raise ConfigurationError(f"--robot {robot}: {e}") from e
+    try:
+        return load_scenario(name, robot=str(robot))
+    except SchemaError as e:
+        raise ConfigurationError(
+            f"--robot {robot} does not fit scenario {name!r}, written for its own robot: {e} "
+            "Pass a scenario written for this robot with --scenario."
+        ) from e
 
 
 def compare_command(args: argparse.Namespace) -> int:

@@ -3,20 +3,21 @@
 The controller's step is the scenario's (:func:`nnsmc_pin.realtime.scenario_step_spec`); the loop is
 the kernel's (:mod:`nnsmc_pin.realtime.loop_runner`). Its log goes to ``OUT.log`` while it runs (the
 ring beside it survives a ``kill -9``: :func:`nnsmc_pin.realtime.read_loop_log` reads both) and is
-saved as the result ``OUT`` (``.npz``) at the end. Ctrl-C and SIGTERM stop the loop cleanly: it sends
-STOP to the plant, drains its log, saves it and says so in one line.
+saved as the result ``OUT`` (``.npz``) at the end. Ctrl-C, SIGTERM and SIGHUP stop the loop cleanly:
+it sends STOP to the plant, drains its log, saves it and says so in one line (exit 0: the run it
+saved is whole).
 """
 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 from typing import Any
 
 from nnsmc_pin.arguments import PROG, non_negative_int, positive_int
 from nnsmc_pin.controllers.registry import CONTROLLERS
+from nnsmc_pin.stop_signals import heard, signal_name
 
 
 def add_run_loop_parser(commands: Any) -> None:
@@ -97,24 +98,13 @@ def run_loop_command(args: argparse.Namespace) -> int:
         realtime=RealtimeRequest(args.priority, not args.no_lock_memory, args.cpu),
         log=str(log),
     )
-    signals = {signal.SIGTERM: "SIGTERM"}
-    heard: list[str] = []
-
-    def terminate(number: int, frame: Any) -> None:
-        heard.append(signals.get(number, "a signal"))
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, terminate)
     tty = sys.stderr.isatty()
 
     def progress(periods: int) -> None:
         if tty:
             print(f"\r{PROG} run-loop: {periods} periods", end="", file=sys.stderr, flush=True)
 
-    try:
-        report = run_loop(step, args.link, spec, progress)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    report = run_loop(step, args.link, spec, progress)  # cli.main: SIGTERM, SIGHUP stop it as Ctrl-C
     if tty:
         print(file=sys.stderr)
     names = tuple(parts.controller.adapted_gains())
@@ -126,7 +116,7 @@ def run_loop_command(args: argparse.Namespace) -> int:
     for line in report.lines():
         print(line)
     if report.end is LoopEnd.STOPPED:
-        why = heard[0] if heard else "Ctrl-C"
+        why = signal_name(heard())
         print(
             f"{PROG}: stopped by {why} after {report.periods} periods; the plant was sent STOP; "
             f"saved {out}"

@@ -3,19 +3,16 @@
 The plant of ``--scenario`` (torque sources, or the hydraulic bench of ``paper-bench``) is served over
 ``--link`` (``shm:NAME`` or ``udp:PORT``) in lockstep (``--lockstep``: it waits for each command, a
 deterministic run) or in real time (:mod:`nnsmc_pin.realtime.plant_server`), until its last period, a
-STOP command, ``--command-timeout`` without a command, a fault, or Ctrl-C / SIGTERM. Each ends with one
-line, and the periods served are saved to ``--out``, readable by ``SimulationResult.load_npz``.
+STOP command, ``--command-timeout`` without a command, a fault, or Ctrl-C, SIGTERM or SIGHUP (exit
+128 + the signal). Each ends with one line, and the periods served are saved to ``--out``, readable
+by ``SimulationResult.load_npz``.
 """
 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from types import FrameType
 
 from nnsmc_pin.arguments import (
     PROG,
@@ -30,49 +27,38 @@ from nnsmc_pin.realtime.plant_link import plant_link
 from nnsmc_pin.realtime.plant_server import ServeEnd, ServeMode, plant_run, serve_plant
 from nnsmc_pin.realtime.realtime_session import RealtimeRequest
 from nnsmc_pin.scenario.scenario import load_scenario
-
-
-@contextmanager
-def sigterm_interrupts() -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt in the main thread while inside, as Ctrl-C does."""
-
-    def interrupt(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+from nnsmc_pin.stop_signals import exit_code, heard
 
 
 def serve_plant_command(args: argparse.Namespace) -> int:
-    """``serve-plant``: 0 when the run finished or a STOP ended it, 130 when interrupted, else 1."""
+    """``serve-plant``: 0 when the run finished or a STOP ended it, 128 + a stopping signal, else 1.
+
+    A signal's code is 130 for Ctrl-C, 143 for SIGTERM and 129 for SIGHUP.
+    """
     out = check_output_file(args.out, (".npz",))
     scenario = load_scenario(args.scenario)
     spec = plant_run(scenario, args.duration)
     mode = ServeMode.LOCKSTEP if args.lockstep else ServeMode.REAL_TIME
     steps = spec.timing.steps
-    with sigterm_interrupts():
-        link = plant_link(args.link)
-        print(
-            f"Serving the plant of {scenario.name} on {args.link} ({mode.value}, {steps} periods of "
-            f"{spec.timing.dt:g} s)",
-            flush=True,
+    link = plant_link(args.link)
+    print(
+        f"Serving the plant of {scenario.name} on {args.link} ({mode.value}, {steps} periods of "
+        f"{spec.timing.dt:g} s)",
+        flush=True,
+    )
+    start = time.perf_counter()
+    with progress_bar("serving") as bar:
+        served = serve_plant(
+            spec,
+            link,
+            mode,
+            watchdog_periods=args.watchdog,
+            brake=args.brake,
+            command_timeout=args.command_timeout,
+            realtime=RealtimeRequest(args.priority, not args.no_lock_memory, args.cpu),
+            progress=None if bar is None else (lambda periods: bar(periods / steps)),
         )
-        start = time.perf_counter()
-        with progress_bar("serving") as bar:
-            served = serve_plant(
-                spec,
-                link,
-                mode,
-                watchdog_periods=args.watchdog,
-                brake=args.brake,
-                command_timeout=args.command_timeout,
-                realtime=RealtimeRequest(args.priority, not args.no_lock_memory, args.cpu),
-                progress=None if bar is None else (lambda periods: bar(periods / steps)),
-            )
-        del link  # the shared-memory name is removed here
+    del link  # the shared-memory name is removed here
     served.result.manifest = {"command": args.command, "out": str(out), "argv": list(args.argv)}
     served.result.save_npz(out)
     args.written.append(out.name)
@@ -83,7 +69,7 @@ def serve_plant_command(args: argparse.Namespace) -> int:
     )
     if served.end is ServeEnd.CANCELLED:
         print(f"{PROG}: interrupted: served {counts}; wrote {out}", file=sys.stderr, flush=True)
-        return 130
+        return exit_code(heard())
     if served.end in (ServeEnd.FINISHED, ServeEnd.STOPPED):
         print(f"Served {counts} ({served.end.name.lower()}); wrote {out}", flush=True)
         return 0

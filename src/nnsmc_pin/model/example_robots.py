@@ -16,14 +16,32 @@ DEFAULT_EE_FRAMES = {"panda": "panda_hand_tcp"}
 
 
 def _locked_joints(model: pin.Model) -> list[int]:
-    """Joints to lock: grippers' finger joints, which the arm controllers do not drive."""
-    return [i for i, name in enumerate(model.names) if i > 0 and "finger" in name]
+    """Joints to lock: the fingers of an arm's gripper, which the arm controllers do not drive.
+
+    A gripper finger is a joint whose name contains ``"finger"`` and that hangs below a joint whose
+    name does not (the Panda's ``panda_finger_joint1`` below ``panda_joint7``). A robot whose chain
+    is named a finger from its root (``finger_edu``: ``finger_base_to_upper_joint``, ...) is the arm
+    itself, and keeps every joint.
+    """
+
+    def below_arm_joint(joint: int) -> bool:
+        parent = model.parents[joint]
+        while parent > 0:
+            if "finger" not in model.names[parent]:
+                return True
+            parent = model.parents[parent]
+        return False
+
+    return [
+        i for i in range(1, model.njoints) if "finger" in model.names[i] and below_arm_joint(i)
+    ]
 
 
 def load_example_robot(name: str, ee_frame: str | None = None) -> RobotModel:
     """Load an example-robot-data robot by name, e.g. ``"ur5"`` or ``"panda"``.
 
-    Finger joints are locked at the SRDF's reference posture, which also becomes
+    The fingers of an arm's gripper (joints named ``*finger*`` below a joint whose name is not) are
+    locked at the SRDF's reference posture, which also becomes
     :attr:`RobotModel.home`. A robot is parsed once per process (about 1.7 s for the UR5, most of
     it example-robot-data's loader); each call returns new copies of its models.
 

@@ -58,7 +58,9 @@ def load_robot(
             the path of a fixed-base URDF file, which must end in ``.urdf``; or the name of an
             example-robot-data robot such as ``"ur5"`` or ``"panda"`` (needs the ``robots``
             extra). Only the suffix tells a path from a name, never what exists on disk. The
-            Panda's two finger joints are locked, leaving its 7-DOF arm.
+            fingers of an arm's gripper (joints whose name contains ``"finger"``, below a joint
+            whose name does not) are locked: the Panda's two, leaving its 7-DOF arm. A robot
+            named a finger from its root joint (``"finger_edu"``) keeps all its joints.
         ee_frame: End-effector frame. By default ``"tool"`` for the bundled robot, ``"tool0"`` for
             UR robots, ``"panda_hand_tcp"`` for the Panda, and the last body frame otherwise.
         package_dirs: Folders that ``package://`` mesh paths of a URDF file resolve against.

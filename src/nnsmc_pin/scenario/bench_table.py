@@ -18,10 +18,13 @@ from nnsmc_pin.plant.hydraulics.linear_analysis import substeps_reason
 from nnsmc_pin.plant.hydraulics.parameter_file import overridden, scenario_parameters
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
-from nnsmc_pin.plant.hydraulics.stepping import SUBSTEPS_FIX
+from nnsmc_pin.plant.hydraulics.stepping import MAX_STEPS, SUBSTEPS_FIX
 from nnsmc_pin.scenario.reference import Reference
 from nnsmc_pin.schema import Source
 from nnsmc_pin.trajectory import reference_table
+
+BENCH_UNREAD_ACTUATOR_KEYS = ("torque_limit", "rate_limit")
+"""The ``[actuators]`` keys of the torque sources, which the hydraulic bench does not read."""
 
 
 def bench_parameters(
@@ -45,8 +48,9 @@ def bench_parameters(
         source: Where the scenario was read, for the errors.
 
     Raises:
-        SchemaError: The bench in the continuous mode, with ``substeps`` at the top level, with a
-            parameter file it cannot read, with another number of actuators than joints, or
+        SchemaError: The bench in the continuous mode, with ``substeps`` at the top level or an
+            ``[actuators]`` key (which only the torque sources read), with a parameter file it
+            cannot read, with another number of actuators than joints, or
             needing more steps than it may take.
     """
     if values["hydraulics"] is None:
@@ -61,6 +65,16 @@ def bench_parameters(
             "sets the torque sources' RK4 steps; the hydraulic bench sets its own "
             "(use substeps in [hydraulics]).",
         )
+    for key in BENCH_UNREAD_ACTUATOR_KEYS:
+        if key in data.get("actuators", {}):
+            raise source.error(
+                ("actuators",),
+                key,
+                "is read by the torque sources only, and this scenario's plant is the hydraulic "
+                "bench ([hydraulics]), whose torque is what its valves and chamber pressures give: "
+                "remove it (the bench's limits are its valve and supply parameters), or remove "
+                "[hydraulics] to run on torque sources.",
+            )
     try:
         hydraulics = scenario_parameters(values["hydraulics"], path)
     except SchemaError:
@@ -72,6 +86,18 @@ def bench_parameters(
             ("hydraulics",),
             "parameters",
             f"gives {len(hydraulics.actuators)} actuators for the {n} joints of {robot.name!r}.",
+        )
+    if hydraulics.substeps is not None and hydraulics.substeps > MAX_STEPS:
+        set_here = values["hydraulics"]["substeps"] is not None
+        periods = values["duration"] / dt
+        raise source.error(
+            ("hydraulics",),
+            "substeps" if set_here else "parameters",
+            f"{'' if set_here else 'its file sets '}substeps = {hydraulics.substeps} RK4 steps per "
+            f"{dt:g} s control period: {hydraulics.substeps * periods:.3g} steps over the "
+            f"{values['duration']:g} s run, more than the {MAX_STEPS} per period the bench may take "
+            f"({MAX_STEPS * periods:.3g} in this run). Give at most {MAX_STEPS}, or leave substeps "
+            "out for the error-controlled steps.",
         )
     _check_substeps(hydraulics, robot, reference, dt, values["hydraulics"], source)
     return hydraulics

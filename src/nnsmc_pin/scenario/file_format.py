@@ -30,11 +30,14 @@ from nnsmc_pin.schema import (
     number,
     text,
 )
+from nnsmc_pin.work_bounds import MAX_SUBSTEPS
 
 SIMULATION_MODES = ("sampled", "continuous")
 """How the controller meets the integrator, see :func:`nnsmc_pin.simulation.simulator.simulate`."""
 
 _PER_JOINT = "number or list of one number per joint"
+_EITHER = "`{0}_deg` or `{0}` is required, not both"
+_SI = "{0} of each joint, in its SI unit: [rad] for a revolute joint, [m] for a prismatic one"
 
 
 def _per_joint(minimum: float | None = None, positive: bool = False, finite: bool = True) -> Kind:
@@ -51,20 +54,63 @@ def _window(value: Any) -> tuple[float, float]:
 _SINUSOID = Table(
     (
         Key("kind", choice("sinusoid", "waypoints", "table"), "sinusoid", doc="the reference's kind"),
-        Key("offset_deg", _per_joint(), REQUIRED, "deg", "offset of each joint, eq. (44)-(45)"),
-        Key("amplitude_deg", _per_joint(), REQUIRED, "deg", "amplitude of each joint"),
+        Key(
+            "offset_deg",
+            _per_joint(),
+            None,
+            "deg",
+            "offset of each revolute joint, eq. (44)-(45)",
+            _EITHER.format("offset"),
+        ),
+        Key("offset", _per_joint(), None, "rad or m", _SI.format("offset"), _EITHER.format("offset")),
+        Key(
+            "amplitude_deg",
+            _per_joint(),
+            None,
+            "deg",
+            "amplitude of each revolute joint",
+            _EITHER.format("amplitude"),
+        ),
+        Key(
+            "amplitude",
+            _per_joint(),
+            None,
+            "rad or m",
+            _SI.format("amplitude"),
+            _EITHER.format("amplitude"),
+        ),
         Key("period", _per_joint(positive=True), REQUIRED, "s", "period of each joint"),
-        Key("phase_deg", _per_joint(), 0.0, "deg", "phase of each joint"),
+        Key("phase_deg", _per_joint(), 0.0, "deg", "phase of each joint (an angle for every joint)"),
     ),
-    "`q_d = offset + amplitude sin(2 pi t / period + phase)` per joint.",
+    "`q_d = offset + amplitude sin(2 pi t / period + phase)` per joint. Positions in degrees "
+    "(`offset_deg`, `amplitude_deg`) are for arms of revolute joints only; an arm with a prismatic "
+    "joint gives them in each joint's SI unit (`offset`, `amplitude`: [rad] for a revolute joint, "
+    "[m] for a prismatic one).",
 )
 _WAYPOINTS = Table(
     (
         Key("kind", choice("sinusoid", "waypoints", "table"), "waypoints", doc="the reference's kind"),
         Key("times", array(1, minimum=0.0), REQUIRED, "s", "increasing times, the first 0"),
-        Key("positions_deg", array(2), REQUIRED, "deg", "one row of joint positions per time"),
+        Key(
+            "positions_deg",
+            array(2),
+            None,
+            "deg",
+            "one row of revolute joint positions per time",
+            _EITHER.format("positions"),
+        ),
+        Key(
+            "positions",
+            array(2),
+            None,
+            "rad or m",
+            "one row of joint positions per time, " + _SI.format("positions").split(", ", 1)[1],
+            _EITHER.format("positions"),
+        ),
     ),
-    "A clamped cubic spline through the waypoints: C2, zero velocity at both ends.",
+    "A clamped cubic spline through the waypoints: C2, zero velocity at both ends. Positions in "
+    "degrees (`positions_deg`) are for arms of revolute joints only; an arm with a prismatic joint "
+    "gives `positions` in each joint's SI unit.",
 )
 _TABLE = Table(
     (
@@ -116,7 +162,7 @@ SCENARIO_SCHEMA = Table(
         ),
         Key(
             "substeps",
-            integer(1, 100_000),
+            integer(1, MAX_SUBSTEPS),
             1,
             doc="RK4 steps per control period, sampled mode with torque sources only",
         ),

@@ -1,4 +1,4 @@
-"""A scenario's ``[reference]`` table read into the joint reference, in radians."""
+"""A scenario's ``[reference]`` table read into the joint reference, in radians (metres if prismatic)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import NnsmcError
 from nnsmc_pin.schema import Source
@@ -16,39 +17,76 @@ Reference = SinusoidalReference | SplineReference
 
 
 def parse_reference(
-    values: dict[str, Any], n: int, path: Path, source: Source, joints: Any
+    values: dict[str, Any],
+    prismatic: dict[str, bool],
+    path: Path,
+    source: Source,
+    joints: Any,
 ) -> Reference:
-    """The ``[reference]`` table's reference for ``n`` joints: a sinusoid, waypoints or a table file.
+    """The ``[reference]`` table's reference for the robot's joints: a sinusoid, waypoints or a table.
+
+    Positions are in degrees in the keys ending in ``_deg``, for an arm of revolute joints; an arm
+    with a prismatic joint gives them in each joint's SI unit (``offset``, ``amplitude``,
+    ``positions``: [rad] for a revolute joint, [m] for a prismatic one), since a length has no
+    degrees.
 
     Args:
-        values: The table, validated against its schema (angles in degrees).
-        n: Joints of the robot.
+        values: The table, validated against its schema.
+        prismatic: Whether each joint, by name and in order, is prismatic.
         path: The scenario file, whose folder a relative ``file`` is taken from.
         source: Where the table was read, for the errors.
         joints: ``joints(table, key, value)``, a value broadcast to one entry per joint.
 
     Raises:
-        SchemaError: A shape that is not the robot's, a table file that is missing, or a reference
-            the trajectory refuses, named by its key and line.
+        SchemaError: A shape that is not the robot's, a position in degrees for a prismatic joint,
+            a position given twice or not at all, a table file that is missing, or a reference the
+            trajectory refuses, named by its key and line.
     """
     kind = values["kind"]
+    n = len(prismatic)
+
+    def positions(key: str, to_array: Any) -> NDArray[np.float64]:
+        in_degrees, in_si = values[f"{key}_deg"], values[key]
+        if (in_degrees is None) == (in_si is None):
+            given = "both" if in_degrees is not None else "neither"
+            raise source.error(
+                ("reference",),
+                None,
+                f"gives {given} of `{key}_deg` and `{key}`: write one, `{key}_deg` in [deg] for "
+                f"revolute joints, or `{key}` in each joint's SI unit ([rad], [m] if prismatic).",
+            )
+        if in_si is not None:
+            return to_array(key, in_si)
+        sliding = [name for name, is_prismatic in prismatic.items() if is_prismatic]
+        if sliding:
+            raise source.error(
+                ("reference",),
+                f"{key}_deg",
+                f"gives degrees for the prismatic joint(s) {sliding}, whose position is a length: "
+                f"write `{key}` instead, in [rad] for revolute joints and [m] for prismatic ones.",
+            )
+        return np.deg2rad(to_array(f"{key}_deg", in_degrees))
+
     try:
         if kind == "sinusoid":
-            return SinusoidalReference.from_degrees(
-                *(
-                    joints("reference", key, values[key])
-                    for key in ("offset_deg", "amplitude_deg", "period", "phase_deg")
-                )
+            return SinusoidalReference(
+                positions("offset", lambda key, value: joints("reference", key, value)),
+                positions("amplitude", lambda key, value: joints("reference", key, value)),
+                joints("reference", "period", values["period"]),
+                np.deg2rad(joints("reference", "phase_deg", values["phase_deg"])),
             )
         if kind == "waypoints":
-            positions = values["positions_deg"]
-            if positions.shape[1:] != (n,):
-                raise source.error(
-                    ("reference",),
-                    "positions_deg",
-                    f"needs rows of {n} joint positions, got shape {positions.shape}.",
-                )
-            return SplineReference.from_waypoints(values["times"], np.deg2rad(positions))
+
+            def rows(key: str, value: NDArray[np.float64]) -> NDArray[np.float64]:
+                if value.shape[1:] != (n,):
+                    raise source.error(
+                        ("reference",),
+                        key,
+                        f"needs rows of {n} joint positions, got shape {value.shape}.",
+                    )
+                return value
+
+            return SplineReference.from_waypoints(values["times"], positions("positions", rows))
         file = Path(values["file"])
         resolved = file if file.is_absolute() else path.parent / file
         if not resolved.is_file():

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.controllers.registry import make_controller
-from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError
+from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SchemaError, WorkTooLargeError
 from nnsmc_pin.model.nominal import NominalModel
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
@@ -37,6 +37,7 @@ from nnsmc_pin.scenario.reference import Reference, parse_reference
 from nnsmc_pin.schema import Source, validate
 from nnsmc_pin.trajectory import SplineReference
 from nnsmc_pin.windows import short_window
+from nnsmc_pin.work_bounds import MAX_PERIODS_PER_RUN, check_work
 
 __all__ = [
     "SCENARIO_SCHEMA",
@@ -115,6 +116,10 @@ def _nominal_robot(nominal: NominalModel, payload: PayloadSchedule, robot: Robot
     return nominal.of(robot, payload.offset, payload.frame, payload.inertia_per_kg)
 
 
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+"""Pinocchio's prismatic joints, whose position is a length [m]."""
+
+
 def load_scenario(name_or_path: str | os.PathLike[str], robot: str | None = None) -> Scenario:
     """Load a bundled scenario by name (e.g. ``"paper-sim"``) or a scenario TOML file.
 
@@ -169,7 +174,21 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
     duration, dt = values["duration"], values["dt"]
     if dt > duration:
         raise source.error((), "dt", f"dt = {dt} s is longer than duration = {duration} s.")
-    reference = parse_reference(values["reference"], n, path, source, joints)
+    try:
+        check_work(
+            duration / dt,
+            MAX_PERIODS_PER_RUN,
+            "control periods",
+            f"duration = {duration:g} s at dt = {dt:g} s",
+            "shorten the run or lengthen dt.",
+        )
+    except WorkTooLargeError as e:
+        raise source.error((), "duration", str(e)) from e
+    prismatic = {
+        robot.model.names[i]: robot.model.joints[i].shortname() in _PRISMATIC
+        for i in range(1, robot.model.njoints)
+    }
+    reference = parse_reference(values["reference"], prismatic, path, source, joints)
     if isinstance(reference, SplineReference) and reference.end < duration - 1e-9 * reference.end:
         end = reference.end
         raise source.error(
@@ -205,7 +224,7 @@ def parse_scenario(data: dict[str, Any], source: Source) -> Scenario:
             "rate_limit",
             "applies per control period, in mode = 'sampled' only; remove it or use the sampled mode.",
         )
-    for key, mode in (("integrator", "continuous"), ("substeps", "sampled")):
+    for key, mode in (("integrator", "continuous"), ("substeps", "sampled"), ("measurement", "sampled")):
         if key in data and values["mode"] != mode:
             raise source.error(
                 (), key, f"applies to mode = {mode!r} only; remove it or set mode = {mode!r}."

@@ -20,14 +20,17 @@ generic algorithms.
 
 Libraries are cached in :func:`cache_folder` under a key of the model's structure, the generator's
 format, CasADi, Pinocchio and the compiler. A library is written under a temporary name and renamed
-into place, so processes that generate at once do not collide; one that does not load or does not
-carry its key is rebuilt; an unwritable cache folder is bypassed (the library is built in a
+into place, so processes that generate at once do not collide. Beside each library a record
+(``<key>.json``) holds its key, size and SHA-256, checked before the library is loaded
+(:func:`check_library`): one that does not match it, does not load or does not carry its key is
+rebuilt with one warning, never loaded; an unwritable cache folder is bypassed (the library is built in a
 temporary folder for this process) with one warning.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -39,6 +42,7 @@ from typing import Any
 import pinocchio as pin
 
 from nnsmc_pin.exceptions import GeneratedDynamicsError
+from nnsmc_pin.simulation.hints import PINOCCHIO_DYNAMICS
 from nnsmc_pin.user_warnings import warn_user
 
 
@@ -99,7 +103,7 @@ def compiler() -> str:
     if found is None:
         raise GeneratedDynamicsError(
             f"No C compiler for the generated dynamics: {recorded!r}, which built the package, "
-            "is gone and there is no cc on the PATH. Install one, or use dynamics='pinocchio'."
+            f"is gone and there is no cc on the PATH. Install one, or use {PINOCCHIO_DYNAMICS}."
         )
     return found
 
@@ -133,7 +137,7 @@ def structure(model: pin.Model) -> dict[str, list[Any]]:
         if kind not in covered:
             raise GeneratedDynamicsError(
                 f"Model {model.name!r}: joint {model.names[j]!r} is of type {kind}, which the generated "
-                f"dynamics do not cover (only {', '.join(covered)}); use dynamics='pinocchio' for it."
+                f"dynamics do not cover (only {', '.join(covered)}); use {PINOCCHIO_DYNAMICS} for it."
             )
         axis = getattr(joint.extract(), "axis", None)
         placement = model.jointPlacements[j]
@@ -192,6 +196,7 @@ def _library(model: pin.Model, key: str) -> Any:
     cached = folder / f"{key}.so"
     if cached.is_file():
         try:
+            check_library(cached, key)
             return _open(cached, key)
         except GeneratedDynamicsError as e:
             _warn_once("stale", f"Rebuilding the generated dynamics {cached}: {e}")
@@ -224,7 +229,7 @@ def _build(model: pin.Model, key: str, folder: Path) -> Path:
         except (RuntimeError, ValueError) as e:
             raise GeneratedDynamicsError(
                 f"Generating the dynamics of model {model.name!r} failed ({e}); use "
-                "dynamics='pinocchio' for it."
+                f"{PINOCCHIO_DYNAMICS} for it."
             ) from e
         source = build / "dynamics.c"
         with source.open("a", encoding="ascii") as out:
@@ -235,13 +240,58 @@ def _build(model: pin.Model, key: str, folder: Path) -> Path:
         if done.returncode != 0:
             raise GeneratedDynamicsError(
                 f"Compiling the generated dynamics of {model.name!r} failed ({' '.join(command)}): "
-                f"{done.stderr.strip()[-400:]}. Use dynamics='pinocchio'."
+                f"{done.stderr.strip()[-400:]}. Use {PINOCCHIO_DYNAMICS}."
             )
         library = folder / f"{key}.so"
-        os.replace(built, library)  # whole or not at all, whoever renames last
+        record = build / "dynamics.json"
+        record.write_text(json.dumps(_fingerprint(built, key)), encoding="ascii")
+        # Each whole or not at all, whoever renames last; a library read between the two renames
+        # does not match its record and is rebuilt, never loaded.
+        os.replace(built, library)
+        os.replace(record, _record_path(library))
         return library
     finally:
         shutil.rmtree(build, ignore_errors=True)
+
+
+def check_library(path: Path, key: str) -> None:
+    """Check a cached library against the record written beside it when it was built.
+
+    Its size and SHA-256 and the structure key must be the record's: a truncated or overwritten
+    file would otherwise be mapped by the loader, and a truncated one kills the process with a bus
+    error at its first call.
+
+    Raises:
+        GeneratedDynamicsError: The record is missing or unreadable, or the file is not the one
+            it describes.
+    """
+    record_path = _record_path(path)
+    try:
+        record = json.loads(record_path.read_text(encoding="ascii"))
+        expected = {name: record[name] for name in ("key", "size", "sha256")}
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise GeneratedDynamicsError(
+            f"its record {record_path.name} is missing or unreadable ({e})"
+        ) from e
+    try:
+        actual = _fingerprint(path, key)
+    except OSError as e:
+        raise GeneratedDynamicsError(f"it cannot be read ({e.strerror})") from e
+    for name in ("key", "size", "sha256"):
+        if actual[name] != expected[name]:
+            raise GeneratedDynamicsError(
+                f"its {name} is {actual[name]!r}, its record {record_path.name} says "
+                f"{expected[name]!r} (a truncated or overwritten file)"
+            )
+
+
+def _record_path(library: Path) -> Path:
+    return library.with_suffix(".json")
+
+
+def _fingerprint(path: Path, key: str) -> dict[str, Any]:
+    content = path.read_bytes()
+    return {"key": key, "size": len(content), "sha256": hashlib.sha256(content).hexdigest()}
 
 
 def _open(path: Path, key: str) -> Any:
@@ -256,7 +306,7 @@ def _open(path: Path, key: str) -> Any:
 def _require_generator() -> None:
     if _IMPORT_ERROR is not None:
         raise GeneratedDynamicsError(
-            f"No generated dynamics: {_IMPORT_ERROR}. Use dynamics='pinocchio'."
+            f"No generated dynamics: {_IMPORT_ERROR}. Use {PINOCCHIO_DYNAMICS}."
         )
 
 

@@ -22,6 +22,7 @@ from nnsmc_pin.exceptions import (
 from nnsmc_pin.model.robot import RobotModel
 from nnsmc_pin.simulation import generated_dynamics
 from nnsmc_pin.simulation.compiled_kernel import _core
+from nnsmc_pin.simulation.hints import PYTHON_ENGINE
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.user_warnings import warn_user
 from nnsmc_pin.validation import check_scalar
@@ -72,7 +73,7 @@ def native_model(robot: RobotModel, dynamics: str = "pinocchio") -> Any:
         except (ValueError, RuntimeError) as e:
             raise ModelLoadError(
                 f"The native engine could not read the model of {robot.name!r} ({e}); use "
-                "engine='python' for it."
+                f"{PYTHON_ENGINE} for it."
             ) from e
         if dynamics == "generated":
             generated_dynamics.load(model, robot.model)

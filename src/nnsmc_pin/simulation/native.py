@@ -48,6 +48,7 @@ from nnsmc_pin.simulation.compiled_kernel import (  # noqa: F401 - the engine's 
     kernel_build,
     warn_unavailable,
 )
+from nnsmc_pin.simulation.hints import PYTHON_ENGINE
 from nnsmc_pin.simulation.kernel_models import ModelParser, floor, native_model, run_dynamics  # noqa: F401
 from nnsmc_pin.simulation.resolved_run import SimulationSpec
 from nnsmc_pin.simulation.result import SimulationResult, record_engine
@@ -188,7 +189,7 @@ def run_many(
         except (ValueError, RuntimeError, MemoryError) as e:  # the kernel's checks, or no memory
             raise ConfigurationError(
                 f"The native engine refused the run specification: {e}. Run it with "
-                "engine='python' to see which value is wrong, and report the case."
+                f"{PYTHON_ENGINE} to see which value is wrong, and report the case."
             ) from e
         done += sum(prepared.spec.timing.steps for prepared in chunk)
         if progress is not None:
@@ -257,8 +258,8 @@ def _prepared(spec: SimulationSpec) -> PreparedRun:
         return prepare(spec)
     except KernelUnsupported as e:
         raise KernelUnsupported(
-            f"The native engine cannot run this simulation: {e}. Use engine='python' (or 'auto', "
-            "which falls back to it)."
+            f"The native engine cannot run this simulation: {e}. Use {PYTHON_ENGINE} (or "
+            '"auto", which falls back to it).'
         ) from e
 
 

@@ -24,6 +24,7 @@ from nnsmc_pin.plant.measurement import MeasurementModel
 from nnsmc_pin.plant.plant import Plant
 from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.simulation import native
+from nnsmc_pin.simulation.hints import PINOCCHIO_DYNAMICS, PYTHON_ENGINE
 from nnsmc_pin.simulation.python_engine import run_python
 from nnsmc_pin.simulation.resolved_run import DivergenceLimits, SimulationSpec, resolve_run
 from nnsmc_pin.simulation.result import SimulationResult
@@ -102,6 +103,13 @@ def simulate(
         SimulationDivergedError: A state or torque became non-finite or left ``limits``, or the
             adaptive integrator could not meet its tolerance above its minimum step.
     """
+    if not isinstance(controller, Controller):
+        name = controller if isinstance(controller, str) else type(controller).__name__
+        raise ConfigurationError(
+            f"simulate takes a controller object, got {name!r}: build it with "
+            f"make_controller({name!r}, scenario.nominal_robot(), scenario.dt, ...) or run a "
+            "registered controller on the scenario's gains with nnsmc_pin.studies.run_controller."
+        )
     if reset:
         controller.reset()
     spec = resolve_run(
@@ -237,7 +245,7 @@ def plan(spec: SimulationSpec, engine: str) -> EngineChoice:
     """
     if engine not in ENGINES:
         raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
-    reason = "engine='python' was asked for"
+    reason = 'the engine "python" was asked for'
     if engine != "python":
         try:
             return EngineChoice(spec, "native", native.prepare(spec))
@@ -245,13 +253,13 @@ def plan(spec: SimulationSpec, engine: str) -> EngineChoice:
             reason = str(e)
     if spec.dynamics == "generated":
         raise ConfigurationError(
-            f"dynamics='generated' runs on the native engine only, and {reason}; use "
-            "dynamics='pinocchio' (the Python engine calls Pinocchio's algorithms)."
+            f'the dynamics "generated" run on the native engine only, and {reason}; use '
+            f"{PINOCCHIO_DYNAMICS}: the Python engine calls Pinocchio's algorithms."
         )
     if engine == "native":
         raise ConfigurationError(
-            f"The native engine cannot run this simulation: {reason}. Use engine='python' (or "
-            "'auto', which falls back to it)."
+            f"The native engine cannot run this simulation: {reason}. Use {PYTHON_ENGINE} (or "
+            '"auto", which falls back to it).'
         )
     if engine == "auto":
         if not native.available():

@@ -124,7 +124,10 @@ CONNECT_TIMEOUT = 10.0
 
 
 def sweep_main(args: argparse.Namespace) -> int:
-    """Run the sweep of ``args.spec`` into ``args.out`` and print its summary. Returns 0."""
+    """Run the sweep of ``args.spec`` into ``args.out`` and print its summary.
+
+    Returns 0, or 1 when every run failed (the table is written, nothing is ranked).
+    """
     out = check_output_dir(args.out)
     if args.workers is not None and args.dask_scheduler is not None:
         raise ConfigurationError("Give --workers or --dask-scheduler, not both.")
@@ -173,6 +176,18 @@ def sweep_main(args: argparse.Namespace) -> int:
         f"({outcome.runs_per_second:.2f} runs/s), {len(records) - outcome.executed} loaded; "
         f"table: {', '.join(str(p) for p in paths)}\n"
     )
+    failed = [record for record in records if record.status != "ok"]
+    if records and len(failed) == len(records):
+        # Nothing to rank: no summary, no figures, and a code a script can see.
+        print(
+            f"{PROG}: error: all {len(records)} runs failed, so nothing is ranked; the first: "
+            f"{failed[0].run.run_id}: {failed[0].status}: {' '.join(failed[0].error.split())} "
+            f"(every run's error is in {out / 'table.csv'}). Fix the cause and rerun with "
+            "--retry-failed.",
+            file=sys.stderr,
+            flush=True,
+        )
+        return 1
     print(format_summary(records))
     if not getattr(args, "no_plots", False):
         from nnsmc_pin.sweep.figures import save_sweep_figures

@@ -27,6 +27,7 @@ from nnsmc_pin.sweep.file_format import SWEEP_MEASUREMENT_SCHEMA
 from nnsmc_pin.sweep.run_identity import derive_seed, digest, payload_fields, reference_fields
 from nnsmc_pin.sweep.sweep_run import SweepRun
 from nnsmc_pin.validation import check_scalar
+from nnsmc_pin.work_bounds import MAX_PERIODS_PER_RUN, MAX_SWEEP_PERIODS, MAX_SWEEP_RUNS, check_work
 
 
 @dataclass(frozen=True)
@@ -217,6 +218,24 @@ def _validate(spec: SweepSpec) -> None:
     for axis, values in spec.grid.items():
         check_axis(axis, values)
     check_scalar(spec.duration, "duration", positive=True, unit="s")
+    grid = f"{len(spec.controllers)} controllers x {spec.repeats} repeats x grid " + " x ".join(
+        str(len(values)) for values in spec.grid.values()
+    )
+    check_work(
+        spec.duration / spec.scenario.dt,
+        MAX_PERIODS_PER_RUN,
+        "control periods per run",
+        f"duration = {spec.duration:g} s at dt = {spec.scenario.dt:g} s",
+        "shorten duration.",
+    )
+    check_work(spec.size, MAX_SWEEP_RUNS, "runs", grid, "take fewer values per axis or fewer repeats.")
+    check_work(
+        spec.size * spec.duration / spec.scenario.dt,
+        MAX_SWEEP_PERIODS,
+        "control periods",
+        f"{spec.size} runs of {spec.duration:g} s at dt = {spec.scenario.dt:g} s",
+        "take fewer runs or shorten duration.",
+    )
     late = [t for t in spec.grid["payload_step_time"] if t >= spec.duration]
     if late:
         raise ConfigurationError(

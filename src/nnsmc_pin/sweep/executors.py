@@ -81,9 +81,11 @@ def _process_alive(pid: int) -> bool:
 
 
 def _init_worker(main: int) -> None:
-    """Initializer of each pool worker: Ctrl-C is the parent's to handle, and die with the parent."""
-    # The terminal sends SIGINT to the whole process group; the parent stops the workers itself.
+    """Initializer of each pool worker: Ctrl-C and SIGHUP are the parent's to handle; die with it."""
+    # The terminal sends SIGINT (and SIGHUP when it closes) to the whole process group; the parent
+    # stops the workers itself. SIGTERM stays: it is how the parent stops them (stop_workers).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
     die_with_parent()  # killed when the forkserver exits
     threading.Thread(
         target=_watch_parent, args=(os.getppid(), main), daemon=True, name="nnsmc-parent-watch"

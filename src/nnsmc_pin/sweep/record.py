@@ -28,6 +28,8 @@ class RunRecord:
         wall_time: Seconds of computation (not part of the table, which must be reproducible).
         empty_windows: ``(window, reason)`` of each window too short for metrics
             (:func:`nnsmc_pin.windows.minimum_window_samples`), whose values are NaN.
+        code: The code that computed it (``nnsmc_pin.version.code_fingerprint()``); empty in
+            records written before it was recorded.
     """
 
     run: SweepRun
@@ -37,6 +39,7 @@ class RunRecord:
     metrics: tuple[tuple[int, str, str, float], ...] = field(default=())
     wall_time: float = 0.0
     empty_windows: tuple[tuple[str, str], ...] = field(default=())
+    code: str = ""
 
     def to_json(self) -> str:
         """Serialize; floats round-trip exactly (``repr``), NaN as ``NaN``."""
@@ -50,6 +53,7 @@ class RunRecord:
                 "metrics": [list(row) for row in self.metrics],
                 "wall_time": self.wall_time,
                 "empty_windows": [list(pair) for pair in self.empty_windows],
+                "code": self.code,
             },
             indent=1,
         )
@@ -67,4 +71,5 @@ class RunRecord:
             wall_time=float(data["wall_time"]),
             # Records written before empty windows were reported have none.
             empty_windows=tuple((str(w), str(r)) for w, r in data.get("empty_windows", [])),
+            code=str(data.get("code", "")),
         )

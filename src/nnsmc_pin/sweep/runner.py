@@ -7,7 +7,9 @@ Layout of a sweep directory::
 
 Each run file is written to a temporary file in the same folder and moved into place with
 :func:`os.replace`, which is atomic: a crash leaves either the whole file or none. A run whose file
-exists is not run again, so an interrupted sweep resumes where it stopped. The results are written
+exists is not run again, so an interrupted sweep resumes where it stopped, unless another version
+of the code made it (each record keeps ``nnsmc_pin.version.code_fingerprint()``): that one is run
+again. The results are written
 by the submitting process, so a remote executor (Dask) needs no shared file system.
 
 A run that raises is recorded with status ``"diverged"`` or ``"error"`` and its message; the
@@ -25,7 +27,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +39,7 @@ from nnsmc_pin.sweep.executors import SerialExecutor, check_workers, local_execu
 from nnsmc_pin.sweep.record import RunRecord
 from nnsmc_pin.sweep.sweep_run import SweepRun
 from nnsmc_pin.validation import check_scalar
+from nnsmc_pin.version import code_fingerprint
 from nnsmc_pin.whole_files import write_text_whole
 
 
@@ -94,6 +97,7 @@ def run_sweep(
     retry_failed: bool = False,
     engine: str = "auto",
     chunk_size: int = DEFAULT_CHUNK_SIZE,
+    announce: Callable[[str], None] | None = print,
 ) -> SweepOutcome:
     """Run every run of ``spec`` that has no saved result under ``out``.
 
@@ -115,6 +119,9 @@ def run_sweep(
         chunk_size: Most runs per executor task (:func:`execute_chunk`). Each task counts once
             in ``max_pending``; a chunk's runs are saved when the whole chunk finishes, so an
             interruption loses at most one chunk per worker.
+        announce: Where to say that saved runs made by another version of the code
+            (``nnsmc_pin.version.code_fingerprint()``, kept in each record) are computed again;
+            None says nothing.
 
     Returns:
         The records of all runs, in the order of :meth:`SweepSpec.runs`.
@@ -130,12 +137,24 @@ def run_sweep(
     runs = spec.runs()
     saved: dict[str, RunRecord] = {}
     todo: list[SweepRun] = []
+    code = code_fingerprint()
+    other_code: dict[str, int] = {}
     for run in runs:
         record = load_record(out, run)
+        if record is not None and record.code != code:
+            # Made by another build: its numbers need not be this code's.
+            other_code[record.code or "unrecorded"] = other_code.get(record.code or "unrecorded", 0) + 1
+            record = None
         if record is None or (retry_failed and record.status != "ok"):
             todo.append(run)
         else:
             saved[run.run_id] = record
+    if other_code and announce is not None:
+        builds = ", ".join(f"{count} by {name}" for name, count in sorted(other_code.items()))
+        announce(
+            f"{sum(other_code.values())} saved runs were computed by another version of the code "
+            f"({builds}; this is {code}) and are computed again."
+        )
     own = executor is None
     if todo and own:
         workers = min(workers or os.cpu_count() or 1, len(todo))
@@ -149,6 +168,7 @@ def run_sweep(
 
     def save(record: RunRecord) -> None:
         nonlocal executed
+        record = replace(record, code=code)
         write_text_whole(run_path(out, record.run), record.to_json())
         saved[record.run.run_id] = record
         executed += 1

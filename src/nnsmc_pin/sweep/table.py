@@ -303,6 +303,8 @@ def format_summary(records: Sequence[RunRecord], metric: str = "rmse", window: s
                 median, won = entries.get(controller, (math.nan, 0.0))
                 cells.append(f"{to_unit(median):>10.4g} / {100 * won:4.0f}%")
             winner = max(entries, key=lambda c: entries[c][1])
+            if entries[winner][1] == 0.0:  # no point of this value had a finite score
+                winner = "none: no run finished"
             lines.append(
                 f"{value:>16g} " + " ".join(f"{cell:>18s}" for cell in cells) + f"   -> {winner}"
             )
