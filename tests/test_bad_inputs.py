@@ -1466,9 +1466,11 @@ def test_a_prismatic_joints_reference_is_in_metres(tmp_path):
         _slider_scenario(tmp_path, "offset = [0.5, 0.1]\namplitude = [0.2, 0.05]\nperiod = 2.0\n")
     )
     np.testing.assert_array_equal(scenario.reference.offset, [0.5, 0.1], err_msg="rad, then m")
-    np.testing.assert_array_equal(scenario.reference.amplitude, [0.2, 0.05])
+    np.testing.assert_array_equal(scenario.reference.amplitude, [0.2, 0.05], err_msg="amplitudes")
     revolute = load_scenario(_scenario_file(tmp_path, None))  # an arm of revolute joints: degrees
-    np.testing.assert_allclose(revolute.reference.offset, np.deg2rad([0.0, 20.0, 40.0]), rtol=1e-15)
+    np.testing.assert_allclose(
+        revolute.reference.offset, np.deg2rad([0.0, 20.0, 40.0]), rtol=1e-15, err_msg="deg -> rad"
+    )
 
 
 @pytest.mark.parametrize(
@@ -1502,7 +1504,9 @@ def test_waypoints_of_a_prismatic_joint_are_in_metres(tmp_path):
         tmp_path, 'kind = "waypoints"\ntimes = [0.0, 1.0]\npositions = [[0.0, 0.0], [0.3, 0.1]]\n'
     )
     scenario = load_scenario(path)
-    np.testing.assert_allclose(scenario.reference.sampler()(1.0).q, [0.3, 0.1], atol=1e-15)
+    np.testing.assert_allclose(
+        scenario.reference.sampler()(1.0).q, [0.3, 0.1], atol=1e-15, err_msg="last waypoint, rad and m"
+    )
 
 
 def test_a_robot_error_names_the_robot_option(capsys, work, tmp_path):
@@ -1587,6 +1591,7 @@ duration = 0.2
 controllers = ["pd", "smc"]
 [grid]
 payload_mass = [0.0, 1.0]
+payload_step_time = [0.1]
 """
 
 
@@ -1613,7 +1618,8 @@ def test_a_resumed_sweep_recomputes_the_runs_of_another_version(tmp_path):
     from nnsmc_pin.sweep.runner import run_path
     from nnsmc_pin.version import code_fingerprint
 
-    spec = make_sweep("paper-exp", ["pd"], duration=0.2, grid={"payload_mass": [0.0, 1.0]})
+    grid = {"payload_mass": [0.0, 1.0], "payload_step_time": [0.1]}
+    spec = make_sweep("paper-exp", ["pd"], duration=0.2, grid=grid)
     out = tmp_path / "sweep"
     first = run_sweep(spec, out, SerialExecutor(), announce=None)
     assert first.executed == 2 and {r.code for r in first.records} == {code_fingerprint()}

@@ -10,6 +10,7 @@ runs with the generated dynamics by default.
 
 from __future__ import annotations
 
+import os
 import warnings
 from pathlib import Path
 
@@ -194,7 +195,9 @@ def test_the_public_terms_are_a_runs(robot, rng, dynamics):
     assert terms.dynamics == (dynamics or "generated")
     np.testing.assert_array_equal(terms.mass, terms.mass.T, err_msg="M is symmetric")
     np.testing.assert_array_equal(terms.mass_inverse, terms.mass_inverse.T, err_msg="M^-1 symmetric")
-    np.testing.assert_allclose(terms.mass @ terms.mass_inverse, np.eye(robot.nv), atol=1e-10)
+    np.testing.assert_allclose(
+        terms.mass @ terms.mass_inverse, np.eye(robot.nv), atol=1e-10, err_msg="M M^-1 = I"
+    )
     np.testing.assert_allclose(
         terms.mass @ terms.acceleration + terms.coriolis @ v + terms.gravity,
         tau,
@@ -240,42 +243,53 @@ def test_a_corrupt_library_is_rebuilt(robot, fresh_cache, rng):
     )
 
 
-@pytest.mark.parametrize(
-    "damage",
-    ["truncated", "record missing", "record of another file"],
-)
-def test_a_damaged_library_is_rebuilt_with_one_warning_never_loaded(robot, fresh_cache, damage):
+def test_a_damaged_library_is_rebuilt_with_one_warning_never_loaded(robot, fresh_cache, monkeypatch):
     # A truncated library was loaded: every later run died with "Bus error" (exit 135) at its
     # first call, until the file was deleted. Now it is checked against its record first.
     key = generated_dynamics.structure_key(robot.model)
-    library = generated_dynamics._build(robot.model, key, fresh_cache)
+    library = generated_dynamics._build(robot.model, key, fresh_cache)  # the one real build
     record = library.with_suffix(".json")
+    whole = {library: library.read_bytes(), record: record.read_bytes()}
     generated_dynamics.check_library(library, key)  # a whole one passes
-    if damage == "truncated":
-        library.write_bytes(library.read_bytes()[: library.stat().st_size // 2])
-    elif damage == "record missing":
-        record.unlink()
-    else:
-        record.write_text(record.read_text().replace('"sha256": "', '"sha256": "0'))
-    with pytest.raises(GeneratedDynamicsError):
-        generated_dynamics.check_library(library, key)
-    opened = []
-    original = generated_dynamics._open
+    damages = {  # the truncation first, while no process has loaded the file
+        "truncated": lambda: library.write_bytes(whole[library][: len(whole[library]) // 2]),
+        "record missing": record.unlink,
+        "record of another file": lambda: record.write_bytes(
+            whole[record].replace(b'"sha256": "', b'"sha256": "0')
+        ),
+    }
+    rebuilt, opened = [], []
 
-    def counted_open(path, key):
+    def rebuild(model, key, folder):  # _build's effect (files renamed into place), without compiling
+        rebuilt.append(key)
+        for path, content in whole.items():
+            path.with_suffix(".new").write_bytes(content)
+            os.replace(path.with_suffix(".new"), path)
+        return library
+
+    def counted_open(path, key, original=generated_dynamics._open):
         opened.append(path.stat().st_size)
         return original(path, key)
 
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(generated_dynamics, "_open", counted_open)
+    monkeypatch.setattr(generated_dynamics, "_build", rebuild)
+    monkeypatch.setattr(generated_dynamics, "_open", counted_open)
+    for name, damage in damages.items():
+        damage()
+        with pytest.raises(GeneratedDynamicsError):
+            generated_dynamics.check_library(library, key)
+        monkeypatch.setattr(generated_dynamics, "_LOADED", {})  # as in a new process
+        monkeypatch.setattr(generated_dynamics, "_WARNED", set())
+        rebuilt.clear()
+        opened.clear()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             model = _core.Model(robot.model.saveToString())
             generated_dynamics.load(model, robot.model)
-    said = [str(w.message).split(": ")[0] for w in caught]
-    assert said == [f"Rebuilding the generated dynamics {library}"], said
-    assert model.generated and opened == [library.stat().st_size], "only the rebuilt file is opened"
-    generated_dynamics.check_library(library, key)  # and it carries a record that matches
+        said = [str(w.message).split(": ")[0] for w in caught]
+        assert said == [f"Rebuilding the generated dynamics {library}"], (name, said)
+        assert rebuilt == [key] and opened == [len(whole[library])], f"{name}: a damaged file opened"
+        assert model.generated, name
+        generated_dynamics.check_library(library, key)  # the rebuilt one matches its record
 
 
 def test_a_library_of_another_structure_is_refused(robot, fresh_cache):

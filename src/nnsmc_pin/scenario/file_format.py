@@ -104,7 +104,8 @@ _WAYPOINTS = Table(
             array(2),
             None,
             "rad or m",
-            "one row of joint positions per time, " + _SI.format("positions").split(", ", 1)[1],
+            "one row of joint positions per time, each in its joint's SI unit: [rad] for a "
+            "revolute joint, [m] for a prismatic one",
             _EITHER.format("positions"),
         ),
     ),

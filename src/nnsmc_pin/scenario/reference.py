@@ -57,6 +57,7 @@ def parse_reference(
             )
         if in_si is not None:
             return to_array(key, in_si)
+        angles = to_array(f"{key}_deg", in_degrees)  # one per joint, before what they are
         sliding = [name for name, is_prismatic in prismatic.items() if is_prismatic]
         if sliding:
             raise source.error(
@@ -65,7 +66,7 @@ def parse_reference(
                 f"gives degrees for the prismatic joint(s) {sliding}, whose position is a length: "
                 f"write `{key}` instead, in [rad] for revolute joints and [m] for prismatic ones.",
             )
-        return np.deg2rad(to_array(f"{key}_deg", in_degrees))
+        return np.deg2rad(angles)
 
     try:
         if kind == "sinusoid":

@@ -28,6 +28,7 @@ from nnsmc_pin.plant.hydraulics.parameters import (
     SupplyParameters,
     ValveParameters,
 )
+from nnsmc_pin.plant.hydraulics.stepping import MAX_STEPS
 from nnsmc_pin.schema import (
     REQUIRED,
     Key,
@@ -204,7 +205,8 @@ SCENARIO_HYDRAULICS_SCHEMA = Table(
             "substeps",
             integer(1),
             None,
-            doc="fix the RK4 steps per control period",
+            doc=f"fix the RK4 steps per control period (at most {MAX_STEPS}, as the error-controlled "
+            "steps)",
             default_doc="the file's; dropped when a key above is set",
         ),
     ),
