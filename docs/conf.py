@@ -11,6 +11,8 @@ import sys
 import warnings
 from pathlib import Path
 
+from jupyter_client.manager import KernelManager
+
 import nnsmc_pin
 
 sys.path.insert(0, str(Path(__file__).parent / "_ext"))
@@ -53,6 +55,11 @@ nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_execution_in_temp = True
 nb_merge_streams = True
+# The notebooks' kernels talk to the build over local sockets (IPC, in the temporary folder), not TCP:
+# on TCP ipykernel >= 7 prints "[IPKernelApp] WARNING | Kernel is running over TCP without
+# encryption" once per notebook, six WARNING lines in a build that succeeds. nbclient makes its
+# kernel managers without a config, so the transport is set as the class's default.
+KernelManager.transport.default_value = "ipc"
 # The tuning notebook's sliders need a live kernel; the site shows their last figure instead, and
 # loads no widget JavaScript (which would come from a CDN).
 nb_ipywidgets_js: dict[str, dict[str, str]] = {}

@@ -1633,3 +1633,27 @@ def test_a_resumed_sweep_recomputes_the_runs_of_another_version(tmp_path):
         f"this is {code_fingerprint()}) and are computed again."
     ]
     assert code_fingerprint() in old.read_text()
+
+
+def test_a_command_says_what_ran_and_warns_in_one_line(capsys, work, monkeypatch):
+    # Before: "Simulated pd in 0.17 s (engine auto)", which says what was asked for, not what ran;
+    # and a warning printed as Python's "path:line: RuntimeWarning: ..." with the source line.
+    from nnsmc_pin.commands import experiments
+    from nnsmc_pin.user_warnings import warn_user
+
+    def warning_comparison(*args, **kwargs):
+        warn_user("the generated dynamics do not build; the native engine calls Pinocchio's instead.")
+        return original(*args, **kwargs)
+
+    original = experiments.run_comparison
+    monkeypatch.setattr(experiments, "run_comparison", warning_comparison)
+    args = ["simulate", "--scenario", "paper-exp", "--controller", "pd", "--duration", "0.2"]
+    assert main([*args, "--engine", "python", "--out", "out"]) == 0
+    out, err = capsys.readouterr()
+    assert "(--engine python; pd: python engine, pinocchio dynamics)" in out, out
+    assert err.splitlines() == [
+        "nnsmc-pin: warning: the generated dynamics do not build; the native engine calls "
+        "Pinocchio's instead."
+    ], err
+    manifest = json.loads((work / "out" / MANIFEST).read_text())
+    assert manifest["ran"] == {"pd": "python engine, pinocchio dynamics"}

@@ -10,6 +10,7 @@ import shlex
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import TextIO
 
 from nnsmc_pin.arguments import (
     PROG,
@@ -209,12 +210,19 @@ def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:  # type: ignore[no-untyped-def]
-    """A warning as the project's one line; another library's says whose it is and where."""
-    where = "" if issubclass(category, (RuntimeWarning, UserWarning)) else (
-        f" ({category.__name__} at {filename}:{lineno})"
-    )
-    print(f"{PROG}: warning: {_one_line(message)}{where}", file=file or sys.stderr, flush=True)
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """A warning as the project's one line; one of another kind says which it is and where."""
+    ours = issubclass(category, (RuntimeWarning, UserWarning))
+    where = "" if ours else f" ({category.__name__} at {filename}:{lineno})"
+    text = " ".join(str(message).split())
+    print(f"{PROG}: warning: {text}{where}", file=file or sys.stderr, flush=True)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -168,8 +168,10 @@ def run_and_save(
     start = time.perf_counter()
     with progress_bar("simulating") as progress:
         results = run_comparison(scenario, names, args.duration, args.engine, progress=progress)
+    ran = what_ran(results)
     print(
-        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
+        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s "
+        f"(--engine {args.engine}; {'; '.join(f'{names}: {label}' for label, names in ran.items())})",
         flush=True,
     )
     args.manifest = {
@@ -179,6 +181,7 @@ def run_and_save(
         "robot": scenario.robot,
         "duration": duration,
         "engine": args.engine,
+        "ran": {name: _ran(result) for name, result in results.items()},
         "argv": list(args.argv),
     }
     # The previous run's files go first, then the manifest, with the files the command may write:
@@ -202,6 +205,25 @@ def run_and_save(
         print(line)
     print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
     return results
+
+
+def _ran(result: SimulationResult) -> str:
+    """What ran a result: ``"native engine, generated dynamics"``, ``"python engine, ..."``."""
+    dynamics = result.build.get("dynamics")
+    engine = f"{result.engine} engine" if result.engine else "unknown engine"
+    return engine + (f", {dynamics} dynamics" if dynamics else "")
+
+
+def what_ran(results: Mapping[str, SimulationResult]) -> dict[str, str]:
+    """The controllers by what ran them (engine and dynamics), for the line after the runs.
+
+    ``--engine auto`` says what was asked for, not what ran: each run may fall back to the Python
+    engine or to Pinocchio's algorithms.
+    """
+    ran: dict[str, list[str]] = {}
+    for name, result in results.items():
+        ran.setdefault(_ran(result), []).append(name)
+    return {label: ", ".join(names) for label, names in ran.items()}
 
 
 def simulate_command(args: argparse.Namespace) -> int:

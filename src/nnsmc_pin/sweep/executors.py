@@ -106,9 +106,30 @@ def local_executor(workers: int | None = None) -> cf.Executor:
     workers = check_workers(workers) or os.cpu_count() or 1
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(["nnsmc_pin.sweep.execution"])
+    _start_helpers_deaf_to_hangups()
     return cf.ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_init_worker, initargs=(os.getpid(),)
     )
+
+
+def _start_helpers_deaf_to_hangups() -> None:
+    """Start multiprocessing's forkserver and resource tracker with SIGHUP ignored.
+
+    A closed terminal sends SIGHUP to its whole process group. The two helpers ignore SIGINT and
+    SIGTERM but not SIGHUP, so they died first: the sweep then printed the resource tracker's
+    traceback ("process died unexpectedly, relaunching") under its own line. An ignored signal
+    stays ignored across ``exec``, so helpers started here leave the hangup to the sweep's process.
+    """
+    from multiprocessing import forkserver, resource_tracker
+
+    if threading.current_thread() is not threading.main_thread():  # no handler may be set there
+        return
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        resource_tracker.ensure_running()
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGHUP, previous)
 
 
 def stop_workers(executor: cf.Executor) -> None:
