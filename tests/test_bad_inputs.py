@@ -1549,7 +1549,11 @@ def test_simulate_refuses_a_controller_name_in_one_line():
 @pytest.mark.parametrize(
     ("call", "fragments"),
     [
-        (lambda s: {"duration": 1e6}, ("duration = 1e+06 s at dt = 0.001 s", "1e+09 control periods")),
+        # logged every 1000 s, so the logs fit: it was simulated for days
+        (
+            lambda s: {"duration": 1e6, "log_period": 1000.0},
+            ("duration = 1e+06 s at dt = 0.001 s", "1e+09 control periods"),
+        ),
         (lambda s: {"substeps": 10**6}, ("substeps", "<= 100000")),
     ],
     ids=["duration", "substeps"],
@@ -1572,16 +1576,19 @@ def test_a_scenario_duration_of_unbounded_work_is_refused_at_its_line(tmp_path):
         load_scenario(path)
 
 
-def test_a_sweep_of_unbounded_size_is_refused_with_its_estimate():
+def test_a_sweep_of_unbounded_size_is_refused_with_its_estimate(tmp_path):
     from nnsmc_pin.exceptions import WorkTooLargeError
-    from nnsmc_pin.sweep import make_sweep
+    from nnsmc_pin.sweep import make_sweep, run_sweep
 
     grid = {
         "payload_mass": list(np.linspace(0.0, 2.0, 1000)),
         "mass_scale": list(np.linspace(0.5, 1.5, 1001)),
+        "payload_step_time": [0.1],
     }
+    spec = make_sweep("paper-exp", ["pd"], duration=0.2, grid=grid)  # a spec may be looked at
     with pytest.raises(WorkTooLargeError, match=r"1 controllers x 1 repeats x grid .* asks for 1e\+06"):
-        make_sweep("paper-exp", ["pd"], duration=0.2, grid=grid)
+        run_sweep(spec, tmp_path / "sweep")
+    assert not (tmp_path / "sweep").exists()
 
 
 SWEEP_OF_FAILURES = """\

@@ -34,6 +34,7 @@ from nnsmc_pin.simulation.run_metadata import controller_parameters, plant_metad
 from nnsmc_pin.simulation.run_timing import RunTiming, run_timing
 from nnsmc_pin.trajectory import ReferenceSample, SplineReference, reference_table
 from nnsmc_pin.validation import check_scalar, finite_array
+from nnsmc_pin.work_bounds import MAX_PERIODS_PER_RUN, check_work
 
 Vector = NDArray[np.float64]
 
@@ -226,6 +227,13 @@ def resolve_run(
         )
     q_start, v_start, _ = reference_table(scenario.reference, np.zeros(1))
     check_log_memory(timing, nv, controller, model is not None, isinstance(plant, HydraulicPlant))
+    check_work(  # after the logs' check: a run too long to log is refused for its memory first
+        timing.steps,
+        MAX_PERIODS_PER_RUN,
+        "control periods",
+        f"duration = {timing.duration:g} s at dt = {timing.dt:g} s",
+        "shorten the run or lengthen dt.",
+    )
     return SimulationSpec(
         scenario=scenario.name,
         plant=plant,

@@ -8,7 +8,7 @@ from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.scenario.file_format import SIMULATION_MODES
 from nnsmc_pin.scenario.scenario import Scenario
 from nnsmc_pin.validation import check_scalar, positive_time, whole_multiple
-from nnsmc_pin.work_bounds import MAX_PERIODS_PER_RUN, MAX_SUBSTEPS, check_work
+from nnsmc_pin.work_bounds import MAX_SUBSTEPS
 
 
 class RunTiming(NamedTuple):
@@ -42,8 +42,6 @@ def run_timing(
     Raises:
         ConfigurationError: An unknown mode, a non-positive time, a duration or log period that is
             not a whole multiple of ``dt``, or ``substeps`` not an integer in [1, 100000].
-        WorkTooLargeError: More control periods than
-            :data:`~nnsmc_pin.work_bounds.MAX_PERIODS_PER_RUN`.
     """
     mode = scenario.mode if mode is None else mode
     if mode not in SIMULATION_MODES:
@@ -55,13 +53,6 @@ def run_timing(
         log_period = dt if scenario.log_period is None else scenario.log_period
     period = positive_time(log_period, "log_period")
     every = whole_multiple(period, dt, "log_period", "dt")
-    check_work(
-        steps,
-        MAX_PERIODS_PER_RUN,
-        "control periods",
-        f"duration = {duration:g} s at dt = {dt:g} s",
-        "shorten the run or lengthen dt.",
-    )
     substeps = scenario.substeps if substeps is None else substeps
     substeps = check_scalar(substeps, "substeps", integer=True, minimum=1, maximum=MAX_SUBSTEPS)
     return RunTiming(mode, dt, duration, steps, period, every, substeps)

@@ -24,7 +24,7 @@ from nnsmc_pin.outputs import (
     write_manifest,
 )
 from nnsmc_pin.simulation.simulator import ENGINES
-from nnsmc_pin.sweep.definition import SweepSpec
+from nnsmc_pin.sweep.definition import SweepSpec, check_sweep_work
 from nnsmc_pin.sweep.loading import load_sweep_spec
 from nnsmc_pin.sweep.runner import DEFAULT_CHUNK_SIZE, run_path, run_sweep
 from nnsmc_pin.sweep.table import format_summary, tidy_rows, write_table
@@ -136,6 +136,7 @@ def sweep_main(args: argparse.Namespace) -> int:
     check_no_overwrite(out, "sweep", (), force=getattr(args, "force", False))
     if args.dask_scheduler is None:
         _check_sweep_memory(spec, args.workers)
+    check_sweep_work(spec)
     progress = not getattr(args, "no_progress", False)
     retry = getattr(args, "retry_failed", False)
     engine = getattr(args, "engine", "auto")

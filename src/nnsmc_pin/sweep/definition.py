@@ -206,18 +206,16 @@ class SweepSpec:
         return MeasurementModel(**table, position_noise=run.position_noise, seed=run.seed)
 
 
-def _validate(spec: SweepSpec) -> None:
-    if not spec.controllers:
-        raise ConfigurationError("controllers: a sweep needs at least one controller.")
-    labels = spec.labels
-    if len(set(labels)) != len(labels):
-        raise ConfigurationError(f"controllers: labels must be unique, got {labels}.")
-    missing = [axis for axis in AXES if axis not in spec.grid]
-    if missing:
-        raise ConfigurationError(f"grid: missing axes {missing}.")
-    for axis, values in spec.grid.items():
-        check_axis(axis, values)
-    check_scalar(spec.duration, "duration", positive=True, unit="s")
+def check_sweep_work(spec: SweepSpec) -> None:
+    """Refuse a sweep that asks for unbounded work, with the estimate (``nnsmc_pin.work_bounds``).
+
+    Called before a sweep runs (after the check of its logs' memory, which names the memory a
+    too-long run would need), not when the spec is made, so that a spec may be inspected.
+
+    Raises:
+        WorkTooLargeError: More control periods per run, runs, or control periods in all than
+            the bounds.
+    """
     grid = f"{len(spec.controllers)} controllers x {spec.repeats} repeats x grid " + " x ".join(
         str(len(values)) for values in spec.grid.values()
     )
@@ -236,6 +234,20 @@ def _validate(spec: SweepSpec) -> None:
         f"{spec.size} runs of {spec.duration:g} s at dt = {spec.scenario.dt:g} s",
         "take fewer runs or shorten duration.",
     )
+
+
+def _validate(spec: SweepSpec) -> None:
+    if not spec.controllers:
+        raise ConfigurationError("controllers: a sweep needs at least one controller.")
+    labels = spec.labels
+    if len(set(labels)) != len(labels):
+        raise ConfigurationError(f"controllers: labels must be unique, got {labels}.")
+    missing = [axis for axis in AXES if axis not in spec.grid]
+    if missing:
+        raise ConfigurationError(f"grid: missing axes {missing}.")
+    for axis, values in spec.grid.items():
+        check_axis(axis, values)
+    check_scalar(spec.duration, "duration", positive=True, unit="s")
     late = [t for t in spec.grid["payload_step_time"] if t >= spec.duration]
     if late:
         raise ConfigurationError(

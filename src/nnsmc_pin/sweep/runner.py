@@ -33,7 +33,7 @@ from typing import Any
 
 from nnsmc_pin.exceptions import ConfigurationError
 from nnsmc_pin.simulation.simulator import ENGINES
-from nnsmc_pin.sweep.definition import SweepSpec
+from nnsmc_pin.sweep.definition import SweepSpec, check_sweep_work
 from nnsmc_pin.sweep.execution import execute_chunk, plan_chunks
 from nnsmc_pin.sweep.executors import SerialExecutor, check_workers, local_executor, stop_workers
 from nnsmc_pin.sweep.record import RunRecord
@@ -128,6 +128,7 @@ def run_sweep(
     """
     if engine not in ENGINES:
         raise ConfigurationError(f"engine must be one of {list(ENGINES)}, got {engine!r}.")
+    check_sweep_work(spec)
     workers = check_workers(workers)
     if max_pending is not None:
         check_scalar(max_pending, "max_pending", integer=True, minimum=1, alternative="or None")
