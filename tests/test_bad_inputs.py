@@ -1664,3 +1664,8 @@ def test_a_command_says_what_ran_and_warns_in_one_line(capsys, work, monkeypatch
     ], err
     manifest = json.loads((work / "out" / MANIFEST).read_text())
     assert manifest["ran"] == {"pd": "python engine, pinocchio dynamics"}
+
+
+def test_check_model_refuses_unbounded_states(capsys, work):
+    # Before: --states 1000000000 ran for hours with no word.
+    refused(capsys, ["check-model", "--states", "1000000000"], work, "asks for 1e+09 random states")

@@ -30,6 +30,20 @@ pytestmark = pytest.mark.docs
 # The README, against the site --------------------------------------------------------------------
 
 
+def test_no_page_tells_a_user_to_build_the_package_again_for_an_extra():
+    # The tutorials said `pip install ".[notebooks]"`: after the Quickstart's `pip install .` that
+    # compiles everything again (about 18 min on a loaded 2-core machine); the installed
+    # distribution's name, "nnsmc-pin[notebooks]", adds the extra alone.
+    pages = [README, *sorted((ROOT / "docs").rglob("*.md"))]
+    rebuild = re.compile(r"pip install (?:--\S+ )*[\"']\.\[")  # not `-e ".[dev]"`, the editable one
+    found = [
+        f"{page.relative_to(ROOT)}: {match[0]}"
+        for page in pages
+        for match in rebuild.finditer(page.read_text(encoding="utf-8"))
+    ]
+    assert not found, found
+
+
 def table_after(text: str, heading: str) -> dict[str, list[str]]:
     """The first Markdown table under the heading that starts with ``heading``: cells by row name.
 

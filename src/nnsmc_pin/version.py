@@ -8,7 +8,7 @@ def code_fingerprint() -> str:
 
     The version string changes at releases only; this changes with any edit or rebuild, so a
     result saved by one build can be told from another's (a resumed sweep recomputes those).
-    Computed once per process (about 20-60 ms).
+    Computed once per process (about 0.15-0.3 s: 6 MB, mostly the compiled modules).
     """
     global _FINGERPRINT
     if _FINGERPRINT is None:

@@ -16,6 +16,9 @@ MAX_PERIODS_PER_RUN = 10**8
 MAX_SUBSTEPS = 100_000
 """Fixed RK4 steps per control period of the torque sources (``substeps``)."""
 
+MAX_CHECK_STATES = 10**6
+"""Random states of ``check-model --states`` (each is compared by every check; 500 by default)."""
+
 MAX_SWEEP_RUNS = 10**6
 """Runs of one sweep (controllers x grid points x repeats)."""
 

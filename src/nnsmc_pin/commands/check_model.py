@@ -16,10 +16,14 @@ from nnsmc_pin.model.consistency import (
     printed_coriolis_defects,
 )
 from nnsmc_pin.scenario.scenario import load_scenario
+from nnsmc_pin.work_bounds import MAX_CHECK_STATES, check_work
 
 
 def check_model(args: argparse.Namespace) -> int:
     """Print the errata and the checks; returns 1 when a check fails, else 0."""
+    check_work(
+        args.states, MAX_CHECK_STATES, "random states", f"--states {args.states}", "give fewer."
+    )
     robot = load_robot()
     print(f"Errata of Appendix A and eq. (4) ({len(ERRATA)} entries)\n")
     for number, erratum in enumerate(ERRATA, 1):
