@@ -11,7 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from jupyter_client.manager import KernelManager
+from nbclient import NotebookClient
 
 import nnsmc_pin
 
@@ -55,11 +55,12 @@ nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_execution_in_temp = True
 nb_merge_streams = True
-# The notebooks' kernels talk to the build over local sockets (IPC, in the temporary folder), not TCP:
-# on TCP ipykernel >= 7 prints "[IPKernelApp] WARNING | Kernel is running over TCP without
-# encryption" once per notebook, six WARNING lines in a build that succeeds. nbclient makes its
-# kernel managers without a config, so the transport is set as the class's default.
-KernelManager.transport.default_value = "ipc"
+# ipykernel >= 7 logs "[IPKernelApp] WARNING | Kernel is running over TCP without encryption" at
+# every kernel's start: six WARNING lines in a build that succeeds. The kernels serve this build on
+# localhost, so their own log keeps its errors only (a cell's warnings are its output, kept). myst-nb
+# passes nbclient no kernel arguments, so they are set as nbclient's default. (IPC transport instead
+# left the kernel unreachable: its socket path is relative, and the kernel runs in a temporary folder.)
+NotebookClient.extra_arguments.default_value = ["--IPKernelApp.log_level=ERROR"]
 # The tuning notebook's sliders need a live kernel; the site shows their last figure instead, and
 # loads no widget JavaScript (which would come from a CDN).
 nb_ipywidgets_js: dict[str, dict[str, str]] = {}
