@@ -18,7 +18,7 @@ from nnsmc_pin.commands.report import (
     saturation_warnings,
 )
 from nnsmc_pin.controllers.registry import PAPER_CONTROLLERS
-from nnsmc_pin.exceptions import ConfigurationError, LogSizeError
+from nnsmc_pin.exceptions import ConfigurationError, LogSizeError, NnsmcError, SchemaError
 from nnsmc_pin.machine import physical_memory
 from nnsmc_pin.metrics import write_metrics_csv
 from nnsmc_pin.model import load_robot
@@ -168,8 +168,10 @@ def run_and_save(
     start = time.perf_counter()
     with progress_bar("simulating") as progress:
         results = run_comparison(scenario, names, args.duration, args.engine, progress=progress)
+    ran = what_ran(results)
     print(
-        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s (engine {args.engine})",
+        f"Simulated {', '.join(names)} in {time.perf_counter() - start:.2f} s "
+        f"(--engine {args.engine}; {'; '.join(f'{names}: {label}' for label, names in ran.items())})",
         flush=True,
     )
     args.manifest = {
@@ -179,6 +181,7 @@ def run_and_save(
         "robot": scenario.robot,
         "duration": duration,
         "engine": args.engine,
+        "ran": {name: _ran(result) for name, result in results.items()},
         "argv": list(args.argv),
     }
     # The previous run's files go first, then the manifest, with the files the command may write:
@@ -202,6 +205,25 @@ def run_and_save(
         print(line)
     print(f"\nWrote {', '.join(f'{name}.npz' for name in names)} and metrics.csv to {out}")
     return results
+
+
+def _ran(result: SimulationResult) -> str:
+    """What ran a result: ``"native engine, generated dynamics"``, ``"python engine, ..."``."""
+    dynamics = result.build.get("dynamics")
+    engine = f"{result.engine} engine" if result.engine else "unknown engine"
+    return engine + (f", {dynamics} dynamics" if dynamics else "")
+
+
+def what_ran(results: Mapping[str, SimulationResult]) -> dict[str, str]:
+    """The controllers by what ran them (engine and dynamics), for the line after the runs.
+
+    ``--engine auto`` says what was asked for, not what ran: each run may fall back to the Python
+    engine or to Pinocchio's algorithms.
+    """
+    ran: dict[str, list[str]] = {}
+    for name, result in results.items():
+        ran.setdefault(_ran(result), []).append(name)
+    return {label: ", ".join(names) for label, names in ran.items()}
 
 
 def simulate_command(args: argparse.Namespace) -> int:
@@ -231,10 +253,22 @@ def compare_scenario(args: argparse.Namespace) -> Scenario:
                 "ur5-sim.toml) and pass it with --scenario."
             )
         return load_scenario(f"{robot}-sim")
-    scenario = load_scenario(args.scenario or "paper-sim")
-    if robot is not None:
-        scenario = load_scenario(args.scenario or "paper-sim", robot=str(robot))
-    return scenario
+    name = args.scenario or "paper-sim"
+    if robot is None:
+        return load_scenario(name)
+    # The robot's own faults and a scenario that does not fit it are the option's, not the line of
+    # the scenario file whose robot it replaces.
+    try:
+        load_robot(str(robot))
+    except NnsmcError as e:
+        raise ConfigurationError(f"--robot {robot}: {e}") from e
+    try:
+        return load_scenario(name, robot=str(robot))
+    except SchemaError as e:
+        raise ConfigurationError(
+            f"--robot {robot} does not fit scenario {name!r}, written for its own robot: {e} "
+            "Pass a scenario written for this robot with --scenario."
+        ) from e
 
 
 def compare_command(args: argparse.Namespace) -> int:

@@ -24,7 +24,7 @@ from nnsmc_pin.outputs import (
     write_manifest,
 )
 from nnsmc_pin.simulation.simulator import ENGINES
-from nnsmc_pin.sweep.definition import SweepSpec
+from nnsmc_pin.sweep.definition import SweepSpec, check_sweep_work
 from nnsmc_pin.sweep.loading import load_sweep_spec
 from nnsmc_pin.sweep.runner import DEFAULT_CHUNK_SIZE, run_path, run_sweep
 from nnsmc_pin.sweep.table import format_summary, tidy_rows, write_table
@@ -124,7 +124,10 @@ CONNECT_TIMEOUT = 10.0
 
 
 def sweep_main(args: argparse.Namespace) -> int:
-    """Run the sweep of ``args.spec`` into ``args.out`` and print its summary. Returns 0."""
+    """Run the sweep of ``args.spec`` into ``args.out`` and print its summary.
+
+    Returns 0, or 1 when every run failed (the table is written, nothing is ranked).
+    """
     out = check_output_dir(args.out)
     if args.workers is not None and args.dask_scheduler is not None:
         raise ConfigurationError("Give --workers or --dask-scheduler, not both.")
@@ -133,6 +136,7 @@ def sweep_main(args: argparse.Namespace) -> int:
     check_no_overwrite(out, "sweep", (), force=getattr(args, "force", False))
     if args.dask_scheduler is None:
         _check_sweep_memory(spec, args.workers)
+    check_sweep_work(spec)
     progress = not getattr(args, "no_progress", False)
     retry = getattr(args, "retry_failed", False)
     engine = getattr(args, "engine", "auto")
@@ -173,6 +177,18 @@ def sweep_main(args: argparse.Namespace) -> int:
         f"({outcome.runs_per_second:.2f} runs/s), {len(records) - outcome.executed} loaded; "
         f"table: {', '.join(str(p) for p in paths)}\n"
     )
+    failed = [record for record in records if record.status != "ok"]
+    if records and len(failed) == len(records):
+        # Nothing to rank: no summary, no figures, and a code a script can see.
+        print(
+            f"{PROG}: error: all {len(records)} runs failed, so nothing is ranked; the first: "
+            f"{failed[0].run.run_id}: {failed[0].status}: {' '.join(failed[0].error.split())} "
+            f"(every run's error is in {out / 'table.csv'}). Fix the cause and rerun with "
+            "--retry-failed.",
+            file=sys.stderr,
+            flush=True,
+        )
+        return 1
     print(format_summary(records))
     if not getattr(args, "no_plots", False):
         from nnsmc_pin.sweep.figures import save_sweep_figures

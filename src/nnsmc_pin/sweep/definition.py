@@ -27,6 +27,7 @@ from nnsmc_pin.sweep.file_format import SWEEP_MEASUREMENT_SCHEMA
 from nnsmc_pin.sweep.run_identity import derive_seed, digest, payload_fields, reference_fields
 from nnsmc_pin.sweep.sweep_run import SweepRun
 from nnsmc_pin.validation import check_scalar
+from nnsmc_pin.work_bounds import MAX_PERIODS_PER_RUN, MAX_SWEEP_PERIODS, MAX_SWEEP_RUNS, check_work
 
 
 @dataclass(frozen=True)
@@ -203,6 +204,36 @@ class SweepSpec:
             return None
         table = dict(self.measurement or {"counts_per_rev": None})
         return MeasurementModel(**table, position_noise=run.position_noise, seed=run.seed)
+
+
+def check_sweep_work(spec: SweepSpec) -> None:
+    """Refuse a sweep that asks for unbounded work, with the estimate (``nnsmc_pin.work_bounds``).
+
+    Called before a sweep runs (after the check of its logs' memory, which names the memory a
+    too-long run would need), not when the spec is made, so that a spec may be inspected.
+
+    Raises:
+        WorkTooLargeError: More control periods per run, runs, or control periods in all than
+            the bounds.
+    """
+    grid = f"{len(spec.controllers)} controllers x {spec.repeats} repeats x grid " + " x ".join(
+        str(len(values)) for values in spec.grid.values()
+    )
+    check_work(
+        spec.duration / spec.scenario.dt,
+        MAX_PERIODS_PER_RUN,
+        "control periods per run",
+        f"duration = {spec.duration:g} s at dt = {spec.scenario.dt:g} s",
+        "shorten duration.",
+    )
+    check_work(spec.size, MAX_SWEEP_RUNS, "runs", grid, "take fewer values per axis or fewer repeats.")
+    check_work(
+        spec.size * spec.duration / spec.scenario.dt,
+        MAX_SWEEP_PERIODS,
+        "control periods",
+        f"{spec.size} runs of {spec.duration:g} s at dt = {spec.scenario.dt:g} s",
+        "take fewer runs or shorten duration.",
+    )
 
 
 def _validate(spec: SweepSpec) -> None:
