@@ -7,7 +7,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_hydraulics import every_element_on
 
 from nnsmc_pin.plant.hydraulics import load_hydraulic_parameters, supply
 from nnsmc_pin.plant.hydraulics.balances import energy_balance, oil_balance
@@ -16,6 +15,7 @@ from nnsmc_pin.plant.hydraulics.parameters import ATMOSPHERIC_PRESSURE, SupplyPa
 from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.simulation.simulator import execute
 from nnsmc_pin.studies.experiment import controller_run
+from nnsmc_pin.studies.scenario_edits import every_element_on
 
 PRESSURES = np.unique(np.concatenate((np.linspace(-0.98e5, 1e6, 200), np.linspace(1e6, 2e7, 200))))
 

@@ -32,6 +32,7 @@ from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.simulation.native import unsupported
 from nnsmc_pin.simulation.simulator import execute, execute_many, simulate
 from nnsmc_pin.studies.experiment import controller_run
+from nnsmc_pin.studies.scenario_edits import every_element_on
 
 Q_MID = np.deg2rad([0.0, 20.0, 40.0])
 
@@ -204,29 +205,6 @@ def test_direct_mode_settles_at_the_commanded_torque_on_the_rotary_joints(parame
     t, torque = blocked_step_response(plant, Q_MID, 2, 5.0, duration=1.0, h=2e-4)
     assert 0.2 * 5.0 < torque[-1] - torque[0] < 0.9 * 5.0
 
-
-def every_element_on(hydraulics):
-    """``hydraulics`` with every optional element of issue 17 switched on, the substeps chosen.
-
-    Valve underlap, slew limit and hysteresis, the valve mode's flow feed-forward, and seal
-    friction on every actuator (joint 3's in N and m/s, the vanes' in N m and rad/s).
-    """
-    valve = dataclasses.replace(hydraulics.valve, underlap=0.01, slew_limit=100.0, hysteresis=0.03)
-    loop = dataclasses.replace(hydraulics.inner_loop, flow_feedforward=True)
-    seals = (
-        {"seal_coulomb": 0.3, "seal_breakaway": 0.5, "seal_pressure_coefficient": 1e-8},
-        {"seal_coulomb": 1.0, "seal_breakaway": 1.5, "seal_pressure_coefficient": 1e-8},
-        {"seal_coulomb": 50.0, "seal_breakaway": 80.0, "seal_pressure_coefficient": 2e-6},
-    )
-    actuators = tuple(
-        dataclasses.replace(
-            actuator, **seal, seal_viscous=0.1 if joint < 2 else 200.0, seal_smoothing_velocity=0.01
-        )
-        for joint, (actuator, seal) in enumerate(zip(hydraulics.actuators, seals, strict=True))
-    )
-    return dataclasses.replace(
-        hydraulics, valve=valve, inner_loop=loop, actuators=actuators, substeps=None
-    )
 
 
 def _bench_case(mode, payload_time=0.4, elements=False):

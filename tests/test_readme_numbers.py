@@ -3,7 +3,8 @@
 The runs are those the README's commands make (``compare`` on ``paper-sim``, 40 s, here with the
 eight controllers of the table, on the engine and dynamics a user gets by default). A number that a
 change of the code moves fails here with the value to write; the site's results page holds the
-same table, which ``tests/test_docs_site.py`` holds equal to the README's.
+same table, which ``tests/test_docs_site.py`` holds equal to the README's; the site's other numbers
+are held by ``tests/test_page_*.py``.
 """
 
 from __future__ import annotations
@@ -69,25 +70,3 @@ def test_the_quickstart_printout_is_what_compare_prints(paper_sim_rows):
         expected = [row for row in table[2:] if row.split()[:3] == [controller, joint, window]]
         assert expected == [line], f"README prints\n{line}\ncompare prints\n{expected}"
 
-
-BENCH_PAGE = README.parent / "docs" / "paper" / "hydraulic-bench.md"
-PRINTED_NAMES = {"PD": "pd", "PD+G": "pdg", "SMC": "smc", "NNSMC": "nnsmc"}
-
-
-def test_the_bench_results_in_three_loop_modes_are_what_the_study_gives():
-    """The results page's table of the three inner-loop modes, cell by cell, against the study
-    that prints it (``python -m nnsmc_pin.studies.bench_modes``)."""
-    from nnsmc_pin.studies.bench_modes import LOOP_MODES, bench_modes, markdown
-
-    page = {}
-    for line in BENCH_PAGE.read_text(encoding="utf-8").splitlines():
-        cells = [cell.strip().replace("**", "") for cell in line.strip().strip("|").split("|")]
-        if cells and cells[0] in LOOP_MODES and len(cells) == 8:
-            page[cells[0], PRINTED_NAMES[cells[1]]] = cells[2:]
-    printed = {}
-    for line in markdown(bench_modes()).splitlines()[2:]:
-        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
-        printed[cells[0], cells[1]] = cells[2:]
-    assert len(page) == 12, sorted(page)
-    wrong = [f"{key}: page {page[key]}, run {printed[key]}" for key in page if page[key] != printed[key]]
-    assert not wrong, "the bench's results page differs from the runs:\n" + "\n".join(wrong)

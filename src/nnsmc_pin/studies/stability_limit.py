@@ -93,6 +93,7 @@ def stability_limit(
     threshold: float = THRESHOLD,
     threads: int | None = None,
     duration: float | None = None,
+    scenario: Scenario | None = None,
 ) -> StabilityLimit:
     """The K at which SMC's ``joint`` enters a limit cycle on ``paper-bench``, by simulation.
 
@@ -100,9 +101,10 @@ def stability_limit(
     if ``slope`` is given), on the bench with its valves' natural frequency times ``valve_scale``.
     A run oscillates when a 1 s window of its load pressure after the first second holds more than
     ``threshold`` supply pressures in :data:`BAND`. The first oscillating K of the grid and the one
-    before it are then bisected (geometrically) ``bisections`` times.
+    before it are then bisected (geometrically) ``bisections`` times. ``scenario`` replaces
+    ``paper-bench`` (e.g. with other sensors, :mod:`.sensing`).
     """
-    scenario = with_valves(load_scenario("paper-bench"), valve_scale)
+    scenario = with_valves(scenario or load_scenario("paper-bench"), valve_scale)
     slope = TABLE2_SLOPE[joint] if slope is None else slope
     tried = np.asarray(gains, dtype=float)
     peaks, frequencies = _peak_amplitudes(scenario, joint, tried, slope, threads, duration)

@@ -1,0 +1,19 @@
+"""The numbers of the results page (docs/paper/results.md): the paper's comparison, paper-exp, ramp-
+waypoints, saturation, the robustness sweep and the super-twisting SMC, held equal to the runs that
+print them.
+
+Each section of :mod:`nnsmc_pin.commands.pages` is one test, which fails with every value to write.
+"""
+
+from __future__ import annotations
+
+import pytest
+from page_checks import check_section, sections
+
+PAGE = "paper/results.md"
+
+
+@pytest.mark.docs
+@pytest.mark.parametrize("section", sections(PAGE))
+def test_the_page_prints_what_the_runs_give(section):
+    check_section(PAGE, section)
