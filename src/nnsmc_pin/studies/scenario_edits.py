@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 from nnsmc_pin.plant.hydraulics.parameters import HydraulicParameters
 from nnsmc_pin.scenario.scenario import Scenario
@@ -32,7 +33,7 @@ def every_element_on(hydraulics: HydraulicParameters) -> HydraulicParameters:
     """
     valve = dataclasses.replace(hydraulics.valve, underlap=0.01, slew_limit=100.0, hysteresis=0.03)
     loop = dataclasses.replace(hydraulics.inner_loop, flow_feedforward=True)
-    seals = (
+    seals: tuple[dict[str, Any], ...] = (
         {"seal_coulomb": 0.3, "seal_breakaway": 0.5, "seal_pressure_coefficient": 1e-8},
         {"seal_coulomb": 1.0, "seal_breakaway": 1.5, "seal_pressure_coefficient": 1e-8},
         {"seal_coulomb": 50.0, "seal_breakaway": 80.0, "seal_pressure_coefficient": 2e-6},

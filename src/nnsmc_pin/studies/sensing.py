@@ -2,8 +2,8 @@
 
 ``paper-bench`` reads 5000-pulse encoders (20000 counts per revolution, x4 quadrature) and
 differentiates them for the velocity. :data:`SENSING` runs the same bench three ways: with those
-encoders, with exact positions (no quantization, the same backward-difference velocity), and with the
-true state (``q`` and ``q'`` read exactly). :func:`sensing_case` gives, for one way, NNSMC's
+encoders, with exact positions (:data:`EXACT_COUNTS`, the same backward-difference velocity), and
+with the true state (``q`` and ``q'`` read exactly). :func:`sensing_case` gives, for one way, NNSMC's
 sustained oscillation per joint, NNSMC's and SMC's RMSE after the payload and SMC's stability limit
 of K on joint 3 (:func:`~.stability_limit.stability_limit`, the valves x0.5, x1 and x2).
 """
@@ -26,6 +26,10 @@ from nnsmc_pin.studies.stability_limit import StabilityLimit, stability_limit
 
 Array = NDArray[np.float64]
 
+EXACT_COUNTS = 2.0**40
+"""Counts per revolution of "exact positions": 5.7e-12 rad, 5e7 times finer than the bench's
+encoders (a ``[measurement]`` table takes no ``None``; no quantization at the bench's scale)."""
+
 SENSING = ("encoders", "exact positions", "true state")
 """The ways the controller reads the bench: the scenario's encoders, unquantized, the true state."""
 
@@ -35,7 +39,7 @@ def with_sensing(scenario: Scenario, sensing: str) -> Scenario:
     if sensing == "encoders":
         return scenario
     if sensing == "exact positions":
-        table = {**(scenario.measurement or {}), "counts_per_rev": None}
+        table = {**(scenario.measurement or {}), "counts_per_rev": EXACT_COUNTS}
         return dataclasses.replace(scenario, measurement=table)
     if sensing == "true state":
         return dataclasses.replace(scenario, measurement=None)

@@ -64,7 +64,7 @@ class GravityShare(NamedTuple):
         correlation: Correlation of the error ``e`` with ``G^(q)``.
         predicted: RMS of ``G^ / (K lambda)`` [rad], the error at which ``-K s`` cancels ``G^``.
         rmse: RMSE of ``e`` [rad].
-        share: RMS of ``G^`` over RMS of the whole command ``tau*``.
+        share: RMS of ``G^`` over RMS of the whole command ``tau*`` (which ``-K s`` mostly cancels).
     """
 
     correlation: np.ndarray
@@ -81,7 +81,9 @@ def gravity_share(result: SimulationResult | None = None) -> GravityShare:
     after = result.t >= (bench.windows["after"][0] if bench.windows else 10.0)
     gravity = np.array([nominal.gravity(q) for q in result.q[after]])
     error = result.q[after] - result.q_ref[after]
-    correlation = np.array([np.corrcoef(error[:, j], gravity[:, j])[0, 1] for j in range(3)])
+    # NaN on a joint without gravity (joint 1's vertical axis).
+    with np.errstate(invalid="ignore", divide="ignore"):
+        correlation = np.array([np.corrcoef(error[:, j], gravity[:, j])[0, 1] for j in range(3)])
     predicted = gravity / (np.array(TABLE2_ROBUST_GAIN) * np.array(TABLE2_SLOPE))
     rms = lambda x: np.sqrt(np.mean(x**2, axis=0))  # noqa: E731
     return GravityShare(

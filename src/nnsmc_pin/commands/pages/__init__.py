@@ -39,14 +39,19 @@ def pages() -> dict[str, dict[str, Section]]:
     }
 
 
+def _cache_name(page: str, name: str) -> str:
+    module = pages()[page][name].compute.__module__.rsplit(".", 1)[-1]
+    return f"{module}:{name}"
+
+
 def section_items(page: str, name: str) -> list[Item]:
     """The items of one section of ``page``, from the cache when this code computed them."""
-    return cached(f"{page.replace('/', '_')}.{name}", pages()[page][name].compute)
+    return cached(_cache_name(page, name), pages()[page][name].compute)
 
 
 def section_cached(page: str, name: str) -> bool:
     """Whether :func:`section_items` would read ``page``'s section ``name`` from the cache."""
-    return is_cached(f"{page.replace('/', '_')}.{name}")
+    return is_cached(_cache_name(page, name))
 
 
 def page_differences(docs: Path, page: str, names: Sequence[str] | None = None) -> list[str]:
@@ -58,12 +63,12 @@ def page_differences(docs: Path, page: str, names: Sequence[str] | None = None) 
     return wrong
 
 
-def write_page(docs: Path, page: str) -> bool:
-    """Write the runs' values into ``docs/page``; whether it changed."""
+def write_page(docs: Path, page: str, names: Sequence[str] | None = None) -> bool:
+    """Write the runs' values of ``names`` (all sections) into ``docs/page``; whether it changed."""
     path = docs / page
     text = path.read_text(encoding="utf-8")
     new = text
-    for name in pages()[page]:
+    for name in names or list(pages()[page]):
         new = rewrite(new, section_items(page, name))
     if new != text:
         path.write_text(new, encoding="utf-8")

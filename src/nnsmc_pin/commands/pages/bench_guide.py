@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
@@ -47,12 +48,13 @@ def balances() -> list[Item]:
     for case, spec, result in zip(cases, specs, outcomes, strict=True):
         if isinstance(result, Exception):
             raise result
-        plant = spec.plant
+        plant: Any = spec.plant  # the bench's HydraulicPlant
         start, end = (plant.stored_energy(plant.logged_state(result, row)) for row in (0, -1))
         energy[case] = energy_balance(result.signals, start, end)
         oil[case] = float(oil_balance(result.signals).relative_error.max())
         spool[case] = float(np.abs(result.signals["spool"]).max())
     default = outcomes[cases.index(("torque", False))]
+    assert not isinstance(default, Exception)
     p = np.concatenate([default.signals["p_a"], default.signals["p_b"]])
     supply = default.signals["supply"][:, 0]
     errors = [e.relative_error for e in energy.values()]

@@ -14,6 +14,7 @@ import numpy as np
 from nnsmc_pin.commands.pages import Section
 from nnsmc_pin.commands.pages.numbers import Item, Quote, Table
 from nnsmc_pin.metrics import tracking_metrics
+from nnsmc_pin.metrics.window_selection import metric_windows
 from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.studies.experiment import run_comparison
 from nnsmc_pin.studies.scenario_edits import with_gains
@@ -116,11 +117,11 @@ def _scaled_rates(scenario_name: str, scales) -> dict[float, np.ndarray]:
     scenario = load_scenario(scenario_name)
     rates = controller_options(scenario, "nnsmc").get("learning_rates")
     rates = default_learning_rates(scenario.dt, 3) if rates is None else np.asarray(rates)
-    window = scenario.windows["after"] if scenario.windows else (10.0, math.inf)
     out = {}
     for scale in scales:
-        run = with_gains(scenario, "nnsmc", learning_rates=rates * scale)
-        out[scale] = tracking_metrics(run_controller(run, "nnsmc"), *window).rmse
+        result = run_controller(with_gains(scenario, "nnsmc", learning_rates=rates * scale), "nnsmc")
+        window = metric_windows(result, windows=scenario.windows)["after"]
+        out[scale] = tracking_metrics(result, *window).rmse
     return out
 
 
@@ -128,7 +129,10 @@ def learning_rates() -> list[Item]:
     """The torque sources' RMSEs and the scan of NNSMC's learning rates (Remark 4)."""
     exp = load_scenario("paper-exp")
     results = run_comparison(exp, list(PRINTED))
-    after = {n: tracking_metrics(r, *exp.windows["after"]).rmse for n, r in results.items()}
+    after = {
+        n: tracking_metrics(r, *metric_windows(r, windows=exp.windows)["after"]).rmse
+        for n, r in results.items()
+    }
     bench = _scaled_rates("paper-bench", (0.1, 0.3, 1.0))
     exp_scaled = _scaled_rates("paper-exp", (0.3,))[0.3]
     smc = tracking_metrics(
@@ -188,11 +192,20 @@ def valve_lag() -> list[Item]:
             source=source,
         ),
         Quote(
-            "`G^ / (K lambda)` has an RMS of {} deg on joint 2, against an RMSE of {} deg",
-            (f"{math.degrees(share.predicted[1]):.2f}", f"{math.degrees(share.rmse[1]):.2f}"),
+            "`G^ / (K lambda)` explains {} % of the error's variance, with an RMS of {} deg against "
+            "its RMSE of {} deg",
+            (
+                f"{100 * share.correlation[1] ** 2:.1f}",
+                f"{math.degrees(share.predicted[1]):.2f}",
+                f"{math.degrees(share.rmse[1]):.2f}",
+            ),
             source=source,
         ),
-        Quote("the feed-forward is {} of the command's RMS", (f"{share.share[1]:.2f}",), source=source),
+        Quote(
+            "The feed-forward's RMS is {} times the whole command's",
+            (f"{share.share[1]:.2f}",),
+            source=source,
+        ),
     ]
 
 
@@ -209,10 +222,12 @@ def below_atmosphere() -> list[Item]:
     return [
         Table("| loop | controller | below atmospheric", rows, keys=2, source=source),
         Quote(
-            "joint 3 spends {}-{} % of the run there with SMC and NNSMC",
+            "with NNSMC in the valve and torque loops joint 3 spends {}-{} % of the run there, with "
+            "the fixed-gain laws in valve mode {}-{} %",
             (
-                f"{100 * min(v[2] for (m, n), v in found.items() if n in ('smc', 'nnsmc')):.0f}",
-                f"{100 * max(v[2] for (m, n), v in found.items() if n in ('smc', 'nnsmc')):.0f}",
+                *(f"{100 * v:.0f}" for v in sorted(found[m, "nnsmc"][2] for m in ("valve", "torque"))),
+                f"{100 * min(found['valve', n][2] for n in ('pd', 'pdg', 'smc')):.0f}",
+                f"{100 * max(found['valve', n][2] for n in ('pd', 'pdg', 'smc')):.0f}",
             ),
             source=source,
         ),
@@ -254,7 +269,9 @@ def nnsmc_run() -> list[Item]:
     smc_peak, _ = _supply_draw(runs["smc"])
     per_minute = 6e4  # [m^3/s] to [L/min]
     pumped = float(supply[-1, column["pump_energy"]] - supply[0, column["pump_energy"]])
-    vented = float(supply[-1, column["supply_relief_energy"]] - supply[0, column["supply_relief_energy"]])
+    vented = float(
+        supply[-1, column["supply_relief_energy"]] - supply[0, column["supply_relief_energy"]]
+    )
 
     def listed(values, digits: int = 1) -> tuple[str, ...]:
         return tuple(f"{round(v, digits):g}" for v in values)
@@ -263,26 +280,50 @@ def nnsmc_run() -> list[Item]:
     delivered = np.sqrt(np.mean((nnsmc.tau - nnsmc.tau_cmd) ** 2, axis=0))
     return [
         Quote("pushes joint 3's chambers up to {} bar", (f"{joint3.max() / 1e5:.0f}",), source=BENCH),
-        Quote("and down to {} bar, onto their check valves", (f"{joint3.min() / 1e5:.2f}",),
-              source=BENCH),
-        Quote("hold the supply at {} bar or more", (f"{supply[:, column['supply_pressure']].min() / 1e5:.1f}",),
-              source=BENCH),
-        Quote("NNSMC draws up to {} L/min averaged over 50 ms ({} L/min over the run), SMC up to {} L/min",
-              (f"{peak * per_minute:.1f}", f"{mean * per_minute:.1f}", f"{smc_peak * per_minute:.2f}"),
-              source=BENCH),
-        Quote("Most of the pump's {} kJ goes over its relief valve ({} kJ)",
-              (f"{pumped / 1e3:.1f}", f"{vented / 1e3:.1f}"), source=BENCH),
-        Quote("`lambda1 = {}, {}, {}` and `K = {}, {}, {}` at 20 s, against `{}, {}, {}` and `{}, {}, {}` on "
-              "`paper-exp`", (*listed(gains[0][0]), *listed(gains[0][1]), *listed(gains[1][0]),
-                             *listed(gains[1][1])), source=BENCH + "; and paper-exp"),
-        Quote("the torque command peaks at {}, {} and {} N m",
-              listed(np.abs(nnsmc.tau_cmd).max(axis=0), 0), source=BENCH),
-        Quote("The delivered torque's RMS difference to the command is {}, {} and {} N m",
-              listed(delivered, 0), source=BENCH),
-        Quote("The valves saturate in {}, {} and {} % of the samples",
-              listed(100 * np.mean(signals["valve_saturated"] > 0, axis=0), 0), source=BENCH + ", whole run"),
-        Quote("strikes its end stop (up to {} N m of contact torque)",
-              (f"{np.abs(signals['stop_torque'][:, 2]).max():.0f}",), source=BENCH),
+        Quote(
+            "and down to {} bar, onto their check valves", (f"{joint3.min() / 1e5:.2f}",), source=BENCH
+        ),
+        Quote(
+            "hold the supply at {} bar or more",
+            (f"{supply[:, column['supply_pressure']].min() / 1e5:.1f}",),
+            source=BENCH,
+        ),
+        Quote(
+            "NNSMC draws up to {} L/min averaged over 50 ms ({} L/min over the run), SMC up to {} L/min",
+            (f"{peak * per_minute:.1f}", f"{mean * per_minute:.1f}", f"{smc_peak * per_minute:.2f}"),
+            source=BENCH,
+        ),
+        Quote(
+            "Most of the pump's {} kJ goes over its relief valve ({} kJ)",
+            (f"{pumped / 1e3:.1f}", f"{vented / 1e3:.1f}"),
+            source=BENCH,
+        ),
+        Quote(
+            "`lambda1 = {}, {}, {}` and `K = {}, {}, {}` at 20 s, against `{}, {}, {}` and "
+            "`{}, {}, {}` on `paper-exp`",
+            (*listed(gains[0][0]), *listed(gains[0][1]), *listed(gains[1][0]), *listed(gains[1][1])),
+            source=BENCH + "; and paper-exp",
+        ),
+        Quote(
+            "the torque command peaks at {}, {} and {} N m",
+            listed(np.abs(nnsmc.tau_cmd).max(axis=0), 0),
+            source=BENCH,
+        ),
+        Quote(
+            "The delivered torque's RMS difference to the command is {}, {} and {} N m",
+            listed(delivered, 0),
+            source=BENCH,
+        ),
+        Quote(
+            "The valves saturate in {}, {} and {} % of the samples",
+            listed(100 * np.mean(signals["valve_saturated"] > 0, axis=0), 0),
+            source=BENCH + ", whole run",
+        ),
+        Quote(
+            "strikes its end stop (up to {} N m of contact torque)",
+            (f"{np.abs(signals['stop_torque'][:, 2]).max():.0f}",),
+            source=BENCH,
+        ),
     ]
 
 

@@ -22,8 +22,13 @@ def _g(value: float, digits: int = 2) -> str:
     return f"{round(value, digits):g}"
 
 
+def _gain(value: float) -> str:
+    """A gain [N m s/rad] as the page prints it: one decimal below 100 (21.0), none above (289)."""
+    return f"{value:.1f}" if value < 100 else f"{value:.0f}"
+
+
 def _interval(limit) -> str:
-    return f"{limit.stable:.3g}-{limit.unstable:.3g}"
+    return f"{_gain(limit.stable)}-{_gain(limit.unstable)}"
 
 
 def _deg(values) -> list[str]:
@@ -70,7 +75,7 @@ def study() -> list[Item]:
     loop = gains["lambda2"][:, 2] * (gains["k1"][:, 2] + gains["k2"][:, 2])
 
     def three(values) -> tuple[str, str, str]:
-        return tuple(_g(v, 1) for v in (values[onset], values[-1], values.max()))  # type: ignore[return-value]
+        return tuple(f"{v:.3g}" for v in (values[onset], values[-1], values.max()))  # type: ignore[return-value]
 
     t_onset = float(found.result.t[onset])
     labels = {
@@ -125,12 +130,12 @@ def study() -> list[Item]:
         Quote("also oscillates ({} `p_s` on joint 3)", (f"{found.frozen[2]:.1f}",), source=SOURCE),
         Quote(
             "It is reached {} s after the onset and is {}x the limit",
-            (_g(found.k1_bound_time - t_onset), f"{at['k1'].max() / found.at_onset.stable:.0f}"),
+            (_g(found.k1_bound_time - t_onset), f"{loop.max() / found.at_onset.stable:.0f}"),
             source=SOURCE,
         ),
         Quote(
             "margin 0.9, limits {} / {} / {}",
-            tuple(f"{v:.3g}" for v in found.gain_limits),
+            tuple(_gain(v) for v in found.gain_limits),
             source=SOURCE,
         ),
         Quote(

@@ -210,16 +210,25 @@ def rewrite(text: str, items: Sequence[Item]) -> str:
 
 
 @functools.cache
-def code_key() -> str:
-    """A digest of the installed package's files: its sources, kernel libraries and data."""
+def code_key(module: str = "") -> str:
+    """A digest of the installed package's files: its sources, kernel libraries and data.
+
+    Of the page modules (this folder), only this file, the package's ``__init__`` and ``module``
+    (a file name here) count: a change of one page's formatting leaves the other pages' entries.
+    """
     import nnsmc_pin
 
     root = Path(nnsmc_pin.__file__).resolve().parent
+    here = Path(__file__).resolve().parent
+    own = {here / "numbers.py", here / "__init__.py", here / module}
     digest = hashlib.sha256()
     for path in sorted(root.rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts:
-            digest.update(str(path.relative_to(root)).encode())
-            digest.update(path.read_bytes())
+        if not path.is_file() or "__pycache__" in path.parts:
+            continue
+        if path.parent == here and path not in own:
+            continue
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
@@ -233,18 +242,23 @@ def cache_folder() -> Path:
 
 
 def _cache_key(name: str, inputs: object) -> str:
-    text = json.dumps([name, repr(inputs), code_key()])
+    module = name.split(":", 1)[0] + ".py" if ":" in name else ""
+    text = json.dumps([name, repr(inputs), code_key(module)])
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
 def is_cached(name: str, inputs: object = None) -> bool:
     """Whether :func:`cached` has the items of ``name`` for this code and these inputs."""
-    return (cache_folder() / f"{name}-{_cache_key(name, inputs)}.json").is_file()
+    return (cache_folder() / f"{name.replace(':', '.')}-{_cache_key(name, inputs)}.json").is_file()
 
 
 def cached(name: str, compute: Callable[[], list[Item]], inputs: object = None) -> list[Item]:
-    """The items ``compute`` gives, from the cache when this code already computed them."""
-    path = cache_folder() / f"{name}-{_cache_key(name, inputs)}.json"
+    """The items ``compute`` gives, from the cache when this code already computed them.
+
+    ``name`` is ``"module:section"`` for a section of the page module ``module`` (see
+    :func:`code_key`), else any name (every file of the package is then in the key).
+    """
+    path = cache_folder() / f"{name.replace(':', '.')}-{_cache_key(name, inputs)}.json"
     if path.is_file():
         try:
             stored = json.loads(path.read_text(encoding="utf-8"))

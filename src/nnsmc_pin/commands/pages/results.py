@@ -18,6 +18,7 @@ import numpy as np
 from nnsmc_pin.commands.pages import Section
 from nnsmc_pin.commands.pages.numbers import Item, Quote, Table
 from nnsmc_pin.metrics import tracking_metrics
+from nnsmc_pin.metrics.window_selection import metric_windows
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.studies.experiment import run_comparison
@@ -38,7 +39,7 @@ def deg4(values: Sequence[float]) -> tuple[str, ...]:
 
 
 def _after(result: SimulationResult, scenario: Scenario):
-    window = scenario.windows["after"] if scenario.windows else (0.0, math.inf)
+    window = metric_windows(result, windows=scenario.windows)["after"]
     return tracking_metrics(result, *window)
 
 
@@ -86,18 +87,18 @@ def paper_sim() -> list[Item]:
         twisting_rows(scenario, results, ("smc", "nnsmc")),
         Quote(
             "moves the index by {} % on joint 1 ({} with",
-            (f"{100 * abs(smc_gen - smc_pin) / smc_gen:.2f}", f"{smc_pin:.4g}"),
+            (f"{100 * abs(smc_gen - smc_pin) / smc_pin:.2f}", f"{smc_pin:.4g}"),
             source=source + "; and with dynamics = 'pinocchio'",
         ),
     ]
 
 
 def paper_sim_twisting() -> list[Item]:
-    """The super-twisting SMC on ``paper-sim``: 40 s of small Dormand-Prince steps (minutes)."""
+    """The super-twisting SMC on ``paper-sim`` (40 s of small Dormand-Prince steps) and its ratios."""
     scenario = load_scenario("paper-sim")
     results = run_comparison(scenario, TWISTING)
     result = results["super_twisting"]
-    after = result.t >= (scenario.windows["after"][0] if scenario.windows else 0.0)
+    after = result.t >= metric_windows(result, windows=scenario.windows)["after"][0]
     error = np.abs(result.q - result.q_ref)[after]
     rms = np.sqrt(np.mean(error**2, axis=0))
     return [
@@ -150,7 +151,7 @@ def paper_bench() -> list[Item]:
     source = "compare on paper-bench, 20 s, torque loop, native engine, generated dynamics"
     smc, st = (_after(results[n], scenario) for n in ("smc", "super_twisting"))
     ratio = st.chattering / smc.chattering
-    before = scenario.windows["before"] if scenario.windows else (0.0, 10.0)
+    before = metric_windows(results["smc"], windows=scenario.windows)["before"]
     early = [tracking_metrics(results[n], *before).rmse[0] for n in ("super_twisting", "smc")]
     return [
         twisting_rows(scenario, results),
@@ -245,6 +246,7 @@ def sweep_paper() -> list[Item]:
         records = list(run_sweep(spec, out).records)
     source = "nnsmc-pin sweep sweep-paper: 324 runs of 5 s, native engine, generated dynamics"
     scores = run_scores(records)
+    mass = {record.run.point: record.run.mass_scale for record in records}
     points: dict[tuple[object, ...], dict[str, float]] = defaultdict(dict)
     for score, record in zip(scores, records, strict=True):
         points[record.run.point][record.run.controller] = score
@@ -260,14 +262,13 @@ def sweep_paper() -> list[Item]:
     everyone = won()
     rows = []
     for row in controller_summary(records):
-        cells = [f"{math.degrees(float(row[k])):#.3g}" for k in ("median", "p90", "worst")]
-        rows.append(
-            (row["controller"], (*cells, f"{100 * everyone[row['controller']] / len(points):.0f} %"))
-        )
+        name = str(row["controller"])
+        cells = [f"{math.degrees(float(row[k])):#.3g}" for k in ("median", "p90", "worst")]  # type: ignore[arg-type]
+        rows.append((name, (*cells, f"{100 * everyone[name] / len(points):.0f} %")))
     names = sorted({r.run.controller for r in records})
     without = [n for n in names if n != "super_twisting"]
-    low = won(where=lambda point: _mass(records, point) == 0.7)
-    low_without = won(without, where=lambda point: _mass(records, point) == 0.7)
+    low = won(where=lambda point: mass[point] == 0.7)
+    low_without = won(without, where=lambda point: mass[point] == 0.7)
     rest = won(without)
     beats = sum(by_name["nnsmc"] < by_name["smc"] for by_name in points.values())
     n_low = sum(low.values())
@@ -302,20 +303,13 @@ def sweep_paper() -> list[Item]:
     ]
 
 
-def _mass(records, point) -> float:
-    for record in records:
-        if record.run.point == point:
-            return float(record.run.mass_scale)
-    raise KeyError(point)
-
-
 SECTIONS = {
     "paper_sim": Section(paper_sim),
-    "paper_sim_twisting": Section(paper_sim_twisting, long=True),
+    "paper_sim_twisting": Section(paper_sim_twisting),
     "paper_exp": Section(paper_exp),
     "paper_bench": Section(paper_bench),
     "ramp_waypoints": Section(ramp_waypoints),
     "saturation": Section(saturation),
-    "sweep_paper": Section(sweep_paper, long=True),
+    "sweep_paper": Section(sweep_paper),
 }
 """The page's sections."""
