@@ -123,7 +123,7 @@ def frequency_response() -> list[Item]:
 
     parameters = load_hydraulic_parameters()
     plant = HydraulicPlant(load_robot("manipulator_3dof"), parameters)
-    design = parameters.inner_loop.force_bandwidth / (2 * math.pi)
+    design = parameters.inner_loop.force_bandwidth  # [Hz] in the parameters (20 Hz)
     bandwidths = [bandwidth_3db(plant, Q_MID, j, low=20.0, high=60.0, tolerance=0.005) for j in range(3)]
     at_design = [sine_response(plant, Q_MID, j, design) for j in range(3)]
     gains = [abs(r) for r in at_design]
