@@ -145,8 +145,8 @@ def test_torque_loop_bandwidth_near_its_design(parameters, robot):
 def test_torque_loop_frequency_response(parameters, robot):
     """Small sinusoids: the loop is linear there, passes the design 20 Hz above -3 dB (with more
     phase lag than the first-order design's -45 deg: the spool), and crosses -3 dB near 33 Hz.
-    Measured (the bench's guide): -3 dB at 31.3, 33.5, 33.5 Hz; at 20 Hz gains 0.857-0.872, phase -56
-    to -57 deg."""
+    Measured (the bench's guide, held by tests/test_page_bench_guide.py): -3 dB at 32.3, 33.3,
+    34.3 Hz; at 20 Hz gains 0.857-0.872, phase -56 to -57 deg."""
     plant = HydraulicPlant(robot, parameters)
     design = parameters.inner_loop.force_bandwidth
     small = sine_response(plant, Q_MID, 1, design, amplitude=0.02)
@@ -498,7 +498,7 @@ def test_a_1_khz_valve_runs_the_same_in_both_engines(tmp_path):
 def test_a_stiffer_bench_than_the_steps_allow_refuses_by_name(tmp_path):
     """A 10 MHz spool needs about 19,000 Dormand-Prince steps per period: the loader refuses,
     naming the key, and so does a sweep's axis when its run starts. (The oil alone cannot get
-    there: its air keeps the effective bulk modulus below 5e10 Pa whatever the liquid's.)"""
+    there: its air caps the effective bulk modulus at 5.11e10 Pa at 50 bar whatever the liquid's.)"""
     path = _bench_file(tmp_path, "stiff.toml", "valve_frequency = 1e7")
     with pytest.raises(
         SchemaError,
