@@ -5,7 +5,10 @@ controllers run and compared, :func:`run_comparison`), :mod:`.sensitivity_study`
 finite-difference plant sensitivity scored against the true one), :mod:`.gradient_study` (the
 NNSMC's gradient paths), :mod:`.tuning` (the learning-rate knobs of the interactive notebook) and
 :mod:`.limit_cycle` (NNSMC's limit cycle on the bench and the stability limit of K: its detector
-:mod:`.oscillation`, :mod:`.stability_limit` and the NNSMC's box :mod:`.gain_box`).
+:mod:`.oscillation`, :mod:`.stability_limit` and the NNSMC's box :mod:`.gain_box`; the bench read
+three ways, :mod:`.sensing`), :mod:`.bench_modes` (the bench's three inner loops), :mod:`.valve_lag`
+(valve mode's lag and the gravity feed-forward) and :mod:`.below_atmosphere` (the chambers' time
+below atmospheric pressure).
 """
 
 from nnsmc_pin.studies.experiment import controller_options, run_comparison, run_controller
