@@ -62,6 +62,7 @@ def balances() -> list[Item]:
     base = energy["torque", False]
     return [
         Quote("closes to {} of the oil through it", (sci(oil["torque", False]),), source=source),
+        Quote("energy delivered by the pump ({} kJ)", (f"{base.delivered / 1e3:.1f}",), source=source),
         Quote(
             "closes to {} ({} J; test: 1e-4) in the torque loop, and to {}-{} over the loop modes",
             (
