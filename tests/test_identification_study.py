@@ -1,0 +1,98 @@
+"""The identification study's mechanics on tiny cases: a few seeds, short runs (issue 27 §2)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from nnsmc_pin import load_robot, load_scenario
+from nnsmc_pin.studies import identification_study as study
+from nnsmc_pin.studies.identified_loop import compare_nominals, nominal_models
+
+pytest.importorskip("clarabel")
+
+TINY = study.IdentificationCase(period=4.0, harmonics=3, periods=1.5, cutoff=10.0)
+"""Two seeds of 6 s on the paper arm."""
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return study.monte_carlo(TINY, seeds=(3, 4))
+
+
+def test_every_seed_is_scored_by_every_estimator(tiny):
+    assert [outcome.seed for outcome in tiny.outcomes] == [3, 4]
+    for outcome in tiny.outcomes:
+        assert outcome.failed == "", outcome.failed
+        assert sorted(outcome.scores) == sorted(study.ESTIMATORS)
+        for name, score in outcome.scores.items():
+            # A real fit of noisy data: neither exact nor far off.
+            assert 1e-6 < score.error < 0.2, (name, score.error)
+            # The held-out error against the measured torque has the noise's floor under it.
+            assert score.holdout_true < score.holdout_measured < 1.0, (name, score)
+        assert outcome.scores["log_cholesky"].consistent and outcome.scores["lmi"].consistent
+
+
+def test_the_summary_is_of_the_seeds_scores(tiny):
+    for name in study.ESTIMATORS:
+        summary = tiny.summary(name)
+        errors = [outcome.scores[name].error for outcome in tiny.outcomes]
+        assert summary.seeds == 2
+        np.testing.assert_allclose(summary.median, np.median(errors), err_msg=name)
+        assert min(errors) <= summary.median <= summary.p95 <= max(errors), (name, errors)
+        share = np.mean([outcome.scores[name].consistent for outcome in tiny.outcomes])
+        assert summary.consistent == share, name
+    table = "\n".join(tiny.lines())
+    assert all(f"| `{name}` |" in table for name in study.ESTIMATORS), table
+    assert f"{tiny.base.rank} base parameters" in table, table
+
+
+def test_the_truth_is_the_true_robots_base_parameters(tiny):
+    robot = load_robot("manipulator_3dof")
+    scenario = load_scenario("paper-exp")
+    truth = study.true_parameters(robot, scenario, friction=True)
+    np.testing.assert_array_equal(tiny.truth, truth.vector())
+    inertial = study.inertial_rows(tiny.base)
+    assert inertial.sum() == tiny.base.rank - 2 * robot.nv  # every friction coefficient is a base one
+
+
+def test_the_noise_is_seeded_and_of_the_stated_size():
+    scenario = load_scenario("paper-exp")
+    result = study.run_excitation(TINY, seeds=(0,), duration=1.0)[0]
+    noise = study.NoiseModel(torque_noise=0.05)
+    first, again, other = (study.noisy_result(result, noise, seed) for seed in (1, 1, 2))
+    np.testing.assert_array_equal(first.tau, again.tau)
+    assert not np.array_equal(first.tau, other.tau)
+    drawn = (first.tau - result.tau) / np.sqrt(np.mean(result.tau**2, axis=0))
+    np.testing.assert_allclose(np.std(drawn, axis=0), 0.05, rtol=0.1, err_msg="2 sigma of 1000 draws")
+    assert scenario.payload.masses.max() > 0.0  # the scenario has a payload; the excitation has none
+    assert np.all(result.payload_mass == 0.0)
+
+
+def test_the_bench_gets_pressure_noise_not_torque_noise():
+    bench = dataclasses.replace(TINY, scenario="paper-bench")
+    result = study.run_excitation(bench, seeds=(0,), duration=0.2)[0]
+    noisy = study.noisy_result(result, bench.noise, 5)
+    np.testing.assert_array_equal(noisy.tau, result.tau)
+    gap = noisy.signals["p_a"] - result.signals["p_a"]
+    np.testing.assert_allclose(np.std(gap), bench.noise.pressure_noise, rtol=0.15)
+
+
+def test_closed_loop_rows_and_ratios():
+    scenario = dataclasses.replace(load_scenario("paper-exp"), duration=0.5)
+    robot = load_robot(scenario.robot)
+    comparison = compare_nominals([scenario], {scenario.name: robot}, ("smc", "slotine_li"))
+    labels = list(nominal_models(robot, robot))
+    assert labels == ["true", "identified", "prior -30%", "prior +30%"]
+    assert len(comparison.runs) == 2 * len(labels)
+    # The identified model here is the true robot: the same run, ratio exactly 1.
+    np.testing.assert_array_equal(comparison.ratio(scenario.name, "smc", "identified"), 1.0)
+    assert not np.allclose(comparison.ratio(scenario.name, "smc", "prior +30%"), 1.0)
+    adapted = comparison.run(scenario.name, "slotine_li", "prior -30%").adapted
+    assert adapted is not None and adapted.shape == (3,)
+    assert comparison.run(scenario.name, "smc", "true").adapted is None
+    table = "\n".join(comparison.lines())
+    assert table.count("`smc`") == len(labels) and math.isfinite(comparison.runs[0].rmse[0])
