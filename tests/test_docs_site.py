@@ -1,6 +1,6 @@
 """The documentation site: built with warnings as errors, complete, linked, and rendered by Chromium.
 
-The site is built once per session into a temporary folder (about a minute: the six notebooks run),
+The site is built once per session into a temporary folder (about a minute: the seven notebooks run),
 or taken from ``NNSMC_PIN_DOCS_HTML`` (``.ci/run`` points it at the site its README command built).
 The README tests need no build.
 """

@@ -59,9 +59,25 @@ def test_the_truth_is_the_true_robots_base_parameters(tiny):
     assert inertial.sum() == tiny.base.rank - 2 * robot.nv  # every friction coefficient is a base one
 
 
-def test_the_noise_is_seeded_and_of_the_stated_size():
+def test_the_report_says_what_is_not_identified(tiny):
+    friction = next(line for line in tiny.lines() if line.startswith("- friction: "))
+    # Joint 1's friction (0.002 N m s/rad, 0.002 N m) is far below the 2 % torque noise.
+    assert "joint1.viscous 100 %" in friction and "joint1.coulomb 100 %" in friction, friction
+
+
+def test_the_bench_excitation_keeps_off_the_cylinder_stops():
+    scenario = load_scenario("paper-bench")
+    robot = load_robot(scenario.robot)
+    arm = study.excitation_limits(load_scenario("paper-exp"), robot)
+    bench = study.excitation_limits(scenario, robot)
+    np.testing.assert_array_equal(bench.lower[:2], arm.lower[:2])
+    # The cylinder's stops hold joint 3 within 0.253-1.666 rad; the URDF allows 0-1.694 rad.
+    assert arm.lower[2] < 0.253 < bench.lower[2] < bench.upper[2] < 1.666, (arm, bench)
+
+
+def test_the_noise_is_seeded_and_of_the_stated_size(tiny):
     scenario = load_scenario("paper-exp")
-    result = study.run_excitation(TINY, seeds=(0,), duration=1.0)[0]
+    result = study.run_excitation(TINY, seeds=(0,), design=tiny.design, duration=1.0)[0]
     noise = study.NoiseModel(torque_noise=0.05)
     first, again, other = (study.noisy_result(result, noise, seed) for seed in (1, 1, 2))
     np.testing.assert_array_equal(first.tau, again.tau)
@@ -72,9 +88,9 @@ def test_the_noise_is_seeded_and_of_the_stated_size():
     assert np.all(result.payload_mass == 0.0)
 
 
-def test_the_bench_gets_pressure_noise_not_torque_noise():
+def test_the_bench_gets_pressure_noise_not_torque_noise(tiny):
     bench = dataclasses.replace(TINY, scenario="paper-bench")
-    result = study.run_excitation(bench, seeds=(0,), duration=0.2)[0]
+    result = study.run_excitation(bench, seeds=(0,), design=tiny.design, duration=0.2)[0]
     noisy = study.noisy_result(result, bench.noise, 5)
     np.testing.assert_array_equal(noisy.tau, result.tau)
     gap = noisy.signals["p_a"] - result.signals["p_a"]

@@ -25,8 +25,8 @@ pytestmark = pytest.mark.notebook
 INLINE_BACKEND = "module://matplotlib_inline.backend_inline"
 
 
-def test_there_are_six_numbered_notebooks():
-    assert [path.name[:3] for path in NOTEBOOKS] == ["01_", "02_", "03_", "04_", "05_", "06_"]
+def test_there_are_seven_numbered_notebooks():
+    assert [path.name[:3] for path in NOTEBOOKS] == ["01_", "02_", "03_", "04_", "05_", "06_", "07_"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda path: path.stem)
@@ -176,6 +176,38 @@ def check_hydraulic_bench(notebook):
     assert phases == sorted(phases, reverse=True), response
 
 
+def check_identification(notebook):
+    fits = dict(
+        re.findall(
+            r"^ *(\w+): base-parameter error ([0-9.e+-]+), physically consistent: (?:True|False)$",
+            printed(cell_with(notebook, "base-parameter error")),
+            re.MULTILINE,
+        )
+    )
+    assert sorted(fits) == ["log_cholesky", "weighted_least_squares"], fits
+    assert all(1e-6 < float(error) < 0.05 for error in fits.values()), fits
+    fitted = printed(cell_with(notebook, "base-parameter error"))
+    assert re.search(r"log_cholesky: .*physically consistent: True", fitted), fitted
+    report = printed(cell_with(notebook, "IdentifiabilityReport.of("))
+    assert re.search(r"not identified at this noise .*joint1\.viscous$", report, re.MULTILINE), report
+    written = printed(cell_with(notebook, "write_urdf("))
+    gaps = re.findall(r"identified [MG]: ([0-9.e+-]+)$", written, re.MULTILINE)
+    assert len(gaps) == 2 and all(float(gap) <= 1e-12 for gap in gaps), written
+    assert "NOT consistent" not in written, written
+    rows = re.findall(
+        r"^\| `paper-exp` \| `(\w+)` \| ([^|]+) \| [^|]+ \| ([0-9.]+) / ([0-9.]+) / ([0-9.]+) \|",
+        printed(cell_with(notebook, "compare_nominals(")),
+        re.MULTILINE,
+    )
+    ratios = {(law, nominal.strip()): [float(x) for x in joints] for law, nominal, *joints in rows}
+    assert len(ratios) == 5 * 4, sorted(ratios)
+    # Issue 27: SMC and PD+G with the identified nominal within 2 % of the true model's RMSE.
+    for law in ("smc", "pdg"):
+        identified = ratios[law, "identified"]
+        assert all(abs(r - 1.0) <= 0.02 for r in identified), (law, identified)
+        assert ratios[law, "true"] == [1.0, 1.0, 1.0]
+
+
 CHECKS: dict[str, Callable[[object], None]] = {
     "01_model_consistency": check_model_consistency,
     "02_paper_simulation": check_paper_simulation,
@@ -183,6 +215,7 @@ CHECKS: dict[str, Callable[[object], None]] = {
     "04_other_robots": check_other_robots,
     "05_interactive_tuning": check_interactive_tuning,
     "06_hydraulic_bench": check_hydraulic_bench,
+    "07_identification": check_identification,
 }
 
 

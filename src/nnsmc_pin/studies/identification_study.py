@@ -45,14 +45,17 @@ from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SimulationDiver
 from nnsmc_pin.identification import data as ident_data
 from nnsmc_pin.identification import estimators
 from nnsmc_pin.identification.base_parameters import BaseParameters
-from nnsmc_pin.identification.identifiability import IdentifiabilityReport
-from nnsmc_pin.identification.excitation import ExcitationDesign, design_excitation
+from nnsmc_pin.identification.excitation import ExcitationDesign, ExcitationLimits, design_excitation
 from nnsmc_pin.identification.excitation_scenario import closed_loop_check
-from nnsmc_pin.identification.parameters import FrictionParameters, InertialParameters, consistency
+from nnsmc_pin.identification.identifiability import IdentifiabilityReport
+from nnsmc_pin.identification.parameters import FrictionParameters, InertialParameters
 from nnsmc_pin.identification.regressor import regressor
 from nnsmc_pin.model.robot import RobotModel, load_robot
+from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator
+from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
+from nnsmc_pin.simulation.resolved_run import build_plant
 from nnsmc_pin.simulation.result import SimulationResult
 from nnsmc_pin.simulation.simulator import execute_many
 from nnsmc_pin.studies.experiment import controller_run
@@ -60,7 +63,7 @@ from nnsmc_pin.studies.identified_loop import LoopComparison, compare_nominals
 
 Vector = NDArray[np.float64]
 
-ESTIMATOR_FUNCTIONS = {
+ESTIMATOR_FUNCTIONS: dict[str, Callable[..., estimators.Estimate]] = {
     "wls": estimators.weighted_least_squares,
     "log_cholesky": estimators.log_cholesky,
     "lmi": estimators.pseudo_inertia_lmi,
@@ -69,6 +72,12 @@ ESTIMATOR_FUNCTIONS = {
 
 ESTIMATORS = tuple(ESTIMATOR_FUNCTIONS)
 """Their names, in the tables' order."""
+
+DEFAULT_ESTIMATOR = "log_cholesky"
+"""The estimator whose model the closed loop uses: consistent, and no solver beyond scipy."""
+
+ZERO_PARAMETER = 1e-12
+"""A true base parameter below this [SI] is 0 (the paper's point masses have no products of inertia)."""
 
 PAPER_ENCODER_COUNTS = 20000
 """Counts per revolution of the paper's 5000-pulse encoders in x4 quadrature."""
@@ -107,7 +116,8 @@ class IdentificationCase:
         periods: Periods run and logged; the first half-period is not fitted (the loop settles).
         cutoff: Zero-phase low-pass cut-off of the filtering before differentiation [Hz].
         holdout: Fraction of the logged samples, at the end, held out of the fit.
-        stride: Every ``stride``-th prepared sample is fitted (:func:`~nnsmc_pin.identification.data.prepare`).
+        stride: Every ``stride``-th prepared sample is fitted
+            (:func:`~nnsmc_pin.identification.data.prepare`).
         design_seed: Seed of the excitation design's start.
         friction: Whether friction is identified with the inertias.
         estimators: Which of :data:`ESTIMATORS` to run.
@@ -129,11 +139,15 @@ class IdentificationCase:
     def __post_init__(self) -> None:
         unknown = [name for name in self.estimators if name not in ESTIMATORS]
         if unknown or not self.estimators:
-            raise ConfigurationError(f"estimators must be among {list(ESTIMATORS)}, got {list(self.estimators)}.")
+            raise ConfigurationError(
+                f"estimators must be among {list(ESTIMATORS)}, got {list(self.estimators)}."
+            )
         if not 0.0 < self.holdout < 0.9:
             raise ConfigurationError(f"holdout must be a fraction in (0, 0.9), got {self.holdout!r}.")
         if not self.periods > 0.5:
-            raise ConfigurationError(f"periods must be > 0.5 (the first half is not fitted), got {self.periods!r}.")
+            raise ConfigurationError(
+                f"periods must be > 0.5 (the first half is not fitted), got {self.periods!r}."
+            )
 
     @property
     def duration(self) -> float:
@@ -219,7 +233,7 @@ class MonteCarloResult:
             len(scores),
         )
 
-    def unidentified(self, estimator: str = "log_cholesky") -> dict[str, float]:
+    def unidentified(self, estimator: str = DEFAULT_ESTIMATOR) -> dict[str, float]:
         """Each base parameter that some seed's ``estimator`` fit did not identify: the seeds' share."""
         scores = [o.scores[estimator] for o in self.outcomes if estimator in o.scores]
         names = dict.fromkeys(name for score in scores for name in score.unidentified)
@@ -243,13 +257,27 @@ class MonteCarloResult:
                 f"| `{name}` | {s.median:.2e} | {s.p95:.2e} | {100 * s.consistent:.0f} % | "
                 f"{s.holdout_measured:.4f} | {s.holdout_true:.4f} |"
             )
-        estimator = "log_cholesky" if "log_cholesky" in self.case.estimators else self.case.estimators[0]
-        shares = self.unidentified(estimator)
-        lines.append("")
-        lines.append(
-            f"not identified by `{estimator}` (relative standard error >= 10 %), share of the seeds: "
-            + (", ".join(f"{name} {100 * share:.0f} %" for name, share in shares.items()) or "none")
+        estimator = (
+            DEFAULT_ESTIMATOR if DEFAULT_ESTIMATOR in self.case.estimators else self.case.estimators[0]
         )
+        shares = self.unidentified(estimator)
+        true_beta = dict(zip(self.base.names, self.base.of(self.truth), strict=True))
+        friction = {name for i, name in enumerate(self.base.names) if self.base.is_friction(i)}
+        zero = [
+            name for name in shares if name not in friction and abs(true_beta[name]) < ZERO_PARAMETER
+        ]
+
+        def listed(names: list[str]) -> str:
+            return ", ".join(f"{name} {100 * shares[name]:.0f} %" for name in names) or "none"
+
+        lines += [
+            "",
+            f"not identified by `{estimator}` (relative standard error >= 10 %), share of the seeds:",
+            f"- friction: {listed([name for name in shares if name in friction])}",
+            f"- inertial: {listed([n for n in shares if n not in friction and n not in zero])}",
+            f"- inertial, true value 0 (a relative error of an estimate of 0 is undefined): {len(zero)} "
+            f"of {self.inertial_count}",
+        ]
         lines += [f"seed {o.seed}: {o.failed}" for o in failed]
         return lines
 
@@ -272,7 +300,9 @@ def true_parameters(robot: RobotModel, scenario: Scenario, friction: bool) -> In
     return InertialParameters.from_robot(robot, joint_friction)
 
 
-def excitation_scenario(scenario: Scenario, design: ExcitationDesign, case: IdentificationCase) -> Scenario:
+def excitation_scenario(
+    scenario: Scenario, design: ExcitationDesign, case: IdentificationCase
+) -> Scenario:
     """``scenario`` tracking the excitation for the case's duration, without payload."""
     return dataclasses.replace(
         scenario,
@@ -301,7 +331,9 @@ def noisy_result(result: SimulationResult, noise: NoiseModel, seed: int) -> Simu
     if "p_a" in result.signals:
         signals = dict(result.signals)
         for name in ("p_a", "p_b"):
-            signals[name] = signals[name] + noise.pressure_noise * rng.standard_normal(signals[name].shape)
+            signals[name] = signals[name] + noise.pressure_noise * rng.standard_normal(
+                signals[name].shape
+            )
         return dataclasses.replace(result, signals=signals)
     scale = noise.torque_noise * np.sqrt(np.mean(result.tau**2, axis=0))
     return dataclasses.replace(result, tau=result.tau + scale * rng.standard_normal(result.tau.shape))
@@ -319,8 +351,8 @@ def score_run(
     start = np.searchsorted(data.t, data.t[0] + 0.5 * case.period)
     split = start + int(round((1.0 - case.holdout) * (data.t.size - start)))
     fit, held = data.window(start, split), data.window(split, data.t.size)
-    w_fit = regressor(robot, fit.q, fit.v, fit.a, case.friction)
-    w_held = base.reduce(regressor(robot, held.q, held.v, held.a, case.friction))
+    w_fit, w_held = (regressor(robot, d.q, d.v, d.a, case.friction) for d in (fit, held))  # type: ignore[arg-type]
+    w_held = base.reduce(w_held)
     tau_held = held.tau.reshape(-1)
     true_beta = base.of(truth)
     true_held = w_held @ true_beta
@@ -346,15 +378,50 @@ Progress = Callable[[str, float], None]
 """Called with ``(stage, fraction done)``: ``"simulate"``, then ``"identify"``."""
 
 
+EXCITATION_MARGIN = 0.1
+"""The share of each joint's travel an excitation keeps off each end (as in ``ExcitationLimits``)."""
+
+
+def excitation_limits(scenario: Scenario, robot: RobotModel) -> ExcitationLimits:
+    """The robot's excitation limits, inside the bench actuators' end stops when it is a bench.
+
+    The bench's cylinder reaches less of joint 3's range than the URDF gives (its stops sit at
+    0.25-1.67 rad, the URDF's range is 0-1.69 rad): an excitation within the URDF's range would
+    push on the stop, whose torque no regressor column models.
+    """
+    limits = ExcitationLimits.of_robot(robot, margin=EXCITATION_MARGIN)
+    plant = build_plant(scenario, robot)
+    if not isinstance(plant, HydraulicPlant):
+        return limits
+    travel = np.array(
+        [
+            np.sort(drive.cylinder.joint_angle(np.array(drive.stops)))
+            if isinstance(drive, CylinderActuator)
+            else np.array(drive.stops)
+            for drive in plant.drives
+        ]
+    )
+    span = travel[:, 1] - travel[:, 0]
+    return ExcitationLimits(
+        np.maximum(limits.lower, travel[:, 0] + EXCITATION_MARGIN * span),
+        np.minimum(limits.upper, travel[:, 1] - EXCITATION_MARGIN * span),
+        limits.velocity,
+        limits.acceleration,
+    )
+
+
 def excitation_design(case: IdentificationCase) -> ExcitationDesign:
-    """The case's excitation, designed within the robot's limits for the regressor's conditioning.
+    """The case's excitation, designed within :func:`excitation_limits` for the regressor's conditioning.
 
     With the closed-loop check of ``nnsmc-pin excite``: one period of the scenario's SMC on the
-    candidate must stay bounded (:func:`~nnsmc_pin.identification.excitation_scenario.closed_loop_check`).
+    candidate must stay bounded
+    (:func:`~nnsmc_pin.identification.excitation_scenario.closed_loop_check`).
     """
     scenario = load_scenario(case.scenario)
+    robot = load_robot(scenario.robot)
     return design_excitation(
-        load_robot(scenario.robot),
+        robot,
+        excitation_limits(scenario, robot),
         period=case.period,
         harmonics=case.harmonics,
         seed=case.design_seed,
@@ -389,7 +456,8 @@ def run_excitation(
     if duration is not None:
         excitation = dataclasses.replace(excitation, duration=duration)
     specs = [
-        controller_run(seed_scenario(excitation, case.noise, seed), case.controller, robot) for seed in seeds
+        controller_run(seed_scenario(excitation, case.noise, seed), case.controller, robot)
+        for seed in seeds
     ]
     return execute_many(specs, engine, threads, progress)
 
@@ -436,10 +504,6 @@ def monte_carlo(
         if progress is not None:
             progress("identify", (index + 1) / len(results))
     return MonteCarloResult(case, robot.name, base, truth, design, tuple(outcomes))
-
-
-DEFAULT_ESTIMATOR = "log_cholesky"
-"""The estimator whose model the closed loop uses: consistent, and no solver beyond scipy."""
 
 
 def identified_robot(result: MonteCarloResult, estimator: str = DEFAULT_ESTIMATOR) -> RobotModel:

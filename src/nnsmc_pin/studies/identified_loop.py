@@ -1,4 +1,4 @@
-"""The closed loop on an identified model: each law with the identified nominal, the true one and a prior.
+"""The closed loop on an identified model: each law with the identified, the true and a prior model.
 
 Issue 27 §2. A controller's nominal model (eq. 2) is what it believes; here it is, in turn, the true
 robot (``true``), the model identified from an excitation run (``identified``), and the
@@ -105,7 +105,8 @@ class LoopComparison:
                     rmse = " / ".join(f"{math.degrees(x):.4f}" for x in row.rmse)
                     ratio = " / ".join(f"{x:.3f}" for x in self.ratio(scenario, controller, nominal))
                     adapted = (
-                        "" if row.adapted is None
+                        ""
+                        if row.adapted is None
                         else f"{ADAPTED[controller]} " + " / ".join(f"{x:.3g}" for x in row.adapted)
                     )
                     if row.diverged:
