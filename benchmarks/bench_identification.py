@@ -19,7 +19,12 @@ import argparse
 import os
 import time
 
-from nnsmc_pin.studies import identification_study as study
+# One BLAS thread: the fits' matrices are small (a few thousand rows), and on a loaded 2-core
+# machine OpenBLAS's spinning threads made a weighted least squares take 4.5 s instead of 0.05 s.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from nnsmc_pin.studies import identification_study as study  # noqa: E402
 
 
 def main() -> None:

@@ -179,16 +179,16 @@ def check_hydraulic_bench(notebook):
 def check_identification(notebook):
     fits = dict(
         re.findall(
-            r"^ *(\w+): base-parameter error ([0-9.e+-]+), physically consistent: (?:True|False)$",
+            r"^ *(\w+): base-parameter error ([0-9.e+-]+), physically consistent: (?:True|False),",
             printed(cell_with(notebook, "base-parameter error")),
             re.MULTILINE,
         )
     )
-    assert sorted(fits) == ["log_cholesky", "weighted_least_squares"], fits
+    assert sorted(fits) == ["log_cholesky", "wls"], fits
     assert all(1e-6 < float(error) < 0.05 for error in fits.values()), fits
     fitted = printed(cell_with(notebook, "base-parameter error"))
     assert re.search(r"log_cholesky: .*physically consistent: True", fitted), fitted
-    report = printed(cell_with(notebook, "IdentifiabilityReport.of("))
+    report = printed(cell_with(notebook, "report.lines()"))
     assert re.search(r"not identified at this noise .*joint1\.viscous$", report, re.MULTILINE), report
     written = printed(cell_with(notebook, "write_urdf("))
     gaps = re.findall(r"identified [MG]: ([0-9.e+-]+)$", written, re.MULTILINE)

@@ -43,13 +43,12 @@ from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, NnsmcError, SimulationDivergedError
 from nnsmc_pin.identification import data as ident_data
-from nnsmc_pin.identification import estimators
 from nnsmc_pin.identification.base_parameters import BaseParameters
+from nnsmc_pin.identification.estimators import Estimate
 from nnsmc_pin.identification.excitation import ExcitationDesign, ExcitationLimits, design_excitation
-from nnsmc_pin.identification.excitation_scenario import closed_loop_check
-from nnsmc_pin.identification.identifiability import IdentifiabilityReport
+from nnsmc_pin.identification.excitation_scenario import closed_loop_check, sampled_gain
+from nnsmc_pin.identification.identify import ESTIMATORS, identify, predict
 from nnsmc_pin.identification.parameters import FrictionParameters, InertialParameters
-from nnsmc_pin.identification.regressor import regressor
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator
 from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
@@ -62,16 +61,6 @@ from nnsmc_pin.studies.experiment import controller_run
 from nnsmc_pin.studies.identified_loop import LoopComparison, compare_nominals
 
 Vector = NDArray[np.float64]
-
-ESTIMATOR_FUNCTIONS: dict[str, Callable[..., estimators.Estimate]] = {
-    "wls": estimators.weighted_least_squares,
-    "log_cholesky": estimators.log_cholesky,
-    "lmi": estimators.pseudo_inertia_lmi,
-}
-"""The estimators compared: weighted least squares, log-Cholesky, the pseudo-inertia LMI."""
-
-ESTIMATORS = tuple(ESTIMATOR_FUNCTIONS)
-"""Their names, in the tables' order."""
 
 DEFAULT_ESTIMATOR = "log_cholesky"
 """The estimator whose model the closed loop uses: consistent, and no solver beyond scipy."""
@@ -174,7 +163,7 @@ class EstimatorScore:
     holdout_measured: float
     holdout_true: float
     unidentified: tuple[str, ...]
-    estimate: estimators.Estimate = field(repr=False)
+    estimate: Estimate = field(repr=False)
 
 
 @dataclass(frozen=True)
@@ -346,32 +335,34 @@ def score_run(
     truth: Vector,
     case: IdentificationCase,
 ) -> dict[str, EstimatorScore]:
-    """Identify one logged run with every estimator of the case and score each estimate."""
-    data = ident_data.prepare(ident_data.from_result(result), cutoff_hz=case.cutoff, stride=case.stride)
-    start = np.searchsorted(data.t, data.t[0] + 0.5 * case.period)
-    split = start + int(round((1.0 - case.holdout) * (data.t.size - start)))
-    fit, held = data.window(start, split), data.window(split, data.t.size)
-    w_fit, w_held = (regressor(robot, d.q, d.v, d.a, case.friction) for d in (fit, held))  # type: ignore[arg-type]
-    w_held = base.reduce(w_held)
-    tau_held = held.tau.reshape(-1)
+    """Identify one logged run with every estimator of the case and score each estimate.
+
+    Each fit is :func:`~nnsmc_pin.identification.identify.identify` (as ``nnsmc-pin identify``
+    runs it) on the log without its first half period.
+    """
+    data = ident_data.from_result(result)
+    settled = data.window(int(np.searchsorted(data.t, data.t[0] + 0.5 * case.period)), data.samples)
     true_beta = base.of(truth)
-    true_held = w_held @ true_beta
     inertial = inertial_rows(base)
-    prior = InertialParameters.from_robot(robot)
     scores = {}
     for name in case.estimators:
-        estimate = ESTIMATOR_FUNCTIONS[name](w_fit, fit.tau, base, prior)
-        predicted = w_held @ estimate.beta
-        error = estimate.beta[inertial] - true_beta[inertial]
+        fit = identify([settled], robot, name, case.friction, case.cutoff, case.holdout, case.stride)
+        held, predicted = fit.holdout[0], fit.predicted[0]
+        true_torque = predict(dataclasses.replace(fit.estimate, beta=true_beta), robot, held)
+        error = fit.estimate.beta[inertial] - true_beta[inertial]
         scores[name] = EstimatorScore(
             error=float(np.linalg.norm(error) / np.linalg.norm(true_beta[inertial])),
-            consistent=estimate.consistent,
-            holdout_measured=float(np.linalg.norm(predicted - tau_held) / np.linalg.norm(tau_held)),
-            holdout_true=float(np.linalg.norm(predicted - true_held) / np.linalg.norm(true_held)),
-            unidentified=tuple(p.name for p in IdentifiabilityReport.of(estimate).unidentified),
-            estimate=estimate,
+            consistent=fit.estimate.consistent,
+            holdout_measured=_relative(predicted, held.tau),
+            holdout_true=_relative(predicted, true_torque),
+            unidentified=tuple(p.name for p in fit.report.unidentified),
+            estimate=fit.estimate,
         )
     return scores
+
+
+def _relative(predicted: NDArray[np.float64], reference: NDArray[np.float64]) -> float:
+    return float(np.linalg.norm(predicted - reference) / np.linalg.norm(reference))
 
 
 Progress = Callable[[str, float], None]
@@ -413,8 +404,8 @@ def excitation_limits(scenario: Scenario, robot: RobotModel) -> ExcitationLimits
 def excitation_design(case: IdentificationCase) -> ExcitationDesign:
     """The case's excitation, designed within :func:`excitation_limits` for the regressor's conditioning.
 
-    With the closed-loop check of ``nnsmc-pin excite``: one period of the scenario's SMC on the
-    candidate must stay bounded
+    As ``nnsmc-pin excite`` designs it: the sampled loop's margin on ``K dt M^-1``, and the
+    closed-loop check, one period of the scenario's SMC on the candidate that must stay bounded
     (:func:`~nnsmc_pin.identification.excitation_scenario.closed_loop_check`).
     """
     scenario = load_scenario(case.scenario)
@@ -427,6 +418,7 @@ def excitation_design(case: IdentificationCase) -> ExcitationDesign:
         seed=case.design_seed,
         friction=case.friction,
         check=lambda excitation: closed_loop_check(scenario, excitation, controller=case.controller),
+        sampled_gain=sampled_gain(scenario, case.controller),
     )
 
 
