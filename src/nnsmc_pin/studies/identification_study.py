@@ -108,6 +108,11 @@ class IdentificationCase:
         stride: Every ``stride``-th prepared sample is fitted
             (:func:`~nnsmc_pin.identification.data.prepare`).
         design_seed: Seed of the excitation design's start.
+        sampled_margin: Whether the design also keeps ``nnsmc-pin excite``'s sampled-loop margin
+            (``K dt M^-1 <= 0.3`` along the trajectory). Off by default: on the paper's arm that
+            constraint left SLSQP at a design of condition number 1129 (28.8 without it, 10 s, 5
+            harmonics) with a sixth of the motion; the closed-loop check, which every design must
+            pass (bounded, unsaturated), keeps the loop safe either way.
         friction: Whether friction is identified with the inertias.
         estimators: Which of :data:`ESTIMATORS` to run.
     """
@@ -122,6 +127,7 @@ class IdentificationCase:
     holdout: float = 0.25
     stride: int = 5
     design_seed: int = 0
+    sampled_margin: bool = False
     friction: bool = True
     estimators: tuple[str, ...] = ESTIMATORS
 
@@ -404,9 +410,10 @@ def excitation_limits(scenario: Scenario, robot: RobotModel) -> ExcitationLimits
 def excitation_design(case: IdentificationCase) -> ExcitationDesign:
     """The case's excitation, designed within :func:`excitation_limits` for the regressor's conditioning.
 
-    As ``nnsmc-pin excite`` designs it: the sampled loop's margin on ``K dt M^-1``, and the
-    closed-loop check, one period of the scenario's SMC on the candidate that must stay bounded
-    (:func:`~nnsmc_pin.identification.excitation_scenario.closed_loop_check`).
+    As ``nnsmc-pin excite`` designs it, with its closed-loop check (one period of the scenario's SMC
+    on the candidate must stay bounded and unsaturated,
+    :func:`~nnsmc_pin.identification.excitation_scenario.closed_loop_check`), and its sampled-loop
+    margin on ``K dt M^-1`` when :attr:`IdentificationCase.sampled_margin`.
     """
     scenario = load_scenario(case.scenario)
     robot = load_robot(scenario.robot)
@@ -418,7 +425,7 @@ def excitation_design(case: IdentificationCase) -> ExcitationDesign:
         seed=case.design_seed,
         friction=case.friction,
         check=lambda excitation: closed_loop_check(scenario, excitation, controller=case.controller),
-        sampled_gain=sampled_gain(scenario, case.controller),
+        sampled_gain=sampled_gain(scenario, case.controller) if case.sampled_margin else None,
     )
 
 
