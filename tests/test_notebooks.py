@@ -191,8 +191,8 @@ def check_identification(notebook):
     report = printed(cell_with(notebook, "report.lines()"))
     assert re.search(r"not identified at this noise .*joint1\.viscous$", report, re.MULTILINE), report
     written = printed(cell_with(notebook, "write_urdf("))
-    gaps = re.findall(r"identified [MG]: ([0-9.e+-]+)$", written, re.MULTILINE)
-    assert len(gaps) == 2 and all(float(gap) <= 1e-12 for gap in gaps), written
+    gaps = re.findall(r"identified [MCG]: ([0-9.e+-]+)$", written, re.MULTILINE)
+    assert len(gaps) == 3 and all(float(gap) <= 1e-12 for gap in gaps), written
     assert "NOT consistent" not in written, written
     rows = re.findall(
         r"^\| `paper-exp` \| `(\w+)` \| ([^|]+) \| [^|]+ \| ([0-9.]+) / ([0-9.]+) / ([0-9.]+) \|",
