@@ -10,7 +10,7 @@ identified, once per seed. A seed draws the measurement noise of that run:
   (:attr:`NoiseModel.position_noise`); the logged joint torque gets white noise of
   :attr:`NoiseModel.torque_noise` times each joint's RMS torque (a torque or current sensor);
 - the bench (``paper-bench``): the same encoders, and the joint torque is not logged but computed
-  from the four chamber pressure sensors of each actuator, each with white noise of
+  from the two chamber pressure sensors of each actuator, each with white noise of
   :attr:`NoiseModel.pressure_noise` [Pa] (the bench's ``pressure_noise`` example, 0.1 bar), through
   the actuators' areas and, for joint 3, the cylinder's Jacobian
   (:func:`~nnsmc_pin.identification.data.from_result`).
@@ -52,6 +52,7 @@ from nnsmc_pin.identification.parameters import FrictionParameters, InertialPara
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator
 from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
+from nnsmc_pin.plant.measurement import PAPER_ENCODER_COUNTS
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.resolved_run import build_plant
@@ -67,9 +68,6 @@ DEFAULT_ESTIMATOR = "log_cholesky"
 
 ZERO_PARAMETER = 1e-12
 """A true base parameter below this [SI] is 0 (the paper's point masses have no products of inertia)."""
-
-PAPER_ENCODER_COUNTS = 20000
-"""Counts per revolution of the paper's 5000-pulse encoders in x4 quadrature."""
 
 
 @dataclass(frozen=True)
