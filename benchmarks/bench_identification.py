@@ -42,9 +42,14 @@ def main() -> None:
     args = parser.parse_args()
     cases = [case for case in study.CASES if case.scenario in args.cases]
     loop = () if args.no_loop else [name for name in study.LOOP_SCENARIOS if name in args.cases]
-    print(f"load before: {' '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    print(
+        f"load before: {' '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} cores",
+        flush=True,
+    )
     start = time.perf_counter()
-    study.run_study(range(args.seeds), cases, loop, args.loop_duration)
+    study.run_study(
+        range(args.seeds), cases, loop, args.loop_duration, echo=lambda line: print(line, flush=True)
+    )
     print(
         f"total {time.perf_counter() - start:.0f} s; load after: "
         f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}"
