@@ -12,6 +12,7 @@ from nnsmc_pin import load_robot, load_scenario
 from nnsmc_pin.identification.identify import ESTIMATORS
 from nnsmc_pin.studies import identification_monte_carlo as study
 from nnsmc_pin.studies import identification_runs as runs
+from nnsmc_pin.studies import identification_study as whole
 from nnsmc_pin.studies.identified_loop import compare_nominals, nominal_models
 
 pytest.importorskip("clarabel")
@@ -20,9 +21,31 @@ TINY = runs.IdentificationCase(period=4.0, harmonics=3, periods=1.5, cutoff=10.0
 """Two seeds of 6 s on the paper arm."""
 
 
+PRINTED: list[str] = []
+"""What the tiny study printed."""
+
+
 @pytest.fixture(scope="module")
-def tiny():
-    return study.monte_carlo(TINY, seeds=(3, 4))
+def tiny_study():
+    return whole.run_study((3, 4), [TINY], ("paper-exp",), loop_duration=0.5, echo=PRINTED.append)
+
+
+@pytest.fixture(scope="module")
+def tiny(tiny_study):
+    return tiny_study.monte_carlo[0]
+
+
+def test_the_study_prints_its_tables_and_runs_the_loop_on_the_identified_model(tiny_study):
+    assert PRINTED[-len(tiny_study.loop.lines()) :] == tiny_study.loop.lines()
+    assert all(line in PRINTED for line in tiny_study.monte_carlo[0].lines()), PRINTED
+    assert any(line.startswith("  paper-exp: identify 100 % (") for line in PRINTED), PRINTED
+    run = tiny_study.loop.run
+    rmse = {label: run("paper-exp", "smc", label).rmse for label in ("true", "identified")}
+    prior = run("paper-exp", "smc", "prior -30%").rmse
+    # Identified from 6 s of noisy data: not the true model, and far better than the 30 % prior (in
+    # the first 0.5 s, before the payload, the model error is all the error there is).
+    assert not np.array_equal(rmse["identified"], rmse["true"])
+    assert np.all(rmse["true"] < prior) and np.all(rmse["identified"] < 0.2 * prior), (rmse, prior)
 
 
 def test_every_seed_is_scored_by_every_estimator(tiny):
