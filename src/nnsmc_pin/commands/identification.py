@@ -33,7 +33,7 @@ from nnsmc_pin.identification import (
     write_nominal,
     write_urdf,
 )
-from nnsmc_pin.identification.excitation import CRITERIA
+from nnsmc_pin.identification.excitation_design import CRITERIA
 from nnsmc_pin.identification.model_out import urdf_source
 from nnsmc_pin.model.robot import PAPER_ROBOT, load_robot
 from nnsmc_pin.outputs import check_output_dir, check_output_file, write_manifest
@@ -84,7 +84,7 @@ def add_identification_parsers(commands: Any) -> None:
         help="of the URDF velocity limits (0.5)",
     )
     excite.add_argument(
-        "--acceleration", type=positive_number, default=5.0, help="largest |a| [rad/s^2] (5)"
+        "--acceleration", type=positive_number, default=5.0, help="largest acceleration [rad/s^2] (5)"
     )
     excite.add_argument(
         "--iterations", type=positive_int, default=100, help="optimizer iterations at most (100)"
