@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from nnsmc_pin import load_robot, load_scenario
-from nnsmc_pin.identification.identify import ESTIMATORS
+from nnsmc_pin.identification import ESTIMATORS
 from nnsmc_pin.studies import identification_monte_carlo as study
 from nnsmc_pin.studies import identification_runs as runs
 from nnsmc_pin.studies import identification_study as whole

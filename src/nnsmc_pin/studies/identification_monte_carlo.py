@@ -1,7 +1,7 @@
 """The identification study's Monte Carlo: each seed's run identified by every estimator, and scored.
 
 Issue 27 §2. One excitation (a finite Fourier series designed once for the robot,
-:func:`~nnsmc_pin.identification.excitation.design_excitation`) is run in closed loop by the
+:func:`~nnsmc_pin.identification.design_excitation`) is run in closed loop by the
 scenario's loop (its plant, its friction, its sampled SMC at 1 kHz, no payload), logged, and
 identified, once per seed. A seed draws the measurement noise of that run:
 
@@ -13,7 +13,7 @@ identified, once per seed. A seed draws the measurement noise of that run:
   from the two chamber pressure sensors of each actuator, each with white noise of
   :attr:`NoiseModel.pressure_noise` [Pa] (the bench's ``pressure_noise`` example, 0.1 bar), through
   the actuators' areas and, for joint 3, the cylinder's Jacobian
-  (:func:`~nnsmc_pin.identification.data.from_result`).
+  (:func:`~nnsmc_pin.identification.from_result`).
 
 What is scored, per seed and estimator:
 
@@ -41,12 +41,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import NnsmcError, SimulationDivergedError
-from nnsmc_pin.identification import data as ident_data
-from nnsmc_pin.identification.base_parameters import BaseParameters
-from nnsmc_pin.identification.estimators import Estimate
-from nnsmc_pin.identification.excitation import ExcitationDesign
-from nnsmc_pin.identification.identify import identify, predict
-from nnsmc_pin.identification.parameters import FrictionParameters, InertialParameters
+from nnsmc_pin.identification import (
+    BaseParameters,
+    Estimate,
+    ExcitationDesign,
+    FrictionParameters,
+    InertialParameters,
+    from_result,
+    identify,
+    predict,
+)
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.result import SimulationResult
@@ -223,7 +227,7 @@ def score_run(
     Each fit is :func:`~nnsmc_pin.identification.identify.identify` (as ``nnsmc-pin identify``
     runs it) on the log without its first half period.
     """
-    data = ident_data.from_result(result)
+    data = from_result(result)
     settled = data.window(int(np.searchsorted(data.t, data.t[0] + 0.5 * case.period)), data.samples)
     true_beta = base.of(truth)
     inertial = inertial_rows(base)

@@ -18,9 +18,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nnsmc_pin.exceptions import ConfigurationError, SimulationDivergedError
-from nnsmc_pin.identification.excitation import ExcitationDesign, ExcitationLimits, design_excitation
-from nnsmc_pin.identification.excitation_scenario import closed_loop_check, sampled_gain
-from nnsmc_pin.identification.identify import ESTIMATORS
+from nnsmc_pin.identification import (
+    ESTIMATORS,
+    ExcitationDesign,
+    ExcitationLimits,
+    closed_loop_check,
+    design_excitation,
+    sampled_gain,
+)
 from nnsmc_pin.model.robot import RobotModel, load_robot
 from nnsmc_pin.plant.hydraulics.cylinder_actuator import CylinderActuator
 from nnsmc_pin.plant.hydraulics.plant import HydraulicPlant
@@ -67,7 +72,7 @@ class IdentificationCase:
         cutoff: Zero-phase low-pass cut-off of the filtering before differentiation [Hz].
         holdout: Fraction of the logged samples, at the end, held out of the fit.
         stride: Every ``stride``-th prepared sample is fitted
-            (:func:`~nnsmc_pin.identification.data.prepare`).
+            (:func:`~nnsmc_pin.identification.prepare`).
         design_seed: Seed of the excitation design's start.
         sampled_margin: Whether the design also keeps ``nnsmc-pin excite``'s sampled-loop margin
             (``K dt M^-1 <= 0.3`` along the trajectory). Off by default: on the paper's arm that
@@ -187,7 +192,7 @@ def excitation_design(case: IdentificationCase) -> ExcitationDesign:
 
     As ``nnsmc-pin excite`` designs it, with its closed-loop check (one period of the scenario's SMC
     on the candidate must stay bounded and unsaturated,
-    :func:`~nnsmc_pin.identification.excitation_scenario.closed_loop_check`), and its sampled-loop
+    :func:`~nnsmc_pin.identification.closed_loop_check`), and its sampled-loop
     margin on ``K dt M^-1`` when :attr:`IdentificationCase.sampled_margin`.
     """
     scenario = load_scenario(case.scenario)
