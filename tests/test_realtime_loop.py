@@ -392,7 +392,7 @@ def test_a_signal_ends_both_processes_cleanly_with_one_line(tmp_path, number):
     said, _ = controller.communicate(timeout=20.0)
     lines = [line for line in said.splitlines() if "stopped by" in line]
     name = signal.Signals(number).name
-    assert controller.returncode == 0 and len(lines) == 1 and name in lines[0], said
+    assert controller.returncode == 128 + number and len(lines) == 1 and name in lines[0], said
     plant_said, _ = plant.communicate(timeout=20.0)
     assert plant.returncode == 0 and "stopped" in plant_said.lower(), plant_said
     assert SimulationResult.load_npz(out).mode == "realtime"

@@ -4,8 +4,9 @@ The controller's step is the scenario's (:func:`nnsmc_pin.realtime.scenario_step
 the kernel's (:mod:`nnsmc_pin.realtime.loop_runner`). Its log goes to ``OUT.log`` while it runs (the
 ring beside it survives a ``kill -9``: :func:`nnsmc_pin.realtime.read_loop_log` reads both) and is
 saved as the result ``OUT`` (``.npz``) at the end. Ctrl-C, SIGTERM and SIGHUP stop the loop cleanly:
-it sends STOP to the plant, drains its log, saves it and says so in one line (exit 0: the run it
-saved is whole).
+it sends STOP to the plant, drains its log, saves it and says so in one line, and exits as every
+command a signal stops does, 128 + the signal's number (130 for Ctrl-C, 143 for SIGTERM, 129 for
+SIGHUP): the run it saved is whole, and the shell still sees what stopped it.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import Any
 
 from nnsmc_pin.arguments import PROG, non_negative_int, positive_int
 from nnsmc_pin.controllers.registry import CONTROLLERS
-from nnsmc_pin.stop_signals import heard, signal_name
+from nnsmc_pin.stop_signals import exit_code, heard, signal_name
 
 
 def add_run_loop_parser(commands: Any) -> None:
@@ -121,6 +122,7 @@ def run_loop_command(args: argparse.Namespace) -> int:
             f"{PROG}: stopped by {why} after {report.periods} periods; the plant was sent STOP; "
             f"saved {out}"
         )
+        return exit_code(heard())
     else:
         print(f"saved {out}")
     return 3 if report.end.safe else 0

@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError
@@ -97,6 +96,8 @@ class BaseParameters:
         coulomb_smoothing: float = COULOMB_SMOOTHING,
     ) -> BaseParameters:
         """The base parameters that the columns of ``w`` (N nv, p) show."""
+        import scipy.linalg  # here, not at the top: the CLI's start imports no scipy
+
         norms = np.linalg.norm(w, axis=0)
         # A column of round-off (a parameter no motion excites, ~1e-15) is zero, not normalized to 1.
         absent = norms <= ROUND_OFF * max(float(norms.max()), 1e-300)

@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import ConfigurationError, IdentificationError
@@ -149,6 +148,8 @@ def design_excitation(
         IdentificationError: The optimizer finds no excitation within the limits, or every
             candidate fails the check.
     """
+    import scipy.optimize  # here, not at the top: the CLI's start imports no scipy
+
     if criterion not in CRITERIA:
         raise ConfigurationError(f"criterion must be one of {list(CRITERIA)}, got {criterion!r}.")
     if harmonics < 2 or not period > 0.0 or not 0.0 < shrink < 1.0:

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import scipy.signal
 
 from nnsmc_pin.exceptions import IdentificationError
 from nnsmc_pin.identification.data import IdentificationData
@@ -40,6 +39,8 @@ def prepare(
         IdentificationError: Non-uniform sampling, a cut-off at or above the Nyquist frequency, a
             bad order or stride, or too few samples left.
     """
+    import scipy.signal  # here, not at the top: the CLI's start imports no scipy
+
     where = data.source or "the data"
     if data.samples < 8:
         raise IdentificationError(f"{where}: {data.samples} samples; identification needs many more.")

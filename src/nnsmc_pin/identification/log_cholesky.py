@@ -15,7 +15,6 @@ from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from nnsmc_pin.exceptions import IdentificationError
@@ -133,6 +132,8 @@ def log_cholesky(
     Raises:
         IdentificationError: Too few samples or a rank-deficient regressor.
     """
+    import scipy.optimize  # here, not at the top: the CLI's start imports no scipy
+
     matrix = np.asarray(w, dtype=float)
     columns = base.reduce(matrix)
     torques = _torques(tau, matrix.shape[0])
