@@ -64,6 +64,65 @@ struct StepControl {
   }
 };
 
+// step_control.KINK_RETRIES: the most times the steps are planned again around one kink.
+constexpr int kKinkRetries = 4;
+
+// Whether any switching function of g has changed sign from g0 (g0_j g_j < 0).
+inline bool crosses(const Vector& g0, const Vector& g) {
+  for (Eigen::Index j = 0; j < g0.size(); ++j)
+    if (g0[j] * g[j] < 0.0) return true;
+  return false;
+}
+
+// step_control.kink_bracket: where a step whose switching functions go from g0 to g1 crosses its
+// first kink, [lo, hi] as fractions of the step, bisected to hi - lo <= window / 4; false when it
+// crosses none. values_at(theta, g) fills g with the functions at the fraction theta of the step;
+// `g` is the workspace.
+inline bool kink_bracket(const Vector& g0, const Vector& g1, function_ref<void(double, Vector&)> values_at,
+                         double window, Vector& g, double& lo, double& hi) {
+  if (!crosses(g0, g1)) return false;
+  lo = 0.0;
+  hi = 1.0;
+  while (hi - lo > 0.25 * window) {
+    const double middle = 0.5 * (lo + hi);
+    values_at(middle, g);
+    if (crosses(g0, g))
+      hi = middle;
+    else
+      lo = middle;
+  }
+  return true;
+}
+
+// step_control.kink_plan: the steps that replace a step h over a kink at [lo, hi] of it, in order: to
+// lo h, just before it (none when lo = 0), then window h / 2 across it.
+struct KinkPlan {
+  std::array<double, 2> length{};
+  std::array<bool, 2> across{};
+  int size = 0, next = 0;
+
+  bool empty() const { return next >= size; }
+  void clear() { size = next = 0; }
+  void make(double h, double lo, double window) {
+    size = next = 0;
+    if (lo > 0.0) {
+      length[size] = lo * h;
+      across[size++] = false;
+    }
+    length[size] = 0.5 * window * h;
+    across[size++] = true;
+  }
+};
+
+// step_control.planned_fit: a planned step h with `remaining` [s] left to the instant; true if it ends there.
+inline bool planned_fit(double& h, double remaining) {
+  if (h >= remaining * (1.0 - 1e-12)) {
+    h = remaining;
+    return true;
+  }
+  return false;
+}
+
 // The arm's record of a step the control accepted or rejected (integrators.ErrorControlledIntegrator).
 inline void record_accepted(IntegrationStats& stats, double h) {
   ++stats.accepted;
@@ -225,6 +284,32 @@ struct DP45Stages {
   // First same as last: the accepted step's last stage is the next step's first.
   void carry_last() { std::swap(k[0], k[6]); }
 
+  // The dense output's coefficients (five rows) of the step of size h from y to y_new, before
+  // carry_last, over the first `count` entries (runge_kutta.dp45_dense_output).
+  void dense_output(const Vector& y, double h, Eigen::Index count, RowMatrix& dense) const {
+    using T = DP45Tableau;
+    for (Eigen::Index j = 0; j < count; ++j) {
+      const double change = y_new[j] - y[j];
+      const double start_slope = h * k[0][j] - change;
+      double sum = 0.0;
+      for (int s = 0; s < 7; ++s) sum += T::d[s] * k[s][j];
+      dense(0, j) = y[j];
+      dense(1, j) = change;
+      dense(2, j) = start_slope;
+      dense(3, j) = change - h * k[6][j] - start_slope;
+      dense(4, j) = h * sum;
+    }
+  }
+
+  // The state at the fraction theta of a step with dense output `dense`, first `count` entries
+  // (runge_kutta.dp45_interpolate).
+  static void interpolate(const RowMatrix& dense, double theta, Eigen::Index count, Vector& y) {
+    const double rest = 1.0 - theta;
+    for (Eigen::Index j = 0; j < count; ++j)
+      y[j] = dense(0, j) +
+             theta * (dense(1, j) + rest * (dense(2, j) + theta * (dense(3, j) + rest * dense(4, j))));
+  }
+
   // The stages as the rows of one matrix (StepFailure.stages).
   RowMatrix rows() const {
     RowMatrix out(7, k[0].size());
@@ -280,7 +365,11 @@ class DormandPrince45 {
         record_accepted(stats, h);
         const double h_next = control_.accepted(h, wanted, norm, rejections);
         const double t_new = last ? stop_at : t + h;
-        if (t_new > t_end) dense_output(t, h);  // the step crosses the instant
+        if (t_new > t_end) {  // the step crosses the instant
+          stages_.dense_output(y_, h, 2 * n, dense_);
+          dense_start_ = t;
+          dense_step_ = h;
+        }
         t = t_new;
         y_ = stages_.y_new;
         stages_.carry_last();
@@ -300,7 +389,7 @@ class DormandPrince45 {
     h_ = h;
     t_ = t;
     if (t > t_end) {
-      interpolate((t_end - dense_start_) / dense_step_, stages_.stage);
+      DP45Stages::interpolate(dense_, (t_end - dense_start_) / dense_step_, 2 * n, stages_.stage);
       q = stages_.stage.head(n);
       v = stages_.stage.tail(n);
     } else {
@@ -311,34 +400,6 @@ class DormandPrince45 {
   }
 
  private:
-  // The dense output's coefficients of the accepted step of size h from (t, y_) to the stages'
-  // y_new, as runge_kutta.dp45_dense_output.
-  void dense_output(double t, double h) {
-    using T = DP45Tableau;
-    const auto& k = stages_.k;
-    for (int j = 0; j < 2 * n_; ++j) {
-      const double change = stages_.y_new[j] - y_[j];
-      const double start_slope = h * k[0][j] - change;
-      double sum = 0.0;
-      for (int s = 0; s < 7; ++s) sum += T::d[s] * k[s][j];
-      dense_(0, j) = y_[j];
-      dense_(1, j) = change;
-      dense_(2, j) = start_slope;
-      dense_(3, j) = change - h * k[6][j] - start_slope;
-      dense_(4, j) = h * sum;
-    }
-    dense_start_ = t;
-    dense_step_ = h;
-  }
-
-  // The state at the fraction theta of the step with dense output dense_ (runge_kutta.dp45_interpolate).
-  void interpolate(double theta, Vector& y) const {
-    const double rest = 1.0 - theta;
-    for (int j = 0; j < 2 * n_; ++j)
-      y[j] = dense_(0, j) +
-             theta * (dense_(1, j) + rest * (dense_(2, j) + theta * (dense_(3, j) + rest * dense_(4, j))));
-  }
-
   const ErrorControlSpec& spec_;
   StepControl control_{step_control_of(spec_), DP45Tableau::exponent, spec_.max_step};
   int n_;

@@ -50,6 +50,7 @@ from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.plant.hydraulics.signals import SIGNALS, SimulationLog
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant, PlantSpec
+from nnsmc_pin.plant.step_control import KINK_WINDOW
 
 __all__ = [
     "SIGNALS",
@@ -85,6 +86,9 @@ class HydraulicPlant(Plant):
         spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
             sampled once per control period and kept outside the state. Shape (n,).
         safe: Whether the period's command is the safe one (:meth:`hold_safe`).
+        kink_window: The fraction of a step's end where a kink of the right-hand side may lie
+            (:data:`~nnsmc_pin.plant.step_control.KINK_WINDOW`, :mod:`.kinks`); 1 turns the kinks'
+            location off, the error control alone (the rule before issue 26).
     """
 
     def __init__(
@@ -120,6 +124,7 @@ class HydraulicPlant(Plant):
         self.oil = Oil.of(parameters.fluid)
         self.ports = port_valve_spec(parameters.port_valves)
         self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
+        self.kink_window = KINK_WINDOW
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:

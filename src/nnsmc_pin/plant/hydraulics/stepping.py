@@ -24,17 +24,34 @@ alone. The kernel's twin is ``HydraulicPlant::advance`` in ``src/cpp/plants.cpp`
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import StepTooStiffError
+from nnsmc_pin.plant.hydraulics.kinks import switching_values
 from nnsmc_pin.plant.hydraulics.parts import BenchParts
 from nnsmc_pin.plant.hydraulics.rates import rates
 from nnsmc_pin.plant.hydraulics.sampled_loop import loop_samples, sample_loop
-from nnsmc_pin.plant.runge_kutta import DP45_EXPONENT, dp45_error, dp45_stages, rk4_state_step
-from nnsmc_pin.plant.step_control import StepControl, StepControlSpec, error_norm
+from nnsmc_pin.plant.runge_kutta import (
+    DP45_EXPONENT,
+    dp45_dense_output,
+    dp45_error,
+    dp45_interpolate,
+    dp45_stages,
+    rk4_state_step,
+)
+from nnsmc_pin.plant.step_control import (
+    KINK_RETRIES,
+    StepControl,
+    StepControlSpec,
+    error_norm,
+    kink_bracket,
+    kink_plan,
+    planned_fit,
+)
 
 Vector = NDArray[np.float64]
 
@@ -74,8 +91,9 @@ class StepSpec:
     """The kernel record of the bench's integration (``plant/hydraulics/hydraulic_plant_spec.hpp``).
 
     Fixed RK4 substeps per period (0: error-controlled Dormand-Prince steps), the relative
-    tolerance, the absolute tolerance per state entry, the most steps per period, and the factors
-    of the step-size rule.
+    tolerance, the absolute tolerance per state entry, the most steps per period, the factors
+    of the step-size rule, and the window at a step's end where a kink may lie
+    (:data:`~nnsmc_pin.plant.step_control.KINK_WINDOW`; 1: kinks not located).
     """
 
     substeps: int
@@ -83,6 +101,7 @@ class StepSpec:
     atol: Vector
     max_steps: int
     control: StepControlSpec
+    kink_window: float
 
 
 def step_atol(n: int) -> Vector:
@@ -99,6 +118,7 @@ def step_spec(parts: BenchParts) -> StepSpec:
         atol=step_atol(parts.nv),
         max_steps=MAX_STEPS,
         control=STEP_CONTROL,
+        kink_window=parts.kink_window,
     )
 
 
@@ -155,6 +175,7 @@ def advance_period(
     fixed = parts.parameters.substeps is not None
     control = StepControl(STEP_CONTROL, DP45_EXPONENT)
     atol = step_atol(n)
+    window = parts.kink_window
     steps = 0  # over the whole period, its loop samples included
     for sample in range(samples):
         if sample > 0:  # the first sample was the hold's
@@ -167,22 +188,55 @@ def advance_period(
         t, h = 0.0, control.first(carried, interval)
         stages = np.empty((7, z.size))
         stages[0] = rate(0.0, z)
-        rejections = 0
+        locate = window < 1.0  # a window of 1 accepts every kink: no switching values needed
+        g0 = g1 = switching_values(parts, z[:m]) if locate else z[:0]
+        plan: list[tuple[float, bool]] = []  # the steps planned around a kink
+        rejections, retries = 0, 0
         while t < interval:
-            wanted = h
-            h, last = control.fit(h, interval - t)
+            crossing = False
+            if plan:
+                h, crossing = plan.pop(0)
+                h, last = planned_fit(h, interval - t)
+            else:
+                wanted = h
+                h, last = control.fit(h, interval - t)
             new = dp45_stages(rate, t, z, h, stages)
             norm, _ = error_norm(dp45_error(h, stages)[:m], z[:m], new[:m], atol, STEP_RTOL)
             steps += 1
             if steps > MAX_STEPS:
                 raise too_many_steps(parts, h, norm, dt)
             if norm <= 1.0:  # NaN is rejected
+                if locate:
+                    g1 = switching_values(parts, new[:m])
+                    if not crossing and retries < KINK_RETRIES:
+                        values_at = _dense_values(parts, z, new, stages, h, m)
+                        bracket = kink_bracket(g0, g1, values_at, window)
+                        if bracket is not None:
+                            plan, retries = kink_plan(h, bracket[0], window), retries + 1
+                            continue
                 carried = control.accepted(h, wanted, norm, rejections)
                 t = interval if last else t + h
-                z = new
+                z, g0 = new, g1
                 stages[0] = stages[6]
                 h, rejections = carried, 0
+                if not plan:
+                    retries = 0
             else:
+                plan = []
                 h = control.rejected(h, norm)
                 rejections += 1
     return z, carried
+
+
+def _dense_values(
+    parts: BenchParts, z: Vector, new: Vector, stages: Vector, h: float, m: int
+) -> Callable[[float], Vector]:
+    """The switching functions at a fraction of the step from ``z`` to ``new``, by its dense output."""
+    dense: list[Vector] = []
+
+    def values_at(theta: float) -> Vector:
+        if not dense:
+            dense.append(dp45_dense_output(z[:m], new[:m], stages[:, :m], h))
+        return switching_values(parts, dp45_interpolate(dense[0], theta))
+
+    return values_at

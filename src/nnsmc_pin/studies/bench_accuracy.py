@@ -1,0 +1,185 @@
+"""The bench's integration accuracy across its kinks (issue 26 §2): the bench guide's accuracy table.
+
+``python -m nnsmc_pin.studies.bench_accuracy [--duration S]`` runs ``paper-bench`` (the 2 kg payload at
+10 s) with SMC and NNSMC in three inner-loop modes, ``valve`` (the paper's hardware), ``torque`` (the
+default force loop) and ``sampled`` (the torque loop as a digital controller at
+:data:`SAMPLED_RATE`), and prints, per mode and law, the largest joint-position difference [rad]
+from converged RK4 of the error-controlled steps with the kinks located
+(:mod:`nnsmc_pin.plant.hydraulics.kinks`) and of the error control alone (the rule before issue
+26, ``kink_window = 1``), and the time ratio of the two in this process.
+
+"Converged RK4": fixed RK4 steps (``[hydraulics] substeps``) halved from :data:`FIRST_SUBSTEPS` per
+period until ``q`` changes by less than :data:`CONVERGED` rad over the run; the table gives the count
+and the last change. The runs read the true state (no encoders: a count boundary turns a 1e-15 rad
+difference into a count's) and use Pinocchio's calls (``dynamics = "pinocchio"``, the Python engine's
+arithmetic). The bench guide (``docs/guides/hydraulic-bench.md``) quotes the output, and
+``tests/test_bench_accuracy.py`` holds it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from nnsmc_pin.plant.step_control import KINK_WINDOW
+from nnsmc_pin.scenario.scenario import Scenario, load_scenario
+from nnsmc_pin.simulation.simulator import execute
+from nnsmc_pin.studies.bench_modes import in_mode
+from nnsmc_pin.studies.experiment import controller_run
+
+LOOPS = ("valve", "torque", "sampled")
+"""The inner loops of the table."""
+
+LAWS = ("smc", "nnsmc")
+"""The controllers of the table."""
+
+SAMPLED_RATE = 5000.0
+"""[Hz] The sampled torque loop's rate (the bench guide's example), noise-free."""
+
+FIRST_SUBSTEPS = 64
+"""The RK4 steps per period the convergence starts from."""
+
+CONVERGED = 1e-8
+"""[rad] RK4 has converged when halving its step moves ``q`` by less."""
+
+MOST_SUBSTEPS = 8192
+"""The most RK4 steps per period tried; a reference that has not converged by then says so."""
+
+
+class Reference(NamedTuple):
+    """Converged RK4: its steps per period, its ``q`` (shape (N, n)) and its last change [rad]."""
+
+    substeps: int
+    q: np.ndarray
+    change: float
+
+
+class AccuracyRow(NamedTuple):
+    """One line of the table.
+
+    Attributes:
+        loop: The inner loop (``valve``, ``torque``, ``sampled``).
+        law: The controller's registry name.
+        reference: Converged RK4.
+        error: Largest ``|q - q_RK4|`` [rad] with the kinks located.
+        error_alone: The same with the error control alone.
+        cost: Time of the run with the kinks located over the time without, same process.
+    """
+
+    loop: str
+    law: str
+    reference: Reference
+    error: float
+    error_alone: float
+    cost: float
+
+
+def accuracy_scenario(loop: str) -> Scenario:
+    """``paper-bench`` with its inner loop as ``loop``, the true state and Pinocchio's calls."""
+    bench = load_scenario("paper-bench")
+    scenario = in_mode(bench, "torque" if loop == "sampled" else loop)
+    hydraulics = scenario.hydraulics
+    assert hydraulics is not None
+    if loop == "sampled":
+        sampled = dataclasses.replace(hydraulics.inner_loop, rate=SAMPLED_RATE)
+        hydraulics = dataclasses.replace(hydraulics, inner_loop=sampled)
+    return dataclasses.replace(scenario, hydraulics=hydraulics, measurement=None, dynamics="pinocchio")
+
+
+def bench_run(
+    scenario: Scenario,
+    law: str,
+    duration: float,
+    *,
+    substeps: int | None = None,
+    window: float = KINK_WINDOW,
+    engine: str = "native",
+) -> tuple[np.ndarray, float]:
+    """``q`` of one run, shape (N, n) [rad], and its wall time [s].
+
+    ``substeps``: fixed RK4 steps per period (None: the error-controlled steps, with the kinks
+    located in ``window``; 1 for the error control alone).
+    """
+    hydraulics = scenario.hydraulics
+    assert hydraulics is not None
+    case = dataclasses.replace(scenario, hydraulics=dataclasses.replace(hydraulics, substeps=substeps))
+    spec = controller_run(case, law, duration=duration)
+    spec.plant.kink_window = window
+    start = time.perf_counter()
+    result = execute(spec, engine)
+    return result.q, time.perf_counter() - start
+
+
+def converged_rk4(scenario: Scenario, law: str, duration: float) -> Reference:
+    """RK4 with its step halved until ``q`` moves by less than :data:`CONVERGED` rad."""
+    substeps = FIRST_SUBSTEPS
+    previous, _ = bench_run(scenario, law, duration, substeps=substeps)
+    while True:
+        substeps *= 2
+        q, _ = bench_run(scenario, law, duration, substeps=substeps)
+        change = float(np.abs(q - previous).max())
+        if change < CONVERGED or substeps >= MOST_SUBSTEPS:
+            return Reference(substeps, q, change)
+        previous = q
+
+
+def accuracy_row(loop: str, law: str, duration: float, repeats: int = 3) -> AccuracyRow:
+    """The row of ``law`` in ``loop`` over ``duration`` [s]; the cost is the best of ``repeats``."""
+    scenario = accuracy_scenario(loop)
+    reference = converged_rk4(scenario, law, duration)
+    times: dict[float, float] = {}
+    errors: dict[float, float] = {}
+    for _ in range(repeats):
+        for window in (KINK_WINDOW, 1.0):
+            q, seconds = bench_run(scenario, law, duration, window=window)
+            errors[window] = float(np.abs(q - reference.q).max())
+            times[window] = min(times.get(window, np.inf), seconds)
+    return AccuracyRow(
+        loop, law, reference, errors[KINK_WINDOW], errors[1.0], times[KINK_WINDOW] / times[1.0]
+    )
+
+
+def accuracy_table(
+    duration: float, loops: Sequence[str] = LOOPS, laws: Sequence[str] = LAWS, repeats: int = 3
+) -> list[AccuracyRow]:
+    """The table's rows over ``duration`` [s]."""
+    return [accuracy_row(loop, law, duration, repeats) for loop in loops for law in laws]
+
+
+def markdown(rows: Sequence[AccuracyRow], duration: float) -> str:
+    """The rows as the bench guide's markdown table."""
+    lines = [
+        f"| loop | law | converged RK4 over {duration:g} s: steps per period (last change) "
+        "| kinks located [rad] | error control alone [rad] | time ratio |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        reference = f"{row.reference.substeps} ({row.reference.change:.1e})"
+        cells = [
+            row.loop,
+            row.law,
+            reference,
+            f"{row.error:.1e}",
+            f"{row.error_alone:.1e}",
+            f"{row.cost:.2f}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=1.0, help="[s] of each run")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per rule")
+    args = parser.parse_args(argv)
+    print(markdown(accuracy_table(args.duration, repeats=args.repeats), args.duration))
+
+
+if __name__ == "__main__":
+    main()
