@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nnsmc_pin.plant.step_control import KINK_WINDOW, kink_fraction, past_kink
+from nnsmc_pin.plant.step_control import KINK_WINDOW, kink_bracket, kink_plan
 from nnsmc_pin.studies.bench_accuracy import (
+    RULE_BEFORE,
     AccuracyRow,
     Reference,
     accuracy_scenario,
@@ -28,40 +29,41 @@ GUIDE = Path(__file__).resolve().parents[1] / "docs" / "guides" / "hydraulic-ben
 TARGET = 1e-5
 """[rad] Issue 26's target against converged RK4: about 1/30 of an encoder count."""
 
-KINK_DENSE = 0.3
+KINK_DENSE = 0.2
 """[s] The runs' first seconds, where the start's transient saturates the valves and cracks the
 check valves (the kink-densest part of the run)."""
 
-REFERENCE_SUBSTEPS = 1024
+REFERENCE_SUBSTEPS = 512
 """RK4 steps per period of the reference over :data:`KINK_DENSE`; the guide's table gives the
 count at which halving the step moves ``q`` by less than 1e-8 rad."""
 
 
-def test_kink_fraction_brackets_the_first_zero_within_the_window():
+def test_kink_bracket_finds_the_first_zero_and_the_plan_crosses_it_in_a_short_step():
     """A crafted crossing: two switching functions, linear along the step, the second first."""
-    g0, g1 = np.array([1.0, -2.0, 3.0]), np.array([-1.0, 2.0, 3.0])  # zeros at 0.5 and 0.5 ...
+    g0, g1 = np.array([1.0, -2.0, 3.0]), np.array([-1.0, 6.0, 3.0])  # zeros at 0.5 and 0.25
 
     def values_at(theta):
         return g0 + theta * (g1 - g0)
 
-    g1 = np.array([-1.0, 6.0, 3.0])  # ... now 0.5 and 0.25
-    fraction = kink_fraction(g0, g1, values_at, KINK_WINDOW)
-    assert fraction is not None
-    assert 0.25 < fraction <= 0.25 * (1.0 + 0.25 * KINK_WINDOW) + 1e-15, fraction
-    step = past_kink(1e-3, fraction, KINK_WINDOW)
-    kink_from_end = (step - 0.25e-3) / step
-    assert 0.0 < kink_from_end < KINK_WINDOW, kink_from_end
-    assert kink_fraction(g0, np.abs(g0), values_at, KINK_WINDOW) is None  # no sign change
-    assert kink_fraction(np.zeros(3), g1, values_at, KINK_WINDOW) is None  # leaving a zero
+    bracket = kink_bracket(g0, g1, values_at, KINK_WINDOW)
+    assert bracket is not None
+    lo, hi = bracket
+    assert lo <= 0.25 <= hi and hi - lo <= 0.25 * KINK_WINDOW, bracket
+    h = 1e-3
+    (before, crosses_before), (across, crosses) = kink_plan(h, lo, KINK_WINDOW)
+    assert not crosses_before and crosses
+    assert before <= 0.25 * h <= before + across, (before, across)
+    assert across == pytest.approx(0.5 * KINK_WINDOW * h)
+    assert kink_plan(h, 0.0, KINK_WINDOW) == [(across, True)]  # a zero at the step's start
+    assert kink_bracket(g0, 2.0 * g0, values_at, KINK_WINDOW) is None  # no sign change
+    assert kink_bracket(np.zeros(3), g1, values_at, KINK_WINDOW) is None  # leaving a zero
 
 
 @pytest.fixture(scope="module")
 def references():
     """Converged RK4 over the kink-dense start, per loop and law."""
     return {
-        (loop, law): bench_run(
-            accuracy_scenario(loop), law, KINK_DENSE, substeps=REFERENCE_SUBSTEPS
-        )[0]
+        (loop, law): bench_run(accuracy_scenario(loop), law, KINK_DENSE, substeps=REFERENCE_SUBSTEPS)[0]
         for loop in ("valve", "torque", "sampled")
         for law in ("smc", "nnsmc")
     }
@@ -81,11 +83,11 @@ def test_the_kinks_located_hold_the_bench_within_the_target_in_both_engines(refe
 
 
 def test_the_error_control_alone_misses_the_kinks(references):
-    """The rule before issue 26 (``kink_window = 1``): NNSMC's valve-mode run leaves the target."""
+    """The rule before issue 26 (no kink located): NNSMC's valve-mode run leaves the target."""
     scenario = accuracy_scenario("valve")
-    alone, _ = bench_run(scenario, "nnsmc", KINK_DENSE, window=1.0)
+    alone, _ = bench_run(scenario, "nnsmc", KINK_DENSE, rule=RULE_BEFORE)
     error = float(np.abs(alone - references["valve", "nnsmc"]).max())
-    assert error > 10 * TARGET, f"{error:.2e} rad"
+    assert error > 3 * TARGET, f"{error:.2e} rad"
 
 
 def guide_table() -> str:

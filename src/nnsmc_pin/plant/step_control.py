@@ -102,7 +102,6 @@ def error_norm(
     return math.sqrt(squares / ratio.shape[0]), ratio
 
 
-
 KINK_WINDOW = 1e-3
 """The length of the step that crosses a kink of the right-hand side, as a fraction of the step
 that found it (:func:`kink_plan`). 1 accepts every step, the error control alone (the bench's rule

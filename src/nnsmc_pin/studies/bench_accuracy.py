@@ -5,8 +5,8 @@
 default force loop) and ``sampled`` (the torque loop as a digital controller at
 :data:`SAMPLED_RATE`), and prints, per mode and law, the largest joint-position difference [rad]
 from converged RK4 of the error-controlled steps with the kinks located
-(:mod:`nnsmc_pin.plant.hydraulics.kinks`) and of the error control alone (the rule before issue
-26, ``kink_window = 1``), and the time ratio of the two in this process.
+(:mod:`nnsmc_pin.plant.hydraulics.kinks`) and of the rule before issue 26 (:data:`RULE_BEFORE`:
+the error control alone at its tolerance), and the time ratio of the two in this process.
 
 "Converged RK4": fixed RK4 steps (``[hydraulics] substeps``) halved from :data:`FIRST_SUBSTEPS` per
 period until ``q`` changes by less than :data:`CONVERGED` rad over the run; the table gives the count
@@ -26,6 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from nnsmc_pin.plant.hydraulics.stepping import STEP_RTOL
 from nnsmc_pin.plant.step_control import KINK_WINDOW
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import execute
@@ -47,6 +48,12 @@ FIRST_SUBSTEPS = 64
 CONVERGED = 1e-8
 """[rad] RK4 has converged when halving its step moves ``q`` by less."""
 
+RULE_NOW = (KINK_WINDOW, STEP_RTOL)
+"""The bench's step rule, ``(kink_window, step_rtol)`` of its plant: the kinks located."""
+
+RULE_BEFORE = (1.0, 1e-7)
+"""The rule before issue 26: no kink located, relative tolerance 1e-7."""
+
 MOST_SUBSTEPS = 8192
 """The most RK4 steps per period tried; a reference that has not converged by then says so."""
 
@@ -66,16 +73,16 @@ class AccuracyRow(NamedTuple):
         loop: The inner loop (``valve``, ``torque``, ``sampled``).
         law: The controller's registry name.
         reference: Converged RK4.
-        error: Largest ``|q - q_RK4|`` [rad] with the kinks located.
-        error_alone: The same with the error control alone.
-        cost: Time of the run with the kinks located over the time without, same process.
+        error: Largest ``|q - q_RK4|`` [rad] under :data:`RULE_NOW`.
+        error_before: The same under :data:`RULE_BEFORE`.
+        cost: Time of the run under :data:`RULE_NOW` over the time under :data:`RULE_BEFORE`.
     """
 
     loop: str
     law: str
     reference: Reference
     error: float
-    error_alone: float
+    error_before: float
     cost: float
 
 
@@ -97,19 +104,19 @@ def bench_run(
     duration: float,
     *,
     substeps: int | None = None,
-    window: float = KINK_WINDOW,
+    rule: tuple[float, float] = RULE_NOW,
     engine: str = "native",
 ) -> tuple[np.ndarray, float]:
     """``q`` of one run, shape (N, n) [rad], and its wall time [s].
 
-    ``substeps``: fixed RK4 steps per period (None: the error-controlled steps, with the kinks
-    located in ``window``; 1 for the error control alone).
+    ``substeps``: fixed RK4 steps per period (None: the error-controlled steps under ``rule``,
+    the plant's ``(kink_window, step_rtol)``).
     """
     hydraulics = scenario.hydraulics
     assert hydraulics is not None
     case = dataclasses.replace(scenario, hydraulics=dataclasses.replace(hydraulics, substeps=substeps))
     spec = controller_run(case, law, duration=duration)
-    spec.plant.kink_window = window
+    spec.plant.kink_window, spec.plant.step_rtol = rule
     start = time.perf_counter()
     result = execute(spec, engine)
     return result.q, time.perf_counter() - start
@@ -132,15 +139,20 @@ def accuracy_row(loop: str, law: str, duration: float, repeats: int = 3) -> Accu
     """The row of ``law`` in ``loop`` over ``duration`` [s]; the cost is the best of ``repeats``."""
     scenario = accuracy_scenario(loop)
     reference = converged_rk4(scenario, law, duration)
-    times: dict[float, float] = {}
-    errors: dict[float, float] = {}
+    times: dict[tuple[float, float], float] = {}
+    errors: dict[tuple[float, float], float] = {}
     for _ in range(repeats):
-        for window in (KINK_WINDOW, 1.0):
-            q, seconds = bench_run(scenario, law, duration, window=window)
-            errors[window] = float(np.abs(q - reference.q).max())
-            times[window] = min(times.get(window, np.inf), seconds)
+        for rule in (RULE_NOW, RULE_BEFORE):
+            q, seconds = bench_run(scenario, law, duration, rule=rule)
+            errors[rule] = float(np.abs(q - reference.q).max())
+            times[rule] = min(times.get(rule, np.inf), seconds)
     return AccuracyRow(
-        loop, law, reference, errors[KINK_WINDOW], errors[1.0], times[KINK_WINDOW] / times[1.0]
+        loop,
+        law,
+        reference,
+        errors[RULE_NOW],
+        errors[RULE_BEFORE],
+        times[RULE_NOW] / times[RULE_BEFORE],
     )
 
 
@@ -155,7 +167,7 @@ def markdown(rows: Sequence[AccuracyRow], duration: float) -> str:
     """The rows as the bench guide's markdown table."""
     lines = [
         f"| loop | law | converged RK4 over {duration:g} s: steps per period (last change) "
-        "| kinks located [rad] | error control alone [rad] | time ratio |",
+        "| kinks located [rad] | before issue 26 [rad] | time ratio |",
         "|---|---|---|---|---|---|",
     ]
     for row in rows:
@@ -165,7 +177,7 @@ def markdown(rows: Sequence[AccuracyRow], duration: float) -> str:
             row.law,
             reference,
             f"{row.error:.1e}",
-            f"{row.error_alone:.1e}",
+            f"{row.error_before:.1e}",
             f"{row.cost:.2f}",
         ]
         lines.append("| " + " | ".join(cells) + " |")

@@ -40,8 +40,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.plant.hydraulics.parameters import ATMOSPHERIC_PRESSURE
-from nnsmc_pin.plant.hydraulics.parts import BenchParts, kinematics, split, volumes
-from nnsmc_pin.plant.hydraulics.rates import held_command
+from nnsmc_pin.plant.hydraulics.parts import BenchParts, split
+from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms
 
 Vector = NDArray[np.float64]
 
@@ -57,23 +57,19 @@ def switch_count(n: int) -> int:
     return JOINT_SWITCHES * n + SUPPLY_SWITCHES
 
 
-def switching_values(parts: BenchParts, x: Vector) -> Vector:
-    """The bench's switching functions at state ``x`` under the held command, shape (19 n + 2,).
+def switching_values(parts: BenchParts, x: Vector, terms_x: HydraulicTerms) -> Vector:
+    """The bench's switching functions at state ``x``, shape (19 n + 2,).
 
-    Grouped by function, each group one entry per joint (module docstring); a kink of the
-    right-hand side lies where an entry passes zero.
+    ``terms_x`` are the right-hand side's terms at ``x`` under the held command
+    (:func:`~.rates.terms`). Grouped by function, each group one entry per joint (module
+    docstring); a kink of the right-hand side lies where an entry passes zero.
     """
     n = parts.nv
-    q, v, c_a, c_b, x_v, _, p_supply = split(n, x)
+    _, v, c_a, c_b, x_v, _, p_supply = split(n, x)
     arrays, oil, ports = parts.arrays, parts.oil, parts.ports
     fluid, valve = parts.parameters.fluid, parts.valve.parameters
-    y, jacobian = kinematics(parts, q)
-    ydot = jacobian * v
-    volume_a, volume_b = volumes(arrays, y)
-    ratio_a, ratio_b = volume_a / c_a, volume_b / c_b
-    p_a, p_b = oil.pressure(ratio_a), oil.pressure(ratio_b)
-    command = held_command(parts, parts.tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
-    target = parts.valve.played(command, parts.spool_memory)
+    y, ydot, p_a, p_b = terms_x.y, terms_x.ydot, terms_x.p_a, terms_x.p_b
+    target = parts.valve.played(terms_x.command, parts.spool_memory)
     edge = valve.overlap if valve.overlap > 0.0 else valve.underlap
     relief, check = ports.relief_pressure, fluid.tank_pressure - ports.check_cracking
     vapour = float(oil.specific_volume(np.array(oil.vapour_pressure)))
@@ -92,8 +88,8 @@ def switching_values(parts: BenchParts, x: Vector) -> Vector:
             p_b - relief,
             check - p_a,
             check - p_b,
-            ratio_a - vapour,
-            ratio_b - vapour,
+            terms_x.volume_a / c_a - vapour,
+            terms_x.volume_b / c_b - vapour,
             y - low,
             y - high,
             k * (low - y) - d * ydot,

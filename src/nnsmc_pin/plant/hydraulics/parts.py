@@ -58,6 +58,7 @@ class BenchParts(Protocol):
     _sample: int
     safe: bool
     kink_window: float
+    step_rtol: float
     friction: JointFriction
 
     @property

@@ -89,6 +89,8 @@ class HydraulicPlant(Plant):
         kink_window: The fraction of a step's end where a kink of the right-hand side may lie
             (:data:`~nnsmc_pin.plant.step_control.KINK_WINDOW`, :mod:`.kinks`); 1 turns the kinks'
             location off, the error control alone (the rule before issue 26).
+        step_rtol: The relative tolerance of the error-controlled steps
+            (:data:`.stepping.STEP_RTOL`).
     """
 
     def __init__(
@@ -124,7 +126,7 @@ class HydraulicPlant(Plant):
         self.oil = Oil.of(parameters.fluid)
         self.ports = port_valve_spec(parameters.port_valves)
         self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
-        self.kink_window = KINK_WINDOW
+        self.kink_window, self.step_rtol = KINK_WINDOW, stepping.STEP_RTOL
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:

@@ -185,6 +185,14 @@ def rates(
     ``sign`` holds the sign of the Coulomb friction (:meth:`~nnsmc_pin.plant.plant.Plant.accel`),
     for linearizations.
     """
+    rate, ledger_rate, _ = rates_and_terms(parts, x, tau_ref, sign)
+    return rate, ledger_rate
+
+
+def rates_and_terms(
+    parts: BenchParts, x: Vector, tau_ref: Vector, sign: Vector | None = None
+) -> tuple[Vector, Vector, HydraulicTerms]:
+    """:func:`rates` and the :func:`terms` they came from (which the kinks' location reads)."""
     q, v, _, _, x_v, x_v_rate, _ = split(parts.nv, x)
     terms_x = terms(parts, x, tau_ref)
     acceleration = parts.accel(q, v, terms_x.torque, sign)
@@ -201,7 +209,7 @@ def rates(
             terms_x.supply_rate,
         )
     )
-    return rate, terms_x.ledger_rate
+    return rate, terms_x.ledger_rate, terms_x
 
 
 def pressure_rates(parts: BenchParts, x: Vector, tau_ref: Vector) -> tuple[Vector, Vector]:
