@@ -16,10 +16,8 @@ import pytest
 
 from nnsmc_pin.plant.step_control import KINK_WINDOW, kink_bracket, kink_plan
 from nnsmc_pin.studies.bench_accuracy import (
-    RULE_BEFORE,
-    AccuracyRow,
-    Reference,
     accuracy_scenario,
+    accuracy_table,
     bench_run,
     markdown,
 )
@@ -34,8 +32,12 @@ KINK_DENSE = 0.2
 check valves (the kink-densest part of the run)."""
 
 REFERENCE_SUBSTEPS = 512
-"""RK4 steps per period of the reference over :data:`KINK_DENSE`; the guide's table gives the
-count at which halving the step moves ``q`` by less than 1e-8 rad."""
+"""RK4 steps per loop sample (the 1 ms period, or the sampled loop's 0.2 ms) of the reference over
+:data:`KINK_DENSE` (halving them moves ``q`` by less than a tenth of the target, which the test
+checks)."""
+
+PYTHON_DURATION = 0.1
+"""[s] The engines' comparison."""
 
 
 def test_kink_bracket_finds_the_first_zero_and_the_plan_crosses_it_in_a_short_step():
@@ -60,46 +62,41 @@ def test_kink_bracket_finds_the_first_zero_and_the_plan_crosses_it_in_a_short_st
 
 
 @pytest.fixture(scope="module")
-def references():
-    """Converged RK4 over the kink-dense start, per loop and law."""
-    return {
-        (loop, law): bench_run(accuracy_scenario(loop), law, KINK_DENSE, substeps=REFERENCE_SUBSTEPS)[0]
-        for loop in ("valve", "torque", "sampled")
-        for law in ("smc", "nnsmc")
-    }
+def rows():
+    """The study's rows over the kink-dense start, against RK4 at :data:`REFERENCE_SUBSTEPS`."""
+    return accuracy_table(KINK_DENSE, REFERENCE_SUBSTEPS, repeats=0)
 
 
-@pytest.mark.parametrize("loop", ["valve", "torque", "sampled"])
-@pytest.mark.parametrize("law", ["smc", "nnsmc"])
-def test_the_kinks_located_hold_the_bench_within_the_target_in_both_engines(references, loop, law):
-    scenario = accuracy_scenario(loop)
-    native, _ = bench_run(scenario, law, KINK_DENSE)
-    error = float(np.abs(native - references[loop, law]).max())
-    assert error < TARGET, f"{loop} {law}: {error:.2e} rad from converged RK4"
-    python, _ = bench_run(scenario, law, 0.05, engine="python")
-    np.testing.assert_allclose(
-        python, native[: python.shape[0]], rtol=0.0, atol=1e-9, err_msg=f"{loop} {law}: engines"
-    )
+def test_the_kinks_located_hold_the_bench_within_the_target(rows):
+    """Valve, torque and sampled loop, SMC and NNSMC, in the kernel; RK4 itself converged."""
+    for row in rows:
+        assert row.reference.change < 0.1 * TARGET, row.reference.change
+        assert row.error < TARGET, f"{row.loop} {row.law}: {row.error:.2e} rad from RK4"
 
 
-def test_the_error_control_alone_misses_the_kinks(references):
+def test_the_rule_before_misses_the_kinks(rows):
     """The rule before issue 26 (no kink located): NNSMC's valve-mode run leaves the target."""
-    scenario = accuracy_scenario("valve")
-    alone, _ = bench_run(scenario, "nnsmc", KINK_DENSE, rule=RULE_BEFORE)
-    error = float(np.abs(alone - references["valve", "nnsmc"]).max())
-    assert error > 3 * TARGET, f"{error:.2e} rad"
+    (valve_nnsmc,) = [row for row in rows if (row.loop, row.law) == ("valve", "nnsmc")]
+    assert valve_nnsmc.error_before > 3 * TARGET, valve_nnsmc.error_before
+
+
+@pytest.mark.parametrize("loop, law", [("valve", "nnsmc"), ("sampled", "smc")])
+def test_the_python_engine_locates_the_same_kinks(loop, law):
+    """Both engines take the same steps around the kinks: equal to 1e-9 rad."""
+    scenario = accuracy_scenario(loop)
+    native, _ = bench_run(scenario, law, PYTHON_DURATION)
+    python, _ = bench_run(scenario, law, PYTHON_DURATION, engine="python")
+    np.testing.assert_allclose(python, native, rtol=0.0, atol=1e-9, err_msg=f"{loop} {law}")
 
 
 def guide_table() -> str:
     """The accuracy table of the bench guide, as printed there."""
     text = GUIDE.read_text(encoding="utf-8")
-    match = re.search(r"^\| loop \| law \| converged RK4.*?(?=\n\n)", text, re.S | re.M)
+    match = re.search(r"^\| loop \| law \| RK4 over.*?(?=\n\n)", text, re.S | re.M)
     assert match, "the bench guide has no accuracy table"
     return match.group(0)
 
 
-def test_markdown_prints_the_guides_table_format():
-    """The guide's table has the study's header; its numbers are the benchmark's 20 s runs."""
-    row = AccuracyRow("valve", "smc", Reference(256, np.zeros((1, 3)), 1e-9), 1e-6, 1e-5, 1.2)
-    header = markdown([row], 20.0).splitlines()[:2]
-    assert guide_table().splitlines()[:2] == header
+def test_the_guides_accuracy_table_is_the_studys(rows):
+    """``python -m nnsmc_pin.studies.bench_accuracy --duration 0.2 --substeps 512 --repeats 0``."""
+    assert guide_table() == markdown(rows, KINK_DENSE), markdown(rows, KINK_DENSE)

@@ -1,25 +1,27 @@
 """The bench's integration accuracy across its kinks (issue 26 §2): the bench guide's accuracy table.
 
-``python -m nnsmc_pin.studies.bench_accuracy [--duration S]`` runs ``paper-bench`` (the 2 kg payload at
-10 s) with SMC and NNSMC in three inner-loop modes, ``valve`` (the paper's hardware), ``torque`` (the
-default force loop) and ``sampled`` (the torque loop as a digital controller at
-:data:`SAMPLED_RATE`), and prints, per mode and law, the largest joint-position difference [rad]
-from converged RK4 of the error-controlled steps with the kinks located
-(:mod:`nnsmc_pin.plant.hydraulics.kinks`) and of the rule before issue 26 (:data:`RULE_BEFORE`:
-the error control alone at its tolerance), and the time ratio of the two in this process.
+``python -m nnsmc_pin.studies.bench_accuracy [--duration S] [--substeps N] [--repeats R]`` runs
+``paper-bench`` (the 2 kg payload at 10 s) with SMC and NNSMC in three inner-loop modes, ``valve``
+(the paper's hardware), ``torque`` (the default force loop) and ``sampled`` (the torque loop as a
+digital controller at :data:`SAMPLED_RATE`), and prints, per mode and law, the largest
+joint-position difference [rad] from converged RK4 of the error-controlled steps with the kinks
+located (:mod:`nnsmc_pin.plant.hydraulics.kinks`) and of the rule before issue 26
+(:data:`RULE_BEFORE`: the error control alone at its tolerance), and the time ratio of the two in
+this process (``--repeats 0``: untimed).
 
 "Converged RK4": fixed RK4 steps (``[hydraulics] substeps``) halved from :data:`FIRST_SUBSTEPS` per
-period until ``q`` changes by less than :data:`CONVERGED` rad over the run; the table gives the count
-and the last change. The runs read the true state (no encoders: a count boundary turns a 1e-15 rad
-difference into a count's) and use Pinocchio's calls (``dynamics = "pinocchio"``, the Python engine's
-arithmetic). The bench guide (``docs/guides/hydraulic-bench.md``) quotes the output, and
-``tests/test_bench_accuracy.py`` holds it.
+period until ``q`` changes by less than :data:`CONVERGED` rad over the run (or ``--substeps N``
+against ``N / 2``); the table gives the count and the last change. The runs read the true state
+(no encoders: a count boundary turns a 1e-15 rad difference into a count's) and use Pinocchio's
+calls (``dynamics = "pinocchio"``, the Python engine's arithmetic). The bench guide
+(``docs/guides/hydraulic-bench.md``) quotes the output, and ``tests/test_bench_accuracy.py`` holds it.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import time
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -122,64 +124,74 @@ def bench_run(
     return result.q, time.perf_counter() - start
 
 
-def converged_rk4(scenario: Scenario, law: str, duration: float) -> Reference:
-    """RK4 with its step halved until ``q`` moves by less than :data:`CONVERGED` rad."""
-    substeps = FIRST_SUBSTEPS
-    previous, _ = bench_run(scenario, law, duration, substeps=substeps)
+def converged_rk4(
+    scenario: Scenario, law: str, duration: float, substeps: int | None = None
+) -> Reference:
+    """RK4 with its step halved until ``q`` moves by less than :data:`CONVERGED` rad.
+
+    With ``substeps``, RK4 at that count, its change the one from half as many.
+    """
+    count = FIRST_SUBSTEPS if substeps is None else substeps // 2
+    previous, _ = bench_run(scenario, law, duration, substeps=count)
     while True:
-        substeps *= 2
-        q, _ = bench_run(scenario, law, duration, substeps=substeps)
+        count *= 2
+        q, _ = bench_run(scenario, law, duration, substeps=count)
         change = float(np.abs(q - previous).max())
-        if change < CONVERGED or substeps >= MOST_SUBSTEPS:
-            return Reference(substeps, q, change)
+        if substeps is not None or change < CONVERGED or count >= MOST_SUBSTEPS:
+            return Reference(count, q, change)
         previous = q
 
 
-def accuracy_row(loop: str, law: str, duration: float, repeats: int = 3) -> AccuracyRow:
-    """The row of ``law`` in ``loop`` over ``duration`` [s]; the cost is the best of ``repeats``."""
+def accuracy_row(
+    loop: str, law: str, duration: float, substeps: int | None = None, repeats: int = 3
+) -> AccuracyRow:
+    """The row of ``law`` in ``loop`` over ``duration`` [s], RK4 at ``substeps`` if given.
+
+    The cost is the best of ``repeats`` timed runs of each rule (nan for 0 repeats: one run each,
+    untimed).
+    """
     scenario = accuracy_scenario(loop)
-    reference = converged_rk4(scenario, law, duration)
+    reference = converged_rk4(scenario, law, duration, substeps)
     times: dict[tuple[float, float], float] = {}
     errors: dict[tuple[float, float], float] = {}
-    for _ in range(repeats):
+    for _ in range(max(repeats, 1)):
         for rule in (RULE_NOW, RULE_BEFORE):
             q, seconds = bench_run(scenario, law, duration, rule=rule)
             errors[rule] = float(np.abs(q - reference.q).max())
             times[rule] = min(times.get(rule, np.inf), seconds)
-    return AccuracyRow(
-        loop,
-        law,
-        reference,
-        errors[RULE_NOW],
-        errors[RULE_BEFORE],
-        times[RULE_NOW] / times[RULE_BEFORE],
-    )
+    cost = times[RULE_NOW] / times[RULE_BEFORE] if repeats else math.nan
+    return AccuracyRow(loop, law, reference, errors[RULE_NOW], errors[RULE_BEFORE], cost)
 
 
 def accuracy_table(
-    duration: float, loops: Sequence[str] = LOOPS, laws: Sequence[str] = LAWS, repeats: int = 3
+    duration: float,
+    substeps: int | None = None,
+    repeats: int = 3,
+    loops: Sequence[str] = LOOPS,
+    laws: Sequence[str] = LAWS,
 ) -> list[AccuracyRow]:
-    """The table's rows over ``duration`` [s]."""
-    return [accuracy_row(loop, law, duration, repeats) for loop in loops for law in laws]
+    """The table's rows over ``duration`` [s] (:func:`accuracy_row`)."""
+    return [accuracy_row(loop, law, duration, substeps, repeats) for loop in loops for law in laws]
 
 
 def markdown(rows: Sequence[AccuracyRow], duration: float) -> str:
-    """The rows as the bench guide's markdown table."""
+    """The rows as the bench guide's markdown table; the time ratio column when timed."""
+    timed = not any(math.isnan(row.cost) for row in rows)
     lines = [
-        f"| loop | law | converged RK4 over {duration:g} s: steps per period (last change) "
-        "| kinks located [rad] | before issue 26 [rad] | time ratio |",
-        "|---|---|---|---|---|---|",
+        f"| loop | law | RK4 over {duration:g} s: steps per sample (change from half) "
+        "| kinks located [rad] | before issue 26 [rad] |" + (" time ratio |" if timed else ""),
+        "|---|---|---|---|---|" + ("---|" if timed else ""),
     ]
     for row in rows:
-        reference = f"{row.reference.substeps} ({row.reference.change:.1e})"
         cells = [
             row.loop,
             row.law,
-            reference,
+            f"{row.reference.substeps} ({row.reference.change:.1e})",
             f"{row.error:.1e}",
             f"{row.error_before:.1e}",
-            f"{row.cost:.2f}",
         ]
+        if timed:
+            cells.append(f"{row.cost:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -188,9 +200,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=1.0, help="[s] of each run")
-    parser.add_argument("--repeats", type=int, default=3, help="timed runs per rule")
+    parser.add_argument("--substeps", type=int, help="RK4 steps per period (default: converged)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per rule (0: untimed)")
     args = parser.parse_args(argv)
-    print(markdown(accuracy_table(args.duration, repeats=args.repeats), args.duration))
+    rows = accuracy_table(args.duration, args.substeps, args.repeats)
+    print(markdown(rows, args.duration))
 
 
 if __name__ == "__main__":

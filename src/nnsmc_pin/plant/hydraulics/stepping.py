@@ -61,9 +61,11 @@ from nnsmc_pin.plant.step_control import (
 
 Vector = NDArray[np.float64]
 
-STEP_RTOL = 3e-8
-"""Relative tolerance of the bench's error-controlled steps (``HydraulicPlant.step_rtol``'s default;
-1e-7 before issue 26, whose valve-mode runs it held within 1e-5 rad of converged RK4 only at 3e-8)."""
+STEP_RTOL = 1e-8
+"""Relative tolerance of the bench's error-controlled steps (``HydraulicPlant.step_rtol``'s default).
+
+1e-7 before issue 26. With the kinks located, SMC's 20 s valve-mode run ends within 1e-5 rad of
+converged RK4 at 1e-8 (5.2e-6), not at 3e-8 (5.7e-5): the global error grows along the run."""
 
 STEP_ATOL = (1e-9, 1e-6, 1e-14, 1e-8, 1e-5, 1.0)
 """Absolute tolerances of the error-controlled steps per block of the state: positions [rad],
