@@ -5,9 +5,9 @@ Run:  python benchmarks/bench_bench_accuracy.py [--duration 20] [--substeps 512]
 Figures:
 1. Per inner-loop mode (valve, torque, sampled) and law (SMC, NNSMC): the largest ``|q - q_RK4|``
    [rad] over the run against RK4 at ``--substeps`` per 1 ms period (a quarter of that per
-   0.2 ms sample of the 5 kHz sampled loop), with the change from half as many, with the kinks located and by
-   the rule before issue 26 (no kink located, relative tolerance 1e-7), and the time ratio of the
-   two (best of 3): the table of :mod:`nnsmc_pin.studies.bench_accuracy`.
+   0.2 ms sample of the 5 kHz sampled loop), with the change from half as many, with the kinks
+   located and by the rule before issue 26 (no kink located, relative tolerance 1e-7), and the
+   time ratio of the two (best of 3): the table of :mod:`nnsmc_pin.studies.bench_accuracy`.
 2. The run's own sensitivity: how far a start moved by 1e-12 rad moves ``q`` (the kinks located).
 3. SMC in valve mode, the rule's two parts apart: the kinks located or not, at 1e-7 and 1e-8.
 4. The two engines on the same runs with the kinks located: the largest ``|q|`` difference [rad]
@@ -21,7 +21,7 @@ import dataclasses
 
 import numpy as np
 
-from nnsmc_pin.plant.step_control import KINK_WINDOW
+from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.simulation.simulator import execute
 from nnsmc_pin.studies.bench_accuracy import (
     LAWS,

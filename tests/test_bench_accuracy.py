@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nnsmc_pin.plant.step_control import KINK_WINDOW, kink_bracket, kink_plan
+from nnsmc_pin.plant.kink_location import KINK_WINDOW, kink_bracket, kink_plan
 from nnsmc_pin.studies.bench_accuracy import (
     accuracy_scenario,
     accuracy_table,

@@ -11,6 +11,7 @@
 #include "nnsmc/plant/hydraulics/cylinder_actuator.hpp"
 #include "nnsmc/plant/hydraulics/end_stop.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
+#include "nnsmc/plant/hydraulics/kinks.hpp"
 #include "nnsmc/plant/hydraulics/hydraulic_plant.hpp"
 #include "nnsmc/plant/hydraulics/port_valves.hpp"
 #include "nnsmc/plant/hydraulics/seal_friction.hpp"
@@ -73,8 +74,8 @@ HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
       a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
       ledger_rate_(13 * n + 4), z_(19 * n + 5), rk4_(19 * n + 5), dp45_(19 * n + 5), ratio_(6 * n + 1),
-      control_{spec.stepping.control, DP45Tableau::exponent}, g0_(19 * n + 2), g1_(19 * n + 2), g_(19 * n + 2),
-      x_stage_(6 * n + 1), dense_(5, 6 * n + 1), memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
+      control_{spec.stepping.control, DP45Tableau::exponent}, g0_(kJointSwitches * n + kSupplySwitches),
+      g1_(g0_.size()), g_(g0_.size()), x_stage_(6 * n + 1), dense_(5, 6 * n + 1), memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
       loop_integral_(Vector::Zero(n)) {}
 
 void HydraulicPlant::start() {
@@ -188,17 +189,16 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
 bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& steps, StepFailure& failure) {
   const StepSpec& stepping = spec_.stepping;
   const double window = stepping.kink_window;
-  const bool locate = window < 1.0;  // a window of 1 accepts every kink: no switching values needed
+  const bool locate = window < 1.0;  // 1: the error control alone
   double t = 0.0, h = control_.first(step_, dt), wanted = h;
   rate(t0, z_, dp45_.k[0]);
   if (locate) switches(z_, g0_);
-  KinkPlan plan;  // the steps planned around a kink
+  KinkPlan plan;
   int rejections = 0, retries = 0;
   while (t < dt) {
     bool crossing = false, last;
     if (!plan.empty()) {
-      h = plan.length[plan.next];
-      crossing = plan.across[plan.next++];
+      crossing = plan.pop(h);
       last = planned_fit(h, dt - t);
     } else {
       wanted = h;
@@ -213,20 +213,11 @@ bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& step
     if (norm <= 1.0) {  // NaN is rejected
       if (locate) {
         switches(dp45_.y_new, g1_);
-        if (!crossing && retries < kKinkRetries) {
-          bool dense = false;
-          auto values_at = [&](double theta, Vector& g) {
-            if (!dense) dp45_.dense_output(z_, h, m_, dense_);
-            dense = true;
-            DP45Stages::interpolate(dense_, theta, m_, x_stage_);
-            switches(x_stage_, g);
-          };
-          double lo = 0.0, hi = 1.0;
-          if (kink_bracket(g0_, g1_, values_at, window, g_, lo, hi)) {
-            plan.make(h, lo, window);
-            ++retries;
-            continue;
-          }
+        auto at = [this](const Vector& x, Vector& g) { switches(x, g); };
+        if (!crossing && retries < kKinkRetries &&
+            plan_kink(dp45_, z_, h, m_, g0_, g1_, window, at, dense_, x_stage_, g_, plan)) {
+          ++retries;
+          continue;
         }
       }
       step_ = control_.accepted(h, wanted, norm, rejections);
@@ -247,43 +238,14 @@ bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& step
 }
 
 void HydraulicPlant::switches(const Vector& x, Vector& g) {
-  const ActuatorArrays& s = spec_.arrays;
-  const FluidSpec& fluid = spec_.fluid;
-  const double edge = spec_.valve.overlap > 0.0 ? spec_.valve.overlap : spec_.valve.underlap;
-  const double relief = spec_.ports.relief_pressure, check = fluid.tank_pressure - spec_.ports.check_cracking;
-  const double vapour = specific_volume(fluid, fluid.vapour_pressure);
   const Vector& coulomb = arm_.friction().coulomb;
   kinematics(x);
   for (int i = 0; i < n_; ++i) {
     const ActuatorPoint point = point_of(x, i);
     const double target = valve_played(spec_.valve, held_command(point, i), memory_[i]);
-    const double x_v = x[4 * n_ + i], y = y_[i], ydot = point.ydot;
-    const double low = s.stop_low[i], high = s.stop_high[i], k = s.stop_stiffness[i], d = s.stop_damping[i];
-    const double dead = s.dead_volume[i], half_dead = 0.5 * dead;
-    const double values[19] = {target - 1.0,
-                               target + 1.0,
-                               x_v - 1.0,
-                               x_v + 1.0,
-                               x_v - edge,
-                               x_v + edge,
-                               point.p_a - relief,
-                               point.p_b - relief,
-                               check - point.p_a,
-                               check - point.p_b,
-                               point.volume_a / x[2 * n_ + i] - vapour,
-                               point.volume_b / x[3 * n_ + i] - vapour,
-                               y - low,
-                               y - high,
-                               k * (low - y) - d * ydot,
-                               k * (high - y) - d * ydot,
-                               dead + s.area_a[i] * (y - s.travel_low[i]) - half_dead,
-                               dead + s.area_b[i] * (s.travel_high[i] - y) - half_dead,
-                               coulomb[i] > 0.0 ? x[n_ + i] : 1.0};
-    for (int f = 0; f < 19; ++f) g[f * n_ + i] = values[f];
+    actuator_switches(spec_, point, x, i, n_, target, y_[i], coulomb[i], g);
   }
-  const double ps = x[6 * n_];
-  g[19 * n_] = ps - spec_.supply.relief_pressure;
-  g[19 * n_ + 1] = ps + kAtmosphericPressure - spec_.supply.accumulator_precharge;
+  supply_switches(spec_.supply, x[6 * n_], n_, g);
 }
 
 double HydraulicPlant::held_command(const ActuatorPoint& point, int i) const {

@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from nnsmc_pin.plant.hydraulics.stepping import STEP_RTOL
-from nnsmc_pin.plant.step_control import KINK_WINDOW
+from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import execute
 from nnsmc_pin.studies.bench_modes import in_mode

@@ -30,7 +30,7 @@ the spool's acceleration, integrated twice before they reach a flow; the seals' 
 the spool's slew limit and the play, off by default.
 
 :mod:`.stepping` replaces a step over which any of them changes sign by a step to just before the
-first zero and a short one across it (:func:`~nnsmc_pin.plant.step_control.kink_plan`). The
+first zero and a short one across it (:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The
 kernel's twin is ``HydraulicPlant::switches`` in ``src/cpp/plants.cpp``, in the same order of operations.
 """
 

@@ -48,9 +48,9 @@ from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms
 from nnsmc_pin.plant.hydraulics.sampled_loop import sample_loop
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.plant.hydraulics.signals import SIGNALS, SimulationLog
+from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant, PlantSpec
-from nnsmc_pin.plant.step_control import KINK_WINDOW
 
 __all__ = [
     "SIGNALS",
@@ -86,11 +86,7 @@ class HydraulicPlant(Plant):
         spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
             sampled once per control period and kept outside the state. Shape (n,).
         safe: Whether the period's command is the safe one (:meth:`hold_safe`).
-        kink_window: The fraction of a step's end where a kink of the right-hand side may lie
-            (:data:`~nnsmc_pin.plant.step_control.KINK_WINDOW`, :mod:`.kinks`); 1 turns the kinks'
-            location off, the error control alone (the rule before issue 26).
-        step_rtol: The relative tolerance of the error-controlled steps
-            (:data:`.stepping.STEP_RTOL`).
+        kink_window, step_rtol: The step rule (:mod:`.stepping`).
     """
 
     def __init__(

@@ -10,9 +10,9 @@ run is accurate wherever it runs. Where the rates are not smooth (a valve edge o
 cracking, a stop's contact, the friction's sign: the switching functions of :mod:`.kinks`) the
 embedded estimate misses the true error, so a step over which one changes sign is not accepted:
 its zero is bracketed on the step's dense output
-(:func:`~nnsmc_pin.plant.step_control.kink_bracket`) and the step replaced by one to just before
+(:func:`~nnsmc_pin.plant.kink_location.kink_bracket`) and the step replaced by one to just before
 it and one of ``kink_window`` times its length across it
-(:func:`~nnsmc_pin.plant.step_control.kink_plan`). The explicit method's cost grows with the
+(:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The explicit method's cost grows with the
 stiffest mode (its real-axis stability bound is ``h |lambda| <= 3.3``); a run that would need more than
 :data:`MAX_STEPS` steps in one control period refuses with
 :class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe of
@@ -41,6 +41,7 @@ from nnsmc_pin.plant.hydraulics.kinks import switching_values
 from nnsmc_pin.plant.hydraulics.parts import BenchParts
 from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms, rates_and_terms, terms
 from nnsmc_pin.plant.hydraulics.sampled_loop import loop_samples, sample_loop
+from nnsmc_pin.plant.kink_location import KINK_RETRIES, kink_bracket, kink_plan, planned_fit
 from nnsmc_pin.plant.runge_kutta import (
     DP45_EXPONENT,
     dp45_dense_output,
@@ -49,15 +50,7 @@ from nnsmc_pin.plant.runge_kutta import (
     dp45_stages,
     rk4_state_step,
 )
-from nnsmc_pin.plant.step_control import (
-    KINK_RETRIES,
-    StepControl,
-    StepControlSpec,
-    error_norm,
-    kink_bracket,
-    kink_plan,
-    planned_fit,
-)
+from nnsmc_pin.plant.step_control import StepControl, StepControlSpec, error_norm
 
 Vector = NDArray[np.float64]
 
@@ -102,7 +95,7 @@ class StepSpec:
     Fixed RK4 substeps per period (0: error-controlled Dormand-Prince steps), the relative
     tolerance, the absolute tolerance per state entry, the most steps per period, the factors
     of the step-size rule, and the window at a step's end where a kink may lie
-    (:data:`~nnsmc_pin.plant.step_control.KINK_WINDOW`; 1: kinks not located).
+    (:data:`~nnsmc_pin.plant.kink_location.KINK_WINDOW`; 1: kinks not located).
     """
 
     substeps: int

@@ -12,6 +12,7 @@
 #include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
 #include "nnsmc/plant/integrators.hpp"
+#include "nnsmc/plant/kink_location.hpp"
 #include "nnsmc/plant/integrators_spec.hpp"
 #include "nnsmc/plant/plant.hpp"
 
@@ -59,7 +60,7 @@ class NNSMC_API HydraulicPlant {
 
   // stepping.advance_period's error-controlled steps over an interval of the held rates; `steps` counts the period's steps.
   // A step over a kink is replaced by one to just before it and a short one across it (kink_bracket and
-  // KinkPlan of ../integrators.hpp, the switches below).
+  // KinkPlan of ../kink_location.hpp, the switches below).
   bool error_controlled(Rate rate, double t0, double interval, int& steps, StepFailure& failure);
 
   // kinks.switching_values: the bench's switching functions at the state x (its first m entries)
