@@ -28,6 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from nnsmc_pin.plant.hydraulics import HydraulicPlant
 from nnsmc_pin.plant.hydraulics.stepping import STEP_RTOL
 from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
@@ -118,7 +119,9 @@ def bench_run(
     assert hydraulics is not None
     case = dataclasses.replace(scenario, hydraulics=dataclasses.replace(hydraulics, substeps=substeps))
     spec = controller_run(case, law, duration=duration)
-    spec.plant.kink_window, spec.plant.step_rtol = rule
+    plant = spec.plant
+    assert isinstance(plant, HydraulicPlant)  # the bench's scenario
+    plant.kink_window, plant.step_rtol = rule
     start = time.perf_counter()
     result = execute(spec, engine)
     return result.q, time.perf_counter() - start
