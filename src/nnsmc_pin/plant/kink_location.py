@@ -19,9 +19,9 @@ Vector = NDArray[np.float64]
 
 
 KINK_WINDOW = 1e-3
-"""The length of the step that crosses a kink of the right-hand side, as a fraction of the step
-that found it (:func:`kink_plan`). 1 accepts every step, the error control alone (the bench's rule
-before issue 26)."""
+"""Twice the length of the step that crosses a kink of the right-hand side, as a fraction of the
+step that found it (:func:`kink_plan`), and four times the bracket's width (:func:`kink_bracket`).
+1 turns the location off, the error control alone (the bench's rule before issue 26)."""
 
 KINK_RETRIES = 4
 """The most times the steps are planned again around one kink; the last try is accepted."""

@@ -11,7 +11,7 @@ cracking, a stop's contact, the friction's sign: the switching functions of :mod
 embedded estimate misses the true error, so a step over which one changes sign is not accepted:
 its zero is bracketed on the step's dense output
 (:func:`~nnsmc_pin.plant.kink_location.kink_bracket`) and the step replaced by one to just before
-it and one of ``kink_window`` times its length across it
+it and one of ``kink_window / 2`` times its length across it
 (:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The explicit method's cost grows with the
 stiffest mode (its real-axis stability bound is ``h |lambda| <= 3.3``); a run that would need more than
 :data:`MAX_STEPS` steps in one control period refuses with
@@ -94,8 +94,8 @@ class StepSpec:
 
     Fixed RK4 substeps per period (0: error-controlled Dormand-Prince steps), the relative
     tolerance, the absolute tolerance per state entry, the most steps per period, the factors
-    of the step-size rule, and the window at a step's end where a kink may lie
-    (:data:`~nnsmc_pin.plant.kink_location.KINK_WINDOW`; 1: kinks not located).
+    of the step-size rule, and the step across a kink as a fraction of the step that found it,
+    times 2 (:data:`~nnsmc_pin.plant.kink_location.KINK_WINDOW`; 1: kinks not located).
     """
 
     substeps: int

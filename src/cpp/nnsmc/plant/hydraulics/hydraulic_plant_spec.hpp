@@ -31,7 +31,8 @@ NNSMC_FIELDS(ActuatorArrays, area_a, area_b, dead_volume, leakage, travel_low, t
 // StepSpec (plant/hydraulics/stepping.py): fixed RK4 substeps per period (0: error-controlled
 // Dormand-Prince steps), their relative tolerance, the absolute tolerance per state entry, the
 // most steps one period may take, the factors of the step-size rule (the arm's StepControl), and
-// the window at a step's end where a kink may lie (step_control.KINK_WINDOW; 1: not located).
+// twice the step across a kink as a fraction of the step that found it (kink_location.KINK_WINDOW;
+// 1: kinks not located).
 struct StepSpec {
   int substeps = 0;
   double rtol = 0.0;
