@@ -2,8 +2,9 @@
 
 A step over which one of the bench's switching functions (:mod:`nnsmc_pin.plant.hydraulics.kinks`)
 changes sign is replaced by one to just before the zero and a short one across it: over the kink
-the embedded error estimate misses the true error (about 20 times, issue 26). The runs read the true state and use Pinocchio's calls, as
-:mod:`nnsmc_pin.studies.bench_accuracy`, whose table ``docs/guides/hydraulic-bench.md`` quotes.
+the embedded error estimate misses the true error (about 20 times, issue 26). The runs read the
+true state and use Pinocchio's calls, as :mod:`nnsmc_pin.studies.bench_accuracy`, whose table
+``docs/guides/hydraulic-bench.md`` quotes.
 """
 
 from __future__ import annotations
