@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from nnsmc_pin.scenario.scenario import load_scenario
 from nnsmc_pin.studies.gain_box import limited_box, nnsmc_box
@@ -64,3 +65,25 @@ def test_k_limit_rises_with_valve_bandwidth_and_table2_k_is_stable():
     )
     assert math.isfinite(slow_valves.unstable) and math.isfinite(fast_valves.unstable)
     assert slow_valves.unstable <= fast_valves.stable, (slow_valves, fast_valves)
+
+
+def test_a_run_the_integrator_refuses_is_kept_apart_from_the_limit(monkeypatch):
+    """A refused run (too many steps a period) ends no batch of the study and moves no limit."""
+    from nnsmc_pin.exceptions import ConfigurationError, StepTooStiffError
+    from nnsmc_pin.studies import stability_limit as study
+
+    refused = StepTooStiffError("too stiff", 4097, 4096, 1e7, 1e-3)
+
+    def execute_many(runs, engine, threads):
+        if len(runs) > 1 or runs[0] >= 300.0:
+            raise refused
+        return [f"run at {runs[0]}"]
+
+    monkeypatch.setattr(study, "_smc_run", lambda scenario, joint, gain, slope, duration: gain)
+    monkeypatch.setattr(study, "execute_many", execute_many)
+    outcomes = study._outcomes(None, 2, [100.0, 200.0, 400.0], 1.0, None, None)
+    assert outcomes[:2] == ["run at 100.0", "run at 200.0"] and outcomes[2] is refused
+    tried, peaks = np.array([100.0, 200.0, 400.0]), np.array([0.01, 0.5, np.nan])
+    study._refused_below(tried, peaks, 200.0)  # above the first oscillating K: no matter
+    with pytest.raises(ConfigurationError, match="K = 400 could not be integrated"):
+        study._refused_below(tried, peaks, 500.0)

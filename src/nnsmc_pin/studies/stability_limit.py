@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.controllers.table2 import TABLE2_ROBUST_GAIN, TABLE2_SLOPE
+from nnsmc_pin.exceptions import ConfigurationError, StepTooStiffError
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import execute_many
 from nnsmc_pin.studies.experiment import controller_run
@@ -54,6 +55,46 @@ class StabilityLimit(NamedTuple):
         return float(self.frequency[hit[0]]) if hit.size else math.nan
 
 
+def _smc_run(scenario: Scenario, joint: int, gain: float, slope: float, duration: float | None) -> Any:
+    """SMC with Table 2's gains but ``joint``'s K and lambda, as a resolved run."""
+    robust = np.array(TABLE2_ROBUST_GAIN)
+    slopes = np.array(TABLE2_SLOPE)
+    robust[joint], slopes[joint] = gain, slope
+    return controller_run(
+        with_gains(scenario, "smc", robust_gain=robust, slope=slopes), "smc", duration=duration
+    )
+
+
+def _outcomes(
+    scenario: Scenario,
+    joint: int,
+    gains: Sequence[float] | Array,
+    slope: float,
+    threads: int | None,
+    duration: float | None,
+) -> list[Any]:
+    """Each K's run, its divergence, or the integrator's refusal (a period that needs too many steps).
+
+    The runs go in one batch; a refusal ends a batch, so then each run goes alone, and a refused
+    run gives its error as a diverged one does.
+    """
+    try:
+        return execute_many(
+            [_smc_run(scenario, joint, g, slope, duration) for g in gains], "native", threads
+        )
+    except StepTooStiffError:
+        pass
+    outcomes: list[Any] = []
+    for gain in gains:
+        try:
+            outcomes += execute_many(
+                [_smc_run(scenario, joint, gain, slope, duration)], "native", threads
+            )
+        except StepTooStiffError as e:
+            outcomes.append(e)
+    return outcomes
+
+
 def _peak_amplitudes(
     scenario: Scenario,
     joint: int,
@@ -62,18 +103,14 @@ def _peak_amplitudes(
     threads: int | None,
     duration: float | None,
 ) -> tuple[Array, Array]:
-    """Per K of ``gains``: SMC's largest window amplitude of ``joint`` after 1 s, and its frequency."""
-    specs = []
-    for gain in gains:
-        robust = np.array(TABLE2_ROBUST_GAIN)
-        slopes = np.array(TABLE2_SLOPE)
-        robust[joint], slopes[joint] = gain, slope
-        run = with_gains(scenario, "smc", robust_gain=robust, slope=slopes)
-        specs.append(controller_run(run, "smc", duration=duration))
+    """Per K of ``gains``: SMC's largest window amplitude of ``joint`` after 1 s, and its frequency.
+
+    A diverged run is past any limit (amplitude inf); a run the integrator refused has none (NaN).
+    """
     peaks, frequencies = [], []
-    for outcome in execute_many(specs, "native", threads):
-        if isinstance(outcome, Exception):  # a diverged run is past any limit
-            peaks.append(math.inf)
+    for outcome in _outcomes(scenario, joint, gains, slope, threads, duration):
+        if isinstance(outcome, Exception):
+            peaks.append(math.nan if isinstance(outcome, StepTooStiffError) else math.inf)
             frequencies.append(math.nan)
             continue
         oscillation = run_oscillation(outcome, scenario)
@@ -82,6 +119,17 @@ def _peak_amplitudes(
         peaks.append(float(oscillation.amplitude[late, joint][worst]))
         frequencies.append(float(oscillation.frequency[late, joint][worst]))
     return np.array(peaks), np.array(frequencies)
+
+
+def _refused_below(tried: Array, peaks: Array, high: float) -> None:
+    """Raise if a run the integrator refused lies below ``high``, where it could move the limit."""
+    refused = tried[np.isnan(peaks) & (tried < high)]
+    if refused.size:
+        raise ConfigurationError(
+            f"SMC's run at K = {refused[0]:.4g} could not be integrated (a period needed more than the "
+            f"bench's step cap) below the first oscillating K = {high:.4g}, so the limit is not known. "
+            "Run the study with a smaller grid's end, or the bench with [hydraulics] substeps."
+        )
 
 
 def stability_limit(
@@ -109,6 +157,7 @@ def stability_limit(
     tried = np.asarray(gains, dtype=float)
     peaks, frequencies = _peak_amplitudes(scenario, joint, tried, slope, threads, duration)
     unstable_at = np.flatnonzero(peaks > threshold)
+    _refused_below(tried, peaks, float(tried[unstable_at[0]]) if unstable_at.size else math.inf)
     if unstable_at.size == 0:
         return StabilityLimit(
             joint, valve_scale, slope, float(tried[-1]), math.inf, tried, peaks, frequencies
@@ -118,6 +167,7 @@ def stability_limit(
     for _ in range(bisections if first else 0):
         middle = math.sqrt(low * high)
         peak, frequency = _peak_amplitudes(scenario, joint, [middle], slope, threads, duration)
+        _refused_below(np.array([middle]), peak, math.inf)
         tried, peaks = np.append(tried, middle), np.append(peaks, peak)
         frequencies = np.append(frequencies, frequency)
         low, high = (middle, high) if peak[0] <= threshold else (low, middle)
