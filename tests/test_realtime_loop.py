@@ -149,8 +149,14 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     for k in range(bad):
         driver.send(k)
         assert driver.answer() is not None, f"{name}: no answer to frame {k}"
-    before = step.state()
-    gains = step.gains()
+    # The state after the last good frame, by a second step fed the same frames: the loop's own
+    # step adapts after it answers, so reading it here would race that update.
+    twin, _ = _step(scenario, name)
+    out = np.zeros(twin.nv)
+    for k in range(bad):
+        twin.step(k * scenario.dt, driver.q[k], driver.v[k], out)
+    before = twin.state()
+    gains = twin.gains()
     q = driver.q[bad].copy()
     q[0] = np.nan
     driver.send(bad, q)
