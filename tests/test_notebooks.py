@@ -177,6 +177,7 @@ def check_hydraulic_bench(notebook):
 
 
 def check_identification(notebook):
+    assert figure_count(notebook) == 1, "the held-out torques"
     fits = dict(
         re.findall(
             r"^ *(\w+): base-parameter error ([0-9.e+-]+), physically consistent: (?:True|False),",
