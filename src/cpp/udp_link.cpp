@@ -46,9 +46,13 @@ class UdpSocket {
   UdpSocket(const UdpSocket&) = delete;
   UdpSocket& operator=(const UdpSocket&) = delete;
 
-  bool send(const std::uint8_t* bytes, std::size_t size, LinkCounters& counters) noexcept {
-    const ssize_t sent = sendto(fd_, bytes, size, 0, reinterpret_cast<const sockaddr*>(&peer_), sizeof(peer_));
-    if (sent == static_cast<ssize_t>(size)) {
+  // One frame of Bytes bytes, encoded here, as one datagram.
+  template <std::size_t Bytes, class Frame>
+  bool send(const Frame& frame, LinkCounters& counters) noexcept {
+    std::uint8_t bytes[Bytes];
+    encode(frame, bytes);
+    const ssize_t sent = sendto(fd_, bytes, Bytes, 0, reinterpret_cast<const sockaddr*>(&peer_), sizeof(peer_));
+    if (sent == static_cast<ssize_t>(Bytes)) {
       ++counters.sent;
       return true;
     }
@@ -105,9 +109,7 @@ class UdpPlant final : public PlantEnd {
     return socket_.receive(f, timeout_ns, counters_);
   }
   bool write_sensor(const SensorFrame& f) noexcept override {
-    std::uint8_t bytes[kSensorFrameBytes];
-    encode(f, bytes);
-    return socket_.send(bytes, sizeof(bytes), counters_);
+    return socket_.send<kSensorFrameBytes>(f, counters_);
   }
   const LinkCounters& counters() const noexcept override { return counters_; }
 
@@ -123,9 +125,7 @@ class UdpController final : public ControllerEnd {
     return socket_.receive(f, timeout_ns, counters_);
   }
   bool write_command(const CommandFrame& f) noexcept override {
-    std::uint8_t bytes[kCommandFrameBytes];
-    encode(f, bytes);
-    return socket_.send(bytes, sizeof(bytes), counters_);
+    return socket_.send<kCommandFrameBytes>(f, counters_);
   }
   const LinkCounters& counters() const noexcept override { return counters_; }
 
