@@ -59,6 +59,14 @@ def _served(scenario, address: str, periods: int, **options):
     return thread, box
 
 
+def _looping(step, link, spec):
+    """``run_loop`` of ``step`` on the controller end ``link`` in a thread; box["report"] its report."""
+    box: dict = {}
+    thread = threading.Thread(target=lambda: box.update(report=run_loop(step, link, spec)), daemon=True)
+    thread.start()
+    return thread, box
+
+
 @pytest.mark.parametrize("scenario_name, periods", [("paper-exp", 300), ("paper-bench", 200)])
 @pytest.mark.parametrize("transport", ["shm", "udp"])
 @pytest.mark.parametrize("name", NAMES)
@@ -137,11 +145,7 @@ def test_a_nan_frame_ends_safe_in_its_own_period_and_leaves_the_law_untouched(tm
     spec = LoopSpec(
         period=scenario.dt, lockstep=True, safe_periods=5, log=str(tmp_path / "l.log"), **QUIET
     )
-    box: dict = {}
-    thread = threading.Thread(
-        target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True
-    )
-    thread.start()
+    thread, box = _looping(step, link.controller, spec)
     driver = Driver(
         link.plant, run.q_measured if run.q_measured is not None else run.q, run.v, scenario.dt
     )
@@ -205,11 +209,7 @@ def test_twenty_missed_frames_end_safe_on_the_twentieth(tmp_path):
         log=str(tmp_path / "m.log"),
         **QUIET,
     )
-    box: dict = {}
-    thread = threading.Thread(
-        target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True
-    )
-    thread.start()
+    thread, box = _looping(step, link.controller, spec)
     driver = Driver(link.plant, run.q, run.v, scenario.dt)
     for k in range(10):
         driver.send(k)
@@ -272,7 +272,6 @@ def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_pa
         log=str(tmp_path / "loop.log"),
         **QUIET,
     )
-    box: dict = {}
     deadline = time.monotonic() + 60.0
     while True:  # the server's segment appears once it has loaded its scenario
         try:
@@ -281,8 +280,7 @@ def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_pa
         except LinkError:
             assert time.monotonic() < deadline, "the plant server did not start"
             time.sleep(0.1)
-    thread = threading.Thread(target=lambda: box.update(report=run_loop(step, link, spec)), daemon=True)
-    thread.start()
+    thread, box = _looping(step, link, spec)
     time.sleep(1.5)
     plant.send_signal(signal.SIGKILL)
     thread.join(20.0)
@@ -302,16 +300,7 @@ def test_a_plant_killed_with_kill_9_ends_the_loop_safe_with_its_log_whole(tmp_pa
 def test_a_controller_killed_with_kill_9_leaves_the_plant_safe_and_its_log_readable(tmp_path):
     address = "shm:nnsmc-test-kill-controller"
     scenario = _scenario("paper-exp")
-    served = plant_run(scenario, duration=4.0)
-    plant = plant_link(address)
-    box: dict = {}
-    server = threading.Thread(
-        target=lambda: box.update(
-            out=serve_plant(served, plant, ServeMode.REAL_TIME, watchdog_periods=200)
-        ),
-        daemon=True,
-    )
-    server.start()
+    server, box = _served(scenario, address, 4000, mode=ServeMode.REAL_TIME, watchdog_periods=200)
     out = tmp_path / "loop.npz"
     controller = _cli(
         "run-loop",
@@ -423,11 +412,7 @@ def test_each_watchdog_rule_latches_safe_in_the_period_it_detects(tmp_path, faul
     spec = LoopSpec(
         period=scenario.dt, lockstep=True, safe_periods=2, log=str(tmp_path / "w.log"), **QUIET
     )
-    box: dict = {}
-    thread = threading.Thread(
-        target=lambda: box.update(report=run_loop(step, link.controller, spec)), daemon=True
-    )
-    thread.start()
+    thread, box = _looping(step, link.controller, spec)
     driver = Driver(link.plant, run.q, run.v, scenario.dt)
     for k in range(10):
         driver.send(k)
