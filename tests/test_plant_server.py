@@ -155,30 +155,22 @@ def test_lockstep_equals_the_sampled_simulation_bit_for_bit(name, controller, tr
         )
 
 
-def test_a_plant_server_process_serves_the_simulated_run(tmp_path):
-    """``nnsmc-pin serve-plant`` in its own process, the controller here, over shared memory."""
-    scenario, address, out = load_scenario("paper-bench"), shm_name(), tmp_path / "plant.npz"
-    reference = execute(controller_run(scenario, "nnsmc", duration=0.3), "native")
-    server = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "nnsmc_pin.cli",
-            "serve-plant",
-            "--scenario",
-            "paper-bench",
-            "--link",
-            address,
-            "--lockstep",
-            "--duration",
-            "0.3",
-            "--out",
-            str(out),
-        ],
+def serve_plant_process(scenario: str, address: str, out, *options: str) -> subprocess.Popen:
+    """``nnsmc-pin serve-plant`` of ``scenario`` on ``address`` in its own process, its log ``out``."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "nnsmc_pin.cli", "serve-plant", "--scenario", scenario]
+        + ["--link", address, *options, "--out", str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def test_a_plant_server_process_serves_the_simulated_run(tmp_path):
+    """``nnsmc-pin serve-plant`` in its own process, the controller here, over shared memory."""
+    scenario, address, out = load_scenario("paper-bench"), shm_name(), tmp_path / "plant.npz"
+    reference = execute(controller_run(scenario, "nnsmc", duration=0.3), "native")
+    server = serve_plant_process("paper-bench", address, out, "--lockstep", "--duration", "0.3")
     try:
         link = None
         while link is None:  # the server creates the segment once it has built its plant
@@ -202,23 +194,7 @@ def test_a_plant_server_process_serves_the_simulated_run(tmp_path):
 @pytest.mark.parametrize("number", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_a_signal_ends_serve_plant_with_one_line_and_its_log(tmp_path, number):
     address, out = free_udp_ports(), tmp_path / "plant.npz"
-    server = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "nnsmc_pin.cli",
-            "serve-plant",
-            "--scenario",
-            "paper-exp",
-            "--link",
-            address,
-            "--out",
-            str(out),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    server = serve_plant_process("paper-exp", address, out)
     assert server.stdout.readline().startswith("Serving the plant of paper-exp")
     frame = controller_link(address).read_sensor(60.0)  # the plant serves: it sent frame 0
     assert frame is not None and frame.sequence == 0
@@ -233,19 +209,7 @@ def test_a_signal_ends_serve_plant_with_one_line_and_its_log(tmp_path, number):
 
 def test_a_plant_server_killed_with_9_leaves_no_process_and_its_name_is_reused(tmp_path):
     address = shm_name()
-    command = [
-        sys.executable,
-        "-m",
-        "nnsmc_pin.cli",
-        "serve-plant",
-        "--scenario",
-        "paper-exp",
-        "--link",
-        address,
-        "--out",
-        str(tmp_path / "plant.npz"),
-    ]
-    server = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    server = serve_plant_process("paper-exp", address, tmp_path / "plant.npz")
     assert server.stdout.readline().startswith("Serving")
     frame = controller_link(address).read_sensor(60.0)
     assert frame is not None and frame.sequence == 0  # it serves
@@ -253,7 +217,7 @@ def test_a_plant_server_killed_with_9_leaves_no_process_and_its_name_is_reused(t
     assert server.wait(30) == -signal.SIGKILL
     with pytest.raises(ProcessLookupError):
         os.kill(server.pid, 0)  # reaped: no process is left
-    again = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    again = serve_plant_process("paper-exp", address, tmp_path / "plant.npz")
     try:
         assert again.stdout.readline().startswith("Serving")  # the dead one's name is taken over
         frame = controller_link(address).read_sensor(60.0)
