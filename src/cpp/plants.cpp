@@ -11,6 +11,7 @@
 #include "nnsmc/plant/hydraulics/cylinder_actuator.hpp"
 #include "nnsmc/plant/hydraulics/end_stop.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
+#include "nnsmc/plant/hydraulics/kinks.hpp"
 #include "nnsmc/plant/hydraulics/hydraulic_plant.hpp"
 #include "nnsmc/plant/hydraulics/port_valves.hpp"
 #include "nnsmc/plant/hydraulics/seal_friction.hpp"
@@ -73,7 +74,8 @@ HydraulicPlant::HydraulicPlant(const HydraulicSpec& spec, Plant& arm, int n)
     : spec_(spec), arm_(arm), n_(n), m_(6 * n + 1), x_(6 * n + 1), ledger_(13 * n + 4), tau_ref_(n), q_(n), v_(n),
       a_(n), y_(n), jacobian_(n), stop_(n), torque_(n), command_(n), p_a_(n), p_b_(n), rate_a_(n), rate_b_(n),
       ledger_rate_(13 * n + 4), z_(19 * n + 5), rk4_(19 * n + 5), dp45_(19 * n + 5), ratio_(6 * n + 1),
-      control_{spec.stepping.control, DP45Tableau::exponent}, memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
+      control_{spec.stepping.control, DP45Tableau::exponent}, g0_(kJointSwitches * n + kSupplySwitches),
+      g1_(g0_.size()), g_(g0_.size()), x_stage_(6 * n + 1), dense_(5, 6 * n + 1), memory_(Vector::Zero(n)), loop_command_(Vector::Zero(n)),
       loop_integral_(Vector::Zero(n)) {}
 
 void HydraulicPlant::start() {
@@ -92,10 +94,10 @@ const Vector& HydraulicPlant::hold(const Vector& tau_cmd, double) {
   tau_ref_ = tau_cmd;
   if (spec_.inner_loop.rate > 0.0) {
     sample_loop(x_);
-    terms(x_, tau_ref_);
+    terms(x_);
     return torque_;
   }
-  terms(x_, tau_ref_);
+  terms(x_);
   for (int i = 0; i < n_; ++i) memory_[i] = valve_played(spec_.valve, command_[i], memory_[i]);
   return torque_;
 }
@@ -104,7 +106,7 @@ const Vector& HydraulicPlant::hold_safe() {
   safe_ = true;
   memory_.setZero();
   loop_command_.setZero();
-  terms(x_, tau_ref_);
+  terms(x_);
   return torque_;
 }
 
@@ -186,12 +188,22 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
 
 bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& steps, StepFailure& failure) {
   const StepSpec& stepping = spec_.stepping;
-  double t = 0.0, h = control_.first(step_, dt);
+  const double window = stepping.kink_window;
+  const bool locate = window < 1.0;  // 1: the error control alone
+  double t = 0.0, h = control_.first(step_, dt), wanted = h;
   rate(t0, z_, dp45_.k[0]);
-  int rejections = 0;
+  if (locate) switches(z_, g0_);
+  KinkPlan plan;
+  int rejections = 0, retries = 0;
   while (t < dt) {
-    const double wanted = h;
-    const bool last = StepControl::fit(h, dt - t);
+    bool crossing = false, last;
+    if (!plan.empty()) {
+      crossing = plan.pop(h);
+      last = planned_fit(h, dt - t);
+    } else {
+      wanted = h;
+      last = StepControl::fit(h, dt - t);
+    }
     dp45_.step(rate, t0 + t, z_, h);
     const double norm = error_norm(dp45_.error, z_, dp45_.y_new, stepping.atol, stepping.rtol, m_, ratio_);
     if (++steps > stepping.max_steps) {
@@ -199,18 +211,47 @@ bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& step
       return false;
     }
     if (norm <= 1.0) {  // NaN is rejected
+      if (locate) {
+        switches(dp45_.y_new, g1_);
+        auto at = [this](const Vector& x, Vector& g) { switches(x, g); };
+        if (!crossing && retries < kKinkRetries &&
+            plan_kink(dp45_, z_, h, m_, g0_, g1_, window, at, dense_, x_stage_, g_, plan)) {
+          ++retries;
+          continue;
+        }
+      }
       step_ = control_.accepted(h, wanted, norm, rejections);
       t = last ? dt : t + h;
       z_ = dp45_.y_new;
+      if (locate) std::swap(g0_, g1_);
       dp45_.carry_last();
       h = step_;
       rejections = 0;
+      if (plan.empty()) retries = 0;
     } else {
+      plan.clear();
       h = control_.rejected(h, norm);
       ++rejections;
     }
   }
   return true;
+}
+
+void HydraulicPlant::switches(const Vector& x, Vector& g) {
+  const Vector& coulomb = arm_.friction().coulomb;
+  kinematics(x);
+  for (int i = 0; i < n_; ++i) {
+    const ActuatorPoint point = point_of(x, i);
+    const double target = valve_played(spec_.valve, held_command(point, i), memory_[i]);
+    actuator_switches(spec_, point, x, i, n_, target, y_[i], coulomb[i], g);
+  }
+  supply_switches(spec_.supply, x[6 * n_], n_, g);
+}
+
+double HydraulicPlant::held_command(const ActuatorPoint& point, int i) const {
+  if (safe_) return 0.0;
+  if (spec_.inner_loop.rate > 0.0) return loop_command_[i];  // held between the loop's samples
+  return inner_loop_command(spec_.inner_loop, spec_.fluid, spec_.valve, point, tau_ref_[i]);
 }
 
 void HydraulicPlant::kinematics(const Vector& x) {
@@ -233,7 +274,7 @@ ActuatorPoint HydraulicPlant::point_of(const Vector& x, int i) const {
   return point;
 }
 
-void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
+void HydraulicPlant::terms(const Vector& x) {
   const ActuatorArrays& s = spec_.arrays;
   const FluidSpec& fluid = spec_.fluid;
   const double ps = x[6 * n_], pt = fluid.tank_pressure;
@@ -250,9 +291,7 @@ void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
                               s.stop_damping[i]);
     const double seal = seal_friction_force(spec_.seal_friction, i, point.ydot, p_a, p_b);
     torque_[i] = jacobian_[i] * (a_a * p_a - a_b * p_b - seal + stop_[i]);  // eq. (5)
-    command_[i] = safe_ ? 0.0
-                  : spec_.inner_loop.rate > 0.0 ? loop_command_[i]  // held between the loop's samples
-                                              : inner_loop_command(spec_.inner_loop, fluid, spec_.valve, point, tau_ref[i]);
+    command_[i] = held_command(point, i);
     double edges[4];
     valve_edges(spec_.valve, x[4 * n_ + i], p_a, p_b, ps, pt, edges);
     const double flow_a = edges[0] - edges[1], flow_b = edges[2] - edges[3];
@@ -302,7 +341,7 @@ void HydraulicPlant::terms(const Vector& x, const Vector& tau_ref) {
 }
 
 void HydraulicPlant::rates(const Vector& z, Vector& zdot) {
-  terms(z, tau_ref_);
+  terms(z);
   q_ = z.head(n_);
   v_ = z.segment(n_, n_);
   arm_.accel(q_, v_, torque_, a_);

@@ -225,6 +225,32 @@ struct DP45Stages {
   // First same as last: the accepted step's last stage is the next step's first.
   void carry_last() { std::swap(k[0], k[6]); }
 
+  // The dense output's coefficients (five rows) of the step of size h from y to y_new, before
+  // carry_last, over the first `count` entries (runge_kutta.dp45_dense_output).
+  void dense_output(const Vector& y, double h, Eigen::Index count, RowMatrix& dense) const {
+    using T = DP45Tableau;
+    for (Eigen::Index j = 0; j < count; ++j) {
+      const double change = y_new[j] - y[j];
+      const double start_slope = h * k[0][j] - change;
+      double sum = 0.0;
+      for (int s = 0; s < 7; ++s) sum += T::d[s] * k[s][j];
+      dense(0, j) = y[j];
+      dense(1, j) = change;
+      dense(2, j) = start_slope;
+      dense(3, j) = change - h * k[6][j] - start_slope;
+      dense(4, j) = h * sum;
+    }
+  }
+
+  // The state at the fraction theta of a step with dense output `dense`, first `count` entries
+  // (runge_kutta.dp45_interpolate).
+  static void interpolate(const RowMatrix& dense, double theta, Eigen::Index count, Vector& y) {
+    const double rest = 1.0 - theta;
+    for (Eigen::Index j = 0; j < count; ++j)
+      y[j] = dense(0, j) +
+             theta * (dense(1, j) + rest * (dense(2, j) + theta * (dense(3, j) + rest * dense(4, j))));
+  }
+
   // The stages as the rows of one matrix (StepFailure.stages).
   RowMatrix rows() const {
     RowMatrix out(7, k[0].size());
@@ -280,7 +306,11 @@ class DormandPrince45 {
         record_accepted(stats, h);
         const double h_next = control_.accepted(h, wanted, norm, rejections);
         const double t_new = last ? stop_at : t + h;
-        if (t_new > t_end) dense_output(t, h);  // the step crosses the instant
+        if (t_new > t_end) {  // the step crosses the instant
+          stages_.dense_output(y_, h, 2 * n, dense_);
+          dense_start_ = t;
+          dense_step_ = h;
+        }
         t = t_new;
         y_ = stages_.y_new;
         stages_.carry_last();
@@ -300,7 +330,7 @@ class DormandPrince45 {
     h_ = h;
     t_ = t;
     if (t > t_end) {
-      interpolate((t_end - dense_start_) / dense_step_, stages_.stage);
+      DP45Stages::interpolate(dense_, (t_end - dense_start_) / dense_step_, 2 * n, stages_.stage);
       q = stages_.stage.head(n);
       v = stages_.stage.tail(n);
     } else {
@@ -311,34 +341,6 @@ class DormandPrince45 {
   }
 
  private:
-  // The dense output's coefficients of the accepted step of size h from (t, y_) to the stages'
-  // y_new, as runge_kutta.dp45_dense_output.
-  void dense_output(double t, double h) {
-    using T = DP45Tableau;
-    const auto& k = stages_.k;
-    for (int j = 0; j < 2 * n_; ++j) {
-      const double change = stages_.y_new[j] - y_[j];
-      const double start_slope = h * k[0][j] - change;
-      double sum = 0.0;
-      for (int s = 0; s < 7; ++s) sum += T::d[s] * k[s][j];
-      dense_(0, j) = y_[j];
-      dense_(1, j) = change;
-      dense_(2, j) = start_slope;
-      dense_(3, j) = change - h * k[6][j] - start_slope;
-      dense_(4, j) = h * sum;
-    }
-    dense_start_ = t;
-    dense_step_ = h;
-  }
-
-  // The state at the fraction theta of the step with dense output dense_ (runge_kutta.dp45_interpolate).
-  void interpolate(double theta, Vector& y) const {
-    const double rest = 1.0 - theta;
-    for (int j = 0; j < 2 * n_; ++j)
-      y[j] = dense_(0, j) +
-             theta * (dense_(1, j) + rest * (dense_(2, j) + theta * (dense_(3, j) + rest * dense_(4, j))));
-  }
-
   const ErrorControlSpec& spec_;
   StepControl control_{step_control_of(spec_), DP45Tableau::exponent, spec_.max_step};
   int n_;

@@ -22,6 +22,9 @@ class NNSMC_API Plant {
 
   double mass() const { return mass_; }
 
+  // The joint friction the plant subtracts (its spec's).
+  const JointFriction& friction() const { return spec_.friction; }
+
   // qddot = M^-1 (tau - tau_f - C v - G) with the loaded payload [rad/s^2]; with `held` the
   // Coulomb term uses that sign instead of sign(v) (a Jacobian, rosenbrock.hpp).
   void accel(const Vector& q, const Vector& v, const Vector& tau, Vector& out, const Vector* held = nullptr);

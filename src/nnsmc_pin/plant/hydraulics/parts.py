@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from nnsmc_pin.plant.friction import JointFriction
 from nnsmc_pin.plant.hydraulics import supply
 from nnsmc_pin.plant.hydraulics.actuator_arrays import ActuatorArrays
 from nnsmc_pin.plant.hydraulics.chamber import Oil
@@ -56,6 +57,9 @@ class BenchParts(Protocol):
     loop_integral: Vector
     _sample: int
     safe: bool
+    kink_window: float
+    step_rtol: float
+    friction: JointFriction
 
     @property
     def nv(self) -> int:

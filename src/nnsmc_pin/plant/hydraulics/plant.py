@@ -48,6 +48,7 @@ from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms
 from nnsmc_pin.plant.hydraulics.sampled_loop import sample_loop
 from nnsmc_pin.plant.hydraulics.servo_valve import ServoValve
 from nnsmc_pin.plant.hydraulics.signals import SIGNALS, SimulationLog
+from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.plant.payload import PayloadSchedule
 from nnsmc_pin.plant.plant import Plant, PlantSpec
 
@@ -85,6 +86,7 @@ class HydraulicPlant(Plant):
         spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
             sampled once per control period and kept outside the state. Shape (n,).
         safe: Whether the period's command is the safe one (:meth:`hold_safe`).
+        kink_window, step_rtol: The step rule (:mod:`.stepping`).
     """
 
     def __init__(
@@ -120,6 +122,7 @@ class HydraulicPlant(Plant):
         self.oil = Oil.of(parameters.fluid)
         self.ports = port_valve_spec(parameters.port_valves)
         self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
+        self.kink_window, self.step_rtol = KINK_WINDOW, stepping.STEP_RTOL
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:

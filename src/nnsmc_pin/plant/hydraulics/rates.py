@@ -80,6 +80,24 @@ class HydraulicTerms(NamedTuple):
     ledger_rate: Vector
 
 
+def held_command(
+    parts: BenchParts,
+    tau_ref: Vector,
+    jacobian: Vector,
+    ydot: Vector,
+    p_a: Vector,
+    p_b: Vector,
+    volume_a: Vector,
+    volume_b: Vector,
+) -> Vector:
+    """The valve commands ``u`` at one state of the period [-], shape (n,): the inner loop's."""
+    if parts.safe:  # the safe command (HydraulicPlant.hold_safe): the valves closed, in every mode
+        return np.zeros(parts.nv)
+    if parts.loop_rate > 0.0:  # the sampled loop's command, held between its samples
+        return parts.loop_command.copy()
+    return parts.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
+
+
 def terms(parts: BenchParts, x: Vector, tau_ref: Vector) -> HydraulicTerms:
     """Everything but the accelerations at state ``x`` under command ``tau_ref`` [N m]."""
     q, v, _, _, x_v, _, p_supply = split(parts.nv, x)
@@ -94,12 +112,7 @@ def terms(parts: BenchParts, x: Vector, tau_ref: Vector) -> HydraulicTerms:
     )
     seal = seal_friction_force(parts.seal_friction, ydot, p_a, p_b)
     torque = jacobian * (a_a * p_a - a_b * p_b - seal + stop)  # eq. (5)
-    if parts.safe:  # the safe command (HydraulicPlant.hold_safe): the valves closed, in every mode
-        command = np.zeros(parts.nv)
-    elif parts.loop_rate > 0.0:  # the sampled loop's command, held between its samples
-        command = parts.loop_command.copy()
-    else:
-        command = parts.inner_loop.command(tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
+    command = held_command(parts, tau_ref, jacobian, ydot, p_a, p_b, volume_a, volume_b)
     ps, pt = float(p_supply[0]), fluid.tank_pressure
     supply_a, a_tank, supply_b, b_tank = parts.valve.edges(x_v, p_a, p_b, ps, pt)
     flow_a, flow_b = supply_a - a_tank, supply_b - b_tank
@@ -172,6 +185,14 @@ def rates(
     ``sign`` holds the sign of the Coulomb friction (:meth:`~nnsmc_pin.plant.plant.Plant.accel`),
     for linearizations.
     """
+    rate, ledger_rate, _ = rates_and_terms(parts, x, tau_ref, sign)
+    return rate, ledger_rate
+
+
+def rates_and_terms(
+    parts: BenchParts, x: Vector, tau_ref: Vector, sign: Vector | None = None
+) -> tuple[Vector, Vector, HydraulicTerms]:
+    """:func:`rates` and the :func:`terms` they came from (which the kinks' location reads)."""
     q, v, _, _, x_v, x_v_rate, _ = split(parts.nv, x)
     terms_x = terms(parts, x, tau_ref)
     acceleration = parts.accel(q, v, terms_x.torque, sign)
@@ -188,7 +209,7 @@ def rates(
             terms_x.supply_rate,
         )
     )
-    return rate, terms_x.ledger_rate
+    return rate, terms_x.ledger_rate, terms_x
 
 
 def pressure_rates(parts: BenchParts, x: Vector, tau_ref: Vector) -> tuple[Vector, Vector]:

@@ -6,8 +6,14 @@ By default, Dormand-Prince 5(4) steps under error control inside each control pe
 :mod:`~nnsmc_pin.plant.step_control`, the arm's own, with its factors :data:`STEP_CONTROL`. So the
 step follows the bench's stiffness as it changes along the run: long where the valves are nearly
 closed, short where a relief or check valve opens or a chamber's air makes its pressure soft, and a
-run is accurate wherever it runs. The explicit method's cost grows with the stiffest mode (its
-real-axis stability bound is ``h |lambda| <= 3.3``); a run that would need more than
+run is accurate wherever it runs. Where the rates are not smooth (a valve edge opening, a port valve
+cracking, a stop's contact, the friction's sign: the switching functions of :mod:`.kinks`) the
+embedded estimate misses the true error, so a step over which one changes sign is not accepted:
+its zero is bracketed on the step's dense output
+(:func:`~nnsmc_pin.plant.kink_location.kink_bracket`) and the step replaced by one to just before
+it and one of ``kink_window / 2`` times its length across it
+(:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The explicit method's cost grows with the
+stiffest mode (its real-axis stability bound is ``h |lambda| <= 3.3``); a run that would need more than
 :data:`MAX_STEPS` steps in one control period refuses with
 :class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe of
 :mod:`.linear_analysis` sees it.
@@ -24,22 +30,35 @@ alone. The kernel's twin is ``HydraulicPlant::advance`` in ``src/cpp/plants.cpp`
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from nnsmc_pin.exceptions import StepTooStiffError
+from nnsmc_pin.plant.hydraulics.kinks import switching_values
 from nnsmc_pin.plant.hydraulics.parts import BenchParts
-from nnsmc_pin.plant.hydraulics.rates import rates
+from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms, rates_and_terms, terms
 from nnsmc_pin.plant.hydraulics.sampled_loop import loop_samples, sample_loop
-from nnsmc_pin.plant.runge_kutta import DP45_EXPONENT, dp45_error, dp45_stages, rk4_state_step
+from nnsmc_pin.plant.kink_location import KINK_RETRIES, kink_bracket, kink_plan, planned_fit
+from nnsmc_pin.plant.runge_kutta import (
+    DP45_EXPONENT,
+    dp45_dense_output,
+    dp45_error,
+    dp45_interpolate,
+    dp45_stages,
+    rk4_state_step,
+)
 from nnsmc_pin.plant.step_control import StepControl, StepControlSpec, error_norm
 
 Vector = NDArray[np.float64]
 
-STEP_RTOL = 1e-7
-"""Relative tolerance of the bench's error-controlled steps."""
+STEP_RTOL = 1e-8
+"""Relative tolerance of the bench's error-controlled steps (``HydraulicPlant.step_rtol``'s default).
+
+1e-7 before issue 26. With the kinks located, SMC's 20 s valve-mode run ends within 1e-5 rad of
+converged RK4 at 1e-8 (5.2e-6), not at 3e-8 (5.7e-5): the global error grows along the run."""
 
 STEP_ATOL = (1e-9, 1e-6, 1e-14, 1e-8, 1e-5, 1.0)
 """Absolute tolerances of the error-controlled steps per block of the state: positions [rad],
@@ -74,8 +93,9 @@ class StepSpec:
     """The kernel record of the bench's integration (``plant/hydraulics/hydraulic_plant_spec.hpp``).
 
     Fixed RK4 substeps per period (0: error-controlled Dormand-Prince steps), the relative
-    tolerance, the absolute tolerance per state entry, the most steps per period, and the factors
-    of the step-size rule.
+    tolerance, the absolute tolerance per state entry, the most steps per period, the factors
+    of the step-size rule, and the step across a kink as a fraction of the step that found it,
+    times 2 (:data:`~nnsmc_pin.plant.kink_location.KINK_WINDOW`; 1: kinks not located).
     """
 
     substeps: int
@@ -83,6 +103,7 @@ class StepSpec:
     atol: Vector
     max_steps: int
     control: StepControlSpec
+    kink_window: float
 
 
 def step_atol(n: int) -> Vector:
@@ -95,10 +116,11 @@ def step_spec(parts: BenchParts) -> StepSpec:
     substeps = parts.parameters.substeps
     return StepSpec(
         substeps=0 if substeps is None else substeps,
-        rtol=STEP_RTOL,
+        rtol=parts.step_rtol,
         atol=step_atol(parts.nv),
         max_steps=MAX_STEPS,
         control=STEP_CONTROL,
+        kink_window=parts.kink_window,
     )
 
 
@@ -147,14 +169,19 @@ def advance_period(
     z[:n], z[n : 2 * n] = q, v
     tau_ref = parts.tau_ref
 
+    latest: list[HydraulicTerms] = []  # the terms of the latest evaluation: a step's end, by FSAL
+
     def rate(t: float, z: Vector) -> Vector:  # the command is held over the period
-        return np.concatenate(rates(parts, z[:m], tau_ref))
+        rate_x, ledger_rate, terms_x = rates_and_terms(parts, z[:m], tau_ref)
+        latest[:] = [terms_x]
+        return np.concatenate((rate_x, ledger_rate))
 
     samples = loop_samples(parts.loop_rate, dt)
     interval = dt / samples
     fixed = parts.parameters.substeps is not None
     control = StepControl(STEP_CONTROL, DP45_EXPONENT)
     atol = step_atol(n)
+    window, rtol = parts.kink_window, parts.step_rtol
     steps = 0  # over the whole period, its loop samples included
     for sample in range(samples):
         if sample > 0:  # the first sample was the hold's
@@ -167,22 +194,56 @@ def advance_period(
         t, h = 0.0, control.first(carried, interval)
         stages = np.empty((7, z.size))
         stages[0] = rate(0.0, z)
-        rejections = 0
+        locate = window < 1.0  # a window of 1 accepts every kink: no switching values needed
+        g0 = g1 = switching_values(parts, z[:m], latest[0]) if locate else z[:0]
+        plan: list[tuple[float, bool]] = []  # the steps planned around a kink
+        rejections, retries = 0, 0
         while t < interval:
-            wanted = h
-            h, last = control.fit(h, interval - t)
+            crossing = False
+            if plan:
+                h, crossing = plan.pop(0)
+                h, last = planned_fit(h, interval - t)
+            else:
+                wanted = h
+                h, last = control.fit(h, interval - t)
             new = dp45_stages(rate, t, z, h, stages)
-            norm, _ = error_norm(dp45_error(h, stages)[:m], z[:m], new[:m], atol, STEP_RTOL)
+            norm, _ = error_norm(dp45_error(h, stages)[:m], z[:m], new[:m], atol, rtol)
             steps += 1
             if steps > MAX_STEPS:
                 raise too_many_steps(parts, h, norm, dt)
             if norm <= 1.0:  # NaN is rejected
+                if locate:
+                    g1 = switching_values(parts, new[:m], latest[0])
+                    if not crossing and retries < KINK_RETRIES:
+                        values_at = _dense_values(parts, z, new, stages, h, m)
+                        bracket = kink_bracket(g0, g1, values_at, window)
+                        if bracket is not None:
+                            plan, retries = kink_plan(h, bracket[0], window), retries + 1
+                            continue
                 carried = control.accepted(h, wanted, norm, rejections)
                 t = interval if last else t + h
-                z = new
+                z, g0 = new, g1
                 stages[0] = stages[6]
                 h, rejections = carried, 0
+                if not plan:
+                    retries = 0
             else:
+                plan = []
                 h = control.rejected(h, norm)
                 rejections += 1
     return z, carried
+
+
+def _dense_values(
+    parts: BenchParts, z: Vector, new: Vector, stages: Vector, h: float, m: int
+) -> Callable[[float], Vector]:
+    """The switching functions at a fraction of the step from ``z`` to ``new``, by its dense output."""
+    dense: list[Vector] = []
+
+    def values_at(theta: float) -> Vector:
+        if not dense:
+            dense.append(dp45_dense_output(z[:m], new[:m], stages[:, :m], h))
+        x = dp45_interpolate(dense[0], theta)
+        return switching_values(parts, x, terms(parts, x, parts.tau_ref))
+
+    return values_at

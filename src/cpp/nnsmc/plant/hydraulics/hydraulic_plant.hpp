@@ -12,6 +12,7 @@
 #include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
 #include "nnsmc/plant/hydraulics/inner_loop.hpp"
 #include "nnsmc/plant/integrators.hpp"
+#include "nnsmc/plant/kink_location.hpp"
 #include "nnsmc/plant/integrators_spec.hpp"
 #include "nnsmc/plant/plant.hpp"
 
@@ -51,14 +52,23 @@ class NNSMC_API HydraulicPlant {
   }
 
  private:
-  // rates.terms: everything but the accelerations at state x under command tau_ref.
-  void terms(const Vector& x, const Vector& tau_ref);
+  // rates.terms: everything but the accelerations at state x under the held command tau_ref_.
+  void terms(const Vector& x);
 
   // rates.rates: (x', ledger') of the combined vector z = (x, ledger).
   void rates(const Vector& z, Vector& zdot);
 
   // stepping.advance_period's error-controlled steps over an interval of the held rates; `steps` counts the period's steps.
+  // A step over a kink is replaced by one to just before it and a short one across it (kink_bracket and
+  // KinkPlan of ../kink_location.hpp, the switches below).
   bool error_controlled(Rate rate, double t0, double interval, int& steps, StepFailure& failure);
+
+  // kinks.switching_values: the bench's switching functions at the state x (its first m entries)
+  // under the held command, 19 n + 2 of them, grouped by function, one entry per joint in a group.
+  void switches(const Vector& x, Vector& g);
+
+  // rates.held_command: the valve command of actuator i at a point of the period.
+  double held_command(const ActuatorPoint& point, int i) const;
 
   // parts.kinematics into y_ and jacobian_, at the joint positions of x.
   void kinematics(const Vector& x);
@@ -84,6 +94,8 @@ class NNSMC_API HydraulicPlant {
   DP45Stages dp45_;   // the error-controlled steps, under the one step-size rule
   Vector ratio_;
   StepControl control_;
+  Vector g0_, g1_, g_, x_stage_;  // the switching functions at a step's start, end and inside; a state inside
+  RowMatrix dense_;                // the dense output of a step over a kink (its first m entries)
   Vector memory_;  // HydraulicPlant.spool_memory: the play's output at the last hold, outside the state
   Vector loop_command_, loop_integral_;  // the sampled loop's held command and PI integral
   long sample_ = 0;                      // the sampled loop's sample counter (sensor_noise)

@@ -30,15 +30,18 @@ NNSMC_FIELDS(ActuatorArrays, area_a, area_b, dead_volume, leakage, travel_low, t
 
 // StepSpec (plant/hydraulics/stepping.py): fixed RK4 substeps per period (0: error-controlled
 // Dormand-Prince steps), their relative tolerance, the absolute tolerance per state entry, the
-// most steps one period may take, and the factors of the step-size rule (the arm's StepControl).
+// most steps one period may take, the factors of the step-size rule (the arm's StepControl), and
+// twice the step across a kink as a fraction of the step that found it (kink_location.KINK_WINDOW;
+// 1: kinks not located).
 struct StepSpec {
   int substeps = 0;
   double rtol = 0.0;
   Vector atol;
   int max_steps = 0;
   StepControlSpec control;
+  double kink_window = 1.0;
 };
-NNSMC_FIELDS(StepSpec, substeps, rtol, atol, max_steps, control)
+NNSMC_FIELDS(StepSpec, substeps, rtol, atol, max_steps, control, kink_window)
 
 struct HydraulicSpec {
   FluidSpec fluid;
