@@ -6,10 +6,11 @@ Figures:
 1. Per inner-loop mode (valve, torque, sampled) and law (SMC, NNSMC): the largest ``|q - q_RK4|``
    [rad] over the run against RK4 at ``--substeps`` per 1 ms period (a quarter of that per
    0.2 ms sample of the 5 kHz sampled loop), with the change from half as many, with the kinks
-   located and by the rule before issue 26 (no kink located, relative tolerance 1e-7), and the
+   located and by the rule before issue 26 (no kink located, its tolerances), and the
    time ratio of the two (best of 3): the table of :mod:`nnsmc_pin.studies.bench_accuracy`.
 2. The run's own sensitivity: how far a start moved by 1e-12 rad moves ``q`` (the kinks located).
-3. SMC in valve mode, the rule's two parts apart: the kinks located or not, at 1e-7 and 1e-8.
+3. Valve SMC and torque-loop NNSMC with the rule's three parts apart: the kinks located, the relative
+   tolerance, the absolute tolerances.
 4. The two engines on the same runs with the kinks located: the largest ``|q|`` difference [rad]
    over ``--python-duration`` s.
 """
@@ -21,7 +22,6 @@ import dataclasses
 
 import numpy as np
 
-from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.simulation.simulator import execute
 from nnsmc_pin.studies.bench_accuracy import (
     LAWS,
@@ -37,17 +37,9 @@ from nnsmc_pin.studies.bench_accuracy import (
 from nnsmc_pin.studies.experiment import controller_run
 
 
-def reference_substeps(loop: str, substeps: int) -> int:
-    """RK4 steps per loop sample: the sampled loop's 0.2 ms samples take a quarter of the period's."""
-    return substeps // 4 if loop == "sampled" else substeps
-
-
 def table(duration: float, substeps: int, repeats: int) -> None:
     print(f"1. accuracy against RK4 over {duration:g} s")
-    rows = []
-    for loop in LOOPS:
-        rows += accuracy_table(duration, reference_substeps(loop, substeps), repeats, loops=(loop,))
-    print(markdown(rows, duration))
+    print(markdown(accuracy_table(duration, substeps, repeats, per_period=True), duration))
 
 
 def sensitivity(duration: float) -> None:
@@ -63,18 +55,23 @@ def sensitivity(duration: float) -> None:
 
 
 def rule_parts(duration: float, substeps: int) -> None:
-    print(f"3. valve SMC over {duration:g} s against RK4 at {substeps}: the rule's parts")
-    scenario = accuracy_scenario("valve")
-    reference = converged_rk4(scenario, "smc", duration, substeps).q
-    for name, rule in (
-        ("before (no kink located, 1e-7)", RULE_BEFORE),
-        ("no kink located, 1e-8", (1.0, RULE_NOW[1])),
-        ("kinks located, 1e-7", (KINK_WINDOW, RULE_BEFORE[1])),
-        ("kinks located, 3e-8", (KINK_WINDOW, 3e-8)),
-        ("now (kinks located, 1e-8)", RULE_NOW),
-    ):
-        q, _ = bench_run(scenario, "smc", duration, rule=rule)
-        print(f"   {name:>32s}: {float(np.abs(q - reference).max()):.1e} rad")
+    print(f"3. the rule's three parts apart, over {duration:g} s against RK4 at {substeps}")
+    window, rtol, atol = RULE_NOW
+    _, rtol_before, atol_before = RULE_BEFORE
+    parts = (
+        ("before", RULE_BEFORE),
+        ("kinks located", (window, rtol_before, atol_before)),
+        (f"rtol {rtol:g}", (1.0, rtol, atol_before)),
+        ("atol now", (1.0, rtol_before, atol)),
+        ("now (all three)", RULE_NOW),
+    )
+    for loop, law in (("valve", "smc"), ("torque", "nnsmc")):
+        scenario = accuracy_scenario(loop)
+        reference = converged_rk4(scenario, law, duration, substeps).q
+        for name, rule in parts:
+            q, _ = bench_run(scenario, law, duration, rule=rule)
+            error = float(np.abs(q - reference).max())
+            print(f"   {loop:>7s} {law:>5s} {name:>16s}: {error:.1e} rad")
 
 
 def engines(duration: float) -> None:

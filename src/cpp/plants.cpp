@@ -169,13 +169,13 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
   const int samples = loop_samples(dt);
   const double interval = dt / samples;
   auto held = [this](double, const Vector& z, Vector& zdot) { rates(z, zdot); };  // the command is held
-  int steps = 0;  // over the whole period, its loop samples included
+  int steps = 0, located = 0;  // over the whole period, its loop samples included
   for (int sample = 0; sample < samples; ++sample) {
     if (sample > 0) sample_loop(z_);  // the first sample was the hold's
     if (spec_.stepping.substeps > 0) {
       const double h = interval / substeps;
       for (int s = 0; s < substeps; ++s) rk4_.step(held, t + s * h, z_, h, false);
-    } else if (!error_controlled(held, t + sample * interval, interval, steps, failure)) {
+    } else if (!error_controlled(held, t + sample * interval, interval, steps, located, failure)) {
       return false;
     }
   }
@@ -186,7 +186,8 @@ bool HydraulicPlant::advance(double t, Vector& q, Vector& v, double dt, int subs
   return true;
 }
 
-bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& steps, StepFailure& failure) {
+bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& steps, int& located,
+                                      StepFailure& failure) {
   const StepSpec& stepping = spec_.stepping;
   const double window = stepping.kink_window;
   const bool locate = window < 1.0;  // 1: the error control alone
@@ -195,6 +196,7 @@ bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& step
   if (locate) switches(z_, g0_);
   KinkPlan plan;
   int rejections = 0, retries = 0;
+  bool after_crossing = false;
   while (t < dt) {
     bool crossing = false, last;
     if (!plan.empty()) {
@@ -214,12 +216,14 @@ bool HydraulicPlant::error_controlled(Rate rate, double t0, double dt, int& step
       if (locate) {
         switches(dp45_.y_new, g1_);
         auto at = [this](const Vector& x, Vector& g) { switches(x, g); };
-        if (!crossing && retries < kKinkRetries &&
-            plan_kink(dp45_, z_, h, m_, g0_, g1_, window, at, dense_, x_stage_, g_, plan)) {
+        if (!crossing && retries < kKinkRetries && located < kKinkMost &&
+            plan_kink(dp45_, z_, h, m_, g0_, g1_, window, after_crossing, at, dense_, x_stage_, g_, plan)) {
           ++retries;
+          ++located;
           continue;
         }
       }
+      after_crossing = crossing;
       step_ = control_.accepted(h, wanted, norm, rejections);
       t = last ? dt : t + h;
       z_ = dp45_.y_new;
@@ -243,7 +247,10 @@ void HydraulicPlant::switches(const Vector& x, Vector& g) {
   for (int i = 0; i < n_; ++i) {
     const ActuatorPoint point = point_of(x, i);
     const double target = valve_played(spec_.valve, held_command(point, i), memory_[i]);
-    actuator_switches(spec_, point, x, i, n_, target, y_[i], coulomb[i], g);
+    double branches[3] = {1.0, 1.0, 1.0};
+    if (!safe_ && spec_.inner_loop.rate <= 0.0)  // the command not held (held_command)
+      inner_loop_branches(spec_.inner_loop, spec_.fluid, point, tau_ref_[i], branches);
+    actuator_switches(spec_, point, x, i, n_, target, y_[i], coulomb[i], branches, g);
   }
   supply_switches(spec_.supply, x[6 * n_], n_, g);
 }

@@ -4,8 +4,9 @@ A system whose rates are continuous but not smooth everywhere (the hydraulic ben
 valves, stops and friction, :mod:`~nnsmc_pin.plant.hydraulics.kinks`) names each kink as the zero
 of a switching function. A step over which one changes sign is replaced: the first zero is
 bracketed on the step's dense output (:func:`kink_bracket`), and the step becomes one to just
-before it and a short one across it (:func:`kink_plan`), whose error falls with its length. The
-kernel's twin is ``nnsmc/plant/kink_location.hpp``.
+before it and a short one across it (:func:`kink_plan`), whose error falls with its length. A kink
+the state slides along (:func:`sliding`) and kinks past :data:`KINK_MOST` in a period are left to
+the error control. The kernel's twin is ``nnsmc/plant/kink_location.hpp``.
 """
 
 from __future__ import annotations
@@ -25,6 +26,23 @@ step that found it (:func:`kink_plan`), and four times the bracket's width (:fun
 
 KINK_RETRIES = 4
 """The most times the steps are planned again around one kink; the last try is accepted."""
+
+KINK_MOST = 32
+"""The most kinks located in one control period; past it, the error control alone until the next.
+
+With :func:`sliding`, it bounds the cost of a state that chatters across a jump (a joint whose
+Coulomb friction holds it: its velocity crosses zero in every step) to a few steps per kink."""
+
+
+def sliding(lo: float, after_crossing: bool) -> bool:
+    """Whether a kink found at the fraction ``lo`` of a step is one the state slides along.
+
+    A kink at the step's start (``lo = 0``: within the bracket's width) right after a step that
+    crossed one is the same kink met again: the state chatters across it (a Filippov sliding mode,
+    as Coulomb friction holding a joint). Locating it again would cross it in ever shorter steps;
+    the step is left to the error control instead.
+    """
+    return after_crossing and lo == 0.0
 
 
 def kink_bracket(

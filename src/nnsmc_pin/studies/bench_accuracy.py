@@ -1,13 +1,14 @@
 """The bench's integration accuracy across its kinks (issue 26 §2): the bench guide's accuracy table.
 
-``python -m nnsmc_pin.studies.bench_accuracy [--duration S] [--substeps N] [--repeats R]`` runs
+``python -m nnsmc_pin.studies.bench_accuracy [--duration S] [--substeps N [--per-period]]
+[--repeats R]`` runs
 ``paper-bench`` (the 2 kg payload at 10 s) with SMC and NNSMC in three inner-loop modes, ``valve``
 (the paper's hardware), ``torque`` (the default force loop) and ``sampled`` (the torque loop as a
 digital controller at :data:`SAMPLED_RATE`), and prints, per mode and law, the largest
-joint-position difference [rad] from converged RK4 of the error-controlled steps with the kinks
-located (:mod:`nnsmc_pin.plant.hydraulics.kinks`) and of the rule before issue 26
-(:data:`RULE_BEFORE`: the error control alone at its tolerance), and the time ratio of the two in
-this process (``--repeats 0``: untimed).
+joint-position difference [rad] from converged RK4 of the error-controlled steps by the bench's
+rule (:data:`RULE_NOW`: the kinks located, :mod:`nnsmc_pin.plant.hydraulics.kinks`, at its
+tolerances) and by the rule before issue 26 (:data:`RULE_BEFORE`: the error control alone at its
+tolerances), and the time ratio of the two in this process (``--repeats 0``: untimed).
 
 "Converged RK4": fixed RK4 steps (``[hydraulics] substeps``) halved from :data:`FIRST_SUBSTEPS` per
 period until ``q`` changes by less than :data:`CONVERGED` rad over the run (or ``--substeps N``
@@ -29,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from nnsmc_pin.plant.hydraulics import HydraulicPlant
-from nnsmc_pin.plant.hydraulics.stepping import STEP_RTOL
+from nnsmc_pin.plant.hydraulics.stepping import ATOL_BEFORE, STEP_ATOL, STEP_RTOL
 from nnsmc_pin.plant.kink_location import KINK_WINDOW
 from nnsmc_pin.scenario.scenario import Scenario, load_scenario
 from nnsmc_pin.simulation.simulator import execute
@@ -51,11 +52,14 @@ FIRST_SUBSTEPS = 64
 CONVERGED = 1e-8
 """[rad] RK4 has converged when halving its step moves ``q`` by less."""
 
-RULE_NOW = (KINK_WINDOW, STEP_RTOL)
-"""The bench's step rule, ``(kink_window, step_rtol)`` of its plant: the kinks located."""
+Rule = tuple[float, float, tuple[float, ...]]
+"""A step rule, ``(kink_window, step_rtol, step_atol)`` of the bench's plant (:mod:`.stepping`)."""
 
-RULE_BEFORE = (1.0, 1e-7)
-"""The rule before issue 26: no kink located, relative tolerance 1e-7."""
+RULE_NOW: Rule = (KINK_WINDOW, STEP_RTOL, STEP_ATOL)
+"""The bench's step rule: the kinks located, its tolerances."""
+
+RULE_BEFORE: Rule = (1.0, 1e-7, ATOL_BEFORE)
+"""The rule before issue 26: no kink located, relative tolerance 1e-7, the absolute ones before."""
 
 MOST_SUBSTEPS = 8192
 """The most RK4 steps per period tried; a reference that has not converged by then says so."""
@@ -107,13 +111,13 @@ def bench_run(
     duration: float,
     *,
     substeps: int | None = None,
-    rule: tuple[float, float] = RULE_NOW,
+    rule: Rule = RULE_NOW,
     engine: str = "native",
 ) -> tuple[np.ndarray, float]:
     """``q`` of one run, shape (N, n) [rad], and its wall time [s].
 
     ``substeps``: fixed RK4 steps per period (None: the error-controlled steps under ``rule``,
-    the plant's ``(kink_window, step_rtol)``).
+    the plant's ``(kink_window, step_rtol, step_atol)``).
     """
     hydraulics = scenario.hydraulics
     assert hydraulics is not None
@@ -121,7 +125,7 @@ def bench_run(
     spec = controller_run(case, law, duration=duration)
     plant = spec.plant
     assert isinstance(plant, HydraulicPlant)  # the bench's scenario
-    plant.kink_window, plant.step_rtol = rule
+    plant.kink_window, plant.step_rtol, plant.step_atol = rule
     start = time.perf_counter()
     result = execute(spec, engine)
     return result.q, time.perf_counter() - start
@@ -155,8 +159,8 @@ def accuracy_row(
     """
     scenario = accuracy_scenario(loop)
     reference = converged_rk4(scenario, law, duration, substeps)
-    times: dict[tuple[float, float], float] = {}
-    errors: dict[tuple[float, float], float] = {}
+    times: dict[Rule, float] = {}
+    errors: dict[Rule, float] = {}
     for _ in range(max(repeats, 1)):
         for rule in (RULE_NOW, RULE_BEFORE):
             q, seconds = bench_run(scenario, law, duration, rule=rule)
@@ -172,9 +176,29 @@ def accuracy_table(
     repeats: int = 3,
     loops: Sequence[str] = LOOPS,
     laws: Sequence[str] = LAWS,
+    per_period: bool = False,
 ) -> list[AccuracyRow]:
-    """The table's rows over ``duration`` [s] (:func:`accuracy_row`)."""
-    return [accuracy_row(loop, law, duration, substeps, repeats) for loop in loops for law in laws]
+    """The table's rows over ``duration`` [s] (:func:`accuracy_row`).
+
+    ``substeps`` are RK4's steps per loop sample, or with ``per_period`` per 1 ms period
+    (:func:`sample_substeps`).
+    """
+    return [
+        accuracy_row(loop, law, duration, sample_substeps(loop, substeps, per_period), repeats)
+        for loop in loops
+        for law in laws
+    ]
+
+
+def sample_substeps(loop: str, substeps: int | None, per_period: bool) -> int | None:
+    """RK4's steps per loop sample for ``substeps`` per 1 ms period (``per_period``), else as given.
+
+    The sampled loop's five 0.2 ms samples a period take a quarter of the count each, a step 1.25
+    times shorter than the other loops' (a power of 2, as the convergence halves it).
+    """
+    if substeps is None or not per_period or loop != "sampled":
+        return substeps
+    return substeps // 4
 
 
 def markdown(rows: Sequence[AccuracyRow], duration: float) -> str:
@@ -182,7 +206,7 @@ def markdown(rows: Sequence[AccuracyRow], duration: float) -> str:
     timed = not any(math.isnan(row.cost) for row in rows)
     lines = [
         f"| loop | law | RK4 over {duration:g} s: steps per sample (change from half) "
-        "| kinks located [rad] | before issue 26 [rad] |" + (" time ratio |" if timed else ""),
+        "| now [rad] | before issue 26 [rad] |" + (" time ratio |" if timed else ""),
         "|---|---|---|---|---|" + ("---|" if timed else ""),
     ]
     for row in rows:
@@ -205,8 +229,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--duration", type=float, default=1.0, help="[s] of each run")
     parser.add_argument("--substeps", type=int, help="RK4 steps per period (default: converged)")
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per rule (0: untimed)")
+    parser.add_argument(
+        "--per-period", action="store_true", help="--substeps per 1 ms period, not per loop sample"
+    )
     args = parser.parse_args(argv)
-    rows = accuracy_table(args.duration, args.substeps, args.repeats)
+    rows = accuracy_table(args.duration, args.substeps, args.repeats, per_period=args.per_period)
     print(markdown(rows, args.duration))
 
 

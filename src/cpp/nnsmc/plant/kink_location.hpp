@@ -13,6 +13,13 @@ namespace nnsmc {
 // kink_location.KINK_RETRIES: the most times the steps are planned again around one kink.
 constexpr int kKinkRetries = 4;
 
+// kink_location.KINK_MOST: the most kinks located in one control period.
+constexpr int kKinkMost = 32;
+
+// kink_location.sliding: whether a kink at the fraction lo of a step, right after a step that crossed one, is
+// one the state slides along (left to the error control).
+inline bool sliding(double lo, bool after_crossing) { return after_crossing && lo == 0.0; }
+
 // Whether any switching function of g has changed sign from g0 (g0_j g_j < 0).
 inline bool crosses(const Vector& g0, const Vector& g) {
   for (Eigen::Index j = 0; j < g0.size(); ++j)
@@ -77,10 +84,12 @@ inline bool planned_fit(double& h, double remaining) {
 // Whether the accepted Dormand-Prince step of size h from y (its stages `dp45`), over which the
 // switching functions go from g0 to g1, crosses a kink; then `plan` holds the steps that replace it.
 // switches(x, g) fills g at a state x; the kink is bracketed on the step's dense output over the
-// state's first m entries (hydraulics/stepping.py's _dense_values). dense, x and g are workspaces.
+// state's first m entries (hydraulics/stepping.py's _dense_values). A kink the state slides along
+// (sliding, after_crossing: the step before crossed one) is not planned. dense, x and g are workspaces.
 template <class Switches>
 bool plan_kink(const DP45Stages& dp45, const Vector& y, double h, Eigen::Index m, const Vector& g0, const Vector& g1,
-               double window, Switches& switches, RowMatrix& dense, Vector& x, Vector& g, KinkPlan& plan) {
+               double window, bool after_crossing, Switches& switches, RowMatrix& dense, Vector& x, Vector& g,
+               KinkPlan& plan) {
   bool filled = false;
   auto values_at = [&](double theta, Vector& out) {
     if (!filled) dp45.dense_output(y, h, m, dense);
@@ -89,7 +98,7 @@ bool plan_kink(const DP45Stages& dp45, const Vector& y, double h, Eigen::Index m
     switches(x, out);
   };
   double lo = 0.0, hi = 1.0;
-  if (!kink_bracket(g0, g1, values_at, window, g, lo, hi)) return false;
+  if (!kink_bracket(g0, g1, values_at, window, g, lo, hi) || sliding(lo, after_crossing)) return false;
   plan.make(h, lo, window);
   return true;
 }

@@ -68,6 +68,11 @@ def sweep_bench() -> list[Item]:
             (f"{min(smc):#.3g}", f"{max(smc):#.3g}"),
             source=source,
         ),
+        Quote(
+            "with 160 Hz valves it wins {} % of the points",
+            (f"{100 * wins_by(records, 'valve_bandwidth_scale')[2.0]['nnsmc'][1]:.0f}",),
+            source=source,
+        ),
         Quote("Its worst point ({} deg)", (f"{math.degrees(worst):.1f}",), source=source),
     ]
 

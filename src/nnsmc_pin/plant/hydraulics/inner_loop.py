@@ -203,29 +203,84 @@ class InnerLoop:
             return self._direct(force_ref, ydot)
         if self.mode == "valve":
             return self._valve(force_ref, ydot)
+        wanted = self._flow_demand(force_ref, ydot, p_a, p_b, volume_a, volume_b, integral)
+        drop_a, drop_b = self._gain_drops(wanted, p_a, p_b)
+        tr = self.valve.parameters.transition_pressure
+        a_a, a_b = self.area_a, self.area_b
+        g_a, g_b = np.abs(signed_sqrt(drop_a, tr)), np.abs(signed_sqrt(drop_b, tr))
+        gain = self.valve.flow_coefficient * (a_a * g_a / volume_a + a_b * g_b / volume_b)
+        return wanted / np.maximum(gain, 1e-12)
+
+    def branches(
+        self,
+        tau_ref: Vector,
+        jacobian: Vector,
+        ydot: Vector,
+        p_a: Vector,
+        p_b: Vector,
+        volume_a: Vector,
+        volume_b: Vector,
+    ) -> tuple[Vector, Vector, Vector]:
+        """The values at whose zeros :meth:`command` is continuous but not smooth; each shape (n,).
+
+        First the one whose sign picks the formula's branch: the torque loop's flow demand (which
+        edges its gain is computed from), the direct mode's flow, the valve mode's ``F*`` (the stall
+        force's direction), times ``y'`` with the flow feed-forward (whose edges follow the motion;
+        a product is zero where either factor is). Then the torque loop's two pressure drops under
+        the gain's square roots, ``(p_s - p_a, p_b - p_t)`` forward and ``(p_a - p_t, p_s - p_b)``
+        back (nominal ``p_s``, ``p_t``), whose magnitudes it takes; 1 in the other modes. Each is a
+        kink of the spool's acceleration (:mod:`.kinks`).
+        """
+        force_ref = actuator_force(tau_ref, jacobian)
+        ones = np.ones_like(force_ref)
+        if self.mode == "direct":
+            return self._direct_flow(ydot, *self._direct_pressures(force_ref)), ones, ones
+        if self.mode == "valve":
+            return (force_ref * ydot if self.flow_feedforward else force_ref), ones, ones
+        wanted = self._flow_demand(force_ref, ydot, p_a, p_b, volume_a, volume_b)
+        drop_a, drop_b = self._gain_drops(wanted, p_a, p_b)
+        return wanted, drop_a, drop_b
+
+    def _gain_drops(self, wanted: Vector, p_a: Vector, p_b: Vector) -> tuple[Vector, Vector]:
+        """The pressure drops [Pa] across the edges the torque loop's gain assumes open. Shape (n,)."""
+        ps, pt = self.supply_pressure, self.tank_pressure
+        forward = wanted >= 0.0
+        return np.where(forward, ps - p_a, p_a - pt), np.where(forward, p_b - pt, ps - p_b)
+
+    def _flow_demand(
+        self,
+        force_ref: Vector,
+        ydot: Vector,
+        p_a: Vector,
+        p_b: Vector,
+        volume_a: Vector,
+        volume_b: Vector,
+        integral: Vector | float = 0.0,
+    ) -> Vector:
+        """The torque loop's wanted ``sum_k A_k c_k' / V_k`` [1/s] (module docstring). Shape (n,)."""
         a_a, a_b, beta = self.area_a, self.area_b, self.bulk_modulus
         force = a_a * p_a - a_b * p_b
         wanted = self.force_bandwidth * (force_ref - force + integral) / beta
         wanted = wanted + ydot * (a_a * a_a / volume_a + a_b * a_b / volume_b)
         leakage = self.leakage * (p_a - p_b)
-        wanted = wanted + leakage * (a_a / volume_a + a_b / volume_b)
-        ps, pt = self.supply_pressure, self.tank_pressure
-        tr = self.valve.parameters.transition_pressure
-        forward = wanted >= 0.0
-        g_a = np.abs(signed_sqrt(np.where(forward, ps - p_a, p_a - pt), tr))
-        g_b = np.abs(signed_sqrt(np.where(forward, p_b - pt, ps - p_b), tr))
-        gain = self.valve.flow_coefficient * (a_a * g_a / volume_a + a_b * g_b / volume_b)
-        return wanted / np.maximum(gain, 1e-12)
+        return wanted + leakage * (a_a / volume_a + a_b / volume_b)
 
     def _direct(self, force_ref: Vector, ydot: Vector) -> Vector:
+        p_a, p_b = self._direct_pressures(force_ref)
+        flow = self._direct_flow(ydot, p_a, p_b)
         ps, pt = self.supply_pressure, self.tank_pressure
-        a_a, a_b = self.area_a, self.area_b
+        return self.valve.opening_for(flow, p_a, p_b, ps, pt, self.area_b / self.area_a)
+
+    def _direct_pressures(self, force_ref: Vector) -> tuple[Vector, Vector]:
+        """The chamber pressures that give ``F*`` about the mid pressure, within tank and supply."""
+        ps, pt = self.supply_pressure, self.tank_pressure
         mid = 0.5 * (ps + pt)
-        shift = (force_ref - mid * (a_a - a_b)) / (a_a + a_b)
-        p_a = np.clip(mid + shift, pt, ps)
-        p_b = np.clip(mid - shift, pt, ps)
-        flow = a_a * ydot + self.leakage * (p_a - p_b)
-        return self.valve.opening_for(flow, p_a, p_b, ps, pt, a_b / a_a)
+        shift = (force_ref - mid * (self.area_a - self.area_b)) / (self.area_a + self.area_b)
+        return np.clip(mid + shift, pt, ps), np.clip(mid - shift, pt, ps)
+
+    def _direct_flow(self, ydot: Vector, p_a: Vector, p_b: Vector) -> Vector:
+        """The direct mode's steady flow into chamber a [m^3/s] at those pressures."""
+        return self.area_a * ydot + self.leakage * (p_a - p_b)
 
     def _valve(self, force_ref: Vector, ydot: Vector) -> Vector:
         ps, pt = self.supply_pressure, self.tank_pressure

@@ -21,13 +21,19 @@ converged RK4 within 1 s). Each kink is the zero of one switching function of th
    low and high;
 8. the chamber volumes at their floor, ``V - V_0 / 2``, a and b (:func:`~.parts.volumes`);
 9. the Coulomb friction's sign, ``q'`` (1 on a joint without it; :mod:`nnsmc_pin.plant.friction`);
+10. the inner loop's branch (the first of :meth:`~.inner_loop.InnerLoop.branches`: the torque loop's
+    flow demand, whose sign picks the edges its gain is computed from; the valve mode's force
+    direction; the direct mode's flow), and
+11. the torque loop's two pressure drops under its gain's square roots, a and b, kinks of the spool's
+    acceleration (all three 1 where the command is held: the sampled loop, the safe command; and
+    for an inner loop of the user's without a ``branches`` method, whose kinks are not located);
 
 then the supply's two: its relief valve cracking, ``p_s - p_relief``, and the accumulator's gas at
 its pre-charge (:mod:`.supply`). Items 7 and 9 are jumps of the acceleration (the stops' damping
-at contact, the friction's sign), the others kinks. Not located: the inner loop's branches (the
-torque loop's flow direction, the valve mode's stall force in the command's direction), kinks of
-the spool's acceleration, integrated twice before they reach a flow; the seals' Stribeck friction,
-the spool's slew limit and the play, off by default.
+at contact, the friction's sign), the others kinks. Items 10 and 11 were found by measurement
+(issue 26): across them a step's true error in the spool velocity was up to 87 times its
+estimate, in NNSMC's torque-loop run (a step's result against 64 RK4 steps over it). Not located:
+the seals' Stribeck friction, the spool's slew limit and the play, off by default.
 
 :mod:`.stepping` replaces a step over which any of them changes sign by a step to just before the
 first zero and a short one across it (:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The
@@ -45,8 +51,8 @@ from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms
 
 Vector = NDArray[np.float64]
 
-JOINT_SWITCHES = 19
-"""Switching functions per joint (module docstring, items 1-9)."""
+JOINT_SWITCHES = 22
+"""Switching functions per joint (module docstring, items 1-11)."""
 
 SUPPLY_SWITCHES = 2
 """Switching functions of the supply node."""
@@ -58,7 +64,7 @@ def switch_count(n: int) -> int:
 
 
 def switching_values(parts: BenchParts, x: Vector, terms_x: HydraulicTerms) -> Vector:
-    """The bench's switching functions at state ``x``, shape (19 n + 2,).
+    """The bench's switching functions at state ``x``, shape (22 n + 2,).
 
     ``terms_x`` are the right-hand side's terms at ``x`` under the held command
     (:func:`~.rates.terms`). Grouped by function, each group one entry per joint (module
@@ -76,6 +82,12 @@ def switching_values(parts: BenchParts, x: Vector, terms_x: HydraulicTerms) -> V
     low, high, k, d = arrays.stop_low, arrays.stop_high, arrays.stop_stiffness, arrays.stop_damping
     half_dead = 0.5 * arrays.dead_volume
     p_s = float(p_supply[0])
+    # 1 where the command is held (rates.held_command), or where a user's inner loop has no branches
+    branches: tuple[Vector, ...] = (np.ones(n),) * 3
+    branches_of = getattr(parts.inner_loop, "branches", None)
+    if not (parts.safe or parts.loop_rate > 0.0) and branches_of is not None:
+        volume_a, volume_b = terms_x.volume_a, terms_x.volume_b
+        branches = branches_of(parts.tau_ref, terms_x.jacobian, ydot, p_a, p_b, volume_a, volume_b)
     return np.concatenate(
         (
             target - 1.0,
@@ -97,6 +109,7 @@ def switching_values(parts: BenchParts, x: Vector, terms_x: HydraulicTerms) -> V
             arrays.dead_volume + arrays.area_a * (y - arrays.travel_low) - half_dead,
             arrays.dead_volume + arrays.area_b * (arrays.travel_high - y) - half_dead,
             np.where(parts.friction.coulomb > 0.0, v, 1.0),
+            *branches,
             [
                 p_s - parts.supply.relief_pressure,
                 p_s + ATMOSPHERIC_PRESSURE - parts.supply.accumulator_precharge,

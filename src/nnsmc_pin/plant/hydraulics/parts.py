@@ -59,6 +59,7 @@ class BenchParts(Protocol):
     safe: bool
     kink_window: float
     step_rtol: float
+    step_atol: tuple[float, ...]
     friction: JointFriction
 
     @property

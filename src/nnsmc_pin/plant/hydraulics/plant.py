@@ -86,7 +86,7 @@ class HydraulicPlant(Plant):
         spool_memory: The valves' play operator's output at the last :meth:`hold` (its memory),
             sampled once per control period and kept outside the state. Shape (n,).
         safe: Whether the period's command is the safe one (:meth:`hold_safe`).
-        kink_window, step_rtol: The step rule (:mod:`.stepping`).
+        kink_window, step_rtol, step_atol: The step rule (:mod:`.stepping`).
     """
 
     def __init__(
@@ -123,6 +123,7 @@ class HydraulicPlant(Plant):
         self.ports = port_valve_spec(parameters.port_valves)
         self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
         self.kink_window, self.step_rtol = KINK_WINDOW, stepping.STEP_RTOL
+        self.step_atol: tuple[float, ...] = stepping.STEP_ATOL
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:

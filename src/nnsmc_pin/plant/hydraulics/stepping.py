@@ -12,10 +12,12 @@ embedded estimate misses the true error, so a step over which one changes sign i
 its zero is bracketed on the step's dense output
 (:func:`~nnsmc_pin.plant.kink_location.kink_bracket`) and the step replaced by one to just before
 it and one of ``kink_window / 2`` times its length across it
-(:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The explicit method's cost grows with the
-stiffest mode (its real-axis stability bound is ``h |lambda| <= 3.3``); a run that would need more than
-:data:`MAX_STEPS` steps in one control period refuses with
-:class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe of
+(:func:`~nnsmc_pin.plant.kink_location.kink_plan`). A kink the state slides along (a joint held
+by Coulomb friction, :func:`~nnsmc_pin.plant.kink_location.sliding`) and kinks past
+:data:`~nnsmc_pin.plant.kink_location.KINK_MOST` in one period are left to the error control. The
+explicit method's cost grows with the stiffest mode (its real-axis stability bound is
+``h |lambda| <= 3.3``); a run that would need more than :data:`MAX_STEPS` steps in one control period
+refuses with :class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts where the probe of
 :mod:`.linear_analysis` sees it.
 
 ``[hydraulics] substeps`` fixes the integration instead to that many steps of the one RK4
@@ -41,7 +43,14 @@ from nnsmc_pin.plant.hydraulics.kinks import switching_values
 from nnsmc_pin.plant.hydraulics.parts import BenchParts
 from nnsmc_pin.plant.hydraulics.rates import HydraulicTerms, rates_and_terms, terms
 from nnsmc_pin.plant.hydraulics.sampled_loop import loop_samples, sample_loop
-from nnsmc_pin.plant.kink_location import KINK_RETRIES, kink_bracket, kink_plan, planned_fit
+from nnsmc_pin.plant.kink_location import (
+    KINK_MOST,
+    KINK_RETRIES,
+    kink_bracket,
+    kink_plan,
+    planned_fit,
+    sliding,
+)
 from nnsmc_pin.plant.runge_kutta import (
     DP45_EXPONENT,
     dp45_dense_output,
@@ -60,10 +69,20 @@ STEP_RTOL = 1e-8
 1e-7 before issue 26. With the kinks located, SMC's 20 s valve-mode run ends within 1e-5 rad of
 converged RK4 at 1e-8 (5.2e-6), not at 3e-8 (5.7e-5): the global error grows along the run."""
 
-STEP_ATOL = (1e-9, 1e-6, 1e-14, 1e-8, 1e-5, 1.0)
-"""Absolute tolerances of the error-controlled steps per block of the state: positions [rad],
-velocities [rad/s], oil contents [m^3] (a pressure error of about 1 Pa in the smallest chamber),
-spool positions [-] and velocities [1/s], and the supply pressure [Pa]."""
+STEP_ATOL = (1e-11, 1e-7, 1e-14, 1e-10, 1e-5, 1.0)
+"""Absolute tolerances of the error-controlled steps per block of the state
+(``HydraulicPlant.step_atol``'s default): positions [rad], velocities [rad/s], oil contents [m^3]
+(a pressure error of about 1 Pa in the smallest chamber), spool positions [-] and velocities [1/s],
+and the supply pressure [Pa].
+
+Before issue 26 the positions' and the spool positions' were 100 times larger and the velocities'
+10 times (:data:`ATOL_BEFORE`). They, not :data:`STEP_RTOL`, then set the steps (the spool's, 1e-8
+of full opening, against openings mostly below 0.1): NNSMC's torque-loop run took the same steps
+and errors at any rtol from 1e-7 to 1e-10. Its adaptation amplifies the state's errors, and over
+20 s it ended 4.6e-5 rad from converged RK4 (the sampled loop's 3.0e-4 with the velocities' 1e-6)."""
+
+ATOL_BEFORE = (1e-9, 1e-6, 1e-14, 1e-8, 1e-5, 1.0)
+"""The absolute tolerances before issue 26, part of the rule before (``step_atol``)."""
 
 MAX_STEPS = 4096
 """The most error-controlled steps one control period may take; more refuses the run."""
@@ -106,9 +125,9 @@ class StepSpec:
     kink_window: float
 
 
-def step_atol(n: int) -> Vector:
-    """:data:`STEP_ATOL` per state entry of n joints, shape (6 n + 1,)."""
-    return np.repeat(np.array(STEP_ATOL), [n, n, 2 * n, n, n, 1])
+def step_atol(n: int, blocks: tuple[float, ...] = STEP_ATOL) -> Vector:
+    """The absolute tolerances per block (:data:`STEP_ATOL`) per state entry, shape (6 n + 1,)."""
+    return np.repeat(np.array(blocks), [n, n, 2 * n, n, n, 1])
 
 
 def step_spec(parts: BenchParts) -> StepSpec:
@@ -117,7 +136,7 @@ def step_spec(parts: BenchParts) -> StepSpec:
     return StepSpec(
         substeps=0 if substeps is None else substeps,
         rtol=parts.step_rtol,
-        atol=step_atol(parts.nv),
+        atol=step_atol(parts.nv, parts.step_atol),
         max_steps=MAX_STEPS,
         control=STEP_CONTROL,
         kink_window=parts.kink_window,
@@ -180,9 +199,9 @@ def advance_period(
     interval = dt / samples
     fixed = parts.parameters.substeps is not None
     control = StepControl(STEP_CONTROL, DP45_EXPONENT)
-    atol = step_atol(n)
+    atol = step_atol(n, parts.step_atol)
     window, rtol = parts.kink_window, parts.step_rtol
-    steps = 0  # over the whole period, its loop samples included
+    steps = located = 0  # over the whole period, its loop samples included
     for sample in range(samples):
         if sample > 0:  # the first sample was the hold's
             sample_loop(parts, z[:m])
@@ -197,7 +216,7 @@ def advance_period(
         locate = window < 1.0  # a window of 1 accepts every kink: no switching values needed
         g0 = g1 = switching_values(parts, z[:m], latest[0]) if locate else z[:0]
         plan: list[tuple[float, bool]] = []  # the steps planned around a kink
-        rejections, retries = 0, 0
+        rejections, retries, after_crossing = 0, 0, False
         while t < interval:
             crossing = False
             if plan:
@@ -214,12 +233,14 @@ def advance_period(
             if norm <= 1.0:  # NaN is rejected
                 if locate:
                     g1 = switching_values(parts, new[:m], latest[0])
-                    if not crossing and retries < KINK_RETRIES:
+                    if not crossing and retries < KINK_RETRIES and located < KINK_MOST:
                         values_at = _dense_values(parts, z, new, stages, h, m)
                         bracket = kink_bracket(g0, g1, values_at, window)
-                        if bracket is not None:
+                        if bracket is not None and not sliding(bracket[0], after_crossing):
                             plan, retries = kink_plan(h, bracket[0], window), retries + 1
+                            located += 1
                             continue
+                after_crossing = crossing
                 carried = control.accepted(h, wanted, norm, rejections)
                 t = interval if last else t + h
                 z, g0 = new, g1

@@ -58,13 +58,13 @@ class NNSMC_API HydraulicPlant {
   // rates.rates: (x', ledger') of the combined vector z = (x, ledger).
   void rates(const Vector& z, Vector& zdot);
 
-  // stepping.advance_period's error-controlled steps over an interval of the held rates; `steps` counts the period's steps.
-  // A step over a kink is replaced by one to just before it and a short one across it (kink_bracket and
-  // KinkPlan of ../kink_location.hpp, the switches below).
-  bool error_controlled(Rate rate, double t0, double interval, int& steps, StepFailure& failure);
+  // stepping.advance_period's error-controlled steps over an interval of the held rates; `steps` and `located`
+  // count the period's steps and located kinks. A step over a kink is replaced by one to just before it and a
+  // short one across it (kink_bracket and KinkPlan of ../kink_location.hpp, the switches below).
+  bool error_controlled(Rate rate, double t0, double interval, int& steps, int& located, StepFailure& failure);
 
   // kinks.switching_values: the bench's switching functions at the state x (its first m entries)
-  // under the held command, 19 n + 2 of them, grouped by function, one entry per joint in a group.
+  // under the held command, 22 n + 2 of them, grouped by function, one entry per joint in a group.
   void switches(const Vector& x, Vector& g);
 
   // rates.held_command: the valve command of actuator i at a point of the period.

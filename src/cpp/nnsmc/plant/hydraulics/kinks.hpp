@@ -8,14 +8,15 @@
 
 namespace nnsmc {
 
-constexpr int kJointSwitches = 19;   // kinks.JOINT_SWITCHES
+constexpr int kJointSwitches = 22;   // kinks.JOINT_SWITCHES
 constexpr int kSupplySwitches = 2;   // kinks.SUPPLY_SWITCHES
 
-// kinks.switching_values of actuator i at its point of the state x (n joints): g[f n + i] for the 19
-// functions f, from the spool's target (the command through the play), the actuator's position y and
-// the joint's Coulomb friction coefficient.
+// kinks.switching_values of actuator i at its point of the state x (n joints): g[f n + i] for the 22
+// functions f, from the spool's target (the command through the play), the actuator's position y, the
+// joint's Coulomb friction coefficient and the inner loop's three branch values (inner_loop_branches; 1
+// where the command is held).
 inline void actuator_switches(const HydraulicSpec& spec, const ActuatorPoint& point, const Vector& x, int i, int n,
-                              double target, double y, double coulomb, Vector& g) {
+                              double target, double y, double coulomb, const double branches[3], Vector& g) {
   const ActuatorArrays& s = spec.arrays;
   const double v = x[n + i], c_a = x[2 * n + i], c_b = x[3 * n + i], x_v = x[4 * n + i];
   const double edge = spec.valve.overlap > 0.0 ? spec.valve.overlap : spec.valve.underlap;
@@ -41,7 +42,10 @@ inline void actuator_switches(const HydraulicSpec& spec, const ActuatorPoint& po
                                          k * (high - y) - d * ydot,
                                          dead + s.area_a[i] * (y - s.travel_low[i]) - half_dead,
                                          dead + s.area_b[i] * (s.travel_high[i] - y) - half_dead,
-                                         coulomb > 0.0 ? v : 1.0};
+                                         coulomb > 0.0 ? v : 1.0,
+                                         branches[0],
+                                         branches[1],
+                                         branches[2]};
   for (int f = 0; f < kJointSwitches; ++f) g[f * n + i] = values[f];
 }
 
