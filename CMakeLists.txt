@@ -81,7 +81,7 @@ endfunction()
 # integrators, the record files) in one shared library, nnsmc_kernel, which a user's C++ links through the
 # installed package config (nnsmc_pin::kernel, below) and the binding layer _core links too.
 nnsmc_heavy_units(nnsmc_model_text src/cpp/model.cpp)
-add_library(nnsmc_kernel SHARED src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp
+add_library(nnsmc_kernel SHARED src/cpp/dynamics.cpp src/cpp/controllers.cpp src/cpp/plants.cpp src/cpp/hydraulic_stepping.cpp
                                src/cpp/simulation.cpp src/cpp/record_file.cpp
                                src/cpp/plant_link.cpp src/cpp/udp_link.cpp src/cpp/plant_server.cpp src/cpp/loop.cpp
                                src/cpp/loop_log.cpp src/cpp/realtime_session.cpp)

@@ -91,7 +91,7 @@ def test_past_the_most_kinks_of_a_period_the_error_control_steps_alone(monkeypat
     monkeypatch.setattr(stepping, "KINK_MOST", 0)
     capped, _ = bench_run(scenario, "nnsmc", 0.02, engine="python")
     alone, _ = bench_run(scenario, "nnsmc", 0.02, rule=(1.0, *RULE_NOW[1:]), engine="python")
-    np.testing.assert_array_equal(capped, alone)
+    np.testing.assert_array_equal(capped, alone, err_msg="q: capped at 0 kinks, and not located")
     assert np.abs(located - alone).max() > 0.0  # the valves' start crosses kinks
 
 

@@ -1,8 +1,8 @@
 // The one stepper of the kernel: RK4, the Dormand-Prince 5(4) stages with their error norm, and the
 // step-size rule, written once on a first-order system y' = rate(t, y) (runge_kutta.py,
 // step_control.py); the arm's integrators step y = (q, qdot) through them (JointRate), and so does
-// the hydraulic bench (plants.cpp). Twin of plant/integrators.py: classical RK4 (fixed step) and
-// Dormand-Prince 5(4) with FSAL, error-per-step control and, where nothing jumps at a control
+// the hydraulic bench (hydraulic_stepping.cpp). Twin of plant/integrators.py: classical RK4 (fixed
+// step) and Dormand-Prince 5(4) with FSAL, error-per-step control and, where nothing jumps at a control
 // instant, steps across it and its dense output there (plant/dormand_prince.py).
 #pragma once
 

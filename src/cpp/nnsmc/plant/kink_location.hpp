@@ -1,6 +1,6 @@
 // Where a step crosses a kink of its right-hand side (the zero of a switching function), and the
 // steps that cross it instead: one to just before it and a short one across it. Twin of
-// plant/kink_location.py; the hydraulic bench's error-controlled steps use it (plants.cpp).
+// plant/kink_location.py; the hydraulic bench's error-controlled steps use it (hydraulic_stepping.cpp).
 #pragma once
 
 #include <array>

@@ -37,7 +37,8 @@ the seals' Stribeck friction, the spool's slew limit and the play, off by defaul
 
 :mod:`.stepping` replaces a step over which any of them changes sign by a step to just before the
 first zero and a short one across it (:func:`~nnsmc_pin.plant.kink_location.kink_plan`). The
-kernel's twin is ``HydraulicPlant::switches`` in ``src/cpp/plants.cpp``, in the same order of operations.
+kernel's twin is ``HydraulicPlant::switches`` in ``src/cpp/hydraulic_stepping.cpp``, in the same order
+of operations.
 """
 
 from __future__ import annotations

@@ -4,9 +4,9 @@ The plant holds the bench's parts and its state, shape (6 n + 1,) for n joints::
 
     x = (q [rad], v [rad/s], c_a [m^3], c_b [m^3], x_v [-], x_v' [1/s], p_s [Pa])
 
-the joints, the chambers' oil contents (:mod:`.chamber`), the spools and the supply
-(:mod:`.supply`). Its concepts are modules that take the plant's parts as an argument
-(:class:`~.parts.BenchParts`), so none imports this one:
+the joints, the chambers' oil (:mod:`.chamber`), the spools and the supply
+(:mod:`.supply`). Its concepts are modules that take its parts (:class:`~.parts.BenchParts`),
+so none imports it:
 
 :mod:`.parts` (the state's geometry), :mod:`.assembly` (the parts built), :mod:`.rates` (the
 right-hand side and the ledger), :mod:`.stepping` (a period's integration), :mod:`.sampled_loop`
@@ -123,7 +123,7 @@ class HydraulicPlant(Plant):
         self.ports = port_valve_spec(parameters.port_valves)
         self.supply = supply.supply_spec(parameters.supply, parameters.fluid)
         self.kink_window, self.step_rtol = KINK_WINDOW, stepping.STEP_RTOL
-        self.step_atol: tuple[float, ...] = stepping.STEP_ATOL
+        self.step_atol = stepping.STEP_ATOL
         self.reset(0.5 * (low + high), np.zeros(robot.nv))
 
     def __repr__(self) -> str:

@@ -26,7 +26,7 @@ refuses with :class:`~nnsmc_pin.exceptions.StepTooStiffError`, before it starts 
 (:mod:`.sampled_loop`) splits the period at its samples and holds its command over each.
 
 The state integrates with the ledger beside it, ``z = (x, ledger)``; the error norm is over ``x``
-alone. The kernel's twin is ``HydraulicPlant::advance`` in ``src/cpp/plants.cpp``.
+alone. The kernel's twin is ``HydraulicPlant::advance`` in ``src/cpp/hydraulic_stepping.cpp``.
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ STEP_RTOL = 1e-8
 1e-7 before issue 26. With the kinks located, SMC's 20 s valve-mode run ends within 1e-5 rad of
 converged RK4 at 1e-8 (5.2e-6), not at 3e-8 (5.7e-5): the global error grows along the run."""
 
-STEP_ATOL = (1e-11, 1e-7, 1e-14, 1e-10, 1e-5, 1.0)
+STEP_ATOL: tuple[float, ...] = (1e-11, 1e-7, 1e-14, 1e-10, 1e-5, 1.0)
 """Absolute tolerances of the error-controlled steps per block of the state
 (``HydraulicPlant.step_atol``'s default): positions [rad], velocities [rad/s], oil contents [m^3]
 (a pressure error of about 1 Pa in the smallest chamber), spool positions [-] and velocities [1/s],

@@ -3,7 +3,8 @@
 // through the one stepper of ../integrators.hpp. Twin of plant/hydraulics/plant.py and its concepts
 // (rates.py: terms, rates; stepping.py: advance_period; sampled_loop.py; signals.py), in the same
 // order of operations; the state is x = (q, v, c_a, c_b, x_v, x_v', p_s), each block n long but
-// p_s, and the ledger (balances.py) integrates beside it. The definitions are in plants.cpp.
+// p_s, and the ledger (balances.py) integrates beside it. The definitions are in plants.cpp
+// and hydraulic_stepping.cpp (the integration).
 #pragma once
 
 #include <array>

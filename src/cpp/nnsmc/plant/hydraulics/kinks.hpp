@@ -1,6 +1,6 @@
 // The bench's switching functions: the zeros of each are kinks (or jumps) of its right-hand side.
 // Twin of plant/hydraulics/kinks.py, where the list and its reasons are; HydraulicPlant::switches
-// (plants.cpp) fills them per actuator and for the supply.
+// (hydraulic_stepping.cpp) fills them per actuator and for the supply.
 #pragma once
 
 #include "nnsmc/plant/hydraulics/hydraulic_plant_spec.hpp"
